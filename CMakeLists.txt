@@ -1,0 +1,43 @@
+cmake_minimum_required(VERSION 3.21)
+project(vireskill VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "LLM-based lifelong robot manipulation planning with skill memory")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(VIRESKILL_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
+option(VIRESKILL_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
+option(VIRESKILL_BUILD_BENCHMARKS "Build the Google Benchmark suite" ${PROJECT_IS_TOP_LEVEL})
+option(VIRESKILL_BUILD_PYTHON "Build the Python bindings" OFF)
+option(VIRESKILL_BUILD_MUJOCO "Build the MuJoCo world when MuJoCo is found" ON)
+option(VIRESKILL_USE_CCACHE "Use ccache when present" ON)
+
+if(VIRESKILL_USE_CCACHE)
+  find_program(VIRESKILL_CCACHE ccache)
+  if(VIRESKILL_CCACHE)
+    set(CMAKE_C_COMPILER_LAUNCHER ${VIRESKILL_CCACHE})
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${VIRESKILL_CCACHE})
+  endif()
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
+include(VireskillWarnings)
+include(VireskillDependencies)
+
+add_subdirectory(src)
+
+if(VIRESKILL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(VIRESKILL_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+include(VireskillInstall)

@@ -1,0 +1,5 @@
+# Warnings for our own targets only (never for third-party headers).
+add_library(vireskill_warnings INTERFACE)
+target_compile_options(vireskill_warnings INTERFACE
+  $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor>
+  $<$<COMPILE_LANG_AND_ID:C,GNU,Clang>:-Wall -Wextra -Wpedantic>)

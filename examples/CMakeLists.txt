@@ -1,0 +1,2 @@
+# Examples built in-tree. examples/consumer/ is a separate project built by a
+# ctest case against a staged install (tests/integration).

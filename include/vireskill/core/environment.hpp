@@ -1,0 +1,50 @@
+#pragma once
+// Environment: the host's world, a simulator or a real robot.
+//
+// Threading: an Environment instance is used by one thread at a time. The
+// library never calls one instance from two threads at once; run several
+// instances for parallel rollouts (one per worker).
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "vireskill/core/error.hpp"
+#include "vireskill/core/frame.hpp"
+#include "vireskill/core/noncopyable.hpp"
+#include "vireskill/core/observation.hpp"
+#include "vireskill/core/task.hpp"
+#include "vireskill/core/trajectory.hpp"
+
+namespace vireskill {
+
+class Environment : public Interface {
+ public:
+  /// Build the task's scene. `seed` is the stochastic factor xi: the same
+  /// task and seed must give the same scene (and, in simulation, the same rollout).
+  virtual Result<SceneInfo> reset(const Task& task, std::uint64_t seed) = 0;
+  /// Names usable with detect(), as shown to planners: objects = [...].
+  [[nodiscard]] virtual std::vector<std::string> object_names() const = 0;
+  /// The reachable workspace in metres (the voxel maps cover exactly this box).
+  [[nodiscard]] virtual Aabb workspace() const = 0;
+  /// Observe one object. not_found for an unknown name.
+  virtual Result<ObjectObservation> detect(std::string_view name) = 0;
+  /// Scene points for collision checking (without the robot itself).
+  virtual PointCloud scene_points() = 0;
+  [[nodiscard]] virtual EndEffectorState end_effector() const = 0;
+  /// Follow a trajectory that has passed the SafetyEnvelope. Frames recorded
+  /// meanwhile are tagged with `step_index`.
+  virtual Result<FollowReport> follow(const Trajectory& trajectory, int step_index) = 0;
+  /// All frames recorded since reset, in order.
+  [[nodiscard]] virtual std::vector<Frame> frames() const = 0;
+  /// Number of frames recorded since reset (cheap; frames() may copy pixels).
+  [[nodiscard]] virtual std::size_t frame_count() const { return frames().size(); }
+  /// Whether the task's goal holds now.
+  virtual bool success() = 0;
+  /// Privileged state, if the environment can give it (simulators). Default: none.
+  [[nodiscard]] virtual std::optional<SceneState> state() const { return std::nullopt; }
+};
+
+}  // namespace vireskill

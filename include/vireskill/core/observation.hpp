@@ -1,0 +1,58 @@
+#pragma once
+// What an Environment reports about the world.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "vireskill/core/geometry.hpp"
+
+namespace vireskill {
+
+/// One detected object, from perception (or ground truth in a simulator's debug mode).
+struct ObjectObservation {
+  std::string name;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< mean of the object's points
+  Aabb aabb;
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< dominant surface normal (unit)
+  PointCloud points;                                   ///< the object's points (may be empty)
+};
+
+/// The end effector: pose, opening of the gripper (0 closed .. 1 fully open), what it holds.
+struct EndEffectorState {
+  Pose pose;
+  double gripper_opening = 1.0;
+  std::optional<std::string> holding;
+};
+
+/// Privileged simulator state, for state-based reflection and tests. Real
+/// robots return std::nullopt from Environment::state().
+struct SceneState {
+  struct Object {
+    std::string name;
+    Pose pose;
+    Aabb aabb;
+  };
+  std::vector<Object> objects;
+  std::vector<std::pair<std::string, std::string>> contacts;  ///< pairs of object names in contact
+  std::optional<std::string> held;                            ///< the object in the gripper, if any
+  std::map<std::string, double> joints;                       ///< articulated fixtures (drawer slide, button)
+  std::map<std::string, bool> predicates;                     ///< goal predicate -> holds now
+  EndEffectorState end_effector;
+
+  [[nodiscard]] const Object* find(const std::string& name) const {
+    for (const auto& o : objects)
+      if (o.name == name) return &o;
+    return nullptr;
+  }
+};
+
+/// What reset() tells the caller about the scene it built.
+struct SceneInfo {
+  std::vector<std::string> object_names;
+  Aabb workspace;
+};
+
+}  // namespace vireskill

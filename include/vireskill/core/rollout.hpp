@@ -1,0 +1,87 @@
+#pragma once
+// The record of one execution of a skill (the paper's verify(c, T)) and its diagnosis.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vireskill/core/error.hpp"
+#include "vireskill/core/frame.hpp"
+#include "vireskill/core/plan.hpp"
+#include "vireskill/core/trajectory.hpp"
+
+namespace vireskill {
+
+/// The gripper action a plan step ended with; chunks of a plan end at `open`.
+enum class GripperAction { none, open, close };
+
+/// Model usage of one phase ("plan", "compose", "affordance", "reflect", ...).
+struct ModelUsage {
+  int calls = 0;
+  long long prompt_tokens = 0;
+  long long completion_tokens = 0;
+  double seconds = 0.0;
+
+  ModelUsage& operator+=(const ModelUsage& o) {
+    calls += o.calls;
+    prompt_tokens += o.prompt_tokens;
+    completion_tokens += o.completion_tokens;
+    seconds += o.seconds;
+    return *this;
+  }
+  friend bool operator==(const ModelUsage&, const ModelUsage&) = default;
+};
+
+struct StepRecord {
+  int step_index = 0;
+  std::string instruction;
+  int frame_begin = 0;   ///< index of the first frame of this step
+  int frame_end = 0;     ///< one past the last frame of this step
+  GripperAction gripper_action = GripperAction::none;
+  std::optional<Error> error;  ///< set when the step failed (code_error, no_path, envelope_violation, ...)
+  double seconds = 0.0;
+  friend bool operator==(const StepRecord&, const StepRecord&) = default;
+};
+
+struct Rollout {
+  bool success = false;
+  std::uint64_t seed = 0;
+  Trajectory trajectory;                     ///< everything sent to Environment::follow, in order
+  std::vector<StepRecord> steps;
+  std::vector<Frame> frames;                 ///< not serialised to JSON (pixels)
+  std::vector<Error> errors;                 ///< every error met, in order
+  std::map<std::string, ModelUsage> model_usage;  ///< by phase; a pure replay has none
+  std::map<std::string, double> timings;     ///< seconds by phase ("execute", "optimise", "motion", ...)
+  std::map<LmpKey, std::string> generated_code;   ///< programs generated during this rollout
+
+  [[nodiscard]] int model_calls() const {
+    int n = 0;
+    for (const auto& [phase, u] : model_usage) n += u.calls;
+    return n;
+  }
+  /// The error that ended the rollout early, if any.
+  [[nodiscard]] const Error* terminal_error() const {
+    for (const auto& s : steps)
+      if (s.error) return &*s.error;
+    return nullptr;
+  }
+};
+
+enum class DiagnosisKind { execution_failure, logic_error, code_error };
+
+VIRESKILL_EXPORT std::string_view to_string(GripperAction a) noexcept;
+VIRESKILL_EXPORT std::string_view to_string(DiagnosisKind k) noexcept;
+
+/// Where and why a rollout failed.
+struct Diagnosis {
+  DiagnosisKind kind = DiagnosisKind::execution_failure;
+  int chunk_index = -1;   ///< the failing chunk (plan split at "open gripper"), -1 if none
+  int step_index = -1;    ///< the failing step within the plan, -1 if none
+  std::string explanation;
+  std::vector<int> evidence_frames;  ///< indices into Rollout::frames
+  std::optional<ErrorCode> error_code;  ///< for code_error / no_path / envelope failures
+  friend bool operator==(const Diagnosis&, const Diagnosis&) = default;
+};
+
+}  // namespace vireskill

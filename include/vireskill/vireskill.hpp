@@ -1,0 +1,21 @@
+#pragma once
+// Umbrella header: the whole public C++ API of vireskill.
+
+#include "vireskill/version.hpp"
+#include "vireskill/core/control.hpp"
+#include "vireskill/core/environment.hpp"
+#include "vireskill/core/error.hpp"
+#include "vireskill/core/executor.hpp"
+#include "vireskill/core/frame.hpp"
+#include "vireskill/core/geometry.hpp"
+#include "vireskill/core/json.hpp"
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/log.hpp"
+#include "vireskill/core/observation.hpp"
+#include "vireskill/core/plan.hpp"
+#include "vireskill/core/planner.hpp"
+#include "vireskill/core/reflector.hpp"
+#include "vireskill/core/rollout.hpp"
+#include "vireskill/core/skill_store.hpp"
+#include "vireskill/core/task.hpp"
+#include "vireskill/core/trajectory.hpp"

@@ -1,0 +1,117 @@
+// The non-virtual halves of the core interfaces: argument checks in one place.
+#include <cmath>
+
+#include "vireskill/core/executor.hpp"
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/planner.hpp"
+#include "vireskill/core/reflector.hpp"
+#include "vireskill/core/skill_store.hpp"
+
+namespace vireskill {
+namespace {
+Error invalid(std::string msg) { return make_error(ErrorCode::invalid_argument, std::move(msg)); }
+
+std::optional<Error> check_control(const CallControl& c) {
+  if (c.stop_requested()) return make_error(ErrorCode::cancelled, "cancelled before the call started");
+  if (c.expired()) return make_error(ErrorCode::deadline_exceeded, "deadline passed before the call started");
+  return std::nullopt;
+}
+}  // namespace
+
+Result<Completion> LanguageModel::complete(const ChatRequest& request) {
+  if (request.messages.empty()) return invalid("chat request has no messages");
+  for (std::size_t i = 0; i < request.messages.size(); ++i) {
+    const auto& role = request.messages[i].role;
+    if (role != "system" && role != "user" && role != "assistant")
+      return invalid("message " + std::to_string(i) + " has role '" + role +
+                     "'; expected system, user or assistant");
+    for (const auto& img : request.messages[i].images)
+      if (img.bytes.empty() || (img.mime_type != "image/png" && img.mime_type != "image/jpeg"))
+        return invalid("message " + std::to_string(i) + " has an empty image or one that is not PNG/JPEG");
+  }
+  if (!std::isfinite(request.temperature) || request.temperature < 0.0)
+    return invalid("temperature must be a finite number >= 0");
+  if (request.max_tokens < 1) return invalid("max_tokens must be >= 1");
+  if (request.response_format && request.response_format->name.empty())
+    return invalid("response_format needs a name");
+  if (auto e = check_control(request.control)) return *e;
+  return do_complete(request);
+}
+
+Result<std::vector<Embedding>> Embedder::embed(std::span<const std::string> texts) {
+  if (texts.empty()) return invalid("embed() needs at least one text");
+  auto r = do_embed(texts);
+  if (!r) return r;
+  if (r->size() != texts.size())
+    return make_error(ErrorCode::bad_response, name() + " returned " + std::to_string(r->size()) +
+                                                   " embeddings for " + std::to_string(texts.size()) + " texts");
+  for (const auto& e : *r)
+    if (static_cast<int>(e.size()) != dimension())
+      return make_error(ErrorCode::bad_response, name() + " returned a vector of dimension " +
+                                                     std::to_string(e.size()) + ", expected " +
+                                                     std::to_string(dimension()));
+  return r;
+}
+
+Result<PlanResult> Planner::plan(const Task& task, const PlanContext& context) {
+  if (task.description.empty()) return invalid("task '" + task.id + "' has an empty description");
+  if (auto e = check_control(context.control)) return *e;
+  return do_plan(task, context);
+}
+
+Result<PlanResult> Planner::replan(const Task& task, const Plan& failed, const Diagnosis& diagnosis,
+                                   const PlanContext& context) {
+  if (task.description.empty()) return invalid("task '" + task.id + "' has an empty description");
+  if (auto e = check_control(context.control)) return *e;
+  return do_replan(task, failed, diagnosis, context);
+}
+
+Result<LmpResult> Planner::generate_lmp(LmpKind kind, std::string_view query, const LmpContext& context) {
+  if (query.empty()) return invalid(std::string("empty query for ") + std::string(to_string(kind)));
+  if (auto e = check_control(context.control)) return *e;
+  return do_generate_lmp(kind, query, context);
+}
+
+Result<Rollout> Executor::run(const Skill& skill, const Task& task, Environment& env, const ExecOptions& options) {
+  if (skill.plan.steps.empty()) return invalid("skill for task '" + skill.task_id + "' has an empty plan");
+  if (auto e = check_control(options.control)) return *e;
+  return do_run(skill, task, env, options);
+}
+
+Result<Reflection> Reflector::diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+  if (rollout.success) return invalid("cannot diagnose a successful rollout");
+  return do_diagnose(task, skill, rollout);
+}
+
+Result<SkillVersion> SkillStore::put(const Skill& skill, int iteration) {
+  if (skill.task_id.empty()) return invalid("skill has an empty task id");
+  if (iteration < 1) return invalid("iteration must be >= 1, got " + std::to_string(iteration));
+  if (skill.plan.steps.empty()) return invalid("skill for task '" + skill.task_id + "' has an empty plan");
+  return do_put(skill, iteration);
+}
+
+Result<std::optional<Skill>> SkillStore::get(const TaskId& task, std::optional<int> as_of_iteration) {
+  if (task.empty()) return invalid("empty task id");
+  if (as_of_iteration && *as_of_iteration < 0) return invalid("as_of_iteration must be >= 0");
+  return do_get(task, as_of_iteration);
+}
+
+Result<std::vector<Skill>> SkillStore::snapshot(std::optional<int> as_of_iteration) {
+  if (as_of_iteration && *as_of_iteration < 0) return invalid("as_of_iteration must be >= 0");
+  return do_snapshot(as_of_iteration);
+}
+
+Result<std::vector<SkillVersion>> SkillStore::history(const TaskId& task) {
+  if (task.empty()) return invalid("empty task id");
+  return do_history(task);
+}
+
+Result<void> SkillStore::record_trial(const TaskId& task, int version, bool success) {
+  if (task.empty()) return invalid("empty task id");
+  if (version < 1) return invalid("version must be >= 1");
+  return do_record_trial(task, version, success);
+}
+
+Result<std::vector<TaskId>> SkillStore::tasks() { return do_tasks(); }
+
+}  // namespace vireskill

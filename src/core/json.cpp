@@ -1,0 +1,404 @@
+// JSON forms of the core types (docs/schema.md).
+#include <optional>
+#include <stdexcept>
+
+#include "core/json_internal.hpp"
+
+namespace vireskill::json_detail {
+namespace {
+
+// Thrown inside this file only, turned into parse_error at the boundary.
+struct FieldError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) { throw FieldError(path + ": " + what); }
+
+const json& field(const json& j, const char* key, const std::string& path) {
+  if (!j.is_object()) fail(path, "expected an object");
+  auto it = j.find(key);
+  if (it == j.end()) fail(path + "." + key, "missing");
+  return *it;
+}
+const json* optional_field(const json& j, const char* key) {
+  auto it = j.find(key);
+  return (it == j.end() || it->is_null()) ? nullptr : &*it;
+}
+std::string str(const json& j, const std::string& path) {
+  if (!j.is_string()) fail(path, "expected a string");
+  return j.get<std::string>();
+}
+std::string str_field(const json& j, const char* key, const std::string& path) {
+  return str(field(j, key, path), path + "." + key);
+}
+std::string str_or(const json& j, const char* key, const std::string& path, std::string fallback = {}) {
+  const json* v = optional_field(j, key);
+  return v ? str(*v, path + "." + key) : fallback;
+}
+double num(const json& j, const std::string& path) {
+  if (!j.is_number()) fail(path, "expected a number");
+  return j.get<double>();
+}
+long long integer(const json& j, const std::string& path) {
+  if (!j.is_number_integer() && !j.is_number_unsigned()) fail(path, "expected an integer");
+  return j.get<long long>();
+}
+template <class Int>
+Int int_or(const json& j, const char* key, const std::string& path, Int fallback) {
+  const json* v = optional_field(j, key);
+  if (!v) return fallback;
+  if constexpr (std::is_unsigned_v<Int>) {
+    if (!v->is_number_unsigned() && !(v->is_number_integer() && v->get<long long>() >= 0))
+      fail(path + "." + key, "expected a non-negative integer");
+    return v->get<Int>();
+  } else {
+    return static_cast<Int>(integer(*v, path + "." + key));
+  }
+}
+bool boolean(const json& j, const std::string& path) {
+  if (!j.is_boolean()) fail(path, "expected true or false");
+  return j.get<bool>();
+}
+const json& array(const json& j, const std::string& path) {
+  if (!j.is_array()) fail(path, "expected an array");
+  return j;
+}
+
+// "vireskill.skill/1" -> checks the type name and refuses newer versions.
+void check_schema(const json& j, std::string_view type, const std::string& path) {
+  if (!j.is_object()) fail(path, "expected an object");
+  const json* s = optional_field(j, "schema");
+  if (!s) return;  // tolerated: documents embedded in a versioned container
+  const std::string v = str(*s, path + ".schema");
+  const std::string prefix = "vireskill." + std::string(type) + "/";
+  if (v.rfind(prefix, 0) != 0) fail(path + ".schema", "expected '" + prefix + "N', got '" + v + "'");
+  int n = 0;
+  try {
+    n = std::stoi(v.substr(prefix.size()));
+  } catch (...) {
+    fail(path + ".schema", "bad version in '" + v + "'");
+  }
+  if (n > kJsonSchemaVersion)
+    throw std::length_error(std::string(type) + " schema version " + std::to_string(n) +
+                            " is newer than this library supports (" + std::to_string(kJsonSchemaVersion) + ")");
+  if (n < 1) fail(path + ".schema", "bad version in '" + v + "'");
+}
+
+std::string schema_tag(std::string_view type) {
+  return "vireskill." + std::string(type) + "/" + std::to_string(kJsonSchemaVersion);
+}
+
+json code_to_value(const std::map<LmpKey, std::string>& code) {
+  json a = json::array();
+  for (const auto& [k, text] : code) a.push_back({{"kind", to_string(k.kind)}, {"query", k.query}, {"code", text}});
+  return a;
+}
+std::map<LmpKey, std::string> code_from_value(const json& j, const std::string& path) {
+  std::map<LmpKey, std::string> out;
+  const json& a = array(j, path);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const std::string p = path + "[" + std::to_string(i) + "]";
+    const std::string kind_name = str_field(a[i], "kind", p);
+    auto kind = lmp_kind_from_string(kind_name);
+    if (!kind) fail(p + ".kind", "unknown LMP kind '" + kind_name + "'");
+    LmpKey key{*kind, str_field(a[i], "query", p)};
+    if (!out.emplace(key, str_field(a[i], "code", p)).second) fail(p, "duplicate (kind, query)");
+  }
+  return out;
+}
+
+json steps_to_value(const Plan& plan) {
+  json a = json::array();
+  for (const auto& s : plan.steps) a.push_back(s.instruction);
+  return a;
+}
+Plan steps_from_value(const json& j, const std::string& path) {
+  Plan p;
+  const json& a = array(j, path);
+  for (std::size_t i = 0; i < a.size(); ++i) p.steps.push_back({str(a[i], path + "[" + std::to_string(i) + "]")});
+  return p;
+}
+
+Error error_from(const json& j, const std::string& path) {
+  Error e;
+  const std::string name = str_field(j, "code", path);
+  if (!error_code_from_string(name, e.code)) fail(path + ".code", "unknown error code '" + name + "'");
+  e.message = str_or(j, "message", path);
+  return e;
+}
+
+Eigen::Vector3d vec3(const json& j, const std::string& path) {
+  const json& a = array(j, path);
+  if (a.size() != 3) fail(path, "expected 3 numbers");
+  return {num(a[0], path + "[0]"), num(a[1], path + "[1]"), num(a[2], path + "[2]")};
+}
+
+template <class F>
+auto guarded(F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const FieldError& e) {
+    return make_error(ErrorCode::parse_error, e.what());
+  } catch (const std::length_error& e) {
+    return make_error(ErrorCode::version_mismatch, e.what());
+  } catch (const std::exception& e) {
+    return make_error(ErrorCode::parse_error, e.what());
+  }
+}
+
+}  // namespace
+
+json to_value(const Error& e) { return {{"code", to_string(e.code)}, {"message", e.message}}; }
+
+json to_value(const Task& t) {
+  return {{"schema", schema_tag("task")}, {"id", t.id},       {"description", t.description},
+          {"suite", t.suite},             {"group", t.group}, {"metadata", t.metadata}};
+}
+
+json to_value(const Plan& p) { return {{"schema", schema_tag("plan")}, {"steps", steps_to_value(p)}}; }
+
+json to_value(const Skill& s) {
+  const auto& pv = s.provenance;
+  return {{"schema", schema_tag("skill")},
+          {"task_id", s.task_id},
+          {"task_description", s.task_description},
+          {"plan", steps_to_value(s.plan)},
+          {"code", code_to_value(s.code)},
+          {"provenance",
+           {{"planner", pv.planner},
+            {"strategy", pv.strategy},
+            {"prompt_version", pv.prompt_version},
+            {"round", pv.round},
+            {"iteration", pv.iteration},
+            {"seed", pv.seed}}}};
+}
+
+json to_value(const Diagnosis& d) {
+  json j = {{"schema", schema_tag("diagnosis")}, {"kind", to_string(d.kind)},
+            {"chunk_index", d.chunk_index},      {"step_index", d.step_index},
+            {"explanation", d.explanation},      {"evidence_frames", d.evidence_frames}};
+  j["error_code"] = d.error_code ? json(to_string(*d.error_code)) : json(nullptr);
+  return j;
+}
+
+json to_value(const Rollout& r) {
+  json traj = json::array();
+  for (const auto& w : r.trajectory.waypoints) {
+    const auto& q = w.pose.orientation;
+    traj.push_back({{"position", {w.pose.position.x(), w.pose.position.y(), w.pose.position.z()}},
+                    {"orientation", {q.w(), q.x(), q.y(), q.z()}},
+                    {"gripper", w.gripper},
+                    {"speed_scale", w.speed_scale},
+                    {"time", w.time_from_start}});
+  }
+  json steps = json::array();
+  for (const auto& s : r.steps)
+    steps.push_back({{"step_index", s.step_index},
+                     {"instruction", s.instruction},
+                     {"frame_begin", s.frame_begin},
+                     {"frame_end", s.frame_end},
+                     {"gripper_action", to_string(s.gripper_action)},
+                     {"error", s.error ? to_value(*s.error) : json(nullptr)},
+                     {"seconds", s.seconds}});
+  json frame_steps = json::array();
+  for (const auto& f : r.frames) frame_steps.push_back(f.step_index);
+  json errors = json::array();
+  for (const auto& e : r.errors) errors.push_back(to_value(e));
+  json usage = json::object();
+  for (const auto& [phase, u] : r.model_usage)
+    usage[phase] = {{"calls", u.calls},
+                    {"prompt_tokens", u.prompt_tokens},
+                    {"completion_tokens", u.completion_tokens},
+                    {"seconds", u.seconds}};
+  return {{"schema", schema_tag("rollout")},
+          {"success", r.success},
+          {"seed", r.seed},
+          {"trajectory", traj},
+          {"steps", steps},
+          {"frames",
+           {{"count", r.frames.size()},
+            {"width", r.frames.empty() ? 0 : r.frames.front().width},
+            {"height", r.frames.empty() ? 0 : r.frames.front().height},
+            {"step_indices", frame_steps}}},
+          {"errors", errors},
+          {"model_usage", usage},
+          {"timings", r.timings},
+          {"generated_code", code_to_value(r.generated_code)}};
+}
+
+Result<Task> task_from_value(const json& j) {
+  return guarded([&]() -> Result<Task> {
+    check_schema(j, "task", "task");
+    Task t;
+    t.id = str_field(j, "id", "task");
+    t.description = str_field(j, "description", "task");
+    t.suite = str_or(j, "suite", "task");
+    t.group = str_or(j, "group", "task");
+    if (const json* m = optional_field(j, "metadata")) {
+      if (!m->is_object()) fail("task.metadata", "expected an object");
+      for (auto it = m->begin(); it != m->end(); ++it) t.metadata[it.key()] = str(*it, "task.metadata." + it.key());
+    }
+    return t;
+  });
+}
+
+Result<Plan> plan_from_value(const json& j) {
+  return guarded([&]() -> Result<Plan> {
+    check_schema(j, "plan", "plan");
+    return steps_from_value(field(j, "steps", "plan"), "plan.steps");
+  });
+}
+
+Result<Skill> skill_from_value(const json& j) {
+  return guarded([&]() -> Result<Skill> {
+    check_schema(j, "skill", "skill");
+    Skill s;
+    s.task_id = str_field(j, "task_id", "skill");
+    s.task_description = str_or(j, "task_description", "skill");
+    s.plan = steps_from_value(field(j, "plan", "skill"), "skill.plan");
+    if (const json* c = optional_field(j, "code")) s.code = code_from_value(*c, "skill.code");
+    if (const json* p = optional_field(j, "provenance")) {
+      const std::string path = "skill.provenance";
+      if (!p->is_object()) fail(path, "expected an object");
+      s.provenance.planner = str_or(*p, "planner", path);
+      s.provenance.strategy = str_or(*p, "strategy", path);
+      s.provenance.prompt_version = str_or(*p, "prompt_version", path);
+      s.provenance.round = int_or<int>(*p, "round", path, 0);
+      s.provenance.iteration = int_or<int>(*p, "iteration", path, 0);
+      s.provenance.seed = int_or<std::uint64_t>(*p, "seed", path, 0);
+    }
+    return s;
+  });
+}
+
+Result<Diagnosis> diagnosis_from_value(const json& j) {
+  return guarded([&]() -> Result<Diagnosis> {
+    check_schema(j, "diagnosis", "diagnosis");
+    Diagnosis d;
+    const std::string kind = str_field(j, "kind", "diagnosis");
+    if (kind == "execution_failure") d.kind = DiagnosisKind::execution_failure;
+    else if (kind == "logic_error") d.kind = DiagnosisKind::logic_error;
+    else if (kind == "code_error") d.kind = DiagnosisKind::code_error;
+    else fail("diagnosis.kind", "expected execution_failure, logic_error or code_error, got '" + kind + "'");
+    d.chunk_index = int_or<int>(j, "chunk_index", "diagnosis", -1);
+    d.step_index = int_or<int>(j, "step_index", "diagnosis", -1);
+    d.explanation = str_or(j, "explanation", "diagnosis");
+    if (const json* ev = optional_field(j, "evidence_frames")) {
+      const json& a = array(*ev, "diagnosis.evidence_frames");
+      for (std::size_t i = 0; i < a.size(); ++i)
+        d.evidence_frames.push_back(static_cast<int>(integer(a[i], "diagnosis.evidence_frames[" + std::to_string(i) + "]")));
+    }
+    if (const json* ec = optional_field(j, "error_code")) {
+      ErrorCode code{};
+      const std::string name = str(*ec, "diagnosis.error_code");
+      if (!error_code_from_string(name, code)) fail("diagnosis.error_code", "unknown error code '" + name + "'");
+      d.error_code = code;
+    }
+    return d;
+  });
+}
+
+Result<Rollout> rollout_from_value(const json& j) {
+  return guarded([&]() -> Result<Rollout> {
+    check_schema(j, "rollout", "rollout");
+    Rollout r;
+    r.success = boolean(field(j, "success", "rollout"), "rollout.success");
+    r.seed = int_or<std::uint64_t>(j, "seed", "rollout", 0);
+    if (const json* t = optional_field(j, "trajectory")) {
+      const json& a = array(*t, "rollout.trajectory");
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string p = "rollout.trajectory[" + std::to_string(i) + "]";
+        Waypoint w;
+        w.pose.position = vec3(field(a[i], "position", p), p + ".position");
+        const json& q = array(field(a[i], "orientation", p), p + ".orientation");
+        if (q.size() != 4) fail(p + ".orientation", "expected 4 numbers (w, x, y, z)");
+        w.pose.orientation = Eigen::Quaterniond(num(q[0], p), num(q[1], p), num(q[2], p), num(q[3], p));
+        w.gripper = num(field(a[i], "gripper", p), p + ".gripper");
+        if (const json* v = optional_field(a[i], "speed_scale")) w.speed_scale = num(*v, p + ".speed_scale");
+        if (const json* v = optional_field(a[i], "time")) w.time_from_start = num(*v, p + ".time");
+        r.trajectory.waypoints.push_back(w);
+      }
+    }
+    if (const json* st = optional_field(j, "steps")) {
+      const json& a = array(*st, "rollout.steps");
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string p = "rollout.steps[" + std::to_string(i) + "]";
+        StepRecord s;
+        s.step_index = static_cast<int>(integer(field(a[i], "step_index", p), p + ".step_index"));
+        s.instruction = str_or(a[i], "instruction", p);
+        s.frame_begin = int_or<int>(a[i], "frame_begin", p, 0);
+        s.frame_end = int_or<int>(a[i], "frame_end", p, 0);
+        const std::string ga = str_or(a[i], "gripper_action", p, "none");
+        if (ga == "open") s.gripper_action = GripperAction::open;
+        else if (ga == "close") s.gripper_action = GripperAction::close;
+        else if (ga != "none") fail(p + ".gripper_action", "expected none, open or close");
+        if (const json* e = optional_field(a[i], "error")) s.error = error_from(*e, p + ".error");
+        if (const json* v = optional_field(a[i], "seconds")) s.seconds = num(*v, p + ".seconds");
+        r.steps.push_back(std::move(s));
+      }
+    }
+    if (const json* es = optional_field(j, "errors")) {
+      const json& a = array(*es, "rollout.errors");
+      for (std::size_t i = 0; i < a.size(); ++i) r.errors.push_back(error_from(a[i], "rollout.errors[" + std::to_string(i) + "]"));
+    }
+    if (const json* mu = optional_field(j, "model_usage")) {
+      if (!mu->is_object()) fail("rollout.model_usage", "expected an object");
+      for (auto it = mu->begin(); it != mu->end(); ++it) {
+        const std::string p = "rollout.model_usage." + it.key();
+        ModelUsage u;
+        u.calls = int_or<int>(*it, "calls", p, 0);
+        u.prompt_tokens = int_or<long long>(*it, "prompt_tokens", p, 0);
+        u.completion_tokens = int_or<long long>(*it, "completion_tokens", p, 0);
+        if (const json* v = optional_field(*it, "seconds")) u.seconds = num(*v, p + ".seconds");
+        r.model_usage[it.key()] = u;
+      }
+    }
+    if (const json* tm = optional_field(j, "timings")) {
+      if (!tm->is_object()) fail("rollout.timings", "expected an object");
+      for (auto it = tm->begin(); it != tm->end(); ++it) r.timings[it.key()] = num(*it, "rollout.timings." + it.key());
+    }
+    if (const json* gc = optional_field(j, "generated_code")) r.generated_code = code_from_value(*gc, "rollout.generated_code");
+    return r;
+  });
+}
+
+Result<json> parse(std::string_view text) {
+  try {
+    return json::parse(text.begin(), text.end());
+  } catch (const json::parse_error& e) {
+    return make_error(ErrorCode::parse_error, std::string("malformed JSON: ") + e.what());
+  }
+}
+
+}  // namespace vireskill::json_detail
+
+namespace vireskill {
+namespace jd = json_detail;
+
+namespace {
+// Invalid UTF-8 (possible in model output) is replaced, never thrown on.
+std::string dump(const jd::json& j) { return j.dump(-1, ' ', false, jd::json::error_handler_t::replace); }
+}  // namespace
+
+std::string to_json(const Task& v) { return dump(jd::to_value(v)); }
+std::string to_json(const Plan& v) { return dump(jd::to_value(v)); }
+std::string to_json(const Skill& v) { return dump(jd::to_value(v)); }
+std::string to_json(const Diagnosis& v) { return dump(jd::to_value(v)); }
+std::string to_json(const Rollout& v) { return dump(jd::to_value(v)); }
+
+namespace {
+template <class T, class F>
+Result<T> from_text(std::string_view text, F&& from_value) {
+  auto j = jd::parse(text);
+  if (!j) return j.error();
+  return from_value(*j);
+}
+}  // namespace
+
+Result<Task> task_from_json(std::string_view t) { return from_text<Task>(t, jd::task_from_value); }
+Result<Plan> plan_from_json(std::string_view t) { return from_text<Plan>(t, jd::plan_from_value); }
+Result<Skill> skill_from_json(std::string_view t) { return from_text<Skill>(t, jd::skill_from_value); }
+Result<Diagnosis> diagnosis_from_json(std::string_view t) { return from_text<Diagnosis>(t, jd::diagnosis_from_value); }
+Result<Rollout> rollout_from_json(std::string_view t) { return from_text<Rollout>(t, jd::rollout_from_value); }
+
+}  // namespace vireskill

@@ -1,0 +1,93 @@
+// Small out-of-line pieces of the core value types.
+#include <array>
+#include <cinttypes>
+#include <cstdio>
+#include <limits>
+
+#include "vireskill/core/geometry.hpp"
+#include "vireskill/core/plan.hpp"
+#include "vireskill/core/rollout.hpp"
+
+namespace vireskill {
+namespace {
+constexpr std::array<std::pair<LmpKind, std::string_view>, 8> kLmpNames{{
+    {LmpKind::planner, "planner"},
+    {LmpKind::composer, "composer"},
+    {LmpKind::parse_query_obj, "parse_query_obj"},
+    {LmpKind::affordance, "get_affordance_map"},
+    {LmpKind::avoidance, "get_avoidance_map"},
+    {LmpKind::rotation, "get_rotation_map"},
+    {LmpKind::velocity, "get_velocity_map"},
+    {LmpKind::gripper, "get_gripper_map"},
+}};
+
+// FNV-1a, 64 bit: stable across platforms and runs (std::hash is not).
+struct Fnv1a {
+  std::uint64_t h = 1469598103934665603ULL;
+  void add(std::string_view s) {
+    for (unsigned char c : s) {
+      h ^= c;
+      h *= 1099511628211ULL;
+    }
+    h ^= 0xff;  // field separator, so ("ab","c") != ("a","bc")
+    h *= 1099511628211ULL;
+  }
+};
+}  // namespace
+
+std::string_view to_string(LmpKind kind) noexcept {
+  for (const auto& [k, n] : kLmpNames)
+    if (k == kind) return n;
+  return "unknown";
+}
+
+std::optional<LmpKind> lmp_kind_from_string(std::string_view name) noexcept {
+  for (const auto& [k, n] : kLmpNames)
+    if (n == name) return k;
+  return std::nullopt;
+}
+
+std::string Skill::content_hash() const {
+  Fnv1a f;
+  for (const auto& s : plan.steps) f.add(s.instruction);
+  f.add("\x01code");
+  for (const auto& [key, text] : code) {
+    f.add(to_string(key.kind));
+    f.add(key.query);
+    f.add(text);
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016" PRIx64, f.h);
+  return buf;
+}
+
+Aabb Aabb::of(const std::vector<Eigen::Vector3d>& points) {
+  Aabb box;
+  box.min = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  box.max = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
+  for (const auto& p : points) {
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+  return box;
+}
+
+std::string_view to_string(GripperAction a) noexcept {
+  switch (a) {
+    case GripperAction::none: return "none";
+    case GripperAction::open: return "open";
+    case GripperAction::close: return "close";
+  }
+  return "none";
+}
+
+std::string_view to_string(DiagnosisKind k) noexcept {
+  switch (k) {
+    case DiagnosisKind::execution_failure: return "execution_failure";
+    case DiagnosisKind::logic_error: return "logic_error";
+    case DiagnosisKind::code_error: return "code_error";
+  }
+  return "execution_failure";
+}
+
+}  // namespace vireskill

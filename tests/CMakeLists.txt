@@ -1,0 +1,45 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# The Catch2 main is slow to compile: build it once, at -O0, in its own object library.
+add_library(vireskill_catch_main OBJECT catch_main.cpp)
+target_link_libraries(vireskill_catch_main PUBLIC Catch2::Catch2)
+target_compile_options(vireskill_catch_main PRIVATE -O0)
+
+# Test helpers shared by the test executables (fixtures, data paths).
+add_library(vireskill_test_support INTERFACE)
+target_include_directories(vireskill_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(vireskill_test_support INTERFACE
+  VIRESKILL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# vireskill_add_test(<name> <source-glob-dir>): one Catch2 executable from every
+# .cpp in the folder, registered test case by test case.
+function(vireskill_add_test name dir)
+  file(GLOB _src CONFIGURE_DEPENDS ${dir}/*.cpp)
+  if(NOT _src)
+    return()
+  endif()
+  add_executable(${name} ${_src} $<TARGET_OBJECTS:vireskill_catch_main>)
+  target_link_libraries(${name} PRIVATE vireskill::vireskill vireskill_test_support Catch2::Catch2
+                                        vireskill_warnings ${ARGN})
+  catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
+endfunction()
+
+# Unit tests: one executable per module folder under tests/unit/.
+file(GLOB _unit_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/unit/*)
+foreach(d IN LISTS _unit_dirs)
+  if(IS_DIRECTORY ${d})
+    get_filename_component(m ${d} NAME)
+    vireskill_add_test(unit_${m} ${d})
+  endif()
+endforeach()
+vireskill_add_test(conformance ${CMAKE_CURRENT_SOURCE_DIR}/conformance)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
+  add_subdirectory(integration)
+endif()
+if(VIRESKILL_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  add_subdirectory(fuzz)
+endif()
