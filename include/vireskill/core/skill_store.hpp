@@ -5,7 +5,9 @@
 // * put(skill, k) records the skill as the task's skill at training
 //   iteration k (k >= 1, non-decreasing per task). If its content (plan and
 //   code) equals the task's latest version, no new version is made: the
-//   iteration is recorded against the existing one.
+//   iteration is recorded against the existing one. A different skill put
+//   at the same iteration as the latest becomes a new version and wins for
+//   that iteration; nothing stored is ever overwritten.
 // * get(task, k) is the task's skill as of iteration k: the version current
 //   after the last put with iteration <= k (nullopt if none). get(task) is the latest.
 // * snapshot(k) is get(t, k) for every task that has one.

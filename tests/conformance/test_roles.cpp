@@ -1,0 +1,91 @@
+// Planner, Reflector and Executor conformance: the argument checks every
+// implementation inherits, run over the recording spies (scripted and
+// wrapping). Real implementations join these suites as they land.
+#include <catch2/catch.hpp>
+
+#include "vireskill/testing/testing.hpp"
+
+using namespace vireskill;
+using namespace vireskill::testing;
+
+namespace {
+Task task() { return Task{"t", "put the red block on the plate", "test", "test", {}}; }
+Plan plan() { return Plan{{{"grasp the red block"}, {"open gripper"}}}; }
+}  // namespace
+
+TEST_CASE("Planner conformance over RecordingPlanner (scripted and wrapping)", "[conformance][planner]") {
+  RecordingPlanner scripted;
+  scripted.script_plans({plan()});
+  RecordingPlanner wrapping(&scripted);
+  for (Planner* p : {static_cast<Planner*>(&scripted), static_cast<Planner*>(&wrapping)}) {
+    auto r = p->plan(task(), {});
+    REQUIRE(r.ok());
+    CHECK(r->plan == plan());
+    Task blank = task();
+    blank.description.clear();
+    CHECK(p->plan(blank, {}).error().code == ErrorCode::invalid_argument);
+    CHECK(p->generate_lmp(LmpKind::affordance, "", {}).error().code == ErrorCode::invalid_argument);
+    auto code = p->generate_lmp(LmpKind::affordance, "a point above the plate", {});
+    REQUIRE(code.ok());
+    CHECK_FALSE(code->code.empty());
+    PlanContext cancelled;
+    std::stop_source src;
+    src.request_stop();
+    cancelled.control.stop = src.get_token();
+    CHECK(p->plan(task(), cancelled).error().code == ErrorCode::cancelled);
+  }
+  // The wrapping spy forwarded to the scripted one.
+  CHECK(scripted.count(RecordingPlanner::Call::What::plan) == 2);
+  CHECK(wrapping.count(RecordingPlanner::Call::What::plan) == 1);
+  CHECK(wrapping.name() == "recording:recording");
+}
+
+TEST_CASE("Reflector conformance over RecordingReflector", "[conformance][reflector]") {
+  RecordingReflector scripted;
+  Diagnosis d{DiagnosisKind::logic_error, 1, 2, "the gripper never opened", {3}, std::nullopt};
+  scripted.script({d});
+  RecordingReflector wrapping(&scripted);
+  Skill s;
+  s.task_id = "t";
+  s.plan = plan();
+  for (Reflector* r : {static_cast<Reflector*>(&scripted), static_cast<Reflector*>(&wrapping)}) {
+    Rollout good;
+    good.success = true;
+    CHECK(r->diagnose(task(), s, good).error().code == ErrorCode::invalid_argument);
+    Rollout bad;
+    auto got = r->diagnose(task(), s, bad);
+    REQUIRE(got.ok());
+    CHECK(got->diagnosis == d);
+  }
+  CHECK(scripted.calls().size() == 2);
+}
+
+TEST_CASE("Executor conformance over RecordingExecutor", "[conformance][executor]") {
+  FakeSceneConfig cfg;
+  cfg.objects = {{"red block", {{0.1, 0.1, 0.0}, {0.14, 0.14, 0.04}}, true}};
+  FakeEnvironment env(cfg);
+  RecordingExecutor scripted;
+  scripted.set_outcome([](const Skill&, const Task&, std::uint64_t seed) { return seed % 2 == 0; });
+  RecordingExecutor wrapping(&scripted);
+  Skill s;
+  s.task_id = "t";
+  s.plan = plan();
+  for (const auto& step : s.plan.steps) s.code[{LmpKind::composer, step.instruction}] = "# cached";
+  for (Executor* e : {static_cast<Executor*>(&scripted), static_cast<Executor*>(&wrapping)}) {
+    Skill empty = s;
+    empty.plan.steps.clear();
+    CHECK(e->run(empty, task(), env, {}).error().code == ErrorCode::invalid_argument);
+    ExecOptions even;
+    even.seed = 4;
+    auto r = e->run(s, task(), env, even);
+    REQUIRE(r.ok());
+    CHECK(r->success);
+    CHECK(r->steps.size() == 2);
+    CHECK(r->model_calls() == 0);
+    ExecOptions odd;
+    odd.seed = 5;
+    CHECK_FALSE(e->run(s, task(), env, odd)->success);
+  }
+  CHECK(scripted.calls().size() == 4);
+  CHECK(env.reset_count() == 4);
+}

@@ -1,0 +1,141 @@
+#include <catch2/catch.hpp>
+
+#include "vireskill/core/json.hpp"
+
+using namespace vireskill;
+
+namespace {
+Skill sample_skill() {
+  Skill s;
+  s.task_id = "builtin/red_on_blue";
+  s.task_description = "put the red block on the blue block";
+  s.plan.steps = {{"grasp the red block"}, {"back to default pose"}, {"move to 5cm on top of the blue block"},
+                  {"open gripper"}};
+  s.code[{LmpKind::composer, "grasp the red block"}] = "movable = parse_query_obj('gripper')\n";
+  s.code[{LmpKind::affordance, "a point at the center of the red block"}] = "ret_val = m\n";
+  s.provenance = {"offline", "vireskill", "v1", 2, 7, 1234567890123ULL};
+  return s;
+}
+}  // namespace
+
+TEST_CASE("Skill JSON round-trips exactly", "[core][json]") {
+  const Skill s = sample_skill();
+  const std::string text = to_json(s);
+  CHECK(text.find("\"schema\":\"vireskill.skill/1\"") != std::string::npos);
+  auto back = skill_from_json(text);
+  REQUIRE(back.ok());
+  CHECK(*back == s);
+  CHECK(back->content_hash() == s.content_hash());
+}
+
+TEST_CASE("Task, Plan and Diagnosis JSON round-trip", "[core][json]") {
+  Task t{"id/1", "open the top drawer", "builtin", "goal", {{"seed_base", "100"}}};
+  auto t2 = task_from_json(to_json(t));
+  REQUIRE(t2.ok());
+  CHECK(*t2 == t);
+
+  Plan p{{{"grasp the cup"}, {"open gripper"}}};
+  auto p2 = plan_from_json(to_json(p));
+  REQUIRE(p2.ok());
+  CHECK(*p2 == p);
+
+  Diagnosis d{DiagnosisKind::code_error, 1, 3, "NameError: 'foo' is not defined", {4, 9}, ErrorCode::code_error};
+  auto d2 = diagnosis_from_json(to_json(d));
+  REQUIRE(d2.ok());
+  CHECK(*d2 == d);
+}
+
+TEST_CASE("Rollout JSON keeps everything but pixels", "[core][json]") {
+  Rollout r;
+  r.success = false;
+  r.seed = 42;
+  Waypoint w;
+  w.pose.position = {0.1, -0.2, 0.3};
+  w.pose.orientation = Eigen::Quaterniond(0.5, 0.5, 0.5, 0.5);
+  w.gripper = 0.0;
+  w.speed_scale = 0.5;
+  w.time_from_start = 1.25;
+  r.trajectory.waypoints = {w};
+  StepRecord s;
+  s.step_index = 0;
+  s.instruction = "grasp the cup";
+  s.frame_begin = 0;
+  s.frame_end = 2;
+  s.gripper_action = GripperAction::close;
+  s.error = Error{ErrorCode::no_path, "blocked by 'box'"};
+  s.seconds = 0.5;
+  r.steps = {s};
+  r.frames.resize(2);
+  r.frames[0].step_index = 0;
+  r.frames[1].step_index = 0;
+  r.errors = {*s.error};
+  r.model_usage["plan"] = {2, 100, 50, 0.25};
+  r.timings["execute"] = 1.5;
+  r.generated_code[{LmpKind::composer, "grasp the cup"}] = "x = 1\n";
+
+  auto back = rollout_from_json(to_json(r));
+  REQUIRE(back.ok());
+  CHECK(back->success == r.success);
+  CHECK(back->seed == 42);
+  REQUIRE(back->trajectory.size() == 1);
+  CHECK(back->trajectory.waypoints[0].pose.position.isApprox(w.pose.position));
+  CHECK(back->trajectory.waypoints[0].pose.orientation.coeffs().isApprox(w.pose.orientation.coeffs()));
+  CHECK(back->trajectory.waypoints[0].speed_scale == 0.5);
+  CHECK(back->steps == r.steps);
+  CHECK(back->frames.empty());
+  CHECK(back->errors == r.errors);
+  CHECK(back->model_usage == r.model_usage);
+  CHECK(back->timings == r.timings);
+  CHECK(back->generated_code == r.generated_code);
+  CHECK(back->model_calls() == 2);
+}
+
+TEST_CASE("Malformed JSON gives parse_error naming the field", "[core][json]") {
+  auto garbage = skill_from_json("{not json");
+  REQUIRE_FALSE(garbage.ok());
+  CHECK(garbage.error().code == ErrorCode::parse_error);
+
+  auto missing = skill_from_json(R"({"task_id": "t"})");
+  REQUIRE_FALSE(missing.ok());
+  CHECK(missing.error().code == ErrorCode::parse_error);
+  CHECK(missing.error().message.find("skill.plan") != std::string::npos);
+
+  auto wrong_type = skill_from_json(R"({"task_id": "t", "plan": ["a", 3]})");
+  REQUIRE_FALSE(wrong_type.ok());
+  CHECK(wrong_type.error().message.find("skill.plan[1]") != std::string::npos);
+
+  auto bad_kind = skill_from_json(R"({"task_id": "t", "plan": ["a"], "code": [{"kind": "exec", "query": "q", "code": ""}]})");
+  REQUIRE_FALSE(bad_kind.ok());
+  CHECK(bad_kind.error().message.find("unknown LMP kind 'exec'") != std::string::npos);
+
+  auto not_object = diagnosis_from_json("[1, 2]");
+  REQUIRE_FALSE(not_object.ok());
+  CHECK(not_object.error().code == ErrorCode::parse_error);
+
+  auto bad_diag = diagnosis_from_json(R"({"kind": "oops"})");
+  REQUIRE_FALSE(bad_diag.ok());
+  CHECK(bad_diag.error().message.find("diagnosis.kind") != std::string::npos);
+
+  auto neg_seed = rollout_from_json(R"({"success": true, "seed": -1})");
+  REQUIRE_FALSE(neg_seed.ok());
+  CHECK(neg_seed.error().code == ErrorCode::parse_error);
+}
+
+TEST_CASE("A newer schema version is refused, an older type name is rejected", "[core][json]") {
+  auto newer = plan_from_json(R"({"schema": "vireskill.plan/99", "steps": []})");
+  REQUIRE_FALSE(newer.ok());
+  CHECK(newer.error().code == ErrorCode::version_mismatch);
+
+  auto other_type = plan_from_json(R"({"schema": "vireskill.skill/1", "steps": []})");
+  REQUIRE_FALSE(other_type.ok());
+  CHECK(other_type.error().code == ErrorCode::parse_error);
+}
+
+TEST_CASE("Invalid UTF-8 in model output does not break serialisation", "[core][json]") {
+  Skill s = sample_skill();
+  s.code[{LmpKind::composer, "x"}] = std::string("bad \xff\xfe bytes");
+  const std::string text = to_json(s);
+  auto back = skill_from_json(text);
+  REQUIRE(back.ok());
+  CHECK(back->code.size() == s.code.size());
+}
