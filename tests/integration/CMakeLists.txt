@@ -1,0 +1,12 @@
+# Installs vireskill into a staging prefix, then configures, builds and runs
+# examples/consumer against it using only find_package(vireskill).
+add_test(NAME integration:install_and_consume
+  COMMAND ${CMAKE_COMMAND}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DCONSUMER_SOURCE=${PROJECT_SOURCE_DIR}/examples/consumer
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
+    -DCXX=${CMAKE_CXX_COMPILER}
+    -DCXX_FLAGS=${CMAKE_CXX_FLAGS}
+    -DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_and_consume.cmake)
+set_tests_properties(integration:install_and_consume PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
