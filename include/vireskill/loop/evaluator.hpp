@@ -1,0 +1,69 @@
+#pragma once
+// Evaluator: Algorithm 2 of the paper (evaluation stage).
+//
+// For each task and each snapshot k = 1..K (K = rounds x iterations per
+// round): if the snapshot holds a skill for the task, run it `trials` times
+// (default 5) with evaluation seeds (disjoint from training seeds) and record
+// the success rate; else the rate is 0. Runs are pure replays: no code
+// generator is passed, so a missing program is a failure, never a model call.
+//
+// Identical skill versions (same content hash) are evaluated once per task and
+// their result reused for every snapshot holding them — the seeds depend only
+// on (task, trial), so this gives exactly the numbers a re-run would. Switch
+// it off with reuse_identical_versions = false.
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vireskill/loop/trainer.hpp"
+
+namespace vireskill::loop {
+
+struct EvaluatorOptions {
+  int snapshots = 10;     ///< K
+  int trials = 5;         ///< N
+  std::uint64_t seed = 0;
+  int jobs = 1;
+  bool reuse_identical_versions = true;
+  std::function<void(const TaskId&, int snapshot, int successes, int trials)> on_snapshot;
+  CallControl control;
+};
+
+struct SnapshotScore {
+  TaskId task;
+  int snapshot = 0;
+  bool has_skill = false;
+  std::string skill_hash;
+  int successes = 0;
+  int trials = 0;
+  bool reused = false;  ///< taken from an identical version's evaluation
+  int model_calls = 0;  ///< should be 0: evaluation only replays
+  std::vector<std::string> failure_kinds;  ///< error code names of failed trials ("goal_not_met" if none)
+
+  [[nodiscard]] double rate() const { return trials == 0 ? 0.0 : static_cast<double>(successes) / trials; }
+};
+
+struct EvaluationResult {
+  std::vector<SnapshotScore> scores;  ///< by task (input order), then snapshot
+  bool complete = true;
+
+  /// Mean success rate over tasks at each snapshot (index 0 = snapshot 1).
+  /// With a non-empty `task_ids`, only those tasks.
+  [[nodiscard]] VIRESKILL_EXPORT std::vector<double> learning_curve(const std::vector<TaskId>& task_ids = {}) const;
+  [[nodiscard]] VIRESKILL_EXPORT const SnapshotScore* find(const TaskId& task, int snapshot) const;
+};
+
+class VIRESKILL_EXPORT Evaluator {
+ public:
+  Evaluator(LoopComponents components, EvaluatorOptions options = {});
+  Result<EvaluationResult> run(const std::vector<Task>& tasks);
+
+ private:
+  LoopComponents parts_;
+  EvaluatorOptions options_;
+};
+
+}  // namespace vireskill::loop

@@ -1,0 +1,111 @@
+#pragma once
+// Trainer: Algorithm 1 of the paper (training stage).
+//
+// For each round (default 2) and each task: start from the task's stored
+// skill if it has one (exploitation), else plan from the description. Then
+// `iterations_per_round` iterations (default 5): execute with a fresh seed; on
+// success store the skill as the task's version for this iteration; on
+// failure respond as the strategy says (at most iterations-1 replans a round:
+// a replan after the round's last iteration would never be verified).
+//
+// Rounds are barriers: every task finishes round j before any starts j+1, as
+// in the paper's loop order. Within a round, tasks run in parallel over
+// `jobs` workers, one Environment each. Results do not depend on `jobs`.
+//
+// Resumable: with a journal path, every finished iteration is appended (with
+// the skill to continue from); a rerun with the same journal continues each
+// task after its last finished iteration and returns the same records an
+// uninterrupted run would.
+
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vireskill/core/control.hpp"
+#include "vireskill/core/environment.hpp"
+#include "vireskill/core/executor.hpp"
+#include "vireskill/core/planner.hpp"
+#include "vireskill/core/skill_store.hpp"
+#include "vireskill/loop/strategy.hpp"
+
+namespace vireskill::loop {
+
+/// Makes one Environment per worker. Called from the worker's thread.
+using EnvironmentFactory = std::function<Result<std::unique_ptr<Environment>>()>;
+
+/// The parts a loop runs on. Not owned; all must outlive the run. The
+/// planner, executor and store are shared by the workers (their thread-safety
+/// contracts allow it).
+struct LoopComponents {
+  Planner* planner = nullptr;
+  Executor* executor = nullptr;
+  SkillStore* store = nullptr;
+  EnvironmentFactory make_environment;
+};
+
+/// What happened in one training iteration.
+struct IterationRecord {
+  TaskId task;
+  int round = 0;       ///< 1-based
+  int iteration = 0;   ///< global, 1-based: (round-1) * iterations_per_round + k
+  int k = 0;           ///< 1-based within the round
+  std::uint64_t seed = 0;
+  bool success = false;
+  bool from_memory = false;     ///< the round started from a stored skill and this is still it
+  std::string skill_hash;       ///< the skill that was executed ("" if there was none)
+  int stored_version = 0;       ///< the store's version number after a success, else 0
+  /// "stored" (success), "kept", "regenerated", "replanned", "no_replan"
+  /// (failure in the round's last iteration), or "error" (nothing could run).
+  std::string action;
+  std::optional<Diagnosis> diagnosis;
+  std::optional<Error> error;   ///< the rollout's terminal error, or why nothing ran
+  std::map<std::string, ModelUsage> usage;  ///< planning + execution + reflection + repair
+  double seconds = 0.0;
+
+  [[nodiscard]] int model_calls() const {
+    int n = 0;
+    for (const auto& [p, u] : usage) n += u.calls;
+    return n;
+  }
+};
+
+struct TrainerOptions {
+  int rounds = 2;
+  int iterations_per_round = 5;
+  std::uint64_t seed = 0;   ///< base of every environment and planner seed
+  int jobs = 1;
+  std::filesystem::path journal;  ///< empty: not resumable
+  /// Called after each iteration (serialised; from worker threads).
+  std::function<void(const IterationRecord&)> on_iteration;
+  CallControl control;
+};
+
+struct TrainingResult {
+  std::vector<IterationRecord> records;  ///< ordered by task (input order), then iteration
+  bool complete = true;                  ///< false if cancelled before every iteration ran
+};
+
+class VIRESKILL_EXPORT Trainer {
+ public:
+  Trainer(LoopComponents components, Strategy strategy, TrainerOptions options = {});
+
+  /// Trains on `tasks`. Errors: invalid_argument (missing components, bad
+  /// options, duplicate task ids), io_error / parse_error for the journal.
+  /// Per-iteration failures are records, not errors. Cancellation returns the
+  /// records so far with complete = false.
+  Result<TrainingResult> run(const std::vector<Task>& tasks);
+
+ private:
+  struct TaskState;
+  Result<void> run_round(const Task& task, int round, Environment& env, TaskState& state);
+
+  LoopComponents parts_;
+  Strategy strategy_;
+  TrainerOptions options_;
+};
+
+}  // namespace vireskill::loop

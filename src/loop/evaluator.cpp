@@ -1,0 +1,109 @@
+#include "vireskill/loop/evaluator.hpp"
+
+#include <mutex>
+
+#include "loop/parallel.hpp"
+#include "vireskill/loop/seeds.hpp"
+
+namespace vireskill::loop {
+
+std::vector<double> EvaluationResult::learning_curve(const std::vector<TaskId>& task_ids) const {
+  std::map<int, std::pair<double, int>> sum;  // snapshot -> (sum of rates, tasks)
+  for (const auto& s : scores) {
+    if (!task_ids.empty() && std::find(task_ids.begin(), task_ids.end(), s.task) == task_ids.end()) continue;
+    auto& [total, n] = sum[s.snapshot];
+    total += s.rate();
+    ++n;
+  }
+  std::vector<double> curve;
+  for (const auto& [k, tn] : sum) curve.push_back(tn.second ? tn.first / tn.second : 0.0);
+  return curve;
+}
+
+const SnapshotScore* EvaluationResult::find(const TaskId& task, int snapshot) const {
+  for (const auto& s : scores)
+    if (s.task == task && s.snapshot == snapshot) return &s;
+  return nullptr;
+}
+
+Evaluator::Evaluator(LoopComponents components, EvaluatorOptions options)
+    : parts_(std::move(components)), options_(std::move(options)) {}
+
+Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
+  if (!parts_.executor || !parts_.store || !parts_.make_environment)
+    return make_error(ErrorCode::invalid_argument, "Evaluator needs an executor, a skill store and an environment factory");
+  if (options_.snapshots < 1 || options_.trials < 1 || options_.jobs < 1)
+    return make_error(ErrorCode::invalid_argument, "snapshots, trials and jobs must be >= 1");
+
+  std::vector<std::vector<SnapshotScore>> per_task(tasks.size());
+  std::mutex progress_mutex;
+  auto body = [&](std::size_t i, Environment& env) -> Result<void> {
+    const Task& task = tasks[i];
+    auto history = parts_.store->history(task.id);
+    if (!history) return history.error();
+    std::map<std::string, int> version_of;  // content hash -> version, for trial counters
+    for (const auto& v : *history) version_of[v.content_hash] = v.version;
+    std::map<std::string, SnapshotScore> evaluated;  // content hash -> first evaluation
+    for (int k = 1; k <= options_.snapshots; ++k) {
+      if (options_.control.should_stop()) return make_error(ErrorCode::cancelled, "evaluation cancelled");
+      SnapshotScore score;
+      score.task = task.id;
+      score.snapshot = k;
+      score.trials = options_.trials;
+      auto skill = parts_.store->get(task.id, k);
+      if (!skill) return skill.error();
+      if (skill->has_value()) {
+        score.has_skill = true;
+        score.skill_hash = (*skill)->content_hash();
+        auto seen = evaluated.find(score.skill_hash);
+        if (options_.reuse_identical_versions && seen != evaluated.end()) {
+          score.successes = seen->second.successes;
+          score.failure_kinds = seen->second.failure_kinds;
+          score.reused = true;
+        } else {
+          for (int n = 1; n <= options_.trials; ++n) {
+            ExecOptions exec;
+            exec.seed = evaluation_seed(options_.seed, task.id, n);
+            exec.control = options_.control;
+            exec.code_generator = nullptr;  // replay only: evaluation never calls a model
+            auto r = parts_.executor->run(**skill, task, env, exec);
+            bool ok_run = false;
+            if (!r) {
+              if (r.error().code == ErrorCode::cancelled || r.error().code == ErrorCode::deadline_exceeded)
+                return r.error();
+              score.failure_kinds.emplace_back(to_string(r.error().code));
+            } else {
+              ok_run = r->success;
+              score.model_calls += r->model_calls();
+              if (!ok_run) {
+                const Error* e = r->terminal_error();
+                score.failure_kinds.emplace_back(e ? std::string(to_string(e->code)) : "goal_not_met");
+              }
+            }
+            if (ok_run) ++score.successes;
+            if (auto v = version_of.find(score.skill_hash); v != version_of.end())
+              (void)parts_.store->record_trial(task.id, v->second, ok_run);
+          }
+          evaluated.emplace(score.skill_hash, score);
+        }
+      }
+      if (options_.on_snapshot) {
+        std::lock_guard lock(progress_mutex);
+        options_.on_snapshot(task.id, k, score.successes, score.trials);
+      }
+      per_task[i].push_back(std::move(score));
+    }
+    return ok();
+  };
+  EvaluationResult result;
+  auto r = detail::for_each_task(tasks.size(), options_.jobs, parts_.make_environment, body);
+  if (!r) {
+    if (r.error().code != ErrorCode::cancelled && r.error().code != ErrorCode::deadline_exceeded) return r.error();
+    result.complete = false;
+  }
+  for (auto& v : per_task)
+    for (auto& s : v) result.scores.push_back(std::move(s));
+  return result;
+}
+
+}  // namespace vireskill::loop

@@ -1,0 +1,327 @@
+#include "vireskill/loop/trainer.hpp"
+
+#include <chrono>
+#include <fstream>
+#include <mutex>
+#include <set>
+
+#include "core/json_internal.hpp"
+#include "loop/parallel.hpp"
+#include "loop/records_json.hpp"
+#include "vireskill/core/log.hpp"
+#include "vireskill/loop/seeds.hpp"
+
+namespace vireskill::loop {
+namespace {
+using nlohmann::json;
+constexpr const char* kJournalSchema = "vireskill.journal/1";
+
+Error invalid(std::string m) { return make_error(ErrorCode::invalid_argument, std::move(m)); }
+
+bool is_stop(const Error& e) { return e.code == ErrorCode::cancelled || e.code == ErrorCode::deadline_exceeded; }
+
+void add_usage(std::map<std::string, ModelUsage>& into, const std::map<std::string, ModelUsage>& from) {
+  for (const auto& [phase, u] : from) into[phase] += u;
+}
+
+// The repaired skill keeps generated code that still applies: composer
+// programs of lines still in the plan, and the low-level programs (keyed by
+// their query, so a changed query is simply regenerated). After a code_error
+// nothing generated is trusted and all code is dropped.
+Skill repaired(const Skill& failed, Plan plan, const Diagnosis& d) {
+  Skill s;
+  s.task_id = failed.task_id;
+  s.task_description = failed.task_description;
+  s.plan = std::move(plan);
+  if (d.kind == DiagnosisKind::code_error) return s;
+  std::set<std::string> lines;
+  for (const auto& st : s.plan.steps) lines.insert(st.instruction);
+  for (const auto& [key, code] : failed.code)
+    if (key.kind != LmpKind::composer || lines.count(key.query)) s.code.emplace(key, code);
+  return s;
+}
+
+/// Journal: one JSON line per finished iteration with the skill to continue from.
+class Journal {
+ public:
+  Result<void> open(const std::filesystem::path& path) {
+    if (path.empty()) return ok();
+    out_.open(path, std::ios::app);
+    if (!out_) return make_error(ErrorCode::io_error, "cannot open the journal '" + path.string() + "' for appending");
+    return ok();
+  }
+  Result<void> append(const IterationRecord& r, const std::optional<Skill>& next, const std::string& strategy) {
+    if (!out_.is_open()) return ok();
+    json line = {{"schema", kJournalSchema}, {"strategy", strategy}, {"record", detail::to_value(r)}};
+    line["next_skill"] = next ? json_detail::to_value(*next) : json(nullptr);
+    std::lock_guard lock(mutex_);
+    out_ << line.dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
+    out_.flush();
+    if (!out_) return make_error(ErrorCode::io_error, "writing the journal failed");
+    return ok();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::ofstream out_;
+};
+
+struct Resumed {
+  std::vector<IterationRecord> records;
+  std::optional<Skill> next;
+};
+
+Result<std::map<TaskId, Resumed>> read_journal(const std::filesystem::path& path, const std::string& strategy) {
+  std::map<TaskId, Resumed> out;
+  if (path.empty() || !std::filesystem::exists(path)) return out;
+  std::ifstream in(path);
+  if (!in) return make_error(ErrorCode::io_error, "cannot read the journal '" + path.string() + "'");
+  std::string line;
+  int number = 0;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    number = static_cast<int>(i) + 1;
+    if (lines[i].empty()) continue;
+    auto where = [&] { return path.string() + ":" + std::to_string(number) + ": "; };
+    auto j = json_detail::parse(lines[i]);
+    if (!j) {
+      // A run killed mid-write leaves a partial last line: drop it; that iteration reruns.
+      if (i + 1 == lines.size()) {
+        log(LogLevel::warning, "loop.trainer", where() + "ignoring a partial last journal line");
+        break;
+      }
+      return make_error(ErrorCode::parse_error, where() + j.error().message);
+    }
+    if (!j->is_object() || j->value("schema", "") != kJournalSchema)
+      return make_error(ErrorCode::parse_error, where() + "not a " + std::string(kJournalSchema) + " line");
+    if (j->value("strategy", "") != strategy)
+      return make_error(ErrorCode::invalid_argument, where() + "journal was written by strategy '" +
+                                                         j->value("strategy", "") + "', not '" + strategy + "'");
+    auto rec = detail::record_from_value((*j)["record"]);
+    if (!rec) return make_error(ErrorCode::parse_error, where() + rec.error().message);
+    Resumed& r = out[rec->task];
+    if (!r.records.empty() && rec->iteration != r.records.back().iteration + 1)
+      return make_error(ErrorCode::corrupt_data, where() + "iterations of task '" + rec->task + "' are not consecutive");
+    r.next.reset();
+    if (!(*j)["next_skill"].is_null()) {
+      auto s = json_detail::skill_from_value((*j)["next_skill"]);
+      if (!s) return make_error(ErrorCode::parse_error, where() + s.error().message);
+      r.next = *s;
+    }
+    r.records.push_back(std::move(*rec));
+  }
+  return out;
+}
+
+}  // namespace
+
+struct Trainer::TaskState {
+  std::vector<IterationRecord> records;
+  std::optional<Skill> current;  ///< the skill to continue with after the last finished iteration
+  bool from_memory = false;
+  Journal* journal = nullptr;
+  std::mutex* progress_mutex = nullptr;
+  [[nodiscard]] int done() const { return records.empty() ? 0 : records.back().iteration; }
+};
+
+Trainer::Trainer(LoopComponents components, Strategy strategy, TrainerOptions options)
+    : parts_(std::move(components)), strategy_(std::move(strategy)), options_(std::move(options)) {}
+
+Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
+  if (!parts_.planner || !parts_.executor || !parts_.store || !parts_.make_environment)
+    return invalid("Trainer needs a planner, an executor, a skill store and an environment factory");
+  if (auto v = validate(strategy_); !v) return v.error();
+  if (options_.rounds < 1 || options_.iterations_per_round < 1 || options_.jobs < 1)
+    return invalid("rounds, iterations_per_round and jobs must be >= 1");
+  std::set<TaskId> ids;
+  for (const auto& t : tasks) {
+    if (t.id.empty()) return invalid("a task has an empty id");
+    if (!ids.insert(t.id).second) return invalid("task id '" + t.id + "' appears twice");
+  }
+
+  auto resumed = read_journal(options_.journal, strategy_.name);
+  if (!resumed) return resumed.error();
+  Journal journal;
+  if (auto o = journal.open(options_.journal); !o) return o.error();
+
+  std::mutex progress_mutex;
+  std::vector<TaskState> states(tasks.size());
+  for (std::size_t i = 0; i < tasks.size(); ++i) {
+    states[i].journal = &journal;
+    states[i].progress_mutex = &progress_mutex;
+    if (auto it = resumed->find(tasks[i].id); it != resumed->end()) {
+      states[i].records = std::move(it->second.records);
+      states[i].current = std::move(it->second.next);
+      states[i].from_memory = !states[i].records.empty() && states[i].records.back().from_memory;
+    }
+  }
+
+  TrainingResult result;
+  for (int round = 1; round <= options_.rounds && result.complete; ++round) {
+    auto r = detail::for_each_task(tasks.size(), options_.jobs, parts_.make_environment,
+                                   [&](std::size_t i, Environment& env) { return run_round(tasks[i], round, env, states[i]); });
+    if (!r) {
+      if (!is_stop(r.error())) return r.error();
+      result.complete = false;
+    }
+  }
+  for (auto& s : states)
+    for (auto& rec : s.records) result.records.push_back(std::move(rec));
+  return result;
+}
+
+Result<void> Trainer::run_round(const Task& task, int round, Environment& env, TaskState& state) {
+  const int iters = options_.iterations_per_round;
+  const int base = (round - 1) * iters;
+  if (state.done() >= base + iters) return ok();  // finished before a resume
+
+  Planner& planner = *parts_.planner;
+  std::optional<Skill> c;
+  int first_k = 1;
+  if (state.done() > base) {  // resuming mid-round
+    c = state.current;
+    first_k = state.done() - base + 1;
+  } else {
+    auto stored = parts_.store->get(task.id, base);
+    if (!stored) return stored.error();
+    c = *stored;
+    state.from_memory = c.has_value();
+  }
+
+  for (int k = first_k; k <= iters; ++k) {
+    if (options_.control.should_stop())
+      return make_error(ErrorCode::cancelled, "training cancelled");
+    const auto t0 = Clock::now();
+    IterationRecord rec;
+    rec.task = task.id;
+    rec.round = round;
+    rec.k = k;
+    rec.iteration = base + k;
+    rec.seed = training_seed(options_.seed, task.id, rec.iteration);
+
+    auto finish = [&]() -> Result<void> {
+      rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+      if (auto j = state.journal->append(rec, c, strategy_.name); !j) return j.error();
+      state.current = c;
+      if (options_.on_iteration) {
+        std::lock_guard lock(*state.progress_mutex);
+        options_.on_iteration(rec);
+      }
+      state.records.push_back(std::move(rec));
+      return ok();
+    };
+
+    PlanContext ctx;
+    ctx.control = options_.control;
+    if (!c) {  // no skill yet: plan from the description (the paper's C.planning(D))
+      auto info = env.reset(task, rec.seed);
+      if (!info) {
+        rec.action = "error";
+        rec.error = info.error();
+        if (auto f = finish(); !f) return f;
+        continue;
+      }
+      ctx.object_names = info->object_names;
+      ctx.seed = planner_seed(options_.seed, task.id, round, k - 1);
+      auto p = planner.plan(task, ctx);
+      if (!p) {
+        if (is_stop(p.error())) return p.error();
+        rec.action = "error";
+        rec.error = p.error();
+        if (auto f = finish(); !f) return f;
+        continue;
+      }
+      add_usage(rec.usage, p->usage);
+      c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
+      state.from_memory = false;
+    }
+    rec.from_memory = state.from_memory;
+
+    ExecOptions exec;
+    exec.seed = rec.seed;
+    exec.code_generator = &planner;  // only called for programs missing from the cache
+    exec.control = options_.control;
+    auto rollout = parts_.executor->run(*c, task, env, exec);
+    if (!rollout) {
+      if (is_stop(rollout.error())) return rollout.error();
+      rec.action = "error";
+      rec.error = rollout.error();
+      rec.skill_hash = c->content_hash();
+      if (auto f = finish(); !f) return f;
+      continue;
+    }
+    add_usage(rec.usage, rollout->model_usage);
+    for (auto& [key, code] : rollout->generated_code) c->code.insert_or_assign(key, code);
+    rec.skill_hash = c->content_hash();
+    rec.success = rollout->success;
+    if (const Error* e = rollout->terminal_error()) rec.error = *e;
+
+    if (rollout->success) {
+      c->provenance = Provenance{planner.name(), strategy_.name, c->provenance.prompt_version, round, rec.iteration,
+                                 rec.seed};
+      auto v = parts_.store->put(*c, rec.iteration);
+      if (!v) return v.error();  // the memory must not silently miss a success
+      rec.stored_version = v->version;
+      rec.action = "stored";
+    } else if (k == iters) {
+      rec.action = "no_replan";  // a repair now would never be verified in this round
+    } else {
+      ctx.object_names = env.object_names();
+      ctx.seed = planner_seed(options_.seed, task.id, round, k);
+      ctx.attempt = k;
+      switch (strategy_.on_failure) {
+        case FailureResponse::keep:
+          rec.action = "kept";
+          break;
+        case FailureResponse::regenerate: {
+          auto p = planner.plan(task, ctx);
+          if (!p) {
+            if (is_stop(p.error())) return p.error();
+            rec.action = "kept";
+            log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + p.error().describe());
+            break;
+          }
+          add_usage(rec.usage, p->usage);
+          c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
+          state.from_memory = false;
+          rec.action = "regenerated";
+          break;
+        }
+        case FailureResponse::reflect_and_replan: {
+          auto refl = strategy_.reflector->diagnose(task, *c, *rollout);
+          if (!refl) {
+            if (is_stop(refl.error())) return refl.error();
+            rec.action = "kept";
+            log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + refl.error().describe());
+            break;
+          }
+          add_usage(rec.usage, refl->usage);
+          rec.diagnosis = refl->diagnosis;
+          if (strategy_.examples) {
+            RetrievalRequest req{&task, &c->plan, strategy_.transfer, base};
+            auto ex = strategy_.examples(req);
+            if (ex) ctx.examples = std::move(*ex);
+            else log(LogLevel::warning, "loop.trainer", "retrieval failed, replanning without examples: " + ex.error().describe());
+          }
+          auto p = planner.replan(task, c->plan, refl->diagnosis, ctx);
+          if (!p) {
+            if (is_stop(p.error())) return p.error();
+            rec.action = "kept";
+            log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + p.error().describe());
+            break;
+          }
+          add_usage(rec.usage, p->usage);
+          c = repaired(*c, std::move(p->plan), refl->diagnosis);
+          state.from_memory = false;
+          rec.action = "replanned";
+          break;
+        }
+      }
+    }
+    if (auto f = finish(); !f) return f;
+  }
+  return ok();
+}
+
+}  // namespace vireskill::loop

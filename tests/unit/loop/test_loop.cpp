@@ -1,0 +1,298 @@
+// Algorithm 1 and 2 semantics, checked with the shipped fakes.
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <fstream>
+
+#include "vireskill/loop/evaluator.hpp"
+#include "vireskill/loop/seeds.hpp"
+#include "vireskill/loop/trainer.hpp"
+#include "vireskill/testing/testing.hpp"
+
+using namespace vireskill;
+using namespace vireskill::loop;
+using namespace vireskill::testing;
+using What = RecordingPlanner::Call::What;
+
+namespace {
+FakeSceneConfig scene() {
+  FakeSceneConfig cfg;
+  cfg.objects = {{"red block", {{0.1, 0.1, 0.0}, {0.14, 0.14, 0.04}}, true}};
+  return cfg;
+}
+EnvironmentFactory fake_envs() {
+  return []() -> Result<std::unique_ptr<Environment>> { return std::make_unique<FakeEnvironment>(scene()); };
+}
+std::vector<Task> tasks(int n) {
+  std::vector<Task> out;
+  for (int i = 0; i < n; ++i)
+    out.push_back({"task/" + std::to_string(i), "put block " + std::to_string(i) + " on the plate", "test", "g", {}});
+  return out;
+}
+Plan short_plan() { return Plan{{{"grasp the red block"}, {"open gripper"}}}; }
+Plan fixed_plan() { return Plan{{{"grasp the red block"}, {"move to 5cm above the plate"}, {"open gripper"}}}; }
+
+// Executes successfully iff the plan has the "move ..." line (the repair).
+bool needs_move(const Skill& s, const Task&, std::uint64_t) { return s.plan.steps.size() == 3; }
+
+struct Rig {
+  RecordingPlanner planner;
+  RecordingExecutor executor;
+  RecordingReflector reflector;
+  InMemorySkillStore store;
+  Rig() {
+    planner.script_plans({short_plan()}).script_replans({fixed_plan()});
+    executor.set_outcome(needs_move);
+  }
+  LoopComponents parts() { return {&planner, &executor, &store, fake_envs()}; }
+  Strategy vireskill() { return Strategy{"vireskill", FailureResponse::reflect_and_replan, &reflector, {}, true}; }
+};
+
+int count_action(const TrainingResult& r, const std::string& action) {
+  return static_cast<int>(std::count_if(r.records.begin(), r.records.end(),
+                                        [&](const IterationRecord& x) { return x.action == action; }));
+}
+}  // namespace
+
+TEST_CASE("Trainer: failure, reflection, replan, success, then replay from memory", "[loop][trainer]") {
+  Rig rig;
+  Trainer trainer(rig.parts(), rig.vireskill());
+  auto r = trainer.run(tasks(1));
+  REQUIRE(r.ok());
+  REQUIRE(r->complete);
+  REQUIRE(r->records.size() == 10);
+  const auto& rec = r->records;
+  CHECK_FALSE(rec[0].success);
+  CHECK(rec[0].action == "replanned");
+  REQUIRE(rec[0].diagnosis);
+  CHECK(rec[1].success);
+  CHECK(rec[1].action == "stored");
+  CHECK(rec[1].stored_version == 1);
+  // Unchanged code is re-stored, not re-made: still version 1.
+  for (int i = 2; i < 10; ++i) {
+    CHECK(rec[static_cast<std::size_t>(i)].success);
+    CHECK(rec[static_cast<std::size_t>(i)].stored_version == 1);
+  }
+  // Round 2 starts from memory: no new plan, and no model calls at all.
+  CHECK(rig.planner.count(What::plan) == 1);
+  CHECK(rig.planner.count(What::replan) == 1);
+  for (int i = 5; i < 10; ++i) {
+    CHECK(rec[static_cast<std::size_t>(i)].from_memory);
+    CHECK(rec[static_cast<std::size_t>(i)].model_calls() == 0);
+  }
+  CHECK(rec[0].model_calls() > 0);
+  // Snapshot semantics: nothing at iteration 1, the repaired skill from 2 on.
+  CHECK_FALSE(rig.store.get("task/0", 1)->has_value());
+  REQUIRE(rig.store.get("task/0", 2)->has_value());
+  CHECK((*rig.store.get("task/0", 2))->plan == fixed_plan());
+  CHECK(rig.store.history("task/0")->front().iterations == std::vector<int>{2, 3, 4, 5, 6, 7, 8, 9, 10});
+}
+
+TEST_CASE("Trainer: at most iterations-1 replans per round", "[loop][trainer]") {
+  Rig rig;
+  rig.executor.set_outcome([](const Skill&, const Task&, std::uint64_t) { return false; });
+  Trainer trainer(rig.parts(), rig.vireskill());
+  auto r = trainer.run(tasks(2));
+  REQUIRE(r.ok());
+  CHECK(r->records.size() == 20);
+  CHECK(rig.planner.count(What::replan) == 2 * 2 * 4);
+  CHECK(count_action(*r, "no_replan") == 4);
+  CHECK(rig.reflector.calls().size() == 16);
+  // Nothing succeeded, so the memory is empty and round 2 planned afresh.
+  CHECK(rig.store.tasks()->empty());
+  CHECK(rig.planner.count(What::plan) == 4);
+}
+
+TEST_CASE("Trainer: strategies differ only in the failure response", "[loop][trainer]") {
+  SECTION("voxposer keeps its one plan") {
+    Rig rig;
+    Trainer t(rig.parts(), Strategy{"voxposer", FailureResponse::keep, nullptr, {}, true});
+    auto r = t.run(tasks(1));
+    REQUIRE(r.ok());
+    CHECK(rig.planner.count(What::replan) == 0);
+    CHECK(rig.planner.count(What::plan) == 2);  // one per round: memory stays empty
+    CHECK(count_action(*r, "kept") == 8);
+  }
+  SECTION("retry regenerates from the description") {
+    Rig rig;
+    rig.planner.script_plans({short_plan(), short_plan(), fixed_plan()});
+    Trainer t(rig.parts(), Strategy{"retry", FailureResponse::regenerate, nullptr, {}, true});
+    auto r = t.run(tasks(1));
+    REQUIRE(r.ok());
+    CHECK(rig.planner.count(What::replan) == 0);
+    CHECK(r->records[0].action == "regenerated");
+    CHECK(r->records[2].success);
+    CHECK(rig.reflector.calls().empty());
+  }
+  SECTION("a reflecting strategy without a reflector is refused") {
+    Rig rig;
+    Trainer t(rig.parts(), Strategy{"broken", FailureResponse::reflect_and_replan, nullptr, {}, true});
+    CHECK(t.run(tasks(1)).error().code == ErrorCode::invalid_argument);
+  }
+}
+
+TEST_CASE("Trainer: retrieval is asked with the failed plan and the transfer flag", "[loop][trainer]") {
+  Rig rig;
+  std::vector<RetrievalRequest> seen;
+  std::vector<Plan> failed;
+  Strategy s = rig.vireskill();
+  s.transfer = false;
+  s.examples = [&](const RetrievalRequest& q) -> Result<std::vector<RetrievedExample>> {
+    seen.push_back(q);
+    failed.push_back(*q.failed_plan);
+    RetrievedExample e;
+    e.skill.task_id = "other";
+    e.skill.plan = fixed_plan();
+    return std::vector<RetrievedExample>{e};
+  };
+  Trainer t(rig.parts(), s);
+  REQUIRE(t.run(tasks(1)).ok());
+  REQUIRE(seen.size() == 1);
+  CHECK_FALSE(seen[0].transfer);
+  CHECK(seen[0].other_tasks_as_of == 0);
+  CHECK(failed[0] == short_plan());
+  const auto calls = rig.planner.calls();
+  auto replan = std::find_if(calls.begin(), calls.end(), [](const auto& c) { return c.what == What::replan; });
+  REQUIRE(replan != calls.end());
+  CHECK(replan->examples == 1);
+}
+
+TEST_CASE("Trainer: results do not depend on --jobs", "[loop][trainer]") {
+  auto run_with = [](int jobs) {
+    Rig rig;
+    // Outcome depends on the seed and the skill: a fixed pseudo-random mix of successes.
+    rig.executor.set_outcome([](const Skill& s, const Task&, std::uint64_t seed) {
+      return (seed ^ std::hash<std::string>{}(s.content_hash())) % 3 == 0;
+    });
+    TrainerOptions o;
+    o.jobs = jobs;
+    o.seed = 99;
+    Trainer t(rig.parts(), rig.vireskill(), o);
+    auto r = t.run(tasks(5));
+    REQUIRE(r.ok());
+    std::vector<std::tuple<std::string, int, bool, std::string, std::string>> key;
+    for (const auto& x : r->records) key.emplace_back(x.task, x.iteration, x.success, x.action, x.skill_hash);
+    return key;
+  };
+  const auto one = run_with(1);
+  CHECK(one.size() == 50);
+  CHECK(run_with(3) == one);
+  CHECK(run_with(8) == one);
+}
+
+TEST_CASE("Trainer: an interrupted run resumes to the same result", "[loop][trainer]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("vireskill_resume_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto journal = dir / "journal.jsonl";
+  std::filesystem::remove(journal);
+
+  auto outcome = [](const Skill& s, const Task&, std::uint64_t seed) { return s.plan.steps.size() == 3 && seed % 4 != 0; };
+  std::vector<std::tuple<std::string, int, bool, std::string>> full;
+  {
+    Rig rig;
+    rig.executor.set_outcome(outcome);
+    Trainer t(rig.parts(), rig.vireskill());
+    auto r = t.run(tasks(2));
+    REQUIRE(r.ok());
+    for (const auto& x : r->records) full.emplace_back(x.task, x.iteration, x.success, x.action);
+  }
+  Rig rig;  // the same store survives the interruption, as a database would
+  rig.executor.set_outcome(outcome);
+  {
+    std::stop_source stop;
+    int seen = 0;
+    TrainerOptions o;
+    o.journal = journal;
+    o.control.stop = stop.get_token();
+    o.on_iteration = [&](const IterationRecord&) {
+      if (++seen == 7) stop.request_stop();
+    };
+    Trainer t(rig.parts(), rig.vireskill(), o);
+    auto r = t.run(tasks(2));
+    REQUIRE(r.ok());
+    CHECK_FALSE(r->complete);
+    CHECK(r->records.size() < 20);
+  }
+  TrainerOptions o;
+  o.journal = journal;
+  Trainer t(rig.parts(), rig.vireskill(), o);
+  auto r = t.run(tasks(2));
+  REQUIRE(r.ok());
+  CHECK(r->complete);
+  std::vector<std::tuple<std::string, int, bool, std::string>> resumed;
+  for (const auto& x : r->records) resumed.emplace_back(x.task, x.iteration, x.success, x.action);
+  CHECK(resumed == full);
+
+  // A journal from another strategy is refused, a corrupt middle line is a parse error.
+  Trainer other(rig.parts(), Strategy{"retry", FailureResponse::regenerate, nullptr, {}, true}, o);
+  CHECK(other.run(tasks(2)).error().code == ErrorCode::invalid_argument);
+  {
+    std::ofstream bad(dir / "bad.jsonl");
+    bad << "{garbage\n{\"also\": 1}\n";
+  }
+  TrainerOptions ob;
+  ob.journal = dir / "bad.jsonl";
+  Trainer broken(rig.parts(), rig.vireskill(), ob);
+  auto e = broken.run(tasks(2));
+  REQUIRE_FALSE(e.ok());
+  CHECK(e.error().code == ErrorCode::parse_error);
+  CHECK(e.error().message.find("bad.jsonl:1") != std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("Evaluator: scores 0 without a skill, replays with zero model calls, reuses versions", "[loop][evaluator]") {
+  Rig rig;
+  Trainer trainer(rig.parts(), rig.vireskill());
+  REQUIRE(trainer.run(tasks(1)).ok());
+
+  RecordingExecutor eval_exec;
+  eval_exec.set_outcome([](const Skill& s, const Task&, std::uint64_t seed) { return s.plan.steps.size() == 3 && seed % 2; });
+  LoopComponents parts{nullptr, &eval_exec, &rig.store, fake_envs()};
+  Evaluator ev(parts);
+  auto r = ev.run(tasks(1));
+  REQUIRE(r.ok());
+  REQUIRE(r->scores.size() == 10);
+  const auto* s1 = r->find("task/0", 1);
+  REQUIRE(s1);
+  CHECK_FALSE(s1->has_skill);
+  CHECK(s1->rate() == 0.0);
+  const auto* s2 = r->find("task/0", 2);
+  CHECK(s2->has_skill);
+  CHECK_FALSE(s2->reused);
+  for (int k = 3; k <= 10; ++k) CHECK(r->find("task/0", k)->reused);
+  for (const auto& s : r->scores) CHECK(s.model_calls == 0);
+  // Only one version was executed: 5 trials, all replays (no code generator).
+  const auto calls = eval_exec.calls();
+  CHECK(calls.size() == 5);
+  for (const auto& c : calls) {
+    CHECK_FALSE(c.could_generate);
+    CHECK((c.seed >> 63) == 1);  // evaluation seeds never equal training seeds
+  }
+  const auto curve = r->learning_curve();
+  REQUIRE(curve.size() == 10);
+  CHECK(curve[0] == 0.0);
+  CHECK(curve[1] == s2->rate());
+  CHECK(rig.store.history("task/0")->front().trials == 5);
+
+  EvaluatorOptions no_reuse;
+  no_reuse.reuse_identical_versions = false;
+  RecordingExecutor exec2;
+  exec2.set_outcome([](const Skill& s, const Task&, std::uint64_t seed) { return s.plan.steps.size() == 3 && seed % 2; });
+  Evaluator ev2(LoopComponents{nullptr, &exec2, &rig.store, fake_envs()}, no_reuse);
+  auto r2 = ev2.run(tasks(1));
+  REQUIRE(r2.ok());
+  CHECK(exec2.calls().size() == 45);
+  CHECK(r2->learning_curve() == curve);  // reuse changes cost, not results
+}
+
+TEST_CASE("Seeds: deterministic, distinct, disjoint halves", "[loop][seeds]") {
+  CHECK(training_seed(1, "a", 1) == training_seed(1, "a", 1));
+  CHECK(training_seed(1, "a", 1) != training_seed(1, "a", 2));
+  CHECK(training_seed(1, "a", 1) != training_seed(1, "b", 1));
+  CHECK(training_seed(1, "a", 1) != training_seed(2, "a", 1));
+  for (int i = 1; i < 50; ++i) {
+    CHECK((training_seed(3, "t", i) >> 63) == 0);
+    CHECK((evaluation_seed(3, "t", i) >> 63) == 1);
+  }
+  CHECK(planner_seed(0, "t", 1, 0) != planner_seed(0, "t", 1, 1));
+  CHECK(planner_seed(0, "t", 1, 0) != planner_seed(0, "t", 2, 0));
+}
