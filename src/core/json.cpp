@@ -133,6 +133,77 @@ Eigen::Vector3d vec3(const json& j, const std::string& path) {
   return {num(a[0], path + "[0]"), num(a[1], path + "[1]"), num(a[2], path + "[2]")};
 }
 
+json pose_to_value(const Pose& p) {
+  const auto& q = p.orientation;
+  return {{"position", {p.position.x(), p.position.y(), p.position.z()}}, {"orientation", {q.w(), q.x(), q.y(), q.z()}}};
+}
+Pose pose_from(const json& j, const std::string& path) {
+  Pose p;
+  p.position = vec3(field(j, "position", path), path + ".position");
+  const json& q = array(field(j, "orientation", path), path + ".orientation");
+  if (q.size() != 4) fail(path + ".orientation", "expected 4 numbers (w, x, y, z)");
+  p.orientation = Eigen::Quaterniond(num(q[0], path), num(q[1], path), num(q[2], path), num(q[3], path));
+  return p;
+}
+json aabb_to_value(const Aabb& b) {
+  return {{"min", {b.min.x(), b.min.y(), b.min.z()}}, {"max", {b.max.x(), b.max.y(), b.max.z()}}};
+}
+Aabb aabb_from(const json& j, const std::string& path) {
+  return {vec3(field(j, "min", path), path + ".min"), vec3(field(j, "max", path), path + ".max")};
+}
+
+json scene_state_to_value(const SceneState& s) {
+  json objects = json::array();
+  for (const auto& o : s.objects) objects.push_back({{"name", o.name}, {"pose", pose_to_value(o.pose)}, {"aabb", aabb_to_value(o.aabb)}});
+  json contacts = json::array();
+  for (const auto& [a, b] : s.contacts) contacts.push_back({a, b});
+  return {{"objects", objects},
+          {"contacts", contacts},
+          {"held", s.held ? json(*s.held) : json(nullptr)},
+          {"joints", s.joints},
+          {"predicates", s.predicates},
+          {"end_effector",
+           {{"pose", pose_to_value(s.end_effector.pose)},
+            {"gripper_opening", s.end_effector.gripper_opening},
+            {"holding", s.end_effector.holding ? json(*s.end_effector.holding) : json(nullptr)}}}};
+}
+
+SceneState scene_state_from(const json& j, const std::string& path) {
+  SceneState s;
+  if (const json* os = optional_field(j, "objects")) {
+    const json& a = array(*os, path + ".objects");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string p = path + ".objects[" + std::to_string(i) + "]";
+      s.objects.push_back({str_field(a[i], "name", p), pose_from(field(a[i], "pose", p), p + ".pose"),
+                           aabb_from(field(a[i], "aabb", p), p + ".aabb")});
+    }
+  }
+  if (const json* cs = optional_field(j, "contacts")) {
+    const json& a = array(*cs, path + ".contacts");
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const std::string p = path + ".contacts[" + std::to_string(i) + "]";
+      if (!a[i].is_array() || a[i].size() != 2) fail(p, "expected a pair of names");
+      s.contacts.emplace_back(str(a[i][0], p), str(a[i][1], p));
+    }
+  }
+  if (const json* h = optional_field(j, "held")) s.held = str(*h, path + ".held");
+  if (const json* js = optional_field(j, "joints")) {
+    if (!js->is_object()) fail(path + ".joints", "expected an object");
+    for (auto it = js->begin(); it != js->end(); ++it) s.joints[it.key()] = num(*it, path + ".joints." + it.key());
+  }
+  if (const json* ps = optional_field(j, "predicates")) {
+    if (!ps->is_object()) fail(path + ".predicates", "expected an object");
+    for (auto it = ps->begin(); it != ps->end(); ++it) s.predicates[it.key()] = boolean(*it, path + ".predicates." + it.key());
+  }
+  if (const json* ee = optional_field(j, "end_effector")) {
+    const std::string p = path + ".end_effector";
+    s.end_effector.pose = pose_from(field(*ee, "pose", p), p + ".pose");
+    if (const json* g = optional_field(*ee, "gripper_opening")) s.end_effector.gripper_opening = num(*g, p + ".gripper_opening");
+    if (const json* h = optional_field(*ee, "holding")) s.end_effector.holding = str(*h, p + ".holding");
+  }
+  return s;
+}
+
 template <class F>
 auto guarded(F&& f) -> decltype(f()) {
   try {
@@ -199,7 +270,8 @@ json to_value(const Rollout& r) {
                      {"frame_end", s.frame_end},
                      {"gripper_action", to_string(s.gripper_action)},
                      {"error", s.error ? to_value(*s.error) : json(nullptr)},
-                     {"seconds", s.seconds}});
+                     {"seconds", s.seconds},
+                     {"end_state", s.end_state ? scene_state_to_value(*s.end_state) : json(nullptr)}});
   json frame_steps = json::array();
   for (const auto& f : r.frames) frame_steps.push_back(f.step_index);
   json errors = json::array();
@@ -334,6 +406,7 @@ Result<Rollout> rollout_from_value(const json& j) {
         else if (ga != "none") fail(p + ".gripper_action", "expected none, open or close");
         if (const json* e = optional_field(a[i], "error")) s.error = error_from(*e, p + ".error");
         if (const json* v = optional_field(a[i], "seconds")) s.seconds = num(*v, p + ".seconds");
+        if (const json* v = optional_field(a[i], "end_state")) s.end_state = scene_state_from(*v, p + ".end_state");
         r.steps.push_back(std::move(s));
       }
     }

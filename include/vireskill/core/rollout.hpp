@@ -8,6 +8,7 @@
 
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/frame.hpp"
+#include "vireskill/core/observation.hpp"
 #include "vireskill/core/plan.hpp"
 #include "vireskill/core/trajectory.hpp"
 
@@ -41,7 +42,15 @@ struct StepRecord {
   GripperAction gripper_action = GripperAction::none;
   std::optional<Error> error;  ///< set when the step failed (code_error, no_path, envelope_violation, ...)
   double seconds = 0.0;
-  friend bool operator==(const StepRecord&, const StepRecord&) = default;
+  /// Environment::state() when the step ended, if the environment has
+  /// privileged state (simulators); the state-based reflector reads it.
+  std::optional<SceneState> end_state;
+  /// end_state is compared by presence only: poses have no exact equality.
+  friend bool operator==(const StepRecord& a, const StepRecord& b) {
+    return a.step_index == b.step_index && a.instruction == b.instruction && a.frame_begin == b.frame_begin &&
+           a.frame_end == b.frame_end && a.gripper_action == b.gripper_action && a.error == b.error &&
+           a.seconds == b.seconds && a.end_state.has_value() == b.end_state.has_value();
+  }
 };
 
 struct Rollout {

@@ -139,3 +139,35 @@ TEST_CASE("Invalid UTF-8 in model output does not break serialisation", "[core][
   REQUIRE(back.ok());
   CHECK(back->code.size() == s.code.size());
 }
+
+TEST_CASE("Step end states round-trip through rollout JSON", "[core][json]") {
+  Rollout r;
+  StepRecord s;
+  SceneState st;
+  st.objects.push_back({"cup", Pose{{0.1, 0.2, 0.3}, Eigen::Quaterniond(1, 0, 0, 0)}, Aabb{{0, 0, 0}, {1, 1, 1}}});
+  st.contacts.emplace_back("cup", "table");
+  st.held = "cup";
+  st.joints["drawer"] = 0.12;
+  st.predicates["On(cup, plate)"] = false;
+  st.end_effector.gripper_opening = 0.25;
+  st.end_effector.holding = "cup";
+  s.end_state = st;
+  r.steps.push_back(s);
+  auto back = rollout_from_json(to_json(r));
+  REQUIRE(back.ok());
+  REQUIRE(back->steps.size() == 1);
+  REQUIRE(back->steps[0].end_state);
+  const auto& b = *back->steps[0].end_state;
+  REQUIRE(b.objects.size() == 1);
+  CHECK(b.objects[0].pose.position.isApprox(Eigen::Vector3d(0.1, 0.2, 0.3)));
+  CHECK(b.objects[0].aabb.max.isApprox(Eigen::Vector3d(1, 1, 1)));
+  CHECK(b.contacts == st.contacts);
+  CHECK(b.held == st.held);
+  CHECK(b.joints == st.joints);
+  CHECK(b.predicates == st.predicates);
+  CHECK(b.end_effector.gripper_opening == 0.25);
+  CHECK(b.end_effector.holding == st.end_effector.holding);
+  auto bad = rollout_from_json(R"({"success": false, "steps": [{"step_index": 0, "end_state": {"contacts": [["a"]]}}]})");
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().message.find("rollout.steps[0].end_state.contacts[0]") != std::string::npos);
+}
