@@ -1,18 +1,15 @@
 #include "vireskill/reflect/chunking.hpp"
 
+#include "vireskill/core/plan_line.hpp"
+
 #include <algorithm>
-#include <cctype>
 #include <map>
 #include <string>
 
 namespace vireskill::reflect {
 
 bool is_release_step(const Step& step) {
-  std::string s;
-  s.reserve(step.instruction.size());
-  for (unsigned char c : step.instruction) s.push_back(static_cast<char>(std::tolower(c)));
-  return s.find("open gripper") != std::string::npos || s.find("open the gripper") != std::string::npos ||
-         s.find("release") != std::string::npos;
+  return parse_plan_line(step.instruction).kind == PlanLine::Kind::release;
 }
 
 std::vector<Chunk> split_into_chunks(const Plan& plan, const std::vector<StepRecord>& records) {

@@ -1,0 +1,179 @@
+#include "vireskill/reflect/state_reflector.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "vireskill/core/plan_line.hpp"
+#include "vireskill/reflect/chunking.hpp"
+
+namespace vireskill::reflect {
+namespace {
+
+std::string cm(double metres) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.1f cm", metres * 100.0);
+  return b;
+}
+std::string point(const Eigen::Vector3d& p) {
+  char b[96];
+  std::snprintf(b, sizeof b, "(%.3f, %.3f, %.3f) m", p.x(), p.y(), p.z());
+  return b;
+}
+std::string describe(const SceneState::Object& o) {
+  const Eigen::Vector3d e = o.aabb.extent();
+  return o.name + " (size " + cm(e.x()) + " x " + cm(e.y()) + " x " + cm(e.z()) + ", centre " +
+         point(o.aabb.center()) + ")";
+}
+std::string quoted_step(const Skill& skill, int s) {
+  return "step " + std::to_string(s + 1) + " ('" + skill.plan.steps[static_cast<std::size_t>(s)].instruction + "')";
+}
+
+}  // namespace
+
+Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+  Reflection out;
+  Diagnosis& d = out.diagnosis;
+  const auto chunks = split_into_chunks(skill.plan, rollout.steps);
+  std::map<int, const StepRecord*> record_of;
+  for (const auto& r : rollout.steps) record_of[r.step_index] = &r;
+
+  auto evidence = [&](const StepRecord& r) { return sample_frames(r.frame_begin, r.frame_end, options_.evidence_frames); };
+  auto fail_at = [&](DiagnosisKind kind, const StepRecord& r, std::string why) {
+    d.kind = kind;
+    d.step_index = r.step_index;
+    d.chunk_index = chunk_of_step(chunks, r.step_index);
+    d.explanation = std::move(why);
+    d.evidence_frames = evidence(r);
+    return out;
+  };
+
+  // 1. The rollout ended on an error: the error is the diagnosis.
+  for (const auto& r : rollout.steps) {
+    if (!r.error) continue;
+    const bool code = r.error->code == ErrorCode::code_error || r.error->code == ErrorCode::cache_miss;
+    d.error_code = r.error->code;
+    return fail_at(code ? DiagnosisKind::code_error : DiagnosisKind::execution_failure, r,
+                   "The " + quoted_step(skill, r.step_index) + " failed: " + r.error->describe());
+  }
+
+  // 2-4. Walk the chunks and check each step's expected effect.
+  std::optional<std::string> holding;  // what the plan expects to be held now
+  const SceneState* last_state = nullptr;
+  for (const auto& chunk : chunks) {
+    std::optional<std::string> target;
+    PlanLine::Relation relation = PlanLine::Relation::none;
+    for (int s = chunk.first_step; s <= chunk.last_step; ++s) {
+      auto it = record_of.find(s);
+      if (it == record_of.end()) {
+        d.kind = DiagnosisKind::execution_failure;
+        d.step_index = s;
+        d.chunk_index = chunk.index;
+        d.explanation = "The rollout stopped before " + quoted_step(skill, s) + " ran.";
+        return out;
+      }
+      const StepRecord& rec = *it->second;
+      if (!rec.end_state)
+        return make_error(ErrorCode::unsupported,
+                          "StateReflector needs each step's end state; this environment gives no privileged state()");
+      const SceneState& st = *rec.end_state;
+      last_state = &st;
+      std::vector<std::string> names;
+      for (const auto& o : st.objects) names.push_back(o.name);
+      const PlanLine line = parse_plan_line(skill.plan.steps[static_cast<std::size_t>(s)].instruction);
+
+      switch (line.kind) {
+        case PlanLine::Kind::grasp: {
+          auto x = resolve_object(line.object, names);
+          if (!x)
+            return fail_at(DiagnosisKind::logic_error, rec,
+                           "The " + quoted_step(skill, s) + " names '" + line.object + "', which is not in the scene.");
+          if (holding && *holding != *x)
+            return fail_at(DiagnosisKind::logic_error, rec,
+                           "The " + quoted_step(skill, s) + " grasps the " + *x + " while the " + *holding +
+                               " is still held: the gripper must be opened first.");
+          if (st.held != x) {
+            const auto* obj = st.find(*x);
+            const Eigen::Vector3d ee = st.end_effector.pose.position;
+            std::string why = "The grasp of the " + *x + " failed: after " + quoted_step(skill, s) + " the gripper holds " +
+                              (st.held ? "the " + *st.held : std::string("nothing")) + ".";
+            if (obj) {
+              why += " The " + describe(*obj) + "; the gripper closed at " + point(ee) + ", " +
+                     cm((ee - obj->aabb.center()).norm()) + " from its centre and " +
+                     cm(ee.z() - obj->aabb.min.z()) + " above its bottom.";
+            }
+            return fail_at(DiagnosisKind::execution_failure, rec, why);
+          }
+          holding = x;
+          break;
+        }
+        case PlanLine::Kind::move: {
+          if (holding && st.held != holding) {
+            const auto* obj = st.find(*holding);
+            return fail_at(DiagnosisKind::execution_failure, rec,
+                           "The " + *holding + " slipped out of the gripper during " + quoted_step(skill, s) + "." +
+                               (obj ? " It is now at " + point(obj->aabb.center()) + "." : std::string()));
+          }
+          if (auto y = resolve_object(line.target, names)) {
+            target = y;
+            relation = line.relation;
+          }
+          break;
+        }
+        case PlanLine::Kind::release: {
+          if (holding && target) {
+            const auto* x = st.find(*holding);
+            const auto* y = st.find(*target);
+            if (x && y) {
+              const Eigen::Vector3d xc = x->aabb.center(), yc = y->aabb.center();
+              const bool over = xc.x() >= y->aabb.min.x() && xc.x() <= y->aabb.max.x() &&
+                                xc.y() >= y->aabb.min.y() && xc.y() <= y->aabb.max.y();
+              bool met = true;
+              std::string expected;
+              if (relation == PlanLine::Relation::on) {
+                met = over && std::abs(x->aabb.min.z() - y->aabb.max.z()) <= options_.on_tolerance;
+                expected = "on";
+              } else if (relation == PlanLine::Relation::in) {
+                met = over && x->aabb.min.z() >= y->aabb.min.z() - options_.on_tolerance &&
+                      x->aabb.min.z() < y->aabb.max.z();
+                expected = "in";
+              } else if (relation == PlanLine::Relation::near) {
+                met = (xc - yc).head<2>().norm() <= options_.near_distance;
+                expected = "next to";
+              }
+              if (!met) {
+                const Eigen::Vector3d off = xc - yc;
+                return fail_at(DiagnosisKind::execution_failure, rec,
+                               "The " + *holding + " was released but is not " + expected + " the " + *target +
+                                   ": its centre is " + cm(off.x()) + " (x) and " + cm(off.y()) +
+                                   " (y) from the " + *target + "'s centre, and its bottom is at z = " +
+                                   cm(x->aabb.min.z()) + ". The " + describe(*y) + "; its top is at z = " +
+                                   cm(y->aabb.max.z()) + ". The " + describe(*x) + ".");
+              }
+            }
+          }
+          holding.reset();
+          break;
+        }
+        default:
+          break;
+      }
+    }
+  }
+
+  // 5. Every chunk did what its lines say, yet the task failed: a logic error.
+  d.kind = DiagnosisKind::logic_error;
+  d.chunk_index = -1;
+  d.step_index = -1;
+  std::string unmet;
+  if (last_state)
+    for (const auto& [pred, holds] : last_state->predicates)
+      if (!holds) unmet += (unmet.empty() ? "" : ", ") + pred;
+  d.explanation = "Every chunk of the plan achieved what its lines describe, but the task '" + task.description +
+                  "' is not done" + (unmet.empty() ? std::string(".") : ": these goal parts do not hold: " + unmet + ".") +
+                  " The plan is missing or misordering steps.";
+  if (!rollout.steps.empty()) d.evidence_frames = evidence(rollout.steps.back());
+  return out;
+}
+
+}  // namespace vireskill::reflect
