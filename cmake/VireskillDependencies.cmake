@@ -10,6 +10,8 @@ find_package(fcl 0.7 REQUIRED)
 find_package(ccd REQUIRED)
 find_package(ompl REQUIRED)
 find_package(OpenMP)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)  # libstb-dev: compiled stb_image(_write)
 
 # OMPL 1.5 exports no imported target: wrap it. Only libompl.so is linked;
 # OMPL_LIBRARIES also lists Boost .so paths we do not use (BUILD_NOTES.md).

@@ -34,7 +34,8 @@ target_link_libraries(vireskill
     $<BUILD_INTERFACE:CURL::libcurl>
     $<BUILD_INTERFACE:fcl>
     $<BUILD_INTERFACE:ccd>
-    $<BUILD_INTERFACE:vireskill_ompl>)
+    $<BUILD_INTERFACE:vireskill_ompl>
+    $<BUILD_INTERFACE:PkgConfig::STB>)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(vireskill PRIVATE $<BUILD_INTERFACE:OpenMP::OpenMP_CXX>)
 endif()

@@ -298,6 +298,11 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
           }
           add_usage(rec.usage, refl->usage);
           rec.diagnosis = refl->diagnosis;
+          for (int f : refl->diagnosis.evidence_frames) {
+            if (static_cast<int>(rec.evidence.size()) >= options_.evidence_frames) break;
+            if (f >= 0 && f < static_cast<int>(rollout->frames.size()))
+              rec.evidence.push_back(rollout->frames[static_cast<std::size_t>(f)]);
+          }
           if (strategy_.examples) {
             RetrievalRequest req{&task, &c->plan, strategy_.transfer, base};
             auto ex = strategy_.examples(req);

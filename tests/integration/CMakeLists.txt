@@ -10,3 +10,11 @@ add_test(NAME integration:install_and_consume
     -DLINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_and_consume.cmake)
 set_tests_properties(integration:install_and_consume PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The HTML report, rendered in a real browser (headless Chromium).
+add_executable(make_sample_report make_sample_report.cpp)
+target_link_libraries(make_sample_report PRIVATE vireskill::vireskill vireskill_warnings)
+add_test(NAME integration:report_in_chromium
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_in_chromium.sh $<TARGET_FILE:make_sample_report>
+          ${CMAKE_CURRENT_BINARY_DIR}/sample_report)
+set_tests_properties(integration:report_in_chromium PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)

@@ -65,6 +65,9 @@ struct IterationRecord {
   std::optional<Error> error;   ///< the rollout's terminal error, or why nothing ran
   std::map<std::string, ModelUsage> usage;  ///< planning + execution + reflection + repair
   double seconds = 0.0;
+  /// Copies of the diagnosis's evidence frames (at most TrainerOptions::
+  /// evidence_frames), for the report's failure gallery. Not journaled.
+  std::vector<Frame> evidence;
 
   [[nodiscard]] int model_calls() const {
     int n = 0;
@@ -79,6 +82,7 @@ struct TrainerOptions {
   std::uint64_t seed = 0;   ///< base of every environment and planner seed
   int jobs = 1;
   std::filesystem::path journal;  ///< empty: not resumable
+  int evidence_frames = 4;        ///< frames kept per diagnosis for reports (0 = none)
   /// Called after each iteration (serialised; from worker threads).
   std::function<void(const IterationRecord&)> on_iteration;
   CallControl control;

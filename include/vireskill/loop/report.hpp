@@ -1,0 +1,55 @@
+#pragma once
+// Reports of a training + evaluation run: a JSON document (schema
+// "vireskill.report/1", docs/report.md) and a self-contained HTML page with
+// learning curves (inline SVG), the last-iteration table (rows = task groups,
+// columns = strategies, as the paper's Table I), per-task details, model
+// calls, failure kinds and a failure gallery (evidence frames + diagnosis).
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "vireskill/core/task.hpp"
+#include "vireskill/loop/evaluator.hpp"
+#include "vireskill/loop/trainer.hpp"
+
+namespace vireskill::loop {
+
+struct StrategyRun {
+  std::string strategy;
+  TrainingResult training;
+  EvaluationResult evaluation;
+  double training_seconds = 0.0;
+  double evaluation_seconds = 0.0;
+};
+
+struct ReportInput {
+  std::string title = "vireskill run";
+  std::vector<Task> tasks;          ///< their `group` fields define the table's rows
+  std::vector<StrategyRun> runs;    ///< one per strategy, in column order
+  int snapshots = 10;
+  int trials = 5;
+  std::uint64_t seed = 0;
+  std::string notes;                ///< free text shown at the top (e.g. which planner/reflector ran)
+};
+
+/// The last-iteration table: rate[group][strategy] = mean success rate at the
+/// last snapshot over the group's tasks; the last row is "overall".
+struct ResultsTable {
+  std::vector<std::string> groups;
+  std::vector<std::string> strategies;
+  std::vector<std::vector<double>> rate;
+};
+
+[[nodiscard]] VIRESKILL_EXPORT ResultsTable last_iteration_table(const ReportInput& input);
+/// The table as aligned plain text, for terminals.
+[[nodiscard]] VIRESKILL_EXPORT std::string format_table(const ResultsTable& table);
+
+[[nodiscard]] VIRESKILL_EXPORT std::string report_json(const ReportInput& input);
+[[nodiscard]] VIRESKILL_EXPORT std::string report_html(const ReportInput& input);
+
+/// Writes report.json and report.html into `directory` (created if needed).
+/// io_error naming the path when it cannot be written.
+VIRESKILL_EXPORT Result<void> write_report(const ReportInput& input, const std::filesystem::path& directory);
+
+}  // namespace vireskill::loop

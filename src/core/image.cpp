@@ -1,0 +1,46 @@
+#include "vireskill/core/image.hpp"
+
+#include <stb_image_write.h>
+
+namespace vireskill {
+
+Result<std::vector<std::uint8_t>> encode_png(const Frame& frame) {
+  if (!frame.well_formed())
+    return make_error(ErrorCode::invalid_argument, "frame is not a well-formed RGB image (" +
+                                                       std::to_string(frame.width) + "x" + std::to_string(frame.height) +
+                                                       ", " + std::to_string(frame.rgb.size()) + " bytes)");
+  std::vector<std::uint8_t> out;
+  auto sink = [](void* ctx, void* data, int size) {
+    auto* v = static_cast<std::vector<std::uint8_t>*>(ctx);
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    v->insert(v->end(), p, p + size);
+  };
+  if (!stbi_write_png_to_func(sink, &out, frame.width, frame.height, 3, frame.rgb.data(), frame.width * 3))
+    return make_error(ErrorCode::internal, "PNG encoding failed");
+  return out;
+}
+
+std::string base64_encode(const std::vector<std::uint8_t>& bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  std::size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const std::uint32_t v = (bytes[i] << 16) | (bytes[i + 1] << 8) | bytes[i + 2];
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += kAlphabet[(v >> 6) & 63];
+    out += kAlphabet[v & 63];
+  }
+  if (i < bytes.size()) {
+    std::uint32_t v = bytes[i] << 16;
+    if (i + 1 < bytes.size()) v |= bytes[i + 1] << 8;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+}  // namespace vireskill
