@@ -267,64 +267,66 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     } else if (k == iters) {
       rec.action = "no_replan";  // a repair now would never be verified in this round
     } else {
-      ctx.object_names = env.object_names();
-      ctx.seed = planner_seed(options_.seed, task.id, round, k);
-      ctx.attempt = k;
-      switch (strategy_.on_failure) {
-        case FailureResponse::keep:
-          rec.action = "kept";
-          break;
-        case FailureResponse::regenerate: {
-          auto p = planner.plan(task, ctx);
-          if (!p) {
-            if (is_stop(p.error())) return p.error();
-            rec.action = "kept";
-            log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + p.error().describe());
-            break;
-          }
-          add_usage(rec.usage, p->usage);
-          c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
-          state.from_memory = false;
-          rec.action = "regenerated";
-          break;
-        }
-        case FailureResponse::reflect_and_replan: {
-          auto refl = strategy_.reflector->diagnose(task, *c, *rollout);
-          if (!refl) {
-            if (is_stop(refl.error())) return refl.error();
-            rec.action = "kept";
-            log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + refl.error().describe());
-            break;
-          }
-          add_usage(rec.usage, refl->usage);
-          rec.diagnosis = refl->diagnosis;
-          for (int f : refl->diagnosis.evidence_frames) {
-            if (static_cast<int>(rec.evidence.size()) >= options_.evidence_frames) break;
-            if (f >= 0 && f < static_cast<int>(rollout->frames.size()))
-              rec.evidence.push_back(rollout->frames[static_cast<std::size_t>(f)]);
-          }
-          if (strategy_.examples) {
-            RetrievalRequest req{&task, &c->plan, strategy_.transfer, base};
-            auto ex = strategy_.examples(req);
-            if (ex) ctx.examples = std::move(*ex);
-            else log(LogLevel::warning, "loop.trainer", "retrieval failed, replanning without examples: " + ex.error().describe());
-          }
-          auto p = planner.replan(task, c->plan, refl->diagnosis, ctx);
-          if (!p) {
-            if (is_stop(p.error())) return p.error();
-            rec.action = "kept";
-            log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + p.error().describe());
-            break;
-          }
-          add_usage(rec.usage, p->usage);
-          c = repaired(*c, std::move(p->plan), refl->diagnosis);
-          state.from_memory = false;
-          rec.action = "replanned";
-          break;
-        }
-      }
+      if (auto r = respond_to_failure(task, round, k, env, *rollout, rec, c, state); !r) return r;
     }
     if (auto f = finish(); !f) return f;
+  }
+  return ok();
+}
+
+Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Environment& env, const Rollout& rollout,
+                                         IterationRecord& rec, std::optional<Skill>& c, TaskState& state) {
+  // Failing to respond (a planner or reflector error) keeps the current skill
+  // for the next iteration; only a stop request ends the round.
+  auto keep_after = [&](const Error& e) -> Result<void> {
+    if (is_stop(e)) return e;
+    rec.action = "kept";
+    log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + e.describe());
+    return ok();
+  };
+  Planner& planner = *parts_.planner;
+  PlanContext ctx;
+  ctx.control = options_.control;
+  ctx.object_names = env.object_names();
+  ctx.seed = planner_seed(options_.seed, task.id, round, k);
+  ctx.attempt = k;
+  switch (strategy_.on_failure) {
+    case FailureResponse::keep:
+      rec.action = "kept";
+      return ok();
+    case FailureResponse::regenerate: {
+      auto p = planner.plan(task, ctx);
+      if (!p) return keep_after(p.error());
+      add_usage(rec.usage, p->usage);
+      c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
+      state.from_memory = false;
+      rec.action = "regenerated";
+      return ok();
+    }
+    case FailureResponse::reflect_and_replan: {
+      auto refl = strategy_.reflector->diagnose(task, *c, rollout);
+      if (!refl) return keep_after(refl.error());
+      add_usage(rec.usage, refl->usage);
+      rec.diagnosis = refl->diagnosis;
+      for (int f : refl->diagnosis.evidence_frames) {
+        if (static_cast<int>(rec.evidence.size()) >= options_.evidence_frames) break;
+        if (f >= 0 && f < static_cast<int>(rollout.frames.size()))
+          rec.evidence.push_back(rollout.frames[static_cast<std::size_t>(f)]);
+      }
+      if (strategy_.examples) {
+        const RetrievalRequest req{&task, &c->plan, strategy_.transfer, (round - 1) * options_.iterations_per_round};
+        auto ex = strategy_.examples(req);
+        if (ex) ctx.examples = std::move(*ex);
+        else log(LogLevel::warning, "loop.trainer", "retrieval failed, replanning without examples: " + ex.error().describe());
+      }
+      auto p = planner.replan(task, c->plan, refl->diagnosis, ctx);
+      if (!p) return keep_after(p.error());
+      add_usage(rec.usage, p->usage);
+      c = repaired(*c, std::move(p->plan), refl->diagnosis);
+      state.from_memory = false;
+      rec.action = "replanned";
+      return ok();
+    }
   }
   return ok();
 }

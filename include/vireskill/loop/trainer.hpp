@@ -106,6 +106,8 @@ class VIRESKILL_EXPORT Trainer {
  private:
   struct TaskState;
   Result<void> run_round(const Task& task, int round, Environment& env, TaskState& state);
+  Result<void> respond_to_failure(const Task& task, int round, int k, Environment& env, const Rollout& rollout,
+                                  IterationRecord& rec, std::optional<Skill>& skill, TaskState& state);
 
   LoopComponents parts_;
   Strategy strategy_;
