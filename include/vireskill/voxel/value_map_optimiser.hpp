@@ -1,0 +1,117 @@
+#pragma once
+// ValueMapOptimiser: affordance (target) + avoidance (obstacle) voxel maps ->
+// a voxel path for the movable (end effector or pushed object).
+//
+// Cost field (both modes, VoxPoser's PathPlanner.optimize):
+//   T = normalize(EDT to the target voxels)      target voxels: affordance == 1
+//   O = normalize(gaussian(avoidance, sigma))    scipy semantics, see gaussian_filter.hpp
+//   C = normalize(target_map_weight * T + obstacle_map_weight * O)
+//   normalize(m) = (m - min) / (max - min), or m unchanged when max == min.
+//
+// Modes:
+//  * voxposer (default): the original greedy walk, stop rule, Savitzky-Golay
+//    smoothing, curvature cut, thinning, nearest-target append and the
+//    object-centric variant, reproducing the original bit for bit on the
+//    golden cases (tests/data/voxposer_planner_cases.json).
+//  * improved: A* over the same field (26-connected, or 8-connected in the
+//    xy plane when object-centric) with edge cost
+//    |step| * (1 + improved_cost_weight * C), avoidance voxels >=
+//    hard_obstacle_threshold as hard constraints, and the Euclidean distance
+//    to the nearest target as an exact-consistent heuristic. It stops on the
+//    first target voxel reached, returns ErrorCode::no_path instead of
+//    wandering, then smooths (never into blocked voxels) and spaces the points.
+//
+// Threading: one optimiser per thread. `threads` only parallelises the
+// filters inside one call (OpenMP); results are identical for any count.
+// Memory: the optimiser owns a workspace that is allocated on the first call
+// for a grid shape and reused afterwards (the walk itself never allocates).
+
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "vireskill/core/control.hpp"
+#include "vireskill/core/error.hpp"
+#include "vireskill/export.hpp"
+#include "vireskill/voxel/voxel_grid.hpp"
+
+namespace vireskill {
+
+enum class OptimiserMode { voxposer, improved };
+
+/// Defaults are VoxPoser's (rlbench_config.yaml planner section).
+struct OptimiserConfig {
+  OptimiserMode mode = OptimiserMode::voxposer;
+  double target_map_weight = 2.0;
+  double obstacle_map_weight = 1.0;
+  double obstacle_map_gaussian_sigma = 10.0;  ///< voxels (not scaled with the map size, as in VoxPoser)
+  int max_steps = 300;                        ///< greedy walk steps (voxposer mode)
+  double stop_threshold = 0.001;              ///< stop when no neighbour costs < current + this
+  int savgol_window_size = 20;
+  int savgol_polyorder = 3;
+  double max_curvature = 3.0;                 ///< cut the smoothed path at the first sharper point (index >= 5)
+  double target_spacing = 1.0;                ///< thinning spacing, scaled by map_size / 100 and truncated
+  int pushing_skip_per_k = 5;                 ///< object-centric paths keep every k-th point
+  int threads = 1;                            ///< filter threads: 1 = caller only, 0 = all cores
+
+  // improved mode only
+  double hard_obstacle_threshold = 0.5;       ///< avoidance >= this is impassable (start voxel exempt)
+  double improved_cost_weight = 10.0;         ///< weight of C against path length
+  double improved_waypoint_spacing = 2.0;     ///< voxels between kept points after smoothing
+  long max_expansions = 0;                    ///< A* budget (0 = no limit besides the grid)
+};
+
+/// One planning query. The maps are borrowed for the call only.
+struct PlanRequest {
+  VoxelIndex start = VoxelIndex::Zero();           ///< voxel of the movable; must lie inside the grid
+  const VoxelGrid<double>* affordance = nullptr;   ///< required; voxels equal to 1 are targets
+  const VoxelGrid<double>* avoidance = nullptr;    ///< optional (null = no obstacles); same shape as affordance
+  bool object_centric = false;                     ///< pushing an object: planar moves (dz = 0)
+};
+
+struct VoxelPath {
+  std::vector<VoxelIndex> raw_path;     ///< walk / search output, start included
+  std::vector<Eigen::Vector3d> path;    ///< post-processed, fractional voxel coordinates, clipped to the grid
+  bool reached_target = false;          ///< the raw path ends on a target voxel
+  bool stopped = false;                 ///< voxposer: the stop rule fired before max_steps
+  long expansions = 0;                  ///< improved: A* nodes expanded
+};
+
+class VIRESKILL_EXPORT ValueMapOptimiser {
+ public:
+  /// invalid_argument for out-of-range configuration values.
+  [[nodiscard]] static Result<ValueMapOptimiser> create(const OptimiserConfig& config = {});
+
+  ValueMapOptimiser(ValueMapOptimiser&&) noexcept;
+  ValueMapOptimiser& operator=(ValueMapOptimiser&&) noexcept;
+  ValueMapOptimiser(const ValueMapOptimiser&) = delete;
+  ValueMapOptimiser& operator=(const ValueMapOptimiser&) = delete;
+  ~ValueMapOptimiser();
+
+  [[nodiscard]] const OptimiserConfig& config() const noexcept { return config_; }
+
+  /// Plans one path. Errors: invalid_argument (null/empty/mismatched maps,
+  /// NaN or Inf values, no target voxel), out_of_range (start outside the
+  /// grid), no_path (improved mode: every target blocked or budget spent),
+  /// cancelled / deadline_exceeded (from `control`).
+  [[nodiscard]] Result<VoxelPath> optimise(const PlanRequest& request, const CallControl& control = {});
+
+  /// The fields of the last successful optimise() at voxel `v` (before the
+  /// walk's +1 marks): C, T and O. out_of_range outside the grid,
+  /// invalid_argument before the first call.
+  [[nodiscard]] Result<double> cost_at(const VoxelIndex& v) const;
+  [[nodiscard]] Result<double> target_cost_at(const VoxelIndex& v) const;
+  [[nodiscard]] Result<double> obstacle_cost_at(const VoxelIndex& v) const;
+  /// Copies the whole cost field C of the last call into `out` (for display).
+  [[nodiscard]] Result<void> copy_cost_map(VoxelGrid<double>& out) const;
+
+  struct Workspace;  // private buffers (defined in src/voxel)
+
+ private:
+  explicit ValueMapOptimiser(const OptimiserConfig& config);
+  OptimiserConfig config_;
+  std::unique_ptr<Workspace> ws_;
+};
+
+}  // namespace vireskill

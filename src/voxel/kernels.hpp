@@ -1,0 +1,115 @@
+#pragma once
+// Private kernels of the voxel module: box-restricted EDT and Gaussian passes
+// that the public filters and the ValueMapOptimiser share. All buffers are
+// caller-owned so a workspace can reuse them across calls.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "vireskill/voxel/voxel_grid.hpp"
+
+namespace vireskill::voxel_detail {
+
+/// Inclusive index box; empty when any hi < lo.
+struct Box {
+  int lo[3] = {0, 0, 0};
+  int hi[3] = {-1, -1, -1};
+  [[nodiscard]] bool empty() const { return hi[0] < lo[0] || hi[1] < lo[1] || hi[2] < lo[2]; }
+  [[nodiscard]] bool contains(int i, int j, int k) const {
+    return i >= lo[0] && i <= hi[0] && j >= lo[1] && j <= hi[1] && k >= lo[2] && k <= hi[2];
+  }
+  void include(int i, int j, int k) {
+    const int v[3] = {i, j, k};
+    for (int a = 0; a < 3; ++a) {
+      if (hi[a] < lo[a]) {
+        lo[a] = hi[a] = v[a];
+      } else {
+        lo[a] = v[a] < lo[a] ? v[a] : lo[a];
+        hi[a] = v[a] > hi[a] ? v[a] : hi[a];
+      }
+    }
+  }
+  [[nodiscard]] static Box whole(const GridShape& s) { return Box{{0, 0, 0}, {s.nx - 1, s.ny - 1, s.nz - 1}}; }
+};
+
+/// One pair of taps for an output position: the reflected source indices
+/// (or -1 when the source lies outside the non-zero box) and the weight index.
+struct Tap {
+  int left;
+  int right;
+  int d;
+};
+
+/// Per-position tap lists for one pass (offsets into `taps`).
+struct TapTable {
+  std::vector<int> begin;       // size n + 1
+  std::vector<Tap> taps;
+  std::vector<unsigned char> centre;  // centre source inside the box
+};
+
+struct GaussianScratch {
+  std::vector<double> pass_a;  // full-grid buffers between passes
+  std::vector<double> pass_b;
+  std::vector<double> zeros;   // a zero row for taps outside the box
+  std::vector<double> lines;   // per-thread line buffers for the contiguous pass
+  TapTable table;
+};
+
+/// scipy's 'reflect' index for any integer position (period 2n).
+[[nodiscard]] inline int reflect_index(long p, int n) {
+  if (n == 1) return 0;
+  const long period = 2L * n;
+  long m = p % period;
+  if (m < 0) m += period;
+  return static_cast<int>(m < n ? m : period - 1 - m);
+}
+
+/// Three separable passes (axis 0, 1, 2) of `kernel` (taps -r..r) over `in`,
+/// whose voxels outside `in_box` must be treated as exact zeros (they are not
+/// read). Writes `out` only inside the returned box; everything outside it is
+/// exactly zero. `out` must hold shape.size() values.
+Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridShape& shape,
+                   const std::vector<double>& kernel, int threads, GaussianScratch& scratch);
+
+struct EdtScratch {
+  std::vector<std::int32_t> pass_a;
+  std::vector<std::int32_t> pass_b;
+  std::vector<unsigned char> plane_has_feature;
+  std::vector<int> sites;
+};
+
+inline constexpr std::int32_t edt_infinity = 1 << 29;
+
+/// Exact squared EDT to the voxels where `feature` != 0; `feature_box` must
+/// bound every feature voxel and must not be empty. Writes every voxel of `out`.
+void squared_edt(const std::uint8_t* feature, const Box& feature_box, std::int32_t* out, const GridShape& shape,
+                 EdtScratch& scratch, int threads);
+
+/// numpy's pairwise summation (8-way unrolled blocks of at most 128 values),
+/// which numpy's sum() uses; the order matters for bit-identical results.
+inline double numpy_pairwise_sum(const double* a, std::size_t n) {
+  if (n < 8) {
+    double res = 0.0;
+    for (std::size_t i = 0; i < n; ++i) res += a[i];
+    return res;
+  }
+  if (n <= 128) {
+    double r[8];
+    for (int j = 0; j < 8; ++j) r[j] = a[j];
+    std::size_t i = 8;
+    for (; i < n - (n % 8); i += 8)
+      for (std::size_t j = 0; j < 8; ++j) r[j] += a[i + j];
+    double res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+    for (; i < n; ++i) res += a[i];
+    return res;
+  }
+  std::size_t n2 = n / 2;
+  n2 -= n2 % 8;
+  return numpy_pairwise_sum(a, n2) + numpy_pairwise_sum(a + n2, n - n2);
+}
+
+/// Number of OpenMP threads to use for `requested` (0 = all cores); 1 without OpenMP.
+int resolve_threads(int requested);
+
+}  // namespace vireskill::voxel_detail

@@ -1,0 +1,660 @@
+#include "vireskill/voxel/value_map_optimiser.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <utility>
+
+#include "vireskill/core/log.hpp"
+#include "vireskill/voxel/gaussian_filter.hpp"
+#include "vireskill/voxel/path_smoothing.hpp"
+#include "voxel/kernels.hpp"
+
+namespace vireskill {
+
+using voxel_detail::Box;
+
+struct ValueMapOptimiser::Workspace {
+  GridShape shape{};
+  bool has_fields = false;
+
+  // Inputs as seen by the last call.
+  std::vector<std::uint8_t> feature;  // affordance == 1
+  Box feature_box;
+  std::vector<VoxelIndex> targets;    // target voxels in C order (numpy.argwhere order)
+  const VoxelGrid<double>* affordance = nullptr;
+
+  // Target field: exact squared distances.
+  std::vector<std::int32_t> d2;
+  voxel_detail::EdtScratch edt;
+  // Obstacle field: the Gaussian, exactly zero outside gauss_box.
+  std::vector<double> gauss;
+  Box gauss_box;
+  voxel_detail::GaussianScratch gaussian;
+  std::vector<double> kernel;
+  double kernel_sigma = -1.0;
+
+  // normalize() constants of T, O and C (denominator 0 = identity, as VoxPoser).
+  double t_den = 0.0;
+  double o_min = 0.0, o_den = 0.0;
+  double c_min = 0.0, c_den = 0.0;
+  double t_weight = 2.0, o_weight = 1.0;
+
+  std::vector<double> cost;  // C, materialised; the walk marks it in place and undoes the marks
+  std::vector<std::pair<std::size_t, double>> undo;
+
+  // Improved mode (A*): generation stamps avoid clearing full-grid arrays per call.
+  std::vector<std::uint32_t> seen;
+  std::vector<std::uint32_t> closed;
+  std::uint32_t generation = 0;
+  std::vector<double> g;
+  std::vector<std::int32_t> parent;
+  std::vector<std::pair<double, std::int32_t>> heap;
+
+  [[nodiscard]] std::size_t lin(int i, int j, int k) const {
+    return (static_cast<std::size_t>(i) * static_cast<std::size_t>(shape.ny) + static_cast<std::size_t>(j)) *
+               static_cast<std::size_t>(shape.nz) +
+           static_cast<std::size_t>(k);
+  }
+  [[nodiscard]] double t_at(std::size_t q) const {
+    const double dt = std::sqrt(static_cast<double>(d2[q]));
+    return t_den == 0.0 ? dt : (dt - 0.0) / t_den;
+  }
+  [[nodiscard]] double g_at(int i, int j, int k) const {
+    return gauss_box.contains(i, j, k) ? gauss[lin(i, j, k)] : 0.0;
+  }
+  [[nodiscard]] double o_from_g(double gv) const { return o_den == 0.0 ? gv : (gv - o_min) / o_den; }
+  [[nodiscard]] double c_raw(double t, double o) const { return t * t_weight + o * o_weight; }
+  [[nodiscard]] double c_from_raw(double c) const { return c_den == 0.0 ? c : (c - c_min) / c_den; }
+};
+
+namespace {
+
+Error stop_error(const CallControl& control) {
+  if (control.stop_requested()) return make_error(ErrorCode::cancelled, "value map optimisation cancelled");
+  return make_error(ErrorCode::deadline_exceeded, "value map optimisation passed its deadline");
+}
+
+Result<void> validate_config(const OptimiserConfig& c) {
+  auto bad = [](const std::string& m) { return make_error(ErrorCode::invalid_argument, "optimiser config: " + m); };
+  if (!std::isfinite(c.target_map_weight) || !std::isfinite(c.obstacle_map_weight))
+    return bad("map weights must be finite");
+  if (!std::isfinite(c.obstacle_map_gaussian_sigma) || c.obstacle_map_gaussian_sigma <= 0.0)
+    return bad("obstacle_map_gaussian_sigma must be > 0");
+  if (c.max_steps < 1 || c.max_steps > 1000000) return bad("max_steps must be in [1, 1e6]");
+  if (!std::isfinite(c.stop_threshold)) return bad("stop_threshold must be finite");
+  if (c.savgol_window_size < 1) return bad("savgol_window_size must be >= 1");
+  if (c.savgol_polyorder < 0) return bad("savgol_polyorder must be >= 0");
+  if (!(c.max_curvature >= 0.0)) return bad("max_curvature must be >= 0");
+  if (!std::isfinite(c.target_spacing) || c.target_spacing < 0.0) return bad("target_spacing must be >= 0");
+  if (c.pushing_skip_per_k < 1) return bad("pushing_skip_per_k must be >= 1");
+  if (c.threads < 0) return bad("threads must be >= 0");
+  if (!std::isfinite(c.hard_obstacle_threshold)) return bad("hard_obstacle_threshold must be finite");
+  if (!std::isfinite(c.improved_cost_weight) || c.improved_cost_weight < 0.0)
+    return bad("improved_cost_weight must be >= 0");
+  if (!std::isfinite(c.improved_waypoint_spacing) || c.improved_waypoint_spacing < 0.0)
+    return bad("improved_waypoint_spacing must be >= 0");
+  if (c.max_expansions < 0) return bad("max_expansions must be >= 0");
+  return ok();
+}
+
+std::string voxel_str(const VoxelIndex& v) {
+  return "(" + std::to_string(v.x()) + ", " + std::to_string(v.y()) + ", " + std::to_string(v.z()) + ")";
+}
+
+// Sorted, de-duplicated clipped coordinates c + [-h, h] along one axis (one
+// value when the axis is fixed): numpy.unique over clipped offsets, per axis.
+struct AxisCandidates {
+  std::array<int, 64> v{};
+  int n = 0;
+};
+
+inline void axis_candidates(int c, int size, int h, bool fixed, AxisCandidates& out) {
+  out.n = 0;
+  if (fixed) {
+    out.v[0] = c;
+    out.n = 1;
+    return;
+  }
+  int prev = std::numeric_limits<int>::min();
+  for (int o = -h; o <= h; ++o) {
+    const int x = std::clamp(c + o, 0, size - 1);
+    if (x != prev) out.v[static_cast<std::size_t>(out.n++)] = x;
+    prev = x;
+  }
+}
+
+// True when a non-zero offset clips back onto the current voxel, so numpy's
+// neighbour set contains the current voxel itself.
+inline bool current_in_neighbourhood(const VoxelIndex& c, const GridShape& s, bool planar) {
+  const bool bx = c.x() == 0 || c.x() == s.nx - 1;
+  const bool by = c.y() == 0 || c.y() == s.ny - 1;
+  const bool bz = !planar && (c.z() == 0 || c.z() == s.nz - 1);
+  return bx || by || bz;
+}
+
+}  // namespace
+
+ValueMapOptimiser::ValueMapOptimiser(const OptimiserConfig& config)
+    : config_(config), ws_(std::make_unique<Workspace>()) {}
+ValueMapOptimiser::ValueMapOptimiser(ValueMapOptimiser&&) noexcept = default;
+ValueMapOptimiser& ValueMapOptimiser::operator=(ValueMapOptimiser&&) noexcept = default;
+ValueMapOptimiser::~ValueMapOptimiser() = default;
+
+Result<ValueMapOptimiser> ValueMapOptimiser::create(const OptimiserConfig& config) {
+  if (auto r = validate_config(config); !r) return std::move(r).error();
+  return ValueMapOptimiser(config);
+}
+
+namespace {
+
+// Builds T, O and C for the request into the workspace (VoxPoser's order of
+// operations, double precision).
+Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
+                          const CallControl& control) {
+  const VoxelGrid<double>& aff = *req.affordance;
+  const GridShape s = aff.shape();
+  const std::size_t n = s.size();
+  ws.has_fields = false;
+  ws.shape = s;
+  ws.affordance = &aff;
+  const int threads = voxel_detail::resolve_threads(cfg.threads);
+
+  // Scan the affordance map once: validity, target mask, target list, box.
+  ws.feature.resize(n);
+  ws.targets.clear();
+  ws.feature_box = Box{};
+  {
+    const double* a = aff.data().data();
+    std::size_t q = 0;
+    for (int i = 0; i < s.nx; ++i)
+      for (int j = 0; j < s.ny; ++j)
+        for (int k = 0; k < s.nz; ++k, ++q) {
+          const double v = a[q];
+          if (!std::isfinite(v))
+            return make_error(ErrorCode::invalid_argument,
+                              "affordance map has a non-finite value at voxel " + voxel_str({i, j, k}));
+          const bool t = v == 1.0;
+          ws.feature[q] = t ? 1 : 0;
+          if (t) {
+            ws.targets.emplace_back(i, j, k);
+            ws.feature_box.include(i, j, k);
+          }
+        }
+  }
+  if (ws.targets.empty())
+    return make_error(ErrorCode::invalid_argument, "affordance map has no target voxel (no voxel equal to 1)");
+
+  // Scan the avoidance map: validity and the box of non-zero voxels.
+  Box obstacle_box;
+  const double* obstacle = nullptr;
+  if (req.avoidance) {
+    obstacle = req.avoidance->data().data();
+    std::size_t q = 0;
+    for (int i = 0; i < s.nx; ++i)
+      for (int j = 0; j < s.ny; ++j)
+        for (int k = 0; k < s.nz; ++k, ++q) {
+          const double v = obstacle[q];
+          if (v == 0.0) continue;
+          if (!std::isfinite(v))
+            return make_error(ErrorCode::invalid_argument,
+                              "avoidance map has a non-finite value at voxel " + voxel_str({i, j, k}));
+          obstacle_box.include(i, j, k);
+        }
+  }
+  if (control.should_stop()) return stop_error(control);
+
+  // T: exact EDT to the targets.
+  ws.d2.resize(n);
+  voxel_detail::squared_edt(ws.feature.data(), ws.feature_box, ws.d2.data(), s, ws.edt, threads);
+  std::int32_t d2max = 0;
+  for (std::size_t q = 0; q < n; ++q) d2max = std::max(d2max, ws.d2[q]);
+  ws.t_den = std::sqrt(static_cast<double>(d2max)) - 0.0;
+
+  // O: Gaussian of the avoidance map.
+  if (ws.kernel_sigma != cfg.obstacle_map_gaussian_sigma) {
+    auto k = gaussian_kernel(cfg.obstacle_map_gaussian_sigma, 4.0);
+    if (!k) return std::move(k).error();
+    ws.kernel = std::move(k).value();
+    ws.kernel_sigma = cfg.obstacle_map_gaussian_sigma;
+  }
+  ws.gauss.resize(n);
+  ws.gauss_box = obstacle
+                     ? voxel_detail::gaussian_boxed(obstacle, obstacle_box, ws.gauss.data(), s, ws.kernel, threads,
+                                                    ws.gaussian)
+                     : Box{};
+  {
+    double gmin = std::numeric_limits<double>::infinity(), gmax = -std::numeric_limits<double>::infinity();
+    const Box& gb = ws.gauss_box;
+    if (!gb.empty()) {
+      for (int i = gb.lo[0]; i <= gb.hi[0]; ++i)
+        for (int j = gb.lo[1]; j <= gb.hi[1]; ++j) {
+          const double* row = ws.gauss.data() + ws.lin(i, j, 0);
+          for (int k = gb.lo[2]; k <= gb.hi[2]; ++k) {
+            gmin = std::min(gmin, row[k]);
+            gmax = std::max(gmax, row[k]);
+          }
+        }
+    }
+    const bool covers_all = !gb.empty() && gb.lo[0] == 0 && gb.lo[1] == 0 && gb.lo[2] == 0 && gb.hi[0] == s.nx - 1 &&
+                            gb.hi[1] == s.ny - 1 && gb.hi[2] == s.nz - 1;
+    if (!covers_all) {
+      gmin = std::min(gmin, 0.0);
+      gmax = std::max(gmax, 0.0);
+    }
+    ws.o_min = gmin;
+    ws.o_den = gmax - gmin;
+  }
+  if (control.should_stop()) return stop_error(control);
+
+  // C = normalize(wt * T + wo * O), materialised for the walk.
+  ws.t_weight = cfg.target_map_weight;
+  ws.o_weight = cfg.obstacle_map_weight;
+  ws.cost.resize(n);
+  double cmin = std::numeric_limits<double>::infinity(), cmax = -std::numeric_limits<double>::infinity();
+  {
+    std::size_t q = 0;
+    for (int i = 0; i < s.nx; ++i)
+      for (int j = 0; j < s.ny; ++j)
+        for (int k = 0; k < s.nz; ++k, ++q) {
+          const double c = ws.c_raw(ws.t_at(q), ws.o_from_g(ws.g_at(i, j, k)));
+          ws.cost[q] = c;
+          cmin = std::min(cmin, c);
+          cmax = std::max(cmax, c);
+        }
+  }
+  ws.c_min = cmin;
+  ws.c_den = cmax - cmin;
+  if (ws.c_den != 0.0)
+    for (std::size_t q = 0; q < n; ++q) ws.cost[q] = (ws.cost[q] - cmin) / ws.c_den;
+  ws.has_fields = true;
+  return ok();
+}
+
+// VoxPoser's neighbourhood half-size int(2 * map_size / 100), at least 1 (the
+// original fails with an empty neighbourhood below map size 50).
+int neighbour_half_size(const GridShape& s) {
+  const int ms = std::max({s.nx, s.ny, s.nz});
+  return std::clamp(static_cast<int>(2.0 * ms / 100.0), 1, 31);
+}
+
+// The greedy walk, exactly as PathPlanner.optimize: argmin over the sorted
+// neighbourhood (first minimum), +1 on the voxel being left, stop when no
+// neighbour costs less than the current voxel + stop_threshold.
+Result<void> greedy_walk(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
+                         VoxelPath& out, const CallControl& control) {
+  const GridShape s = ws.shape;
+  const int h = neighbour_half_size(s);
+  double* cost = ws.cost.data();
+  ws.undo.clear();
+  ws.undo.reserve(static_cast<std::size_t>(cfg.max_steps));
+  out.raw_path.clear();
+  out.raw_path.reserve(static_cast<std::size_t>(cfg.max_steps) + 1);
+  out.raw_path.push_back(req.start);
+  VoxelIndex cur = req.start;
+  AxisCandidates ax, ay, az;
+  Result<void> status = ok();
+  for (int step = 0; step < cfg.max_steps; ++step) {
+    if ((step & 63) == 63 && control.should_stop()) {
+      status = stop_error(control);
+      break;
+    }
+    axis_candidates(cur.x(), s.nx, h, false, ax);
+    axis_candidates(cur.y(), s.ny, h, false, ay);
+    axis_candidates(cur.z(), s.nz, h, req.object_centric, az);
+    const bool include_cur = current_in_neighbourhood(cur, s, req.object_centric);
+    double best = std::numeric_limits<double>::infinity();
+    VoxelIndex next = cur;
+    bool found = false;
+    for (int a = 0; a < ax.n; ++a)
+      for (int b = 0; b < ay.n; ++b) {
+        const int i = ax.v[static_cast<std::size_t>(a)], j = ay.v[static_cast<std::size_t>(b)];
+        const double* row = cost + ws.lin(i, j, 0);
+        for (int c = 0; c < az.n; ++c) {
+          const int k = az.v[static_cast<std::size_t>(c)];
+          if (!include_cur && i == cur.x() && j == cur.y() && k == cur.z()) continue;
+          const double v = row[k];
+          if (!found || v < best) {
+            best = v;
+            next = VoxelIndex(i, j, k);
+            found = true;
+          }
+        }
+      }
+    const std::size_t qc = ws.lin(cur.x(), cur.y(), cur.z());
+    ws.undo.emplace_back(qc, cost[qc]);
+    cost[qc] += 1.0;
+    out.raw_path.push_back(next);
+    cur = next;
+    // Stop rule over the full 3-D neighbourhood.
+    axis_candidates(cur.x(), s.nx, h, false, ax);
+    axis_candidates(cur.y(), s.ny, h, false, ay);
+    axis_candidates(cur.z(), s.nz, h, false, az);
+    const bool include_now = current_in_neighbourhood(cur, s, false);
+    const double threshold = cost[ws.lin(cur.x(), cur.y(), cur.z())] + cfg.stop_threshold;
+    bool nearby_lower = false;
+    for (int a = 0; a < ax.n && !nearby_lower; ++a)
+      for (int b = 0; b < ay.n && !nearby_lower; ++b) {
+        const int i = ax.v[static_cast<std::size_t>(a)], j = ay.v[static_cast<std::size_t>(b)];
+        const double* row = cost + ws.lin(i, j, 0);
+        for (int c = 0; c < az.n; ++c) {
+          const int k = az.v[static_cast<std::size_t>(c)];
+          if (!include_now && i == cur.x() && j == cur.y() && k == cur.z()) continue;
+          if (row[k] < threshold) {
+            nearby_lower = true;
+            break;
+          }
+        }
+      }
+    if (!nearby_lower) {
+      out.stopped = true;
+      break;
+    }
+  }
+  // Undo the +1 marks (latest first, so each voxel gets its original value back).
+  for (auto it = ws.undo.rbegin(); it != ws.undo.rend(); ++it) cost[it->first] = it->second;
+  return status;
+}
+
+Eigen::Vector3d clip_to_grid(const Eigen::Vector3d& p, const GridShape& s) {
+  Eigen::Vector3d r;
+  for (int a = 0; a < 3; ++a) r[a] = std::clamp(p[a], 0.0, static_cast<double>(s.dim(a) - 1));
+  return r;
+}
+
+// numpy-style norms of consecutive differences.
+std::vector<double> segment_lengths(const std::vector<Eigen::Vector3d>& p) {
+  std::vector<double> len;
+  if (p.size() < 2) return len;
+  len.reserve(p.size() - 1);
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    const Eigen::Vector3d d = p[i] - p[i - 1];
+    len.push_back(std::sqrt((d.x() * d.x() + d.y() * d.y()) + d.z() * d.z()));
+  }
+  return len;
+}
+
+// PathPlanner._postprocess_path.
+Result<std::vector<Eigen::Vector3d>> voxposer_postprocess(const ValueMapOptimiser::Workspace& ws,
+                                                          const OptimiserConfig& cfg,
+                                                          const std::vector<VoxelIndex>& raw, bool object_centric) {
+  const GridShape s = ws.shape;
+  const int ms = std::max({s.nx, s.ny, s.nz});
+  std::vector<Eigen::Vector3d> path;
+  path.reserve(raw.size() + 2);
+  for (const auto& v : raw) path.emplace_back(v.cast<double>());
+  const int window = std::min(static_cast<int>(path.size()), cfg.savgol_window_size);
+  const int order = std::min(cfg.savgol_polyorder, window - 1);
+  auto smoothed = savgol_filter(path, window, order);
+  if (!smoothed) return std::move(smoothed).error();
+  path = std::move(smoothed).value();
+
+  const std::vector<double> curvature = path_curvature(path);
+  if (curvature.size() > 5) {
+    for (std::size_t i = 5; i < curvature.size(); ++i)
+      if (curvature[i] > cfg.max_curvature) {
+        path.resize(static_cast<std::size_t>(0.9 * static_cast<double>(i)));
+        break;
+      }
+  }
+
+  std::vector<Eigen::Vector3d> trimmed;
+  if (path.size() > 2) trimmed.assign(path.begin() + 1, path.end() - 1);
+  if (trimmed.size() > 1) {
+    const int spacing = static_cast<int>(cfg.target_spacing * ms / 100.0);
+    const std::vector<double> seg = segment_lengths(trimmed);
+    const double length = voxel_detail::numpy_pairwise_sum(seg.data(), seg.size());
+    if (length > spacing) {
+      const double mean = length / static_cast<double>(seg.size());
+      const double ratio = round_half_even(spacing / mean);
+      if (ratio > 1.0 && ratio < 1e9) {
+        const auto skip = static_cast<std::size_t>(ratio);
+        std::vector<Eigen::Vector3d> kept;
+        for (std::size_t i = 0; i < trimmed.size(); i += skip) kept.push_back(trimmed[i]);
+        trimmed = std::move(kept);
+      }
+    }
+  }
+  std::vector<Eigen::Vector3d> result;
+  result.reserve(trimmed.size() + 3);
+  result.push_back(path.front());
+  result.insert(result.end(), trimmed.begin(), trimmed.end());
+  result.push_back(path.back());
+
+  // Force the last point onto a target voxel.
+  const VoxelIndex last = round_clamp(result.back(), s);
+  if ((*ws.affordance)[last] == 0.0) {
+    std::size_t best = 0;
+    long best_d2 = std::numeric_limits<long>::max();
+    for (std::size_t t = 0; t < ws.targets.size(); ++t) {
+      const VoxelIndex d = ws.targets[t] - last;
+      const long dd = static_cast<long>(d.x()) * d.x() + static_cast<long>(d.y()) * d.y() + static_cast<long>(d.z()) * d.z();
+      if (dd < best_d2) {
+        best_d2 = dd;
+        best = t;
+      }
+    }
+    VoxelIndex closest = ws.targets[best];
+    if (object_centric) closest.z() = last.z();
+    result.emplace_back(closest.cast<double>());
+  }
+  if (object_centric) {
+    const std::size_t k = static_cast<std::size_t>(cfg.pushing_skip_per_k);
+    std::vector<Eigen::Vector3d> spaced;
+    for (std::size_t i = k; i + 1 < result.size(); i += k) spaced.push_back(result[i]);
+    spaced.push_back(result.back());
+    result = std::move(spaced);
+  }
+  for (auto& p : result) p = clip_to_grid(p, s);
+  return result;
+}
+
+// ---- improved mode -------------------------------------------------------
+
+Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
+                   VoxelPath& out, const CallControl& control) {
+  const GridShape s = ws.shape;
+  const std::size_t n = s.size();
+  const double* avoid = req.avoidance ? req.avoidance->data().data() : nullptr;
+  const double threshold = cfg.hard_obstacle_threshold;
+  auto blocked = [&](std::size_t q) { return avoid != nullptr && avoid[q] >= threshold; };
+
+  if (ws.seen.size() != n) {
+    ws.seen.assign(n, 0);
+    ws.closed.assign(n, 0);
+    ws.g.resize(n);
+    ws.parent.resize(n);
+    ws.generation = 0;
+  }
+  if (++ws.generation == 0) {  // wrapped: clear the stamps once every 2^32 calls
+    std::fill(ws.seen.begin(), ws.seen.end(), 0);
+    std::fill(ws.closed.begin(), ws.closed.end(), 0);
+    ws.generation = 1;
+  }
+  const std::uint32_t gen = ws.generation;
+
+  struct Step {
+    int di, dj, dk;
+    double len;
+  };
+  std::array<Step, 26> steps{};
+  int nsteps = 0;
+  for (int di = -1; di <= 1; ++di)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int dk = -1; dk <= 1; ++dk) {
+        if ((di | dj | dk) == 0) continue;
+        if (req.object_centric && dk != 0) continue;
+        steps[static_cast<std::size_t>(nsteps++)] = {di, dj, dk, std::sqrt(static_cast<double>(di * di + dj * dj + dk * dk))};
+      }
+
+  auto heuristic = [&](std::size_t q) { return std::sqrt(static_cast<double>(ws.d2[q])); };
+  auto cmp = [](const std::pair<double, std::int32_t>& a, const std::pair<double, std::int32_t>& b) {
+    return a.first > b.first || (a.first == b.first && a.second > b.second);
+  };
+  ws.heap.clear();
+  const std::size_t start_q = ws.lin(req.start.x(), req.start.y(), req.start.z());
+  ws.seen[start_q] = gen;
+  ws.g[start_q] = 0.0;
+  ws.parent[start_q] = -1;
+  ws.heap.emplace_back(heuristic(start_q), static_cast<std::int32_t>(start_q));
+  const long budget = cfg.max_expansions > 0 ? cfg.max_expansions : static_cast<long>(n);
+  long expansions = 0;
+  std::int64_t goal = -1;
+  const std::size_t plane = static_cast<std::size_t>(s.ny) * static_cast<std::size_t>(s.nz);
+  while (!ws.heap.empty()) {
+    std::pop_heap(ws.heap.begin(), ws.heap.end(), cmp);
+    const auto [f, qi] = ws.heap.back();
+    ws.heap.pop_back();
+    const auto q = static_cast<std::size_t>(qi);
+    if (ws.closed[q] == gen) continue;
+    ws.closed[q] = gen;
+    if (ws.feature[q]) {
+      goal = qi;
+      break;
+    }
+    if (++expansions > budget) break;
+    if ((expansions & 4095) == 0 && control.should_stop()) return stop_error(control);
+    const int i = static_cast<int>(q / plane);
+    const int j = static_cast<int>((q / static_cast<std::size_t>(s.nz)) % static_cast<std::size_t>(s.ny));
+    const int k = static_cast<int>(q % static_cast<std::size_t>(s.nz));
+    const double gq = ws.g[q];
+    for (int si = 0; si < nsteps; ++si) {
+      const Step& st = steps[static_cast<std::size_t>(si)];
+      const int a = i + st.di, b = j + st.dj, c = k + st.dk;
+      if (a < 0 || b < 0 || c < 0 || a >= s.nx || b >= s.ny || c >= s.nz) continue;
+      const std::size_t nq = ws.lin(a, b, c);
+      if (ws.closed[nq] == gen || blocked(nq)) continue;
+      const double ng = gq + st.len * (1.0 + cfg.improved_cost_weight * ws.cost[nq]);
+      if (ws.seen[nq] != gen || ng < ws.g[nq]) {
+        ws.seen[nq] = gen;
+        ws.g[nq] = ng;
+        ws.parent[nq] = qi;
+        ws.heap.emplace_back(ng + heuristic(nq), static_cast<std::int32_t>(nq));
+        std::push_heap(ws.heap.begin(), ws.heap.end(), cmp);
+      }
+    }
+  }
+  out.expansions = expansions;
+  if (goal < 0) {
+    if (expansions > budget)
+      return make_error(ErrorCode::no_path, "no path to the target within " + std::to_string(budget) + " expansions");
+    return make_error(ErrorCode::no_path, "every target voxel is enclosed by avoidance voxels >= " +
+                                              std::to_string(threshold) + " (hard obstacles)");
+  }
+  out.raw_path.clear();
+  for (std::int64_t q = goal; q >= 0; q = ws.parent[static_cast<std::size_t>(q)]) {
+    const auto uq = static_cast<std::size_t>(q);
+    out.raw_path.emplace_back(static_cast<int>(uq / plane),
+                              static_cast<int>((uq / static_cast<std::size_t>(s.nz)) % static_cast<std::size_t>(s.ny)),
+                              static_cast<int>(uq % static_cast<std::size_t>(s.nz)));
+  }
+  std::reverse(out.raw_path.begin(), out.raw_path.end());
+  return ok();
+}
+
+Result<std::vector<Eigen::Vector3d>> improved_postprocess(const ValueMapOptimiser::Workspace& ws,
+                                                          const OptimiserConfig& cfg, const PlanRequest& req,
+                                                          const std::vector<VoxelIndex>& raw) {
+  const GridShape s = ws.shape;
+  std::vector<Eigen::Vector3d> pts;
+  pts.reserve(raw.size());
+  for (const auto& v : raw) pts.emplace_back(v.cast<double>());
+  if (pts.size() >= 3) {
+    const int window = std::min(static_cast<int>(pts.size()), cfg.savgol_window_size);
+    const int order = std::min(cfg.savgol_polyorder, window - 1);
+    auto smoothed = savgol_filter(pts, window, order);
+    if (!smoothed) return std::move(smoothed).error();
+    const double* avoid = req.avoidance ? req.avoidance->data().data() : nullptr;
+    for (std::size_t i = 1; i + 1 < pts.size(); ++i) {
+      const Eigen::Vector3d p = clip_to_grid((*smoothed)[i], s);
+      const VoxelIndex v = round_clamp(p, s);
+      // Smoothing must not cut a corner into a hard obstacle: keep the raw point there.
+      const bool hits = avoid != nullptr && avoid[ws.lin(v.x(), v.y(), v.z())] >= cfg.hard_obstacle_threshold;
+      if (!hits) pts[i] = req.object_centric ? Eigen::Vector3d(p.x(), p.y(), pts[i].z()) : p;
+    }
+  }
+  // Space the points: keep the start, then every point at least `spacing` from the last kept one, and the goal.
+  std::vector<Eigen::Vector3d> result;
+  result.push_back(pts.front());
+  const double spacing = cfg.improved_waypoint_spacing;
+  for (std::size_t i = 1; i + 1 < pts.size(); ++i)
+    if ((pts[i] - result.back()).norm() >= spacing) result.push_back(pts[i]);
+  if (pts.size() > 1) result.push_back(pts.back());
+  return result;
+}
+
+}  // namespace
+
+Result<VoxelPath> ValueMapOptimiser::optimise(const PlanRequest& req, const CallControl& control) {
+  if (req.affordance == nullptr) return make_error(ErrorCode::invalid_argument, "plan request has no affordance map");
+  if (req.affordance->empty()) return make_error(ErrorCode::invalid_argument, "affordance map is empty");
+  const GridShape s = req.affordance->shape();
+  if (req.avoidance && req.avoidance->shape() != s)
+    return make_error(ErrorCode::invalid_argument, "avoidance map shape " + req.avoidance->shape().to_string() +
+                                                       " differs from the affordance map shape " + s.to_string());
+  if (!s.contains(req.start))
+    return make_error(ErrorCode::out_of_range,
+                      "start voxel " + voxel_str(req.start) + " is outside the " + s.to_string() + " grid");
+  if (control.should_stop()) return stop_error(control);
+
+  Workspace& ws = *ws_;
+  if (auto r = build_fields(ws, config_, req, control); !r) return std::move(r).error();
+
+  VoxelPath out;
+  if (config_.mode == OptimiserMode::voxposer) {
+    if (auto r = greedy_walk(ws, config_, req, out, control); !r) return std::move(r).error();
+    auto post = voxposer_postprocess(ws, config_, out.raw_path, req.object_centric);
+    if (!post) return std::move(post).error();
+    out.path = std::move(post).value();
+  } else {
+    if (auto r = astar(ws, config_, req, out, control); !r) return std::move(r).error();
+    auto post = improved_postprocess(ws, config_, req, out.raw_path);
+    if (!post) return std::move(post).error();
+    out.path = std::move(post).value();
+  }
+  const VoxelIndex end = out.raw_path.back();
+  out.reached_target = ws.feature[ws.lin(end.x(), end.y(), end.z())] != 0;
+  if (log_enabled(LogLevel::debug))
+    log(LogLevel::debug, "voxel.optimiser",
+        "raw path " + std::to_string(out.raw_path.size()) + " voxels, post-processed " +
+            std::to_string(out.path.size()) + (out.reached_target ? " (reached target)" : " (target not reached)"));
+  return out;
+}
+
+namespace {
+Result<std::size_t> field_index(const ValueMapOptimiser::Workspace& ws, const VoxelIndex& v) {
+  if (!ws.has_fields) return make_error(ErrorCode::invalid_argument, "no cost field yet: call optimise() first");
+  if (!ws.shape.contains(v))
+    return make_error(ErrorCode::out_of_range, "voxel " + voxel_str(v) + " is outside the " + ws.shape.to_string() + " grid");
+  return ws.lin(v.x(), v.y(), v.z());
+}
+}  // namespace
+
+Result<double> ValueMapOptimiser::cost_at(const VoxelIndex& v) const {
+  auto q = field_index(*ws_, v);
+  if (!q) return std::move(q).error();
+  return ws_->cost[*q];
+}
+
+Result<double> ValueMapOptimiser::target_cost_at(const VoxelIndex& v) const {
+  auto q = field_index(*ws_, v);
+  if (!q) return std::move(q).error();
+  return ws_->t_at(*q);
+}
+
+Result<double> ValueMapOptimiser::obstacle_cost_at(const VoxelIndex& v) const {
+  auto q = field_index(*ws_, v);
+  if (!q) return std::move(q).error();
+  return ws_->o_from_g(ws_->g_at(v.x(), v.y(), v.z()));
+}
+
+Result<void> ValueMapOptimiser::copy_cost_map(VoxelGrid<double>& out) const {
+  if (!ws_->has_fields) return make_error(ErrorCode::invalid_argument, "no cost field yet: call optimise() first");
+  if (auto r = out.reshape_for_overwrite(ws_->shape); !r) return r;
+  std::copy(ws_->cost.begin(), ws_->cost.end(), out.data().begin());
+  return ok();
+}
+
+}  // namespace vireskill
