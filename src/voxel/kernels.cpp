@@ -22,117 +22,109 @@ int resolve_threads(int requested) {
 
 namespace {
 
-struct PassTap {
-  int left;
-  int right;
-  int d;
-  bool left_in;
-  bool right_in;
-};
-
-struct PassTable {
-  std::vector<int> begin;
-  std::vector<PassTap> taps;
-};
-
-// Tap lists for every output position of a pass along an axis of length n
-// whose non-zero sources lie in [lo, hi]: from the outermost tap inwards,
-// keeping only pairs with at least one source inside the box.
-void build_pass_table(PassTable& t, int n, int lo, int hi, int radius) {
-  t.begin.assign(static_cast<std::size_t>(n) + 1, 0);
-  t.taps.clear();
-  for (int p = 0; p < n; ++p) {
-    t.begin[static_cast<std::size_t>(p)] = static_cast<int>(t.taps.size());
-    for (int d = radius; d >= 1; --d) {
-      const int a = reflect_index(static_cast<long>(p) - d, n);
-      const int b = reflect_index(static_cast<long>(p) + d, n);
-      const bool ain = a >= lo && a <= hi;
-      const bool bin = b >= lo && b <= hi;
-      if (ain || bin) t.taps.push_back({a, b, d, ain, bin});
-    }
-  }
-  t.begin[static_cast<std::size_t>(n)] = static_cast<int>(t.taps.size());
-}
-
 inline std::size_t lin(const GridShape& s, int i, int j, int k) {
   return (static_cast<std::size_t>(i) * static_cast<std::size_t>(s.ny) + static_cast<std::size_t>(j)) *
              static_cast<std::size_t>(s.nz) +
          static_cast<std::size_t>(k);
 }
 
-// Pass along axis 0 or 1: whole rows along z are combined, so the inner loop
-// is contiguous and vectorises while each output keeps scipy's order.
-void row_pass(const double* in, const Box& b, double* out, const GridShape& s, int axis, const PassTable& t,
-              const double* w, int radius, const double* zeros, int out_lo, int out_hi, int threads) {
-  const int len = b.hi[2] - b.lo[2] + 1;
-  const int outer_lo = axis == 0 ? out_lo : b.lo[0];
-  const int outer_hi = axis == 0 ? out_hi : b.hi[0];
-  const double w0 = w[radius];
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-  for (int i = outer_lo; i <= outer_hi; ++i) {
-    const int mid_lo = axis == 0 ? b.lo[1] : out_lo;
-    const int mid_hi = axis == 0 ? b.hi[1] : out_hi;
-    for (int j = mid_lo; j <= mid_hi; ++j) {
-      const int p = axis == 0 ? i : j;  // position along the filtered axis
-      double* o = out + lin(s, i, j, b.lo[2]);
-      const bool centre_in = p >= b.lo[axis] && p <= b.hi[axis];
-      if (centre_in) {
-        const double* c = in + lin(s, i, j, b.lo[2]);
-        for (int k = 0; k < len; ++k) o[k] = c[k] * w0;
-      } else {
-        for (int k = 0; k < len; ++k) o[k] = 0.0;
-      }
-      const int tb = t.begin[static_cast<std::size_t>(p)];
-      const int te = t.begin[static_cast<std::size_t>(p) + 1];
-      for (int ti = tb; ti < te; ++ti) {
-        const PassTap& tap = t.taps[static_cast<std::size_t>(ti)];
-        const double* l = tap.left_in ? in + (axis == 0 ? lin(s, tap.left, j, b.lo[2]) : lin(s, i, tap.left, b.lo[2]))
-                                      : zeros;
-        const double* r = tap.right_in
-                              ? in + (axis == 0 ? lin(s, tap.right, j, b.lo[2]) : lin(s, i, tap.right, b.lo[2]))
-                              : zeros;
-        const double wd = w[radius - tap.d];
-        for (int k = 0; k < len; ++k) o[k] += (l[k] + r[k]) * wd;
-      }
+// One pair of source rows (either may be the zero row) and its weight.
+struct RowTap {
+  const double* left;
+  const double* right;
+  double w;
+};
+
+typedef double v4d __attribute__((vector_size(32), aligned(8), may_alias));
+
+// o[k] = c[k] * w0, then o[k] += (l[k] + r[k]) * w for every tap in order:
+// exactly scipy's per-output operation order, vectorised across k (SIMD lanes
+// are independent outputs, and no FMA is used, so results are bit-identical).
+[[gnu::always_inline]] inline void row_kernel_body(double* __restrict o, const double* c, double w0, const RowTap* taps,
+                                                   int ntaps, int len) {
+  int k = 0;
+  const v4d wv0 = {w0, w0, w0, w0};
+  for (; k + 16 <= len; k += 16) {
+    v4d a0 = *reinterpret_cast<const v4d*>(c + k) * wv0;
+    v4d a1 = *reinterpret_cast<const v4d*>(c + k + 4) * wv0;
+    v4d a2 = *reinterpret_cast<const v4d*>(c + k + 8) * wv0;
+    v4d a3 = *reinterpret_cast<const v4d*>(c + k + 12) * wv0;
+    for (int t = 0; t < ntaps; ++t) {
+      const double* l = taps[t].left + k;
+      const double* r = taps[t].right + k;
+      const double w = taps[t].w;
+      const v4d wv = {w, w, w, w};
+      a0 += (*reinterpret_cast<const v4d*>(l) + *reinterpret_cast<const v4d*>(r)) * wv;
+      a1 += (*reinterpret_cast<const v4d*>(l + 4) + *reinterpret_cast<const v4d*>(r + 4)) * wv;
+      a2 += (*reinterpret_cast<const v4d*>(l + 8) + *reinterpret_cast<const v4d*>(r + 8)) * wv;
+      a3 += (*reinterpret_cast<const v4d*>(l + 12) + *reinterpret_cast<const v4d*>(r + 12)) * wv;
     }
+    *reinterpret_cast<v4d*>(o + k) = a0;
+    *reinterpret_cast<v4d*>(o + k + 4) = a1;
+    *reinterpret_cast<v4d*>(o + k + 8) = a2;
+    *reinterpret_cast<v4d*>(o + k + 12) = a3;
+  }
+  for (; k + 4 <= len; k += 4) {
+    v4d a0 = *reinterpret_cast<const v4d*>(c + k) * wv0;
+    for (int t = 0; t < ntaps; ++t) {
+      const double w = taps[t].w;
+      const v4d wv = {w, w, w, w};
+      a0 += (*reinterpret_cast<const v4d*>(taps[t].left + k) + *reinterpret_cast<const v4d*>(taps[t].right + k)) * wv;
+    }
+    *reinterpret_cast<v4d*>(o + k) = a0;
+  }
+  for (; k < len; ++k) {
+    double acc = c[k] * w0;
+    for (int t = 0; t < ntaps; ++t) acc += (taps[t].left[k] + taps[t].right[k]) * taps[t].w;
+    o[k] = acc;
   }
 }
 
-// Pass along axis 2 (contiguous lines): each line is copied into a buffer
-// that is zero outside the box, so reflected taps can read it directly.
-void line_pass(const double* in, const Box& b, double* out, const GridShape& s, const PassTable& t, const double* w,
-               int radius, std::vector<double>& line_buffers, int out_lo, int out_hi, int threads) {
-  const int n = s.nz;
-  line_buffers.assign(static_cast<std::size_t>(n) * static_cast<std::size_t>(threads), 0.0);
-  const double w0 = w[radius];
-  const int rows = b.hi[1] - b.lo[1] + 1;
-  const int planes = b.hi[0] - b.lo[0] + 1;
-#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
-  for (int q = 0; q < planes * rows; ++q) {
-#ifdef _OPENMP
-    const int tid = threads > 1 ? omp_get_thread_num() : 0;
-#else
-    const int tid = 0;
-#endif
-    double* line = line_buffers.data() + static_cast<std::size_t>(tid) * static_cast<std::size_t>(n);
-    const int i = b.lo[0] + q / rows;
-    const int j = b.lo[1] + q % rows;
-    const double* src = in + lin(s, i, j, 0);
-    for (int k = b.lo[2]; k <= b.hi[2]; ++k) line[k] = src[k];
-    double* o = out + lin(s, i, j, 0);
-    for (int k = out_lo; k <= out_hi; ++k) {
-      double acc = line[k] * w0;
-      const int tb = t.begin[static_cast<std::size_t>(k)];
-      const int te = t.begin[static_cast<std::size_t>(k) + 1];
-      for (int ti = tb; ti < te; ++ti) {
-        const PassTap& tap = t.taps[static_cast<std::size_t>(ti)];
-        acc += (line[tap.left] + line[tap.right]) * w[radius - tap.d];
-      }
-      o[k] = acc;
-    }
-    for (int k = b.lo[2]; k <= b.hi[2]; ++k) line[k] = 0.0;  // leave the buffer zero for the next line
-  }
+__attribute__((target("avx2"))) void row_kernel_avx2(double* o, const double* c, double w0, const RowTap* taps,
+                                                     int ntaps, int len) {
+  row_kernel_body(o, c, w0, taps, ntaps, len);
 }
+void row_kernel_generic(double* o, const double* c, double w0, const RowTap* taps, int ntaps, int len) {
+  row_kernel_body(o, c, w0, taps, ntaps, len);
+}
+
+using RowKernel = void (*)(double*, const double*, double, const RowTap*, int, int);
+RowKernel select_row_kernel() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2")) return row_kernel_avx2;
+#endif
+  return row_kernel_generic;
+}
+const RowKernel row_kernel = select_row_kernel();
+
+// Taps for output position p along an axis of length n whose source rows are
+// non-zero where `nonzero` is set: outermost tap first, pairs of zero rows skipped.
+inline int build_taps(RowTap* taps, int p, int n, int radius, const unsigned char* nonzero, const double* w,
+                      const double* const* rows, const double* zero_row) {
+  int nt = 0;
+  for (int d = radius; d >= 1; --d) {
+    const int a = reflect_index(static_cast<long>(p) - d, n);
+    const int b = reflect_index(static_cast<long>(p) + d, n);
+    const bool ain = nonzero[a] != 0, bin = nonzero[b] != 0;
+    if (!ain && !bin) continue;
+    taps[nt++] = {ain ? rows[a] : zero_row, bin ? rows[b] : zero_row, w[radius - d]};
+  }
+  return nt;
+}
+
+inline bool row_nonzero(const double* r, int len) {
+  for (int k = 0; k < len; ++k)
+    if (r[k] != 0.0) return true;
+  return false;
+}
+
+struct ThreadScratch {
+  std::vector<RowTap> taps;
+  std::vector<const double*> rows;
+  std::vector<unsigned char> nonzero;
+  std::vector<double> slab_in, slab_out;
+};
 
 }  // namespace
 
@@ -141,38 +133,110 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
   if (in_box.empty()) return Box{};
   const int radius = static_cast<int>(kernel.size() / 2);
   const double* w = kernel.data();
+  const double w0 = w[radius];
   const std::size_t n = shape.size();
+  const int nx = shape.nx, ny = shape.ny, nz = shape.nz;
   if (scratch.pass_a.size() < n) scratch.pass_a.resize(n);
   if (scratch.pass_b.size() < n) scratch.pass_b.resize(n);
-  const std::size_t max_row = static_cast<std::size_t>(std::max({shape.nx, shape.ny, shape.nz}));
-  if (scratch.zeros.size() < max_row) scratch.zeros.assign(max_row, 0.0);
+  const std::size_t max_row = static_cast<std::size_t>(std::max({nx, ny, nz}));
+  if (scratch.zeros.size() < max_row + 16) scratch.zeros.assign(max_row + 16, 0.0);
+  const double* zero_row = scratch.zeros.data();
+  std::vector<ThreadScratch> per_thread(static_cast<std::size_t>(threads));
+  for (auto& t : per_thread) {
+    t.taps.resize(static_cast<std::size_t>(radius) + 1);
+    t.rows.resize(max_row);
+    t.nonzero.resize(max_row);
+  }
+  auto thread_scratch = [&]() -> ThreadScratch& {
+#ifdef _OPENMP
+    return per_thread[static_cast<std::size_t>(threads > 1 ? omp_get_thread_num() : 0)];
+#else
+    return per_thread[0];
+#endif
+  };
 
-  PassTable table;
   Box b = in_box;
-  // Axis 0: in -> pass_a.
+  double* p0 = scratch.pass_a.data();
+  double* p1 = scratch.pass_b.data();
+
+  // Pass along x: rows (i, j, z-range of the box); x-sources flagged per column j.
   {
-    const int lo = std::max(0, b.lo[0] - radius), hi = std::min(shape.nx - 1, b.hi[0] + radius);
-    build_pass_table(table, shape.nx, b.lo[0], b.hi[0], radius);
-    row_pass(in, b, scratch.pass_a.data(), shape, 0, table, w, radius, scratch.zeros.data(), lo, hi, threads);
-    b.lo[0] = lo;
-    b.hi[0] = hi;
+    const int zlo = b.lo[2], len = b.hi[2] - b.lo[2] + 1;
+    const int olo = std::max(0, b.lo[0] - radius), ohi = std::min(nx - 1, b.hi[0] + radius);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+    for (int j = b.lo[1]; j <= b.hi[1]; ++j) {
+      ThreadScratch& ts = thread_scratch();
+      for (int i = 0; i < nx; ++i) {
+        const bool inside = i >= b.lo[0] && i <= b.hi[0];
+        ts.rows[static_cast<std::size_t>(i)] = inside ? in + lin(shape, i, j, zlo) : zero_row;
+        ts.nonzero[static_cast<std::size_t>(i)] = inside && row_nonzero(in + lin(shape, i, j, zlo), len);
+      }
+      for (int i = olo; i <= ohi; ++i) {
+        const int nt = build_taps(ts.taps.data(), i, nx, radius, ts.nonzero.data(), w, ts.rows.data(), zero_row);
+        row_kernel(p0 + lin(shape, i, j, zlo), ts.rows[static_cast<std::size_t>(i)], w0, ts.taps.data(), nt, len);
+      }
+    }
+    b.lo[0] = olo;
+    b.hi[0] = ohi;
   }
-  // Axis 1: pass_a -> pass_b.
+  // Pass along y: rows (i, j, z-range); y-sources flagged per plane i.
   {
-    const int lo = std::max(0, b.lo[1] - radius), hi = std::min(shape.ny - 1, b.hi[1] + radius);
-    build_pass_table(table, shape.ny, b.lo[1], b.hi[1], radius);
-    row_pass(scratch.pass_a.data(), b, scratch.pass_b.data(), shape, 1, table, w, radius, scratch.zeros.data(), lo,
-             hi, threads);
-    b.lo[1] = lo;
-    b.hi[1] = hi;
+    const int zlo = b.lo[2], len = b.hi[2] - b.lo[2] + 1;
+    const int olo = std::max(0, b.lo[1] - radius), ohi = std::min(ny - 1, b.hi[1] + radius);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+    for (int i = b.lo[0]; i <= b.hi[0]; ++i) {
+      ThreadScratch& ts = thread_scratch();
+      for (int j = 0; j < ny; ++j) {
+        const bool inside = j >= b.lo[1] && j <= b.hi[1];
+        ts.rows[static_cast<std::size_t>(j)] = inside ? p0 + lin(shape, i, j, zlo) : zero_row;
+        ts.nonzero[static_cast<std::size_t>(j)] = inside && row_nonzero(p0 + lin(shape, i, j, zlo), len);
+      }
+      for (int j = olo; j <= ohi; ++j) {
+        const int nt = build_taps(ts.taps.data(), j, ny, radius, ts.nonzero.data(), w, ts.rows.data(), zero_row);
+        row_kernel(p1 + lin(shape, i, j, zlo), ts.rows[static_cast<std::size_t>(j)], w0, ts.taps.data(), nt, len);
+      }
+    }
+    b.lo[1] = olo;
+    b.hi[1] = ohi;
   }
-  // Axis 2: pass_b -> out.
+  // Pass along z: each x-plane's (j, k) slab is transposed so that rows run
+  // along y and the same row kernel applies; z-sources flagged per plane.
   {
-    const int lo = std::max(0, b.lo[2] - radius), hi = std::min(shape.nz - 1, b.hi[2] + radius);
-    build_pass_table(table, shape.nz, b.lo[2], b.hi[2], radius);
-    line_pass(scratch.pass_b.data(), b, out, shape, table, w, radius, scratch.lines, lo, hi, threads);
-    b.lo[2] = lo;
-    b.hi[2] = hi;
+    const int jlo = b.lo[1], lj = b.hi[1] - b.lo[1] + 1;
+    const int olo = std::max(0, b.lo[2] - radius), ohi = std::min(nz - 1, b.hi[2] + radius);
+#pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
+    for (int i = b.lo[0]; i <= b.hi[0]; ++i) {
+      ThreadScratch& ts = thread_scratch();
+      ts.slab_in.resize(static_cast<std::size_t>(nz) * static_cast<std::size_t>(lj));
+      ts.slab_out.resize(static_cast<std::size_t>(nz) * static_cast<std::size_t>(lj));
+      double* tin = ts.slab_in.data();
+      double* tout = ts.slab_out.data();
+      for (int k = 0; k < nz; ++k) ts.nonzero[static_cast<std::size_t>(k)] = 0;
+      for (int jj = 0; jj < lj; ++jj) {
+        const double* src = p1 + lin(shape, i, jlo + jj, 0);
+        for (int k = b.lo[2]; k <= b.hi[2]; ++k) {
+          const double v = src[k];
+          tin[static_cast<std::size_t>(k) * static_cast<std::size_t>(lj) + static_cast<std::size_t>(jj)] = v;
+          if (v != 0.0) ts.nonzero[static_cast<std::size_t>(k)] = 1;
+        }
+      }
+      for (int k = 0; k < nz; ++k)
+        ts.rows[static_cast<std::size_t>(k)] =
+            ts.nonzero[static_cast<std::size_t>(k)] ? tin + static_cast<std::size_t>(k) * static_cast<std::size_t>(lj)
+                                                    : zero_row;
+      for (int k = olo; k <= ohi; ++k) {
+        const int nt = build_taps(ts.taps.data(), k, nz, radius, ts.nonzero.data(), w, ts.rows.data(), zero_row);
+        row_kernel(tout + static_cast<std::size_t>(k) * static_cast<std::size_t>(lj), ts.rows[static_cast<std::size_t>(k)],
+                   w0, ts.taps.data(), nt, lj);
+      }
+      for (int jj = 0; jj < lj; ++jj) {
+        double* dst = out + lin(shape, i, jlo + jj, 0);
+        for (int k = olo; k <= ohi; ++k)
+          dst[k] = tout[static_cast<std::size_t>(k) * static_cast<std::size_t>(lj) + static_cast<std::size_t>(jj)];
+      }
+    }
+    b.lo[2] = olo;
+    b.hi[2] = ohi;
   }
   return b;
 }

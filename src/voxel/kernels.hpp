@@ -33,27 +33,10 @@ struct Box {
   [[nodiscard]] static Box whole(const GridShape& s) { return Box{{0, 0, 0}, {s.nx - 1, s.ny - 1, s.nz - 1}}; }
 };
 
-/// One pair of taps for an output position: the reflected source indices
-/// (or -1 when the source lies outside the non-zero box) and the weight index.
-struct Tap {
-  int left;
-  int right;
-  int d;
-};
-
-/// Per-position tap lists for one pass (offsets into `taps`).
-struct TapTable {
-  std::vector<int> begin;       // size n + 1
-  std::vector<Tap> taps;
-  std::vector<unsigned char> centre;  // centre source inside the box
-};
-
 struct GaussianScratch {
   std::vector<double> pass_a;  // full-grid buffers between passes
   std::vector<double> pass_b;
   std::vector<double> zeros;   // a zero row for taps outside the box
-  std::vector<double> lines;   // per-thread line buffers for the contiguous pass
-  TapTable table;
 };
 
 /// scipy's 'reflect' index for any integer position (period 2n).

@@ -42,8 +42,15 @@ struct ValueMapOptimiser::Workspace {
   double c_min = 0.0, c_den = 0.0;
   double t_weight = 2.0, o_weight = 1.0;
 
-  std::vector<double> cost;  // C, materialised; the walk marks it in place and undoes the marks
-  std::vector<std::pair<std::size_t, double>> undo;
+  // C is evaluated lazily from d2 and the Gaussian (the walk reads a few
+  // thousand voxels); its min / max come from a per-distance scan (see build_fields).
+  std::vector<double> g_max_by_d2, g_min_by_d2;
+  // The walk's +1 marks: a small open-addressing table (voxel -> marked cost).
+  std::vector<std::size_t> mark_key;
+  std::vector<double> mark_value;
+  std::vector<std::uint32_t> mark_stamp;
+  std::uint32_t mark_generation = 0;
+  std::size_t mark_mask = 0;
 
   // Improved mode (A*): generation stamps avoid clearing full-grid arrays per call.
   std::vector<std::uint32_t> seen;
@@ -68,6 +75,47 @@ struct ValueMapOptimiser::Workspace {
   [[nodiscard]] double o_from_g(double gv) const { return o_den == 0.0 ? gv : (gv - o_min) / o_den; }
   [[nodiscard]] double c_raw(double t, double o) const { return t * t_weight + o * o_weight; }
   [[nodiscard]] double c_from_raw(double c) const { return c_den == 0.0 ? c : (c - c_min) / c_den; }
+  [[nodiscard]] double cost_of(double t, double gv) const { return c_from_raw(c_raw(t, o_from_g(gv))); }
+  [[nodiscard]] double cost_at(int i, int j, int k) const { return cost_of(t_at(lin(i, j, k)), g_at(i, j, k)); }
+
+  void reset_marks(std::size_t max_marks) {
+    std::size_t cap = 64;
+    while (cap < 4 * max_marks) cap <<= 1;
+    if (mark_key.size() != cap) {
+      mark_key.assign(cap, 0);
+      mark_value.assign(cap, 0.0);
+      mark_stamp.assign(cap, 0);
+      mark_generation = 0;
+    }
+    mark_mask = cap - 1;
+    if (++mark_generation == 0) {
+      std::fill(mark_stamp.begin(), mark_stamp.end(), 0);
+      mark_generation = 1;
+    }
+  }
+  // Slot of voxel q in the mark table (found or the empty slot where it belongs).
+  [[nodiscard]] std::size_t mark_slot(std::size_t q) const {
+    std::size_t h = (q * 0x9E3779B97F4A7C15ull) >> 20 & mark_mask;
+    while (mark_stamp[h] == mark_generation && mark_key[h] != q) h = (h + 1) & mark_mask;
+    return h;
+  }
+  /// C' of the walk: the marked value if the voxel was left before, else C.
+  [[nodiscard]] double walk_cost(int i, int j, int k) const {
+    const std::size_t q = lin(i, j, k);
+    const std::size_t h = mark_slot(q);
+    if (mark_stamp[h] == mark_generation) return mark_value[h];
+    return cost_at(i, j, k);
+  }
+  void mark(int i, int j, int k) {
+    const std::size_t q = lin(i, j, k);
+    const std::size_t h = mark_slot(q);
+    if (mark_stamp[h] != mark_generation) {
+      mark_stamp[h] = mark_generation;
+      mark_key[h] = q;
+      mark_value[h] = cost_at(i, j, k);
+    }
+    mark_value[h] += 1.0;
+  }
 };
 
 namespace {
@@ -96,6 +144,7 @@ Result<void> validate_config(const OptimiserConfig& c) {
     return bad("improved_cost_weight must be >= 0");
   if (!std::isfinite(c.improved_waypoint_spacing) || c.improved_waypoint_spacing < 0.0)
     return bad("improved_waypoint_spacing must be >= 0");
+  if (!std::isfinite(c.improved_free_obstacle_cost)) return bad("improved_free_obstacle_cost must be finite");
   if (c.max_expansions < 0) return bad("max_expansions must be >= 0");
   return ok();
 }
@@ -249,26 +298,67 @@ Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfi
   }
   if (control.should_stop()) return stop_error(control);
 
-  // C = normalize(wt * T + wo * O), materialised for the walk.
+  // min / max of C without evaluating it everywhere: wt * T + wo * O is
+  // monotone in (d2, g) for non-negative weights, and every rounding step is
+  // monotone, so for each distance value only the voxels with the smallest
+  // and the largest g can be extreme. One scan collects those per d2 value.
   ws.t_weight = cfg.target_map_weight;
   ws.o_weight = cfg.obstacle_map_weight;
-  ws.cost.resize(n);
-  double cmin = std::numeric_limits<double>::infinity(), cmax = -std::numeric_limits<double>::infinity();
   {
-    std::size_t q = 0;
+    const std::size_t nd = static_cast<std::size_t>(d2max) + 1;
+    ws.g_max_by_d2.assign(nd, -std::numeric_limits<double>::infinity());
+    ws.g_min_by_d2.assign(nd, std::numeric_limits<double>::infinity());
+    double* gmax_d = ws.g_max_by_d2.data();
+    double* gmin_d = ws.g_min_by_d2.data();
+    const Box& gb = ws.gauss_box;
     for (int i = 0; i < s.nx; ++i)
-      for (int j = 0; j < s.ny; ++j)
-        for (int k = 0; k < s.nz; ++k, ++q) {
-          const double c = ws.c_raw(ws.t_at(q), ws.o_from_g(ws.g_at(i, j, k)));
-          ws.cost[q] = c;
-          cmin = std::min(cmin, c);
-          cmax = std::max(cmax, c);
+      for (int j = 0; j < s.ny; ++j) {
+        const std::int32_t* drow = ws.d2.data() + ws.lin(i, j, 0);
+        const bool row_in = !gb.empty() && i >= gb.lo[0] && i <= gb.hi[0] && j >= gb.lo[1] && j <= gb.hi[1];
+        const int klo = row_in ? gb.lo[2] : s.nz, khi = row_in ? gb.hi[2] : s.nz - 1;
+        for (int k = 0; k < klo; ++k) {
+          const auto d = static_cast<std::size_t>(drow[k]);
+          gmax_d[d] = std::max(gmax_d[d], 0.0);
+          gmin_d[d] = std::min(gmin_d[d], 0.0);
         }
+        if (row_in) {
+          const double* grow = ws.gauss.data() + ws.lin(i, j, 0);
+          for (int k = klo; k <= khi; ++k) {
+            const auto d = static_cast<std::size_t>(drow[k]);
+            gmax_d[d] = std::max(gmax_d[d], grow[k]);
+            gmin_d[d] = std::min(gmin_d[d], grow[k]);
+          }
+          for (int k = khi + 1; k < s.nz; ++k) {
+            const auto d = static_cast<std::size_t>(drow[k]);
+            gmax_d[d] = std::max(gmax_d[d], 0.0);
+            gmin_d[d] = std::min(gmin_d[d], 0.0);
+          }
+        }
+      }
+    const bool monotone = ws.t_weight >= 0.0 && ws.o_weight >= 0.0;
+    double cmin = std::numeric_limits<double>::infinity(), cmax = -std::numeric_limits<double>::infinity();
+    for (std::size_t d = 0; d < nd; ++d) {
+      if (gmax_d[d] == -std::numeric_limits<double>::infinity()) continue;  // no voxel at this distance
+      const double t = ws.t_den == 0.0 ? std::sqrt(static_cast<double>(d)) : std::sqrt(static_cast<double>(d)) / ws.t_den;
+      const double a = ws.c_raw(t, ws.o_from_g(gmin_d[d]));
+      const double b = ws.c_raw(t, ws.o_from_g(gmax_d[d]));
+      cmin = std::min({cmin, a, b});
+      cmax = std::max({cmax, a, b});
+    }
+    if (!monotone) {  // negative weights: no shortcut, evaluate every voxel
+      cmin = std::numeric_limits<double>::infinity();
+      cmax = -std::numeric_limits<double>::infinity();
+      for (int i = 0; i < s.nx; ++i)
+        for (int j = 0; j < s.ny; ++j)
+          for (int k = 0; k < s.nz; ++k) {
+            const double c = ws.c_raw(ws.t_at(ws.lin(i, j, k)), ws.o_from_g(ws.g_at(i, j, k)));
+            cmin = std::min(cmin, c);
+            cmax = std::max(cmax, c);
+          }
+    }
+    ws.c_min = cmin;
+    ws.c_den = cmax - cmin;
   }
-  ws.c_min = cmin;
-  ws.c_den = cmax - cmin;
-  if (ws.c_den != 0.0)
-    for (std::size_t q = 0; q < n; ++q) ws.cost[q] = (ws.cost[q] - cmin) / ws.c_den;
   ws.has_fields = true;
   return ok();
 }
@@ -287,9 +377,7 @@ Result<void> greedy_walk(ValueMapOptimiser::Workspace& ws, const OptimiserConfig
                          VoxelPath& out, const CallControl& control) {
   const GridShape s = ws.shape;
   const int h = neighbour_half_size(s);
-  double* cost = ws.cost.data();
-  ws.undo.clear();
-  ws.undo.reserve(static_cast<std::size_t>(cfg.max_steps));
+  ws.reset_marks(static_cast<std::size_t>(cfg.max_steps));
   out.raw_path.clear();
   out.raw_path.reserve(static_cast<std::size_t>(cfg.max_steps) + 1);
   out.raw_path.push_back(req.start);
@@ -311,11 +399,10 @@ Result<void> greedy_walk(ValueMapOptimiser::Workspace& ws, const OptimiserConfig
     for (int a = 0; a < ax.n; ++a)
       for (int b = 0; b < ay.n; ++b) {
         const int i = ax.v[static_cast<std::size_t>(a)], j = ay.v[static_cast<std::size_t>(b)];
-        const double* row = cost + ws.lin(i, j, 0);
         for (int c = 0; c < az.n; ++c) {
           const int k = az.v[static_cast<std::size_t>(c)];
           if (!include_cur && i == cur.x() && j == cur.y() && k == cur.z()) continue;
-          const double v = row[k];
+          const double v = ws.walk_cost(i, j, k);
           if (!found || v < best) {
             best = v;
             next = VoxelIndex(i, j, k);
@@ -323,9 +410,7 @@ Result<void> greedy_walk(ValueMapOptimiser::Workspace& ws, const OptimiserConfig
           }
         }
       }
-    const std::size_t qc = ws.lin(cur.x(), cur.y(), cur.z());
-    ws.undo.emplace_back(qc, cost[qc]);
-    cost[qc] += 1.0;
+    ws.mark(cur.x(), cur.y(), cur.z());
     out.raw_path.push_back(next);
     cur = next;
     // Stop rule over the full 3-D neighbourhood.
@@ -333,16 +418,15 @@ Result<void> greedy_walk(ValueMapOptimiser::Workspace& ws, const OptimiserConfig
     axis_candidates(cur.y(), s.ny, h, false, ay);
     axis_candidates(cur.z(), s.nz, h, false, az);
     const bool include_now = current_in_neighbourhood(cur, s, false);
-    const double threshold = cost[ws.lin(cur.x(), cur.y(), cur.z())] + cfg.stop_threshold;
+    const double threshold = ws.walk_cost(cur.x(), cur.y(), cur.z()) + cfg.stop_threshold;
     bool nearby_lower = false;
     for (int a = 0; a < ax.n && !nearby_lower; ++a)
       for (int b = 0; b < ay.n && !nearby_lower; ++b) {
         const int i = ax.v[static_cast<std::size_t>(a)], j = ay.v[static_cast<std::size_t>(b)];
-        const double* row = cost + ws.lin(i, j, 0);
         for (int c = 0; c < az.n; ++c) {
           const int k = az.v[static_cast<std::size_t>(c)];
           if (!include_now && i == cur.x() && j == cur.y() && k == cur.z()) continue;
-          if (row[k] < threshold) {
+          if (ws.walk_cost(i, j, k) < threshold) {
             nearby_lower = true;
             break;
           }
@@ -353,8 +437,6 @@ Result<void> greedy_walk(ValueMapOptimiser::Workspace& ws, const OptimiserConfig
       break;
     }
   }
-  // Undo the +1 marks (latest first, so each voxel gets its original value back).
-  for (auto it = ws.undo.rbegin(); it != ws.undo.rend(); ++it) cost[it->first] = it->second;
   return status;
 }
 
@@ -489,7 +571,25 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
         steps[static_cast<std::size_t>(nsteps++)] = {di, dj, dk, std::sqrt(static_cast<double>(di * di + dj * dj + dk * dk))};
       }
 
-  auto heuristic = [&](std::size_t q) { return std::sqrt(static_cast<double>(ws.d2[q])); };
+  // Two consistent lower bounds on the remaining cost (every step costs at
+  // least its length): the Euclidean distance to the nearest target (from
+  // the EDT) and the 26-connected (octile) distance to the targets' box.
+  const Box& tb = ws.feature_box;
+  const bool planar = req.object_centric;
+  auto heuristic = [&](std::size_t q, int i, int j, int k) {
+    const double euclid = std::sqrt(static_cast<double>(ws.d2[q]));
+    int d[3] = {std::max({tb.lo[0] - i, 0, i - tb.hi[0]}), std::max({tb.lo[1] - j, 0, j - tb.hi[1]}),
+                std::max({tb.lo[2] - k, 0, k - tb.hi[2]})};
+    if (planar) d[2] = 0;  // planar moves cannot change z; the target box test keeps its z anyway
+    std::sort(d, d + 3);
+    const double octile = (std::sqrt(3.0) - std::sqrt(2.0)) * d[0] + (std::sqrt(2.0) - 1.0) * d[1] + 1.0 * d[2];
+    return std::max(euclid, octile * (1.0 - 1e-12));
+  };
+  const double free_level = cfg.improved_free_obstacle_cost;
+  auto penalty = [&](int i, int j, int k) {
+    const double o = ws.o_from_g(ws.g_at(i, j, k));
+    return o > free_level ? cfg.improved_cost_weight * o : 0.0;
+  };
   auto cmp = [](const std::pair<double, std::int32_t>& a, const std::pair<double, std::int32_t>& b) {
     return a.first > b.first || (a.first == b.first && a.second > b.second);
   };
@@ -498,7 +598,8 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
   ws.seen[start_q] = gen;
   ws.g[start_q] = 0.0;
   ws.parent[start_q] = -1;
-  ws.heap.emplace_back(heuristic(start_q), static_cast<std::int32_t>(start_q));
+  ws.heap.emplace_back(heuristic(start_q, req.start.x(), req.start.y(), req.start.z()),
+                       static_cast<std::int32_t>(start_q));
   const long budget = cfg.max_expansions > 0 ? cfg.max_expansions : static_cast<long>(n);
   long expansions = 0;
   std::int64_t goal = -1;
@@ -526,12 +627,12 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
       if (a < 0 || b < 0 || c < 0 || a >= s.nx || b >= s.ny || c >= s.nz) continue;
       const std::size_t nq = ws.lin(a, b, c);
       if (ws.closed[nq] == gen || blocked(nq)) continue;
-      const double ng = gq + st.len * (1.0 + cfg.improved_cost_weight * ws.cost[nq]);
+      const double ng = gq + st.len * (1.0 + penalty(a, b, c));
       if (ws.seen[nq] != gen || ng < ws.g[nq]) {
         ws.seen[nq] = gen;
         ws.g[nq] = ng;
         ws.parent[nq] = qi;
-        ws.heap.emplace_back(ng + heuristic(nq), static_cast<std::int32_t>(nq));
+        ws.heap.emplace_back(ng + heuristic(nq, a, b, c), static_cast<std::int32_t>(nq));
         std::push_heap(ws.heap.begin(), ws.heap.end(), cmp);
       }
     }
@@ -635,7 +736,7 @@ Result<std::size_t> field_index(const ValueMapOptimiser::Workspace& ws, const Vo
 Result<double> ValueMapOptimiser::cost_at(const VoxelIndex& v) const {
   auto q = field_index(*ws_, v);
   if (!q) return std::move(q).error();
-  return ws_->cost[*q];
+  return ws_->cost_at(v.x(), v.y(), v.z());
 }
 
 Result<double> ValueMapOptimiser::target_cost_at(const VoxelIndex& v) const {
@@ -653,7 +754,12 @@ Result<double> ValueMapOptimiser::obstacle_cost_at(const VoxelIndex& v) const {
 Result<void> ValueMapOptimiser::copy_cost_map(VoxelGrid<double>& out) const {
   if (!ws_->has_fields) return make_error(ErrorCode::invalid_argument, "no cost field yet: call optimise() first");
   if (auto r = out.reshape_for_overwrite(ws_->shape); !r) return r;
-  std::copy(ws_->cost.begin(), ws_->cost.end(), out.data().begin());
+  const GridShape s = ws_->shape;
+  auto dst = out.data();
+  std::size_t q = 0;
+  for (int i = 0; i < s.nx; ++i)
+    for (int j = 0; j < s.ny; ++j)
+      for (int k = 0; k < s.nz; ++k) dst[q++] = ws_->cost_at(i, j, k);
   return ok();
 }
 

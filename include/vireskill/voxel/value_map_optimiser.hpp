@@ -14,12 +14,14 @@
 //    object-centric variant, reproducing the original bit for bit on the
 //    golden cases (tests/data/voxposer_planner_cases.json).
 //  * improved: A* over the same field (26-connected, or 8-connected in the
-//    xy plane when object-centric) with edge cost
-//    |step| * (1 + improved_cost_weight * C), avoidance voxels >=
-//    hard_obstacle_threshold as hard constraints, and the Euclidean distance
-//    to the nearest target as an exact-consistent heuristic. It stops on the
-//    first target voxel reached, returns ErrorCode::no_path instead of
-//    wandering, then smooths (never into blocked voxels) and spaces the points.
+//    xy plane when object-centric). A step costs |step| * (1 + w * O) where
+//    O > improved_free_obstacle_cost (else |step|), avoidance voxels >=
+//    hard_obstacle_threshold are impassable, and the target term T enters as
+//    the heuristic (Euclidean distance to the nearest target, with the
+//    octile distance to the target box: both consistent, so the path is
+//    optimal for this cost). It stops on the first target voxel reached,
+//    returns ErrorCode::no_path instead of wandering, then smooths (never
+//    into blocked voxels) and spaces the points.
 //
 // Threading: one optimiser per thread. `threads` only parallelises the
 // filters inside one call (OpenMP); results are identical for any count.
@@ -57,7 +59,8 @@ struct OptimiserConfig {
 
   // improved mode only
   double hard_obstacle_threshold = 0.5;       ///< avoidance >= this is impassable (start voxel exempt)
-  double improved_cost_weight = 10.0;         ///< weight of C against path length
+  double improved_cost_weight = 4.0;          ///< step cost factor 1 + weight * O where O > improved_free_obstacle_cost
+  double improved_free_obstacle_cost = 0.2;   ///< O at or below this costs nothing extra (free space)
   double improved_waypoint_spacing = 2.0;     ///< voxels between kept points after smoothing
   long max_expansions = 0;                    ///< A* budget (0 = no limit besides the grid)
 };
