@@ -1,0 +1,177 @@
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <limits>
+
+#include "vireskill/voxel/value_map_optimiser.hpp"
+
+using namespace vireskill;
+
+namespace {
+
+struct Maps {
+  VoxelGrid<double> affordance, avoidance;
+};
+
+Maps open_scene(int n) {
+  Maps m;
+  (void)m.affordance.reshape(GridShape::cube(n), 0.0);
+  (void)m.avoidance.reshape(GridShape::cube(n), 0.0);
+  return m;
+}
+
+bool on_target(const VoxelGrid<double>& aff, const Eigen::Vector3d& p) { return aff.at_rounded(p) == 1.0; }
+
+}  // namespace
+
+TEST_CASE("optimise rejects bad requests with typed errors", "[voxel][optimiser]") {
+  auto opt = *ValueMapOptimiser::create({});
+  Maps m = open_scene(20);
+  PlanRequest req{.start = {1, 1, 1}, .affordance = nullptr, .avoidance = &m.avoidance};
+  CHECK(opt.optimise(req).error().code == ErrorCode::invalid_argument);  // no affordance map
+  req.affordance = &m.affordance;
+  CHECK(opt.optimise(req).error().code == ErrorCode::invalid_argument);  // no target voxel
+  m.affordance(10, 10, 10) = 1.0;
+  req.start = {20, 1, 1};
+  CHECK(opt.optimise(req).error().code == ErrorCode::out_of_range);
+  req.start = {1, 1, 1};
+  m.avoidance(3, 3, 3) = std::numeric_limits<double>::infinity();
+  CHECK(opt.optimise(req).error().code == ErrorCode::invalid_argument);
+  m.avoidance(3, 3, 3) = 0.0;
+  m.affordance(2, 2, 2) = std::nan("");
+  CHECK(opt.optimise(req).error().code == ErrorCode::invalid_argument);
+  m.affordance(2, 2, 2) = 0.0;
+  auto small = *VoxelGrid<double>::create(GridShape::cube(10), 0.0);
+  req.avoidance = &small;
+  CHECK(opt.optimise(req).error().code == ErrorCode::invalid_argument);  // shape mismatch
+  req.avoidance = &m.avoidance;
+  CHECK(opt.optimise(req).ok());
+  CHECK(opt.cost_at({25, 0, 0}).error().code == ErrorCode::out_of_range);
+}
+
+TEST_CASE("config validation and cancellation", "[voxel][optimiser]") {
+  CHECK(ValueMapOptimiser::create({.max_steps = 0}).error().code == ErrorCode::invalid_argument);
+  CHECK(ValueMapOptimiser::create({.obstacle_map_gaussian_sigma = -1}).error().code == ErrorCode::invalid_argument);
+  CHECK(ValueMapOptimiser::create({.pushing_skip_per_k = 0}).error().code == ErrorCode::invalid_argument);
+  auto fresh = *ValueMapOptimiser::create({});
+  CHECK(fresh.cost_at({0, 0, 0}).error().code == ErrorCode::invalid_argument);  // no call yet
+
+  Maps m = open_scene(30);
+  m.affordance(25, 25, 25) = 1.0;
+  const PlanRequest req{.start = {2, 2, 2}, .affordance = &m.affordance, .avoidance = &m.avoidance};
+  std::stop_source source;
+  source.request_stop();
+  CHECK(fresh.optimise(req, CallControl{.stop = source.get_token()}).error().code == ErrorCode::cancelled);
+  CHECK(fresh.optimise(req, CallControl{.stop = {}, .deadline = Clock::now() - std::chrono::seconds(1)}).error().code ==
+        ErrorCode::deadline_exceeded);
+}
+
+TEST_CASE("voxposer mode walks to a target in open space and reuses its workspace", "[voxel][optimiser]") {
+  auto opt = *ValueMapOptimiser::create({});
+  Maps m = open_scene(100);
+  m.affordance(80, 20, 30) = 1.0;
+  m.avoidance.fill_box({40, 40, 40}, {55, 55, 55}, 1.0);
+  const PlanRequest req{.start = {10, 90, 80}, .affordance = &m.affordance, .avoidance = &m.avoidance};
+  auto a = opt.optimise(req);
+  REQUIRE(a.ok());
+  CHECK(a->reached_target);
+  CHECK(a->raw_path.front() == VoxelIndex(10, 90, 80));
+  CHECK(on_target(m.affordance, a->path.back()));
+  // Steps move at most h = 2 voxels per axis.
+  for (std::size_t i = 1; i < a->raw_path.size(); ++i)
+    CHECK((a->raw_path[i] - a->raw_path[i - 1]).cwiseAbs().maxCoeff() <= 2);
+  // C is normalised: 0 at the target, 1 somewhere, and cost_at agrees with the copied map.
+  VoxelGrid<double> c;
+  REQUIRE(opt.copy_cost_map(c).ok());
+  double lo = 1e9, hi = -1e9;
+  for (double v : c.data()) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  CHECK(lo == 0.0);
+  CHECK(hi == 1.0);
+  CHECK(*opt.cost_at({80, 20, 30}) == 0.0);
+  CHECK(*opt.cost_at({47, 47, 47}) == c(47, 47, 47));
+  CHECK(*opt.target_cost_at({80, 20, 30}) == 0.0);
+  CHECK(*opt.obstacle_cost_at({0, 99, 0}) < *opt.obstacle_cost_at({47, 47, 47}));
+
+  // A second call on another grid, then the first again: identical results.
+  Maps other = open_scene(40);
+  other.affordance(5, 5, 5) = 1.0;
+  REQUIRE(opt.optimise({.start = {30, 30, 30}, .affordance = &other.affordance}).ok());
+  auto b = opt.optimise(req);
+  REQUIRE(b.ok());
+  CHECK(b->raw_path == a->raw_path);
+  CHECK(b->path == a->path);
+}
+
+TEST_CASE("results do not depend on the thread count", "[voxel][optimiser]") {
+  Maps m = open_scene(60);
+  m.affordance.fill_box({5, 50, 5}, {9, 54, 9}, 1.0);
+  m.avoidance.fill_box({20, 20, 20}, {35, 30, 40}, 1.0);
+  m.avoidance.fill_box({40, 5, 10}, {50, 15, 20}, 1.0);
+  const PlanRequest req{.start = {55, 5, 55}, .affordance = &m.affordance, .avoidance = &m.avoidance};
+  auto one = *ValueMapOptimiser::create({.threads = 1});
+  auto all = *ValueMapOptimiser::create({.threads = 0});
+  auto a = one.optimise(req);
+  auto b = all.optimise(req);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  CHECK(a->raw_path == b->raw_path);
+  CHECK(a->path == b->path);
+  VoxelGrid<double> ca, cb;
+  REQUIRE(one.copy_cost_map(ca).ok());
+  REQUIRE(all.copy_cost_map(cb).ok());
+  CHECK(std::equal(ca.data().begin(), ca.data().end(), cb.data().begin()));
+}
+
+TEST_CASE("object-centric paths stay in the start plane", "[voxel][optimiser]") {
+  Maps m = open_scene(50);
+  m.affordance.fill_box({40, 40, 10}, {42, 42, 10}, 1.0);
+  for (auto mode : {OptimiserMode::voxposer, OptimiserMode::improved}) {
+    auto opt = *ValueMapOptimiser::create({.mode = mode});
+    auto r = opt.optimise({.start = {5, 5, 10}, .affordance = &m.affordance, .object_centric = true});
+    REQUIRE(r.ok());
+    for (const auto& v : r->raw_path) CHECK(v.z() == 10);
+    for (const auto& p : r->path) CHECK(p.z() == 10.0);
+    CHECK(on_target(m.affordance, r->path.back()));
+  }
+}
+
+TEST_CASE("improved mode reaches a blob target directly and respects hard obstacles", "[voxel][optimiser]") {
+  Maps m = open_scene(100);
+  m.affordance.fill_box({10, 80, 10}, {14, 84, 14}, 1.0);  // 5^3 blob: the greedy walk wanders on its plateau
+  m.avoidance.fill_box({30, 30, 0}, {45, 45, 99}, 1.0);    // a pillar across the whole height
+  const PlanRequest req{.start = {89, 10, 89}, .affordance = &m.affordance, .avoidance = &m.avoidance};
+  auto improved = *ValueMapOptimiser::create({.mode = OptimiserMode::improved});
+  auto greedy = *ValueMapOptimiser::create({});
+  auto a = improved.optimise(req);
+  auto g = greedy.optimise(req);
+  REQUIRE(a.ok());
+  REQUIRE(g.ok());
+  CHECK(a->reached_target);
+  CHECK(on_target(m.affordance, a->path.back()));
+  for (const auto& v : a->raw_path) CHECK(m.avoidance[v] < 0.5);
+  for (const auto& p : a->path) CHECK(m.avoidance.at_rounded(p) < 0.5);
+  for (std::size_t i = 1; i < a->raw_path.size(); ++i)
+    CHECK((a->raw_path[i] - a->raw_path[i - 1]).cwiseAbs().maxCoeff() == 1);
+  // Unit steps over ~75 voxels of Chebyshev distance: far fewer than the greedy walk's plateau wandering.
+  CHECK(a->raw_path.size() < 110);
+  INFO("greedy raw path " << g->raw_path.size() << ", improved " << a->raw_path.size());
+  CHECK(g->raw_path.size() > a->raw_path.size() / 2);  // both produce real paths
+}
+
+TEST_CASE("improved mode reports no_path for an enclosed target", "[voxel][optimiser]") {
+  Maps m = open_scene(40);
+  m.affordance(20, 20, 20) = 1.0;
+  m.avoidance.fill_box({15, 15, 15}, {25, 25, 25}, 1.0);
+  m.avoidance.fill_box({17, 17, 17}, {23, 23, 23}, 0.0);  // hollow shell around the target
+  auto opt = *ValueMapOptimiser::create({.mode = OptimiserMode::improved});
+  auto r = opt.optimise({.start = {2, 2, 2}, .affordance = &m.affordance, .avoidance = &m.avoidance});
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().code == ErrorCode::no_path);
+  // The greedy walk does not know about hard obstacles: it returns a path that does not reach the target.
+  auto greedy = *ValueMapOptimiser::create({});
+  auto g = greedy.optimise({.start = {2, 2, 2}, .affordance = &m.affordance, .avoidance = &m.avoidance});
+  REQUIRE(g.ok());
+}
