@@ -1,3 +1,10 @@
+// The scans and row loops here are written to vectorise; GCC's -O2 cost
+// model skips loops with unknown trip counts, so ask for it explicitly. This
+// never reorders floating-point reductions (no -ffast-math), so results are unchanged.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("tree-vectorize")
+#pragma GCC optimize("vect-cost-model=dynamic")
+#endif
 #include "voxel/kernels.hpp"
 
 #include <algorithm>
@@ -239,6 +246,47 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
     b.hi[2] = ohi;
   }
   return b;
+}
+
+namespace {
+typedef long long v4l __attribute__((vector_size(32)));
+}  // namespace
+
+RowScan scan_affordance_row(const double* r, std::uint8_t* f, int n) {
+  v4l bad = {0, 0, 0, 0}, any = {0, 0, 0, 0};
+  const v4d one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    const v4d v = *reinterpret_cast<const v4d*>(r + k);
+    bad |= ~((v - v) == zero);  // v - v is 0 only for finite v
+    const v4l t = v == one;
+    any |= t;
+    for (int m = 0; m < 4; ++m) f[k + m] = static_cast<std::uint8_t>(t[m] & 1);
+  }
+  RowScan out{(bad[0] | bad[1] | bad[2] | bad[3]) != 0, (any[0] | any[1] | any[2] | any[3]) != 0};
+  for (; k < n; ++k) {
+    out.bad = out.bad || !(r[k] - r[k] == 0.0);
+    f[k] = r[k] == 1.0;
+    out.any = out.any || f[k];
+  }
+  return out;
+}
+
+RowScan scan_obstacle_row(const double* r, int n) {
+  v4l bad = {0, 0, 0, 0}, any = {0, 0, 0, 0};
+  const v4d zero = {0.0, 0.0, 0.0, 0.0};
+  int k = 0;
+  for (; k + 4 <= n; k += 4) {
+    const v4d v = *reinterpret_cast<const v4d*>(r + k);
+    bad |= ~((v - v) == zero);
+    any |= v != zero;
+  }
+  RowScan out{(bad[0] | bad[1] | bad[2] | bad[3]) != 0, (any[0] | any[1] | any[2] | any[3]) != 0};
+  for (; k < n; ++k) {
+    out.bad = out.bad || !(r[k] - r[k] == 0.0);
+    out.any = out.any || r[k] != 0.0;
+  }
+  return out;
 }
 
 namespace {

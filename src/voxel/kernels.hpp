@@ -92,6 +92,16 @@ inline double numpy_pairwise_sum(const double* a, std::size_t n) {
   return numpy_pairwise_sum(a, n2) + numpy_pairwise_sum(a + n2, n - n2);
 }
 
+/// Row scans for input validation: `bad` when a value is NaN or infinite,
+/// `any` when a value equals 1 (affordance; the flags go to `feature`) or is
+/// non-zero (obstacles).
+struct RowScan {
+  bool bad = false;
+  bool any = false;
+};
+RowScan scan_affordance_row(const double* row, std::uint8_t* feature, int n);
+RowScan scan_obstacle_row(const double* row, int n);
+
 /// Number of OpenMP threads to use for `requested` (0 = all cores); 1 without OpenMP.
 int resolve_threads(int requested);
 

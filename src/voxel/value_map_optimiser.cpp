@@ -1,3 +1,10 @@
+// The scans and row loops here are written to vectorise; GCC's -O2 cost
+// model skips loops with unknown trip counts, so ask for it explicitly. This
+// never reorders floating-point reductions (no -ffast-math), so results are unchanged.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC optimize("tree-vectorize")
+#pragma GCC optimize("vect-cost-model=dynamic")
+#endif
 #include "vireskill/voxel/value_map_optimiser.hpp"
 
 #include <algorithm>
@@ -211,27 +218,32 @@ Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfi
   ws.affordance = &aff;
   const int threads = voxel_detail::resolve_threads(cfg.threads);
 
-  // Scan the affordance map once: validity, target mask, target list, box.
+  // Scan the affordance map once per row: finiteness (v - v == 0 only for
+  // finite v), the target mask, and the target list / box for rows with targets.
   ws.feature.resize(n);
   ws.targets.clear();
   ws.feature_box = Box{};
   {
     const double* a = aff.data().data();
-    std::size_t q = 0;
     for (int i = 0; i < s.nx; ++i)
-      for (int j = 0; j < s.ny; ++j)
-        for (int k = 0; k < s.nz; ++k, ++q) {
-          const double v = a[q];
-          if (!std::isfinite(v))
-            return make_error(ErrorCode::invalid_argument,
-                              "affordance map has a non-finite value at voxel " + voxel_str({i, j, k}));
-          const bool t = v == 1.0;
-          ws.feature[q] = t ? 1 : 0;
-          if (t) {
-            ws.targets.emplace_back(i, j, k);
-            ws.feature_box.include(i, j, k);
-          }
+      for (int j = 0; j < s.ny; ++j) {
+        const std::size_t row = ws.lin(i, j, 0);
+        const double* r = a + row;
+        std::uint8_t* f = ws.feature.data() + row;
+        const auto [bad, any] = voxel_detail::scan_affordance_row(r, f, s.nz);
+        if (bad) {
+          for (int k = 0; k < s.nz; ++k)
+            if (!std::isfinite(r[k]))
+              return make_error(ErrorCode::invalid_argument,
+                                "affordance map has a non-finite value at voxel " + voxel_str({i, j, k}));
         }
+        if (any)
+          for (int k = 0; k < s.nz; ++k)
+            if (f[k]) {
+              ws.targets.emplace_back(i, j, k);
+              ws.feature_box.include(i, j, k);
+            }
+      }
   }
   if (ws.targets.empty())
     return make_error(ErrorCode::invalid_argument, "affordance map has no target voxel (no voxel equal to 1)");
@@ -241,26 +253,29 @@ Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfi
   const double* obstacle = nullptr;
   if (req.avoidance) {
     obstacle = req.avoidance->data().data();
-    std::size_t q = 0;
     for (int i = 0; i < s.nx; ++i)
-      for (int j = 0; j < s.ny; ++j)
-        for (int k = 0; k < s.nz; ++k, ++q) {
-          const double v = obstacle[q];
-          if (v == 0.0) continue;
-          if (!std::isfinite(v))
-            return make_error(ErrorCode::invalid_argument,
-                              "avoidance map has a non-finite value at voxel " + voxel_str({i, j, k}));
-          obstacle_box.include(i, j, k);
+      for (int j = 0; j < s.ny; ++j) {
+        const double* r = obstacle + ws.lin(i, j, 0);
+        const auto [bad, any] = voxel_detail::scan_obstacle_row(r, s.nz);
+        if (bad) {
+          for (int k = 0; k < s.nz; ++k)
+            if (!std::isfinite(r[k]))
+              return make_error(ErrorCode::invalid_argument,
+                                "avoidance map has a non-finite value at voxel " + voxel_str({i, j, k}));
         }
+        if (!any) continue;
+        int lo = 0, hi = s.nz - 1;
+        while (r[lo] == 0.0) ++lo;
+        while (r[hi] == 0.0) --hi;
+        obstacle_box.include(i, j, lo);
+        obstacle_box.include(i, j, hi);
+      }
   }
   if (control.should_stop()) return stop_error(control);
 
   // T: exact EDT to the targets.
   ws.d2.resize(n);
   voxel_detail::squared_edt(ws.feature.data(), ws.feature_box, ws.d2.data(), s, ws.edt, threads);
-  std::int32_t d2max = 0;
-  for (std::size_t q = 0; q < n; ++q) d2max = std::max(d2max, ws.d2[q]);
-  ws.t_den = std::sqrt(static_cast<double>(d2max)) - 0.0;
 
   // O: Gaussian of the avoidance map.
   if (ws.kernel_sigma != cfg.obstacle_map_gaussian_sigma) {
@@ -274,77 +289,94 @@ Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfi
                      ? voxel_detail::gaussian_boxed(obstacle, obstacle_box, ws.gauss.data(), s, ws.kernel, threads,
                                                     ws.gaussian)
                      : Box{};
-  {
-    double gmin = std::numeric_limits<double>::infinity(), gmax = -std::numeric_limits<double>::infinity();
-    const Box& gb = ws.gauss_box;
-    if (!gb.empty()) {
-      for (int i = gb.lo[0]; i <= gb.hi[0]; ++i)
-        for (int j = gb.lo[1]; j <= gb.hi[1]; ++j) {
-          const double* row = ws.gauss.data() + ws.lin(i, j, 0);
-          for (int k = gb.lo[2]; k <= gb.hi[2]; ++k) {
-            gmin = std::min(gmin, row[k]);
-            gmax = std::max(gmax, row[k]);
-          }
-        }
-    }
-    const bool covers_all = !gb.empty() && gb.lo[0] == 0 && gb.lo[1] == 0 && gb.lo[2] == 0 && gb.hi[0] == s.nx - 1 &&
-                            gb.hi[1] == s.ny - 1 && gb.hi[2] == s.nz - 1;
-    if (!covers_all) {
-      gmin = std::min(gmin, 0.0);
-      gmax = std::max(gmax, 0.0);
-    }
-    ws.o_min = gmin;
-    ws.o_den = gmax - gmin;
-  }
   if (control.should_stop()) return stop_error(control);
 
   // min / max of C without evaluating it everywhere: wt * T + wo * O is
   // monotone in (d2, g) for non-negative weights, and every rounding step is
-  // monotone, so for each distance value only the voxels with the smallest
-  // and the largest g can be extreme. One scan collects those per d2 value.
+  // monotone. Outside the Gaussian's box g == 0, so only the smallest and
+  // largest d2 there matter; inside it, per d2 value only the smallest and
+  // largest g can be extreme. One scan collects both (and max d2 for T).
   ws.t_weight = cfg.target_map_weight;
   ws.o_weight = cfg.obstacle_map_weight;
   {
-    const std::size_t nd = static_cast<std::size_t>(d2max) + 1;
-    ws.g_max_by_d2.assign(nd, -std::numeric_limits<double>::infinity());
-    ws.g_min_by_d2.assign(nd, std::numeric_limits<double>::infinity());
+    const std::size_t bound = static_cast<std::size_t>(s.nx - 1) * (s.nx - 1) +
+                              static_cast<std::size_t>(s.ny - 1) * (s.ny - 1) +
+                              static_cast<std::size_t>(s.nz - 1) * (s.nz - 1) + 1;
+    if (ws.g_max_by_d2.size() != bound) {  // kept at +-inf between calls; only touched entries are reset
+      ws.g_max_by_d2.assign(bound, -std::numeric_limits<double>::infinity());
+      ws.g_min_by_d2.assign(bound, std::numeric_limits<double>::infinity());
+    }
     double* gmax_d = ws.g_max_by_d2.data();
     double* gmin_d = ws.g_min_by_d2.data();
     const Box& gb = ws.gauss_box;
+    std::int32_t out_lo = std::numeric_limits<std::int32_t>::max(), out_hi = -1;  // d2 range outside the box
+    std::int32_t in_lo = std::numeric_limits<std::int32_t>::max(), in_hi = -1;
+    double g_lo = std::numeric_limits<double>::infinity(), g_hi = -std::numeric_limits<double>::infinity();
+    auto reduce = [&](const std::int32_t* d, int from, int to) {  // [from, to)
+      std::int32_t lo = out_lo, hi = out_hi;
+      for (int k = from; k < to; ++k) {
+        lo = std::min(lo, d[k]);
+        hi = std::max(hi, d[k]);
+      }
+      out_lo = lo;
+      out_hi = hi;
+    };
     for (int i = 0; i < s.nx; ++i)
       for (int j = 0; j < s.ny; ++j) {
         const std::int32_t* drow = ws.d2.data() + ws.lin(i, j, 0);
         const bool row_in = !gb.empty() && i >= gb.lo[0] && i <= gb.hi[0] && j >= gb.lo[1] && j <= gb.hi[1];
-        const int klo = row_in ? gb.lo[2] : s.nz, khi = row_in ? gb.hi[2] : s.nz - 1;
-        for (int k = 0; k < klo; ++k) {
-          const auto d = static_cast<std::size_t>(drow[k]);
-          gmax_d[d] = std::max(gmax_d[d], 0.0);
-          gmin_d[d] = std::min(gmin_d[d], 0.0);
+        if (!row_in) {
+          reduce(drow, 0, s.nz);
+          continue;
         }
-        if (row_in) {
-          const double* grow = ws.gauss.data() + ws.lin(i, j, 0);
-          for (int k = klo; k <= khi; ++k) {
-            const auto d = static_cast<std::size_t>(drow[k]);
-            gmax_d[d] = std::max(gmax_d[d], grow[k]);
-            gmin_d[d] = std::min(gmin_d[d], grow[k]);
-          }
-          for (int k = khi + 1; k < s.nz; ++k) {
-            const auto d = static_cast<std::size_t>(drow[k]);
-            gmax_d[d] = std::max(gmax_d[d], 0.0);
-            gmin_d[d] = std::min(gmin_d[d], 0.0);
-          }
+        reduce(drow, 0, gb.lo[2]);
+        reduce(drow, gb.hi[2] + 1, s.nz);
+        const double* grow = ws.gauss.data() + ws.lin(i, j, 0);
+        for (int k = gb.lo[2]; k <= gb.hi[2]; ++k) {
+          g_lo = std::min(g_lo, grow[k]);
+          g_hi = std::max(g_hi, grow[k]);
+          const std::int32_t dv = drow[k];
+          const auto d = static_cast<std::size_t>(dv);
+          in_lo = std::min(in_lo, dv);
+          in_hi = std::max(in_hi, dv);
+          gmax_d[d] = std::max(gmax_d[d], grow[k]);
+          gmin_d[d] = std::min(gmin_d[d], grow[k]);
         }
       }
-    const bool monotone = ws.t_weight >= 0.0 && ws.o_weight >= 0.0;
-    double cmin = std::numeric_limits<double>::infinity(), cmax = -std::numeric_limits<double>::infinity();
-    for (std::size_t d = 0; d < nd; ++d) {
-      if (gmax_d[d] == -std::numeric_limits<double>::infinity()) continue;  // no voxel at this distance
-      const double t = ws.t_den == 0.0 ? std::sqrt(static_cast<double>(d)) : std::sqrt(static_cast<double>(d)) / ws.t_den;
-      const double a = ws.c_raw(t, ws.o_from_g(gmin_d[d]));
-      const double b = ws.c_raw(t, ws.o_from_g(gmax_d[d]));
-      cmin = std::min({cmin, a, b});
-      cmax = std::max({cmax, a, b});
+    // O's normalisation: the Gaussian is exactly 0 outside its box.
+    if (out_hi >= 0) {
+      g_lo = std::min(g_lo, 0.0);
+      g_hi = std::max(g_hi, 0.0);
     }
+    ws.o_min = g_lo;
+    ws.o_den = g_hi - g_lo;
+    const std::int32_t d2max = std::max(out_hi, in_hi);
+    ws.t_den = std::sqrt(static_cast<double>(d2max)) - 0.0;
+    auto t_of = [&](std::int32_t d) {
+      const double dt = std::sqrt(static_cast<double>(d));
+      return ws.t_den == 0.0 ? dt : (dt - 0.0) / ws.t_den;
+    };
+    double cmin = std::numeric_limits<double>::infinity(), cmax = -std::numeric_limits<double>::infinity();
+    if (out_hi >= 0) {
+      const double o0 = ws.o_from_g(0.0);
+      for (std::int32_t d : {out_lo, out_hi}) {
+        const double c = ws.c_raw(t_of(d), o0);
+        cmin = std::min(cmin, c);
+        cmax = std::max(cmax, c);
+      }
+    }
+    for (std::int32_t d = in_lo; d <= in_hi; ++d) {
+      const auto u = static_cast<std::size_t>(d);
+      if (gmax_d[u] == -std::numeric_limits<double>::infinity()) continue;  // no voxel at this distance
+      const double t = t_of(d);
+      const double lo = ws.c_raw(t, ws.o_from_g(gmin_d[u]));
+      const double hi = ws.c_raw(t, ws.o_from_g(gmax_d[u]));
+      cmin = std::min({cmin, lo, hi});
+      cmax = std::max({cmax, lo, hi});
+      gmax_d[u] = -std::numeric_limits<double>::infinity();
+      gmin_d[u] = std::numeric_limits<double>::infinity();
+    }
+    const bool monotone = ws.t_weight >= 0.0 && ws.o_weight >= 0.0;
     if (!monotone) {  // negative weights: no shortcut, evaluate every voxel
       cmin = std::numeric_limits<double>::infinity();
       cmax = -std::numeric_limits<double>::infinity();
