@@ -35,13 +35,6 @@ inline std::size_t lin(const GridShape& s, int i, int j, int k) {
          static_cast<std::size_t>(k);
 }
 
-// One pair of source rows (either may be the zero row) and its weight.
-struct RowTap {
-  const double* left;
-  const double* right;
-  double w;
-};
-
 typedef double v4d __attribute__((vector_size(32), aligned(8), may_alias));
 
 // o[k] = c[k] * w0, then o[k] += (l[k] + r[k]) * w for every tap in order:
@@ -126,13 +119,6 @@ inline bool row_nonzero(const double* r, int len) {
   return false;
 }
 
-struct ThreadScratch {
-  std::vector<RowTap> taps;
-  std::vector<const double*> rows;
-  std::vector<unsigned char> nonzero;
-  std::vector<double> slab_in, slab_out;
-};
-
 }  // namespace
 
 Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridShape& shape,
@@ -148,13 +134,14 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
   const std::size_t max_row = static_cast<std::size_t>(std::max({nx, ny, nz}));
   if (scratch.zeros.size() < max_row + 16) scratch.zeros.assign(max_row + 16, 0.0);
   const double* zero_row = scratch.zeros.data();
-  std::vector<ThreadScratch> per_thread(static_cast<std::size_t>(threads));
+  std::vector<GaussianThreadScratch>& per_thread = scratch.per_thread;
+  if (per_thread.size() < static_cast<std::size_t>(threads)) per_thread.resize(static_cast<std::size_t>(threads));
   for (auto& t : per_thread) {
     t.taps.resize(static_cast<std::size_t>(radius) + 1);
     t.rows.resize(max_row);
     t.nonzero.resize(max_row);
   }
-  auto thread_scratch = [&]() -> ThreadScratch& {
+  auto thread_scratch = [&]() -> GaussianThreadScratch& {
 #ifdef _OPENMP
     return per_thread[static_cast<std::size_t>(threads > 1 ? omp_get_thread_num() : 0)];
 #else
@@ -172,7 +159,7 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
     const int olo = std::max(0, b.lo[0] - radius), ohi = std::min(nx - 1, b.hi[0] + radius);
 #pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
     for (int j = b.lo[1]; j <= b.hi[1]; ++j) {
-      ThreadScratch& ts = thread_scratch();
+      GaussianThreadScratch& ts = thread_scratch();
       for (int i = 0; i < nx; ++i) {
         const bool inside = i >= b.lo[0] && i <= b.hi[0];
         ts.rows[static_cast<std::size_t>(i)] = inside ? in + lin(shape, i, j, zlo) : zero_row;
@@ -192,7 +179,7 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
     const int olo = std::max(0, b.lo[1] - radius), ohi = std::min(ny - 1, b.hi[1] + radius);
 #pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
     for (int i = b.lo[0]; i <= b.hi[0]; ++i) {
-      ThreadScratch& ts = thread_scratch();
+      GaussianThreadScratch& ts = thread_scratch();
       for (int j = 0; j < ny; ++j) {
         const bool inside = j >= b.lo[1] && j <= b.hi[1];
         ts.rows[static_cast<std::size_t>(j)] = inside ? p0 + lin(shape, i, j, zlo) : zero_row;
@@ -213,7 +200,7 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
     const int olo = std::max(0, b.lo[2] - radius), ohi = std::min(nz - 1, b.hi[2] + radius);
 #pragma omp parallel for schedule(static) num_threads(threads) if (threads > 1)
     for (int i = b.lo[0]; i <= b.hi[0]; ++i) {
-      ThreadScratch& ts = thread_scratch();
+      GaussianThreadScratch& ts = thread_scratch();
       ts.slab_in.resize(static_cast<std::size_t>(nz) * static_cast<std::size_t>(lj));
       ts.slab_out.resize(static_cast<std::size_t>(nz) * static_cast<std::size_t>(lj));
       double* tin = ts.slab_in.data();
@@ -374,9 +361,11 @@ void squared_edt(const std::uint8_t* feature, const Box& fb, std::int32_t* out, 
     }
 
   // Pass 2 along y, plane by plane (only planes with a feature line).
-  std::vector<int> planes;
+  std::vector<int>& planes = scratch.planes;
+  planes.clear();
+  std::vector<int>& rows = scratch.rows;
   for (int i = fb.lo[0]; i <= fb.hi[0]; ++i) {
-    std::vector<int> rows;
+    rows.clear();
     for (int j = fb.lo[1]; j <= fb.hi[1]; ++j)
       if (line_has[static_cast<std::size_t>(i) * static_cast<std::size_t>(ny) + static_cast<std::size_t>(j)])
         rows.push_back(j);

@@ -33,10 +33,26 @@ struct Box {
   [[nodiscard]] static Box whole(const GridShape& s) { return Box{{0, 0, 0}, {s.nx - 1, s.ny - 1, s.nz - 1}}; }
 };
 
+/// One pair of source rows (either may be the zero row) and its weight.
+struct RowTap {
+  const double* left;
+  const double* right;
+  double w;
+};
+
+/// Per-thread buffers of the Gaussian passes.
+struct GaussianThreadScratch {
+  std::vector<RowTap> taps;
+  std::vector<const double*> rows;
+  std::vector<unsigned char> nonzero;
+  std::vector<double> slab_in, slab_out;
+};
+
 struct GaussianScratch {
   std::vector<double> pass_a;  // full-grid buffers between passes
   std::vector<double> pass_b;
   std::vector<double> zeros;   // a zero row for taps outside the box
+  std::vector<GaussianThreadScratch> per_thread;
 };
 
 /// scipy's 'reflect' index for any integer position (period 2n).
@@ -59,7 +75,8 @@ struct EdtScratch {
   std::vector<std::int32_t> pass_a;
   std::vector<std::int32_t> pass_b;
   std::vector<unsigned char> plane_has_feature;
-  std::vector<int> sites;
+  std::vector<int> planes;
+  std::vector<int> rows;
 };
 
 inline constexpr std::int32_t edt_infinity = 1 << 29;

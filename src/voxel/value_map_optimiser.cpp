@@ -59,12 +59,16 @@ struct ValueMapOptimiser::Workspace {
   std::uint32_t mark_generation = 0;
   std::size_t mark_mask = 0;
 
-  // Improved mode (A*): generation stamps avoid clearing full-grid arrays per call.
-  std::vector<std::uint32_t> seen;
-  std::vector<std::uint32_t> closed;
+  // Improved mode (A*): one 16-byte record per voxel (one cache line touch per
+  // relaxation); generation stamps (2 * gen = seen, 2 * gen + 1 = closed)
+  // avoid clearing the array per call.
+  struct Node {
+    double g;
+    std::int32_t parent;
+    std::uint32_t stamp;
+  };
+  std::vector<Node> nodes;
   std::uint32_t generation = 0;
-  std::vector<double> g;
-  std::vector<std::int32_t> parent;
   std::vector<std::pair<double, std::int32_t>> heap;
 
   [[nodiscard]] std::size_t lin(int i, int j, int k) const {
@@ -145,7 +149,7 @@ Result<void> validate_config(const OptimiserConfig& c) {
   if (!(c.max_curvature >= 0.0)) return bad("max_curvature must be >= 0");
   if (!std::isfinite(c.target_spacing) || c.target_spacing < 0.0) return bad("target_spacing must be >= 0");
   if (c.pushing_skip_per_k < 1) return bad("pushing_skip_per_k must be >= 1");
-  if (c.threads < 0) return bad("threads must be >= 0");
+  if (c.threads < 0 || c.threads > 1024) return bad("threads must be in [0, 1024]");
   if (!std::isfinite(c.hard_obstacle_threshold)) return bad("hard_obstacle_threshold must be finite");
   if (!std::isfinite(c.improved_cost_weight) || c.improved_cost_weight < 0.0)
     return bad("improved_cost_weight must be >= 0");
@@ -575,19 +579,16 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
   const double threshold = cfg.hard_obstacle_threshold;
   auto blocked = [&](std::size_t q) { return avoid != nullptr && avoid[q] >= threshold; };
 
-  if (ws.seen.size() != n) {
-    ws.seen.assign(n, 0);
-    ws.closed.assign(n, 0);
-    ws.g.resize(n);
-    ws.parent.resize(n);
+  if (ws.nodes.size() != n) {
+    ws.nodes.assign(n, {0.0, -1, 0});
     ws.generation = 0;
   }
-  if (++ws.generation == 0) {  // wrapped: clear the stamps once every 2^32 calls
-    std::fill(ws.seen.begin(), ws.seen.end(), 0);
-    std::fill(ws.closed.begin(), ws.closed.end(), 0);
+  if (++ws.generation >= (1u << 31)) {  // stamps would wrap: clear once every 2^31 calls
+    for (auto& node : ws.nodes) node.stamp = 0;
     ws.generation = 1;
   }
-  const std::uint32_t gen = ws.generation;
+  const std::uint32_t seen_stamp = 2 * ws.generation, closed_stamp = 2 * ws.generation + 1;
+  auto* nodes = ws.nodes.data();
 
   struct Step {
     int di, dj, dk;
@@ -618,8 +619,9 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
     return std::max(euclid, octile * (1.0 - 1e-12));
   };
   const double free_level = cfg.improved_free_obstacle_cost;
+  const double inv_o_den = ws.o_den == 0.0 ? 1.0 : 1.0 / ws.o_den;  // this mode need not be bit-exact
   auto penalty = [&](int i, int j, int k) {
-    const double o = ws.o_from_g(ws.g_at(i, j, k));
+    const double o = (ws.g_at(i, j, k) - (ws.o_den == 0.0 ? 0.0 : ws.o_min)) * inv_o_den;
     return o > free_level ? cfg.improved_cost_weight * o : 0.0;
   };
   auto cmp = [](const std::pair<double, std::int32_t>& a, const std::pair<double, std::int32_t>& b) {
@@ -627,9 +629,7 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
   };
   ws.heap.clear();
   const std::size_t start_q = ws.lin(req.start.x(), req.start.y(), req.start.z());
-  ws.seen[start_q] = gen;
-  ws.g[start_q] = 0.0;
-  ws.parent[start_q] = -1;
+  nodes[start_q] = {0.0, -1, seen_stamp};
   ws.heap.emplace_back(heuristic(start_q, req.start.x(), req.start.y(), req.start.z()),
                        static_cast<std::int32_t>(start_q));
   const long budget = cfg.max_expansions > 0 ? cfg.max_expansions : static_cast<long>(n);
@@ -641,8 +641,8 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
     const auto [f, qi] = ws.heap.back();
     ws.heap.pop_back();
     const auto q = static_cast<std::size_t>(qi);
-    if (ws.closed[q] == gen) continue;
-    ws.closed[q] = gen;
+    if (nodes[q].stamp == closed_stamp) continue;
+    nodes[q].stamp = closed_stamp;
     if (ws.feature[q]) {
       goal = qi;
       break;
@@ -652,18 +652,17 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
     const int i = static_cast<int>(q / plane);
     const int j = static_cast<int>((q / static_cast<std::size_t>(s.nz)) % static_cast<std::size_t>(s.ny));
     const int k = static_cast<int>(q % static_cast<std::size_t>(s.nz));
-    const double gq = ws.g[q];
+    const double gq = nodes[q].g;
     for (int si = 0; si < nsteps; ++si) {
       const Step& st = steps[static_cast<std::size_t>(si)];
       const int a = i + st.di, b = j + st.dj, c = k + st.dk;
       if (a < 0 || b < 0 || c < 0 || a >= s.nx || b >= s.ny || c >= s.nz) continue;
       const std::size_t nq = ws.lin(a, b, c);
-      if (ws.closed[nq] == gen || blocked(nq)) continue;
+      auto& node = nodes[nq];
+      if (node.stamp == closed_stamp || blocked(nq)) continue;
       const double ng = gq + st.len * (1.0 + penalty(a, b, c));
-      if (ws.seen[nq] != gen || ng < ws.g[nq]) {
-        ws.seen[nq] = gen;
-        ws.g[nq] = ng;
-        ws.parent[nq] = qi;
+      if (node.stamp != seen_stamp || ng < node.g) {
+        node = {ng, qi, seen_stamp};
         ws.heap.emplace_back(ng + heuristic(nq, a, b, c), static_cast<std::int32_t>(nq));
         std::push_heap(ws.heap.begin(), ws.heap.end(), cmp);
       }
@@ -677,7 +676,7 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
                                               std::to_string(threshold) + " (hard obstacles)");
   }
   out.raw_path.clear();
-  for (std::int64_t q = goal; q >= 0; q = ws.parent[static_cast<std::size_t>(q)]) {
+  for (std::int64_t q = goal; q >= 0; q = nodes[static_cast<std::size_t>(q)].parent) {
     const auto uq = static_cast<std::size_t>(q);
     out.raw_path.emplace_back(static_cast<int>(uq / plane),
                               static_cast<int>((uq / static_cast<std::size_t>(s.nz)) % static_cast<std::size_t>(s.ny)),

@@ -51,13 +51,15 @@ Result<std::size_t> set_voxel_by_radius(VoxelGrid<T>& map, const WorkspaceMappin
     return make_error(ErrorCode::invalid_argument, "set_voxel_by_radius: radius_cm must be finite and >= 0");
   map.at_clamped(xyz) = value;
   if (radius_cm == 0.0) return std::size_t{1};
+  // Far-away centres cannot overflow the box arithmetic below.
+  const VoxelIndex c = xyz.cwiseMax(VoxelIndex::Constant(-(1 << 24))).cwiseMin(VoxelIndex::Constant(1 << 24));
   VoxelIndex r;
   for (int a = 0; a < 3; ++a) {
     auto ra = mapping.cm_to_index(radius_cm, a);
     if (!ra) return std::move(ra).error();
     r[a] = std::min(*ra, 1 << 20);  // far beyond any grid; keeps xyz +- r representable
   }
-  return map.fill_box(xyz - r, xyz + r, value);
+  return map.fill_box(c - r, c + r, value);
 }
 
 /// Occupancy voxels of world points (VoxPoser's pc2voxel_map): each point is
