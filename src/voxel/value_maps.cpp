@@ -1,6 +1,7 @@
 #include "vireskill/voxel/value_maps.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include "vireskill/voxel/distance_transform.hpp"
 #include "vireskill/voxel/waypoints.hpp"
@@ -37,6 +38,20 @@ Result<RotationMap> empty_rotation_map(GridShape shape, const Quaternion4& curre
   auto q = normalised(current);
   if (!q) return std::move(q).error();
   return RotationMap::create(shape, *q);
+}
+
+Result<void> normalize_map(ScalarMap& map) {
+  if (map.empty()) return make_error(ErrorCode::invalid_argument, "normalize_map: empty map");
+  double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
+  for (double v : map.data()) {
+    if (!std::isfinite(v)) return make_error(ErrorCode::invalid_argument, "normalize_map: non-finite value");
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  const double den = hi - lo;
+  if (den == 0.0) return ok();
+  for (double& v : map.data()) v = (v - lo) / den;
+  return ok();
 }
 
 Result<std::size_t> points_to_voxel_map(const std::vector<Eigen::Vector3d>& points, const WorkspaceMapping& mapping,

@@ -62,6 +62,11 @@ Result<std::size_t> set_voxel_by_radius(VoxelGrid<T>& map, const WorkspaceMappin
   return map.fill_box(c - r, c + r, value);
 }
 
+/// VoxPoser's normalize_map in place: (m - min) / (max - min) with numpy's
+/// operation order, or unchanged when max == min. invalid_argument for an
+/// empty map or a non-finite value.
+VIRESKILL_EXPORT Result<void> normalize_map(ScalarMap& map);
+
 /// Occupancy voxels of world points (VoxPoser's pc2voxel_map): each point is
 /// clipped into the workspace and rounded to its voxel. `out` is reshaped to
 /// the mapping's grid and cleared first. Non-finite points are invalid_argument.

@@ -109,3 +109,17 @@ TEST_CASE("empty value maps have VoxPoser's defaults", "[voxel][maps]") {
   CHECK(occ(10, 10, 10) == 1);
   CHECK(points_to_voxel_map({{0.0, std::nan(""), 0.0}}, m, occ).error().code == ErrorCode::invalid_argument);
 }
+
+TEST_CASE("normalize_map follows VoxPoser", "[voxel][maps]") {
+  auto m = *ScalarMap::create({2, 2, 2}, 3.0);
+  REQUIRE(normalize_map(m).ok());
+  CHECK(m(1, 1, 1) == 3.0);  // constant map: unchanged
+  m(0, 0, 0) = 1.0;
+  m(1, 1, 1) = 5.0;
+  REQUIRE(normalize_map(m).ok());
+  CHECK(m(0, 0, 0) == 0.0);
+  CHECK(m(1, 1, 1) == 1.0);
+  CHECK(m(0, 1, 0) == 0.5);
+  m(0, 1, 1) = std::nan("");
+  CHECK(normalize_map(m).error().code == ErrorCode::invalid_argument);
+}

@@ -1,6 +1,6 @@
 #include <catch2/catch.hpp>
 
-#include "vireskill/voxel/waypoints.hpp"
+#include "vireskill/voxel/voxel.hpp"  // the module umbrella must compile on its own
 
 using namespace vireskill;
 
