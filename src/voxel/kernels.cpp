@@ -98,19 +98,27 @@ RowKernel select_row_kernel() {
 }
 const RowKernel row_kernel = select_row_kernel();
 
-// Taps for output position p along an axis of length n whose source rows are
-// non-zero where `nonzero` is set: outermost tap first, pairs of zero rows skipped.
-inline int build_taps(RowTap* taps, int p, int n, int radius, const unsigned char* nonzero, const double* w,
+// Taps for output position p along an axis whose source rows are non-zero
+// where `nonzero` is set: outermost tap first, pairs of zero rows skipped.
+// `ext[q + radius]` is the reflected index of position q (precomputed per
+// pass: an integer modulo per tap dominated the passes).
+inline int build_taps(RowTap* taps, int p, int radius, const int* ext, const unsigned char* nonzero, const double* w,
                       const double* const* rows, const double* zero_row) {
   int nt = 0;
+  const int* centre = ext + p + radius;
   for (int d = radius; d >= 1; --d) {
-    const int a = reflect_index(static_cast<long>(p) - d, n);
-    const int b = reflect_index(static_cast<long>(p) + d, n);
+    const int a = centre[-d];
+    const int b = centre[d];
     const bool ain = nonzero[a] != 0, bin = nonzero[b] != 0;
     if (!ain && !bin) continue;
     taps[nt++] = {ain ? rows[a] : zero_row, bin ? rows[b] : zero_row, w[radius - d]};
   }
   return nt;
+}
+
+inline void reflect_table(std::vector<int>& ext, int n, int radius) {
+  ext.resize(static_cast<std::size_t>(n) + 2 * static_cast<std::size_t>(radius));
+  for (int q = -radius; q < n + radius; ++q) ext[static_cast<std::size_t>(q + radius)] = reflect_index(q, n);
 }
 
 inline bool row_nonzero(const double* r, int len) {
@@ -149,6 +157,10 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
 #endif
   };
 
+  std::vector<int> ext_x, ext_y, ext_z;
+  reflect_table(ext_x, nx, radius);
+  reflect_table(ext_y, ny, radius);
+  reflect_table(ext_z, nz, radius);
   Box b = in_box;
   double* p0 = scratch.pass_a.data();
   double* p1 = scratch.pass_b.data();
@@ -166,7 +178,7 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
         ts.nonzero[static_cast<std::size_t>(i)] = inside && row_nonzero(in + lin(shape, i, j, zlo), len);
       }
       for (int i = olo; i <= ohi; ++i) {
-        const int nt = build_taps(ts.taps.data(), i, nx, radius, ts.nonzero.data(), w, ts.rows.data(), zero_row);
+        const int nt = build_taps(ts.taps.data(), i, radius, ext_x.data(), ts.nonzero.data(), w, ts.rows.data(), zero_row);
         row_kernel(p0 + lin(shape, i, j, zlo), ts.rows[static_cast<std::size_t>(i)], w0, ts.taps.data(), nt, len);
       }
     }
@@ -186,7 +198,7 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
         ts.nonzero[static_cast<std::size_t>(j)] = inside && row_nonzero(p0 + lin(shape, i, j, zlo), len);
       }
       for (int j = olo; j <= ohi; ++j) {
-        const int nt = build_taps(ts.taps.data(), j, ny, radius, ts.nonzero.data(), w, ts.rows.data(), zero_row);
+        const int nt = build_taps(ts.taps.data(), j, radius, ext_y.data(), ts.nonzero.data(), w, ts.rows.data(), zero_row);
         row_kernel(p1 + lin(shape, i, j, zlo), ts.rows[static_cast<std::size_t>(j)], w0, ts.taps.data(), nt, len);
       }
     }
@@ -219,7 +231,7 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
             ts.nonzero[static_cast<std::size_t>(k)] ? tin + static_cast<std::size_t>(k) * static_cast<std::size_t>(lj)
                                                     : zero_row;
       for (int k = olo; k <= ohi; ++k) {
-        const int nt = build_taps(ts.taps.data(), k, nz, radius, ts.nonzero.data(), w, ts.rows.data(), zero_row);
+        const int nt = build_taps(ts.taps.data(), k, radius, ext_z.data(), ts.nonzero.data(), w, ts.rows.data(), zero_row);
         row_kernel(tout + static_cast<std::size_t>(k) * static_cast<std::size_t>(lj), ts.rows[static_cast<std::size_t>(k)],
                    w0, ts.taps.data(), nt, lj);
       }
