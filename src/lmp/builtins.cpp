@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <numeric>
@@ -153,9 +154,17 @@ Result<Value> b_round(const CallArgs& a) {
   if (nd && !nd->is_none()) {
     const std::int64_t digits = integer(*nd, "round");
     if (v.kind() != ValueKind::real) return v.kind() == ValueKind::boolean ? Value(v.as_int()) : v;
-    if (digits > 300 || digits < -300) return v;
-    const double scale = std::pow(10.0, static_cast<double>(digits));
-    return Value(std::nearbyint(v.as_double() * scale) / scale);
+    const double x = v.as_double();
+    if (digits > 300 || !std::isfinite(x) || std::fabs(x) >= 1e16) return v;  // such doubles are integral
+    if (digits < -300) return Value(0.0 * x);
+    if (digits >= 0) {
+      // Round the exact binary value in decimal (as CPython does): round(2.675, 2) == 2.67.
+      char buf[512];
+      std::snprintf(buf, sizeof buf, "%.*f", static_cast<int>(digits), x);
+      return Value(std::strtod(buf, nullptr));
+    }
+    const double scale = std::pow(10.0, static_cast<double>(-digits));
+    return Value(std::nearbyint(x / scale) * scale);
   }
   if (v.kind() == ValueKind::real) return Value(checked_int(std::nearbyint(v.as_double()), "round"));
   return Value(integer(v, "round"));
@@ -954,6 +963,16 @@ Result<RunResult> run_source(ProgramCache& cache, std::string_view source, const
   auto program = cache.get(source);
   if (!program) return std::move(program).error();
   return run(**program, globals, options);
+}
+
+Result<RunResult> run_source(ProgramCache& cache, std::string_view source, const Globals& globals) {
+  static const RunOptions defaults{};
+  return run_source(cache, source, globals, defaults);
+}
+
+Result<RunResult> run(const Program& program, const Globals& globals) {
+  static const RunOptions defaults{};
+  return run(program, globals, defaults);
 }
 
 }  // namespace vireskill::lmp

@@ -96,7 +96,9 @@ struct RunResult {
 /// a passed deadline `deadline_exceeded`; a program error or a spent budget is
 /// `code_error`; a host function's Error keeps its code (message prefixed with
 /// the call's location); a host function that throws becomes `user`.
-VIRESKILL_EXPORT Result<RunResult> run(const Program& program, const Globals& globals, const RunOptions& options = {});
+VIRESKILL_EXPORT Result<RunResult> run(const Program& program, const Globals& globals, const RunOptions& options);
+/// run() with default RunOptions.
+VIRESKILL_EXPORT Result<RunResult> run(const Program& program, const Globals& globals);
 
 /// Compiled programs keyed by source text. Thread-safe. When full, the oldest
 /// entry is evicted. Only successful compiles are cached.
@@ -127,6 +129,7 @@ class VIRESKILL_EXPORT ProgramCache {
 
 /// Convenience: compile through `cache`, check names, run.
 VIRESKILL_EXPORT Result<RunResult> run_source(ProgramCache& cache, std::string_view source, const Globals& globals,
-                                              const RunOptions& options = {});
+                                              const RunOptions& options);
+VIRESKILL_EXPORT Result<RunResult> run_source(ProgramCache& cache, std::string_view source, const Globals& globals);
 
 }  // namespace vireskill::lmp
