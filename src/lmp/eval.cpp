@@ -313,7 +313,8 @@ Value array_op(Op op, const Value& a, const Value& b, CallContext& ctx) {
     return out;
   };
   const std::vector<double> x = vec(a), y = vec(b);
-  const std::size_t n = std::max(x.size(), y.size());
+  // numpy broadcasting for 1-D: equal sizes, or one side of size 1 (which may meet size 0).
+  const std::size_t n = x.size() == y.size() ? x.size() : x.size() == 1 ? y.size() : x.size();
   if (x.size() != y.size() && x.size() != 1 && y.size() != 1)
     raise(make_error(ErrorCode::code_error, "operands could not be broadcast together with shapes (" +
                                                 std::to_string(x.size()) + ",) (" + std::to_string(y.size()) + ",)"));
@@ -670,7 +671,7 @@ std::string apply_format_spec(const Value& v, std::string_view spec) {
 
 class Runner {
  public:
-  Runner(const Program& program, RunState& state) : program_(program), state_(state) {}
+  explicit Runner(RunState& state) : state_(state) {}
 
   std::vector<Value> slots;
   std::vector<std::uint8_t> bound;
@@ -682,7 +683,6 @@ class Runner {
   }
 
  private:
-  const Program& program_;
   RunState& state_;
 
   void at(const Expr& e) {
@@ -1093,7 +1093,7 @@ Result<RunResult> run(const Program& program, const Globals& globals, const RunO
     if (!names) return std::move(names).error();
   }
   RunState state(options, result);
-  Runner runner(program, state);
+  Runner runner(state);
   try {
     const std::size_t n = program.slot_names.size();
     runner.slots.resize(n);

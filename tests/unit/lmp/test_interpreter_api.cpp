@@ -178,3 +178,17 @@ TEST_CASE("compile errors from nested f-strings point into the line", "[lmp][err
   CHECK(p.error().code == ErrorCode::code_error);
   CHECK(p.error().message.find("line 2") == 0);
 }
+
+TEST_CASE("array broadcasting against empty operands (found by the fuzzer)", "[lmp][value]") {
+  Globals g;
+  auto p = compile("p = np.array([3.0])\nq = -p * 2 + ()\nr = np.array([1, 2]) * []\n");
+  REQUIRE(p);
+  auto r = run(**p, g);
+  REQUIRE_FALSE(r);  // (2,) * (0,) cannot broadcast
+  CHECK(r.error().message.find("line 3") == 0);
+  auto p2 = compile("p = np.array([3.0])\nret_val = (-p * 2 + ()).tolist()\n");
+  REQUIRE(p2);
+  auto r2 = run(**p2, g);
+  REQUIRE(r2);
+  CHECK(r2->result.repr() == "[]");
+}

@@ -1,0 +1,4 @@
+def f():
+    return 1
+class A: pass
+lambda: 1

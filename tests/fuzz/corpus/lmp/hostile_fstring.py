@@ -1,0 +1,1 @@
+ret_val = f'{m.__class__}'
