@@ -54,10 +54,7 @@ Result<Value> b_len(const CallArgs& a) {
     case ValueKind::dict: return Value(static_cast<std::int64_t>(v.dict_items().size()));
     case ValueKind::array: return Value(static_cast<std::int64_t>(v.array_values().size()));
     case ValueKind::range: {
-      const auto& r = v.range_data();
-      const std::int64_t n = r.step > 0 ? (r.stop > r.start ? (r.stop - r.start + r.step - 1) / r.step : 0)
-                                        : (r.start > r.stop ? (r.start - r.stop - r.step - 1) / -r.step : 0);
-      return Value(n);
+      return Value(range_length(v.range_data()));
     }
     case ValueKind::host: {
       auto n = v.host()->length(a.context);
@@ -591,6 +588,7 @@ Value sequence_method(const Value& self, const std::string& name, const CallArgs
 
 Value dict_method(Value& self, const std::string& name, const CallArgs& a) {
   auto& d = *std::get<std::shared_ptr<detail::DictData>>(self.storage());
+  charge_work(a.context, d.items.size());
   if (name == "get") {
     expect(a, "dict.get", 1, 2);
     if (Value* v = d.find(a.positional[0])) return *v;
@@ -636,6 +634,7 @@ Value dict_method(Value& self, const std::string& name, const CallArgs& a) {
 
 Value string_method(const Value& self, const std::string& name, const CallArgs& a) {
   const std::string& s = self.as_string();
+  charge_work(a.context, s.size() / 4);
   auto str_arg = [&](std::size_t i, const char* fn) -> const std::string& {
     if (a.positional[i].kind() != ValueKind::string)
       raise(code_error(std::string(fn) + "() argument must be a string, not " + std::string(a.positional[i].type_name())));

@@ -75,6 +75,19 @@ RunState& state_of(CallContext& ctx) { return static_cast<RunState&>(ctx); }
 
 }  // namespace
 
+void charge_work(CallContext& ctx, std::size_t elements) {
+  if (elements >= 16) state_of(ctx).step(static_cast<std::int64_t>(std::min<std::size_t>(elements / 16, 1u << 30)));
+}
+
+std::int64_t range_length(const detail::RangeData& r) {
+  const Int128 start = r.start, stop = r.stop, step = r.step;
+  Int128 n = 0;
+  if (step > 0 && stop > start) n = (stop - start + step - 1) / step;
+  if (step < 0 && start > stop) n = (start - stop - step - 1) / -step;
+  return n > std::numeric_limits<std::int64_t>::max() ? std::numeric_limits<std::int64_t>::max()
+                                                      : static_cast<std::int64_t>(n);
+}
+
 void charge(CallContext& ctx, std::size_t bytes) { unwrap(ctx.charge_memory(bytes)); }
 
 const void* container_identity(const Value& v) {
@@ -125,13 +138,13 @@ std::vector<Value> materialize(const Value& v, CallContext& ctx) {
     }
     case ValueKind::range: {
       const auto& r = v.range_data();
-      const std::int64_t n = r.step > 0 ? (r.stop > r.start ? (r.stop - r.start + r.step - 1) / r.step : 0)
-                                        : (r.start > r.stop ? (r.start - r.stop - r.step - 1) / -r.step : 0);
+      const std::int64_t n = range_length(r);
       if (n > static_cast<std::int64_t>(std::numeric_limits<std::size_t>::max() / sizeof(Value) / 2))
         charge(ctx, std::numeric_limits<std::size_t>::max());
       charge(ctx, static_cast<std::size_t>(n) * sizeof(Value));
       out.reserve(static_cast<std::size_t>(n));
-      for (std::int64_t i = 0, x = r.start; i < n; ++i, x += r.step) out.emplace_back(x);
+      for (std::int64_t i = 0; i < n; ++i)
+        out.emplace_back(static_cast<std::int64_t>(static_cast<Int128>(r.start) + static_cast<Int128>(i) * r.step));
       return out;
     }
     case ValueKind::dict:
@@ -277,6 +290,9 @@ Value number_op(Op op, const Value& a, const Value& b) {
 
 Value repeat(const Value& seq, std::int64_t n, CallContext& ctx) {
   if (n < 0) n = 0;
+  // An empty sequence repeated 10**9 times is still empty: do not loop (found by the fuzzer).
+  const bool empty = seq.kind() == ValueKind::string ? seq.as_string().empty() : seq.items().empty();
+  if (empty) n = 0;
   if (seq.kind() == ValueKind::string) {
     const auto& s = seq.as_string();
     if (!s.empty() && static_cast<std::uint64_t>(n) > (std::numeric_limits<std::size_t>::max() / 4) / s.size())
@@ -441,6 +457,7 @@ Value get_item(const Value& obj, const Value& key, CallContext& ctx) {
     }
     case ValueKind::dict: {
       if (!is_hashable(key)) raise(make_error(ErrorCode::code_error, "unhashable type: '" + std::string(key.type_name()) + "'"));
+      charge_work(ctx, obj.dict_items().size());
       if (const Value* v = obj.dict_find(key)) return *v;
       raise(make_error(ErrorCode::code_error, "key " + key.repr() + " is not in the dict. Hint: use d.get(key, default)"));
     }
@@ -529,6 +546,7 @@ bool contains(const Value& container, const Value& item, CallContext& ctx) {
     case ValueKind::string:
       if (item.kind() != ValueKind::string)
         raise(make_error(ErrorCode::code_error, "'in <string>' requires a string on the left"));
+      charge_work(ctx, container.as_string().size() / 4);
       return container.as_string().find(item.as_string()) != std::string::npos;
     case ValueKind::list:
     case ValueKind::tuple:
@@ -536,7 +554,9 @@ bool contains(const Value& container, const Value& item, CallContext& ctx) {
       for (const auto& x : container.items())
         if (x == item) return true;
       return false;
-    case ValueKind::dict: return container.dict_find(item) != nullptr;
+    case ValueKind::dict:
+      charge_work(ctx, container.dict_items().size());
+      return container.dict_find(item) != nullptr;
     case ValueKind::array:
       for (double d : container.array_values())
         if (item.is_number() && d == item.as_double()) return true;
@@ -544,13 +564,16 @@ bool contains(const Value& container, const Value& item, CallContext& ctx) {
     case ValueKind::range: {
       if (!item.is_number()) return false;
       const auto& r = container.range_data();
-      if (item.kind() == ValueKind::real && std::floor(item.as_double()) != item.as_double()) return false;
-      const double x = item.as_double();
-      if (r.step > 0 ? (x < static_cast<double>(r.start) || x >= static_cast<double>(r.stop))
-                     : (x > static_cast<double>(r.start) || x <= static_cast<double>(r.stop)))
-        return false;
-      const auto xi = static_cast<std::int64_t>(x);
-      return (xi - r.start) % r.step == 0;
+      std::int64_t xi = 0;
+      if (item.kind() == ValueKind::real) {
+        const double d = item.as_double();
+        if (std::floor(d) != d || std::fabs(d) >= 9.2e18) return false;
+        xi = static_cast<std::int64_t>(d);
+      } else {
+        xi = item.as_int();
+      }
+      if (r.step > 0 ? (xi < r.start || xi >= r.stop) : (xi > r.start || xi <= r.stop)) return false;
+      return (static_cast<Int128>(xi) - r.start) % r.step == 0;
     }
     default: {
       for (const auto& x : materialize(container, ctx))
@@ -875,10 +898,10 @@ class Runner {
           Value v = eval(*e.children[i + 1]);
           at(*e.children[i]);
           if (!is_hashable(k)) raise(make_error(ErrorCode::code_error, "unhashable type: '" + std::string(k.type_name()) + "'"));
+          charge_work(state_, d->items.size());  // insertion scans the keys
           d->set(std::move(k), std::move(v));
         }
         charge(state_, d->items.size() * 2 * sizeof(Value));
-        state_.step(static_cast<std::int64_t>(d->items.size() * d->items.size() / 16));
         Value out;
         out.storage() = std::move(d);
         return out;
@@ -962,7 +985,20 @@ class Runner {
   }
 
  private:
+  static std::size_t work_of(const Value& v) {
+    switch (v.kind()) {
+      case ValueKind::list:
+      case ValueKind::tuple: return v.items().size();
+      case ValueKind::dict: return v.dict_items().size();
+      case ValueKind::string: return v.as_string().size() / 4;
+      case ValueKind::array: return v.array_values().size();
+      default: return 0;
+    }
+  }
+
   bool compare(Op op, const Value& a, const Value& b) {
+    // Comparing big containers is linear work: charge it so a loop of them hits the step budget.
+    if (op != Op::in && op != Op::not_in) charge_work(state_, std::min(work_of(a), work_of(b)));
     switch (op) {
       case Op::eq:
         if (a.kind() == ValueKind::array || b.kind() == ValueKind::array) return array_equal(a, b);
@@ -1045,7 +1081,7 @@ class Runner {
   }
 
   Value invoke(const Value& fn, const CallArgs& call) {
-    const std::string_view what = fn.kind() == ValueKind::function ? std::string_view(fn.function_name()) : fn.type_name();
+    const std::string what = fn.kind() == ValueKind::function ? fn.function_name() : fn.type_name();
     try {
       if (fn.kind() == ValueKind::function) return unwrap(fn.function_body()(call));
       if (fn.kind() == ValueKind::host) return unwrap(fn.host()->call(call));

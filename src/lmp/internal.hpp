@@ -162,8 +162,14 @@ std::string_view forbidden_name_hint(std::string_view name);
 
 namespace vireskill::lmp {
 
+__extension__ using Int128 = __int128;  // overflow-free range arithmetic (gcc and clang)
+
 // Shared by the evaluator and the builtins (eval.cpp). All throw Failure.
 void charge(CallContext& ctx, std::size_t bytes);
+/// Charge steps for linear work over `elements` items (1 step per 16).
+void charge_work(CallContext& ctx, std::size_t elements);
+/// Number of elements of a range (saturating, overflow-free).
+std::int64_t range_length(const detail::RangeData& r);
 /// The elements of any iterable value (list, tuple, str, range, dict keys, array, host).
 std::vector<Value> materialize(const Value& v, CallContext& ctx);
 /// -1, 0, 1 with Python's ordering rules; code_error for unorderable types.

@@ -132,14 +132,9 @@ Value Value::function(std::string name, NativeFunction fn) {
   return v;
 }
 
-std::string_view Value::type_name() const {
-  if (kind() == ValueKind::host) {
-    // A host's name may be computed; keep a per-thread copy alive for the view.
-    thread_local std::string name;
-    name = host()->type_name();
-    return name;
-  }
-  return kind_name(kind());
+std::string Value::type_name() const {
+  if (kind() == ValueKind::host) return host()->type_name();
+  return std::string(kind_name(kind()));
 }
 
 bool Value::is_number() const noexcept {

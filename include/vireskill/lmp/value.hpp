@@ -80,7 +80,7 @@ class VIRESKILL_EXPORT Value {
   static Value function(std::string name, NativeFunction fn);
 
   [[nodiscard]] ValueKind kind() const noexcept { return static_cast<ValueKind>(data_.index()); }
-  [[nodiscard]] std::string_view type_name() const;  ///< kind_name, or the host object's type name
+  [[nodiscard]] std::string type_name() const;  ///< kind_name, or the host object's type name
   [[nodiscard]] bool is_none() const noexcept { return kind() == ValueKind::none; }
   /// bool, int or float (bool counts as a number, as in Python).
   [[nodiscard]] bool is_number() const noexcept;

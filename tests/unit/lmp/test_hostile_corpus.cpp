@@ -214,3 +214,25 @@ TEST_CASE("hostile corpus: globals refuse underscore and keyword names", "[lmp][
   CHECK(g.set("import", Value(1)).error().code == ErrorCode::invalid_argument);
   CHECK(g.set("ok_name", Value(1)).ok());
 }
+
+TEST_CASE("hostile corpus: repeating an empty sequence a billion times is instant (found by the fuzzer)", "[lmp][hostile]") {
+  Globals g;
+  auto p = compile("x = [] * 140**4\ny = '' * 10**18\nz = () * 10**18\nret_val = (x, y, z)\n");
+  REQUIRE(p);
+  RunOptions o;
+  o.control.deadline = Clock::now() + std::chrono::seconds(5);
+  auto r = run(**p, g, o);
+  REQUIRE(r);
+  CHECK(r->result.repr() == "([], '', ())");
+}
+
+TEST_CASE("hostile corpus: ranges near the int64 limits do not overflow", "[lmp][hostile]") {
+  Globals g;
+  auto p = compile(
+      "big = 9223372036854775807\nsmall = -big - 1\nr = range(small, big, 2**62)\n"
+      "ret_val = (len(r), list(range(big - 5, big, 10)), big - 1 in range(small, big), len(range(big, small, small)))\n");
+  REQUIRE(p);
+  auto r = run(**p, g);
+  REQUIRE(r);
+  CHECK(r->result.repr() == "(4, [9223372036854775802], True, 2)");
+}
