@@ -31,6 +31,11 @@ foreach(d IN LISTS _unit_dirs)
   if(IS_DIRECTORY ${d})
     get_filename_component(m ${d} NAME)
     vireskill_add_test(unit_${m} ${d})
+    # A unit folder may link extra test-only dependencies (unit/models: the
+    # loopback HTTP server) from a deps.cmake beside its sources.
+    if(TARGET unit_${m} AND EXISTS ${d}/deps.cmake)
+      include(${d}/deps.cmake)
+    endif()
   endif()
 endforeach()
 vireskill_add_test(conformance ${CMAKE_CURRENT_SOURCE_DIR}/conformance)
