@@ -26,6 +26,7 @@ std::string ModelConfig::describe() const {
   std::ostringstream s;
   s << "base_url=" << base_url << " api_key=" << (api_key.empty() ? "(none)" : "***") << " code_model=" << code_model
     << " vision_model=" << vision_model << " embedding_model=" << embedding_model
+    << " embedding_base_url=" << (embedding_base_url.empty() ? std::string("(base_url)") : embedding_base_url)
     << " connect_timeout_ms=" << connect_timeout.count() << " read_timeout_ms=" << read_timeout.count()
     << " request_timeout_ms=" << request_timeout.count() << " max_retries=" << max_retries
     << " budget.max_calls=" << budget.max_calls << " budget.max_tokens=" << budget.max_tokens;
@@ -35,6 +36,9 @@ std::string ModelConfig::describe() const {
 Result<void> validate(const ModelConfig& c) {
   if (c.base_url.rfind("http://", 0) != 0 && c.base_url.rfind("https://", 0) != 0)
     return invalid("base_url must start with http:// or https:// (got '" + c.base_url + "')");
+  if (!c.embedding_base_url.empty() && c.embedding_base_url.rfind("http://", 0) != 0 &&
+      c.embedding_base_url.rfind("https://", 0) != 0)
+    return invalid("embedding_base_url must be empty or start with http:// or https://");
   if (c.code_model.empty()) return invalid("code_model is empty");
   if (c.vision_model.empty()) return invalid("vision_model is empty");
   if (c.embedding_model.empty()) return invalid("embedding_model is empty");
@@ -105,6 +109,7 @@ Result<ModelConfig> model_config_from_json(std::string_view text, const ModelCon
     } else if (key == "code_model") e = str(v, key, c.code_model);
     else if (key == "vision_model") e = str(v, key, c.vision_model);
     else if (key == "embedding_model") e = str(v, key, c.embedding_model);
+    else if (key == "embedding_base_url") e = str(v, key, c.embedding_base_url);
     else if (key == "embedding_encoding") e = str(v, key, c.embedding_encoding);
     else if (key == "max_tokens_field") e = str(v, key, c.max_tokens_field);
     else if (key == "call_log_path") e = str(v, key, c.call_log_path);
@@ -170,6 +175,7 @@ ModelConfig model_config_from_env(const ModelConfig& base) {
   take("VIRESKILL_MODEL", c.code_model);
   take("VIRESKILL_VISION_MODEL", c.vision_model);
   take("VIRESKILL_EMBED_MODEL", c.embedding_model);
+  take("VIRESKILL_EMBED_BASE_URL", c.embedding_base_url);
   return c;
 }
 

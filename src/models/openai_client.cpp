@@ -70,7 +70,7 @@ struct OpenAiEndpoint::Impl {
   std::shared_ptr<CallLog> log;
   models_detail::HttpTransport http;
   mutable std::mutex mutex;  // guards usage and rng
-  ModelUsage usage;
+  EndpointUsage usage;
   std::mt19937_64 rng{std::random_device{}()};
 
   [[nodiscard]] std::string redact(std::string text) const {
@@ -82,7 +82,8 @@ struct OpenAiEndpoint::Impl {
   }
 
   [[nodiscard]] std::string url(std::string_view path) const {
-    std::string base = config.base_url;
+    std::string base =
+        (path == "/embeddings" && !config.embedding_base_url.empty()) ? config.embedding_base_url : config.base_url;
     while (!base.empty() && base.back() == '/') base.pop_back();
     return base + std::string(path);
   }
@@ -102,7 +103,8 @@ struct OpenAiEndpoint::Impl {
     return std::nullopt;
   }
 
-  void account(const std::string& phase, bool failed, int retries, long long prompt, long long completion) {
+  void account(const std::string& phase, bool failed, int retries, long long prompt, long long completion,
+               double seconds) {
     std::lock_guard lock(mutex);
     if (failed) ++usage.failed_calls;
     usage.retries += retries;
@@ -111,6 +113,7 @@ struct OpenAiEndpoint::Impl {
     auto& p = usage.by_phase[phase];
     p.prompt_tokens += prompt;
     p.completion_tokens += completion;
+    p.seconds += seconds;
   }
 
   milliseconds backoff(int retry) {
@@ -209,13 +212,13 @@ Result<std::shared_ptr<OpenAiEndpoint>> OpenAiEndpoint::create(const ModelConfig
 }
 
 const ModelConfig& OpenAiEndpoint::config() const { return impl_->config; }
-ModelUsage OpenAiEndpoint::usage() const {
+EndpointUsage OpenAiEndpoint::usage() const {
   std::lock_guard lock(impl_->mutex);
   return impl_->usage;
 }
 void OpenAiEndpoint::reset_usage() {
   std::lock_guard lock(impl_->mutex);
-  impl_->usage = ModelUsage{};
+  impl_->usage = EndpointUsage{};
 }
 std::shared_ptr<CallLog> OpenAiEndpoint::call_log() const { return impl_->log; }
 
@@ -251,16 +254,17 @@ Result<Completion> OpenAiClient::do_complete(const ChatRequest& request) {
   if (auto refused = impl.reserve(request.phase)) return finish(*refused);
   auto reply = impl.post("/chat/completions", *body, request.control, retries);
   if (!reply) {
-    impl.account(request.phase, true, retries, 0, 0);
+    impl.account(request.phase, true, retries, 0, 0, seconds_since(t0));
     return finish(std::move(reply).error());
   }
   auto completion = openai::parse_chat_response(*reply, request.response_format.has_value());
   if (!completion) {
-    impl.account(request.phase, true, retries, 0, 0);
+    impl.account(request.phase, true, retries, 0, 0, seconds_since(t0));
     return finish(make_error(completion.error().code, impl.redact(completion.error().message)));
   }
   if (completion->model.empty()) completion->model = model;
-  impl.account(request.phase, false, retries, completion->prompt_tokens, completion->completion_tokens);
+  impl.account(request.phase, false, retries, completion->prompt_tokens, completion->completion_tokens,
+               seconds_since(t0));
   return finish(std::move(completion));
 }
 
@@ -304,15 +308,15 @@ Result<std::vector<Embedding>> OpenAiEmbedder::do_embed(std::span<const std::str
   const std::string body = openai::embedding_request_body(texts, cfg.embedding_model, cfg.embedding_encoding);
   auto reply = impl.post("/embeddings", body, control, retries);
   if (!reply) {
-    impl.account("embed", true, retries, 0, 0);
+    impl.account("embed", true, retries, 0, 0, seconds_since(t0));
     return finish(std::move(reply).error());
   }
   auto vectors = openai::parse_embedding_response(*reply, texts.size());
   if (!vectors) {
-    impl.account("embed", true, retries, 0, 0);
+    impl.account("embed", true, retries, 0, 0, seconds_since(t0));
     return finish(std::move(vectors).error());
   }
-  impl.account("embed", false, retries, 0, 0);
+  impl.account("embed", false, retries, 0, 0, seconds_since(t0));
   {
     std::lock_guard lock(mutex_);
     const int got = static_cast<int>(vectors->front().size());

@@ -34,6 +34,9 @@ struct ModelConfig {
   std::string code_model = "gpt-4.1-mini";     ///< text-only chat requests (planner, composer, LMPs)
   std::string vision_model = "gpt-4o-mini";    ///< chat requests that carry images (reflection)
   std::string embedding_model = "text-embedding-3-small";
+  /// Where /embeddings goes when it is another server (vLLM and llama.cpp
+  /// serve one model each); "" = base_url. Same key.
+  std::string embedding_base_url;
   /// Expected embedding length; 0 = learn it from the first reply (every later
   /// reply must match).
   int embedding_dimension = 0;
@@ -78,7 +81,8 @@ VIRESKILL_EXPORT Result<ModelConfig> model_config_from_json(std::string_view tex
 /// io_error when the file cannot be read; otherwise as model_config_from_json.
 VIRESKILL_EXPORT Result<ModelConfig> model_config_from_file(const std::string& path, const ModelConfig& base = {});
 /// Overrides `base` with OPENAI_BASE_URL, OPENAI_API_KEY, VIRESKILL_MODEL,
-/// VIRESKILL_VISION_MODEL and VIRESKILL_EMBED_MODEL where set and non-empty.
+/// VIRESKILL_VISION_MODEL, VIRESKILL_EMBED_MODEL and VIRESKILL_EMBED_BASE_URL
+/// where set and non-empty.
 VIRESKILL_EXPORT ModelConfig model_config_from_env(const ModelConfig& base = {});
 /// True when OPENAI_BASE_URL, OPENAI_API_KEY or VIRESKILL_MODEL is set: the
 /// caller asked for a real endpoint (DESIGN.md §7).

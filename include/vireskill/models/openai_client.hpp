@@ -20,27 +20,24 @@
 #include <string>
 
 #include "vireskill/core/language_model.hpp"
+#include "vireskill/core/rollout.hpp"
 #include "vireskill/models/model_config.hpp"
 
 namespace vireskill {
 
 class CallLog;
 
-struct PhaseUsage {
-  long long calls = 0;
-  long long prompt_tokens = 0;
-  long long completion_tokens = 0;
-};
-
 /// What an endpoint has spent since it was created or reset_usage() was called.
-struct ModelUsage {
+struct EndpointUsage {
   long long calls = 0;               ///< logical calls that reached the network (success or not)
   long long failed_calls = 0;        ///< of those, calls that ended in an error
   long long retries = 0;             ///< extra attempts over all calls
   long long prompt_tokens = 0;
   long long completion_tokens = 0;
   double backoff_seconds = 0.0;      ///< time spent waiting between attempts (computed, incl. Retry-After)
-  std::map<std::string, PhaseUsage> by_phase;  ///< keyed by ChatRequest::phase ("embed" for embeddings)
+  /// Keyed by ChatRequest::phase ("embed" for embeddings), in the Rollout's
+  /// form (seconds = wall time of the calls, retries included).
+  std::map<std::string, ModelUsage> by_phase;
   [[nodiscard]] long long total_tokens() const { return prompt_tokens + completion_tokens; }
 };
 
@@ -56,7 +53,7 @@ class VIRESKILL_EXPORT OpenAiEndpoint {
   OpenAiEndpoint& operator=(const OpenAiEndpoint&) = delete;
 
   [[nodiscard]] const ModelConfig& config() const;
-  [[nodiscard]] ModelUsage usage() const;
+  [[nodiscard]] EndpointUsage usage() const;
   /// Starts a new run: zeroes the usage, and with it the budget's count.
   void reset_usage();
   /// The call log in use, or null.

@@ -2,6 +2,8 @@
 // A loopback OpenAI-compatible server for the client tests: it serves a
 // script of replies (status, body, headers, delays, truncation) in order, the
 // last one repeating, and records every request it receives.
+// Include it after any header that pulls in Eigen: httplib brings in glibc's
+// <resolv.h>, whose `_res` macro breaks Eigen's declarations.
 #include <httplib.h>
 
 #include <arpa/inet.h>

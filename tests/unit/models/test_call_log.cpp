@@ -4,9 +4,10 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "unit/models/loopback_server.hpp"
+// vireskill headers (with Eigen) before httplib: see test_openai_client.cpp.
 #include "vireskill/models/models.hpp"
 #include "vireskill/testing/scripted_model.hpp"
+#include "unit/models/loopback_server.hpp"
 
 using namespace vireskill;
 using nlohmann::json;

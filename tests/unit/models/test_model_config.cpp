@@ -38,7 +38,7 @@ TEST_CASE("config: a JSON document overrides the fields it names", "[models][con
     "schema": "vireskill.model_config/1",
     "base_url": "http://localhost:11434/v1",
     "code_model": "qwen2.5-coder:7b", "vision_model": "llava:7b", "embedding_model": "nomic-embed-text",
-    "embedding_dimension": 768, "embedding_encoding": "base64",
+    "embedding_base_url": "http://localhost:8081/v1", "embedding_dimension": 768, "embedding_encoding": "base64",
     "connect_timeout_ms": 1500, "read_timeout_ms": 2500, "request_timeout_ms": 90000,
     "max_retries": 5, "initial_backoff_ms": 100, "max_backoff_ms": 1000, "max_retry_after_ms": 5000,
     "budget": {"max_calls": 200, "max_tokens": 100000},
@@ -52,6 +52,7 @@ TEST_CASE("config: a JSON document overrides the fields it names", "[models][con
   CHECK(c->vision_model == "llava:7b");
   CHECK(c->embedding_model == "nomic-embed-text");
   CHECK(c->embedding_dimension == 768);
+  CHECK(c->embedding_base_url == "http://localhost:8081/v1");
   CHECK(c->embedding_encoding == "base64");
   CHECK(c->connect_timeout.count() == 1500);
   CHECK(c->read_timeout.count() == 2500);

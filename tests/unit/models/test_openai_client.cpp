@@ -5,8 +5,10 @@
 #include <stop_token>
 #include <thread>
 
-#include "unit/models/loopback_server.hpp"
+// vireskill headers (with Eigen) before httplib: glibc's <resolv.h>, which
+// httplib pulls in, defines a macro `_res` that breaks Eigen's headers.
 #include "vireskill/models/models.hpp"
+#include "unit/models/loopback_server.hpp"
 
 using namespace vireskill;
 using loopback::Reply;
@@ -503,6 +505,15 @@ TEST_CASE("embeddings: request shape and reply decoding", "[models][openai][embe
     CHECK((*v)[0] == Embedding{1.0f, -2.0f});
     CHECK((*v)[1] == Embedding{0.0f, 1.0f});
     CHECK(json::parse(server.received().at(0).body)["encoding_format"] == "base64");
+  }
+  SECTION("a separate embedding server") {
+    loopback::Server embed_server;
+    embed_server.script({Reply{.body = R"({"data":[{"index":0,"embedding":[1,2]},{"index":1,"embedding":[3,4]}]})"}});
+    cfg.embedding_base_url = embed_server.base_url();
+    OpenAiEmbedder embedder(endpoint(cfg));
+    REQUIRE(embedder.embed(texts).ok());
+    CHECK(embed_server.count() == 1);
+    CHECK(server.count() == 0);
   }
   SECTION("a configured dimension is enforced") {
     cfg.embedding_dimension = 4;
