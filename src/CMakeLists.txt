@@ -38,3 +38,8 @@ target_link_libraries(vireskill
 if(OpenMP_CXX_FOUND)
   target_link_libraries(vireskill PRIVATE $<BUILD_INTERFACE:OpenMP::OpenMP_CXX>)
 endif()
+
+# The MuJoCo world is a separate library (vireskill::mujoco), built only when MuJoCo is found.
+if(VIRESKILL_BUILD_MUJOCO AND mujoco_FOUND)
+  add_subdirectory(sim)
+endif()

@@ -1,0 +1,2 @@
+add_executable(example_sim_render main.cpp)
+target_link_libraries(example_sim_render PRIVATE vireskill::mujoco vireskill_warnings)

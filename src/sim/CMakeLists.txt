@@ -1,0 +1,38 @@
+# vireskill::mujoco: the MuJoCo tabletop world (optional; built when MuJoCo is found).
+# MuJoCo, GL/EGL/OSMesa, nlohmann-json and stb stay PRIVATE: no header of theirs
+# appears in include/vireskill/sim/.
+find_package(OpenGL COMPONENTS EGL)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(VIRESKILL_OSMESA QUIET IMPORTED_TARGET osmesa)
+pkg_check_modules(VIRESKILL_STB REQUIRED IMPORTED_TARGET stb)
+
+file(GLOB _sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(vireskill_mujoco SHARED ${_sim_sources})
+add_library(vireskill::mujoco ALIAS vireskill_mujoco)
+set_target_properties(vireskill_mujoco PROPERTIES
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME mujoco POSITION_INDEPENDENT_CODE ON)
+target_include_directories(vireskill_mujoco PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(vireskill_mujoco
+  PUBLIC vireskill::vireskill
+  PRIVATE
+    $<BUILD_INTERFACE:vireskill_warnings>
+    $<BUILD_INTERFACE:mujoco::mujoco>
+    $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
+    $<BUILD_INTERFACE:PkgConfig::VIRESKILL_STB>
+    ${CMAKE_DL_LIBS})
+if(TARGET OpenGL::EGL)
+  target_link_libraries(vireskill_mujoco PRIVATE $<BUILD_INTERFACE:OpenGL::EGL>)
+  target_compile_definitions(vireskill_mujoco PRIVATE VIRESKILL_SIM_HAVE_EGL=1)
+endif()
+if(TARGET PkgConfig::VIRESKILL_OSMESA)
+  target_link_libraries(vireskill_mujoco PRIVATE $<BUILD_INTERFACE:PkgConfig::VIRESKILL_OSMESA>)
+  target_compile_definitions(vireskill_mujoco PRIVATE VIRESKILL_SIM_HAVE_OSMESA=1)
+endif()
+
+# The task suite: found in the source tree from a build, in share/ once installed,
+# or wherever VIRESKILL_TASKS_DIR points.
+target_compile_definitions(vireskill_mujoco PRIVATE
+  VIRESKILL_SIM_BUILD_TASKS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tasks"
+  VIRESKILL_SIM_INSTALL_TASKS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/vireskill/tasks")
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/tasks/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vireskill/tasks)

@@ -1,0 +1,68 @@
+#pragma once
+// Private: turns a TaskSpec and a seed into an MJCF document and the layout
+// of the items in it.
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "sim/task_spec.hpp"
+#include "vireskill/core/geometry.hpp"
+
+namespace vireskill::sim::detail {
+
+/// Deterministic across platforms (std distributions are not): SplitMix64.
+class SeededRandom {
+ public:
+  explicit SeededRandom(std::uint64_t seed) : state_(seed ^ 0x9E3779B97F4A7C15ull) {}
+  std::uint64_t next();
+  double uniform(double lo, double hi);  ///< [lo, hi]
+ private:
+  std::uint64_t state_;
+};
+
+struct PlacedItem {
+  const ItemSpec* spec = nullptr;
+  std::string body;                  ///< MuJoCo body name ("item3")
+  std::array<double, 3> size{};      ///< sampled full dimensions
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< bottom centre
+  double yaw = 0.0;
+  double mass = 0.0;                 ///< after the seed's variation
+  double friction = 1.0;
+  double footprint_radius = 0.0;     ///< for non-overlapping placement
+  double top_height = 0.0;           ///< above the item's base: where On(x, item) rests
+  double floor_height = 0.0;         ///< above the base: where In(x, item) rests
+};
+
+/// A named articulated part: a drawer, a button cap, a lamp switch.
+struct PartInfo {
+  std::string name;          ///< as shown to planners
+  std::string body;          ///< its MuJoCo body
+  std::string joint;         ///< its MuJoCo joint
+  int owner = -1;            ///< index into SceneLayout::items
+  double open_value = 0.0;   ///< joint value meaning fully open / pressed / on
+};
+
+struct SceneLayout {
+  std::string xml;
+  std::vector<PlacedItem> items;
+  std::vector<PartInfo> parts;
+};
+
+struct SceneOptions {
+  int offscreen_width = 256;
+  int offscreen_height = 256;
+  double timestep = 0.002;
+};
+
+/// Gripper geometry (palm frame: origin at the tool centre point between the pads).
+inline constexpr double kFingerTravel = 0.05;      ///< m per finger: 10 cm maximum opening
+inline constexpr double kFingertipBelowTcp = 0.02; ///< the pads extend this far below the TCP
+inline constexpr double kTableHalfX = 0.45;
+inline constexpr double kTableHalfY = 0.6;
+
+Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const SceneOptions& options);
+
+}  // namespace vireskill::sim::detail
