@@ -21,12 +21,13 @@ target_link_libraries(vireskill_mujoco
     $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
     $<BUILD_INTERFACE:PkgConfig::VIRESKILL_STB>
     ${CMAKE_DL_LIBS})
-if(TARGET OpenGL::EGL)
-  target_link_libraries(vireskill_mujoco PRIVATE $<BUILD_INTERFACE:OpenGL::EGL>)
+# EGL and OSMesa are opened at run time (dlopen), not linked: only their headers are used
+# (gl_context.cpp explains why).
+if(OPENGL_EGL_INCLUDE_DIRS OR EXISTS /usr/include/EGL/egl.h)
   target_compile_definitions(vireskill_mujoco PRIVATE VIRESKILL_SIM_HAVE_EGL=1)
 endif()
-if(TARGET PkgConfig::VIRESKILL_OSMESA)
-  target_link_libraries(vireskill_mujoco PRIVATE $<BUILD_INTERFACE:PkgConfig::VIRESKILL_OSMESA>)
+if(VIRESKILL_OSMESA_FOUND)
+  target_include_directories(vireskill_mujoco PRIVATE ${VIRESKILL_OSMESA_INCLUDE_DIRS})
   target_compile_definitions(vireskill_mujoco PRIVATE VIRESKILL_SIM_HAVE_OSMESA=1)
 endif()
 
