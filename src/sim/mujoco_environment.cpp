@@ -190,6 +190,14 @@ struct MujocoEnvironment::Impl {
         data->qpos[model->jnt_qposadr[j]] = spec_item.initially_on ? 0.3 : -0.3;
       }
     }
+    for (const auto& [part, value] : task_spec.joints) {
+      const int idx = name_index(part);
+      const int j = idx >= 0 && is_part(idx) ? name_joint[static_cast<std::size_t>(idx)] : -1;
+      if (j < 0) return make_error(ErrorCode::parse_error, "task: init_joints: '" + part + "' is not a drawer, button or switch");
+      if (value < model->jnt_range[2 * j] || value > model->jnt_range[2 * j + 1])
+        return make_error(ErrorCode::parse_error, "task: init_joints: '" + part + "' value outside its joint range");
+      data->qpos[model->jnt_qposadr[j]] = value;
+    }
     pressed_latch.assign(names.size(), false);
     gripper_command = 1.0;
     data->ctrl[act_left] = data->ctrl[act_right] = kFingerTravel;
@@ -318,10 +326,16 @@ struct MujocoEnvironment::Impl {
       const auto kind = layout.items[static_cast<std::size_t>(name_owner[i])].spec->kind;
       if (kind == Kind::button && joint_value(static_cast<int>(i)) < 0.7 * name_open_value[i]) pressed_latch[i] = true;
     }
+    // Collisions: the gripper pressing on the table or a fixture, or its palm on
+    // anything. Fingers squeezing or pushing movable objects is manipulation.
     for (int i = 0; i < data->ncon; ++i) {
       const mjContact& c = data->contact[i];
       const bool g1 = geom_item(c.geom1) == kGripperItem, g2 = geom_item(c.geom2) == kGripperItem;
       if (g1 == g2) continue;
+      const int gripper_geom = g1 ? c.geom1 : c.geom2;
+      const int other = geom_item(g1 ? c.geom2 : c.geom1);
+      const bool palm = model->geom_bodyid[gripper_geom] == palm_body;
+      if (!palm && other >= 0 && is_movable(other)) continue;
       mjtNum force[6];
       mj_contactForce(model, data, i, force);
       max_gripper_force = std::max(max_gripper_force, std::abs(force[0]));

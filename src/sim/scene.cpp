@@ -307,7 +307,7 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
   x << "<mujoco model=\"vireskill_tabletop\">\n"
     << "<compiler angle=\"radian\" autolimits=\"true\"/>\n"
     << "<option timestep=\"" << num(options.timestep) << "\" cone=\"elliptic\" impratio=\"10\"/>\n"
-    << "<size njmax=\"4000\" nconmax=\"1500\"/>\n"
+    << "<size njmax=\"1000\" nconmax=\"400\"/>\n"
     << "<visual><global offwidth=\"" << options.offscreen_width << "\" offheight=\"" << options.offscreen_height
     << "\" fovy=\"45\"/><quality shadowsize=\"1024\" offsamples=\"0\"/>"
     << "<map znear=\"0.02\" zfar=\"20\"/><headlight ambient=\"0.35 0.35 0.35\" diffuse=\"0.4 0.4 0.4\"/></visual>\n"

@@ -274,6 +274,15 @@ Result<TaskSpec> parse_impl(const json& doc) {
   for (const auto& i : spec.items)
     if (!placed.count(i.name)) return bad("'" + i.name + "' has no init placement");
 
+  if (doc.contains("init_joints")) {
+    const auto& j = doc["init_joints"];
+    if (!j.is_object()) return bad("'init_joints' must be an object of part name -> value");
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (!names.count(it.key())) return bad("init_joints names unknown part '" + it.key() + "'");
+      if (!it.value().is_number()) return bad("init_joints values must be numbers");
+      spec.joints.emplace_back(it.key(), it.value().get<double>());
+    }
+  }
   if (!doc.contains("goal")) return bad("missing 'goal'");
   auto goal = parse_goal(doc["goal"], 0);
   if (!goal) return goal.error();

@@ -4,6 +4,7 @@
 #include <array>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "vireskill/core/error.hpp"
@@ -58,6 +59,7 @@ struct TaskSpec {
   std::vector<Region> regions;
   std::vector<ItemSpec> items;
   std::vector<Placement> placements;
+  std::vector<std::pair<std::string, double>> joints;  ///< initial articulation ("top drawer" -> 0.12 m)
   GoalNode goal;
 };
 

@@ -3,6 +3,8 @@
 // state (object poses) and prove each task is solvable in this physics.
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <map>
 #include <string>
@@ -45,6 +47,11 @@ class Script {
     Trajectory t;
     t.waypoints = std::move(w);
     auto r = env_.follow(t, step_++);
+    if (std::getenv("PROBE_VERBOSE")) {
+      if (!r) std::fprintf(stderr, "follow error: %s\n", r.error().describe().c_str());
+      else for (auto o : r->outcomes) std::fprintf(stderr, "%d", static_cast<int>(o));
+      std::fprintf(stderr, "\n");
+    }
     return r.ok() && r->completed;
   }
   /// Top-down pick: above, descend, close, lift. `grasp_height` above the object's base (default mid-height).
@@ -70,15 +77,41 @@ class Script {
     return run({wp({t.x(), t.y(), lift}, 0, yaw), wp({t.x(), t.y(), z}, 0, yaw, 0.5), wp({t.x(), t.y(), z}, 1, yaw),
                 wp({t.x(), t.y(), lift}, 1, yaw)});
   }
-  bool pick_and_place_on(const std::string& a, const std::string& b, double lift = 0.24) {
-    if (!pick(a, lift)) return false;
+  bool pick_and_place_on(const std::string& a, const std::string& b, double lift = 0.24, double yaw = 1e9) {
+    if (!pick(a, lift, -1.0, yaw)) return false;
     const auto target = object(b);
     return place(a, target.aabb.center().head<2>(), target.aabb.max.z() + 0.01, lift);
   }
-  bool pick_and_place_in(const std::string& a, const std::string& container, double lift = 0.26) {
-    if (!pick(a, lift)) return false;
+  bool pick_and_place_in(const std::string& a, const std::string& container, double lift = 0.26, double yaw = 1e9) {
+    if (!pick(a, lift, -1.0, yaw)) return false;
     const auto target = object(container);
     return place(a, target.aabb.center().head<2>(), target.aabb.min.z() + 0.03, lift);
+  }
+  /// Hook the closed gripper behind a drawer's handle bar and pull it out by `distance`.
+  bool open_drawer(const std::string& drawer, double distance = 0.13) {
+    const auto d = object(drawer);
+    const double gap_x = d.aabb.max.x() - 0.033;  // between the front panel and the bar
+    const double bar_z = d.aabb.min.z() + 0.6 * (d.aabb.max.z() - d.aabb.min.z());
+    const double y = d.aabb.center().y();
+    return run({wp({gap_x, y, 0.32}, 0), wp({gap_x, y, bar_z}, 0, 0, 0.5), wp({gap_x + distance, y, bar_z}, 0, 0, 0.3),
+                wp({gap_x + distance, y, 0.32}, 0)});
+  }
+  /// Push a drawer shut by its handle bar.
+  bool close_drawer(const std::string& drawer) {
+    const auto d = object(drawer);
+    state_ = *env_.state();
+    const double q = state_.joints.at(drawer);
+    const double bar_front = d.aabb.max.x();
+    const double bar_z = d.aabb.min.z() + 0.6 * (d.aabb.max.z() - d.aabb.min.z());
+    const double y = d.aabb.center().y();
+    const double x0 = bar_front + 0.014;
+    return run({wp({x0, y, 0.32}, 0), wp({x0, y, bar_z}, 0, 0, 0.5), wp({x0 - (q - 0.004), y, bar_z}, 0, 0, 0.3),
+                wp({x0 - (q - 0.004), y, 0.32}, 0)});
+  }
+  /// Press straight down with the closed gripper so the fingertips reach `tip_z` at (x, y).
+  bool press(double x, double y, double tip_z) {
+    const double z = tip_z + 0.02;
+    return run({wp({x, y, 0.25}, 0), wp({x, y, z + 0.03}, 0, 0, 0.5), wp({x, y, z}, 0, 0, 0.2), wp({x, y, 0.25}, 0)});
   }
 
   MujocoEnvironment& env() { return env_; }

@@ -1,25 +1,34 @@
 #include <catch2/catch.hpp>
+#include <cstdlib>
 #include <iostream>
-#include "scripted.hpp"
+#include "solutions.hpp"
 using namespace vireskill;
 using namespace vireskill::sim;
-TEST_CASE("probe") {
-  MujocoEnvironmentOptions o; o.frame_rate_hz = 0;
+TEST_CASE("probe", "[.probe]") {
+  MujocoEnvironmentOptions o; o.frame_rate_hz = 0; o.rendering = false;
   auto created = MujocoEnvironment::create(o);
   REQUIRE(created.ok());
   auto env = std::move(created).value();
-  Task t; t.id = "object/red_block_in_basket";
-  for (int seed = 0; seed < 5; ++seed) {
-    auto info = env->reset(t, seed);
-    if (!info) { std::cout << info.error().describe() << "\n"; FAIL(); }
-    scripted::Script s(*env);
-    bool ok = s.pick("red block");
-    auto st = *env->state();
-    std::cout << "seed " << seed << " pick ok " << ok << " held " << (st.held ? *st.held : "-") << " ee z " << st.end_effector.pose.position.z() << " block z " << st.find("red block")->aabb.min.z() << "\n";
-    ok = s.place("red block", s.object("basket").aabb.center().head<2>(), s.object("basket").aabb.min.z() + 0.03, 0.26);
-    REQUIRE(env->idle(0.5).ok());
-    st = *env->state();
-    for (auto& [k,v] : st.predicates) std::cout << "  " << k << " = " << v << "\n";
-    std::cout << " success " << env->success() << " t=" << env->sim_time() << "\n";
+  auto suite = load_builtin_suite();
+  REQUIRE(suite.ok());
+  const char* only = std::getenv("PROBE_TASK");
+  for (const auto& def : *suite) {
+    if (only && def.task.id.find(only) == std::string::npos) continue;
+    int wins = 0;
+    std::string fails;
+    for (int seed = 0; seed < 10; ++seed) {
+      auto info = env->reset(def, seed);
+      if (!info) { std::cout << def.task.id << " " << info.error().describe() << "\n"; break; }
+      scripted::Script s(*env);
+      bool ran = scripted::solutions().at(def.task.id)(s);
+      REQUIRE(env->idle(0.5).ok());
+      bool ok = env->success();
+      wins += ok;
+      if (!ok) {
+        fails += " s" + std::to_string(seed) + (ran ? "" : "(run!)");
+        if (std::getenv("PROBE_VERBOSE")) for (auto st = *env->state(); auto& [k, v] : st.predicates) std::cout << "    " << k << "=" << v << "\n";
+      }
+    }
+    std::cout << def.task.id << ": " << wins << "/10" << fails << "\n";
   }
 }
