@@ -87,6 +87,8 @@ struct MujocoEnvironment::Impl {
   double gripper_command = 1.0;
   Pose target;
   double max_gripper_force = 0.0;  // during the current waypoint
+  std::string collision_with;      // what that force came from
+  double filtered_gripper_force = 0.0;
 
   ~Impl() { free_model(); }
 
@@ -191,8 +193,8 @@ struct MujocoEnvironment::Impl {
       }
     }
     for (const auto& [part, value] : task_spec.joints) {
-      const int idx = name_index(part);
-      const int j = idx >= 0 && is_part(idx) ? name_joint[static_cast<std::size_t>(idx)] : -1;
+      const int idx = articulation(name_index(part));
+      const int j = idx >= 0 ? name_joint[static_cast<std::size_t>(idx)] : -1;
       if (j < 0) return make_error(ErrorCode::parse_error, "task: init_joints: '" + part + "' is not a drawer, button or switch");
       if (value < model->jnt_range[2 * j] || value > model->jnt_range[2 * j + 1])
         return make_error(ErrorCode::parse_error, "task: init_joints: '" + part + "' value outside its joint range");
@@ -211,6 +213,7 @@ struct MujocoEnvironment::Impl {
     for (int i = 0; i < 150; ++i) mj_step(model, data);
     data->time = 0.0;
     pressed_latch.assign(names.size(), false);
+    filtered_gripper_force = 0.0;
     initial_min_z.assign(names.size(), 0.0);
     for (std::size_t i = 0; i < names.size(); ++i) initial_min_z[i] = aabb_of(static_cast<int>(i)).min.z();
 
@@ -231,7 +234,7 @@ struct MujocoEnvironment::Impl {
       render_ready = true;
     }
     SceneInfo info;
-    info.object_names = names;
+    info.object_names = public_names();
     info.workspace = workspace();
     return info;
   }
@@ -281,6 +284,20 @@ struct MujocoEnvironment::Impl {
                                         : layout.items[static_cast<std::size_t>(idx)].body;
     return mj_name2id(model, mjOBJ_BODY, b.c_str());
   }
+  /// The articulated part behind a name: itself, or the first part of an item (a button's cap).
+  int articulation(int idx) const {
+    if (idx < 0 || is_part(idx)) return idx;
+    for (std::size_t i = layout.items.size(); i < names.size(); ++i)
+      if (name_owner[i] == idx) return static_cast<int>(i);
+    return -1;
+  }
+  /// Names shown to planners: unique (a button's cap shares the button's name).
+  std::vector<std::string> public_names() const {
+    std::vector<std::string> out;
+    for (const auto& n : names)
+      if (std::find(out.begin(), out.end(), n) == out.end()) out.push_back(n);
+    return out;
+  }
   double joint_value(int idx) const {
     const int j = name_joint[static_cast<std::size_t>(idx)];
     return j >= 0 ? data->qpos[model->jnt_qposadr[j]] : 0.0;
@@ -328,6 +345,10 @@ struct MujocoEnvironment::Impl {
     }
     // Collisions: the gripper pressing on the table or a fixture, or its palm on
     // anything. Fingers squeezing or pushing movable objects is manipulation.
+    // The force is low-passed over ~20 ms, as a wrist force sensor would be,
+    // so single-step impact spikes of light parts do not count.
+    double step_force = 0.0;
+    std::string step_with;
     for (int i = 0; i < data->ncon; ++i) {
       const mjContact& c = data->contact[i];
       const bool g1 = geom_item(c.geom1) == kGripperItem, g2 = geom_item(c.geom2) == kGripperItem;
@@ -338,7 +359,14 @@ struct MujocoEnvironment::Impl {
       if (!palm && other >= 0 && is_movable(other)) continue;
       mjtNum force[6];
       mj_contactForce(model, data, i, force);
-      max_gripper_force = std::max(max_gripper_force, std::abs(force[0]));
+      step_force += std::abs(force[0]);
+      if (step_with.empty()) step_with = other >= 0 ? names[static_cast<std::size_t>(other)] : other == kTableItem ? "table" : "scene";
+    }
+    const double alpha = std::min(1.0, model->opt.timestep / 0.02);
+    filtered_gripper_force += alpha * (step_force - filtered_gripper_force);
+    if (filtered_gripper_force > max_gripper_force) {
+      max_gripper_force = filtered_gripper_force;
+      collision_with = step_with;
     }
     update_lamp_colour();
     if (render_ready && options.frame_rate_hz > 0 && data->time + 1e-9 >= next_frame_time) {
@@ -608,14 +636,13 @@ struct MujocoEnvironment::Impl {
     const bool free_a = f.held != a;
     if (p == "Grasped") return f.held == a;
     if (p == "Lifted") return A.min.z() > initial_min_z[static_cast<std::size_t>(a)] + 0.05;
-    if (p == "Open") return joint_value(a) >= 0.6 * name_open_value[static_cast<std::size_t>(a)];
-    if (p == "Close") return joint_value(a) <= 0.015;
-    if (p == "Pressed") return pressed_latch[static_cast<std::size_t>(a)];
-    if (p == "TurnOn" || p == "TurnOff") {
-      int sw = a;
-      if (!is_part(a)) sw = name_index(names[static_cast<std::size_t>(a)] + " switch");
-      if (sw < 0) return false;
-      return (joint_value(sw) > 0.0) == (p == "TurnOn");
+    if (p == "Open" || p == "Close" || p == "Pressed" || p == "TurnOn" || p == "TurnOff") {
+      const int part = articulation(a);
+      if (part < 0) return false;
+      if (p == "Open") return joint_value(part) >= 0.6 * name_open_value[static_cast<std::size_t>(part)];
+      if (p == "Close") return joint_value(part) <= 0.015;
+      if (p == "Pressed") return pressed_latch[static_cast<std::size_t>(part)];
+      return (joint_value(part) > 0.0) == (p == "TurnOn");
     }
     if (p == "InRegion") {
       const Region* r = region(node.args[1]);
@@ -631,7 +658,8 @@ struct MujocoEnvironment::Impl {
     };
     const bool same_surface = std::abs(A.min.z() - B.min.z()) < 0.03;
     if (p == "On") return free_a && touching(f.contacts, a, b) && inside_xy(0.0) && A.min.z() > B.max.z() - 0.035;
-    if (p == "In") return free_a && inside_xy(-0.005) && A.min.z() >= B.min.z() - 0.01 && ca.z() <= B.max.z() + 0.02;
+    // In: centred over the container with its base between the container's floor and rim.
+    if (p == "In") return free_a && inside_xy(-0.005) && A.min.z() >= B.min.z() - 0.01 && A.min.z() <= B.max.z() - 0.005;
     if (p == "NextTo") {
       const double gx = std::max({0.0, B.min.x() - A.max.x(), A.min.x() - B.max.x()});
       const double gy = std::max({0.0, B.min.y() - A.max.y(), A.min.y() - B.max.y()});
@@ -716,7 +744,7 @@ Result<SceneInfo> MujocoEnvironment::reset(const TaskDefinition& definition, std
   }
 }
 
-std::vector<std::string> MujocoEnvironment::object_names() const { return impl_->names; }
+std::vector<std::string> MujocoEnvironment::object_names() const { return impl_->public_names(); }
 Aabb MujocoEnvironment::workspace() const { return Impl::workspace(); }
 
 Result<ObjectObservation> MujocoEnvironment::detect(std::string_view name) {
@@ -845,6 +873,8 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
                                                                                       : WaypointOutcome::reached;
       report.outcomes.push_back(outcome);
       if (outcome == WaypointOutcome::collided) {
+        log(LogLevel::info, "sim.follow",
+            "gripper collided with " + s.collision_with + " (" + std::to_string(s.max_gripper_force) + " N)");
         report.completed = false;
         break;
       }
@@ -873,6 +903,10 @@ std::optional<SceneState> MujocoEnvironment::state() const {
   const auto f = s.facts();
   SceneState st;
   for (std::size_t i = 0; i < s.names.size(); ++i) {
+    if (s.is_part(static_cast<int>(i)) && s.names[i] == s.names[static_cast<std::size_t>(s.name_owner[i])]) {
+      st.joints[s.names[i]] = s.joint_value(static_cast<int>(i));
+      continue;  // a button's cap: reported as the button
+    }
     SceneState::Object o;
     o.name = s.names[i];
     const int body = s.body_of(static_cast<int>(i));
@@ -937,9 +971,9 @@ Result<void> MujocoEnvironment::set_object_pose(std::string_view name, const Pos
 Result<void> MujocoEnvironment::set_joint(std::string_view name, double value) {
   auto& s = *impl_;
   if (!s.model) return make_error(ErrorCode::invalid_argument, "sim: set_joint() before reset()");
-  const int idx = s.name_index(name);
-  if (idx < 0) return make_error(ErrorCode::not_found, "sim: no part named '" + std::string(name) + "'");
-  if (!s.is_part(idx)) return make_error(ErrorCode::unsupported, "sim: '" + std::string(name) + "' has no joint");
+  const int idx = s.articulation(s.name_index(name));
+  if (s.name_index(name) < 0) return make_error(ErrorCode::not_found, "sim: no part named '" + std::string(name) + "'");
+  if (idx < 0) return make_error(ErrorCode::unsupported, "sim: '" + std::string(name) + "' has no joint");
   const int j = s.name_joint[static_cast<std::size_t>(idx)];
   const double lo = s.model->jnt_range[2 * j], hi = s.model->jnt_range[2 * j + 1];
   if (!std::isfinite(value) || value < lo || value > hi)

@@ -188,7 +188,7 @@ void write_item(std::ostringstream& x, const PlacedItem& it, std::vector<PartInf
       b.flush();
       const std::string body = it.body + "_cap";
       x << "<body name=\"" << body << "\" pos=\"" << vec({0, 0, base_h}) << "\">\n";
-      x << "<joint name=\"" << body << "_press\" type=\"slide\" axis=\"0 0 1\" range=\"-0.012 0\" stiffness=\"250\""
+      x << "<joint name=\"" << body << "_press\" type=\"slide\" axis=\"0 0 1\" range=\"-0.016 0\" stiffness=\"250\""
         << " damping=\"3\"/>\n";
       BodyWriter cap(x, 0.03, 1.0);
       cap.cylinder(s[0], 0.009, {0, 0, 0.009}, rgba);
@@ -340,7 +340,12 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
   for (std::size_t i = 0; i < layout.items.size(); ++i) write_item(x, layout.items[i], layout.parts, static_cast<int>(i));
   x << "</worldbody>\n"
     << "<equality><weld body1=\"palm\" body2=\"ee_target\" solref=\"0.006 1\" solimp=\"0.95 0.99 0.001\"/></equality>\n"
-    << "<contact><exclude body1=\"finger_left\" body2=\"finger_right\"/></contact>\n"
+    << "<contact><exclude body1=\"finger_left\" body2=\"finger_right\"/>\n";
+  // Parts of fixtures ride in or on their fixture: a welded parent is the world
+  // to MuJoCo's parent filter, so exclude those pairs explicitly.
+  for (const auto& part : layout.parts)
+    x << "<exclude body1=\"" << layout.items[static_cast<std::size_t>(part.owner)].body << "\" body2=\"" << part.body << "\"/>\n";
+  x << "</contact>\n"
     << "<actuator>\n"
     << "<position name=\"finger_left_act\" joint=\"finger_left_slide\" kp=\"300\" ctrlrange=\"0 " << num(kFingerTravel)
     << "\" forcerange=\"-12 12\"/>\n"

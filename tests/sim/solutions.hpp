@@ -14,7 +14,14 @@ inline const std::map<std::string, Solution>& solutions() {
   static const std::map<std::string, Solution> all = {
       {"object/red_block_in_basket", [](Script& s) { return s.pick_and_place_in("red block", "basket"); }},
       {"object/green_can_in_basket", [](Script& s) { return s.pick_and_place_in("green can", "basket"); }},
-      {"object/yellow_bottle_in_basket", [](Script& s) { return s.pick_and_place_in("yellow bottle", "basket", 0.3); }},
+      {"object/yellow_bottle_in_basket",
+       [](Script& s) {
+         // Grasp high enough that the palm clears the bottle's neck.
+         const auto b = s.object("yellow bottle");
+         if (!s.pick("yellow bottle", 0.3, b.aabb.max.z() - b.aabb.min.z() - 0.065)) return false;
+         const auto basket = s.object("basket");
+         return s.place("yellow bottle", basket.aabb.center().head<2>(), basket.aabb.min.z() + 0.03, 0.3);
+       }},
       {"spatial/bowl_left_of_plate_on_plate", [](Script& s) { return s.pick_and_place_on("black bowl 1", "plate", 0.2, 0.0); }},
       {"spatial/bowl_in_front_of_plate_on_plate", [](Script& s) { return s.pick_and_place_on("black bowl 2", "plate", 0.2, 0.0); }},
       {"spatial/bowl_next_to_cup_on_plate", [=](Script& s) { return s.pick_and_place_on("black bowl 1", "plate", 0.2, kAcross); }},
@@ -38,7 +45,8 @@ inline const std::map<std::string, Solution>& solutions() {
        }},
       {"goal/bottle_on_cabinet",
        [](Script& s) {
-         if (!s.pick("red bottle", 0.4)) return false;
+         const auto b = s.object("red bottle");
+         if (!s.pick("red bottle", 0.4, b.aabb.max.z() - b.aabb.min.z() - 0.065)) return false;
          const auto cab = s.object("cabinet");
          return s.place("red bottle", cab.pose.position.head<2>(), cab.aabb.max.z() + 0.01, 0.4);
        }},

@@ -1,6 +1,7 @@
 #include <catch2/catch.hpp>
 #include <cstdlib>
 #include <iostream>
+#include "vireskill/core/log.hpp"
 #include "solutions.hpp"
 using namespace vireskill;
 using namespace vireskill::sim;
@@ -11,6 +12,7 @@ TEST_CASE("probe", "[.probe]") {
   auto env = std::move(created).value();
   auto suite = load_builtin_suite();
   REQUIRE(suite.ok());
+  if (std::getenv("PROBE_VERBOSE")) set_log_level(LogLevel::debug);
   const char* only = std::getenv("PROBE_TASK");
   for (const auto& def : *suite) {
     if (only && def.task.id.find(only) == std::string::npos) continue;
@@ -26,7 +28,13 @@ TEST_CASE("probe", "[.probe]") {
       wins += ok;
       if (!ok) {
         fails += " s" + std::to_string(seed) + (ran ? "" : "(run!)");
-        if (std::getenv("PROBE_VERBOSE")) for (auto st = *env->state(); auto& [k, v] : st.predicates) std::cout << "    " << k << "=" << v << "\n";
+        if (std::getenv("PROBE_VERBOSE")) {
+          auto st = *env->state();
+          for (auto& [k, v] : st.predicates) std::cout << "    " << k << "=" << v << "\n";
+          for (auto& [k, v] : st.joints) std::cout << "    joint " << k << "=" << v << "\n";
+          for (auto& o : st.objects) std::cout << "    " << o.name << " z " << o.aabb.min.z() << ".." << o.aabb.max.z() << "\n";
+          std::cout << "    ee " << st.end_effector.pose.position.transpose() << "\n";
+        }
       }
     }
     std::cout << def.task.id << ": " << wins << "/10" << fails << "\n";
