@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -931,10 +932,12 @@ std::optional<SceneState> MujocoEnvironment::state() const {
   }
   st.contacts.assign(pairs.begin(), pairs.end());
   if (f.held >= 0) st.held = s.names[static_cast<std::size_t>(f.held)];
-  std::vector<const GoalNode*> leaves;
-  collect_leaves(s.spec->goal, leaves);
-  for (const auto* leaf : leaves) st.predicates[describe(*leaf)] = s.evaluate(*leaf, f);
-  st.predicates[describe(s.spec->goal)] = s.evaluate(s.spec->goal, f);
+  // Every node of the goal: leaves, their negations and conjunctions, and the whole goal.
+  std::function<void(const GoalNode&)> walk = [&](const GoalNode& n) {
+    st.predicates[describe(n)] = s.evaluate(n, f);
+    for (const auto& c : n.children) walk(c);
+  };
+  walk(s.spec->goal);
   st.end_effector = s.end_effector(f.contacts);
   return st;
 }

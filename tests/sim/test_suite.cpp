@@ -1,0 +1,65 @@
+// The built-in suite: every task is solvable by its scripted reference
+// solution on at least 9 of 10 seeds, and doing nothing does not succeed.
+#include <set>
+
+#include "sim_fixtures.hpp"
+#include "solutions.hpp"
+
+using namespace vireskill;
+using namespace vireskill::sim;
+
+namespace {
+
+void check_group(const std::string& group) {
+  auto env = testing::make_env(/*rendering=*/false);
+  auto suite = load_builtin_suite();
+  REQUIRE(suite.ok());
+  int tasks = 0;
+  for (const auto& def : *suite) {
+    if (def.task.group != group) continue;
+    ++tasks;
+    INFO("task " << def.task.id);
+    const auto& all = scripted::solutions();
+    auto solution = all.find(def.task.id);
+    REQUIRE(solution != all.end());
+    int successes = 0;
+    for (std::uint64_t seed = 0; seed < 10; ++seed) {
+      REQUIRE(env->reset(def, seed).ok());
+      scripted::Script script(*env);
+      solution->second(script);
+      REQUIRE(env->idle(0.5).ok());
+      successes += env->success() ? 1 : 0;
+    }
+    CHECK(successes >= 9);
+    // Doing nothing: the scene alone never satisfies the goal.
+    for (std::uint64_t seed = 0; seed < 3; ++seed) {
+      REQUIRE(env->reset(def, seed).ok());
+      REQUIRE(env->idle(1.0).ok());
+      CHECK_FALSE(env->success());
+    }
+  }
+  CHECK(tasks >= 2);
+}
+
+}  // namespace
+
+TEST_CASE("suite: at least 16 tasks in the five groups, each with a reference solution", "[sim][suite]") {
+  auto suite = load_builtin_suite();
+  REQUIRE(suite.ok());
+  CHECK(suite->size() >= 16);
+  std::set<std::string> groups, ids;
+  for (const auto& d : *suite) {
+    groups.insert(d.task.group);
+    ids.insert(d.task.id);
+    CHECK_FALSE(d.task.description.empty());
+    CHECK(scripted::solutions().count(d.task.id) == 1);
+  }
+  CHECK(groups == std::set<std::string>{"goal", "long", "object", "rlbench", "spatial"});
+  CHECK(ids.size() == suite->size());
+}
+
+TEST_CASE("suite: object tasks solved on >= 9/10 seeds", "[sim][suite]") { check_group("object"); }
+TEST_CASE("suite: spatial tasks solved on >= 9/10 seeds", "[sim][suite]") { check_group("spatial"); }
+TEST_CASE("suite: goal tasks solved on >= 9/10 seeds", "[sim][suite]") { check_group("goal"); }
+TEST_CASE("suite: long tasks solved on >= 9/10 seeds", "[sim][suite]") { check_group("long"); }
+TEST_CASE("suite: rlbench tasks solved on >= 9/10 seeds", "[sim][suite]") { check_group("rlbench"); }
