@@ -988,10 +988,10 @@ Result<void> MujocoEnvironment::set_joint(std::string_view name, double value) {
   return ok();
 }
 
-Result<RenderedView> MujocoEnvironment::render(std::string_view camera) {
+Result<RenderedView> MujocoEnvironment::render(std::string_view camera, bool segmentation) {
   if (!impl_->model) return make_error(ErrorCode::invalid_argument, "sim: render() before reset()");
   try {
-    return impl_->render_view(camera, true);
+    return impl_->render_view(camera, segmentation);
   } catch (const MujocoFailure& e) {
     return make_error(ErrorCode::environment_error, std::string("sim: rendering failed: ") + e.what());
   }

@@ -97,8 +97,10 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   Result<void> set_object_pose(std::string_view name, const Pose& pose);
   /// Set an articulated fixture's joint ("top drawer", "button", "lamp switch").
   Result<void> set_joint(std::string_view name, double value);
-  /// Render one camera ("front", "overhead", "wrist") now, with depth and item ids.
-  Result<RenderedView> render(std::string_view camera);
+  /// Render one camera ("front", "overhead", "wrist") now, with depth and, when
+  /// `segmentation` is set, item ids (a second render pass). not_found for an
+  /// unknown camera; unsupported when rendering is off.
+  Result<RenderedView> render(std::string_view camera, bool segmentation = true);
   Result<CameraModel> camera(std::string_view camera) const;
   /// The task's goal predicates as text, e.g. "In(red block, basket)".
   [[nodiscard]] std::vector<std::string> goal_predicates() const;
