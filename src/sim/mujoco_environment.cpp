@@ -70,7 +70,7 @@ struct MujocoEnvironment::Impl {
   mjrContext render_context{};
   bool render_ready = false;
 
-  std::optional<TaskSpec> spec;
+  std::unique_ptr<const TaskSpec> spec;  // the layout's items point into it
   SceneLayout layout;
   std::vector<std::string> names;          // items, then parts
   std::vector<int> name_owner;             // part -> owning name index; items -> -1
@@ -131,10 +131,12 @@ struct MujocoEnvironment::Impl {
   // ---- loading ----
   Result<SceneInfo> load(const TaskSpec& task_spec, std::uint64_t seed) {
     SceneOptions so{options.image_width, options.image_height, options.timestep};
-    auto built = build_scene(task_spec, seed, so);
+    // The layout points into the spec: own it first, on the heap, so the pointers stay valid.
+    auto owned = std::make_unique<const TaskSpec>(task_spec);
+    auto built = build_scene(*owned, seed, so);
     if (!built) return built.error();
     free_model();
-    spec = task_spec;
+    spec = std::move(owned);
     layout = std::move(*built);
 
     auto vfs = std::make_unique<mjVFS>();
