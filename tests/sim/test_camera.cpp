@@ -152,3 +152,32 @@ TEST_CASE("environments on two threads render independently", "[sim][camera]") {
   CHECK(counts[0] > 0);
   CHECK(counts[1] > 0);
 }
+
+TEST_CASE("frames: the optional wrist camera doubles the recorded frames", "[sim][camera]") {
+  MujocoEnvironmentOptions o;
+  o.image_width = o.image_height = 128;
+  o.frame_rate_hz = 10.0;
+  o.wrist_camera = true;
+  auto env = MujocoEnvironment::create(o);
+  REQUIRE(env.ok());
+  REQUIRE((*env)->reset(testing::builtin("object/red_block_in_basket"), 0).ok());
+  Trajectory t;
+  t.waypoints = {scripted::wp({0.05, 0.0, 0.2}, 1)};
+  REQUIRE((*env)->follow(t, 0).ok());
+  const auto frames = (*env)->frames();
+  REQUIRE(frames.size() >= 4);
+  CHECK(frames.size() % 2 == 0);
+  // Front and wrist frames alternate and differ (different viewpoints).
+  CHECK(frames[0].timestamp == frames[1].timestamp);
+  CHECK(frames[0].rgb != frames[1].rgb);
+  // Without rendering there are no frames, and perception falls back to ground truth.
+  MujocoEnvironmentOptions off;
+  off.rendering = false;
+  auto headless = MujocoEnvironment::create(off);
+  REQUIRE(headless.ok());
+  REQUIRE((*headless)->reset(testing::builtin("object/red_block_in_basket"), 0).ok());
+  REQUIRE((*headless)->follow(t, 0).ok());
+  CHECK((*headless)->frame_count() == 0);
+  CHECK((*headless)->render("front").error().code == ErrorCode::unsupported);
+  CHECK((*headless)->detect("red block").ok());
+}
