@@ -71,6 +71,7 @@ struct MujocoEnvironment::Impl {
   bool render_ready = false;
 
   std::unique_ptr<const TaskSpec> spec;  // the layout's items point into it
+  std::optional<std::vector<TaskDefinition>> suite_cache;
   SceneLayout layout;
   std::vector<std::string> names;          // items, then parts
   std::vector<int> name_owner;             // part -> owning name index; items -> -1
@@ -728,10 +729,15 @@ Result<SceneInfo> MujocoEnvironment::reset(const Task& task, std::uint64_t seed)
     return reset(*def, seed);
   }
   if (task.id.empty()) return make_error(ErrorCode::invalid_argument, "sim: the task has no id");
-  Result<std::vector<TaskDefinition>> suite =
-      impl_->options.tasks_directory.empty() ? load_builtin_suite() : load_task_directory(impl_->options.tasks_directory);
-  if (!suite) return suite.error();
-  for (const auto& def : *suite)
+  // The suite is read once per environment; later resets look ids up in memory.
+  if (!impl_->suite_cache) {
+    Result<std::vector<TaskDefinition>> suite = impl_->options.tasks_directory.empty()
+                                                    ? load_builtin_suite()
+                                                    : load_task_directory(impl_->options.tasks_directory);
+    if (!suite) return suite.error();
+    impl_->suite_cache = std::move(*suite);
+  }
+  for (const auto& def : *impl_->suite_cache)
     if (def.task.id == task.id) return reset(def, seed);
   return make_error(ErrorCode::not_found, "sim: no task '" + task.id + "' in the suite");
 }
