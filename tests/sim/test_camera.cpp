@@ -18,7 +18,7 @@ std::array<int, 3> pixel(const Frame& f, const Eigen::Vector2d& uv) {
 
 }  // namespace
 
-TEST_CASE("frames: recorded at the configured rate; tagged with the plan step; non-trivial", "[sim][camera]") {
+TEST_CASE("frames: recorded at the configured rate - tagged with the plan step - non-trivial", "[sim][camera]") {
   for (int size : {256, 128}) {
     auto env = testing::make_env(true, 10.0, size);
     const auto def = testing::builtin("object/red_block_in_basket");

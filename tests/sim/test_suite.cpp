@@ -43,7 +43,7 @@ void check_group(const std::string& group) {
 
 }  // namespace
 
-TEST_CASE("suite: at least 16 tasks in the five groups; each with a reference solution", "[sim][suite]") {
+TEST_CASE("suite: at least 16 tasks in the five groups - each with a reference solution", "[sim][suite]") {
   auto suite = load_builtin_suite();
   REQUIRE(suite.ok());
   CHECK(suite->size() >= 16);

@@ -87,7 +87,7 @@ TEST_CASE("task format: every malformed document is a parse_error naming the pro
                "size");
 }
 
-TEST_CASE("task loading: files; directories and unknown ids give typed errors", "[sim][format]") {
+TEST_CASE("task loading: files - directories and unknown ids give typed errors", "[sim][format]") {
   CHECK(load_task_file("/nonexistent/task.json").error().code == ErrorCode::io_error);
   CHECK(load_task_directory("/nonexistent/dir").error().code == ErrorCode::io_error);
   auto dir = builtin_tasks_directory();
@@ -141,7 +141,7 @@ TEST_CASE("calls before reset and bad follow() input are typed errors", "[sim][f
   CHECK(empty->outcomes.empty());
 }
 
-TEST_CASE("follow: reached; collided with the table; and the report per waypoint", "[sim][follow]") {
+TEST_CASE("follow: reached - collided with the table - and the report per waypoint", "[sim][follow]") {
   auto env = testing::make_env(false);
   REQUIRE(env->reset(testing::from_json(blocks_task()), 0).ok());
   Trajectory t;
