@@ -3,3 +3,9 @@
 if(TARGET vireskill_mujoco)
   add_subdirectory(sim_render)
 endif()
+
+# The built-in demo (scripts/demo runs it): needs the MuJoCo world.
+if(TARGET vireskill_mujoco)
+  add_executable(vireskill_tour tour/main.cpp)
+  target_link_libraries(vireskill_tour PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
+endif()
