@@ -1,0 +1,79 @@
+#pragma once
+// SafetyEnvelope: the last gate before Environment::follow.
+//
+// validate() rejects a trajectory at the first waypoint that breaks a rule,
+// with an envelope_violation naming the waypoint index and the rule. Rules,
+// checked per waypoint in this order:
+//   non_finite      any NaN / inf in pose, gripper, speed_scale or time
+//   orientation     quaternion norm differs from 1 by more than 1e-3
+//   gripper         gripper command outside [0, 1]
+//   speed_scale     outside (0, 1]
+//   workspace       TCP outside the workspace shrunk by workspace_margin
+//   table           TCP below table_height + table_clearance
+//   time            time_from_start negative, or not strictly increasing
+//                   (a duplicate pose may repeat only with a later time)
+//   jump            more than max_step_distance / max_step_rotation from the previous waypoint
+//   linear_speed, angular_speed             segment average speed over the limit
+//   linear_acceleration, angular_acceleration  discrete acceleration over the limit
+//   collision       the motion into this waypoint touches a scene entity that
+//                   is not allowed (CollisionWorld; only if one is given)
+// Speeds of segment i are (pose[i+1] - pose[i]) / dt; the acceleration at
+// waypoint k is the change of segment speed over the mean of the two
+// durations; trajectories start and end at rest. A trajectory of one waypoint
+// has no motion and is checked only for the per-waypoint rules.
+
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "vireskill/core/error.hpp"
+#include "vireskill/core/trajectory.hpp"
+#include "vireskill/export.hpp"
+#include "vireskill/motion/collision_world.hpp"
+#include "vireskill/motion/motion_limits.hpp"
+
+namespace vireskill {
+
+struct SafetyEnvelopeConfig {
+  Aabb workspace;                      ///< required
+  double workspace_margin = 0.0;       ///< m the TCP stays inside the workspace faces (>= 0)
+  std::optional<double> table_height;  ///< z of the table top; nullopt = no table rule
+  double table_clearance = 0.0;        ///< m the TCP stays above the table top (>= 0)
+  MotionLimits limits;
+  double max_step_distance = 0.05;     ///< m between consecutive waypoints
+  double max_step_rotation = 0.3;      ///< rad between consecutive waypoints
+  double limit_tolerance = 1e-6;       ///< relative slack on speed/acceleration limits (rounding)
+};
+
+/// Why a trajectory was rejected, for programs (validate() gives the same as text).
+struct EnvelopeViolation {
+  std::size_t waypoint = 0;  ///< index of the first offending waypoint
+  std::string rule;          ///< one of the rule names above
+  std::string detail;        ///< human-readable numbers
+};
+
+class SafetyEnvelope {
+ public:
+  /// invalid_argument for an invalid workspace, limits or bounds. `world`
+  /// (borrowed, may be null) enables the collision rule with its allowed
+  /// contacts and held object; it must outlive the envelope.
+  [[nodiscard]] VIRESKILL_EXPORT static Result<SafetyEnvelope> create(SafetyEnvelopeConfig config,
+                                                                     const CollisionWorld* world = nullptr);
+
+  /// ok, or envelope_violation "waypoint <i> breaks '<rule>': <detail>";
+  /// invalid_argument for an empty trajectory.
+  [[nodiscard]] VIRESKILL_EXPORT Result<void> validate(const Trajectory& trajectory) const;
+  /// The first violation, or nullopt when the trajectory passes (an empty
+  /// trajectory passes: there is nothing to follow).
+  [[nodiscard]] VIRESKILL_EXPORT std::optional<EnvelopeViolation> first_violation(const Trajectory& trajectory) const;
+
+  [[nodiscard]] const SafetyEnvelopeConfig& config() const { return config_; }
+
+ private:
+  SafetyEnvelope(SafetyEnvelopeConfig config, const CollisionWorld* world) : config_(std::move(config)), world_(world) {}
+  SafetyEnvelopeConfig config_;
+  const CollisionWorld* world_ = nullptr;
+};
+
+}  // namespace vireskill
