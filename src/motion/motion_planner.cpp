@@ -326,7 +326,7 @@ struct MotionPlanner::Impl {
     const ob::PlannerPtr planner = make_planner(options.planner, si, seed, options.range);
     if (!planner) return make_error(ErrorCode::invalid_argument, "unknown planner '" + options.planner + "'");
     planner->setProblemDefinition(pdef);
-    planner->setup();
+    if (!planner->isSetup()) planner->setup();  // setNearestNeighbors() may have set it up already
     const Clock::time_point budget_end =
         Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.time_budget));
     const ob::PlannerTerminationCondition ptc(
