@@ -80,12 +80,8 @@ std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajector
       return violation(k, "time",
                        "time_from_start " + fmt(p.time_from_start) + " s does not increase from " +
                            fmt(w[k - 1].time_from_start) + " s (not time-parametrised?)");
-    // The segment into k is now well defined: finish waypoint k-1's acceleration first.
     SegmentVelocity current;
-    if (k > 0) {
-      current = motion_detail::segment_velocity(w[k - 1], p);
-      if (auto v = check_acceleration(k - 1, previous, current)) return v;
-    }
+    if (k > 0) current = motion_detail::segment_velocity(w[k - 1], p);
     if (!motion_detail::is_unit(p.pose.orientation))
       return violation(k, "orientation", "quaternion norm " + fmt(p.pose.orientation.norm()) + " is not 1");
     if (p.gripper < 0.0 || p.gripper > 1.0)
@@ -130,6 +126,11 @@ std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajector
                                fmt(hit->fraction) + " of the segment");
       }
     }
+    // Waypoint k is fine on its own; the segment into it now completes the
+    // acceleration at k-1 (a bad waypoint is blamed before its neighbour's
+    // acceleration, so a teleport reads as "jump", not as a braking error).
+    if (k > 0)
+      if (auto v = check_acceleration(k - 1, previous, current)) return v;
     previous = current;
   }
   if (!w.empty())
