@@ -100,8 +100,11 @@ struct CollisionWorld::Impl {
     rebuild();
   }
 
-  const Entity* query(const Pose& tcp, double opening_min, double opening_max) const {
-    const double margin = options.safety_margin;
+  // Inflation and maximum gripper-point travel between samples per strictness.
+  double inflation(SegmentCheck c) const { return c == SegmentCheck::plan ? options.safety_margin : 0.4 * options.safety_margin; }
+  double spacing(SegmentCheck c) const { return c == SegmentCheck::plan ? 0.5 * options.safety_margin : 0.4 * options.safety_margin; }
+
+  const Entity* query(const Pose& tcp, double opening_min, double opening_max, double margin) const {
     QueryData data;
     const auto test = [&](const OrientedBox& b) {
       auto q = make_object(b, margin, nullptr);
@@ -388,33 +391,35 @@ std::vector<std::string> CollisionWorld::allowed_contacts() const {
 }
 
 std::optional<std::string> CollisionWorld::first_collision(const Pose& tcp, double opening_min,
-                                                           double opening_max) const {
+                                                           double opening_max, SegmentCheck check) const {
   assert(tcp.is_finite());
-  if (const Entity* e = impl_->query(tcp, opening_min, opening_max)) return e->name;
+  if (const Entity* e = impl_->query(tcp, opening_min, opening_max, impl_->inflation(check))) return e->name;
   return std::nullopt;
 }
 
-std::size_t CollisionWorld::segment_samples(const Pose& from, const Pose& to) const {
-  // No gripper point may move more than safety_margin between samples: a point
+std::size_t CollisionWorld::segment_samples(const Pose& from, const Pose& to, SegmentCheck check) const {
+  // No gripper point may move more than the check's spacing between samples: a point
   // at distance r from the TCP moves at most |dp| + r * dtheta over the segment.
   const double radius = std::max(impl_->options.gripper.reach_radius(), impl_->held_radius);
   const double travel = (to.position - from.position).norm() +
                         radius * motion_detail::rotation_angle(from.orientation, to.orientation);
-  const double steps = std::ceil(travel / impl_->options.safety_margin);
+  const double steps = std::ceil(travel / impl_->spacing(check));
   if (!std::isfinite(steps)) return 2;
   return static_cast<std::size_t>(std::max(1.0, std::min(steps, 1e7))) + 1;
 }
 
 std::optional<SegmentCollision> CollisionWorld::first_collision_on_segment(const Pose& from, const Pose& to,
                                                                            double opening_from,
-                                                                           double opening_to) const {
+                                                                           double opening_to,
+                                                                           SegmentCheck check) const {
   assert(from.is_finite() && to.is_finite());
   const double lo = std::min(opening_from, opening_to);
   const double hi = std::max(opening_from, opening_to);
-  const std::size_t n = segment_samples(from, to);
+  const double margin = impl_->inflation(check);
+  const std::size_t n = segment_samples(from, to, check);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) / static_cast<double>(n - 1);
-    if (const Entity* e = impl_->query(motion_detail::interpolate(from, to, t), lo, hi))
+    if (const Entity* e = impl_->query(motion_detail::interpolate(from, to, t), lo, hi, margin))
       return SegmentCollision{t, e->name};
   }
   return std::nullopt;

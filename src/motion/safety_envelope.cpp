@@ -116,11 +116,11 @@ std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajector
     }
     if (world_ != nullptr) {
       if (k == 0 && w.size() == 1) {
-        if (auto hit = world_->first_collision(p.pose, p.gripper))
+        if (auto hit = world_->first_collision(p.pose, p.gripper, p.gripper, SegmentCheck::verify))
           return violation(k, "collision", "gripper touches '" + *hit + "'");
       } else if (k > 0) {
         const Waypoint& q = w[k - 1];
-        if (auto hit = world_->first_collision_on_segment(q.pose, p.pose, q.gripper, p.gripper))
+        if (auto hit = world_->first_collision_on_segment(q.pose, p.pose, q.gripper, p.gripper, SegmentCheck::verify))
           return violation(hit->fraction > 0.0 ? k : k - 1, "collision",
                            "motion from waypoint " + std::to_string(k - 1) + " touches '" + hit->object + "' at " +
                                fmt(hit->fraction) + " of the segment");

@@ -8,11 +8,16 @@
 // (the grasp target during the final approach, the support surface while
 // placing).
 //
-// Safety margin: every gripper / held-object box is inflated by
-// `safety_margin` in queries. Segment queries sample the motion so densely
-// that no point of the gripper moves more than `safety_margin` between two
-// samples, so a segment reported free is free for the *un-inflated* gripper
-// along the whole continuous motion (not only at the samples).
+// Two strictnesses (SegmentCheck), both conservative, with m = safety_margin:
+//  * plan:   query boxes inflated by m, segment samples so close that no
+//            gripper point moves more than m/2 between two: a free segment
+//            keeps the real gripper at least m/2 from every entity along the
+//            whole continuous motion.
+//  * verify: boxes inflated by 0.4 m, samples 0.4 m apart: a free result
+//            proves the real gripper never touches anything along the motion,
+//            and every piece of a plan-free path is verify-free (its
+//            clearance m/2 exceeds 0.4 m), so planned paths always pass the
+//            SafetyEnvelope, however they are resampled.
 //
 // Threading: const queries may run concurrently from several threads; any
 // mutation (add/remove/attach/allow) needs exclusive access.
@@ -37,7 +42,7 @@ struct CollisionWorldOptions {
   Aabb workspace;                      ///< required: the reachable box (Environment::workspace())
   std::optional<double> table_height;  ///< z of the table top; nullopt = no table in the scene
   double voxel_size = 0.01;            ///< m, edge of the boxes a point cloud is voxelised into
-  double safety_margin = 0.005;        ///< m, clearance every query keeps (see above); > 0
+  double safety_margin = 0.005;        ///< m, the inflation m of plan checks (see above); > 0
   /// Cloud points at most this far above the table top are the table itself
   /// (the table plane already covers them) and are dropped.
   double table_point_tolerance = 0.01;
@@ -54,6 +59,9 @@ struct PointCloudStats {
   std::size_t dropped_table = 0;       ///< points on the table top
   std::size_t dropped_in_objects = 0;  ///< points inside a named object's box
 };
+
+/// How strictly a query is checked (see the header comment).
+enum class SegmentCheck { plan, verify };
 
 /// The first collision on a motion.
 struct SegmentCollision {
@@ -121,8 +129,8 @@ class CollisionWorld {
   /// The name of the first entity the gripper (opening in [opening_min,
   /// opening_max], fractions) and the held object touch with the TCP at
   /// `tcp`; nullopt when free. The pose must be finite (asserted).
-  [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> first_collision(const Pose& tcp, double opening_min,
-                                                                          double opening_max) const;
+  [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> first_collision(
+      const Pose& tcp, double opening_min, double opening_max, SegmentCheck check = SegmentCheck::plan) const;
   [[nodiscard]] std::optional<std::string> first_collision(const Pose& tcp, double opening) const {
     return first_collision(tcp, opening, opening);
   }
@@ -130,9 +138,11 @@ class CollisionWorld {
   /// position, shortest-arc slerp orientation) with the gripper opening
   /// anywhere between the two values; nullopt when the whole motion is free.
   [[nodiscard]] VIRESKILL_EXPORT std::optional<SegmentCollision> first_collision_on_segment(
-      const Pose& from, const Pose& to, double opening_from, double opening_to) const;
+      const Pose& from, const Pose& to, double opening_from, double opening_to,
+      SegmentCheck check = SegmentCheck::plan) const;
   /// How many poses first_collision_on_segment checks for this motion (>= 2).
-  [[nodiscard]] VIRESKILL_EXPORT std::size_t segment_samples(const Pose& from, const Pose& to) const;
+  [[nodiscard]] VIRESKILL_EXPORT std::size_t segment_samples(const Pose& from, const Pose& to,
+                                                             SegmentCheck check = SegmentCheck::plan) const;
 
   [[nodiscard]] VIRESKILL_EXPORT const CollisionWorldOptions& options() const;
 

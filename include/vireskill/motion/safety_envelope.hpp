@@ -16,7 +16,8 @@
 //   linear_speed, angular_speed             segment average speed over the limit
 //   linear_acceleration, angular_acceleration  discrete acceleration over the limit
 //   collision       the motion into this waypoint touches a scene entity that
-//                   is not allowed (CollisionWorld; only if one is given)
+//                   is not allowed (CollisionWorld, SegmentCheck::verify; only
+//                   if a world is given)
 // Speeds of segment i are (pose[i+1] - pose[i]) / dt; the acceleration at
 // waypoint k is the change of segment speed over the mean of the two
 // durations; trajectories start and end at rest. A trajectory of one waypoint

@@ -137,7 +137,9 @@ TEST_CASE("CollisionWorld segment checks catch walls thinner than the sampling s
   CHECK(hit->object == "sheet");
   CHECK(hit->fraction > 0.0);
   CHECK(hit->fraction < 1.0);
-  CHECK(world.segment_samples(a, b) >= 0.6 / 0.005);
+  CHECK(world.segment_samples(a, b) >= 0.6 / 0.0025);  // plan: points move <= m/2 between samples
+  CHECK(world.segment_samples(a, b, SegmentCheck::verify) >= 0.6 / 0.002);
+  CHECK(world.first_collision_on_segment(a, b, 1.0, 1.0, SegmentCheck::verify));
   // A pure rotation also moves the fingers: its samples depend on the reach radius.
   Pose turned = a;
   turned.orientation = Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ());
