@@ -1,0 +1,346 @@
+// VoxelExecutor (see voxel_executor.hpp).
+
+#include "vireskill/lmp/voxel_executor.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include <Eigen/Geometry>
+
+#include "vireskill/core/log.hpp"
+
+namespace vireskill::lmp {
+namespace {
+
+using Seconds = std::chrono::duration<double>;
+
+double since(Clock::time_point t0) { return Seconds(Clock::now() - t0).count(); }
+
+bool is_stop(const Error& e) { return e.code == ErrorCode::cancelled || e.code == ErrorCode::deadline_exceeded; }
+
+/// The motion side of one rollout: what `execute(...)` and
+/// `reset_to_default_pose()` do, and the bookkeeping of the current step.
+class RolloutBackend final : public MotionBackend {
+ public:
+  RolloutBackend(const VoxelExecutorConfig& config, Environment& env, const WorkspaceMapping& mapping,
+                 ValueMapOptimiser& optimiser, Rollout& rollout, std::uint64_t seed)
+      : config_(config), env_(env), mapping_(mapping), optimiser_(optimiser), rollout_(rollout), seed_(seed) {}
+
+  void begin_step(int step) {
+    step_ = step;
+    opening_at_step_begin_ = env_.end_effector().gripper_opening;
+    last_commanded_gripper_.reset();
+  }
+  /// close / open if the step's commands changed the gripper, else none.
+  [[nodiscard]] GripperAction step_gripper_action() const {
+    if (!last_commanded_gripper_) return GripperAction::none;
+    const bool was_open = opening_at_step_begin_ >= 0.5;
+    const bool now_open = *last_commanded_gripper_ >= 0.5;
+    if (was_open == now_open) return GripperAction::none;
+    return now_open ? GripperAction::open : GripperAction::close;
+  }
+
+  Result<void> execute(const ExecuteRequest& req, const CallControl& control) override {
+    const auto t0 = Clock::now();
+    auto r = plan_execute(req, control);
+    rollout_.timings["execute"] += since(t0);
+    return r;
+  }
+
+  Result<void> reset_to_default_pose(const CallControl& control) override {
+    auto world = make_world({});
+    if (!world) return std::move(world).error();
+    const EndEffectorState ee = env_.end_effector();
+    allow_start_contacts(*world, ee.pose, ee.gripper_opening);
+    auto planner = make_planner(*world);
+    if (!planner) return std::move(planner).error();
+    const auto t0 = Clock::now();
+    auto path = planner->reset_to_default_pose(ee, control);
+    rollout_.timings["motion"] += since(t0);
+    if (!path) return std::move(path).error();
+    return time_check_follow(*path, *world);
+  }
+
+ private:
+  Result<void> plan_execute(const ExecuteRequest& req, const CallControl& control) {
+    const EndEffectorState ee = env_.end_effector();
+    const Eigen::Quaterniond q = ee.pose.orientation.normalized();
+    WaypointOptions wopts = config_.waypoints;
+    wopts.default_rotation = {q.w(), q.x(), q.y(), q.z()};
+    wopts.default_gripper = ee.gripper_opening >= 0.5 ? 1.0 : 0.0;
+    const WaypointMaps maps{req.rotation.get(), req.velocity.get(), req.gripper.get()};
+    const bool object_centric = !req.movable.end_effector;
+
+    if (!req.affordance) {
+      // VoxPoser: without an affordance map the end effector stays where it is
+      // and takes the rotation / speed / gripper of its voxel (object movables: nothing to do).
+      if (object_centric) return ok();
+      const VoxelIndex v = mapping_.world_to_voxel(ee.pose.position);
+      WaypointOptions here = wopts;
+      here.repeat_last = 0;
+      here.snap_final_gripper = false;  // VoxPoser reads the EE's own voxel here
+      auto t = path_to_trajectory({v.cast<double>()}, mapping_, maps, here);
+      if (!t) return std::move(t).error();
+      Waypoint target = t->waypoints.front();
+      target.pose.position = ee.pose.position;
+      Trajectory waypoints;
+      waypoints.waypoints.push_back(current_waypoint(ee, target.speed_scale));
+      waypoints.waypoints.push_back(target);
+      return plan_follow(waypoints, control, {});
+    }
+
+    // Avoidance: the program's map plus the scene, cleared around target and movable.
+    auto avoidance = req.avoidance ? Result<ScalarMap>(*req.avoidance)
+                                   : empty_scalar_map(ValueMapKind::avoidance, mapping_.shape());
+    if (!avoidance) return std::move(avoidance).error();
+    PointCloud scene = env_.scene_points();
+    std::erase_if(scene.points, [](const Eigen::Vector3d& p) { return !p.allFinite(); });
+    OccupancyMap scene_voxels;
+    if (auto r = points_to_voxel_map(scene.points, mapping_, scene_voxels); !r) return std::move(r).error();
+    const MovableVoxels movable{req.movable.voxel, object_centric ? req.movable.occupancy.get() : nullptr};
+    if (auto r = preprocess_avoidance(*avoidance, *req.affordance, scene_voxels, movable, config_.avoidance); !r)
+      return std::move(r).error();
+
+    auto t0 = Clock::now();
+    PlanRequest preq;
+    preq.start = mapping_.shape().clamp(req.movable.voxel);
+    preq.affordance = req.affordance.get();
+    preq.avoidance = &*avoidance;
+    preq.object_centric = object_centric;
+    auto path = optimiser_.optimise(preq, control);
+    rollout_.timings["optimise"] += since(t0);
+    if (!path) return std::move(path).error();
+    if (path->path.empty()) return make_error(ErrorCode::no_path, "the value-map optimiser returned an empty path");
+
+    auto traj = path_to_trajectory(path->path, mapping_, maps, wopts);
+    if (!traj) return std::move(traj).error();
+
+    Trajectory waypoints;
+    std::vector<std::string> allowed;
+    if (!object_centric) {
+      waypoints.waypoints.push_back(current_waypoint(ee, traj->waypoints.front().speed_scale));
+      for (const auto& w : traj->waypoints) waypoints.waypoints.push_back(w);
+    } else {
+      auto push = pushing_waypoints(req.movable, *traj, ee);
+      if (!push) return std::move(push).error();
+      waypoints = std::move(push).value();
+      allowed.push_back(req.movable.name);
+    }
+    return plan_follow(waypoints, control, allowed);
+  }
+
+  static Waypoint current_waypoint(const EndEffectorState& ee, double speed) {
+    Waypoint w;
+    w.pose = ee.pose;
+    w.pose.orientation.normalize();
+    w.gripper = std::clamp(ee.gripper_opening, 0.0, 1.0);
+    w.speed_scale = speed;
+    return w;
+  }
+
+  // See the pushing model in voxel_executor.hpp.
+  Result<Trajectory> pushing_waypoints(const MovableObservation& m, const Trajectory& object_path,
+                                       const EndEffectorState& ee) const {
+    const Eigen::Vector3d half = 0.5 * m.world_aabb.extent();
+    const double z_push = m.world_position.z();
+    const double z_above = m.world_aabb.max.z() + config_.push_approach_height;
+    std::vector<Eigen::Vector3d> centres{m.world_position};
+    for (const auto& w : object_path.waypoints) {
+      Eigen::Vector3d p = w.pose.position;
+      p.z() = z_push;
+      if ((p - centres.back()).head<2>().norm() > 1e-4) centres.push_back(p);
+    }
+    if (centres.size() < 2) return Trajectory{};  // already there: nothing to push
+    auto contact = [&](const Eigen::Vector3d& centre, const Eigen::Vector3d& dir) {
+      const double support = std::abs(dir.x()) * half.x() + std::abs(dir.y()) * half.y();
+      return Eigen::Vector3d(centre - dir * (support + config_.push_offset));
+    };
+    auto direction = [&](std::size_t i) {
+      Eigen::Vector3d d = centres[i + 1] - centres[i];
+      d.z() = 0;
+      return Eigen::Vector3d(d.normalized());
+    };
+    const double speed = object_path.waypoints.front().speed_scale;
+    Trajectory t;
+    auto add = [&](const Eigen::Vector3d& p, double gripper) {
+      Waypoint w;
+      w.pose.position = p;
+      w.pose.orientation = ee.pose.orientation.normalized();
+      w.gripper = gripper;
+      w.speed_scale = speed;
+      t.waypoints.push_back(w);
+    };
+    add(ee.pose.position, std::clamp(ee.gripper_opening, 0.0, 1.0));
+    Eigen::Vector3d start = contact(centres[0], direction(0));
+    add(Eigen::Vector3d(start.x(), start.y(), z_above), 0.0);  // close the fingers away from everything
+    add(start, 0.0);
+    for (std::size_t i = 1; i < centres.size(); ++i) add(contact(centres[i], direction(i - 1)), 0.0);
+    Eigen::Vector3d last = t.waypoints.back().pose.position;
+    add(Eigen::Vector3d(last.x(), last.y(), z_above), 0.0);
+    return t;
+  }
+
+  Result<CollisionWorld> make_world(const std::vector<std::string>& allowed) const {
+    CollisionWorldOptions copts = config_.collision;
+    copts.table_height = config_.api.table_height;
+    auto world = CollisionWorld::from_environment(env_, copts);
+    if (!world) return std::move(world).error();
+    for (const auto& name : allowed)
+      if (world->contains(name)) (void)world->allow_contact(name);
+    return world;
+  }
+
+  // Entities the gripper already touches must not trap it: it may leave them.
+  static void allow_start_contacts(CollisionWorld& world, const Pose& pose, double opening) {
+    for (int i = 0; i < 8; ++i) {
+      auto hit = world.first_collision(pose, opening);
+      if (!hit || !world.allow_contact(*hit)) return;
+    }
+  }
+
+  Result<MotionPlanner> make_planner(const CollisionWorld& world) const {
+    MotionPlannerOptions mopts = config_.motion;
+    mopts.seed = seed_ * 1000003ULL + static_cast<std::uint64_t>(++motions_);
+    return MotionPlanner::create(world, mopts);
+  }
+
+  Result<void> plan_follow(const Trajectory& waypoints, const CallControl& control, const std::vector<std::string>& allowed) {
+    if (waypoints.waypoints.size() < 2) return ok();
+    auto world = make_world(allowed);
+    if (!world) return std::move(world).error();
+    // The grasp / placement target: objects whose (grown) box holds the final position.
+    const Eigen::Vector3d goal = waypoints.waypoints.back().pose.position;
+    for (const auto& name : env_.object_names()) {
+      if (!world->contains(name)) continue;
+      auto obs = env_.detect(name);
+      if (obs && obs->aabb.contains(goal, config_.target_contact_margin)) (void)world->allow_contact(name);
+    }
+    const EndEffectorState ee = env_.end_effector();
+    allow_start_contacts(*world, ee.pose, ee.gripper_opening);
+    auto planner = make_planner(*world);
+    if (!planner) return std::move(planner).error();
+    const auto t0 = Clock::now();
+    auto path = planner->plan(waypoints, control);
+    rollout_.timings["motion"] += since(t0);
+    if (!path) return std::move(path).error();
+    return time_check_follow(*path, *world);
+  }
+
+  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world) {
+    auto timed = time_parametrise(path, config_.timing);
+    if (!timed) return std::move(timed).error();
+    SafetyEnvelopeConfig ecfg;
+    ecfg.workspace = env_.workspace();
+    ecfg.workspace_margin = config_.envelope_workspace_margin;
+    ecfg.table_height = config_.api.table_height;
+    ecfg.table_clearance = config_.envelope_table_clearance;
+    ecfg.limits = config_.timing.limits;
+    ecfg.max_step_distance = config_.envelope_max_step_distance;
+    ecfg.max_step_rotation = config_.envelope_max_step_rotation;
+    auto envelope = SafetyEnvelope::create(ecfg, &world);
+    if (!envelope) return std::move(envelope).error();
+    const auto t0 = Clock::now();
+    if (auto v = envelope->validate(*timed); !v) return std::move(v).error();
+    rollout_.timings["envelope"] += since(t0);
+    const auto t1 = Clock::now();
+    auto report = env_.follow(*timed, step_);
+    rollout_.timings["follow"] += since(t1);
+    if (!report) {
+      Error e = std::move(report).error();
+      if (!is_stop(e)) e = make_error(ErrorCode::environment_error, "Environment::follow failed: " + e.describe());
+      return e;
+    }
+    rollout_.trajectory.waypoints.insert(rollout_.trajectory.waypoints.end(), timed->waypoints.begin(),
+                                         timed->waypoints.end());
+    if (!timed->waypoints.empty()) last_commanded_gripper_ = timed->waypoints.back().gripper;
+    if (!report->completed)
+      return make_error(ErrorCode::environment_error, "the environment stopped following the trajectory early");
+    return ok();
+  }
+
+  const VoxelExecutorConfig& config_;
+  Environment& env_;
+  const WorkspaceMapping& mapping_;
+  ValueMapOptimiser& optimiser_;
+  Rollout& rollout_;
+  std::uint64_t seed_;
+  mutable std::uint64_t motions_ = 0;
+  int step_ = 0;
+  double opening_at_step_begin_ = 1.0;
+  std::optional<double> last_commanded_gripper_;
+};
+
+}  // namespace
+
+VoxelExecutor::VoxelExecutor(VoxelExecutorConfig config)
+    : config_(std::move(config)), cache_(std::make_unique<ProgramCache>(1024, config_.api.budgets)) {}
+
+Result<std::unique_ptr<VoxelExecutor>> VoxelExecutor::create(VoxelExecutorConfig config) {
+  if (auto o = ValueMapOptimiser::create(config.optimiser); !o) return std::move(o).error();
+  if (config.api.map_size < 2 || config.api.map_size > 512)
+    return make_error(ErrorCode::invalid_argument, "api.map_size must be in 2..512");
+  if (!(config.target_contact_margin >= 0) || !(config.push_offset >= 0) || !(config.push_approach_height >= 0))
+    return make_error(ErrorCode::invalid_argument, "contact margin, push offset and approach height must be >= 0");
+  if (!config.timing.limits.valid()) return make_error(ErrorCode::invalid_argument, "timing.limits are invalid");
+  return std::unique_ptr<VoxelExecutor>(new VoxelExecutor(std::move(config)));
+}
+
+Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Environment& env, const ExecOptions& options) {
+  const auto run_start = Clock::now();
+  if (options.reset) {
+    auto info = env.reset(task, options.seed);
+    if (!info) return std::move(info).error();
+  }
+  auto optimiser = ValueMapOptimiser::create(config_.optimiser);
+  if (!optimiser) return std::move(optimiser).error();
+
+  Rollout rollout;
+  rollout.seed = options.seed;
+  LmpContext ctx;
+  ctx.object_names = env.object_names();
+  ctx.seed = options.seed;
+  ctx.control = options.control;
+  LmpProvider provider(skill, options.code_generator, ctx);
+  auto mapping = WorkspaceMapping::create(env.workspace(), GridShape::cube(config_.api.map_size));
+  if (!mapping) return std::move(mapping).error();
+  RolloutBackend backend(config_, env, *mapping, *optimiser, rollout, options.seed);
+  auto api = VoxPoserApi::create(env, provider, *cache_, &backend, config_.api);
+  if (!api) return std::move(api).error();
+
+  bool failed = false;
+  for (std::size_t i = 0; i < skill.plan.steps.size() && !failed; ++i) {
+    if (options.control.stop_requested()) return make_error(ErrorCode::cancelled, "rollout cancelled");
+    if (options.control.expired()) return make_error(ErrorCode::deadline_exceeded, "rollout deadline passed");
+    StepRecord rec;
+    rec.step_index = static_cast<int>(i);
+    rec.instruction = skill.plan.steps[i].instruction;
+    rec.frame_begin = static_cast<int>(env.frame_count());
+    backend.begin_step(rec.step_index);
+    const auto t0 = Clock::now();
+    auto result = (*api)->run_composer(rec.instruction, options.control);
+    rec.seconds = since(t0);
+    rec.frame_end = static_cast<int>(env.frame_count());
+    rec.gripper_action = backend.step_gripper_action();
+    rec.end_state = env.state();
+    if (!result) {
+      Error e = std::move(result).error();
+      if (is_stop(e)) return e;
+      log(LogLevel::info, "lmp.executor", "step " + std::to_string(i) + " failed: " + e.describe());
+      rec.error = e;
+      rollout.errors.push_back(std::move(e));
+      failed = true;
+    } else {
+      for (const auto& line : result->printed) log(LogLevel::debug, "lmp.program", line);
+    }
+    rollout.steps.push_back(std::move(rec));
+  }
+  rollout.frames = env.frames();
+  rollout.model_usage = provider.usage();
+  rollout.generated_code = provider.generated();
+  rollout.success = !failed && env.success();
+  rollout.timings["total"] = since(run_start);
+  return rollout;
+}
+
+}  // namespace vireskill::lmp
