@@ -145,11 +145,14 @@ class RolloutBackend final : public MotionBackend {
     const Eigen::Vector3d half = 0.5 * m.world_aabb.extent();
     const double z_push = m.world_position.z();
     const double z_above = m.world_aabb.max.z() + config_.push_approach_height;
+    // The path starts at the object's voxel: its observed centre replaces that
+    // first point; points closer than half a voxel to the previous one are dropped.
+    const double min_step = 0.5 * mapping_.resolution().head<2>().minCoeff();
     std::vector<Eigen::Vector3d> centres{m.world_position};
-    for (const auto& w : object_path.waypoints) {
-      Eigen::Vector3d p = w.pose.position;
+    for (std::size_t i = 1; i < object_path.waypoints.size(); ++i) {
+      Eigen::Vector3d p = object_path.waypoints[i].pose.position;
       p.z() = z_push;
-      if ((p - centres.back()).head<2>().norm() > 1e-4) centres.push_back(p);
+      if ((p - centres.back()).head<2>().norm() > min_step) centres.push_back(p);
     }
     if (centres.size() < 2) return Trajectory{};  // already there: nothing to push
     auto contact = [&](const Eigen::Vector3d& centre, const Eigen::Vector3d& dir) {

@@ -29,6 +29,17 @@ std::string_view low_level_function(LmpKind kind) {
   }
 }
 
+std::string_view map_word(LmpKind kind) {
+  switch (kind) {
+    case LmpKind::affordance: return "affordance";
+    case LmpKind::avoidance: return "avoidance";
+    case LmpKind::rotation: return "rotation";
+    case LmpKind::velocity: return "velocity";
+    case LmpKind::gripper: return "gripper";
+    default: return "affordance";
+  }
+}
+
 std::optional<double> number_of(const Value& v) {
   if (!v.is_number()) return std::nullopt;
   return v.as_double();
@@ -390,7 +401,7 @@ class LazyLmpObject final : public HostObject {
     const bool want_rotation = kind_ == LmpKind::rotation;
     if (!m || (m->kind() == ValueMapKind::rotation) != want_rotation)
       return code_error(who + ": the program must set ret_val to a " + (want_rotation ? "rotation" : "scalar") +
-                        " voxel map (start from get_empty_" + std::string(to_string(kind_)) + "_map()), got " +
+                        " voxel map (start from get_empty_" + std::string(map_word(kind_)) + "_map()), got " +
                         (m ? std::string(m->kind_name()) + " map" : std::string(v.type_name())));
     return ok();
   }

@@ -379,6 +379,7 @@ TEST_CASE("voxposer api: a low-level program must return the right kind of value
     REQUIRE_FALSE(r);
     CHECK(r.error().code == ErrorCode::code_error);
     CHECK(r.error().message.find("must set ret_val") != std::string::npos);
+    CHECK(r.error().message.find("get_empty_get") == std::string::npos);
   }
 }
 
@@ -404,5 +405,5 @@ TEST_CASE("voxposer api: LmpProvider generates once per (kind, query)", "[lmp][v
   CHECK(planner.count(vireskill::testing::RecordingPlanner::Call::What::generate_lmp) == 1);
   CHECK(provider.generator_calls() == 1);
   CHECK(provider.generated().count({LmpKind::affordance, "q"}) == 1);
-  CHECK(provider.usage().at("affordance").calls == 1);
+  CHECK(provider.usage().at(std::string(to_string(LmpKind::affordance))).calls == 1);
 }

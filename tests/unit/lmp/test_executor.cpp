@@ -1,0 +1,282 @@
+// VoxelExecutor end to end on FakeEnvironment: the hand-written "red block on
+// blue block" skill, replay without model calls, cache misses, generation,
+// and failures that end the rollout cleanly (code_error, no_path, envelope).
+
+#include <catch2/catch.hpp>
+
+#include "vireskill/testing/spies.hpp"
+#include "voxposer_test_support.hpp"
+
+using namespace voxposer_test;
+using namespace vireskill::lmp;
+using vireskill::testing::RecordingPlanner;
+
+namespace {
+
+std::unique_ptr<VoxelExecutor> make_executor(VoxelExecutorConfig cfg = fake_config()) {
+  auto e = VoxelExecutor::create(cfg);
+  REQUIRE(e);
+  return std::move(e).value();
+}
+
+Rollout run_ok(VoxelExecutor& exec, const Skill& skill, FakeEnvironment& env, ExecOptions opts = {}) {
+  auto r = exec.run(skill, blocks_task(), env, opts);
+  if (!r) FAIL("run failed: " << r.error().describe());
+  return std::move(r).value();
+}
+
+std::string errors_of(const Rollout& r) {
+  std::string s;
+  for (const auto& e : r.errors) s += e.describe() + "\n";
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("executor: red block on blue block succeeds end to end", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  auto exec = make_executor();
+  const Skill skill = red_on_blue_skill();
+  const Rollout r = run_ok(*exec, skill, env, ExecOptions{.seed = 3});
+  INFO(errors_of(r));
+  REQUIRE(r.errors.empty());
+  CHECK(r.success);
+  CHECK(r.model_calls() == 0);
+  REQUIRE(r.steps.size() == 4);
+  // Step records: frame ranges tile the video, gripper actions mark the grasp and the release.
+  CHECK(r.steps[0].gripper_action == GripperAction::close);
+  CHECK(r.steps[1].gripper_action == GripperAction::none);
+  CHECK(r.steps[2].gripper_action == GripperAction::none);
+  CHECK(r.steps[3].gripper_action == GripperAction::open);
+  int expected_begin = 0;
+  for (const auto& s : r.steps) {
+    CHECK(s.frame_begin == expected_begin);
+    CHECK(s.frame_end > s.frame_begin);  // every step moved (open gripper: a hold-and-release waypoint pair)
+    CHECK(s.end_state.has_value());
+    CHECK(s.seconds > 0.0);
+    expected_begin = s.frame_end;
+  }
+  CHECK(static_cast<std::size_t>(expected_begin) == r.frames.size());
+  // The grasp held the red block after step 0, and the release put it down on blue.
+  CHECK(r.steps[0].end_state->held == std::optional<std::string>("red block"));
+  CHECK_FALSE(r.steps[3].end_state->held.has_value());
+  const Aabb* red = env.box("red block");
+  const Aabb* blue = env.box("blue block");
+  REQUIRE(red);
+  REQUIRE(blue);
+  CHECK(red->min.z() == Approx(blue->max.z()).margin(1e-9));
+  // Every waypoint sent to the environment is in the rollout trajectory, timed.
+  CHECK(r.trajectory.size() == r.frames.size());
+  for (std::size_t i = 1; i < r.trajectory.size(); ++i)
+    CHECK(r.trajectory.waypoints[i].time_from_start >= 0.0);
+  CHECK(r.timings.count("optimise") == 1);
+  CHECK(r.timings.count("motion") == 1);
+  CHECK(r.timings.count("follow") == 1);
+}
+
+TEST_CASE("executor: replay with a different seed makes zero model calls", "[lmp][executor]") {
+  FakeSceneConfig scene = blocks_scene();
+  scene.position_jitter = 0.03;
+  FakeEnvironment env(scene);
+  auto exec = make_executor();
+  RecordingPlanner planner;
+  const Skill skill = red_on_blue_skill();
+  for (std::uint64_t seed : {11u, 12u}) {
+    ExecOptions opts;
+    opts.seed = seed;
+    opts.code_generator = &planner;  // offered, but the cache has every program
+    const Rollout r = run_ok(*exec, skill, env, opts);
+    INFO("seed " << seed << "\n" << errors_of(r));
+    CHECK(r.success);
+    CHECK(r.model_calls() == 0);
+    CHECK(r.generated_code.empty());
+  }
+  CHECK(planner.calls().empty());
+  CHECK(env.last_seed() == 12u);
+}
+
+TEST_CASE("executor: a missing program in replay is a cache_miss failure", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  auto exec = make_executor();
+  Skill skill = red_on_blue_skill();
+  skill.code.erase({LmpKind::affordance, "a point 5cm above the blue block"});
+  const Rollout r = run_ok(*exec, skill, env);
+  CHECK_FALSE(r.success);
+  REQUIRE(r.steps.size() == 3);  // ends at the step that needed the program
+  REQUIRE(r.steps[2].error);
+  CHECK(r.steps[2].error->code == ErrorCode::cache_miss);
+  CHECK(r.steps[2].error->message.find("a point 5cm above the blue block") != std::string::npos);
+  CHECK(r.terminal_error() == &*r.steps[2].error);
+  CHECK(r.errors.size() == 1);
+  CHECK(r.model_calls() == 0);
+}
+
+TEST_CASE("executor: generation asks the planner once per (kind, query) and records the code", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  auto exec = make_executor();
+  const Skill full = red_on_blue_skill();
+  RecordingPlanner planner;
+  for (const auto& [key, code] : full.code) planner.script_lmp(key.kind, key.query, code);
+  Skill bare = full;
+  bare.code.clear();
+  ExecOptions opts;
+  opts.code_generator = &planner;
+  const Rollout r = run_ok(*exec, bare, env, opts);
+  INFO(errors_of(r));
+  CHECK(r.success);
+  // 4 composer programs + 3 parse_query_obj + 2 affordance + 2 gripper; 'red block' is parsed by two programs.
+  CHECK(r.generated_code == full.code);
+  const auto calls = planner.calls();
+  CHECK(calls.size() == full.code.size());
+  std::set<std::pair<LmpKind, std::string>> distinct;
+  for (const auto& c : calls) distinct.insert({c.kind, c.query});
+  CHECK(distinct.size() == calls.size());
+  CHECK(r.model_calls() == static_cast<int>(full.code.size()));
+  CHECK(r.model_usage.at("composer").calls == 4);
+
+  // Replaying with the generated code makes no calls.
+  Skill learned = bare;
+  learned.code = r.generated_code;
+  const Rollout again = run_ok(*exec, learned, env, ExecOptions{.seed = 5});
+  CHECK(again.success);
+  CHECK(again.model_calls() == 0);
+  CHECK(planner.calls().size() == calls.size());
+}
+
+TEST_CASE("executor: a code_error ends the rollout cleanly", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  auto exec = make_executor();
+  Skill skill = red_on_blue_skill();
+  skill.code[{LmpKind::composer, "back to default pose"}] = "import os\nos.system('rm -rf /')\n";
+  const Rollout r = run_ok(*exec, skill, env);
+  CHECK_FALSE(r.success);
+  REQUIRE(r.steps.size() == 2);
+  CHECK_FALSE(r.steps[0].error);
+  REQUIRE(r.steps[1].error);
+  CHECK(r.steps[1].error->code == ErrorCode::code_error);
+  CHECK(r.steps[1].error->message.find("back to default pose") != std::string::npos);
+  CHECK(r.steps[1].frame_begin == r.steps[1].frame_end);
+}
+
+TEST_CASE("executor: hostile maps through execute are code_errors, nothing moves", "[lmp][executor]") {
+  const char* hostile[] = {
+      "m = get_empty_affordance_map()\nm[float('nan'), 0, 0] = 1\nexecute(parse_query_obj('gripper'), affordance_map=m)",
+      "m = get_empty_affordance_map()\nexecute(parse_query_obj('gripper'), affordance_map=m)",
+      "m = get_empty_affordance_map()\nm[50, 50, 10] = 1\nexecute(parse_query_obj('gripper'), affordance_map=m, "
+      "gripper_map=get_empty_rotation_map())",
+      "m = get_empty_affordance_map()\nm[50, 50, 10] = 1\nset_voxel_by_radius(m, [50, 50, 50], 1e9, 1)\n"
+      "execute(parse_query_obj('gripper'), affordance_map=m)",
+  };
+  for (const char* src : hostile) {
+    DYNAMIC_SECTION(src) {
+      FakeEnvironment env(blocks_scene());
+      auto exec = make_executor();
+      Skill skill = red_on_blue_skill();
+      skill.plan.steps = {{"hostile"}};
+      skill.code[{LmpKind::composer, "hostile"}] = src;
+      const Rollout r = run_ok(*exec, skill, env);
+      CHECK_FALSE(r.success);
+      REQUIRE(r.steps.size() == 1);
+      REQUIRE(r.steps[0].error);
+      CHECK(r.steps[0].error->code == ErrorCode::code_error);
+      CHECK(env.follow_count() == 0);
+    }
+  }
+}
+
+TEST_CASE("executor: an envelope rejection ends the rollout before follow", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  VoxelExecutorConfig cfg = fake_config();
+  cfg.envelope_table_clearance = 0.05;  // the grasp at the block's centre (z = 2 cm) is below this
+  auto exec = make_executor(cfg);
+  const Rollout r = run_ok(*exec, red_on_blue_skill(), env);
+  CHECK_FALSE(r.success);
+  REQUIRE(r.steps.size() == 1);
+  REQUIRE(r.steps[0].error);
+  CHECK(r.steps[0].error->code == ErrorCode::envelope_violation);
+  CHECK(r.steps[0].error->message.find("table") != std::string::npos);
+  CHECK(env.follow_count() == 0);
+  CHECK(r.trajectory.empty());
+}
+
+TEST_CASE("executor: no_path (improved mode, target walled in) ends the rollout cleanly", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  VoxelExecutorConfig cfg = fake_config();
+  cfg.optimiser.mode = OptimiserMode::improved;
+  auto exec = make_executor(cfg);
+  Skill skill = red_on_blue_skill();
+  skill.plan.steps = {{"reach the walled point"}};
+  skill.code[{LmpKind::composer, "reach the walled point"}] =
+      "movable = parse_query_obj('gripper')\n"
+      "affordance_map = get_empty_affordance_map()\n"
+      "affordance_map[20, 20, 20] = 1\n"
+      "avoidance_map = get_empty_avoidance_map()\n"
+      "avoidance_map[10:31, 10:31, 10:31] = 1\n"
+      "affordance_map[20, 20, 20] = 1\n"
+      "avoidance_map[20, 20, 20] = 1\n"
+      "execute(movable, affordance_map=affordance_map, avoidance_map=avoidance_map)\n";
+  const Rollout r = run_ok(*exec, skill, env);
+  CHECK_FALSE(r.success);
+  REQUIRE(r.steps.size() == 1);
+  REQUIRE(r.steps[0].error);
+  CHECK(r.steps[0].error->code == ErrorCode::no_path);
+  CHECK(env.follow_count() == 0);
+}
+
+TEST_CASE("executor: pushing an object follows the push model", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  auto exec = make_executor();
+  Skill skill = red_on_blue_skill();
+  skill.plan.steps = {{"push the red block 10cm to the left"}};
+  skill.code[{LmpKind::composer, "push the red block 10cm to the left"}] =
+      "movable = parse_query_obj('red block')\n"
+      "affordance_map = get_empty_affordance_map()\n"
+      "x, y, z = movable.position\n"
+      "affordance_map[x, y - cm2index(10, 'y'), z] = 1\n"
+      "execute(movable, affordance_map=affordance_map)\n";
+  const Rollout r = run_ok(*exec, skill, env);
+  INFO(errors_of(r));
+  REQUIRE(r.errors.empty());
+  REQUIRE_FALSE(r.trajectory.empty());
+  // The fingers close away from the block, then push along -y from behind (+y side) the block.
+  double min_y = 1.0, max_y_at_push_height = -1.0;
+  bool closed_throughout_push = true;
+  for (const auto& w : r.trajectory.waypoints) {
+    if (w.pose.position.z() < 0.03) {
+      min_y = std::min(min_y, w.pose.position.y());
+      max_y_at_push_height = std::max(max_y_at_push_height, w.pose.position.y());
+      closed_throughout_push = closed_throughout_push && w.gripper < 0.5;
+    }
+  }
+  CHECK(closed_throughout_push);
+  // Contact starts 2 cm (half size) + 3 cm (push offset) behind the centre at y = -0.2.
+  CHECK(max_y_at_push_height == Approx(-0.2 + 0.05).margin(0.011));
+  // ... and ends behind the target centre (10 cm to the left, within a voxel).
+  CHECK(min_y == Approx(-0.3 + 0.05).margin(0.011));
+  CHECK(r.trajectory.waypoints.back().pose.position.z() > 0.04);  // retreated above the block
+  CHECK(r.steps[0].gripper_action == GripperAction::close);
+}
+
+TEST_CASE("executor: invalid configuration is refused", "[lmp][executor]") {
+  VoxelExecutorConfig cfg;
+  cfg.optimiser.max_steps = -1;
+  CHECK_FALSE(VoxelExecutor::create(cfg));
+  VoxelExecutorConfig cfg2;
+  cfg2.api.map_size = 1;
+  CHECK_FALSE(VoxelExecutor::create(cfg2));
+  VoxelExecutorConfig cfg3;
+  cfg3.push_offset = -1;
+  CHECK_FALSE(VoxelExecutor::create(cfg3));
+}
+
+TEST_CASE("executor: cancellation is an Error, not a rollout", "[lmp][executor]") {
+  FakeEnvironment env(blocks_scene());
+  auto exec = make_executor();
+  std::stop_source stop;
+  stop.request_stop();
+  ExecOptions opts;
+  opts.control.stop = stop.get_token();
+  auto r = exec->run(red_on_blue_skill(), blocks_task(), env, opts);
+  REQUIRE_FALSE(r);
+  CHECK(r.error().code == ErrorCode::cancelled);
+}
