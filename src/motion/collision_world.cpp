@@ -104,22 +104,35 @@ struct CollisionWorld::Impl {
   double inflation(SegmentCheck c) const { return c == SegmentCheck::plan ? options.safety_margin : 0.4 * options.safety_margin; }
   double spacing(SegmentCheck c) const { return c == SegmentCheck::plan ? 0.5 * options.safety_margin : 0.4 * options.safety_margin; }
 
-  const Entity* query(const Pose& tcp, double opening_min, double opening_max, double margin) const {
-    QueryData data;
-    const auto test = [&](const OrientedBox& b) {
-      auto q = make_object(b, margin, nullptr);
-      manager->collide(q.get(), &data, collide_callback);
-      return data.hit != nullptr;
-    };
-    for (const auto& b : options.gripper.boxes(tcp, opening_min, opening_max))
-      if (test(b)) return data.hit;
-    if (held) {
-      const Eigen::Isometry3d t = motion_detail::to_isometry(tcp);
+  // The query shapes (gripper boxes at one opening interval, held boxes) in
+  // the TCP frame, built once per query and moved to each sampled pose.
+  struct QueryShapes {
+    std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;
+    std::vector<Eigen::Isometry3d> local;  // shape pose in the TCP frame
+  };
+
+  QueryShapes shapes(double opening_min, double opening_max, double margin) const {
+    QueryShapes q;
+    for (const auto& b : options.gripper.boxes(Pose{}, opening_min, opening_max)) {
+      q.objects.push_back(make_object(b, margin, nullptr));
+      q.local.push_back(motion_detail::to_isometry(b.pose));
+    }
+    if (held)
       for (std::size_t i = 0; i < held->boxes.size(); ++i) {
-        OrientedBox b = held->boxes[i];
-        b.pose = motion_detail::from_isometry(t * held_relative[i]);
-        if (test(b)) return data.hit;
+        q.objects.push_back(make_object(held->boxes[i], margin, nullptr));
+        q.local.push_back(held_relative[i]);
       }
+    return q;
+  }
+
+  const Entity* query(QueryShapes& q, const Pose& tcp) const {
+    QueryData data;
+    const Eigen::Isometry3d t = motion_detail::to_isometry(tcp);
+    for (std::size_t i = 0; i < q.objects.size(); ++i) {
+      q.objects[i]->setTransform(t * q.local[i]);
+      q.objects[i]->computeAABB();
+      manager->collide(q.objects[i].get(), &data, collide_callback);
+      if (data.hit != nullptr) return data.hit;
     }
     return nullptr;
   }
@@ -393,7 +406,8 @@ std::vector<std::string> CollisionWorld::allowed_contacts() const {
 std::optional<std::string> CollisionWorld::first_collision(const Pose& tcp, double opening_min,
                                                            double opening_max, SegmentCheck check) const {
   assert(tcp.is_finite());
-  if (const Entity* e = impl_->query(tcp, opening_min, opening_max, impl_->inflation(check))) return e->name;
+  auto shapes = impl_->shapes(opening_min, opening_max, impl_->inflation(check));
+  if (const Entity* e = impl_->query(shapes, tcp)) return e->name;
   return std::nullopt;
 }
 
@@ -415,14 +429,41 @@ std::optional<SegmentCollision> CollisionWorld::first_collision_on_segment(const
   assert(from.is_finite() && to.is_finite());
   const double lo = std::min(opening_from, opening_to);
   const double hi = std::max(opening_from, opening_to);
-  const double margin = impl_->inflation(check);
+  auto shapes = impl_->shapes(lo, hi, impl_->inflation(check));
   const std::size_t n = segment_samples(from, to, check);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) / static_cast<double>(n - 1);
-    if (const Entity* e = impl_->query(motion_detail::interpolate(from, to, t), lo, hi, margin))
+    if (const Entity* e = impl_->query(shapes, motion_detail::interpolate(from, to, t)))
       return SegmentCollision{t, e->name};
   }
   return std::nullopt;
+}
+
+bool CollisionWorld::is_segment_free(const Pose& from, const Pose& to, double opening_from, double opening_to,
+                                     SegmentCheck check) const {
+  assert(from.is_finite() && to.is_finite());
+  auto shapes = impl_->shapes(std::min(opening_from, opening_to), std::max(opening_from, opening_to),
+                              impl_->inflation(check));
+  const std::size_t n = segment_samples(from, to, check);
+  const auto blocked = [&](std::size_t i) {
+    return impl_->query(shapes, motion_detail::interpolate(from, to, double(i) / double(n - 1))) != nullptr;
+  };
+  // Same samples as first_collision_on_segment, coarse to fine: a blocked
+  // motion is usually found after a few checks instead of half of them.
+  if (blocked(n - 1) || blocked(0)) return false;
+  std::vector<std::pair<std::size_t, std::size_t>> level{{0, n - 1}}, next;
+  while (!level.empty()) {
+    next.clear();
+    for (const auto& [lo, hi] : level) {
+      if (hi - lo < 2) continue;
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (blocked(mid)) return false;
+      next.emplace_back(lo, mid);
+      next.emplace_back(mid, hi);
+    }
+    level.swap(next);
+  }
+  return true;
 }
 
 const CollisionWorldOptions& CollisionWorld::options() const { return impl_->options; }

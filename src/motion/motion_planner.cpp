@@ -183,8 +183,8 @@ class WorldMotionValidator final : public ob::MotionValidator {
 
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
     const bool free = si_->satisfiesBounds(s2) &&
-                      !problem_->world->first_collision_on_segment(problem_->to_pose(s1), problem_->to_pose(s2),
-                                                                   problem_->opening_lo, problem_->opening_hi);
+                      problem_->world->is_segment_free(problem_->to_pose(s1), problem_->to_pose(s2),
+                                                       problem_->opening_lo, problem_->opening_hi);
     (free ? valid_ : invalid_)++;
     return free;
   }

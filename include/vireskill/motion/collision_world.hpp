@@ -140,6 +140,11 @@ class CollisionWorld {
   [[nodiscard]] VIRESKILL_EXPORT std::optional<SegmentCollision> first_collision_on_segment(
       const Pose& from, const Pose& to, double opening_from, double opening_to,
       SegmentCheck check = SegmentCheck::plan) const;
+  /// Whether the same motion is free, checking the same samples coarse to fine
+  /// (faster than first_collision_on_segment when the motion is blocked).
+  [[nodiscard]] VIRESKILL_EXPORT bool is_segment_free(const Pose& from, const Pose& to, double opening_from,
+                                                      double opening_to,
+                                                      SegmentCheck check = SegmentCheck::plan) const;
   /// How many poses first_collision_on_segment checks for this motion (>= 2).
   [[nodiscard]] VIRESKILL_EXPORT std::size_t segment_samples(const Pose& from, const Pose& to,
                                                              SegmentCheck check = SegmentCheck::plan) const;

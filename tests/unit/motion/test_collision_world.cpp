@@ -145,6 +145,9 @@ TEST_CASE("CollisionWorld segment checks catch walls thinner than the sampling s
   turned.orientation = Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ());
   CHECK(world.segment_samples(a, turned) > 10);
   CHECK_FALSE(world.first_collision_on_segment(a, at(0.45, 0.0, 0.2), 1.0, 1.0));
+  CHECK_FALSE(world.is_segment_free(a, b, 1.0, 1.0));
+  CHECK_FALSE(world.is_segment_free(a, b, 1.0, 1.0, SegmentCheck::verify));
+  CHECK(world.is_segment_free(a, at(0.45, 0.0, 0.2), 1.0, 1.0));
 }
 
 TEST_CASE("CollisionWorld voxelises clouds and drops table, object and invalid points", "[motion][collision]") {
