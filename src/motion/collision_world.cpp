@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <array>
+#include <tuple>
 #include <cmath>
 #include <string>
 #include <unordered_set>
@@ -272,23 +273,33 @@ Result<PointCloudStats> CollisionWorld::add_point_cloud(std::string name, const 
                  static_cast<std::int64_t>(std::floor(p.y() / opt.voxel_size)),
                  static_cast<std::int64_t>(std::floor(p.z() / opt.voxel_size))});
   }
+  // Sort by (y, z, x) so runs of voxels along x are adjacent, then merge each
+  // run into one box: the same occupied volume with fewer tree leaves.
   std::vector<std::array<std::int64_t, 3>> sorted(keys.begin(), keys.end());
-  std::sort(sorted.begin(), sorted.end());  // same cloud -> same tree -> same reported object order
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
+    return std::tie(a[1], a[2], a[0]) < std::tie(b[1], b[2], b[0]);
+  });
 
   auto e = std::make_unique<Entity>();
   e->name = std::move(name);
   e->kind = EntityKind::cloud;
-  e->boxes.reserve(sorted.size());
-  for (const auto& k : sorted) {
+  const double v = opt.voxel_size;
+  for (std::size_t i = 0; i < sorted.size();) {
+    std::size_t j = i + 1;
+    while (j < sorted.size() && sorted[j][1] == sorted[i][1] && sorted[j][2] == sorted[i][2] &&
+           sorted[j][0] == sorted[j - 1][0] + 1)
+      ++j;
+    const double x0 = static_cast<double>(sorted[i][0]) * v;
+    const double x1 = static_cast<double>(sorted[j - 1][0] + 1) * v;
     OrientedBox b;
-    b.pose.position = (Eigen::Vector3d(static_cast<double>(k[0]), static_cast<double>(k[1]),
-                                       static_cast<double>(k[2])) +
-                       Eigen::Vector3d::Constant(0.5)) *
-                      opt.voxel_size;
-    b.half_extents = Eigen::Vector3d::Constant(opt.voxel_size / 2.0);
+    b.pose.position = {0.5 * (x0 + x1), (static_cast<double>(sorted[i][1]) + 0.5) * v,
+                       (static_cast<double>(sorted[i][2]) + 0.5) * v};
+    b.half_extents = {0.5 * (x1 - x0), 0.5 * v, 0.5 * v};
     e->boxes.push_back(b);
+    i = j;
   }
-  stats.voxels = e->boxes.size();
+  stats.voxels = sorted.size();
+  stats.boxes = e->boxes.size();
   impl_->add_entity(std::move(e));
   return stats;
 }

@@ -82,6 +82,7 @@ void BM_CollisionCheck_Cloud50k(benchmark::State& state) {
   }
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));
   state.counters["voxels"] = static_cast<double>(stats->voxels);
+  state.counters["boxes"] = static_cast<double>(stats->boxes);
   state.counters["hit_fraction"] = static_cast<double>(hits) / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_CollisionCheck_Cloud50k);
@@ -172,7 +173,7 @@ Trajectory timed_1000() {
     path.waypoints.push_back(w);
   }
   TimeParametrisationOptions o;
-  o.max_sample_distance = 0.0013;  // ~1000 samples over the ~1.3 m zig-zag
+  o.max_sample_distance = 0.0026;  // ~1000 samples over the ~2.6 m zig-zag
   return std::move(time_parametrise(path, o)).value();
 }
 
@@ -220,7 +221,7 @@ void BM_TimeParametrise_1000(benchmark::State& state) {
     path.waypoints.push_back(w);
   }
   TimeParametrisationOptions o;
-  o.max_sample_distance = 0.0013;
+  o.max_sample_distance = 0.0026;
   for (auto _ : state) benchmark::DoNotOptimize(time_parametrise(path, o));
 }
 BENCHMARK(BM_TimeParametrise_1000)->Unit(benchmark::kMicrosecond);

@@ -54,7 +54,8 @@ struct CollisionWorldOptions {
 
 /// What add_point_cloud did with the points.
 struct PointCloudStats {
-  std::size_t voxels = 0;              ///< boxes added
+  std::size_t voxels = 0;              ///< occupied voxels
+  std::size_t boxes = 0;               ///< collision boxes added (runs of voxels along x merged)
   std::size_t dropped_non_finite = 0;  ///< NaN / inf points (common in depth images)
   std::size_t dropped_table = 0;       ///< points on the table top
   std::size_t dropped_in_objects = 0;  ///< points inside a named object's box

@@ -159,15 +159,19 @@ TEST_CASE("CollisionWorld voxelises clouds and drops table, object and invalid p
                   {0.2, 0.2, 0.005},                        // on the table
                   {nan, 0.0, 0.1},    {1e9, 0.0, 0.1},      // unusable
                   {0.301, 0.301, 0.101}, {0.302, 0.302, 0.102},  // one voxel
-                  {0.351, 0.301, 0.101}};                   // another voxel
+                  {0.351, 0.301, 0.101},                    // another voxel
+                  {0.311, 0.301, 0.101}};                   // next to the first: merged into one box
   auto stats = world.add_point_cloud("scene", cloud);
   REQUIRE(stats.ok());
-  CHECK(stats->voxels == 2);
+  CHECK(stats->voxels == 3);
+  CHECK(stats->boxes == 2);
   CHECK(stats->dropped_in_objects == 2);
   CHECK(stats->dropped_table == 1);
   CHECK(stats->dropped_non_finite == 2);
   CHECK(world.first_collision(at(0.305, 0.305, 0.06), 1.0) == std::optional<std::string>("scene"));
   CHECK_FALSE(world.first_collision(at(0.2, -0.3, 0.2), 1.0));
+  // The merged run (x 0.30 .. 0.32) is hit from its far end as well.
+  CHECK(world.first_collision(at(0.318, 0.305, 0.06), 1.0) == std::optional<std::string>("scene"));
   CHECK(world.attach("scene", Pose{}).error().code == ErrorCode::invalid_argument);
 }
 
