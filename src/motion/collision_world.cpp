@@ -416,7 +416,7 @@ std::vector<std::string> CollisionWorld::allowed_contacts() const {
 
 std::optional<std::string> CollisionWorld::first_collision(const Pose& tcp, double opening_min,
                                                            double opening_max, SegmentCheck check) const {
-  assert(tcp.is_finite());
+  if (!tcp.is_finite()) return std::string(invalid_pose_name);  // never guess about NaN: report it as blocked
   auto shapes = impl_->shapes(opening_min, opening_max, impl_->inflation(check));
   if (const Entity* e = impl_->query(shapes, tcp)) return e->name;
   return std::nullopt;
@@ -437,7 +437,7 @@ std::optional<SegmentCollision> CollisionWorld::first_collision_on_segment(const
                                                                            double opening_from,
                                                                            double opening_to,
                                                                            SegmentCheck check) const {
-  assert(from.is_finite() && to.is_finite());
+  if (!from.is_finite() || !to.is_finite()) return SegmentCollision{0.0, std::string(invalid_pose_name)};
   const double lo = std::min(opening_from, opening_to);
   const double hi = std::max(opening_from, opening_to);
   auto shapes = impl_->shapes(lo, hi, impl_->inflation(check));
@@ -452,7 +452,7 @@ std::optional<SegmentCollision> CollisionWorld::first_collision_on_segment(const
 
 bool CollisionWorld::is_segment_free(const Pose& from, const Pose& to, double opening_from, double opening_to,
                                      SegmentCheck check) const {
-  assert(from.is_finite() && to.is_finite());
+  if (!from.is_finite() || !to.is_finite()) return false;
   auto shapes = impl_->shapes(std::min(opening_from, opening_to), std::max(opening_from, opening_to),
                               impl_->inflation(check));
   const std::size_t n = segment_samples(from, to, check);

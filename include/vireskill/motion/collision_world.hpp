@@ -74,6 +74,8 @@ class CollisionWorld {
  public:
   /// The name of the table entity (allow contact with it while placing).
   static constexpr std::string_view table_name = "table";
+  /// The "entity" a query reports for a pose with NaN / inf in it (blocked, never free).
+  static constexpr std::string_view invalid_pose_name = "<non-finite pose>";
 
   /// invalid_argument for an invalid workspace, gripper, voxel size or margin.
   [[nodiscard]] VIRESKILL_EXPORT static Result<CollisionWorld> create(CollisionWorldOptions options);
@@ -129,7 +131,7 @@ class CollisionWorld {
   // --- queries ---------------------------------------------------------------
   /// The name of the first entity the gripper (opening in [opening_min,
   /// opening_max], fractions) and the held object touch with the TCP at
-  /// `tcp`; nullopt when free. The pose must be finite (asserted).
+  /// `tcp`; nullopt when free; invalid_pose_name for a non-finite pose.
   [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> first_collision(
       const Pose& tcp, double opening_min, double opening_max, SegmentCheck check = SegmentCheck::plan) const;
   [[nodiscard]] std::optional<std::string> first_collision(const Pose& tcp, double opening) const {
@@ -138,6 +140,7 @@ class CollisionWorld {
   /// The first collision on the straight motion from `from` to `to` (linear
   /// position, shortest-arc slerp orientation) with the gripper opening
   /// anywhere between the two values; nullopt when the whole motion is free.
+  /// The cost grows linearly with the motion's length (see segment_samples).
   [[nodiscard]] VIRESKILL_EXPORT std::optional<SegmentCollision> first_collision_on_segment(
       const Pose& from, const Pose& to, double opening_from, double opening_to,
       SegmentCheck check = SegmentCheck::plan) const;

@@ -3,23 +3,24 @@
 //
 // validate() rejects a trajectory at the first waypoint that breaks a rule,
 // with an envelope_violation naming the waypoint index and the rule. Rules,
-// checked per waypoint in this order:
+// checked for waypoint k in this order:
 //   non_finite      any NaN / inf in pose, gripper, speed_scale or time
+//   time            time_from_start negative, or not strictly increasing
+//                   (an untimed trajectory fails here: run time_parametrise)
 //   orientation     quaternion norm differs from 1 by more than 1e-3
 //   gripper         gripper command outside [0, 1]
 //   speed_scale     outside (0, 1]
 //   workspace       TCP outside the workspace shrunk by workspace_margin
 //   table           TCP below table_height + table_clearance
-//   time            time_from_start negative, or not strictly increasing
-//                   (a duplicate pose may repeat only with a later time)
-//   jump            more than max_step_distance / max_step_rotation from the previous waypoint
-//   linear_speed, angular_speed             segment average speed over the limit
-//   linear_acceleration, angular_acceleration  discrete acceleration over the limit
-//   collision       the motion into this waypoint touches a scene entity that
-//                   is not allowed (CollisionWorld, SegmentCheck::verify; only
-//                   if a world is given)
+//   jump            more than max_step_distance / max_step_rotation from waypoint k-1
+//   linear_speed, angular_speed   average speed of the segment k-1 -> k over the limit
+//   collision       the motion k-1 -> k touches a scene entity that is not
+//                   allowed (CollisionWorld, SegmentCheck::verify; only if a
+//                   world is given; blamed on k-1 if k-1 itself touches)
+//   linear_acceleration, angular_acceleration  at waypoint k-1, once the
+//                   segment into k is known (and at the last waypoint at the end)
 // Speeds of segment i are (pose[i+1] - pose[i]) / dt; the acceleration at
-// waypoint k is the change of segment speed over the mean of the two
+// waypoint k is the change of segment velocity over the mean of the two
 // durations; trajectories start and end at rest. A trajectory of one waypoint
 // has no motion and is checked only for the per-waypoint rules.
 

@@ -102,6 +102,12 @@ TEST_CASE("CollisionWorld finds the gripper touching the table and named boxes",
   CHECK(world.first_collision(over_pen, 0.0) == std::optional<std::string>("pen"));
   CHECK(world.first_collision(over_pen, 0.0, 1.0) == std::optional<std::string>("pen"));  // sweep covers closed
 
+  Pose broken = at(0.2, 0.2, 0.2);
+  broken.position.y() = std::numeric_limits<double>::quiet_NaN();
+  CHECK(world.first_collision(broken, 1.0) == std::optional<std::string>(CollisionWorld::invalid_pose_name));
+  CHECK(world.first_collision_on_segment(at(0.2, 0.2, 0.2), broken, 1.0, 1.0)->object ==
+        CollisionWorld::invalid_pose_name);
+  CHECK_FALSE(world.is_segment_free(broken, at(0.2, 0.2, 0.2), 1.0, 1.0));
   REQUIRE(world.remove("red box").ok());
   CHECK_FALSE(world.first_collision(at(0.5, 0.0, 0.05), 1.0));
   CHECK_FALSE(world.contains("red box"));

@@ -21,7 +21,16 @@ CollisionWorld tabletop_world() {
   return std::move(w).value();
 }
 
-MotionPlanner planner_for(const CollisionWorld& world, MotionPlannerOptions o = {}) {
+// Tests that expect a solution give the planner a generous budget: the
+// planners stop as soon as they solve, and sanitizer builds on a loaded
+// machine can be 20x slower than a release build.
+MotionPlannerOptions patient() {
+  MotionPlannerOptions o;
+  o.time_budget = 30.0;
+  return o;
+}
+
+MotionPlanner planner_for(const CollisionWorld& world, MotionPlannerOptions o = patient()) {
   auto p = MotionPlanner::create(world, std::move(o));
   REQUIRE(p.ok());
   return std::move(p).value();
@@ -188,7 +197,7 @@ TEST_CASE("MotionPlanner is deterministic for a fixed seed", "[motion][planner]"
   REQUIRE(world.add_box("wall", kWall).ok());
   const auto in = straight(at(0.25, -0.05, 0.15), at(0.75, 0.05, 0.15));
   for (const std::string name : {"RRTConnect", "RRT", "BiTRRT"}) {
-    MotionPlannerOptions o;
+    MotionPlannerOptions o = patient();
     o.planner = name;
     o.seed = 42;
     auto a = planner_for(world, o).plan(in);
@@ -201,7 +210,7 @@ TEST_CASE("MotionPlanner is deterministic for a fixed seed", "[motion][planner]"
     CHECK(first_colliding_segment(world.options().gripper, *a, obstacles_of({kWall})) == -1);
   }
   // A different seed explores differently (the detours are not all identical).
-  MotionPlannerOptions o1, o2;
+  MotionPlannerOptions o1 = patient(), o2 = patient();
   o1.seed = 1;
   o2.seed = 2;
   o1.simplify = o2.simplify = false;
@@ -219,9 +228,9 @@ TEST_CASE("MotionPlanner accepts each named planner and rejects unknown ones", "
   REQUIRE(world.add_box("wall", kWall).ok());
   const auto in = straight(at(0.25, 0.0, 0.15), at(0.75, 0.0, 0.15));
   for (const auto& name : available_motion_planners()) {
-    MotionPlannerOptions o;
+    MotionPlannerOptions o = patient();
     o.planner = name;
-    o.time_budget = 0.3;
+    if (name == "RRTstar") o.time_budget = 0.3;  // it optimises until the budget ends
     auto r = planner_for(world, o).plan(in);
     INFO(name);
     REQUIRE(r.ok());

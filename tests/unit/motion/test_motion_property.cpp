@@ -64,7 +64,7 @@ TEST_CASE("Planned paths are collision-free under an independent dense check", "
     }
     MotionPlannerOptions po;
     po.seed = static_cast<std::uint64_t>(scene);
-    po.time_budget = 0.5;
+    po.time_budget = 10.0;  // generous: sanitizer builds are slow; solvable scenes stop early
     auto planner = MotionPlanner::create(*world, po);
     REQUIRE(planner.ok());
     auto path = planner->plan(query);
