@@ -13,6 +13,7 @@
 #include <array>
 #include <tuple>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <unordered_set>
 #include <utility>
@@ -110,6 +111,7 @@ struct CollisionWorld::Impl {
   struct QueryShapes {
     std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;
     std::vector<Eigen::Isometry3d> local;  // shape pose in the TCP frame
+    std::vector<Eigen::Vector3d> half;     // inflated half extents
   };
 
   QueryShapes shapes(double opening_min, double opening_max, double margin) const {
@@ -117,14 +119,45 @@ struct CollisionWorld::Impl {
     for (const auto& b : options.gripper.boxes(Pose{}, opening_min, opening_max)) {
       q.objects.push_back(make_object(b, margin, nullptr));
       q.local.push_back(motion_detail::to_isometry(b.pose));
+      q.half.push_back((b.half_extents.array() + margin).matrix());
     }
     if (held)
       for (std::size_t i = 0; i < held->boxes.size(); ++i) {
         q.objects.push_back(make_object(held->boxes[i], margin, nullptr));
         q.local.push_back(held_relative[i]);
+        q.half.push_back((held->boxes[i].half_extents.array() + margin).matrix());
       }
     return q;
   }
+
+  // One broadphase query with a box holding every pose of every (inflated)
+  // shape along the motion: the shapes at both ends, grown by how far a point
+  // can leave the straight line while rotating (<= radius * angle). When that
+  // box touches nothing, the whole motion is free without sampling it.
+  bool sweep_is_free(const QueryShapes& q, const Pose& from, const Pose& to, double radius) const {
+    Aabb bound{Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+               Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity())};
+    for (const Pose* end : {&from, &to}) {
+      const Eigen::Isometry3d t = motion_detail::to_isometry(*end);
+      for (std::size_t i = 0; i < q.local.size(); ++i) {
+        OrientedBox b;
+        b.pose = motion_detail::from_isometry(t * q.local[i]);
+        b.half_extents = q.half[i];
+        bound = bound.merged(b.bounds());
+      }
+    }
+    const double bulge = radius * motion_detail::rotation_angle(from.orientation, to.orientation);
+    OrientedBox sweep;
+    sweep.pose.position = bound.center();
+    sweep.half_extents = (0.5 * bound.extent()).array() + bulge + 1e-9;
+    if (!sweep.half_extents.allFinite()) return false;
+    auto probe = make_object(sweep, 0.0, nullptr);
+    QueryData data;
+    manager->collide(probe.get(), &data, collide_callback);
+    return data.hit == nullptr;
+  }
+
+  double sweep_radius() const { return std::max(options.gripper.reach_radius(), held_radius); }
 
   const Entity* query(QueryShapes& q, const Pose& tcp) const {
     QueryData data;
@@ -441,6 +474,7 @@ std::optional<SegmentCollision> CollisionWorld::first_collision_on_segment(const
   const double lo = std::min(opening_from, opening_to);
   const double hi = std::max(opening_from, opening_to);
   auto shapes = impl_->shapes(lo, hi, impl_->inflation(check));
+  if (impl_->sweep_is_free(shapes, from, to, impl_->sweep_radius())) return std::nullopt;
   const std::size_t n = segment_samples(from, to, check);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) / static_cast<double>(n - 1);
@@ -455,6 +489,7 @@ bool CollisionWorld::is_segment_free(const Pose& from, const Pose& to, double op
   if (!from.is_finite() || !to.is_finite()) return false;
   auto shapes = impl_->shapes(std::min(opening_from, opening_to), std::max(opening_from, opening_to),
                               impl_->inflation(check));
+  if (impl_->sweep_is_free(shapes, from, to, impl_->sweep_radius())) return true;
   const std::size_t n = segment_samples(from, to, check);
   const auto blocked = [&](std::size_t i) {
     return impl_->query(shapes, motion_detail::interpolate(from, to, double(i) / double(n - 1))) != nullptr;
