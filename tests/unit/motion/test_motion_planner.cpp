@@ -230,7 +230,7 @@ TEST_CASE("MotionPlanner accepts each named planner and rejects unknown ones", "
   for (const auto& name : available_motion_planners()) {
     MotionPlannerOptions o = patient();
     o.planner = name;
-    if (name == "RRTstar") o.time_budget = 0.3;  // it optimises until the budget ends
+    if (name == "RRTstar") o.time_budget = 2.0;  // it optimises until the budget ends (asan needs > 0.3 s)
     auto r = planner_for(world, o).plan(in);
     INFO(name);
     REQUIRE(r.ok());
