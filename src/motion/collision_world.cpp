@@ -11,7 +11,9 @@
 
 #include <algorithm>
 #include <array>
+#include <tuple>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <unordered_set>
 #include <utility>
@@ -104,22 +106,67 @@ struct CollisionWorld::Impl {
   double inflation(SegmentCheck c) const { return c == SegmentCheck::plan ? options.safety_margin : 0.4 * options.safety_margin; }
   double spacing(SegmentCheck c) const { return c == SegmentCheck::plan ? 0.5 * options.safety_margin : 0.4 * options.safety_margin; }
 
-  const Entity* query(const Pose& tcp, double opening_min, double opening_max, double margin) const {
-    QueryData data;
-    const auto test = [&](const OrientedBox& b) {
-      auto q = make_object(b, margin, nullptr);
-      manager->collide(q.get(), &data, collide_callback);
-      return data.hit != nullptr;
-    };
-    for (const auto& b : options.gripper.boxes(tcp, opening_min, opening_max))
-      if (test(b)) return data.hit;
-    if (held) {
-      const Eigen::Isometry3d t = motion_detail::to_isometry(tcp);
+  // The query shapes (gripper boxes at one opening interval, held boxes) in
+  // the TCP frame, built once per query and moved to each sampled pose.
+  struct QueryShapes {
+    std::vector<std::unique_ptr<fcl::CollisionObjectd>> objects;
+    std::vector<Eigen::Isometry3d> local;  // shape pose in the TCP frame
+    std::vector<Eigen::Vector3d> half;     // inflated half extents
+  };
+
+  QueryShapes shapes(double opening_min, double opening_max, double margin) const {
+    QueryShapes q;
+    for (const auto& b : options.gripper.boxes(Pose{}, opening_min, opening_max)) {
+      q.objects.push_back(make_object(b, margin, nullptr));
+      q.local.push_back(motion_detail::to_isometry(b.pose));
+      q.half.push_back((b.half_extents.array() + margin).matrix());
+    }
+    if (held)
       for (std::size_t i = 0; i < held->boxes.size(); ++i) {
-        OrientedBox b = held->boxes[i];
-        b.pose = motion_detail::from_isometry(t * held_relative[i]);
-        if (test(b)) return data.hit;
+        q.objects.push_back(make_object(held->boxes[i], margin, nullptr));
+        q.local.push_back(held_relative[i]);
+        q.half.push_back((held->boxes[i].half_extents.array() + margin).matrix());
       }
+    return q;
+  }
+
+  // One broadphase query with a box holding every pose of every (inflated)
+  // shape along the motion: the shapes at both ends, grown by how far a point
+  // can leave the straight line while rotating (<= radius * angle). When that
+  // box touches nothing, the whole motion is free without sampling it.
+  bool sweep_is_free(const QueryShapes& q, const Pose& from, const Pose& to, double radius) const {
+    Aabb bound{Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()),
+               Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity())};
+    for (const Pose* end : {&from, &to}) {
+      const Eigen::Isometry3d t = motion_detail::to_isometry(*end);
+      for (std::size_t i = 0; i < q.local.size(); ++i) {
+        OrientedBox b;
+        b.pose = motion_detail::from_isometry(t * q.local[i]);
+        b.half_extents = q.half[i];
+        bound = bound.merged(b.bounds());
+      }
+    }
+    const double bulge = radius * motion_detail::rotation_angle(from.orientation, to.orientation);
+    OrientedBox sweep;
+    sweep.pose.position = bound.center();
+    sweep.half_extents = (0.5 * bound.extent()).array() + bulge + 1e-9;
+    if (!sweep.half_extents.allFinite()) return false;
+    auto probe = make_object(sweep, 0.0, nullptr);
+    QueryData data;
+    manager->collide(probe.get(), &data, collide_callback);
+    return data.hit == nullptr;
+  }
+
+  double sweep_radius() const { return std::max(options.gripper.reach_radius(), held_radius); }
+
+  const Entity* query(QueryShapes& q, const Pose& tcp) const {
+    QueryData data;
+    const Eigen::Isometry3d t = motion_detail::to_isometry(tcp);
+    for (std::size_t i = 0; i < q.objects.size(); ++i) {
+      q.objects[i]->setTransform(t * q.local[i]);
+      q.objects[i]->computeAABB();
+      manager->collide(q.objects[i].get(), &data, collide_callback);
+      if (data.hit != nullptr) return data.hit;
     }
     return nullptr;
   }
@@ -259,23 +306,33 @@ Result<PointCloudStats> CollisionWorld::add_point_cloud(std::string name, const 
                  static_cast<std::int64_t>(std::floor(p.y() / opt.voxel_size)),
                  static_cast<std::int64_t>(std::floor(p.z() / opt.voxel_size))});
   }
+  // Sort by (y, z, x) so runs of voxels along x are adjacent, then merge each
+  // run into one box: the same occupied volume with fewer tree leaves.
   std::vector<std::array<std::int64_t, 3>> sorted(keys.begin(), keys.end());
-  std::sort(sorted.begin(), sorted.end());  // same cloud -> same tree -> same reported object order
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) {
+    return std::tie(a[1], a[2], a[0]) < std::tie(b[1], b[2], b[0]);
+  });
 
   auto e = std::make_unique<Entity>();
   e->name = std::move(name);
   e->kind = EntityKind::cloud;
-  e->boxes.reserve(sorted.size());
-  for (const auto& k : sorted) {
+  const double v = opt.voxel_size;
+  for (std::size_t i = 0; i < sorted.size();) {
+    std::size_t j = i + 1;
+    while (j < sorted.size() && sorted[j][1] == sorted[i][1] && sorted[j][2] == sorted[i][2] &&
+           sorted[j][0] == sorted[j - 1][0] + 1)
+      ++j;
+    const double x0 = static_cast<double>(sorted[i][0]) * v;
+    const double x1 = static_cast<double>(sorted[j - 1][0] + 1) * v;
     OrientedBox b;
-    b.pose.position = (Eigen::Vector3d(static_cast<double>(k[0]), static_cast<double>(k[1]),
-                                       static_cast<double>(k[2])) +
-                       Eigen::Vector3d::Constant(0.5)) *
-                      opt.voxel_size;
-    b.half_extents = Eigen::Vector3d::Constant(opt.voxel_size / 2.0);
+    b.pose.position = {0.5 * (x0 + x1), (static_cast<double>(sorted[i][1]) + 0.5) * v,
+                       (static_cast<double>(sorted[i][2]) + 0.5) * v};
+    b.half_extents = {0.5 * (x1 - x0), 0.5 * v, 0.5 * v};
     e->boxes.push_back(b);
+    i = j;
   }
-  stats.voxels = e->boxes.size();
+  stats.voxels = sorted.size();
+  stats.boxes = e->boxes.size();
   impl_->add_entity(std::move(e));
   return stats;
 }
@@ -392,8 +449,9 @@ std::vector<std::string> CollisionWorld::allowed_contacts() const {
 
 std::optional<std::string> CollisionWorld::first_collision(const Pose& tcp, double opening_min,
                                                            double opening_max, SegmentCheck check) const {
-  assert(tcp.is_finite());
-  if (const Entity* e = impl_->query(tcp, opening_min, opening_max, impl_->inflation(check))) return e->name;
+  if (!tcp.is_finite()) return std::string(invalid_pose_name);  // never guess about NaN: report it as blocked
+  auto shapes = impl_->shapes(opening_min, opening_max, impl_->inflation(check));
+  if (const Entity* e = impl_->query(shapes, tcp)) return e->name;
   return std::nullopt;
 }
 
@@ -412,17 +470,46 @@ std::optional<SegmentCollision> CollisionWorld::first_collision_on_segment(const
                                                                            double opening_from,
                                                                            double opening_to,
                                                                            SegmentCheck check) const {
-  assert(from.is_finite() && to.is_finite());
+  if (!from.is_finite() || !to.is_finite()) return SegmentCollision{0.0, std::string(invalid_pose_name)};
   const double lo = std::min(opening_from, opening_to);
   const double hi = std::max(opening_from, opening_to);
-  const double margin = impl_->inflation(check);
+  auto shapes = impl_->shapes(lo, hi, impl_->inflation(check));
+  if (impl_->sweep_is_free(shapes, from, to, impl_->sweep_radius())) return std::nullopt;
   const std::size_t n = segment_samples(from, to, check);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) / static_cast<double>(n - 1);
-    if (const Entity* e = impl_->query(motion_detail::interpolate(from, to, t), lo, hi, margin))
+    if (const Entity* e = impl_->query(shapes, motion_detail::interpolate(from, to, t)))
       return SegmentCollision{t, e->name};
   }
   return std::nullopt;
+}
+
+bool CollisionWorld::is_segment_free(const Pose& from, const Pose& to, double opening_from, double opening_to,
+                                     SegmentCheck check) const {
+  if (!from.is_finite() || !to.is_finite()) return false;
+  auto shapes = impl_->shapes(std::min(opening_from, opening_to), std::max(opening_from, opening_to),
+                              impl_->inflation(check));
+  if (impl_->sweep_is_free(shapes, from, to, impl_->sweep_radius())) return true;
+  const std::size_t n = segment_samples(from, to, check);
+  const auto blocked = [&](std::size_t i) {
+    return impl_->query(shapes, motion_detail::interpolate(from, to, double(i) / double(n - 1))) != nullptr;
+  };
+  // Same samples as first_collision_on_segment, coarse to fine: a blocked
+  // motion is usually found after a few checks instead of half of them.
+  if (blocked(n - 1) || blocked(0)) return false;
+  std::vector<std::pair<std::size_t, std::size_t>> level{{0, n - 1}}, next;
+  while (!level.empty()) {
+    next.clear();
+    for (const auto& [lo, hi] : level) {
+      if (hi - lo < 2) continue;
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (blocked(mid)) return false;
+      next.emplace_back(lo, mid);
+      next.emplace_back(mid, hi);
+    }
+    level.swap(next);
+  }
+  return true;
 }
 
 const CollisionWorldOptions& CollisionWorld::options() const { return impl_->options; }

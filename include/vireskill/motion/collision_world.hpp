@@ -54,7 +54,8 @@ struct CollisionWorldOptions {
 
 /// What add_point_cloud did with the points.
 struct PointCloudStats {
-  std::size_t voxels = 0;              ///< boxes added
+  std::size_t voxels = 0;              ///< occupied voxels
+  std::size_t boxes = 0;               ///< collision boxes added (runs of voxels along x merged)
   std::size_t dropped_non_finite = 0;  ///< NaN / inf points (common in depth images)
   std::size_t dropped_table = 0;       ///< points on the table top
   std::size_t dropped_in_objects = 0;  ///< points inside a named object's box
@@ -73,6 +74,8 @@ class CollisionWorld {
  public:
   /// The name of the table entity (allow contact with it while placing).
   static constexpr std::string_view table_name = "table";
+  /// The "entity" a query reports for a pose with NaN / inf in it (blocked, never free).
+  static constexpr std::string_view invalid_pose_name = "<non-finite pose>";
 
   /// invalid_argument for an invalid workspace, gripper, voxel size or margin.
   [[nodiscard]] VIRESKILL_EXPORT static Result<CollisionWorld> create(CollisionWorldOptions options);
@@ -128,7 +131,7 @@ class CollisionWorld {
   // --- queries ---------------------------------------------------------------
   /// The name of the first entity the gripper (opening in [opening_min,
   /// opening_max], fractions) and the held object touch with the TCP at
-  /// `tcp`; nullopt when free. The pose must be finite (asserted).
+  /// `tcp`; nullopt when free; invalid_pose_name for a non-finite pose.
   [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> first_collision(
       const Pose& tcp, double opening_min, double opening_max, SegmentCheck check = SegmentCheck::plan) const;
   [[nodiscard]] std::optional<std::string> first_collision(const Pose& tcp, double opening) const {
@@ -137,9 +140,15 @@ class CollisionWorld {
   /// The first collision on the straight motion from `from` to `to` (linear
   /// position, shortest-arc slerp orientation) with the gripper opening
   /// anywhere between the two values; nullopt when the whole motion is free.
+  /// The cost grows linearly with the motion's length (see segment_samples).
   [[nodiscard]] VIRESKILL_EXPORT std::optional<SegmentCollision> first_collision_on_segment(
       const Pose& from, const Pose& to, double opening_from, double opening_to,
       SegmentCheck check = SegmentCheck::plan) const;
+  /// Whether the same motion is free, checking the same samples coarse to fine
+  /// (faster than first_collision_on_segment when the motion is blocked).
+  [[nodiscard]] VIRESKILL_EXPORT bool is_segment_free(const Pose& from, const Pose& to, double opening_from,
+                                                      double opening_to,
+                                                      SegmentCheck check = SegmentCheck::plan) const;
   /// How many poses first_collision_on_segment checks for this motion (>= 2).
   [[nodiscard]] VIRESKILL_EXPORT std::size_t segment_samples(const Pose& from, const Pose& to,
                                                              SegmentCheck check = SegmentCheck::plan) const;

@@ -102,6 +102,12 @@ TEST_CASE("CollisionWorld finds the gripper touching the table and named boxes",
   CHECK(world.first_collision(over_pen, 0.0) == std::optional<std::string>("pen"));
   CHECK(world.first_collision(over_pen, 0.0, 1.0) == std::optional<std::string>("pen"));  // sweep covers closed
 
+  Pose broken = at(0.2, 0.2, 0.2);
+  broken.position.y() = std::numeric_limits<double>::quiet_NaN();
+  CHECK(world.first_collision(broken, 1.0) == std::optional<std::string>(CollisionWorld::invalid_pose_name));
+  CHECK(world.first_collision_on_segment(at(0.2, 0.2, 0.2), broken, 1.0, 1.0)->object ==
+        CollisionWorld::invalid_pose_name);
+  CHECK_FALSE(world.is_segment_free(broken, at(0.2, 0.2, 0.2), 1.0, 1.0));
   REQUIRE(world.remove("red box").ok());
   CHECK_FALSE(world.first_collision(at(0.5, 0.0, 0.05), 1.0));
   CHECK_FALSE(world.contains("red box"));
@@ -145,6 +151,9 @@ TEST_CASE("CollisionWorld segment checks catch walls thinner than the sampling s
   turned.orientation = Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ());
   CHECK(world.segment_samples(a, turned) > 10);
   CHECK_FALSE(world.first_collision_on_segment(a, at(0.45, 0.0, 0.2), 1.0, 1.0));
+  CHECK_FALSE(world.is_segment_free(a, b, 1.0, 1.0));
+  CHECK_FALSE(world.is_segment_free(a, b, 1.0, 1.0, SegmentCheck::verify));
+  CHECK(world.is_segment_free(a, at(0.45, 0.0, 0.2), 1.0, 1.0));
 }
 
 TEST_CASE("CollisionWorld voxelises clouds and drops table, object and invalid points", "[motion][collision]") {
@@ -156,15 +165,19 @@ TEST_CASE("CollisionWorld voxelises clouds and drops table, object and invalid p
                   {0.2, 0.2, 0.005},                        // on the table
                   {nan, 0.0, 0.1},    {1e9, 0.0, 0.1},      // unusable
                   {0.301, 0.301, 0.101}, {0.302, 0.302, 0.102},  // one voxel
-                  {0.351, 0.301, 0.101}};                   // another voxel
+                  {0.351, 0.301, 0.101},                    // another voxel
+                  {0.311, 0.301, 0.101}};                   // next to the first: merged into one box
   auto stats = world.add_point_cloud("scene", cloud);
   REQUIRE(stats.ok());
-  CHECK(stats->voxels == 2);
+  CHECK(stats->voxels == 3);
+  CHECK(stats->boxes == 2);
   CHECK(stats->dropped_in_objects == 2);
   CHECK(stats->dropped_table == 1);
   CHECK(stats->dropped_non_finite == 2);
   CHECK(world.first_collision(at(0.305, 0.305, 0.06), 1.0) == std::optional<std::string>("scene"));
   CHECK_FALSE(world.first_collision(at(0.2, -0.3, 0.2), 1.0));
+  // The merged run (x 0.30 .. 0.32) is hit from its far end as well.
+  CHECK(world.first_collision(at(0.318, 0.305, 0.06), 1.0) == std::optional<std::string>("scene"));
   CHECK(world.attach("scene", Pose{}).error().code == ErrorCode::invalid_argument);
 }
 
