@@ -1,0 +1,103 @@
+#pragma once
+// SqliteSkillStore: the default, durable SkillStore (one SQLite 3 file).
+//
+// * WAL journal, one transaction per write, synchronous=FULL by default: a
+//   put() that returned is on disk and survives a process crash (and, with
+//   `full`, a power loss).
+// * The schema version lives in `PRAGMA user_version` and the file is marked
+//   with `PRAGMA application_id` = 0x56534B4D ("VSKM"). Older schemas are
+//   migrated forward on open (each step in its own transaction); a file
+//   written by a newer schema is refused with version_mismatch and left
+//   untouched; a file that is not a vireskill store, or is damaged, is
+//   refused with corrupt_data.
+// * Several processes may open the same file: writers take the write lock
+//   up front (BEGIN IMMEDIATE) and wait up to busy_timeout_ms for it;
+//   SQLITE_BUSY only surfaces (as io_error) after that time.
+// * Stores, besides skill versions (plan JSON, LMP code JSON, provenance,
+//   iterations, trial counters): task records (description, suite, group,
+//   metadata), a deduplicated text table of plan lines and task
+//   descriptions with their embeddings per embedder (EmbeddingCache), and
+//   key/value run metadata.
+//
+// Threading: every method is safe to call from several threads (one
+// connection, serialised by a mutex). Use one store object per process and
+// per file.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vireskill/core/error.hpp"
+#include "vireskill/core/skill_store.hpp"
+#include "vireskill/core/task.hpp"
+#include "vireskill/export.hpp"
+#include "vireskill/memory/embedding_cache.hpp"
+
+namespace vireskill {
+
+struct SqliteStoreOptions {
+  std::string path;                 ///< file path; ":memory:" for a private in-memory store
+  bool create_if_missing = true;    ///< false: not_found when the file does not exist
+  bool read_only = false;           ///< open read-only (writes fail with unsupported)
+  int busy_timeout_ms = 10000;      ///< how long a write waits for another process's lock
+  /// full: fsync every commit (survives power loss). normal: survives a
+  /// process crash, may lose the last commits on power loss; faster.
+  enum class Durability { full, normal } durability = Durability::full;
+  /// Run `PRAGMA quick_check` when opening (O(file size)); catches a
+  /// truncated or damaged file up front instead of at the first bad read.
+  bool verify_on_open = true;
+};
+
+class VIRESKILL_EXPORT SqliteSkillStore final : public SkillStore, public EmbeddingCache {
+ public:
+  /// The schema version this build writes (PRAGMA user_version).
+  static constexpr int kSchemaVersion = 1;
+
+  /// Opens or creates the store. invalid_argument for an empty path or a
+  /// non-positive busy timeout; not_found when the file is missing and
+  /// create_if_missing is false; version_mismatch for a newer schema;
+  /// corrupt_data for a damaged file or one that is not a vireskill store;
+  /// io_error when SQLite cannot open or lock it.
+  static Result<std::unique_ptr<SqliteSkillStore>> open(const SqliteStoreOptions& options);
+  ~SqliteSkillStore() override;
+
+  /// Records or updates a task (description, suite, group, metadata).
+  /// put() also records the task from the skill's id and description.
+  Result<void> put_task(const Task& task);
+  /// The task record, or nullopt when the store has none.
+  Result<std::optional<Task>> task(const TaskId& id);
+
+  /// Key/value run metadata (e.g. "model", "suite", "trainer.seed").
+  Result<void> set_metadata(const std::string& key, const std::string& value);
+  Result<std::optional<std::string>> metadata(const std::string& key);
+
+  /// Full `PRAGMA integrity_check`; corrupt_data with SQLite's report if it fails.
+  Result<void> check_integrity();
+  /// The schema version of the open file (== kSchemaVersion after open()).
+  [[nodiscard]] int schema_version() const noexcept;
+  [[nodiscard]] const std::string& path() const noexcept;
+
+  // EmbeddingCache
+  Result<std::vector<std::optional<Embedding>>> load_embeddings(const std::string& embedder, int dimension,
+                                                                std::span<const std::string> texts) override;
+  Result<void> save_embeddings(const std::string& embedder, int dimension, std::span<const std::string> texts,
+                               std::span<const Embedding> vectors) override;
+  Result<std::vector<std::string>> embedders() override;
+
+ protected:
+  Result<SkillVersion> do_put(const Skill& skill, int iteration) override;
+  Result<std::optional<Skill>> do_get(const TaskId& task, std::optional<int> as_of_iteration) override;
+  Result<std::vector<Skill>> do_snapshot(std::optional<int> as_of_iteration) override;
+  Result<std::vector<SkillVersion>> do_history(const TaskId& task) override;
+  Result<void> do_record_trial(const TaskId& task, int version, bool success) override;
+  Result<std::vector<TaskId>> do_tasks() override;
+
+ private:
+  struct Impl;
+  explicit SqliteSkillStore(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vireskill
