@@ -44,9 +44,9 @@
 namespace vireskill {
 
 struct RetrievalQuery {
-  TaskId task_id;                  ///< the task being planned or repaired ("" = none)
-  std::string task_description;    ///< D; empty: the task rule selects nothing
-  Plan failed_plan;                ///< d_1..d_n; empty: the line rule selects nothing
+  TaskId task_id{};                ///< the task being planned or repaired ("" = none)
+  std::string task_description{};  ///< D; empty: the task rule selects nothing
+  Plan failed_plan{};              ///< d_1..d_n; empty: the line rule selects nothing
   int k = 4;                       ///< examples wanted: ceil(k/2) by task, floor(k/2) by lines; 0..1000
   double task_threshold = 0.5;     ///< task-rule hits below this cosine are dropped; in [-1, 1]
   bool exclude_current_task = false;  ///< never return task_id's own skill
@@ -56,7 +56,7 @@ struct RetrievalQuery {
 enum class RetrievalRule { task_similarity, line_similarity };
 
 struct RetrievalHit {
-  std::shared_ptr<const Skill> skill;  ///< shared with the index; never modified
+  std::shared_ptr<const Skill> skill{};  ///< shared with the index; never modified
   RetrievalRule rule = RetrievalRule::task_similarity;  ///< the rule that selected it
   double score = 0.0;        ///< its score under `rule`
   double task_score = 0.0;   ///< description cosine (computed for every hit)

@@ -22,7 +22,7 @@
 namespace vireskill {
 
 struct ExportOptions {
-  std::vector<TaskId> tasks;  ///< tasks to export; empty = every task
+  std::vector<TaskId> tasks{};  ///< tasks to export; empty = every task
   /// history: every version at every iteration it was stored (reproduces
   /// every snapshot). latest: one record per task, its latest skill.
   enum class Scope { history, latest } scope = Scope::history;
@@ -44,18 +44,18 @@ struct ImportOptions {
   /// imported, bad ones listed in the report.
   bool partial = false;
   int default_iteration = 1;  ///< iteration for bare skill documents; >= 1
-  std::vector<TaskId> tasks;  ///< import only these tasks; empty = all
+  std::vector<TaskId> tasks{};  ///< import only these tasks; empty = all
 };
 
 struct ImportProblem {
   std::size_t line = 0;  ///< 1-based line number in the input
-  Error error;
+  Error error{};
 };
 
 struct ImportReport {
   std::size_t records = 0;   ///< records stored (put calls that succeeded)
   std::size_t skipped = 0;   ///< records filtered out by `tasks`
-  std::vector<ImportProblem> problems;  ///< bad lines (partial mode only)
+  std::vector<ImportProblem> problems{};  ///< bad lines (partial mode only)
 };
 
 /// Reads records from `in` and puts them into `store`. Without `partial`,

@@ -38,7 +38,7 @@
 namespace vireskill {
 
 struct SqliteStoreOptions {
-  std::string path;                 ///< file path; ":memory:" for a private in-memory store
+  std::string path{};               ///< file path; ":memory:" for a private in-memory store
   bool create_if_missing = true;    ///< false: not_found when the file does not exist
   bool read_only = false;           ///< open read-only (writes fail with unsupported)
   int busy_timeout_ms = 10000;      ///< how long a write waits for another process's lock
