@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <mutex>
 #include <queue>
@@ -16,24 +17,82 @@
 namespace vireskill {
 namespace {
 
-// Eight independent sums let the compiler vectorise without -ffast-math
-// (a single running sum is a serial dependency chain).
-float dot(const float* a, const float* b, std::size_t n) {
-  float s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, s6 = 0, s7 = 0;
-  std::size_t i = 0;
-  for (; i + 8 <= n; i += 8) {
-    s0 += a[i] * b[i];
-    s1 += a[i + 1] * b[i + 1];
-    s2 += a[i + 2] * b[i + 2];
-    s3 += a[i + 3] * b[i + 3];
-    s4 += a[i + 4] * b[i + 4];
-    s5 += a[i + 5] * b[i + 5];
-    s6 += a[i + 6] * b[i + 6];
-    s7 += a[i + 7] * b[i + 7];
-  }
-  for (; i < n; ++i) s0 += a[i] * b[i];
-  return ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7));
+// Vectors are stored in blocks of kBlock rows, interleaved by component
+// (block[d * kBlock + r] = row r's component d). Scoring one query against a
+// block is then kBlock independent multiply-adds per component: the compiler
+// vectorises it at -O2 without -ffast-math, which a single dot product's
+// serial reduction does not allow.
+constexpr std::size_t kBlock = 8;
+
+// On x86-64 Linux with GCC, an x86-64-v3 (AVX2/FMA) clone is picked at load
+// time when the CPU supports it; the SSE2 baseline runs elsewhere.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && defined(__linux__)
+#define VIRESKILL_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define VIRESKILL_SIMD_CLONES
+#endif
+
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+// Lane8 never crosses a non-inlined, non-internal function boundary: the ABI note does not apply.
+#pragma GCC diagnostic ignored "-Wpsabi"
+// Eight floats as one value (GCC/Clang vector extension): kept in registers
+// (two SSE or one AVX register), which plain float[8] accumulators are not.
+typedef float Lane8 __attribute__((vector_size(32)));
+inline Lane8 load8(const float* p) {
+  Lane8 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
 }
+inline void store8(float* p, Lane8 v) { std::memcpy(p, &v, sizeof v); }
+
+// One query against one block; four partial sums keep four independent
+// multiply-add chains in flight (one chain is latency-bound).
+VIRESKILL_SIMD_CLONES
+void score_block(const float* query, const float* block, std::size_t dim, float* out) {
+  Lane8 a0 = {}, a1 = {}, a2 = {}, a3 = {};
+  std::size_t d = 0;
+  for (; d + 4 <= dim; d += 4) {
+    const float* c = block + d * kBlock;
+    a0 += query[d] * load8(c);
+    a1 += query[d + 1] * load8(c + kBlock);
+    a2 += query[d + 2] * load8(c + 2 * kBlock);
+    a3 += query[d + 3] * load8(c + 3 * kBlock);
+  }
+  for (; d < dim; ++d) a0 += query[d] * load8(block + d * kBlock);
+  store8(out, (a0 + a1) + (a2 + a3));
+}
+
+// Four queries against one block: each loaded block column feeds four
+// independent chains. out[k * kBlock + r] = <query k, row r>.
+VIRESKILL_SIMD_CLONES
+void score_block4(const float* const* queries, const float* block, std::size_t dim, float* out) {
+  Lane8 a0 = {}, a1 = {}, a2 = {}, a3 = {};
+  const float *q0 = queries[0], *q1 = queries[1], *q2 = queries[2], *q3 = queries[3];
+  for (std::size_t d = 0; d < dim; ++d) {
+    const Lane8 c = load8(block + d * kBlock);
+    a0 += q0[d] * c;
+    a1 += q1[d] * c;
+    a2 += q2[d] * c;
+    a3 += q3[d] * c;
+  }
+  store8(out, a0);
+  store8(out + kBlock, a1);
+  store8(out + 2 * kBlock, a2);
+  store8(out + 3 * kBlock, a3);
+}
+#pragma GCC diagnostic pop
+#else
+void score_block(const float* query, const float* block, std::size_t dim, float* out) {
+  float acc[kBlock] = {};
+  for (std::size_t d = 0; d < dim; ++d)
+    for (std::size_t r = 0; r < kBlock; ++r) acc[r] += query[d] * block[d * kBlock + r];
+  for (std::size_t r = 0; r < kBlock; ++r) out[r] = acc[r];
+}
+void score_block4(const float* const* queries, const float* block, std::size_t dim, float* out) {
+  for (std::size_t k = 0; k < 4; ++k) score_block(queries[k], block, dim, out + k * kBlock);
+}
+#endif
 
 // Cosine needs unit vectors; embedders are not required to normalise. A zero
 // (or non-finite) vector stays zero: cosine 0 with everything.
@@ -48,11 +107,30 @@ void normalise(Embedding& v) {
   for (float& x : v) x *= inv;
 }
 
-// Distinct texts and their unit vectors, stored row-major.
+// Distinct texts and their unit vectors, in blocks (see score_block).
 struct VectorTable {
-  std::vector<float> data;
+  std::size_t dim = 0;
+  std::vector<float> blocks;  // size: ceil(rows / kBlock) * kBlock * dim; padding rows are zero
   std::unordered_map<std::string, std::uint32_t> rows;
   [[nodiscard]] std::size_t size() const { return rows.size(); }
+  [[nodiscard]] std::size_t block_count() const { return (size() + kBlock - 1) / kBlock; }
+  void append(const std::string& text, const Embedding& v) {
+    const std::size_t r = size();
+    if (r % kBlock == 0) blocks.resize(blocks.size() + kBlock * dim, 0.0f);
+    float* block = blocks.data() + (r / kBlock) * kBlock * dim;
+    for (std::size_t d = 0; d < dim; ++d) block[d * kBlock + r % kBlock] = v[d];
+    rows.emplace(text, static_cast<std::uint32_t>(r));
+  }
+  /// out[r] = <query, row r> for every row (out has block_count() * kBlock entries).
+  void score_all(const float* query, float* out) const {
+    for (std::size_t b = 0; b < block_count(); ++b)
+      score_block(query, blocks.data() + b * kBlock * dim, dim, out + b * kBlock);
+  }
+  /// The same for four queries: out[(b * 4 + k) * kBlock + r] = <query k, row b * kBlock + r>.
+  void score_all4(const float* const* queries, float* out) const {
+    for (std::size_t b = 0; b < block_count(); ++b)
+      score_block4(queries, blocks.data() + b * kBlock * dim, dim, out + b * 4 * kBlock);
+  }
 };
 
 struct Entry {
@@ -131,8 +209,7 @@ struct Retriever::Impl {
         return make_error(ErrorCode::bad_response, "a vector for '" + fresh[i] + "' has dimension " +
                                                        std::to_string(v.size()) + ", expected " + std::to_string(dim));
       normalise(v);
-      table.rows.emplace(fresh[i], static_cast<std::uint32_t>(table.size()));
-      table.data.insert(table.data.end(), v.begin(), v.end());
+      table.append(fresh[i], v);
     }
     return ok();
   }
@@ -173,6 +250,7 @@ struct Retriever::Impl {
   void clear() {
     descriptions = {};
     lines = {};
+    descriptions.dim = lines.dim = dim;
     entries.clear();
     line_ids.clear();
     by_task.clear();
@@ -191,6 +269,7 @@ Result<std::unique_ptr<Retriever>> Retriever::create(SkillStore& store, Embedder
   auto impl = std::make_unique<Impl>(store, embedder, options);
   impl->embedder_name = embedder.name();
   impl->dim = static_cast<std::size_t>(embedder.dimension());
+  impl->clear();
   std::unique_ptr<Retriever> r(new Retriever(std::move(impl)));
   if (auto s = r->refresh(); !s) return s.error();
   return r;
@@ -253,22 +332,29 @@ Result<std::vector<RetrievalHit>> Retriever::retrieve(const RetrievalQuery& q) {
 
   std::shared_lock lock(impl_->mutex);
   const Impl& d = *impl_;
-  const std::size_t dim = d.dim;
 
   std::vector<float> desc_score;
   if (by_task) {
-    desc_score.resize(d.descriptions.size());
-    for (std::size_t r = 0; r < desc_score.size(); ++r)
-      desc_score[r] = dot(qdesc->data(), d.descriptions.data.data() + r * dim, dim);
+    desc_score.resize(d.descriptions.block_count() * kBlock);
+    d.descriptions.score_all(qdesc->data(), desc_score.data());
   }
-  // line_sim[u * n + i] = cos(stored line u, failed line i): transposed so
-  // the per-skill max runs over contiguous memory.
+  // line_sim[u * stride + i] = cos(stored line u, failed line i), rows padded
+  // to a multiple of kBlock with -inf so the per-skill max runs in fixed-size,
+  // vectorisable chunks over contiguous memory.
+  const std::size_t stride = (n + kBlock - 1) / kBlock * kBlock;
   std::vector<float> line_sim;
   if (by_lines) {
-    line_sim.resize(d.lines.size() * n);
-    for (std::size_t u = 0; u < d.lines.size(); ++u)
-      for (std::size_t i = 0; i < n; ++i)
-        line_sim[u * n + i] = dot(qlines[i].data(), d.lines.data.data() + u * dim, dim);
+    const std::size_t rows = d.lines.block_count() * kBlock;
+    line_sim.assign(rows * stride, -std::numeric_limits<float>::infinity());
+    std::vector<float> scores(rows * 4);
+    for (std::size_t i0 = 0; i0 < n; i0 += 4) {
+      const float* four[4];
+      for (std::size_t k = 0; k < 4; ++k) four[k] = qlines[std::min(i0 + k, n - 1)].data();  // pad by repeating
+      d.lines.score_all4(four, scores.data());
+      for (std::size_t u = 0; u < rows; ++u)
+        for (std::size_t k = 0; k < 4 && i0 + k < n; ++k)
+          line_sim[u * stride + i0 + k] = scores[((u / kBlock) * 4 + k) * kBlock + u % kBlock];
+    }
   }
 
   // Best first; equal scores: smaller task id first.
@@ -289,23 +375,28 @@ Result<std::vector<RetrievalHit>> Retriever::retrieve(const RetrievalQuery& q) {
     }
   };
 
-  std::vector<float> best(n);
+  std::vector<float> best(stride);
   auto line_score = [&](const Entry& e) -> double {
     if (!by_lines || e.line_count == 0) return 0.0;
     std::fill(best.begin(), best.end(), -std::numeric_limits<float>::infinity());
     for (std::uint32_t j = 0; j < e.line_count; ++j) {
-      const float* row = line_sim.data() + static_cast<std::size_t>(d.line_ids[e.line_begin + j]) * n;
-      for (std::size_t i = 0; i < n; ++i) best[i] = std::max(best[i], row[i]);
+      const float* row = line_sim.data() + static_cast<std::size_t>(d.line_ids[e.line_begin + j]) * stride;
+      for (std::size_t c = 0; c < stride; c += kBlock)
+        for (std::size_t i = 0; i < kBlock; ++i) best[c + i] = std::max(best[c + i], row[c + i]);
     }
     double sum = 0;
-    for (float b : best) sum += b;
+    for (std::size_t i = 0; i < n; ++i) sum += best[i];
     return sum / static_cast<double>(n);
   };
 
+  // The own task's entry index, so the scan never dereferences a Skill
+  // (one cache miss per stored skill otherwise).
+  std::size_t own_idx = d.entries.size();
+  if (auto it = d.by_task.find(q.task_id); it != d.by_task.end()) own_idx = it->second;
   for (std::size_t idx = 0; idx < d.entries.size(); ++idx) {
     const Entry& e = d.entries[idx];
     if (!e.skill) continue;
-    const bool own = e.skill->task_id == q.task_id;
+    const bool own = idx == own_idx;
     if ((own && q.exclude_current_task) || (!own && !q.skill_transfer)) continue;
     if (by_task && e.has_desc) {
       const double ts = desc_score[e.desc_row];

@@ -1,0 +1,195 @@
+// Skill memory benchmarks: SqliteSkillStore put/get, and formula (R)
+// retrieval latency at 1k / 10k / 100k stored skills.
+//
+//   build/default/tests/bench/bench_memory --benchmark_filter=Retrieve
+//
+// Plans are 4-12 lines drawn from templated manipulation sentences
+// (8 colours x 12 objects x 8 places), as a trained memory looks.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <unistd.h>
+
+#include "vireskill/memory/retriever.hpp"
+#include "vireskill/memory/sqlite_skill_store.hpp"
+#include "vireskill/models/lexical_embedder.hpp"
+
+using namespace vireskill;
+
+namespace {
+
+const std::vector<std::string> kColours = {"red", "blue", "green", "yellow", "black", "white", "orange", "purple"};
+const std::vector<std::string> kObjects = {"cup",   "bowl", "block", "plate",  "sponge", "mug",
+                                           "can",   "box",  "bottle", "spoon", "apple",  "banana"};
+const std::vector<std::string> kPlaces = {"basket", "drawer", "tray", "shelf", "sink", "bin", "cabinet", "stove"};
+
+// unique_descriptions: append the task number, so no two descriptions are
+// equal (the worst case for the description index).
+Skill realistic_skill(std::mt19937& rng, int i, bool unique_descriptions) {
+  auto pick = [&](const std::vector<std::string>& v) -> const std::string& { return v[rng() % v.size()]; };
+  const std::string obj = pick(kColours) + " " + pick(kObjects);
+  const std::string other = pick(kColours) + " " + pick(kObjects);
+  const std::string place = pick(kPlaces);
+  Skill s;
+  s.task_id = "bench/" + std::to_string(i);
+  s.task_description = (rng() % 2 ? "put the " + obj + " in the " + place : "stack the " + obj + " on the " + other);
+  if (unique_descriptions) s.task_description += " variant " + std::to_string(i);
+  const std::vector<std::string> templates = {
+      "grasp the " + obj,
+      "move the " + obj + " above the " + place,
+      "open gripper",
+      "close gripper",
+      "lift the " + obj + " by " + std::to_string(5 + rng() % 4 * 5) + " cm",
+      "open the " + place,
+      "close the " + place,
+      "move to the left of the " + other,
+      "rotate the " + obj + " by 90 degrees",
+      "place the " + obj + " on the " + other,
+      "push the " + other + " away",
+      "move back to the home pose"};
+  const int n = 4 + static_cast<int>(rng() % 9);  // 4..12 lines
+  for (int k = 0; k < n; ++k) {
+    const std::string& line = templates[rng() % templates.size()];
+    s.plan.steps.push_back({line});
+    s.code[{LmpKind::composer, line}] = "composer('" + line + "')";
+  }
+  s.provenance.strategy = "vireskill";
+  return s;
+}
+
+struct Memory {
+  std::unique_ptr<SqliteSkillStore> store;
+  std::unique_ptr<LexicalEmbedder> embedder;
+  std::unique_ptr<Retriever> retriever;
+};
+
+// Built once per size and kept for the whole run (building 100k takes a while).
+Memory& memory(int size, bool unique_descriptions) {
+  static std::map<std::pair<int, bool>, Memory> cache;
+  auto& m = cache[{size, unique_descriptions}];
+  if (!m.store) {
+    m.store = SqliteSkillStore::open({.path = ":memory:", .durability = SqliteStoreOptions::Durability::normal}).value();
+    std::mt19937 rng(1234);
+    for (int i = 0; i < size; ++i) (void)m.store->put(realistic_skill(rng, i, unique_descriptions), 1);
+    m.embedder = LexicalEmbedder::create().value();
+    m.retriever = Retriever::create(*m.store, *m.embedder).value();
+  }
+  return m;
+}
+
+void BM_Retrieve(benchmark::State& state) {
+  const int size = static_cast<int>(state.range(0));
+  const bool unique = state.range(1) != 0;
+  Memory& m = memory(size, unique);
+  std::mt19937 rng(99);
+  std::vector<RetrievalQuery> queries;
+  for (int i = 0; i < 64; ++i) {
+    Skill failed = realistic_skill(rng, size + i, false);
+    failed.plan.steps.resize(8);  // a typical failed plan: 8 lines
+    queries.push_back({.task_id = failed.task_id, .task_description = failed.task_description,
+                       .failed_plan = failed.plan, .k = 4});
+  }
+  std::size_t q = 0, hits = 0;
+  for (auto _ : state) {
+    auto r = m.retriever->retrieve(queries[q++ % queries.size()]);
+    if (!r) state.SkipWithError(r.error().describe().c_str());
+    hits += r->size();
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["hits_per_query"] = static_cast<double>(hits) / static_cast<double>(state.iterations());
+  state.counters["skills"] = static_cast<double>(m.retriever->size());
+}
+BENCHMARK(BM_Retrieve)
+    ->ArgNames({"skills", "unique_desc"})
+    ->Args({1000, 0})
+    ->Args({10000, 0})
+    ->Args({100000, 0})
+    ->Args({10000, 1})
+    ->Args({100000, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("median", [](const std::vector<double>& v) {
+      auto s = v;
+      std::nth_element(s.begin(), s.begin() + static_cast<long>(s.size() / 2), s.end());
+      return s[s.size() / 2];
+    });
+
+void BM_RetrieverBuild(benchmark::State& state) {
+  Memory& m = memory(static_cast<int>(state.range(0)), false);
+  for (auto _ : state) {
+    auto r = Retriever::create(*m.store, *m.embedder);
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_RetrieverBuild)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+std::string bench_file(const char* name) {
+  return (std::filesystem::temp_directory_path() /
+          ("vireskill_bench_" + std::to_string(::getpid()) + "_" + name + ".db"))
+      .string();
+}
+
+void remove_db(const std::string& path) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+}
+
+void BM_SqlitePut(benchmark::State& state) {
+  const auto durability =
+      state.range(0) ? SqliteStoreOptions::Durability::full : SqliteStoreOptions::Durability::normal;
+  const std::string path = bench_file(state.range(0) ? "put_full" : "put_normal");
+  remove_db(path);
+  auto store = SqliteSkillStore::open({.path = path, .durability = durability}).value();
+  std::mt19937 rng(5);
+  int i = 0;
+  for (auto _ : state) {
+    auto r = store->put(realistic_skill(rng, i++, false), 1);
+    if (!r) state.SkipWithError(r.error().describe().c_str());
+  }
+  state.SetItemsProcessed(state.iterations());
+  store.reset();
+  remove_db(path);
+}
+BENCHMARK(BM_SqlitePut)->ArgName("fsync_every_commit")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+void BM_SqliteGet(benchmark::State& state) {
+  const std::string path = bench_file("get");
+  remove_db(path);
+  auto store = SqliteSkillStore::open({.path = path, .durability = SqliteStoreOptions::Durability::normal}).value();
+  std::mt19937 rng(6);
+  constexpr int kTasks = 10000;
+  for (int i = 0; i < kTasks; ++i) (void)store->put(realistic_skill(rng, i, false), 1);
+  int i = 0;
+  for (auto _ : state) {
+    auto r = store->get("bench/" + std::to_string((i++ * 7919) % kTasks));
+    if (!r || !*r) state.SkipWithError("get failed");
+    benchmark::DoNotOptimize(r);
+  }
+  state.SetItemsProcessed(state.iterations());
+  store.reset();
+  remove_db(path);
+}
+BENCHMARK(BM_SqliteGet)->Unit(benchmark::kMicrosecond);
+
+void BM_SqliteSnapshot(benchmark::State& state) {
+  Memory& m = memory(10000, false);
+  for (auto _ : state) {
+    auto r = m.store->snapshot();
+    benchmark::DoNotOptimize(r);
+  }
+}
+BENCHMARK(BM_SqliteSnapshot)->Unit(benchmark::kMillisecond);
+
+void BM_LexicalEmbed(benchmark::State& state) {
+  auto e = LexicalEmbedder::create().value();
+  const std::string line = "move the blue cup above the basket";
+  for (auto _ : state) benchmark::DoNotOptimize(e->embed_one(line));
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_LexicalEmbed);
+
+}  // namespace
+
+BENCHMARK_MAIN();
