@@ -110,12 +110,7 @@ BENCHMARK(BM_Retrieve)
     ->Args({100000, 0})
     ->Args({10000, 1})
     ->Args({100000, 1})
-    ->Unit(benchmark::kMillisecond)
-    ->ComputeStatistics("median", [](const std::vector<double>& v) {
-      auto s = v;
-      std::nth_element(s.begin(), s.begin() + static_cast<long>(s.size() / 2), s.end());
-      return s[s.size() / 2];
-    });
+    ->Unit(benchmark::kMillisecond);
 
 void BM_RetrieverBuild(benchmark::State& state) {
   Memory& m = memory(static_cast<int>(state.range(0)), false);
@@ -152,7 +147,7 @@ void BM_SqlitePut(benchmark::State& state) {
   store.reset();
   remove_db(path);
 }
-BENCHMARK(BM_SqlitePut)->ArgName("fsync_every_commit")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SqlitePut)->ArgName("fsync_every_commit")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void BM_SqliteGet(benchmark::State& state) {
   const std::string path = bench_file("get");
