@@ -3,6 +3,7 @@
 #include "vireskill/memory/retriever.hpp"
 
 #include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -133,11 +134,20 @@ struct VectorTable {
   }
 };
 
+// One skill version that is a task's skill for iterations [valid_from, valid_until).
 struct Entry {
-  std::shared_ptr<const Skill> skill;  // null: removed
+  std::shared_ptr<const Skill> skill;  // null: replaced or removed
+  std::uint32_t task = 0;              // dense task number
+  int valid_from = 0;
+  int valid_until = INT_MAX;           // INT_MAX: the task's latest version
   std::uint32_t desc_row = 0;
   bool has_desc = false;
   std::uint32_t line_begin = 0, line_count = 0;  // into line_ids
+};
+
+struct Versioned {
+  Skill skill;
+  int valid_from = 0, valid_until = INT_MAX;
 };
 
 struct Candidate {
@@ -158,8 +168,9 @@ struct Retriever::Impl {
   VectorTable descriptions, lines;
   std::vector<Entry> entries;
   std::vector<std::uint32_t> line_ids;
-  std::unordered_map<TaskId, std::size_t> by_task;
-  std::size_t live = 0;
+  std::unordered_map<TaskId, std::uint32_t> task_numbers;
+  std::vector<std::vector<std::size_t>> task_entries;  // per task number: its live entries
+  std::size_t live = 0;                                 // tasks with at least one live entry
 
   Impl(SkillStore& s, Embedder& e, const RetrieverOptions& o) : store(s), embedder(e), options(o) {}
 
@@ -214,35 +225,73 @@ struct Retriever::Impl {
     return ok();
   }
 
-  // Adds or replaces skills (caller holds the exclusive lock).
-  Result<void> index(const std::vector<Skill>& skills) {
-    std::vector<std::string> descs, plan_lines;
-    for (const auto& s : skills) {
-      if (!s.task_description.empty()) descs.push_back(s.task_description);
-      for (const auto& st : s.plan.steps) plan_lines.push_back(st.instruction);
+  // Every version of `task` that is its skill at some iteration, with that
+  // range. `latest` is the task's latest skill if the caller has it already.
+  Result<std::vector<Versioned>> load_task(const TaskId& task, const Skill* latest) {
+    auto hist = store.history(task);
+    if (!hist) return hist.error();
+    std::vector<Versioned> out;
+    const auto& h = *hist;
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      if (h[i].iterations.empty()) continue;
+      const int from = h[i].iterations.front();
+      int until = INT_MAX;
+      for (std::size_t j = i + 1; j < h.size(); ++j)
+        if (!h[j].iterations.empty()) {
+          until = h[j].iterations.front();
+          break;
+        }
+      if (until <= from) continue;  // replaced at its own first iteration: in no snapshot
+      Versioned v{{}, from, until};
+      if (until == INT_MAX && latest) {
+        v.skill = *latest;
+      } else {
+        auto got = store.get(task, from);
+        if (!got) return got.error();
+        if (!*got || (*got)->content_hash() != h[i].content_hash) continue;  // changed under us: next refresh
+        v.skill = std::move(**got);
+      }
+      out.push_back(std::move(v));
     }
+    return out;
+  }
+
+  // Replaces the indexed versions of each given task (caller holds the exclusive lock).
+  Result<void> index(const std::vector<std::pair<TaskId, std::vector<Versioned>>>& tasks) {
+    std::vector<std::string> descs, plan_lines;
+    for (const auto& [task, versions] : tasks)
+      for (const auto& v : versions) {
+        if (!v.skill.task_description.empty()) descs.push_back(v.skill.task_description);
+        for (const auto& st : v.skill.plan.steps) plan_lines.push_back(st.instruction);
+      }
     std::sort(descs.begin(), descs.end());
     descs.erase(std::unique(descs.begin(), descs.end()), descs.end());
     std::sort(plan_lines.begin(), plan_lines.end());
     plan_lines.erase(std::unique(plan_lines.begin(), plan_lines.end()), plan_lines.end());
     if (auto r = add_texts(descriptions, descs); !r) return r;
     if (auto r = add_texts(lines, plan_lines); !r) return r;
-    for (const auto& s : skills) {
-      Entry e;
-      e.skill = std::make_shared<const Skill>(s);
-      e.has_desc = !s.task_description.empty();
-      if (e.has_desc) e.desc_row = descriptions.rows.at(s.task_description);
-      e.line_begin = static_cast<std::uint32_t>(line_ids.size());
-      e.line_count = static_cast<std::uint32_t>(s.plan.steps.size());
-      for (const auto& st : s.plan.steps) line_ids.push_back(lines.rows.at(st.instruction));
-      auto [it, inserted] = by_task.emplace(s.task_id, entries.size());
-      if (inserted) {
+    for (const auto& [task, versions] : tasks) {
+      auto [it, inserted] = task_numbers.emplace(task, static_cast<std::uint32_t>(task_entries.size()));
+      if (inserted) task_entries.emplace_back();
+      auto& mine = task_entries[it->second];
+      if (!mine.empty()) --live;
+      for (std::size_t idx : mine) entries[idx].skill.reset();  // their line ids stay as garbage until refresh()
+      mine.clear();
+      for (const auto& v : versions) {
+        Entry e;
+        e.skill = std::make_shared<const Skill>(v.skill);
+        e.task = it->second;
+        e.valid_from = v.valid_from;
+        e.valid_until = v.valid_until;
+        e.has_desc = !v.skill.task_description.empty();
+        if (e.has_desc) e.desc_row = descriptions.rows.at(v.skill.task_description);
+        e.line_begin = static_cast<std::uint32_t>(line_ids.size());
+        e.line_count = static_cast<std::uint32_t>(v.skill.plan.steps.size());
+        for (const auto& st : v.skill.plan.steps) line_ids.push_back(lines.rows.at(st.instruction));
+        mine.push_back(entries.size());
         entries.push_back(std::move(e));
-        ++live;
-      } else {
-        if (!entries[it->second].skill) ++live;
-        entries[it->second] = std::move(e);  // old line ids stay as garbage until the next refresh()
       }
+      if (!mine.empty()) ++live;
     }
     return ok();
   }
@@ -253,7 +302,8 @@ struct Retriever::Impl {
     descriptions.dim = lines.dim = dim;
     entries.clear();
     line_ids.clear();
-    by_task.clear();
+    task_numbers.clear();
+    task_entries.clear();
     live = 0;
   }
 };
@@ -281,29 +331,30 @@ std::size_t Retriever::size() const {
 }
 
 Result<void> Retriever::refresh() {
+  // The latest skills in one read; history() per task for the iteration
+  // ranges, and get() only for older versions (other_tasks_as_of needs them).
   auto snap = impl_->store.snapshot();
   if (!snap) return snap.error();
+  std::vector<std::pair<TaskId, std::vector<Versioned>>> tasks;
+  tasks.reserve(snap->size());
+  for (const auto& latest : *snap) {
+    auto versions = impl_->load_task(latest.task_id, &latest);
+    if (!versions) return versions.error();
+    tasks.emplace_back(latest.task_id, std::move(versions).value());
+  }
   std::unique_lock lock(impl_->mutex);
   impl_->clear();
-  auto r = impl_->index(*snap);
+  auto r = impl_->index(tasks);
   if (!r) impl_->clear();  // never leave a half-built index behind
   return r;
 }
 
 Result<void> Retriever::refresh_task(const TaskId& task) {
   if (task.empty()) return make_error(ErrorCode::invalid_argument, "empty task id");
-  auto s = impl_->store.get(task);
-  if (!s) return s.error();
+  auto versions = impl_->load_task(task, nullptr);
+  if (!versions) return versions.error();
   std::unique_lock lock(impl_->mutex);
-  if (!*s) {
-    auto it = impl_->by_task.find(task);
-    if (it != impl_->by_task.end() && impl_->entries[it->second].skill) {
-      impl_->entries[it->second].skill.reset();
-      --impl_->live;
-    }
-    return ok();
-  }
-  return impl_->index({**s});
+  return impl_->index({{task, std::move(versions).value()}});
 }
 
 Result<std::vector<RetrievalHit>> Retriever::retrieve(const RetrievalQuery& q) {
@@ -389,15 +440,22 @@ Result<std::vector<RetrievalHit>> Retriever::retrieve(const RetrievalQuery& q) {
     return sum / static_cast<double>(n);
   };
 
-  // The own task's entry index, so the scan never dereferences a Skill
-  // (one cache miss per stored skill otherwise).
-  std::size_t own_idx = d.entries.size();
-  if (auto it = d.by_task.find(q.task_id); it != d.by_task.end()) own_idx = it->second;
+  // The own task's number, so the scan never dereferences a Skill (one
+  // cache miss per stored skill otherwise).
+  std::uint32_t own_task = UINT32_MAX;
+  if (auto it = d.task_numbers.find(q.task_id); it != d.task_numbers.end()) own_task = it->second;
   for (std::size_t idx = 0; idx < d.entries.size(); ++idx) {
     const Entry& e = d.entries[idx];
     if (!e.skill) continue;
-    const bool own = idx == own_idx;
+    const bool own = e.task == own_task;
     if ((own && q.exclude_current_task) || (!own && !q.skill_transfer)) continue;
+    // One version per task: the own task's latest; another task's latest, or
+    // the one current at other_tasks_as_of.
+    if (own || !q.other_tasks_as_of) {
+      if (e.valid_until != INT_MAX) continue;
+    } else if (e.valid_from > *q.other_tasks_as_of || e.valid_until <= *q.other_tasks_as_of) {
+      continue;
+    }
     if (by_task && e.has_desc) {
       const double ts = desc_score[e.desc_row];
       if (ts >= q.task_threshold) offer(top_task, kt, {ts, idx});

@@ -3,9 +3,15 @@
 // implementation lands, add its fixture to the list here: the same suite then
 // checks it against the same contract.
 
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
 #include <memory>
+#include <string>
 #include <tuple>
 
+#include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/testing/testing.hpp"
 
 namespace conformance {
@@ -14,7 +20,30 @@ struct InMemoryStoreFixture {
   static constexpr const char* name = "InMemorySkillStore";
   std::unique_ptr<vireskill::SkillStore> make() { return std::make_unique<vireskill::testing::InMemorySkillStore>(); }
 };
-using SkillStoreFixtures = std::tuple<InMemoryStoreFixture>;
+// A file-backed store in a fresh temporary directory, removed afterwards
+// (the store is destroyed before the fixture: declare the fixture first).
+struct SqliteStoreFixture {
+  static constexpr const char* name = "SqliteSkillStore";
+  SqliteStoreFixture() {
+    static std::atomic<int> counter{0};
+    dir = std::filesystem::temp_directory_path() /
+          ("vireskill_conformance_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+  }
+  ~SqliteStoreFixture() {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+  SqliteStoreFixture(const SqliteStoreFixture&) = delete;
+  SqliteStoreFixture& operator=(const SqliteStoreFixture&) = delete;
+  std::unique_ptr<vireskill::SkillStore> make() {
+    auto s = vireskill::SqliteSkillStore::open({.path = (dir / "skills.db").string()});
+    return s ? std::move(s).value() : nullptr;
+  }
+  std::filesystem::path dir;
+};
+using SkillStoreFixtures = std::tuple<InMemoryStoreFixture, SqliteStoreFixture>;
 
 struct ScriptedModelFixture {
   static constexpr const char* name = "ScriptedModel";

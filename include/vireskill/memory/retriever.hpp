@@ -29,6 +29,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,11 @@ struct RetrievalQuery {
   double task_threshold = 0.5;     ///< task-rule hits below this cosine are dropped; in [-1, 1]
   bool exclude_current_task = false;  ///< never return task_id's own skill
   bool skill_transfer = true;      ///< false ("without skill transfer"): nothing from other tasks
+  /// Other tasks' skills as of this training iteration (their version
+  /// current at it; tasks with none yet are left out), so parallel workers
+  /// see the same memory whatever order they finish in. nullopt: latest.
+  /// The own task always uses its latest skill.
+  std::optional<int> other_tasks_as_of{};
 };
 
 enum class RetrievalRule { task_similarity, line_similarity };
@@ -75,7 +81,8 @@ struct RetrieverOptions {
 
 class VIRESKILL_EXPORT Retriever : public Interface {
  public:
-  /// Builds the index from store.snapshot() (latest skill of every task).
+  /// Builds the index from the store: every task's versions that are its
+  /// skill at some iteration (snapshot() plus history() per task).
   /// invalid_argument for embed_batch == 0; errors of the store, embedder or
   /// cache are passed through.
   static Result<std::unique_ptr<Retriever>> create(SkillStore& store, Embedder& embedder,
@@ -87,8 +94,8 @@ class VIRESKILL_EXPORT Retriever : public Interface {
   Result<std::vector<RetrievalHit>> retrieve(const RetrievalQuery& query);
   /// Rebuilds the whole index from the store.
   Result<void> refresh();
-  /// Re-reads one task's latest skill from the store (removes it from the
-  /// index if the store has none).
+  /// Re-reads one task's versions from the store (e.g. right after a put;
+  /// removes the task from the index if the store has none).
   Result<void> refresh_task(const TaskId& task);
   /// Tasks in the index.
   [[nodiscard]] std::size_t size() const;

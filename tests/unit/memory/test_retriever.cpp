@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <random>
 #include <set>
@@ -279,4 +280,38 @@ TEST_CASE("retriever: stored embeddings are reused, never mixed across embedders
     CHECK(r.error().code == ErrorCode::version_mismatch);
     CHECK_THAT(r.error().message, Catch::Contains("dimension"));
   }
+}
+
+TEST_CASE("retriever: other tasks as of an iteration, own task latest", "[memory][retriever]") {
+  auto store = SqliteSkillStore::open({.path = ":memory:"}).value();
+  auto lex = LexicalEmbedder::create().value();
+  const std::string desc = "put the blue cup in the basket";
+  // Task "other": v1 at iterations 1-2, v2 from 3 (3 lines), v3 replaced at its own iteration 5.
+  REQUIRE(store->put(make_skill("other", {"grasp the blue cup"}, desc), 1).ok());
+  REQUIRE(store->put(make_skill("other", {"grasp the blue cup", "lift", "open gripper"}, desc), 3).ok());
+  REQUIRE(store->put(make_skill("other", {"grasp the red cup"}, desc), 5).ok());
+  REQUIRE(store->put(make_skill("other", {"grasp the green cup", "open gripper"}, desc), 5).ok());
+  // Task "late" only has a skill from iteration 4.
+  REQUIRE(store->put(make_skill("late", {"grasp the blue mug"}, desc), 4).ok());
+  // The own task's latest is used whatever the iteration.
+  REQUIRE(store->put(make_skill("own", {"a"}, desc), 1).ok());
+  REQUIRE(store->put(make_skill("own", {"a", "b"}, desc), 9).ok());
+  auto r = Retriever::create(*store, *lex).value();
+  CHECK(r->size() == 3);
+
+  auto lines_of = [&](std::optional<int> k) {
+    auto hits = r->retrieve({.task_id = "own", .task_description = desc, .k = 6, .other_tasks_as_of = k}).value();
+    std::map<std::string, std::size_t> out;
+    for (const auto& h : hits) out[h.skill->task_id] = h.skill->plan.steps.size();
+    return out;
+  };
+  CHECK(lines_of(1) == std::map<std::string, std::size_t>{{"other", 1}, {"own", 2}});
+  CHECK(lines_of(2) == std::map<std::string, std::size_t>{{"other", 1}, {"own", 2}});
+  CHECK(lines_of(4) == std::map<std::string, std::size_t>{{"late", 1}, {"other", 3}, {"own", 2}});
+  CHECK(lines_of(5) == std::map<std::string, std::size_t>{{"late", 1}, {"other", 2}, {"own", 2}});
+  CHECK(lines_of(std::nullopt) == std::map<std::string, std::size_t>{{"late", 1}, {"other", 2}, {"own", 2}});
+  CHECK(lines_of(0) == std::map<std::string, std::size_t>{{"own", 2}});
+  auto v5 = r->retrieve({.task_id = "own", .task_description = desc, .k = 6, .other_tasks_as_of = 5}).value();
+  for (const auto& h : v5)
+    if (h.skill->task_id == "other") CHECK(h.skill->plan.steps[0].instruction == "grasp the green cup");
 }
