@@ -45,7 +45,7 @@ inline Lane8 load8(const float* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store8(float* p, Lane8 v) { std::memcpy(p, &v, sizeof v); }
+inline void store8(float* p, const Lane8& v) { std::memcpy(p, &v, sizeof v); }
 
 // One query against one block; four partial sums keep four independent
 // multiply-add chains in flight (one chain is latency-bound).

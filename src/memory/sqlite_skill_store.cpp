@@ -253,7 +253,11 @@ struct SqliteSkillStore::Impl {
         exec(write ? "BEGIN IMMEDIATE" : "BEGIN");
         try {
           R r = body();
-          exec("COMMIT");
+          // A body that returns an error value may have written part of its
+          // work: never commit half a write.
+          bool good = true;
+          if constexpr (requires { r.ok(); }) good = r.ok();
+          exec(good ? "COMMIT" : "ROLLBACK");
           return r;
         } catch (...) {
           if (!sqlite3_get_autocommit(db)) sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
