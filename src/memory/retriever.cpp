@@ -35,52 +35,57 @@ constexpr std::size_t kBlock = 8;
 
 #if defined(__GNUC__)
 #pragma GCC diagnostic push
-// Lane8 never crosses a non-inlined, non-internal function boundary: the ABI note does not apply.
+// Lane8 never crosses a function boundary (see below): the ABI note does not apply.
 #pragma GCC diagnostic ignored "-Wpsabi"
 // Eight floats as one value (GCC/Clang vector extension): kept in registers
 // (two SSE or one AVX register), which plain float[8] accumulators are not.
 typedef float Lane8 __attribute__((vector_size(32)));
-inline Lane8 load8(const float* p) {
-  Lane8 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-inline void store8(float* p, const Lane8& v) { std::memcpy(p, &v, sizeof v); }
+// Loads and stores are memcpy in the kernels themselves, never helper
+// functions: a Lane8 passed or returned across a call between the SSE and
+// AVX clones has two different ABIs (fatal at -O0, where nothing inlines).
 
 // One query against one block; four partial sums keep four independent
 // multiply-add chains in flight (one chain is latency-bound).
 VIRESKILL_SIMD_CLONES
 void score_block(const float* query, const float* block, std::size_t dim, float* out) {
-  Lane8 a0 = {}, a1 = {}, a2 = {}, a3 = {};
+  Lane8 a0 = {}, a1 = {}, a2 = {}, a3 = {}, c0, c1, c2, c3;
   std::size_t d = 0;
   for (; d + 4 <= dim; d += 4) {
     const float* c = block + d * kBlock;
-    a0 += query[d] * load8(c);
-    a1 += query[d + 1] * load8(c + kBlock);
-    a2 += query[d + 2] * load8(c + 2 * kBlock);
-    a3 += query[d + 3] * load8(c + 3 * kBlock);
+    std::memcpy(&c0, c, sizeof c0);
+    std::memcpy(&c1, c + kBlock, sizeof c1);
+    std::memcpy(&c2, c + 2 * kBlock, sizeof c2);
+    std::memcpy(&c3, c + 3 * kBlock, sizeof c3);
+    a0 += query[d] * c0;
+    a1 += query[d + 1] * c1;
+    a2 += query[d + 2] * c2;
+    a3 += query[d + 3] * c3;
   }
-  for (; d < dim; ++d) a0 += query[d] * load8(block + d * kBlock);
-  store8(out, (a0 + a1) + (a2 + a3));
+  for (; d < dim; ++d) {
+    std::memcpy(&c0, block + d * kBlock, sizeof c0);
+    a0 += query[d] * c0;
+  }
+  a0 = (a0 + a1) + (a2 + a3);
+  std::memcpy(out, &a0, sizeof a0);
 }
 
 // Four queries against one block: each loaded block column feeds four
 // independent chains. out[k * kBlock + r] = <query k, row r>.
 VIRESKILL_SIMD_CLONES
 void score_block4(const float* const* queries, const float* block, std::size_t dim, float* out) {
-  Lane8 a0 = {}, a1 = {}, a2 = {}, a3 = {};
+  Lane8 a0 = {}, a1 = {}, a2 = {}, a3 = {}, c;
   const float *q0 = queries[0], *q1 = queries[1], *q2 = queries[2], *q3 = queries[3];
   for (std::size_t d = 0; d < dim; ++d) {
-    const Lane8 c = load8(block + d * kBlock);
+    std::memcpy(&c, block + d * kBlock, sizeof c);
     a0 += q0[d] * c;
     a1 += q1[d] * c;
     a2 += q2[d] * c;
     a3 += q3[d] * c;
   }
-  store8(out, a0);
-  store8(out + kBlock, a1);
-  store8(out + 2 * kBlock, a2);
-  store8(out + 3 * kBlock, a3);
+  std::memcpy(out, &a0, sizeof a0);
+  std::memcpy(out + kBlock, &a1, sizeof a1);
+  std::memcpy(out + 2 * kBlock, &a2, sizeof a2);
+  std::memcpy(out + 3 * kBlock, &a3, sizeof a3);
 }
 #pragma GCC diagnostic pop
 #else
