@@ -20,6 +20,9 @@
 #include "vireskill/motion/collision_world.hpp"
 #include "vireskill/motion/motion_planner.hpp"
 #include "vireskill/motion/safety_envelope.hpp"
+#include "vireskill/motion/time_parametrisation.hpp"
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 #include "vireskill/vireskill.hpp"
@@ -142,6 +145,9 @@ int main(int argc, char** argv) {
   if (!motion) return fail("motion planning", motion.error());
   std::printf("\n4. Motion: %zu coarse waypoints -> %zu collision-free waypoints in %.1f ms\n", coarse->size(),
               motion->size(), ms_since(t0));
+  auto timed = time_parametrise(*motion);
+  if (!timed) return fail("time parametrisation", timed.error());
+  *motion = std::move(*timed);
   SafetyEnvelopeConfig sec;
   sec.workspace = ws;
   sec.table_height = ws.min.z();
@@ -163,7 +169,82 @@ int main(int argc, char** argv) {
       std::printf("   wrote %s\n", (out / "after_motion.png").string().c_str());
   }
 
-  // 5. Skill memory: SQLite with snapshots, and formula-R retrieval.
+  // 5. A whole skill through the LMP executor: the plan's composer programs and
+  //    low-level LMPs (hand-written here, as an LLM would write them) run in
+  //    the sandbox, with no model: a replay.
+  {
+    Skill skill = pick_and_place_skill(def->task.id, def->task.description, "red block", "basket");
+    auto& c = skill.code;
+    auto detect_prog = [](const std::string& name) {
+      std::string var = name;
+      for (char& ch : var) if (ch == ' ') ch = '_';
+      return var + " = detect('" + name + "')\nret_val = " + var + "\n";
+    };
+    c[{LmpKind::composer, "grasp the red block"}] =
+        "movable = parse_query_obj('gripper')\n"
+        "affordance_map = get_affordance_map('a point at the center of the red block')\n"
+        "gripper_map = get_gripper_map('open everywhere except 1cm around the red block')\n"
+        "execute(movable, affordance_map=affordance_map, gripper_map=gripper_map)\n";
+    c[{LmpKind::composer, "back to default pose"}] = "reset_to_default_pose()\n";
+    c[{LmpKind::composer, "move to 10cm on top of the basket"}] =
+        "movable = parse_query_obj('gripper')\n"
+        "affordance_map = get_affordance_map('a point 10cm above the basket')\n"
+        "execute(movable, affordance_map=affordance_map)\n";
+    c[{LmpKind::composer, "open gripper"}] =
+        "movable = parse_query_obj('gripper')\n"
+        "gripper_map = get_gripper_map('open everywhere')\n"
+        "execute(movable, gripper_map=gripper_map)\n";
+    for (const char* n : {"gripper", "red block", "basket"}) c[{LmpKind::parse_query_obj, n}] = detect_prog(n);
+    c[{LmpKind::affordance, "a point at the center of the red block"}] =
+        "affordance_map = get_empty_affordance_map()\n"
+        "red_block = parse_query_obj('red block')\n"
+        "x, y, z = red_block.position\n"
+        "affordance_map[x, y, z] = 1\n"
+        "ret_val = affordance_map\n";
+    c[{LmpKind::gripper, "open everywhere except 1cm around the red block"}] =
+        "gripper_map = get_empty_gripper_map()\n"
+        "gripper_map[:, :, :] = 1\n"
+        "red_block = parse_query_obj('red block')\n"
+        "set_voxel_by_radius(gripper_map, red_block.position, radius_cm=1, value=0)\n"
+        "ret_val = gripper_map\n";
+    c[{LmpKind::affordance, "a point 10cm above the basket"}] =
+        "affordance_map = get_empty_affordance_map()\n"
+        "basket = parse_query_obj('basket')\n"
+        "(min_x, min_y, min_z), (max_x, max_y, max_z) = basket.aabb\n"
+        "center_x, center_y, center_z = basket.position\n"
+        "z = max_z + cm2index(10, 'z')\n"
+        "affordance_map[center_x, center_y, z] = 1\n"
+        "ret_val = affordance_map\n";
+    c[{LmpKind::gripper, "open everywhere"}] =
+        "gripper_map = get_empty_gripper_map()\n"
+        "gripper_map[:, :, :] = 1\n"
+        "ret_val = gripper_map\n";
+    lmp::VoxelExecutorConfig ec;
+    ec.api.table_height = ws.min.z();
+    auto executor = lmp::VoxelExecutor::create(ec);
+    if (!executor) return fail("executor", executor.error());
+    ExecOptions eo;
+    eo.seed = 2;
+    const auto te = Clock::now();
+    auto rollout = (*executor)->run(skill, def->task, **env, eo);
+    if (!rollout) return fail("executor", rollout.error());
+    std::printf("\n5. The skill \"%s\" through the LMP executor (replay, %d model calls): %s in %.1f s, %zu frames\n",
+                def->task.description.c_str(), rollout->model_calls(), rollout->success ? "SUCCESS" : "failed",
+                ms_since(te) / 1000.0, rollout->frames.size());
+    for (const auto& st : rollout->steps)
+      std::printf("   step %d %-36s frames %3d-%3d %s\n", st.step_index + 1, ("'" + st.instruction + "'").c_str(),
+                  st.frame_begin, st.frame_end, st.error ? st.error->describe().c_str() : "");
+    if (!rollout->frames.empty() && sim::write_png((out / "after_skill.png").string(), rollout->frames.back()))
+      std::printf("   wrote %s\n", (out / "after_skill.png").string().c_str());
+    if (!rollout->success) {
+      reflect::StateReflector reflector;
+      if (auto d = reflector.diagnose(def->task, skill, *rollout))
+        std::printf("   state reflection: %s in chunk %d, step %d: %s\n", std::string(to_string(d->diagnosis.kind)).c_str(),
+                    d->diagnosis.chunk_index + 1, d->diagnosis.step_index + 1, d->diagnosis.explanation.c_str());
+    }
+  }
+
+  // 6. Skill memory: SQLite with snapshots, and formula-R retrieval.
   const fs::path db = out / "skills.db";
   fs::remove(db);
   auto store = SqliteSkillStore::open({.path = db.string()});
@@ -186,13 +267,13 @@ int main(int argc, char** argv) {
   q.failed_plan.steps = {{"grasp the yellow bottle"}, {"move to 10cm on top of the basket"}, {"open gripper"}};
   auto hits = (*retriever)->retrieve(q);
   if (!hits) return fail("retrieve", hits.error());
-  std::printf("\n5. Skill memory (%s): 3 skills stored; retrieval for \"%s\":\n", db.string().c_str(),
+  std::printf("\n6. Skill memory (%s): 3 skills stored; retrieval for \"%s\":\n", db.string().c_str(),
               q.task_description.c_str());
   for (const auto& h : *hits)
     std::printf("   %-28s by %-15s score %.2f\n", h.skill->task_id.c_str(),
                 h.rule == RetrievalRule::task_similarity ? "task similarity" : "plan lines", h.score);
 
-  std::printf("\nNot in this tour yet: planning from language (the offline and LLM planners), the LMP\n"
-              "executor end to end, reflection-driven training and the report — see docs/status.md.\n");
+  std::printf("\nNot in this tour yet: planning from language (the offline and LLM planners), and so\n"
+              "reflection-driven training and its report on this world — see docs/status.md.\n");
   return 0;
 }

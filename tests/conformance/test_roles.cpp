@@ -3,6 +3,8 @@
 // wrapping). Real implementations join these suites as they land.
 #include <catch2/catch.hpp>
 
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/testing/testing.hpp"
 
 using namespace vireskill;
@@ -88,4 +90,39 @@ TEST_CASE("Executor conformance over RecordingExecutor", "[conformance][executor
   }
   CHECK(scripted.calls().size() == 4);
   CHECK(env.reset_count() == 4);
+}
+
+TEST_CASE("Executor and Reflector conformance over the real implementations", "[conformance][executor][reflector]") {
+  FakeSceneConfig cfg;
+  cfg.objects = {{"red block", {{0.1, 0.1, 0.0}, {0.14, 0.14, 0.04}}, true}};
+  FakeEnvironment env(cfg);
+  auto made = lmp::VoxelExecutor::create();
+  REQUIRE(made.ok());
+  Executor& exec = **made;
+  Skill empty;
+  empty.task_id = "t";
+  CHECK(exec.run(empty, task(), env, {}).error().code == ErrorCode::invalid_argument);
+  Skill s;
+  s.task_id = "t";
+  s.plan = plan();
+  ExecOptions cancelled;
+  std::stop_source src;
+  src.request_stop();
+  cancelled.control.stop = src.get_token();
+  CHECK(exec.run(s, task(), env, cancelled).error().code == ErrorCode::cancelled);
+  // Replay of a skill without code: a failed rollout naming the miss, not an Error.
+  auto r = exec.run(s, task(), env, {});
+  REQUIRE(r.ok());
+  CHECK_FALSE(r->success);
+  REQUIRE(r->terminal_error());
+  CHECK(r->terminal_error()->code == ErrorCode::cache_miss);
+
+  reflect::StateReflector refl;
+  Rollout good;
+  good.success = true;
+  CHECK(refl.diagnose(task(), s, good).error().code == ErrorCode::invalid_argument);
+  auto d = refl.diagnose(task(), s, *r);
+  REQUIRE(d.ok());
+  CHECK(d->diagnosis.kind == DiagnosisKind::code_error);
+  CHECK(d->diagnosis.error_code == ErrorCode::cache_miss);
 }
