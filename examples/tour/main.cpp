@@ -25,6 +25,7 @@
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
+#include "vireskill/testing/example_skills.hpp"
 #include "vireskill/vireskill.hpp"
 
 using namespace vireskill;
@@ -37,16 +38,6 @@ int fail(const char* what, const Error& e) {
 }
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-Skill pick_and_place_skill(const std::string& id, const std::string& description, const std::string& item,
-                           const std::string& container) {
-  Skill s;
-  s.task_id = id;
-  s.task_description = description;
-  s.plan.steps = {{"grasp the " + item}, {"back to default pose"}, {"move to 10cm on top of the " + container},
-                  {"open gripper"}, {"back to default pose"}};
-  s.provenance.planner = "hand-written (tour)";
-  return s;
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -173,52 +164,8 @@ int main(int argc, char** argv) {
   //    low-level LMPs (hand-written here, as an LLM would write them) run in
   //    the sandbox, with no model: a replay.
   {
-    Skill skill = pick_and_place_skill(def->task.id, def->task.description, "red block", "basket");
-    auto& c = skill.code;
-    auto detect_prog = [](const std::string& name) {
-      std::string var = name;
-      for (char& ch : var) if (ch == ' ') ch = '_';
-      return var + " = detect('" + name + "')\nret_val = " + var + "\n";
-    };
-    c[{LmpKind::composer, "grasp the red block"}] =
-        "movable = parse_query_obj('gripper')\n"
-        "affordance_map = get_affordance_map('a point at the center of the red block')\n"
-        "gripper_map = get_gripper_map('open everywhere except 1cm around the red block')\n"
-        "execute(movable, affordance_map=affordance_map, gripper_map=gripper_map)\n";
-    c[{LmpKind::composer, "back to default pose"}] = "reset_to_default_pose()\n";
-    c[{LmpKind::composer, "move to 10cm on top of the basket"}] =
-        "movable = parse_query_obj('gripper')\n"
-        "affordance_map = get_affordance_map('a point 10cm above the basket')\n"
-        "execute(movable, affordance_map=affordance_map)\n";
-    c[{LmpKind::composer, "open gripper"}] =
-        "movable = parse_query_obj('gripper')\n"
-        "gripper_map = get_gripper_map('open everywhere')\n"
-        "execute(movable, gripper_map=gripper_map)\n";
-    for (const char* n : {"gripper", "red block", "basket"}) c[{LmpKind::parse_query_obj, n}] = detect_prog(n);
-    c[{LmpKind::affordance, "a point at the center of the red block"}] =
-        "affordance_map = get_empty_affordance_map()\n"
-        "red_block = parse_query_obj('red block')\n"
-        "x, y, z = red_block.position\n"
-        "affordance_map[x, y, z] = 1\n"
-        "ret_val = affordance_map\n";
-    c[{LmpKind::gripper, "open everywhere except 1cm around the red block"}] =
-        "gripper_map = get_empty_gripper_map()\n"
-        "gripper_map[:, :, :] = 1\n"
-        "red_block = parse_query_obj('red block')\n"
-        "set_voxel_by_radius(gripper_map, red_block.position, radius_cm=1, value=0)\n"
-        "ret_val = gripper_map\n";
-    c[{LmpKind::affordance, "a point 10cm above the basket"}] =
-        "affordance_map = get_empty_affordance_map()\n"
-        "basket = parse_query_obj('basket')\n"
-        "(min_x, min_y, min_z), (max_x, max_y, max_z) = basket.aabb\n"
-        "center_x, center_y, center_z = basket.position\n"
-        "z = max_z + cm2index(10, 'z')\n"
-        "affordance_map[center_x, center_y, z] = 1\n"
-        "ret_val = affordance_map\n";
-    c[{LmpKind::gripper, "open everywhere"}] =
-        "gripper_map = get_empty_gripper_map()\n"
-        "gripper_map[:, :, :] = 1\n"
-        "ret_val = gripper_map\n";
+    const Skill skill = testing::pick_and_place_skill(
+        {def->task.id, def->task.description, "red block", "basket", 10, true});
     lmp::VoxelExecutorConfig ec;
     ec.api.table_height = ws.min.z();
     auto executor = lmp::VoxelExecutor::create(ec);
@@ -253,8 +200,8 @@ int main(int argc, char** argv) {
   for (const auto& [id, item, container] : {std::tuple{"object/red_block_in_basket", "red block", "basket"},
                                            std::tuple{"object/green_can_in_basket", "green can", "basket"},
                                            std::tuple{"goal/bowl_on_plate", "black bowl", "plate"}}) {
-    Skill s = pick_and_place_skill(id, std::string("pick up the ") + item + " and place it in the " + container, item,
-                                   container);
+    const Skill s = testing::pick_and_place_skill(
+        {id, std::string("pick up the ") + item + " and place it in the " + container, item, container, 10, true});
     if (auto v = (*store)->put(s, iteration++); !v) return fail("put", v.error());
   }
   auto embedder = LexicalEmbedder::create();

@@ -9,6 +9,7 @@
 
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/lmp/voxposer_api.hpp"
+#include "vireskill/testing/example_skills.hpp"
 #include "vireskill/testing/fake_environment.hpp"
 
 namespace voxposer_test {
@@ -32,61 +33,12 @@ inline FakeSceneConfig blocks_scene() {
 
 inline Task blocks_task() { return Task{"demo/red_on_blue", "put the red block on the blue block"}; }
 
-inline std::string detect_program(const std::string& name) {
-  std::string var = name;
-  for (char& ch : var)
-    if (ch == ' ') ch = '_';
-  return var + " = detect('" + name + "')\nret_val = " + var + "\n";
-}
+using vireskill::testing::detect_program;
 
 inline Skill red_on_blue_skill() {
-  Skill s;
-  s.task_id = "demo/red_on_blue";
-  s.task_description = "put the red block on the blue block";
-  s.plan.steps = {{"grasp the red block"}, {"back to default pose"}, {"move to 5cm on top of the blue block"},
-                  {"open gripper"}};
-  auto& c = s.code;
-  c[{LmpKind::composer, "grasp the red block"}] =
-      "movable = parse_query_obj('gripper')\n"
-      "affordance_map = get_affordance_map('a point at the center of the red block')\n"
-      "gripper_map = get_gripper_map('open everywhere except 1cm around the red block')\n"
-      "execute(movable, affordance_map=affordance_map, gripper_map=gripper_map)\n";
-  c[{LmpKind::composer, "back to default pose"}] = "reset_to_default_pose()\n";
-  c[{LmpKind::composer, "move to 5cm on top of the blue block"}] =
-      "movable = parse_query_obj('gripper')\n"
-      "affordance_map = get_affordance_map('a point 5cm above the blue block')\n"
-      "execute(movable, affordance_map=affordance_map)\n";
-  c[{LmpKind::composer, "open gripper"}] =
-      "movable = parse_query_obj('gripper')\n"
-      "gripper_map = get_gripper_map('open everywhere')\n"
-      "execute(movable, gripper_map=gripper_map)\n";
-  c[{LmpKind::parse_query_obj, "gripper"}] = detect_program("gripper");
-  c[{LmpKind::parse_query_obj, "red block"}] = detect_program("red block");
-  c[{LmpKind::parse_query_obj, "blue block"}] = detect_program("blue block");
-  c[{LmpKind::affordance, "a point at the center of the red block"}] =
-      "affordance_map = get_empty_affordance_map()\n"
-      "red_block = parse_query_obj('red block')\n"
-      "x, y, z = red_block.position\n"
-      "affordance_map[x, y, z] = 1\n"
-      "ret_val = affordance_map\n";
-  c[{LmpKind::gripper, "open everywhere except 1cm around the red block"}] =
-      "gripper_map = get_empty_gripper_map()\n"
-      "gripper_map[:, :, :] = 1\n"
-      "red_block = parse_query_obj('red block')\n"
-      "set_voxel_by_radius(gripper_map, red_block.position, radius_cm=1, value=0)\n"
-      "ret_val = gripper_map\n";
-  c[{LmpKind::affordance, "a point 5cm above the blue block"}] =
-      "affordance_map = get_empty_affordance_map()\n"
-      "blue_block = parse_query_obj('blue block')\n"
-      "(min_x, min_y, min_z), (max_x, max_y, max_z) = blue_block.aabb\n"
-      "center_x, center_y, center_z = blue_block.position\n"
-      "z = max_z + cm2index(5, 'z')\n"
-      "affordance_map[center_x, center_y, z] = 1\n"
-      "ret_val = affordance_map\n";
-  c[{LmpKind::gripper, "open everywhere"}] =
-      "gripper_map = get_empty_gripper_map()\n"
-      "gripper_map[:, :, :] = 1\n"
-      "ret_val = gripper_map\n";
+  Skill s = vireskill::testing::pick_and_place_skill(
+      {"demo/red_on_blue", "put the red block on the blue block", "red block", "blue block", 5, false});
+  s.provenance = {};
   return s;
 }
 
