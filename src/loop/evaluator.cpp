@@ -3,6 +3,7 @@
 #include <mutex>
 
 #include "loop/parallel.hpp"
+#include "vireskill/core/log.hpp"
 #include "vireskill/loop/seeds.hpp"
 
 namespace vireskill::loop {
@@ -82,7 +83,8 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
             }
             if (ok_run) ++score.successes;
             if (auto v = version_of.find(score.skill_hash); v != version_of.end())
-              (void)parts_.store->record_trial(task.id, v->second, ok_run);
+              if (auto rt = parts_.store->record_trial(task.id, v->second, ok_run); !rt)
+                log(LogLevel::warning, "loop.evaluator", task.id + ": trial counter not updated: " + rt.error().describe());
           }
           evaluated.emplace(score.skill_hash, score);
         }

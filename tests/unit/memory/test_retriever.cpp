@@ -2,6 +2,8 @@
 // options and embedding storage.
 #include <catch2/catch.hpp>
 
+#include "support/cosine.hpp"
+
 #include <algorithm>
 #include <map>
 #include <cmath>
@@ -39,15 +41,7 @@ class CountingEmbedder final : public Embedder {
   std::string name_;
 };
 
-double cosine(const Embedding& a, const Embedding& b) {
-  double d = 0, na = 0, nb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    d += double(a[i]) * b[i];
-    na += double(a[i]) * a[i];
-    nb += double(b[i]) * b[i];
-  }
-  return (na == 0 || nb == 0) ? 0.0 : d / std::sqrt(na * nb);
-}
+using test_support::cosine;
 
 struct RefHit {
   std::string task;

@@ -1,6 +1,8 @@
 // LexicalEmbedder: deterministic hashed n-gram embeddings.
 #include <catch2/catch.hpp>
 
+#include "support/cosine.hpp"
+
 #include <cmath>
 
 #include "vireskill/models/lexical_embedder.hpp"
@@ -8,15 +10,7 @@
 using namespace vireskill;
 
 namespace {
-double cosine(const Embedding& a, const Embedding& b) {
-  double d = 0, na = 0, nb = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    d += double(a[i]) * b[i];
-    na += double(a[i]) * a[i];
-    nb += double(b[i]) * b[i];
-  }
-  return (na == 0 || nb == 0) ? 0.0 : d / std::sqrt(na * nb);
-}
+using test_support::cosine;
 double norm(const Embedding& a) {
   double n = 0;
   for (float x : a) n += double(x) * x;
