@@ -249,6 +249,7 @@ json to_value(const Diagnosis& d) {
             {"chunk_index", d.chunk_index},      {"step_index", d.step_index},
             {"explanation", d.explanation},      {"evidence_frames", d.evidence_frames}};
   j["error_code"] = d.error_code ? json(to_string(*d.error_code)) : json(nullptr);
+  j["cause"] = to_string(d.cause);
   return j;
 }
 
@@ -365,6 +366,12 @@ Result<Diagnosis> diagnosis_from_value(const json& j) {
       const std::string name = str(*ec, "diagnosis.error_code");
       if (!error_code_from_string(name, code)) fail("diagnosis.error_code", "unknown error code '" + name + "'");
       d.error_code = code;
+    }
+    if (const json* c = optional_field(j, "cause")) {
+      const std::string name = str(*c, "diagnosis.cause");
+      auto cause = failure_cause_from_string(name);
+      if (!cause) fail("diagnosis.cause", "unknown failure cause '" + name + "'");
+      d.cause = *cause;
     }
     return d;
   });

@@ -1,5 +1,6 @@
 // Small out-of-line pieces of the core value types.
 #include <array>
+#include <utility>
 #include <cinttypes>
 #include <cstdio>
 #include <limits>
@@ -88,6 +89,33 @@ std::string_view to_string(DiagnosisKind k) noexcept {
     case DiagnosisKind::code_error: return "code_error";
   }
   return "execution_failure";
+}
+
+namespace {
+constexpr std::pair<FailureCause, std::string_view> kCauses[] = {
+    {FailureCause::unknown, "unknown"},
+    {FailureCause::grasp_missed, "grasp_missed"},
+    {FailureCause::slipped, "slipped"},
+    {FailureCause::placed_off_target, "placed_off_target"},
+    {FailureCause::not_released, "not_released"},
+    {FailureCause::collision, "collision"},
+    {FailureCause::unreachable, "unreachable"},
+    {FailureCause::articulation, "articulation"},
+    {FailureCause::goal_unmet, "goal_unmet"},
+    {FailureCause::code, "code"},
+};
+}  // namespace
+
+std::string_view to_string(FailureCause c) noexcept {
+  for (const auto& [v, n] : kCauses)
+    if (v == c) return n;
+  return "unknown";
+}
+
+std::optional<FailureCause> failure_cause_from_string(std::string_view name) noexcept {
+  for (const auto& [v, n] : kCauses)
+    if (n == name) return v;
+  return std::nullopt;
 }
 
 }  // namespace vireskill

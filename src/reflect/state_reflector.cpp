@@ -29,6 +29,16 @@ std::string quoted_step(const Skill& skill, int s) {
   return "step " + std::to_string(s + 1) + " ('" + skill.plan.steps[static_cast<std::size_t>(s)].instruction + "')";
 }
 
+FailureCause cause_of(ErrorCode code) {
+  switch (code) {
+    case ErrorCode::no_path:
+    case ErrorCode::envelope_violation:
+    case ErrorCode::out_of_workspace: return FailureCause::unreachable;
+    case ErrorCode::environment_error: return FailureCause::collision;
+    default: return FailureCause::unknown;
+  }
+}
+
 }  // namespace
 
 Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
@@ -39,8 +49,9 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
   for (const auto& r : rollout.steps) record_of[r.step_index] = &r;
 
   auto evidence = [&](const StepRecord& r) { return sample_frames(r.frame_begin, r.frame_end, options_.evidence_frames); };
-  auto fail_at = [&](DiagnosisKind kind, const StepRecord& r, std::string why) {
+  auto fail_at = [&](DiagnosisKind kind, const StepRecord& r, std::string why, FailureCause cause) {
     d.kind = kind;
+    d.cause = cause;
     d.step_index = r.step_index;
     d.chunk_index = chunk_of_step(chunks, r.step_index);
     d.explanation = std::move(why);
@@ -54,7 +65,8 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
     const bool code = r.error->code == ErrorCode::code_error || r.error->code == ErrorCode::cache_miss;
     d.error_code = r.error->code;
     return fail_at(code ? DiagnosisKind::code_error : DiagnosisKind::execution_failure, r,
-                   "The " + quoted_step(skill, r.step_index) + " failed: " + r.error->describe());
+                   "The " + quoted_step(skill, r.step_index) + " failed: " + r.error->describe(),
+                   code ? FailureCause::code : cause_of(r.error->code));
   }
 
   // 2-4. Walk the chunks and check each step's expected effect.
@@ -82,16 +94,29 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
       for (const auto& o : st.objects) names.push_back(o.name);
       const PlanLine line = parse_plan_line(skill.plan.steps[static_cast<std::size_t>(s)].instruction);
 
+      // Between a grasp and its release the object must stay in the gripper,
+      // whatever the step (a move, a lift, back to default pose).
+      const bool keeps_hold = line.kind != PlanLine::Kind::grasp && line.kind != PlanLine::Kind::release;
+      if (keeps_hold && holding && st.held != holding) {
+        const auto* obj = st.find(*holding);
+        return fail_at(DiagnosisKind::execution_failure, rec,
+                       "The " + *holding + " slipped out of the gripper during " + quoted_step(skill, s) + "." +
+                           (obj ? " It is now at " + point(obj->aabb.center()) + "." : std::string()),
+                       FailureCause::slipped);
+      }
+
       switch (line.kind) {
         case PlanLine::Kind::grasp: {
           auto x = resolve_object(line.object, names);
           if (!x)
             return fail_at(DiagnosisKind::logic_error, rec,
-                           "The " + quoted_step(skill, s) + " names '" + line.object + "', which is not in the scene.");
+                           "The " + quoted_step(skill, s) + " names '" + line.object + "', which is not in the scene.",
+                           FailureCause::goal_unmet);
           if (holding && *holding != *x)
             return fail_at(DiagnosisKind::logic_error, rec,
                            "The " + quoted_step(skill, s) + " grasps the " + *x + " while the " + *holding +
-                               " is still held: the gripper must be opened first.");
+                               " is still held: the gripper must be opened first.",
+                           FailureCause::not_released);
           if (st.held != x) {
             const auto* obj = st.find(*x);
             const Eigen::Vector3d ee = st.end_effector.pose.position;
@@ -102,18 +127,12 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
                      cm((ee - obj->aabb.center()).norm()) + " from its centre and " +
                      cm(ee.z() - obj->aabb.min.z()) + " above its bottom.";
             }
-            return fail_at(DiagnosisKind::execution_failure, rec, why);
+            return fail_at(DiagnosisKind::execution_failure, rec, why, FailureCause::grasp_missed);
           }
           holding = x;
           break;
         }
         case PlanLine::Kind::move: {
-          if (holding && st.held != holding) {
-            const auto* obj = st.find(*holding);
-            return fail_at(DiagnosisKind::execution_failure, rec,
-                           "The " + *holding + " slipped out of the gripper during " + quoted_step(skill, s) + "." +
-                               (obj ? " It is now at " + point(obj->aabb.center()) + "." : std::string()));
-          }
           if (auto y = resolve_object(line.target, names)) {
             target = y;
             relation = line.relation;
@@ -148,7 +167,8 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
                                    ": its centre is " + cm(off.x()) + " (x) and " + cm(off.y()) +
                                    " (y) from the " + *target + "'s centre, and its bottom is at z = " +
                                    cm(x->aabb.min.z()) + ". The " + describe(*y) + "; its top is at z = " +
-                                   cm(y->aabb.max.z()) + ". The " + describe(*x) + ".");
+                                   cm(y->aabb.max.z()) + ". The " + describe(*x) + ".",
+                               FailureCause::placed_off_target);
               }
             }
           }
@@ -163,6 +183,7 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
 
   // 5. Every chunk did what its lines say, yet the task failed: a logic error.
   d.kind = DiagnosisKind::logic_error;
+  d.cause = FailureCause::goal_unmet;
   d.chunk_index = -1;
   d.step_index = -1;
   std::string unmet;

@@ -79,8 +79,26 @@ struct Rollout {
 
 enum class DiagnosisKind { execution_failure, logic_error, code_error };
 
+/// What physically went wrong in the failing chunk, when the reflector can
+/// tell. Repair (offline rules or an LLM prompt) uses it to pick which choice
+/// of the plan to change; `unknown` is always allowed.
+enum class FailureCause {
+  unknown,
+  grasp_missed,       ///< the gripper closed but holds nothing (or the wrong thing)
+  slipped,            ///< the held object fell out during a move
+  placed_off_target,  ///< released, but not on/in/next to the target
+  not_released,       ///< the gripper never opened / still holds the object
+  collision,          ///< the motion hit something or knocked an object over
+  unreachable,        ///< no path, out of the workspace, or the safety envelope refused
+  articulation,       ///< a drawer / button / switch did not reach its state
+  goal_unmet,         ///< every chunk did its part but the task's goal is not met
+  code,               ///< generated code failed (code_error / cache_miss)
+};
+
 VIRESKILL_EXPORT std::string_view to_string(GripperAction a) noexcept;
 VIRESKILL_EXPORT std::string_view to_string(DiagnosisKind k) noexcept;
+VIRESKILL_EXPORT std::string_view to_string(FailureCause c) noexcept;
+VIRESKILL_EXPORT std::optional<FailureCause> failure_cause_from_string(std::string_view name) noexcept;
 
 /// Where and why a rollout failed.
 struct Diagnosis {
@@ -90,6 +108,7 @@ struct Diagnosis {
   std::string explanation;
   std::vector<int> evidence_frames;  ///< indices into Rollout::frames
   std::optional<ErrorCode> error_code;  ///< for code_error / no_path / envelope failures
+  FailureCause cause = FailureCause::unknown;
   friend bool operator==(const Diagnosis&, const Diagnosis&) = default;
 };
 

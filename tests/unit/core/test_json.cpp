@@ -39,10 +39,23 @@ TEST_CASE("Task, Plan and Diagnosis JSON round-trip", "[core][json]") {
   REQUIRE(p2.ok());
   CHECK(*p2 == p);
 
-  Diagnosis d{DiagnosisKind::code_error, 1, 3, "NameError: 'foo' is not defined", {4, 9}, ErrorCode::code_error};
+  Diagnosis d{DiagnosisKind::code_error, 1, 3, "NameError: 'foo' is not defined", {4, 9}, ErrorCode::code_error,
+              FailureCause::code};
   auto d2 = diagnosis_from_json(to_json(d));
   REQUIRE(d2.ok());
   CHECK(*d2 == d);
+  CHECK(d2->cause == FailureCause::code);
+
+  // Older documents have no cause: unknown. An unknown name is a parse_error naming the field.
+  auto old = diagnosis_from_json(R"({"schema":"vireskill.diagnosis/1","kind":"logic_error"})");
+  REQUIRE(old.ok());
+  CHECK(old->cause == FailureCause::unknown);
+  auto bad = diagnosis_from_json(R"({"schema":"vireskill.diagnosis/1","kind":"logic_error","cause":"gremlins"})");
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().code == ErrorCode::parse_error);
+  CHECK(bad.error().message.find("diagnosis.cause") != std::string::npos);
+  for (auto c : {FailureCause::unknown, FailureCause::slipped, FailureCause::goal_unmet, FailureCause::code})
+    CHECK(failure_cause_from_string(to_string(c)) == c);
 }
 
 TEST_CASE("Rollout JSON keeps everything but pixels", "[core][json]") {
