@@ -9,3 +9,9 @@ if(TARGET vireskill_mujoco)
   add_executable(vireskill_tour tour/main.cpp)
   target_link_libraries(vireskill_tour PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
 endif()
+
+# One task planned, executed, diagnosed and repaired (offline planner + state reflector).
+if(TARGET vireskill_mujoco)
+  add_executable(vireskill_plan_and_repair plan_and_repair/main.cpp)
+  target_link_libraries(vireskill_plan_and_repair PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
+endif()

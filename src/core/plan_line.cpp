@@ -1,7 +1,10 @@
 #include "vireskill/core/plan_line.hpp"
 
 #include <cctype>
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <initializer_list>
 
 namespace vireskill {
 namespace {
@@ -19,6 +22,13 @@ std::string lower_trim(std::string_view s) {
 }
 
 bool starts(const std::string& s, std::string_view p) { return s.rfind(p, 0) == 0; }
+
+// The text before the first of the markers.
+std::string cut(const std::string& s, std::initializer_list<std::string_view> markers) {
+  std::size_t at = s.size();
+  for (auto m : markers) at = std::min(at, s.find(m));
+  return s.substr(0, at);
+}
 
 std::string without_articles(std::string s) {
   for (std::string_view a : {"the ", "a ", "an "})
@@ -77,24 +87,84 @@ PlanLine parse_plan_line(std::string_view raw) {
     p.kind = PlanLine::Kind::reset;
   } else if (starts(s, "grasp ") || starts(s, "pick up ") || starts(s, "grab ")) {
     p.kind = PlanLine::Kind::grasp;
-    p.object = without_articles(s.substr(s.find(' ', starts(s, "pick up ") ? 5 : 0) + 1));
+    p.object = without_articles(cut(s.substr(s.find(' ', starts(s, "pick up ") ? 5 : 0) + 1), {" at "}));
+  } else if (starts(s, "move up by ") || starts(s, "lift ")) {
+    p.kind = PlanLine::Kind::move;
+    if (starts(s, "move up by ")) take_offset(s.substr(11), p.offset_cm);
+  } else if (starts(s, "move the ") && (s.find(" into ") != std::string::npos || s.find(" onto ") != std::string::npos ||
+                                        s.find(" to ") != std::string::npos)) {
+    // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"
+    p.kind = PlanLine::Kind::move;
+    std::size_t at = std::string::npos;
+    for (std::string_view w : {" into ", " onto ", " to "})
+      at = std::min(at, s.find(w));
+    p.object = without_articles(s.substr(9, at - 9));
+    std::string rest = s.substr(at + 1);
+    if (starts(rest, "to ")) rest = rest.substr(3);
+    const auto comma = rest.find(',');
+    std::string detail = comma == std::string::npos ? "" : rest.substr(comma + 1);
+    parse_target(cut(rest, {",", " at "}), p);
+    while (!detail.empty() && detail.front() == ' ') detail.erase(detail.begin());
+    take_offset(detail, p.offset_cm);
   } else if (starts(s, "move to ") || starts(s, "move into ") || starts(s, "move onto ") || starts(s, "move above ")) {
     p.kind = PlanLine::Kind::move;
     parse_target(s.substr(starts(s, "move to ") ? 8 : 5), p);  // "move into the bin" keeps "into "
   } else if (starts(s, "push ")) {
     p.kind = PlanLine::Kind::push;
-    p.object = without_articles(s.substr(5));
+    p.object = without_articles(cut(s.substr(5), {" until ", " to ", " forward", " towards "}));
   } else if (starts(s, "pull ")) {
     p.kind = PlanLine::Kind::pull;
-    p.object = without_articles(s.substr(5));
+    const std::string rest = s.substr(5);
+    p.object = without_articles(cut(rest, {" out by ", " by ", " out"}));
+    if (const auto by = rest.find(" by "); by != std::string::npos) take_offset(rest.substr(by + 4), p.offset_cm);
   } else if (starts(s, "press ")) {
     p.kind = PlanLine::Kind::press;
-    p.object = without_articles(s.substr(6));
+    p.object = without_articles(cut(s.substr(6), {" to ", " down", " at "}));
   } else if (starts(s, "turn off ") || starts(s, "turn on ")) {
     p.kind = PlanLine::Kind::press;
     p.object = without_articles(s.substr(s.find(' ', 5) + 1));
   }
   return p;
+}
+
+std::optional<std::string> resolve_object(std::string_view phrase, const SceneState& state) {
+  std::vector<std::string> names;
+  for (const auto& o : state.objects) names.push_back(o.name);
+  const std::string s = lower_trim(phrase);
+  // "<head> <relation> the <anchor>": the object named <head>... nearest the relation.
+  struct Rel {
+    std::string_view words;
+    int axis;      // 0 x, 1 y, -1 distance
+    double sign;   // score = sign * (o - a)[axis]; smaller wins
+  };
+  static constexpr Rel rels[] = {{" to the left of the ", 1, 1.0}, {" to the right of the ", 1, -1.0},
+                                 {" in front of the ", 0, -1.0},   {" behind the ", 0, 1.0},
+                                 {" next to the ", -1, 1.0}};
+  for (const auto& r : rels) {
+    const auto at = s.find(r.words);
+    if (at == std::string::npos) continue;
+    std::string head = without_articles(s.substr(0, at));
+    // "right end of the lamp switch" style prefixes are not references.
+    const auto anchor_name = resolve_object(s.substr(at + r.words.size()), names);
+    const SceneState::Object* anchor = anchor_name ? state.find(*anchor_name) : nullptr;
+    if (!anchor) break;
+    const SceneState::Object* best = nullptr;
+    double best_score = 0;
+    for (const auto& o : state.objects) {
+      std::string ln;
+      for (unsigned char c : o.name) ln.push_back(static_cast<char>(std::tolower(c)));
+      if (ln != head && !starts(ln, head + " ")) continue;
+      const Eigen::Vector3d d = o.aabb.center() - anchor->aabb.center();
+      const double score = r.axis < 0 ? d.head<2>().norm() : r.sign * d[r.axis];
+      if (!best || score < best_score) {
+        best = &o;
+        best_score = score;
+      }
+    }
+    if (best) return best->name;
+    break;
+  }
+  return resolve_object(phrase, names);
 }
 
 std::optional<std::string> resolve_object(std::string_view phrase, const std::vector<std::string>& names) {

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include <Eigen/Geometry>
 
@@ -29,13 +31,14 @@ class RolloutBackend final : public MotionBackend {
 
   void begin_step(int step) {
     step_ = step;
-    opening_at_step_begin_ = env_.end_effector().gripper_opening;
+    open_at_step_begin_ = gripper_command(env_.end_effector()) >= 0.5;
     last_commanded_gripper_.reset();
   }
+  [[nodiscard]] std::optional<double> commanded_gripper() const override { return commanded_; }
   /// close / open if the step's commands changed the gripper, else none.
   [[nodiscard]] GripperAction step_gripper_action() const {
     if (!last_commanded_gripper_) return GripperAction::none;
-    const bool was_open = opening_at_step_begin_ >= 0.5;
+    const bool was_open = open_at_step_begin_;
     const bool now_open = *last_commanded_gripper_ >= 0.5;
     if (was_open == now_open) return GripperAction::none;
     return now_open ? GripperAction::open : GripperAction::close;
@@ -56,7 +59,9 @@ class RolloutBackend final : public MotionBackend {
     auto planner = make_planner(*world);
     if (!planner) return std::move(planner).error();
     const auto t0 = Clock::now();
-    auto path = planner->reset_to_default_pose(ee, control);
+    EndEffectorState commanded = ee;  // keep the gripper as commanded, not as measured
+    commanded.gripper_opening = gripper_command(ee);
+    auto path = planner->reset_to_default_pose(commanded, control);
     rollout_.timings["motion"] += since(t0);
     if (!path) return std::move(path).error();
     return time_check_follow(*path, *world);
@@ -68,7 +73,7 @@ class RolloutBackend final : public MotionBackend {
     const Eigen::Quaterniond q = ee.pose.orientation.normalized();
     WaypointOptions wopts = config_.waypoints;
     wopts.default_rotation = {q.w(), q.x(), q.y(), q.z()};
-    wopts.default_gripper = ee.gripper_opening >= 0.5 ? 1.0 : 0.0;
+    wopts.default_gripper = gripper_command(ee) >= 0.5 ? 1.0 : 0.0;
     const WaypointMaps maps{req.rotation.get(), req.velocity.get(), req.gripper.get()};
     const bool object_centric = !req.movable.end_effector;
 
@@ -85,7 +90,7 @@ class RolloutBackend final : public MotionBackend {
       Waypoint target = t->waypoints.front();
       target.pose.position = ee.pose.position;
       Trajectory waypoints;
-      waypoints.waypoints.push_back(current_waypoint(ee, target.speed_scale));
+      waypoints.waypoints.push_back(current_waypoint(ee, target.speed_scale, gripper_command(ee)));
       waypoints.waypoints.push_back(target);
       return plan_follow(waypoints, control, {});
     }
@@ -119,7 +124,7 @@ class RolloutBackend final : public MotionBackend {
     Trajectory waypoints;
     std::vector<std::string> allowed;
     if (!object_centric) {
-      waypoints.waypoints.push_back(current_waypoint(ee, traj->waypoints.front().speed_scale));
+      waypoints.waypoints.push_back(current_waypoint(ee, traj->waypoints.front().speed_scale, gripper_command(ee)));
       for (const auto& w : traj->waypoints) waypoints.waypoints.push_back(w);
     } else {
       auto push = pushing_waypoints(req.movable, *traj, ee);
@@ -130,11 +135,18 @@ class RolloutBackend final : public MotionBackend {
     return plan_follow(waypoints, control, allowed);
   }
 
-  static Waypoint current_waypoint(const EndEffectorState& ee, double speed) {
+  /// The gripper's current command: the last one sent in this rollout; before
+  /// any, closed when holding something or nearly shut, else open.
+  [[nodiscard]] double gripper_command(const EndEffectorState& ee) const {
+    if (commanded_) return *commanded_;
+    return ee.holding || ee.gripper_opening < 0.5 ? 0.0 : 1.0;
+  }
+
+  static Waypoint current_waypoint(const EndEffectorState& ee, double speed, double gripper) {
     Waypoint w;
     w.pose = ee.pose;
     w.pose.orientation.normalize();
-    w.gripper = std::clamp(ee.gripper_opening, 0.0, 1.0);
+    w.gripper = gripper;
     w.speed_scale = speed;
     return w;
   }
@@ -174,7 +186,7 @@ class RolloutBackend final : public MotionBackend {
       w.speed_scale = speed;
       t.waypoints.push_back(w);
     };
-    add(ee.pose.position, std::clamp(ee.gripper_opening, 0.0, 1.0));
+    add(ee.pose.position, gripper_command(ee));
     Eigen::Vector3d start = contact(centres[0], direction(0));
     add(Eigen::Vector3d(start.x(), start.y(), z_above), 0.0);  // close the fingers away from everything
     add(start, 0.0);
@@ -226,6 +238,13 @@ class RolloutBackend final : public MotionBackend {
     const auto t0 = Clock::now();
     auto path = planner->plan(waypoints, control);
     rollout_.timings["motion"] += since(t0);
+    if (!path && std::getenv("VIRESKILL_DEBUG_MOTION")) {
+      for (std::size_t i = 0; i < waypoints.waypoints.size(); ++i) {
+        const auto& w = waypoints.waypoints[i];
+        std::fprintf(stderr, "  wp %zu (%.3f %.3f %.3f) g %.1f s %.2f\n", i, w.pose.position.x(), w.pose.position.y(),
+                     w.pose.position.z(), w.gripper, w.speed_scale);
+      }
+    }
     if (!path) return std::move(path).error();
     return time_check_follow(*path, *world);
   }
@@ -244,7 +263,15 @@ class RolloutBackend final : public MotionBackend {
     auto envelope = SafetyEnvelope::create(ecfg, &world);
     if (!envelope) return std::move(envelope).error();
     const auto t0 = Clock::now();
-    if (auto v = envelope->validate(*timed); !v) return std::move(v).error();
+    if (auto v = envelope->validate(*timed); !v) {
+      if (std::getenv("VIRESKILL_DEBUG_MOTION"))
+        for (std::size_t i = 0; i < timed->waypoints.size(); ++i) {
+          const auto& w = timed->waypoints[i];
+          std::fprintf(stderr, "  timed %zu (%.3f %.3f %.3f) g %.2f q %.2f %.2f %.2f %.2f\n", i, w.pose.position.x(), w.pose.position.y(),
+                       w.pose.position.z(), w.gripper, w.pose.orientation.w(), w.pose.orientation.x(), w.pose.orientation.y(), w.pose.orientation.z());
+        }
+      return std::move(v).error();
+    }
     rollout_.timings["envelope"] += since(t0);
     const auto t1 = Clock::now();
     auto report = env_.follow(*timed, step_);
@@ -256,7 +283,7 @@ class RolloutBackend final : public MotionBackend {
     }
     rollout_.trajectory.waypoints.insert(rollout_.trajectory.waypoints.end(), timed->waypoints.begin(),
                                          timed->waypoints.end());
-    if (!timed->waypoints.empty()) last_commanded_gripper_ = timed->waypoints.back().gripper;
+    if (!timed->waypoints.empty()) last_commanded_gripper_ = commanded_ = timed->waypoints.back().gripper;
     if (!report->completed)
       return make_error(ErrorCode::environment_error, "the environment stopped following the trajectory early");
     return ok();
@@ -270,8 +297,9 @@ class RolloutBackend final : public MotionBackend {
   std::uint64_t seed_;
   mutable std::uint64_t motions_ = 0;
   int step_ = 0;
-  double opening_at_step_begin_ = 1.0;
-  std::optional<double> last_commanded_gripper_;
+  bool open_at_step_begin_ = true;
+  std::optional<double> last_commanded_gripper_;  // this step's
+  std::optional<double> commanded_;               // the rollout's latest
 };
 
 }  // namespace

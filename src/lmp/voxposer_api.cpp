@@ -496,7 +496,8 @@ Result<Value> VoxPoserApi::Impl::empty_map(ValueMapKind kind) {
   }
   if (auto c = charge_map(shape().size() * sizeof(double)); !c) return std::move(c).error();
   // VoxPoser: the gripper map starts at the last gripper action (1 open, 0 closed).
-  const double last = ee.gripper_opening >= 0.5 ? 1.0 : 0.0;
+  const std::optional<double> commanded = backend ? backend->commanded_gripper() : std::nullopt;
+  const double last = commanded ? (*commanded >= 0.5 ? 1.0 : 0.0) : ((ee.gripper_opening >= 0.5 && !ee.holding) ? 1.0 : 0.0);
   auto g = empty_scalar_map(kind, shape(), last);
   if (!g) return std::move(g).error();
   return Value(std::shared_ptr<HostObject>(std::make_shared<MapObject>(kind, std::make_shared<ScalarMap>(std::move(g).value()))));

@@ -28,6 +28,8 @@ Result<void> GripperModel::validate() const {
   if (!positive(finger_thickness))
     return make_error(ErrorCode::invalid_argument, "gripper finger_thickness must be > 0");
   if (!positive(finger_depth)) return make_error(ErrorCode::invalid_argument, "gripper finger_depth must be > 0");
+  if (!std::isfinite(tip_depth) || tip_depth < 0.0 || tip_depth >= finger_length)
+    return make_error(ErrorCode::invalid_argument, "gripper tip_depth must be in [0, finger_length)");
   if (!std::isfinite(max_opening) || max_opening < 0.0)
     return make_error(ErrorCode::invalid_argument, "gripper max_opening must be finite and >= 0");
   return ok();
@@ -52,23 +54,24 @@ std::vector<OrientedBox> GripperModel::boxes(const Pose& tcp, double opening_min
 
   std::vector<OrientedBox> out;
   out.reserve(3);
-  out.push_back(place({0.0, 0.0, finger_length + palm_half_extents.z()}, palm_half_extents));
+  out.push_back(place({0.0, 0.0, finger_length - tip_depth + palm_half_extents.z()}, palm_half_extents));
   // One finger box covers every position of the finger's inner face between
   // gap_lo/2 and gap_hi/2, plus its thickness.
   const double inner_lo = gap_lo / 2.0;
   const double outer_hi = gap_hi / 2.0 + finger_thickness;
   const double centre_y = (inner_lo + outer_hi) / 2.0;
   const Eigen::Vector3d finger_half{finger_depth / 2.0, (outer_hi - inner_lo) / 2.0, finger_length / 2.0};
-  out.push_back(place({0.0, -centre_y, finger_length / 2.0}, finger_half));
-  out.push_back(place({0.0, centre_y, finger_length / 2.0}, finger_half));
+  const double finger_z = finger_length / 2.0 - tip_depth;
+  out.push_back(place({0.0, -centre_y, finger_z}, finger_half));
+  out.push_back(place({0.0, centre_y, finger_z}, finger_half));
   return out;
 }
 
 double GripperModel::reach_radius() const {
   const double finger_y = max_opening / 2.0 + finger_thickness;
   const Eigen::Vector3d palm_corner{palm_half_extents.x(), palm_half_extents.y(),
-                                    finger_length + 2.0 * palm_half_extents.z()};
-  const Eigen::Vector3d finger_corner{finger_depth / 2.0, finger_y, finger_length};
+                                    finger_length - tip_depth + 2.0 * palm_half_extents.z()};
+  const Eigen::Vector3d finger_corner{finger_depth / 2.0, finger_y, std::max(finger_length - tip_depth, tip_depth)};
   return std::max(palm_corner.norm(), finger_corner.norm());
 }
 

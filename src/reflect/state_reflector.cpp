@@ -90,8 +90,6 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
                           "StateReflector needs each step's end state; this environment gives no privileged state()");
       const SceneState& st = *rec.end_state;
       last_state = &st;
-      std::vector<std::string> names;
-      for (const auto& o : st.objects) names.push_back(o.name);
       const PlanLine line = parse_plan_line(skill.plan.steps[static_cast<std::size_t>(s)].instruction);
 
       // Between a grasp and its release the object must stay in the gripper,
@@ -107,7 +105,7 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
 
       switch (line.kind) {
         case PlanLine::Kind::grasp: {
-          auto x = resolve_object(line.object, names);
+          auto x = resolve_object(line.object, st);
           if (!x)
             return fail_at(DiagnosisKind::logic_error, rec,
                            "The " + quoted_step(skill, s) + " names '" + line.object + "', which is not in the scene.",
@@ -133,7 +131,7 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
           break;
         }
         case PlanLine::Kind::move: {
-          if (auto y = resolve_object(line.target, names)) {
+          if (auto y = resolve_object(line.target, st)) {
             target = y;
             relation = line.relation;
           }
@@ -173,6 +171,31 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
             }
           }
           holding.reset();
+          break;
+        }
+        case PlanLine::Kind::pull:
+        case PlanLine::Kind::press: {
+          // An articulated part must move: compare its joint with the step before.
+          auto x = resolve_object(line.object, st);
+          const StepRecord* before = s > 0 && record_of.count(s - 1) ? record_of.at(s - 1) : nullptr;
+          if (!x || !before || !before->end_state) break;
+          auto now = st.joints.find(*x);
+          auto then = before->end_state->joints.find(*x);
+          if (now == st.joints.end() || then == before->end_state->joints.end()) break;
+          const double moved = now->second - then->second;
+          const bool pull = line.kind == PlanLine::Kind::pull;
+          const double asked = pull ? 0.01 * line.offset_cm : 0.0;
+          char b[256];
+          if (pull && moved < 0.6 * asked) {
+            std::snprintf(b, sizeof b, "The %s moved out only %.1f cm of the %.0f cm asked in %s; it is now out %.1f cm.",
+                          x->c_str(), 100 * moved, line.offset_cm, quoted_step(skill, s).c_str(), 100 * now->second);
+            return fail_at(DiagnosisKind::execution_failure, rec, b, FailureCause::articulation);
+          }
+          if (!pull && std::abs(moved) < 1e-3) {
+            std::snprintf(b, sizeof b, "The %s did not move during %s (its joint stayed at %.3f): the press did not reach it.",
+                          x->c_str(), quoted_step(skill, s).c_str(), now->second);
+            return fail_at(DiagnosisKind::execution_failure, rec, b, FailureCause::articulation);
+          }
           break;
         }
         default:

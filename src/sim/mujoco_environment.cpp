@@ -753,6 +753,26 @@ Result<SceneInfo> MujocoEnvironment::reset(const TaskDefinition& definition, std
   }
 }
 
+GripperModel MujocoEnvironment::gripper_model() {
+  // Matches the MJCF in scene.cpp: finger boxes 2.2 x 1.2 x 9 cm reaching 2 cm
+  // below the TCP, the palm (4.4 x 13.2 x 2.8 cm) on top of them.
+  GripperModel g;
+  g.palm_half_extents = {0.022, 0.066, 0.014};
+  g.finger_length = 0.09;
+  g.tip_depth = 0.02;
+  g.finger_thickness = 0.012;
+  g.finger_depth = 0.022;
+  g.max_opening = 2.0 * kFingerTravel;
+  return g;
+}
+
+lmp::VoxelExecutorConfig MujocoEnvironment::executor_config() {
+  lmp::VoxelExecutorConfig c;
+  c.api.table_height = 0.0;  // the table top is the plane z = 0
+  c.collision.gripper = gripper_model();
+  return c;
+}
+
 std::vector<std::string> MujocoEnvironment::object_names() const { return impl_->public_names(); }
 Aabb MujocoEnvironment::workspace() const { return Impl::workspace(); }
 

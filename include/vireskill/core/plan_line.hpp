@@ -14,12 +14,20 @@
 //   push the plate forward        -> push, object "plate"
 //   pull the drawer handle        -> pull, object "drawer handle"
 //   press the button              -> press, object "button"
+//   grasp the cup at 40% of its height            -> grasp, object "cup"
+//   move up by 15cm                               -> move, offset 15
+//   move the cup onto the tray, 3cm above its top -> move, object "cup", target "tray", relation on, offset 3
+//   move the can into the basket, 2cm above its rim, 3cm to the left of its center at 60% speed
+//                                                 -> move, object "can", target "basket", relation in, offset 2
+//   pull the top drawer out by 12cm               -> pull, object "top drawer", offset 12
+//   press the right end of the lamp switch to 1cm above its top -> press, object "right end of the lamp switch"
 
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "vireskill/core/observation.hpp"
 #include "vireskill/export.hpp"
 
 namespace vireskill {
@@ -41,5 +49,12 @@ struct PlanLine {
 /// with names {"black bowl", "plate"} -> "black bowl".
 [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> resolve_object(std::string_view phrase,
                                                                          const std::vector<std::string>& names);
+
+/// As above, and references such as "the black bowl to the left of the plate"
+/// (to the left of / to the right of / in front of / behind / next to) are
+/// resolved with the objects' positions in `state` (x grows to the front, y
+/// to the right), as the planners' parse_query_obj programs do from detections.
+[[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> resolve_object(std::string_view phrase,
+                                                                         const SceneState& state);
 
 }  // namespace vireskill

@@ -88,6 +88,9 @@ class MotionBackend {
   virtual ~MotionBackend() = default;
   virtual Result<void> execute(const ExecuteRequest& request, const CallControl& control) = 0;
   virtual Result<void> reset_to_default_pose(const CallControl& control) = 0;
+  /// The last gripper command (1 open, 0 closed), if the backend knows it.
+  /// The measured opening is no guide: fingers closed on a 6 cm can stop at 60 %.
+  [[nodiscard]] virtual std::optional<double> commanded_gripper() const { return std::nullopt; }
 };
 
 struct VoxPoserApiConfig {

@@ -3,8 +3,9 @@
 //
 // Gripper frame: the origin is the tool centre point (TCP) between the
 // fingertips, which is what Waypoint::pose gives. The fingers extend from the
-// TCP along +z to the palm; the approach direction is -z, so the identity
-// orientation is a top-down grasp. Fingers close along y.
+// TCP along +z to the palm (and `tip_depth` below the TCP when the TCP sits
+// above the fingertips, as in the MuJoCo world); the approach direction is
+// -z, so the identity orientation is a top-down grasp. Fingers close along y.
 
 #include <vector>
 
@@ -33,6 +34,7 @@ struct GripperModel {
   double finger_length = 0.05;                          ///< m, along the gripper z axis
   double finger_thickness = 0.01;                       ///< m, along y (closing direction)
   double finger_depth = 0.02;                           ///< m, along x
+  double tip_depth = 0.0;                               ///< m the fingertips reach below the TCP (>= 0, < finger_length)
   double max_opening = 0.08;                            ///< m, gap between fingers when fully open
 
   /// Every dimension finite and > 0 (max_opening may be 0 for a suction-like tool).

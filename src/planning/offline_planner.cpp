@@ -1,0 +1,435 @@
+#include "vireskill/planning/offline_planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <regex>
+
+#include "offline_language.hpp"
+#include "offline_programs.hpp"
+
+namespace vireskill::planning {
+namespace {
+
+using detail::Goal;
+using detail::kCarry;
+using detail::kind_of;
+
+/// The choices of one goal's chunk, all integers (they are written into plan lines).
+struct Choices {
+  int approach = 10;  ///< cm above the object's top before descending
+  int grasp = 50;     ///< % of the object's height
+  int lift = 15;      ///< cm straight up after the grasp
+  int speed = 100;    ///< % while carrying
+  int release = 3;    ///< cm between the held object's bottom and the target's top
+  int offset = 0;     ///< cm from the target's centre
+  std::string dir = "left";
+  int pull = 12;      ///< cm a drawer is pulled
+  int gap = 5;        ///< cm in front of the cabinet a closed drawer's handle ends
+  int press = 1;      ///< cm above the top the press aims (the pads reach 2 cm lower)
+  int edge = 15;      ///< cm from the table edge a push ends
+};
+
+std::uint64_t mix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+class Sampler {
+ public:
+  explicit Sampler(std::uint64_t seed) : state_(mix(seed)) {}
+  int sample(const Range& r) {
+    state_ = mix(state_);
+    const double u = static_cast<double>(state_ >> 11) * 0x1.0p-53;
+    return static_cast<int>(std::lround(r.lo + u * (r.hi - r.lo)));
+  }
+  std::string direction() {
+    static const char* dirs[] = {"left", "right", "front", "back"};
+    state_ = mix(state_);
+    return dirs[state_ % 4];
+  }
+
+ private:
+  std::uint64_t state_;
+};
+
+int clampi(int v, const Range& r) { return std::clamp(v, static_cast<int>(std::floor(r.lo)), static_cast<int>(std::ceil(r.hi))); }
+std::string n(int v) { return std::to_string(v); }
+
+std::string speed_suffix(int s) { return s >= 100 ? "" : " at " + n(s) + "% speed"; }
+
+/// The plan lines of one goal.
+std::vector<std::string> render(const Goal& g, const Choices& c, const std::vector<std::string>& names) {
+  std::vector<std::string> out;
+  const std::string& o = g.object;
+  switch (g.kind) {
+    case Goal::Kind::place:
+    case Goal::Kind::pick_up: {
+      out.push_back("move to " + n(c.approach) + "cm on top of the " + o);
+      out.push_back("grasp the " + o + " at " + n(c.grasp) + "% of its height");
+      out.push_back("move up by " + n(c.lift) + "cm" + speed_suffix(std::min(100, c.speed + 20)));
+      if (g.kind == Goal::Kind::pick_up) break;
+      // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"
+      std::string carry = "move the " + o + (g.inside ? " into the " : " onto the ");
+      if (g.onto_table) {
+        carry += "table, " + n(c.release) + "cm above its top, " + n(std::max(c.offset, 1)) + "cm to the " + c.dir +
+                 " of the " + g.target;
+      } else {
+        carry += g.target + ", " + n(c.release) + "cm above its " + (g.inside ? "rim" : "top");
+        if (c.offset > 0) carry += ", " + n(c.offset) + "cm to the " + c.dir + " of its center";
+      }
+      out.push_back(carry + speed_suffix(c.speed));
+      out.push_back("open gripper");
+      out.push_back("back to default pose");
+      break;
+    }
+    case Goal::Kind::open:
+      out.push_back("close gripper");
+      out.push_back("move to " + n(c.approach) + "cm on top of the handle of the " + o);
+      out.push_back("move to the handle of the " + o);
+      out.push_back("pull the " + o + " out by " + n(c.pull) + "cm");
+      out.push_back("move up by " + n(c.lift) + "cm");
+      out.push_back("back to default pose");
+      break;
+    case Goal::Kind::close: {
+      std::string cabinet = "cabinet";
+      for (const auto& nm : names)
+        if (kind_of(nm) == "cabinet") cabinet = nm;
+      out.push_back("close gripper");
+      out.push_back("move to " + n(c.approach) + "cm on top of the front of the handle of the " + o);
+      out.push_back("move to the front of the handle of the " + o);
+      out.push_back("push the " + o + " until its handle is " + n(c.gap) + "cm in front of the " + cabinet);
+      out.push_back("move up by " + n(c.lift) + "cm");
+      out.push_back("back to default pose");
+      break;
+    }
+    case Goal::Kind::press: {
+      std::string what = o;
+      if (g.target == "off") what = "right end of the " + o;  // rocker switch: +y end down = off... pressed end
+      if (g.target == "on") what = "left end of the " + o;
+      out.push_back("close gripper");
+      out.push_back("move to " + n(c.approach) + "cm on top of the " + what);
+      out.push_back("press the " + what + " to " + n(c.press) + "cm above its top");
+      out.push_back("move up by " + n(c.lift) + "cm");
+      break;
+    }
+    case Goal::Kind::push:
+      out.push_back("push the " + o + " to " + n(c.edge) + "cm from the " + g.target + " edge of the table");
+      out.push_back("back to default pose");
+      break;
+  }
+  return out;
+}
+
+Choices sample(const OfflinePriors& p, std::uint64_t seed, std::size_t goal_index) {
+  Sampler s(seed * 0x100000001b3ULL + goal_index);
+  Choices c;
+  c.approach = s.sample(p.approach_height_cm);
+  c.grasp = s.sample(p.grasp_height_percent);
+  c.lift = s.sample(p.lift_height_cm);
+  c.speed = s.sample(p.transport_speed_percent);
+  c.release = s.sample(p.release_height_cm);
+  c.offset = s.sample(p.placement_offset_cm);
+  c.dir = s.direction();
+  c.pull = s.sample(p.drawer_pull_cm);
+  c.gap = s.sample(p.drawer_close_gap_cm);
+  c.press = s.sample(p.press_height_cm);
+  c.edge = s.sample(p.push_edge_distance_cm);
+  return c;
+}
+
+// ---- reading choices back from plan lines (replanning and transfer) --------
+
+struct LineNumbers {
+  std::optional<int> approach, grasp, lift, lift_speed, release, offset, speed, pull, gap, press, edge;
+  std::optional<std::string> dir;
+};
+
+/// Reads the numbers of every line about `object` (lines name the object).
+LineNumbers read_numbers(const std::vector<std::string>& lines, const std::string& object) {
+  LineNumbers r;
+  std::smatch m;
+  static const std::regex approach("move to (\\d+)cm on top of the (.+)");
+  static const std::regex grasp("grasp the (.+) at (\\d+)% of its height");
+  static const std::regex up("move up by (\\d+)cm(?: at (\\d+)% speed)?");
+  static const std::regex carry(kCarry);
+  static const std::regex pull("pull the (.+) out by (\\d+)cm.*");
+  static const std::regex gap("push the (.+) until its handle is (\\d+)cm in front of the .+");
+  static const std::regex press("press the (.+) to (\\d+)cm above its top.*");
+  static const std::regex slide("push the (.+) to (\\d+)cm from the .+ edge of the table");
+  bool mine = false;  // lines after a line about the object belong to it until the next object
+  auto about = [&](const std::string& what) { return what == object || what.ends_with(" of the " + object); };
+  for (const auto& raw : lines) {
+    const std::string l = detail::normalise(raw);
+    if (std::regex_match(l, m, approach)) {
+      mine = about(m[2]);
+      if (mine) r.approach = std::stoi(m[1]);
+    } else if (std::regex_match(l, m, grasp)) {
+      mine = m[1] == object;
+      if (mine) r.grasp = std::stoi(m[2]);
+    } else if (mine && std::regex_match(l, m, up)) {
+      r.lift = std::stoi(m[1]);
+      if (m[2].matched) r.lift_speed = std::stoi(m[2]);
+    } else if (std::regex_match(l, m, carry)) {
+      if (m[1] != object) continue;
+      r.release = std::stoi(m[4]);
+      r.offset = m[5].matched ? std::stoi(m[5]) : 0;
+      if (m[6].matched) r.dir = std::string(m[6]);
+      r.speed = m[8].matched ? std::stoi(m[8]) : 100;
+    } else if (std::regex_match(l, m, pull)) {
+      if (m[1] == object) r.pull = std::stoi(m[2]);
+    } else if (std::regex_match(l, m, gap)) {
+      if (m[1] == object) r.gap = std::stoi(m[2]);
+    } else if (std::regex_match(l, m, press)) {
+      if (about(m[1]) || m[1] == object) r.press = std::stoi(m[2]);
+    } else if (std::regex_match(l, m, slide)) {
+      if (m[1] == object) r.edge = std::stoi(m[2]);
+    }
+  }
+  return r;
+}
+
+void apply(const LineNumbers& r, Choices& c) {
+  if (r.approach) c.approach = *r.approach;
+  if (r.grasp) c.grasp = *r.grasp;
+  if (r.lift) c.lift = *r.lift;
+  if (r.release) c.release = *r.release;
+  if (r.offset) c.offset = *r.offset;
+  if (r.dir) c.dir = *r.dir;
+  if (r.speed) c.speed = *r.speed;
+  if (r.pull) c.pull = *r.pull;
+  if (r.gap) c.gap = *r.gap;
+  if (r.press) c.press = *r.press;
+  if (r.edge) c.edge = *r.edge;
+}
+
+/// Transfer: the numbers a successful example used for the same kind of
+/// object (and target), most similar example first.
+void transfer_from(const std::vector<RetrievedExample>& examples, const Goal& g, Choices& c) {
+  std::vector<const RetrievedExample*> sorted;
+  for (const auto& e : examples) sorted.push_back(&e);
+  std::stable_sort(sorted.begin(), sorted.end(), [](auto* a, auto* b) { return a->score > b->score; });
+  const std::string kind = kind_of(g.object);
+  for (const auto* e : sorted) {
+    std::vector<std::string> lines;
+    for (const auto& s : e->skill.plan.steps) lines.push_back(s.instruction);
+    // Objects of the same kind in the example: "red cup" for our "blue cup".
+    std::smatch m;
+    static const std::regex grasp("grasp the (.+) at (\\d+)% of its height");
+    static const std::regex opened("pull the (.+) out by (\\d+)cm.*");
+    static const std::regex pressed("press the (.+) to (\\d+)cm above its top.*");
+    std::optional<std::string> same;
+    for (const auto& raw : lines) {
+      const std::string l = detail::normalise(raw);
+      if ((std::regex_match(l, m, grasp) || std::regex_match(l, m, opened) || std::regex_match(l, m, pressed))) {
+        std::string obj = m[1];
+        if (const auto at = obj.rfind(" of the "); at != std::string::npos) obj = obj.substr(at + 8);
+        if (kind_of(obj) == kind) {
+          same = obj;
+          break;
+        }
+      }
+    }
+    if (!same) continue;
+    LineNumbers r = read_numbers(lines, *same);
+    // The placement numbers only carry over to the same kind of target.
+    bool same_target = false;
+    static const std::regex carry(kCarry);
+    for (const auto& raw : lines) {
+      const std::string l = detail::normalise(raw);
+      if (std::regex_match(l, m, carry) && m[1] == *same && kind_of(m[3]) == kind_of(g.target)) same_target = true;
+    }
+    if (!same_target) r.release.reset(), r.offset.reset(), r.dir.reset();
+    apply(r, c);
+    return;
+  }
+}
+
+struct Planned {
+  std::vector<Goal> goals;
+  std::vector<Choices> choices;
+};
+
+Plan to_plan(const Planned& p, const std::vector<std::string>& names, std::vector<std::pair<int, int>>* ranges = nullptr) {
+  Plan plan;
+  for (std::size_t i = 0; i < p.goals.size(); ++i) {
+    const int first = static_cast<int>(plan.steps.size());
+    for (auto& l : render(p.goals[i], p.choices[i], names)) plan.steps.push_back({std::move(l)});
+    if (ranges) ranges->emplace_back(first, static_cast<int>(plan.steps.size()) - 1);
+  }
+  return plan;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<OfflinePlanner>> OfflinePlanner::create(OfflinePlannerConfig config) {
+  const OfflinePriors& p = config.priors;
+  for (const Range* r : {&p.grasp_height_percent, &p.approach_height_cm, &p.lift_height_cm, &p.transport_speed_percent,
+                         &p.release_height_cm, &p.placement_offset_cm, &p.drawer_pull_cm, &p.drawer_close_gap_cm,
+                         &p.press_height_cm, &p.push_edge_distance_cm})
+    if (!(r->lo <= r->hi) || !std::isfinite(r->lo) || !std::isfinite(r->hi) || r->lo < 0)
+      return make_error(ErrorCode::invalid_argument, "OfflinePriors: every range needs 0 <= lo <= hi");
+  if (p.grasp_height_percent.hi > 100 || p.transport_speed_percent.lo < 5 || p.transport_speed_percent.hi > 100)
+    return make_error(ErrorCode::invalid_argument, "OfflinePriors: percentages must lie in 0..100 (speed 5..100)");
+  if (!(config.repair_step > 0 && config.repair_step <= 1))
+    return make_error(ErrorCode::invalid_argument, "OfflinePlannerConfig::repair_step must be in (0, 1]");
+  return std::unique_ptr<OfflinePlanner>(new OfflinePlanner(std::move(config)));
+}
+
+Result<PlanResult> OfflinePlanner::do_plan(const Task& task, const PlanContext& context) {
+  auto goals = detail::parse_instruction(task.description, context.object_names);
+  if (!goals) return std::move(goals).error();
+  Planned p;
+  p.goals = std::move(*goals);
+  for (std::size_t i = 0; i < p.goals.size(); ++i) {
+    Choices c = sample(config_.priors, context.seed ^ mix(static_cast<std::uint64_t>(context.attempt)), i);
+    if (config_.transfer && !context.examples.empty()) transfer_from(context.examples, p.goals[i], c);
+    p.choices.push_back(c);
+  }
+  // Two objects placed on one target must not land on the same spot.
+  for (std::size_t i = 0; i < p.goals.size(); ++i)
+    for (std::size_t j = 0; j < i; ++j)
+      if (p.goals[i].kind == Goal::Kind::place && p.goals[j].kind == Goal::Kind::place &&
+          p.goals[i].target == p.goals[j].target && p.choices[i].dir == p.choices[j].dir &&
+          p.choices[i].offset == p.choices[j].offset && p.choices[i].offset > 0) {
+        static const std::map<std::string, std::string> opposite = {
+            {"left", "right"}, {"right", "left"}, {"front", "back"}, {"back", "front"}};
+        p.choices[i].dir = opposite.at(p.choices[j].dir);
+      }
+  PlanResult out;
+  out.plan = to_plan(p, context.object_names);
+  return out;
+}
+
+Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& failed, const Diagnosis& diagnosis,
+                                             const PlanContext& context) {
+  auto goals = detail::parse_instruction(task.description, context.object_names);
+  if (!goals) return std::move(goals).error();
+  std::vector<std::string> lines;
+  for (const auto& s : failed.steps) lines.push_back(s.instruction);
+
+  Planned p;
+  p.goals = std::move(*goals);
+  for (std::size_t i = 0; i < p.goals.size(); ++i) {
+    Choices c = sample(config_.priors, context.seed, i);
+    apply(read_numbers(lines, p.goals[i].object), c);
+    p.choices.push_back(c);
+  }
+  // Which goal failed: the one whose lines hold the failing step. If the failed
+  // plan is not one this planner wrote, the repair is a fresh plan.
+  std::vector<std::pair<int, int>> ranges;
+  const Plan reread = to_plan(p, context.object_names, &ranges);
+  if (reread != failed) {
+    PlanContext fresh = context;
+    fresh.attempt += 1000;
+    return do_plan(task, fresh);
+  }
+  int goal = -1;
+  for (std::size_t i = 0; i < ranges.size(); ++i)
+    if (diagnosis.step_index >= ranges[i].first && diagnosis.step_index <= ranges[i].second) goal = static_cast<int>(i);
+  const std::string failed_line =
+      diagnosis.step_index >= 0 && diagnosis.step_index < static_cast<int>(lines.size())
+          ? detail::normalise(lines[static_cast<std::size_t>(diagnosis.step_index)])
+          : std::string();
+
+  const OfflinePriors& pr = config_.priors;
+  const double k = config_.repair_step;
+  auto step_of = [&](const Range& r) { return std::max(1, static_cast<int>(std::lround(k * (r.hi - r.lo)))); };
+  auto repair = [&](Choices& c, const Goal& g) {
+    switch (diagnosis.cause) {
+      case FailureCause::grasp_missed:
+        // Nothing held: aim at the middle of the object, where the pads reach most of it.
+        c.grasp = c.grasp > 55 ? c.grasp - step_of(pr.grasp_height_percent)
+                : c.grasp < 45 ? c.grasp + step_of(pr.grasp_height_percent)
+                               : c.grasp - step_of(pr.grasp_height_percent) / 2;
+        c.approach = clampi(c.approach + 2, pr.approach_height_cm);
+        break;
+      case FailureCause::slipped:
+        // A slip: grasp lower (more of the object between the pads), carry slower, lift less.
+        c.grasp = clampi(c.grasp - step_of(pr.grasp_height_percent), pr.grasp_height_percent);
+        c.speed = clampi(c.speed - step_of(pr.transport_speed_percent), pr.transport_speed_percent);
+        c.lift = clampi(c.lift - step_of(pr.lift_height_cm) / 2, pr.lift_height_cm);
+        break;
+      case FailureCause::placed_off_target:
+        // Closer to the centre and lower, so it cannot roll or bounce off.
+        c.offset = c.offset / 2;
+        c.release = clampi(c.release - step_of(pr.release_height_cm), pr.release_height_cm);
+        c.speed = clampi(c.speed - step_of(pr.transport_speed_percent) / 2, pr.transport_speed_percent);
+        break;
+      case FailureCause::collision:
+        // Something was hit on the way: go higher, and place on a free part of the target.
+        if (failed_line.starts_with("grasp ")) {
+          c.grasp = clampi(c.grasp + step_of(pr.grasp_height_percent), pr.grasp_height_percent);
+        } else if (failed_line.starts_with("move the ")) {
+          c.release = clampi(c.release + step_of(pr.release_height_cm), pr.release_height_cm);
+          c.dir = c.dir == "left" ? "right" : c.dir == "right" ? "front" : c.dir == "front" ? "back" : "left";
+        } else {
+          c.approach = clampi(c.approach + step_of(pr.approach_height_cm), pr.approach_height_cm);
+          c.lift = clampi(c.lift + step_of(pr.lift_height_cm), pr.lift_height_cm);
+        }
+        break;
+      case FailureCause::unreachable:
+        // The motion was refused. At a grasp, the point was too low for the
+        // fingertips (they reach below the gripper point): grasp higher.
+        if (failed_line.starts_with("grasp ")) {
+          c.grasp = clampi(c.grasp + step_of(pr.grasp_height_percent) / 2, pr.grasp_height_percent);
+          break;
+        }
+        if (failed_line.starts_with("move the ")) c.release = clampi(c.release + 2, pr.release_height_cm);
+        // Elsewhere: less extreme numbers for that line.
+        c.offset = 0;
+        c.lift = clampi(c.lift - step_of(pr.lift_height_cm), pr.lift_height_cm);
+        c.approach = clampi(c.approach - step_of(pr.approach_height_cm) / 2, pr.approach_height_cm);
+        c.pull = clampi(c.pull - step_of(pr.drawer_pull_cm) / 2, pr.drawer_pull_cm);
+        break;
+      case FailureCause::articulation:
+      case FailureCause::goal_unmet:
+        // Not far enough: pull further, press deeper, push closer to the middle
+        // of its range, place nearer the centre.
+        c.pull = clampi(c.pull + step_of(pr.drawer_pull_cm), pr.drawer_pull_cm);
+        c.gap = clampi(c.gap - step_of(pr.drawer_close_gap_cm), pr.drawer_close_gap_cm);
+        c.press = clampi(c.press - 1, pr.press_height_cm);
+        c.edge = static_cast<int>(std::lround(0.5 * (c.edge + 0.5 * (pr.push_edge_distance_cm.lo + pr.push_edge_distance_cm.hi))));
+        c.offset = c.offset / 2;
+        (void)g;
+        break;
+      case FailureCause::not_released:
+        c.release = clampi(c.release + 1, pr.release_height_cm);
+        break;
+      case FailureCause::code:
+      case FailureCause::unknown: {
+        // No physical hint: sample this goal's choices anew.
+        c = sample(pr, context.seed ^ mix(0xabcdefULL + static_cast<std::uint64_t>(context.attempt)),
+                   static_cast<std::size_t>(&g - p.goals.data()));
+        break;
+      }
+    }
+  };
+  if (goal >= 0) {
+    repair(p.choices[static_cast<std::size_t>(goal)], p.goals[static_cast<std::size_t>(goal)]);
+  } else {
+    // A plan-level failure: every goal gets the repair.
+    for (std::size_t i = 0; i < p.goals.size(); ++i) repair(p.choices[i], p.goals[i]);
+  }
+  PlanResult out;
+  out.plan = to_plan(p, context.object_names);
+  if (out.plan == failed) {
+    // The rules had nothing left to change: a fresh sample keeps the loop moving.
+    PlanContext fresh = context;
+    fresh.attempt += 1000;
+    return do_plan(task, fresh);
+  }
+  return out;
+}
+
+Result<LmpResult> OfflinePlanner::do_generate_lmp(LmpKind kind, std::string_view query, const LmpContext&) {
+  auto code = kind == LmpKind::composer ? detail::composer_program(query) : detail::low_level_program(kind, query);
+  if (!code) return std::move(code).error();
+  LmpResult out;
+  out.code = std::move(*code);
+  return out;
+}
+
+}  // namespace vireskill::planning

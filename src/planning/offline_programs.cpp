@@ -1,0 +1,255 @@
+#include "offline_programs.hpp"
+
+#include <regex>
+
+#include "offline_language.hpp"
+
+namespace vireskill::planning::detail {
+namespace {
+
+std::string q(const std::string& s) { return "'" + s + "'"; }  // names never contain quotes (checked by callers)
+
+std::string var(std::string name) {
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  if (!name.empty() && std::isdigit(static_cast<unsigned char>(name.front()))) name = "o_" + name;
+  return name;
+}
+
+Error unsupported(LmpKind kind, std::string_view query) {
+  return make_error(ErrorCode::unsupported_instruction, "the offline planner has no " + std::string(to_string(kind)) +
+                                                            " program for '" + std::string(query) + "'");
+}
+
+const char* kGripperMovable = "movable = parse_query_obj('gripper')\n";
+
+std::string speed_lines(const std::string& speed) {
+  if (speed.empty() || speed == "100") return "";
+  return "velocity_map = get_velocity_map('" + speed + "% speed everywhere')\n";
+}
+std::string execute_line(bool affordance, bool velocity, bool gripper) {
+  std::string s = "execute(movable";
+  if (affordance) s += ", affordance_map=affordance_map";
+  if (velocity) s += ", velocity_map=velocity_map";
+  if (gripper) s += ", gripper_map=gripper_map";
+  return s + ")\n";
+}
+std::string move_to(const std::string& affordance_query, const std::string& speed) {
+  const std::string v = speed_lines(speed);
+  return std::string(kGripperMovable) + "affordance_map = get_affordance_map(" + q(affordance_query) + ")\n" + v +
+         execute_line(true, !v.empty(), false);
+}
+
+/// Code that binds cx, cy (voxel centre of the footprint), top and bottom (voxel z)
+/// of an entity phrase: an object or reference, the gripper, the table, a
+/// drawer's handle, or an end of an object.
+std::string entity(const std::string& phrase) {
+  std::smatch m;
+  static const std::regex handle("(front of the )?handle of the (.+)");
+  static const std::regex end("(left|right|front|back) end of the (.+)");
+  if (phrase == "gripper") return "cx, cy, top = parse_query_obj('gripper').position\nbottom = top\n";
+  if (phrase == "table") {
+    return "table = parse_query_obj('table')\n(x0, y0, z0), (x1, y1, z1) = table.aabb\n"
+           "cx, cy = (x0 + x1) / 2, (y0 + y1) / 2\ntop = z1\nbottom = z1\n";
+  }
+  if (std::regex_match(phrase, m, handle)) {
+    const std::string d = m[2], v = var(d);
+    // The bar handle stands 4 cm off the front panel: its hook point is the
+    // gap between bar and panel, at 60 % of the panel's height.
+    std::string s = v + " = parse_query_obj(" + q(d) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n";
+    s += m[1].matched ? "cx = x1 + cm2index(1.5, 'x')\n" : "cx = x1 - cm2index(3.3, 'x')\n";
+    return s + "cy = (y0 + y1) / 2\ntop = z0 + 0.6 * (z1 - z0)\nbottom = top\n";
+  }
+  if (std::regex_match(phrase, m, end)) {
+    const std::string side = m[1], o = m[2], v = var(o);
+    std::string s = v + " = parse_query_obj(" + q(o) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n"
+                    "cx, cy = (x0 + x1) / 2, (y0 + y1) / 2\n";
+    if (side == "left") s += "cy = y0 + cm2index(2, 'y')\n";
+    if (side == "right") s += "cy = y1 - cm2index(2, 'y')\n";
+    if (side == "front") s += "cx = x1 - cm2index(2, 'x')\n";
+    if (side == "back") s += "cx = x0 + cm2index(2, 'x')\n";
+    return s + "top = z1\nbottom = z0\n";
+  }
+  const std::string v = var(phrase);
+  return v + " = parse_query_obj(" + q(phrase) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n"
+             "cx, cy = (x0 + x1) / 2, (y0 + y1) / 2\ntop = z1\nbottom = z0\n";
+}
+
+std::string shift(const std::string& cm, const std::string& dir) {
+  if (cm.empty() || cm == "0") return "";
+  if (dir == "left") return "cy = cy - cm2index(" + cm + ", 'y')\n";
+  if (dir == "right") return "cy = cy + cm2index(" + cm + ", 'y')\n";
+  if (dir == "front") return "cx = cx + cm2index(" + cm + ", 'x')\n";
+  return "cx = cx - cm2index(" + cm + ", 'x')\n";  // back
+}
+
+const char* kPointEnd = "affordance_map = get_empty_affordance_map()\naffordance_map[cx, cy, z] = 1\nret_val = affordance_map\n";
+
+Result<std::string> affordance(const std::string& query) {
+  std::smatch m;
+  static const std::regex above("a point (\\d+)cm above the (.+)");
+  static const std::regex height("a point at (\\d+)% of the height of the (.+)");
+  static const std::regex place("a point that puts the bottom of the (.+) (\\d+)cm above the (.+?)"
+                                "(?:, (\\d+)cm to the (left|right|front|back) of (?:its center|the (.+)))?");
+  static const std::regex handle("the (front of the )?handle of the (.+)");
+  static const std::regex pull("a point (\\d+)cm in front of the handle of the (.+)");
+  static const std::regex close("a point at the height of the handle of the (.+), (\\d+)cm in front of the (.+)");
+  static const std::regex edge("a point (\\d+)cm from the (front|back|left|right) edge of the table, in line with the (.+)");
+  if (std::regex_match(query, m, place)) {
+    // Keep the held object's offset from the gripper so that its bottom, not
+    // the gripper, ends up at the height asked for.
+    const std::string held = m[1], h = m[2], target = m[3];
+    std::string s = entity(m[6].matched ? std::string(m[6]) : target);
+    if (m[6].matched && target == "table")  // "above the table, 15cm to the front of the saucepan"
+      s += "table = parse_query_obj('table')\n(tx0, ty0, tz0), (tx1, ty1, tz1) = table.aabb\ntop = tz1\n";
+    s += shift(m[4], m[5]);
+    const std::string hv = "held_" + var(held);
+    s += hv + " = parse_query_obj(" + q(held) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + hv + ".aabb\n"
+         "gx, gy, gz = parse_query_obj('gripper').position\n"
+         "cx = cx + (gx - (hx0 + hx1) / 2)\ncy = cy + (gy - (hy0 + hy1) / 2)\n"
+         "z = top + cm2index(" + h + ", 'z') + (gz - hz0)\n";
+    return s + kPointEnd;
+  }
+  if (std::regex_match(query, m, above)) return entity(m[2]) + "z = top + cm2index(" + std::string(m[1]) + ", 'z')\n" + kPointEnd;
+  if (std::regex_match(query, m, height))
+    return entity(m[2]) + "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n" + kPointEnd;
+  if (std::regex_match(query, m, handle))
+    return entity(std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2])) + "z = top\n" + kPointEnd;
+  if (std::regex_match(query, m, pull))
+    return entity("handle of the " + std::string(m[2])) + "cx = cx + cm2index(" + std::string(m[1]) + ", 'x')\nz = top\n" + kPointEnd;
+  if (std::regex_match(query, m, close)) {
+    const std::string d = m[1], cm = m[2], c = m[3], cv = var(c);
+    return entity("front of the handle of the " + d) + cv + " = parse_query_obj(" + q(c) + ")\n(kx0, ky0, kz0), (kx1, ky1, kz1) = " +
+           cv + ".aabb\ncx = kx1 + cm2index(" + cm + ", 'x')\nz = top\n" + kPointEnd;
+  }
+  if (std::regex_match(query, m, edge)) {
+    const std::string cm = m[1], side = m[2], o = m[3];
+    std::string s = entity(o) + "table = parse_query_obj('table')\n(tx0, ty0, tz0), (tx1, ty1, tz1) = table.aabb\n";
+    if (side == "front") s += "cx = tx1 - cm2index(" + cm + ", 'x')\n";
+    if (side == "back") s += "cx = tx0 + cm2index(" + cm + ", 'x')\n";
+    if (side == "left") s += "cy = ty0 + cm2index(" + cm + ", 'y')\n";
+    if (side == "right") s += "cy = ty1 - cm2index(" + cm + ", 'y')\n";
+    return s + "z = (top + bottom) / 2\n" + kPointEnd;
+  }
+  return unsupported(LmpKind::affordance, query);
+}
+
+/// parse_query_obj: a scene name, the gripper, "open drawer", or
+/// "<head> <relation> the <anchor>" resolved from detections.
+Result<std::string> parse_query(const std::string& query) {
+  std::smatch m;
+  static const std::regex rel("(.+?) (to the left of|to the right of|in front of|behind|next to) the (.+)");
+  if (query == "open drawer") {
+    // The drawer that sticks out furthest towards the front (+x).
+    return std::string("best = None\nfor name in objects:\n"
+                       "    if name.endswith('drawer'):\n"
+                       "        d = detect(name)\n"
+                       "        if best is None or d.aabb[1][0] > best.aabb[1][0]:\n"
+                       "            best = d\n"
+                       "ret_val = best\n");
+  }
+  if (std::regex_match(query, m, rel)) {
+    const std::string head = m[1], relation = m[2], anchor = m[3];
+    // score: smaller is better. x grows to the front, y to the right.
+    std::string score;
+    if (relation == "to the left of") score = "o.position[1] - a.position[1]";
+    else if (relation == "to the right of") score = "a.position[1] - o.position[1]";
+    else if (relation == "in front of") score = "a.position[0] - o.position[0]";
+    else if (relation == "behind") score = "o.position[0] - a.position[0]";
+    else score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2) ** 0.5";
+    return "a = parse_query_obj(" + q(anchor) + ")\nbest = None\nbest_score = 0\nfor name in objects:\n"
+           "    if name.startswith(" + q(head + " ") + ") or name == " + q(head) + ":\n"
+           "        o = detect(name)\n"
+           "        score = " + score + "\n"
+           "        if best is None or score < best_score:\n"
+           "            best = o\n"
+           "            best_score = score\n"
+           "ret_val = best\n";
+  }
+  const std::string v = var(query);
+  return v + " = detect(" + q(query) + ")\nret_val = " + v + "\n";
+}
+
+}  // namespace
+
+Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
+  const std::string query = normalise(raw);
+  if (query.find('\'') != std::string::npos || query.find('\\') != std::string::npos)
+    return make_error(ErrorCode::unsupported_instruction, "query contains quotes: '" + query + "'");
+  std::smatch m;
+  switch (kind) {
+    case LmpKind::parse_query_obj: return parse_query(query);
+    case LmpKind::affordance: return affordance(query);
+    case LmpKind::velocity: {
+      static const std::regex speed("(\\d+)% speed everywhere");
+      if (std::regex_match(query, m, speed))
+        return "velocity_map = get_empty_velocity_map()\nvelocity_map[:, :, :] = " + std::string(m[1]) +
+               " / 100\nret_val = velocity_map\n";
+      break;
+    }
+    case LmpKind::gripper:
+      if (query == "open everywhere" || query == "close everywhere")
+        return "gripper_map = get_empty_gripper_map()\ngripper_map[:, :, :] = " + std::string(query[0] == 'o' ? "1" : "0") +
+               "\nret_val = gripper_map\n";
+      break;
+    default: break;
+  }
+  return unsupported(kind, query);
+}
+
+Result<std::string> composer_program(std::string_view raw) {
+  const std::string line = normalise(raw);
+  if (line.find('\'') != std::string::npos || line.find('\\') != std::string::npos)
+    return make_error(ErrorCode::unsupported_instruction, "plan line contains quotes: '" + line + "'");
+  std::smatch m;
+  static const std::regex approach("move to (\\d+)cm on top of the (.+)");
+  static const std::regex grasp("grasp the (.+) at (\\d+)% of its height");
+  static const std::regex up("move up by (\\d+)cm(?: at (\\d+)% speed)?");
+  static const std::regex carry(kCarry);
+  static const std::regex to_handle("move to the (front of the )?handle of the (.+)");
+  static const std::regex pull("pull the (.+) out by (\\d+)cm(?: at (\\d+)% speed)?");
+  static const std::regex push_closed("push the (.+) until its handle is (\\d+)cm in front of the (.+?)(?: at (\\d+)% speed)?");
+  static const std::regex press("press the (.+) to (\\d+)cm above its top(?: at (\\d+)% speed)?");
+  static const std::regex slide("push the (.+) to (\\d+)cm from the (front|back|left|right) edge of the table");
+
+  if (line == "open gripper" || line == "close gripper")
+    return std::string(kGripperMovable) + "gripper_map = get_gripper_map('" + (line[0] == 'o' ? "open" : "close") +
+           " everywhere')\n" + execute_line(false, false, true);
+  if (line == "back to default pose") return std::string("reset_to_default_pose()\n");
+  if (std::regex_match(line, m, approach)) return move_to("a point " + std::string(m[1]) + "cm above the " + std::string(m[2]), "");
+  if (std::regex_match(line, m, grasp)) {
+    // Descend slowly to the grasp point, then close there (VoxPoser's
+    // "close gripper" at the end effector's own voxel).
+    return move_to("a point at " + std::string(m[2]) + "% of the height of the " + std::string(m[1]), "50") +
+           "gripper_map = get_gripper_map('close everywhere')\n" + execute_line(false, false, true);
+  }
+  if (std::regex_match(line, m, up)) return move_to("a point " + std::string(m[1]) + "cm above the gripper", m[2]);
+  if (std::regex_match(line, m, carry)) {
+    std::string a = "a point that puts the bottom of the " + std::string(m[1]) + " " + std::string(m[4]) + "cm above the " +
+                    std::string(m[3]);
+    if (m[5].matched) a += ", " + std::string(m[5]) + "cm to the " + std::string(m[6]) + " of " + std::string(m[7]);
+    return move_to(a, m[8]);
+  }
+  if (std::regex_match(line, m, to_handle))
+    return move_to("the " + std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2]), "50");
+  if (std::regex_match(line, m, pull))
+    return move_to("a point " + std::string(m[2]) + "cm in front of the handle of the " + std::string(m[1]),
+                   m[3].matched ? std::string(m[3]) : "30");
+  if (std::regex_match(line, m, push_closed))
+    return move_to("a point at the height of the handle of the " + std::string(m[1]) + ", " + std::string(m[2]) +
+                       "cm in front of the " + std::string(m[3]),
+                   m[4].matched ? std::string(m[4]) : "30");
+  if (std::regex_match(line, m, press))
+    return move_to("a point " + std::string(m[2]) + "cm above the " + std::string(m[1]), m[3].matched ? std::string(m[3]) : "20");
+  if (std::regex_match(line, m, slide)) {
+    // Object-centric: the plate is the movable; the executor pushes it.
+    const std::string o = m[1];
+    return "movable = parse_query_obj(" + q(o) + ")\naffordance_map = get_affordance_map('a point " + std::string(m[2]) +
+           "cm from the " + std::string(m[3]) + " edge of the table, in line with the " + o + "')\n"
+           "velocity_map = get_velocity_map('40% speed everywhere')\n" +
+           execute_line(true, true, false);
+  }
+  return make_error(ErrorCode::unsupported_instruction, "the offline planner cannot write a composer program for '" + line + "'");
+}
+
+}  // namespace vireskill::planning::detail

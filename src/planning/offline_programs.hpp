@@ -1,0 +1,28 @@
+#pragma once
+// Private to the OfflinePlanner: the LMP program text for each plan-line form
+// (composer) and each low-level query form. These are the programs an LLM
+// following VoxPoser's prompts would write, in the subset our interpreter runs.
+
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include "vireskill/core/error.hpp"
+#include "vireskill/core/plan.hpp"
+
+namespace vireskill::planning::detail {
+
+/// The carrying line: 1 object, 2 into|onto, 3 target, 4 release cm, 5 offset
+/// cm, 6 direction, 7 "its center" or "the <object>", 8 speed %.
+inline constexpr const char* kCarry =
+    "move the (.+?) (into|onto) the (.+?), (\\d+)cm above its (?:rim|top)"
+    "(?:, (\\d+)cm to the (left|right|front|back) of (its center|the .+?))?(?: at (\\d+)% speed)?";
+
+/// The composer program for one plan line, or unsupported_instruction.
+Result<std::string> composer_program(std::string_view line);
+
+/// The program for one low-level query (parse_query_obj, affordance, ...), or
+/// unsupported_instruction naming the query.
+Result<std::string> low_level_program(LmpKind kind, std::string_view query);
+
+}  // namespace vireskill::planning::detail
