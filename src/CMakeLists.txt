@@ -9,6 +9,8 @@ endforeach()
 
 add_library(vireskill SHARED ${_sources})
 add_library(vireskill::vireskill ALIAS vireskill)
+# Generated sources: the planner's prompt templates, embedded at build time.
+include(${CMAKE_CURRENT_SOURCE_DIR}/planning/prompts.cmake)
 set_target_properties(vireskill PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
   EXPORT_NAME vireskill POSITION_INDEPENDENT_CODE ON)

@@ -39,6 +39,7 @@
 #include "vireskill/motion/motion_planner.hpp"
 #include "vireskill/motion/safety_envelope.hpp"
 #include "vireskill/motion/time_parametrisation.hpp"
+#include "vireskill/planning/llm_planner.hpp"
 #include "vireskill/reflect/chunking.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/voxel/voxel.hpp"

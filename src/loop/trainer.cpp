@@ -258,8 +258,13 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     if (const Error* e = rollout->terminal_error()) rec.error = *e;
 
     if (rollout->success) {
-      c->provenance = Provenance{planner.name(), strategy_.name, c->provenance.prompt_version, round, rec.iteration,
-                                 rec.seed};
+      // The prompt version of whatever wrote this skill: the planner's when it
+      // planned or repaired it in this round or generated code for it now, else
+      // the version the stored skill came with.
+      const bool planner_wrote = !state.from_memory || !rollout->generated_code.empty();
+      c->provenance = Provenance{planner.name(), strategy_.name,
+                                 planner_wrote ? planner.prompt_version() : c->provenance.prompt_version, round,
+                                 rec.iteration, rec.seed};
       auto v = parts_.store->put(*c, rec.iteration);
       if (!v) return v.error();  // the memory must not silently miss a success
       rec.stored_version = v->version;

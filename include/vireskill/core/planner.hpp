@@ -64,6 +64,10 @@ class VIRESKILL_EXPORT Planner : public Interface {
   Result<LmpResult> generate_lmp(LmpKind kind, std::string_view query, const LmpContext& context);
 
   [[nodiscard]] virtual std::string name() const = 0;
+  /// The version of the prompt templates this planner writes with (stored in
+  /// Provenance::prompt_version of the skills it produces); "" for planners
+  /// without prompts.
+  [[nodiscard]] virtual std::string prompt_version() const { return {}; }
 
  protected:
   virtual Result<PlanResult> do_plan(const Task& task, const PlanContext& context) = 0;

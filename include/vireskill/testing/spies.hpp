@@ -46,6 +46,7 @@ class VIRESKILL_EXPORT RecordingPlanner final : public Planner {
   [[nodiscard]] std::vector<Call> calls() const;
   [[nodiscard]] int count(Call::What what) const;
   [[nodiscard]] std::string name() const override { return inner_ ? "recording:" + inner_->name() : "recording"; }
+  [[nodiscard]] std::string prompt_version() const override { return inner_ ? inner_->prompt_version() : ""; }
 
  protected:
   Result<PlanResult> do_plan(const Task& task, const PlanContext& context) override;
