@@ -182,14 +182,16 @@ TEST_CASE("llm planner: the plan prompt holds the objects, the query and the ret
   REQUIRE(p->plan(cup_task(), scene_context()));
   CHECK(model->requests()[0].messages[1].content.find("from the skill memory") == std::string::npos);
   LlmPlannerConfig tight;
-  tight.max_example_chars = 120;
+  tight.max_example_chars = 60;  // only the 53 characters of "short one" fit
   auto small = make_planner(model, tight);
   model->clear_requests();
   ctx.examples.push_back(example("short one", {"grasp the cup"}, 0.1));
   REQUIRE(small->plan(cup_task(), ctx));
   const std::string& bounded = model->requests()[0].messages[1].content;
   CHECK(bounded.find("# Query: short one.") != std::string::npos);
-  CHECK(bounded.find("yellow cube") == std::string::npos);  // 150 characters: over the bound
+  CHECK(bounded.find("yellow cube") == std::string::npos);
+  CHECK(bounded.find("blue can") == std::string::npos);
+  CHECK(bounded.find("two plates") == std::string::npos);
 }
 
 TEST_CASE("llm planner: plan replies are cleaned: fences, bare lines, list markers, # done", "[planning][llm]") {
