@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/planning/llm_planner.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/testing/testing.hpp"
 
@@ -40,6 +41,33 @@ TEST_CASE("Planner conformance over RecordingPlanner (scripted and wrapping)", "
   CHECK(scripted.count(RecordingPlanner::Call::What::plan) == 2);
   CHECK(wrapping.count(RecordingPlanner::Call::What::plan) == 1);
   CHECK(wrapping.name() == "recording:recording");
+}
+
+TEST_CASE("Planner conformance over LlmPlanner (ScriptedModel)", "[conformance][planner]") {
+  auto model = std::make_shared<ScriptedModel>();
+  model->when([](const ChatRequest& r) { return r.phase == "plan"; },
+              {"composer(\"grasp the red block\")\ncomposer(\"open gripper\")\n# done\n"});
+  model->otherwise("affordance_map = get_empty_affordance_map()\nret_val = affordance_map\n");
+  auto created = LlmPlanner::create(model);
+  REQUIRE(created.ok());
+  Planner& p = **created;
+  auto r = p.plan(task(), {});
+  REQUIRE(r.ok());
+  CHECK(r->plan == plan());
+  Task blank = task();
+  blank.description.clear();
+  CHECK(p.plan(blank, {}).error().code == ErrorCode::invalid_argument);
+  CHECK(p.generate_lmp(LmpKind::affordance, "", {}).error().code == ErrorCode::invalid_argument);
+  auto code = p.generate_lmp(LmpKind::affordance, "a point above the plate", {});
+  REQUIRE(code.ok());
+  CHECK_FALSE(code->code.empty());
+  PlanContext cancelled;
+  std::stop_source src;
+  src.request_stop();
+  cancelled.control.stop = src.get_token();
+  CHECK(p.plan(task(), cancelled).error().code == ErrorCode::cancelled);
+  CHECK(model->call_count() == 2);  // refused calls never reach the model
+  CHECK_FALSE(p.prompt_version().empty());
 }
 
 TEST_CASE("Reflector conformance over RecordingReflector", "[conformance][reflector]") {
