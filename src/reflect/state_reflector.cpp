@@ -4,42 +4,16 @@
 #include <cstdio>
 #include <map>
 
+#include "reflect/reflect_support.hpp"
 #include "vireskill/core/plan_line.hpp"
 #include "vireskill/reflect/chunking.hpp"
 
 namespace vireskill::reflect {
-namespace {
 
-std::string cm(double metres) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.1f cm", metres * 100.0);
-  return b;
-}
-std::string point(const Eigen::Vector3d& p) {
-  char b[96];
-  std::snprintf(b, sizeof b, "(%.3f, %.3f, %.3f) m", p.x(), p.y(), p.z());
-  return b;
-}
-std::string describe(const SceneState::Object& o) {
-  const Eigen::Vector3d e = o.aabb.extent();
-  return o.name + " (size " + cm(e.x()) + " x " + cm(e.y()) + " x " + cm(e.z()) + ", centre " +
-         point(o.aabb.center()) + ")";
-}
-std::string quoted_step(const Skill& skill, int s) {
-  return "step " + std::to_string(s + 1) + " ('" + skill.plan.steps[static_cast<std::size_t>(s)].instruction + "')";
-}
-
-FailureCause cause_of(ErrorCode code) {
-  switch (code) {
-    case ErrorCode::no_path:
-    case ErrorCode::envelope_violation:
-    case ErrorCode::out_of_workspace: return FailureCause::unreachable;
-    case ErrorCode::environment_error: return FailureCause::collision;
-    default: return FailureCause::unknown;
-  }
-}
-
-}  // namespace
+using detail::cm;
+using detail::describe;
+using detail::point;
+using detail::quoted_step;
 
 Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
   Reflection out;
@@ -60,13 +34,9 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
   };
 
   // 1. The rollout ended on an error: the error is the diagnosis.
-  for (const auto& r : rollout.steps) {
-    if (!r.error) continue;
-    const bool code = r.error->code == ErrorCode::code_error || r.error->code == ErrorCode::cache_miss;
-    d.error_code = r.error->code;
-    return fail_at(code ? DiagnosisKind::code_error : DiagnosisKind::execution_failure, r,
-                   "The " + quoted_step(skill, r.step_index) + " failed: " + r.error->describe(),
-                   code ? FailureCause::code : cause_of(r.error->code));
+  if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.evidence_frames)) {
+    d = std::move(*e);
+    return out;
   }
 
   // 2-4. Walk the chunks and check each step's expected effect.

@@ -1,0 +1,59 @@
+#pragma once
+// LastFrameReflector: the Reflexion baseline. The VLM gets the task, the
+// failed plan and the rollout's last frame (no video, no chunking) and
+// reasons about the failure (phase "reflect"), answering with a JSON schema
+//   {"reflection": str, "kind": "execution_failure" | "logic_error",
+//    "failing_step": plan step (optional, -1 = unknown), "cause": FailureCause name (optional)}.
+//
+// The reflector keeps a bounded memory per task (Task::id) of its last
+// `memory_size` reflections (default 3). Earlier reflections are included
+// in the prompt, and the Diagnosis's explanation is the memory after this
+// reflection was added (newest first), so the planner's next repair prompt
+// sees every remembered reflection.
+//
+// A rollout that ended on an error gives a Diagnosis of that kind without a
+// model call (as StateReflector); such diagnoses are not remembered. A
+// rollout without frames is reflected on from the plan alone. Bad replies
+// are asked again once, then bad_response. Thread-safe (the memory is locked).
+
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/reflector.hpp"
+
+namespace vireskill::reflect {
+
+struct LastFrameReflectorOptions {
+  int memory_size = 3;      ///< reflections remembered per task (>= 1)
+  int image_width = 256;    ///< the last frame is shrunk to fit (aspect kept)
+  int image_height = 256;
+  std::string vlm_model;    ///< ChatRequest::model ("" = the model's configured one)
+  int max_tokens = 512;
+};
+
+class VIRESKILL_EXPORT LastFrameReflector final : public Reflector {
+ public:
+  /// A null `vlm` makes diagnose() return invalid_argument.
+  explicit LastFrameReflector(std::shared_ptr<LanguageModel> vlm, LastFrameReflectorOptions options = {});
+  [[nodiscard]] std::string name() const override { return "last_frame"; }
+
+  /// The remembered reflections of a task, oldest first.
+  [[nodiscard]] std::vector<std::string> memory(const TaskId& task) const;
+  void clear_memory();
+
+ protected:
+  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) override;
+
+ private:
+  std::shared_ptr<LanguageModel> vlm_;
+  LastFrameReflectorOptions options_;
+  mutable std::mutex mutex_;
+  std::map<TaskId, std::deque<std::string>> memory_;
+};
+
+}  // namespace vireskill::reflect

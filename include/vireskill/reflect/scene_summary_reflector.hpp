@@ -1,0 +1,73 @@
+#pragma once
+// SceneSummaryReflector: the REFLECT baseline. Each executed step's scene
+// (the step record's end_state) becomes a text summary: the objects with
+// their sizes and positions, what the gripper holds, the articulated
+// fixtures, and spatial relations computed from the boxes (on, in, next to,
+// left of / right of / in front of / behind). Goal predicates are never
+// shown (a real robot's perception does not have them).
+//
+// The LLM verifies the plan's steps (subgoals) in order against those
+// summaries and names the first failed one (phase "reflect_steps"):
+//   {"first_failed_step": plan step or -1, "explanation": str, "cause": FailureCause name (optional)}
+// -> execution_failure at that step. If every step passed, a second call
+// (phase "reflect_logic") asks for a plan-level explanation
+//   {"explanation": str, "failing_step": plan step or -1}
+// -> logic_error with cause goal_unmet.
+//
+// A rollout that ended on an error gives a Diagnosis of that kind without a
+// model call (as StateReflector). A rollout none of whose steps has an
+// end_state is `unsupported`. Bad replies are asked again once, then
+// bad_response. Thread-safe (no mutable state).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/observation.hpp"
+#include "vireskill/core/reflector.hpp"
+
+namespace vireskill::reflect {
+
+struct SceneRelationOptions {
+  double on_tolerance = 0.02;        ///< metres between A's bottom and B's top for "on"
+  double near_distance = 0.15;       ///< metres between centres (horizontal) for "next to"
+  double direction_distance = 0.30;  ///< pairs closer than this also get left of / in front of / ...
+};
+
+/// Spatial relations between the scene's objects, computed from their boxes
+/// (x back to front, y left to right, z up), one sentence each, e.g.
+/// "the red block is on the plate", "the cup is in the basket", "the red
+/// block is next to the blue block", "the red block is left of the blue
+/// block". Each unordered pair gives at most one of on / in / next to and at
+/// most one direction; objects are taken in the scene's order.
+[[nodiscard]] VIRESKILL_EXPORT std::vector<std::string> spatial_relations(const SceneState& state,
+                                                                          const SceneRelationOptions& options = {});
+
+/// The text summary of one scene: objects (size, centre), what is held,
+/// fixture joints, and spatial_relations. Never the goal predicates.
+[[nodiscard]] VIRESKILL_EXPORT std::string describe_scene(const SceneState& state,
+                                                          const SceneRelationOptions& options = {});
+
+struct SceneSummaryReflectorOptions {
+  SceneRelationOptions relations;
+  int evidence_frames = 4;  ///< frames of the failing step cited as evidence
+  std::string llm_model;    ///< ChatRequest::model ("" = the model's configured one)
+  int max_tokens = 512;
+};
+
+class VIRESKILL_EXPORT SceneSummaryReflector final : public Reflector {
+ public:
+  /// A null `llm` makes diagnose() return invalid_argument.
+  explicit SceneSummaryReflector(std::shared_ptr<LanguageModel> llm, SceneSummaryReflectorOptions options = {});
+  [[nodiscard]] std::string name() const override { return "scene_summary"; }
+
+ protected:
+  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) override;
+
+ private:
+  std::shared_ptr<LanguageModel> llm_;
+  SceneSummaryReflectorOptions options_;
+};
+
+}  // namespace vireskill::reflect

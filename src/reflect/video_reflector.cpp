@@ -1,0 +1,305 @@
+// VideoReflector (see video_reflector.hpp).
+
+#include "vireskill/reflect/video_reflector.hpp"
+
+#include <algorithm>
+#include <set>
+
+#include "reflect/reflect_support.hpp"
+#include "reflect/reflector_prompts.hpp"
+#include "vireskill/core/plan_line.hpp"
+#include "vireskill/reflect/chunking.hpp"
+#include "vireskill/reflect/prompting.hpp"
+
+namespace vireskill::reflect {
+namespace {
+
+using detail::json;
+
+std::string steps_range(const Chunk& c) {
+  return c.first_step == c.last_step ? "plan step " + std::to_string(c.first_step)
+                                     : "plan steps " + std::to_string(c.first_step) + "-" + std::to_string(c.last_step);
+}
+
+/// The composer program of a plan line: the skill's cached code, else the code generated during the rollout.
+const std::string* composer_code(const Skill& skill, const Rollout& rollout, const std::string& line) {
+  if (const std::string* c = skill.find_code(LmpKind::composer, line)) return c;
+  auto it = rollout.generated_code.find(LmpKey{LmpKind::composer, line});
+  return it == rollout.generated_code.end() ? nullptr : &it->second;
+}
+
+/// The chunk's lines, indexed within the chunk, each with its composer code.
+std::string chunk_code(const Skill& skill, const Rollout& rollout, const Chunk& c) {
+  std::string out;
+  for (int s = c.first_step; s <= c.last_step; ++s) {
+    const std::string& line = skill.plan.steps[static_cast<std::size_t>(s)].instruction;
+    out += "[" + std::to_string(s - c.first_step) + "] " + line + " (plan step " + std::to_string(s) + ")\n";
+    if (const std::string* code = composer_code(skill, rollout, line)) {
+      out += "```python\n" + *code;
+      if (!code->empty() && code->back() != '\n') out += "\n";
+      out += "```\n";
+    } else {
+      out += "(no composer code recorded)\n";
+    }
+  }
+  return out;
+}
+
+/// One line of text: whitespace runs become single spaces; surrounding quotes go.
+std::string one_line(const std::string& text) {
+  std::string out;
+  bool space = false;
+  for (char ch : text) {
+    if (ch == '\n' || ch == '\r' || ch == '\t' || ch == ' ') {
+      space = !out.empty();
+      continue;
+    }
+    if (space) out += ' ';
+    space = false;
+    out += ch;
+  }
+  if (out.size() >= 2 && out.front() == '"' && out.back() == '"') out = out.substr(1, out.size() - 2);
+  return out;
+}
+
+/// The chunk that was executing when video frame `f` was taken, or -1.
+int chunk_of_frame(const std::vector<Chunk>& chunks, const Rollout& rollout, int f) {
+  for (const auto& c : chunks)
+    if (c.executed && f >= c.frame_begin && f < c.frame_end) return c.index;
+  return chunk_of_step(chunks, rollout.frames[static_cast<std::size_t>(f)].step_index);
+}
+
+/// The objects the chunk's lines name, with sizes and positions before the
+/// chunk and after each of its executed steps; "" when no step has a state.
+std::string object_properties(const Skill& skill, const Rollout& rollout, const Chunk& c) {
+  std::vector<std::pair<std::string, const SceneState*>> states;
+  if (const StepRecord* before = detail::record_of(rollout, c.first_step - 1); before && before->end_state)
+    states.emplace_back("Before the chunk", &*before->end_state);
+  for (int s = c.first_step; s <= c.last_step; ++s) {
+    const StepRecord* r = detail::record_of(rollout, s);
+    if (r && r->end_state)
+      states.emplace_back("After [" + std::to_string(s - c.first_step) + "] " +
+                              skill.plan.steps[static_cast<std::size_t>(s)].instruction,
+                          &*r->end_state);
+  }
+  if (states.empty()) return "";
+
+  std::vector<std::string> names;
+  for (const auto& o : states.front().second->objects) names.push_back(o.name);
+  std::vector<std::string> related;
+  auto add = [&](const std::string& phrase) {
+    if (phrase.empty()) return;
+    if (auto n = resolve_object(phrase, names); n && std::find(related.begin(), related.end(), *n) == related.end())
+      related.push_back(*n);
+  };
+  for (int s = c.first_step; s <= c.last_step; ++s) {
+    const PlanLine line = parse_plan_line(skill.plan.steps[static_cast<std::size_t>(s)].instruction);
+    add(line.object);
+    add(line.target);
+  }
+  if (related.empty()) related = names;  // nothing named: the whole (small) scene
+
+  std::string out =
+      "Objects involved (from the simulator's state; metres, x from back to front, y from left to right, z up):\n";
+  for (const auto& [label, st] : states) {
+    out += label + ": ";
+    bool first = true;
+    for (const auto& n : related) {
+      const auto* o = st->find(n);
+      if (!o) continue;
+      out += (first ? "" : "; ") + detail::describe(*o);
+      first = false;
+    }
+    out += std::string(first ? "" : "; ") + "the gripper holds " + (st->held ? "the " + *st->held : "nothing") + ".\n";
+  }
+  return out;
+}
+
+}  // namespace
+
+VideoReflector::VideoReflector(std::shared_ptr<LanguageModel> llm, std::shared_ptr<LanguageModel> vlm,
+                               VideoReflectorOptions options)
+    : llm_(std::move(llm)), vlm_(std::move(vlm)), options_(std::move(options)) {}
+
+std::size_t VideoReflector::cached_summaries() const {
+  std::lock_guard lock(cache_mutex_);
+  return summaries_.size();
+}
+
+Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+  if (!llm_ || !vlm_) return make_error(ErrorCode::invalid_argument, "VideoReflector needs an LLM and a VLM");
+  if (options_.frames < 1 || options_.chunk_frames < 1 || options_.image_width < 1 || options_.image_height < 1 ||
+      options_.max_tokens < 1)
+    return make_error(ErrorCode::invalid_argument,
+                      "VideoReflectorOptions: frames, chunk_frames, image size and max_tokens must be positive");
+  if (skill.plan.steps.empty()) return make_error(ErrorCode::invalid_argument, "the skill's plan is empty");
+
+  Reflection out;
+  const auto chunks = split_into_chunks(skill.plan, rollout.steps);
+
+  // 1. The rollout ended on an error: the error is the diagnosis.
+  if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.chunk_frames)) {
+    out.diagnosis = std::move(*e);
+    return out;
+  }
+  if (rollout.frames.empty())
+    return make_error(ErrorCode::unsupported, "VideoReflector needs the rollout's frames; this rollout has none");
+
+  const std::string task_line = "Task: " + task.description + "\n\n";
+  auto images_of = [&](const std::vector<int>& frames) -> Result<std::vector<Image>> {
+    std::vector<Image> images;
+    for (int f : frames) {
+      auto img = prompt_image(rollout.frames[static_cast<std::size_t>(f)], options_.image_width, options_.image_height);
+      if (!img) return make_error(img.error().code, "frame " + std::to_string(f) + ": " + img.error().message);
+      images.push_back(std::move(*img));
+    }
+    return images;
+  };
+  auto request = [&](std::string_view system, std::string user, std::vector<Image> images, const std::string& model,
+                     std::string phase, std::string schema_name, std::string schema) {
+    ChatRequest r;
+    r.messages.push_back(ChatMessage{"system", std::string(system), {}});
+    r.messages.push_back(ChatMessage{"user", std::move(user), std::move(images)});
+    r.model = model;
+    r.max_tokens = options_.max_tokens;
+    r.phase = std::move(phase);
+    if (!schema.empty()) r.response_format = ResponseSchema{std::move(schema_name), std::move(schema)};
+    return r;
+  };
+
+  // 2. One sentence per chunk (cached per skill content and chunk).
+  const std::string hash = skill.content_hash();
+  std::vector<std::string> summaries;
+  for (const auto& c : chunks) {
+    const std::string code = chunk_code(skill, rollout, c);
+    const std::string key = hash + '\x1f' + std::to_string(c.first_step) + '-' + std::to_string(c.last_step) + '\x1f' + code;
+    {
+      std::lock_guard lock(cache_mutex_);
+      if (auto it = summaries_.find(key); it != summaries_.end()) {
+        summaries.push_back(it->second);
+        continue;
+      }
+    }
+    ChatRequest r = request(prompts::kSummariseSystem, task_line + "Chunk:\n" + code, {}, options_.llm_model,
+                            "summarise", "", "");
+    r.max_tokens = std::min(options_.max_tokens, 128);
+    auto s = detail::ask(
+        *llm_, std::move(r),
+        [](const std::string& reply) -> std::optional<std::string> {
+          if (one_line(reply).empty()) return "the summary is empty";
+          return std::nullopt;
+        },
+        out.usage);
+    if (!s) return std::move(s).error();
+    summaries.push_back(one_line(*s));
+    std::lock_guard lock(cache_mutex_);
+    if (summaries_.emplace(key, summaries.back()).second) {
+      summary_order_.push_back(key);
+      while (summary_order_.size() > std::max<std::size_t>(options_.summary_cache_capacity, 1)) {
+        summaries_.erase(summary_order_.front());
+        summary_order_.pop_front();
+      }
+    }
+  }
+  std::string summary_text = "Chunk summaries:\n";
+  for (const auto& c : chunks)
+    summary_text += "[" + std::to_string(c.index) + "] (" + steps_range(c) + ") " +
+                    summaries[static_cast<std::size_t>(c.index)] + "\n";
+
+  // 3. The VLM watches the down-sampled video and names the first failing chunk.
+  const int total_frames = static_cast<int>(rollout.frames.size());
+  const std::vector<int> video = sample_frames(0, total_frames, options_.frames);
+  auto video_images = images_of(video);
+  if (!video_images) return std::move(video_images).error();
+  std::string video_text = task_line + summary_text + "\nThe task was not completed. The " +
+                           std::to_string(video.size()) + " images are frames of the execution video (" +
+                           std::to_string(total_frames) + " frames in all), uniformly sampled, in time order:\n";
+  for (std::size_t i = 0; i < video.size(); ++i) {
+    const int c = chunk_of_frame(chunks, rollout, video[i]);
+    video_text += "image " + std::to_string(i + 1) + ": video frame " + std::to_string(video[i]) +
+                  (c >= 0 ? ", chunk " + std::to_string(c) : std::string(", outside any chunk")) + "\n";
+  }
+  video_text += "\n" + std::string(prompts::kVideoQuestion);
+  const int n_chunks = static_cast<int>(chunks.size());
+  auto verdict = detail::ask_json(
+      *vlm_,
+      request(prompts::kVideoSystem, std::move(video_text), std::move(*video_images), options_.vlm_model,
+              "reflect_video", "video_check", prompts::video_schema()),
+      [&](const json& j) -> std::optional<std::string> {
+        if (auto bad = detail::require_int(j, "first_failing_chunk", -1, n_chunks - 1)) return bad;
+        return detail::require_string(j, "reason");
+      },
+      out.usage);
+  if (!verdict) return std::move(verdict).error();
+  const int failing = detail::int_or(*verdict, "first_failing_chunk", -1);
+  const std::string reason = (*verdict)["reason"].get<std::string>();
+  Diagnosis& d = out.diagnosis;
+
+  if (failing >= 0) {
+    // 4. The failing chunk: its code, its frames and its objects -> a grounded explanation.
+    const Chunk& c = chunks[static_cast<std::size_t>(failing)];
+    const auto [fb, fe] = detail::clamp_frames(rollout, c.frame_begin, c.frame_end);
+    const std::vector<int> frames = sample_frames(fb, fe, options_.chunk_frames);
+    auto images = images_of(frames);
+    if (!images) return std::move(images).error();
+    std::string text = task_line + "Failing chunk [" + std::to_string(c.index) + "] (" + steps_range(c) +
+                       "): " + summaries[static_cast<std::size_t>(c.index)] + "\nWhat the video check saw: " + reason +
+                       "\n\nThe chunk's lines and the code that ran for each:\n" + chunk_code(skill, rollout, c);
+    if (auto props = object_properties(skill, rollout, c); !props.empty()) text += "\n" + props;
+    if (frames.empty()) {
+      text += "\nNo video frames were recorded for this chunk.\n";
+    } else {
+      text += "\nThe " + std::to_string(frames.size()) + " images are this chunk's frames in time order:";
+      for (std::size_t i = 0; i < frames.size(); ++i)
+        text += std::string(i ? "," : "") + " image " + std::to_string(i + 1) + " = video frame " +
+                std::to_string(frames[i]);
+      text += "\n";
+    }
+    text += "\n" + std::string(prompts::kChunkQuestion);
+    const int chunk_len = c.last_step - c.first_step + 1;
+    auto why = detail::ask_json(
+        *vlm_,
+        request(prompts::kChunkSystem, std::move(text), std::move(*images), options_.vlm_model, "reflect_chunk",
+                "chunk_explanation", prompts::chunk_schema()),
+        [&](const json& j) -> std::optional<std::string> {
+          if (auto bad = detail::require_string(j, "explanation")) return bad;
+          if (auto bad = detail::require_cause(j, "cause")) return bad;
+          return detail::require_int(j, "failing_step", 0, chunk_len - 1, /*optional=*/true);
+        },
+        out.usage);
+    if (!why) return std::move(why).error();
+    d.kind = DiagnosisKind::execution_failure;
+    d.chunk_index = c.index;
+    const int in_chunk = detail::int_or(*why, "failing_step", -1);
+    d.step_index = in_chunk >= 0 ? c.first_step + in_chunk : -1;
+    d.explanation = (*why)["explanation"].get<std::string>();
+    d.cause = detail::cause_or(*why, "cause", FailureCause::unknown);
+    d.evidence_frames = frames;
+    return out;
+  }
+
+  // 5. Every chunk succeeded but the task failed: the plan's logic is wrong.
+  const int n_steps = static_cast<int>(skill.plan.steps.size());
+  std::string text = task_line + "Plan:\n" + detail::plan_listing(skill.plan) + "\n" + summary_text +
+                     "\nThe video check found that every chunk did what its summary says: " + reason + "\n\n" +
+                     std::string(prompts::kLogicQuestion);
+  auto logic = detail::ask_json(
+      *llm_,
+      request(prompts::kLogicSystem, std::move(text), {}, options_.llm_model, "reflect_logic", "logic_check",
+              prompts::logic_schema()),
+      [&](const json& j) -> std::optional<std::string> {
+        if (auto bad = detail::require_string(j, "explanation")) return bad;
+        return detail::require_int(j, "failing_step", -1, n_steps - 1, /*optional=*/true);
+      },
+      out.usage);
+  if (!logic) return std::move(logic).error();
+  d.kind = DiagnosisKind::logic_error;
+  d.cause = FailureCause::goal_unmet;
+  d.step_index = detail::int_or(*logic, "failing_step", -1);
+  d.chunk_index = d.step_index >= 0 ? chunk_of_step(chunks, d.step_index) : -1;
+  d.explanation = (*logic)["explanation"].get<std::string>();
+  d.evidence_frames = video;
+  return out;
+}
+
+}  // namespace vireskill::reflect
