@@ -27,8 +27,12 @@ bool is_on(const Object& a, const Object& b, const SceneRelationOptions& o) {
   return footprints_overlap(a.aabb, b.aabb) && std::abs(a.aabb.min.z() - b.aabb.max.z()) <= o.on_tolerance &&
          a.aabb.center().z() > b.aabb.center().z();
 }
+/// A inside B: A's centre over B's footprint, A's bottom between B's bottom
+/// and top, and A no wider than B (a container holds smaller things).
 bool is_in(const Object& a, const Object& b, const SceneRelationOptions& o) {
-  return centre_over(a.aabb, b.aabb) && a.aabb.min.z() >= b.aabb.min.z() - o.on_tolerance &&
+  const Eigen::Vector3d ea = a.aabb.extent(), eb = b.aabb.extent();
+  return centre_over(a.aabb, b.aabb) && ea.x() <= eb.x() && ea.y() <= eb.y() &&
+         a.aabb.min.z() >= b.aabb.min.z() - o.on_tolerance &&
          a.aabb.min.z() < b.aabb.max.z() - o.on_tolerance;
 }
 

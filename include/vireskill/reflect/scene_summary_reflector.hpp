@@ -37,7 +37,9 @@ struct SceneRelationOptions {
 
 /// Spatial relations between the scene's objects, computed from their boxes
 /// (x back to front, y left to right, z up), one sentence each, e.g.
-/// "the red block is on the plate", "the cup is in the basket", "the red
+/// "the red block is on the plate" (footprints overlap, A's bottom at B's
+/// top), "the cup is in the basket" (A's centre over B, A's bottom inside
+/// B's height, A no wider than B), "the red
 /// block is next to the blue block", "the red block is left of the blue
 /// block". Each unordered pair gives at most one of on / in / next to and at
 /// most one direction; objects are taken in the scene's order.
