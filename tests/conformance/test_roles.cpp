@@ -4,7 +4,10 @@
 #include <catch2/catch.hpp>
 
 #include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/reflect/last_frame_reflector.hpp"
+#include "vireskill/reflect/scene_summary_reflector.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
+#include "vireskill/reflect/video_reflector.hpp"
 #include "vireskill/testing/testing.hpp"
 
 using namespace vireskill;
@@ -125,4 +128,34 @@ TEST_CASE("Executor and Reflector conformance over the real implementations", "[
   REQUIRE(d.ok());
   CHECK(d->diagnosis.kind == DiagnosisKind::code_error);
   CHECK(d->diagnosis.error_code == ErrorCode::cache_miss);
+}
+
+TEST_CASE("Reflector conformance over the model-based reflectors", "[conformance][reflector]") {
+  auto model = std::make_shared<ScriptedModel>();  // no rules: any call would fail the diagnosis
+  reflect::VideoReflector video(model, model);
+  reflect::LastFrameReflector last_frame(model);
+  reflect::SceneSummaryReflector scene(model);
+  Skill s;
+  s.task_id = "t";
+  s.plan = plan();
+  Rollout good;
+  good.success = true;
+  Rollout miss;
+  StepRecord rec;
+  rec.step_index = 0;
+  rec.error = make_error(ErrorCode::cache_miss, "no composer program");
+  miss.steps.push_back(rec);
+  std::vector<std::string> names;
+  for (Reflector* r : {static_cast<Reflector*>(&video), static_cast<Reflector*>(&last_frame),
+                       static_cast<Reflector*>(&scene)}) {
+    CHECK(r->diagnose(task(), s, good).error().code == ErrorCode::invalid_argument);
+    auto d = r->diagnose(task(), s, miss);
+    REQUIRE(d.ok());
+    CHECK(d->diagnosis.kind == DiagnosisKind::code_error);
+    CHECK(d->diagnosis.error_code == ErrorCode::cache_miss);
+    CHECK(d->usage.empty());
+    names.push_back(r->name());
+  }
+  CHECK(model->call_count() == 0);
+  CHECK(names == std::vector<std::string>{"video", "last_frame", "scene_summary"});
 }
