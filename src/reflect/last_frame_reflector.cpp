@@ -35,7 +35,7 @@ Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill
 
   Reflection out;
   const auto chunks = split_into_chunks(skill.plan, rollout.steps);
-  if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, 1)) {
+  if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, /*evidence_count=*/4)) {
     out.diagnosis = std::move(*e);
     return out;
   }

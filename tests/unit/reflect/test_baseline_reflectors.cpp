@@ -130,6 +130,7 @@ TEST_CASE("LastFrameReflector: error-ended rollouts make no call and are not rem
   REQUIRE(r.ok());
   CHECK(r->diagnosis.kind == DiagnosisKind::code_error);
   CHECK(r->diagnosis.step_index == 1);
+  CHECK(r->diagnosis.evidence_frames == std::vector<int>{2, 3});
   CHECK(vlm->call_count() == 0);
   CHECK(refl.memory("t").empty());
 }
