@@ -39,6 +39,17 @@ int main(int argc, char** argv) {
   auto info = (*env)->reset(*def, seed);
   if (!info) return std::fprintf(stderr, "%s\n", info.error().describe().c_str()), 1;
 
+  if (std::getenv("PROBE_DETECT")) {
+    const auto st = (*env)->state();
+    for (const auto& name : info->object_names) {
+      auto d = (*env)->detect(name);
+      const auto* o = st ? st->find(name) : nullptr;
+      if (d && o)
+        std::printf("  %-14s seen x %.3f..%.3f z %.3f..%.3f | true x %.3f..%.3f z %.3f..%.3f\n", name.c_str(),
+                    d->aabb.min.x(), d->aabb.max.x(), d->aabb.min.z(), d->aabb.max.z(), o->aabb.min.x(), o->aabb.max.x(),
+                    o->aabb.min.z(), o->aabb.max.z());
+    }
+  }
   auto planner = planning::OfflinePlanner::create();
   auto executor = lmp::VoxelExecutor::create(sim::MujocoEnvironment::executor_config());
   if (!planner || !executor) return 1;

@@ -155,12 +155,17 @@ class RolloutBackend final : public MotionBackend {
   Result<Trajectory> pushing_waypoints(const MovableObservation& m, const Trajectory& object_path,
                                        const EndEffectorState& ee) const {
     const Eigen::Vector3d half = 0.5 * m.world_aabb.extent();
-    const double z_push = m.world_position.z();
+    // Push at the object's centre height, but never with the fingertips in the
+    // table (a plate's centre is lower than the pads reach below the TCP).
+    double z_push = m.world_position.z();
+    if (config_.api.table_height)
+      z_push = std::max(z_push, *config_.api.table_height + config_.collision.gripper.tip_depth +
+                                    2.0 * config_.collision.safety_margin);
     const double z_above = m.world_aabb.max.z() + config_.push_approach_height;
     // The path starts at the object's voxel: its observed centre replaces that
     // first point; points closer than half a voxel to the previous one are dropped.
     const double min_step = 0.5 * mapping_.resolution().head<2>().minCoeff();
-    std::vector<Eigen::Vector3d> centres{m.world_position};
+    std::vector<Eigen::Vector3d> centres{Eigen::Vector3d(m.world_position.x(), m.world_position.y(), z_push)};
     for (std::size_t i = 1; i < object_path.waypoints.size(); ++i) {
       Eigen::Vector3d p = object_path.waypoints[i].pose.position;
       p.z() = z_push;

@@ -61,7 +61,7 @@ std::string n(int v) { return std::to_string(v); }
 std::string speed_suffix(int s) { return s >= 100 ? "" : " at " + n(s) + "% speed"; }
 
 /// The plan lines of one goal.
-std::vector<std::string> render(const Goal& g, const Choices& c, const std::vector<std::string>& names) {
+std::vector<std::string> render(const Goal& g, const Choices& c) {
   std::vector<std::string> out;
   const std::string& o = g.object;
   switch (g.kind) {
@@ -93,18 +93,14 @@ std::vector<std::string> render(const Goal& g, const Choices& c, const std::vect
       out.push_back("move up by " + n(c.lift) + "cm");
       out.push_back("back to default pose");
       break;
-    case Goal::Kind::close: {
-      std::string cabinet = "cabinet";
-      for (const auto& nm : names)
-        if (kind_of(nm) == "cabinet") cabinet = nm;
+    case Goal::Kind::close:
       out.push_back("close gripper");
       out.push_back("move to " + n(c.approach) + "cm on top of the front of the handle of the " + o);
       out.push_back("move to the front of the handle of the " + o);
-      out.push_back("push the " + o + " until its handle is " + n(c.gap) + "cm in front of the " + cabinet);
+      out.push_back("push the " + o + " until its handle is " + n(c.gap) + "cm in front of the other handles");
       out.push_back("move up by " + n(c.lift) + "cm");
       out.push_back("back to default pose");
       break;
-    }
     case Goal::Kind::press: {
       std::string what = o;
       if (g.target == "off") what = "right end of the " + o;  // rocker switch: +y end down = off... pressed end
@@ -156,7 +152,7 @@ LineNumbers read_numbers(const std::vector<std::string>& lines, const std::strin
   static const std::regex up("move up by (\\d+)cm(?: at (\\d+)% speed)?");
   static const std::regex carry(kCarry);
   static const std::regex pull("pull the (.+) out by (\\d+)cm.*");
-  static const std::regex gap("push the (.+) until its handle is (\\d+)cm in front of the .+");
+  static const std::regex gap("push the (.+) until its handle is (\\d+)cm in front of the other handles.*");
   static const std::regex press("press the (.+) to (\\d+)cm above its top.*");
   static const std::regex slide("push the (.+) to (\\d+)cm from the .+ edge of the table");
   bool mine = false;  // lines after a line about the object belong to it until the next object
@@ -252,11 +248,11 @@ struct Planned {
   std::vector<Choices> choices;
 };
 
-Plan to_plan(const Planned& p, const std::vector<std::string>& names, std::vector<std::pair<int, int>>* ranges = nullptr) {
+Plan to_plan(const Planned& p, std::vector<std::pair<int, int>>* ranges = nullptr) {
   Plan plan;
   for (std::size_t i = 0; i < p.goals.size(); ++i) {
     const int first = static_cast<int>(plan.steps.size());
-    for (auto& l : render(p.goals[i], p.choices[i], names)) plan.steps.push_back({std::move(l)});
+    for (auto& l : render(p.goals[i], p.choices[i])) plan.steps.push_back({std::move(l)});
     if (ranges) ranges->emplace_back(first, static_cast<int>(plan.steps.size()) - 1);
   }
   return plan;
@@ -299,7 +295,7 @@ Result<PlanResult> OfflinePlanner::do_plan(const Task& task, const PlanContext& 
         p.choices[i].dir = opposite.at(p.choices[j].dir);
       }
   PlanResult out;
-  out.plan = to_plan(p, context.object_names);
+  out.plan = to_plan(p);
   return out;
 }
 
@@ -320,7 +316,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
   // Which goal failed: the one whose lines hold the failing step. If the failed
   // plan is not one this planner wrote, the repair is a fresh plan.
   std::vector<std::pair<int, int>> ranges;
-  const Plan reread = to_plan(p, context.object_names, &ranges);
+  const Plan reread = to_plan(p, &ranges);
   if (reread != failed) {
     PlanContext fresh = context;
     fresh.attempt += 1000;
@@ -348,7 +344,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
         break;
       case FailureCause::slipped:
         // A slip: grasp lower (more of the object between the pads), carry slower, lift less.
-        c.grasp = clampi(c.grasp - step_of(pr.grasp_height_percent), pr.grasp_height_percent);
+        c.grasp = std::clamp(c.grasp - step_of(pr.grasp_height_percent), 5, 100);
         c.speed = clampi(c.speed - step_of(pr.transport_speed_percent), pr.transport_speed_percent);
         c.lift = clampi(c.lift - step_of(pr.lift_height_cm) / 2, pr.lift_height_cm);
         break;
@@ -361,7 +357,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
       case FailureCause::collision:
         // Something was hit on the way: go higher, and place on a free part of the target.
         if (failed_line.starts_with("grasp ")) {
-          c.grasp = clampi(c.grasp + step_of(pr.grasp_height_percent), pr.grasp_height_percent);
+          c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent), 5, 100);
         } else if (failed_line.starts_with("move the ")) {
           c.release = clampi(c.release + step_of(pr.release_height_cm), pr.release_height_cm);
           c.dir = c.dir == "left" ? "right" : c.dir == "right" ? "front" : c.dir == "front" ? "back" : "left";
@@ -374,7 +370,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
         // The motion was refused. At a grasp, the point was too low for the
         // fingertips (they reach below the gripper point): grasp higher.
         if (failed_line.starts_with("grasp ")) {
-          c.grasp = clampi(c.grasp + step_of(pr.grasp_height_percent) / 2, pr.grasp_height_percent);
+          c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent) / 2, 5, 100);
           break;
         }
         if (failed_line.starts_with("move the ")) c.release = clampi(c.release + 2, pr.release_height_cm);
@@ -414,7 +410,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
     for (std::size_t i = 0; i < p.goals.size(); ++i) repair(p.choices[i], p.goals[i]);
   }
   PlanResult out;
-  out.plan = to_plan(p, context.object_names);
+  out.plan = to_plan(p);
   if (out.plan == failed) {
     // The rules had nothing left to change: a fresh sample keeps the loop moving.
     PlanContext fresh = context;

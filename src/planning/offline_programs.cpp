@@ -57,7 +57,7 @@ std::string entity(const std::string& phrase) {
     // The bar handle stands 4 cm off the front panel: its hook point is the
     // gap between bar and panel, at 60 % of the panel's height.
     std::string s = v + " = parse_query_obj(" + q(d) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n";
-    s += m[1].matched ? "cx = x1 + cm2index(1.5, 'x')\n" : "cx = x1 - cm2index(3.3, 'x')\n";
+    s += m[1].matched ? "cx = x1 + 1.5 / index2cm(1, 'x')\n" : "cx = x1 - 3.3 / index2cm(1, 'x')\n";
     return s + "cy = (y0 + y1) / 2\ntop = z0 + 0.6 * (z1 - z0)\nbottom = top\n";
   }
   if (std::regex_match(phrase, m, end)) {
@@ -93,7 +93,7 @@ Result<std::string> affordance(const std::string& query) {
                                 "(?:, (\\d+)cm to the (left|right|front|back) of (?:its center|the (.+)))?");
   static const std::regex handle("the (front of the )?handle of the (.+)");
   static const std::regex pull("a point (\\d+)cm in front of the handle of the (.+)");
-  static const std::regex close("a point at the height of the handle of the (.+), (\\d+)cm in front of the (.+)");
+  static const std::regex close("a point at the height of the handle of the (.+), (\\d+)cm in front of the other handles");
   static const std::regex edge("a point (\\d+)cm from the (front|back|left|right) edge of the table, in line with the (.+)");
   if (std::regex_match(query, m, place)) {
     // Keep the held object's offset from the gripper so that its bottom, not
@@ -118,9 +118,12 @@ Result<std::string> affordance(const std::string& query) {
   if (std::regex_match(query, m, pull))
     return entity("handle of the " + std::string(m[2])) + "cx = cx + cm2index(" + std::string(m[1]) + ", 'x')\nz = top\n" + kPointEnd;
   if (std::regex_match(query, m, close)) {
-    const std::string d = m[1], cm = m[2], c = m[3], cv = var(c);
-    return entity("front of the handle of the " + d) + cv + " = parse_query_obj(" + q(c) + ")\n(kx0, ky0, kz0), (kx1, ky1, kz1) = " +
-           cv + ".aabb\ncx = kx1 + cm2index(" + cm + ", 'x')\nz = top\n" + kPointEnd;
+    // A closed drawer's handle sticks out least: the drawers' smallest front.
+    const std::string d = m[1], cm = m[2];
+    return entity("front of the handle of the " + d) +
+           "front = None\nfor name in objects:\n    if name.endswith('drawer'):\n        k = detect(name)\n"
+           "        if front is None or k.aabb[1][0] < front:\n            front = k.aabb[1][0]\n"
+           "cx = front + (1.5 + " + cm + ") / index2cm(1, 'x')\nz = top\n" + kPointEnd;
   }
   if (std::regex_match(query, m, edge)) {
     const std::string cm = m[1], side = m[2], o = m[3];
@@ -208,7 +211,7 @@ Result<std::string> composer_program(std::string_view raw) {
   static const std::regex carry(kCarry);
   static const std::regex to_handle("move to the (front of the )?handle of the (.+)");
   static const std::regex pull("pull the (.+) out by (\\d+)cm(?: at (\\d+)% speed)?");
-  static const std::regex push_closed("push the (.+) until its handle is (\\d+)cm in front of the (.+?)(?: at (\\d+)% speed)?");
+  static const std::regex push_closed("push the (.+) until its handle is (\\d+)cm in front of the other handles(?: at (\\d+)% speed)?");
   static const std::regex press("press the (.+) to (\\d+)cm above its top(?: at (\\d+)% speed)?");
   static const std::regex slide("push the (.+) to (\\d+)cm from the (front|back|left|right) edge of the table");
 
@@ -237,8 +240,8 @@ Result<std::string> composer_program(std::string_view raw) {
                    m[3].matched ? std::string(m[3]) : "30");
   if (std::regex_match(line, m, push_closed))
     return move_to("a point at the height of the handle of the " + std::string(m[1]) + ", " + std::string(m[2]) +
-                       "cm in front of the " + std::string(m[3]),
-                   m[4].matched ? std::string(m[4]) : "30");
+                       "cm in front of the other handles",
+                   m[3].matched ? std::string(m[3]) : "30");
   if (std::regex_match(line, m, press))
     return move_to("a point " + std::string(m[2]) + "cm above the " + std::string(m[1]), m[3].matched ? std::string(m[3]) : "20");
   if (std::regex_match(line, m, slide)) {
