@@ -46,3 +46,6 @@ endif()
 if(VIRESKILL_BUILD_MUJOCO AND mujoco_FOUND)
   add_subdirectory(sim)
 endif()
+
+# The command line (after the MuJoCo world, which it drives).
+add_subdirectory(cli)

@@ -1,0 +1,15 @@
+# The `vireskill` command line. It drives the MuJoCo world, so it is built
+# with it; without MuJoCo a stub says so clearly (see no_mujoco.cpp).
+find_package(CLI11 CONFIG QUIET)
+if(TARGET vireskill_mujoco)
+  add_executable(vireskill_cli main.cpp)
+  target_link_libraries(vireskill_cli PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
+  if(TARGET CLI11::CLI11)
+    target_link_libraries(vireskill_cli PRIVATE CLI11::CLI11)
+  endif()
+else()
+  add_executable(vireskill_cli no_mujoco.cpp)
+  target_link_libraries(vireskill_cli PRIVATE vireskill_warnings)
+endif()
+set_target_properties(vireskill_cli PROPERTIES OUTPUT_NAME vireskill RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+install(TARGETS vireskill_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
