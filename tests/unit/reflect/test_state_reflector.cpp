@@ -59,6 +59,7 @@ TEST_CASE("StateReflector: a missed grasp names the object and its size", "[refl
   CHECK(d.chunk_index == 0);
   CHECK(d.step_index == 0);
   CHECK(d.explanation.find("grasp of the red block failed") != std::string::npos);
+  CHECK(d.cause == FailureCause::grasp_missed);
   CHECK(d.explanation.find("4.0 cm x 4.0 cm x 4.0 cm") != std::string::npos);
   CHECK(d.evidence_frames == std::vector<int>{0, 1, 2});
 }
@@ -69,6 +70,7 @@ TEST_CASE("StateReflector: an object dropped in transit", "[reflect][state]") {
                          rollout_of({scene("red block", kStart), scene("red block", kInAir), scene(std::nullopt, kStart)}));
   REQUIRE(r.ok());
   CHECK(r->diagnosis.kind == DiagnosisKind::execution_failure);
+  CHECK(r->diagnosis.cause == FailureCause::slipped);
   CHECK(r->diagnosis.step_index == 2);
   CHECK(r->diagnosis.explanation.find("slipped out of the gripper") != std::string::npos);
 }
@@ -85,6 +87,7 @@ TEST_CASE("StateReflector: placed off target gives the offsets", "[reflect][stat
   CHECK(d.step_index == 3);
   CHECK(d.chunk_index == 0);
   CHECK(d.explanation.find("is not on the plate") != std::string::npos);
+  CHECK(d.cause == FailureCause::placed_off_target);
   CHECK(d.explanation.find("14.5 cm (x)") != std::string::npos);
 }
 
@@ -97,6 +100,7 @@ TEST_CASE("StateReflector: grasping a second object without opening is a logic e
                          rollout_of({scene("red block", kStart), scene("red block", kInAir), scene("red block", kInAir)}));
   REQUIRE(r.ok());
   CHECK(r->diagnosis.kind == DiagnosisKind::logic_error);
+  CHECK(r->diagnosis.cause == FailureCause::not_released);
   CHECK(r->diagnosis.step_index == 2);
   CHECK(r->diagnosis.explanation.find("gripper must be opened first") != std::string::npos);
 }
@@ -133,6 +137,7 @@ TEST_CASE("StateReflector: errors become diagnoses of their kind", "[reflect][st
   CHECK(d->diagnosis.kind == DiagnosisKind::code_error);
   CHECK(d->diagnosis.step_index == 1);
   CHECK(d->diagnosis.error_code == ErrorCode::code_error);
+  CHECK(d->diagnosis.cause == FailureCause::code);
   CHECK(d->diagnosis.explanation.find("name 'foo' is not defined") != std::string::npos);
 
   r.steps[1].error = Error{ErrorCode::no_path, "blocked by 'blue block'"};
@@ -140,6 +145,7 @@ TEST_CASE("StateReflector: errors become diagnoses of their kind", "[reflect][st
   REQUIRE(d.ok());
   CHECK(d->diagnosis.kind == DiagnosisKind::execution_failure);
   CHECK(d->diagnosis.error_code == ErrorCode::no_path);
+  CHECK(d->diagnosis.cause == FailureCause::unreachable);
 }
 
 TEST_CASE("StateReflector: without privileged state it says so", "[reflect][state]") {

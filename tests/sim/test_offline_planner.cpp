@@ -1,0 +1,117 @@
+// The OfflinePlanner and StateReflector on the MuJoCo world: plans execute,
+// first attempts fail for physical reasons, and diagnosis-driven repair
+// recovers most of them.
+
+#include <cstdio>
+
+#include "sim_fixtures.hpp"
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/reflect/state_reflector.hpp"
+
+using namespace vireskill;
+using namespace vireskill::sim;
+using namespace vireskill::sim::testing;
+
+namespace {
+
+struct Episode {
+  bool first_success = false;
+  bool success = false;
+  int attempts = 0;
+  std::vector<std::string> causes;
+  std::vector<ErrorCode> errors;  // terminal errors of every attempt
+};
+
+Episode run_episode(MujocoEnvironment& env, const TaskDefinition& def, std::uint64_t seed, int max_attempts) {
+  auto planner = planning::OfflinePlanner::create();
+  auto executor = lmp::VoxelExecutor::create(MujocoEnvironment::executor_config());
+  REQUIRE(planner.ok());
+  REQUIRE(executor.ok());
+  reflect::StateReflector reflector;
+  auto info = env.reset(def, seed);
+  REQUIRE(info.ok());
+  PlanContext ctx;
+  ctx.object_names = info->object_names;
+  ctx.seed = seed;
+  auto planned = (*planner)->plan(def.task, ctx);
+  INFO(def.task.id << ": " << (planned ? "" : planned.error().describe()));
+  REQUIRE(planned.ok());
+  Skill skill;
+  skill.task_id = def.task.id;
+  skill.task_description = def.task.description;
+  skill.plan = planned->plan;
+  Episode ep;
+  for (int attempt = 0; attempt < max_attempts; ++attempt) {
+    ExecOptions opts;
+    opts.seed = seed;
+    opts.code_generator = planner->get();
+    auto rollout = (*executor)->run(skill, def.task, env, opts);
+    REQUIRE(rollout.ok());
+    ++ep.attempts;
+    if (const Error* e = rollout->terminal_error()) ep.errors.push_back(e->code);
+    if (rollout->success) {
+      ep.success = true;
+      ep.first_success = attempt == 0;
+      break;
+    }
+    auto d = reflector.diagnose(def.task, skill, *rollout);
+    REQUIRE(d.ok());
+    ep.causes.emplace_back(to_string(d->diagnosis.cause));
+    ctx.attempt = attempt + 1;
+    auto repaired = (*planner)->replan(def.task, skill.plan, d->diagnosis, ctx);
+    REQUIRE(repaired.ok());
+    skill.plan = repaired->plan;
+  }
+  return ep;
+}
+
+}  // namespace
+
+TEST_CASE("offline planner: every built-in task gets a plan that executes", "[sim][planner]") {
+  auto env = make_env(true, 0.0, 128);
+  auto suite = load_builtin_suite();
+  REQUIRE(suite.ok());
+  int successes = 0;
+  for (const auto& def : *suite) {
+    const Episode ep = run_episode(*env, def, 1, 1);
+    INFO(def.task.id);
+    // Executes: no generated-code failure; physical failures are allowed.
+    for (ErrorCode e : ep.errors) {
+      CHECK(e != ErrorCode::code_error);
+      CHECK(e != ErrorCode::cache_miss);
+      CHECK(e != ErrorCode::unsupported_instruction);
+    }
+    successes += ep.success;
+  }
+  std::printf("offline planner, first attempts, seed 1: %d/%zu tasks succeed\n", successes, suite->size());
+  CHECK(successes >= static_cast<int>(suite->size()) / 2);
+}
+
+TEST_CASE("offline planner: first attempts fail for physical reasons and repairs recover most", "[sim][planner]") {
+  auto env = make_env(true, 0.0, 128);
+  const std::vector<std::string> ids = {"long/both_cups_on_tray", "goal/cup_in_bowl", "object/yellow_bottle_in_basket",
+                                        "rlbench/rubbish_in_bin", "goal/push_plate_to_front"};
+  int episodes = 0, first = 0, failed_first = 0, recovered = 0;
+  std::map<std::string, int> causes;
+  for (const auto& id : ids) {
+    const TaskDefinition def = builtin(id);
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      const Episode ep = run_episode(*env, def, seed, 5);  // the first plan and at most four replans
+      ++episodes;
+      first += ep.first_success;
+      if (!ep.first_success) {
+        ++failed_first;
+        recovered += ep.success;
+      }
+      for (const auto& c : ep.causes) ++causes[c];
+    }
+  }
+  std::printf("offline planner: %d episodes, first-attempt success %d, recovered %d of %d within 4 replans\n", episodes,
+              first, recovered, failed_first);
+  for (const auto& [c, n] : causes) std::printf("  cause %-18s %d\n", c.c_str(), n);
+  CHECK(first < episodes);             // failures are real
+  CHECK(failed_first >= 3);
+  CHECK(2 * recovered >= failed_first);  // most are recovered by repair
+  CHECK(causes.count("unknown") == 0);   // the reflector names a cause for each
+}

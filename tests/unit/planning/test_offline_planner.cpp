@@ -1,0 +1,236 @@
+// OfflinePlanner: instruction grammar, plan lines, programs, repair and transfer.
+// (Execution on the MuJoCo world is tested in tests/sim/test_offline_planner.cpp.)
+
+#include <catch2/catch.hpp>
+#include <map>
+#include <set>
+#include <regex>
+
+#include "vireskill/core/plan_line.hpp"
+#include "vireskill/lmp/interpreter.hpp"
+#include "vireskill/planning/offline_planner.hpp"
+
+using namespace vireskill;
+using namespace vireskill::planning;
+
+namespace {
+
+const std::vector<std::string> kGoalScene = {"cabinet", "plate", "black bowl", "white cup", "red bottle", "top drawer",
+                                             "bottom drawer"};
+const std::vector<std::string> kSpatial = {"plate", "black bowl 1", "black bowl 2", "white cup"};
+
+std::unique_ptr<OfflinePlanner> make(OfflinePlannerConfig c = {}) {
+  auto p = OfflinePlanner::create(std::move(c));
+  REQUIRE(p.ok());
+  return std::move(*p);
+}
+
+Plan plan_for(OfflinePlanner& p, const std::string& text, const std::vector<std::string>& names, std::uint64_t seed = 1,
+              std::vector<RetrievedExample> examples = {}) {
+  PlanContext ctx;
+  ctx.object_names = names;
+  ctx.seed = seed;
+  ctx.examples = std::move(examples);
+  auto r = p.plan(Task{"t", text, "test", "g", {}}, ctx);
+  INFO(text << ": " << (r ? "" : r.error().describe()));
+  REQUIRE(r.ok());
+  return r->plan;
+}
+
+/// Every composer program of the plan, and every low-level query it names,
+/// is generated and compiles.
+void check_programs(OfflinePlanner& p, const Plan& plan) {
+  static const std::regex call("(parse_query_obj|get_affordance_map|get_avoidance_map|get_velocity_map|get_gripper_map|"
+                               "get_rotation_map)\\('([^']*)'\\)");
+  const std::map<std::string, LmpKind> kinds = {
+      {"parse_query_obj", LmpKind::parse_query_obj}, {"get_affordance_map", LmpKind::affordance},
+      {"get_avoidance_map", LmpKind::avoidance},     {"get_velocity_map", LmpKind::velocity},
+      {"get_gripper_map", LmpKind::gripper},         {"get_rotation_map", LmpKind::rotation}};
+  std::vector<std::pair<LmpKind, std::string>> todo;
+  for (const auto& s : plan.steps) todo.emplace_back(LmpKind::composer, s.instruction);
+  std::set<std::pair<LmpKind, std::string>> seen;
+  while (!todo.empty()) {
+    auto [kind, query] = todo.back();
+    todo.pop_back();
+    if (!seen.insert({kind, query}).second) continue;
+    auto code = p.generate_lmp(kind, query, LmpContext{});
+    INFO(to_string(kind) << " '" << query << "'");
+    REQUIRE(code.ok());
+    auto compiled = lmp::compile(code->code);
+    INFO(code->code << (compiled ? "" : compiled.error().describe()));
+    REQUIRE(compiled.ok());
+    for (std::sregex_iterator it(code->code.begin(), code->code.end(), call), end; it != end; ++it)
+      todo.emplace_back(kinds.at((*it)[1]), (*it)[2]);
+  }
+}
+
+std::vector<std::string> lines(const Plan& p) {
+  std::vector<std::string> out;
+  for (const auto& s : p.steps) out.push_back(s.instruction);
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("OfflinePlanner: every built-in instruction gets a plan whose programs compile", "[planning][offline]") {
+  auto p = make();
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"pick up the red block and place it in the basket", {"basket", "red block", "green can"}},
+      {"pick up the yellow bottle and place it in the basket", {"basket", "yellow bottle"}},
+      {"pick up the black bowl to the left of the plate and place it on the plate", kSpatial},
+      {"pick up the black bowl in front of the plate and place it on the plate", kSpatial},
+      {"pick up the black bowl next to the white cup and place it on the plate", kSpatial},
+      {"open the top drawer of the cabinet", kGoalScene},
+      {"put the bowl on the plate", kGoalScene},
+      {"push the plate to the front of the table", kGoalScene},
+      {"put the cup in the bowl", kGoalScene},
+      {"put the bottle on top of the cabinet", kGoalScene},
+      {"put both the red cup and the blue cup on the tray", {"tray", "red cup", "blue cup", "green cup"}},
+      {"open the top drawer and put the bowl inside", kGoalScene},
+      {"take the lid off the saucepan", {"saucepan", "lid"}},
+      {"close the drawer", kGoalScene},
+      {"push the red button", {"red button", "green block"}},
+      {"put the rubbish in the bin", {"bin", "rubbish", "orange can"}},
+      {"turn off the lamp", {"lamp", "lamp switch"}},
+      // composed from the same verbs and relations
+      {"stack the red block on the blue block", {"red block", "blue block"}},
+      {"Pick up the green can, then put it in the basket.", {"basket", "green can"}},
+      {"push the plate forward", kGoalScene},
+      {"press the red button and then turn on the lamp", {"red button", "lamp", "lamp switch"}},
+  };
+  for (const auto& [text, names] : cases) {
+    const Plan plan = plan_for(*p, text, names);
+    CHECK(plan.steps.size() >= 2);
+    check_programs(*p, plan);
+  }
+}
+
+TEST_CASE("OfflinePlanner: plan lines are VoxPoser's form and parse with the core vocabulary", "[planning][offline]") {
+  auto p = make();
+  const Plan plan = plan_for(*p, "put both the red cup and the blue cup on the tray", {"tray", "red cup", "blue cup"});
+  int grasps = 0, releases = 0;
+  for (const auto& s : plan.steps) {
+    const PlanLine l = parse_plan_line(s.instruction);
+    CHECK(l.kind != PlanLine::Kind::other);
+    grasps += l.kind == PlanLine::Kind::grasp;
+    releases += l.kind == PlanLine::Kind::release;
+    if (l.kind == PlanLine::Kind::move && !l.object.empty()) {
+      CHECK(l.target == "tray");
+      CHECK(l.relation == PlanLine::Relation::on);
+    }
+  }
+  CHECK(grasps == 2);
+  CHECK(releases == 2);
+  // The spatial reference stays a reference for the program to resolve from detections.
+  const Plan spatial = plan_for(*p, "pick up the black bowl to the left of the plate and place it on the plate", kSpatial);
+  CHECK(spatial.steps[1].instruction.find("black bowl to the left of the plate") != std::string::npos);
+  auto program = p->generate_lmp(LmpKind::parse_query_obj, "black bowl to the left of the plate", {});
+  REQUIRE(program.ok());
+  CHECK(program->code.find("for name in objects") != std::string::npos);
+}
+
+TEST_CASE("OfflinePlanner: unknown or ambiguous instructions are unsupported_instruction naming the phrase", "[planning][offline]") {
+  auto p = make();
+  PlanContext ctx;
+  ctx.object_names = kSpatial;
+  auto a = p->plan(Task{"t", "juggle the plate", "s", "g", {}}, ctx);
+  REQUIRE_FALSE(a.ok());
+  CHECK(a.error().code == ErrorCode::unsupported_instruction);
+  CHECK(a.error().message.find("juggle the plate") != std::string::npos);
+  auto b = p->plan(Task{"t", "pick up the black bowl and place it on the plate", "s", "g", {}}, ctx);
+  REQUIRE_FALSE(b.ok());
+  CHECK(b.error().code == ErrorCode::unsupported_instruction);
+  CHECK(b.error().message.find("black bowl 1") != std::string::npos);
+  auto c = p->plan(Task{"t", "put the teapot on the plate", "s", "g", {}}, ctx);
+  REQUIRE_FALSE(c.ok());
+  CHECK(c.error().message.find("teapot") != std::string::npos);
+  auto d = p->generate_lmp(LmpKind::affordance, "somewhere nice", {});
+  REQUIRE_FALSE(d.ok());
+  CHECK(d.error().code == ErrorCode::unsupported_instruction);
+  auto e = p->generate_lmp(LmpKind::composer, "dance the tango", {});
+  REQUIRE_FALSE(e.ok());
+  CHECK(e.error().message.find("dance the tango") != std::string::npos);
+  CHECK_FALSE(OfflinePlanner::create(OfflinePlannerConfig{.priors = {.grasp_height_percent = {80, 20}}}).ok());
+}
+
+TEST_CASE("OfflinePlanner: the seed samples the physical choices, reproducibly", "[planning][offline]") {
+  auto p = make();
+  const std::vector<std::string> names{"basket", "red block"};
+  const std::string text = "pick up the red block and place it in the basket";
+  CHECK(plan_for(*p, text, names, 7) == plan_for(*p, text, names, 7));
+  std::set<std::vector<std::string>> distinct;
+  for (std::uint64_t s = 0; s < 10; ++s) distinct.insert(lines(plan_for(*p, text, names, s)));
+  CHECK(distinct.size() >= 8);
+}
+
+TEST_CASE("OfflinePlanner: a repair changes only the choices the diagnosis points at", "[planning][offline]") {
+  auto p = make();
+  const std::vector<std::string> names{"tray", "red cup", "blue cup"};
+  const Task task{"t", "put both the red cup and the blue cup on the tray", "s", "g", {}};
+  PlanContext ctx;
+  ctx.object_names = names;
+  ctx.seed = 3;
+  auto first = p->plan(task, ctx);
+  REQUIRE(first.ok());
+  const auto before = lines(first->plan);
+  // The blue cup (second chunk) slipped during its lift (step index 8).
+  REQUIRE(before[8].rfind("move up by", 0) == 0);
+  Diagnosis d;
+  d.kind = DiagnosisKind::execution_failure;
+  d.cause = FailureCause::slipped;
+  d.step_index = 8;
+  d.chunk_index = 1;
+  ctx.attempt = 1;
+  auto repaired = p->replan(task, first->plan, d, ctx);
+  REQUIRE(repaired.ok());
+  const auto after = lines(repaired->plan);
+  REQUIRE(after.size() == before.size());
+  for (std::size_t i = 0; i < 6; ++i) CHECK(after[i] == before[i]);  // the red cup's chunk is untouched
+  auto percent = [](const std::string& l) { return std::stoi(l.substr(l.find(" at ") + 4)); };
+  CHECK(percent(after[7]) < percent(before[7]));  // grasped lower
+  CHECK(after[9] != before[9]);                   // carried slower
+
+  // A placement off target: the offset shrinks and the release gets lower; the grasp stays.
+  d.cause = FailureCause::placed_off_target;
+  d.step_index = 10;
+  auto placed = p->replan(task, first->plan, d, ctx);
+  REQUIRE(placed.ok());
+  const auto pl = lines(placed->plan);
+  CHECK(pl[7] == before[7]);
+  CHECK(pl[9] != before[9]);
+  const PlanLine was = parse_plan_line(before[9]), now = parse_plan_line(pl[9]);
+  CHECK(now.offset_cm <= was.offset_cm);
+
+  // An unreachable grasp point (fingertips in the table) is raised.
+  d.cause = FailureCause::unreachable;
+  d.step_index = 7;
+  auto raised = p->replan(task, first->plan, d, ctx);
+  REQUIRE(raised.ok());
+  CHECK(percent(lines(raised->plan)[7]) > percent(before[7]));
+}
+
+TEST_CASE("OfflinePlanner: with transfer, a sibling task's successful numbers seed the plan", "[planning][offline]") {
+  auto p = make();
+  const std::vector<std::string> names{"basket", "blue can"};
+  // A sibling task solved with a 33% grasp of a can, carried at 45% speed into a basket.
+  Skill sibling;
+  sibling.task_id = "sibling";
+  sibling.task_description = "pick up the green can and place it in the basket";
+  sibling.plan.steps = {{"move to 9cm on top of the green can"},
+                        {"grasp the green can at 33% of its height"},
+                        {"move up by 11cm at 65% speed"},
+                        {"move the green can into the basket, 2cm above its rim at 45% speed"},
+                        {"open gripper"},
+                        {"back to default pose"}};
+  const std::vector<RetrievedExample> ex{{sibling, 0.9, RetrievedExample::Rule::task_similarity}};
+  const std::string text = "pick up the blue can and place it in the basket";
+  const Plan with = plan_for(*p, text, names, 5, ex);
+  CHECK(with.steps[1].instruction == "grasp the blue can at 33% of its height");
+  CHECK(with.steps[3].instruction == "move the blue can into the basket, 2cm above its rim at 45% speed");
+  OfflinePlannerConfig off;
+  off.transfer = false;
+  auto q = make(off);
+  const Plan without = plan_for(*q, text, names, 5, ex);
+  CHECK(without == plan_for(*q, text, names, 5));
+  CHECK(without.steps[1].instruction != with.steps[1].instruction);
+}
