@@ -18,3 +18,11 @@ add_test(NAME integration:report_in_chromium
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_in_chromium.sh $<TARGET_FILE:make_sample_report>
           ${CMAKE_CURRENT_BINARY_DIR}/sample_report)
 set_tests_properties(integration:report_in_chromium PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+
+# The `vireskill` command end to end on a one-task MuJoCo suite.
+if(TARGET vireskill_mujoco)
+  add_test(NAME integration:cli_end_to_end
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_end_to_end.sh $<TARGET_FILE:vireskill_cli>
+            ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/cli)
+  set_tests_properties(integration:cli_end_to_end PROPERTIES TIMEOUT 300)
+endif()

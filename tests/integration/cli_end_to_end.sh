@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The `vireskill` command end to end on a tiny MuJoCo suite (one task from a
+# task directory, 1 round x 2 iterations, 1 trial): train + eval + report,
+# skills list/show/export/import, tasks list/show, and the clear errors.
+#   cli_end_to_end.sh VIRESKILL_BINARY TASK_JSON WORK_DIR
+set -euo pipefail
+bin="$1"; task_json="$2"; work="$3"
+rm -rf "$work"; mkdir -p "$work/tasks"
+cp "$task_json" "$work/tasks/"
+fail() { echo "FAIL: $*" >&2; exit 1; }
+expect_error() {  # expect_error "substring" command...
+  local want="$1"; shift
+  local out rc=0
+  out="$("$@" 2>&1)" || rc=$?
+  [ "$rc" -ne 0 ] || fail "expected a failure from: $*"
+  grep -q -- "$want" <<<"$out" || fail "expected '$want' in: $out"
+}
+
+"$bin" --help | grep -q "train" || fail "--help lists no train"
+"$bin" train --help | grep -q -- "--strategy" || fail "train --help"
+"$bin" tasks list --tasks-dir "$work/tasks" | grep -q "rlbench/push_button" || fail "tasks list"
+"$bin" tasks show rlbench/push_button --tasks-dir "$work/tasks" | grep -q '"push the red button"' || fail "tasks show"
+
+"$bin" train --tasks-dir "$work/tasks" --strategy voxposer,vireskill --rounds 1 --iterations 2 --trials 1 \
+  --jobs 1 --image 64 --out "$work/run" > "$work/train.txt"
+grep -q "overall" "$work/train.txt" || fail "no results table: $(cat "$work/train.txt")"
+grep -q "vireskill" "$work/train.txt" || fail "no vireskill column"
+for f in report.html report.json voxposer.db vireskill.db vireskill.journal.jsonl; do
+  [ -s "$work/run/$f" ] || fail "missing $f"
+done
+grep -q "<svg" "$work/run/report.html" || fail "no chart in the report"
+
+# Resuming a finished run re-runs nothing and gives the same table.
+"$bin" train --tasks-dir "$work/tasks" --strategy voxposer,vireskill --rounds 1 --iterations 2 --trials 1 \
+  --jobs 1 --image 64 --out "$work/run" > "$work/resume.txt" 2>/dev/null
+diff <(grep -A4 "Success rate" "$work/train.txt") <(grep -A4 "Success rate" "$work/resume.txt") || fail "resume changed the results"
+
+"$bin" skills --db "$work/run/vireskill.db" list | grep -q "rlbench/push_button" || fail "skills list"
+"$bin" skills --db "$work/run/vireskill.db" show rlbench/push_button | grep -q '"composer"' || fail "skills show has no code"
+"$bin" skills --db "$work/run/vireskill.db" export "$work/skills.jsonl" 2>/dev/null
+[ -s "$work/skills.jsonl" ] || fail "empty export"
+"$bin" skills --db "$work/copy.db" import "$work/skills.jsonl" | grep -q "imported" || fail "import"
+"$bin" skills --db "$work/copy.db" list | grep -q "rlbench/push_button" || fail "imported skill not listed"
+"$bin" eval --db "$work/run/vireskill.db" --tasks-dir "$work/tasks" --rounds 1 --iterations 2 --trials 1 --image 64 \
+  2>/dev/null | grep -q "mean success rate by snapshot" || fail "eval"
+
+expect_error "unknown strategy 'bogus'" "$bin" train --tasks-dir "$work/tasks" --strategy bogus --out "$work/x"
+expect_error "needs a vision model" "$bin" train --tasks-dir "$work/tasks" --strategy reflexion --out "$work/x"
+expect_error "unknown task 'nope'" "$bin" train --tasks-dir "$work/tasks" --tasks nope --out "$work/x"
+expect_error "no skill database" "$bin" skills --db "$work/none.db" list
+expect_error "cannot create the output directory" "$bin" train --tasks-dir "$work/tasks" --out /proc/no/such
+expect_error "unknown task group" "$bin" train --tasks-dir "$work/tasks" --group nonsense --out "$work/x"
+expect_error "The following argument was not expected\|not expected\|INI" "$bin" train --no-such-option
+echo "cli end to end: ok"
