@@ -27,8 +27,14 @@
 #include "vireskill/memory/skill_io.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/models/lexical_embedder.hpp"
+#include "vireskill/models/model_config.hpp"
+#include "vireskill/models/openai_client.hpp"
+#include "vireskill/planning/llm_planner.hpp"
 #include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/reflect/last_frame_reflector.hpp"
+#include "vireskill/reflect/scene_summary_reflector.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
+#include "vireskill/reflect/video_reflector.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 #include "vireskill/version.hpp"
@@ -104,22 +110,65 @@ loop::EnvironmentFactory environment_factory(const WorldOptions& w) {
   };
 }
 
+/// Where plans and reflections come from: offline rules, or a model endpoint.
+struct ModelChoice {
+  bool use_models = false;
+  std::string config_file;  ///< "" = environment variables only
+};
+
 /// Everything one strategy's training and evaluation run on.
 struct Stack {
-  std::unique_ptr<planning::OfflinePlanner> planner;
+  std::unique_ptr<Planner> planner;
   std::unique_ptr<lmp::VoxelExecutor> executor;
   std::unique_ptr<SqliteSkillStore> store;
   std::unique_ptr<Embedder> embedder;
   std::unique_ptr<Retriever> retriever;
-  reflect::StateReflector reflector;
+  std::unique_ptr<Reflector> reflector;
+  std::shared_ptr<OpenAiEndpoint> endpoint;
   loop::Strategy strategy;
+  std::string notes;
 };
 
-Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs::path& db) {
+Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs::path& db, const ModelChoice& models = {}) {
   auto s = std::make_unique<Stack>();
-  auto planner = planning::OfflinePlanner::create();
-  if (!planner) return std::move(planner).error();
-  s->planner = std::move(*planner);
+  const bool known = std::find(loop::known_strategy_names().begin(), loop::known_strategy_names().end(), strategy) !=
+                     loop::known_strategy_names().end();
+  if (!known) {
+    std::string all;
+    for (const auto& n : loop::known_strategy_names()) all += (all.empty() ? "" : ", ") + n;
+    return make_error(ErrorCode::invalid_argument, "unknown strategy '" + strategy + "' (known: " + all + ")");
+  }
+  std::shared_ptr<LanguageModel> llm;
+  if (models.use_models) {
+    ModelConfig cfg;
+    if (!models.config_file.empty()) {
+      auto f = model_config_from_file(models.config_file);
+      if (!f) return std::move(f).error();
+      cfg = *f;
+    }
+    cfg = model_config_from_env(cfg);
+    if (cfg.call_log_path.empty()) cfg.call_log_path = db.parent_path() / (strategy + ".calls.jsonl");
+    auto endpoint = OpenAiEndpoint::create(cfg);
+    if (!endpoint) return std::move(endpoint).error();
+    s->endpoint = *endpoint;
+    llm = std::make_shared<OpenAiClient>(s->endpoint);
+    auto planner = planning::LlmPlanner::create(llm);
+    if (!planner) return std::move(planner).error();
+    s->planner = std::move(*planner);
+    s->notes = "Planner: " + s->planner->name() + " at " + cfg.base_url + ". Calls logged to " + cfg.call_log_path + ".";
+  } else {
+    if (strategy == "reflexion" || strategy == "reflect")
+      return make_error(ErrorCode::unsupported,
+                        "strategy '" + strategy + "' needs a " + (strategy == "reflexion" ? "vision" : "language") +
+                            " model for its reflector (" +
+                            (strategy == "reflexion" ? "LastFrameReflector" : "SceneSummaryReflector") +
+                            "), and none is configured: set OPENAI_BASE_URL / VIRESKILL_MODEL or pass --models FILE "
+                            "(docs/models.md), or use voxposer, retry, vireskill, vireskill-no-transfer");
+    auto planner = planning::OfflinePlanner::create();
+    if (!planner) return std::move(planner).error();
+    s->planner = std::move(*planner);
+    s->notes = "Planner: OfflinePlanner (rule-based, sampled physical choices).";
+  }
   auto ex = lmp::VoxelExecutor::create(sim::MujocoEnvironment::executor_config());
   if (!ex) return std::move(ex).error();
   s->executor = std::move(*ex);
@@ -128,7 +177,9 @@ Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs:
     fs::create_directories(db.parent_path(), ec);
   }
   auto store = SqliteSkillStore::open({.path = db.string()});
-  if (!store) return make_error(store.error().code, "cannot open the skill database '" + db.string() + "': " + store.error().message);
+  if (!store)
+    return make_error(store.error().code,
+                      "cannot open the skill database '" + db.string() + "': " + store.error().message);
   s->store = std::move(*store);
   auto emb = LexicalEmbedder::create();
   if (!emb) return std::move(emb).error();
@@ -143,21 +194,21 @@ Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs:
     st.on_failure = loop::FailureResponse::keep;
   } else if (strategy == "retry") {
     st.on_failure = loop::FailureResponse::regenerate;
-  } else if (strategy == "vireskill" || strategy == "vireskill-no-transfer") {
-    st.on_failure = loop::FailureResponse::reflect_and_replan;
-    st.reflector = &s->reflector;
-    st.transfer = strategy == "vireskill";
-    st.examples = loop::retriever_examples(*s->retriever);
-  } else if (strategy == "reflexion" || strategy == "reflect") {
-    return make_error(ErrorCode::unsupported,
-                      "strategy '" + strategy + "' needs a " + (strategy == "reflexion" ? "vision" : "language") +
-                          " model for its reflector (" + (strategy == "reflexion" ? "LastFrameReflector" : "SceneSummaryReflector") +
-                          "); the offline CLI has none configured. Run it from the library with a LanguageModel "
-                          "(docs/models.md), or use voxposer, retry, vireskill, vireskill-no-transfer");
   } else {
-    std::string all;
-    for (const auto& n : loop::known_strategy_names()) all += (all.empty() ? "" : ", ") + n;
-    return make_error(ErrorCode::invalid_argument, "unknown strategy '" + strategy + "' (known: " + all + ")");
+    st.on_failure = loop::FailureResponse::reflect_and_replan;
+    if (strategy == "reflexion") {
+      s->reflector = std::make_unique<reflect::LastFrameReflector>(llm);
+    } else if (strategy == "reflect") {
+      s->reflector = std::make_unique<reflect::SceneSummaryReflector>(llm);
+    } else {  // vireskill, vireskill-no-transfer: hierarchical reflection + retrieval
+      if (llm) s->reflector = std::make_unique<reflect::VideoReflector>(llm, llm);
+      else s->reflector = std::make_unique<reflect::StateReflector>();
+      st.transfer = strategy == "vireskill";
+      st.examples = loop::retriever_examples(*s->retriever);
+    }
+    st.reflector = s->reflector.get();
+    s->notes += " Reflector for " + strategy + ": " + s->reflector->name() +
+                (llm ? "." : " (privileged simulator state stands in for the VLM).");
   }
   return s;
 }
@@ -218,8 +269,12 @@ Result<loop::TrainingResult> train(Stack& s, const std::vector<Task>& tasks, con
   to.jobs = o.jobs;
   to.journal = o.resume ? journal : fs::path();
   Progress progress("train " + s.strategy.name, static_cast<int>(tasks.size()) * o.rounds * o.iterations);
+  std::atomic<int> errors_shown{0};
   to.on_iteration = [&](const loop::IterationRecord& r) {
     progress.tick(r.task + " it " + std::to_string(r.iteration) + " " + r.action, r.success);
+    // Nothing could run (a dead endpoint, a bad task): say why, a few times.
+    if (r.action == "error" && r.error && errors_shown.fetch_add(1) < 3)
+      std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration, r.error->describe().c_str());
   };
   loop::Trainer trainer(parts, s.strategy, to);
   return trainer.run(tasks);
@@ -251,7 +306,8 @@ std::vector<Task> tasks_of(const std::vector<sim::TaskDefinition>& defs) {
 /// Trains and evaluates each strategy into `out/<strategy>.db`, writes the
 /// report and prints the table. The shared body of `demo` and `train --eval`.
 int run_strategies(const std::vector<std::string>& strategies, const std::vector<sim::TaskDefinition>& defs,
-                   const fs::path& out, const WorldOptions& w, const RunOptions& o, bool fresh, const std::string& title) {
+                   const fs::path& out, const WorldOptions& w, const RunOptions& o, bool fresh, const std::string& title,
+                   const ModelChoice& models) {
   const auto t0 = Clock::now();
   loop::ReportInput report;
   report.title = title;
@@ -259,19 +315,28 @@ int run_strategies(const std::vector<std::string>& strategies, const std::vector
   report.snapshots = o.rounds * o.iterations;
   report.trials = o.trials;
   report.seed = o.seed;
-  report.notes = "Planner: OfflinePlanner (rule-based, sampled physical choices). Reflector for vireskill: "
-                 "StateReflector (privileged simulator state stands in for the VLM). World: MuJoCo, built-in suite.";
+  report.notes = "World: MuJoCo (" + (w.tasks_directory.empty() ? std::string("built-in suite") : w.tasks_directory) + ").";
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) return fail("cannot create the output directory '" + out.string() + "': " + ec.message());
+  // Check every strategy before the first one trains.
+  for (const auto& name : strategies) {
+    const bool known = std::find(loop::known_strategy_names().begin(), loop::known_strategy_names().end(), name) !=
+                       loop::known_strategy_names().end();
+    if (!known || (!models.use_models && (name == "reflexion" || name == "reflect"))) {
+      auto probe = make_stack(name, ":memory:", models);
+      if (!probe) return fail("strategy " + name, probe.error());
+    }
+  }
   for (const auto& name : strategies) {
     const fs::path db = out / (name + ".db");
     const fs::path journal = out / (name + ".journal.jsonl");
     if (fresh) {
       for (const auto& p : {db, journal, fs::path(db.string() + "-wal"), fs::path(db.string() + "-shm")}) fs::remove(p, ec);
     }
-    auto stack = make_stack(name, db);
+    auto stack = make_stack(name, db, models);
     if (!stack) return fail("strategy " + name, stack.error());
+    report.notes += " " + name + ": " + (*stack)->notes;
     loop::StrategyRun run;
     run.strategy = name;
     auto ts = Clock::now();
@@ -330,6 +395,19 @@ int main(int argc, char** argv) {
     c->add_option("--group", sel.groups, "task groups (object, spatial, goal, long, rlbench)")->delimiter(',');
     c->add_option("--tasks-dir", sel.directory, "a directory of task JSON files instead of the built-in suite");
   };
+  std::string models_file;
+  bool offline = false;
+  auto model_choice = [&] {
+    ModelChoice m;
+    m.config_file = models_file;
+    m.use_models = !offline && (!models_file.empty() || model_configured_in_env());
+    return m;
+  };
+  auto add_models = [&](CLI::App* c) {
+    c->add_option("--models", models_file, "model endpoint config (JSON, docs/models.md); default: environment variables")
+        ->check(CLI::ExistingFile);
+    c->add_flag("--offline", offline, "ignore any configured endpoint: offline planner and state reflector");
+  };
   auto add_run = [&](CLI::App* c) {
     c->add_option("--rounds", run.rounds, "training rounds")->check(CLI::Range(1, 100));
     c->add_option("--iterations", run.iterations, "iterations per round")->check(CLI::Range(1, 100));
@@ -347,6 +425,7 @@ int main(int argc, char** argv) {
   demo->add_option("--out", demo_out, "output directory (databases, journals, report)");
   demo->add_flag("--full", demo_full, "the whole built-in suite instead of the subset (slow)");
   add_run(demo);
+  add_models(demo);
   run.jobs = 2;
 
   // train
@@ -360,6 +439,7 @@ int main(int argc, char** argv) {
   tr->add_flag("--fresh", fresh, "delete earlier databases and journals in --out (default: resume)");
   add_tasks(tr);
   add_run(tr);
+  add_models(tr);
 
   // eval
   auto* ev = app.add_subcommand("eval", "evaluate the snapshots of one skill database (Algorithm 2)");
@@ -491,14 +571,15 @@ int main(int argc, char** argv) {
     if (!defs) return fail("tasks", defs.error());
     std::printf("vireskill %s demo: %zu tasks x {voxposer, retry, vireskill}, %d rounds x %d iterations, %d trials, %d jobs\n",
                 version_string(), defs->size(), run.rounds, run.iterations, run.trials, run.jobs);
-    return run_strategies({"voxposer", "retry", "vireskill"}, *defs, demo_out, world, run, true, "vireskill demo");
+    return run_strategies({"voxposer", "retry", "vireskill"}, *defs, demo_out, world, run, true, "vireskill demo",
+                          model_choice());
   }
 
   auto defs = select_tasks(sel);
   if (!defs) return fail("tasks", defs.error());
   if (defs->empty()) return fail("no tasks selected");
 
-  if (*tr) return run_strategies(split_list(strategies), *defs, out, world, run, fresh, "vireskill train");
+  if (*tr) return run_strategies(split_list(strategies), *defs, out, world, run, fresh, "vireskill train", model_choice());
 
   if (*ev) {
     if (!fs::exists(eval_db)) return fail("no skill database at '" + eval_db.string() + "'");

@@ -12,8 +12,8 @@
 #include "vireskill/core/plan_line.hpp"
 #include "vireskill/models/call_log.hpp"
 
-namespace vireskill {
-namespace pd = planning_detail;
+namespace vireskill::planning {
+namespace pd = vireskill::planning_detail;
 
 namespace {
 
@@ -333,4 +333,4 @@ Result<LmpResult> LlmPlanner::do_generate_lmp(LmpKind kind, std::string_view que
   return out;
 }
 
-}  // namespace vireskill
+}  // namespace vireskill::planning

@@ -12,6 +12,7 @@
 #include "vireskill/testing/testing.hpp"
 
 using namespace vireskill;
+using namespace vireskill::planning;
 using namespace vireskill::testing;
 
 namespace {

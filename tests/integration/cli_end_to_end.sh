@@ -51,4 +51,10 @@ expect_error "no skill database" "$bin" skills --db "$work/none.db" list
 expect_error "cannot create the output directory" "$bin" train --tasks-dir "$work/tasks" --out /proc/no/such
 expect_error "unknown task group" "$bin" train --tasks-dir "$work/tasks" --group nonsense --out "$work/x"
 expect_error "The following argument was not expected\|not expected\|INI" "$bin" train --no-such-option
+# A configured but dead endpoint (loopback port 9): every iteration is an
+# "error" naming model_unavailable, the run still finishes and reports.
+out="$(OPENAI_BASE_URL=http://127.0.0.1:9/v1 "$bin" train --tasks-dir "$work/tasks" --strategy reflexion --rounds 1 \
+  --iterations 1 --trials 1 --image 64 --out "$work/dead" 2>&1)" || fail "dead endpoint run failed: $out"
+grep -q "model_unavailable" <<<"$out" || fail "no model_unavailable in: $out"
+[ -s "$work/dead/report.html" ] || fail "no report for the dead-endpoint run"
 echo "cli end to end: ok"

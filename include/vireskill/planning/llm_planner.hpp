@@ -39,7 +39,7 @@
 #include "vireskill/export.hpp"
 #include "vireskill/lmp/interpreter.hpp"
 
-namespace vireskill {
+namespace vireskill::planning {
 
 struct LlmPlannerConfig {
   std::string model;                    ///< ChatRequest::model; "" = the LanguageModel's configured (code) model
@@ -111,4 +111,4 @@ class VIRESKILL_EXPORT LlmPlanner final : public Planner {
   std::string prompt_version_;
 };
 
-}  // namespace vireskill
+}  // namespace vireskill::planning

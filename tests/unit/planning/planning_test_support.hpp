@@ -18,6 +18,7 @@
 namespace planning_test {
 
 using namespace vireskill;
+using namespace vireskill::planning;
 using voxposer_test::blocks_scene;
 using voxposer_test::blocks_task;
 inline Skill red_on_blue() { return voxposer_test::red_on_blue_skill(); }

@@ -21,6 +21,7 @@
 #include "planning_test_support.hpp"
 
 using namespace vireskill;
+using namespace vireskill::planning;
 using namespace planning_test;
 using vireskill::testing::FakeEnvironment;
 using vireskill::testing::ScriptedModel;

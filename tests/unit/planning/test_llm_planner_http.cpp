@@ -12,6 +12,7 @@
 #include "unit/models/loopback_server.hpp"
 
 using namespace vireskill;
+using namespace vireskill::planning;
 using loopback::Reply;
 using nlohmann::json;
 

@@ -1,0 +1,118 @@
+// Library overhead per rollout on the MuJoCo world: the time a replayed skill
+// spends outside the Environment (LMP programs, value maps, the optimiser,
+// motion planning, the envelope, bookkeeping) versus inside it (physics
+// stepping, rendering, perception). Target (issue #9): overhead <= 5 % of
+// the rollout's wall time. Counters per task: env_s, library_s, overhead_pct.
+//
+//   scripts/bench rollout
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/sim/mujoco_environment.hpp"
+#include "vireskill/sim/task_suite.hpp"
+
+using namespace vireskill;
+
+namespace {
+
+using Seconds = std::chrono::duration<double>;
+
+/// Forwards to the world and adds up the time spent inside it.
+class TimedEnvironment final : public Environment {
+ public:
+  explicit TimedEnvironment(Environment& inner) : inner_(inner) {}
+  double seconds = 0.0;
+
+  template <class F>
+  auto timed(F&& f) -> decltype(f()) {
+    const auto t0 = Clock::now();
+    auto r = f();
+    seconds += Seconds(Clock::now() - t0).count();
+    return r;
+  }
+
+  Result<SceneInfo> reset(const Task& t, std::uint64_t s) override { return timed([&] { return inner_.reset(t, s); }); }
+  std::vector<std::string> object_names() const override { return inner_.object_names(); }
+  Aabb workspace() const override { return inner_.workspace(); }
+  Result<ObjectObservation> detect(std::string_view n) override { return timed([&] { return inner_.detect(n); }); }
+  PointCloud scene_points() override { return timed([&] { return inner_.scene_points(); }); }
+  EndEffectorState end_effector() const override { return inner_.end_effector(); }
+  Result<FollowReport> follow(const Trajectory& t, int i) override { return timed([&] { return inner_.follow(t, i); }); }
+  std::vector<Frame> frames() const override { return inner_.frames(); }
+  std::size_t frame_count() const override { return inner_.frame_count(); }
+  bool success() override { return timed([&] { return inner_.success(); }); }
+  std::optional<SceneState> state() const override {
+    const auto t0 = Clock::now();
+    auto s = inner_.state();
+    const_cast<TimedEnvironment*>(this)->seconds += Seconds(Clock::now() - t0).count();
+    return s;
+  }
+
+ private:
+  Environment& inner_;
+};
+
+void rollout(benchmark::State& state, const std::string& id) {
+  auto suite = sim::load_builtin_suite();
+  sim::MujocoEnvironmentOptions o;
+  o.image_width = o.image_height = 128;
+  o.frame_rate_hz = 2;
+  auto world = sim::MujocoEnvironment::create(o);
+  auto planner = planning::OfflinePlanner::create();
+  auto executor = lmp::VoxelExecutor::create(sim::MujocoEnvironment::executor_config());
+  if (!suite || !world || !planner || !executor) {
+    state.SkipWithError("set-up failed");
+    return;
+  }
+  const sim::TaskDefinition* def = nullptr;
+  for (const auto& d : *suite)
+    if (d.task.id == id) def = &d;
+  TimedEnvironment env(**world);
+  auto info = env.reset(def->task, 1);
+  PlanContext ctx;
+  ctx.object_names = info->object_names;
+  ctx.seed = 1;
+  auto plan = (*planner)->plan(def->task, ctx);
+  Skill skill;
+  skill.task_id = id;
+  skill.plan = plan->plan;
+  // Generate the code once; the measured rollouts are replays (no model, no planner).
+  ExecOptions gen;
+  gen.seed = 1;
+  gen.code_generator = planner->get();
+  auto first = (*executor)->run(skill, def->task, env, gen);
+  if (!first) {
+    state.SkipWithError(first.error().describe().c_str());
+    return;
+  }
+  skill.code = first->generated_code;
+  double env_s = 0.0, total_s = 0.0;
+  std::uint64_t seed = 2;
+  for (auto _ : state) {
+    env.seconds = 0.0;
+    ExecOptions opts;
+    opts.seed = seed++;
+    const auto t0 = Clock::now();
+    auto r = (*executor)->run(skill, def->task, env, opts);
+    total_s += Seconds(Clock::now() - t0).count();
+    env_s += env.seconds;
+    benchmark::DoNotOptimize(r);
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["env_s"] = env_s / n;
+  state.counters["library_s"] = (total_s - env_s) / n;
+  state.counters["overhead_pct"] = 100.0 * (total_s - env_s) / total_s;
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(rollout, red_block_in_basket, std::string("object/red_block_in_basket"))->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(rollout, both_cups_on_tray, std::string("long/both_cups_on_tray"))->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(rollout, push_plate_to_front, std::string("goal/push_plate_to_front"))->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK_CAPTURE(rollout, open_top_drawer, std::string("goal/open_top_drawer"))->Unit(benchmark::kMillisecond)->Iterations(3);
+
+BENCHMARK_MAIN();
