@@ -125,7 +125,14 @@ class RolloutBackend final : public MotionBackend {
     std::vector<std::string> allowed;
     if (!object_centric) {
       waypoints.waypoints.push_back(current_waypoint(ee, traj->waypoints.front().speed_scale, gripper_command(ee)));
-      for (const auto& w : traj->waypoints) waypoints.waypoints.push_back(w);
+      // The path starts at the centre of the end effector's voxel, up to half
+      // a voxel from where it really is (below it, after a low grasp, the
+      // fingertips would dip into the table): start from the real pose.
+      const double half_voxel = 0.5 * mapping_.resolution().norm();
+      std::size_t first = 0;
+      if (traj->waypoints.size() > 1 && (traj->waypoints.front().pose.position - ee.pose.position).norm() <= half_voxel)
+        first = 1;
+      for (std::size_t i = first; i < traj->waypoints.size(); ++i) waypoints.waypoints.push_back(traj->waypoints[i]);
     } else {
       auto push = pushing_waypoints(req.movable, *traj, ee);
       if (!push) return std::move(push).error();

@@ -147,14 +147,14 @@ struct LineNumbers {
 LineNumbers read_numbers(const std::vector<std::string>& lines, const std::string& object) {
   LineNumbers r;
   std::smatch m;
-  static const std::regex approach("move to (\\d+)cm on top of the (.+)");
-  static const std::regex grasp("grasp the (.+) at (\\d+)% of its height");
-  static const std::regex up("move up by (\\d+)cm(?: at (\\d+)% speed)?");
+  static const std::regex approach(detail::kApproach);
+  static const std::regex grasp(detail::kGrasp);
+  static const std::regex up(detail::kUp);
   static const std::regex carry(kCarry);
-  static const std::regex pull("pull the (.+) out by (\\d+)cm.*");
-  static const std::regex gap("push the (.+) until its handle is (\\d+)cm in front of the other handles.*");
-  static const std::regex press("press the (.+) to (\\d+)cm above its top.*");
-  static const std::regex slide("push the (.+) to (\\d+)cm from the .+ edge of the table");
+  static const std::regex pull(detail::kPull);
+  static const std::regex gap(detail::kPushClosed);
+  static const std::regex press(detail::kPress);
+  static const std::regex slide(detail::kSlide);
   bool mine = false;  // lines after a line about the object belong to it until the next object
   auto about = [&](const std::string& what) { return what == object || what.ends_with(" of the " + object); };
   for (const auto& raw : lines) {
@@ -213,9 +213,9 @@ void transfer_from(const std::vector<RetrievedExample>& examples, const Goal& g,
     for (const auto& s : e->skill.plan.steps) lines.push_back(s.instruction);
     // Objects of the same kind in the example: "red cup" for our "blue cup".
     std::smatch m;
-    static const std::regex grasp("grasp the (.+) at (\\d+)% of its height");
-    static const std::regex opened("pull the (.+) out by (\\d+)cm.*");
-    static const std::regex pressed("press the (.+) to (\\d+)cm above its top.*");
+    static const std::regex grasp(detail::kGrasp);
+    static const std::regex opened(detail::kPull);
+    static const std::regex pressed(detail::kPress);
     std::optional<std::string> same;
     for (const auto& raw : lines) {
       const std::string l = detail::normalise(raw);

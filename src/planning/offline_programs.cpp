@@ -64,8 +64,8 @@ std::string entity(const std::string& phrase) {
     const std::string side = m[1], o = m[2], v = var(o);
     std::string s = v + " = parse_query_obj(" + q(o) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n"
                     "cx, cy = (x0 + x1) / 2, (y0 + y1) / 2\n";
-    if (side == "left") s += "cy = y0 + cm2index(2, 'y')\n";
-    if (side == "right") s += "cy = y1 - cm2index(2, 'y')\n";
+    if (side == "left") s += "cy = y0 + 1 / index2cm(1, 'y')\n";
+    if (side == "right") s += "cy = y1 - 1 / index2cm(1, 'y')\n";
     if (side == "front") s += "cx = x1 - cm2index(2, 'x')\n";
     if (side == "back") s += "cx = x0 + cm2index(2, 'x')\n";
     return s + "top = z1\nbottom = z0\n";
@@ -205,15 +205,15 @@ Result<std::string> composer_program(std::string_view raw) {
   if (line.find('\'') != std::string::npos || line.find('\\') != std::string::npos)
     return make_error(ErrorCode::unsupported_instruction, "plan line contains quotes: '" + line + "'");
   std::smatch m;
-  static const std::regex approach("move to (\\d+)cm on top of the (.+)");
-  static const std::regex grasp("grasp the (.+) at (\\d+)% of its height");
-  static const std::regex up("move up by (\\d+)cm(?: at (\\d+)% speed)?");
+  static const std::regex approach(kApproach);
+  static const std::regex grasp(kGrasp);
+  static const std::regex up(kUp);
   static const std::regex carry(kCarry);
   static const std::regex to_handle("move to the (front of the )?handle of the (.+)");
-  static const std::regex pull("pull the (.+) out by (\\d+)cm(?: at (\\d+)% speed)?");
-  static const std::regex push_closed("push the (.+) until its handle is (\\d+)cm in front of the other handles(?: at (\\d+)% speed)?");
-  static const std::regex press("press the (.+) to (\\d+)cm above its top(?: at (\\d+)% speed)?");
-  static const std::regex slide("push the (.+) to (\\d+)cm from the (front|back|left|right) edge of the table");
+  static const std::regex pull(kPull);
+  static const std::regex push_closed(kPushClosed);
+  static const std::regex press(kPress);
+  static const std::regex slide(kSlide);
 
   if (line == "open gripper" || line == "close gripper")
     return std::string(kGripperMovable) + "gripper_map = get_gripper_map('" + (line[0] == 'o' ? "open" : "close") +

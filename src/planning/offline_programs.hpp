@@ -18,6 +18,16 @@ inline constexpr const char* kCarry =
     "move the (.+?) (into|onto) the (.+?), (\\d+)cm above its (?:rim|top)"
     "(?:, (\\d+)cm to the (left|right|front|back) of (its center|the .+?))?(?: at (\\d+)% speed)?";
 
+/// The other plan-line forms (see docs/planning.md); group 1 is the object.
+inline constexpr const char* kApproach = "move to (\\d+)cm on top of the (.+)";
+inline constexpr const char* kGrasp = "grasp the (.+) at (\\d+)% of its height";
+inline constexpr const char* kUp = "move up by (\\d+)cm(?: at (\\d+)% speed)?";
+inline constexpr const char* kPull = "pull the (.+) out by (\\d+)cm(?: at (\\d+)% speed)?";
+inline constexpr const char* kPushClosed =
+    "push the (.+) until its handle is (\\d+)cm in front of the other handles(?: at (\\d+)% speed)?";
+inline constexpr const char* kPress = "press the (.+) to (\\d+)cm above its top(?: at (\\d+)% speed)?";
+inline constexpr const char* kSlide = "push the (.+) to (\\d+)cm from the (front|back|left|right) edge of the table";
+
 /// The composer program for one plan line, or unsupported_instruction.
 Result<std::string> composer_program(std::string_view line);
 

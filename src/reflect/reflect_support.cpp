@@ -190,4 +190,23 @@ FailureCause cause_or(const json& j, const char* key, FailureCause fallback) {
   return failure_cause_from_string(it->get<std::string>()).value_or(fallback);
 }
 
+Result<void> ask_logic_check(LanguageModel& model, ChatRequest request, const Plan& plan,
+                             const std::vector<Chunk>& chunks, Diagnosis& d, Usage& usage) {
+  const int n_steps = static_cast<int>(plan.steps.size());
+  auto logic = ask_json(
+      model, std::move(request),
+      [&](const json& j) -> std::optional<std::string> {
+        if (auto bad = require_string(j, "explanation")) return bad;
+        return require_int(j, "failing_step", -1, n_steps - 1, /*optional=*/true);
+      },
+      usage);
+  if (!logic) return std::move(logic).error();
+  d.kind = DiagnosisKind::logic_error;
+  d.cause = FailureCause::goal_unmet;
+  d.step_index = int_or(*logic, "failing_step", -1);
+  d.chunk_index = d.step_index >= 0 ? chunk_of_step(chunks, d.step_index) : -1;
+  d.explanation = (*logic)["explanation"].get<std::string>();
+  return ok();
+}
+
 }  // namespace vireskill::reflect::detail

@@ -84,6 +84,12 @@ std::optional<std::string> require_int(const json& j, const char* key, int lo, i
 std::optional<std::string> require_cause(const json& j, const char* key, bool optional = false);
 /// The integer value of an optional field, or `fallback` when absent / null.
 int int_or(const json& j, const char* key, int fallback);
+
+/// The plan-level logic check shared by the reflectors: asks `request`
+/// (a logic_check JSON schema), validates {explanation, failing_step?} and
+/// fills `d` as a goal_unmet logic_error (chunk from the failing step).
+Result<void> ask_logic_check(LanguageModel& model, ChatRequest request, const Plan& plan,
+                             const std::vector<Chunk>& chunks, Diagnosis& d, Usage& usage);
 /// The FailureCause of an optional field, or `fallback`.
 FailureCause cause_or(const json& j, const char* key, FailureCause fallback);
 

@@ -184,23 +184,14 @@ Result<Reflection> SceneSummaryReflector::do_diagnose(const Task& task, const Sk
   }
 
   // Every subgoal passed: a plan-level explanation.
-  auto logic = detail::ask_json(
+  auto logic = detail::ask_logic_check(
       *llm_,
       request(prompts::kLogicSystem,
               head + "\nThe task was not completed, yet every step achieved its subgoal: " + explanation + "\n\n" +
                   std::string(prompts::kLogicQuestion),
               "reflect_logic", "logic_check", prompts::logic_schema()),
-      [&](const json& j) -> std::optional<std::string> {
-        if (auto bad = detail::require_string(j, "explanation")) return bad;
-        return detail::require_int(j, "failing_step", -1, n_steps - 1, /*optional=*/true);
-      },
-      out.usage);
+      skill.plan, chunks, d, out.usage);
   if (!logic) return std::move(logic).error();
-  d.kind = DiagnosisKind::logic_error;
-  d.cause = FailureCause::goal_unmet;
-  d.step_index = detail::int_or(*logic, "failing_step", -1);
-  d.chunk_index = d.step_index >= 0 ? chunk_of_step(chunks, d.step_index) : -1;
-  d.explanation = (*logic)["explanation"].get<std::string>();
   if (!rollout.steps.empty()) d.evidence_frames = evidence(&rollout.steps.back());
   return out;
 }

@@ -279,25 +279,14 @@ Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& sk
   }
 
   // 5. Every chunk succeeded but the task failed: the plan's logic is wrong.
-  const int n_steps = static_cast<int>(skill.plan.steps.size());
   std::string text = task_line + "Plan:\n" + detail::plan_listing(skill.plan) + "\n" + summary_text +
                      "\nThe video check found that every chunk did what its summary says: " + reason + "\n\n" +
                      std::string(prompts::kLogicQuestion);
-  auto logic = detail::ask_json(
-      *llm_,
-      request(prompts::kLogicSystem, std::move(text), {}, options_.llm_model, "reflect_logic", "logic_check",
-              prompts::logic_schema()),
-      [&](const json& j) -> std::optional<std::string> {
-        if (auto bad = detail::require_string(j, "explanation")) return bad;
-        return detail::require_int(j, "failing_step", -1, n_steps - 1, /*optional=*/true);
-      },
-      out.usage);
+  auto logic = detail::ask_logic_check(*llm_,
+                                       request(prompts::kLogicSystem, std::move(text), {}, options_.llm_model,
+                                               "reflect_logic", "logic_check", prompts::logic_schema()),
+                                       skill.plan, chunks, d, out.usage);
   if (!logic) return std::move(logic).error();
-  d.kind = DiagnosisKind::logic_error;
-  d.cause = FailureCause::goal_unmet;
-  d.step_index = detail::int_or(*logic, "failing_step", -1);
-  d.chunk_index = d.step_index >= 0 ? chunk_of_step(chunks, d.step_index) : -1;
-  d.explanation = (*logic)["explanation"].get<std::string>();
   d.evidence_frames = video;
   return out;
 }
