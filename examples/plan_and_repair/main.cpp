@@ -83,6 +83,11 @@ int main(int argc, char** argv) {
     if (std::getenv("PROBE_CODE"))
       for (const auto& [k, code] : rollout->generated_code)
         std::printf("--- %s '%s'\n%s", std::string(to_string(k.kind)).c_str(), k.query.c_str(), code.c_str());
+    if (std::getenv("PROBE_TIMINGS")) {
+      std::printf("  timings:");
+      for (const auto& [phase, sec] : rollout->timings) std::printf(" %s %.3f s", phase.c_str(), sec);
+      std::printf("\n");
+    }
     if (rollout->success) {
       std::printf("  SUCCESS (%.1f s)\n", rollout->timings["total"]);
       return 0;
