@@ -8,7 +8,10 @@
 
 #include <benchmark/benchmark.h>
 
+#include <malloc.h>
+
 #include <chrono>
+#include <cstdlib>
 
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/offline_planner.hpp"
@@ -115,4 +118,15 @@ BENCHMARK_CAPTURE(rollout, both_cups_on_tray, std::string("long/both_cups_on_tra
 BENCHMARK_CAPTURE(rollout, push_plate_to_front, std::string("goal/push_plate_to_front"))->Unit(benchmark::kMillisecond)->Iterations(3);
 BENCHMARK_CAPTURE(rollout, open_top_drawer, std::string("goal/open_top_drawer"))->Unit(benchmark::kMillisecond)->Iterations(3);
 
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  // BENCH_MALLOC_TUNED=1: keep freed 100^3 maps in the heap instead of
+  // returning them to the kernel (see docs/benchmarks.md, rollout).
+  if (std::getenv("BENCH_MALLOC_TUNED")) {
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
+    mallopt(M_TRIM_THRESHOLD, 1024 * 1024 * 1024);
+  }
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "vireskill/core/error.hpp"
+#include "vireskill/voxel/buffer_pool.hpp"
 
 namespace vireskill {
 
@@ -239,7 +240,7 @@ class VoxelGrid {
   }
 
   GridShape shape_{};
-  std::vector<T> data_;
+  std::vector<T, voxel_pool::Allocator<T>> data_;  // large grids recycle their storage (buffer_pool.hpp)
 };
 
 }  // namespace vireskill
