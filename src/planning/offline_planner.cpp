@@ -23,6 +23,7 @@ struct Choices {
   int speed = 100;    ///< % while carrying
   int release = 3;    ///< cm between the held object's bottom and the target's top
   int offset = 0;     ///< cm from the target's centre
+  int away = 15;      ///< cm from what an object is taken off ("take X off Y")
   std::string dir = "left";
   int pull = 12;      ///< cm a drawer is pulled
   int gap = 5;        ///< cm in front of the cabinet a closed drawer's handle ends
@@ -74,8 +75,7 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
       // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"
       std::string carry = "move the " + o + (g.inside ? " into the " : " onto the ");
       if (g.onto_table) {
-        carry += "table, " + n(c.release) + "cm above its top, " + n(std::max(c.offset, 1)) + "cm to the " + c.dir +
-                 " of the " + g.target;
+        carry += "table, " + n(c.release) + "cm above its top, " + n(c.away) + "cm to the " + c.dir + " of the " + g.target;
       } else {
         carry += g.target + ", " + n(c.release) + "cm above its " + (g.inside ? "rim" : "top");
         if (c.offset > 0) carry += ", " + n(c.offset) + "cm to the " + c.dir + " of its center";
@@ -128,6 +128,7 @@ Choices sample(const OfflinePriors& p, std::uint64_t seed, std::size_t goal_inde
   c.speed = s.sample(p.transport_speed_percent);
   c.release = s.sample(p.release_height_cm);
   c.offset = s.sample(p.placement_offset_cm);
+  c.away = s.sample(p.set_down_distance_cm);
   c.dir = s.direction();
   c.pull = s.sample(p.drawer_pull_cm);
   c.gap = s.sample(p.drawer_close_gap_cm);
@@ -139,7 +140,7 @@ Choices sample(const OfflinePriors& p, std::uint64_t seed, std::size_t goal_inde
 // ---- reading choices back from plan lines (replanning and transfer) --------
 
 struct LineNumbers {
-  std::optional<int> approach, grasp, lift, lift_speed, release, offset, speed, pull, gap, press, edge;
+  std::optional<int> approach, grasp, lift, lift_speed, release, offset, away, speed, pull, gap, press, edge;
   std::optional<std::string> dir;
 };
 
@@ -171,7 +172,11 @@ LineNumbers read_numbers(const std::vector<std::string>& lines, const std::strin
     } else if (std::regex_match(l, m, carry)) {
       if (m[1] != object) continue;
       r.release = std::stoi(m[4]);
-      r.offset = m[5].matched ? std::stoi(m[5]) : 0;
+      if (m[3] == "table") {
+        if (m[5].matched) r.away = std::stoi(m[5]);
+      } else {
+        r.offset = m[5].matched ? std::stoi(m[5]) : 0;
+      }
       if (m[6].matched) r.dir = std::string(m[6]);
       r.speed = m[8].matched ? std::stoi(m[8]) : 100;
     } else if (std::regex_match(l, m, pull)) {
@@ -193,6 +198,7 @@ void apply(const LineNumbers& r, Choices& c) {
   if (r.lift) c.lift = *r.lift;
   if (r.release) c.release = *r.release;
   if (r.offset) c.offset = *r.offset;
+  if (r.away) c.away = *r.away;
   if (r.dir) c.dir = *r.dir;
   if (r.speed) c.speed = *r.speed;
   if (r.pull) c.pull = *r.pull;
@@ -263,7 +269,7 @@ Plan to_plan(const Planned& p, std::vector<std::pair<int, int>>* ranges = nullpt
 Result<std::unique_ptr<OfflinePlanner>> OfflinePlanner::create(OfflinePlannerConfig config) {
   const OfflinePriors& p = config.priors;
   for (const Range* r : {&p.grasp_height_percent, &p.approach_height_cm, &p.lift_height_cm, &p.transport_speed_percent,
-                         &p.release_height_cm, &p.placement_offset_cm, &p.drawer_pull_cm, &p.drawer_close_gap_cm,
+                         &p.release_height_cm, &p.placement_offset_cm, &p.set_down_distance_cm, &p.drawer_pull_cm, &p.drawer_close_gap_cm,
                          &p.press_height_cm, &p.push_edge_distance_cm})
     if (!(r->lo <= r->hi) || !std::isfinite(r->lo) || !std::isfinite(r->hi) || r->lo < 0)
       return make_error(ErrorCode::invalid_argument, "OfflinePriors: every range needs 0 <= lo <= hi");
@@ -333,13 +339,33 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
   const OfflinePriors& pr = config_.priors;
   const double k = config_.repair_step;
   auto step_of = [&](const Range& r) { return std::max(1, static_cast<int>(std::lround(k * (r.hi - r.lo)))); };
+  // The part of the target away from where another goal of this plan puts
+  // its object on the same target; else the next side round.
+  auto move_to_free_part = [&](Choices& c, const Goal& g) {
+    static const std::map<std::string, std::string> opposite = {
+        {"left", "right"}, {"right", "left"}, {"front", "back"}, {"back", "front"}};
+    const Choices* other = nullptr;
+    for (std::size_t i = 0; i < p.goals.size(); ++i)
+      if (&p.goals[i] != &g && p.goals[i].kind == Goal::Kind::place && p.goals[i].target == g.target)
+        other = &p.choices[i];
+    if (g.onto_table) {  // set down clear of what it came off
+      c.away = clampi(c.away + step_of(pr.set_down_distance_cm), pr.set_down_distance_cm);
+      c.dir = c.dir == "left" ? "right" : c.dir == "right" ? "front" : c.dir == "front" ? "back" : "left";
+    } else if (other) {
+      c.dir = other->offset > 0 ? opposite.at(other->dir) : (c.dir == other->dir ? opposite.at(c.dir) : c.dir);
+      c.offset = std::max(c.offset, static_cast<int>(std::ceil(pr.placement_offset_cm.hi)));
+    } else {
+      c.dir = c.dir == "left" ? "right" : c.dir == "right" ? "front" : c.dir == "front" ? "back" : "left";
+      c.offset = c.offset / 2;
+    }
+  };
   auto repair = [&](Choices& c, const Goal& g) {
     switch (diagnosis.cause) {
       case FailureCause::grasp_missed:
         // Nothing held: aim at the middle of the object, where the pads reach most of it.
-        c.grasp = c.grasp > 55 ? c.grasp - step_of(pr.grasp_height_percent)
-                : c.grasp < 45 ? c.grasp + step_of(pr.grasp_height_percent)
-                               : c.grasp - step_of(pr.grasp_height_percent) / 2;
+        // Halve the distance to mid-height, so that alternating refusals
+        // (too low) and misses (too high) converge instead of oscillating.
+        c.grasp = c.grasp == 50 ? 45 : 50 + (c.grasp - 50) / 2;
         c.approach = clampi(c.approach + 2, pr.approach_height_cm);
         break;
       case FailureCause::slipped:
@@ -360,7 +386,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
           c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent), 5, 100);
         } else if (failed_line.starts_with("move the ")) {
           c.release = clampi(c.release + step_of(pr.release_height_cm), pr.release_height_cm);
-          c.dir = c.dir == "left" ? "right" : c.dir == "right" ? "front" : c.dir == "front" ? "back" : "left";
+          move_to_free_part(c, g);
         } else {
           c.approach = clampi(c.approach + step_of(pr.approach_height_cm), pr.approach_height_cm);
           c.lift = clampi(c.lift + step_of(pr.lift_height_cm), pr.lift_height_cm);
@@ -373,7 +399,13 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
           c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent) / 2, 5, 100);
           break;
         }
-        if (failed_line.starts_with("move the ")) c.release = clampi(c.release + 2, pr.release_height_cm);
+        if (failed_line.starts_with("move the ")) {
+          // The placement point is blocked (often by what was placed there
+          // first): another part of the target, a little higher.
+          c.release = clampi(c.release + 2, pr.release_height_cm);
+          move_to_free_part(c, g);
+          break;
+        }
         // Elsewhere: less extreme numbers for that line.
         c.offset = 0;
         c.lift = clampi(c.lift - step_of(pr.lift_height_cm), pr.lift_height_cm);

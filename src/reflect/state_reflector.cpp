@@ -1,5 +1,6 @@
 #include "vireskill/reflect/state_reflector.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -104,11 +105,27 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
           if (auto y = resolve_object(line.target, st)) {
             target = y;
             relation = line.relation;
+          } else if (line.target == "table") {
+            target = "table";
+            relation = PlanLine::Relation::on;
+          } else if (!line.target.empty()) {
+            target.reset();  // somewhere the state cannot check: no stale target
           }
           break;
         }
         case PlanLine::Kind::release: {
-          if (holding && target) {
+          if (holding && target && *target == "table") {
+            // On the table: resting as low as the lowest object in the scene.
+            const auto* x = st.find(*holding);
+            double table_top = x ? x->aabb.min.z() : 0.0;
+            for (const auto& o : st.objects) table_top = std::min(table_top, o.aabb.min.z());
+            if (x && x->aabb.min.z() > table_top + options_.on_tolerance)
+              return fail_at(DiagnosisKind::execution_failure, rec,
+                             "The " + *holding + " was released but is not on the table: its bottom is at z = " +
+                                 cm(x->aabb.min.z()) + ", " + cm(x->aabb.min.z() - table_top) +
+                                 " above the table; it rests on something. The " + describe(*x) + ".",
+                             FailureCause::placed_off_target);
+          } else if (holding && target) {
             const auto* x = st.find(*holding);
             const auto* y = st.find(*target);
             if (x && y) {
