@@ -188,7 +188,7 @@ TEST_CASE("llm planner: the plan prompt holds the objects, the query and the ret
   model->clear_requests();
   ctx.examples.push_back(example("short one", {"grasp the cup"}, 0.1));
   REQUIRE(small->plan(cup_task(), ctx));
-  const std::string& bounded = model->requests()[0].messages[1].content;
+  const std::string bounded = model->requests()[0].messages[1].content;
   CHECK(bounded.find("# Query: short one.") != std::string::npos);
   CHECK(bounded.find("yellow cube") == std::string::npos);
   CHECK(bounded.find("blue can") == std::string::npos);
