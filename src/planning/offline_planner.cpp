@@ -69,7 +69,9 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
     case Goal::Kind::place:
     case Goal::Kind::pick_up: {
       out.push_back("move to " + n(c.approach) + "cm on top of the " + o);
-      out.push_back("grasp the " + o + " at " + n(c.grasp) + "% of its height");
+      out.push_back("grasp the " + o + " at " + n(c.grasp) + "% of its height" +
+                    (kind_of(o) == "bowl" ? (c.dir == "left" || c.dir == "front" ? " by its left rim" : " by its right rim")
+                                          : ""));
       out.push_back("move up by " + n(c.lift) + "cm" + speed_suffix(std::min(100, c.speed + 20)));
       if (g.kind == Goal::Kind::pick_up) break;
       // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"

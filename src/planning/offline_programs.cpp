@@ -47,6 +47,13 @@ std::string entity(const std::string& phrase) {
   std::smatch m;
   static const std::regex handle("(front of the )?handle of the (.+)");
   static const std::regex end("(left|right|front|back) end of the (.+)");
+  static const std::regex rim("(left|right) rim of the (.+)");
+  if (std::regex_match(phrase, m, rim)) {
+    const std::string o = m[2], v = var(o);
+    return v + " = parse_query_obj(" + q(o) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n" +
+           "cx = (x0 + x1) / 2\ncy = " + (m[1] == "left" ? "y0 + 0.5" : "y1 - 0.5") + " / index2cm(1, 'y')\n" +
+           "top = z1\nbottom = z0\n";
+  }
   if (phrase == "gripper") return "cx, cy, top = parse_query_obj('gripper').position\nbottom = top\n";
   if (phrase == "table") {
     return "table = parse_query_obj('table')\n(x0, y0, z0), (x1, y1, z1) = table.aabb\n"
@@ -102,6 +109,15 @@ Result<std::string> affordance(const std::string& query) {
     std::string s = entity(m[6].matched ? std::string(m[6]) : target);
     if (m[6].matched && target == "table")  // "above the table, 15cm to the front of the saucepan"
       s += "table = parse_query_obj('table')\n(tx0, ty0, tz0), (tx1, ty1, tz1) = table.aabb\ntop = tz1\n";
+    if (!m[6].matched && target.ends_with("drawer")) {
+      // Into an open drawer: the part out of the cabinet, between the carcass
+      // front (the closed drawers' handles stand 4 cm off it) and the inside
+      // of the front panel (6.6 cm behind the handle's front); low, over its floor.
+      s += "front = None\nfor name in objects:\n    if name.endswith('drawer'):\n        k = detect(name)\n"
+           "        if front is None or k.aabb[1][0] < front:\n            front = k.aabb[1][0]\n"
+           "cx = ((front - 4 / index2cm(1, 'x')) + (x1 - 6.6 / index2cm(1, 'x'))) / 2\n"
+           "top = z0 + 1 / index2cm(1, 'z')\n";
+    }
     s += shift(m[4], m[5]);
     const std::string hv = "held_" + var(held);
     s += hv + " = parse_query_obj(" + q(held) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + hv + ".aabb\n"
@@ -223,7 +239,10 @@ Result<std::string> composer_program(std::string_view raw) {
   if (std::regex_match(line, m, grasp)) {
     // Descend slowly to the grasp point, then close there (VoxPoser's
     // "close gripper" at the end effector's own voxel).
-    return move_to("a point at " + std::string(m[2]) + "% of the height of the " + std::string(m[1]), "50") +
+    // A bowl is taken by one wall (jaws across it), which tolerates a
+    // centimetre of perception error that a grasp around the whole bowl does not.
+    const std::string part = m[3].matched ? std::string(m[3]) + " rim of the " : "";
+    return move_to("a point at " + std::string(m[2]) + "% of the height of the " + part + std::string(m[1]), "50") +
            "gripper_map = get_gripper_map('close everywhere')\n" + execute_line(false, false, true);
   }
   if (std::regex_match(line, m, up)) return move_to("a point " + std::string(m[1]) + "cm above the gripper", m[2]);

@@ -20,7 +20,7 @@ inline constexpr const char* kCarry =
 
 /// The other plan-line forms (see docs/planning.md); group 1 is the object.
 inline constexpr const char* kApproach = "move to (\\d+)cm on top of the (.+)";
-inline constexpr const char* kGrasp = "grasp the (.+) at (\\d+)% of its height";
+inline constexpr const char* kGrasp = "grasp the (.+) at (\\d+)% of its height(?: by its (left|right) rim)?";
 inline constexpr const char* kUp = "move up by (\\d+)cm(?: at (\\d+)% speed)?";
 inline constexpr const char* kPull = "pull the (.+) out by (\\d+)cm(?: at (\\d+)% speed)?";
 inline constexpr const char* kPushClosed =

@@ -2,4 +2,4 @@
 file(GLOB _sim_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(sim_tests ${_sim_test_sources} $<TARGET_OBJECTS:vireskill_catch_main>)
 target_link_libraries(sim_tests PRIVATE vireskill::mujoco vireskill_test_support Catch2::Catch2 vireskill_warnings)
-catch_discover_tests(sim_tests TEST_PREFIX "sim:" PROPERTIES TIMEOUT 300)
+catch_discover_tests(sim_tests TEST_PREFIX "sim:" PROPERTIES TIMEOUT 1200)

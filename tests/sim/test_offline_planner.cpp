@@ -15,6 +15,13 @@ using namespace vireskill::sim::testing;
 
 namespace {
 
+// Sanitizer builds run physics and rendering ~10x slower: fewer seeds there.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr std::uint64_t kSeeds = 1;
+#else
+constexpr std::uint64_t kSeeds = 3;
+#endif
+
 struct Episode {
   bool first_success = false;
   bool success = false;
@@ -96,7 +103,7 @@ TEST_CASE("offline planner: first attempts fail for physical reasons and repairs
   std::map<std::string, int> causes;
   for (const auto& id : ids) {
     const TaskDefinition def = builtin(id);
-    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
       const Episode ep = run_episode(*env, def, seed, 5);  // the first plan and at most four replans
       ++episodes;
       first += ep.first_success;
@@ -111,7 +118,7 @@ TEST_CASE("offline planner: first attempts fail for physical reasons and repairs
               first, recovered, failed_first);
   for (const auto& [c, n] : causes) std::printf("  cause %-18s %d\n", c.c_str(), n);
   CHECK(first < episodes);             // failures are real
-  CHECK(failed_first >= 3);
+  CHECK(failed_first >= static_cast<int>(kSeeds));
   CHECK(2 * recovered >= failed_first);  // most are recovered by repair
   CHECK(causes.count("unknown") == 0);   // the reflector names a cause for each
 }
