@@ -88,21 +88,19 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
       break;
     }
     case Goal::Kind::open:
+    case Goal::Kind::close: {
+      // Hook the closed fingers behind the handle bar (open) or against its front (close).
+      const bool open = g.kind == Goal::Kind::open;
+      const std::string handle = std::string(open ? "" : "front of the ") + "handle of the " + o;
       out.push_back("close gripper");
-      out.push_back("move to " + n(c.approach) + "cm on top of the handle of the " + o);
-      out.push_back("move to the handle of the " + o);
-      out.push_back("pull the " + o + " out by " + n(c.pull) + "cm");
+      out.push_back("move to " + n(c.approach) + "cm on top of the " + handle);
+      out.push_back("move to the " + handle);
+      out.push_back(open ? "pull the " + o + " out by " + n(c.pull) + "cm"
+                         : "push the " + o + " until its handle is " + n(c.gap) + "cm in front of the other handles");
       out.push_back("move up by " + n(c.lift) + "cm");
       out.push_back("back to default pose");
       break;
-    case Goal::Kind::close:
-      out.push_back("close gripper");
-      out.push_back("move to " + n(c.approach) + "cm on top of the front of the handle of the " + o);
-      out.push_back("move to the front of the handle of the " + o);
-      out.push_back("push the " + o + " until its handle is " + n(c.gap) + "cm in front of the other handles");
-      out.push_back("move up by " + n(c.lift) + "cm");
-      out.push_back("back to default pose");
-      break;
+    }
     case Goal::Kind::press: {
       std::string what = o;
       if (g.target == "off") what = "right end of the " + o;  // rocker switch: +y end down = off... pressed end
