@@ -6,7 +6,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 
 #include <Eigen/Geometry>
 
@@ -149,6 +148,20 @@ class RolloutBackend final : public MotionBackend {
     return ee.holding || ee.gripper_opening < 0.5 ? 0.0 : 1.0;
   }
 
+  /// The refused waypoints, at debug level (for hosts diagnosing a plan).
+  static void log_waypoints(const char* what, const Trajectory& t) {
+    if (!log_enabled(LogLevel::debug)) return;
+    std::string text = std::string(what) + ":";
+    char b[96];
+    for (std::size_t i = 0; i < t.waypoints.size(); ++i) {
+      const auto& w = t.waypoints[i];
+      std::snprintf(b, sizeof b, " [%zu] (%.3f %.3f %.3f) g %.2f", i, w.pose.position.x(), w.pose.position.y(),
+                    w.pose.position.z(), w.gripper);
+      text += b;
+    }
+    log(LogLevel::debug, "lmp.executor", text);
+  }
+
   static Waypoint current_waypoint(const EndEffectorState& ee, double speed, double gripper) {
     Waypoint w;
     w.pose = ee.pose;
@@ -250,13 +263,7 @@ class RolloutBackend final : public MotionBackend {
     const auto t0 = Clock::now();
     auto path = planner->plan(waypoints, control);
     rollout_.timings["motion"] += since(t0);
-    if (!path && std::getenv("VIRESKILL_DEBUG_MOTION")) {
-      for (std::size_t i = 0; i < waypoints.waypoints.size(); ++i) {
-        const auto& w = waypoints.waypoints[i];
-        std::fprintf(stderr, "  wp %zu (%.3f %.3f %.3f) g %.1f s %.2f\n", i, w.pose.position.x(), w.pose.position.y(),
-                     w.pose.position.z(), w.gripper, w.speed_scale);
-      }
-    }
+    if (!path) log_waypoints("motion planning refused", waypoints);
     if (!path) return std::move(path).error();
     return time_check_follow(*path, *world);
   }
@@ -276,12 +283,7 @@ class RolloutBackend final : public MotionBackend {
     if (!envelope) return std::move(envelope).error();
     const auto t0 = Clock::now();
     if (auto v = envelope->validate(*timed); !v) {
-      if (std::getenv("VIRESKILL_DEBUG_MOTION"))
-        for (std::size_t i = 0; i < timed->waypoints.size(); ++i) {
-          const auto& w = timed->waypoints[i];
-          std::fprintf(stderr, "  timed %zu (%.3f %.3f %.3f) g %.2f q %.2f %.2f %.2f %.2f\n", i, w.pose.position.x(), w.pose.position.y(),
-                       w.pose.position.z(), w.gripper, w.pose.orientation.w(), w.pose.orientation.x(), w.pose.orientation.y(), w.pose.orientation.z());
-        }
+      log_waypoints("the safety envelope refused", *timed);
       return std::move(v).error();
     }
     rollout_.timings["envelope"] += since(t0);
