@@ -4,6 +4,10 @@
 // Prints every plan, each step's outcome, and each diagnosis.
 //
 //   vireskill_plan_and_repair TASK_ID [SEED] [ATTEMPTS]
+//
+// Environment switches for digging into a failure: PROBE_DETECT=1 prints the
+// perceived and true boxes of every object, PROBE_CODE=1 every generated
+// program, PROBE_TIMINGS=1 the rollout's phase timings (docs/benchmarks.md).
 
 #include <cstdio>
 #include <cstdlib>

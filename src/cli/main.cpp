@@ -129,15 +129,27 @@ struct Stack {
   std::string notes;
 };
 
-Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs::path& db, const ModelChoice& models = {}) {
-  auto s = std::make_unique<Stack>();
-  const bool known = std::find(loop::known_strategy_names().begin(), loop::known_strategy_names().end(), strategy) !=
-                     loop::known_strategy_names().end();
-  if (!known) {
+/// A known strategy that can run with the models at hand, else the error to show.
+Result<void> check_strategy(const std::string& strategy, const ModelChoice& models) {
+  const auto& known = loop::known_strategy_names();
+  if (std::find(known.begin(), known.end(), strategy) == known.end()) {
     std::string all;
-    for (const auto& n : loop::known_strategy_names()) all += (all.empty() ? "" : ", ") + n;
+    for (const auto& n : known) all += (all.empty() ? "" : ", ") + n;
     return make_error(ErrorCode::invalid_argument, "unknown strategy '" + strategy + "' (known: " + all + ")");
   }
+  if (!models.use_models && (strategy == "reflexion" || strategy == "reflect"))
+    return make_error(ErrorCode::unsupported,
+                      "strategy '" + strategy + "' needs a " + (strategy == "reflexion" ? "vision" : "language") +
+                          " model for its reflector (" +
+                          (strategy == "reflexion" ? "LastFrameReflector" : "SceneSummaryReflector") +
+                          "), and none is configured: set OPENAI_BASE_URL / VIRESKILL_MODEL or pass --models FILE "
+                          "(docs/models.md), or use voxposer, retry, vireskill, vireskill-no-transfer");
+  return ok();
+}
+
+Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs::path& db, const ModelChoice& models = {}) {
+  if (auto r = check_strategy(strategy, models); !r) return std::move(r).error();
+  auto s = std::make_unique<Stack>();
   std::shared_ptr<LanguageModel> llm;
   if (models.use_models) {
     ModelConfig cfg;
@@ -157,13 +169,6 @@ Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs:
     s->planner = std::move(*planner);
     s->notes = "Planner: " + s->planner->name() + " at " + cfg.base_url + ". Calls logged to " + cfg.call_log_path + ".";
   } else {
-    if (strategy == "reflexion" || strategy == "reflect")
-      return make_error(ErrorCode::unsupported,
-                        "strategy '" + strategy + "' needs a " + (strategy == "reflexion" ? "vision" : "language") +
-                            " model for its reflector (" +
-                            (strategy == "reflexion" ? "LastFrameReflector" : "SceneSummaryReflector") +
-                            "), and none is configured: set OPENAI_BASE_URL / VIRESKILL_MODEL or pass --models FILE "
-                            "(docs/models.md), or use voxposer, retry, vireskill, vireskill-no-transfer");
     auto planner = planning::OfflinePlanner::create();
     if (!planner) return std::move(planner).error();
     s->planner = std::move(*planner);
@@ -320,14 +325,8 @@ int run_strategies(const std::vector<std::string>& strategies, const std::vector
   fs::create_directories(out, ec);
   if (ec) return fail("cannot create the output directory '" + out.string() + "': " + ec.message());
   // Check every strategy before the first one trains.
-  for (const auto& name : strategies) {
-    const bool known = std::find(loop::known_strategy_names().begin(), loop::known_strategy_names().end(), name) !=
-                       loop::known_strategy_names().end();
-    if (!known || (!models.use_models && (name == "reflexion" || name == "reflect"))) {
-      auto probe = make_stack(name, ":memory:", models);
-      if (!probe) return fail("strategy " + name, probe.error());
-    }
-  }
+  for (const auto& name : strategies)
+    if (auto r = check_strategy(name, models); !r) return fail("strategy " + name, r.error());
   for (const auto& name : strategies) {
     const fs::path db = out / (name + ".db");
     const fs::path journal = out / (name + ".journal.jsonl");

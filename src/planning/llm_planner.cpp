@@ -260,23 +260,28 @@ std::vector<ChatMessage> prompt_messages(std::string user) {
   return {ChatMessage{"system", std::string(kSystemPrompt), {}}, ChatMessage{"user", std::move(user), {}}};
 }
 
+/// One plan-producing call (planner or repair prompt) and its checked reply.
+Result<PlanResult> ask_for_plan(LanguageModel& model, const LlmPlannerConfig& config, std::string_view template_text,
+                                const Values& v, const char* phase, const PlanContext& context) {
+  PlanResult out;
+  auto r = ask(model, config,
+               Call{prompt_messages(pd::fill(template_text, v)), phase, config.plan_max_tokens, context.seed,
+                    context.control},
+               out.usage);
+  if (!r) return r.error();
+  auto plan = pd::parse_plan_reply(r->text, {config.max_plan_lines, config.max_line_chars}, r->finish_reason == "length");
+  if (!plan) return plan.error();
+  out.plan = std::move(*plan);
+  return out;
+}
+
 }  // namespace
 
 Result<PlanResult> LlmPlanner::do_plan(const Task& task, const PlanContext& context) {
   const Values v{{"examples", render_examples(context.examples, config_)},
                  {"objects", pd::python_list(context.object_names)},
                  {"query", pd::one_line(task.description)}};
-  PlanResult out;
-  auto r = ask(*model_, config_,
-               Call{prompt_messages(pd::fill(template_text("planner"), v)), "plan", config_.plan_max_tokens,
-                    context.seed, context.control},
-               out.usage);
-  if (!r) return r.error();
-  auto plan = pd::parse_plan_reply(r->text, {config_.max_plan_lines, config_.max_line_chars},
-                                   r->finish_reason == "length");
-  if (!plan) return plan.error();
-  out.plan = std::move(*plan);
-  return out;
+  return ask_for_plan(*model_, config_, template_text("planner"), v, "plan", context);
 }
 
 Result<PlanResult> LlmPlanner::do_replan(const Task& task, const Plan& failed, const Diagnosis& diagnosis,
@@ -284,17 +289,7 @@ Result<PlanResult> LlmPlanner::do_replan(const Task& task, const Plan& failed, c
   const std::string_view tmpl =
       diagnosis.kind == DiagnosisKind::logic_error ? std::string_view("repair_logic") : std::string_view("repair_execution");
   const Values v = failure_values(task, failed, diagnosis, context, config_);
-  PlanResult out;
-  auto r = ask(*model_, config_,
-               Call{prompt_messages(pd::fill(template_text(tmpl), v)), "replan", config_.plan_max_tokens, context.seed,
-                    context.control},
-               out.usage);
-  if (!r) return r.error();
-  auto plan = pd::parse_plan_reply(r->text, {config_.max_plan_lines, config_.max_line_chars},
-                                   r->finish_reason == "length");
-  if (!plan) return plan.error();
-  out.plan = std::move(*plan);
-  return out;
+  return ask_for_plan(*model_, config_, template_text(tmpl), v, "replan", context);
 }
 
 Result<LmpResult> LlmPlanner::do_generate_lmp(LmpKind kind, std::string_view query, const LmpContext& context) {

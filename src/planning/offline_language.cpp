@@ -251,9 +251,6 @@ Result<std::vector<Goal>> parse_instruction(std::string_view instruction, const 
     };
     if (starts(c, "pick up ") || starts(c, "grab ") || starts(c, "lift ")) {
       const std::string rest = c.substr(c.find(' ', starts(c, "pick up ") ? 5 : 0) + 1);
-      if (auto s = split_at(rest, {"and place it", "and put it"})) {  // defensive: clauses split on "and" already
-        (void)s;
-      }
       auto o = ref(rest);
       if (!o) return std::move(o).error();
       goals.push_back(Goal{Goal::Kind::pick_up, *o, "", false, false});

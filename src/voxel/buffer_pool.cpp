@@ -13,9 +13,6 @@ struct Pool {
   std::mutex mutex;
   std::vector<std::pair<void*, std::size_t>> blocks;  // most recently released last
   std::size_t bytes = 0;
-  ~Pool() {
-    for (auto& [p, n] : blocks) ::operator delete(p, kAlign);
-  }
 };
 
 Pool& pool() {
