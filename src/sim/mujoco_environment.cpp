@@ -4,6 +4,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -83,6 +84,9 @@ struct MujocoEnvironment::Impl {
   int finger_left_body = -1, finger_right_body = -1, palm_body = -1, mocap_id = -1;
   int act_left = -1, act_right = -1;
 
+  std::vector<int> item_of_geom;           // geom id -> geom_item()
+  std::uint64_t world_version = 0;         // see world_changed()
+
   std::vector<Frame> frames;
   double next_frame_time = 0.0;
   int current_step = -1;
@@ -121,13 +125,25 @@ struct MujocoEnvironment::Impl {
     return fine == coarse || (fine >= 0 && name_owner[static_cast<std::size_t>(fine)] == coarse);
   }
   int geom_item(int geom) const {
-    if (geom < 0) return -1;
-    if (model->geom_bodyid[geom] == 0) {
-      const char* nm = mj_id2name(model, mjOBJ_GEOM, geom);
-      return nm && std::strcmp(nm, "table") == 0 ? kTableItem : -1;
-    }
-    return body_name[static_cast<std::size_t>(model->geom_bodyid[geom])];
+    return geom < 0 || geom >= static_cast<int>(item_of_geom.size()) ? -1 : item_of_geom[static_cast<std::size_t>(geom)];
   }
+  // geom id -> finest name index, kTableItem, kGripperItem or -1 (built once per load:
+  // perception looks it up for every pixel).
+  void build_geom_items() {
+    item_of_geom.assign(static_cast<std::size_t>(model->ngeom), -1);
+    for (int g = 0; g < model->ngeom; ++g) {
+      int it = -1;
+      if (model->geom_bodyid[g] == 0) {
+        const char* nm = mj_id2name(model, mjOBJ_GEOM, g);
+        it = nm && std::strcmp(nm, "table") == 0 ? kTableItem : -1;
+      } else {
+        it = body_name[static_cast<std::size_t>(model->geom_bodyid[g])];
+      }
+      item_of_geom[static_cast<std::size_t>(g)] = it;
+    }
+  }
+  /// Called whenever the world may look different: the perception renders are stale.
+  void world_changed() { ++world_version; }
 
   // ---- loading ----
   Result<SceneInfo> load(const TaskSpec& task_spec, std::uint64_t seed) {
@@ -151,6 +167,7 @@ struct MujocoEnvironment::Impl {
     mj_deleteVFS(vfs.get());
     if (!model) return make_error(ErrorCode::internal, std::string("sim: MuJoCo rejected the scene: ") + error);
     data = mj_makeData(model);
+    world_changed();
 
     // Registry of names: items, then their parts.
     names.clear();
@@ -184,6 +201,7 @@ struct MujocoEnvironment::Impl {
     finger_left_body = mj_name2id(model, mjOBJ_BODY, "finger_left");
     finger_right_body = mj_name2id(model, mjOBJ_BODY, "finger_right");
     for (int b : {palm_body, finger_left_body, finger_right_body}) body_name[static_cast<std::size_t>(b)] = kGripperItem;
+    build_geom_items();
     mocap_id = model->body_mocapid[mj_name2id(model, mjOBJ_BODY, "ee_target")];
     act_left = mj_name2id(model, mjOBJ_ACTUATOR, "finger_left_act");
     act_right = mj_name2id(model, mjOBJ_ACTUATOR, "finger_right_act");
@@ -342,6 +360,7 @@ struct MujocoEnvironment::Impl {
   // ---- stepping ----
   void step_once() {
     mj_step(model, data);
+    world_changed();
     // Buttons register a press when pushed most of the way, like real ones.
     for (std::size_t i = layout.items.size(); i < names.size(); ++i) {
       const auto kind = layout.items[static_cast<std::size_t>(name_owner[i])].spec->kind;
@@ -379,6 +398,7 @@ struct MujocoEnvironment::Impl {
     }
   }
   void update_lamp_colour() {
+    world_changed();
     for (std::size_t k = 0; k < layout.parts.size(); ++k) {
       const auto& owner = layout.items[static_cast<std::size_t>(layout.parts[k].owner)];
       if (owner.spec->kind != Kind::lamp) continue;
@@ -482,6 +502,27 @@ struct MujocoEnvironment::Impl {
     return out;
   }
 
+  // The perception cameras' renders (depth + segmentation) of the current world
+  // state, shared by every detect() and scene_points() until the world changes:
+  // an executor detects every object several times between two motions.
+  static constexpr std::array<const char*, 2> kPerceptionCameras{"front", "overhead"};
+  std::array<std::optional<RawView>, 2> perception_views;
+  std::uint64_t perception_version = ~std::uint64_t{0};
+
+  Result<const RawView*> perception_view(std::size_t camera) {
+    if (perception_version != world_version) {
+      for (auto& v : perception_views) v.reset();
+      perception_version = world_version;
+    }
+    auto& slot = perception_views[camera];
+    if (!slot) {
+      auto raw = render_raw(kPerceptionCameras[camera], true);
+      if (!raw) return raw.error();
+      slot = std::move(raw).value();
+    }
+    return &*slot;
+  }
+
   Result<RenderedView> render_view(std::string_view camera, bool with_segmentation) {
     auto raw = render_raw(camera, with_segmentation);
     if (!raw) return raw.error();
@@ -500,9 +541,11 @@ struct MujocoEnvironment::Impl {
   template <class Keep>
   Result<PointCloud> observe(Keep keep) {
     PointCloud cloud;
-    for (const char* camera : {"front", "overhead"}) {
-      auto raw = render_raw(camera, true);
-      if (!raw) return raw.error();
+    for (std::size_t cam = 0; cam < kPerceptionCameras.size(); ++cam) {
+      const char* camera = kPerceptionCameras[cam];
+      auto view = perception_view(cam);
+      if (!view) return view.error();
+      const RawView* raw = *view;
       auto cm = camera_model(camera);
       const int w = options.image_width, h = options.image_height;
       const double f = 0.5 * h / std::tan(0.5 * cm->fovy_degrees * 3.14159265358979323846 / 180.0);
@@ -996,6 +1039,7 @@ Result<void> MujocoEnvironment::set_object_pose(std::string_view name, const Pos
   std::copy(values, values + 7, q);
   std::fill_n(s.data->qvel + s.model->jnt_dofadr[j], 6, 0.0);
   mj_forward(s.model, s.data);
+  s.world_changed();
   return ok();
 }
 
@@ -1013,6 +1057,7 @@ Result<void> MujocoEnvironment::set_joint(std::string_view name, double value) {
   s.data->qpos[s.model->jnt_qposadr[j]] = value;
   s.data->qvel[s.model->jnt_dofadr[j]] = 0.0;
   mj_forward(s.model, s.data);
+  s.world_changed();
   return ok();
 }
 

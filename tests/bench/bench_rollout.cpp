@@ -12,6 +12,8 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <map>
+#include <string>
 
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/offline_planner.hpp"
@@ -29,30 +31,30 @@ class TimedEnvironment final : public Environment {
  public:
   explicit TimedEnvironment(Environment& inner) : inner_(inner) {}
   double seconds = 0.0;
+  std::map<std::string, double> by_call;  ///< seconds per Environment method
 
   template <class F>
-  auto timed(F&& f) -> decltype(f()) {
+  auto timed(const char* what, F&& f) -> decltype(f()) {
     const auto t0 = Clock::now();
     auto r = f();
-    seconds += Seconds(Clock::now() - t0).count();
+    const double dt = Seconds(Clock::now() - t0).count();
+    seconds += dt;
+    by_call[what] += dt;
     return r;
   }
 
-  Result<SceneInfo> reset(const Task& t, std::uint64_t s) override { return timed([&] { return inner_.reset(t, s); }); }
+  Result<SceneInfo> reset(const Task& t, std::uint64_t s) override { return timed("reset", [&] { return inner_.reset(t, s); }); }
   std::vector<std::string> object_names() const override { return inner_.object_names(); }
   Aabb workspace() const override { return inner_.workspace(); }
-  Result<ObjectObservation> detect(std::string_view n) override { return timed([&] { return inner_.detect(n); }); }
-  PointCloud scene_points() override { return timed([&] { return inner_.scene_points(); }); }
+  Result<ObjectObservation> detect(std::string_view n) override { return timed("detect", [&] { return inner_.detect(n); }); }
+  PointCloud scene_points() override { return timed("scene_points", [&] { return inner_.scene_points(); }); }
   EndEffectorState end_effector() const override { return inner_.end_effector(); }
-  Result<FollowReport> follow(const Trajectory& t, int i) override { return timed([&] { return inner_.follow(t, i); }); }
+  Result<FollowReport> follow(const Trajectory& t, int i) override { return timed("follow", [&] { return inner_.follow(t, i); }); }
   std::vector<Frame> frames() const override { return inner_.frames(); }
   std::size_t frame_count() const override { return inner_.frame_count(); }
-  bool success() override { return timed([&] { return inner_.success(); }); }
+  bool success() override { return timed("success", [&] { return inner_.success(); }); }
   std::optional<SceneState> state() const override {
-    const auto t0 = Clock::now();
-    auto s = inner_.state();
-    const_cast<TimedEnvironment*>(this)->seconds += Seconds(Clock::now() - t0).count();
-    return s;
+    return const_cast<TimedEnvironment*>(this)->timed("state", [&] { return inner_.state(); });
   }
 
  private:
@@ -94,21 +96,29 @@ void rollout(benchmark::State& state, const std::string& id) {
   }
   skill.code = first->generated_code;
   double env_s = 0.0, total_s = 0.0;
+  std::map<std::string, double> phases;
   std::uint64_t seed = 2;
   for (auto _ : state) {
     env.seconds = 0.0;
+    env.by_call.clear();
     ExecOptions opts;
     opts.seed = seed++;
     const auto t0 = Clock::now();
     auto r = (*executor)->run(skill, def->task, env, opts);
     total_s += Seconds(Clock::now() - t0).count();
     env_s += env.seconds;
+    if (r)
+      for (const auto& [k, v] : r->timings) phases[k] += v;
+    for (const auto& [k, v] : env.by_call) phases["env_" + k] += v;
     benchmark::DoNotOptimize(r);
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["env_s"] = env_s / n;
   state.counters["library_s"] = (total_s - env_s) / n;
   state.counters["overhead_pct"] = 100.0 * (total_s - env_s) / total_s;
+  // The rollout's own phase timings (wall, both sides of the Environment line).
+  for (const auto& [k, v] : phases)
+    if (k != "total" && k != "execute") state.counters[k + "_s"] = v / n;
 }
 
 }  // namespace
