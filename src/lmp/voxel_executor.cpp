@@ -6,6 +6,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -98,6 +100,7 @@ class RolloutBackend final : public MotionBackend {
     auto avoidance = req.avoidance ? Result<ScalarMap>(*req.avoidance)
                                    : empty_scalar_map(ValueMapKind::avoidance, mapping_.shape());
     if (!avoidance) return std::move(avoidance).error();
+    const auto t_avoid = Clock::now();
     PointCloud scene = env_.scene_points();
     std::erase_if(scene.points, [](const Eigen::Vector3d& p) { return !p.allFinite(); });
     OccupancyMap scene_voxels;
@@ -105,6 +108,7 @@ class RolloutBackend final : public MotionBackend {
     const MovableVoxels movable{req.movable.voxel, object_centric ? req.movable.occupancy.get() : nullptr};
     if (auto r = preprocess_avoidance(*avoidance, *req.affordance, scene_voxels, movable, config_.avoidance); !r)
       return std::move(r).error();
+    rollout_.timings["avoidance"] += since(t_avoid);
 
     auto t0 = Clock::now();
     PlanRequest preq;
@@ -247,6 +251,7 @@ class RolloutBackend final : public MotionBackend {
 
   Result<void> plan_follow(const Trajectory& waypoints, const CallControl& control, const std::vector<std::string>& allowed) {
     if (waypoints.waypoints.size() < 2) return ok();
+    const auto t_world = Clock::now();
     auto world = make_world(allowed);
     if (!world) return std::move(world).error();
     // The grasp / placement target: objects whose (grown) box holds the final position.
@@ -258,6 +263,7 @@ class RolloutBackend final : public MotionBackend {
     }
     const EndEffectorState ee = env_.end_effector();
     allow_start_contacts(*world, ee.pose, ee.gripper_opening);
+    rollout_.timings["world"] += since(t_world);
     auto planner = make_planner(*world);
     if (!planner) return std::move(planner).error();
     const auto t0 = Clock::now();
@@ -318,8 +324,43 @@ class RolloutBackend final : public MotionBackend {
 
 }  // namespace
 
+struct VoxelExecutor::OptimiserPool {
+  std::mutex mutex;
+  std::vector<std::unique_ptr<ValueMapOptimiser>> idle;
+
+  /// An optimiser for one run, back to the pool when the run ends.
+  struct Lease {
+    OptimiserPool* pool;
+    std::unique_ptr<ValueMapOptimiser> optimiser;
+    Lease(OptimiserPool* p, std::unique_ptr<ValueMapOptimiser> o) : pool(p), optimiser(std::move(o)) {}
+    Lease(const Lease&) = delete;
+    Lease& operator=(const Lease&) = delete;
+    ~Lease() {
+      const std::lock_guard lock(pool->mutex);
+      pool->idle.push_back(std::move(optimiser));
+    }
+  };
+  Result<std::unique_ptr<Lease>> acquire(const OptimiserConfig& config) {
+    {
+      const std::lock_guard lock(mutex);
+      if (!idle.empty()) {
+        auto o = std::move(idle.back());
+        idle.pop_back();
+        return std::make_unique<Lease>(this, std::move(o));
+      }
+    }
+    auto o = ValueMapOptimiser::create(config);
+    if (!o) return std::move(o).error();
+    return std::make_unique<Lease>(this, std::make_unique<ValueMapOptimiser>(std::move(o).value()));
+  }
+};
+
 VoxelExecutor::VoxelExecutor(VoxelExecutorConfig config)
-    : config_(std::move(config)), cache_(std::make_unique<ProgramCache>(1024, config_.api.budgets)) {}
+    : config_(std::move(config)),
+      cache_(std::make_unique<ProgramCache>(1024, config_.api.budgets)),
+      optimisers_(std::make_unique<OptimiserPool>()) {}
+
+VoxelExecutor::~VoxelExecutor() = default;
 
 Result<std::unique_ptr<VoxelExecutor>> VoxelExecutor::create(VoxelExecutorConfig config) {
   if (auto o = ValueMapOptimiser::create(config.optimiser); !o) return std::move(o).error();
@@ -337,7 +378,7 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
     auto info = env.reset(task, options.seed);
     if (!info) return std::move(info).error();
   }
-  auto optimiser = ValueMapOptimiser::create(config_.optimiser);
+  auto optimiser = optimisers_->acquire(config_.optimiser);
   if (!optimiser) return std::move(optimiser).error();
 
   Rollout rollout;
@@ -349,7 +390,7 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
   LmpProvider provider(skill, options.code_generator, ctx);
   auto mapping = WorkspaceMapping::create(env.workspace(), GridShape::cube(config_.api.map_size));
   if (!mapping) return std::move(mapping).error();
-  RolloutBackend backend(config_, env, *mapping, *optimiser, rollout, options.seed);
+  RolloutBackend backend(config_, env, *mapping, *(*optimiser)->optimiser, rollout, options.seed);
   auto api = VoxPoserApi::create(env, provider, *cache_, &backend, config_.api);
   if (!api) return std::move(api).error();
 

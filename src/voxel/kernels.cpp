@@ -251,7 +251,12 @@ namespace {
 typedef long long v4l __attribute__((vector_size(32)));
 }  // namespace
 
-RowScan scan_affordance_row(const double* r, std::uint8_t* f, int n) {
+namespace {
+
+// The scans' bodies, compiled twice: for AVX2 (where 256-bit compares are
+// instructions) and portably. Without AVX2, GCC lowers these vector types to
+// scalar code with stack spills, ~15x slower than the plain loops below.
+[[gnu::always_inline]] inline RowScan scan_affordance_vector(const double* r, std::uint8_t* f, int n) {
   v4l bad = {0, 0, 0, 0}, any = {0, 0, 0, 0};
   const v4d one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
   int k = 0;
@@ -270,8 +275,7 @@ RowScan scan_affordance_row(const double* r, std::uint8_t* f, int n) {
   }
   return out;
 }
-
-RowScan scan_obstacle_row(const double* r, int n) {
+[[gnu::always_inline]] inline RowScan scan_obstacle_vector(const double* r, int n) {
   v4l bad = {0, 0, 0, 0}, any = {0, 0, 0, 0};
   const v4d zero = {0.0, 0.0, 0.0, 0.0};
   int k = 0;
@@ -286,6 +290,52 @@ RowScan scan_obstacle_row(const double* r, int n) {
     out.any = out.any || r[k] != 0.0;
   }
   return out;
+}
+
+__attribute__((target("avx2"))) RowScan scan_affordance_avx2(const double* r, std::uint8_t* f, int n) {
+  return scan_affordance_vector(r, f, n);
+}
+__attribute__((target("avx2"))) RowScan scan_obstacle_avx2(const double* r, int n) {
+  return scan_obstacle_vector(r, n);
+}
+RowScan scan_affordance_portable(const double* r, std::uint8_t* f, int n) {
+  bool bad = false, any = false;
+  for (int k = 0; k < n; ++k) {
+    const double v = r[k];
+    bad |= !(v - v == 0.0);
+    const bool t = v == 1.0;
+    f[k] = t;
+    any |= t;
+  }
+  return {bad, any};
+}
+RowScan scan_obstacle_portable(const double* r, int n) {
+  bool bad = false, any = false;
+  for (int k = 0; k < n; ++k) {
+    bad |= !(r[k] - r[k] == 0.0);
+    any |= r[k] != 0.0;
+  }
+  return {bad, any};
+}
+
+bool have_avx2() {
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+const bool kAvx2 = have_avx2();
+
+}  // namespace
+
+RowScan scan_affordance_row(const double* r, std::uint8_t* f, int n) {
+  return kAvx2 ? scan_affordance_avx2(r, f, n) : scan_affordance_portable(r, f, n);
+}
+
+RowScan scan_obstacle_row(const double* r, int n) {
+  return kAvx2 ? scan_obstacle_avx2(r, n) : scan_obstacle_portable(r, n);
 }
 
 namespace {

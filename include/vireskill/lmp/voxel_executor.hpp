@@ -74,6 +74,7 @@ class VIRESKILL_EXPORT VoxelExecutor final : public Executor {
  public:
   /// invalid_argument for an invalid optimiser or interpreter configuration.
   [[nodiscard]] static Result<std::unique_ptr<VoxelExecutor>> create(VoxelExecutorConfig config = {});
+  ~VoxelExecutor() override;
   [[nodiscard]] std::string name() const override { return "voxel"; }
   [[nodiscard]] const VoxelExecutorConfig& config() const noexcept { return config_; }
   /// Compiled programs, shared by every run (keyed by source text).
@@ -86,6 +87,10 @@ class VIRESKILL_EXPORT VoxelExecutor final : public Executor {
   explicit VoxelExecutor(VoxelExecutorConfig config);
   VoxelExecutorConfig config_;
   std::unique_ptr<ProgramCache> cache_;
+  // Optimisers idle between runs: their field buffers (tens of MB at map
+  // size 100) stay mapped instead of being faulted in again every rollout.
+  struct OptimiserPool;
+  std::unique_ptr<OptimiserPool> optimisers_;
 };
 
 }  // namespace vireskill::lmp
