@@ -1,10 +1,12 @@
 #include "vireskill/voxel/value_maps.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
 #include "vireskill/voxel/distance_transform.hpp"
 #include "vireskill/voxel/waypoints.hpp"
+#include "voxel/kernels.hpp"
 
 namespace vireskill {
 
@@ -142,6 +144,41 @@ Result<Trajectory> path_to_trajectory(const std::vector<Eigen::Vector3d>& path, 
   return traj;
 }
 
+namespace {
+
+// Scene voxels closer than `limit` voxels (Euclidean, strictly) to a feature
+// can only lie in the features' box grown by `limit`: the distance transform
+// runs on that crop alone (every feature is inside it, so its distances are
+// the full grid's), and only the crop is cleared.
+Result<void> clear_near(OccupancyMap& keep, const OccupancyMap& features, const voxel_detail::Box& box, long limit,
+                        OccupancyMap& crop, VoxelGrid<std::int32_t>& d2) {
+  if (box.empty() || limit <= 0) return ok();
+  const GridShape s = keep.shape();
+  int lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    const long l = std::max(0L, box.lo[a] - limit), h = std::min<long>(s.dim(a) - 1, box.hi[a] + limit);
+    lo[a] = static_cast<int>(l);
+    hi[a] = static_cast<int>(h);
+  }
+  const GridShape cs{hi[0] - lo[0] + 1, hi[1] - lo[1] + 1, hi[2] - lo[2] + 1};
+  if (auto r = crop.reshape_for_overwrite(cs); !r) return r;
+  for (int i = 0; i < cs.nx; ++i)
+    for (int j = 0; j < cs.ny; ++j)
+      std::copy_n(&features[VoxelIndex(lo[0] + i, lo[1] + j, lo[2])], cs.nz, &crop[VoxelIndex(i, j, 0)]);
+  if (auto r = squared_distance_transform(crop, d2); !r) return r;
+  const double limit2 = static_cast<double>(limit) * static_cast<double>(limit);
+  for (int i = 0; i < cs.nx; ++i)
+    for (int j = 0; j < cs.ny; ++j) {
+      const std::int32_t* d = &d2[VoxelIndex(i, j, 0)];
+      std::uint8_t* k = &keep[VoxelIndex(lo[0] + i, lo[1] + j, lo[2])];
+      for (int z = 0; z < cs.nz; ++z)
+        if (static_cast<double>(d[z]) < limit2) k[z] = 0;
+    }
+  return ok();
+}
+
+}  // namespace
+
 Result<void> preprocess_avoidance(ScalarMap& avoidance, const ScalarMap& affordance, const OccupancyMap& scene,
                                   const MovableVoxels& movable, const AvoidanceOptions& options) {
   const GridShape s = avoidance.shape();
@@ -153,46 +190,56 @@ Result<void> preprocess_avoidance(ScalarMap& avoidance, const ScalarMap& afforda
   for (double o : {options.target_clearance, options.movable_clearance, options.end_effector_box})
     if (!std::isfinite(o) || o < 0.0 || o > 1.0)
       return make_error(ErrorCode::invalid_argument, "preprocess_avoidance: clearances must be in [0, 1]");
-  for (double v : avoidance.data())
-    if (!std::isfinite(v)) return make_error(ErrorCode::invalid_argument, "avoidance map has a non-finite value");
+
+  // One pass over each input map per row: validity, the target voxels and their box.
+  OccupancyMap targets;
+  if (auto r = targets.reshape_for_overwrite(s); !r) return r;
+  voxel_detail::Box target_box;
+  for (int i = 0; i < s.nx; ++i)
+    for (int j = 0; j < s.ny; ++j) {
+      const VoxelIndex row(i, j, 0);
+      if (voxel_detail::scan_obstacle_row(&avoidance[row], s.nz).bad)
+        return make_error(ErrorCode::invalid_argument, "avoidance map has a non-finite value");
+      const auto scan = voxel_detail::scan_affordance_row(&affordance[row], &targets[row], s.nz);
+      if (scan.bad) return make_error(ErrorCode::invalid_argument, "affordance map has a non-finite value");
+      if (!scan.any) continue;
+      const std::uint8_t* t = &targets[row];
+      for (int k = 0; k < s.nz; ++k)
+        if (t[k]) target_box.include(i, j, k);
+    }
 
   const int ms = std::max({s.nx, s.ny, s.nz});
   OccupancyMap keep;  // 1 = scene voxel still counts as an obstacle
-  if (auto r = keep.reshape(s, 0); !r) return r;
-  for (std::size_t q = 0; q < scene.size(); ++q) keep.data()[q] = scene.data()[q] != 0;
-
-  // Clear scene voxels with distance < int(fraction * map_size) to a feature set.
-  VoxelGrid<std::int32_t> d2;
-  auto clear_near = [&](const OccupancyMap& features, double fraction) -> Result<void> {
-    bool any = false;
-    for (auto f : features.data()) any = any || f != 0;
-    if (!any) return ok();  // nothing to keep clear of
-    if (auto r = squared_distance_transform(features, d2); !r) return r;
-    const long limit = static_cast<long>(fraction * ms);
-    for (std::size_t q = 0; q < d2.size(); ++q)
-      if (static_cast<double>(d2.data()[q]) < static_cast<double>(limit) * static_cast<double>(limit))
-        keep.data()[q] = 0;
-    return ok();
-  };
-  OccupancyMap targets;
-  if (auto r = targets.reshape(s, 0); !r) return r;
-  for (std::size_t q = 0; q < affordance.size(); ++q) {
-    const double a = affordance.data()[q];
-    if (!std::isfinite(a)) return make_error(ErrorCode::invalid_argument, "affordance map has a non-finite value");
-    targets.data()[q] = a == 1.0;
+  if (auto r = keep.reshape_for_overwrite(s); !r) return r;
+  {
+    const auto src = scene.data();
+    auto dst = keep.data();
+    for (std::size_t q = 0; q < src.size(); ++q) dst[q] = src[q] != 0;
   }
-  if (auto r = clear_near(targets, options.target_clearance); !r) return r;
+  OccupancyMap crop;
+  VoxelGrid<std::int32_t> d2;
+  if (auto r = clear_near(keep, targets, target_box, static_cast<long>(options.target_clearance * ms), crop, d2); !r)
+    return r;
   if (movable.occupancy) {
-    if (auto r = clear_near(*movable.occupancy, options.movable_clearance); !r) return r;
+    voxel_detail::Box movable_box;
+    for (int i = 0; i < s.nx; ++i)
+      for (int j = 0; j < s.ny; ++j) {
+        const std::uint8_t* m = &(*movable.occupancy)[VoxelIndex(i, j, 0)];
+        for (int k = 0; k < s.nz; ++k)
+          if (m[k]) movable_box.include(i, j, k);
+      }
+    if (auto r = clear_near(keep, *movable.occupancy, movable_box, static_cast<long>(options.movable_clearance * ms),
+                            crop, d2);
+        !r)
+      return r;
   } else {
     const int h = static_cast<int>(options.end_effector_box * ms);
     const VoxelIndex p = movable.position;
     if (h > 0) keep.fill_box(p - VoxelIndex::Constant(h), p + VoxelIndex::Constant(h - 1), 0);
   }
-  for (std::size_t q = 0; q < avoidance.size(); ++q) {
-    const double v = avoidance.data()[q] + (keep.data()[q] ? 1.0 : 0.0);
-    avoidance.data()[q] = std::clamp(v, 0.0, 1.0);
-  }
+  auto a = avoidance.data();
+  const auto k = keep.data();
+  for (std::size_t q = 0; q < a.size(); ++q) a[q] = std::clamp(a[q] + (k[q] ? 1.0 : 0.0), 0.0, 1.0);
   return ok();
 }
 

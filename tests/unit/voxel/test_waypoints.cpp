@@ -1,5 +1,7 @@
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+
 #include "vireskill/voxel/voxel.hpp"  // the module umbrella must compile on its own
 
 using namespace vireskill;
@@ -96,4 +98,74 @@ TEST_CASE("preprocess_avoidance adds scene voxels away from target and movable",
 
   auto small = *OccupancyMap::create(GridShape::cube(10), 0);
   CHECK(preprocess_avoidance(avoid, aff, small, {}).error().code == ErrorCode::invalid_argument);
+}
+
+namespace {
+// VoxPoser's pre-processing written the plain way: full-grid distance
+// transforms of the targets and the movable (the library crops them).
+ScalarMap reference_preprocess(const ScalarMap& avoidance, const ScalarMap& affordance, const OccupancyMap& scene,
+                               const MovableVoxels& movable, const AvoidanceOptions& o) {
+  const GridShape s = avoidance.shape();
+  const int ms = std::max({s.nx, s.ny, s.nz});
+  auto keep = *OccupancyMap::create(s, 0);
+  for (std::size_t q = 0; q < scene.size(); ++q) keep.data()[q] = scene.data()[q] != 0;
+  auto clear = [&](const OccupancyMap& f, double fraction) {
+    bool any = false;
+    for (auto v : f.data()) any = any || v != 0;
+    if (!any) return;
+    VoxelGrid<std::int32_t> d2;
+    REQUIRE(squared_distance_transform(f, d2).ok());
+    const long limit = static_cast<long>(fraction * ms);
+    for (std::size_t q = 0; q < d2.size(); ++q)
+      if (static_cast<double>(d2.data()[q]) < static_cast<double>(limit * limit)) keep.data()[q] = 0;
+  };
+  auto targets = *OccupancyMap::create(s, 0);
+  for (std::size_t q = 0; q < affordance.size(); ++q) targets.data()[q] = affordance.data()[q] == 1.0;
+  clear(targets, o.target_clearance);
+  if (movable.occupancy) {
+    clear(*movable.occupancy, o.movable_clearance);
+  } else {
+    const int h = static_cast<int>(o.end_effector_box * ms);
+    if (h > 0) keep.fill_box(movable.position - VoxelIndex::Constant(h), movable.position + VoxelIndex::Constant(h - 1), 0);
+  }
+  ScalarMap out = avoidance;
+  for (std::size_t q = 0; q < out.size(); ++q)
+    out.data()[q] = std::clamp(out.data()[q] + (keep.data()[q] ? 1.0 : 0.0), 0.0, 1.0);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("preprocess_avoidance equals the full-grid computation on random scenes", "[voxel][waypoints]") {
+  std::uint64_t state = 12345;
+  auto next = [&](int n) {  // xorshift: reproducible, no <random> distribution differences
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return static_cast<int>(state % static_cast<std::uint64_t>(n));
+  };
+  for (int trial = 0; trial < 24; ++trial) {
+    const GridShape s{20 + next(30), 20 + next(30), 20 + next(30)};
+    INFO("trial " << trial << " shape " << s.to_string());
+    auto avoid = *empty_scalar_map(ValueMapKind::avoidance, s);
+    auto aff = *empty_scalar_map(ValueMapKind::affordance, s);
+    auto scene = *OccupancyMap::create(s, 0);
+    auto occ = *OccupancyMap::create(s, 0);
+    auto voxel = [&] { return VoxelIndex(next(s.nx), next(s.ny), next(s.nz)); };
+    for (int n = 0; n < 400; ++n) scene[voxel()] = 1;
+    for (int n = 0; n < 40; ++n) avoid[voxel()] = 0.25 * next(5);
+    const int targets = trial % 4 == 0 ? 0 : 1 + next(6);  // no target at all sometimes
+    for (int n = 0; n < targets; ++n) aff[voxel()] = 1.0;
+    aff[voxel()] = 0.5;  // not a target
+    for (int n = 0; n < 1 + next(5); ++n) occ[voxel()] = 1;
+    AvoidanceOptions o;
+    o.target_clearance = 0.05 * next(6);
+    o.movable_clearance = 0.05 * next(6);
+    o.end_effector_box = 0.05 * next(4);
+    MovableVoxels movable{voxel(), trial % 2 ? &occ : nullptr};
+    const ScalarMap expected = reference_preprocess(avoid, aff, scene, movable, o);
+    REQUIRE(preprocess_avoidance(avoid, aff, scene, movable, o).ok());
+    std::size_t differing = 0;
+    for (std::size_t q = 0; q < avoid.size(); ++q) differing += avoid.data()[q] != expected.data()[q];
+    CHECK(differing == 0);
+  }
 }
