@@ -53,6 +53,14 @@ class RolloutBackend final : public MotionBackend {
   }
 
   Result<void> reset_to_default_pose(const CallControl& control) override {
+    const auto t0 = Clock::now();
+    auto r = plan_reset(control);
+    rollout_.timings["reset"] += since(t0);
+    return r;
+  }
+
+ private:
+  Result<void> plan_reset(const CallControl& control) {
     auto world = make_world({});
     if (!world) return std::move(world).error();
     const EndEffectorState ee = env_.end_effector();
@@ -68,7 +76,6 @@ class RolloutBackend final : public MotionBackend {
     return time_check_follow(*path, *world);
   }
 
- private:
   Result<void> plan_execute(const ExecuteRequest& req, const CallControl& control) {
     const EndEffectorState ee = env_.end_effector();
     const Eigen::Quaterniond q = ee.pose.orientation.normalized();
@@ -404,8 +411,11 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
     rec.frame_begin = static_cast<int>(env.frame_count());
     backend.begin_step(rec.step_index);
     const auto t0 = Clock::now();
+    const double motion_before = rollout.timings["execute"] + rollout.timings["reset"];
     auto result = (*api)->run_composer(rec.instruction, options.control);
     rec.seconds = since(t0);
+    // The programs' own time: the step's minus its motions' (execute / reset).
+    rollout.timings["programs"] += rec.seconds - (rollout.timings["execute"] + rollout.timings["reset"] - motion_before);
     rec.frame_end = static_cast<int>(env.frame_count());
     rec.gripper_action = backend.step_gripper_action();
     rec.end_state = env.state();

@@ -31,6 +31,7 @@ class TimedEnvironment final : public Environment {
  public:
   explicit TimedEnvironment(Environment& inner) : inner_(inner) {}
   double seconds = 0.0;
+  double robot_seconds = 0.0;             ///< summed durations of the followed trajectories
   std::map<std::string, double> by_call;  ///< seconds per Environment method
 
   template <class F>
@@ -48,9 +49,17 @@ class TimedEnvironment final : public Environment {
   Aabb workspace() const override { return inner_.workspace(); }
   Result<ObjectObservation> detect(std::string_view n) override { return timed("detect", [&] { return inner_.detect(n); }); }
   PointCloud scene_points() override { return timed("scene_points", [&] { return inner_.scene_points(); }); }
-  EndEffectorState end_effector() const override { return inner_.end_effector(); }
-  Result<FollowReport> follow(const Trajectory& t, int i) override { return timed("follow", [&] { return inner_.follow(t, i); }); }
-  std::vector<Frame> frames() const override { return inner_.frames(); }
+  EndEffectorState end_effector() const override {
+    return const_cast<TimedEnvironment*>(this)->timed("end_effector", [&] { return inner_.end_effector(); });
+  }
+  Result<FollowReport> follow(const Trajectory& t, int i) override {
+    // The motion's own duration: what it takes a robot following it at real speed.
+    if (!t.waypoints.empty()) robot_seconds += t.waypoints.back().time_from_start;
+    return timed("follow", [&] { return inner_.follow(t, i); });
+  }
+  std::vector<Frame> frames() const override {
+    return const_cast<TimedEnvironment*>(this)->timed("frames", [&] { return inner_.frames(); });
+  }
   std::size_t frame_count() const override { return inner_.frame_count(); }
   bool success() override { return timed("success", [&] { return inner_.success(); }); }
   std::optional<SceneState> state() const override {
@@ -68,7 +77,10 @@ void rollout(benchmark::State& state, const std::string& id) {
   o.frame_rate_hz = 2;
   auto world = sim::MujocoEnvironment::create(o);
   auto planner = planning::OfflinePlanner::create();
-  auto executor = lmp::VoxelExecutor::create(sim::MujocoEnvironment::executor_config());
+  auto config = sim::MujocoEnvironment::executor_config();
+  // BENCH_OPTIMISER_THREADS=N: the optimiser's filters on N threads (0 = all cores).
+  if (const char* t = std::getenv("BENCH_OPTIMISER_THREADS")) config.optimiser.threads = std::atoi(t);
+  auto executor = lmp::VoxelExecutor::create(config);
   if (!suite || !world || !planner || !executor) {
     state.SkipWithError("set-up failed");
     return;
@@ -95,11 +107,12 @@ void rollout(benchmark::State& state, const std::string& id) {
     return;
   }
   skill.code = first->generated_code;
-  double env_s = 0.0, total_s = 0.0;
+  double env_s = 0.0, total_s = 0.0, robot_s = 0.0;
   std::map<std::string, double> phases;
   std::uint64_t seed = 2;
   for (auto _ : state) {
     env.seconds = 0.0;
+    env.robot_seconds = 0.0;
     env.by_call.clear();
     ExecOptions opts;
     opts.seed = seed++;
@@ -107,6 +120,7 @@ void rollout(benchmark::State& state, const std::string& id) {
     auto r = (*executor)->run(skill, def->task, env, opts);
     total_s += Seconds(Clock::now() - t0).count();
     env_s += env.seconds;
+    robot_s += env.robot_seconds;
     if (r)
       for (const auto& [k, v] : r->timings) phases[k] += v;
     for (const auto& [k, v] : env.by_call) phases["env_" + k] += v;
@@ -116,6 +130,10 @@ void rollout(benchmark::State& state, const std::string& id) {
   state.counters["env_s"] = env_s / n;
   state.counters["library_s"] = (total_s - env_s) / n;
   state.counters["overhead_pct"] = 100.0 * (total_s - env_s) / total_s;
+  // On a robot the motions take their real duration: the library's share of
+  // that rollout (perception not counted, so this share is an upper bound).
+  state.counters["robot_s"] = robot_s / n;
+  state.counters["overhead_robot_pct"] = 100.0 * (total_s - env_s) / (robot_s + total_s - env_s);
   // The rollout's own phase timings (wall, both sides of the Environment line).
   for (const auto& [k, v] : phases)
     if (k != "total" && k != "execute") state.counters[k + "_s"] = v / n;
