@@ -62,13 +62,27 @@ BENCHMARK(BM_Render)->ArgNames({"px", "seg"})->Args({256, 0})->Args({128, 0})->A
 void BM_Detect(benchmark::State& state) {
   auto env = make(true, static_cast<int>(state.range(0)), 0);
   if (!env) return state.SkipWithError("environment");
+  const bool after_step = state.range(1) != 0;
   for (auto _ : state) {
+    if (after_step) {  // one physics step (2 ms simulated): the perception renders are stale
+      state.PauseTiming();
+      if (!env->idle(0.002).ok()) return state.SkipWithError("idle");
+      state.ResumeTiming();
+    }
     auto obs = env->detect("red block");
     if (!obs) return state.SkipWithError("detect");
     benchmark::DoNotOptimize(obs->points.points.data());
   }
 }
-BENCHMARK(BM_Detect)->ArgName("px")->Arg(256)->Arg(128)->Unit(benchmark::kMillisecond)->UseRealTime();
+// fresh:1 = the first detect after the world changed (renders the two cameras);
+// fresh:0 = a later one in the same state (reads the shared renders).
+BENCHMARK(BM_Detect)
+    ->ArgNames({"px", "fresh"})
+    ->Args({256, 1})
+    ->Args({128, 1})
+    ->Args({128, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 // reset + a pick-and-place (about 6 s simulated) recording frames at 5 Hz (~30 frames at 256x256).
 void BM_PickAndPlaceRollout(benchmark::State& state) {

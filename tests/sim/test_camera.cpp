@@ -134,6 +134,40 @@ TEST_CASE("detect: camera point clouds lie on the object's true geometry", "[sim
   CHECK(above_gripper == 0);
 }
 
+TEST_CASE("detect: perception follows every change of the world, and repeats in one state", "[sim][perception]") {
+  auto env = testing::make_env(true);
+  REQUIRE(env->reset(testing::builtin("object/red_block_in_basket"), 1).ok());
+  const auto before = env->detect("red block");
+  REQUIRE(before.ok());
+  // Same state: the same observation (served from the shared renders).
+  const auto again = env->detect("red block");
+  REQUIRE(again.ok());
+  CHECK(again->points.points == before->points.points);
+  CHECK(env->scene_points().size() > 500);
+
+  // Moved by hand: the next detect sees the new pose, not the cached one.
+  Pose moved;
+  moved.position = before->position + Eigen::Vector3d(0.0, -0.08, 0.0);
+  moved.position.z() = env->state()->find("red block")->aabb.extent().z() / 2 + 0.001;
+  REQUIRE(env->set_object_pose("red block", moved).ok());
+  const auto after_move = env->detect("red block");
+  REQUIRE(after_move.ok());
+  CHECK((after_move->position - before->position).y() < -0.06);
+
+  // Physics steps invalidate too: dropped from 10 cm, the block is seen lower after a second.
+  moved.position.z() += 0.10;
+  REQUIRE(env->set_object_pose("red block", moved).ok());
+  const double high = env->detect("red block")->position.z();
+  REQUIRE(env->idle(1.0).ok());
+  CHECK(env->detect("red block")->position.z() < high - 0.08);
+
+  // A new episode: the renders of the old one are never served.
+  REQUIRE(env->reset(testing::builtin("object/red_block_in_basket"), 2).ok());
+  const auto next_episode = env->detect("red block");
+  REQUIRE(next_episode.ok());
+  CHECK(next_episode->points.points != before->points.points);
+}
+
 TEST_CASE("environments on two threads render independently", "[sim][camera]") {
   std::vector<std::size_t> counts(2, 0);
   std::vector<std::thread> workers;
