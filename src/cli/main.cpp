@@ -16,6 +16,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <thread>
 
 #include "vireskill/core/json.hpp"
 #include "vireskill/lmp/voxel_executor.hpp"
@@ -147,7 +148,17 @@ Result<void> check_strategy(const std::string& strategy, const ModelChoice& mode
   return ok();
 }
 
-Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs::path& db, const ModelChoice& models = {}) {
+/// The executor for `jobs` parallel workers: with fewer workers than cores the
+/// value-map optimiser's filters use the spare ones (results are bit-identical).
+Result<std::unique_ptr<lmp::VoxelExecutor>> make_executor(int jobs) {
+  auto config = sim::MujocoEnvironment::executor_config();
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  config.optimiser.threads = std::max(1, cores / std::max(1, jobs));
+  return lmp::VoxelExecutor::create(config);
+}
+
+Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs::path& db, int jobs,
+                                          const ModelChoice& models = {}) {
   if (auto r = check_strategy(strategy, models); !r) return std::move(r).error();
   auto s = std::make_unique<Stack>();
   std::shared_ptr<LanguageModel> llm;
@@ -174,7 +185,7 @@ Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs:
     s->planner = std::move(*planner);
     s->notes = "Planner: OfflinePlanner (rule-based, sampled physical choices).";
   }
-  auto ex = lmp::VoxelExecutor::create(sim::MujocoEnvironment::executor_config());
+  auto ex = make_executor(jobs);
   if (!ex) return std::move(ex).error();
   s->executor = std::move(*ex);
   if (db.has_parent_path()) {
@@ -333,7 +344,7 @@ int run_strategies(const std::vector<std::string>& strategies, const std::vector
     if (fresh) {
       for (const auto& p : {db, journal, fs::path(db.string() + "-wal"), fs::path(db.string() + "-shm")}) fs::remove(p, ec);
     }
-    auto stack = make_stack(name, db, models);
+    auto stack = make_stack(name, db, o.jobs, models);
     if (!stack) return fail("strategy " + name, stack.error());
     report.notes += " " + name + ": " + (*stack)->notes;
     loop::StrategyRun run;
@@ -582,7 +593,7 @@ int main(int argc, char** argv) {
 
   if (*ev) {
     if (!fs::exists(eval_db)) return fail("no skill database at '" + eval_db.string() + "'");
-    auto stack = make_stack("voxposer", eval_db);
+    auto stack = make_stack("voxposer", eval_db, run.jobs);
     if (!stack) return fail("eval", stack.error());
     auto r = evaluate(**stack, tasks_of(*defs), world, run);
     if (!r) return fail("eval", r.error());
@@ -611,7 +622,7 @@ int main(int argc, char** argv) {
     if (eq == std::string::npos || eq == 0) return fail("--db takes NAME=PATH, got '" + spec + "'");
     const fs::path db = spec.substr(eq + 1);
     if (!fs::exists(db)) return fail("no skill database at '" + db.string() + "'");
-    auto stack = make_stack("voxposer", db);
+    auto stack = make_stack("voxposer", db, run.jobs);
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
     sr.strategy = spec.substr(0, eq);
