@@ -25,6 +25,7 @@ struct Choices {
   int offset = 0;     ///< cm from the target's centre
   int away = 15;      ///< cm from what an object is taken off ("take X off Y")
   std::string dir = "left";
+  std::string rim = "left";  ///< which rim a bowl is grasped by (its own choice: placement repairs must not move the grasp)
   int pull = 12;      ///< cm a drawer is pulled
   int gap = 5;        ///< cm in front of the cabinet a closed drawer's handle ends
   int press = 1;      ///< cm above the top the press aims (the pads reach 2 cm lower)
@@ -70,8 +71,7 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
     case Goal::Kind::pick_up: {
       out.push_back("move to " + n(c.approach) + "cm on top of the " + o);
       out.push_back("grasp the " + o + " at " + n(c.grasp) + "% of its height" +
-                    (kind_of(o) == "bowl" ? (c.dir == "left" || c.dir == "front" ? " by its left rim" : " by its right rim")
-                                          : ""));
+                    (kind_of(o) == "bowl" ? " by its " + c.rim + " rim" : ""));
       out.push_back("move up by " + n(c.lift) + "cm" + speed_suffix(std::min(100, c.speed + 20)));
       if (g.kind == Goal::Kind::pick_up) break;
       // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"
@@ -130,6 +130,7 @@ Choices sample(const OfflinePriors& p, std::uint64_t seed, std::size_t goal_inde
   c.offset = s.sample(p.placement_offset_cm);
   c.away = s.sample(p.set_down_distance_cm);
   c.dir = s.direction();
+  c.rim = c.dir == "left" || c.dir == "front" ? "left" : "right";
   c.pull = s.sample(p.drawer_pull_cm);
   c.gap = s.sample(p.drawer_close_gap_cm);
   c.press = s.sample(p.press_height_cm);
@@ -141,7 +142,7 @@ Choices sample(const OfflinePriors& p, std::uint64_t seed, std::size_t goal_inde
 
 struct LineNumbers {
   std::optional<int> approach, grasp, lift, lift_speed, release, offset, away, speed, pull, gap, press, edge;
-  std::optional<std::string> dir;
+  std::optional<std::string> dir, rim;
 };
 
 /// Reads the numbers of every line about `object` (lines name the object).
@@ -166,6 +167,7 @@ LineNumbers read_numbers(const std::vector<std::string>& lines, const std::strin
     } else if (std::regex_match(l, m, grasp)) {
       mine = m[1] == object;
       if (mine) r.grasp = std::stoi(m[2]);
+      if (mine && m[3].matched) r.rim = std::string(m[3]);
     } else if (mine && std::regex_match(l, m, up)) {
       r.lift = std::stoi(m[1]);
       if (m[2].matched) r.lift_speed = std::stoi(m[2]);
@@ -200,6 +202,7 @@ void apply(const LineNumbers& r, Choices& c) {
   if (r.offset) c.offset = *r.offset;
   if (r.away) c.away = *r.away;
   if (r.dir) c.dir = *r.dir;
+  if (r.rim) c.rim = *r.rim;
   if (r.speed) c.speed = *r.speed;
   if (r.pull) c.pull = *r.pull;
   if (r.gap) c.gap = *r.gap;
@@ -369,9 +372,15 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
         c.approach = clampi(c.approach + 2, pr.approach_height_cm);
         break;
       case FailureCause::slipped:
-        // A slip: grasp lower (more of the object between the pads), carry slower, lift less.
-        c.grasp = std::clamp(c.grasp - step_of(pr.grasp_height_percent), 5, 100);
-        c.speed = clampi(c.speed - step_of(pr.transport_speed_percent), pr.transport_speed_percent);
+        // A slip: carry slower and lift less; grasp lower (more of the object
+        // between the pads) only once the carry is at its slowest. Lowering
+        // first walked shallow objects (a bowl by its rim) into heights the
+        // fingertips cannot reach, and the repairs alternated between the two.
+        if (c.speed > static_cast<int>(std::lround(pr.transport_speed_percent.lo))) {
+          c.speed = clampi(c.speed - step_of(pr.transport_speed_percent), pr.transport_speed_percent);
+        } else {
+          c.grasp = std::clamp(c.grasp - step_of(pr.grasp_height_percent), 5, 100);
+        }
         c.lift = clampi(c.lift - step_of(pr.lift_height_cm) / 2, pr.lift_height_cm);
         break;
       case FailureCause::placed_off_target:

@@ -34,19 +34,24 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
     return out;
   };
 
-  // 1. The rollout ended on an error: the error is the diagnosis.
-  if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.evidence_frames)) {
-    d = std::move(*e);
+  // 1. The rollout ended on an error. The error is the diagnosis unless a
+  // step before it already failed (the walk below finds that first): a bowl
+  // that slipped during the lift makes the next carry's motion refused, and
+  // repairing that carry would not help.
+  auto terminal = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.evidence_frames);
+  auto error_step = [&]() {
+    d = std::move(*terminal);
     return out;
-  }
+  };
 
-  // 2-4. Walk the chunks and check each step's expected effect.
+  // 2-4. Walk the chunks and check each step's expected effect, up to the error's step.
   std::optional<std::string> holding;  // what the plan expects to be held now
   const SceneState* last_state = nullptr;
   for (const auto& chunk : chunks) {
     std::optional<std::string> target;
     PlanLine::Relation relation = PlanLine::Relation::none;
     for (int s = chunk.first_step; s <= chunk.last_step; ++s) {
+      if (terminal && s >= terminal->step_index) return error_step();
       auto it = record_of.find(s);
       if (it == record_of.end()) {
         d.kind = DiagnosisKind::execution_failure;
@@ -56,6 +61,7 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
         return out;
       }
       const StepRecord& rec = *it->second;
+      if (!rec.end_state && terminal) return error_step();  // nothing to check the earlier steps with
       if (!rec.end_state)
         return make_error(ErrorCode::unsupported,
                           "StateReflector needs each step's end state; this environment gives no privileged state()");
@@ -190,6 +196,8 @@ Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& sk
       }
     }
   }
+
+  if (terminal) return error_step();  // an error outside the steps (step_index -1)
 
   // 5. Every chunk did what its lines say, yet the task failed: a logic error.
   d.kind = DiagnosisKind::logic_error;

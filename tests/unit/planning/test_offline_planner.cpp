@@ -187,8 +187,27 @@ TEST_CASE("OfflinePlanner: a repair changes only the choices the diagnosis point
   REQUIRE(after.size() == before.size());
   for (std::size_t i = 0; i < 6; ++i) CHECK(after[i] == before[i]);  // the red cup's chunk is untouched
   auto percent = [](const std::string& l) { return std::stoi(l.substr(l.find(" at ") + 4)); };
-  CHECK(percent(after[7]) < percent(before[7]));  // grasped lower
-  CHECK(after[9] != before[9]);                   // carried slower
+  auto speed = [](const std::string& l) {  // "... at 60% speed"; none = full speed
+    std::smatch m;
+    return std::regex_search(l, m, std::regex("at (\\d+)% speed")) ? std::stoi(m[1]) : 100;
+  };
+  // A slip is first met by carrying slower (the grasp stays); once the carry
+  // is at its slowest, by grasping lower.
+  CHECK(speed(after[9]) < speed(before[9]));
+  CHECK(after[7] == before[7]);
+  Plan current = repaired->plan;
+  bool lowered = false;
+  for (int round = 2; round < 8 && !lowered; ++round) {
+    ctx.attempt = round;
+    auto next = p->replan(task, current, d, ctx);
+    REQUIRE(next.ok());
+    const auto l = lines(next->plan);
+    lowered = percent(l[7]) < percent(before[7]);
+    if (lowered) CHECK(speed(l[9]) == 40);  // only at the slowest carry of the priors
+    current = next->plan;
+  }
+  CHECK(lowered);
+  ctx.attempt = 1;
 
   // A placement off target: the offset shrinks and the release gets lower; the grasp stays.
   d.cause = FailureCause::placed_off_target;
@@ -207,6 +226,44 @@ TEST_CASE("OfflinePlanner: a repair changes only the choices the diagnosis point
   auto raised = p->replan(task, first->plan, d, ctx);
   REQUIRE(raised.ok());
   CHECK(percent(lines(raised->plan)[7]) > percent(before[7]));
+}
+
+TEST_CASE("OfflinePlanner: a refused placement moves the placement, never the bowl's grasp", "[planning][offline]") {
+  auto p = make();
+  const Task task{"t", "put the black bowl on the plate", "s", "g", {}};
+  int side_changes = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    INFO("seed " << seed);
+    PlanContext ctx;
+    ctx.object_names = kGoalScene;
+    ctx.seed = seed;
+    auto first = p->plan(task, ctx);
+    REQUIRE(first.ok());
+    const auto before = lines(first->plan);
+    std::size_t grasp = 0, carry = 0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+      if (before[i].rfind("grasp the black bowl", 0) == 0) grasp = i;
+      if (before[i].rfind("move the black bowl", 0) == 0) carry = i;
+    }
+    REQUIRE(before[grasp].find(" rim") != std::string::npos);
+    REQUIRE(carry > grasp);
+    Diagnosis d;
+    d.kind = DiagnosisKind::execution_failure;
+    d.cause = FailureCause::unreachable;
+    d.step_index = static_cast<int>(carry);
+    ctx.attempt = 1;
+    auto repaired = p->replan(task, first->plan, d, ctx);
+    REQUIRE(repaired.ok());
+    const auto after = lines(repaired->plan);
+    CHECK(after[grasp] == before[grasp]);
+    CHECK(after[carry] != before[carry]);
+    auto side = [](const std::string& l) {  // "..., 2cm to the left of its center"
+      std::smatch m;
+      return std::regex_search(l, m, std::regex("to the (left|right|front|back) of")) ? std::string(m[1]) : std::string();
+    };
+    side_changes += side(after[carry]) != side(before[carry]);
+  }
+  CHECK(side_changes > 0);  // the placement's side did move in some seeds: the grasp kept its rim anyway
 }
 
 TEST_CASE("OfflinePlanner: with transfer, a sibling task's successful numbers seed the plan", "[planning][offline]") {

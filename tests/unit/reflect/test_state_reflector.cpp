@@ -148,6 +148,30 @@ TEST_CASE("StateReflector: errors become diagnoses of their kind", "[reflect][st
   CHECK(d->diagnosis.cause == FailureCause::unreachable);
 }
 
+TEST_CASE("StateReflector: a failure before the step that errored is the diagnosis", "[reflect][state]") {
+  StateReflector refl;
+  // The block slipped during step 1 (back to default pose); the carry of step 2 was then refused.
+  Rollout r = rollout_of({scene("red block", kStart), scene(std::nullopt, kStart), scene(std::nullopt, kStart)});
+  r.steps[2].error = Error{ErrorCode::no_path, "waypoint 5 collides with 'plate'"};
+  auto d = refl.diagnose(task(), pick_place(), r);
+  REQUIRE(d.ok());
+  CHECK(d->diagnosis.cause == FailureCause::slipped);
+  CHECK(d->diagnosis.step_index == 1);
+  CHECK(d->diagnosis.explanation.find("slipped out of the gripper") != std::string::npos);
+  // Held all the way: the refused carry itself is the diagnosis.
+  r.steps[1].end_state = scene("red block", kInAir);
+  d = refl.diagnose(task(), pick_place(), r);
+  REQUIRE(d.ok());
+  CHECK(d->diagnosis.cause == FailureCause::unreachable);
+  CHECK(d->diagnosis.step_index == 2);
+  CHECK(d->diagnosis.error_code == ErrorCode::no_path);
+  // Without states the error is still diagnosed (nothing to check earlier steps with).
+  for (auto& step : r.steps) step.end_state.reset();
+  d = refl.diagnose(task(), pick_place(), r);
+  REQUIRE(d.ok());
+  CHECK(d->diagnosis.step_index == 2);
+}
+
 TEST_CASE("StateReflector: without privileged state it says so", "[reflect][state]") {
   StateReflector refl;
   Rollout r = rollout_of({scene("red block", kStart)});
