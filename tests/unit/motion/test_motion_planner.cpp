@@ -230,7 +230,13 @@ TEST_CASE("MotionPlanner accepts each named planner and rejects unknown ones", "
   for (const auto& name : available_motion_planners()) {
     MotionPlannerOptions o = patient();
     o.planner = name;
-    if (name == "RRTstar") o.time_budget = 2.0;  // it optimises until the budget ends (asan needs > 0.3 s)
+    // RRT* optimises until its budget ends; an unoptimised sanitizer build on
+    // a loaded machine needs more than 2 s to find its first solution.
+#if defined(__SANITIZE_ADDRESS__)
+    if (name == "RRTstar") o.time_budget = 6.0;
+#else
+    if (name == "RRTstar") o.time_budget = 2.0;
+#endif
     auto r = planner_for(world, o).plan(in);
     INFO(name);
     REQUIRE(r.ok());

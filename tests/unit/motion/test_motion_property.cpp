@@ -28,6 +28,14 @@ Pose random_pose(std::mt19937& rng, const Aabb& ws, double x_lo, double x_hi, bo
 
 }  // namespace
 
+// The independent check is plain Eigen code: unoptimised (the asan preset is
+// -O0) it takes ~4 s a scene, so sanitizer builds check the first 24 scenes.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr int kPropertyScenes = 24;
+#else
+constexpr int kPropertyScenes = 80;
+#endif
+
 TEST_CASE("Planned paths are collision-free under an independent dense check", "[motion][property]") {
   const Aabb ws = tabletop_workspace();
   std::mt19937 rng(20261214);  // fixed: the test is deterministic
@@ -36,7 +44,7 @@ TEST_CASE("Planned paths are collision-free under an independent dense check", "
   std::uniform_int_distribution<int> box_count(1, 4), coin(0, 1);
 
   int scenes = 0, solved = 0, detours = 0;
-  for (int scene = 0; scene < 80; ++scene) {
+  for (int scene = 0; scene < kPropertyScenes; ++scene) {
     CollisionWorldOptions o;
     o.workspace = ws;
     o.table_height = 0.0;
