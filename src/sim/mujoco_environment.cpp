@@ -506,7 +506,7 @@ struct MujocoEnvironment::Impl {
   // state, shared by every detect() and scene_points() until the world changes:
   // an executor detects every object several times between two motions.
   static constexpr std::array<const char*, 2> kPerceptionCameras{"front", "overhead"};
-  std::array<std::optional<RawView>, 2> perception_views;
+  std::array<std::optional<RawView>, kPerceptionCameras.size()> perception_views;
   std::uint64_t perception_version = ~std::uint64_t{0};
 
   Result<const RawView*> perception_view(std::size_t camera) {

@@ -88,15 +88,19 @@ void row_kernel_generic(double* o, const double* c, double w0, const RowTap* tap
   row_kernel_body(o, c, w0, taps, ntaps, len);
 }
 
-using RowKernel = void (*)(double*, const double*, double, const RowTap*, int, int);
-RowKernel select_row_kernel() {
+// Whether this CPU runs the AVX2 clones (checked once; every kernel here dispatches on it).
+bool have_avx2() {
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return row_kernel_avx2;
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
 #endif
-  return row_kernel_generic;
 }
-const RowKernel row_kernel = select_row_kernel();
+const bool kAvx2 = have_avx2();
+
+using RowKernel = void (*)(double*, const double*, double, const RowTap*, int, int);
+const RowKernel row_kernel = kAvx2 ? row_kernel_avx2 : row_kernel_generic;
 
 // Taps for output position p along an axis whose source rows are non-zero
 // where `nonzero` is set: outermost tap first, pairs of zero rows skipped.
@@ -317,16 +321,6 @@ RowScan scan_obstacle_portable(const double* r, int n) {
   }
   return {bad, any};
 }
-
-bool have_avx2() {
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
-const bool kAvx2 = have_avx2();
 
 }  // namespace
 
