@@ -2,13 +2,17 @@
 //
 // Offline by default: the OfflinePlanner and the StateReflector stand in for
 // the LLM and VLM (docs/cli.md). Strategies whose reflector needs a vision or
-// language model say so instead of pretending.
+// language model say so instead of pretending. What a strategy runs on is
+// built by loop::make_strategy_stack; this file parses options, runs one
+// function per subcommand and prints.
 
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <charconv>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -16,26 +20,16 @@
 #include <map>
 #include <mutex>
 #include <set>
-#include <thread>
 
 #include "vireskill/core/json.hpp"
-#include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/report.hpp"
-#include "vireskill/loop/retrieval_source.hpp"
+#include "vireskill/loop/run_directory.hpp"
+#include "vireskill/loop/strategy_stack.hpp"
 #include "vireskill/loop/trainer.hpp"
-#include "vireskill/memory/retriever.hpp"
 #include "vireskill/memory/skill_io.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
-#include "vireskill/models/lexical_embedder.hpp"
 #include "vireskill/models/model_config.hpp"
-#include "vireskill/models/openai_client.hpp"
-#include "vireskill/planning/llm_planner.hpp"
-#include "vireskill/planning/offline_planner.hpp"
-#include "vireskill/reflect/last_frame_reflector.hpp"
-#include "vireskill/reflect/scene_summary_reflector.hpp"
-#include "vireskill/reflect/state_reflector.hpp"
-#include "vireskill/reflect/video_reflector.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 #include "vireskill/version.hpp"
@@ -47,13 +41,53 @@ namespace {
 
 constexpr int kUsageError = 2;
 
+// Messages quote paths, task files and stored bytes: keep the terminal safe.
 int fail(const std::string& what, const Error& e) {
-  std::fprintf(stderr, "vireskill: %s: %s\n", what.c_str(), e.describe().c_str());
+  std::fprintf(stderr, "vireskill: %s: %s\n", printable(what, 400).c_str(), printable(e.describe(), 2000).c_str());
   return 1;
 }
 int fail(const std::string& what) {
-  std::fprintf(stderr, "vireskill: %s\n", what.c_str());
+  std::fprintf(stderr, "vireskill: %s\n", printable(what, 2000).c_str());
   return kUsageError;
+}
+
+// ---- option values ------------------------------------------------------------
+
+/// A CLI11 check that the value is a finite number of type T within [lo, hi],
+/// with a message that says which of the three it is not.
+template <class T>
+CLI::Validator number_in(T lo, T hi) {
+  auto range = [lo, hi] {
+    if constexpr (std::is_floating_point_v<T>) {
+      char a[32], b[32];
+      std::snprintf(a, sizeof a, "%g", static_cast<double>(lo));
+      std::snprintf(b, sizeof b, "%g", static_cast<double>(hi));
+      return std::string(a) + ".." + b;
+    } else {
+      return std::to_string(lo) + ".." + std::to_string(hi);
+    }
+  };
+  return CLI::Validator(
+      [lo, hi, range](std::string& text) -> std::string {
+        const std::string shown = "'" + printable(text, 40) + "'";
+        T v{};
+        const char* b = text.data();
+        const char* e = text.data() + text.size();
+        if constexpr (std::is_floating_point_v<T>) {
+          char* end = nullptr;
+          const double d = std::strtod(text.c_str(), &end);
+          if (text.empty() || end != e) return shown + " is not a number";
+          if (!std::isfinite(d)) return shown + " is not a finite number";
+          v = static_cast<T>(d);
+        } else {
+          auto [p, ec] = std::from_chars(b, e, v);
+          if (ec == std::errc::result_out_of_range) return shown + " is not in " + range();
+          if (text.empty() || ec != std::errc() || p != e) return shown + " is not a whole number";
+        }
+        if (v < lo || v > hi) return shown + " is not in " + range();
+        return {};
+      },
+      std::is_floating_point_v<T> ? "NUMBER in " + range() : "INT in " + range());
 }
 
 // ---- tasks -----------------------------------------------------------------
@@ -64,12 +98,8 @@ struct TaskSelection {
   std::string directory;  // "" = built-in suite
 };
 
-Result<std::vector<sim::TaskDefinition>> load_suite(const std::string& directory) {
-  return directory.empty() ? sim::load_builtin_suite() : sim::load_task_directory(directory);
-}
-
 Result<std::vector<sim::TaskDefinition>> select_tasks(const TaskSelection& sel) {
-  auto suite = load_suite(sel.directory);
+  auto suite = sel.directory.empty() ? sim::load_builtin_suite() : sim::load_task_directory(sel.directory);
   if (!suite) return suite;
   std::vector<sim::TaskDefinition> out;
   std::set<std::string> known, groups;
@@ -88,6 +118,12 @@ Result<std::vector<sim::TaskDefinition>> select_tasks(const TaskSelection& sel) 
     const bool by_group = std::find(sel.groups.begin(), sel.groups.end(), d.task.group) != sel.groups.end();
     if ((sel.ids.empty() && sel.groups.empty()) || by_id || by_group) out.push_back(d);
   }
+  return out;
+}
+
+std::vector<Task> tasks_of(const std::vector<sim::TaskDefinition>& defs) {
+  std::vector<Task> out;
+  for (const auto& d : defs) out.push_back(d.task);
   return out;
 }
 
@@ -117,51 +153,14 @@ struct ModelChoice {
   std::string config_file;  ///< "" = environment variables only
 };
 
-/// Everything one strategy's training and evaluation run on.
-struct Stack {
-  std::unique_ptr<Planner> planner;
-  std::unique_ptr<lmp::VoxelExecutor> executor;
-  std::unique_ptr<SqliteSkillStore> store;
-  std::unique_ptr<Embedder> embedder;
-  std::unique_ptr<Retriever> retriever;
-  std::unique_ptr<Reflector> reflector;
-  std::shared_ptr<OpenAiEndpoint> endpoint;
-  loop::Strategy strategy;
-  std::string notes;
-};
-
-/// A known strategy that can run with the models at hand, else the error to show.
-Result<void> check_strategy(const std::string& strategy, const ModelChoice& models) {
-  const auto& known = loop::known_strategy_names();
-  if (std::find(known.begin(), known.end(), strategy) == known.end()) {
-    std::string all;
-    for (const auto& n : known) all += (all.empty() ? "" : ", ") + n;
-    return make_error(ErrorCode::invalid_argument, "unknown strategy '" + strategy + "' (known: " + all + ")");
-  }
-  if (!models.use_models && (strategy == "reflexion" || strategy == "reflect"))
-    return make_error(ErrorCode::unsupported,
-                      "strategy '" + strategy + "' needs a " + (strategy == "reflexion" ? "vision" : "language") +
-                          " model for its reflector (" +
-                          (strategy == "reflexion" ? "LastFrameReflector" : "SceneSummaryReflector") +
-                          "), and none is configured: set OPENAI_BASE_URL / VIRESKILL_MODEL or pass --models FILE "
-                          "(docs/models.md), or use voxposer, retry, vireskill, vireskill-no-transfer");
-  return ok();
-}
-
-/// The executor for `jobs` parallel workers: with fewer workers than cores the
-/// value-map optimiser's filters use the spare ones (results are bit-identical).
-Result<std::unique_ptr<lmp::VoxelExecutor>> make_executor(int jobs) {
-  auto config = sim::MujocoEnvironment::executor_config();
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  config.optimiser.threads = std::max(1, cores / std::max(1, jobs));
-  return lmp::VoxelExecutor::create(config);
-}
-
-Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs::path& db, int jobs,
-                                          const ModelChoice& models = {}) {
-  if (auto r = check_strategy(strategy, models); !r) return std::move(r).error();
-  auto s = std::make_unique<Stack>();
-  std::shared_ptr<LanguageModel> llm;
+Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strategy, const fs::path& db, int jobs,
+                                                        const ModelChoice& models, bool read_only = false) {
+  loop::StrategyStackOptions o;
+  o.strategy = strategy;
+  o.database = db;
+  o.read_only = read_only;
+  o.executor = sim::MujocoEnvironment::executor_config();
+  o.jobs = jobs;
   if (models.use_models) {
     ModelConfig cfg;
     if (!models.config_file.empty()) {
@@ -169,65 +168,14 @@ Result<std::unique_ptr<Stack>> make_stack(const std::string& strategy, const fs:
       if (!f) return std::move(f).error();
       cfg = *f;
     }
-    cfg = model_config_from_env(cfg);
-    if (cfg.call_log_path.empty()) cfg.call_log_path = db.parent_path() / (strategy + ".calls.jsonl");
-    auto endpoint = OpenAiEndpoint::create(cfg);
-    if (!endpoint) return std::move(endpoint).error();
-    s->endpoint = *endpoint;
-    llm = std::make_shared<OpenAiClient>(s->endpoint);
-    auto planner = planning::LlmPlanner::create(llm);
-    if (!planner) return std::move(planner).error();
-    s->planner = std::move(*planner);
-    s->notes = "Planner: " + s->planner->name() + " at " + cfg.base_url + ". Calls logged to " + cfg.call_log_path + ".";
-  } else {
-    auto planner = planning::OfflinePlanner::create();
-    if (!planner) return std::move(planner).error();
-    s->planner = std::move(*planner);
-    s->notes = "Planner: OfflinePlanner (rule-based, sampled physical choices).";
+    o.models = model_config_from_env(cfg);
   }
-  auto ex = make_executor(jobs);
-  if (!ex) return std::move(ex).error();
-  s->executor = std::move(*ex);
-  if (db.has_parent_path()) {
-    std::error_code ec;
-    fs::create_directories(db.parent_path(), ec);
-  }
-  auto store = SqliteSkillStore::open({.path = db.string()});
-  if (!store)
-    return make_error(store.error().code,
-                      "cannot open the skill database '" + db.string() + "': " + store.error().message);
-  s->store = std::move(*store);
-  auto emb = LexicalEmbedder::create();
-  if (!emb) return std::move(emb).error();
-  s->embedder = std::move(*emb);
-  auto ret = Retriever::create(*s->store, *s->embedder);
-  if (!ret) return std::move(ret).error();
-  s->retriever = std::move(*ret);
-
-  loop::Strategy& st = s->strategy;
-  st.name = strategy;
-  if (strategy == "voxposer") {
-    st.on_failure = loop::FailureResponse::keep;
-  } else if (strategy == "retry") {
-    st.on_failure = loop::FailureResponse::regenerate;
-  } else {
-    st.on_failure = loop::FailureResponse::reflect_and_replan;
-    if (strategy == "reflexion") {
-      s->reflector = std::make_unique<reflect::LastFrameReflector>(llm);
-    } else if (strategy == "reflect") {
-      s->reflector = std::make_unique<reflect::SceneSummaryReflector>(llm);
-    } else {  // vireskill, vireskill-no-transfer: hierarchical reflection + retrieval
-      if (llm) s->reflector = std::make_unique<reflect::VideoReflector>(llm, llm);
-      else s->reflector = std::make_unique<reflect::StateReflector>();
-      st.transfer = strategy == "vireskill";
-      st.examples = loop::retriever_examples(*s->retriever);
-    }
-    st.reflector = s->reflector.get();
-    s->notes += " Reflector for " + strategy + ": " + s->reflector->name() +
-                (llm ? "." : " (privileged simulator state stands in for the VLM).");
-  }
-  return s;
+  return loop::make_strategy_stack(o);
 }
+
+/// Commands that evaluate write trial counters when they can: a database the
+/// user may not write is still evaluated (opened read-only, counters unchanged).
+bool writable(const fs::path& db) { return ::access(db.c_str(), W_OK) == 0; }
 
 // ---- progress ----------------------------------------------------------------
 
@@ -275,8 +223,8 @@ struct RunOptions {
   bool reuse = true;
 };
 
-Result<loop::TrainingResult> train(Stack& s, const std::vector<Task>& tasks, const WorldOptions& w, const RunOptions& o,
-                                   const fs::path& journal) {
+Result<loop::TrainingResult> train(loop::StrategyStack& s, const std::vector<Task>& tasks, const WorldOptions& w,
+                                   const RunOptions& o, const fs::path& journal) {
   loop::LoopComponents parts{s.planner.get(), s.executor.get(), s.store.get(), environment_factory(w)};
   loop::TrainerOptions to;
   to.rounds = o.rounds;
@@ -290,14 +238,15 @@ Result<loop::TrainingResult> train(Stack& s, const std::vector<Task>& tasks, con
     progress.tick(r.task + " it " + std::to_string(r.iteration) + " " + r.action, r.success);
     // Nothing could run (a dead endpoint, a bad task): say why, a few times.
     if (r.action == "error" && r.error && errors_shown.fetch_add(1) < 3)
-      std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration, r.error->describe().c_str());
+      std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration,
+                   printable(r.error->describe(), 1000).c_str());
   };
   loop::Trainer trainer(parts, s.strategy, to);
   return trainer.run(tasks);
 }
 
-Result<loop::EvaluationResult> evaluate(Stack& s, const std::vector<Task>& tasks, const WorldOptions& w,
-                                        const RunOptions& o) {
+Result<loop::EvaluationResult> evaluate(loop::StrategyStack& s, const std::vector<Task>& tasks, const WorldOptions& w,
+                                        const RunOptions& o, const fs::path& journal = {}) {
   loop::LoopComponents parts{s.planner.get(), s.executor.get(), s.store.get(), environment_factory(w)};
   loop::EvaluatorOptions eo;
   eo.snapshots = o.rounds * o.iterations;
@@ -305,6 +254,7 @@ Result<loop::EvaluationResult> evaluate(Stack& s, const std::vector<Task>& tasks
   eo.seed = o.seed;
   eo.jobs = o.jobs;
   eo.reuse_identical_versions = o.reuse;
+  eo.journal = journal;
   Progress progress("eval  " + s.strategy.name, static_cast<int>(tasks.size()) * eo.snapshots);
   eo.on_snapshot = [&](const TaskId& t, int k, int succ, int n) {
     progress.tick(t + " snapshot " + std::to_string(k) + " " + std::to_string(succ) + "/" + std::to_string(n), succ > 0);
@@ -313,36 +263,46 @@ Result<loop::EvaluationResult> evaluate(Stack& s, const std::vector<Task>& tasks
   return ev.run(tasks);
 }
 
-std::vector<Task> tasks_of(const std::vector<sim::TaskDefinition>& defs) {
-  std::vector<Task> out;
-  for (const auto& d : defs) out.push_back(d.task);
-  return out;
-}
+struct StrategiesRun {
+  std::vector<std::string> strategies;
+  fs::path out;
+  bool fresh = false;
+  bool wait = false;  ///< wait for another run's lock on `out` instead of refusing
+  std::string title;
+};
 
 /// Trains and evaluates each strategy into `out/<strategy>.db`, writes the
-/// report and prints the table. The shared body of `demo` and `train --eval`.
-int run_strategies(const std::vector<std::string>& strategies, const std::vector<sim::TaskDefinition>& defs,
-                   const fs::path& out, const WorldOptions& w, const RunOptions& o, bool fresh, const std::string& title,
-                   const ModelChoice& models) {
+/// report and prints the table. The shared body of `demo` and `train`. The
+/// output directory is locked for the whole run; training and evaluation are
+/// journaled, so a killed run continues where it stopped.
+int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefinition>& defs, const WorldOptions& w,
+                   const RunOptions& o, const ModelChoice& models) {
   const auto t0 = Clock::now();
+  // Check every strategy before the first one trains.
+  for (const auto& name : job.strategies)
+    if (auto r = loop::check_strategy(name, models.use_models); !r) return fail("strategy " + name, r.error());
+  loop::RunDirectoryLockOptions lo;
+  lo.wait = job.wait;
+  lo.holder_description = job.title;
+  if (job.wait) std::fprintf(stderr, "waiting for the lock on %s ...\n", job.out.string().c_str());
+  auto lock = loop::RunDirectoryLock::acquire(job.out, lo);
+  if (!lock) return fail("output directory", lock.error());
+
   loop::ReportInput report;
-  report.title = title;
+  report.title = job.title;
   report.tasks = tasks_of(defs);
   report.snapshots = o.rounds * o.iterations;
   report.trials = o.trials;
   report.seed = o.seed;
   report.notes = "World: MuJoCo (" + (w.tasks_directory.empty() ? std::string("built-in suite") : w.tasks_directory) + ").";
-  std::error_code ec;
-  fs::create_directories(out, ec);
-  if (ec) return fail("cannot create the output directory '" + out.string() + "': " + ec.message());
-  // Check every strategy before the first one trains.
-  for (const auto& name : strategies)
-    if (auto r = check_strategy(name, models); !r) return fail("strategy " + name, r.error());
-  for (const auto& name : strategies) {
-    const fs::path db = out / (name + ".db");
-    const fs::path journal = out / (name + ".journal.jsonl");
-    if (fresh) {
-      for (const auto& p : {db, journal, fs::path(db.string() + "-wal"), fs::path(db.string() + "-shm")}) fs::remove(p, ec);
+  for (const auto& name : job.strategies) {
+    const fs::path db = job.out / (name + ".db");
+    const fs::path journal = job.out / (name + ".journal.jsonl");
+    const fs::path eval_journal = job.out / (name + ".eval.jsonl");
+    if (job.fresh) {
+      std::error_code ec;
+      for (const auto& p : {db, journal, eval_journal, fs::path(db.string() + "-wal"), fs::path(db.string() + "-shm")})
+        fs::remove(p, ec);
     }
     auto stack = make_stack(name, db, o.jobs, models);
     if (!stack) return fail("strategy " + name, stack.error());
@@ -355,13 +315,13 @@ int run_strategies(const std::vector<std::string>& strategies, const std::vector
     run.training = std::move(*trained);
     run.training_seconds = std::chrono::duration<double>(Clock::now() - ts).count();
     ts = Clock::now();
-    auto evaluated = evaluate(**stack, report.tasks, w, o);
+    auto evaluated = evaluate(**stack, report.tasks, w, o, o.resume ? eval_journal : fs::path());
     if (!evaluated) return fail("evaluating " + name, evaluated.error());
     run.evaluation = std::move(*evaluated);
     run.evaluation_seconds = std::chrono::duration<double>(Clock::now() - ts).count();
     report.runs.push_back(std::move(run));
   }
-  if (auto r = loop::write_report(report, out); !r) return fail("writing the report", r.error());
+  if (auto r = loop::write_report(report, job.out); !r) return fail("writing the report", r.error());
   std::printf("\nSuccess rate at the last iteration (%d trials per task):\n\n%s\n", o.trials,
               loop::format_table(loop::last_iteration_table(report)).c_str());
   for (const auto& run : report.runs) {
@@ -370,7 +330,7 @@ int run_strategies(const std::vector<std::string>& strategies, const std::vector
     std::printf("  %-22s training %6.1f s, evaluation %6.1f s, %d replans, %d model calls\n", run.strategy.c_str(),
                 run.training_seconds, run.evaluation_seconds, replans, calls);
   }
-  std::printf("\nReport: %s\nTotal time: %.1f s\n", (out / "report.html").string().c_str(),
+  std::printf("\nReport: %s\nTotal time: %.1f s\n", (job.out / "report.html").string().c_str(),
               std::chrono::duration<double>(Clock::now() - t0).count());
   return 0;
 }
@@ -390,142 +350,73 @@ std::vector<std::string> split_list(const std::vector<std::string>& in) {
   return out;
 }
 
-}  // namespace
+// ---- subcommands -----------------------------------------------------------------
 
-int main(int argc, char** argv) {
-  CLI::App app{"vireskill — LLM-based lifelong robot manipulation planning with skill memory"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", std::string(version_string()));
-
+/// Every option of every subcommand, filled by the parser.
+struct CommandLine {
   WorldOptions world;
   RunOptions run;
-  TaskSelection sel;
-  auto add_tasks = [&](CLI::App* c) {
-    c->add_option("--tasks", sel.ids, "task ids (comma-separated or repeated); default: all")->delimiter(',');
-    c->add_option("--group", sel.groups, "task groups (object, spatial, goal, long, rlbench)")->delimiter(',');
-    c->add_option("--tasks-dir", sel.directory, "a directory of task JSON files instead of the built-in suite");
-  };
+  TaskSelection tasks;
   std::string models_file;
   bool offline = false;
-  auto model_choice = [&] {
+  bool wait = false;
+  // demo
+  fs::path demo_out = "out/demo";
+  bool demo_full = false;
+  // train
+  std::vector<std::string> strategies{"vireskill"};
+  fs::path out = "out/run";
+  bool fresh = false;
+  // eval
+  fs::path eval_db;
+  // report
+  std::vector<std::string> report_dbs;
+  fs::path report_out = "out/report";
+  // skills
+  fs::path skills_db;
+  std::string show_task;
+  std::optional<int> as_of;
+  fs::path export_file;
+  fs::path import_file;
+  bool partial = false;
+  // tasks
+  std::string task_id;
+
+  [[nodiscard]] ModelChoice model_choice() const {
     ModelChoice m;
     m.config_file = models_file;
     m.use_models = !offline && (!models_file.empty() || model_configured_in_env());
     return m;
-  };
-  auto add_models = [&](CLI::App* c) {
-    c->add_option("--models", models_file, "model endpoint config (JSON, docs/models.md); default: environment variables")
-        ->check(CLI::ExistingFile);
-    c->add_flag("--offline", offline, "ignore any configured endpoint: offline planner and state reflector");
-  };
-  auto add_run = [&](CLI::App* c) {
-    c->add_option("--rounds", run.rounds, "training rounds")->check(CLI::Range(1, 100));
-    c->add_option("--iterations", run.iterations, "iterations per round")->check(CLI::Range(1, 100));
-    c->add_option("--trials", run.trials, "evaluation trials per snapshot")->check(CLI::Range(1, 1000));
-    c->add_option("--jobs,-j", run.jobs, "parallel workers (one MuJoCo world each)")->check(CLI::Range(1, 64));
-    c->add_option("--seed", run.seed, "base seed of every environment and planner seed");
-    c->add_option("--image", world.image, "camera resolution (square)")->check(CLI::Range(32, 1024));
-    c->add_option("--frame-rate", world.frame_rate, "recorded frames per simulated second")->check(CLI::Range(0.0, 60.0));
-  };
-
-  // demo
-  auto* demo = app.add_subcommand("demo", "train and evaluate voxposer, retry and vireskill on a representative subset");
-  fs::path demo_out = "out/demo";
-  bool demo_full = false;
-  demo->add_option("--out", demo_out, "output directory (databases, journals, report)");
-  demo->add_flag("--full", demo_full, "the whole built-in suite instead of the subset (slow)");
-  add_run(demo);
-  add_models(demo);
-  run.jobs = 2;
-
-  // train
-  auto* tr = app.add_subcommand("train", "train strategies and evaluate their snapshots (Algorithms 1 and 2)");
-  std::vector<std::string> strategies{"vireskill"};
-  fs::path out = "out/run";
-  bool fresh = false;
-  tr->add_option("--strategy,-s", strategies, "strategies (comma-separated): voxposer, retry, reflexion, reflect, vireskill, vireskill-no-transfer")
-      ->delimiter(',');
-  tr->add_option("--out", out, "output directory: <strategy>.db, journals, report.html/json");
-  tr->add_flag("--fresh", fresh, "delete earlier databases and journals in --out (default: resume)");
-  add_tasks(tr);
-  add_run(tr);
-  add_models(tr);
-
-  // eval
-  auto* ev = app.add_subcommand("eval", "evaluate the snapshots of one skill database (Algorithm 2)");
-  fs::path eval_db;
-  ev->add_option("--db", eval_db, "skill database")->required();
-  add_tasks(ev);
-  add_run(ev);
-  ev->add_flag("!--no-reuse", run.reuse, "evaluate identical skill versions again in every snapshot");
-
-  // report
-  auto* rep = app.add_subcommand("report", "evaluate databases and write a comparison report");
-  std::vector<std::string> report_dbs;
-  fs::path report_out = "out/report";
-  rep->add_option("--db", report_dbs, "NAME=PATH of a strategy's skill database (repeat)")->required();
-  rep->add_option("--out", report_out, "output directory");
-  add_tasks(rep);
-  add_run(rep);
-
-  // skills
-  auto* skills = app.add_subcommand("skills", "inspect, export and import a skill database");
-  skills->require_subcommand(1);
-  fs::path skills_db;
-  skills->add_option("--db", skills_db, "skill database")->required();
-  auto* sk_list = skills->add_subcommand("list", "every task's versions");
-  auto* sk_show = skills->add_subcommand("show", "one task's latest skill (plan and code) as JSON");
-  std::string show_task;
-  std::optional<int> as_of;
-  sk_show->add_option("task", show_task, "task id")->required();
-  sk_show->add_option("--as-of", as_of, "the version stored as of this training iteration");
-  auto* sk_export = skills->add_subcommand("export", "write every version as JSON lines");
-  fs::path export_file;
-  sk_export->add_option("file", export_file, "output file ('-' = standard output)")->required();
-  auto* sk_import = skills->add_subcommand("import", "read JSON lines written by export");
-  fs::path import_file;
-  bool partial = false;
-  sk_import->add_option("file", import_file, "input file")->required()->check(CLI::ExistingFile);
-  sk_import->add_flag("--partial", partial, "import the good lines and list the bad ones");
-
-  // tasks
-  auto* tasks = app.add_subcommand("tasks", "the task suite");
-  tasks->require_subcommand(1);
-  auto* tk_list = tasks->add_subcommand("list", "every task: id, group, instruction");
-  auto* tk_show = tasks->add_subcommand("show", "one task's definition");
-  std::string task_id;
-  tk_show->add_option("task", task_id, "task id")->required();
-  add_tasks(tk_list);
-  tk_show->add_option("--tasks-dir", sel.directory, "a directory of task JSON files");
-
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e);
   }
+};
 
-  if (*tasks) {
-    auto suite = select_tasks(sel);
-    if (!suite) return fail("tasks", suite.error());
-    if (*tk_list) {
-      for (const auto& d : *suite) std::printf("%-40s %-8s %s\n", d.task.id.c_str(), d.task.group.c_str(), d.task.description.c_str());
+int cmd_tasks(const CommandLine& c, bool list) {
+  auto suite = select_tasks(c.tasks);
+  if (!suite) return fail("tasks", suite.error());
+  if (list) {
+    for (const auto& d : *suite) std::printf("%-40s %-8s %s\n", d.task.id.c_str(), d.task.group.c_str(), d.task.description.c_str());
+    return 0;
+  }
+  for (const auto& d : *suite)
+    if (d.task.id == c.task_id) {
+      std::printf("%s\n", to_json(d.task).c_str());
+      auto it = d.task.metadata.find("task_json");
+      if (it != d.task.metadata.end()) std::printf("%s\n", it->second.c_str());
       return 0;
     }
-    for (const auto& d : *suite)
-      if (d.task.id == task_id) {
-        std::printf("%s\n", to_json(d.task).c_str());
-        auto it = d.task.metadata.find("task_json");
-        if (it != d.task.metadata.end()) std::printf("%s\n", it->second.c_str());
-        return 0;
-      }
-    return fail("unknown task '" + task_id + "' (see `vireskill tasks list`)");
-  }
+  return fail("unknown task '" + c.task_id + "' (see `vireskill tasks list`)");
+}
 
-  if (*skills) {
-    if ((*sk_list || *sk_show || *sk_export) && !fs::exists(skills_db)) return fail("no skill database at '" + skills_db.string() + "'");
-    auto store = SqliteSkillStore::open({.path = skills_db.string(), .create_if_missing = static_cast<bool>(*sk_import)});
-    if (!store) return fail("opening " + skills_db.string(), store.error());
-    if (*sk_list) {
+enum class SkillsAction { list, show, export_lines, import_lines };
+
+int cmd_skills(const CommandLine& c, SkillsAction action) {
+  const bool reading = action != SkillsAction::import_lines;
+  if (reading && !fs::exists(c.skills_db)) return fail("no skill database at '" + c.skills_db.string() + "'");
+  // Listing, showing and exporting never write: they work on a database the user may only read.
+  auto store = SqliteSkillStore::open({.path = c.skills_db.string(), .create_if_missing = !reading, .read_only = reading});
+  if (!store) return fail("opening " + c.skills_db.string(), store.error());
+  switch (action) {
+    case SkillsAction::list: {
       auto ids = (*store)->tasks();
       if (!ids) return fail("skills list", ids.error());
       for (const auto& id : *ids) {
@@ -534,26 +425,26 @@ int main(int argc, char** argv) {
         for (const auto& v : *h) {
           std::string its;
           for (int i : v.iterations) its += (its.empty() ? "" : ",") + std::to_string(i);
-          std::printf("%-40s v%-3d iterations %-14s %s by %s/%s, trials %d/%d\n", id.c_str(), v.version, its.c_str(),
-                      v.content_hash.c_str(), v.provenance.planner.c_str(), v.provenance.strategy.c_str(), v.successes,
-                      v.trials);
+          std::printf("%-40s v%-3d iterations %-14s %s by %s/%s, trials %d/%d\n", printable(id, 80).c_str(), v.version,
+                      its.c_str(), v.content_hash.c_str(), printable(v.provenance.planner, 60).c_str(),
+                      printable(v.provenance.strategy, 60).c_str(), v.successes, v.trials);
         }
       }
       return 0;
     }
-    if (*sk_show) {
-      auto s = (*store)->get(show_task, as_of);
+    case SkillsAction::show: {
+      auto s = (*store)->get(c.show_task, c.as_of);
       if (!s) return fail("skills show", s.error());
-      if (!*s) return fail("no skill for task '" + show_task + "' in " + skills_db.string());
+      if (!*s) return fail("no skill for task '" + c.show_task + "' in " + c.skills_db.string());
       std::printf("%s\n", to_json(**s).c_str());
       return 0;
     }
-    if (*sk_export) {
+    case SkillsAction::export_lines: {
       std::ofstream file;
       std::ostream* os = &std::cout;
-      if (export_file != "-") {
-        file.open(export_file);
-        if (!file) return fail("cannot write '" + export_file.string() + "'");
+      if (c.export_file != "-") {
+        file.open(c.export_file);
+        if (!file) return fail("cannot write '" + c.export_file.string() + "'");
         os = &file;
       }
       auto r = export_skills(**store, *os);
@@ -561,78 +452,213 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "exported %zu records of %zu tasks\n", r->records, r->tasks);
       return 0;
     }
-    std::ifstream in(import_file);
-    ImportOptions io;
-    io.partial = partial;
-    auto r = import_skills(**store, in, io);
-    if (!r) return fail("skills import", r.error());
-    std::printf("imported %zu records (%zu skipped)\n", r->records, r->skipped);
-    for (const auto& p : r->problems) std::printf("  line %zu: %s\n", p.line, p.error.describe().c_str());
-    return r->problems.empty() ? 0 : 1;
-  }
-
-  world.tasks_directory = sel.directory;
-  if (*demo) {
-    TaskSelection subset;
-    if (!demo_full)
-      subset.ids = {"object/red_block_in_basket", "spatial/bowl_left_of_plate_on_plate", "goal/push_plate_to_front",
-                    "long/both_cups_on_tray", "rlbench/rubbish_in_bin", "rlbench/push_button"};
-    auto defs = select_tasks(subset);
-    if (!defs) return fail("tasks", defs.error());
-    std::printf("vireskill %s demo: %zu tasks x {voxposer, retry, vireskill}, %d rounds x %d iterations, %d trials, %d jobs\n",
-                version_string(), defs->size(), run.rounds, run.iterations, run.trials, run.jobs);
-    return run_strategies({"voxposer", "retry", "vireskill"}, *defs, demo_out, world, run, true, "vireskill demo",
-                          model_choice());
-  }
-
-  auto defs = select_tasks(sel);
-  if (!defs) return fail("tasks", defs.error());
-  if (defs->empty()) return fail("no tasks selected");
-
-  if (*tr) return run_strategies(split_list(strategies), *defs, out, world, run, fresh, "vireskill train", model_choice());
-
-  if (*ev) {
-    if (!fs::exists(eval_db)) return fail("no skill database at '" + eval_db.string() + "'");
-    auto stack = make_stack("voxposer", eval_db, run.jobs);
-    if (!stack) return fail("eval", stack.error());
-    auto r = evaluate(**stack, tasks_of(*defs), world, run);
-    if (!r) return fail("eval", r.error());
-    for (const auto& d : *defs) {
-      const auto* last = r->find(d.task.id, run.rounds * run.iterations);
-      std::printf("%-40s %s\n", d.task.id.c_str(),
-                  last && last->has_skill ? (std::to_string(last->successes) + "/" + std::to_string(last->trials)).c_str()
-                                          : "no skill");
+    case SkillsAction::import_lines: {
+      std::ifstream in(c.import_file);
+      ImportOptions io;
+      io.partial = c.partial;
+      auto r = import_skills(**store, in, io);
+      if (!r) return fail("skills import", r.error());
+      std::printf("imported %zu records (%zu skipped)\n", r->records, r->skipped);
+      for (const auto& p : r->problems) std::printf("  line %zu: %s\n", p.line, printable(p.error.describe()).c_str());
+      return r->problems.empty() ? 0 : 1;
     }
-    const auto curve = r->learning_curve();
-    std::printf("mean success rate by snapshot:");
-    for (double v : curve) std::printf(" %.2f", v);
-    std::printf("\n");
-    return 0;
   }
+  return 0;
+}
 
-  // report
+int cmd_demo(CommandLine& c) {
+  TaskSelection subset;
+  if (!c.demo_full)
+    subset.ids = {"object/red_block_in_basket", "spatial/bowl_left_of_plate_on_plate", "goal/push_plate_to_front",
+                  "long/both_cups_on_tray", "rlbench/rubbish_in_bin", "rlbench/push_button"};
+  auto defs = select_tasks(subset);
+  if (!defs) return fail("tasks", defs.error());
+  std::printf("vireskill %s demo: %zu tasks x {voxposer, retry, vireskill}, %d rounds x %d iterations, %d trials, %d jobs\n",
+              version_string(), defs->size(), c.run.rounds, c.run.iterations, c.run.trials, c.run.jobs);
+  StrategiesRun job{{"voxposer", "retry", "vireskill"}, c.demo_out, true, c.wait, "vireskill demo"};
+  return run_strategies(job, *defs, c.world, c.run, c.model_choice());
+}
+
+int cmd_train(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
+  StrategiesRun job{split_list(c.strategies), c.out, c.fresh, c.wait, "vireskill train"};
+  return run_strategies(job, defs, c.world, c.run, c.model_choice());
+}
+
+int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
+  if (!fs::exists(c.eval_db)) return fail("no skill database at '" + c.eval_db.string() + "'");
+  const bool read_only = !writable(c.eval_db);
+  if (read_only) std::fprintf(stderr, "note: %s is read-only; trial counters are not updated\n", c.eval_db.c_str());
+  auto stack = make_stack("voxposer", c.eval_db, c.run.jobs, {}, read_only);
+  if (!stack) return fail("eval", stack.error());
+  auto r = evaluate(**stack, tasks_of(defs), c.world, c.run);
+  if (!r) return fail("eval", r.error());
+  for (const auto& d : defs) {
+    const auto* last = r->find(d.task.id, c.run.rounds * c.run.iterations);
+    std::printf("%-40s %s\n", d.task.id.c_str(),
+                last && last->has_skill ? (std::to_string(last->successes) + "/" + std::to_string(last->trials)).c_str()
+                                        : "no skill");
+  }
+  const auto curve = r->learning_curve();
+  std::printf("mean success rate by snapshot:");
+  for (double v : curve) std::printf(" %.2f", v);
+  std::printf("\n");
+  return 0;
+}
+
+int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
   loop::ReportInput report;
   report.title = "vireskill report";
-  report.tasks = tasks_of(*defs);
-  report.snapshots = run.rounds * run.iterations;
-  report.trials = run.trials;
-  report.seed = run.seed;
-  for (const auto& spec : report_dbs) {
+  report.tasks = tasks_of(defs);
+  report.snapshots = c.run.rounds * c.run.iterations;
+  report.trials = c.run.trials;
+  report.seed = c.run.seed;
+  loop::RunDirectoryLockOptions lo;
+  lo.wait = c.wait;
+  lo.holder_description = "vireskill report";
+  auto lock = loop::RunDirectoryLock::acquire(c.report_out, lo);
+  if (!lock) return fail("output directory", lock.error());
+  for (const auto& spec : c.report_dbs) {
     const auto eq = spec.find('=');
     if (eq == std::string::npos || eq == 0) return fail("--db takes NAME=PATH, got '" + spec + "'");
     const fs::path db = spec.substr(eq + 1);
     if (!fs::exists(db)) return fail("no skill database at '" + db.string() + "'");
-    auto stack = make_stack("voxposer", db, run.jobs);
+    auto stack = make_stack("voxposer", db, c.run.jobs, {}, !writable(db));
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
     sr.strategy = spec.substr(0, eq);
-    auto r = evaluate(**stack, report.tasks, world, run);
+    auto r = evaluate(**stack, report.tasks, c.world, c.run);
     if (!r) return fail("report", r.error());
     sr.evaluation = std::move(*r);
     report.runs.push_back(std::move(sr));
   }
-  if (auto w = loop::write_report(report, report_out); !w) return fail("writing the report", w.error());
+  if (auto w = loop::write_report(report, c.report_out); !w) return fail("writing the report", w.error());
   std::printf("%s\nReport: %s\n", loop::format_table(loop::last_iteration_table(report)).c_str(),
-              (report_out / "report.html").string().c_str());
+              (c.report_out / "report.html").string().c_str());
   return 0;
+}
+
+/// An unknown first word gets named, with the commands there are (CLI11
+/// alone says only that a subcommand is required).
+std::optional<int> unknown_command(const CLI::App& app, int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return std::nullopt;
+  const std::string word = argv[1];
+  std::string all;
+  for (const auto* sub : app.get_subcommands([](const CLI::App*) { return true; })) {
+    if (sub->get_name() == word) return std::nullopt;
+    all += (all.empty() ? "" : ", ") + sub->get_name();
+  }
+  return fail("unknown command '" + word + "' (commands: " + all + "; see vireskill --help)");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vireskill — LLM-based lifelong robot manipulation planning with skill memory"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(version_string()));
+
+  CommandLine c;
+  auto add_tasks = [&](CLI::App* s) {
+    s->add_option("--tasks", c.tasks.ids, "task ids (comma-separated or repeated); default: all")->delimiter(',');
+    s->add_option("--group", c.tasks.groups, "task groups (object, spatial, goal, long, rlbench)")->delimiter(',');
+    s->add_option("--tasks-dir", c.tasks.directory, "a directory of task JSON files instead of the built-in suite");
+  };
+  auto add_models = [&](CLI::App* s) {
+    s->add_option("--models", c.models_file, "model endpoint config (JSON, docs/models.md); default: environment variables")
+        ->check(CLI::ExistingFile);
+    s->add_flag("--offline", c.offline, "ignore any configured endpoint: offline planner and state reflector");
+  };
+  auto add_wait = [&](CLI::App* s) {
+    s->add_flag("--wait", c.wait, "if another run holds the output directory, wait for it instead of refusing");
+  };
+  auto add_run = [&](CLI::App* s) {
+    s->add_option("--rounds", c.run.rounds, "training rounds")->check(number_in(1, 100));
+    s->add_option("--iterations", c.run.iterations, "iterations per round")->check(number_in(1, 100));
+    s->add_option("--trials", c.run.trials, "evaluation trials per snapshot")->check(number_in(1, 1000));
+    s->add_option("--jobs,-j", c.run.jobs, "parallel workers (one MuJoCo world each)")->check(number_in(1, 64));
+    s->add_option("--seed", c.run.seed, "base seed of every environment and planner seed")
+        ->check(number_in<std::uint64_t>(0, UINT64_MAX));
+    s->add_option("--image", c.world.image, "camera resolution (square)")->check(number_in(32, 1024));
+    s->add_option("--frame-rate", c.world.frame_rate, "recorded frames per simulated second")
+        ->check(number_in(0.0, 60.0));
+  };
+
+  auto* demo = app.add_subcommand("demo", "train and evaluate voxposer, retry and vireskill on a representative subset");
+  demo->add_option("--out", c.demo_out, "output directory (databases, journals, report)");
+  demo->add_flag("--full", c.demo_full, "the whole built-in suite instead of the subset (slow)");
+  add_run(demo);
+  add_models(demo);
+  add_wait(demo);
+  c.run.jobs = 2;
+
+  auto* tr = app.add_subcommand("train", "train strategies and evaluate their snapshots (Algorithms 1 and 2)");
+  tr->add_option("--strategy,-s", c.strategies,
+                 "strategies (comma-separated): voxposer, retry, reflexion, reflect, vireskill, vireskill-no-transfer")
+      ->delimiter(',');
+  tr->add_option("--out", c.out, "output directory: <strategy>.db, journals, report.html/json");
+  tr->add_flag("--fresh", c.fresh, "delete earlier databases and journals in --out (default: resume)");
+  add_tasks(tr);
+  add_run(tr);
+  add_models(tr);
+  add_wait(tr);
+
+  auto* ev = app.add_subcommand("eval", "evaluate the snapshots of one skill database (Algorithm 2)");
+  ev->add_option("--db", c.eval_db, "skill database")->required();
+  add_tasks(ev);
+  add_run(ev);
+  ev->add_flag("!--no-reuse", c.run.reuse, "evaluate identical skill versions again in every snapshot");
+
+  auto* rep = app.add_subcommand("report", "evaluate databases and write a comparison report");
+  rep->add_option("--db", c.report_dbs, "NAME=PATH of a strategy's skill database (repeat)")->required();
+  rep->add_option("--out", c.report_out, "output directory");
+  add_tasks(rep);
+  add_run(rep);
+  add_wait(rep);
+
+  auto* skills = app.add_subcommand("skills", "inspect, export and import a skill database");
+  skills->require_subcommand(1);
+  skills->add_option("--db", c.skills_db, "skill database")->required();
+  auto* sk_list = skills->add_subcommand("list", "every task's versions");
+  auto* sk_show = skills->add_subcommand("show", "one task's latest skill (plan and code) as JSON");
+  sk_show->add_option("task", c.show_task, "task id")->required();
+  sk_show->add_option("--as-of", c.as_of, "the version stored as of this training iteration")
+      ->check(number_in(0, 1'000'000));
+  auto* sk_export = skills->add_subcommand("export", "write every version as JSON lines");
+  sk_export->add_option("file", c.export_file, "output file ('-' = standard output)")->required();
+  auto* sk_import = skills->add_subcommand("import", "read JSON lines written by export");
+  sk_import->add_option("file", c.import_file, "input file")->required()->check(CLI::ExistingFile);
+  sk_import->add_flag("--partial", c.partial, "import the good lines and list the bad ones");
+
+  auto* tasks = app.add_subcommand("tasks", "the task suite");
+  tasks->require_subcommand(1);
+  auto* tk_list = tasks->add_subcommand("list", "every task: id, group, instruction");
+  auto* tk_show = tasks->add_subcommand("show", "one task's definition");
+  tk_show->add_option("task", c.task_id, "task id")->required();
+  add_tasks(tk_list);
+  tk_show->add_option("--tasks-dir", c.tasks.directory, "a directory of task JSON files");
+
+  if (auto bad = unknown_command(app, argc, argv)) return *bad;
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+
+  if (*tasks) return cmd_tasks(c, static_cast<bool>(*tk_list));
+  if (*skills) {
+    const SkillsAction a = *sk_list     ? SkillsAction::list
+                           : *sk_show   ? SkillsAction::show
+                           : *sk_export ? SkillsAction::export_lines
+                                        : SkillsAction::import_lines;
+    return cmd_skills(c, a);
+  }
+  c.world.tasks_directory = c.tasks.directory;
+  if (*demo) return cmd_demo(c);
+
+  auto defs = select_tasks(c.tasks);
+  if (!defs) return fail("tasks", defs.error());
+  if (defs->empty()) return fail("no tasks selected");
+  if (*tr) return cmd_train(c, *defs);
+  if (*ev) return cmd_eval(c, *defs);
+  return cmd_report(c, *defs);
 }

@@ -6,6 +6,7 @@
 #include "vireskill/core/planner.hpp"
 #include "vireskill/core/reflector.hpp"
 #include "vireskill/core/skill_store.hpp"
+#include "vireskill/core/usage.hpp"
 
 namespace vireskill {
 namespace {
@@ -35,7 +36,47 @@ Result<Completion> LanguageModel::complete(const ChatRequest& request) {
   if (request.response_format && request.response_format->name.empty())
     return invalid("response_format needs a name");
   if (auto e = check_control(request.control)) return *e;
-  return do_complete(request);
+  // A model that wraps another calls complete() on it from inside its own
+  // do_complete(): count only the outermost call, once, however it ends.
+  static thread_local int depth = 0;
+  struct Nesting {
+    Nesting() { ++depth; }
+    ~Nesting() { --depth; }
+  };
+  Result<Completion> r = [&] {
+    Nesting nested;
+    return do_complete(request);
+  }();
+  if (depth == 0 && request.control.usage) {
+    ModelUsage u;
+    u.calls = 1;
+    if (r) {
+      u.prompt_tokens = r->prompt_tokens;
+      u.completion_tokens = r->completion_tokens;
+      u.seconds = r->latency_seconds;
+    } else {
+      u.failed = 1;
+    }
+    request.control.usage->add(request.phase.empty() ? std::string("unlabelled") : request.phase, u);
+  }
+  return r;
+}
+
+void UsageMeter::add(const std::string& phase, const ModelUsage& usage) {
+  std::lock_guard lock(mutex_);
+  totals_[phase] += usage;
+}
+
+std::map<std::string, ModelUsage> UsageMeter::totals() const {
+  std::lock_guard lock(mutex_);
+  return totals_;
+}
+
+int UsageMeter::calls() const {
+  std::lock_guard lock(mutex_);
+  int n = 0;
+  for (const auto& [phase, u] : totals_) n += u.calls;
+  return n;
 }
 
 Result<std::vector<Embedding>> Embedder::embed(std::span<const std::string> texts) {
@@ -78,9 +119,11 @@ Result<Rollout> Executor::run(const Skill& skill, const Task& task, Environment&
   return do_run(skill, task, env, options);
 }
 
-Result<Reflection> Reflector::diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+Result<Reflection> Reflector::diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
+                                       const CallControl& control) {
   if (rollout.success) return invalid("cannot diagnose a successful rollout");
-  return do_diagnose(task, skill, rollout);
+  if (auto e = check_control(control)) return *e;
+  return do_diagnose(task, skill, rollout, control);
 }
 
 Result<SkillVersion> SkillStore::put(const Skill& skill, int iteration) {
@@ -106,10 +149,11 @@ Result<std::vector<SkillVersion>> SkillStore::history(const TaskId& task) {
   return do_history(task);
 }
 
-Result<void> SkillStore::record_trial(const TaskId& task, int version, bool success) {
+Result<void> SkillStore::record_trial(const TaskId& task, int version, bool success, const std::string& trial_key) {
   if (task.empty()) return invalid("empty task id");
   if (version < 1) return invalid("version must be >= 1");
-  return do_record_trial(task, version, success);
+  if (trial_key.size() > 256) return invalid("trial key longer than 256 bytes");
+  return do_record_trial(task, version, success, trial_key);
 }
 
 Result<std::vector<TaskId>> SkillStore::tasks() { return do_tasks(); }

@@ -282,7 +282,8 @@ json to_value(const Rollout& r) {
     usage[phase] = {{"calls", u.calls},
                     {"prompt_tokens", u.prompt_tokens},
                     {"completion_tokens", u.completion_tokens},
-                    {"seconds", u.seconds}};
+                    {"seconds", u.seconds},
+                    {"failed", u.failed}};
   return {{"schema", schema_tag("rollout")},
           {"success", r.success},
           {"seed", r.seed},
@@ -429,6 +430,7 @@ Result<Rollout> rollout_from_value(const json& j) {
         u.calls = int_or<int>(*it, "calls", p, 0);
         u.prompt_tokens = int_or<long long>(*it, "prompt_tokens", p, 0);
         u.completion_tokens = int_or<long long>(*it, "completion_tokens", p, 0);
+        u.failed = int_or<int>(*it, "failed", p, 0);
         if (const json* v = optional_field(*it, "seconds")) u.seconds = num(*v, p + ".seconds");
         r.model_usage[it.key()] = u;
       }
@@ -445,8 +447,9 @@ Result<Rollout> rollout_from_value(const json& j) {
 Result<json> parse(std::string_view text) {
   try {
     return json::parse(text.begin(), text.end());
-  } catch (const json::parse_error& e) {
-    return make_error(ErrorCode::parse_error, std::string("malformed JSON: ") + e.what());
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for a number like -1e400
+    // e.what() quotes the bytes last read, which may be anything: keep it printable.
+    return make_error(ErrorCode::parse_error, "malformed JSON: " + printable(e.what(), 300));
   }
 }
 

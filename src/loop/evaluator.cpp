@@ -2,8 +2,11 @@
 
 #include <mutex>
 
+#include "loop/journal_file.hpp"
 #include "loop/parallel.hpp"
+#include "loop/records_json.hpp"
 #include "vireskill/core/log.hpp"
+#include "vireskill/loop/journal.hpp"
 #include "vireskill/loop/seeds.hpp"
 
 namespace vireskill::loop {
@@ -36,6 +39,20 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
   if (options_.snapshots < 1 || options_.trials < 1 || options_.jobs < 1)
     return make_error(ErrorCode::invalid_argument, "snapshots, trials and jobs must be >= 1");
 
+  // Scores a killed run already journaled, by (task, snapshot), when they
+  // were made with this run's settings.
+  std::map<std::pair<TaskId, int>, SnapshotScore> journaled;
+  auto text = detail::read_journal_text(options_.journal);
+  if (!text) return text.error();
+  auto entries = parse_evaluation_journal(*text, options_.journal.string());
+  if (!entries) return entries.error();
+  for (auto& e : *entries)
+    if (e.seed == options_.seed && e.trials == options_.trials &&
+        e.reuse_identical_versions == options_.reuse_identical_versions)
+      journaled.insert_or_assign({e.score.task, e.score.snapshot}, std::move(e.score));
+  detail::JournalAppender journal;
+  if (auto o = journal.open(options_.journal); !o) return o.error();
+
   std::vector<std::vector<SnapshotScore>> per_task(tasks.size());
   std::mutex progress_mutex;
   auto body = [&](std::size_t i, Environment& env) -> Result<void> {
@@ -53,9 +70,16 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
       score.trials = options_.trials;
       auto skill = parts_.store->get(task.id, k);
       if (!skill) return skill.error();
-      if (skill->has_value()) {
+      const std::string hash = skill->has_value() ? (*skill)->content_hash() : std::string();
+      const auto done = journaled.find({task.id, k});
+      const bool from_journal =
+          done != journaled.end() && done->second.has_skill == skill->has_value() && done->second.skill_hash == hash;
+      if (from_journal) {
+        score = done->second;
+        if (score.has_skill && !score.reused) evaluated.emplace(score.skill_hash, score);
+      } else if (skill->has_value()) {
         score.has_skill = true;
-        score.skill_hash = (*skill)->content_hash();
+        score.skill_hash = hash;
         auto seen = evaluated.find(score.skill_hash);
         if (options_.reuse_identical_versions && seen != evaluated.end()) {
           score.successes = seen->second.successes;
@@ -83,11 +107,20 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
             }
             if (ok_run) ++score.successes;
             if (auto v = version_of.find(score.skill_hash); v != version_of.end())
-              if (auto rt = parts_.store->record_trial(task.id, v->second, ok_run); !rt)
+              if (auto rt = parts_.store->record_trial(task.id, v->second, ok_run, "eval:" + std::to_string(exec.seed));
+                  !rt)
                 log(LogLevel::warning, "loop.evaluator", task.id + ": trial counter not updated: " + rt.error().describe());
           }
           evaluated.emplace(score.skill_hash, score);
         }
+      }
+      if (!from_journal) {
+        nlohmann::json line = {{"schema", kEvaluationJournalSchema},
+                               {"seed", options_.seed},
+                               {"trials", options_.trials},
+                               {"reuse", options_.reuse_identical_versions},
+                               {"score", detail::to_value(score)}};
+        if (auto j = journal.append(line); !j) return j.error();
       }
       if (options_.on_snapshot) {
         std::lock_guard lock(progress_mutex);

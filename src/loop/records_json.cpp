@@ -12,7 +12,8 @@ json usage_value(const std::map<std::string, ModelUsage>& usage) {
     u[phase] = {{"calls", x.calls},
                 {"prompt_tokens", x.prompt_tokens},
                 {"completion_tokens", x.completion_tokens},
-                {"seconds", x.seconds}};
+                {"seconds", x.seconds},
+                {"failed", x.failed}};
   return u;
 }
 }  // namespace
@@ -51,7 +52,8 @@ Result<IterationRecord> record_from_value(const json& j) {
     r.seconds = j.value("seconds", 0.0);
     for (const auto& [phase, u] : j.at("usage").items())
       r.usage[phase] = ModelUsage{u.at("calls").get<int>(), u.at("prompt_tokens").get<long long>(),
-                                  u.at("completion_tokens").get<long long>(), u.value("seconds", 0.0)};
+                                  u.at("completion_tokens").get<long long>(), u.value("seconds", 0.0),
+                                  u.value("failed", 0)};
     if (j.contains("diagnosis") && !j["diagnosis"].is_null()) {
       auto d = json_detail::diagnosis_from_value(j["diagnosis"]);
       if (!d) return d.error();
@@ -75,6 +77,26 @@ json to_value(const SnapshotScore& s) {
           {"skill_hash", s.skill_hash}, {"successes", s.successes}, {"trials", s.trials},
           {"rate", s.rate()},         {"reused", s.reused},       {"model_calls", s.model_calls},
           {"failure_kinds", s.failure_kinds}};
+}
+
+Result<SnapshotScore> score_from_value(const json& j) {
+  try {
+    SnapshotScore s;
+    s.task = j.at("task").get<std::string>();
+    s.snapshot = j.at("snapshot").get<int>();
+    s.has_skill = j.at("has_skill").get<bool>();
+    s.skill_hash = j.at("skill_hash").get<std::string>();
+    s.successes = j.at("successes").get<int>();
+    s.trials = j.at("trials").get<int>();
+    s.reused = j.value("reused", false);
+    s.model_calls = j.value("model_calls", 0);
+    s.failure_kinds = j.at("failure_kinds").get<std::vector<std::string>>();
+    if (s.snapshot < 1 || s.trials < 0 || s.successes < 0 || s.successes > s.trials)
+      return make_error(ErrorCode::parse_error, "snapshot score: counts out of range");
+    return s;
+  } catch (const std::exception& e) {
+    return make_error(ErrorCode::parse_error, std::string("snapshot score: ") + e.what());
+  }
 }
 
 }  // namespace vireskill::loop::detail

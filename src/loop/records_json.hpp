@@ -11,5 +11,6 @@ namespace vireskill::loop::detail {
 nlohmann::json to_value(const IterationRecord& r);
 Result<IterationRecord> record_from_value(const nlohmann::json& j);
 nlohmann::json to_value(const SnapshotScore& s);
+Result<SnapshotScore> score_from_value(const nlohmann::json& j);
 
 }  // namespace vireskill::loop::detail

@@ -283,11 +283,19 @@ Result<void> write_report(const ReportInput& input, const std::filesystem::path&
   std::filesystem::create_directories(dir, ec);
   if (ec) return make_error(ErrorCode::io_error, "cannot create '" + dir.string() + "': " + ec.message());
   for (const auto& [name, text] : {std::pair{"report.json", report_json(input)}, std::pair{"report.html", report_html(input)}}) {
+    // A reader (or a run killed mid-write) sees the old report or the new
+    // one, never half of one: write a temporary file, then rename it over.
     const auto path = dir / name;
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    const auto temporary = dir / (std::string(".") + name + ".tmp");
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     out << text;
     out.close();
-    if (!out) return make_error(ErrorCode::io_error, "cannot write '" + path.string() + "'");
+    if (!out) {
+      std::filesystem::remove(temporary, ec);
+      return make_error(ErrorCode::io_error, "cannot write '" + temporary.string() + "'");
+    }
+    std::filesystem::rename(temporary, path, ec);
+    if (ec) return make_error(ErrorCode::io_error, "cannot replace '" + path.string() + "': " + ec.message());
   }
   return ok();
 }

@@ -6,15 +6,17 @@
 #include <set>
 
 #include "core/json_internal.hpp"
+#include "loop/journal_file.hpp"
 #include "loop/parallel.hpp"
 #include "loop/records_json.hpp"
 #include "vireskill/core/log.hpp"
+#include "vireskill/core/usage.hpp"
+#include "vireskill/loop/journal.hpp"
 #include "vireskill/loop/seeds.hpp"
 
 namespace vireskill::loop {
 namespace {
 using nlohmann::json;
-constexpr const char* kJournalSchema = "vireskill.journal/1";
 
 Error invalid(std::string m) { return make_error(ErrorCode::invalid_argument, std::move(m)); }
 
@@ -22,6 +24,17 @@ bool is_stop(const Error& e) { return e.code == ErrorCode::cancelled || e.code =
 
 void add_usage(std::map<std::string, ModelUsage>& into, const std::map<std::string, ModelUsage>& from) {
   for (const auto& [phase, u] : from) into[phase] += u;
+}
+
+// An iteration's usage: what its meter counted (every LanguageModel call,
+// failed ones included), plus what components reported for phases the meter
+// never saw (a host planner that calls its model through another API).
+std::map<std::string, ModelUsage> iteration_usage(const UsageMeter& meter,
+                                                  const std::map<std::string, ModelUsage>& reported) {
+  auto out = meter.totals();
+  for (const auto& [phase, u] : reported)
+    if (!out.count(phase)) out[phase] = u;
+  return out;
 }
 
 // The repaired skill keeps generated code that still applies: composer
@@ -41,75 +54,37 @@ Skill repaired(const Skill& failed, Plan plan, const Diagnosis& d) {
   return s;
 }
 
-/// Journal: one JSON line per finished iteration with the skill to continue from.
-class Journal {
- public:
-  Result<void> open(const std::filesystem::path& path) {
-    if (path.empty()) return ok();
-    out_.open(path, std::ios::app);
-    if (!out_) return make_error(ErrorCode::io_error, "cannot open the journal '" + path.string() + "' for appending");
-    return ok();
-  }
-  Result<void> append(const IterationRecord& r, const std::optional<Skill>& next, const std::string& strategy) {
-    if (!out_.is_open()) return ok();
-    json line = {{"schema", kJournalSchema}, {"strategy", strategy}, {"record", detail::to_value(r)}};
-    line["next_skill"] = next ? json_detail::to_value(*next) : json(nullptr);
-    std::lock_guard lock(mutex_);
-    out_ << line.dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
-    out_.flush();
-    if (!out_) return make_error(ErrorCode::io_error, "writing the journal failed");
-    return ok();
-  }
-
- private:
-  std::mutex mutex_;
-  std::ofstream out_;
-};
+json journal_line(const IterationRecord& r, const std::optional<Skill>& next, bool next_from_memory,
+                  const std::string& strategy) {
+  json line = {{"schema", kTrainingJournalSchema}, {"strategy", strategy}, {"record", detail::to_value(r)}};
+  line["next_skill"] = next ? json_detail::to_value(*next) : json(nullptr);
+  line["next_from_memory"] = next_from_memory;
+  return line;
+}
 
 struct Resumed {
   std::vector<IterationRecord> records;
   std::optional<Skill> next;
+  bool next_from_memory = false;
 };
 
 Result<std::map<TaskId, Resumed>> read_journal(const std::filesystem::path& path, const std::string& strategy) {
   std::map<TaskId, Resumed> out;
-  if (path.empty() || !std::filesystem::exists(path)) return out;
-  std::ifstream in(path);
-  if (!in) return make_error(ErrorCode::io_error, "cannot read the journal '" + path.string() + "'");
-  std::string line;
-  int number = 0;
-  std::vector<std::string> lines;
-  while (std::getline(in, line)) lines.push_back(line);
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    number = static_cast<int>(i) + 1;
-    if (lines[i].empty()) continue;
-    auto where = [&] { return path.string() + ":" + std::to_string(number) + ": "; };
-    auto j = json_detail::parse(lines[i]);
-    if (!j) {
-      // A run killed mid-write leaves a partial last line: drop it; that iteration reruns.
-      if (i + 1 == lines.size()) {
-        log(LogLevel::warning, "loop.trainer", where() + "ignoring a partial last journal line");
-        break;
-      }
-      return make_error(ErrorCode::parse_error, where() + j.error().message);
-    }
-    if (!j->is_object() || j->value("schema", "") != kJournalSchema)
-      return make_error(ErrorCode::parse_error, where() + "not a " + std::string(kJournalSchema) + " line");
-    if (j->value("strategy", "") != strategy)
-      return make_error(ErrorCode::invalid_argument, where() + "journal was written by strategy '" +
-                                                         j->value("strategy", "") + "', not '" + strategy + "'");
-    auto rec = detail::record_from_value((*j)["record"]);
-    if (!rec) return make_error(ErrorCode::parse_error, where() + rec.error().message);
-    Resumed& r = out[rec->task];
-    if (!r.records.empty() && rec->iteration != r.records.back().iteration + 1)
-      return make_error(ErrorCode::corrupt_data, where() + "iterations of task '" + rec->task + "' are not consecutive");
-    r.next.reset();
-    if (!(*j)["next_skill"].is_null()) {
-      auto s = json_detail::skill_from_value((*j)["next_skill"]);
-      if (!s) return make_error(ErrorCode::parse_error, where() + s.error().message);
-      r.next = *s;
-    }
-    r.records.push_back(std::move(*rec));
+  auto text = detail::read_journal_text(path);
+  if (!text) return text.error();
+  auto entries = parse_training_journal(*text, path.string());
+  if (!entries) return entries.error();
+  for (auto& e : *entries) {
+    if (e.strategy != strategy)
+      return make_error(ErrorCode::invalid_argument, "the journal '" + path.string() + "' was written by strategy '" +
+                                                         e.strategy + "', not '" + strategy + "'");
+    Resumed& r = out[e.record.task];
+    if (r.records.empty() && e.record.iteration != 1)
+      return make_error(ErrorCode::corrupt_data, "the journal '" + path.string() + "' starts task '" + e.record.task +
+                                                     "' at iteration " + std::to_string(e.record.iteration));
+    r.next = std::move(e.next_skill);
+    r.next_from_memory = e.next_from_memory;
+    r.records.push_back(std::move(e.record));
   }
   return out;
 }
@@ -120,7 +95,7 @@ struct Trainer::TaskState {
   std::vector<IterationRecord> records;
   std::optional<Skill> current;  ///< the skill to continue with after the last finished iteration
   bool from_memory = false;
-  Journal* journal = nullptr;
+  detail::JournalAppender* journal = nullptr;
   std::mutex* progress_mutex = nullptr;
   [[nodiscard]] int done() const { return records.empty() ? 0 : records.back().iteration; }
 };
@@ -142,7 +117,7 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
 
   auto resumed = read_journal(options_.journal, strategy_.name);
   if (!resumed) return resumed.error();
-  Journal journal;
+  detail::JournalAppender journal;
   if (auto o = journal.open(options_.journal); !o) return o.error();
 
   std::mutex progress_mutex;
@@ -153,7 +128,7 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
     if (auto it = resumed->find(tasks[i].id); it != resumed->end()) {
       states[i].records = std::move(it->second.records);
       states[i].current = std::move(it->second.next);
-      states[i].from_memory = !states[i].records.empty() && states[i].records.back().from_memory;
+      states[i].from_memory = it->second.next_from_memory;
     }
   }
 
@@ -199,10 +174,14 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     rec.k = k;
     rec.iteration = base + k;
     rec.seed = training_seed(options_.seed, task.id, rec.iteration);
+    // Every model call of this iteration is counted here, failed ones included.
+    CallControl control = options_.control;
+    control.usage = std::make_shared<UsageMeter>();
 
     auto finish = [&]() -> Result<void> {
+      rec.usage = iteration_usage(*control.usage, rec.usage);
       rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      if (auto j = state.journal->append(rec, c, strategy_.name); !j) return j.error();
+      if (auto j = state.journal->append(journal_line(rec, c, state.from_memory, strategy_.name)); !j) return j.error();
       state.current = c;
       if (options_.on_iteration) {
         std::lock_guard lock(*state.progress_mutex);
@@ -213,7 +192,7 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     };
 
     PlanContext ctx;
-    ctx.control = options_.control;
+    ctx.control = control;
     if (!c) {  // no skill yet: plan from the description (the paper's C.planning(D))
       auto info = env.reset(task, rec.seed);
       if (!info) {
@@ -241,7 +220,7 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     ExecOptions exec;
     exec.seed = rec.seed;
     exec.code_generator = &planner;  // only called for programs missing from the cache
-    exec.control = options_.control;
+    exec.control = control;
     auto rollout = parts_.executor->run(*c, task, env, exec);
     if (!rollout) {
       if (is_stop(rollout.error())) return rollout.error();
@@ -272,7 +251,7 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     } else if (k == iters) {
       rec.action = "no_replan";  // a repair now would never be verified in this round
     } else {
-      if (auto r = respond_to_failure(task, round, k, env, *rollout, rec, c, state); !r) return r;
+      if (auto r = respond_to_failure(task, round, k, env, *rollout, control, rec, c, state); !r) return r;
     }
     if (auto f = finish(); !f) return f;
   }
@@ -280,7 +259,8 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
 }
 
 Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Environment& env, const Rollout& rollout,
-                                         IterationRecord& rec, std::optional<Skill>& c, TaskState& state) {
+                                         const CallControl& control, IterationRecord& rec, std::optional<Skill>& c,
+                                         TaskState& state) {
   // Failing to respond (a planner or reflector error) keeps the current skill
   // for the next iteration; only a stop request ends the round.
   auto keep_after = [&](const Error& e) -> Result<void> {
@@ -291,7 +271,7 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
   };
   Planner& planner = *parts_.planner;
   PlanContext ctx;
-  ctx.control = options_.control;
+  ctx.control = control;
   ctx.object_names = env.object_names();
   ctx.seed = planner_seed(options_.seed, task.id, round, k);
   ctx.attempt = k;
@@ -309,7 +289,7 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
       return ok();
     }
     case FailureResponse::reflect_and_replan: {
-      auto refl = strategy_.reflector->diagnose(task, *c, rollout);
+      auto refl = strategy_.reflector->diagnose(task, *c, rollout, control);
       if (!refl) return keep_after(refl.error());
       add_usage(rec.usage, refl->usage);
       rec.diagnosis = refl->diagnosis;

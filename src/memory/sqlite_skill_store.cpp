@@ -3,6 +3,7 @@
 #include "vireskill/memory/sqlite_skill_store.hpp"
 
 #include <sqlite3.h>
+#include <unistd.h>
 
 #include <bit>
 #include <chrono>
@@ -79,6 +80,15 @@ CREATE TABLE metadata(
   key TEXT PRIMARY KEY,
   value TEXT NOT NULL);
 )sql",
+    // 1 -> 2: keyed trials, so a repeated or resumed evaluation counts each
+    // trial once (the counters in skill_versions stay the totals).
+    R"sql(
+CREATE TABLE trials(
+  version_id INTEGER NOT NULL REFERENCES skill_versions(id),
+  trial_key TEXT NOT NULL,
+  success INTEGER NOT NULL,
+  PRIMARY KEY(version_id, trial_key)) WITHOUT ROWID;
+)sql",
 };
 constexpr int kMigrationCount = static_cast<int>(sizeof kMigrations / sizeof kMigrations[0]);
 static_assert(kMigrationCount == SqliteSkillStore::kSchemaVersion, "one migration per schema version");
@@ -130,6 +140,22 @@ Embedding unpack(const void* data, std::size_t dim) {
     v[i] = std::bit_cast<float>(bits);
   }
   return v;
+}
+
+// A path as a file: URI path (RFC 3986: '%', '?' and '#' would end or escape it).
+std::string uri_escape(const std::string& path) {
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  std::string out;
+  for (const unsigned char c : path) {
+    if (c == '%' || c == '?' || c == '#' || c < 0x21 || c >= 0x7F) {
+      out += '%';
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
 }
 
 long long now_unix_ms() {
@@ -365,9 +391,24 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
 
   auto impl = std::make_unique<Impl>();
   impl->options = options;
-  const int flags = (options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)) |
-                    SQLITE_OPEN_NOMUTEX;  // our own mutex serialises the connection
-  const int rc = sqlite3_open_v2(options.path.c_str(), &impl->db, flags, nullptr);
+  int flags = (options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)) |
+              SQLITE_OPEN_NOMUTEX;  // our own mutex serialises the connection
+  std::string target = options.path;
+  if (options.read_only && !in_memory) {
+    // A WAL database is read through its -shm index, which SQLite must be
+    // able to create. In a directory the reader may not write, with no -wal
+    // file (so no WAL writer is active), open it as immutable instead:
+    // "attempt to write a readonly database" for a listing helps no one.
+    std::error_code ec;
+    const auto absolute = std::filesystem::absolute(options.path, ec);
+    const auto dir = absolute.has_parent_path() ? absolute.parent_path() : std::filesystem::path(".");
+    if (!ec && ::access(dir.c_str(), W_OK) != 0 && !std::filesystem::exists(options.path + "-wal", ec) &&
+        !std::filesystem::exists(options.path + "-shm", ec)) {
+      target = "file:" + uri_escape(absolute.string()) + "?immutable=1";
+      flags |= SQLITE_OPEN_URI;
+    }
+  }
+  const int rc = sqlite3_open_v2(target.c_str(), &impl->db, flags, nullptr);
   if (rc != SQLITE_OK) {
     std::string msg = impl->db ? sqlite3_errmsg(impl->db) : sqlite3_errstr(rc);
     return make_error(code_for(rc) == ErrorCode::corrupt_data ? ErrorCode::corrupt_data : ErrorCode::io_error,
@@ -603,11 +644,25 @@ Result<std::vector<SkillVersion>> SqliteSkillStore::do_history(const TaskId& tas
   });
 }
 
-Result<void> SqliteSkillStore::do_record_trial(const TaskId& task, int version, bool success) {
+Result<void> SqliteSkillStore::do_record_trial(const TaskId& task, int version, bool success,
+                                               const std::string& trial_key) {
   Impl& d = *impl_;
   return d.guarded([&]() -> Result<void> {
     d.require_writable();
     return d.transaction(true, [&]() -> Result<void> {
+      if (!trial_key.empty()) {
+        auto st = d.sql("SELECT id FROM skill_versions WHERE task_id = ?1 AND version = ?2");
+        st.bind(1, task).bind(2, version);
+        if (!st.step())
+          return make_error(ErrorCode::not_found, "task '" + task + "' has no skill version " + std::to_string(version));
+        const long long version_id = st.integer(0);
+        d.sql("INSERT OR IGNORE INTO trials(version_id, trial_key, success) VALUES (?1, ?2, ?3)")
+            .bind(1, version_id)
+            .bind(2, trial_key)
+            .bind(3, success ? 1 : 0)
+            .run();
+        if (sqlite3_changes(d.db) == 0) return ok();  // this trial was counted before
+      }
       d.sql("UPDATE skill_versions SET trials = trials + 1, successes = successes + ?3 "
             "WHERE task_id = ?1 AND version = ?2")
           .bind(1, task)

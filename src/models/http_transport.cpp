@@ -181,8 +181,13 @@ HttpOutcome HttpTransport::post(const HttpRequest& request) {
       break;
     }
     if (!connected) {
-      curl_off_t connect_us = 0;
-      if (curl_easy_getinfo(e, CURLINFO_CONNECT_TIME_T, &connect_us) == CURLE_OK && connect_us > 0) {
+      // A fresh connection has a connect time; a reused keep-alive one has
+      // none (0) but reaches "pre-transfer" as soon as the request goes out.
+      curl_off_t connect_us = 0, pretransfer_us = 0;
+      const bool fresh = curl_easy_getinfo(e, CURLINFO_CONNECT_TIME_T, &connect_us) == CURLE_OK && connect_us > 0;
+      const bool reused =
+          curl_easy_getinfo(e, CURLINFO_PRETRANSFER_TIME_T, &pretransfer_us) == CURLE_OK && pretransfer_us > 0;
+      if (fresh || reused || ex.last_up > 0) {
         connected = true;
         ex.last_activity = Clock::now();  // the idle clock starts once connected
       }
@@ -211,6 +216,12 @@ HttpOutcome HttpTransport::post(const HttpRequest& request) {
     out.response.content_type = content_type;
   curl_slist_free_all(headers);
 
+  // The transfer may have connected between the last poll and its end.
+  if (!connected) {
+    curl_off_t connect_us = 0, pretransfer_us = 0;
+    connected = (curl_easy_getinfo(e, CURLINFO_CONNECT_TIME_T, &connect_us) == CURLE_OK && connect_us > 0) ||
+                (curl_easy_getinfo(e, CURLINFO_PRETRANSFER_TIME_T, &pretransfer_us) == CURLE_OK && pretransfer_us > 0);
+  }
   const std::string detail = error_buffer[0] ? std::string(error_buffer) : std::string(curl_easy_strerror(result));
   if (abort == Abort::cancelled) {
     out.failure = TransportFailure::cancelled;
@@ -241,6 +252,10 @@ HttpOutcome HttpTransport::post(const HttpRequest& request) {
       default: out.failure = TransportFailure::other; break;
     }
     if (out.failure != TransportFailure::none) out.detail = detail;
+    if (result == CURLE_OPERATION_TIMEDOUT && out.failure == TransportFailure::timeout)
+      out.detail = "the request took longer than " + std::to_string(total.count()) + " ms (request timeout)";
+    if (result == CURLE_OPERATION_TIMEDOUT && out.failure == TransportFailure::connect)
+      out.detail = "no connection within " + std::to_string(request.connect_timeout.count()) + " ms (connect timeout)";
     if (out.failure == TransportFailure::too_large)
       out.detail = "reply larger than " + std::to_string(kMaxBodyBytes >> 20) + " MiB";
   }

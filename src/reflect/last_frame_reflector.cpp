@@ -26,7 +26,7 @@ void LastFrameReflector::clear_memory() {
   memory_.clear();
 }
 
-Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
   if (!vlm_) return make_error(ErrorCode::invalid_argument, "LastFrameReflector needs a VLM");
   if (options_.memory_size < 1 || options_.image_width < 1 || options_.image_height < 1 || options_.max_tokens < 1)
     return make_error(ErrorCode::invalid_argument,
@@ -66,6 +66,7 @@ Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill
   r.model = options_.vlm_model;
   r.max_tokens = options_.max_tokens;
   r.phase = "reflect";
+  r.control = control;
   r.response_format = ResponseSchema{"reflection", prompts::last_frame_schema()};
   const int n_steps = static_cast<int>(skill.plan.steps.size());
   auto reply = detail::ask_json(

@@ -108,7 +108,7 @@ std::string describe_scene(const SceneState& state, const SceneRelationOptions& 
 SceneSummaryReflector::SceneSummaryReflector(std::shared_ptr<LanguageModel> llm, SceneSummaryReflectorOptions options)
     : llm_(std::move(llm)), options_(std::move(options)) {}
 
-Result<Reflection> SceneSummaryReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+Result<Reflection> SceneSummaryReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
   if (!llm_) return make_error(ErrorCode::invalid_argument, "SceneSummaryReflector needs an LLM");
   if (options_.evidence_frames < 1 || options_.max_tokens < 1)
     return make_error(ErrorCode::invalid_argument,
@@ -149,6 +149,7 @@ Result<Reflection> SceneSummaryReflector::do_diagnose(const Task& task, const Sk
     r.model = options_.llm_model;
     r.max_tokens = options_.max_tokens;
     r.phase = std::move(phase);
+    r.control = control;
     r.response_format = ResponseSchema{std::move(schema_name), std::move(schema)};
     return r;
   };

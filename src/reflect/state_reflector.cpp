@@ -16,7 +16,8 @@ using detail::describe;
 using detail::point;
 using detail::quoted_step;
 
-Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
+                                              const CallControl& /*control: no model calls*/) {
   Reflection out;
   Diagnosis& d = out.diagnosis;
   const auto chunks = split_into_chunks(skill.plan, rollout.steps);

@@ -126,7 +126,7 @@ std::size_t VideoReflector::cached_summaries() const {
   return summaries_.size();
 }
 
-Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
   if (!llm_ || !vlm_) return make_error(ErrorCode::invalid_argument, "VideoReflector needs an LLM and a VLM");
   if (options_.frames < 1 || options_.chunk_frames < 1 || options_.image_width < 1 || options_.image_height < 1 ||
       options_.max_tokens < 1)
@@ -163,6 +163,7 @@ Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& sk
     r.model = model;
     r.max_tokens = options_.max_tokens;
     r.phase = std::move(phase);
+    r.control = control;
     if (!schema.empty()) r.response_format = ResponseSchema{std::move(schema_name), std::move(schema)};
     return r;
   };

@@ -17,6 +17,7 @@
 
 #include "sim/gl_context.hpp"
 #include "sim/scene.hpp"
+#include "sim/mujoco_errors.hpp"
 #include "sim/task_spec.hpp"
 #include "vireskill/core/log.hpp"
 
@@ -26,17 +27,22 @@ using namespace detail;
 
 namespace {
 
-// MuJoCo's error hook must not return (MuJoCo would exit or continue in a bad
-// state): it throws, and every entry point below catches.
+// A MuJoCo error inside one of our calls comes back from mujoco_call (never
+// as an exception through MuJoCo's C frames, sim/mujoco_errors.hpp); it is
+// thrown here, in our own code, and every entry point below catches it.
 struct MujocoFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-void install_mujoco_hooks() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    mju_user_error = [](const char* msg) { throw MujocoFailure(msg); };
-    mju_user_warning = [](const char* msg) { log(LogLevel::warning, "sim.mujoco", msg); };
-  });
+
+/// Runs MuJoCo calls `f` (see mujoco_call); throws MujocoFailure on a MuJoCo
+/// error after releasing the arena stack the aborted call left allocated, so
+/// the world stays usable for a reset.
+template <class F>
+void checked(mjData* data, F&& f) {
+  if (auto e = mujoco_call(std::forward<F>(f))) {
+    if (data) data->pstack = 0;
+    throw MujocoFailure(*e);
+  }
 }
 
 constexpr int kTableItem = -2;    // contact bookkeeping: the table top
@@ -163,10 +169,15 @@ struct MujocoEnvironment::Impl {
       return make_error(ErrorCode::internal, "sim: could not stage the scene in MuJoCo's VFS");
     std::memcpy(vfs->filedata[mj_findFileVFS(vfs.get(), file)], layout.xml.data(), layout.xml.size());
     char error[1000] = "";
-    model = mj_loadXML(file, vfs.get(), error, sizeof(error));
+    mjVFS* staged = vfs.get();
+    char* error_text = error;
+    mjModel* loaded = nullptr;
+    auto failed = mujoco_call([&] { loaded = mj_loadXML(file, staged, error_text, sizeof(error)); });
     mj_deleteVFS(vfs.get());
+    if (failed) return make_error(ErrorCode::environment_error, "sim: MuJoCo failed loading the scene: " + *failed);
+    model = loaded;
     if (!model) return make_error(ErrorCode::internal, std::string("sim: MuJoCo rejected the scene: ") + error);
-    data = mj_makeData(model);
+    checked(nullptr, [&] { data = mj_makeData(model); });
     world_changed();
 
     // Registry of names: items, then their parts.
@@ -230,9 +241,11 @@ struct MujocoEnvironment::Impl {
     target.position = Eigen::Vector3d(0.1, 0, 0.35);
     target.orientation = Eigen::Quaterniond::Identity();
     apply_target();
-    mj_forward(model, data);
-    // Let objects settle onto their supports before the clock starts.
-    for (int i = 0; i < 150; ++i) mj_step(model, data);
+    checked(data, [&] {
+      mj_forward(model, data);
+      // Let objects settle onto their supports before the clock starts.
+      for (int i = 0; i < 150; ++i) mj_step(model, data);
+    });
     data->time = 0.0;
     pressed_latch.assign(names.size(), false);
     filtered_gripper_force = 0.0;
@@ -245,12 +258,14 @@ struct MujocoEnvironment::Impl {
     update_lamp_colour();
     if (options.rendering) {
       gl->make_current();
-      mjv_defaultScene(&scene);
-      mjv_makeScene(model, &scene, 2000);
-      mjv_defaultOption(&vis_option);
-      mjr_defaultContext(&render_context);
-      mjr_makeContext(model, &render_context, mjFONTSCALE_100);
-      mjr_setBuffer(mjFB_OFFSCREEN, &render_context);
+      checked(data, [&] {
+        mjv_defaultScene(&scene);
+        mjv_makeScene(model, &scene, 2000);
+        mjv_defaultOption(&vis_option);
+        mjr_defaultContext(&render_context);
+        mjr_makeContext(model, &render_context, mjFONTSCALE_100);
+        mjr_setBuffer(mjFB_OFFSCREEN, &render_context);
+      });
       if (render_context.currentBuffer != mjFB_OFFSCREEN)
         return make_error(ErrorCode::environment_error, "sim: the GL context has no offscreen framebuffer");
       render_ready = true;
@@ -359,7 +374,7 @@ struct MujocoEnvironment::Impl {
 
   // ---- stepping ----
   void step_once() {
-    mj_step(model, data);
+    checked(data, [&] { mj_step(model, data); });
     world_changed();
     // Buttons register a press when pushed most of the way, like real ones.
     for (std::size_t i = layout.items.size(); i < names.size(); ++i) {
@@ -452,13 +467,17 @@ struct MujocoEnvironment::Impl {
     mjv_defaultCamera(&cam);
     cam.type = mjCAMERA_FIXED;
     cam.fixedcamid = id;
-    mjv_updateScene(model, data, &vis_option, nullptr, &cam, mjCAT_ALL, &scene);
     mjrRect viewport{0, 0, w, h};
-    mjr_setBuffer(mjFB_OFFSCREEN, &render_context);
-    mjr_render(viewport, &scene, &render_context);
     std::vector<unsigned char> rgb(static_cast<std::size_t>(w) * h * 3);
     std::vector<float> depth(static_cast<std::size_t>(w) * h);
-    mjr_readPixels(rgb.data(), depth.data(), viewport, &render_context);
+    unsigned char* rgb_out = rgb.data();
+    float* depth_out = depth.data();
+    checked(data, [&] {
+      mjv_updateScene(model, data, &vis_option, nullptr, &cam, mjCAT_ALL, &scene);
+      mjr_setBuffer(mjFB_OFFSCREEN, &render_context);
+      mjr_render(viewport, &scene, &render_context);
+      mjr_readPixels(rgb_out, depth_out, viewport, &render_context);
+    });
     RawView out;
     out.color.width = w;
     out.color.height = h;
@@ -483,8 +502,10 @@ struct MujocoEnvironment::Impl {
     if (with_segmentation) {
       scene.flags[mjRND_SEGMENT] = 1;
       scene.flags[mjRND_IDCOLOR] = 1;
-      mjr_render(viewport, &scene, &render_context);
-      mjr_readPixels(rgb.data(), nullptr, viewport, &render_context);
+      checked(data, [&] {
+        mjr_render(viewport, &scene, &render_context);
+        mjr_readPixels(rgb_out, nullptr, viewport, &render_context);
+      });
       scene.flags[mjRND_SEGMENT] = 0;
       scene.flags[mjRND_IDCOLOR] = 0;
       out.geom.assign(static_cast<std::size_t>(w) * h, -1);
@@ -739,7 +760,6 @@ MujocoEnvironment::MujocoEnvironment(std::unique_ptr<Impl> impl) : impl_(std::mo
 MujocoEnvironment::~MujocoEnvironment() = default;
 
 Result<std::unique_ptr<MujocoEnvironment>> MujocoEnvironment::create(MujocoEnvironmentOptions options) {
-  install_mujoco_hooks();
   if (options.image_width < 16 || options.image_height < 16 || options.image_width > 2048 || options.image_height > 2048)
     return make_error(ErrorCode::invalid_argument, "sim: image size must lie in [16, 2048] pixels");
   if (!(options.frame_rate_hz >= 0.0) || options.frame_rate_hz > 200.0)
@@ -1038,7 +1058,11 @@ Result<void> MujocoEnvironment::set_object_pose(std::string_view name, const Pos
   const mjtNum values[7] = {pose.position.x(), pose.position.y(), pose.position.z(), o.w(), o.x(), o.y(), o.z()};
   std::copy(values, values + 7, q);
   std::fill_n(s.data->qvel + s.model->jnt_dofadr[j], 6, 0.0);
-  mj_forward(s.model, s.data);
+  try {
+    checked(s.data, [&] { mj_forward(s.model, s.data); });
+  } catch (const MujocoFailure& e) {
+    return make_error(ErrorCode::environment_error, std::string("sim: MuJoCo failed: ") + e.what());
+  }
   s.world_changed();
   return ok();
 }
@@ -1056,7 +1080,11 @@ Result<void> MujocoEnvironment::set_joint(std::string_view name, double value) {
                                                    ", " + std::to_string(hi) + "]");
   s.data->qpos[s.model->jnt_qposadr[j]] = value;
   s.data->qvel[s.model->jnt_dofadr[j]] = 0.0;
-  mj_forward(s.model, s.data);
+  try {
+    checked(s.data, [&] { mj_forward(s.model, s.data); });
+  } catch (const MujocoFailure& e) {
+    return make_error(ErrorCode::environment_error, std::string("sim: MuJoCo failed: ") + e.what());
+  }
   s.world_changed();
   return ok();
 }

@@ -2,6 +2,9 @@
 #include "sim/task_spec.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <optional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -60,13 +63,38 @@ constexpr Arity kPredicates[] = {
 
 Error bad(const std::string& what) { return make_error(ErrorCode::parse_error, "task: " + what); }
 
+constexpr double kMaxRegionOffset = 2.0;
+constexpr double kPi = 3.14159265358979323846;
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// The travel of an articulated part, as the scene builds it (scene.cpp):
+// drawers slide out up to 3/4 of their depth, buttons press 16 mm, lamp
+// switches rock +-0.3 rad. nullopt for a name that is no such part.
+std::optional<std::pair<double, double>> joint_range(const std::vector<ItemSpec>& items, const std::string& part) {
+  for (const auto& i : items) {
+    if (i.kind == Kind::cabinet && (part == i.drawers[0] || part == i.drawers[1])) {
+      const double depth = i.size_min[0] - 0.012 - 0.006;  // the smallest cabinet its size range allows
+      return std::pair{0.0, 0.75 * depth};
+    }
+    if (i.kind == Kind::button && part == i.name) return std::pair{-0.016, 0.0};
+    if (i.kind == Kind::lamp && part == i.name + " switch") return std::pair{-0.3, 0.3};
+  }
+  return std::nullopt;
+}
+
 Result<std::array<double, 3>> size_array(const json& j, const std::string& where) {
   if (!j.is_array() || j.empty() || j.size() > 3) return bad(where + " must be an array of 1-3 numbers");
   std::array<double, 3> out{};
   for (std::size_t i = 0; i < j.size(); ++i) {
     if (!j[i].is_number()) return bad(where + " must hold numbers");
     out[i] = j[i].get<double>();
-    if (!(out[i] > 0.0) || out[i] > 2.0) return bad(where + " values must lie in (0, 2] metres");
+    // From 2 mm (thinner is below MuJoCo's contact margins) to the 2 m scene.
+    if (!(out[i] >= 0.002) || out[i] > 2.0) return bad(where + " values must lie in [0.002, 2] metres");
   }
   return out;
 }
@@ -179,8 +207,8 @@ Result<TaskSpec> parse_impl(const json& doc) {
       }
       item.mass = info->default_mass;
       if (o.contains("mass")) {
-        if (!o["mass"].is_number() || !(o["mass"].get<double>() > 0.0) || o["mass"].get<double>() > 20.0)
-          return bad(item.name + ".mass must be a number in (0, 20] kg");
+        if (!o["mass"].is_number() || !(o["mass"].get<double>() >= 0.001) || o["mass"].get<double>() > 20.0)
+          return bad(item.name + ".mass must be a number in [0.001, 20] kg");
         item.mass = o["mass"].get<double>();
       }
       if (o.contains("friction")) {
@@ -229,14 +257,18 @@ Result<TaskSpec> parse_impl(const json& doc) {
         for (int i = 0; i < 4; ++i) {
           if (!range[i].is_number()) return bad("region '" + r.name + "' ranges hold numbers");
           a[i] = range[i].get<double>();
+          // Offsets from the target in metres: the whole scene is well within 2 m.
+          if (!std::isfinite(a[i]) || std::abs(a[i]) > kMaxRegionOffset)
+            return bad("region '" + r.name + "' range values must lie in [-2, 2] metres");
         }
         if (a[0] > a[2] || a[1] > a[3]) return bad("region '" + r.name + "' range has min > max");
         r.ranges.push_back(a);
       }
       if (v.contains("yaw")) {
         const auto& y = v["yaw"];
-        if (!y.is_array() || y.size() != 2 || !y[0].is_number() || !y[1].is_number() || y[0] > y[1])
-          return bad("region '" + r.name + "' yaw is [min, max] in radians");
+        if (!y.is_array() || y.size() != 2 || !y[0].is_number() || !y[1].is_number() || y[0] > y[1] ||
+            std::abs(y[0].get<double>()) > 2 * kPi || std::abs(y[1].get<double>()) > 2 * kPi)
+          return bad("region '" + r.name + "' yaw is [min, max] in radians, within [-2 pi, 2 pi]");
         r.yaw_min = y[0].get<double>();
         r.yaw_max = y[1].get<double>();
       }
@@ -280,7 +312,14 @@ Result<TaskSpec> parse_impl(const json& doc) {
     for (auto it = j.begin(); it != j.end(); ++it) {
       if (!names.count(it.key())) return bad("init_joints names unknown part '" + it.key() + "'");
       if (!it.value().is_number()) return bad("init_joints values must be numbers");
-      spec.joints.emplace_back(it.key(), it.value().get<double>());
+      const double value = it.value().get<double>();
+      auto range = joint_range(spec.items, it.key());
+      if (!range)
+        return bad("init_joints: '" + it.key() + "' is not a drawer, button or lamp switch");
+      if (!(value >= range->first && value <= range->second))
+        return bad("init_joints: '" + it.key() + "' must lie in [" + number(range->first) + ", " +
+                   number(range->second) + "], got " + number(value));
+      spec.joints.emplace_back(it.key(), value);
     }
   }
   if (!doc.contains("goal")) return bad("missing 'goal'");

@@ -82,12 +82,14 @@ Result<std::vector<SkillVersion>> InMemorySkillStore::do_history(const TaskId& t
   return out;
 }
 
-Result<void> InMemorySkillStore::do_record_trial(const TaskId& task, int version, bool success) {
+Result<void> InMemorySkillStore::do_record_trial(const TaskId& task, int version, bool success,
+                                                 const std::string& trial_key) {
   std::lock_guard lock(mutex_);
   auto it = versions_.find(task);
   if (it != versions_.end())
     for (auto& v : it->second)
       if (v.meta.version == version) {
+        if (!trial_key.empty() && !v.trial_keys.insert(trial_key).second) return ok();  // counted already
         ++v.meta.trials;
         if (success) ++v.meta.successes;
         return ok();

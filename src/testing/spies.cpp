@@ -105,7 +105,7 @@ std::vector<RecordingReflector::Call> RecordingReflector::calls() const {
   return calls_;
 }
 
-Result<Reflection> RecordingReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) {
+Result<Reflection> RecordingReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
   {
     std::lock_guard lock(mutex_);
     calls_.push_back({task.id, skill.content_hash(), rollout.frames.size()});
@@ -123,7 +123,7 @@ Result<Reflection> RecordingReflector::do_diagnose(const Task& task, const Skill
       return r;
     }
   }
-  return inner_->diagnose(task, skill, rollout);
+  return inner_->diagnose(task, skill, rollout, control);
 }
 
 // ---- RecordingExecutor

@@ -167,6 +167,32 @@ TEMPLATE_LIST_TEST_CASE("SkillStore: trial counters", "[conformance][skill_store
   CHECK(store->record_trial("task/x", 1, true).error().code == ErrorCode::not_found);
 }
 
+TEMPLATE_LIST_TEST_CASE("SkillStore: a keyed trial counts once", "[conformance][skill_store]",
+                        conformance::SkillStoreFixtures) {
+  TestType fx;
+  auto store = fx.make();
+  REQUIRE(store->put(make_skill("task/a", "red"), 1).ok());
+  REQUIRE(store->put(make_skill("task/a", "blue"), 2).ok());
+  for (int pass = 0; pass < 3; ++pass) {  // a resumed evaluation records the same trials again
+    REQUIRE(store->record_trial("task/a", 1, true, "seed:7").ok());
+    REQUIRE(store->record_trial("task/a", 1, false, "seed:8").ok());
+  }
+  // The same key on another version is another trial.
+  REQUIRE(store->record_trial("task/a", 2, true, "seed:7").ok());
+  // Unkeyed trials always count.
+  REQUIRE(store->record_trial("task/a", 1, true).ok());
+  REQUIRE(store->record_trial("task/a", 1, true).ok());
+  auto h = store->history("task/a");
+  REQUIRE(h.ok());
+  REQUIRE(h->size() == 2);
+  CHECK((*h)[0].trials == 4);
+  CHECK((*h)[0].successes == 3);
+  CHECK((*h)[1].trials == 1);
+  CHECK((*h)[1].successes == 1);
+  CHECK(store->record_trial("task/a", 3, true, "seed:7").error().code == ErrorCode::not_found);
+  CHECK(store->record_trial("task/a", 1, true, std::string(300, 'k')).error().code == ErrorCode::invalid_argument);
+}
+
 TEMPLATE_LIST_TEST_CASE("SkillStore: concurrent writers lose nothing", "[conformance][skill_store]",
                         conformance::SkillStoreFixtures) {
   TestType fx;

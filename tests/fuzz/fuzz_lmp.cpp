@@ -3,7 +3,7 @@
 // Error within small budgets — never crash, hang, leak or throw.
 //
 // With clang this is a libFuzzer target; with other compilers the same entry
-// point is driven by a small main that replays the seed corpus (CI).
+// point is driven by replay_main.cpp (the seeds and seeded mutations of them).
 
 #include <cstddef>
 #include <cstdint>
@@ -89,37 +89,3 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   return 0;
 }
-
-#ifndef VIRESKILL_LIBFUZZER
-// Replay driver: run every file given on the command line (or every file in
-// the directories given) through the target once.
-#include <filesystem>
-#include <fstream>
-#include <iostream>
-#include <iterator>
-#include <vector>
-
-int main(int argc, char** argv) {
-  std::vector<std::filesystem::path> files;
-  for (int i = 1; i < argc; ++i) {
-    const std::filesystem::path p(argv[i]);
-    if (std::filesystem::is_directory(p)) {
-      for (const auto& e : std::filesystem::directory_iterator(p))
-        if (e.is_regular_file()) files.push_back(e.path());
-    } else {
-      files.push_back(p);
-    }
-  }
-  if (files.empty()) {
-    std::cerr << "usage: fuzz_lmp <corpus dir or files>...\n";
-    return 2;
-  }
-  for (const auto& f : files) {
-    std::ifstream in(f, std::ios::binary);
-    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size());
-  }
-  std::cout << "replayed " << files.size() << " inputs\n";
-  return 0;
-}
-#endif

@@ -25,4 +25,25 @@ if(TARGET vireskill_mujoco)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_end_to_end.sh $<TARGET_FILE:vireskill_cli>
             ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/cli)
   set_tests_properties(integration:cli_end_to_end PROPERTIES TIMEOUT 300)
+
+  # Two runs on one output directory: refused, or waited for with --wait.
+  add_test(NAME integration:two_runs_one_directory
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_runs_one_directory.sh $<TARGET_FILE:vireskill_cli>
+            ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/two_runs)
+  set_tests_properties(integration:two_runs_one_directory PROPERTIES TIMEOUT 300)
+
+  # SIGKILL at seeded random moments of train + eval, resumed each time: the
+  # final databases and report equal an uninterrupted run's, field by field.
+  add_test(NAME integration:kill_and_resume
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/kill_and_resume.py $<TARGET_FILE:vireskill_cli>
+            ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume)
+  set_tests_properties(integration:kill_and_resume PROPERTIES TIMEOUT 600)
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks)
+  # Three tasks whose first plans fail and get repaired: kills land in
+  # planning, reflection, replanning, storing and evaluation.
+  foreach(_task rlbench/push_button rlbench/rubbish_in_bin spatial/bowl_left_of_plate_on_plate)
+    get_filename_component(_name ${_task} NAME)
+    configure_file(${PROJECT_SOURCE_DIR}/src/sim/tasks/${_task}.json
+                   ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks/${_name}.json COPYONLY)
+  endforeach()
 endif()

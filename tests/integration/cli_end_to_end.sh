@@ -48,7 +48,7 @@ expect_error "unknown strategy 'bogus'" "$bin" train --tasks-dir "$work/tasks" -
 expect_error "needs a vision model" "$bin" train --tasks-dir "$work/tasks" --strategy reflexion --out "$work/x"
 expect_error "unknown task 'nope'" "$bin" train --tasks-dir "$work/tasks" --tasks nope --out "$work/x"
 expect_error "no skill database" "$bin" skills --db "$work/none.db" list
-expect_error "cannot create the output directory" "$bin" train --tasks-dir "$work/tasks" --out /proc/no/such
+expect_error "cannot create the directory '/proc/no/such'" "$bin" train --tasks-dir "$work/tasks" --out /proc/no/such
 expect_error "unknown task group" "$bin" train --tasks-dir "$work/tasks" --group nonsense --out "$work/x"
 expect_error "The following argument was not expected\|not expected\|INI" "$bin" train --no-such-option
 # A configured but dead endpoint (loopback port 9): every iteration is an
@@ -57,4 +57,34 @@ out="$(OPENAI_BASE_URL=http://127.0.0.1:9/v1 "$bin" train --tasks-dir "$work/tas
   --iterations 1 --trials 1 --image 64 --out "$work/dead" 2>&1)" || fail "dead endpoint run failed: $out"
 grep -q "model_unavailable" <<<"$out" || fail "no model_unavailable in: $out"
 [ -s "$work/dead/report.html" ] || fail "no report for the dead-endpoint run"
+# Every bad input is named at the first command that reads it.
+expect_error "unknown command 'frobnicate' (commands: demo, train" "$bin" frobnicate
+expect_error "'abc' is not a whole number" "$bin" train --tasks-dir "$work/tasks" --iterations abc --out "$work/x"
+expect_error "'nan' is not a finite number" "$bin" train --tasks-dir "$work/tasks" --frame-rate nan --out "$work/x"
+expect_error "'0' is not in 1..100" "$bin" train --tasks-dir "$work/tasks" --rounds 0 --out "$work/x"
+expect_error "'-3' is not a whole number\|'-3' is not in" "$bin" train --tasks-dir "$work/tasks" --seed -3 --out "$work/x"
+mkdir -p "$work/bad_tasks"
+python3 - "$task_json" "$work/bad_tasks" <<'PY'
+import json, sys
+task = json.load(open(sys.argv[1]))
+region = next(iter(task["regions"]))
+task["regions"][region]["ranges"] = [[-1e308, -1e308, 1e308, 1e308]]
+json.dump(task, open(sys.argv[2] + "/huge_region.json", "w"))
+PY
+expect_error "range values must lie in \[-2, 2\] metres" "$bin" tasks list --tasks-dir "$work/bad_tasks"
+# A stored row with corrupted bytes: the error quotes them escaped, never raw.
+cp "$work/run/vireskill.db" "$work/corrupt.db"
+sqlite3 "$work/corrupt.db" "UPDATE skill_versions SET plan_json = CAST(X'7B22FF1B5B33316D' AS TEXT)"
+out="$("$bin" skills --db "$work/corrupt.db" show rlbench/push_button 2>&1)" && fail "a corrupt row was shown"
+grep -q "corrupt_data" <<<"$out" || fail "no corrupt_data in: $out"
+if LC_ALL=C grep -q "$(printf '\033')" <<<"$out"; then fail "raw escape bytes reached the terminal: $out"; fi
+# A database the user may not write is still listed and evaluated (counters untouched).
+cp "$work/run/vireskill.db" "$work/readonly.db"
+chmod a-w "$work/readonly.db"
+as_reader=()
+if [ "$(id -u)" -eq 0 ]; then as_reader=(runuser -u nobody --); chmod -R a+rX "$work"; fi  # root may write anything
+"${as_reader[@]}" "$bin" skills --db "$work/readonly.db" list | grep -q "rlbench/push_button" || fail "read-only list"
+"${as_reader[@]}" "$bin" eval --db "$work/readonly.db" --tasks-dir "$work/tasks" --rounds 1 --iterations 2 --trials 1 \
+  --image 64 2>"$work/ro_eval.txt" | grep -q "mean success rate" || fail "read-only eval: $(cat "$work/ro_eval.txt")"
+grep -q "read-only; trial counters are not updated" "$work/ro_eval.txt" || fail "no read-only note"
 echo "cli end to end: ok"

@@ -1,6 +1,9 @@
 // Task format, reset determinism, follow(), predicates and grasp physics.
 #include <cstring>
 
+#include <mujoco/mujoco.h>
+
+#include "sim/mujoco_errors.hpp"
 #include "sim_fixtures.hpp"
 #include "solutions.hpp"
 
@@ -85,6 +88,50 @@ TEST_CASE("task format: every malformed document is a parse_error naming the pro
                "belongs in 'objects'");
   expect_error(replaced("\"kind\": \"block\", \"colour\": \"red\"", "\"kind\": \"block\", \"colour\": \"red\", \"size\": [0, 1, 1]"),
                "size");
+  // Numbers within stated ranges, checked when the file is read (not when training first uses it).
+  expect_error(replaced("[[0.0, 0.0, 0.0, 0.0]]", "[[-1e308, 0.0, 1e308, 0.0]]"), "range values must lie in [-2, 2] metres");
+  expect_error(replaced("[[0.2, -0.3, 0.4, 0.3]]", "[[0.2, -0.3, 2.5, 0.3]]"), "[-2, 2] metres");
+  expect_error(replaced("\"regions_note\"", "\"init_joints\": {\"top drawer\": 5.0},\n  \"regions_note\""),
+               "init_joints: 'top drawer' must lie in [0, ");
+  expect_error(replaced("\"regions_note\"", "\"init_joints\": {\"red block\": 0.0},\n  \"regions_note\""),
+               "'red block' is not a drawer, button or lamp switch");
+  expect_error(replaced("\"regions_note\"", "\"init_joints\": {\"top drawer\": -0.01},\n  \"regions_note\""),
+               "must lie in");
+  CHECK(parse_task(replaced("\"regions_note\"", "\"init_joints\": {\"top drawer\": 0.1},\n  \"regions_note\"")).ok());
+}
+
+TEST_CASE("MuJoCo errors: a host's own handler survives; ours are typed values", "[sim][errors]") {
+  static std::vector<std::string> host_errors;
+  host_errors.clear();
+  auto* before = mju_user_error;
+  mju_user_error = [](const char* msg) { host_errors.emplace_back(msg); };  // returns: fine for a direct mju_error test
+  {
+    auto env = testing::make_env(false);
+    Task by_id;
+    by_id.id = "rlbench/push_button";
+    REQUIRE(env->reset(by_id, 0).ok());  // our calls ran (and chained the hook)
+    // The host's MuJoCo error outside our calls reaches the host's handler.
+    mju_error("the host's own error");
+    REQUIRE(host_errors.size() == 1);
+    CHECK(host_errors[0] == "the host's own error");
+    // An error inside our call is a value, not a jump into the host's handler or an exception.
+    auto e = sim::detail::mujoco_call([] { mju_error("raised inside vireskill"); });
+    REQUIRE(e.has_value());
+    CHECK(*e == "raised inside vireskill");
+    CHECK(host_errors.size() == 1);
+    // A host that installs its handler after us is chained again at our next call.
+    mju_user_error = [](const char* msg) { host_errors.emplace_back(std::string("second: ") + msg); };
+    REQUIRE(env->reset(by_id, 1).ok());
+    mju_error("again");
+    REQUIRE(host_errors.size() == 2);
+    CHECK(host_errors[1] == "second: again");
+    auto nested = sim::detail::mujoco_call([] {
+      auto inner = sim::detail::mujoco_call([] { mju_error("inner"); });
+      if (!inner || *inner != "inner") mju_error("the inner trap missed");
+    });
+    CHECK_FALSE(nested.has_value());
+  }
+  mju_user_error = before;
 }
 
 TEST_CASE("task loading: files - directories and unknown ids give typed errors", "[sim][format]") {

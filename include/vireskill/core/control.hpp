@@ -1,10 +1,14 @@
 #pragma once
-// Cancellation and deadlines for long calls (OMPL's termination-condition idea).
+// Cancellation, deadlines and usage accounting for long calls (OMPL's
+// termination-condition idea).
 
 #include <chrono>
+#include <memory>
 #include <stop_token>
 
 namespace vireskill {
+
+class UsageMeter;
 
 using Clock = std::chrono::steady_clock;
 
@@ -12,6 +16,9 @@ using Clock = std::chrono::steady_clock;
 struct CallControl {
   std::stop_token stop;                            ///< request_stop() on its source cancels the call
   Clock::time_point deadline = Clock::time_point::max();
+  /// When set, every model call made under this control is counted here
+  /// (core/usage.hpp). Shared: copies of the control count into one meter.
+  std::shared_ptr<UsageMeter> usage;
 
   [[nodiscard]] bool stop_requested() const { return stop.stop_requested(); }
   [[nodiscard]] bool expired() const { return deadline != Clock::time_point::max() && Clock::now() >= deadline; }

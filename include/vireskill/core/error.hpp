@@ -43,6 +43,7 @@ enum class ErrorCode : int {
   environment_error = 22,    ///< the host's Environment reported a failure
   user = 23,                 ///< a host callback failed (C ABI: VSK_EUSER)
   internal = 24,             ///< a bug in vireskill: please report it
+  busy = 25,                 ///< held by another run or process (e.g. an output directory's lock)
 };
 
 /// The stable lower-case name of a code ("no_path"), as used in JSON and logs.
@@ -58,6 +59,12 @@ struct Error {
   [[nodiscard]] VIRESKILL_EXPORT std::string describe() const;
   friend bool operator==(const Error&, const Error&) = default;
 };
+
+/// `bytes` made safe to show in a message or a terminal: valid printable
+/// UTF-8 is kept, control characters and invalid bytes become \xNN (\n, \t
+/// as such), and text beyond `max_bytes` is cut with a note of how much.
+/// Use it for every untrusted byte string an error message quotes.
+[[nodiscard]] VIRESKILL_EXPORT std::string printable(std::string_view bytes, std::size_t max_bytes = 200);
 
 /// Shorthand for building an Error.
 inline Error make_error(ErrorCode code, std::string message) { return Error{code, std::move(message)}; }

@@ -1,5 +1,11 @@
 #pragma once
 // Executor: runs a skill in an Environment (the paper's verify(c, T)).
+//
+// Threading: implementations must allow concurrent run() calls on one
+// executor, each with its own Environment (the loop shares one executor
+// between its workers). `control` is honoured between plan steps and inside
+// every model call and motion plan: a stop ends the run with cancelled /
+// deadline_exceeded.
 
 #include <cstdint>
 

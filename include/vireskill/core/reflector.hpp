@@ -4,6 +4,7 @@
 #include <map>
 #include <string>
 
+#include "vireskill/core/control.hpp"
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/noncopyable.hpp"
 #include "vireskill/core/plan.hpp"
@@ -18,14 +19,20 @@ struct Reflection {
   std::map<std::string, ModelUsage> usage;
 };
 
+/// Threading: implementations must be safe to call from several threads at
+/// once (the loop shares one reflector between its workers).
 class VIRESKILL_EXPORT Reflector : public Interface {
  public:
   /// invalid_argument when the rollout succeeded (there is nothing to diagnose).
-  Result<Reflection> diagnose(const Task& task, const Skill& skill, const Rollout& rollout);
+  /// Every model call honours `control` (stop token, deadline) and is
+  /// counted in its usage meter; a stop ends the diagnosis with cancelled /
+  /// deadline_exceeded.
+  Result<Reflection> diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
+                              const CallControl& control = {});
   [[nodiscard]] virtual std::string name() const = 0;
 
  protected:
-  virtual Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) = 0;
+  virtual Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) = 0;
 };
 
 }  // namespace vireskill

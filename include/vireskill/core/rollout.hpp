@@ -11,28 +11,12 @@
 #include "vireskill/core/observation.hpp"
 #include "vireskill/core/plan.hpp"
 #include "vireskill/core/trajectory.hpp"
+#include "vireskill/core/usage.hpp"
 
 namespace vireskill {
 
 /// The gripper action a plan step ended with; chunks of a plan end at `open`.
 enum class GripperAction { none, open, close };
-
-/// Model usage of one phase ("plan", "compose", "affordance", "reflect", ...).
-struct ModelUsage {
-  int calls = 0;
-  long long prompt_tokens = 0;
-  long long completion_tokens = 0;
-  double seconds = 0.0;
-
-  ModelUsage& operator+=(const ModelUsage& o) {
-    calls += o.calls;
-    prompt_tokens += o.prompt_tokens;
-    completion_tokens += o.completion_tokens;
-    seconds += o.seconds;
-    return *this;
-  }
-  friend bool operator==(const ModelUsage&, const ModelUsage&) = default;
-};
 
 struct StepRecord {
   int step_index = 0;

@@ -11,6 +11,7 @@
 // * get(task, k) is the task's skill as of iteration k: the version current
 //   after the last put with iteration <= k (nullopt if none). get(task) is the latest.
 // * snapshot(k) is get(t, k) for every task that has one.
+// * record_trial with a key counts each (version, key) once (idempotent).
 // * A committed put is never lost, even if the process dies right after it.
 //
 // Threading: implementations must be safe to call from several threads.
@@ -49,8 +50,12 @@ class VIRESKILL_EXPORT SkillStore : public Interface {
   Result<std::vector<Skill>> snapshot(std::optional<int> as_of_iteration = std::nullopt);
   /// All versions of a task, oldest first (empty if the task has none).
   Result<std::vector<SkillVersion>> history(const TaskId& task);
-  /// Adds one evaluation/replay outcome to a version's counters. not_found for an unknown version.
-  Result<void> record_trial(const TaskId& task, int version, bool success);
+  /// Adds one evaluation/replay outcome to a version's counters. not_found
+  /// for an unknown version. With a non-empty `trial_key` (e.g. the trial's
+  /// seed) the outcome is counted once per (version, key): recording the
+  /// same key again changes nothing, so a resumed or repeated evaluation
+  /// never counts a trial twice. An empty key always counts.
+  Result<void> record_trial(const TaskId& task, int version, bool success, const std::string& trial_key = {});
   /// Ids of all tasks with at least one skill, sorted.
   Result<std::vector<TaskId>> tasks();
 
@@ -59,7 +64,7 @@ class VIRESKILL_EXPORT SkillStore : public Interface {
   virtual Result<std::optional<Skill>> do_get(const TaskId& task, std::optional<int> as_of_iteration) = 0;
   virtual Result<std::vector<Skill>> do_snapshot(std::optional<int> as_of_iteration) = 0;
   virtual Result<std::vector<SkillVersion>> do_history(const TaskId& task) = 0;
-  virtual Result<void> do_record_trial(const TaskId& task, int version, bool success) = 0;
+  virtual Result<void> do_record_trial(const TaskId& task, int version, bool success, const std::string& trial_key) = 0;
   virtual Result<std::vector<TaskId>> do_tasks() = 0;
 };
 

@@ -11,7 +11,15 @@
 // their result reused for every snapshot holding them — the seeds depend only
 // on (task, trial), so this gives exactly the numbers a re-run would. Switch
 // it off with reuse_identical_versions = false.
+//
+// Each executed trial is added to its version's trial counters in the store
+// under the key "eval:<trial seed>", so evaluating again (a resume, or a
+// second `vireskill eval`) never counts a trial twice. Resumable: with a
+// journal path every evaluated (task, snapshot) is appended, and a rerun
+// takes the journaled scores that still match (same seed, trials, reuse
+// setting and skill hash) instead of running them again.
 
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <optional>
@@ -28,6 +36,8 @@ struct EvaluatorOptions {
   std::uint64_t seed = 0;
   int jobs = 1;
   bool reuse_identical_versions = true;
+  std::filesystem::path journal;  ///< empty: not resumable
+  /// Called after each (task, snapshot), journaled ones included (serialised; from worker threads).
   std::function<void(const TaskId&, int snapshot, int successes, int trials)> on_snapshot;
   CallControl control;
 };

@@ -63,7 +63,9 @@ struct IterationRecord {
   std::string action;
   std::optional<Diagnosis> diagnosis;
   std::optional<Error> error;   ///< the rollout's terminal error, or why nothing ran
-  std::map<std::string, ModelUsage> usage;  ///< planning + execution + reflection + repair
+  /// Every model call of the iteration by phase (planning, code generation
+  /// and its repairs, reflection, replanning), failed calls included.
+  std::map<std::string, ModelUsage> usage;
   double seconds = 0.0;
   /// Copies of the diagnosis's evidence frames (at most TrainerOptions::
   /// evidence_frames), for the report's failure gallery. Not journaled.
@@ -107,7 +109,8 @@ class VIRESKILL_EXPORT Trainer {
   struct TaskState;
   Result<void> run_round(const Task& task, int round, Environment& env, TaskState& state);
   Result<void> respond_to_failure(const Task& task, int round, int k, Environment& env, const Rollout& rollout,
-                                  IterationRecord& rec, std::optional<Skill>& skill, TaskState& state);
+                                  const CallControl& control, IterationRecord& rec, std::optional<Skill>& skill,
+                                  TaskState& state);
 
   LoopComponents parts_;
   Strategy strategy_;

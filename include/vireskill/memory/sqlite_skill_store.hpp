@@ -53,7 +53,7 @@ struct SqliteStoreOptions {
 class VIRESKILL_EXPORT SqliteSkillStore final : public SkillStore, public EmbeddingCache {
  public:
   /// The schema version this build writes (PRAGMA user_version).
-  static constexpr int kSchemaVersion = 1;
+  static constexpr int kSchemaVersion = 2;
 
   /// Opens or creates the store. invalid_argument for an empty path or a
   /// non-positive busy timeout; not_found when the file is missing and
@@ -91,7 +91,7 @@ class VIRESKILL_EXPORT SqliteSkillStore final : public SkillStore, public Embedd
   Result<std::optional<Skill>> do_get(const TaskId& task, std::optional<int> as_of_iteration) override;
   Result<std::vector<Skill>> do_snapshot(std::optional<int> as_of_iteration) override;
   Result<std::vector<SkillVersion>> do_history(const TaskId& task) override;
-  Result<void> do_record_trial(const TaskId& task, int version, bool success) override;
+  Result<void> do_record_trial(const TaskId& task, int version, bool success, const std::string& trial_key) override;
   Result<std::vector<TaskId>> do_tasks() override;
 
  private:

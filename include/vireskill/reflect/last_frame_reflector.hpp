@@ -47,7 +47,7 @@ class VIRESKILL_EXPORT LastFrameReflector final : public Reflector {
   void clear_memory();
 
  protected:
-  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) override;
+  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
   std::shared_ptr<LanguageModel> vlm_;

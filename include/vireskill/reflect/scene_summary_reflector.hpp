@@ -65,7 +65,7 @@ class VIRESKILL_EXPORT SceneSummaryReflector final : public Reflector {
   [[nodiscard]] std::string name() const override { return "scene_summary"; }
 
  protected:
-  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) override;
+  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
   std::shared_ptr<LanguageModel> llm_;

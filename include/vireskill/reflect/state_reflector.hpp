@@ -36,7 +36,7 @@ class VIRESKILL_EXPORT StateReflector final : public Reflector {
   [[nodiscard]] std::string name() const override { return "state"; }
 
  protected:
-  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) override;
+  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
   StateReflectorOptions options_;

@@ -73,7 +73,7 @@ class VIRESKILL_EXPORT VideoReflector final : public Reflector {
   [[nodiscard]] std::size_t cached_summaries() const;
 
  protected:
-  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) override;
+  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
   std::shared_ptr<LanguageModel> llm_;

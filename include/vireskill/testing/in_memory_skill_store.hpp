@@ -6,6 +6,8 @@
 
 #include <map>
 #include <mutex>
+#include <set>
+#include <string>
 #include <vector>
 
 #include "vireskill/core/skill_store.hpp"
@@ -22,13 +24,14 @@ class VIRESKILL_EXPORT InMemorySkillStore final : public SkillStore {
   Result<std::optional<Skill>> do_get(const TaskId& task, std::optional<int> as_of_iteration) override;
   Result<std::vector<Skill>> do_snapshot(std::optional<int> as_of_iteration) override;
   Result<std::vector<SkillVersion>> do_history(const TaskId& task) override;
-  Result<void> do_record_trial(const TaskId& task, int version, bool success) override;
+  Result<void> do_record_trial(const TaskId& task, int version, bool success, const std::string& trial_key) override;
   Result<std::vector<TaskId>> do_tasks() override;
 
  private:
   struct Entry {
     Skill skill;
     SkillVersion meta;
+    std::set<std::string> trial_keys;  ///< keys of the trials counted in meta
   };
   const Entry* as_of(const std::vector<Entry>& versions, std::optional<int> iteration) const;
 

@@ -81,7 +81,7 @@ class VIRESKILL_EXPORT RecordingReflector final : public Reflector {
   [[nodiscard]] std::string name() const override { return inner_ ? "recording:" + inner_->name() : "recording"; }
 
  protected:
-  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout) override;
+  Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
   Reflector* inner_;

@@ -1,9 +1,12 @@
 // Algorithm 1 and 2 semantics, checked with the shipped fakes.
 #include <catch2/catch.hpp>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 
 #include "vireskill/loop/evaluator.hpp"
+#include "vireskill/loop/run_directory.hpp"
 #include "vireskill/loop/seeds.hpp"
 #include "vireskill/loop/trainer.hpp"
 #include "vireskill/testing/testing.hpp"
@@ -295,4 +298,144 @@ TEST_CASE("Seeds: deterministic, distinct, disjoint halves", "[loop][seeds]") {
   }
   CHECK(planner_seed(0, "t", 1, 0) != planner_seed(0, "t", 1, 1));
   CHECK(planner_seed(0, "t", 1, 0) != planner_seed(0, "t", 2, 0));
+}
+
+namespace {
+// Every field a resumed run must reproduce (the timings aside).
+std::string fingerprint(const IterationRecord& x) {
+  std::string s = x.task + "|" + std::to_string(x.iteration) + "|" + std::to_string(x.success) + "|" +
+                  std::to_string(x.from_memory) + "|" + x.skill_hash + "|" + std::to_string(x.stored_version) + "|" +
+                  x.action + "|" + std::to_string(x.seed) + "|" + (x.diagnosis ? x.diagnosis->explanation : "-") + "|" +
+                  (x.error ? x.error->describe() : "-");
+  for (const auto& [phase, u] : x.usage) s += "|" + phase + ":" + std::to_string(u.calls);
+  return s;
+}
+}  // namespace
+
+TEST_CASE("Trainer: a stop after any iteration resumes to exactly the uninterrupted records", "[loop][trainer]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("vireskill_cut_" + std::to_string(::getpid()));
+  // Fails on some seeds whatever the plan, so round 2 starts from memory,
+  // fails, and replans: the case whose from_memory a resume used to get wrong.
+  auto outcome = [](const Skill& s, const Task&, std::uint64_t seed) { return s.plan.steps.size() == 3 && seed % 3 != 0; };
+  std::vector<std::string> full;
+  bool replanned_from_memory = false;
+  {
+    Rig rig;
+    rig.executor.set_outcome(outcome);
+    auto r = Trainer(rig.parts(), rig.vireskill()).run(tasks(2));
+    REQUIRE(r.ok());
+    for (const auto& x : r->records) {
+      full.push_back(fingerprint(x));
+      replanned_from_memory |= x.from_memory && x.action == "replanned";
+    }
+  }
+  REQUIRE(full.size() == 20);
+  REQUIRE(replanned_from_memory);  // the scenario is exercised
+  for (int cut = 1; cut < 20; ++cut) {
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    Rig rig;
+    rig.executor.set_outcome(outcome);
+    {
+      std::stop_source stop;
+      int seen = 0;
+      TrainerOptions o;
+      o.journal = dir / "journal.jsonl";
+      o.control.stop = stop.get_token();
+      o.on_iteration = [&](const IterationRecord&) {
+        if (++seen == cut) stop.request_stop();
+      };
+      REQUIRE(Trainer(rig.parts(), rig.vireskill(), o).run(tasks(2)).ok());
+    }
+    TrainerOptions o;
+    o.journal = dir / "journal.jsonl";
+    auto r = Trainer(rig.parts(), rig.vireskill(), o).run(tasks(2));
+    REQUIRE(r.ok());
+    std::vector<std::string> resumed;
+    for (const auto& x : r->records) resumed.push_back(fingerprint(x));
+    INFO("stopped after iteration " << cut);
+    CHECK(resumed == full);
+  }
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("Evaluator: evaluating again counts no trial twice; a journal resumes it", "[loop][evaluator]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("vireskill_eval_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  Rig rig;
+  REQUIRE(Trainer(rig.parts(), rig.vireskill()).run(tasks(2)).ok());
+  auto outcome = [](const Skill& s, const Task&, std::uint64_t seed) { return s.plan.steps.size() == 3 && seed % 2; };
+
+  RecordingExecutor first;
+  first.set_outcome(outcome);
+  EvaluatorOptions eo;
+  eo.journal = dir / "eval.jsonl";
+  auto a = Evaluator(LoopComponents{nullptr, &first, &rig.store, fake_envs()}, eo).run(tasks(2));
+  REQUIRE(a.ok());
+  const auto counters = *rig.store.history("task/0");
+  CHECK(counters.front().trials == 5);
+
+  // Again with the journal: nothing runs, the same scores come back.
+  RecordingExecutor second;
+  second.set_outcome(outcome);
+  auto b = Evaluator(LoopComponents{nullptr, &second, &rig.store, fake_envs()}, eo).run(tasks(2));
+  REQUIRE(b.ok());
+  CHECK(second.calls().empty());
+  REQUIRE(b->scores.size() == a->scores.size());
+  for (std::size_t i = 0; i < a->scores.size(); ++i) {
+    CHECK(b->scores[i].successes == a->scores[i].successes);
+    CHECK(b->scores[i].reused == a->scores[i].reused);
+    CHECK(b->scores[i].skill_hash == a->scores[i].skill_hash);
+  }
+  // Again without it: every trial reruns, and none is counted twice.
+  RecordingExecutor third;
+  third.set_outcome(outcome);
+  auto c = Evaluator(LoopComponents{nullptr, &third, &rig.store, fake_envs()}, EvaluatorOptions{}).run(tasks(2));
+  REQUIRE(c.ok());
+  CHECK(third.calls().size() == 10);
+  CHECK(*rig.store.history("task/0") == counters);
+  CHECK(c->learning_curve() == a->learning_curve());
+
+  // Another seed is another set of trials: those count.
+  EvaluatorOptions other;
+  other.seed = 99;
+  RecordingExecutor fourth;
+  fourth.set_outcome(outcome);
+  REQUIRE(Evaluator(LoopComponents{nullptr, &fourth, &rig.store, fake_envs()}, other).run(tasks(2)).ok());
+  CHECK(rig.store.history("task/0")->front().trials == 10);
+
+  // A journal made with other settings is not taken.
+  EvaluatorOptions three_trials = eo;
+  three_trials.trials = 3;
+  RecordingExecutor fifth;
+  fifth.set_outcome(outcome);
+  REQUIRE(Evaluator(LoopComponents{nullptr, &fifth, &rig.store, fake_envs()}, three_trials).run(tasks(2)).ok());
+  CHECK(fifth.calls().size() == 6);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("RunDirectoryLock: one run per directory; released on destruction", "[loop][lock]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("vireskill_lock_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  {
+    auto first = RunDirectoryLock::acquire(dir, {.holder_description = "vireskill train (test)"});
+    REQUIRE(first.ok());
+    CHECK(std::filesystem::exists(first->lock_file()));
+    auto second = RunDirectoryLock::acquire(dir);
+    REQUIRE_FALSE(second.ok());
+    CHECK(second.error().code == ErrorCode::busy);
+    CHECK_THAT(second.error().message, Catch::Contains("pid " + std::to_string(::getpid())));
+    CHECK_THAT(second.error().message, Catch::Contains("vireskill train (test)"));
+    // Waiting ends when the caller stops waiting.
+    RunDirectoryLockOptions wait;
+    wait.wait = true;
+    wait.control.deadline = Clock::now() + std::chrono::milliseconds(250);
+    auto waited = RunDirectoryLock::acquire(dir, wait);
+    REQUIRE_FALSE(waited.ok());
+    CHECK(waited.error().code == ErrorCode::deadline_exceeded);
+  }
+  auto again = RunDirectoryLock::acquire(dir);
+  CHECK(again.ok());
+  std::filesystem::remove_all(dir);
 }

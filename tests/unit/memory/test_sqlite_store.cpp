@@ -1,6 +1,8 @@
 // SqliteSkillStore: snapshot semantics, persistence, schema and bad files.
 #include <catch2/catch.hpp>
 
+#include <sqlite3.h>
+
 #include <fstream>
 #include <thread>
 
@@ -230,6 +232,41 @@ TEST_CASE("sqlite store: open errors are clear", "[memory][sqlite]") {
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::corrupt_data);
     CHECK_THAT(r.error().message, Catch::Contains("another application"));
+  }
+}
+
+TEST_CASE("sqlite store: a schema-1 file is migrated and keeps its versions and counters", "[memory][sqlite]") {
+  TempDir dir;
+  const auto path = dir.file("v1.db");
+  {
+    auto store = open_ok(path);
+    REQUIRE(store->put(make_skill("a", {"x"}), 1).ok());
+    REQUIRE(store->record_trial("a", 1, true).ok());
+  }
+  {  // Make it what schema 1 wrote: no trials table, user_version 1.
+    sqlite3* db = nullptr;
+    REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+    REQUIRE(sqlite3_exec(db, "DROP TABLE trials; PRAGMA user_version=1;", nullptr, nullptr, nullptr) == SQLITE_OK);
+    sqlite3_close(db);
+  }
+  auto store = open_ok(path);
+  CHECK(store->schema_version() == SqliteSkillStore::kSchemaVersion);
+  REQUIRE(store->record_trial("a", 1, false, "seed:1").ok());
+  REQUIRE(store->record_trial("a", 1, false, "seed:1").ok());
+  auto h = store->history("a");
+  REQUIRE(h->size() == 1);
+  CHECK(h->front().trials == 2);
+  CHECK(h->front().successes == 1);
+  SECTION("read-only opening of an old schema is refused, the file untouched") {
+    store.reset();
+    sqlite3* db = nullptr;
+    REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+    REQUIRE(sqlite3_exec(db, "DROP TABLE trials; PRAGMA user_version=1;", nullptr, nullptr, nullptr) == SQLITE_OK);
+    sqlite3_close(db);
+    auto r = SqliteSkillStore::open({.path = path, .read_only = true});
+    REQUIRE_FALSE(r.ok());
+    CHECK(r.error().code == ErrorCode::unsupported);
+    CHECK_THAT(r.error().message, Catch::Contains("migrate"));
   }
 }
 

@@ -35,6 +35,7 @@ struct Received {
   std::string path;
   std::string body;
   std::multimap<std::string, std::string> headers;  // httplib's names as sent
+  int remote_port = 0;  ///< the client's port: equal for requests on one (kept-alive) connection
   [[nodiscard]] std::string header(const std::string& name) const {
     for (const auto& [k, v] : headers)
       if (strcasecmp(k.c_str(), name.c_str()) == 0) return v;
@@ -106,7 +107,7 @@ class Server {
     Reply reply;
     {
       std::lock_guard lock(mutex_);
-      received_.push_back({req.path, req.body, {req.headers.begin(), req.headers.end()}});
+      received_.push_back({req.path, req.body, {req.headers.begin(), req.headers.end()}, req.remote_port});
       if (!replies_.empty()) {
         reply = replies_[std::min(next_, replies_.size() - 1)];
         ++next_;

@@ -361,6 +361,73 @@ TEST_CASE("faults: timeouts", "[models][openai][faults]") {
   }
 }
 
+TEST_CASE("faults: timeouts hold on a reused keep-alive connection", "[models][openai][faults]") {
+  loopback::Server server;
+  auto cfg = fast_config(server.base_url());
+  cfg.max_retries = 0;
+  cfg.read_timeout = std::chrono::milliseconds(200);
+  cfg.request_timeout = std::chrono::milliseconds(20000);
+  auto check_second_call = [&](Reply second) {
+    server.script({Reply{.body = loopback::chat_body("first")}, std::move(second)});
+    OpenAiClient client(endpoint(cfg));
+    REQUIRE(client.complete(ping()).ok());
+    // The stalled reply would arrive after 3 s and be accepted if the idle
+    // clock did not run on the reused connection.
+    auto c = client.complete(ping());
+    const auto got = server.received();
+    REQUIRE(got.size() == 2);
+    CHECK(got[0].remote_port == got[1].remote_port);  // the connection was reused
+    REQUIRE_FALSE(c.ok());
+    CHECK(c.error().code == ErrorCode::model_unavailable);
+    CHECK(contains(c.error().message, "no data for 200 ms (read timeout)"));
+    CHECK_FALSE(contains(c.error().message, "cannot connect"));
+  };
+  SECTION("no reply at all") { check_second_call(Reply{.body = loopback::chat_body("late"), .delay_ms = 3000}); }
+  SECTION("a body that stalls") {
+    check_second_call(Reply{.body = loopback::chat_body("stalled"), .stall_after_first_byte_ms = 3000});
+  }
+  SECTION("the request timeout says so") {
+    cfg.read_timeout = std::chrono::milliseconds(10000);
+    cfg.request_timeout = std::chrono::milliseconds(300);
+    server.script({Reply{.body = loopback::chat_body("first")}, Reply{.body = loopback::chat_body("late"), .delay_ms = 3000}});
+    OpenAiClient client(endpoint(cfg));
+    REQUIRE(client.complete(ping()).ok());
+    auto c = client.complete(ping());
+    REQUIRE_FALSE(c.ok());
+    CHECK(contains(c.error().message, "the request took longer than 300 ms (request timeout)"));
+  }
+}
+
+TEST_CASE("faults: a server that never accepts is a connect timeout", "[models][openai][faults]") {
+  // A listening socket whose accept queue is full: the kernel drops further
+  // SYNs, so a connect hangs until the client's connect timeout.
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
+  REQUIRE(::listen(fd, 0) == 0);
+  socklen_t len = sizeof addr;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  std::vector<int> fillers;
+  for (int i = 0; i < 4; ++i) {  // fill the queue (non-blocking: the later ones stay pending)
+    const int c = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK, 0);
+    (void)::connect(c, reinterpret_cast<sockaddr*>(&addr), sizeof addr);
+    fillers.push_back(c);
+  }
+  auto cfg = fast_config("http://127.0.0.1:" + std::to_string(ntohs(addr.sin_port)) + "/v1");
+  cfg.max_retries = 0;
+  cfg.connect_timeout = std::chrono::milliseconds(300);
+  OpenAiClient client(endpoint(cfg));
+  auto c = client.complete(ping());
+  for (int f : fillers) ::close(f);
+  ::close(fd);
+  REQUIRE_FALSE(c.ok());
+  CHECK(c.error().code == ErrorCode::model_unavailable);
+  CHECK(contains(c.error().message, "cannot connect"));
+  CHECK(contains(c.error().message, "no connection within 300 ms (connect timeout)"));
+}
+
 TEST_CASE("faults: connection refused on a closed port", "[models][openai][faults]") {
   auto cfg = fast_config("http://127.0.0.1:" + std::to_string(loopback::closed_port()) + "/v1");
   cfg.max_retries = 2;

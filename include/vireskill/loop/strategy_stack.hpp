@@ -1,0 +1,73 @@
+#pragma once
+// StrategyStack: everything one strategy's training and evaluation run on —
+// planner, executor, SQLite skill store, embedder, retriever, reflector and
+// the Strategy itself — built from a name, the way the `vireskill` command
+// (and the Python `vireskill.train`) build it.
+//
+//   offline (no model):  OfflinePlanner; StateReflector for vireskill and
+//                        vireskill-no-transfer; reflexion and reflect are
+//                        refused (their reflectors need a model)
+//   with a model:        LlmPlanner; VideoReflector (vireskill),
+//                        LastFrameReflector (reflexion),
+//                        SceneSummaryReflector (reflect)
+//
+// Threading: a stack is shared by the loop's workers as Trainer and
+// Evaluator allow (their parts are thread-safe); build and destroy it on one
+// thread.
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/planner.hpp"
+#include "vireskill/core/reflector.hpp"
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/loop/strategy.hpp"
+#include "vireskill/memory/retriever.hpp"
+#include "vireskill/memory/sqlite_skill_store.hpp"
+#include "vireskill/models/model_config.hpp"
+#include "vireskill/models/openai_client.hpp"
+
+namespace vireskill::loop {
+
+struct StrategyStackOptions {
+  std::string strategy = "vireskill";   ///< one of known_strategy_names()
+  std::filesystem::path database;       ///< the strategy's SQLite skill store (parent directories are created)
+  bool read_only = false;               ///< open the store read-only (evaluation of a database you may not write)
+  /// The executor for the world the stack runs on (sim::MujocoEnvironment::
+  /// executor_config() for the MuJoCo world).
+  lmp::VoxelExecutorConfig executor;
+  /// Parallel workers the stack will serve: the optimiser's filters use the
+  /// cores the workers leave (results are bit-identical for any value).
+  int jobs = 1;
+  /// A host's model for planning and reflection; takes precedence over `models`.
+  std::shared_ptr<LanguageModel> model;
+  /// The built-in OpenAI-compatible endpoint (docs/models.md). Neither set:
+  /// offline. An empty call_log_path logs to `<database dir>/<strategy>.calls.jsonl`.
+  std::optional<ModelConfig> models;
+};
+
+struct StrategyStack {
+  std::unique_ptr<Planner> planner;
+  std::unique_ptr<lmp::VoxelExecutor> executor;
+  std::unique_ptr<SqliteSkillStore> store;
+  std::unique_ptr<Embedder> embedder;
+  std::unique_ptr<Retriever> retriever;
+  std::unique_ptr<Reflector> reflector;  ///< null for voxposer and retry
+  std::shared_ptr<OpenAiEndpoint> endpoint;  ///< null unless `models` was used
+  Strategy strategy;
+  std::string notes;  ///< which planner and reflector run, for reports
+};
+
+/// invalid_argument for an unknown name (listing the known ones);
+/// unsupported for a strategy whose reflector needs a model when
+/// `have_model` is false (saying how to configure one).
+VIRESKILL_EXPORT Result<void> check_strategy(const std::string& strategy, bool have_model);
+
+/// Builds the stack. The errors of check_strategy, of the store's open
+/// (naming the database), of the model config and of each part's create().
+VIRESKILL_EXPORT Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOptions& options);
+
+}  // namespace vireskill::loop

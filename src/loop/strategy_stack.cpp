@@ -1,0 +1,128 @@
+#include "vireskill/loop/strategy_stack.hpp"
+
+#include <algorithm>
+#include <thread>
+
+#include "vireskill/loop/retrieval_source.hpp"
+#include "vireskill/models/lexical_embedder.hpp"
+#include "vireskill/planning/llm_planner.hpp"
+#include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/reflect/last_frame_reflector.hpp"
+#include "vireskill/reflect/scene_summary_reflector.hpp"
+#include "vireskill/reflect/state_reflector.hpp"
+#include "vireskill/reflect/video_reflector.hpp"
+
+namespace vireskill::loop {
+
+Result<void> check_strategy(const std::string& strategy, bool have_model) {
+  const auto& known = known_strategy_names();
+  if (std::find(known.begin(), known.end(), strategy) == known.end()) {
+    std::string all;
+    for (const auto& n : known) all += (all.empty() ? "" : ", ") + n;
+    return make_error(ErrorCode::invalid_argument, "unknown strategy '" + strategy + "' (known: " + all + ")");
+  }
+  if (!have_model && (strategy == "reflexion" || strategy == "reflect"))
+    return make_error(ErrorCode::unsupported,
+                      "strategy '" + strategy + "' needs a " + (strategy == "reflexion" ? "vision" : "language") +
+                          " model for its reflector (" +
+                          (strategy == "reflexion" ? "LastFrameReflector" : "SceneSummaryReflector") +
+                          "), and none is configured: set OPENAI_BASE_URL / VIRESKILL_MODEL or pass --models FILE "
+                          "(docs/models.md), or use voxposer, retry, vireskill, vireskill-no-transfer");
+  return ok();
+}
+
+namespace {
+
+Result<void> add_planner(StrategyStack& s, const StrategyStackOptions& o, std::shared_ptr<LanguageModel>& llm) {
+  llm = o.model;
+  std::string where = "a host model";
+  if (!llm && o.models) {
+    ModelConfig cfg = *o.models;
+    if (cfg.call_log_path.empty())
+      cfg.call_log_path = (o.database.parent_path() / (o.strategy + ".calls.jsonl")).string();
+    auto endpoint = OpenAiEndpoint::create(cfg);
+    if (!endpoint) return std::move(endpoint).error();
+    s.endpoint = *endpoint;
+    llm = std::make_shared<OpenAiClient>(s.endpoint);
+    where = cfg.base_url + ". Calls logged to " + cfg.call_log_path;
+  }
+  if (llm) {
+    auto planner = planning::LlmPlanner::create(llm);
+    if (!planner) return std::move(planner).error();
+    s.planner = std::move(*planner);
+    s.notes = "Planner: " + s.planner->name() + " at " + where + ".";
+    return ok();
+  }
+  auto planner = planning::OfflinePlanner::create();
+  if (!planner) return std::move(planner).error();
+  s.planner = std::move(*planner);
+  s.notes = "Planner: OfflinePlanner (rule-based, sampled physical choices).";
+  return ok();
+}
+
+Result<void> add_memory(StrategyStack& s, const StrategyStackOptions& o) {
+  if (o.database.has_parent_path() && !o.read_only) {
+    std::error_code ec;
+    std::filesystem::create_directories(o.database.parent_path(), ec);
+  }
+  auto store = SqliteSkillStore::open({.path = o.database.string(), .read_only = o.read_only});
+  if (!store)
+    return make_error(store.error().code,
+                      "cannot open the skill database '" + o.database.string() + "': " + store.error().message);
+  s.store = std::move(*store);
+  auto emb = LexicalEmbedder::create();
+  if (!emb) return std::move(emb).error();
+  s.embedder = std::move(*emb);
+  auto ret = Retriever::create(*s.store, *s.embedder);
+  if (!ret) return std::move(ret).error();
+  s.retriever = std::move(*ret);
+  return ok();
+}
+
+}  // namespace
+
+Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOptions& o) {
+  if (o.database.empty()) return make_error(ErrorCode::invalid_argument, "the strategy stack needs a database path");
+  if (o.jobs < 1) return make_error(ErrorCode::invalid_argument, "jobs must be >= 1");
+  if (auto r = check_strategy(o.strategy, o.model || o.models); !r) return std::move(r).error();
+  auto s = std::make_unique<StrategyStack>();
+  std::shared_ptr<LanguageModel> llm;
+  if (auto r = add_planner(*s, o, llm); !r) return std::move(r).error();
+
+  auto config = o.executor;
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  config.optimiser.threads = std::max(1, cores / o.jobs);
+  auto ex = lmp::VoxelExecutor::create(config);
+  if (!ex) return std::move(ex).error();
+  s->executor = std::move(*ex);
+  if (auto r = add_memory(*s, o); !r) return std::move(r).error();
+
+  Strategy& st = s->strategy;
+  st.name = o.strategy;
+  if (o.strategy == "voxposer") {
+    st.on_failure = FailureResponse::keep;
+    return s;
+  }
+  if (o.strategy == "retry") {
+    st.on_failure = FailureResponse::regenerate;
+    return s;
+  }
+  st.on_failure = FailureResponse::reflect_and_replan;
+  if (o.strategy == "reflexion") {
+    s->reflector = std::make_unique<reflect::LastFrameReflector>(llm);
+  } else if (o.strategy == "reflect") {
+    s->reflector = std::make_unique<reflect::SceneSummaryReflector>(llm);
+  } else {  // vireskill, vireskill-no-transfer: hierarchical reflection + retrieval
+    if (llm) s->reflector = std::make_unique<reflect::VideoReflector>(llm, llm);
+    else s->reflector = std::make_unique<reflect::StateReflector>();
+    st.transfer = o.strategy == "vireskill";
+    st.examples = retriever_examples(*s->retriever);
+  }
+  st.reflector = s->reflector.get();
+  s->notes += " Reflector for " + o.strategy + ": " + s->reflector->name() +
+              (llm ? "." : " (privileged simulator state stands in for the VLM).");
+  if (auto v = validate(st); !v) return std::move(v).error();
+  return s;
+}
+
+}  // namespace vireskill::loop
