@@ -16,6 +16,7 @@
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
+#include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
     }
   }
   auto planner = planning::OfflinePlanner::create();
-  auto executor = lmp::VoxelExecutor::create(sim::MujocoEnvironment::executor_config());
+  auto executor = lmp::VoxelExecutor::create(sim::executor_config());
   if (!planner || !executor) return 1;
   reflect::StateReflector reflector;
 

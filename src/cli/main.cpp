@@ -30,6 +30,7 @@
 #include "vireskill/memory/skill_io.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/models/model_config.hpp"
+#include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 #include "vireskill/version.hpp"
@@ -159,7 +160,7 @@ Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strat
   o.strategy = strategy;
   o.database = db;
   o.read_only = read_only;
-  o.executor = sim::MujocoEnvironment::executor_config();
+  o.executor = sim::executor_config();
   o.jobs = jobs;
   if (models.use_models) {
     ModelConfig cfg;
@@ -235,9 +236,9 @@ Result<loop::TrainingResult> train(loop::StrategyStack& s, const std::vector<Tas
   Progress progress("train " + s.strategy.name, static_cast<int>(tasks.size()) * o.rounds * o.iterations);
   std::atomic<int> errors_shown{0};
   to.on_iteration = [&](const loop::IterationRecord& r) {
-    progress.tick(r.task + " it " + std::to_string(r.iteration) + " " + r.action, r.success);
+    progress.tick(r.task + " it " + std::to_string(r.iteration) + " " + std::string(to_string(r.action)), r.success);
     // Nothing could run (a dead endpoint, a bad task): say why, a few times.
-    if (r.action == "error" && r.error && errors_shown.fetch_add(1) < 3)
+    if (r.action == loop::IterationAction::error && r.error && errors_shown.fetch_add(1) < 3)
       std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration,
                    printable(r.error->describe(), 1000).c_str());
   };
@@ -326,7 +327,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
               loop::format_table(loop::last_iteration_table(report)).c_str());
   for (const auto& run : report.runs) {
     int calls = 0, replans = 0;
-    for (const auto& r : run.training.records) calls += r.model_calls(), replans += r.action == "replanned";
+    for (const auto& r : run.training.records) calls += r.model_calls(), replans += r.action == loop::IterationAction::replanned;
     std::printf("  %-22s training %6.1f s, evaluation %6.1f s, %d replans, %d model calls\n", run.strategy.c_str(),
                 run.training_seconds, run.evaluation_seconds, replans, calls);
   }

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "vireskill/core/encoding.hpp"
 #include "vireskill/core/geometry.hpp"
 #include "vireskill/core/plan.hpp"
 #include "vireskill/core/rollout.hpp"
@@ -24,14 +25,11 @@ constexpr std::array<std::pair<LmpKind, std::string_view>, 8> kLmpNames{{
 
 // FNV-1a, 64 bit: stable across platforms and runs (std::hash is not).
 struct Fnv1a {
-  std::uint64_t h = 1469598103934665603ULL;
+  std::uint64_t h = kFnv1a64Offset;
   void add(std::string_view s) {
-    for (unsigned char c : s) {
-      h ^= c;
-      h *= 1099511628211ULL;
-    }
+    h = fnv1a64(s, h);
     h ^= 0xff;  // field separator, so ("ab","c") != ("a","bc")
-    h *= 1099511628211ULL;
+    h *= kFnv1a64Prime;
   }
 };
 }  // namespace

@@ -28,7 +28,7 @@ json to_value(const IterationRecord& r) {
             {"from_memory", r.from_memory},
             {"skill_hash", r.skill_hash},
             {"stored_version", r.stored_version},
-            {"action", r.action},
+            {"action", std::string(to_string(r.action))},
             {"usage", usage_value(r.usage)},
             {"seconds", r.seconds}};
   j["diagnosis"] = r.diagnosis ? json_detail::to_value(*r.diagnosis) : json(nullptr);
@@ -48,7 +48,9 @@ Result<IterationRecord> record_from_value(const json& j) {
     r.from_memory = j.value("from_memory", false);
     r.skill_hash = j.value("skill_hash", "");
     r.stored_version = j.value("stored_version", 0);
-    r.action = j.at("action").get<std::string>();
+    if (!iteration_action_from_string(j.at("action").get<std::string>(), r.action))
+      return make_error(ErrorCode::parse_error, "iteration record: unknown action '" +
+                                                    printable(j.at("action").get<std::string>(), 40) + "'");
     r.seconds = j.value("seconds", 0.0);
     for (const auto& [phase, u] : j.at("usage").items())
       r.usage[phase] = ModelUsage{u.at("calls").get<int>(), u.at("prompt_tokens").get<long long>(),

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "loop/records_json.hpp"
+#include "vireskill/core/encoding.hpp"
 #include "vireskill/core/image.hpp"
 
 namespace vireskill::loop {

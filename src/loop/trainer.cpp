@@ -15,6 +15,30 @@
 #include "vireskill/loop/seeds.hpp"
 
 namespace vireskill::loop {
+
+namespace {
+constexpr std::pair<IterationAction, std::string_view> kActionNames[] = {
+    {IterationAction::stored, "stored"},       {IterationAction::kept, "kept"},
+    {IterationAction::regenerated, "regenerated"}, {IterationAction::replanned, "replanned"},
+    {IterationAction::no_replan, "no_replan"}, {IterationAction::error, "error"},
+};
+}  // namespace
+
+std::string_view to_string(IterationAction action) noexcept {
+  for (const auto& [a, n] : kActionNames)
+    if (a == action) return n;
+  return "unknown";
+}
+
+bool iteration_action_from_string(std::string_view name, IterationAction& out) noexcept {
+  for (const auto& [a, n] : kActionNames)
+    if (n == name) {
+      out = a;
+      return true;
+    }
+  return false;
+}
+
 namespace {
 using nlohmann::json;
 
@@ -196,7 +220,7 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     if (!c) {  // no skill yet: plan from the description (the paper's C.planning(D))
       auto info = env.reset(task, rec.seed);
       if (!info) {
-        rec.action = "error";
+        rec.action = IterationAction::error;
         rec.error = info.error();
         if (auto f = finish(); !f) return f;
         continue;
@@ -206,7 +230,7 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
       auto p = planner.plan(task, ctx);
       if (!p) {
         if (is_stop(p.error())) return p.error();
-        rec.action = "error";
+        rec.action = IterationAction::error;
         rec.error = p.error();
         if (auto f = finish(); !f) return f;
         continue;
@@ -224,7 +248,7 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
     auto rollout = parts_.executor->run(*c, task, env, exec);
     if (!rollout) {
       if (is_stop(rollout.error())) return rollout.error();
-      rec.action = "error";
+      rec.action = IterationAction::error;
       rec.error = rollout.error();
       rec.skill_hash = c->content_hash();
       if (auto f = finish(); !f) return f;
@@ -247,9 +271,9 @@ Result<void> Trainer::run_round(const Task& task, int round, Environment& env, T
       auto v = parts_.store->put(*c, rec.iteration);
       if (!v) return v.error();  // the memory must not silently miss a success
       rec.stored_version = v->version;
-      rec.action = "stored";
+      rec.action = IterationAction::stored;
     } else if (k == iters) {
-      rec.action = "no_replan";  // a repair now would never be verified in this round
+      rec.action = IterationAction::no_replan;  // a repair now would never be verified in this round
     } else {
       if (auto r = respond_to_failure(task, round, k, env, *rollout, control, rec, c, state); !r) return r;
     }
@@ -265,7 +289,7 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
   // for the next iteration; only a stop request ends the round.
   auto keep_after = [&](const Error& e) -> Result<void> {
     if (is_stop(e)) return e;
-    rec.action = "kept";
+    rec.action = IterationAction::kept;
     log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + e.describe());
     return ok();
   };
@@ -277,7 +301,7 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
   ctx.attempt = k;
   switch (strategy_.on_failure) {
     case FailureResponse::keep:
-      rec.action = "kept";
+      rec.action = IterationAction::kept;
       return ok();
     case FailureResponse::regenerate: {
       auto p = planner.plan(task, ctx);
@@ -285,7 +309,7 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
       add_usage(rec.usage, p->usage);
       c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
       state.from_memory = false;
-      rec.action = "regenerated";
+      rec.action = IterationAction::regenerated;
       return ok();
     }
     case FailureResponse::reflect_and_replan: {
@@ -309,7 +333,7 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
       add_usage(rec.usage, p->usage);
       c = repaired(*c, std::move(p->plan), refl->diagnosis);
       state.from_memory = false;
-      rec.action = "replanned";
+      rec.action = IterationAction::replanned;
       return ok();
     }
   }

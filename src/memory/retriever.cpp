@@ -505,8 +505,7 @@ std::vector<RetrievedExample> to_examples(const std::vector<RetrievalHit>& hits)
     RetrievedExample ex;
     ex.skill = *h.skill;
     ex.score = h.score;
-    ex.rule = h.rule == RetrievalRule::task_similarity ? RetrievedExample::Rule::task_similarity
-                                                       : RetrievedExample::Rule::line_similarity;
+    ex.rule = h.rule;
     out.push_back(std::move(ex));
   }
   return out;

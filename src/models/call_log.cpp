@@ -29,20 +29,6 @@ std::string utc_now() {
   return buf;
 }
 
-std::uint64_t fnv1a64(std::string_view bytes, std::uint64_t h = 0xcbf29ce484222325ULL) {
-  for (unsigned char c : bytes) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  return h;
-}
-
-std::string hex64(std::uint64_t h) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 // The request as logged: everything needed to audit it and to key a replay.
 json request_value(const ChatRequest& r) {
   json messages = json::array();
@@ -72,10 +58,6 @@ json request_value(const ChatRequest& r) {
 std::string key_of(const json& request) { return hex64(fnv1a64(models_detail::dump(request))); }
 
 }  // namespace
-
-std::string fnv1a64_hex(std::span<const std::uint8_t> bytes) {
-  return hex64(fnv1a64(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size())));
-}
 
 std::string request_key(const ChatRequest& request) { return key_of(request_value(request)); }
 

@@ -5,19 +5,11 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "vireskill/core/encoding.hpp"
+
 namespace vireskill {
 namespace {
 
-constexpr std::uint64_t kFnvOffset = 1469598103934665603ull;
-constexpr std::uint64_t kFnvPrime = 1099511628211ull;
-
-std::uint64_t fnv1a(std::uint64_t h, std::string_view s) {
-  for (unsigned char c : s) {
-    h ^= c;
-    h *= kFnvPrime;
-  }
-  return h;
-}
 
 // A final avalanche step: FNV's low bits are weak for short keys, and the
 // bucket index and the sign are both taken from the hash.
@@ -52,7 +44,7 @@ std::vector<std::string> words_of(std::string_view text) {
 }
 
 void add_feature(Embedding& v, std::uint64_t seed, std::string_view feature, float weight) {
-  const std::uint64_t h = mix(fnv1a(seed, feature));
+  const std::uint64_t h = mix(fnv1a64(feature, seed));
   const auto bucket = static_cast<std::size_t>(h % v.size());
   v[bucket] += (h >> 63) ? weight : -weight;  // signed hashing: collisions cancel on average
 }
@@ -83,9 +75,9 @@ Embedding LexicalEmbedder::embed_one(std::string_view text) const {
   Embedding v(static_cast<std::size_t>(options_.dimension), 0.0f);
   const auto words = words_of(text);
   // Distinct seeds per feature family so "ab" the word and "ab" the trigram differ.
-  const std::uint64_t uni_seed = fnv1a(kFnvOffset, "u:");
-  const std::uint64_t bi_seed = fnv1a(kFnvOffset, "b:");
-  const std::uint64_t tri_seed = fnv1a(kFnvOffset, "c:");
+  const std::uint64_t uni_seed = fnv1a64("u:");
+  const std::uint64_t bi_seed = fnv1a64("b:");
+  const std::uint64_t tri_seed = fnv1a64("c:");
   std::string scratch;
   for (std::size_t i = 0; i < words.size(); ++i) {
     if (options_.unigram_weight > 0.0f) add_feature(v, uni_seed, words[i], options_.unigram_weight);

@@ -829,13 +829,6 @@ GripperModel MujocoEnvironment::gripper_model() {
   return g;
 }
 
-lmp::VoxelExecutorConfig MujocoEnvironment::executor_config() {
-  lmp::VoxelExecutorConfig c;
-  c.api.table_height = 0.0;  // the table top is the plane z = 0
-  c.collision.gripper = gripper_model();
-  return c;
-}
-
 std::vector<std::string> MujocoEnvironment::object_names() const { return impl_->public_names(); }
 Aabb MujocoEnvironment::workspace() const { return Impl::workspace(); }
 

@@ -17,6 +17,7 @@
 
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 
@@ -77,7 +78,7 @@ void rollout(benchmark::State& state, const std::string& id) {
   o.frame_rate_hz = 2;
   auto world = sim::MujocoEnvironment::create(o);
   auto planner = planning::OfflinePlanner::create();
-  auto config = sim::MujocoEnvironment::executor_config();
+  auto config = sim::executor_config();
   // BENCH_OPTIMISER_THREADS=N: the optimiser's filters on N threads (0 = all cores).
   if (const char* t = std::getenv("BENCH_OPTIMISER_THREADS")) config.optimiser.threads = std::atoi(t);
   auto executor = lmp::VoxelExecutor::create(config);

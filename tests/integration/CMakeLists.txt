@@ -11,6 +11,10 @@ add_test(NAME integration:install_and_consume
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_and_consume.cmake)
 set_tests_properties(integration:install_and_consume PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
 
+# The module table of docs/architecture.md, checked on every #include.
+add_test(NAME integration:module_rules
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dag.py ${PROJECT_SOURCE_DIR})
+
 # The HTML report, rendered in a real browser (headless Chromium).
 add_executable(make_sample_report make_sample_report.cpp)
 target_link_libraries(make_sample_report PRIVATE vireskill::vireskill vireskill_warnings)

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "sim_fixtures.hpp"
+#include "vireskill/sim/executor_config.hpp"
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
@@ -32,7 +33,7 @@ struct Episode {
 
 Episode run_episode(MujocoEnvironment& env, const TaskDefinition& def, std::uint64_t seed, int max_attempts) {
   auto planner = planning::OfflinePlanner::create();
-  auto executor = lmp::VoxelExecutor::create(MujocoEnvironment::executor_config());
+  auto executor = lmp::VoxelExecutor::create(sim::executor_config());
   REQUIRE(planner.ok());
   REQUIRE(executor.ok());
   reflect::StateReflector reflector;

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "sim_fixtures.hpp"
+#include "vireskill/sim/executor_config.hpp"
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/trainer.hpp"
@@ -95,7 +96,7 @@ RunOutcome train_and_evaluate(LanguageModel& model) {
   std::shared_ptr<LanguageModel> m(&model, [](LanguageModel*) {});
   auto planner = planning::LlmPlanner::create(m);
   REQUIRE(planner.ok());
-  auto executor = lmp::VoxelExecutor::create(MujocoEnvironment::executor_config());
+  auto executor = lmp::VoxelExecutor::create(sim::executor_config());
   REQUIRE(executor.ok());
   vireskill::testing::InMemorySkillStore store;
   reflect::VideoReflector reflector(m, m, reflect::VideoReflectorOptions{.frames = 6});
@@ -152,11 +153,11 @@ TEST_CASE("recorded run: failure, video reflection, replan, success, replay with
     const auto& third = live.training.records[static_cast<std::size_t>(3 * t + 2)];
     INFO(first.task);
     CHECK_FALSE(first.success);
-    CHECK(first.action == "replanned");
+    CHECK(first.action == loop::IterationAction::replanned);
     REQUIRE(first.diagnosis);
     CHECK(first.model_calls() > 0);
     CHECK(second.success);
-    CHECK(second.action == "stored");
+    CHECK(second.action == loop::IterationAction::stored);
     CHECK(third.success);
     CHECK(third.model_calls() == 0);  // the stored skill is replayed
   }

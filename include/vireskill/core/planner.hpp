@@ -20,11 +20,15 @@
 
 namespace vireskill {
 
+/// Which half of formula R selected a skill: the task-description cosine or
+/// the failed plan's line similarity.
+enum class RetrievalRule { task_similarity, line_similarity };
+
 /// A stored skill offered to the planner as an example (formula R).
 struct RetrievedExample {
   Skill skill;
   double score = 0.0;
-  enum class Rule { task_similarity, line_similarity } rule = Rule::task_similarity;
+  RetrievalRule rule = RetrievalRule::task_similarity;
 };
 
 struct PlanContext {

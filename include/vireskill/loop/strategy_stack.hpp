@@ -36,8 +36,8 @@ struct StrategyStackOptions {
   std::string strategy = "vireskill";   ///< one of known_strategy_names()
   std::filesystem::path database;       ///< the strategy's SQLite skill store (parent directories are created)
   bool read_only = false;               ///< open the store read-only (evaluation of a database you may not write)
-  /// The executor for the world the stack runs on (sim::MujocoEnvironment::
-  /// executor_config() for the MuJoCo world).
+  /// The executor for the world the stack runs on (sim::executor_config()
+  /// for the MuJoCo world).
   lmp::VoxelExecutorConfig executor;
   /// Parallel workers the stack will serve: the optimiser's filters use the
   /// cores the workers leave (results are bit-identical for any value).

@@ -23,6 +23,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "vireskill/core/control.hpp"
@@ -47,6 +48,20 @@ struct LoopComponents {
   EnvironmentFactory make_environment;
 };
 
+/// What a training iteration did with its skill.
+enum class IterationAction {
+  stored,       ///< the rollout succeeded: the skill was stored for this iteration
+  kept,         ///< failed; the strategy (or a failed response) keeps the skill
+  regenerated,  ///< failed; a fresh plan from the description (Retry)
+  replanned,    ///< failed; diagnosed and repaired
+  no_replan,    ///< failed in the round's last iteration (a repair would never be verified)
+  error,        ///< nothing could run (no plan, an environment or model error)
+};
+/// The stable lower-case name ("no_replan"), as in journals and reports.
+[[nodiscard]] VIRESKILL_EXPORT std::string_view to_string(IterationAction action) noexcept;
+/// Inverse of to_string; false for an unknown name.
+[[nodiscard]] VIRESKILL_EXPORT bool iteration_action_from_string(std::string_view name, IterationAction& out) noexcept;
+
 /// What happened in one training iteration.
 struct IterationRecord {
   TaskId task;
@@ -58,9 +73,7 @@ struct IterationRecord {
   bool from_memory = false;     ///< the round started from a stored skill and this is still it
   std::string skill_hash;       ///< the skill that was executed ("" if there was none)
   int stored_version = 0;       ///< the store's version number after a success, else 0
-  /// "stored" (success), "kept", "regenerated", "replanned", "no_replan"
-  /// (failure in the round's last iteration), or "error" (nothing could run).
-  std::string action;
+  IterationAction action = IterationAction::error;
   std::optional<Diagnosis> diagnosis;
   std::optional<Error> error;   ///< the rollout's terminal error, or why nothing ran
   /// Every model call of the iteration by phase (planning, code generation

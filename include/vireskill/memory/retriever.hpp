@@ -59,8 +59,6 @@ struct RetrievalQuery {
   std::optional<int> other_tasks_as_of{};
 };
 
-enum class RetrievalRule { task_similarity, line_similarity };
-
 struct RetrievalHit {
   std::shared_ptr<const Skill> skill{};  ///< shared with the index; never modified
   RetrievalRule rule = RetrievalRule::task_similarity;  ///< the rule that selected it

@@ -14,14 +14,13 @@
 #include <string_view>
 #include <vector>
 
+#include "vireskill/core/encoding.hpp"  // fnv1a64_hex, formerly declared here
 #include "vireskill/core/language_model.hpp"
 
 namespace vireskill {
 
 inline constexpr const char* kCallLogSchema = "vireskill.model_call/1";
 
-/// FNV-1a 64-bit hash as 16 lower-case hex digits (image fingerprints).
-VIRESKILL_EXPORT std::string fnv1a64_hex(std::span<const std::uint8_t> bytes);
 
 /// The content key ReplayModel matches on: a hash over the messages (role,
 /// text, image hashes), model, temperature, max_tokens, seed, stop and

@@ -48,7 +48,4 @@ VIRESKILL_EXPORT Result<std::vector<Embedding>> parse_embedding_response(std::st
 /// otherwise the start of the body (at most 300 bytes, never the whole page).
 VIRESKILL_EXPORT std::string server_error_message(std::string_view body);
 
-/// RFC 4648 base64 (used for image data URLs).
-VIRESKILL_EXPORT std::string base64_encode(std::span<const std::uint8_t> bytes);
-
 }  // namespace vireskill::openai

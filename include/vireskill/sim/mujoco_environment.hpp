@@ -20,7 +20,6 @@
 #include <vector>
 
 #include "vireskill/core/environment.hpp"
-#include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/motion/gripper_model.hpp"
 #include "vireskill/sim/export.hpp"
 #include "vireskill/sim/task_suite.hpp"
@@ -76,8 +75,8 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   /// The collision geometry of this world's gripper (palm, fingers, the pads
   /// 2 cm below the TCP, 10 cm opening), for motion planning and the envelope.
   static GripperModel gripper_model();
-  /// A VoxelExecutorConfig for this world: its table height and gripper.
-  static lmp::VoxelExecutorConfig executor_config();
+  // The executor settings for this world: sim::executor_config()
+  // (vireskill/sim/executor_config.hpp).
 
   /// Build `task` (looked up by id in the options' task directory, unless
   /// task.metadata["task_json"] holds a whole task document or

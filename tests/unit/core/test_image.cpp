@@ -1,5 +1,6 @@
 #include <catch2/catch.hpp>
 
+#include "vireskill/core/encoding.hpp"
 #include "vireskill/core/image.hpp"
 
 using namespace vireskill;
@@ -27,4 +28,23 @@ TEST_CASE("base64 follows RFC 4648", "[core][image]") {
   CHECK(b("fo") == "Zm8=");
   CHECK(b("foo") == "Zm9v");
   CHECK(b("foobar") == "Zm9vYmFy");
+  // The one decoder round-trips every length and refuses what is not base64.
+  for (std::size_t n = 0; n < 40; ++n) {
+    std::vector<std::uint8_t> bytes(n);
+    for (std::size_t i = 0; i < n; ++i) bytes[i] = static_cast<std::uint8_t>(i * 37 + 11);
+    auto back = base64_decode(base64_encode(bytes));
+    REQUIRE(back);
+    CHECK(*back == bytes);
+  }
+  CHECK_FALSE(base64_decode("Zm9v!"));
+  CHECK_FALSE(base64_decode("Zg==Zg"));
+}
+
+TEST_CASE("FNV-1a 64 has the reference values", "[core][encoding]") {
+  CHECK(fnv1a64("") == kFnv1a64Offset);
+  CHECK(hex64(fnv1a64("a")) == "af63dc4c8601ec8c");
+  CHECK(hex64(fnv1a64("foobar")) == "85944171f73967e8");
+  // Continuing from a state equals hashing the concatenation.
+  CHECK(fnv1a64("bar", fnv1a64("foo")) == fnv1a64("foobar"));
+  static_assert(fnv1a64("") == kFnv1a64Offset, "usable at compile time");
 }

@@ -50,7 +50,7 @@ struct Rig {
   Strategy vireskill() { return Strategy{"vireskill", FailureResponse::reflect_and_replan, &reflector, {}, true}; }
 };
 
-int count_action(const TrainingResult& r, const std::string& action) {
+int count_action(const TrainingResult& r, IterationAction action) {
   return static_cast<int>(std::count_if(r.records.begin(), r.records.end(),
                                         [&](const IterationRecord& x) { return x.action == action; }));
 }
@@ -65,10 +65,10 @@ TEST_CASE("Trainer: failure, reflection, replan, success, then replay from memor
   REQUIRE(r->records.size() == 10);
   const auto& rec = r->records;
   CHECK_FALSE(rec[0].success);
-  CHECK(rec[0].action == "replanned");
+  CHECK(rec[0].action == IterationAction::replanned);
   REQUIRE(rec[0].diagnosis);
   CHECK(rec[1].success);
-  CHECK(rec[1].action == "stored");
+  CHECK(rec[1].action == IterationAction::stored);
   CHECK(rec[1].stored_version == 1);
   // Unchanged code is re-stored, not re-made: still version 1.
   for (int i = 2; i < 10; ++i) {
@@ -98,7 +98,7 @@ TEST_CASE("Trainer: at most iterations-1 replans per round", "[loop][trainer]") 
   REQUIRE(r.ok());
   CHECK(r->records.size() == 20);
   CHECK(rig.planner.count(What::replan) == 2 * 2 * 4);
-  CHECK(count_action(*r, "no_replan") == 4);
+  CHECK(count_action(*r, IterationAction::no_replan) == 4);
   CHECK(rig.reflector.calls().size() == 16);
   // Nothing succeeded, so the memory is empty and round 2 planned afresh.
   CHECK(rig.store.tasks()->empty());
@@ -113,7 +113,7 @@ TEST_CASE("Trainer: strategies differ only in the failure response", "[loop][tra
     REQUIRE(r.ok());
     CHECK(rig.planner.count(What::replan) == 0);
     CHECK(rig.planner.count(What::plan) == 2);  // one per round: memory stays empty
-    CHECK(count_action(*r, "kept") == 8);
+    CHECK(count_action(*r, IterationAction::kept) == 8);
   }
   SECTION("retry regenerates from the description") {
     Rig rig;
@@ -122,7 +122,7 @@ TEST_CASE("Trainer: strategies differ only in the failure response", "[loop][tra
     auto r = t.run(tasks(1));
     REQUIRE(r.ok());
     CHECK(rig.planner.count(What::replan) == 0);
-    CHECK(r->records[0].action == "regenerated");
+    CHECK(r->records[0].action == IterationAction::regenerated);
     CHECK(r->records[2].success);
     CHECK(rig.reflector.calls().empty());
   }
@@ -172,7 +172,7 @@ TEST_CASE("Trainer: results do not depend on --jobs", "[loop][trainer]") {
     Trainer t(rig.parts(), rig.vireskill(), o);
     auto r = t.run(tasks(5));
     REQUIRE(r.ok());
-    std::vector<std::tuple<std::string, int, bool, std::string, std::string>> key;
+    std::vector<std::tuple<std::string, int, bool, IterationAction, std::string>> key;
     for (const auto& x : r->records) key.emplace_back(x.task, x.iteration, x.success, x.action, x.skill_hash);
     return key;
   };
@@ -189,7 +189,7 @@ TEST_CASE("Trainer: an interrupted run resumes to the same result", "[loop][trai
   std::filesystem::remove(journal);
 
   auto outcome = [](const Skill& s, const Task&, std::uint64_t seed) { return s.plan.steps.size() == 3 && seed % 4 != 0; };
-  std::vector<std::tuple<std::string, int, bool, std::string>> full;
+  std::vector<std::tuple<std::string, int, bool, IterationAction>> full;
   {
     Rig rig;
     rig.executor.set_outcome(outcome);
@@ -221,7 +221,7 @@ TEST_CASE("Trainer: an interrupted run resumes to the same result", "[loop][trai
   auto r = t.run(tasks(2));
   REQUIRE(r.ok());
   CHECK(r->complete);
-  std::vector<std::tuple<std::string, int, bool, std::string>> resumed;
+  std::vector<std::tuple<std::string, int, bool, IterationAction>> resumed;
   for (const auto& x : r->records) resumed.emplace_back(x.task, x.iteration, x.success, x.action);
   CHECK(resumed == full);
 
@@ -305,7 +305,7 @@ namespace {
 std::string fingerprint(const IterationRecord& x) {
   std::string s = x.task + "|" + std::to_string(x.iteration) + "|" + std::to_string(x.success) + "|" +
                   std::to_string(x.from_memory) + "|" + x.skill_hash + "|" + std::to_string(x.stored_version) + "|" +
-                  x.action + "|" + std::to_string(x.seed) + "|" + (x.diagnosis ? x.diagnosis->explanation : "-") + "|" +
+                  std::string(to_string(x.action)) + "|" + std::to_string(x.seed) + "|" + (x.diagnosis ? x.diagnosis->explanation : "-") + "|" +
                   (x.error ? x.error->describe() : "-");
   for (const auto& [phase, u] : x.usage) s += "|" + phase + ":" + std::to_string(u.calls);
   return s;
@@ -326,7 +326,7 @@ TEST_CASE("Trainer: a stop after any iteration resumes to exactly the uninterrup
     REQUIRE(r.ok());
     for (const auto& x : r->records) {
       full.push_back(fingerprint(x));
-      replanned_from_memory |= x.from_memory && x.action == "replanned";
+      replanned_from_memory |= x.from_memory && x.action == IterationAction::replanned;
     }
   }
   REQUIRE(full.size() == 20);

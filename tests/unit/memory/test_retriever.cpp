@@ -195,7 +195,7 @@ TEST_CASE("retriever: the two rules, the threshold and deduplication", "[memory]
     auto ex = to_examples(hits);
     REQUIRE(ex.size() == 1);
     CHECK(ex[0].skill.task_id == "cup");
-    CHECK(ex[0].rule == RetrievedExample::Rule::task_similarity);
+    CHECK(ex[0].rule == RetrievalRule::task_similarity);
     CHECK(ex[0].score == hits[0].score);
   }
   SECTION("bad queries") {

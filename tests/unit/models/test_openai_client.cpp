@@ -138,7 +138,7 @@ TEST_CASE("chat: images go to the vision model as base64 data URLs", "[models][o
   CHECK(content[0]["text"] == "What is on the table?");
   CHECK(content[1]["type"] == "image_url");
   const auto png = png_bytes();
-  CHECK(content[1]["image_url"]["url"] == "data:image/png;base64," + openai::base64_encode(png));
+  CHECK(content[1]["image_url"]["url"] == "data:image/png;base64," + base64_encode(png));
   CHECK(content[2]["image_url"]["url"].get<std::string>().rfind("data:image/jpeg;base64,/9j/", 0) == 0);
 }
 
@@ -155,7 +155,7 @@ TEST_CASE("chat: an explicit request model wins over the configured ones", "[mod
 
 TEST_CASE("base64 matches RFC 4648 test vectors", "[models][openai]") {
   auto enc = [](std::string s) {
-    return openai::base64_encode(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()));
+    return base64_encode(std::span(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()));
   };
   CHECK(enc("") == "");
   CHECK(enc("f") == "Zg==");
@@ -643,7 +643,7 @@ TEST_CASE("call log: the client records requests and replies without the key or 
   const auto png = png_bytes();
   CHECK(first["request"]["messages"][1]["images"][0]["fnv1a64"] == fnv1a64_hex(png));
   CHECK(first["request"]["messages"][1]["images"][0]["size"] == png.size());
-  CHECK_FALSE(contains(lines[0], openai::base64_encode(png)));
+  CHECK_FALSE(contains(lines[0], base64_encode(png)));
   CHECK(first["response"]["text"] == "a red block");
   CHECK(first["response"]["prompt_tokens"] == 20);
   CHECK(first["error"].is_null());

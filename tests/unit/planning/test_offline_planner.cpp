@@ -279,7 +279,7 @@ TEST_CASE("OfflinePlanner: with transfer, a sibling task's successful numbers se
                         {"move the green can into the basket, 2cm above its rim at 45% speed"},
                         {"open gripper"},
                         {"back to default pose"}};
-  const std::vector<RetrievedExample> ex{{sibling, 0.9, RetrievedExample::Rule::task_similarity}};
+  const std::vector<RetrievedExample> ex{{sibling, 0.9, RetrievalRule::task_similarity}};
   const std::string text = "pick up the blue can and place it in the basket";
   const Plan with = plan_for(*p, text, names, 5, ex);
   CHECK(with.steps[1].instruction == "grasp the blue can at 33% of its height");

@@ -1,0 +1,15 @@
+#pragma once
+// The executor settings recommended for the MuJoCo world: its table height
+// and its gripper's collision geometry. The one sim header that may use lmp
+// (docs/architecture.md): the world itself never depends on the executor.
+
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/sim/export.hpp"
+
+namespace vireskill::sim {
+
+/// A VoxelExecutorConfig for MujocoEnvironment: table top at z = 0 and
+/// MujocoEnvironment::gripper_model() for motion planning and the envelope.
+[[nodiscard]] VIRESKILL_SIM_EXPORT lmp::VoxelExecutorConfig executor_config();
+
+}  // namespace vireskill::sim

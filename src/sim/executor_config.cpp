@@ -1,0 +1,14 @@
+#include "vireskill/sim/executor_config.hpp"
+
+#include "vireskill/sim/mujoco_environment.hpp"
+
+namespace vireskill::sim {
+
+lmp::VoxelExecutorConfig executor_config() {
+  lmp::VoxelExecutorConfig c;
+  c.api.table_height = 0.0;  // the table top is the plane z = 0
+  c.collision.gripper = MujocoEnvironment::gripper_model();
+  return c;
+}
+
+}  // namespace vireskill::sim
