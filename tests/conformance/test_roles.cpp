@@ -1,10 +1,18 @@
 // Planner, Reflector and Executor conformance: the argument checks every
-// implementation inherits, run over the recording spies (scripted and
-// wrapping). Real implementations join these suites as they land.
+// implementation inherits and the stop contract, run over the recording
+// spies (scripted and wrapping) and the real implementations (LlmPlanner,
+// OfflinePlanner, VoxelExecutor, every reflector). The MuJoCo world's
+// suites are in tests/sim/test_conformance.cpp.
 #include <catch2/catch.hpp>
+
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/llm_planner.hpp"
+#include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/reflect/last_frame_reflector.hpp"
 #include "vireskill/reflect/scene_summary_reflector.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
@@ -187,4 +195,118 @@ TEST_CASE("Reflector conformance over the model-based reflectors", "[conformance
   }
   CHECK(model->call_count() == 0);
   CHECK(names == std::vector<std::string>{"video", "last_frame", "scene_summary"});
+}
+
+TEST_CASE("Planner conformance over OfflinePlanner", "[conformance][planner]") {
+  auto created = OfflinePlanner::create();
+  REQUIRE(created.ok());
+  Planner& p = **created;
+  PlanContext ctx;
+  ctx.object_names = {"red block", "plate"};
+  auto r = p.plan(task(), ctx);
+  REQUIRE(r.ok());
+  CHECK_FALSE(r->plan.steps.empty());
+  CHECK(r->usage.empty());  // rules, no model
+  Task blank = task();
+  blank.description.clear();
+  CHECK(p.plan(blank, ctx).error().code == ErrorCode::invalid_argument);
+  CHECK(p.generate_lmp(LmpKind::affordance, "", {}).error().code == ErrorCode::invalid_argument);
+  LmpContext lctx;
+  lctx.object_names = ctx.object_names;
+  auto code = p.generate_lmp(LmpKind::composer, r->plan.steps.front().instruction, lctx);
+  REQUIRE(code.ok());
+  CHECK_FALSE(code->code.empty());
+  PlanContext cancelled = ctx;
+  std::stop_source src;
+  src.request_stop();
+  cancelled.control.stop = src.get_token();
+  CHECK(p.plan(task(), cancelled).error().code == ErrorCode::cancelled);
+  Diagnosis d{DiagnosisKind::execution_failure, 0, 0, "the block slipped", {}, std::nullopt};
+  CHECK(p.replan(task(), r->plan, d, cancelled).error().code == ErrorCode::cancelled);
+  // Deterministic per seed (the loop's resume relies on it).
+  ctx.seed = 5;
+  auto a = p.plan(task(), ctx);
+  auto b = p.plan(task(), ctx);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  CHECK(a->plan == b->plan);
+}
+
+namespace {
+/// A model whose every call waits for the caller's stop (up to 10 s, then
+/// fails): a reflector that does not pass its control on never returns cancelled.
+class WaitsForStop final : public LanguageModel {
+ public:
+  [[nodiscard]] std::string name() const override { return "waits-for-stop"; }
+  std::atomic<int> calls{0};
+
+ protected:
+  Result<Completion> do_complete(const ChatRequest& r) override {
+    ++calls;
+    std::mutex m;
+    std::condition_variable_any cv;
+    std::unique_lock lock(m);
+    if (cv.wait_for(lock, r.control.stop, std::chrono::seconds(10), [] { return false; }) || r.control.stop_requested())
+      return make_error(ErrorCode::cancelled, "stopped by the caller");
+    return make_error(ErrorCode::model_unavailable, "the caller's stop never reached the model call");
+  }
+};
+
+Rollout silent_failure(const Plan& p) {
+  // Every step ran and recorded frames; the task was not achieved: the
+  // reflectors must ask their model.
+  Rollout r;
+  for (std::size_t i = 0; i < p.steps.size(); ++i) {
+    StepRecord s;
+    s.step_index = static_cast<int>(i);
+    s.instruction = p.steps[i].instruction;
+    s.frame_begin = static_cast<int>(r.frames.size());
+    for (int k = 0; k < 2; ++k) {
+      Frame f;
+      f.width = 4;
+      f.height = 3;
+      f.step_index = static_cast<int>(i);
+      f.rgb.assign(36, static_cast<std::uint8_t>(40 * i + k));
+      r.frames.push_back(f);
+    }
+    s.frame_end = static_cast<int>(r.frames.size());
+    s.gripper_action = p.steps[i].instruction == "open gripper" ? GripperAction::open : GripperAction::none;
+    SceneState state;
+    state.objects.push_back({"red block", Pose{}, Aabb{{0.1, 0.1, 0.0}, {0.14, 0.14, 0.04}}});
+    s.end_state = state;
+    r.steps.push_back(s);
+  }
+  return r;
+}
+}  // namespace
+
+TEST_CASE("Reflector conformance: every model call honours the caller's stop", "[conformance][reflector][cancel]") {
+  auto model = std::make_shared<WaitsForStop>();
+  reflect::VideoReflector video(model, model);
+  reflect::LastFrameReflector last_frame(model);
+  reflect::SceneSummaryReflector scene(model);
+  Skill s;
+  s.task_id = "t";
+  s.plan = plan();
+  const Rollout failed = silent_failure(s.plan);
+  for (Reflector* r : {static_cast<Reflector*>(&video), static_cast<Reflector*>(&last_frame),
+                       static_cast<Reflector*>(&scene)}) {
+    INFO(r->name());
+    const int before = model->calls;
+    std::stop_source stop;
+    CallControl control;
+    control.stop = stop.get_token();
+    std::thread stopper([&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(30));
+      stop.request_stop();
+    });
+    auto d = r->diagnose(task(), s, failed, control);
+    stopper.join();
+    REQUIRE_FALSE(d.ok());
+    CHECK(d.error().code == ErrorCode::cancelled);
+    CHECK(model->calls == before + 1);  // the stop ended the diagnosis at its first call
+    // A control stopped before the call never reaches the model.
+    CHECK(r->diagnose(task(), s, failed, control).error().code == ErrorCode::cancelled);
+    CHECK(model->calls == before + 1);
+  }
 }
