@@ -58,7 +58,7 @@ int main(int argc, char** argv) {
   auto planner = planning::OfflinePlanner::create();
   auto executor = lmp::VoxelExecutor::create(sim::executor_config());
   if (!planner || !executor) return 1;
-  reflect::StateReflector reflector;
+  auto reflector = std::move(reflect::StateReflector::create()).value();  // default options are valid
 
   PlanContext ctx;
   ctx.object_names = info->object_names;
@@ -101,7 +101,7 @@ int main(int argc, char** argv) {
       for (const auto& o : last->objects)
         std::printf("    %-14s centre (%.3f %.3f %.3f) bottom %.3f\n", o.name.c_str(), o.aabb.center().x(),
                     o.aabb.center().y(), o.aabb.center().z(), o.aabb.min.z());
-    auto d = reflector.diagnose(def->task, skill, *rollout);
+    auto d = reflector->diagnose(def->task, skill, *rollout);
     if (!d) return std::fprintf(stderr, "reflect: %s\n", d.error().describe().c_str()), 1;
     std::printf("  diagnosis: %s/%s at step %d: %s\n", std::string(to_string(d->diagnosis.kind)).c_str(),
                 std::string(to_string(d->diagnosis.cause)).c_str(), d->diagnosis.step_index + 1,

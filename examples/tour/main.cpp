@@ -184,8 +184,8 @@ int main(int argc, char** argv) {
     if (!rollout->frames.empty() && sim::write_png((out / "after_skill.png").string(), rollout->frames.back()))
       std::printf("   wrote %s\n", (out / "after_skill.png").string().c_str());
     if (!rollout->success) {
-      reflect::StateReflector reflector;
-      if (auto d = reflector.diagnose(def->task, skill, *rollout))
+      auto reflector = std::move(reflect::StateReflector::create()).value();  // default options are valid
+      if (auto d = reflector->diagnose(def->task, skill, *rollout))
         std::printf("   state reflection: %s in chunk %d, step %d: %s\n", std::string(to_string(d->diagnosis.kind)).c_str(),
                     d->diagnosis.chunk_index + 1, d->diagnosis.step_index + 1, d->diagnosis.explanation.c_str());
     }

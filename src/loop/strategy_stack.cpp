@@ -108,16 +108,23 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
     return s;
   }
   st.on_failure = FailureResponse::reflect_and_replan;
+  Result<std::unique_ptr<Reflector>> reflector = make_error(ErrorCode::internal, "no reflector");
+  auto as_reflector = [](auto made) -> Result<std::unique_ptr<Reflector>> {
+    if (!made) return std::move(made).error();
+    return std::unique_ptr<Reflector>(std::move(*made));
+  };
   if (o.strategy == "reflexion") {
-    s->reflector = std::make_unique<reflect::LastFrameReflector>(llm);
+    reflector = as_reflector(reflect::LastFrameReflector::create(llm));
   } else if (o.strategy == "reflect") {
-    s->reflector = std::make_unique<reflect::SceneSummaryReflector>(llm);
+    reflector = as_reflector(reflect::SceneSummaryReflector::create(llm));
   } else {  // vireskill, vireskill-no-transfer: hierarchical reflection + retrieval
-    if (llm) s->reflector = std::make_unique<reflect::VideoReflector>(llm, llm);
-    else s->reflector = std::make_unique<reflect::StateReflector>();
+    reflector = llm ? as_reflector(reflect::VideoReflector::create(llm, llm))
+                    : as_reflector(reflect::StateReflector::create());
     st.transfer = o.strategy == "vireskill";
     st.examples = retriever_examples(*s->retriever);
   }
+  if (!reflector) return std::move(reflector).error();
+  s->reflector = std::move(*reflector);
   st.reflector = s->reflector.get();
   s->notes += " Reflector for " + o.strategy + ": " + s->reflector->name() +
               (llm ? "." : " (privileged simulator state stands in for the VLM).");

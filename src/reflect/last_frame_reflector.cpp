@@ -14,6 +14,15 @@ using detail::json;
 LastFrameReflector::LastFrameReflector(std::shared_ptr<LanguageModel> vlm, LastFrameReflectorOptions options)
     : vlm_(std::move(vlm)), options_(std::move(options)) {}
 
+Result<std::unique_ptr<LastFrameReflector>> LastFrameReflector::create(std::shared_ptr<LanguageModel> vlm,
+                                                                       LastFrameReflectorOptions options) {
+  if (!vlm) return make_error(ErrorCode::invalid_argument, "LastFrameReflector needs a VLM");
+  if (options.memory_size < 1 || options.image_width < 1 || options.image_height < 1 || options.max_tokens < 1)
+    return make_error(ErrorCode::invalid_argument,
+                      "LastFrameReflectorOptions: memory_size, image size and max_tokens must be positive");
+  return std::unique_ptr<LastFrameReflector>(new LastFrameReflector(std::move(vlm), std::move(options)));
+}
+
 std::vector<std::string> LastFrameReflector::memory(const TaskId& task) const {
   std::lock_guard lock(mutex_);
   auto it = memory_.find(task);
@@ -27,10 +36,6 @@ void LastFrameReflector::clear_memory() {
 }
 
 Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
-  if (!vlm_) return make_error(ErrorCode::invalid_argument, "LastFrameReflector needs a VLM");
-  if (options_.memory_size < 1 || options_.image_width < 1 || options_.image_height < 1 || options_.max_tokens < 1)
-    return make_error(ErrorCode::invalid_argument,
-                      "LastFrameReflectorOptions: memory_size, image size and max_tokens must be positive");
   if (skill.plan.steps.empty()) return make_error(ErrorCode::invalid_argument, "the skill's plan is empty");
 
   Reflection out;

@@ -108,11 +108,16 @@ std::string describe_scene(const SceneState& state, const SceneRelationOptions& 
 SceneSummaryReflector::SceneSummaryReflector(std::shared_ptr<LanguageModel> llm, SceneSummaryReflectorOptions options)
     : llm_(std::move(llm)), options_(std::move(options)) {}
 
-Result<Reflection> SceneSummaryReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
-  if (!llm_) return make_error(ErrorCode::invalid_argument, "SceneSummaryReflector needs an LLM");
-  if (options_.evidence_frames < 1 || options_.max_tokens < 1)
+Result<std::unique_ptr<SceneSummaryReflector>> SceneSummaryReflector::create(std::shared_ptr<LanguageModel> llm,
+                                                                             SceneSummaryReflectorOptions options) {
+  if (!llm) return make_error(ErrorCode::invalid_argument, "SceneSummaryReflector needs an LLM");
+  if (options.evidence_frames < 1 || options.max_tokens < 1)
     return make_error(ErrorCode::invalid_argument,
                       "SceneSummaryReflectorOptions: evidence_frames and max_tokens must be positive");
+  return std::unique_ptr<SceneSummaryReflector>(new SceneSummaryReflector(std::move(llm), std::move(options)));
+}
+
+Result<Reflection> SceneSummaryReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
   if (skill.plan.steps.empty()) return make_error(ErrorCode::invalid_argument, "the skill's plan is empty");
 
   Reflection out;

@@ -16,6 +16,13 @@ using detail::describe;
 using detail::point;
 using detail::quoted_step;
 
+Result<std::unique_ptr<StateReflector>> StateReflector::create(StateReflectorOptions options) {
+  if (!(options.on_tolerance >= 0.0) || !(options.near_distance >= 0.0) || options.evidence_frames < 0)
+    return make_error(ErrorCode::invalid_argument,
+                      "StateReflectorOptions: on_tolerance and near_distance must be >= 0, evidence_frames >= 0");
+  return std::unique_ptr<StateReflector>(new StateReflector(options));
+}
+
 Result<Reflection> StateReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
                                               const CallControl& /*control: no model calls*/) {
   Reflection out;

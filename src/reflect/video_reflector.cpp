@@ -121,17 +121,23 @@ VideoReflector::VideoReflector(std::shared_ptr<LanguageModel> llm, std::shared_p
                                VideoReflectorOptions options)
     : llm_(std::move(llm)), vlm_(std::move(vlm)), options_(std::move(options)) {}
 
+Result<std::unique_ptr<VideoReflector>> VideoReflector::create(std::shared_ptr<LanguageModel> llm,
+                                                               std::shared_ptr<LanguageModel> vlm,
+                                                               VideoReflectorOptions options) {
+  if (!llm || !vlm) return make_error(ErrorCode::invalid_argument, "VideoReflector needs an LLM and a VLM");
+  if (options.frames < 1 || options.chunk_frames < 1 || options.image_width < 1 || options.image_height < 1 ||
+      options.max_tokens < 1)
+    return make_error(ErrorCode::invalid_argument,
+                      "VideoReflectorOptions: frames, chunk_frames, image size and max_tokens must be positive");
+  return std::unique_ptr<VideoReflector>(new VideoReflector(std::move(llm), std::move(vlm), std::move(options)));
+}
+
 std::size_t VideoReflector::cached_summaries() const {
   std::lock_guard lock(cache_mutex_);
   return summaries_.size();
 }
 
 Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
-  if (!llm_ || !vlm_) return make_error(ErrorCode::invalid_argument, "VideoReflector needs an LLM and a VLM");
-  if (options_.frames < 1 || options_.chunk_frames < 1 || options_.image_width < 1 || options_.image_height < 1 ||
-      options_.max_tokens < 1)
-    return make_error(ErrorCode::invalid_argument,
-                      "VideoReflectorOptions: frames, chunk_frames, image size and max_tokens must be positive");
   if (skill.plan.steps.empty()) return make_error(ErrorCode::invalid_argument, "the skill's plan is empty");
 
   Reflection out;

@@ -157,7 +157,11 @@ TEST_CASE("Executor and Reflector conformance over the real implementations", "[
   REQUIRE(r->terminal_error());
   CHECK(r->terminal_error()->code == ErrorCode::cache_miss);
 
-  reflect::StateReflector refl;
+  auto refl_made = reflect::StateReflector::create();
+
+  REQUIRE(refl_made.ok());
+
+  auto& refl = **refl_made;
   Rollout good;
   good.success = true;
   CHECK(refl.diagnose(task(), s, good).error().code == ErrorCode::invalid_argument);
@@ -169,9 +173,15 @@ TEST_CASE("Executor and Reflector conformance over the real implementations", "[
 
 TEST_CASE("Reflector conformance over the model-based reflectors", "[conformance][reflector]") {
   auto model = std::make_shared<ScriptedModel>();  // no rules: any call would fail the diagnosis
-  reflect::VideoReflector video(model, model);
-  reflect::LastFrameReflector last_frame(model);
-  reflect::SceneSummaryReflector scene(model);
+  auto video_made = reflect::VideoReflector::create(model, model);
+  REQUIRE(video_made.ok());
+  auto& video = **video_made;
+  auto last_frame_made = reflect::LastFrameReflector::create(model);
+  REQUIRE(last_frame_made.ok());
+  auto& last_frame = **last_frame_made;
+  auto scene_made = reflect::SceneSummaryReflector::create(model);
+  REQUIRE(scene_made.ok());
+  auto& scene = **scene_made;
   Skill s;
   s.task_id = "t";
   s.plan = plan();
@@ -282,9 +292,15 @@ Rollout silent_failure(const Plan& p) {
 
 TEST_CASE("Reflector conformance: every model call honours the caller's stop", "[conformance][reflector][cancel]") {
   auto model = std::make_shared<WaitsForStop>();
-  reflect::VideoReflector video(model, model);
-  reflect::LastFrameReflector last_frame(model);
-  reflect::SceneSummaryReflector scene(model);
+  auto video_made = reflect::VideoReflector::create(model, model);
+  REQUIRE(video_made.ok());
+  auto& video = **video_made;
+  auto last_frame_made = reflect::LastFrameReflector::create(model);
+  REQUIRE(last_frame_made.ok());
+  auto& last_frame = **last_frame_made;
+  auto scene_made = reflect::SceneSummaryReflector::create(model);
+  REQUIRE(scene_made.ok());
+  auto& scene = **scene_made;
   Skill s;
   s.task_id = "t";
   s.plan = plan();

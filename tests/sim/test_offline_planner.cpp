@@ -36,7 +36,9 @@ Episode run_episode(MujocoEnvironment& env, const TaskDefinition& def, std::uint
   auto executor = lmp::VoxelExecutor::create(sim::executor_config());
   REQUIRE(planner.ok());
   REQUIRE(executor.ok());
-  reflect::StateReflector reflector;
+  auto reflector_made = reflect::StateReflector::create();
+  REQUIRE(reflector_made.ok());
+  auto& reflector = **reflector_made;
   auto info = env.reset(def, seed);
   REQUIRE(info.ok());
   PlanContext ctx;

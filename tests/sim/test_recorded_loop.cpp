@@ -99,7 +99,9 @@ RunOutcome train_and_evaluate(LanguageModel& model) {
   auto executor = lmp::VoxelExecutor::create(sim::executor_config());
   REQUIRE(executor.ok());
   vireskill::testing::InMemorySkillStore store;
-  reflect::VideoReflector reflector(m, m, reflect::VideoReflectorOptions{.frames = 6});
+  auto reflector_made = reflect::VideoReflector::create(m, m, reflect::VideoReflectorOptions{.frames = 6});
+  REQUIRE(reflector_made.ok());
+  auto& reflector = **reflector_made;
   loop::LoopComponents parts{planner->get(), executor->get(), &store, []() -> Result<std::unique_ptr<Environment>> {
                                MujocoEnvironmentOptions o;
                                o.image_width = o.image_height = 64;

@@ -38,8 +38,9 @@ struct LastFrameReflectorOptions {
 
 class VIRESKILL_EXPORT LastFrameReflector final : public Reflector {
  public:
-  /// A null `vlm` makes diagnose() return invalid_argument.
-  explicit LastFrameReflector(std::shared_ptr<LanguageModel> vlm, LastFrameReflectorOptions options = {});
+  /// invalid_argument for a null `vlm` or a non-positive option.
+  [[nodiscard]] static Result<std::unique_ptr<LastFrameReflector>> create(std::shared_ptr<LanguageModel> vlm,
+                                                                         LastFrameReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "last_frame"; }
 
   /// The remembered reflections of a task, oldest first.
@@ -50,6 +51,7 @@ class VIRESKILL_EXPORT LastFrameReflector final : public Reflector {
   Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
+  LastFrameReflector(std::shared_ptr<LanguageModel> vlm, LastFrameReflectorOptions options);
   std::shared_ptr<LanguageModel> vlm_;
   LastFrameReflectorOptions options_;
   mutable std::mutex mutex_;

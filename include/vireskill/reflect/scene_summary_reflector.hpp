@@ -60,14 +60,16 @@ struct SceneSummaryReflectorOptions {
 
 class VIRESKILL_EXPORT SceneSummaryReflector final : public Reflector {
  public:
-  /// A null `llm` makes diagnose() return invalid_argument.
-  explicit SceneSummaryReflector(std::shared_ptr<LanguageModel> llm, SceneSummaryReflectorOptions options = {});
+  /// invalid_argument for a null `llm` or a non-positive option.
+  [[nodiscard]] static Result<std::unique_ptr<SceneSummaryReflector>> create(
+      std::shared_ptr<LanguageModel> llm, SceneSummaryReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "scene_summary"; }
 
  protected:
   Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
+  SceneSummaryReflector(std::shared_ptr<LanguageModel> llm, SceneSummaryReflectorOptions options);
   std::shared_ptr<LanguageModel> llm_;
   SceneSummaryReflectorOptions options_;
 };

@@ -20,6 +20,8 @@
 // 5. If every chunk met its effect but the task failed, a logic_error lists
 //    the goal predicates that do not hold at the end.
 
+#include <memory>
+
 #include "vireskill/core/reflector.hpp"
 
 namespace vireskill::reflect {
@@ -32,13 +34,15 @@ struct StateReflectorOptions {
 
 class VIRESKILL_EXPORT StateReflector final : public Reflector {
  public:
-  explicit StateReflector(StateReflectorOptions options = {}) : options_(options) {}
+  /// invalid_argument for a negative tolerance or distance, or evidence_frames < 0.
+  [[nodiscard]] static Result<std::unique_ptr<StateReflector>> create(StateReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "state"; }
 
  protected:
   Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
+  explicit StateReflector(StateReflectorOptions options) : options_(options) {}
   StateReflectorOptions options_;
 };
 

@@ -63,10 +63,11 @@ struct VideoReflectorOptions {
 class VIRESKILL_EXPORT VideoReflector final : public Reflector {
  public:
   /// `llm` summarises chunks and checks the plan's logic; `vlm` watches the
-  /// frames. They may be the same model. Null models make diagnose() return
-  /// invalid_argument.
-  VideoReflector(std::shared_ptr<LanguageModel> llm, std::shared_ptr<LanguageModel> vlm,
-                 VideoReflectorOptions options = {});
+  /// frames. They may be the same model. invalid_argument for a null model
+  /// or a non-positive option.
+  [[nodiscard]] static Result<std::unique_ptr<VideoReflector>> create(std::shared_ptr<LanguageModel> llm,
+                                                                     std::shared_ptr<LanguageModel> vlm,
+                                                                     VideoReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "video"; }
   [[nodiscard]] const VideoReflectorOptions& options() const { return options_; }
   /// Chunk summaries currently cached.
@@ -76,6 +77,7 @@ class VIRESKILL_EXPORT VideoReflector final : public Reflector {
   Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;
 
  private:
+  VideoReflector(std::shared_ptr<LanguageModel> llm, std::shared_ptr<LanguageModel> vlm, VideoReflectorOptions options);
   std::shared_ptr<LanguageModel> llm_;
   std::shared_ptr<LanguageModel> vlm_;
   VideoReflectorOptions options_;

@@ -33,7 +33,9 @@ std::string reflection_json(const std::string& text, const std::string& kind = "
 TEST_CASE("LastFrameReflector: the failed plan and the last frame only", "[reflect][last_frame]") {
   auto vlm = std::make_shared<ScriptedModel>();
   vlm->when(phase_is("reflect"), {reflection_json("The block landed beside the plate; aim 4 cm further in y.")});
-  LastFrameReflector refl(vlm);
+  auto refl_made = LastFrameReflector::create(vlm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   const Rollout rollout = rollout_of(skill.plan, {3, 3, 3, 3});
   auto r = refl.diagnose(task_of(), skill, rollout);
@@ -61,7 +63,9 @@ TEST_CASE("LastFrameReflector: the failed plan and the last frame only", "[refle
 TEST_CASE("LastFrameReflector: a logic error with defaults for the optional fields", "[reflect][last_frame]") {
   auto vlm = std::make_shared<ScriptedModel>();
   vlm->when(phase_is("reflect"), {R"({"reflection": "The plan never opens the gripper.", "kind": "logic_error"})"});
-  LastFrameReflector refl(vlm);
+  auto refl_made = LastFrameReflector::create(vlm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   auto r = refl.diagnose(task_of(), skill, rollout_of(skill.plan, {1, 1, 1, 1}));
   REQUIRE(r.ok());
@@ -77,7 +81,9 @@ TEST_CASE("LastFrameReflector: the reflection memory is per task and bounded at 
                      std::vector<std::string>{reflection_json("r1"), reflection_json("r2"), reflection_json("r3"),
                                               reflection_json("r4"), reflection_json("r5")});
   vlm->otherwise(reflection_json("other task"));
-  LastFrameReflector refl(vlm);
+  auto refl_made = LastFrameReflector::create(vlm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   const Rollout rollout = rollout_of(skill.plan, {1, 1, 1, 1});
   Result<Reflection> last = make_error(ErrorCode::internal, "not run");
@@ -110,7 +116,9 @@ TEST_CASE("LastFrameReflector: a memory of 1 keeps only the newest", "[reflect][
   vlm->when(phase_is("reflect"), {reflection_json("a"), reflection_json("b")});
   LastFrameReflectorOptions o;
   o.memory_size = 1;
-  LastFrameReflector refl(vlm, o);
+  auto refl_made = LastFrameReflector::create(vlm, o);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   const Rollout rollout = rollout_of(skill.plan, {1});
   REQUIRE(refl.diagnose(task_of(), skill, rollout).ok());
@@ -122,7 +130,9 @@ TEST_CASE("LastFrameReflector: a memory of 1 keeps only the newest", "[reflect][
 
 TEST_CASE("LastFrameReflector: error-ended rollouts make no call and are not remembered", "[reflect][last_frame]") {
   auto vlm = std::make_shared<ScriptedModel>();
-  LastFrameReflector refl(vlm);
+  auto refl_made = LastFrameReflector::create(vlm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   Rollout rollout = rollout_of(skill.plan, {2, 2});
   rollout.steps[1].error = make_error(ErrorCode::code_error, "SyntaxError in line 3");
@@ -141,7 +151,9 @@ TEST_CASE("LastFrameReflector: bad answers are retried once, then bad_response",
   SECTION("retry succeeds") {
     auto vlm = std::make_shared<ScriptedModel>();
     vlm->when(phase_is("reflect"), {R"({"reflection": "x", "kind": "bad_kind"})", reflection_json("fixed")});
-    LastFrameReflector refl(vlm);
+    auto refl_made = LastFrameReflector::create(vlm);
+    REQUIRE(refl_made.ok());
+    auto& refl = **refl_made;
     auto r = refl.diagnose(task_of(), skill, rollout);
     REQUIRE(r.ok());
     CHECK(r->diagnosis.explanation == "fixed");
@@ -151,7 +163,9 @@ TEST_CASE("LastFrameReflector: bad answers are retried once, then bad_response",
   SECTION("twice bad") {
     auto vlm = std::make_shared<ScriptedModel>();
     vlm->when(phase_is("reflect"), {reflection_json("x", "execution_failure", 9)});  // step out of range
-    LastFrameReflector refl(vlm);
+    auto refl_made = LastFrameReflector::create(vlm);
+    REQUIRE(refl_made.ok());
+    auto& refl = **refl_made;
     auto r = refl.diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
@@ -163,7 +177,9 @@ TEST_CASE("LastFrameReflector: bad answers are retried once, then bad_response",
 TEST_CASE("LastFrameReflector: without frames it reflects from the plan alone", "[reflect][last_frame]") {
   auto vlm = std::make_shared<ScriptedModel>();
   vlm->when(phase_is("reflect"), {reflection_json("blind")});
-  LastFrameReflector refl(vlm);
+  auto refl_made = LastFrameReflector::create(vlm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   Rollout rollout = rollout_of(skill.plan, {1, 1});
   rollout.frames.clear();
@@ -172,13 +188,15 @@ TEST_CASE("LastFrameReflector: without frames it reflects from the plan alone", 
   CHECK(image_count(vlm->requests().at(0)) == 0);
   CHECK(has(user_text(vlm->requests().at(0)), "No camera frame was recorded"));
   CHECK(r->diagnosis.evidence_frames.empty());
-  CHECK(LastFrameReflector(nullptr).diagnose(task_of(), skill, rollout).error().code == ErrorCode::invalid_argument);
+  CHECK(LastFrameReflector::create(nullptr).error().code == ErrorCode::invalid_argument);
 }
 
 TEST_CASE("LastFrameReflector: concurrent diagnoses keep every task's memory bounded", "[reflect][last_frame]") {
   auto vlm = std::make_shared<ScriptedModel>();
   vlm->otherwise(reflection_json("same"));
-  LastFrameReflector refl(vlm);
+  auto refl_made = LastFrameReflector::create(vlm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   const Rollout rollout = rollout_of(skill.plan, {1, 1});
   std::atomic<int> good{0};
@@ -280,7 +298,9 @@ TEST_CASE("SceneSummaryReflector: per-step scene summaries, the first failed sub
   auto llm = std::make_shared<ScriptedModel>();
   llm->when(phase_is("reflect_steps"),
             {R"({"first_failed_step": 2, "explanation": "The block was released 10 cm beside the plate.", "cause": "placed_off_target"})"});
-  SceneSummaryReflector refl(llm);
+  auto refl_made = SceneSummaryReflector::create(llm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   CHECK(refl.name() == "scene_summary");
   const Skill skill = skill_of(kPickPlace);
   const Rollout rollout = with_states(skill);
@@ -315,7 +335,9 @@ TEST_CASE("SceneSummaryReflector: every subgoal passed -> a plan-level explanati
       .when(phase_is("reflect_logic"), {R"({"explanation": "The plan places the block on the wrong object."})"});
   SceneSummaryReflectorOptions o;
   o.evidence_frames = 2;
-  SceneSummaryReflector refl(llm, o);
+  auto refl_made = SceneSummaryReflector::create(llm, o);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   auto r = refl.diagnose(task_of(), skill, with_states(skill));
   REQUIRE(r.ok());
@@ -341,7 +363,7 @@ TEST_CASE("SceneSummaryReflector: unexecuted steps and bad answers", "[reflect][
   SECTION("the prompt says so") {
     auto llm = std::make_shared<ScriptedModel>();
     llm->when(phase_is("reflect_steps"), {R"({"first_failed_step": 3, "explanation": "never ran"})"});
-    auto r = SceneSummaryReflector(llm).diagnose(task_of(), skill, rollout);
+    auto r = (*SceneSummaryReflector::create(llm))->diagnose(task_of(), skill, rollout);
     REQUIRE(r.ok());
     CHECK(has(user_text(llm->requests().at(0)), "After [3] back to default pose:\n(this step was not executed)"));
     CHECK(r->diagnosis.step_index == 3);
@@ -351,7 +373,7 @@ TEST_CASE("SceneSummaryReflector: unexecuted steps and bad answers", "[reflect][
   SECTION("a step out of range twice") {
     auto llm = std::make_shared<ScriptedModel>();
     llm->when(phase_is("reflect_steps"), {R"({"first_failed_step": 4, "explanation": "x"})"});
-    auto r = SceneSummaryReflector(llm).diagnose(task_of(), skill, rollout);
+    auto r = (*SceneSummaryReflector::create(llm))->diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
     CHECK(llm->call_count() == 2);
@@ -359,7 +381,7 @@ TEST_CASE("SceneSummaryReflector: unexecuted steps and bad answers", "[reflect][
   SECTION("not JSON, then good") {
     auto llm = std::make_shared<ScriptedModel>();
     llm->when(phase_is("reflect_steps"), {"step 2 failed", R"({"first_failed_step": 1, "explanation": "dropped"})"});
-    auto r = SceneSummaryReflector(llm).diagnose(task_of(), skill, rollout);
+    auto r = (*SceneSummaryReflector::create(llm))->diagnose(task_of(), skill, rollout);
     REQUIRE(r.ok());
     CHECK(r->diagnosis.step_index == 1);
     CHECK(r->usage.at("reflect_steps").calls == 2);
@@ -368,7 +390,9 @@ TEST_CASE("SceneSummaryReflector: unexecuted steps and bad answers", "[reflect][
 
 TEST_CASE("SceneSummaryReflector: error rollouts make no call; no state is unsupported", "[reflect][scene_summary]") {
   auto llm = std::make_shared<ScriptedModel>();
-  SceneSummaryReflector refl(llm);
+  auto refl_made = SceneSummaryReflector::create(llm);
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Skill skill = skill_of(kPickPlace);
   Rollout failed = with_states(skill);
   failed.steps[1].error = make_error(ErrorCode::cache_miss, "no composer program for 'move ...'");
@@ -380,5 +404,5 @@ TEST_CASE("SceneSummaryReflector: error rollouts make no call; no state is unsup
   Rollout blind = rollout_of(skill.plan, {1, 1, 1, 1});
   CHECK(refl.diagnose(task_of(), skill, blind).error().code == ErrorCode::unsupported);
   CHECK(llm->call_count() == 0);
-  CHECK(SceneSummaryReflector(nullptr).diagnose(task_of(), skill, blind).error().code == ErrorCode::invalid_argument);
+  CHECK(SceneSummaryReflector::create(nullptr).error().code == ErrorCode::invalid_argument);
 }

@@ -51,7 +51,9 @@ Task task() { return Task{"t", "put the red block on the plate", "test", "test",
 }  // namespace
 
 TEST_CASE("StateReflector: a missed grasp names the object and its size", "[reflect][state]") {
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   auto r = refl.diagnose(task(), pick_place(), rollout_of({scene(std::nullopt, kStart)}));
   REQUIRE(r.ok());
   const auto& d = r->diagnosis;
@@ -65,7 +67,9 @@ TEST_CASE("StateReflector: a missed grasp names the object and its size", "[refl
 }
 
 TEST_CASE("StateReflector: an object dropped in transit", "[reflect][state]") {
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   auto r = refl.diagnose(task(), pick_place(),
                          rollout_of({scene("red block", kStart), scene("red block", kInAir), scene(std::nullopt, kStart)}));
   REQUIRE(r.ok());
@@ -76,7 +80,9 @@ TEST_CASE("StateReflector: an object dropped in transit", "[reflect][state]") {
 }
 
 TEST_CASE("StateReflector: placed off target gives the offsets", "[reflect][state]") {
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   const Eigen::Vector3d off(0.3, -0.245, 0.0);  // beside the plate, on the table
   auto r = refl.diagnose(task(), pick_place(),
                          rollout_of({scene("red block", kStart), scene("red block", kInAir), scene("red block", kInAir),
@@ -95,7 +101,9 @@ TEST_CASE("StateReflector: grasping a second object without opening is a logic e
   Skill s;
   s.task_id = "t";
   s.plan.steps = {{"grasp the red block"}, {"move to 5cm on top of the plate"}, {"grasp the blue block"}};
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   auto r = refl.diagnose(task(), s,
                          rollout_of({scene("red block", kStart), scene("red block", kInAir), scene("red block", kInAir)}));
   REQUIRE(r.ok());
@@ -111,7 +119,9 @@ TEST_CASE("StateReflector: every chunk fine but the goal unmet is a logic error"
   s.task_id = "t";
   s.plan.steps = {{"grasp the red block"}, {"move to 5cm on top of the blue block"}, {"open gripper"}};
   const Eigen::Vector3d on_blue(-0.2, 0.2, 0.04);
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   auto r = refl.diagnose(task(), s,
                          rollout_of({scene("red block", kStart), scene("red block", kInAir), scene(std::nullopt, on_blue)}));
   REQUIRE(r.ok());
@@ -129,7 +139,9 @@ TEST_CASE("StateReflector: every chunk fine but the goal unmet is a logic error"
 }
 
 TEST_CASE("StateReflector: errors become diagnoses of their kind", "[reflect][state]") {
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   Rollout r = rollout_of({scene("red block", kStart), scene("red block", kInAir)});
   r.steps[1].error = Error{ErrorCode::code_error, "line 3: name 'foo' is not defined"};
   auto d = refl.diagnose(task(), pick_place(), r);
@@ -149,7 +161,9 @@ TEST_CASE("StateReflector: errors become diagnoses of their kind", "[reflect][st
 }
 
 TEST_CASE("StateReflector: a failure before the step that errored is the diagnosis", "[reflect][state]") {
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   // The block slipped during step 1 (back to default pose); the carry of step 2 was then refused.
   Rollout r = rollout_of({scene("red block", kStart), scene(std::nullopt, kStart), scene(std::nullopt, kStart)});
   r.steps[2].error = Error{ErrorCode::no_path, "waypoint 5 collides with 'plate'"};
@@ -173,7 +187,9 @@ TEST_CASE("StateReflector: a failure before the step that errored is the diagnos
 }
 
 TEST_CASE("StateReflector: without privileged state it says so", "[reflect][state]") {
-  StateReflector refl;
+  auto refl_made = StateReflector::create();
+  REQUIRE(refl_made.ok());
+  auto& refl = **refl_made;
   Rollout r = rollout_of({scene("red block", kStart)});
   r.steps[0].end_state.reset();
   auto d = refl.diagnose(task(), pick_place(), r);

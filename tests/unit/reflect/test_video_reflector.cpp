@@ -36,7 +36,11 @@ struct Models {
   }
 };
 
-VideoReflector make(const Models& m, VideoReflectorOptions o = {}) { return VideoReflector(m.llm, m.vlm, o); }
+std::unique_ptr<VideoReflector> make(const Models& m, VideoReflectorOptions o = {}) {
+  auto r = VideoReflector::create(m.llm, m.vlm, o);
+  REQUIRE(r.ok());
+  return std::move(r).value();
+}
 
 const char* kChunk1Fails = R"({"first_failing_chunk": 1, "reason": "the blue block fell off"})";
 const char* kChunkAnswer =
@@ -52,7 +56,7 @@ TEST_CASE("VideoReflector: chunks at each open gripper, summaries concatenated, 
   auto refl = make(m, o);
   const Skill skill = skill_of(kTwoPlacements);
   const Rollout rollout = rollout_of(skill.plan, {5, 5, 5, 5, 5, 5, 5});  // 35 frames
-  auto r = refl.diagnose(task_of(), skill, rollout);
+  auto r = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(r.ok());
 
   // Three chunks: steps 0-2, 3-5, 6. One summary call each, with that chunk's lines and code only.
@@ -93,10 +97,10 @@ TEST_CASE("VideoReflector: fewer frames than requested are all shown, default 30
   Models m;
   m.vlm->when(phase_is("reflect_video"), {kChunk1Fails}).when(phase_is("reflect_chunk"), {kChunkAnswer});
   auto refl = make(m);
-  CHECK(refl.options().frames == 30);
+  CHECK(refl->options().frames == 30);
   const Skill skill = skill_of(kTwoPlacements);
   const Rollout rollout = rollout_of(skill.plan, {2, 2, 1, 2, 2, 2, 1});  // 12 frames
-  REQUIRE(refl.diagnose(task_of(), skill, rollout).ok());
+  REQUIRE(refl->diagnose(task_of(), skill, rollout).ok());
   const auto video = of_phase(*m.vlm, "reflect_video");
   REQUIRE(video.size() == 1);
   CHECK(frames_shown(video[0], rollout) == std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11});
@@ -104,7 +108,7 @@ TEST_CASE("VideoReflector: fewer frames than requested are all shown, default 30
   // 100 frames down to the default 30: the first and the last are always shown.
   m.vlm->clear_requests();
   const Rollout longer = rollout_of(skill.plan, {20, 10, 10, 20, 20, 10, 10});
-  REQUIRE(refl.diagnose(task_of(), skill, longer).ok());
+  REQUIRE(refl->diagnose(task_of(), skill, longer).ok());
   const auto shown = frames_shown(of_phase(*m.vlm, "reflect_video").at(0), longer);
   REQUIRE(shown.size() == 30);
   CHECK(shown.front() == 0);
@@ -132,7 +136,7 @@ TEST_CASE("VideoReflector: the failing chunk gets its own code, frames and objec
   for (auto& s : rollout.steps) s.end_state = st;
   rollout.steps[3].end_state->held = "blue block";
 
-  auto r = refl.diagnose(task_of(), skill, rollout);
+  auto r = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(r.ok());
   const auto chunk = of_phase(*m.vlm, "reflect_chunk");
   REQUIRE(chunk.size() == 1);
@@ -162,7 +166,7 @@ TEST_CASE("VideoReflector: without end states the object section is omitted", "[
   m.vlm->when(phase_is("reflect_video"), {kChunk1Fails}).when(phase_is("reflect_chunk"), {kChunkAnswer});
   auto refl = make(m);
   const Skill skill = skill_of(kTwoPlacements);
-  REQUIRE(refl.diagnose(task_of(), skill, rollout_of(skill.plan, {3, 3, 3, 3, 3, 3, 3})).ok());
+  REQUIRE(refl->diagnose(task_of(), skill, rollout_of(skill.plan, {3, 3, 3, 3, 3, 3, 3})).ok());
   const auto chunk = of_phase(*m.vlm, "reflect_chunk");
   REQUIRE(chunk.size() == 1);
   CHECK_FALSE(has(user_text(chunk[0]), "Objects involved"));
@@ -178,7 +182,7 @@ TEST_CASE("VideoReflector: a plan without open gripper is one chunk", "[reflect]
   auto refl = make(m, o);
   const Skill skill = skill_of({"grasp the cup", "move to 5cm on top of the plate", "back to default pose"});
   const Rollout rollout = rollout_of(skill.plan, {4, 4, 3});
-  auto r = refl.diagnose(task_of(), skill, rollout);
+  auto r = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(r.ok());
   CHECK(m.llm->call_count("summarise") == 1);
   CHECK(has(user_text(of_phase(*m.vlm, "reflect_video").at(0)), "[0] (plan steps 0-2) Moves the cup over the plate."));
@@ -197,7 +201,7 @@ TEST_CASE("VideoReflector: a very short video and a chunk without frames", "[ref
   const Skill skill = skill_of(kTwoPlacements);
   // Only the first step recorded a frame; every later step ran without one.
   const Rollout rollout = rollout_of(skill.plan, {1, 0, 0, 0, 0, 0, 0});
-  auto r = refl.diagnose(task_of(), skill, rollout);
+  auto r = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(r.ok());
   const auto video = of_phase(*m.vlm, "reflect_video");
   REQUIRE(video.size() == 1);
@@ -221,7 +225,7 @@ TEST_CASE("VideoReflector: every chunk succeeded -> the LLM checks the plan's lo
   auto refl = make(m, o);
   const Skill skill = skill_of(kTwoPlacements);
   const Rollout rollout = rollout_of(skill.plan, {2, 2, 2, 2, 2, 2, 2});
-  auto r = refl.diagnose(task_of(), skill, rollout);
+  auto r = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(r.ok());
   CHECK(m.vlm->call_count("reflect_chunk") == 0);
   const auto logic = of_phase(*m.llm, "reflect_logic");
@@ -246,7 +250,7 @@ TEST_CASE("VideoReflector: usage is counted per phase", "[reflect][video]") {
   m.vlm->when(phase_is("reflect_video"), {kChunk1Fails}).when(phase_is("reflect_chunk"), {kChunkAnswer});
   auto refl = make(m);
   const Skill skill = skill_of(kTwoPlacements);
-  auto r = refl.diagnose(task_of(), skill, rollout_of(skill.plan, {1, 1, 1, 1, 1, 1, 1}));
+  auto r = refl->diagnose(task_of(), skill, rollout_of(skill.plan, {1, 1, 1, 1, 1, 1, 1}));
   REQUIRE(r.ok());
   CHECK(r->usage.at("summarise").calls == 3);
   CHECK(r->usage.at("reflect_video").calls == 1);
@@ -262,12 +266,12 @@ TEST_CASE("VideoReflector: summaries are cached per skill content", "[reflect][v
   auto refl = make(m);
   Skill skill = skill_of(kTwoPlacements);
   const Rollout rollout = rollout_of(skill.plan, {2, 2, 2, 2, 2, 2, 2});
-  REQUIRE(refl.diagnose(task_of(), skill, rollout).ok());
+  REQUIRE(refl->diagnose(task_of(), skill, rollout).ok());
   CHECK(m.llm->call_count("summarise") == 3);
-  CHECK(refl.cached_summaries() == 3);
+  CHECK(refl->cached_summaries() == 3);
 
   // The same skill again (another rollout of it): no summarise call, same summaries in the prompt.
-  auto again = refl.diagnose(task_of(), skill, rollout_of(skill.plan, {3, 3, 3, 3, 3, 3, 3}));
+  auto again = refl->diagnose(task_of(), skill, rollout_of(skill.plan, {3, 3, 3, 3, 3, 3, 3}));
   REQUIRE(again.ok());
   CHECK(m.llm->call_count("summarise") == 3);
   CHECK(again->usage.count("summarise") == 0);
@@ -275,9 +279,9 @@ TEST_CASE("VideoReflector: summaries are cached per skill content", "[reflect][v
 
   // A revised skill (new code in chunk 1) has a new content hash: every chunk is summarised again.
   skill.code[LmpKey{LmpKind::composer, "grasp the blue block"}] = "# a new grasp\n";
-  REQUIRE(refl.diagnose(task_of(), skill, rollout).ok());
+  REQUIRE(refl->diagnose(task_of(), skill, rollout).ok());
   CHECK(m.llm->call_count("summarise") == 6);
-  CHECK(refl.cached_summaries() == 6);
+  CHECK(refl->cached_summaries() == 6);
 }
 
 TEST_CASE("VideoReflector: the summary cache is bounded", "[reflect][video]") {
@@ -288,10 +292,10 @@ TEST_CASE("VideoReflector: the summary cache is bounded", "[reflect][video]") {
   auto refl = make(m, o);
   Skill skill = skill_of(kTwoPlacements);
   const Rollout rollout = rollout_of(skill.plan, {1, 1, 1, 1, 1, 1, 1});
-  REQUIRE(refl.diagnose(task_of(), skill, rollout).ok());
+  REQUIRE(refl->diagnose(task_of(), skill, rollout).ok());
   skill.code[LmpKey{LmpKind::composer, "open gripper"}] = "# v2\n";
-  REQUIRE(refl.diagnose(task_of(), skill, rollout).ok());
-  CHECK(refl.cached_summaries() == 4);
+  REQUIRE(refl->diagnose(task_of(), skill, rollout).ok());
+  CHECK(refl->cached_summaries() == 4);
 }
 
 TEST_CASE("VideoReflector: error-ended rollouts are diagnosed without a model call", "[reflect][video]") {
@@ -300,7 +304,7 @@ TEST_CASE("VideoReflector: error-ended rollouts are diagnosed without a model ca
   const Skill skill = skill_of(kTwoPlacements);
   Rollout rollout = rollout_of(skill.plan, {3, 3, 3, 3});
   rollout.steps[3].error = make_error(ErrorCode::code_error, "NameError: name 'blue_blok' is not defined");
-  auto r = refl.diagnose(task_of(), skill, rollout);
+  auto r = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(r.ok());
   CHECK(r->diagnosis.kind == DiagnosisKind::code_error);
   CHECK(r->diagnosis.cause == FailureCause::code);
@@ -311,14 +315,14 @@ TEST_CASE("VideoReflector: error-ended rollouts are diagnosed without a model ca
   CHECK(r->diagnosis.evidence_frames == std::vector<int>{9, 10, 11});
 
   rollout.steps[3].error = make_error(ErrorCode::no_path, "no collision-free path");
-  auto np = refl.diagnose(task_of(), skill, rollout);
+  auto np = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(np.ok());
   CHECK(np->diagnosis.kind == DiagnosisKind::execution_failure);
   CHECK(np->diagnosis.cause == FailureCause::unreachable);
   CHECK(np->diagnosis.error_code == ErrorCode::no_path);
 
   rollout.steps[3].error = make_error(ErrorCode::envelope_violation, "too fast");
-  REQUIRE(refl.diagnose(task_of(), skill, rollout)->diagnosis.error_code == ErrorCode::envelope_violation);
+  REQUIRE(refl->diagnose(task_of(), skill, rollout)->diagnosis.error_code == ErrorCode::envelope_violation);
   CHECK(m.llm->call_count() == 0);
   CHECK(m.vlm->call_count() == 0);
   CHECK(r->usage.empty());
@@ -330,7 +334,7 @@ TEST_CASE("VideoReflector: an out-of-range chunk is asked again once", "[reflect
       .when(phase_is("reflect_chunk"), {kChunkAnswer});
   auto refl = make(m);
   const Skill skill = skill_of(kTwoPlacements);
-  auto r = refl.diagnose(task_of(), skill, rollout_of(skill.plan, {1, 1, 1, 1, 1, 1, 1}));
+  auto r = refl->diagnose(task_of(), skill, rollout_of(skill.plan, {1, 1, 1, 1, 1, 1, 1}));
   REQUIRE(r.ok());
   const auto video = of_phase(*m.vlm, "reflect_video");
   REQUIRE(video.size() == 2);
@@ -348,7 +352,7 @@ TEST_CASE("VideoReflector: bad answers twice are bad_response", "[reflect][video
   SECTION("not JSON") {
     Models m;
     m.vlm->when(phase_is("reflect_video"), {"chunk 1 failed, I think"});
-    auto r = make(m).diagnose(task_of(), skill, rollout);
+    auto r = make(m)->diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
     CHECK(m.vlm->call_count("reflect_video") == 2);
@@ -356,7 +360,7 @@ TEST_CASE("VideoReflector: bad answers twice are bad_response", "[reflect][video
   SECTION("a missing field") {
     Models m;
     m.vlm->when(phase_is("reflect_video"), {R"({"first_failing_chunk": 1})"});
-    auto r = make(m).diagnose(task_of(), skill, rollout);
+    auto r = make(m)->diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
     CHECK(has(r.error().message, "'reason'"));
@@ -366,7 +370,7 @@ TEST_CASE("VideoReflector: bad answers twice are bad_response", "[reflect][video
     Models m;
     m.vlm->when(phase_is("reflect_video"), {kChunk1Fails})
         .when(phase_is("reflect_chunk"), {R"({"explanation": "x", "cause": "gremlins"})"});
-    auto r = make(m).diagnose(task_of(), skill, rollout);
+    auto r = make(m)->diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
     CHECK(m.vlm->call_count("reflect_chunk") == 2);
@@ -375,7 +379,7 @@ TEST_CASE("VideoReflector: bad answers twice are bad_response", "[reflect][video
     Models m;
     m.vlm->when(phase_is("reflect_video"), {kChunk1Fails})
         .when(phase_is("reflect_chunk"), {R"({"explanation": "x", "cause": "slipped", "failing_step": 3})"});
-    auto r = make(m).diagnose(task_of(), skill, rollout);
+    auto r = make(m)->diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
   }
@@ -383,7 +387,7 @@ TEST_CASE("VideoReflector: bad answers twice are bad_response", "[reflect][video
     Models m;
     m.llm = std::make_shared<ScriptedModel>();
     m.llm->when(phase_is("summarise"), {"   "});
-    auto r = make(m).diagnose(task_of(), skill, rollout);
+    auto r = make(m)->diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
     CHECK(m.llm->call_count("summarise") == 2);
@@ -393,7 +397,7 @@ TEST_CASE("VideoReflector: bad answers twice are bad_response", "[reflect][video
     Models m;
     m.vlm->when(phase_is("reflect_video"), {R"({"first_failing_chunk": -1, "reason": "fine"})"});
     m.llm->when(phase_is("reflect_logic"), {R"({"explanation": "x", "failing_step": 7})"});
-    auto r = make(m).diagnose(task_of(), skill, rollout);
+    auto r = make(m)->diagnose(task_of(), skill, rollout);
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::bad_response);
     CHECK(m.llm->call_count("reflect_logic") == 2);
@@ -406,7 +410,7 @@ TEST_CASE("VideoReflector: fenced JSON is accepted and model errors pass through
   Models m;
   m.vlm->when(phase_is("reflect_video"), {std::string("```json\n") + kChunk1Fails + "\n```"})
       .fail_when(phase_is("reflect_chunk"), make_error(ErrorCode::model_unavailable, "down"));
-  auto r = make(m).diagnose(task_of(), skill, rollout);
+  auto r = make(m)->diagnose(task_of(), skill, rollout);
   REQUIRE_FALSE(r.ok());
   CHECK(r.error().code == ErrorCode::model_unavailable);
   CHECK(m.vlm->call_count("reflect_video") == 1);
@@ -417,18 +421,18 @@ TEST_CASE("VideoReflector: argument errors", "[reflect][video]") {
   Models m;
   const Skill skill = skill_of(kTwoPlacements);
   Rollout rollout = rollout_of(skill.plan, {1, 1});
-  CHECK(VideoReflector(nullptr, m.vlm).diagnose(task_of(), skill, rollout).error().code == ErrorCode::invalid_argument);
+  CHECK(VideoReflector::create(nullptr, m.vlm).error().code == ErrorCode::invalid_argument);
   VideoReflectorOptions bad;
   bad.frames = 0;
-  CHECK(make(m, bad).diagnose(task_of(), skill, rollout).error().code == ErrorCode::invalid_argument);
+  CHECK(VideoReflector::create(m.llm, m.vlm, bad).error().code == ErrorCode::invalid_argument);
   Rollout good = rollout;
   good.success = true;
-  CHECK(make(m).diagnose(task_of(), skill, good).error().code == ErrorCode::invalid_argument);
+  CHECK(make(m)->diagnose(task_of(), skill, good).error().code == ErrorCode::invalid_argument);
   Rollout blind = rollout;
   blind.frames.clear();
-  CHECK(make(m).diagnose(task_of(), skill, blind).error().code == ErrorCode::unsupported);
+  CHECK(make(m)->diagnose(task_of(), skill, blind).error().code == ErrorCode::unsupported);
   CHECK(m.llm->call_count() + m.vlm->call_count() == 0);
-  CHECK(make(m).name() == "video");
+  CHECK(make(m)->name() == "video");
   CHECK_FALSE(reflector_prompt_version().empty());
 }
 
@@ -441,7 +445,7 @@ TEST_CASE("VideoReflector: large frames are shrunk to the configured resolution"
   const Skill skill = skill_of(kTwoPlacements);
   Rollout rollout = rollout_of(skill.plan, {1, 1, 1, 1, 1, 1, 1});
   for (std::size_t i = 0; i < rollout.frames.size(); ++i) rollout.frames[i] = frame_of(static_cast<int>(i), 0, 200, 100);
-  REQUIRE(make(m, o).diagnose(task_of(), skill, rollout).ok());
+  REQUIRE(make(m, o)->diagnose(task_of(), skill, rollout).ok());
   const Image img = of_phase(*m.vlm, "reflect_video").at(0).messages.back().images.at(0);
   // PNG IHDR: width and height are big-endian at bytes 16..23.
   REQUIRE(img.bytes.size() > 24);
@@ -482,13 +486,13 @@ TEST_CASE("VideoReflector: concurrent diagnoses share the cache safely", "[refle
   auto refl = make(m);
   const Skill skill = skill_of(kTwoPlacements);
   const Rollout rollout = rollout_of(skill.plan, {1, 1, 1, 1, 1, 1, 1});
-  REQUIRE(refl.diagnose(task_of(), skill, rollout).ok());  // warm the cache
+  REQUIRE(refl->diagnose(task_of(), skill, rollout).ok());  // warm the cache
   std::vector<std::thread> threads;
   std::atomic<int> good{0};
   for (int t = 0; t < 4; ++t)
     threads.emplace_back([&] {
       for (int i = 0; i < 5; ++i) {
-        auto r = refl.diagnose(task_of(), skill, rollout);
+        auto r = refl->diagnose(task_of(), skill, rollout);
         if (r.ok() && r->diagnosis.chunk_index == 1) ++good;
       }
     });
