@@ -24,7 +24,12 @@ expect_error() {  # expect_error "substring" command...
 "$bin" train --tasks-dir "$work/tasks" --strategy voxposer,vireskill --rounds 1 --iterations 2 --trials 1 \
   --jobs 1 --image 64 --out "$work/run" > "$work/train.txt"
 grep -q "overall" "$work/train.txt" || fail "no results table: $(cat "$work/train.txt")"
-grep -q "vireskill" "$work/train.txt" || fail "no vireskill column"
+# The seeded run's values (seed 0, 64 px): voxposer keeps its failing first
+# plan; vireskill repairs it after one failure and its stored skill succeeds.
+grep -Eq "^rlbench +0\.00 +1\.00$" "$work/train.txt" || fail "unexpected rlbench row: $(grep -A3 'Success rate' "$work/train.txt")"
+grep -Eq "^overall +0\.00 +1\.00$" "$work/train.txt" || fail "unexpected overall row"
+grep -Eq "vireskill +training .* 1 replans, 0 model calls" "$work/train.txt" || fail "vireskill should replan once"
+grep -Eq "voxposer +training .* 0 replans" "$work/train.txt" || fail "voxposer never replans"
 for f in report.html report.json voxposer.db vireskill.db vireskill.journal.jsonl; do
   [ -s "$work/run/$f" ] || fail "missing $f"
 done

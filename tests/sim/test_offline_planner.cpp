@@ -3,6 +3,7 @@
 // recovers most of them.
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "sim_fixtures.hpp"
 #include "vireskill/sim/executor_config.hpp"
@@ -22,6 +23,15 @@ constexpr std::uint64_t kSeeds = 1;
 #else
 constexpr std::uint64_t kSeeds = 3;
 #endif
+
+// What docs/planning.md reports ("Measured on the MuJoCo world"), measured
+// with this test, minus a stated margin: the runs are deterministic on one
+// machine, and the margin allows for another CPU's floating-point paths
+// (one task either way). A change that makes the planner worse fails here.
+constexpr int kMeasuredFirstAttemptSuccesses = 11;  // of 18, seed 1
+constexpr int kMeasuredEpisodeFirstSuccesses = 6;   // of 15 episodes (5 tasks x 3 seeds)
+constexpr int kMeasuredRecovered = 8;               // of the 9 first-attempt failures
+constexpr int kMargin = 1;
 
 struct Episode {
   bool first_success = false;
@@ -95,7 +105,7 @@ TEST_CASE("offline planner: every built-in task gets a plan that executes", "[si
     successes += ep.success;
   }
   std::printf("offline planner, first attempts, seed 1: %d/%zu tasks succeed\n", successes, suite->size());
-  CHECK(successes >= static_cast<int>(suite->size()) / 2);
+  CHECK(successes >= kMeasuredFirstAttemptSuccesses - kMargin);
 }
 
 TEST_CASE("offline planner: first attempts fail for physical reasons and repairs recover most", "[sim][planner]") {
@@ -120,8 +130,13 @@ TEST_CASE("offline planner: first attempts fail for physical reasons and repairs
   std::printf("offline planner: %d episodes, first-attempt success %d, recovered %d of %d within 4 replans\n", episodes,
               first, recovered, failed_first);
   for (const auto& [c, n] : causes) std::printf("  cause %-18s %d\n", c.c_str(), n);
-  CHECK(first < episodes);             // failures are real
-  CHECK(failed_first >= static_cast<int>(kSeeds));
-  CHECK(2 * recovered >= failed_first);  // most are recovered by repair
-  CHECK(causes.count("unknown") == 0);   // the reflector names a cause for each
+  CHECK(first < episodes);  // failures are real
+  CHECK(causes.count("unknown") == 0);  // the reflector names a cause for each
+  if (kSeeds == 3) {
+    CHECK(std::abs(first - kMeasuredEpisodeFirstSuccesses) <= kMargin);
+    CHECK(recovered >= kMeasuredRecovered - kMargin);
+  } else {  // the sanitizer build's single seed: the same properties, scaled
+    CHECK(failed_first >= 1);
+    CHECK(2 * recovered >= failed_first);
+  }
 }
