@@ -7,63 +7,6 @@
 namespace vireskill::json_detail {
 namespace {
 
-// Thrown inside this file only, turned into parse_error at the boundary.
-struct FieldError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
-
-[[noreturn]] void fail(const std::string& path, const std::string& what) { throw FieldError(path + ": " + what); }
-
-const json& field(const json& j, const char* key, const std::string& path) {
-  if (!j.is_object()) fail(path, "expected an object");
-  auto it = j.find(key);
-  if (it == j.end()) fail(path + "." + key, "missing");
-  return *it;
-}
-const json* optional_field(const json& j, const char* key) {
-  auto it = j.find(key);
-  return (it == j.end() || it->is_null()) ? nullptr : &*it;
-}
-std::string str(const json& j, const std::string& path) {
-  if (!j.is_string()) fail(path, "expected a string");
-  return j.get<std::string>();
-}
-std::string str_field(const json& j, const char* key, const std::string& path) {
-  return str(field(j, key, path), path + "." + key);
-}
-std::string str_or(const json& j, const char* key, const std::string& path, std::string fallback = {}) {
-  const json* v = optional_field(j, key);
-  return v ? str(*v, path + "." + key) : fallback;
-}
-double num(const json& j, const std::string& path) {
-  if (!j.is_number()) fail(path, "expected a number");
-  return j.get<double>();
-}
-long long integer(const json& j, const std::string& path) {
-  if (!j.is_number_integer() && !j.is_number_unsigned()) fail(path, "expected an integer");
-  return j.get<long long>();
-}
-template <class Int>
-Int int_or(const json& j, const char* key, const std::string& path, Int fallback) {
-  const json* v = optional_field(j, key);
-  if (!v) return fallback;
-  if constexpr (std::is_unsigned_v<Int>) {
-    if (!v->is_number_unsigned() && !(v->is_number_integer() && v->get<long long>() >= 0))
-      fail(path + "." + key, "expected a non-negative integer");
-    return v->get<Int>();
-  } else {
-    return static_cast<Int>(integer(*v, path + "." + key));
-  }
-}
-bool boolean(const json& j, const std::string& path) {
-  if (!j.is_boolean()) fail(path, "expected true or false");
-  return j.get<bool>();
-}
-const json& array(const json& j, const std::string& path) {
-  if (!j.is_array()) fail(path, "expected an array");
-  return j;
-}
-
 // "vireskill.skill/1" -> checks the type name and refuses newer versions.
 void check_schema(const json& j, std::string_view type, const std::string& path) {
   if (!j.is_object()) fail(path, "expected an object");
@@ -204,19 +147,6 @@ SceneState scene_state_from(const json& j, const std::string& path) {
   return s;
 }
 
-template <class F>
-auto guarded(F&& f) -> decltype(f()) {
-  try {
-    return f();
-  } catch (const FieldError& e) {
-    return make_error(ErrorCode::parse_error, e.what());
-  } catch (const std::length_error& e) {
-    return make_error(ErrorCode::version_mismatch, e.what());
-  } catch (const std::exception& e) {
-    return make_error(ErrorCode::parse_error, e.what());
-  }
-}
-
 }  // namespace
 
 json to_value(const Error& e) { return {{"code", to_string(e.code)}, {"message", e.message}}; }
@@ -301,7 +231,7 @@ json to_value(const Rollout& r) {
 }
 
 Result<Task> task_from_value(const json& j) {
-  return guarded([&]() -> Result<Task> {
+  return read([&]() -> Result<Task> {
     check_schema(j, "task", "task");
     Task t;
     t.id = str_field(j, "id", "task");
@@ -317,14 +247,14 @@ Result<Task> task_from_value(const json& j) {
 }
 
 Result<Plan> plan_from_value(const json& j) {
-  return guarded([&]() -> Result<Plan> {
+  return read([&]() -> Result<Plan> {
     check_schema(j, "plan", "plan");
     return steps_from_value(field(j, "steps", "plan"), "plan.steps");
   });
 }
 
 Result<Skill> skill_from_value(const json& j) {
-  return guarded([&]() -> Result<Skill> {
+  return read([&]() -> Result<Skill> {
     check_schema(j, "skill", "skill");
     Skill s;
     s.task_id = str_field(j, "task_id", "skill");
@@ -346,7 +276,7 @@ Result<Skill> skill_from_value(const json& j) {
 }
 
 Result<Diagnosis> diagnosis_from_value(const json& j) {
-  return guarded([&]() -> Result<Diagnosis> {
+  return read([&]() -> Result<Diagnosis> {
     check_schema(j, "diagnosis", "diagnosis");
     Diagnosis d;
     const std::string kind = str_field(j, "kind", "diagnosis");
@@ -379,7 +309,7 @@ Result<Diagnosis> diagnosis_from_value(const json& j) {
 }
 
 Result<Rollout> rollout_from_value(const json& j) {
-  return guarded([&]() -> Result<Rollout> {
+  return read([&]() -> Result<Rollout> {
     check_schema(j, "rollout", "rollout");
     Rollout r;
     r.success = boolean(field(j, "success", "rollout"), "rollout.success");

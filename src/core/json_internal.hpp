@@ -1,11 +1,17 @@
 #pragma once
 // Private: nlohmann-json forms of the core types, for modules that embed them
-// in larger documents (skill store rows, JSON-lines export, reports).
-// Never include from include/vireskill/.
+// in larger documents (skill store rows, JSON-lines export, reports), and the
+// one path-precise JSON reader every untrusted document is read with (core
+// types, task files, model configs, journals, wire replies). Never include
+// from include/vireskill/.
 
+#include <cstdio>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include "vireskill/core/json.hpp"
 
@@ -28,5 +34,101 @@ Result<Rollout> rollout_from_value(const json& j);
 
 /// Parses text into a json value; parse_error with the byte offset on failure.
 Result<json> parse(std::string_view text);
+
+// ---- the path-precise reader ------------------------------------------------
+// Each accessor takes the value and its JSON path ("$.regions.bowl.ranges[0]")
+// and throws ReadError("<path>: <what>") when the value is missing or of the
+// wrong kind; read() turns that into a parse_error at the document's boundary.
+
+struct ReadError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+[[noreturn]] inline void fail(const std::string& path, const std::string& what) { throw ReadError(path + ": " + what); }
+
+inline std::string member_path(const std::string& path, std::string_view key) { return path + "." + std::string(key); }
+inline std::string element_path(const std::string& path, std::size_t i) { return path + "[" + std::to_string(i) + "]"; }
+
+inline const json& object(const json& j, const std::string& path) {
+  if (!j.is_object()) fail(path, "expected an object");
+  return j;
+}
+inline const json& field(const json& j, const char* key, const std::string& path) {
+  object(j, path);
+  auto it = j.find(key);
+  if (it == j.end()) fail(member_path(path, key), "missing");
+  return *it;
+}
+/// The member, or nullptr when it is absent or null.
+inline const json* optional_field(const json& j, const char* key) {
+  if (!j.is_object()) return nullptr;
+  auto it = j.find(key);
+  return (it == j.end() || it->is_null()) ? nullptr : &*it;
+}
+inline std::string str(const json& j, const std::string& path) {
+  if (!j.is_string()) fail(path, "expected a string");
+  return j.get<std::string>();
+}
+inline std::string str_field(const json& j, const char* key, const std::string& path) {
+  return str(field(j, key, path), member_path(path, key));
+}
+inline std::string str_or(const json& j, const char* key, const std::string& path, std::string fallback = {}) {
+  const json* v = optional_field(j, key);
+  return v ? str(*v, member_path(path, key)) : fallback;
+}
+inline double num(const json& j, const std::string& path) {
+  if (!j.is_number()) fail(path, "expected a number");
+  return j.get<double>();
+}
+/// A number within [lo, hi] (JSON numbers are finite; huge ones are refused by the range).
+inline double num_in(const json& j, const std::string& path, double lo, double hi, const char* unit = "") {
+  const double v = num(j, path);
+  if (!(v >= lo && v <= hi)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "must lie in [%g, %g]%s%s, got %g", lo, hi, *unit ? " " : "", unit, v);
+    fail(path, buf);
+  }
+  return v;
+}
+inline long long integer(const json& j, const std::string& path) {
+  if (!j.is_number_integer() && !j.is_number_unsigned()) fail(path, "expected an integer");
+  return j.get<long long>();
+}
+template <class Int>
+Int int_or(const json& j, const char* key, const std::string& path, Int fallback) {
+  const json* v = optional_field(j, key);
+  if (!v) return fallback;
+  if constexpr (std::is_unsigned_v<Int>) {
+    if (!v->is_number_unsigned() && !(v->is_number_integer() && v->get<long long>() >= 0))
+      fail(member_path(path, key), "expected a non-negative integer");
+    return v->get<Int>();
+  } else {
+    return static_cast<Int>(integer(*v, member_path(path, key)));
+  }
+}
+inline bool boolean(const json& j, const std::string& path) {
+  if (!j.is_boolean()) fail(path, "expected true or false");
+  return j.get<bool>();
+}
+inline const json& array(const json& j, const std::string& path) {
+  if (!j.is_array()) fail(path, "expected an array");
+  return j;
+}
+
+/// Runs a reader: ReadError and nlohmann's own exceptions become parse_error
+/// (prefixed with `what`), a newer schema (std::length_error) version_mismatch.
+template <class F>
+auto read(F&& f, const std::string& what = {}) -> decltype(f()) {
+  const std::string prefix = what.empty() ? std::string() : what + ": ";
+  try {
+    return f();
+  } catch (const ReadError& e) {
+    return make_error(ErrorCode::parse_error, prefix + e.what());
+  } catch (const std::length_error& e) {
+    return make_error(ErrorCode::version_mismatch, prefix + e.what());
+  } catch (const std::exception& e) {
+    return make_error(ErrorCode::parse_error, prefix + e.what());
+  }
+}
 
 }  // namespace vireskill::json_detail

@@ -37,41 +37,47 @@ json to_value(const IterationRecord& r) {
 }
 
 Result<IterationRecord> record_from_value(const json& j) {
-  try {
+  namespace jd = json_detail;
+  const std::string p = "record";
+  return jd::read([&]() -> Result<IterationRecord> {
     IterationRecord r;
-    r.task = j.at("task").get<std::string>();
-    r.round = j.at("round").get<int>();
-    r.iteration = j.at("iteration").get<int>();
-    r.k = j.at("k").get<int>();
-    r.seed = j.at("seed").get<std::uint64_t>();
-    r.success = j.at("success").get<bool>();
-    r.from_memory = j.value("from_memory", false);
-    r.skill_hash = j.value("skill_hash", "");
-    r.stored_version = j.value("stored_version", 0);
-    if (!iteration_action_from_string(j.at("action").get<std::string>(), r.action))
-      return make_error(ErrorCode::parse_error, "iteration record: unknown action '" +
-                                                    printable(j.at("action").get<std::string>(), 40) + "'");
-    r.seconds = j.value("seconds", 0.0);
-    for (const auto& [phase, u] : j.at("usage").items())
-      r.usage[phase] = ModelUsage{u.at("calls").get<int>(), u.at("prompt_tokens").get<long long>(),
-                                  u.at("completion_tokens").get<long long>(), u.value("seconds", 0.0),
-                                  u.value("failed", 0)};
-    if (j.contains("diagnosis") && !j["diagnosis"].is_null()) {
-      auto d = json_detail::diagnosis_from_value(j["diagnosis"]);
-      if (!d) return d.error();
-      r.diagnosis = *d;
+    r.task = jd::str_field(j, "task", p);
+    r.round = static_cast<int>(jd::integer(jd::field(j, "round", p), p + ".round"));
+    r.iteration = static_cast<int>(jd::integer(jd::field(j, "iteration", p), p + ".iteration"));
+    r.k = static_cast<int>(jd::integer(jd::field(j, "k", p), p + ".k"));
+    r.seed = jd::int_or<std::uint64_t>(j, "seed", p, 0);
+    r.success = jd::boolean(jd::field(j, "success", p), p + ".success");
+    if (const json* m = jd::optional_field(j, "from_memory")) r.from_memory = jd::boolean(*m, p + ".from_memory");
+    r.skill_hash = jd::str_or(j, "skill_hash", p);
+    r.stored_version = jd::int_or<int>(j, "stored_version", p, 0);
+    const std::string action = jd::str_field(j, "action", p);
+    if (!iteration_action_from_string(action, r.action)) jd::fail(p + ".action", "unknown action '" + printable(action, 40) + "'");
+    if (const json* sec = jd::optional_field(j, "seconds")) r.seconds = jd::num(*sec, p + ".seconds");
+    const json& usage = jd::object(jd::field(j, "usage", p), p + ".usage");
+    for (const auto& [phase, u] : usage.items()) {
+      const std::string up = jd::member_path(p + ".usage", phase);
+      ModelUsage m;
+      m.calls = static_cast<int>(jd::integer(jd::field(u, "calls", up), up + ".calls"));
+      m.prompt_tokens = jd::int_or<long long>(u, "prompt_tokens", up, 0);
+      m.completion_tokens = jd::int_or<long long>(u, "completion_tokens", up, 0);
+      if (const json* sec = jd::optional_field(u, "seconds")) m.seconds = jd::num(*sec, up + ".seconds");
+      m.failed = jd::int_or<int>(u, "failed", up, 0);
+      r.usage[phase] = m;
     }
-    if (j.contains("error") && !j["error"].is_null()) {
-      Error e;
-      if (!error_code_from_string(j["error"].at("code").get<std::string>(), e.code))
-        return make_error(ErrorCode::parse_error, "unknown error code in record");
-      e.message = j["error"].value("message", "");
-      r.error = e;
+    if (const json* d = jd::optional_field(j, "diagnosis")) {
+      auto diagnosis = jd::diagnosis_from_value(*d);
+      if (!diagnosis) jd::fail(p + ".diagnosis", diagnosis.error().message);
+      r.diagnosis = *diagnosis;
+    }
+    if (const json* e = jd::optional_field(j, "error")) {
+      Error err;
+      const std::string code = jd::str_field(*e, "code", p + ".error");
+      if (!error_code_from_string(code, err.code)) jd::fail(p + ".error.code", "unknown error code '" + printable(code, 40) + "'");
+      err.message = jd::str_or(*e, "message", p + ".error");
+      r.error = err;
     }
     return r;
-  } catch (const std::exception& e) {
-    return make_error(ErrorCode::parse_error, std::string("iteration record: ") + e.what());
-  }
+  });
 }
 
 json to_value(const SnapshotScore& s) {
@@ -82,23 +88,24 @@ json to_value(const SnapshotScore& s) {
 }
 
 Result<SnapshotScore> score_from_value(const json& j) {
-  try {
+  namespace jd = json_detail;
+  const std::string p = "score";
+  return jd::read([&]() -> Result<SnapshotScore> {
     SnapshotScore s;
-    s.task = j.at("task").get<std::string>();
-    s.snapshot = j.at("snapshot").get<int>();
-    s.has_skill = j.at("has_skill").get<bool>();
-    s.skill_hash = j.at("skill_hash").get<std::string>();
-    s.successes = j.at("successes").get<int>();
-    s.trials = j.at("trials").get<int>();
-    s.reused = j.value("reused", false);
-    s.model_calls = j.value("model_calls", 0);
-    s.failure_kinds = j.at("failure_kinds").get<std::vector<std::string>>();
+    s.task = jd::str_field(j, "task", p);
+    s.snapshot = static_cast<int>(jd::integer(jd::field(j, "snapshot", p), p + ".snapshot"));
+    s.has_skill = jd::boolean(jd::field(j, "has_skill", p), p + ".has_skill");
+    s.skill_hash = jd::str_field(j, "skill_hash", p);
+    s.successes = static_cast<int>(jd::integer(jd::field(j, "successes", p), p + ".successes"));
+    s.trials = static_cast<int>(jd::integer(jd::field(j, "trials", p), p + ".trials"));
+    if (const json* r = jd::optional_field(j, "reused")) s.reused = jd::boolean(*r, p + ".reused");
+    s.model_calls = jd::int_or<int>(j, "model_calls", p, 0);
+    const json& kinds = jd::array(jd::field(j, "failure_kinds", p), p + ".failure_kinds");
+    for (std::size_t i = 0; i < kinds.size(); ++i) s.failure_kinds.push_back(jd::str(kinds[i], jd::element_path(p + ".failure_kinds", i)));
     if (s.snapshot < 1 || s.trials < 0 || s.successes < 0 || s.successes > s.trials)
-      return make_error(ErrorCode::parse_error, "snapshot score: counts out of range");
+      jd::fail(p, "counts out of range");
     return s;
-  } catch (const std::exception& e) {
-    return make_error(ErrorCode::parse_error, std::string("snapshot score: ") + e.what());
-  }
+  });
 }
 
 }  // namespace vireskill::loop::detail

@@ -3,10 +3,12 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
+#include "core/json_internal.hpp"
 #include "models/json_text.hpp"
 
 namespace vireskill {
@@ -61,94 +63,81 @@ Result<void> validate(const ModelConfig& c) {
   return ok();
 }
 
+namespace {
+namespace jd = json_detail;
+
+std::chrono::milliseconds millis(const json& v, const std::string& path) {
+  return std::chrono::milliseconds(jd::integer(v, path));
+}
+
+int bounded_int(const json& v, const std::string& path, long long lo, long long hi) {
+  const long long n = jd::integer(v, path);
+  if (n < lo || n > hi) jd::fail(path, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  return static_cast<int>(n);
+}
+
+// One member of the document; a wrong type or value names its path.
+void read_member(const std::string& key, const json& v, ModelConfig& c) {
+  const std::string path = jd::member_path("$", key);
+  std::map<std::string, std::string*> strings = {
+      {"base_url", &c.base_url},         {"api_key", &c.api_key},
+      {"code_model", &c.code_model},     {"vision_model", &c.vision_model},
+      {"embedding_model", &c.embedding_model}, {"embedding_base_url", &c.embedding_base_url},
+      {"embedding_encoding", &c.embedding_encoding}, {"max_tokens_field", &c.max_tokens_field},
+      {"call_log_path", &c.call_log_path}};
+  std::map<std::string, std::chrono::milliseconds*> durations = {
+      {"connect_timeout_ms", &c.connect_timeout}, {"read_timeout_ms", &c.read_timeout},
+      {"request_timeout_ms", &c.request_timeout}, {"initial_backoff_ms", &c.initial_backoff},
+      {"max_backoff_ms", &c.max_backoff},         {"max_retry_after_ms", &c.max_retry_after}};
+  if (auto s = strings.find(key); s != strings.end()) {
+    *s->second = jd::str(v, path);
+  } else if (auto d = durations.find(key); d != durations.end()) {
+    *d->second = millis(v, path);
+  } else if (key == "api_key_env") {
+    const std::string var = jd::str(v, path);
+    const std::string value = env(var.c_str());
+    if (value.empty()) jd::fail(path, "names '" + var + "', which is not set");
+    c.api_key = value;
+  } else if (key == "embedding_dimension") {
+    c.embedding_dimension = bounded_int(v, path, 0, 1'000'000);
+  } else if (key == "max_retries") {
+    c.max_retries = bounded_int(v, path, 0, 100);
+  } else if (key == "budget") {
+    jd::object(v, path);
+    for (auto b = v.begin(); b != v.end(); ++b) {
+      const std::string bp = jd::member_path(path, b.key());
+      if (b.key() == "max_calls") c.budget.max_calls = jd::integer(b.value(), bp);
+      else if (b.key() == "max_tokens") c.budget.max_tokens = jd::integer(b.value(), bp);
+      else jd::fail(bp, "unknown key budget." + b.key());
+    }
+  } else if (key == "extra_headers") {
+    jd::object(v, path);
+    for (auto h = v.begin(); h != v.end(); ++h) c.extra_headers[h.key()] = jd::str(h.value(), jd::member_path(path, h.key()));
+  } else {
+    jd::fail(path, "unknown key '" + key + "'");
+  }
+}
+}  // namespace
+
 Result<ModelConfig> model_config_from_json(std::string_view text, const ModelConfig& base) {
   json j = json::parse(text.begin(), text.end(), nullptr, false);
   if (j.is_discarded()) return make_error(ErrorCode::parse_error, "model config: not valid JSON");
   if (!j.is_object()) return make_error(ErrorCode::parse_error, "model config: expected a JSON object");
   ModelConfig c = base;
-  // Per-field readers; a wrong type names the field.
-  auto str = [&](const json& v, const std::string& key, std::string& out) -> std::optional<Error> {
-    if (!v.is_string()) return invalid(key + " must be a string");
-    out = v.get<std::string>();
-    return std::nullopt;
-  };
-  auto integer = [&](const json& v, const std::string& key, long long& out) -> std::optional<Error> {
-    if (!v.is_number_integer() && !v.is_number_unsigned()) return invalid(key + " must be an integer");
-    out = v.get<long long>();
-    return std::nullopt;
-  };
-  auto millis = [&](const json& v, const std::string& key, std::chrono::milliseconds& out) -> std::optional<Error> {
-    long long n = 0;
-    if (auto e = integer(v, key, n)) return e;
-    out = std::chrono::milliseconds(n);
-    return std::nullopt;
-  };
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string& key = it.key();
-    const json& v = it.value();
-    std::optional<Error> e;
-    long long n = 0;
-    if (key == "schema") {
-      std::string s;
-      e = str(v, key, s);
-      if (!e && s != "vireskill.model_config/1") {
-        if (s.rfind("vireskill.model_config/", 0) == 0)
-          return make_error(ErrorCode::version_mismatch, "model config: schema '" + s + "' is newer than this build");
-        e = invalid("schema must be \"vireskill.model_config/1\"");
-      }
-    } else if (key == "base_url") e = str(v, key, c.base_url);
-    else if (key == "api_key") e = str(v, key, c.api_key);
-    else if (key == "api_key_env") {
-      std::string var;
-      e = str(v, key, var);
-      if (!e) {
-        const std::string value = env(var.c_str());
-        if (value.empty()) e = invalid("api_key_env names '" + var + "', which is not set");
-        else c.api_key = value;
-      }
-    } else if (key == "code_model") e = str(v, key, c.code_model);
-    else if (key == "vision_model") e = str(v, key, c.vision_model);
-    else if (key == "embedding_model") e = str(v, key, c.embedding_model);
-    else if (key == "embedding_base_url") e = str(v, key, c.embedding_base_url);
-    else if (key == "embedding_encoding") e = str(v, key, c.embedding_encoding);
-    else if (key == "max_tokens_field") e = str(v, key, c.max_tokens_field);
-    else if (key == "call_log_path") e = str(v, key, c.call_log_path);
-    else if (key == "embedding_dimension") {
-      e = integer(v, key, n);
-      if (!e) {
-        if (n < 0 || n > 1'000'000) e = invalid("embedding_dimension out of range");
-        else c.embedding_dimension = static_cast<int>(n);
-      }
-    } else if (key == "max_retries") {
-      e = integer(v, key, n);
-      if (!e) {
-        if (n < 0 || n > 100) e = invalid("max_retries must be in [0, 100]");
-        else c.max_retries = static_cast<int>(n);
-      }
-    } else if (key == "connect_timeout_ms") e = millis(v, key, c.connect_timeout);
-    else if (key == "read_timeout_ms") e = millis(v, key, c.read_timeout);
-    else if (key == "request_timeout_ms") e = millis(v, key, c.request_timeout);
-    else if (key == "initial_backoff_ms") e = millis(v, key, c.initial_backoff);
-    else if (key == "max_backoff_ms") e = millis(v, key, c.max_backoff);
-    else if (key == "max_retry_after_ms") e = millis(v, key, c.max_retry_after);
-    else if (key == "budget") {
-      if (!v.is_object()) e = invalid("budget must be an object");
-      for (auto b = v.begin(); !e && v.is_object() && b != v.end(); ++b) {
-        if (b.key() == "max_calls") e = integer(b.value(), "budget.max_calls", c.budget.max_calls);
-        else if (b.key() == "max_tokens") e = integer(b.value(), "budget.max_tokens", c.budget.max_tokens);
-        else e = invalid("unknown key budget." + b.key());
-      }
-    } else if (key == "extra_headers") {
-      if (!v.is_object()) e = invalid("extra_headers must be an object of strings");
-      for (auto h = v.begin(); !e && v.is_object() && h != v.end(); ++h) {
-        std::string value;
-        e = str(h.value(), "extra_headers." + h.key(), value);
-        if (!e) c.extra_headers[h.key()] = value;
-      }
-    } else {
-      e = invalid("unknown key '" + key + "'");
+  if (const json* schema = jd::optional_field(j, "schema")) {
+    const std::string s = schema->is_string() ? schema->get<std::string>() : std::string();
+    if (s != "vireskill.model_config/1") {
+      if (s.rfind("vireskill.model_config/", 0) == 0)
+        return make_error(ErrorCode::version_mismatch, "model config: schema '" + s + "' is newer than this build");
+      return invalid("$.schema: must be \"vireskill.model_config/1\"");
     }
-    if (e) return *e;
+  }
+  // A wrong type or value in a config is the caller's argument: invalid_argument, naming the path.
+  try {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      if (it.key() != "schema") read_member(it.key(), it.value(), c);
+  } catch (const jd::ReadError& e) {
+    return invalid(e.what());
   }
   if (auto r = validate(c); !r) return r.error();
   return c;

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
+#include "core/json_internal.hpp"
 #include "models/json_text.hpp"
 #include "vireskill/core/encoding.hpp"
 
@@ -15,11 +16,9 @@ using nlohmann::json;
 
 Error bad(std::string msg) { return make_error(ErrorCode::bad_response, std::move(msg)); }
 
-const json* member(const json& j, const char* key) {
-  if (!j.is_object()) return nullptr;
-  auto it = j.find(key);
-  return (it == j.end() || it->is_null()) ? nullptr : &*it;
-}
+// Servers differ in what they leave out: absent and null members read the same.
+using json_detail::optional_field;
+const json* member(const json& j, const char* key) { return optional_field(j, key); }
 
 long long token_count(const json* usage, const char* key) {
   if (!usage) return 0;

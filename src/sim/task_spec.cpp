@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <set>
 
+#include "core/json_internal.hpp"
+
 namespace vireskill::sim::detail {
 namespace {
 
@@ -61,15 +63,48 @@ constexpr Arity kPredicates[] = {
     {"InFrontOf", 2}, {"Behind", 2}, {"InRegion", 2}, {"TurnOn", 1}, {"TurnOff", 1},
 };
 
-Error bad(const std::string& what) { return make_error(ErrorCode::parse_error, "task: " + what); }
+// Every problem is reported as "task: <path>: <what>" (the shared reader's
+// form, core/json_internal.hpp), e.g. "task: $.regions.bowl_region.ranges[0][2]:
+// must lie in [-2, 2] metres, got 5".
+using json_detail::array;
+using json_detail::element_path;
+using json_detail::fail;
+using json_detail::member_path;
+using json_detail::num_in;
+using json_detail::optional_field;
+using json_detail::str;
 
-constexpr double kMaxRegionOffset = 2.0;
+constexpr double kMaxRegionOffset = 2.0;  // metres: the whole scene is well within it
 constexpr double kPi = 3.14159265358979323846;
 
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
+std::array<double, 3> size_array(const json& j, const std::string& path) {
+  if (!j.is_array() || j.empty() || j.size() > 3) fail(path, "must be an array of 1-3 numbers");
+  std::array<double, 3> out{};
+  // From 2 mm (thinner is below MuJoCo's contact margins) to the 2 m scene.
+  for (std::size_t i = 0; i < j.size(); ++i) out[i] = num_in(j[i], element_path(path, i), 0.002, 2.0, "metres");
+  return out;
+}
+
+GoalNode parse_goal(const json& j, const std::string& path, int depth) {
+  if (depth > 16) fail(path, "goal nesting deeper than 16");
+  if (!j.is_array() || j.empty() || !j[0].is_string()) fail(path, "a goal is [\"Op\", args...]");
+  GoalNode node;
+  const auto op = j[0].get<std::string>();
+  if (op == "And" || op == "Or" || op == "Not") {
+    node.op = op == "And" ? GoalNode::Op::all : op == "Or" ? GoalNode::Op::any : GoalNode::Op::negate;
+    if (j.size() < 2) fail(path, op + " needs at least one operand");
+    if (op == "Not" && j.size() != 2) fail(path, "Not takes exactly one operand");
+    for (std::size_t i = 1; i < j.size(); ++i) node.children.push_back(parse_goal(j[i], element_path(path, i), depth + 1));
+    return node;
+  }
+  const auto* pred = std::find_if(std::begin(kPredicates), std::end(kPredicates),
+                                  [&](const Arity& a) { return a.name == op; });
+  if (pred == std::end(kPredicates)) fail(path, "unknown predicate '" + op + "'");
+  if (static_cast<int>(j.size()) - 1 != pred->args)
+    fail(path, op + " takes " + std::to_string(pred->args) + " argument(s)");
+  node.predicate = op;
+  for (std::size_t i = 1; i < j.size(); ++i) node.args.push_back(str(j[i], element_path(path, i)));
+  return node;
 }
 
 // The travel of an articulated part, as the scene builds it (scene.cpp):
@@ -87,250 +122,190 @@ std::optional<std::pair<double, double>> joint_range(const std::vector<ItemSpec>
   return std::nullopt;
 }
 
-Result<std::array<double, 3>> size_array(const json& j, const std::string& where) {
-  if (!j.is_array() || j.empty() || j.size() > 3) return bad(where + " must be an array of 1-3 numbers");
-  std::array<double, 3> out{};
-  for (std::size_t i = 0; i < j.size(); ++i) {
-    if (!j[i].is_number()) return bad(where + " must hold numbers");
-    out[i] = j[i].get<double>();
-    // From 2 mm (thinner is below MuJoCo's contact margins) to the 2 m scene.
-    if (!(out[i] >= 0.002) || out[i] > 2.0) return bad(where + " values must lie in [0.002, 2] metres");
-  }
-  return out;
+/// Task-level fields: id, language, suite, group, libero_source.
+void parse_header(const json& doc, TaskSpec& spec) {
+  spec.task.id = json_detail::str_field(doc, "id", "$");
+  if (spec.task.id.empty()) fail("$.id", "must not be empty");
+  spec.task.description = json_detail::str_field(doc, "language", "$");
+  const std::string suite = json_detail::str_or(doc, "suite", "$");
+  spec.task.suite = suite.empty() ? "builtin" : suite;
+  spec.task.group = json_detail::str_or(doc, "group", "$");
+  if (const json* src = optional_field(doc, "libero_source")) spec.task.metadata["libero_source"] = str(*src, "$.libero_source");
 }
 
-Result<GoalNode> parse_goal(const json& j, int depth) {
-  if (depth > 16) return bad("goal nesting deeper than 16");
-  if (!j.is_array() || j.empty() || !j[0].is_string()) return bad("a goal is [\"Op\", args...]");
-  GoalNode node;
-  const auto op = j[0].get<std::string>();
-  if (op == "And" || op == "Or" || op == "Not") {
-    node.op = op == "And" ? GoalNode::Op::all : op == "Or" ? GoalNode::Op::any : GoalNode::Op::negate;
-    if (j.size() < 2) return bad(op + " needs at least one operand");
-    if (op == "Not" && j.size() != 2) return bad("Not takes exactly one operand");
-    for (std::size_t i = 1; i < j.size(); ++i) {
-      auto child = parse_goal(j[i], depth + 1);
-      if (!child) return child.error();
-      node.children.push_back(std::move(*child));
+ItemSpec parse_item(const json& o, const std::string& path, bool fixture_section) {
+  json_detail::object(o, path);
+  ItemSpec item;
+  item.name = json_detail::str_field(o, "name", path);
+  if (item.name.empty() || item.name == "table") fail(member_path(path, "name"), "invalid item name '" + item.name + "'");
+  const auto kind_name = json_detail::str_field(o, "kind", path);
+  const auto* info = std::find_if(std::begin(kKinds), std::end(kKinds), [&](const KindInfo& k) { return k.name == kind_name; });
+  if (info == std::end(kKinds)) fail(member_path(path, "kind"), "unknown kind '" + kind_name + "' for '" + item.name + "'");
+  item.kind = info->kind;
+  if (fixture_section != is_fixture(item.kind))
+    fail(path, "'" + item.name + "': kind " + kind_name + " belongs in '" + (is_fixture(item.kind) ? "fixtures" : "objects") + "'");
+  item.colour = json_detail::str_or(o, "colour", path, item.kind == Kind::cabinet ? "wood" : "grey");
+  auto colour = palette().find(item.colour);
+  if (colour == palette().end()) fail(member_path(path, "colour"), "unknown colour '" + item.colour + "' for '" + item.name + "'");
+  item.rgba = {colour->second[0], colour->second[1], colour->second[2], 1.0f};
+  item.size_min = item.size_max = info->default_size;
+  if (const json* s = optional_field(o, "size")) {
+    const std::string sp = member_path(path, "size");
+    if (s->is_object()) {
+      item.size_min = size_array(json_detail::field(*s, "min", sp), member_path(sp, "min"));
+      item.size_max = size_array(json_detail::field(*s, "max", sp), member_path(sp, "max"));
+    } else {
+      item.size_min = item.size_max = size_array(*s, sp);
     }
-    return node;
+    for (int i = 0; i < 3; ++i) {
+      if (info->default_size[i] == 0.0) item.size_min[i] = item.size_max[i] = 0.0;
+      else if (item.size_min[i] == 0.0) fail(sp, item.name + ".size needs all dimensions of a " + kind_name);
+      if (item.size_min[i] > item.size_max[i]) fail(sp, item.name + ".size.min exceeds size.max");
+    }
   }
-  const auto* pred = std::find_if(std::begin(kPredicates), std::end(kPredicates),
-                                  [&](const Arity& a) { return a.name == op; });
-  if (pred == std::end(kPredicates)) return bad("unknown predicate '" + op + "'");
-  if (static_cast<int>(j.size()) - 1 != pred->args)
-    return bad(op + " takes " + std::to_string(pred->args) + " argument(s)");
-  node.predicate = op;
-  for (std::size_t i = 1; i < j.size(); ++i) {
-    if (!j[i].is_string()) return bad(op + " arguments must be names");
-    node.args.push_back(j[i].get<std::string>());
+  item.mass = info->default_mass;
+  if (const json* m = optional_field(o, "mass")) item.mass = num_in(*m, member_path(path, "mass"), 0.001, 20.0, "kg");
+  if (const json* f = optional_field(o, "friction")) {
+    item.friction = json_detail::num(*f, member_path(path, "friction"));
+    if (!(item.friction > 0.0) || item.friction > 3.0) fail(member_path(path, "friction"), "must be a number in (0, 3]");
   }
-  return node;
+  if (item.kind == Kind::cabinet) {
+    item.drawers = {"top drawer", "bottom drawer"};
+    if (const json* d = optional_field(o, "drawers")) {
+      if (!d->is_array() || d->size() != 2 || !(*d)[0].is_string() || !(*d)[1].is_string())
+        fail(member_path(path, "drawers"), "must name two drawers, top first");
+      item.drawers = {(*d)[0].get<std::string>(), (*d)[1].get<std::string>()};
+    }
+  }
+  if (item.kind == Kind::lamp)
+    if (const json* on = optional_field(o, "on")) item.initially_on = json_detail::boolean(*on, member_path(path, "on"));
+  return item;
 }
 
-Result<TaskSpec> parse_impl(const json& doc) {
-  if (!doc.is_object()) return bad("the document must be a JSON object");
-  TaskSpec spec;
-  auto str = [&](const char* key, bool required) -> Result<std::string> {
-    if (!doc.contains(key)) {
-      if (required) return bad(std::string("missing '") + key + "'");
-      return std::string();
-    }
-    if (!doc[key].is_string()) return bad(std::string("'") + key + "' must be a string");
-    return doc[key].get<std::string>();
-  };
-  auto id = str("id", true);
-  if (!id) return id.error();
-  if (id->empty()) return bad("'id' must not be empty");
-  auto language = str("language", true);
-  if (!language) return language.error();
-  auto suite = str("suite", false);
-  auto group = str("group", false);
-  if (!suite) return suite.error();
-  if (!group) return group.error();
-  spec.task.id = *id;
-  spec.task.description = *language;
-  spec.task.suite = suite->empty() ? "builtin" : *suite;
-  spec.task.group = *group;
-  if (doc.contains("libero_source")) {
-    if (!doc["libero_source"].is_string()) return bad("'libero_source' must be a string");
-    spec.task.metadata["libero_source"] = doc["libero_source"].get<std::string>();
-  }
-
-  std::set<std::string> names{"table"};
-  // Items: fixtures first (other items may be placed on them), then objects.
+/// Fixtures first (other items may be placed on them), then objects.
+void parse_items(const json& doc, TaskSpec& spec, std::set<std::string>& names) {
   for (const char* section : {"fixtures", "objects"}) {
-    if (!doc.contains(section)) continue;
-    const auto& list = doc[section];
-    if (!list.is_array()) return bad(std::string("'") + section + "' must be an array");
-    for (const auto& o : list) {
-      if (!o.is_object() || !o.contains("name") || !o["name"].is_string() || !o.contains("kind") ||
-          !o["kind"].is_string())
-        return bad(std::string(section) + " entries need string 'name' and 'kind'");
-      ItemSpec item;
-      item.name = o["name"].get<std::string>();
-      if (item.name.empty() || item.name == "table") return bad("invalid item name '" + item.name + "'");
-      const auto kind_name = o["kind"].get<std::string>();
-      const auto* info = std::find_if(std::begin(kKinds), std::end(kKinds),
-                                      [&](const KindInfo& k) { return k.name == kind_name; });
-      if (info == std::end(kKinds)) return bad("unknown kind '" + kind_name + "' for '" + item.name + "'");
-      item.kind = info->kind;
-      const bool fixture_section = std::string_view(section) == "fixtures";
-      if (fixture_section != is_fixture(item.kind))
-        return bad("'" + item.name + "': kind " + kind_name + " belongs in '" +
-                   (is_fixture(item.kind) ? "fixtures" : "objects") + "'");
-      item.colour = o.value("colour", std::string(item.kind == Kind::cabinet ? "wood" : "grey"));
-      auto colour = palette().find(item.colour);
-      if (colour == palette().end()) return bad("unknown colour '" + item.colour + "' for '" + item.name + "'");
-      item.rgba = {colour->second[0], colour->second[1], colour->second[2], 1.0f};
-      item.size_min = item.size_max = info->default_size;
-      if (o.contains("size")) {
-        const auto& s = o["size"];
-        if (s.is_object()) {
-          if (!s.contains("min") || !s.contains("max")) return bad("'size' object needs 'min' and 'max'");
-          auto lo = size_array(s["min"], item.name + ".size.min");
-          auto hi = size_array(s["max"], item.name + ".size.max");
-          if (!lo) return lo.error();
-          if (!hi) return hi.error();
-          item.size_min = *lo;
-          item.size_max = *hi;
-        } else {
-          auto fixed = size_array(s, item.name + ".size");
-          if (!fixed) return fixed.error();
-          item.size_min = item.size_max = *fixed;
-        }
-        for (int i = 0; i < 3; ++i) {
-          if (info->default_size[i] == 0.0) item.size_min[i] = item.size_max[i] = 0.0;
-          else if (item.size_min[i] == 0.0) return bad(item.name + ".size needs all dimensions of a " + kind_name);
-          if (item.size_min[i] > item.size_max[i]) return bad(item.name + ".size.min exceeds size.max");
-        }
-      }
-      item.mass = info->default_mass;
-      if (o.contains("mass")) {
-        if (!o["mass"].is_number() || !(o["mass"].get<double>() >= 0.001) || o["mass"].get<double>() > 20.0)
-          return bad(item.name + ".mass must be a number in [0.001, 20] kg");
-        item.mass = o["mass"].get<double>();
-      }
-      if (o.contains("friction")) {
-        if (!o["friction"].is_number() || !(o["friction"].get<double>() > 0.0) || o["friction"].get<double>() > 3.0)
-          return bad(item.name + ".friction must be a number in (0, 3]");
-        item.friction = o["friction"].get<double>();
-      }
-      if (item.kind == Kind::cabinet) {
-        item.drawers = {"top drawer", "bottom drawer"};
-        if (o.contains("drawers")) {
-          const auto& d = o["drawers"];
-          if (!d.is_array() || d.size() != 2 || !d[0].is_string() || !d[1].is_string())
-            return bad(item.name + ".drawers must name two drawers, top first");
-          item.drawers = {d[0].get<std::string>(), d[1].get<std::string>()};
-        }
-      }
-      if (item.kind == Kind::lamp && o.contains("on")) {
-        if (!o["on"].is_boolean()) return bad(item.name + ".on must be true or false");
-        item.initially_on = o["on"].get<bool>();
-      }
+    const json* list = optional_field(doc, section);
+    if (!list) continue;
+    const std::string sp = member_path("$", section);
+    array(*list, sp);
+    for (std::size_t k = 0; k < list->size(); ++k) {
+      const std::string path = element_path(sp, k);
+      ItemSpec item = parse_item((*list)[k], path, std::string_view(section) == "fixtures");
       std::vector<std::string> new_names{item.name};
       for (const auto& d : item.drawers) new_names.push_back(d);
       if (item.kind == Kind::lamp) new_names.push_back(item.name + " switch");
       for (const auto& n : new_names)
-        if (!names.insert(n).second) return bad("duplicate name '" + n + "'");
+        if (!names.insert(n).second) fail(path, "duplicate name '" + n + "'");
       spec.items.push_back(std::move(item));
     }
   }
-  if (spec.items.empty()) return bad("a task needs at least one object or fixture");
+  if (spec.items.empty()) fail("$", "a task needs at least one object or fixture");
+}
 
-  if (doc.contains("regions")) {
-    const auto& regions = doc["regions"];
-    if (!regions.is_object()) return bad("'regions' must be an object of name -> region");
-    for (auto it = regions.begin(); it != regions.end(); ++it) {
-      Region r;
-      r.name = it.key();
-      const auto& v = it.value();
-      if (!v.is_object()) return bad("region '" + r.name + "' must be an object");
-      r.target = v.value("target", std::string("table"));
-      if (!names.count(r.target)) return bad("region '" + r.name + "' targets unknown '" + r.target + "'");
-      if (!v.contains("ranges") || !v["ranges"].is_array() || v["ranges"].empty())
-        return bad("region '" + r.name + "' needs 'ranges': [[x_min, y_min, x_max, y_max], ...]");
-      for (const auto& range : v["ranges"]) {
-        if (!range.is_array() || range.size() != 4) return bad("region '" + r.name + "' ranges hold 4 numbers");
-        std::array<double, 4> a{};
-        for (int i = 0; i < 4; ++i) {
-          if (!range[i].is_number()) return bad("region '" + r.name + "' ranges hold numbers");
-          a[i] = range[i].get<double>();
-          // Offsets from the target in metres: the whole scene is well within 2 m.
-          if (!std::isfinite(a[i]) || std::abs(a[i]) > kMaxRegionOffset)
-            return bad("region '" + r.name + "' range values must lie in [-2, 2] metres");
-        }
-        if (a[0] > a[2] || a[1] > a[3]) return bad("region '" + r.name + "' range has min > max");
-        r.ranges.push_back(a);
-      }
-      if (v.contains("yaw")) {
-        const auto& y = v["yaw"];
-        if (!y.is_array() || y.size() != 2 || !y[0].is_number() || !y[1].is_number() || y[0] > y[1] ||
-            std::abs(y[0].get<double>()) > 2 * kPi || std::abs(y[1].get<double>()) > 2 * kPi)
-          return bad("region '" + r.name + "' yaw is [min, max] in radians, within [-2 pi, 2 pi]");
-        r.yaw_min = y[0].get<double>();
-        r.yaw_max = y[1].get<double>();
-      }
-      if (names.count(r.name)) return bad("region name '" + r.name + "' clashes with an item");
-      spec.regions.push_back(std::move(r));
+void parse_regions(const json& doc, TaskSpec& spec, const std::set<std::string>& names) {
+  const json* regions = optional_field(doc, "regions");
+  if (!regions) return;
+  if (!regions->is_object()) fail("$.regions", "must be an object of name -> region");
+  for (auto it = regions->begin(); it != regions->end(); ++it) {
+    Region r;
+    r.name = it.key();
+    const std::string path = member_path("$.regions", r.name);
+    const json& v = json_detail::object(it.value(), path);
+    r.target = json_detail::str_or(v, "target", path, "table");
+    if (!names.count(r.target)) fail(member_path(path, "target"), "region '" + r.name + "' targets unknown '" + r.target + "'");
+    const json* ranges = optional_field(v, "ranges");
+    if (!ranges || !ranges->is_array() || ranges->empty())
+      fail(path, "region '" + r.name + "' needs 'ranges': [[x_min, y_min, x_max, y_max], ...]");
+    for (std::size_t k = 0; k < ranges->size(); ++k) {
+      const std::string rp = element_path(member_path(path, "ranges"), k);
+      const json& range = (*ranges)[k];
+      if (!range.is_array() || range.size() != 4) fail(rp, "region '" + r.name + "' ranges hold 4 numbers");
+      std::array<double, 4> a{};
+      for (std::size_t i = 0; i < 4; ++i)
+        a[i] = num_in(range[i], element_path(rp, i), -kMaxRegionOffset, kMaxRegionOffset, "metres");
+      if (a[0] > a[2] || a[1] > a[3]) fail(rp, "region '" + r.name + "' range has min > max");
+      r.ranges.push_back(a);
     }
+    if (const json* y = optional_field(v, "yaw")) {
+      const std::string yp = member_path(path, "yaw");
+      if (!y->is_array() || y->size() != 2) fail(yp, "region '" + r.name + "' yaw is [min, max] in radians");
+      r.yaw_min = num_in((*y)[0], element_path(yp, 0), -2 * kPi, 2 * kPi, "radians");
+      r.yaw_max = num_in((*y)[1], element_path(yp, 1), -2 * kPi, 2 * kPi, "radians");
+      if (r.yaw_min > r.yaw_max) fail(yp, "region '" + r.name + "' yaw is [min, max] in radians");
+    }
+    if (names.count(r.name)) fail(path, "region name '" + r.name + "' clashes with an item");
+    spec.regions.push_back(std::move(r));
   }
-  auto region_or_item = [&](const std::string& n) {
-    return names.count(n) || std::any_of(spec.regions.begin(), spec.regions.end(),
-                                         [&](const Region& r) { return r.name == n; });
-  };
+}
 
-  if (!doc.contains("init") || !doc["init"].is_array()) return bad("missing 'init' (placements)");
+bool region_or_item(const TaskSpec& spec, const std::set<std::string>& names, const std::string& n) {
+  return names.count(n) ||
+         std::any_of(spec.regions.begin(), spec.regions.end(), [&](const Region& r) { return r.name == n; });
+}
+
+void parse_placements(const json& doc, TaskSpec& spec, const std::set<std::string>& names) {
+  const json* init = optional_field(doc, "init");
+  if (!init || !init->is_array()) fail("$.init", "missing 'init' (placements)");
   std::set<std::string> placed;
-  for (const auto& p : doc["init"]) {
+  for (std::size_t k = 0; k < init->size(); ++k) {
+    const std::string path = element_path("$.init", k);
+    const json& p = (*init)[k];
     if (!p.is_array() || p.size() != 3 || !p[0].is_string() || !p[1].is_string() || !p[2].is_string())
-      return bad("init entries are [\"On\"|\"In\", item, region-or-item]");
+      fail(path, "init entries are [\"On\"|\"In\", item, region-or-item]");
     Placement pl{p[0].get<std::string>(), p[1].get<std::string>(), p[2].get<std::string>()};
-    if (pl.relation != "On" && pl.relation != "In") return bad("init relation must be On or In");
-    const auto* item = [&]() -> const ItemSpec* {
-      for (const auto& i : spec.items)
-        if (i.name == pl.item) return &i;
-      return nullptr;
-    }();
-    if (!item) return bad("init places unknown item '" + pl.item + "'");
-    if (!region_or_item(pl.target) || pl.target == "table")
-      return bad("init target '" + pl.target + "' is not a region or item");
-    if (!placed.insert(pl.item).second) return bad("'" + pl.item + "' is placed twice");
+    if (pl.relation != "On" && pl.relation != "In") fail(path, "init relation must be On or In");
+    const bool known = std::any_of(spec.items.begin(), spec.items.end(), [&](const ItemSpec& i) { return i.name == pl.item; });
+    if (!known) fail(path, "init places unknown item '" + pl.item + "'");
+    if (!region_or_item(spec, names, pl.target) || pl.target == "table")
+      fail(path, "init target '" + pl.target + "' is not a region or item");
+    if (!placed.insert(pl.item).second) fail(path, "'" + pl.item + "' is placed twice");
     // Targets must be placed before the items on them.
-    const bool target_is_item = std::any_of(spec.items.begin(), spec.items.end(),
-                                            [&](const ItemSpec& i) { return i.name == pl.target; });
-    if (target_is_item && !placed.count(pl.target)) return bad("place '" + pl.target + "' before '" + pl.item + "'");
+    const bool target_is_item =
+        std::any_of(spec.items.begin(), spec.items.end(), [&](const ItemSpec& i) { return i.name == pl.target; });
+    if (target_is_item && !placed.count(pl.target)) fail(path, "place '" + pl.target + "' before '" + pl.item + "'");
     spec.placements.push_back(std::move(pl));
   }
   for (const auto& i : spec.items)
-    if (!placed.count(i.name)) return bad("'" + i.name + "' has no init placement");
+    if (!placed.count(i.name)) fail("$.init", "'" + i.name + "' has no init placement");
+}
 
-  if (doc.contains("init_joints")) {
-    const auto& j = doc["init_joints"];
-    if (!j.is_object()) return bad("'init_joints' must be an object of part name -> value");
-    for (auto it = j.begin(); it != j.end(); ++it) {
-      if (!names.count(it.key())) return bad("init_joints names unknown part '" + it.key() + "'");
-      if (!it.value().is_number()) return bad("init_joints values must be numbers");
-      const double value = it.value().get<double>();
-      auto range = joint_range(spec.items, it.key());
-      if (!range)
-        return bad("init_joints: '" + it.key() + "' is not a drawer, button or lamp switch");
-      if (!(value >= range->first && value <= range->second))
-        return bad("init_joints: '" + it.key() + "' must lie in [" + number(range->first) + ", " +
-                   number(range->second) + "], got " + number(value));
-      spec.joints.emplace_back(it.key(), value);
+void parse_joints(const json& doc, TaskSpec& spec, const std::set<std::string>& names) {
+  const json* j = optional_field(doc, "init_joints");
+  if (!j) return;
+  if (!j->is_object()) fail("$.init_joints", "must be an object of part name -> value");
+  for (auto it = j->begin(); it != j->end(); ++it) {
+    const std::string path = member_path("$.init_joints", it.key());
+    if (!names.count(it.key())) fail(path, "init_joints names unknown part '" + it.key() + "'");
+    auto range = joint_range(spec.items, it.key());
+    if (!range) fail(path, "init_joints: '" + it.key() + "' is not a drawer, button or lamp switch");
+    try {
+      spec.joints.emplace_back(it.key(), num_in(it.value(), path, range->first, range->second));
+    } catch (const json_detail::ReadError& e) {
+      fail(path, "init_joints: '" + it.key() + "' " + std::string(e.what()).substr(path.size() + 2));
     }
   }
-  if (!doc.contains("goal")) return bad("missing 'goal'");
-  auto goal = parse_goal(doc["goal"], 0);
-  if (!goal) return goal.error();
+}
+
+void parse_goal_section(const json& doc, TaskSpec& spec, const std::set<std::string>& names) {
+  spec.goal = parse_goal(json_detail::field(doc, "goal", "$"), "$.goal", 0);
   std::vector<const GoalNode*> leaves;
-  collect_leaves(*goal, leaves);
+  collect_leaves(spec.goal, leaves);
   for (const auto* leaf : leaves)
     for (const auto& a : leaf->args)
-      if (!region_or_item(a)) return bad("goal " + leaf->predicate + " names unknown '" + a + "'");
-  spec.goal = std::move(*goal);
+      if (!region_or_item(spec, names, a)) fail("$.goal", "goal " + leaf->predicate + " names unknown '" + a + "'");
+}
+
+TaskSpec parse_document(const json& doc) {
+  json_detail::object(doc, "$");
+  TaskSpec spec;
+  parse_header(doc, spec);
+  std::set<std::string> names{"table"};
+  parse_items(doc, spec, names);
+  parse_regions(doc, spec, names);
+  parse_placements(doc, spec, names);
+  parse_joints(doc, spec, names);
+  parse_goal_section(doc, spec, names);
   return spec;
 }
 
@@ -345,13 +320,9 @@ std::string_view to_string(Kind kind) {
 bool is_fixture(Kind kind) { return kind == Kind::cabinet || kind == Kind::button || kind == Kind::lamp; }
 
 Result<TaskSpec> parse_task_spec(std::string_view json_text) {
-  json doc = json::parse(json_text.begin(), json_text.end(), nullptr, /*allow_exceptions=*/false);
-  if (doc.is_discarded()) return bad("malformed JSON");
-  try {
-    return parse_impl(doc);
-  } catch (const std::exception& e) {  // nlohmann type errors on unexpected shapes
-    return bad(e.what());
-  }
+  const json doc = json::parse(json_text.begin(), json_text.end(), nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded()) return make_error(ErrorCode::parse_error, "task: malformed JSON");
+  return json_detail::read([&]() -> Result<TaskSpec> { return parse_document(doc); }, "task");
 }
 
 std::string describe(const GoalNode& node) {

@@ -76,7 +76,7 @@ region = next(iter(task["regions"]))
 task["regions"][region]["ranges"] = [[-1e308, -1e308, 1e308, 1e308]]
 json.dump(task, open(sys.argv[2] + "/huge_region.json", "w"))
 PY
-expect_error "range values must lie in \[-2, 2\] metres" "$bin" tasks list --tasks-dir "$work/bad_tasks"
+expect_error "ranges\[0\]\[0\]: must lie in \[-2, 2\] metres" "$bin" tasks list --tasks-dir "$work/bad_tasks"
 # A stored row with corrupted bytes: the error quotes them escaped, never raw.
 cp "$work/run/vireskill.db" "$work/corrupt.db"
 sqlite3 "$work/corrupt.db" "UPDATE skill_versions SET plan_json = CAST(X'7B22FF1B5B33316D' AS TEXT)"

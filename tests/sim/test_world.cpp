@@ -72,7 +72,7 @@ TEST_CASE("task format: every malformed document is a parse_error naming the pro
     return t.replace(pos, from.size(), to);
   };
   expect_error("{not json", "malformed JSON");
-  expect_error("[1, 2]", "JSON object");
+  expect_error("[1, 2]", "$: expected an object");
   expect_error(replaced("\"kind\": \"block\", \"colour\": \"red\"", "\"kind\": \"spaceship\""), "unknown kind");
   expect_error(replaced("\"colour\": \"red\"", "\"colour\": \"mauve\""), "unknown colour");
   expect_error(replaced("[\"On\", \"red block\", \"blue block\"]", "[\"Atop\", \"red block\", \"blue block\"]"),
@@ -82,14 +82,15 @@ TEST_CASE("task format: every malformed document is a parse_error naming the pro
                "unknown 'green block'");
   expect_error(replaced("\"name\": \"blue block\"", "\"name\": \"red block\""), "duplicate name");
   expect_error(replaced("[\"On\", \"blue block\", \"b_region\"], ", ""), "no init placement");
-  expect_error(replaced("\"id\": \"test/blocks\", ", ""), "missing 'id'");
+  expect_error(replaced("\"id\": \"test/blocks\", ", ""), "$.id: missing");
   expect_error(replaced("[[0.0, 0.0, 0.0, 0.0]]", "[[0.1, 0.0, 0.0, 0.0]]"), "min > max");
   expect_error(replaced("{\"name\": \"cabinet\", \"kind\": \"cabinet\"}", "{\"name\": \"cabinet\", \"kind\": \"block\"}"),
                "belongs in 'objects'");
   expect_error(replaced("\"kind\": \"block\", \"colour\": \"red\"", "\"kind\": \"block\", \"colour\": \"red\", \"size\": [0, 1, 1]"),
                "size");
   // Numbers within stated ranges, checked when the file is read (not when training first uses it).
-  expect_error(replaced("[[0.0, 0.0, 0.0, 0.0]]", "[[-1e308, 0.0, 1e308, 0.0]]"), "range values must lie in [-2, 2] metres");
+  expect_error(replaced("[[0.0, 0.0, 0.0, 0.0]]", "[[-1e308, 0.0, 1e308, 0.0]]"),
+               "$.regions.b_region.ranges[0][0]: must lie in [-2, 2] metres, got -1e+308");
   expect_error(replaced("[[0.2, -0.3, 0.4, 0.3]]", "[[0.2, -0.3, 2.5, 0.3]]"), "[-2, 2] metres");
   expect_error(replaced("\"regions_note\"", "\"init_joints\": {\"top drawer\": 5.0},\n  \"regions_note\""),
                "init_joints: 'top drawer' must lie in [0, ");
