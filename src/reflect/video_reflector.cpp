@@ -137,44 +137,48 @@ std::size_t VideoReflector::cached_summaries() const {
   return summaries_.size();
 }
 
-Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
-  if (skill.plan.steps.empty()) return make_error(ErrorCode::invalid_argument, "the skill's plan is empty");
+namespace {
 
+/// One diagnosis: what every phase reads, and the two prompt helpers.
+struct Session {
+  const Task& task;
+  const Skill& skill;
+  const Rollout& rollout;
+  const CallControl& control;
+  const VideoReflectorOptions& options;
+  std::vector<Chunk> chunks;
+  std::string task_line;
   Reflection out;
-  const auto chunks = split_into_chunks(skill.plan, rollout.steps);
 
-  // 1. The rollout ended on an error: the error is the diagnosis.
-  if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.chunk_frames)) {
-    out.diagnosis = std::move(*e);
-    return out;
-  }
-  if (rollout.frames.empty())
-    return make_error(ErrorCode::unsupported, "VideoReflector needs the rollout's frames; this rollout has none");
-
-  const std::string task_line = "Task: " + task.description + "\n\n";
-  auto images_of = [&](const std::vector<int>& frames) -> Result<std::vector<Image>> {
+  Result<std::vector<Image>> images_of(const std::vector<int>& frames) const {
     std::vector<Image> images;
     for (int f : frames) {
-      auto img = prompt_image(rollout.frames[static_cast<std::size_t>(f)], options_.image_width, options_.image_height);
+      auto img = prompt_image(rollout.frames[static_cast<std::size_t>(f)], options.image_width, options.image_height);
       if (!img) return make_error(img.error().code, "frame " + std::to_string(f) + ": " + img.error().message);
       images.push_back(std::move(*img));
     }
     return images;
-  };
-  auto request = [&](std::string_view system, std::string user, std::vector<Image> images, const std::string& model,
-                     std::string phase, std::string schema_name, std::string schema) {
+  }
+  ChatRequest request(std::string_view system, std::string user, std::vector<Image> images, const std::string& model,
+                      std::string phase, std::string schema_name = {}, std::string schema = {}) const {
     ChatRequest r;
     r.messages.push_back(ChatMessage{"system", std::string(system), {}});
     r.messages.push_back(ChatMessage{"user", std::move(user), std::move(images)});
     r.model = model;
-    r.max_tokens = options_.max_tokens;
+    r.max_tokens = options.max_tokens;
     r.phase = std::move(phase);
     r.control = control;
     if (!schema.empty()) r.response_format = ResponseSchema{std::move(schema_name), std::move(schema)};
     return r;
-  };
+  }
+};
 
-  // 2. One sentence per chunk (cached per skill content and chunk).
+}  // namespace
+
+Result<std::vector<std::string>> VideoReflector::summarise(
+    const Skill& skill, const Rollout& rollout, const std::vector<Chunk>& chunks,
+    const std::function<Result<std::string>(const std::string& chunk_code)>& ask) {
+  // Cached per skill content, chunk and code: diagnosing the same skill again asks nothing.
   const std::string hash = skill.content_hash();
   std::vector<std::string> summaries;
   for (const auto& c : chunks) {
@@ -187,18 +191,9 @@ Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& sk
         continue;
       }
     }
-    ChatRequest r = request(prompts::kSummariseSystem, task_line + "Chunk:\n" + code, {}, options_.llm_model,
-                            "summarise", "", "");
-    r.max_tokens = std::min(options_.max_tokens, 128);
-    auto s = detail::ask(
-        *llm_, std::move(r),
-        [](const std::string& reply) -> std::optional<std::string> {
-          if (one_line(reply).empty()) return "the summary is empty";
-          return std::nullopt;
-        },
-        out.usage);
-    if (!s) return std::move(s).error();
-    summaries.push_back(one_line(*s));
+    auto answer = ask(code);
+    if (!answer) return std::move(answer).error();
+    summaries.push_back(one_line(*answer));
     std::lock_guard lock(cache_mutex_);
     if (summaries_.emplace(key, summaries.back()).second) {
       summary_order_.push_back(key);
@@ -208,94 +203,150 @@ Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& sk
       }
     }
   }
-  std::string summary_text = "Chunk summaries:\n";
-  for (const auto& c : chunks)
-    summary_text += "[" + std::to_string(c.index) + "] (" + steps_range(c) + ") " +
-                    summaries[static_cast<std::size_t>(c.index)] + "\n";
+  return summaries;
+}
 
-  // 3. The VLM watches the down-sampled video and names the first failing chunk.
-  const int total_frames = static_cast<int>(rollout.frames.size());
-  const std::vector<int> video = sample_frames(0, total_frames, options_.frames);
-  auto video_images = images_of(video);
+namespace {
+
+struct Verdict {
+  int failing_chunk = -1;  ///< -1: every chunk did what its summary says
+  std::string reason;
+  std::vector<int> video;  ///< the frames shown
+};
+
+/// Phase 3: the VLM watches the down-sampled video and names the first failing chunk.
+Result<Verdict> watch_video(Session& s, LanguageModel& vlm, const std::string& summary_text) {
+  Verdict v;
+  const int total_frames = static_cast<int>(s.rollout.frames.size());
+  v.video = sample_frames(0, total_frames, s.options.frames);
+  auto video_images = s.images_of(v.video);
   if (!video_images) return std::move(video_images).error();
-  std::string video_text = task_line + summary_text + "\nThe task was not completed. The " +
-                           std::to_string(video.size()) + " images are frames of the execution video (" +
-                           std::to_string(total_frames) + " frames in all), uniformly sampled, in time order:\n";
-  for (std::size_t i = 0; i < video.size(); ++i) {
-    const int c = chunk_of_frame(chunks, rollout, video[i]);
-    video_text += "image " + std::to_string(i + 1) + ": video frame " + std::to_string(video[i]) +
-                  (c >= 0 ? ", chunk " + std::to_string(c) : std::string(", outside any chunk")) + "\n";
+  std::string text = s.task_line + summary_text + "\nThe task was not completed. The " + std::to_string(v.video.size()) +
+                     " images are frames of the execution video (" + std::to_string(total_frames) +
+                     " frames in all), uniformly sampled, in time order:\n";
+  for (std::size_t i = 0; i < v.video.size(); ++i) {
+    const int c = chunk_of_frame(s.chunks, s.rollout, v.video[i]);
+    text += "image " + std::to_string(i + 1) + ": video frame " + std::to_string(v.video[i]) +
+            (c >= 0 ? ", chunk " + std::to_string(c) : std::string(", outside any chunk")) + "\n";
   }
-  video_text += "\n" + std::string(prompts::kVideoQuestion);
-  const int n_chunks = static_cast<int>(chunks.size());
+  text += "\n" + std::string(prompts::kVideoQuestion);
+  const int n_chunks = static_cast<int>(s.chunks.size());
   auto verdict = detail::ask_json(
-      *vlm_,
-      request(prompts::kVideoSystem, std::move(video_text), std::move(*video_images), options_.vlm_model,
-              "reflect_video", "video_check", prompts::video_schema()),
+      vlm,
+      s.request(prompts::kVideoSystem, std::move(text), std::move(*video_images), s.options.vlm_model, "reflect_video",
+                "video_check", prompts::video_schema()),
       [&](const json& j) -> std::optional<std::string> {
         if (auto bad = detail::require_int(j, "first_failing_chunk", -1, n_chunks - 1)) return bad;
         return detail::require_string(j, "reason");
       },
-      out.usage);
+      s.out.usage);
   if (!verdict) return std::move(verdict).error();
-  const int failing = detail::int_or(*verdict, "first_failing_chunk", -1);
-  const std::string reason = (*verdict)["reason"].get<std::string>();
-  Diagnosis& d = out.diagnosis;
+  v.failing_chunk = detail::int_or(*verdict, "first_failing_chunk", -1);
+  v.reason = (*verdict)["reason"].get<std::string>();
+  return v;
+}
 
-  if (failing >= 0) {
-    // 4. The failing chunk: its code, its frames and its objects -> a grounded explanation.
-    const Chunk& c = chunks[static_cast<std::size_t>(failing)];
-    const auto [fb, fe] = detail::clamp_frames(rollout, c.frame_begin, c.frame_end);
-    const std::vector<int> frames = sample_frames(fb, fe, options_.chunk_frames);
-    auto images = images_of(frames);
-    if (!images) return std::move(images).error();
-    std::string text = task_line + "Failing chunk [" + std::to_string(c.index) + "] (" + steps_range(c) +
-                       "): " + summaries[static_cast<std::size_t>(c.index)] + "\nWhat the video check saw: " + reason +
-                       "\n\nThe chunk's lines and the code that ran for each:\n" + chunk_code(skill, rollout, c);
-    if (auto props = object_properties(skill, rollout, c); !props.empty()) text += "\n" + props;
-    if (frames.empty()) {
-      text += "\nNo video frames were recorded for this chunk.\n";
-    } else {
-      text += "\nThe " + std::to_string(frames.size()) + " images are this chunk's frames in time order:";
-      for (std::size_t i = 0; i < frames.size(); ++i)
-        text += std::string(i ? "," : "") + " image " + std::to_string(i + 1) + " = video frame " +
-                std::to_string(frames[i]);
-      text += "\n";
-    }
-    text += "\n" + std::string(prompts::kChunkQuestion);
-    const int chunk_len = c.last_step - c.first_step + 1;
-    auto why = detail::ask_json(
-        *vlm_,
-        request(prompts::kChunkSystem, std::move(text), std::move(*images), options_.vlm_model, "reflect_chunk",
-                "chunk_explanation", prompts::chunk_schema()),
-        [&](const json& j) -> std::optional<std::string> {
-          if (auto bad = detail::require_string(j, "explanation")) return bad;
-          if (auto bad = detail::require_cause(j, "cause")) return bad;
-          return detail::require_int(j, "failing_step", 0, chunk_len - 1, /*optional=*/true);
-        },
-        out.usage);
-    if (!why) return std::move(why).error();
-    d.kind = DiagnosisKind::execution_failure;
-    d.chunk_index = c.index;
-    const int in_chunk = detail::int_or(*why, "failing_step", -1);
-    d.step_index = in_chunk >= 0 ? c.first_step + in_chunk : -1;
-    d.explanation = (*why)["explanation"].get<std::string>();
-    d.cause = detail::cause_or(*why, "cause", FailureCause::unknown);
-    d.evidence_frames = frames;
-    return out;
+/// Phase 4: the failing chunk's code, frames and objects -> a grounded explanation.
+Result<void> explain_chunk(Session& s, LanguageModel& vlm, const Chunk& c, const std::string& summary,
+                           const std::string& reason) {
+  const auto [fb, fe] = detail::clamp_frames(s.rollout, c.frame_begin, c.frame_end);
+  const std::vector<int> frames = sample_frames(fb, fe, s.options.chunk_frames);
+  auto images = s.images_of(frames);
+  if (!images) return std::move(images).error();
+  std::string text = s.task_line + "Failing chunk [" + std::to_string(c.index) + "] (" + steps_range(c) + "): " + summary +
+                     "\nWhat the video check saw: " + reason + "\n\nThe chunk's lines and the code that ran for each:\n" +
+                     chunk_code(s.skill, s.rollout, c);
+  if (auto props = object_properties(s.skill, s.rollout, c); !props.empty()) text += "\n" + props;
+  if (frames.empty()) {
+    text += "\nNo video frames were recorded for this chunk.\n";
+  } else {
+    text += "\nThe " + std::to_string(frames.size()) + " images are this chunk's frames in time order:";
+    for (std::size_t i = 0; i < frames.size(); ++i)
+      text += std::string(i ? "," : "") + " image " + std::to_string(i + 1) + " = video frame " + std::to_string(frames[i]);
+    text += "\n";
   }
+  text += "\n" + std::string(prompts::kChunkQuestion);
+  const int chunk_len = c.last_step - c.first_step + 1;
+  auto why = detail::ask_json(
+      vlm,
+      s.request(prompts::kChunkSystem, std::move(text), std::move(*images), s.options.vlm_model, "reflect_chunk",
+                "chunk_explanation", prompts::chunk_schema()),
+      [&](const json& j) -> std::optional<std::string> {
+        if (auto bad = detail::require_string(j, "explanation")) return bad;
+        if (auto bad = detail::require_cause(j, "cause")) return bad;
+        return detail::require_int(j, "failing_step", 0, chunk_len - 1, /*optional=*/true);
+      },
+      s.out.usage);
+  if (!why) return std::move(why).error();
+  Diagnosis& d = s.out.diagnosis;
+  d.kind = DiagnosisKind::execution_failure;
+  d.chunk_index = c.index;
+  const int in_chunk = detail::int_or(*why, "failing_step", -1);
+  d.step_index = in_chunk >= 0 ? c.first_step + in_chunk : -1;
+  d.explanation = (*why)["explanation"].get<std::string>();
+  d.cause = detail::cause_or(*why, "cause", FailureCause::unknown);
+  d.evidence_frames = frames;
+  return ok();
+}
 
-  // 5. Every chunk succeeded but the task failed: the plan's logic is wrong.
-  std::string text = task_line + "Plan:\n" + detail::plan_listing(skill.plan) + "\n" + summary_text +
-                     "\nThe video check found that every chunk did what its summary says: " + reason + "\n\n" +
+/// Phase 5: every chunk succeeded but the task failed: the plan's logic is wrong.
+Result<void> check_logic(Session& s, LanguageModel& llm, const std::string& summary_text,
+                         const Verdict& verdict) {
+  std::string text = s.task_line + "Plan:\n" + detail::plan_listing(s.skill.plan) + "\n" + summary_text +
+                     "\nThe video check found that every chunk did what its summary says: " + verdict.reason + "\n\n" +
                      std::string(prompts::kLogicQuestion);
-  auto logic = detail::ask_logic_check(*llm_,
-                                       request(prompts::kLogicSystem, std::move(text), {}, options_.llm_model,
-                                               "reflect_logic", "logic_check", prompts::logic_schema()),
-                                       skill.plan, chunks, d, out.usage);
+  auto logic = detail::ask_logic_check(llm,
+                                       s.request(prompts::kLogicSystem, std::move(text), {}, s.options.llm_model,
+                                                 "reflect_logic", "logic_check", prompts::logic_schema()),
+                                       s.skill.plan, s.chunks, s.out.diagnosis, s.out.usage);
   if (!logic) return std::move(logic).error();
-  d.evidence_frames = video;
-  return out;
+  s.out.diagnosis.evidence_frames = verdict.video;
+  return ok();
+}
+
+}  // namespace
+
+Result<Reflection> VideoReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
+                                              const CallControl& control) {
+  if (skill.plan.steps.empty()) return make_error(ErrorCode::invalid_argument, "the skill's plan is empty");
+  Session s{task, skill, rollout, control, options_, split_into_chunks(skill.plan, rollout.steps),
+            "Task: " + task.description + "\n\n", {}};
+
+  // 1. The rollout ended on an error: the error is the diagnosis.
+  if (auto e = detail::terminal_error_diagnosis(skill, rollout, s.chunks, options_.chunk_frames)) {
+    s.out.diagnosis = std::move(*e);
+    return std::move(s.out);
+  }
+  if (rollout.frames.empty())
+    return make_error(ErrorCode::unsupported, "VideoReflector needs the rollout's frames; this rollout has none");
+
+  auto summaries = summarise(skill, rollout, s.chunks, [&](const std::string& code) {  // 2.
+    ChatRequest r = s.request(prompts::kSummariseSystem, s.task_line + "Chunk:\n" + code, {}, options_.llm_model, "summarise");
+    r.max_tokens = std::min(options_.max_tokens, 128);
+    return detail::ask(
+        *llm_, std::move(r),
+        [](const std::string& reply) -> std::optional<std::string> {
+          if (one_line(reply).empty()) return "the summary is empty";
+          return std::nullopt;
+        },
+        s.out.usage);
+  });
+  if (!summaries) return std::move(summaries).error();
+  std::string summary_text = "Chunk summaries:\n";
+  for (const auto& c : s.chunks)
+    summary_text += "[" + std::to_string(c.index) + "] (" + steps_range(c) + ") " +
+                    (*summaries)[static_cast<std::size_t>(c.index)] + "\n";
+
+  auto verdict = watch_video(s, *vlm_, summary_text);  // 3.
+  if (!verdict) return std::move(verdict).error();
+  if (verdict->failing_chunk >= 0) {  // 4.
+    const Chunk& c = s.chunks[static_cast<std::size_t>(verdict->failing_chunk)];
+    if (auto r = explain_chunk(s, *vlm_, c, (*summaries)[static_cast<std::size_t>(c.index)], verdict->reason); !r)
+      return std::move(r).error();
+    return std::move(s.out);
+  }
+  if (auto r = check_logic(s, *llm_, summary_text, *verdict); !r) return std::move(r).error();  // 5.
+  return std::move(s.out);
 }
 
 }  // namespace vireskill::reflect

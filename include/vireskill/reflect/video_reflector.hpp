@@ -39,6 +39,7 @@
 
 #include <cstddef>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -46,6 +47,7 @@
 
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/reflector.hpp"
+#include "vireskill/reflect/chunking.hpp"
 
 namespace vireskill::reflect {
 
@@ -78,6 +80,11 @@ class VIRESKILL_EXPORT VideoReflector final : public Reflector {
 
  private:
   VideoReflector(std::shared_ptr<LanguageModel> llm, std::shared_ptr<LanguageModel> vlm, VideoReflectorOptions options);
+  /// Phase 2: one sentence per chunk, from the cache or the LLM (its calls
+  /// are made by `ask`, which carries the diagnosis's control and usage).
+  Result<std::vector<std::string>> summarise(
+      const Skill& skill, const Rollout& rollout, const std::vector<Chunk>& chunks,
+      const std::function<Result<std::string>(const std::string& chunk_code)>& ask);
   std::shared_ptr<LanguageModel> llm_;
   std::shared_ptr<LanguageModel> vlm_;
   VideoReflectorOptions options_;
