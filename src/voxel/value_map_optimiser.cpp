@@ -210,191 +210,207 @@ Result<ValueMapOptimiser> ValueMapOptimiser::create(const OptimiserConfig& confi
 
 namespace {
 
-// Builds T, O and C for the request into the workspace (VoxPoser's order of
-// operations, double precision).
-Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
-                          const CallControl& control) {
-  const VoxelGrid<double>& aff = *req.affordance;
+// Scans the affordance map once per row: finiteness (v - v == 0 only for
+// finite v), the target mask, and the target list / box for rows with targets.
+Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const VoxelGrid<double>& aff) {
   const GridShape s = aff.shape();
-  const std::size_t n = s.size();
-  ws.has_fields = false;
-  ws.shape = s;
-  ws.affordance = &aff;
-  const int threads = voxel_detail::resolve_threads(cfg.threads);
-
-  // Scan the affordance map once per row: finiteness (v - v == 0 only for
-  // finite v), the target mask, and the target list / box for rows with targets.
-  ws.feature.resize(n);
+  ws.feature.resize(s.size());
   ws.targets.clear();
   ws.feature_box = Box{};
-  {
-    const double* a = aff.data().data();
-    for (int i = 0; i < s.nx; ++i)
-      for (int j = 0; j < s.ny; ++j) {
-        const std::size_t row = ws.lin(i, j, 0);
-        const double* r = a + row;
-        std::uint8_t* f = ws.feature.data() + row;
-        const auto [bad, any] = voxel_detail::scan_affordance_row(r, f, s.nz);
-        if (bad) {
-          for (int k = 0; k < s.nz; ++k)
-            if (!std::isfinite(r[k]))
-              return make_error(ErrorCode::invalid_argument,
-                                "affordance map has a non-finite value at voxel " + voxel_str({i, j, k}));
-        }
-        if (any)
-          for (int k = 0; k < s.nz; ++k)
-            if (f[k]) {
-              ws.targets.emplace_back(i, j, k);
-              ws.feature_box.include(i, j, k);
-            }
+  const double* a = aff.data().data();
+  for (int i = 0; i < s.nx; ++i)
+    for (int j = 0; j < s.ny; ++j) {
+      const std::size_t row = ws.lin(i, j, 0);
+      const double* r = a + row;
+      std::uint8_t* f = ws.feature.data() + row;
+      const auto [bad, any] = voxel_detail::scan_affordance_row(r, f, s.nz);
+      if (bad) {
+        for (int k = 0; k < s.nz; ++k)
+          if (!std::isfinite(r[k]))
+            return make_error(ErrorCode::invalid_argument,
+                              "affordance map has a non-finite value at voxel " + voxel_str({i, j, k}));
       }
-  }
+      if (any)
+        for (int k = 0; k < s.nz; ++k)
+          if (f[k]) {
+            ws.targets.emplace_back(i, j, k);
+            ws.feature_box.include(i, j, k);
+          }
+    }
   if (ws.targets.empty())
     return make_error(ErrorCode::invalid_argument, "affordance map has no target voxel (no voxel equal to 1)");
+  return ok();
+}
 
-  // Scan the avoidance map: validity and the box of non-zero voxels.
-  Box obstacle_box;
-  const double* obstacle = nullptr;
-  if (req.avoidance) {
-    obstacle = req.avoidance->data().data();
-    for (int i = 0; i < s.nx; ++i)
-      for (int j = 0; j < s.ny; ++j) {
-        const double* r = obstacle + ws.lin(i, j, 0);
-        const auto [bad, any] = voxel_detail::scan_obstacle_row(r, s.nz);
-        if (bad) {
-          for (int k = 0; k < s.nz; ++k)
-            if (!std::isfinite(r[k]))
-              return make_error(ErrorCode::invalid_argument,
-                                "avoidance map has a non-finite value at voxel " + voxel_str({i, j, k}));
-        }
-        if (!any) continue;
-        int lo = 0, hi = s.nz - 1;
-        while (r[lo] == 0.0) ++lo;
-        while (r[hi] == 0.0) --hi;
-        obstacle_box.include(i, j, lo);
-        obstacle_box.include(i, j, hi);
+// Scans the avoidance map: validity and the box of non-zero voxels.
+Result<Box> scan_obstacles(const ValueMapOptimiser::Workspace& ws, const double* obstacle, const GridShape& s) {
+  Box box;
+  for (int i = 0; i < s.nx; ++i)
+    for (int j = 0; j < s.ny; ++j) {
+      const double* r = obstacle + ws.lin(i, j, 0);
+      const auto [bad, any] = voxel_detail::scan_obstacle_row(r, s.nz);
+      if (bad) {
+        for (int k = 0; k < s.nz; ++k)
+          if (!std::isfinite(r[k]))
+            return make_error(ErrorCode::invalid_argument,
+                              "avoidance map has a non-finite value at voxel " + voxel_str({i, j, k}));
       }
-  }
-  if (control.should_stop()) return stop_error(control);
+      if (!any) continue;
+      int lo = 0, hi = s.nz - 1;
+      while (r[lo] == 0.0) ++lo;
+      while (r[hi] == 0.0) --hi;
+      box.include(i, j, lo);
+      box.include(i, j, hi);
+    }
+  return box;
+}
 
-  // T: exact EDT to the targets.
-  ws.d2.resize(n);
-  voxel_detail::squared_edt(ws.feature.data(), ws.feature_box, ws.d2.data(), s, ws.edt, threads);
-
-  // O: Gaussian of the avoidance map.
+// O: the Gaussian of the avoidance map, computed only over the obstacles' box
+// grown by the kernel (zero elsewhere).
+Result<void> obstacle_field(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const double* obstacle,
+                            const Box& obstacle_box, int threads) {
   if (ws.kernel_sigma != cfg.obstacle_map_gaussian_sigma) {
     auto k = gaussian_kernel(cfg.obstacle_map_gaussian_sigma, 4.0);
     if (!k) return std::move(k).error();
     ws.kernel = std::move(k).value();
     ws.kernel_sigma = cfg.obstacle_map_gaussian_sigma;
   }
-  ws.gauss.resize(n);
-  ws.gauss_box = obstacle
-                     ? voxel_detail::gaussian_boxed(obstacle, obstacle_box, ws.gauss.data(), s, ws.kernel, threads,
-                                                    ws.gaussian)
-                     : Box{};
-  if (control.should_stop()) return stop_error(control);
+  ws.gauss.resize(ws.shape.size());
+  ws.gauss_box = obstacle ? voxel_detail::gaussian_boxed(obstacle, obstacle_box, ws.gauss.data(), ws.shape, ws.kernel,
+                                                         threads, ws.gaussian)
+                          : Box{};
+  return ok();
+}
 
-  // min / max of C without evaluating it everywhere: wt * T + wo * O is
-  // monotone in (d2, g) for non-negative weights, and every rounding step is
-  // monotone. Outside the Gaussian's box g == 0, so only the smallest and
-  // largest d2 there matter; inside it, per d2 value only the smallest and
-  // largest g can be extreme. One scan collects both (and max d2 for T).
+// min / max of C without evaluating it everywhere: wt * T + wo * O is
+// monotone in (d2, g) for non-negative weights, and every rounding step is
+// monotone. Outside the Gaussian's box g == 0, so only the smallest and
+// largest d2 there matter; inside it, per d2 value only the smallest and
+// largest g can be extreme. One scan collects both (and max d2 for T).
+void cost_normalisation(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg) {
+  const GridShape s = ws.shape;
   ws.t_weight = cfg.target_map_weight;
   ws.o_weight = cfg.obstacle_map_weight;
-  {
-    const std::size_t bound = static_cast<std::size_t>(s.nx - 1) * (s.nx - 1) +
-                              static_cast<std::size_t>(s.ny - 1) * (s.ny - 1) +
-                              static_cast<std::size_t>(s.nz - 1) * (s.nz - 1) + 1;
-    if (ws.g_max_by_d2.size() != bound) {  // kept at +-inf between calls; only touched entries are reset
-      ws.g_max_by_d2.assign(bound, -std::numeric_limits<double>::infinity());
-      ws.g_min_by_d2.assign(bound, std::numeric_limits<double>::infinity());
-    }
-    double* gmax_d = ws.g_max_by_d2.data();
-    double* gmin_d = ws.g_min_by_d2.data();
-    const Box& gb = ws.gauss_box;
-    std::int32_t out_lo = std::numeric_limits<std::int32_t>::max(), out_hi = -1;  // d2 range outside the box
-    std::int32_t in_lo = std::numeric_limits<std::int32_t>::max(), in_hi = -1;
-    double g_lo = std::numeric_limits<double>::infinity(), g_hi = -std::numeric_limits<double>::infinity();
-    auto reduce = [&](const std::int32_t* d, int from, int to) {  // [from, to)
-      std::int32_t lo = out_lo, hi = out_hi;
-      for (int k = from; k < to; ++k) {
-        lo = std::min(lo, d[k]);
-        hi = std::max(hi, d[k]);
-      }
-      out_lo = lo;
-      out_hi = hi;
-    };
-    for (int i = 0; i < s.nx; ++i)
-      for (int j = 0; j < s.ny; ++j) {
-        const std::int32_t* drow = ws.d2.data() + ws.lin(i, j, 0);
-        const bool row_in = !gb.empty() && i >= gb.lo[0] && i <= gb.hi[0] && j >= gb.lo[1] && j <= gb.hi[1];
-        if (!row_in) {
-          reduce(drow, 0, s.nz);
-          continue;
-        }
-        reduce(drow, 0, gb.lo[2]);
-        reduce(drow, gb.hi[2] + 1, s.nz);
-        const double* grow = ws.gauss.data() + ws.lin(i, j, 0);
-        for (int k = gb.lo[2]; k <= gb.hi[2]; ++k) {
-          g_lo = std::min(g_lo, grow[k]);
-          g_hi = std::max(g_hi, grow[k]);
-          const std::int32_t dv = drow[k];
-          const auto d = static_cast<std::size_t>(dv);
-          in_lo = std::min(in_lo, dv);
-          in_hi = std::max(in_hi, dv);
-          gmax_d[d] = std::max(gmax_d[d], grow[k]);
-          gmin_d[d] = std::min(gmin_d[d], grow[k]);
-        }
-      }
-    // O's normalisation: the Gaussian is exactly 0 outside its box.
-    if (out_hi >= 0) {
-      g_lo = std::min(g_lo, 0.0);
-      g_hi = std::max(g_hi, 0.0);
-    }
-    ws.o_min = g_lo;
-    ws.o_den = g_hi - g_lo;
-    const std::int32_t d2max = std::max(out_hi, in_hi);
-    ws.t_den = std::sqrt(static_cast<double>(d2max)) - 0.0;
-    auto t_of = [&](std::int32_t d) {
-      const double dt = std::sqrt(static_cast<double>(d));
-      return ws.t_den == 0.0 ? dt : (dt - 0.0) / ws.t_den;
-    };
-    double cmin = std::numeric_limits<double>::infinity(), cmax = -std::numeric_limits<double>::infinity();
-    if (out_hi >= 0) {
-      const double o0 = ws.o_from_g(0.0);
-      for (std::int32_t d : {out_lo, out_hi}) {
-        const double c = ws.c_raw(t_of(d), o0);
-        cmin = std::min(cmin, c);
-        cmax = std::max(cmax, c);
-      }
-    }
-    for (std::int32_t d = in_lo; d <= in_hi; ++d) {
-      const auto u = static_cast<std::size_t>(d);
-      if (gmax_d[u] == -std::numeric_limits<double>::infinity()) continue;  // no voxel at this distance
-      const double t = t_of(d);
-      const double lo = ws.c_raw(t, ws.o_from_g(gmin_d[u]));
-      const double hi = ws.c_raw(t, ws.o_from_g(gmax_d[u]));
-      cmin = std::min({cmin, lo, hi});
-      cmax = std::max({cmax, lo, hi});
-      gmax_d[u] = -std::numeric_limits<double>::infinity();
-      gmin_d[u] = std::numeric_limits<double>::infinity();
-    }
-    const bool monotone = ws.t_weight >= 0.0 && ws.o_weight >= 0.0;
-    if (!monotone) {  // negative weights: no shortcut, evaluate every voxel
-      cmin = std::numeric_limits<double>::infinity();
-      cmax = -std::numeric_limits<double>::infinity();
-      for (int i = 0; i < s.nx; ++i)
-        for (int j = 0; j < s.ny; ++j)
-          for (int k = 0; k < s.nz; ++k) {
-            const double c = ws.c_raw(ws.t_at(ws.lin(i, j, k)), ws.o_from_g(ws.g_at(i, j, k)));
-            cmin = std::min(cmin, c);
-            cmax = std::max(cmax, c);
-          }
-    }
-    ws.c_min = cmin;
-    ws.c_den = cmax - cmin;
+  const std::size_t bound = static_cast<std::size_t>(s.nx - 1) * (s.nx - 1) +
+                            static_cast<std::size_t>(s.ny - 1) * (s.ny - 1) +
+                            static_cast<std::size_t>(s.nz - 1) * (s.nz - 1) + 1;
+  if (ws.g_max_by_d2.size() != bound) {  // kept at +-inf between calls; only touched entries are reset
+    ws.g_max_by_d2.assign(bound, -std::numeric_limits<double>::infinity());
+    ws.g_min_by_d2.assign(bound, std::numeric_limits<double>::infinity());
   }
+  double* gmax_d = ws.g_max_by_d2.data();
+  double* gmin_d = ws.g_min_by_d2.data();
+  const Box& gb = ws.gauss_box;
+  std::int32_t out_lo = std::numeric_limits<std::int32_t>::max(), out_hi = -1;  // d2 range outside the box
+  std::int32_t in_lo = std::numeric_limits<std::int32_t>::max(), in_hi = -1;
+  double g_lo = std::numeric_limits<double>::infinity(), g_hi = -std::numeric_limits<double>::infinity();
+  auto reduce = [&](const std::int32_t* d, int from, int to) {  // [from, to)
+    std::int32_t lo = out_lo, hi = out_hi;
+    for (int k = from; k < to; ++k) {
+      lo = std::min(lo, d[k]);
+      hi = std::max(hi, d[k]);
+    }
+    out_lo = lo;
+    out_hi = hi;
+  };
+  for (int i = 0; i < s.nx; ++i)
+    for (int j = 0; j < s.ny; ++j) {
+      const std::int32_t* drow = ws.d2.data() + ws.lin(i, j, 0);
+      const bool row_in = !gb.empty() && i >= gb.lo[0] && i <= gb.hi[0] && j >= gb.lo[1] && j <= gb.hi[1];
+      if (!row_in) {
+        reduce(drow, 0, s.nz);
+        continue;
+      }
+      reduce(drow, 0, gb.lo[2]);
+      reduce(drow, gb.hi[2] + 1, s.nz);
+      const double* grow = ws.gauss.data() + ws.lin(i, j, 0);
+      for (int k = gb.lo[2]; k <= gb.hi[2]; ++k) {
+        g_lo = std::min(g_lo, grow[k]);
+        g_hi = std::max(g_hi, grow[k]);
+        const std::int32_t dv = drow[k];
+        const auto d = static_cast<std::size_t>(dv);
+        in_lo = std::min(in_lo, dv);
+        in_hi = std::max(in_hi, dv);
+        gmax_d[d] = std::max(gmax_d[d], grow[k]);
+        gmin_d[d] = std::min(gmin_d[d], grow[k]);
+      }
+    }
+  // O's normalisation: the Gaussian is exactly 0 outside its box.
+  if (out_hi >= 0) {
+    g_lo = std::min(g_lo, 0.0);
+    g_hi = std::max(g_hi, 0.0);
+  }
+  ws.o_min = g_lo;
+  ws.o_den = g_hi - g_lo;
+  const std::int32_t d2max = std::max(out_hi, in_hi);
+  ws.t_den = std::sqrt(static_cast<double>(d2max)) - 0.0;
+  auto t_of = [&](std::int32_t d) {
+    const double dt = std::sqrt(static_cast<double>(d));
+    return ws.t_den == 0.0 ? dt : (dt - 0.0) / ws.t_den;
+  };
+  double cmin = std::numeric_limits<double>::infinity(), cmax = -std::numeric_limits<double>::infinity();
+  if (out_hi >= 0) {
+    const double o0 = ws.o_from_g(0.0);
+    for (std::int32_t d : {out_lo, out_hi}) {
+      const double c = ws.c_raw(t_of(d), o0);
+      cmin = std::min(cmin, c);
+      cmax = std::max(cmax, c);
+    }
+  }
+  for (std::int32_t d = in_lo; d <= in_hi; ++d) {
+    const auto u = static_cast<std::size_t>(d);
+    if (gmax_d[u] == -std::numeric_limits<double>::infinity()) continue;  // no voxel at this distance
+    const double t = t_of(d);
+    const double lo = ws.c_raw(t, ws.o_from_g(gmin_d[u]));
+    const double hi = ws.c_raw(t, ws.o_from_g(gmax_d[u]));
+    cmin = std::min({cmin, lo, hi});
+    cmax = std::max({cmax, lo, hi});
+    gmax_d[u] = -std::numeric_limits<double>::infinity();
+    gmin_d[u] = std::numeric_limits<double>::infinity();
+  }
+  const bool monotone = ws.t_weight >= 0.0 && ws.o_weight >= 0.0;
+  if (!monotone) {  // negative weights: no shortcut, evaluate every voxel
+    cmin = std::numeric_limits<double>::infinity();
+    cmax = -std::numeric_limits<double>::infinity();
+    for (int i = 0; i < s.nx; ++i)
+      for (int j = 0; j < s.ny; ++j)
+        for (int k = 0; k < s.nz; ++k) {
+          const double c = ws.c_raw(ws.t_at(ws.lin(i, j, k)), ws.o_from_g(ws.g_at(i, j, k)));
+          cmin = std::min(cmin, c);
+          cmax = std::max(cmax, c);
+        }
+  }
+  ws.c_min = cmin;
+  ws.c_den = cmax - cmin;
+}
+
+// Builds T, O and C for the request into the workspace (VoxPoser's order of
+// operations, double precision): scan the maps, T = EDT to the targets,
+// O = Gaussian of the obstacles, then C's normalisation.
+Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
+                          const CallControl& control) {
+  const VoxelGrid<double>& aff = *req.affordance;
+  const GridShape s = aff.shape();
+  ws.has_fields = false;
+  ws.shape = s;
+  ws.affordance = &aff;
+  const int threads = voxel_detail::resolve_threads(cfg.threads);
+  if (auto r = scan_targets(ws, aff); !r) return r;
+  const double* obstacle = req.avoidance ? req.avoidance->data().data() : nullptr;
+  Box obstacle_box;
+  if (obstacle) {
+    auto b = scan_obstacles(ws, obstacle, s);
+    if (!b) return std::move(b).error();
+    obstacle_box = *b;
+  }
+  if (control.should_stop()) return stop_error(control);
+
+  ws.d2.resize(s.size());  // T: exact EDT to the targets
+  voxel_detail::squared_edt(ws.feature.data(), ws.feature_box, ws.d2.data(), s, ws.edt, threads);
+  if (auto r = obstacle_field(ws, cfg, obstacle, obstacle_box, threads); !r) return r;
+  if (control.should_stop()) return stop_error(control);
+
+  cost_normalisation(ws, cfg);
   ws.has_fields = true;
   return ok();
 }
