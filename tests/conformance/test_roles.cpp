@@ -25,6 +25,19 @@ using namespace vireskill::testing;
 
 namespace {
 Task task() { return Task{"t", "put the red block on the plate", "test", "test", {}}; }
+
+/// The three model-based reflectors over one model: video, last frame, scene summary.
+std::vector<std::unique_ptr<Reflector>> model_reflectors(const std::shared_ptr<LanguageModel>& model) {
+  std::vector<std::unique_ptr<Reflector>> out;
+  auto video = reflect::VideoReflector::create(model, model);
+  auto last_frame = reflect::LastFrameReflector::create(model);
+  auto scene = reflect::SceneSummaryReflector::create(model);
+  REQUIRE((video.ok() && last_frame.ok() && scene.ok()));
+  out.push_back(std::move(*video));
+  out.push_back(std::move(*last_frame));
+  out.push_back(std::move(*scene));
+  return out;
+}
 Plan plan() { return Plan{{{"grasp the red block"}, {"open gripper"}}}; }
 }  // namespace
 
@@ -173,15 +186,7 @@ TEST_CASE("Executor and Reflector conformance over the real implementations", "[
 
 TEST_CASE("Reflector conformance over the model-based reflectors", "[conformance][reflector]") {
   auto model = std::make_shared<ScriptedModel>();  // no rules: any call would fail the diagnosis
-  auto video_made = reflect::VideoReflector::create(model, model);
-  REQUIRE(video_made.ok());
-  auto& video = **video_made;
-  auto last_frame_made = reflect::LastFrameReflector::create(model);
-  REQUIRE(last_frame_made.ok());
-  auto& last_frame = **last_frame_made;
-  auto scene_made = reflect::SceneSummaryReflector::create(model);
-  REQUIRE(scene_made.ok());
-  auto& scene = **scene_made;
+  const auto reflectors = model_reflectors(model);
   Skill s;
   s.task_id = "t";
   s.plan = plan();
@@ -193,8 +198,8 @@ TEST_CASE("Reflector conformance over the model-based reflectors", "[conformance
   rec.error = make_error(ErrorCode::cache_miss, "no composer program");
   miss.steps.push_back(rec);
   std::vector<std::string> names;
-  for (Reflector* r : {static_cast<Reflector*>(&video), static_cast<Reflector*>(&last_frame),
-                       static_cast<Reflector*>(&scene)}) {
+  for (const auto& owned : reflectors) {
+    Reflector* r = owned.get();
     CHECK(r->diagnose(task(), s, good).error().code == ErrorCode::invalid_argument);
     auto d = r->diagnose(task(), s, miss);
     REQUIRE(d.ok());
@@ -292,21 +297,13 @@ Rollout silent_failure(const Plan& p) {
 
 TEST_CASE("Reflector conformance: every model call honours the caller's stop", "[conformance][reflector][cancel]") {
   auto model = std::make_shared<WaitsForStop>();
-  auto video_made = reflect::VideoReflector::create(model, model);
-  REQUIRE(video_made.ok());
-  auto& video = **video_made;
-  auto last_frame_made = reflect::LastFrameReflector::create(model);
-  REQUIRE(last_frame_made.ok());
-  auto& last_frame = **last_frame_made;
-  auto scene_made = reflect::SceneSummaryReflector::create(model);
-  REQUIRE(scene_made.ok());
-  auto& scene = **scene_made;
+  const auto reflectors = model_reflectors(model);
   Skill s;
   s.task_id = "t";
   s.plan = plan();
   const Rollout failed = silent_failure(s.plan);
-  for (Reflector* r : {static_cast<Reflector*>(&video), static_cast<Reflector*>(&last_frame),
-                       static_cast<Reflector*>(&scene)}) {
+  for (const auto& owned : reflectors) {
+    Reflector* r = owned.get();
     INFO(r->name());
     const int before = model->calls;
     std::stop_source stop;

@@ -1,0 +1,167 @@
+// MujocoEnvironment::Impl: a task spec becomes a MuJoCo model and data; the name registry.
+#include "sim/mujoco_world.hpp"
+
+namespace vireskill::sim {
+
+auto MujocoEnvironment::Impl::free_model() -> void {
+  if (render_ready) {
+    if (gl) gl->make_current();
+    mjr_freeContext(&render_context);
+    mjv_freeScene(&scene);
+    render_ready = false;
+  }
+  if (data) mj_deleteData(data);
+  if (model) mj_deleteModel(model);
+  data = nullptr;
+  model = nullptr;
+}
+
+auto MujocoEnvironment::Impl::build_geom_items() -> void {
+  item_of_geom.assign(static_cast<std::size_t>(model->ngeom), -1);
+  for (int g = 0; g < model->ngeom; ++g) {
+    int it = -1;
+    if (model->geom_bodyid[g] == 0) {
+      const char* nm = mj_id2name(model, mjOBJ_GEOM, g);
+      it = nm && std::strcmp(nm, "table") == 0 ? kTableItem : -1;
+    } else {
+      it = body_name[static_cast<std::size_t>(model->geom_bodyid[g])];
+    }
+    item_of_geom[static_cast<std::size_t>(g)] = it;
+  }
+}
+
+auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed) -> Result<SceneInfo> {
+  SceneOptions so{options.image_width, options.image_height, options.timestep};
+  // The layout points into the spec: own it first, on the heap, so the pointers stay valid.
+  auto owned = std::make_unique<const TaskSpec>(task_spec);
+  auto built = build_scene(*owned, seed, so);
+  if (!built) return built.error();
+  free_model();
+  spec = std::move(owned);
+  layout = std::move(*built);
+
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* file = "vireskill_scene.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), file, static_cast<int>(layout.xml.size())) != 0)
+    return make_error(ErrorCode::internal, "sim: could not stage the scene in MuJoCo's VFS");
+  std::memcpy(vfs->filedata[mj_findFileVFS(vfs.get(), file)], layout.xml.data(), layout.xml.size());
+  char error[1000] = "";
+  mjVFS* staged = vfs.get();
+  char* error_text = error;
+  mjModel* loaded = nullptr;
+  auto failed = mujoco_call([&] { loaded = mj_loadXML(file, staged, error_text, sizeof(error)); });
+  mj_deleteVFS(vfs.get());
+  if (failed) return make_error(ErrorCode::environment_error, "sim: MuJoCo failed loading the scene: " + *failed);
+  model = loaded;
+  if (!model) return make_error(ErrorCode::internal, std::string("sim: MuJoCo rejected the scene: ") + error);
+  checked(nullptr, [&] { data = mj_makeData(model); });
+  world_changed();
+
+  // Registry of names: items, then their parts.
+  names.clear();
+  name_owner.clear();
+  name_joint.clear();
+  name_open_value.clear();
+  body_name.assign(static_cast<std::size_t>(model->nbody), -1);
+  for (const auto& it : layout.items) {
+    names.push_back(it.spec->name);
+    name_owner.push_back(-1);
+    const int body = mj_name2id(model, mjOBJ_BODY, it.body.c_str());
+    const int jnt = mj_name2id(model, mjOBJ_JOINT, (it.body + "_free").c_str());
+    name_joint.push_back(jnt);
+    name_open_value.push_back(0.0);
+    body_name[static_cast<std::size_t>(body)] = static_cast<int>(names.size()) - 1;
+  }
+  for (const auto& p : layout.parts) {
+    names.push_back(p.name);
+    name_owner.push_back(p.owner);
+    name_joint.push_back(mj_name2id(model, mjOBJ_JOINT, p.joint.c_str()));
+    name_open_value.push_back(p.open_value);
+  }
+  // Bodies inherit the name of their nearest named ancestor; parts override.
+  for (int b = 1; b < model->nbody; ++b)
+    if (body_name[static_cast<std::size_t>(b)] < 0) body_name[static_cast<std::size_t>(b)] = body_name[static_cast<std::size_t>(model->body_parentid[b])];
+  for (std::size_t k = 0; k < layout.parts.size(); ++k) {
+    const int body = mj_name2id(model, mjOBJ_BODY, layout.parts[k].body.c_str());
+    body_name[static_cast<std::size_t>(body)] = static_cast<int>(layout.items.size() + k);
+  }
+  palm_body = mj_name2id(model, mjOBJ_BODY, "palm");
+  finger_left_body = mj_name2id(model, mjOBJ_BODY, "finger_left");
+  finger_right_body = mj_name2id(model, mjOBJ_BODY, "finger_right");
+  for (int b : {palm_body, finger_left_body, finger_right_body}) body_name[static_cast<std::size_t>(b)] = kGripperItem;
+  build_geom_items();
+  mocap_id = model->body_mocapid[mj_name2id(model, mjOBJ_BODY, "ee_target")];
+  act_left = mj_name2id(model, mjOBJ_ACTUATOR, "finger_left_act");
+  act_right = mj_name2id(model, mjOBJ_ACTUATOR, "finger_right_act");
+
+  // Initial articulations: the lamp switch starts in its spec's state.
+  for (std::size_t k = 0; k < layout.parts.size(); ++k) {
+    const auto& spec_item = *layout.items[static_cast<std::size_t>(layout.parts[k].owner)].spec;
+    if (spec_item.kind == Kind::lamp) {
+      const int j = name_joint[layout.items.size() + k];
+      data->qpos[model->jnt_qposadr[j]] = spec_item.initially_on ? 0.3 : -0.3;
+    }
+  }
+  for (const auto& [part, value] : task_spec.joints) {
+    const int idx = articulation(name_index(part));
+    const int j = idx >= 0 ? name_joint[static_cast<std::size_t>(idx)] : -1;
+    if (j < 0) return make_error(ErrorCode::parse_error, "task: init_joints: '" + part + "' is not a drawer, button or switch");
+    if (value < model->jnt_range[2 * j] || value > model->jnt_range[2 * j + 1])
+      return make_error(ErrorCode::parse_error, "task: init_joints: '" + part + "' value outside its joint range");
+    data->qpos[model->jnt_qposadr[j]] = value;
+  }
+  pressed_latch.assign(names.size(), false);
+  gripper_command = 1.0;
+  data->ctrl[act_left] = data->ctrl[act_right] = kFingerTravel;
+  data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_left_slide")]] = kFingerTravel;
+  data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_right_slide")]] = kFingerTravel;
+  target.position = Eigen::Vector3d(0.1, 0, 0.35);
+  target.orientation = Eigen::Quaterniond::Identity();
+  apply_target();
+  checked(data, [&] {
+    mj_forward(model, data);
+    // Let objects settle onto their supports before the clock starts.
+    for (int i = 0; i < 150; ++i) mj_step(model, data);
+  });
+  data->time = 0.0;
+  pressed_latch.assign(names.size(), false);
+  filtered_gripper_force = 0.0;
+  initial_min_z.assign(names.size(), 0.0);
+  for (std::size_t i = 0; i < names.size(); ++i) initial_min_z[i] = aabb_of(static_cast<int>(i)).min.z();
+
+  frames.clear();
+  next_frame_time = 0.0;
+  current_step = -1;
+  update_lamp_colour();
+  if (options.rendering) {
+    gl->make_current();
+    checked(data, [&] {
+      mjv_defaultScene(&scene);
+      mjv_makeScene(model, &scene, 2000);
+      mjv_defaultOption(&vis_option);
+      mjr_defaultContext(&render_context);
+      mjr_makeContext(model, &render_context, mjFONTSCALE_100);
+      mjr_setBuffer(mjFB_OFFSCREEN, &render_context);
+    });
+    if (render_context.currentBuffer != mjFB_OFFSCREEN)
+      return make_error(ErrorCode::environment_error, "sim: the GL context has no offscreen framebuffer");
+    render_ready = true;
+  }
+  SceneInfo info;
+  info.object_names = public_names();
+  info.workspace = workspace();
+  return info;
+}
+
+auto MujocoEnvironment::Impl::apply_target() -> void {
+  for (int k = 0; k < 3; ++k) data->mocap_pos[3 * mocap_id + k] = target.position[k];
+  const auto q = target.orientation.normalized();
+  data->mocap_quat[4 * mocap_id + 0] = q.w();
+  data->mocap_quat[4 * mocap_id + 1] = q.x();
+  data->mocap_quat[4 * mocap_id + 2] = q.y();
+  data->mocap_quat[4 * mocap_id + 3] = q.z();
+  data->ctrl[act_left] = data->ctrl[act_right] = gripper_command * kFingerTravel;
+}
+
+}  // namespace vireskill::sim
