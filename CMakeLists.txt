@@ -31,6 +31,7 @@ include(VireskillWarnings)
 include(VireskillDependencies)
 
 add_subdirectory(src)
+add_subdirectory(capi)
 
 if(VIRESKILL_BUILD_TESTS)
   enable_testing()

@@ -26,6 +26,7 @@
 #include "vireskill/loop/report.hpp"
 #include "vireskill/loop/run_directory.hpp"
 #include "vireskill/loop/strategy_stack.hpp"
+#include "vireskill/loop/study.hpp"
 #include "vireskill/loop/trainer.hpp"
 #include "vireskill/memory/skill_io.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
@@ -154,6 +155,16 @@ struct ModelChoice {
   std::string config_file;  ///< "" = environment variables only
 };
 
+Result<ModelConfig> model_config(const ModelChoice& models) {
+  ModelConfig cfg;
+  if (!models.config_file.empty()) {
+    auto f = model_config_from_file(models.config_file);
+    if (!f) return std::move(f).error();
+    cfg = *f;
+  }
+  return model_config_from_env(cfg);
+}
+
 Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strategy, const fs::path& db, int jobs,
                                                         const ModelChoice& models, bool read_only = false) {
   loop::StrategyStackOptions o;
@@ -163,13 +174,9 @@ Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strat
   o.executor = sim::executor_config();
   o.jobs = jobs;
   if (models.use_models) {
-    ModelConfig cfg;
-    if (!models.config_file.empty()) {
-      auto f = model_config_from_file(models.config_file);
-      if (!f) return std::move(f).error();
-      cfg = *f;
-    }
-    o.models = model_config_from_env(cfg);
+    auto cfg = model_config(models);
+    if (!cfg) return std::move(cfg).error();
+    o.models = *cfg;
   }
   return loop::make_strategy_stack(o);
 }
@@ -224,30 +231,8 @@ struct RunOptions {
   bool reuse = true;
 };
 
-Result<loop::TrainingResult> train(loop::StrategyStack& s, const std::vector<Task>& tasks, const WorldOptions& w,
-                                   const RunOptions& o, const fs::path& journal) {
-  loop::LoopComponents parts{s.planner.get(), s.executor.get(), s.store.get(), environment_factory(w)};
-  loop::TrainerOptions to;
-  to.rounds = o.rounds;
-  to.iterations_per_round = o.iterations;
-  to.seed = o.seed;
-  to.jobs = o.jobs;
-  to.journal = o.resume ? journal : fs::path();
-  Progress progress("train " + s.strategy.name, static_cast<int>(tasks.size()) * o.rounds * o.iterations);
-  std::atomic<int> errors_shown{0};
-  to.on_iteration = [&](const loop::IterationRecord& r) {
-    progress.tick(r.task + " it " + std::to_string(r.iteration) + " " + std::string(to_string(r.action)), r.success);
-    // Nothing could run (a dead endpoint, a bad task): say why, a few times.
-    if (r.action == loop::IterationAction::error && r.error && errors_shown.fetch_add(1) < 3)
-      std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration,
-                   printable(r.error->describe(), 1000).c_str());
-  };
-  loop::Trainer trainer(parts, s.strategy, to);
-  return trainer.run(tasks);
-}
-
 Result<loop::EvaluationResult> evaluate(loop::StrategyStack& s, const std::vector<Task>& tasks, const WorldOptions& w,
-                                        const RunOptions& o, const fs::path& journal = {}) {
+                                        const RunOptions& o) {
   loop::LoopComponents parts{s.planner.get(), s.executor.get(), s.store.get(), environment_factory(w)};
   loop::EvaluatorOptions eo;
   eo.snapshots = o.rounds * o.iterations;
@@ -255,7 +240,6 @@ Result<loop::EvaluationResult> evaluate(loop::StrategyStack& s, const std::vecto
   eo.seed = o.seed;
   eo.jobs = o.jobs;
   eo.reuse_identical_versions = o.reuse;
-  eo.journal = journal;
   Progress progress("eval  " + s.strategy.name, static_cast<int>(tasks.size()) * eo.snapshots);
   eo.on_snapshot = [&](const TaskId& t, int k, int succ, int n) {
     progress.tick(t + " snapshot " + std::to_string(k) + " " + std::to_string(succ) + "/" + std::to_string(n), succ > 0);
@@ -272,60 +256,53 @@ struct StrategiesRun {
   std::string title;
 };
 
-/// Trains and evaluates each strategy into `out/<strategy>.db`, writes the
-/// report and prints the table. The shared body of `demo` and `train`. The
-/// output directory is locked for the whole run; training and evaluation are
-/// journaled, so a killed run continues where it stopped.
+/// Trains and evaluates each strategy into `out/<strategy>.db` (loop::run_study),
+/// writes the report and prints the table: the body of `demo` and `train`.
 int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefinition>& defs, const WorldOptions& w,
                    const RunOptions& o, const ModelChoice& models) {
   const auto t0 = Clock::now();
-  // Check every strategy before the first one trains.
-  for (const auto& name : job.strategies)
-    if (auto r = loop::check_strategy(name, models.use_models); !r) return fail("strategy " + name, r.error());
-  loop::RunDirectoryLockOptions lo;
-  lo.wait = job.wait;
-  lo.holder_description = job.title;
-  if (job.wait) std::fprintf(stderr, "waiting for the lock on %s ...\n", job.out.string().c_str());
-  auto lock = loop::RunDirectoryLock::acquire(job.out, lo);
-  if (!lock) return fail("output directory", lock.error());
-
-  loop::ReportInput report;
-  report.title = job.title;
-  report.tasks = tasks_of(defs);
-  report.snapshots = o.rounds * o.iterations;
-  report.trials = o.trials;
-  report.seed = o.seed;
-  report.notes = "World: MuJoCo (" + (w.tasks_directory.empty() ? std::string("built-in suite") : w.tasks_directory) + ").";
-  for (const auto& name : job.strategies) {
-    const fs::path db = job.out / (name + ".db");
-    const fs::path journal = job.out / (name + ".journal.jsonl");
-    const fs::path eval_journal = job.out / (name + ".eval.jsonl");
-    if (job.fresh) {
-      std::error_code ec;
-      for (const auto& p : {db, journal, eval_journal, fs::path(db.string() + "-wal"), fs::path(db.string() + "-shm")})
-        fs::remove(p, ec);
-    }
-    auto stack = make_stack(name, db, o.jobs, models);
-    if (!stack) return fail("strategy " + name, stack.error());
-    report.notes += " " + name + ": " + (*stack)->notes;
-    loop::StrategyRun run;
-    run.strategy = name;
-    auto ts = Clock::now();
-    auto trained = train(**stack, report.tasks, w, o, journal);
-    if (!trained) return fail("training " + name, trained.error());
-    run.training = std::move(*trained);
-    run.training_seconds = std::chrono::duration<double>(Clock::now() - ts).count();
-    ts = Clock::now();
-    auto evaluated = evaluate(**stack, report.tasks, w, o, o.resume ? eval_journal : fs::path());
-    if (!evaluated) return fail("evaluating " + name, evaluated.error());
-    run.evaluation = std::move(*evaluated);
-    run.evaluation_seconds = std::chrono::duration<double>(Clock::now() - ts).count();
-    report.runs.push_back(std::move(run));
+  loop::StudyOptions so;
+  so.strategies = job.strategies;
+  so.out = job.out;
+  so.rounds = o.rounds;
+  so.iterations = o.iterations;
+  so.trials = o.trials;
+  so.jobs = o.jobs;
+  so.seed = o.seed;
+  so.fresh = job.fresh;
+  so.resume = o.resume;
+  so.wait = job.wait;
+  so.title = job.title;
+  so.notes = "World: MuJoCo (" + (w.tasks_directory.empty() ? std::string("built-in suite") : w.tasks_directory) + ").";
+  so.executor = sim::executor_config();
+  if (models.use_models) {
+    auto cfg = model_config(models);
+    if (!cfg) return fail("model config", cfg.error());
+    so.models = *cfg;
   }
-  if (auto r = loop::write_report(report, job.out); !r) return fail("writing the report", r.error());
+  const int total = static_cast<int>(defs.size()) * o.rounds * o.iterations;
+  std::unique_ptr<Progress> training, evaluation;
+  std::atomic<int> errors_shown{0};
+  so.on_strategy = [&](const std::string& name, const loop::StrategyStack&) {
+    training = std::make_unique<Progress>("train " + name, total);
+    evaluation = std::make_unique<Progress>("eval  " + name, static_cast<int>(defs.size()) * o.rounds * o.iterations);
+  };
+  so.on_iteration = [&](const std::string&, const loop::IterationRecord& r) {
+    training->tick(r.task + " it " + std::to_string(r.iteration) + " " + std::string(to_string(r.action)), r.success);
+    // Nothing could run (a dead endpoint, a bad task): say why, a few times.
+    if (r.action == loop::IterationAction::error && r.error && errors_shown.fetch_add(1) < 3)
+      std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration,
+                   printable(r.error->describe(), 1000).c_str());
+  };
+  so.on_snapshot = [&](const std::string&, const TaskId& t, int k, int succ, int n) {
+    evaluation->tick(t + " snapshot " + std::to_string(k) + " " + std::to_string(succ) + "/" + std::to_string(n), succ > 0);
+  };
+  if (job.wait) std::fprintf(stderr, "waiting for the lock on %s ...\n", job.out.string().c_str());
+  auto report = loop::run_study(tasks_of(defs), environment_factory(w), so);
+  if (!report) return fail(report.error().code == ErrorCode::busy ? "output directory" : "study", report.error());
   std::printf("\nSuccess rate at the last iteration (%d trials per task):\n\n%s\n", o.trials,
-              loop::format_table(loop::last_iteration_table(report)).c_str());
-  for (const auto& run : report.runs) {
+              loop::format_table(loop::last_iteration_table(*report)).c_str());
+  for (const auto& run : report->runs) {
     int calls = 0, replans = 0;
     for (const auto& r : run.training.records) calls += r.model_calls(), replans += r.action == loop::IterationAction::replanned;
     std::printf("  %-22s training %6.1f s, evaluation %6.1f s, %d replans, %d model calls\n", run.strategy.c_str(),

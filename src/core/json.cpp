@@ -70,6 +70,9 @@ Error error_from(const json& j, const std::string& path) {
   return e;
 }
 
+}  // namespace
+
+// The geometry forms, shared with the C ABI's host-callback readers (json_internal.hpp).
 Eigen::Vector3d vec3(const json& j, const std::string& path) {
   const json& a = array(j, path);
   if (a.size() != 3) fail(path, "expected 3 numbers");
@@ -146,8 +149,6 @@ SceneState scene_state_from(const json& j, const std::string& path) {
   }
   return s;
 }
-
-}  // namespace
 
 json to_value(const Error& e) { return {{"code", to_string(e.code)}, {"message", e.message}}; }
 

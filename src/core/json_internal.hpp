@@ -14,6 +14,7 @@
 #include <type_traits>
 
 #include "vireskill/core/json.hpp"
+#include "vireskill/core/observation.hpp"
 
 namespace vireskill::json_detail {
 
@@ -34,6 +35,15 @@ Result<Rollout> rollout_from_value(const json& j);
 
 /// Parses text into a json value; parse_error with the byte offset on failure.
 Result<json> parse(std::string_view text);
+
+// Geometry forms (docs/schema.md); the readers throw ReadError naming `path`.
+Eigen::Vector3d vec3(const json& j, const std::string& path);
+json pose_to_value(const Pose& pose);
+Pose pose_from(const json& j, const std::string& path);
+json aabb_to_value(const Aabb& box);
+Aabb aabb_from(const json& j, const std::string& path);
+json scene_state_to_value(const SceneState& state);
+SceneState scene_state_from(const json& j, const std::string& path);
 
 // ---- the path-precise reader ------------------------------------------------
 // Each accessor takes the value and its JSON path ("$.regions.bowl.ranges[0]")

@@ -1,0 +1,67 @@
+#pragma once
+// Private: what every C ABI entry point shares — the thread-local last error,
+// the guard that turns anything thrown into a code, and the handle structs.
+
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <new>
+#include <stop_token>
+#include <string>
+
+#include "vireskill/core/environment.hpp"
+#include "vireskill/core/error.hpp"
+#include "vireskill/vireskill.h"
+
+namespace vireskill::capi {
+
+/// Records `e` as this thread's last error; returns its C code.
+int set_error(const Error& e);
+int set_error(ErrorCode code, std::string message);
+void clear_error();
+
+/// Runs an entry point's body: its int result, or the error of anything it throws.
+template <class F>
+int guarded(F&& body) noexcept {
+  try {
+    clear_error();
+    return static_cast<int>(body());
+  } catch (const std::bad_alloc&) {
+    return set_error(ErrorCode::internal, "out of memory");
+  } catch (const std::exception& e) {
+    return set_error(ErrorCode::internal, std::string("unexpected exception: ") + e.what());
+  } catch (...) {
+    return set_error(ErrorCode::internal, "unexpected exception");
+  }
+}
+
+/// A copy the caller frees with vsk_free.
+char* duplicate(const std::string& text);
+
+/// NULL where a pointer is required: VSK_EINVAL naming it.
+#define VSK_REQUIRE(pointer) \
+  if (!(pointer)) return ::vireskill::capi::set_error(::vireskill::ErrorCode::invalid_argument, #pointer " is NULL")
+
+/// The options struct's size must be one this library knows.
+template <class T>
+int check_size(const T* options, const char* name) {
+  if (!options) return set_error(ErrorCode::invalid_argument, std::string(name) + " is NULL");
+  if (options->struct_size != sizeof(T))
+    return set_error(ErrorCode::version_mismatch,
+                     std::string(name) + ".struct_size is " + std::to_string(options->struct_size) + ", this library knows " +
+                         std::to_string(sizeof(T)) + " (use its VSK_*_INIT macro and the header of this library)");
+  return VSK_OK;
+}
+
+int to_code(ErrorCode code);
+
+}  // namespace vireskill::capi
+
+struct vsk_cancel {
+  std::stop_source source;
+};
+
+/// A host's world (environment.cpp adapts the vtable), or one of ours.
+struct vsk_environment {
+  std::unique_ptr<vireskill::Environment> env;
+};

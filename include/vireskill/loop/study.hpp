@@ -1,0 +1,56 @@
+#pragma once
+// A study: train and evaluate several strategies on one set of tasks into one
+// output directory — `vireskill train`, the Python `vireskill.train` and the
+// C ABI's `vsk_train` are this function.
+//
+// For each strategy: `<out>/<strategy>.db` (the skill memory), a training
+// journal and an evaluation journal (so a killed study resumes exactly), then
+// `<out>/report.json` and `report.html` for all strategies. The directory is
+// locked for the whole study (RunDirectoryLock).
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "vireskill/loop/report.hpp"
+#include "vireskill/loop/strategy_stack.hpp"
+#include "vireskill/loop/trainer.hpp"
+
+namespace vireskill::loop {
+
+struct StudyOptions {
+  std::vector<std::string> strategies{"vireskill"};
+  std::filesystem::path out = "out/run";
+  int rounds = 2;
+  int iterations = 5;
+  int trials = 5;
+  int jobs = 1;
+  std::uint64_t seed = 0;
+  bool fresh = false;   ///< delete earlier databases and journals of these strategies first
+  bool resume = true;   ///< journal training and evaluation (false: neither is resumable)
+  bool wait = false;    ///< wait for another study's lock on `out` instead of failing with busy
+  std::string title = "vireskill study";
+  std::string notes;    ///< shown at the top of the report (e.g. the world)
+  lmp::VoxelExecutorConfig executor;          ///< the world's executor settings
+  std::shared_ptr<LanguageModel> model;       ///< a host's model (see StrategyStackOptions)
+  std::optional<ModelConfig> models;          ///< or the built-in endpoint; neither: offline
+  /// Called after each training iteration and each evaluated snapshot
+  /// (serialised, from worker threads).
+  std::function<void(const std::string& strategy, const IterationRecord&)> on_iteration;
+  std::function<void(const std::string& strategy, const TaskId&, int snapshot, int successes, int trials)> on_snapshot;
+  /// Called when a strategy starts (before any of its work).
+  std::function<void(const std::string& strategy, const StrategyStack&)> on_strategy;
+  CallControl control;
+};
+
+/// Runs the study and writes the report. Errors: those of check_strategy
+/// (before anything runs), busy (another study holds `out`), the stores',
+/// the trainer's and evaluator's (cancelled when stopped), io_error for the
+/// report. Per-iteration failures are records in the report, not errors.
+VIRESKILL_EXPORT Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentFactory& make_environment,
+                                               const StudyOptions& options);
+
+}  // namespace vireskill::loop

@@ -1,0 +1,91 @@
+#include "vireskill/loop/study.hpp"
+
+#include "vireskill/loop/evaluator.hpp"
+#include "vireskill/loop/run_directory.hpp"
+
+namespace vireskill::loop {
+
+Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentFactory& make_environment,
+                              const StudyOptions& o) {
+  if (!make_environment) return make_error(ErrorCode::invalid_argument, "run_study needs an environment factory");
+  if (o.strategies.empty()) return make_error(ErrorCode::invalid_argument, "run_study needs at least one strategy");
+  // Check every strategy before the first one trains.
+  for (const auto& name : o.strategies)
+    if (auto r = check_strategy(name, o.model || o.models); !r)
+      return make_error(r.error().code, "strategy " + name + ": " + r.error().message);
+  RunDirectoryLockOptions lo;
+  lo.wait = o.wait;
+  lo.holder_description = o.title;
+  lo.control = o.control;
+  auto lock = RunDirectoryLock::acquire(o.out, lo);
+  if (!lock) return lock.error();
+
+  ReportInput report;
+  report.title = o.title;
+  report.tasks = tasks;
+  report.snapshots = o.rounds * o.iterations;
+  report.trials = o.trials;
+  report.seed = o.seed;
+  report.notes = o.notes;
+  for (const auto& name : o.strategies) {
+    const auto db = o.out / (name + ".db");
+    const auto journal = o.out / (name + ".journal.jsonl");
+    const auto eval_journal = o.out / (name + ".eval.jsonl");
+    if (o.fresh) {
+      std::error_code ec;
+      for (const auto& p : {db, journal, eval_journal, std::filesystem::path(db.string() + "-wal"),
+                            std::filesystem::path(db.string() + "-shm")})
+        std::filesystem::remove(p, ec);
+    }
+    StrategyStackOptions so;
+    so.strategy = name;
+    so.database = db;
+    so.executor = o.executor;
+    so.jobs = o.jobs;
+    so.model = o.model;
+    so.models = o.models;
+    auto stack = make_strategy_stack(so);
+    if (!stack) return make_error(stack.error().code, "strategy " + name + ": " + stack.error().message);
+    if (o.on_strategy) o.on_strategy(name, **stack);
+    report.notes += (report.notes.empty() ? "" : " ") + name + ": " + (*stack)->notes;
+    LoopComponents parts{(*stack)->planner.get(), (*stack)->executor.get(), (*stack)->store.get(), make_environment};
+
+    StrategyRun run;
+    run.strategy = name;
+    TrainerOptions to;
+    to.rounds = o.rounds;
+    to.iterations_per_round = o.iterations;
+    to.seed = o.seed;
+    to.jobs = o.jobs;
+    to.journal = o.resume ? journal : std::filesystem::path();
+    to.control = o.control;
+    if (o.on_iteration) to.on_iteration = [&](const IterationRecord& r) { o.on_iteration(name, r); };
+    auto t0 = Clock::now();
+    auto trained = Trainer(parts, (*stack)->strategy, to).run(tasks);
+    if (!trained) return make_error(trained.error().code, "training " + name + ": " + trained.error().message);
+    run.training = std::move(*trained);
+    run.training_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!run.training.complete) return make_error(ErrorCode::cancelled, "training " + name + " was stopped");
+
+    EvaluatorOptions eo;
+    eo.snapshots = o.rounds * o.iterations;
+    eo.trials = o.trials;
+    eo.seed = o.seed;
+    eo.jobs = o.jobs;
+    eo.journal = o.resume ? eval_journal : std::filesystem::path();
+    eo.control = o.control;
+    if (o.on_snapshot)
+      eo.on_snapshot = [&](const TaskId& t, int k, int s, int n) { o.on_snapshot(name, t, k, s, n); };
+    t0 = Clock::now();
+    auto evaluated = Evaluator(parts, eo).run(tasks);
+    if (!evaluated) return make_error(evaluated.error().code, "evaluating " + name + ": " + evaluated.error().message);
+    run.evaluation = std::move(*evaluated);
+    run.evaluation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (!run.evaluation.complete) return make_error(ErrorCode::cancelled, "evaluating " + name + " was stopped");
+    report.runs.push_back(std::move(run));
+  }
+  if (auto r = write_report(report, o.out); !r) return r.error();
+  return report;
+}
+
+}  // namespace vireskill::loop

@@ -1,0 +1,22 @@
+# The C ABI from C (C11, warnings as errors) and from Python's ctypes.
+add_executable(capi_test_c test_capi.c)
+set_target_properties(capi_test_c PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(capi_test_c PRIVATE -Wall -Wextra -Werror -pedantic)
+find_package(Threads REQUIRED)
+target_link_libraries(capi_test_c PRIVATE vireskill::c Threads::Threads m)
+add_test(NAME capi:c COMMAND capi_test_c ${CMAKE_CURRENT_BINARY_DIR}/c_runs)
+set_tests_properties(capi:c PROPERTIES TIMEOUT 300)
+
+# The header compiles on its own as C and as C++.
+add_library(capi_header_c OBJECT header_only.c)
+set_target_properties(capi_header_c PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
+target_compile_options(capi_header_c PRIVATE -Wall -Wextra -Werror -pedantic)
+target_include_directories(capi_header_c PRIVATE $<TARGET_PROPERTY:vireskill_c,INTERFACE_INCLUDE_DIRECTORIES>)
+
+# Only vsk_* is exported from libvireskill_c.so.
+add_test(NAME capi:exports COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh $<TARGET_FILE:vireskill_c>)
+
+# A host in Python with ctypes only: its own environment, the offline planner, a training run.
+add_test(NAME capi:ctypes_host COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ctypes_host.py
+         $<TARGET_FILE:vireskill_c> ${CMAKE_CURRENT_BINARY_DIR}/ctypes_runs)
+set_tests_properties(capi:ctypes_host PROPERTIES TIMEOUT 300)

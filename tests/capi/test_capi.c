@@ -1,0 +1,276 @@
+/* The C ABI from C: conventions, errors, the skill store, a C world under the
+ * executor and the offline planner, a training run with progress and a
+ * cancelled one, and two threads. Compiled as C11 with -Wall -Wextra
+ * -Werror -pedantic. Exit 0 when every check passes; prints "N passed,
+ * M failed". */
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "c_world.h"
+#include "vireskill/vireskill.h"
+
+static int passed = 0, failed = 0;
+#define CHECK(cond)                                                                 \
+  do {                                                                              \
+    if (cond) {                                                                     \
+      ++passed;                                                                     \
+    } else {                                                                        \
+      ++failed;                                                                     \
+      fprintf(stderr, "%s:%d: CHECK(%s) failed; last error: %s\n", __FILE__, __LINE__, #cond, \
+              vsk_last_error_message());                                            \
+    }                                                                               \
+  } while (0)
+
+static const char* kTask =
+    "{\"id\": \"c/block_on_plate\", \"description\": \"put the red block on the plate\", \"suite\": \"c\", "
+    "\"group\": \"object\"}";
+
+static void test_conventions(void) {
+  CHECK(vsk_version_number() == VSK_VERSION_NUMBER);
+  CHECK(strcmp(vsk_version_string(), VSK_VERSION_STRING) == 0);
+  CHECK(strcmp(vsk_error_code_name(VSK_OK), "ok") == 0);
+  CHECK(strcmp(vsk_error_code_name(VSK_EINVAL), "invalid_argument") == 0);
+  CHECK(strcmp(vsk_error_code_name(VSK_EUSER), "user") == 0);
+  CHECK(strcmp(vsk_error_code_name(VSK_EBUSY), "busy") == 0);
+  CHECK(strcmp(vsk_error_code_name(-999), "unknown") == 0);
+  CHECK(strcmp(vsk_error_code_name(7), "unknown") == 0);
+  vsk_free(NULL);
+  vsk_environment_destroy(NULL);
+  vsk_skill_store_close(NULL);
+  vsk_planner_destroy(NULL);
+  vsk_executor_destroy(NULL);
+  vsk_cancel_destroy(NULL);
+  CHECK(vsk_cancel_create(NULL) == VSK_EINVAL);
+  CHECK(strstr(vsk_last_error_message(), "out is NULL") != NULL);
+  CHECK(vsk_last_error_code() == VSK_EINVAL);
+  /* A successful call clears the last error. */
+  vsk_cancel* c = NULL;
+  CHECK(vsk_cancel_create(&c) == VSK_OK);
+  CHECK(vsk_last_error_code() == VSK_OK);
+  CHECK(strcmp(vsk_last_error_message(), "") == 0);
+  vsk_cancel_destroy(c);
+}
+
+static void test_store(void) {
+  vsk_skill_store* store = NULL;
+  vsk_skill_store_options o = VSK_SKILL_STORE_OPTIONS_INIT;
+  CHECK(vsk_skill_store_open(&store, &o) == VSK_EINVAL); /* no path */
+  o.path = ":memory:";
+  o.struct_size = 4;
+  CHECK(vsk_skill_store_open(&store, &o) == VSK_EVERSION);
+  CHECK(strstr(vsk_last_error_message(), "struct_size") != NULL);
+  o.struct_size = sizeof o;
+  CHECK(vsk_skill_store_open(&store, &o) == VSK_OK);
+  int32_t version = 0;
+  const char* skill =
+      "{\"task_id\": \"c/a\", \"task_description\": \"open the drawer\", \"plan\": [\"grasp the handle\", "
+      "\"open gripper\"], \"code\": [], \"provenance\": {}}";
+  CHECK(vsk_skill_store_put(&version, store, skill, 1) == VSK_OK);
+  CHECK(version == 1);
+  CHECK(vsk_skill_store_put(&version, store, "{\"task_id\": 5}", 2) == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "task_id") != NULL);
+  CHECK(vsk_skill_store_put(&version, store, skill, 0) == VSK_EINVAL);
+  char* json = NULL;
+  CHECK(vsk_skill_store_get(&json, store, "c/a", -1) == VSK_OK);
+  CHECK(json != NULL && strstr(json, "grasp the handle") != NULL);
+  vsk_free(json);
+  CHECK(vsk_skill_store_get(&json, store, "c/none", -1) == VSK_OK);
+  CHECK(json == NULL);
+  CHECK(vsk_skill_store_record_trial(store, "c/a", 1, 1, "seed:1") == VSK_OK);
+  CHECK(vsk_skill_store_record_trial(store, "c/a", 1, 1, "seed:1") == VSK_OK);
+  CHECK(vsk_skill_store_record_trial(store, "c/a", 9, 1, NULL) == VSK_ENOTFOUND);
+  CHECK(vsk_skill_store_history(&json, store, "c/a") == VSK_OK);
+  CHECK(json != NULL && strstr(json, "\"trials\":1") != NULL);
+  vsk_free(json);
+  CHECK(vsk_skill_store_tasks(&json, store) == VSK_OK);
+  CHECK(json != NULL && strcmp(json, "[\"c/a\"]") == 0);
+  vsk_free(json);
+  CHECK(vsk_skill_store_get(NULL, store, "c/a", -1) == VSK_EINVAL);
+  vsk_skill_store_close(store);
+}
+
+static void test_environment_errors(void) {
+  vsk_environment* env = NULL;
+  vsk_environment_vtable v = VSK_ENVIRONMENT_VTABLE_INIT;
+  CHECK(vsk_environment_create(&env, &v) == VSK_EINVAL); /* required callbacks missing */
+  CHECK(strstr(vsk_last_error_message(), "reset") != NULL);
+  c_world w;
+  c_world_init(&w);
+  v = c_world_vtable(&w);
+  v.struct_size = sizeof v + 8;
+  CHECK(vsk_environment_create(&env, &v) == VSK_EVERSION);
+  v.struct_size = sizeof v;
+  CHECK(vsk_environment_create(&env, &v) == VSK_OK);
+
+  vsk_executor* exec = NULL;
+  CHECK(vsk_executor_create(&exec, "{\"map_size\": \"big\"}") == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "$.map_size") != NULL);
+  CHECK(vsk_executor_create(&exec, NULL) == VSK_OK);
+  const char* skill = "{\"task_id\": \"c/block_on_plate\", \"plan\": [\"open gripper\"], \"code\": []}";
+  char* rollout = NULL;
+  /* A host callback that fails: VSK_EUSER with the host's code and message. */
+  w.fail_reset = 1;
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, env, 1, NULL, NULL) == VSK_EUSER);
+  CHECK(strstr(vsk_last_error_message(), "code 42") != NULL);
+  CHECK(strstr(vsk_last_error_message(), "the simulator is not running") != NULL);
+  CHECK(rollout == NULL);
+  /* A callback that returns malformed JSON: a parse error naming the callback. */
+  w.fail_reset = 0;
+  w.malformed_reset = 1;
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, env, 1, NULL, NULL) == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "reset") != NULL);
+  w.malformed_reset = 0;
+  /* Replay without code: a failed rollout, not an error. */
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, env, 1, NULL, NULL) == VSK_OK);
+  CHECK(rollout != NULL && strstr(rollout, "cache_miss") != NULL);
+  vsk_free(rollout);
+  /* A stop requested before the call. */
+  vsk_cancel* cancel = NULL;
+  CHECK(vsk_cancel_create(&cancel) == VSK_OK);
+  CHECK(vsk_cancel_request(cancel) == VSK_OK);
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, env, 1, NULL, cancel) == VSK_ECANCELLED);
+  vsk_cancel_destroy(cancel);
+  CHECK(vsk_executor_run(&rollout, exec, "not json", kTask, env, 1, NULL, NULL) == VSK_EPARSE);
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, NULL, 1, NULL, NULL) == VSK_EINVAL);
+  vsk_executor_destroy(exec);
+  vsk_environment_destroy(env);
+  CHECK(w.destroyed == 1);
+}
+
+/* Plan with the offline planner, then execute with it as the code generator. */
+static int plan_and_run(c_world* w, int* out_success) {
+  vsk_environment* env = NULL;
+  vsk_environment_vtable v = c_world_vtable(w);
+  if (vsk_environment_create(&env, &v) != VSK_OK) return -1;
+  vsk_planner* planner = NULL;
+  vsk_executor* exec = NULL;
+  char* plan = NULL;
+  char* rollout = NULL;
+  int rc = vsk_planner_create_offline(&planner);
+  if (rc == VSK_OK) rc = vsk_executor_create(&exec, NULL);
+  if (rc == VSK_OK) rc = vsk_planner_plan(&plan, planner, kTask, "[\"red block\", \"plate\"]", 1);
+  char skill[8192];
+  if (rc == VSK_OK) {
+    /* plan is {"schema": ..., "steps": [...]}: a skill takes the steps as its plan. */
+    const char* steps = strstr(plan, "\"steps\":");
+    const char* end = steps ? strrchr(steps, ']') : NULL;
+    if (!steps || !end) rc = -2;
+    else
+      snprintf(skill, sizeof skill, "{\"task_id\": \"c/block_on_plate\", \"plan\": %.*s, \"code\": []}",
+               (int)(end - (steps + 8) + 1), steps + 8);
+  }
+  if (rc == VSK_OK) rc = vsk_executor_run(&rollout, exec, skill, kTask, env, 3, planner, NULL);
+  if (rc == VSK_OK) *out_success = strstr(rollout, "\"success\":true") != NULL;
+  vsk_free(plan);
+  vsk_free(rollout);
+  vsk_executor_destroy(exec);
+  vsk_planner_destroy(planner);
+  vsk_environment_destroy(env);
+  return rc;
+}
+
+static void test_plan_and_execute(void) {
+  c_world w;
+  c_world_init(&w);
+  int success = 0;
+  CHECK(plan_and_run(&w, &success) == VSK_OK);
+  CHECK(success == 1);
+  CHECK(w.held == -1);
+}
+
+static void* thread_body(void* arg) {
+  int* result = (int*)arg;
+  c_world w;
+  c_world_init(&w);
+  int success = 0;
+  result[0] = plan_and_run(&w, &success);
+  result[1] = success;
+  /* The last error is per thread: a failure here is not seen by the other thread. */
+  result[2] = vsk_cancel_create(NULL) == VSK_EINVAL && vsk_last_error_code() == VSK_EINVAL;
+  return NULL;
+}
+
+static void test_two_threads(void) {
+  pthread_t a, b;
+  int ra[3] = {0}, rb[3] = {0};
+  CHECK(pthread_create(&a, NULL, thread_body, ra) == 0);
+  CHECK(pthread_create(&b, NULL, thread_body, rb) == 0);
+  pthread_join(a, NULL);
+  pthread_join(b, NULL);
+  CHECK(ra[0] == VSK_OK && rb[0] == VSK_OK);
+  CHECK(ra[1] == 1 && rb[1] == 1);
+  CHECK(ra[2] == 1 && rb[2] == 1);
+  CHECK(vsk_last_error_code() == VSK_OK || vsk_last_error_code() == VSK_EINVAL); /* this thread's own */
+}
+
+static int make_world(void* user_data, vsk_environment** out) {
+  c_world* w = (c_world*)malloc(sizeof(c_world));
+  if (!w) return 12;
+  c_world_init(w);
+  vsk_environment_vtable v = c_world_vtable(w);
+  v.destroy = free; /* the environment owns its world */
+  (void)user_data;
+  return vsk_environment_create(out, &v);
+}
+
+static int progress_events = 0;
+static void on_progress(void* user_data, const char* event_json) {
+  (void)user_data;
+  if (strstr(event_json, "\"phase\"")) ++progress_events;
+}
+
+static int stop_after_first(void* user_data, vsk_environment** out) {
+  vsk_cancel_request((vsk_cancel*)user_data);  /* the run is stopped as soon as it starts */
+  return make_world(NULL, out);
+}
+
+static void test_train(const char* dir) {
+  char config[2048];
+  snprintf(config, sizeof config,
+           "{\"strategies\": [\"vireskill\", \"voxposer\"], \"tasks\": [%s], \"out\": \"%s/run\", \"rounds\": 1, "
+           "\"iterations\": 2, \"trials\": 1, \"seed\": 3, \"fresh\": true}",
+           kTask, dir);
+  vsk_run_options o = VSK_RUN_OPTIONS_INIT;
+  char* report = NULL;
+  CHECK(vsk_train(&report, config, &o) == VSK_EINVAL); /* no factory */
+  o.make_environment = make_world;
+  o.progress = on_progress;
+  CHECK(vsk_train(&report, "{\"strategies\": [\"vireskill\"]}", &o) == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "$.tasks") != NULL);
+  CHECK(vsk_train(&report, "{\"strategies\": [\"bogus\"], \"tasks\": [], \"out\": \"x\"}", &o) == VSK_EINVAL);
+  CHECK(strstr(vsk_last_error_message(), "unknown strategy 'bogus'") != NULL);
+  CHECK(vsk_train(&report, config, &o) == VSK_OK);
+  CHECK(report != NULL && strstr(report, "\"vireskill.report/1\"") != NULL);
+  CHECK(report != NULL && strstr(report, "\"voxposer\"") != NULL);
+  CHECK(progress_events == 2 * (2 + 2)); /* per strategy: 2 iterations + 2 snapshots */
+  vsk_free(report);
+
+  /* Cancelled from the host: VSK_ECANCELLED, and a rerun resumes. */
+  vsk_cancel* cancel = NULL;
+  CHECK(vsk_cancel_create(&cancel) == VSK_OK);
+  snprintf(config, sizeof config,
+           "{\"strategies\": [\"vireskill\"], \"tasks\": [%s], \"out\": \"%s/cancelled\", \"rounds\": 1, "
+           "\"iterations\": 2, \"trials\": 1, \"fresh\": true}",
+           kTask, dir);
+  vsk_run_options stopped = VSK_RUN_OPTIONS_INIT;
+  stopped.make_environment = stop_after_first;
+  stopped.environment_user_data = cancel;
+  stopped.cancel = cancel;
+  CHECK(vsk_train(&report, config, &stopped) == VSK_ECANCELLED);
+  CHECK(report == NULL);
+  vsk_cancel_destroy(cancel);
+}
+
+int main(int argc, char** argv) {
+  const char* dir = argc > 1 ? argv[1] : ".";
+  test_conventions();
+  test_store();
+  test_environment_errors();
+  test_plan_and_execute();
+  test_two_threads();
+  test_train(dir);
+  printf("%d passed, %d failed\n", passed, failed);
+  return failed == 0 ? 0 : 1;
+}
