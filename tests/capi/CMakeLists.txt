@@ -3,6 +3,7 @@ add_executable(capi_test_c test_capi.c)
 set_target_properties(capi_test_c PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 target_compile_options(capi_test_c PRIVATE -Wall -Wextra -Werror -pedantic)
 find_package(Threads REQUIRED)
+target_include_directories(capi_test_c PRIVATE ${PROJECT_SOURCE_DIR}/examples/c_host)  # c_world.h
 target_link_libraries(capi_test_c PRIVATE vireskill::c Threads::Threads m)
 add_test(NAME capi:c COMMAND capi_test_c ${CMAKE_CURRENT_BINARY_DIR}/c_runs)
 set_tests_properties(capi:c PROPERTIES TIMEOUT 300)
@@ -20,3 +21,8 @@ add_test(NAME capi:exports COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh 
 add_test(NAME capi:ctypes_host COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ctypes_host.py
          $<TARGET_FILE:vireskill_c> ${CMAKE_CURRENT_BINARY_DIR}/ctypes_runs)
 set_tests_properties(capi:ctypes_host PROPERTIES TIMEOUT 300)
+
+# The ABI may only grow: abidiff against capi/abi/libvireskill_c.abi (needs abigail-tools).
+add_test(NAME capi:abi_compatible
+  COMMAND ${PROJECT_SOURCE_DIR}/capi/abi/check_abi.sh $<TARGET_FILE:vireskill_c>
+          ${PROJECT_SOURCE_DIR}/capi/include/vireskill ${PROJECT_BINARY_DIR}/generated/capi/vireskill)

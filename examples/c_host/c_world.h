@@ -2,9 +2,9 @@
  * block and a plate on a table, a gripper that teleports along the waypoints
  * it is given, grasps what is within 3 cm of its fingertips when it closes,
  * and drops what it holds onto whatever is below. Success: the block rests on
- * the plate. Shared by the C ABI tests and examples/c_host. */
-#ifndef VIRESKILL_TESTS_C_WORLD_H
-#define VIRESKILL_TESTS_C_WORLD_H
+ * the plate. Used by examples/c_host and the C ABI tests (tests/capi). */
+#ifndef VIRESKILL_EXAMPLES_C_WORLD_H
+#define VIRESKILL_EXAMPLES_C_WORLD_H
 
 #include <math.h>
 #include <stdlib.h>
@@ -195,4 +195,4 @@ static vsk_environment_vtable c_world_vtable(c_world* w) {
   return v;
 }
 
-#endif /* VIRESKILL_TESTS_C_WORLD_H */
+#endif /* VIRESKILL_EXAMPLES_C_WORLD_H */
