@@ -38,10 +38,15 @@ if(TARGET vireskill_mujoco)
 
   # SIGKILL at seeded random moments of train + eval, resumed each time: the
   # final databases and report equal an uninterrupted run's, field by field.
+  # Sanitizer builds run the world ~10x slower: 2 chains x 10 kills there (still >= 20 kills).
+  set(_chains --chains 5 --kills 5)
+  if(CMAKE_CXX_FLAGS MATCHES "sanitize")
+    set(_chains --chains 2 --kills 10)
+  endif()
   add_test(NAME integration:kill_and_resume
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/kill_and_resume.py $<TARGET_FILE:vireskill_cli>
-            ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume)
-  set_tests_properties(integration:kill_and_resume PROPERTIES TIMEOUT 600)
+            ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume ${_chains})
+  set_tests_properties(integration:kill_and_resume PROPERTIES TIMEOUT 1500)
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks)
   # Three tasks whose first plans fail and get repaired: kills land in
   # planning, reflection, replanning, storing and evaluation.
