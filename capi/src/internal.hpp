@@ -11,6 +11,8 @@
 
 #include "vireskill/core/environment.hpp"
 #include "vireskill/core/error.hpp"
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/planner.hpp"
 #include "vireskill/vireskill.h"
 
 namespace vireskill::capi {
@@ -42,6 +44,24 @@ char* duplicate(const std::string& text);
 #define VSK_REQUIRE(pointer) \
   if (!(pointer)) return ::vireskill::capi::set_error(::vireskill::ErrorCode::invalid_argument, #pointer " is NULL")
 
+/// A struct that grew: copies the host's `struct_size` bytes into a
+/// zero-initialised current struct, so fields a host compiled against an
+/// older header does not know read as 0/NULL. Sizes below `oldest` (the
+/// first release's size) or above the current one are VSK_EVERSION.
+template <class T>
+int read_grown(T& into, const T* options, const char* name, std::size_t oldest) {
+  if (!options) return set_error(ErrorCode::invalid_argument, std::string(name) + " is NULL");
+  if (options->struct_size < oldest || options->struct_size > sizeof(T))
+    return set_error(ErrorCode::version_mismatch,
+                     std::string(name) + ".struct_size is " + std::to_string(options->struct_size) +
+                         "; this library reads " + std::to_string(oldest) + " to " + std::to_string(sizeof(T)) +
+                         " (use its VSK_*_INIT macro)");
+  into = T{};
+  std::memcpy(&into, options, options->struct_size);
+  into.struct_size = sizeof(T);
+  return VSK_OK;
+}
+
 /// The options struct's size must be one this library knows.
 template <class T>
 int check_size(const T* options, const char* name) {
@@ -64,4 +84,13 @@ struct vsk_cancel {
 /// A host's world (environment.cpp adapts the vtable), or one of ours.
 struct vsk_environment {
   std::unique_ptr<vireskill::Environment> env;
+};
+
+/// A host's model (models.cpp); shared with the planners made from it.
+struct vsk_language_model {
+  std::shared_ptr<vireskill::LanguageModel> model;
+};
+
+struct vsk_planner {
+  std::unique_ptr<vireskill::Planner> planner;
 };

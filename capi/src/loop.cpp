@@ -8,9 +8,6 @@
 #include "vireskill/loop/study.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 
-struct vsk_planner {
-  std::unique_ptr<vireskill::Planner> planner;
-};
 struct vsk_executor {
   std::unique_ptr<vireskill::lmp::VoxelExecutor> executor;
 };
@@ -134,12 +131,15 @@ int vsk_executor_run(char** out_rollout_json, vsk_executor* executor, const char
   });
 }
 
-int vsk_train(char** out_report_json, const char* config_json, const vsk_run_options* options) {
+int vsk_train(char** out_report_json, const char* config_json, const vsk_run_options* host_options) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out_report_json);
     *out_report_json = nullptr;
     VSK_REQUIRE(config_json);
-    if (int rc = check_size(options, "options")) return rc;
+    // 0.1.0 had no `model`: a host built against that header passes the shorter struct.
+    vsk_run_options copy;
+    if (int rc = read_grown(copy, host_options, "options", offsetof(vsk_run_options, model))) return rc;
+    const vsk_run_options* options = &copy;
     VSK_REQUIRE(options->make_environment);
     auto doc = jd::parse(config_json);
     if (!doc) return set_error(doc.error());
@@ -177,7 +177,9 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     if (!cfg) return set_error(cfg.error());
     so.executor = *cfg;
     so.control = control_of(options->cancel);
-    so.notes = "World: a host environment (C ABI).";
+    if (options->model) so.model = options->model->model;
+    so.notes = std::string("World: a host environment (C ABI).") +
+               (options->model ? " Model: " + options->model->model->name() + " (a host model)." : "");
 
     // Host callbacks are serialised: the loop's workers report from their threads.
     std::mutex progress_mutex;

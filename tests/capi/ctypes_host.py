@@ -35,6 +35,8 @@ PROGRESS = C.CFUNCTYPE(None, C.c_void_p, C.c_char_p)
 
 
 class RunOptions(C.Structure):
+    # The layout of the first release, without the later `model` member: an
+    # older host's shorter struct keeps working (vsk_run_options only grows).
     _fields_ = [("struct_size", C.c_uint32), ("make_environment", FACTORY), ("environment_user_data", C.c_void_p),
                 ("progress", PROGRESS), ("progress_user_data", C.c_void_p), ("cancel", C.c_void_p)]
 

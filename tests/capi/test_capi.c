@@ -42,6 +42,7 @@ static void test_conventions(void) {
   vsk_planner_destroy(NULL);
   vsk_executor_destroy(NULL);
   vsk_cancel_destroy(NULL);
+  vsk_language_model_destroy(NULL);
   CHECK(vsk_cancel_create(NULL) == VSK_EINVAL);
   CHECK(strstr(vsk_last_error_message(), "out is NULL") != NULL);
   CHECK(vsk_last_error_code() == VSK_EINVAL);
@@ -180,6 +181,66 @@ static void test_plan_and_execute(void) {
   CHECK(w.held == -1);
 }
 
+/* A scripted host model: plans come from a fixed reply; modes test the error paths. */
+typedef struct c_model {
+  int mode; /* 0 answer, 1 fail with code 7, 2 malformed reply */
+  int calls;
+  int destroyed;
+  char reply[1024];
+} c_model;
+
+static int model_complete(void* ud, const char* request_json, const char** out) {
+  c_model* m = (c_model*)ud;
+  ++m->calls;
+  if (m->mode == 1) return 7;
+  if (m->mode == 2) {
+    *out = "{\"txt\": 1}";
+    return 0;
+  }
+  if (!strstr(request_json, "\"phase\":\"plan\"") || !strstr(request_json, "put the red block on the plate"))
+    return 9;
+  snprintf(m->reply, sizeof m->reply,
+           "{\"text\": \"composer(\\\"grasp the red block\\\")\\ncomposer(\\\"open gripper\\\")\\n# done\\n\", "
+           "\"prompt_tokens\": 100, \"completion_tokens\": 12}");
+  *out = m->reply;
+  return 0;
+}
+static const char* model_error(void* ud) { return ((c_model*)ud)->mode == 1 ? "the lab's GPU is busy" : ""; }
+static void model_destroy(void* ud) { ++((c_model*)ud)->destroyed; }
+
+static void test_llm_planner(void) {
+  c_model m;
+  memset(&m, 0, sizeof m);
+  vsk_language_model_vtable v = VSK_LANGUAGE_MODEL_VTABLE_INIT;
+  vsk_language_model* model = NULL;
+  CHECK(vsk_language_model_create(&model, &v) == VSK_EINVAL); /* no complete */
+  v.user_data = &m;
+  v.name = "c-scripted";
+  v.complete = model_complete;
+  v.last_error = model_error;
+  v.destroy = model_destroy;
+  CHECK(vsk_language_model_create(&model, &v) == VSK_OK);
+  vsk_planner* planner = NULL;
+  CHECK(vsk_planner_create_llm(&planner, NULL) == VSK_EINVAL);
+  CHECK(vsk_planner_create_llm(&planner, model) == VSK_OK);
+  vsk_language_model_destroy(model); /* the planner keeps the model alive */
+  CHECK(m.destroyed == 0);
+  char* plan = NULL;
+  CHECK(vsk_planner_plan(&plan, planner, kTask, "[\"red block\", \"plate\"]", 1) == VSK_OK);
+  CHECK(plan != NULL && strstr(plan, "grasp the red block") != NULL && strstr(plan, "open gripper") != NULL);
+  vsk_free(plan);
+  m.mode = 1;
+  CHECK(vsk_planner_plan(&plan, planner, kTask, "[]", 1) == VSK_EUSER);
+  CHECK(strstr(vsk_last_error_message(), "code 7") != NULL);
+  CHECK(strstr(vsk_last_error_message(), "the lab's GPU is busy") != NULL);
+  m.mode = 2;
+  CHECK(vsk_planner_plan(&plan, planner, kTask, "[]", 1) == VSK_EBADRESPONSE);
+  CHECK(strstr(vsk_last_error_message(), "$.text") != NULL);
+  CHECK(m.calls == 3);
+  vsk_planner_destroy(planner);
+  CHECK(m.destroyed == 1);
+}
+
 static void* thread_body(void* arg) {
   int* result = (int*)arg;
   c_world w;
@@ -193,6 +254,9 @@ static void* thread_body(void* arg) {
 }
 
 static void test_two_threads(void) {
+  vsk_cancel* c = NULL;
+  CHECK(vsk_cancel_create(&c) == VSK_OK); /* this thread's last error is now clear */
+  vsk_cancel_destroy(c);
   pthread_t a, b;
   int ra[3] = {0}, rb[3] = {0};
   CHECK(pthread_create(&a, NULL, thread_body, ra) == 0);
@@ -202,7 +266,7 @@ static void test_two_threads(void) {
   CHECK(ra[0] == VSK_OK && rb[0] == VSK_OK);
   CHECK(ra[1] == 1 && rb[1] == 1);
   CHECK(ra[2] == 1 && rb[2] == 1);
-  CHECK(vsk_last_error_code() == VSK_OK || vsk_last_error_code() == VSK_EINVAL); /* this thread's own */
+  CHECK(vsk_last_error_code() == VSK_OK); /* the threads' failures stayed theirs */
 }
 
 static int make_world(void* user_data, vsk_environment** out) {
@@ -235,6 +299,11 @@ static void test_train(const char* dir) {
   vsk_run_options o = VSK_RUN_OPTIONS_INIT;
   char* report = NULL;
   CHECK(vsk_train(&report, config, &o) == VSK_EINVAL); /* no factory */
+  o.struct_size = 8;
+  CHECK(vsk_train(&report, config, &o) == VSK_EVERSION);
+  o.struct_size = sizeof o + 8;
+  CHECK(vsk_train(&report, config, &o) == VSK_EVERSION);
+  o.struct_size = sizeof o;
   o.make_environment = make_world;
   o.progress = on_progress;
   CHECK(vsk_train(&report, "{\"strategies\": [\"vireskill\"]}", &o) == VSK_EPARSE);
@@ -269,6 +338,7 @@ int main(int argc, char** argv) {
   test_store();
   test_environment_errors();
   test_plan_and_execute();
+  test_llm_planner();
   test_two_threads();
   test_train(dir);
   printf("%d passed, %d failed\n", passed, failed);

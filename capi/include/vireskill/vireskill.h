@@ -151,6 +151,37 @@ typedef struct vsk_environment vsk_environment;
 VSK_API int vsk_environment_create(vsk_environment** out, const vsk_environment_vtable* vtable);
 VSK_API void vsk_environment_destroy(vsk_environment* environment);
 
+/* ---- host language models -------------------------------------------------- */
+
+/**
+ * A host's language (or vision-language) model. `complete` gets a chat
+ * request and returns the reply, both JSON (docs/c-api.md "Models"):
+ * request {"messages": [{"role": "system"|"user"|"assistant", "content": text,
+ * "images": [{"mime_type": "image/png", "base64": ...}]}], "model": name or "",
+ * "temperature", "max_tokens", "seed": n|null, "stop": [...], "response_format":
+ * {"name", "schema"}|null, "phase": "plan"|"compose"|...}; reply {"text": ...,
+ * "model"?, "finish_reason"?, "prompt_tokens"?, "completion_tokens"?}. The
+ * reply string is the host's, valid until the next call of `complete` on the
+ * same thread. Return non-zero on failure (then `last_error` gives the text).
+ *
+ * Threading: `complete` may be called from several threads at once (the
+ * loop's workers); it must be thread-safe.
+ */
+typedef struct vsk_language_model_vtable {
+  uint32_t struct_size;
+  void* user_data;
+  const char* name;  /**< for logs and provenance, e.g. "my-lab:llama3"; copied */
+  int (*complete)(void* user_data, const char* request_json, const char** out_reply_json); /* required */
+  const char* (*last_error)(void* user_data);                                            /* optional */
+  void (*destroy)(void* user_data);  /* optional: called once when the last user of the model is gone */
+} vsk_language_model_vtable;
+#define VSK_LANGUAGE_MODEL_VTABLE_INIT {sizeof(vsk_language_model_vtable), NULL, NULL, NULL, NULL, NULL}
+
+typedef struct vsk_language_model vsk_language_model;
+VSK_API int vsk_language_model_create(vsk_language_model** out, const vsk_language_model_vtable* vtable);
+/** Releases this handle; planners made from the model keep it alive until they are destroyed. */
+VSK_API void vsk_language_model_destroy(vsk_language_model* model);
+
 /* ---- skill store ------------------------------------------------------------ */
 
 /** The SQLite skill store. Thread-safe: one handle may be shared by threads. */
@@ -184,6 +215,8 @@ VSK_API int vsk_skill_store_record_trial(vsk_skill_store* store, const char* tas
 typedef struct vsk_planner vsk_planner;
 /** The rule-based offline planner (no model). */
 VSK_API int vsk_planner_create_offline(vsk_planner** out);
+/** The LLM planner (VoxPoser prompts) over a host model; it keeps the model alive. */
+VSK_API int vsk_planner_create_llm(vsk_planner** out, vsk_language_model* model);
 VSK_API void vsk_planner_destroy(vsk_planner* planner);
 /** A plan (docs/schema.md "plan") for `task_json` given the scene's object names (a JSON array). */
 VSK_API int vsk_planner_plan(char** out_plan_json, vsk_planner* planner, const char* task_json,
@@ -216,14 +249,17 @@ typedef struct vsk_run_options {
   vsk_progress_callback progress;            /**< may be NULL; called on worker threads, serialised */
   void* progress_user_data;
   vsk_cancel* cancel;                        /**< may be NULL */
+  vsk_language_model* model;                 /**< NULL: offline; else the LLM planner and the model-based reflectors */
 } vsk_run_options;
-#define VSK_RUN_OPTIONS_INIT {sizeof(vsk_run_options), NULL, NULL, NULL, NULL, NULL}
+#define VSK_RUN_OPTIONS_INIT {sizeof(vsk_run_options), NULL, NULL, NULL, NULL, NULL, NULL}
 
 /**
  * Trains and evaluates (Algorithms 1 and 2) offline, as `vireskill train`:
  * `config_json` = {"strategies": ["vireskill", ...], "tasks": [task...],
  * "out": "dir", "rounds": 2, "iterations": 5, "trials": 5, "jobs": 1,
- * "seed": 0, "fresh": false, "executor": {...}}. Writes <out>/<strategy>.db,
+ * "seed": 0, "fresh": false, "executor": {...}}. With options->model the
+ * planner is the LLM planner and the reflectors the model-based ones
+ * (docs/loop.md "Strategies"); without, offline. Writes <out>/<strategy>.db,
  * journals and report.json/html (resumable, one run per directory) and
  * returns the report (docs/report.md) through *out_report_json.
  */
