@@ -21,6 +21,14 @@ add_test(NAME capi:exports COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh 
 add_test(NAME capi:ctypes_host COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ctypes_host.py
          $<TARGET_FILE:vireskill_c> ${CMAKE_CURRENT_BINARY_DIR}/ctypes_runs)
 set_tests_properties(capi:ctypes_host PROPERTIES TIMEOUT 300)
+if(CMAKE_CXX_FLAGS MATCHES "sanitize=address")
+  # Python itself is not instrumented: the sanitizer runtimes must be loaded
+  # first, and CPython's arenas look like leaks to LeakSanitizer.
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE _ubsan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set_tests_properties(capi:ctypes_host PROPERTIES
+    ENVIRONMENT "LD_PRELOAD=${_asan}:${_ubsan};ASAN_OPTIONS=detect_leaks=0")
+endif()
 
 # The ABI may only grow: abidiff against capi/abi/libvireskill_c.abi (needs abigail-tools).
 add_test(NAME capi:abi_compatible
