@@ -38,16 +38,23 @@ if(TARGET vireskill_mujoco)
 
   # SIGKILL at seeded random moments of train + eval, resumed each time: the
   # final databases and report equal an uninterrupted run's, field by field.
-  # Sanitizer builds run the world ~10x slower: 2 chains x 10 kills there (still >= 20 kills).
+  # Sanitizer builds run the world ~10x slower: one task there, 2 chains x 10
+  # kills (still >= 20 kills), and more time.
+  set(_resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks)
   set(_chains --chains 5 --kills 5)
+  set(_resume_timeout 1500)
   if(CMAKE_CXX_FLAGS MATCHES "sanitize")
+    set(_resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks_light)
     set(_chains --chains 2 --kills 10)
+    set(_resume_timeout 2400)
   endif()
   add_test(NAME integration:kill_and_resume
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/kill_and_resume.py $<TARGET_FILE:vireskill_cli>
-            ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume ${_chains})
-  set_tests_properties(integration:kill_and_resume PROPERTIES TIMEOUT 1500)
-  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks)
+            ${_resume_tasks} ${CMAKE_CURRENT_BINARY_DIR}/resume ${_chains})
+  set_tests_properties(integration:kill_and_resume PROPERTIES TIMEOUT ${_resume_timeout})
+  file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks_light)
+  configure_file(${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json
+                 ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks_light/push_button.json COPYONLY)
   # Three tasks whose first plans fail and get repaired: kills land in
   # planning, reflection, replanning, storing and evaluation.
   foreach(_task rlbench/push_button rlbench/rubbish_in_bin spatial/bowl_left_of_plate_on_plate)
