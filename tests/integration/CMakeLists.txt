@@ -38,14 +38,14 @@ if(TARGET vireskill_mujoco)
 
   # SIGKILL at seeded random moments of train + eval, resumed each time: the
   # final databases and report equal an uninterrupted run's, field by field.
-  # Sanitizer builds run the world ~10x slower: one task there, 2 chains x 10
-  # kills (still >= 20 kills), and more time.
+  # Sanitizer builds run the world ~10x slower: one task and a few kills there
+  # (the point under ASan is the memory safety of the resume paths).
   set(_resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks)
-  set(_chains --chains 5 --kills 5)
+  set(_chains --chains 6 --kills 5 --min-kills 20)
   set(_resume_timeout 1500)
   if(CMAKE_CXX_FLAGS MATCHES "sanitize")
     set(_resume_tasks ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks_light)
-    set(_chains --chains 2 --kills 10)
+    set(_chains --chains 2 --kills 3 --min-kills 3)
     set(_resume_timeout 2400)
   endif()
   add_test(NAME integration:kill_and_resume

@@ -5,12 +5,13 @@ with the same seed ends — the same skill versions (hashes, iterations,
 provenance), the same trial counters, and the same report.json field by
 field (timings aside).
 
-    kill_and_resume.py VIRESKILL TASKS_DIR WORK_DIR [--chains 5] [--kills 5] [--seed 1]
+    kill_and_resume.py VIRESKILL TASKS_DIR WORK_DIR [--chains 6] [--kills 5] [--min-kills 20] [--seed 1]
 
-Each chain is one output directory: the run is killed `--kills` times, each
-time at a moment drawn uniformly from what is left of the uninterrupted run's
-duration (so kills land in training and in evaluation alike), and resumed
-after each kill; then it runs to the end and is compared. chains x kills = 25 by default.
+Each chain is one output directory: the run is killed `--kills` times and
+resumed after each kill, then runs to the end and is compared. A kill moment
+is a seeded random unit of work still to come (a training iteration or an
+evaluated snapshot, counted by the journals' lines) plus a random delay into
+it, so kills land in every phase whatever the machine's speed. 6 chains x 5 kills by default; at least --min-kills (20) must land.
 Exit 0 when every chain matches; otherwise the first difference is printed.
 """
 import argparse
@@ -39,12 +40,31 @@ def run_to_end(cmd):
     return time.monotonic() - started
 
 
-def run_and_kill(cmd, after):
-    """Starts the run and SIGKILLs it `after` seconds later (if still running)."""
+def journal_lines(out, strategies):
+    """Units of work finished so far: lines of every training and evaluation journal."""
+    n = 0
+    for s in strategies:
+        for name in (f"{s}.journal.jsonl", f"{s}.eval.jsonl"):
+            try:
+                with open(os.path.join(out, name), "rb") as f:
+                    n += f.read().count(b"\n")
+            except FileNotFoundError:
+                pass
+    return n
+
+
+def run_and_kill_at(cmd, out, strategies, target, delay):
+    """Starts the run; once `target` units are journaled, waits `delay` seconds
+    and SIGKILLs it (a random moment inside the next unit of work). True if
+    the kill landed, False if the run ended first."""
     p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    while p.poll() is None and journal_lines(out, strategies) < target:
+        time.sleep(0.002)
+    if p.poll() is not None:
+        return False
     try:
-        p.wait(timeout=after)
-        return False  # finished before the kill
+        p.wait(timeout=delay)
+        return False
     except subprocess.TimeoutExpired:
         p.send_signal(signal.SIGKILL)
         p.wait()
@@ -107,9 +127,10 @@ def main():
     ap.add_argument("cli")
     ap.add_argument("tasks_dir")
     ap.add_argument("work")
-    ap.add_argument("--chains", type=int, default=5)
+    ap.add_argument("--chains", type=int, default=6)
     ap.add_argument("--kills", type=int, default=5)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--min-kills", type=int, default=20, help="fail unless at least this many kills landed")
     a = ap.parse_args()
     strategies = ["vireskill", "retry"]
     shutil.rmtree(a.work, ignore_errors=True)
@@ -118,37 +139,41 @@ def main():
     reference = os.path.join(a.work, "reference")
     duration = run_to_end(train_command(a.cli, a.tasks_dir, reference))
     expected = state(reference, strategies)
-    started = time.monotonic()
-    subprocess.run([a.cli, "--version"], stdout=subprocess.DEVNULL, check=True)
-    startup = time.monotonic() - started
-    print(f"reference run: {duration:.1f} s")
 
+    units = journal_lines(reference, strategies)  # the whole study's units of work
+    per_unit = duration / max(units, 1)
+    print(f"reference run: {duration:.1f} s, {units} journaled units")
     rng = random.Random(a.seed)
     kills = 0
-    for chain in range(a.chains):
+    chain = -1
+    # At least --chains directories, and more until --min-kills kills have
+    # landed (a kill whose run finished first does not count), at most 4x.
+    while chain + 1 < a.chains or (kills < a.min_kills and chain + 1 < 4 * a.chains):
+        chain += 1
         out = os.path.join(a.work, f"chain{chain}")
         cmd = train_command(a.cli, a.tasks_dir, out)
         moments = []
-        done = 0.0  # roughly how much of the run the killed attempts got through
         for _ in range(a.kills):
-            # Uniform over what is left of the run, so kills spread over
-            # training and evaluation instead of bunching at the start.
-            left = max(duration - done, 0.3 * duration / a.kills)
-            at = rng.uniform(0.02, 0.8) * left
-            if run_and_kill(cmd, at):
+            done = journal_lines(out, strategies)
+            if done >= units:
+                break
+            # A random unit still to come, and a random moment inside it: the
+            # kills land in every phase (planning, execution, storing, evaluation).
+            target = rng.randint(done, units - 1)
+            delay = rng.uniform(0.0, 1.5 * per_unit)
+            if run_and_kill_at(cmd, out, strategies, target, delay):
                 kills += 1
-                moments.append(f"{at:.2f}")
-                done += max(0.0, at - startup)
+                moments.append(f"unit {target}+{delay:.2f}s")
         run_to_end(cmd)  # the final resume
         got = state(out, strategies)
         diff = first_difference(expected, got)
-        print(f"chain {chain}: killed at {', '.join(moments) or 'no moment (finished first)'} s -> "
+        print(f"chain {chain}: killed at {', '.join(moments) or 'no moment'} -> "
               f"{'identical' if diff is None else 'DIFFERS'}")
         if diff:
             print(f"first difference: {diff}")
             return 1
-    print(f"{kills} kills, {a.chains} resumed runs: all identical to the uninterrupted run")
-    if kills < min(20, a.chains * a.kills):
+    print(f"{kills} kills, {chain + 1} resumed runs: all identical to the uninterrupted run")
+    if kills < a.min_kills:
         print(f"only {kills} kills landed before the runs finished: the test proves too little")
         return 1
     return 0
