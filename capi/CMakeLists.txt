@@ -1,8 +1,19 @@
 # vireskill::c — the stable C ABI (libvireskill_c.so). Built with hidden
 # visibility: only the vsk_* functions marked VSK_API are exported
-# (integration:capi_exports checks the list).
-set(_capi_gen ${PROJECT_BINARY_DIR}/generated/capi)
-configure_file(${CMAKE_CURRENT_SOURCE_DIR}/vireskill_version.h.in ${_capi_gen}/vireskill/vireskill_version.h @ONLY)
+# (capi:exports checks the list).
+# vireskill.h stands on its own (no generated include): its version macros
+# are written in it, and must equal the project's.
+file(READ ${CMAKE_CURRENT_SOURCE_DIR}/include/vireskill/vireskill.h _capi_header)
+foreach(_part MAJOR MINOR PATCH)
+  string(REGEX MATCH "#define VSK_VERSION_${_part} ([0-9]+)" _m "${_capi_header}")
+  if(NOT CMAKE_MATCH_1 STREQUAL PROJECT_VERSION_${_part})
+    message(FATAL_ERROR "vireskill.h says VSK_VERSION_${_part} ${CMAKE_MATCH_1}, the project is ${PROJECT_VERSION}: update the header")
+  endif()
+endforeach()
+string(REGEX MATCH [[#define VSK_VERSION_STRING "([0-9.]+)"]] _m "${_capi_header}")
+if(NOT CMAKE_MATCH_1 STREQUAL PROJECT_VERSION)
+  message(FATAL_ERROR "vireskill.h says VSK_VERSION_STRING ${CMAKE_MATCH_1}, the project is ${PROJECT_VERSION}")
+endif()
 
 file(GLOB _capi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 add_library(vireskill_c SHARED ${_capi_sources})
@@ -14,7 +25,6 @@ set_target_properties(vireskill_c PROPERTIES
 target_include_directories(vireskill_c
   PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-    $<BUILD_INTERFACE:${_capi_gen}>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 # Hidden visibility keeps our own symbols in; the version script also keeps
@@ -28,7 +38,7 @@ install(TARGETS vireskill_c EXPORT vireskillTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/include/vireskill/vireskill.h ${_capi_gen}/vireskill/vireskill_version.h
+install(FILES ${CMAKE_CURRENT_SOURCE_DIR}/include/vireskill/vireskill.h
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/vireskill)
 configure_file(${CMAKE_CURRENT_SOURCE_DIR}/vireskill-c.pc.in ${PROJECT_BINARY_DIR}/vireskill-c.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/vireskill-c.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -4,14 +4,14 @@
 # change — a removed or changed function, a struct whose fields moved or
 # shrank. Additions pass (reported). docs/c-api.md, "Versioning", says how to
 # update the baseline.
-#   check_abi.sh LIBRARY HEADERS_DIR GENERATED_HEADERS_DIR
+#   check_abi.sh LIBRARY HEADERS_DIR
 set -uo pipefail
-lib="$1"; headers="$2"; generated="$3"
+lib="$1"; headers="$2"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 command -v abidiff >/dev/null || { echo "abidiff missing: apt-get install abigail-tools (scripts/setup does)"; exit 1; }
 current="$(mktemp)"
 trap 'rm -f "$current"' EXIT
-abidw --exported-interfaces-only --headers-dir "$headers" --headers-dir "$generated" --drop-private-types \
+abidw --exported-interfaces-only --headers-dir "$headers" --drop-private-types \
   --no-show-locs --no-comp-dir-path --no-corpus-path --suppressions "$here/opaque_handles.suppr" "$lib" > "$current" || exit 1
 report="$(abidiff --suppressions "$here/opaque_handles.suppr" "$here/libvireskill_c.abi" "$current")"
 rc=$?

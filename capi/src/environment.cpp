@@ -189,9 +189,8 @@ class HostEnvironment final : public Environment {
 
  private:
   Error host_error(const char* callback, int rc) const {
-    const char* m = v_.last_error ? v_.last_error(v_.user_data) : nullptr;
-    return make_error(ErrorCode::user, std::string("host environment's ") + callback + " failed with code " +
-                                           std::to_string(rc) + (m && *m ? ": " + printable(m, 500) : std::string()));
+    return host_failure(std::string("host environment's ") + callback, rc,
+                        v_.last_error ? v_.last_error(v_.user_data) : nullptr);
   }
   template <class T, class F>
   Result<T> read_json(const char* callback, const char* text, F&& f) const {

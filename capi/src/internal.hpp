@@ -75,6 +75,14 @@ int check_size(const T* options, const char* name) {
 
 int to_code(ErrorCode code);
 
+/// A host callback's failure: `user`, naming who failed, the host's code and
+/// its last_error() text (escaped and bounded; may be NULL).
+inline Error host_failure(const std::string& who, int code, const char* host_message) {
+  return make_error(ErrorCode::user, who + " failed with code " + std::to_string(code) +
+                                         (host_message && *host_message ? ": " + printable(host_message, 500)
+                                                                        : std::string()));
+}
+
 }  // namespace vireskill::capi
 
 struct vsk_cancel {

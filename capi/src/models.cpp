@@ -40,11 +40,8 @@ class HostModel final : public LanguageModel {
     const std::string text = request_value(request).dump(-1, ' ', false, json::error_handler_t::replace);
     const char* reply = nullptr;
     const auto t0 = Clock::now();
-    if (int rc = v_.complete(v_.user_data, text.c_str(), &reply)) {
-      const char* m = v_.last_error ? v_.last_error(v_.user_data) : nullptr;
-      return make_error(ErrorCode::user, "host model '" + name_ + "' failed with code " + std::to_string(rc) +
-                                             (m && *m ? ": " + printable(m, 500) : std::string()));
-    }
+    if (int rc = v_.complete(v_.user_data, text.c_str(), &reply))
+      return host_failure("host model '" + name_ + "'", rc, v_.last_error ? v_.last_error(v_.user_data) : nullptr);
     if (!reply) return make_error(ErrorCode::user, "host model '" + name_ + "' returned no reply");
     auto j = jd::parse(reply);
     if (!j) return make_error(ErrorCode::bad_response, "host model '" + name_ + "': " + j.error().message);

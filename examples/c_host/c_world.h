@@ -52,10 +52,9 @@ static int c_reset(void* ud, const char* task_json, uint64_t seed, const char** 
     snprintf(w->error, sizeof w->error, "the simulator is not running");
     return 42;
   }
-  const int fail_reset = w->fail_reset, malformed = w->malformed_reset;
+  const int malformed = w->malformed_reset; /* a test hook survives the reset */
   c_world_init(w);
   w->malformed_reset = malformed;
-  w->fail_reset = fail_reset;
   if (w->malformed_reset) {
     snprintf(w->json, sizeof w->json, "{\"object_names\": [\"red block\"");
   } else {

@@ -1,7 +1,6 @@
 #include "vireskill/loop/trainer.hpp"
 
 #include <chrono>
-#include <fstream>
 #include <mutex>
 #include <set>
 

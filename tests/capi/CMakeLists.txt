@@ -8,11 +8,16 @@ target_link_libraries(capi_test_c PRIVATE vireskill::c Threads::Threads m)
 add_test(NAME capi:c COMMAND capi_test_c ${CMAKE_CURRENT_BINARY_DIR}/c_runs)
 set_tests_properties(capi:c PROPERTIES TIMEOUT 300)
 
-# The header compiles on its own as C and as C++.
+# The header compiles on its own — nothing but itself and the C library —
+# as strict C11 and as C++: at build time (its macros used from C) and as a
+# ctest that compiles the bare header file.
 add_library(capi_header_c OBJECT header_only.c)
 set_target_properties(capi_header_c PROPERTIES C_STANDARD 11 C_EXTENSIONS OFF)
 target_compile_options(capi_header_c PRIVATE -Wall -Wextra -Werror -pedantic)
-target_include_directories(capi_header_c PRIVATE $<TARGET_PROPERTY:vireskill_c,INTERFACE_INCLUDE_DIRECTORIES>)
+target_include_directories(capi_header_c PRIVATE ${PROJECT_SOURCE_DIR}/capi/include)
+add_test(NAME capi:header_alone
+  COMMAND sh -c "${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only -x c \"$0\" && ${CMAKE_CXX_COMPILER} -std=c++20 -pedantic -Werror -Wall -Wextra -fsyntax-only -x c++ \"$0\""
+          ${PROJECT_SOURCE_DIR}/capi/include/vireskill/vireskill.h)
 
 # Only vsk_* is exported from libvireskill_c.so.
 add_test(NAME capi:exports COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh $<TARGET_FILE:vireskill_c>)
@@ -33,4 +38,4 @@ endif()
 # The ABI may only grow: abidiff against capi/abi/libvireskill_c.abi (needs abigail-tools).
 add_test(NAME capi:abi_compatible
   COMMAND ${PROJECT_SOURCE_DIR}/capi/abi/check_abi.sh $<TARGET_FILE:vireskill_c>
-          ${PROJECT_SOURCE_DIR}/capi/include/vireskill ${PROJECT_BINARY_DIR}/generated/capi/vireskill)
+          ${PROJECT_SOURCE_DIR}/capi/include/vireskill)

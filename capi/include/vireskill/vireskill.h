@@ -28,7 +28,14 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "vireskill/vireskill_version.h"
+/* The version of this header. capi/CMakeLists.txt refuses to configure when
+ * these differ from the project's version, so they cannot drift. */
+#define VSK_VERSION_MAJOR 0
+#define VSK_VERSION_MINOR 1
+#define VSK_VERSION_PATCH 0
+/** M * 1000000 + m * 1000 + p: compare with vsk_version_number() at run time. */
+#define VSK_VERSION_NUMBER (VSK_VERSION_MAJOR * 1000000 + VSK_VERSION_MINOR * 1000 + VSK_VERSION_PATCH)
+#define VSK_VERSION_STRING "0.1.0"
 
 #if defined(_WIN32)
 #  define VSK_API
