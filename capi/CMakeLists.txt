@@ -16,7 +16,7 @@ if(NOT CMAKE_MATCH_1 STREQUAL PROJECT_VERSION)
 endif()
 
 file(GLOB _capi_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(vireskill_c SHARED ${_capi_sources})
+add_library(vireskill_c ${_capi_sources})
 add_library(vireskill::c ALIAS vireskill_c)
 set_target_properties(vireskill_c PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR} EXPORT_NAME c
@@ -29,10 +29,18 @@ target_include_directories(vireskill_c
   PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 # Hidden visibility keeps our own symbols in; the version script also keeps
 # the C++ standard library's weak template instances out of the export table.
-target_link_options(vireskill_c PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/vireskill_c.map)
+target_link_options(vireskill_c PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOURCE_DIR}/vireskill_c.map -Wl,--no-undefined)
 set_property(TARGET vireskill_c APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vireskill_c.map)
 target_link_libraries(vireskill_c
   PRIVATE vireskill::vireskill $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:vireskill_warnings>)
+# With the MuJoCo world, vsk_environment_create_mujoco and vsk_task_suite work;
+# without it they return VSK_EUNSUPPORTED (the ABI is the same either way).
+if(TARGET vireskill_mujoco)
+  target_link_libraries(vireskill_c PRIVATE vireskill::mujoco)
+  target_compile_definitions(vireskill_c PRIVATE VSK_HAVE_MUJOCO=1)
+else()
+  target_compile_definitions(vireskill_c PRIVATE VSK_HAVE_MUJOCO=0)
+endif()
 
 install(TARGETS vireskill_c EXPORT vireskillTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -1,7 +1,7 @@
 include(CMakePackageConfigHelpers)
 set(VIRESKILL_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/vireskill)
 
-install(TARGETS vireskill EXPORT vireskillTargets
+install(TARGETS vireskill vireskill_testing EXPORT vireskillTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

@@ -7,7 +7,7 @@ endif()
 # The built-in demo (scripts/demo runs it): needs the MuJoCo world.
 if(TARGET vireskill_mujoco)
   add_executable(vireskill_tour tour/main.cpp)
-  target_link_libraries(vireskill_tour PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
+  target_link_libraries(vireskill_tour PRIVATE vireskill::vireskill vireskill::testing vireskill::mujoco vireskill_warnings)
 endif()
 
 # One task planned, executed, diagnosed and repaired (offline planner + state reflector).

@@ -1,19 +1,37 @@
-# One shared library, vireskill::vireskill, built from every module folder.
-# Each module folder is globbed, so adding a .cpp needs no edit here.
-set(VIRESKILL_MODULES core voxel motion lmp models memory planning reflect loop testing)
+# One library, vireskill::vireskill, built from every module folder (shared
+# unless BUILD_SHARED_LIBS is OFF). Each module folder is globbed, so adding a
+# .cpp needs no edit here. The test fakes (testing/) are their own library,
+# vireskill::testing, never part of the production one.
+set(VIRESKILL_MODULES core voxel motion lmp models memory planning reflect loop)
 set(_sources "")
 foreach(m IN LISTS VIRESKILL_MODULES)
   file(GLOB _m CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)
   list(APPEND _sources ${_m})
 endforeach()
 
-add_library(vireskill SHARED ${_sources})
+add_library(vireskill ${_sources})
 add_library(vireskill::vireskill ALIAS vireskill)
 # Generated sources: the planner's prompt templates, embedded at build time.
 include(${CMAKE_CURRENT_SOURCE_DIR}/planning/prompts.cmake)
 set_target_properties(vireskill PROPERTIES
   VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  EXPORT_NAME vireskill POSITION_INDEPENDENT_CODE ON)
+  EXPORT_NAME vireskill POSITION_INDEPENDENT_CODE ON
+  # Only what carries VIRESKILL_EXPORT leaves the shared library; the version
+  # script also keeps the standard library's template instances in
+  # (capi:exports / integration:library_exports check the lists).
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+# vireskill_export_namespace_only(<target>): a shared library of ours exports
+# the vireskill namespace's marked symbols only (vireskill.map).
+function(vireskill_export_namespace_only target)
+  get_target_property(_type ${target} TYPE)
+  if(_type STREQUAL "SHARED_LIBRARY")
+    # --no-undefined: a symbol another library hides fails this link, not a user's.
+    target_link_options(${target} PRIVATE -Wl,--version-script=${PROJECT_SOURCE_DIR}/src/vireskill.map
+                        -Wl,--no-undefined)
+    set_property(TARGET ${target} APPEND PROPERTY LINK_DEPENDS ${PROJECT_SOURCE_DIR}/src/vireskill.map)
+  endif()
+endfunction()
+vireskill_export_namespace_only(vireskill)
 
 include(GenerateExportHeader)
 set(_gen ${PROJECT_BINARY_DIR}/generated/vireskill)
@@ -41,6 +59,20 @@ target_link_libraries(vireskill
 if(OpenMP_CXX_FOUND)
   target_link_libraries(vireskill PRIVATE $<BUILD_INTERFACE:OpenMP::OpenMP_CXX>)
 endif()
+
+# vireskill::testing: the fakes for users' tests and ours (vireskill/testing/).
+file(GLOB _testing_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/testing/*.cpp)
+add_library(vireskill_testing ${_testing_sources})
+add_library(vireskill::testing ALIAS vireskill_testing)
+set_target_properties(vireskill_testing PROPERTIES
+  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+  EXPORT_NAME testing POSITION_INDEPENDENT_CODE ON
+  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(vireskill_testing PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+vireskill_export_namespace_only(vireskill_testing)
+target_link_libraries(vireskill_testing
+  PUBLIC vireskill::vireskill
+  PRIVATE $<BUILD_INTERFACE:vireskill_warnings> $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 # The MuJoCo world is a separate library (vireskill::mujoco), built only when MuJoCo is found.
 if(VIRESKILL_BUILD_MUJOCO AND mujoco_FOUND)

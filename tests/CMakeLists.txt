@@ -20,7 +20,7 @@ function(vireskill_add_test name dir)
     return()
   endif()
   add_executable(${name} ${_src} $<TARGET_OBJECTS:vireskill_catch_main>)
-  target_link_libraries(${name} PRIVATE vireskill::vireskill vireskill_test_support Catch2::Catch2
+  target_link_libraries(${name} PRIVATE vireskill::vireskill vireskill::testing vireskill_test_support Catch2::Catch2
                                         vireskill_warnings ${ARGN})
   catch_discover_tests(${name} TEST_PREFIX "${name}:" PROPERTIES TIMEOUT 300)
 endfunction()

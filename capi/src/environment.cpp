@@ -2,7 +2,7 @@
 #include <mutex>
 #include <vector>
 
-#include "capi/src/internal.hpp"
+#include "capi/src/json_forms.hpp"
 #include "core/json_internal.hpp"
 #include "vireskill/core/environment.hpp"
 #include "vireskill/core/json.hpp"
@@ -10,20 +10,8 @@
 
 namespace vireskill::capi {
 namespace {
-namespace jd = json_detail;
-using jd::json;
 
 const char* kOutcomes[] = {"reached", "stalled", "collided"};
-
-json trajectory_value(const Trajectory& t) {
-  json w = json::array();
-  for (const auto& p : t.waypoints)
-    w.push_back({{"pose", jd::pose_to_value(p.pose)},
-                 {"gripper", p.gripper},
-                 {"speed_scale", p.speed_scale},
-                 {"time_from_start", p.time_from_start}});
-  return {{"waypoints", w}};
-}
 
 PointCloud points_from(const json& j, const std::string& path) {
   PointCloud c;

@@ -13,6 +13,8 @@
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/planner.hpp"
+#include "vireskill/core/rollout.hpp"
+#include "vireskill/core/skill_store.hpp"
 #include "vireskill/vireskill.h"
 
 namespace vireskill::capi {
@@ -102,3 +104,25 @@ struct vsk_language_model {
 struct vsk_planner {
   std::unique_ptr<vireskill::Planner> planner;
 };
+
+/// A rollout with its frames (its JSON form has no pixels).
+struct vsk_rollout {
+  vireskill::Rollout rollout;
+};
+
+/// Shared: retrievers keep their store and embedder alive.
+struct vsk_skill_store {
+  std::shared_ptr<vireskill::SkillStore> store;
+};
+struct vsk_embedder {
+  std::shared_ptr<vireskill::Embedder> embedder;
+};
+
+namespace vireskill::capi {
+/// The C form of an optional stop request.
+inline CallControl control_of(const vsk_cancel* cancel) {
+  CallControl c;
+  if (cancel) c.stop = cancel->source.get_token();
+  return c;
+}
+}  // namespace vireskill::capi

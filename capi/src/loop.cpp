@@ -1,11 +1,13 @@
 // Planners, the executor and the lifelong loop (vsk_train).
 #include <mutex>
 
-#include "capi/src/internal.hpp"
+#include "capi/src/json_forms.hpp"
 #include "core/json_internal.hpp"
 #include "vireskill/core/json.hpp"
 #include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/study.hpp"
+#include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 
 struct vsk_executor {
@@ -14,32 +16,91 @@ struct vsk_executor {
 
 using namespace vireskill;
 using namespace vireskill::capi;
-namespace jd = vireskill::json_detail;
 
 namespace {
 
-std::string dump(const jd::json& j) { return j.dump(-1, ' ', false, jd::json::error_handler_t::replace); }
-
-/// {"table_height": z, "map_size": n}: the executor settings a host's world needs.
-Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::string& path) {
-  lmp::VoxelExecutorConfig c;
+/// {"preset": "default"|"mujoco", "table_height": z, "map_size": n}: the
+/// executor settings a host's world needs, starting from `c` (or the preset).
+Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::string& path,
+                                                 lmp::VoxelExecutorConfig c = {}) {
   if (!j) return c;
-  return jd::read([&]() -> Result<lmp::VoxelExecutorConfig> {
-    jd::object(*j, path);
-    for (auto it = j->begin(); it != j->end(); ++it) {
-      const std::string p = jd::member_path(path, it.key());
-      if (it.key() == "table_height") c.api.table_height = jd::num_in(*it, p, -10.0, 10.0, "metres");
-      else if (it.key() == "map_size") c.api.map_size = static_cast<int>(jd::num_in(*it, p, 8, 400));
-      else jd::fail(p, "unknown key (table_height, map_size)");
+  if (j->is_object())
+    if (auto preset = j->find("preset"); preset != j->end() && preset->is_string()) {
+      if (*preset == "mujoco" && !mujoco_executor_preset(c))
+        return make_error(ErrorCode::unsupported, path + ".preset: this library was built without MuJoCo");
+      if (*preset == "default") c = {};
     }
+  return jd::read([&]() -> Result<lmp::VoxelExecutorConfig> {
+    read_members(*j, path, "preset, table_height, map_size", [&](const std::string& key, const json& v, const std::string& p) {
+      if (key == "preset") {
+        const std::string name = jd::str(v, p);
+        if (name != "default" && name != "mujoco") jd::fail(p, "expected \"default\" or \"mujoco\"");
+      } else if (key == "table_height") c.api.table_height = jd::num_in(v, p, -10.0, 10.0, "metres");
+      else if (key == "map_size") c.api.map_size = static_cast<int>(jd::num_in(v, p, 8, 400));
+      else return false;
+      return true;
+    });
     return c;
   });
 }
 
-CallControl control_of(const vsk_cancel* cancel) {
-  CallControl c;
-  if (cancel) c.stop = cancel->source.get_token();
-  return c;
+/// The run's executor settings: the MuJoCo world's when the factory is ours,
+/// then the config's "executor" object over them.
+lmp::VoxelExecutorConfig run_executor_config(const jd::json& v, const std::string& path, vsk_environment_factory make) {
+  lmp::VoxelExecutorConfig base;
+  if (make == &vsk_mujoco_environment_factory) mujoco_executor_preset(base);
+  auto c = executor_config(&v, path, base);
+  if (!c) throw jd::ReadError(c.error().message);
+  return *c;
+}
+
+std::vector<Task> tasks_from(const jd::json& v, const std::string& path) {
+  std::vector<Task> tasks;
+  const jd::json& ts = jd::array(v, path);
+  for (std::size_t i = 0; i < ts.size(); ++i) {
+    auto t = jd::task_from_value(ts[i]);
+    if (!t) jd::fail(jd::element_path(path, i), t.error().message);
+    tasks.push_back(std::move(*t));
+  }
+  return tasks;
+}
+
+/// The host's run options, grown to the current struct (0.1.0 had no `model`).
+int run_options_of(vsk_run_options& into, const vsk_run_options* host) {
+  if (int rc = read_grown(into, host, "options", offsetof(vsk_run_options, model))) return rc;
+  if (!into.make_environment) return set_error(ErrorCode::invalid_argument, "options->make_environment is NULL");
+  return VSK_OK;
+}
+
+/// Host progress callbacks, serialised: the loop's workers report from their threads.
+class Progress {
+ public:
+  explicit Progress(const vsk_run_options& o) : o_(o) {}
+  void operator()(const jd::json& event) {
+    if (!o_.progress) return;
+    const std::string text = dump(event);
+    std::lock_guard lock(mutex_);
+    o_.progress(o_.progress_user_data, text.c_str());
+  }
+
+ private:
+  const vsk_run_options& o_;
+  std::mutex mutex_;
+};
+
+/// One host environment per worker; the handle's vtable owns its world.
+loop::EnvironmentFactory factory_of(const vsk_run_options& options) {
+  return [make = options.make_environment, data = options.environment_user_data]() -> Result<std::unique_ptr<Environment>> {
+    vsk_environment* made = nullptr;
+    if (int rc = make(data, &made)) {
+      std::unique_ptr<vsk_environment> partial(made);
+      return make_error(ErrorCode::user, "the host's environment factory failed with code " + std::to_string(rc));
+    }
+    if (!made || !made->env) return make_error(ErrorCode::user, "the host's environment factory returned no environment");
+    std::unique_ptr<Environment> env = std::move(made->env);
+    vsk_environment_destroy(made);
+    return env;
+  };
 }
 
 }  // namespace
@@ -107,11 +168,12 @@ int vsk_executor_create(vsk_executor** out, const char* config_json) {
 
 void vsk_executor_destroy(vsk_executor* executor) { delete executor; }
 
-int vsk_executor_run(char** out_rollout_json, vsk_executor* executor, const char* skill_json, const char* task_json,
-                     vsk_environment* environment, uint64_t seed, vsk_planner* code_generator, vsk_cancel* cancel) {
+int vsk_executor_run_rollout(vsk_rollout** out, vsk_executor* executor, const char* skill_json, const char* task_json,
+                             vsk_environment* environment, uint64_t seed, vsk_planner* code_generator,
+                             vsk_cancel* cancel) {
   return guarded([&]() -> int {
-    VSK_REQUIRE(out_rollout_json);
-    *out_rollout_json = nullptr;
+    VSK_REQUIRE(out);
+    *out = nullptr;
     VSK_REQUIRE(executor);
     VSK_REQUIRE(skill_json);
     VSK_REQUIRE(task_json);
@@ -126,7 +188,22 @@ int vsk_executor_run(char** out_rollout_json, vsk_executor* executor, const char
     o.control = control_of(cancel);
     auto r = executor->executor->run(*skill, *task, *environment->env, o);
     if (!r) return set_error(r.error());
-    *out_rollout_json = duplicate(to_json(*r));
+    *out = new vsk_rollout{std::move(*r)};
+    return VSK_OK;
+  });
+}
+
+int vsk_executor_run(char** out_rollout_json, vsk_executor* executor, const char* skill_json, const char* task_json,
+                     vsk_environment* environment, uint64_t seed, vsk_planner* code_generator, vsk_cancel* cancel) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(out_rollout_json);
+    *out_rollout_json = nullptr;
+    vsk_rollout* rollout = nullptr;
+    if (int rc = vsk_executor_run_rollout(&rollout, executor, skill_json, task_json, environment, seed, code_generator,
+                                          cancel))
+      return rc;
+    std::unique_ptr<vsk_rollout> owned(rollout);
+    *out_rollout_json = duplicate(to_json(owned->rollout));
     return VSK_OK;
   });
 }
@@ -136,59 +213,54 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     VSK_REQUIRE(out_report_json);
     *out_report_json = nullptr;
     VSK_REQUIRE(config_json);
-    // 0.1.0 had no `model`: a host built against that header passes the shorter struct.
-    vsk_run_options copy;
-    if (int rc = read_grown(copy, host_options, "options", offsetof(vsk_run_options, model))) return rc;
-    const vsk_run_options* options = &copy;
-    VSK_REQUIRE(options->make_environment);
+    vsk_run_options options;
+    if (int rc = run_options_of(options, host_options)) return rc;
     auto doc = jd::parse(config_json);
     if (!doc) return set_error(doc.error());
     loop::StudyOptions so;
     std::vector<Task> tasks;
     const jd::json& j = *doc;
     auto read = jd::read([&]() -> Result<void> {
-      jd::object(j, "$");
-      const jd::json& names = jd::array(jd::field(j, "strategies", "$"), "$.strategies");
-      so.strategies.clear();
-      for (std::size_t i = 0; i < names.size(); ++i) so.strategies.push_back(jd::str(names[i], jd::element_path("$.strategies", i)));
-      const jd::json& ts = jd::array(jd::field(j, "tasks", "$"), "$.tasks");
-      for (std::size_t i = 0; i < ts.size(); ++i) {
-        auto t = jd::task_from_value(ts[i]);
-        if (!t) jd::fail(jd::element_path("$.tasks", i), t.error().message);
-        tasks.push_back(std::move(*t));
-      }
-      so.out = jd::str_field(j, "out", "$");
-      auto count = [&](const char* key, int fallback, int lo, int hi) {
-        const jd::json* v = jd::optional_field(j, key);
-        return v ? static_cast<int>(jd::num_in(*v, jd::member_path("$", key), lo, hi)) : fallback;
-      };
-      so.rounds = count("rounds", 2, 1, 100);
-      so.iterations = count("iterations", 5, 1, 100);
-      so.trials = count("trials", 5, 1, 1000);
-      so.jobs = count("jobs", 1, 1, 64);
-      so.seed = jd::int_or<std::uint64_t>(j, "seed", "$", 0);
-      if (const jd::json* f = jd::optional_field(j, "fresh")) so.fresh = jd::boolean(*f, "$.fresh");
-      if (const jd::json* w = jd::optional_field(j, "wait")) so.wait = jd::boolean(*w, "$.wait");
-      if (const jd::json* t = jd::optional_field(j, "title")) so.title = jd::str(*t, "$.title");
+      bool strategies = false, have_tasks = false, out = false;
+      read_members(j, "$", "strategies, tasks, out, rounds, iterations, trials, jobs, seed, fresh, wait, title, executor, models",
+                   [&](const std::string& key, const json& v, const std::string& p) {
+        if (key == "strategies") {
+          const json& names = jd::array(v, p);
+          so.strategies.clear();
+          for (std::size_t i = 0; i < names.size(); ++i) so.strategies.push_back(jd::str(names[i], jd::element_path(p, i)));
+          strategies = true;
+        } else if (key == "tasks") tasks = tasks_from(v, p), have_tasks = true;
+        else if (key == "out") so.out = jd::str(v, p), out = true;
+        else if (key == "rounds") so.rounds = static_cast<int>(jd::num_in(v, p, 1, 100));
+        else if (key == "iterations") so.iterations = static_cast<int>(jd::num_in(v, p, 1, 100));
+        else if (key == "trials") so.trials = static_cast<int>(jd::num_in(v, p, 1, 1000));
+        else if (key == "jobs") so.jobs = static_cast<int>(jd::num_in(v, p, 1, 64));
+        else if (key == "seed") so.seed = static_cast<std::uint64_t>(jd::num_in(v, p, 0, 9.0e15));
+        else if (key == "fresh") so.fresh = jd::boolean(v, p);
+        else if (key == "wait") so.wait = jd::boolean(v, p);
+        else if (key == "title") so.title = jd::str(v, p);
+        else if (key == "executor") so.executor = run_executor_config(v, p, options.make_environment);
+        else if (key == "models") {
+          auto c = model_config_from_json(dump(v));
+          if (!c) jd::fail(p, c.error().message);
+          so.models = *c;
+        } else return false;
+        return true;
+      });
+      if (!strategies) jd::fail("$.strategies", "missing (required)");
+      if (!have_tasks) jd::fail("$.tasks", "missing (required)");
+      if (!out) jd::fail("$.out", "missing (required)");
       return ok();
     }, "run config");
     if (!read) return set_error(read.error());
-    auto cfg = executor_config(jd::optional_field(j, "executor"), "$.executor");
-    if (!cfg) return set_error(cfg.error());
-    so.executor = *cfg;
-    so.control = control_of(options->cancel);
-    if (options->model) so.model = options->model->model;
+    if (!jd::optional_field(j, "executor") && options.make_environment == &vsk_mujoco_environment_factory)
+      mujoco_executor_preset(so.executor);
+    so.control = control_of(options.cancel);
+    if (options.model) so.model = options.model->model;
     so.notes = std::string("World: a host environment (C ABI).") +
-               (options->model ? " Model: " + options->model->model->name() + " (a host model)." : "");
-
-    // Host callbacks are serialised: the loop's workers report from their threads.
-    std::mutex progress_mutex;
-    auto progress = [&](const jd::json& event) {
-      if (!options->progress) return;
-      const std::string text = dump(event);
-      std::lock_guard lock(progress_mutex);
-      options->progress(options->progress_user_data, text.c_str());
-    };
+               (options.model ? " Model: " + options.model->model->name() + " (a host model)."
+                              : so.models ? " Model: " + so.models->describe() + "." : "");
+    Progress progress(options);
     so.on_iteration = [&](const std::string& strategy, const loop::IterationRecord& r) {
       progress({{"phase", "train"}, {"strategy", strategy}, {"task", r.task}, {"iteration", r.iteration},
                 {"success", r.success}, {"action", std::string(to_string(r.action))}});
@@ -196,19 +268,84 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     so.on_snapshot = [&](const std::string& strategy, const TaskId& t, int k, int s, int n) {
       progress({{"phase", "eval"}, {"strategy", strategy}, {"task", t}, {"snapshot", k}, {"successes", s}, {"trials", n}});
     };
-    // One host environment per worker; the handle's vtable owns its world.
-    auto factory = [options]() -> Result<std::unique_ptr<Environment>> {
-      vsk_environment* made = nullptr;
-      if (int rc = options->make_environment(options->environment_user_data, &made))
-        return make_error(ErrorCode::user, "the host's environment factory failed with code " + std::to_string(rc));
-      if (!made) return make_error(ErrorCode::user, "the host's environment factory returned no environment");
-      std::unique_ptr<Environment> env = std::move(made->env);
-      vsk_environment_destroy(made);
-      return env;
-    };
-    auto report = loop::run_study(tasks, factory, so);
+    auto report = loop::run_study(tasks, factory_of(options), so);
     if (!report) return set_error(report.error());
     *out_report_json = duplicate(loop::report_json(*report));
+    return VSK_OK;
+  });
+}
+
+int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_options* host_options) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(out_result_json);
+    *out_result_json = nullptr;
+    VSK_REQUIRE(config_json);
+    vsk_run_options options;
+    if (int rc = run_options_of(options, host_options)) return rc;
+    auto doc = jd::parse(config_json);
+    if (!doc) return set_error(doc.error());
+    std::string store_path;
+    std::vector<Task> tasks;
+    lmp::VoxelExecutorConfig executor;
+    loop::EvaluatorOptions eo;
+    eo.snapshots = 0;
+    auto read = jd::read([&]() -> Result<void> {
+      bool have_tasks = false;
+      read_members(*doc, "$", "store, tasks, snapshots, trials, jobs, seed, journal, executor",
+                   [&](const std::string& key, const json& v, const std::string& p) {
+        if (key == "store") store_path = jd::str(v, p);
+        else if (key == "tasks") tasks = tasks_from(v, p), have_tasks = true;
+        else if (key == "snapshots") eo.snapshots = static_cast<int>(jd::num_in(v, p, 1, 10000));
+        else if (key == "trials") eo.trials = static_cast<int>(jd::num_in(v, p, 1, 1000));
+        else if (key == "jobs") eo.jobs = static_cast<int>(jd::num_in(v, p, 1, 64));
+        else if (key == "seed") eo.seed = static_cast<std::uint64_t>(jd::num_in(v, p, 0, 9.0e15));
+        else if (key == "journal") eo.journal = jd::str(v, p);
+        else if (key == "executor") executor = run_executor_config(v, p, options.make_environment);
+        else return false;
+        return true;
+      });
+      if (store_path.empty()) jd::fail("$.store", "missing (required: the skill store's path)");
+      if (!have_tasks) jd::fail("$.tasks", "missing (required)");
+      return ok();
+    }, "evaluation config");
+    if (!read) return set_error(read.error());
+    if (!jd::optional_field(*doc, "executor") && options.make_environment == &vsk_mujoco_environment_factory)
+      mujoco_executor_preset(executor);
+
+    SqliteStoreOptions store_options;
+    store_options.path = store_path;
+    store_options.create_if_missing = false;
+    auto store = SqliteSkillStore::open(store_options);
+    if (!store) return set_error(store.error());
+    if (eo.snapshots == 0) {  // default: every iteration the store has seen
+      for (const auto& t : tasks) {
+        auto h = (*store)->history(t.id);
+        if (!h) return set_error(h.error());
+        for (const auto& v : *h)
+          for (int k : v.iterations) eo.snapshots = std::max(eo.snapshots, k);
+      }
+      eo.snapshots = std::max(eo.snapshots, 1);
+    }
+    auto planner = planning::OfflinePlanner::create();
+    if (!planner) return set_error(planner.error());
+    auto exec = lmp::VoxelExecutor::create(executor);
+    if (!exec) return set_error(exec.error());
+    eo.control = control_of(options.cancel);
+    Progress progress(options);
+    eo.on_snapshot = [&](const TaskId& t, int k, int s, int n) {
+      progress({{"phase", "eval"}, {"task", t}, {"snapshot", k}, {"successes", s}, {"trials", n}});
+    };
+    loop::LoopComponents parts{planner->get(), exec->get(), store->get(), factory_of(options)};
+    auto result = loop::Evaluator(parts, eo).run(tasks);
+    if (!result) return set_error(result.error());
+    json scores = json::array();
+    for (const auto& sc : result->scores)
+      scores.push_back({{"task", sc.task}, {"snapshot", sc.snapshot}, {"has_skill", sc.has_skill},
+                        {"skill_hash", sc.skill_hash}, {"successes", sc.successes}, {"trials", sc.trials},
+                        {"reused", sc.reused}, {"model_calls", sc.model_calls}, {"failure_kinds", sc.failure_kinds}});
+    if (!result->complete) return set_error(ErrorCode::cancelled, "the evaluation was stopped (rerun with its journal to resume)");
+    *out_result_json = duplicate(
+        dump({{"complete", result->complete}, {"learning_curve", result->learning_curve()}, {"scores", scores}}));
     return VSK_OK;
   });
 }

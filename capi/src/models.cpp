@@ -1,14 +1,12 @@
 // vsk_language_model: a host's model behind the C++ LanguageModel interface.
-#include "capi/src/internal.hpp"
-#include "core/json_internal.hpp"
+#include "capi/src/json_forms.hpp"
 #include "vireskill/core/encoding.hpp"
 #include "vireskill/core/language_model.hpp"
+#include "vireskill/models/openai_client.hpp"
 #include "vireskill/planning/llm_planner.hpp"
 
 namespace vireskill::capi {
 namespace {
-namespace jd = json_detail;
-using jd::json;
 
 json request_value(const ChatRequest& r) {
   json messages = json::array();
@@ -79,6 +77,19 @@ int vsk_language_model_create(vsk_language_model** out, const vsk_language_model
     if (int rc = check_size(vtable, "vtable")) return rc;
     if (!vtable->complete) return set_error(ErrorCode::invalid_argument, "vtable->complete is NULL (required)");
     *out = new vsk_language_model{std::make_shared<HostModel>(*vtable)};
+    return VSK_OK;
+  });
+}
+
+int vsk_language_model_create_openai(vsk_language_model** out, const char* config_json) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(out);
+    *out = nullptr;
+    auto config = model_config_of(config_json);
+    if (!config) return set_error(config.error());
+    auto endpoint = OpenAiEndpoint::create(*config);
+    if (!endpoint) return set_error(endpoint.error());
+    *out = new vsk_language_model{std::make_shared<OpenAiClient>(std::move(*endpoint))};
     return VSK_OK;
   });
 }

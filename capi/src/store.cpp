@@ -1,16 +1,13 @@
 // vsk_skill_store: the SQLite skill memory.
-#include "capi/src/internal.hpp"
-#include "core/json_internal.hpp"
-#include "vireskill/core/json.hpp"
-#include "vireskill/memory/sqlite_skill_store.hpp"
+#include <fstream>
 
-struct vsk_skill_store {
-  std::unique_ptr<vireskill::SqliteSkillStore> store;
-};
+#include "capi/src/json_forms.hpp"
+#include "vireskill/core/json.hpp"
+#include "vireskill/memory/skill_io.hpp"
+#include "vireskill/memory/sqlite_skill_store.hpp"
 
 using namespace vireskill;
 using namespace vireskill::capi;
-namespace jd = vireskill::json_detail;
 
 extern "C" {
 
@@ -100,6 +97,66 @@ int vsk_skill_store_record_trial(vsk_skill_store* store, const char* task_id, in
     VSK_REQUIRE(task_id);
     auto r = store->store->record_trial(task_id, version, success != 0, trial_key ? trial_key : "");
     if (!r) return set_error(r.error());
+    return VSK_OK;
+  });
+}
+
+int vsk_skill_store_snapshot(char** out_json, vsk_skill_store* store, int32_t iteration) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(out_json);
+    *out_json = nullptr;
+    VSK_REQUIRE(store);
+    auto skills = store->store->snapshot(iteration < 0 ? std::nullopt : std::optional<int>(iteration));
+    if (!skills) return set_error(skills.error());
+    json o = json::object();
+    for (const auto& s : *skills) o[s.task_id] = jd::to_value(s);
+    *out_json = duplicate(dump(o));
+    return VSK_OK;
+  });
+}
+
+int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int latest_only) {
+  return guarded([&]() -> int {
+    if (out_report_json) *out_report_json = nullptr;
+    VSK_REQUIRE(store);
+    VSK_REQUIRE(path);
+    // Written beside the target and renamed, so a failed export never leaves half a file.
+    const std::string temporary = std::string(path) + ".partial";
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) return set_error(ErrorCode::io_error, "cannot write '" + printable(path, 300) + "'");
+    ExportOptions o;
+    o.scope = latest_only ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
+    auto r = export_skills(*store->store, out, o);
+    out.close();
+    if (!r || !out) {
+      std::remove(temporary.c_str());
+      if (!r) return set_error(r.error());
+      return set_error(ErrorCode::io_error, "writing '" + printable(path, 300) + "' failed");
+    }
+    if (std::rename(temporary.c_str(), path) != 0) {
+      std::remove(temporary.c_str());
+      return set_error(ErrorCode::io_error, "cannot rename the export into '" + printable(path, 300) + "'");
+    }
+    if (out_report_json) *out_report_json = duplicate(dump({{"tasks", r->tasks}, {"records", r->records}}));
+    return VSK_OK;
+  });
+}
+
+int vsk_skill_store_import(char** out_report_json, vsk_skill_store* store, const char* path, int partial) {
+  return guarded([&]() -> int {
+    if (out_report_json) *out_report_json = nullptr;
+    VSK_REQUIRE(store);
+    VSK_REQUIRE(path);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return set_error(ErrorCode::not_found, "cannot read '" + printable(path, 300) + "'");
+    ImportOptions o;
+    o.partial = partial != 0;
+    auto r = import_skills(*store->store, in, o);
+    if (!r) return set_error(r.error());
+    json problems = json::array();
+    for (const auto& p : r->problems) problems.push_back({{"line", p.line}, {"message", p.error.describe()}});
+    if (out_report_json)
+      *out_report_json = duplicate(dump({{"records", r->records}, {"skipped", r->skipped}, {"errors", problems}}));
     return VSK_OK;
   });
 }

@@ -4,6 +4,11 @@
 // one path-precise JSON reader every untrusted document is read with (core
 // types, task files, model configs, journals, wire replies). Never include
 // from include/vireskill/.
+//
+// The out-of-line functions carry VIRESKILL_EXPORT because the C ABI
+// (libvireskill_c) and the MuJoCo world read their JSON with them; they are
+// built from the same release and this header is not installed, so this is
+// not C++ API.
 
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -15,42 +20,43 @@
 
 #include "vireskill/core/json.hpp"
 #include "vireskill/core/observation.hpp"
+#include "vireskill/export.hpp"
 
 namespace vireskill::json_detail {
 
 using nlohmann::json;
 
-json to_value(const Task& task);
-json to_value(const Plan& plan);
-json to_value(const Skill& skill);
-json to_value(const Diagnosis& diagnosis);
-json to_value(const Rollout& rollout);
-json to_value(const Error& error);
+VIRESKILL_EXPORT json to_value(const Task& task);
+VIRESKILL_EXPORT json to_value(const Plan& plan);
+VIRESKILL_EXPORT json to_value(const Skill& skill);
+VIRESKILL_EXPORT json to_value(const Diagnosis& diagnosis);
+VIRESKILL_EXPORT json to_value(const Rollout& rollout);
+VIRESKILL_EXPORT json to_value(const Error& error);
 
-Result<Task> task_from_value(const json& j);
-Result<Plan> plan_from_value(const json& j);
-Result<Skill> skill_from_value(const json& j);
-Result<Diagnosis> diagnosis_from_value(const json& j);
-Result<Rollout> rollout_from_value(const json& j);
+VIRESKILL_EXPORT Result<Task> task_from_value(const json& j);
+VIRESKILL_EXPORT Result<Plan> plan_from_value(const json& j);
+VIRESKILL_EXPORT Result<Skill> skill_from_value(const json& j);
+VIRESKILL_EXPORT Result<Diagnosis> diagnosis_from_value(const json& j);
+VIRESKILL_EXPORT Result<Rollout> rollout_from_value(const json& j);
 
 /// Parses text into a json value; parse_error with the byte offset on failure.
-Result<json> parse(std::string_view text);
+VIRESKILL_EXPORT Result<json> parse(std::string_view text);
 
 // Geometry forms (docs/schema.md); the readers throw ReadError naming `path`.
-Eigen::Vector3d vec3(const json& j, const std::string& path);
-json pose_to_value(const Pose& pose);
-Pose pose_from(const json& j, const std::string& path);
-json aabb_to_value(const Aabb& box);
-Aabb aabb_from(const json& j, const std::string& path);
-json scene_state_to_value(const SceneState& state);
-SceneState scene_state_from(const json& j, const std::string& path);
+VIRESKILL_EXPORT Eigen::Vector3d vec3(const json& j, const std::string& path);
+VIRESKILL_EXPORT json pose_to_value(const Pose& pose);
+VIRESKILL_EXPORT Pose pose_from(const json& j, const std::string& path);
+VIRESKILL_EXPORT json aabb_to_value(const Aabb& box);
+VIRESKILL_EXPORT Aabb aabb_from(const json& j, const std::string& path);
+VIRESKILL_EXPORT json scene_state_to_value(const SceneState& state);
+VIRESKILL_EXPORT SceneState scene_state_from(const json& j, const std::string& path);
 
 // ---- the path-precise reader ------------------------------------------------
 // Each accessor takes the value and its JSON path ("$.regions.bowl.ranges[0]")
 // and throws ReadError("<path>: <what>") when the value is missing or of the
 // wrong kind; read() turns that into a parse_error at the document's boundary.
 
-struct ReadError : std::runtime_error {
+struct VIRESKILL_EXPORT ReadError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 

@@ -31,7 +31,7 @@ struct ValueMapOptimiser::Workspace {
   std::vector<std::uint8_t> feature;  // affordance == 1
   Box feature_box;
   std::vector<VoxelIndex> targets;    // target voxels in C order (numpy.argwhere order)
-  const VoxelGrid<double>* affordance = nullptr;
+  const double* affordance = nullptr;  // the request's map (borrowed for the call)
 
   // Target field: exact squared distances.
   std::vector<std::int32_t> d2;
@@ -212,12 +212,12 @@ namespace {
 
 // Scans the affordance map once per row: finiteness (v - v == 0 only for
 // finite v), the target mask, and the target list / box for rows with targets.
-Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const VoxelGrid<double>& aff) {
-  const GridShape s = aff.shape();
+Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const ConstVoxelMap& aff) {
+  const GridShape s = aff.shape;
   ws.feature.resize(s.size());
   ws.targets.clear();
   ws.feature_box = Box{};
-  const double* a = aff.data().data();
+  const double* a = aff.data;
   for (int i = 0; i < s.nx; ++i)
     for (int j = 0; j < s.ny; ++j) {
       const std::size_t row = ws.lin(i, j, 0);
@@ -389,14 +389,14 @@ void cost_normalisation(ValueMapOptimiser::Workspace& ws, const OptimiserConfig&
 // O = Gaussian of the obstacles, then C's normalisation.
 Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
                           const CallControl& control) {
-  const VoxelGrid<double>& aff = *req.affordance;
-  const GridShape s = aff.shape();
+  const ConstVoxelMap& aff = req.affordance;
+  const GridShape s = aff.shape;
   ws.has_fields = false;
   ws.shape = s;
-  ws.affordance = &aff;
+  ws.affordance = aff.data;
   const int threads = voxel_detail::resolve_threads(cfg.threads);
   if (auto r = scan_targets(ws, aff); !r) return r;
-  const double* obstacle = req.avoidance ? req.avoidance->data().data() : nullptr;
+  const double* obstacle = req.avoidance ? req.avoidance.data : nullptr;
   Box obstacle_box;
   if (obstacle) {
     auto b = scan_obstacles(ws, obstacle, s);
@@ -559,7 +559,7 @@ Result<std::vector<Eigen::Vector3d>> voxposer_postprocess(const ValueMapOptimise
 
   // Force the last point onto a target voxel.
   const VoxelIndex last = round_clamp(result.back(), s);
-  if ((*ws.affordance)[last] == 0.0) {
+  if (ws.affordance[ws.lin(last.x(), last.y(), last.z())] == 0.0) {
     std::size_t best = 0;
     long best_d2 = std::numeric_limits<long>::max();
     for (std::size_t t = 0; t < ws.targets.size(); ++t) {
@@ -591,7 +591,7 @@ Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg,
                    VoxelPath& out, const CallControl& control) {
   const GridShape s = ws.shape;
   const std::size_t n = s.size();
-  const double* avoid = req.avoidance ? req.avoidance->data().data() : nullptr;
+  const double* avoid = req.avoidance ? req.avoidance.data : nullptr;
   const double threshold = cfg.hard_obstacle_threshold;
   auto blocked = [&](std::size_t q) { return avoid != nullptr && avoid[q] >= threshold; };
 
@@ -714,7 +714,7 @@ Result<std::vector<Eigen::Vector3d>> improved_postprocess(const ValueMapOptimise
     const int order = std::min(cfg.savgol_polyorder, window - 1);
     auto smoothed = savgol_filter(pts, window, order);
     if (!smoothed) return std::move(smoothed).error();
-    const double* avoid = req.avoidance ? req.avoidance->data().data() : nullptr;
+    const double* avoid = req.avoidance ? req.avoidance.data : nullptr;
     for (std::size_t i = 1; i + 1 < pts.size(); ++i) {
       const Eigen::Vector3d p = clip_to_grid((*smoothed)[i], s);
       const VoxelIndex v = round_clamp(p, s);
@@ -736,11 +736,16 @@ Result<std::vector<Eigen::Vector3d>> improved_postprocess(const ValueMapOptimise
 }  // namespace
 
 Result<VoxelPath> ValueMapOptimiser::optimise(const PlanRequest& req, const CallControl& control) {
-  if (req.affordance == nullptr) return make_error(ErrorCode::invalid_argument, "plan request has no affordance map");
-  if (req.affordance->empty()) return make_error(ErrorCode::invalid_argument, "affordance map is empty");
-  const GridShape s = req.affordance->shape();
-  if (req.avoidance && req.avoidance->shape() != s)
-    return make_error(ErrorCode::invalid_argument, "avoidance map shape " + req.avoidance->shape().to_string() +
+  if (!req.affordance) return make_error(ErrorCode::invalid_argument, "plan request has no affordance map");
+  if (req.affordance.shape.size() == 0) return make_error(ErrorCode::invalid_argument, "affordance map is empty");
+  if (!req.affordance.shape.valid())
+    return make_error(ErrorCode::invalid_argument, "affordance map shape " + req.affordance.shape.to_string() +
+                                                       " is invalid (each size >= 1, at most 512^3 voxels)");
+  if (!req.affordance.data) return make_error(ErrorCode::invalid_argument, "affordance map has no data");
+  if (req.avoidance && !req.avoidance.data) return make_error(ErrorCode::invalid_argument, "avoidance map has no data");
+  const GridShape s = req.affordance.shape;
+  if (req.avoidance && req.avoidance.shape != s)
+    return make_error(ErrorCode::invalid_argument, "avoidance map shape " + req.avoidance.shape.to_string() +
                                                        " differs from the affordance map shape " + s.to_string());
   if (!s.contains(req.start))
     return make_error(ErrorCode::out_of_range,

@@ -8,6 +8,17 @@ target_link_libraries(capi_test_c PRIVATE vireskill::c Threads::Threads m)
 add_test(NAME capi:c COMMAND capi_test_c ${CMAKE_CURRENT_BINARY_DIR}/c_runs)
 set_tests_properties(capi:c PROPERTIES TIMEOUT 300)
 
+# The library's parts from C: embedders, store I/O, retriever, optimiser,
+# motion, rollouts and reflectors, evaluation alone, the MuJoCo world.
+add_executable(capi_test_parts test_capi_parts.c)
+set_target_properties(capi_test_parts PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(capi_test_parts PRIVATE -Wall -Wextra -Werror -pedantic)
+target_include_directories(capi_test_parts PRIVATE ${PROJECT_SOURCE_DIR}/examples/c_host)
+target_link_libraries(capi_test_parts PRIVATE vireskill::c m)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/parts_runs)
+add_test(NAME capi:parts COMMAND capi_test_parts ${CMAKE_CURRENT_BINARY_DIR}/parts_runs)
+set_tests_properties(capi:parts PROPERTIES TIMEOUT 300)
+
 # The header compiles on its own — nothing but itself and the C library —
 # as strict C11 and as C++: at build time (its macros used from C) and as a
 # ctest that compiles the bare header file.
@@ -18,6 +29,13 @@ target_include_directories(capi_header_c PRIVATE ${PROJECT_SOURCE_DIR}/capi/incl
 add_test(NAME capi:header_alone
   COMMAND sh -c "${CMAKE_C_COMPILER} -std=c11 -pedantic -Werror -Wall -Wextra -fsyntax-only -x c \"$0\" && ${CMAKE_CXX_COMPILER} -std=c++20 -pedantic -Werror -Wall -Wextra -fsyntax-only -x c++ \"$0\""
           ${PROJECT_SOURCE_DIR}/capi/include/vireskill/vireskill.h)
+
+# The next checks read a shared library (or load one, for ctypes): a
+# BUILD_SHARED_LIBS=OFF build has libvireskill_c.a instead.
+get_target_property(_capi_type vireskill_c TYPE)
+if(NOT _capi_type STREQUAL "SHARED_LIBRARY")
+  return()
+endif()
 
 # Only vsk_* is exported from libvireskill_c.so.
 add_test(NAME capi:exports COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_exports.sh $<TARGET_FILE:vireskill_c>)

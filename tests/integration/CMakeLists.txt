@@ -15,9 +15,20 @@ set_tests_properties(integration:install_and_consume PROPERTIES TIMEOUT 300 RUN_
 add_test(NAME integration:module_rules
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_module_dag.py ${PROJECT_SOURCE_DIR})
 
+# Hidden visibility holds: the C++ libraries export the vireskill namespace only.
+get_target_property(_vireskill_type vireskill TYPE)
+if(_vireskill_type STREQUAL "SHARED_LIBRARY")
+  set(_exported_libraries $<TARGET_FILE:vireskill> $<TARGET_FILE:vireskill_testing>)
+  if(TARGET vireskill_mujoco)
+    list(APPEND _exported_libraries $<TARGET_FILE:vireskill_mujoco>)
+  endif()
+  add_test(NAME integration:library_exports
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_library_exports.sh ${_exported_libraries})
+endif()
+
 # The HTML report, rendered in a real browser (headless Chromium).
 add_executable(make_sample_report make_sample_report.cpp)
-target_link_libraries(make_sample_report PRIVATE vireskill::vireskill vireskill_warnings)
+target_link_libraries(make_sample_report PRIVATE vireskill::vireskill vireskill::testing vireskill_warnings)
 add_test(NAME integration:report_in_chromium
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_in_chromium.sh $<TARGET_FILE:make_sample_report>
           ${CMAKE_CURRENT_BINARY_DIR}/sample_report)

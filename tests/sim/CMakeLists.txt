@@ -1,7 +1,7 @@
 # sim_tests: the MuJoCo world, its task suite and camera.
 file(GLOB _sim_test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(sim_tests ${_sim_test_sources} $<TARGET_OBJECTS:vireskill_catch_main>)
-target_link_libraries(sim_tests PRIVATE vireskill::mujoco vireskill_test_support Catch2::Catch2 vireskill_warnings
+target_link_libraries(sim_tests PRIVATE vireskill::mujoco vireskill::testing vireskill_test_support Catch2::Catch2 vireskill_warnings
                                         mujoco::mujoco)
 # test_world.cpp checks the private MuJoCo error trap (src/sim/mujoco_errors.hpp).
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -147,7 +147,7 @@ typedef struct vsk_environment_vtable {
   int (*scene_points)(void* user_data, const char** out_points_json);
   int (*frame_count)(void* user_data, size_t* out_count);
   int (*frame)(void* user_data, size_t index, vsk_frame* out_frame);
-  int (*state)(void* user_data, const char** out_state_json); /* docs/schema.md SceneState; NULL json = none */
+  int (*state)(void* user_data, const char** out_state_json); /* docs/schema.md "Scene state"; NULL json = none */
   const char* (*last_error)(void* user_data);                 /* the message of the last failed callback */
   void (*destroy)(void* user_data);                           /* called once by vsk_environment_destroy */
 } vsk_environment_vtable;
@@ -162,7 +162,7 @@ VSK_API void vsk_environment_destroy(vsk_environment* environment);
 
 /**
  * A host's language (or vision-language) model. `complete` gets a chat
- * request and returns the reply, both JSON (docs/c-api.md "Models"):
+ * request and returns the reply, both JSON (docs/c-api.md "Host models"):
  * request {"messages": [{"role": "system"|"user"|"assistant", "content": text,
  * "images": [{"mime_type": "image/png", "base64": ...}]}], "model": name or "",
  * "temperature", "max_tokens", "seed": n|null, "stop": [...], "response_format":
@@ -231,7 +231,9 @@ VSK_API int vsk_planner_plan(char** out_plan_json, vsk_planner* planner, const c
 
 /** The VoxPoser executor. Thread-safe: concurrent runs, one environment each. */
 typedef struct vsk_executor vsk_executor;
-/** `config_json`: NULL for the defaults, or {"table_height": z, "map_size": n}. */
+/** `config_json`: NULL for the defaults, or {"preset": "default"|"mujoco", "table_height": z,
+ *  "map_size": n}: "mujoco" starts from the MuJoCo world's settings (its table and
+ *  gripper geometry; VSK_EUNSUPPORTED without MuJoCo), the other keys override. */
 VSK_API int vsk_executor_create(vsk_executor** out, const char* config_json);
 VSK_API void vsk_executor_destroy(vsk_executor* executor);
 /** Runs a skill on the environment (reset with `seed` first) and returns the
@@ -264,13 +266,255 @@ typedef struct vsk_run_options {
  * Trains and evaluates (Algorithms 1 and 2) offline, as `vireskill train`:
  * `config_json` = {"strategies": ["vireskill", ...], "tasks": [task...],
  * "out": "dir", "rounds": 2, "iterations": 5, "trials": 5, "jobs": 1,
- * "seed": 0, "fresh": false, "executor": {...}}. With options->model the
+ * "seed": 0, "fresh": false, "wait": false, "title": "...", "executor":
+ * {...}, "models": {model config}?} (unknown keys are VSK_EPARSE).
+ * "models" selects the built-in OpenAI-compatible endpoint (docs/models.md). With options->model the
  * planner is the LLM planner and the reflectors the model-based ones
  * (docs/loop.md "Strategies"); without, offline. Writes <out>/<strategy>.db,
  * journals and report.json/html (resumable, one run per directory) and
  * returns the report (docs/report.md) through *out_report_json.
  */
 VSK_API int vsk_train(char** out_report_json, const char* config_json, const vsk_run_options* options);
+
+/* ==== added in 0.1 (second part): every part of the library as a handle ==== */
+
+/* ---- evaluation alone ------------------------------------------------------ */
+
+/**
+ * Evaluates (Algorithm 2) the skills of one store, as the second half of
+ * vsk_train: `config_json` = {"store": "path.db" (must exist), "tasks":
+ * [task...], "snapshots": K (default: the last iteration at which any of
+ * these tasks got a version), "trials": 5, "jobs": 1, "seed": 0, "journal":
+ * "path.jsonl"? (resumable when set), "executor": {...}}. Only replays: no
+ * model is ever called (options->model is ignored). Returns {"complete":
+ * true, "learning_curve": [rate per snapshot], "scores": [{"task",
+ * "snapshot", "has_skill", "skill_hash", "successes", "trials", "reused",
+ * "model_calls", "failure_kinds"}...]}; a stopped run returns
+ * VSK_ECANCELLED and no result (rerun with the same journal to resume).
+ */
+VSK_API int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_options* options);
+
+/* ---- skill store: snapshots, export and import --------------------------- */
+
+/** Every task's skill as of iteration `iteration` (< 0: the latest): {"task/a": skill, ...}. */
+VSK_API int vsk_skill_store_snapshot(char** out_json, vsk_skill_store* store, int32_t iteration);
+/** Writes the store as JSON lines (docs/memory.md "Export") to `path` (through a
+ *  temporary file, renamed at the end); `latest_only` keeps one version per task.
+ *  Returns {"tasks", "records"} (out_report_json may be NULL). */
+VSK_API int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int latest_only);
+/** Reads JSON lines from `path` into the store. `partial` = 0: all or nothing
+ *  (a bad line stores nothing and names its line number). Returns
+ *  {"records", "skipped", "errors": [{"line", "message"}...]} (out_report_json may be NULL). */
+VSK_API int vsk_skill_store_import(char** out_report_json, vsk_skill_store* store, const char* path, int partial);
+
+/* ---- built-in models ------------------------------------------------------- */
+
+/** The OpenAI-compatible endpoint (OpenAI, vLLM, Ollama, llama.cpp server)
+ *  from a model config (docs/models.md "Configuration": {"base_url",
+ *  "api_key", "code_model", "vision_model", ...}); NULL config = the
+ *  VIRESKILL_* / OPENAI_* environment variables. Makes no call until used.
+ *  Thread-safe. */
+VSK_API int vsk_language_model_create_openai(vsk_language_model** out, const char* config_json);
+
+/* ---- embedders ------------------------------------------------------------- */
+
+/**
+ * A host's text embedder. `embed` writes `count` vectors of `dimension`
+ * floats, one after another, into `out_vectors` (the library's buffer of
+ * exactly count * dimension floats). `name` identifies the vectors in the
+ * store (vectors of different embedders are never compared). Threading:
+ * `embed` may be called from several threads at once.
+ */
+typedef struct vsk_embedder_vtable {
+  uint32_t struct_size;
+  void* user_data;
+  const char* name;   /**< required, copied, e.g. "my-lab:e5-small" */
+  int32_t dimension;  /**< required, 1..65536 */
+  int (*embed)(void* user_data, const char* const* texts, size_t count, float* out_vectors); /* required */
+  const char* (*last_error)(void* user_data);                                            /* optional */
+  void (*destroy)(void* user_data); /* optional: called once when the last user of the embedder is gone */
+} vsk_embedder_vtable;
+#define VSK_EMBEDDER_VTABLE_INIT {sizeof(vsk_embedder_vtable), NULL, NULL, 0, NULL, NULL, NULL}
+
+/** An embedder. Thread-safe. Retrievers made from it keep it alive. */
+typedef struct vsk_embedder vsk_embedder;
+VSK_API int vsk_embedder_create(vsk_embedder** out, const vsk_embedder_vtable* vtable);
+/** The built-in lexical embedder (hashed words, word pairs and character trigrams; no model). `dimension` 0 = 256. */
+VSK_API int vsk_embedder_create_lexical(vsk_embedder** out, int32_t dimension);
+/** The OpenAI-compatible /embeddings endpoint from a model config (as vsk_language_model_create_openai). */
+VSK_API int vsk_embedder_create_openai(vsk_embedder** out, const char* config_json);
+VSK_API void vsk_embedder_destroy(vsk_embedder* embedder);
+/** Vector length (0 for an endpoint that has not answered yet and was given no embedding_dimension). */
+VSK_API int vsk_embedder_dimension(int32_t* out_dimension, vsk_embedder* embedder);
+/** Embeds `count` texts into `out_vectors` (caller's buffer of `capacity` floats).
+ *  VSK_ERANGE, writing nothing, when capacity < count * dimension. */
+VSK_API int vsk_embedder_embed(float* out_vectors, size_t capacity, vsk_embedder* embedder, const char* const* texts,
+                               size_t count);
+
+/* ---- retrieval (formula R) ------------------------------------------------- */
+
+/** An index of a store's skills. One thread at a time (hold a lock to share it);
+ *  the store and embedder it uses may be used by other threads meanwhile. */
+typedef struct vsk_retriever vsk_retriever;
+/** Indexes every skill of `store` with `embedder`; both are kept alive by the retriever. */
+VSK_API int vsk_retriever_create(vsk_retriever** out, vsk_skill_store* store, vsk_embedder* embedder);
+VSK_API void vsk_retriever_destroy(vsk_retriever* retriever);
+/** Re-reads one task from the store (NULL: the whole store), e.g. after a put. */
+VSK_API int vsk_retriever_refresh(vsk_retriever* retriever, const char* task_id);
+/**
+ * Formula (R): query {"task_id": "", "task_description": "...",
+ * "failed_plan": plan|null, "k": 4, "task_threshold": 0.5,
+ * "exclude_current_task": false, "skill_transfer": true,
+ * "other_tasks_as_of": n|null} -> [{"rule": "task_similarity"|
+ * "line_similarity", "score", "task_score", "line_score", "skill": skill}...].
+ */
+VSK_API int vsk_retriever_retrieve(char** out_hits_json, vsk_retriever* retriever, const char* query_json);
+
+/* ---- the value-map optimiser ----------------------------------------------- */
+
+/** A voxel map the caller owns: size_x * size_y * size_z doubles in C order
+ *  (index (x * size_y + y) * size_z + z; numpy's default), `length` elements.
+ *  Borrowed for the call only; never copied. */
+typedef struct vsk_voxel_map {
+  int32_t size_x;
+  int32_t size_y;
+  int32_t size_z;
+  const double* data;
+  size_t length; /**< must equal size_x * size_y * size_z */
+} vsk_voxel_map;
+
+typedef struct vsk_optimise_request {
+  uint32_t struct_size;
+  int32_t start[3];          /**< voxel of the movable; inside the grid */
+  int32_t object_centric;    /**< non-zero: pushing an object (planar moves) */
+  vsk_voxel_map affordance;  /**< required: voxels equal to 1 are targets */
+  vsk_voxel_map avoidance;   /**< data NULL: no obstacles; else the affordance map's shape */
+} vsk_optimise_request;
+#define VSK_OPTIMISE_REQUEST_INIT {sizeof(vsk_optimise_request), {0, 0, 0}, 0, {0, 0, 0, NULL, 0}, {0, 0, 0, NULL, 0}}
+
+typedef struct vsk_optimise_result {
+  uint32_t struct_size;
+  size_t path_length;      /**< points in the path (also set when VSK_ERANGE: the capacity needed) */
+  size_t raw_path_length;  /**< voxels the walk or search visited, start included */
+  int32_t reached_target;  /**< the raw path ends on a target voxel */
+  int32_t stopped;         /**< voxposer mode: the stop rule fired */
+  int64_t expansions;      /**< improved mode: A* nodes expanded */
+} vsk_optimise_result;
+#define VSK_OPTIMISE_RESULT_INIT {sizeof(vsk_optimise_result), 0, 0, 0, 0, 0}
+
+/** VoxPoser's path optimiser. One thread at a time; make one per thread. */
+typedef struct vsk_optimiser vsk_optimiser;
+/** `config_json`: NULL for VoxPoser's defaults, or {"mode": "voxposer"|"improved",
+ *  "target_map_weight", "obstacle_map_weight", "obstacle_map_gaussian_sigma",
+ *  "max_steps", "stop_threshold", "threads", ...} (docs/voxel.md). */
+VSK_API int vsk_optimiser_create(vsk_optimiser** out, const char* config_json);
+VSK_API void vsk_optimiser_destroy(vsk_optimiser* optimiser);
+/**
+ * Plans one path: writes the post-processed path as x, y, z triples
+ * (fractional voxel coordinates) into `out_path` (caller's buffer of
+ * 3 * `path_capacity` doubles). VSK_ERANGE, with result->path_length set
+ * to the points needed (> 0), when path_capacity is too small; VSK_ERANGE
+ * with path_length 0 when the start voxel is outside the grid. `out_result`
+ * (struct_size set) may be NULL only if the path's length is not needed.
+ * `cancel` may be NULL. VSK_ENOPATH (improved mode) when every target is blocked.
+ */
+VSK_API int vsk_optimise(vsk_optimise_result* out_result, double* out_path, size_t path_capacity,
+                         vsk_optimiser* optimiser, const vsk_optimise_request* request, vsk_cancel* cancel);
+
+/* ---- motion: collision world, planner, safety envelope ---------------------- */
+
+/** Obstacles for motion planning. Not thread-safe while being changed. */
+typedef struct vsk_collision_world vsk_collision_world;
+/** `options_json` = {"workspace": {"min": [x,y,z], "max": [x,y,z]} (required),
+ *  "table_height": z|null, "safety_margin": 0.005, "voxel_size": 0.01}. */
+VSK_API int vsk_collision_world_create(vsk_collision_world** out, const char* options_json);
+VSK_API void vsk_collision_world_destroy(vsk_collision_world* world);
+/** Adds (or replaces) an axis-aligned box obstacle. */
+VSK_API int vsk_collision_world_add_box(vsk_collision_world* world, const char* name, const double min[3],
+                                        const double max[3]);
+VSK_API int vsk_collision_world_remove(vsk_collision_world* world, const char* name);
+/** The gripper may touch this object (e.g. the one it grasps next). */
+VSK_API int vsk_collision_world_allow_contact(vsk_collision_world* world, const char* name);
+
+/** OMPL over FCL: collision-free paths through waypoints. Thread-safe for plan calls. */
+typedef struct vsk_motion_planner vsk_motion_planner;
+/** Keeps `world` alive. `options_json`: NULL or {"planner": "RRTConnect"|"RRT"|"BiTRRT"|"RRTstar",
+ *  "time_budget": 1.0, "seed": 1, "simplify": true, "range": 0, "rotation_weight": 0.1,
+ *  "workspace_margin": 0}. */
+VSK_API int vsk_motion_planner_create(vsk_motion_planner** out, vsk_collision_world* world, const char* options_json);
+VSK_API void vsk_motion_planner_destroy(vsk_motion_planner* planner);
+/** waypoints {"waypoints": [{"pose", "gripper", "speed_scale"}...]} (the first is the current pose)
+ *  -> the same form with detours inserted, untimed (time it with
+ *  vsk_time_parametrise). VSK_ENOPATH (a waypoint in collision, no detour in
+ *  the budget), VSK_EWORKSPACE (a waypoint outside the workspace). */
+VSK_API int vsk_motion_planner_plan(char** out_trajectory_json, vsk_motion_planner* planner, const char* waypoints_json,
+                                    vsk_cancel* cancel);
+/** Times a path under speed and acceleration limits (the same as the envelope's):
+ *  `options_json` NULL or {"limits": {"max_linear_speed", "max_angular_speed",
+ *  "max_linear_acceleration", "max_angular_acceleration"}, "max_sample_distance",
+ *  "max_sample_rotation", "gripper_dwell", "limit_fraction"} -> the sampled,
+ *  timed trajectory (time_from_start set). */
+VSK_API int vsk_time_parametrise(char** out_trajectory_json, const char* path_json, const char* options_json);
+
+/** The last check before a trajectory reaches the robot. Thread-safe. */
+typedef struct vsk_safety_envelope vsk_safety_envelope;
+/** `config_json` = {"workspace": {...} (required), "workspace_margin", "table_height",
+ *  "table_clearance", "max_step_distance", "max_step_rotation", "limits": {"max_linear_speed",
+ *  ...}}; `world` may be NULL (no collision rule), else it is kept alive. */
+VSK_API int vsk_safety_envelope_create(vsk_safety_envelope** out, const char* config_json, vsk_collision_world* world);
+VSK_API void vsk_safety_envelope_destroy(vsk_safety_envelope* envelope);
+/** *out_violation_json = NULL when the trajectory passes, else {"waypoint", "rule", "detail"}. */
+VSK_API int vsk_safety_envelope_check(char** out_violation_json, vsk_safety_envelope* envelope,
+                                      const char* trajectory_json);
+
+/* ---- rollouts (with their video) and reflection ----------------------------- */
+
+/** A rollout with its recorded frames. Not thread-safe while frames are added. */
+typedef struct vsk_rollout vsk_rollout;
+/** As vsk_executor_run, keeping the frames (for a reflector). */
+VSK_API int vsk_executor_run_rollout(vsk_rollout** out, vsk_executor* executor, const char* skill_json,
+                                     const char* task_json, vsk_environment* environment, uint64_t seed,
+                                     vsk_planner* code_generator, vsk_cancel* cancel);
+/** A rollout from its JSON (docs/schema.md "rollout"), with no frames yet. */
+VSK_API int vsk_rollout_from_json(vsk_rollout** out, const char* rollout_json);
+VSK_API void vsk_rollout_destroy(vsk_rollout* rollout);
+VSK_API int vsk_rollout_json(char** out_json, const vsk_rollout* rollout);
+VSK_API int vsk_rollout_frame_count(size_t* out_count, const vsk_rollout* rollout);
+/** Frame `index`; out_frame->rgb is borrowed: valid until the rollout is changed or destroyed. */
+VSK_API int vsk_rollout_frame(vsk_frame* out_frame, const vsk_rollout* rollout, size_t index);
+/** Appends a copy of a host's frame (width*height*3 bytes of rgb). */
+VSK_API int vsk_rollout_add_frame(vsk_rollout* rollout, const vsk_frame* frame);
+
+/** A failure diagnoser. Thread-safe. */
+typedef struct vsk_reflector vsk_reflector;
+/** From privileged simulator state (the rollout's scene states); no model. */
+VSK_API int vsk_reflector_create_state(vsk_reflector** out);
+/** The paper's video reflector: the first failing chunk in the video, then its explanation (a VLM). */
+VSK_API int vsk_reflector_create_video(vsk_reflector** out, vsk_language_model* vlm);
+/** Reflexion's last-frame reflector (a VLM). */
+VSK_API int vsk_reflector_create_last_frame(vsk_reflector** out, vsk_language_model* vlm);
+/** REFLECT's scene-summary reflector (a text model over scene relations). */
+VSK_API int vsk_reflector_create_scene_summary(vsk_reflector** out, vsk_language_model* llm);
+VSK_API void vsk_reflector_destroy(vsk_reflector* reflector);
+/** Diagnoses a failed rollout -> {"diagnosis": diagnosis (docs/schema.md), "usage": {phase: {"calls", ...}}}.
+ *  VSK_EINVAL for a successful rollout. */
+VSK_API int vsk_reflector_diagnose(char** out_reflection_json, vsk_reflector* reflector, const char* task_json,
+                                   const char* skill_json, const vsk_rollout* rollout, vsk_cancel* cancel);
+
+/* ---- the MuJoCo world and task suite (builds with MuJoCo) -------------------- */
+
+/** 1 when this library was built with the MuJoCo world, else 0. */
+VSK_API int vsk_have_mujoco(void);
+/** The MuJoCo tabletop world. `options_json`: NULL or {"image_width", "image_height",
+ *  "frame_rate_hz", "rendering", "ground_truth_perception", ...} (docs/sim.md).
+ *  VSK_EUNSUPPORTED without MuJoCo. One thread at a time. */
+VSK_API int vsk_environment_create_mujoco(vsk_environment** out, const char* options_json);
+/** A vsk_environment_factory for vsk_train / vsk_evaluate: `user_data` is
+ *  NULL or an options JSON string (as vsk_environment_create_mujoco) that
+ *  outlives the run. */
+VSK_API int vsk_mujoco_environment_factory(void* user_data, vsk_environment** out);
+/** The task suite: [task...] (docs/schema.md "task") from `directory` (NULL: the built-in 18 tasks). */
+VSK_API int vsk_task_suite(char** out_tasks_json, const char* directory);
 
 #ifdef __cplusplus
 }

@@ -28,6 +28,7 @@
 // Memory: the optimiser owns a workspace that is allocated on the first call
 // for a grid shape and reused afterwards (the walk itself never allocates).
 
+#include <cstddef>
 #include <memory>
 #include <vector>
 
@@ -65,12 +66,30 @@ struct OptimiserConfig {
   long max_expansions = 0;                    ///< A* budget (0 = no limit besides the grid)
 };
 
+/// A borrowed, read-only voxel map: `shape` and shape.size() doubles in the
+/// grid's C order (x slowest, z fastest). Made from a VoxelGrid pointer (null:
+/// no map) or from memory the caller owns, so C buffers and numpy arrays
+/// reach the optimiser without a copy.
+struct ConstVoxelMap {
+  GridShape shape{};
+  const double* data = nullptr;
+  bool present = false;  ///< false: no map at all (distinct from an empty one)
+
+  constexpr ConstVoxelMap() noexcept = default;
+  constexpr ConstVoxelMap(std::nullptr_t) noexcept {}
+  // NOLINTNEXTLINE(google-explicit-constructor): `request.affordance = &grid` is the common use.
+  ConstVoxelMap(const VoxelGrid<double>* grid) noexcept
+      : shape(grid ? grid->shape() : GridShape{}), data(grid ? grid->data().data() : nullptr), present(grid != nullptr) {}
+  constexpr ConstVoxelMap(GridShape s, const double* d) noexcept : shape(s), data(d), present(true) {}
+  [[nodiscard]] constexpr explicit operator bool() const noexcept { return present; }
+};
+
 /// One planning query. The maps are borrowed for the call only.
 struct PlanRequest {
-  VoxelIndex start = VoxelIndex::Zero();           ///< voxel of the movable; must lie inside the grid
-  const VoxelGrid<double>* affordance = nullptr;   ///< required; voxels equal to 1 are targets
-  const VoxelGrid<double>* avoidance = nullptr;    ///< optional (null = no obstacles); same shape as affordance
-  bool object_centric = false;                     ///< pushing an object: planar moves (dz = 0)
+  VoxelIndex start = VoxelIndex::Zero();  ///< voxel of the movable; must lie inside the grid
+  ConstVoxelMap affordance;               ///< required; voxels equal to 1 are targets
+  ConstVoxelMap avoidance;                ///< optional (none = no obstacles); same shape as affordance
+  bool object_centric = false;            ///< pushing an object: planar moves (dz = 0)
 };
 
 struct VoxelPath {

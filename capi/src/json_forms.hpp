@@ -1,0 +1,44 @@
+#pragma once
+// Private: the JSON forms the C ABI shares between its areas (trajectories,
+// option objects) and the small helpers that read a caller's JSON argument.
+
+#include <functional>
+#include <optional>
+#include <string>
+
+#include "capi/src/internal.hpp"
+#include "core/json_internal.hpp"
+#include "vireskill/core/trajectory.hpp"
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/models/model_config.hpp"
+
+namespace vireskill::capi {
+
+namespace jd = ::vireskill::json_detail;
+using jd::json;
+
+/// Compact text; invalid UTF-8 from a host is replaced, never thrown on.
+inline std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+/// {"waypoints": [{"pose", "gripper", "speed_scale", "time_from_start"}...]}
+json trajectory_value(const Trajectory& t);
+/// The same form; gripper in [0, 1], speed_scale in (0, 1], time_from_start optional.
+Trajectory trajectory_from(const json& j, const std::string& path);
+
+/// NULL -> nullopt; otherwise the parsed document or a parse_error.
+Result<std::optional<json>> parse_optional(const char* text);
+
+/// Reads an options object member by member: `on_key(key, value, path)`
+/// returns false for a key it does not know, which fails naming the path and
+/// the known keys.
+void read_members(const json& j, const std::string& path, const char* known,
+                  const std::function<bool(const std::string& key, const json& value, const std::string& path)>& on_key);
+
+/// The MuJoCo world's executor settings (its table height and gripper);
+/// false, leaving `out` alone, in a build without MuJoCo.
+bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out);
+
+/// A model config from JSON (validated), or from the environment for NULL.
+Result<ModelConfig> model_config_of(const char* config_json);
+
+}  // namespace vireskill::capi
