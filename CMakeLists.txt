@@ -20,7 +20,7 @@ endif()
 option(VIRESKILL_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(VIRESKILL_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(VIRESKILL_BUILD_BENCHMARKS "Build the Google Benchmark suite" ${PROJECT_IS_TOP_LEVEL})
-option(VIRESKILL_BUILD_PYTHON "Build the Python bindings" OFF)
+option(VIRESKILL_BUILD_PYTHON "Build the Python bindings (pybind11)" ${PROJECT_IS_TOP_LEVEL})
 option(VIRESKILL_BUILD_MUJOCO "Build the MuJoCo world when MuJoCo is found" ON)
 option(VIRESKILL_USE_CCACHE "Use ccache when present" ON)
 
@@ -39,6 +39,9 @@ include(VireskillDependencies)
 
 add_subdirectory(src)
 add_subdirectory(capi)
+if(VIRESKILL_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(VIRESKILL_BUILD_TESTS)
   enable_testing()

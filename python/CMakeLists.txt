@@ -1,0 +1,43 @@
+# vireskill._core (pybind11) and the pure-Python package around it. The build
+# tree gets a ready-to-import package at ${PROJECT_BINARY_DIR}/python
+# (PYTHONPATH=<build>/python): the .py files are copied there on every build
+# and the extension is built into it.
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.6 CONFIG QUIET)
+if(NOT pybind11_FOUND)
+  message(WARNING "vireskill: pybind11 not found (apt install pybind11-dev python3-dev); the Python bindings are not built")
+  return()
+endif()
+message(STATUS "vireskill: Python bindings for ${Python_EXECUTABLE} (pybind11 ${pybind11_VERSION})")
+
+file(GLOB _py_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+pybind11_add_module(vireskill_python ${_py_sources})
+set(_py_package ${PROJECT_BINARY_DIR}/python/vireskill)
+set_target_properties(vireskill_python PROPERTIES
+  OUTPUT_NAME _core
+  LIBRARY_OUTPUT_DIRECTORY ${_py_package}
+  # The extension finds libvireskill*.so beside it once installed, and in the
+  # build tree through its build rpath.
+  INSTALL_RPATH "$ORIGIN/../../..")
+target_include_directories(vireskill_python PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(vireskill_python PRIVATE vireskill::vireskill vireskill::testing nlohmann_json::nlohmann_json
+                                               vireskill_warnings)
+if(TARGET vireskill_mujoco)
+  target_link_libraries(vireskill_python PRIVATE vireskill::mujoco)
+  target_compile_definitions(vireskill_python PRIVATE VIRESKILL_PYTHON_HAVE_MUJOCO=1)
+else()
+  target_compile_definitions(vireskill_python PRIVATE VIRESKILL_PYTHON_HAVE_MUJOCO=0)
+endif()
+
+file(GLOB _py_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/*.py ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/*.pyi
+     ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/py.typed)
+add_custom_target(vireskill_python_files ALL
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_py_package}
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_py_files} ${_py_package}
+  DEPENDS ${_py_files}
+  COMMENT "Copying the vireskill Python package into the build tree")
+add_dependencies(vireskill_python vireskill_python_files)
+set(VIRESKILL_PYTHON_PATH ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "PYTHONPATH of the built package")
+
+install(TARGETS vireskill_python LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill)
+install(FILES ${_py_files} DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill)

@@ -1,0 +1,103 @@
+#pragma once
+// Private to the Python extension vireskill._core: what every *_py.cpp
+// shares — turning Result errors into the vireskill.Error family, carrying a
+// Python exception raised in a trampoline through C++ and back, and keeping a
+// Python-implemented object alive while C++ holds it.
+
+#include <pybind11/pybind11.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include "vireskill/core/error.hpp"
+
+namespace vireskill::python {
+
+namespace py = pybind11;
+
+void define_errors(py::module_& m);
+void define_core(py::module_& m);
+void define_interfaces(py::module_& m);
+void define_voxel(py::module_& m);
+void define_memory(py::module_& m);
+void define_models(py::module_& m);
+void define_planning(py::module_& m);
+void define_loop(py::module_& m);
+void define_sim(py::module_& m);
+void define_testing(py::module_& m);
+
+/// Raises the vireskill.Error subclass of `error` (or, for a `user` error
+/// that carried a Python exception out of a trampoline, that exception).
+[[noreturn]] void raise(const Error& error);
+
+/// The value of `r`, or raise().
+template <class T>
+T unwrap(Result<T>&& r) {
+  if (!r) raise(r.error());
+  if constexpr (!std::is_void_v<T>) return std::move(r).value();
+}
+inline void unwrap(Result<void>&& r) {
+  if (!r) raise(r.error());
+}
+
+/// A failure of a Python override that has no error channel (object_names(),
+/// workspace(), success(), ...): kept for this thread, so the library call
+/// that met its consequences raises it (see without_gil).
+void defer_failure(Error error);
+std::optional<Error> take_deferred_failure();
+
+/// Runs a C++ call with the GIL released (so worker threads can call back
+/// into Python); its Result is unwrapped after, with the GIL held again. When
+/// it failed after a Python override without an error channel failed on this
+/// thread, that failure is the cause and replaces the error.
+template <class F>
+auto without_gil(F&& call) {
+  (void)take_deferred_failure();
+  auto r = [&] {
+    py::gil_scoped_release release;
+    return call();
+  }();
+  if (!r)
+    if (auto cause = take_deferred_failure()) return decltype(r)(std::move(*cause));
+  return r;
+}
+
+/// Inside a trampoline: the Python exception now being handled becomes a
+/// `user` error for the C++ caller; the exception itself is kept (this
+/// thread's last) so raise() re-raises it, traceback and all.
+Error python_failure(const std::string& who, py::error_already_set& e);
+
+/// Runs a trampoline body: Python exceptions become `user` errors, C++
+/// exceptions `internal` ones. The GIL is taken for the body.
+template <class T, class F>
+Result<T> from_python(const std::string& who, F&& body) {
+  py::gil_scoped_acquire gil;
+  try {
+    return body();
+  } catch (py::error_already_set& e) {
+    return python_failure(who, e);
+  } catch (const py::cast_error& e) {
+    return make_error(ErrorCode::user, who + " returned the wrong type: " + e.what());
+  } catch (const py::builtin_exception& e) {
+    return make_error(ErrorCode::user, who + ": " + e.what());
+  } catch (const std::exception& e) {
+    return make_error(ErrorCode::internal, who + ": " + e.what());
+  }
+}
+
+/// A C++ owner for an object implemented in Python: the pointer stays valid
+/// while the Python object lives, and the shared_ptr holds a reference to it
+/// (released under the GIL).
+template <class T>
+std::shared_ptr<T> python_owned(py::handle object) {
+  T* raw = object.cast<T*>();
+  object.inc_ref();
+  return std::shared_ptr<T>(raw, [object](T*) {
+    py::gil_scoped_acquire gil;
+    object.dec_ref();
+  });
+}
+
+}  // namespace vireskill::python

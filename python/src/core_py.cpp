@@ -1,0 +1,567 @@
+// Value types: tasks, plans, skills, rollouts, diagnoses, geometry and the
+// world's observations, as Python classes with __repr__, equality,
+// to_json() / from_json() (the schema of docs/schema.md) and pickling.
+// Frames expose their pixels as numpy arrays without a copy.
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/operators.h>
+#include <pybind11/stl.h>
+
+#include "core/json_internal.hpp"
+#include "python/src/bindings.hpp"
+#include "vireskill/core/json.hpp"
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/observation.hpp"
+#include "vireskill/core/planner.hpp"
+#include "vireskill/core/rollout.hpp"
+#include "vireskill/core/skill_store.hpp"
+#include "vireskill/core/trajectory.hpp"
+
+namespace vireskill::python {
+namespace {
+
+namespace jd = json_detail;
+
+/// to_json / from_json / __eq__ / pickling for a type with a JSON form.
+template <class T, class Cls, class To, class From>
+void json_form(Cls& cls, To to, From from) {
+  cls.def("to_json", [to](const T& v) { return to(v); }, "The JSON text (docs/schema.md).");
+  cls.def_static("from_json", [from](const std::string& text) { return unwrap(from(text)); }, py::arg("text"),
+                 "Parses and validates JSON text; raises vireskill.DataError naming the bad path.");
+  cls.def(py::pickle([to](const T& v) { return py::make_tuple(to(v)); },
+                     [from](const py::tuple& t) { return unwrap(from(t[0].cast<std::string>())); }));
+}
+
+template <class T>
+std::string repr_of(const T& s) {
+  return py::repr(py::str(s)).template cast<std::string>();
+}
+
+std::string outcome_name(WaypointOutcome o) {
+  switch (o) {
+    case WaypointOutcome::reached: return "reached";
+    case WaypointOutcome::stalled: return "stalled";
+    case WaypointOutcome::collided: return "collided";
+  }
+  return "reached";
+}
+WaypointOutcome outcome_of(const std::string& s) {
+  if (s == "reached") return WaypointOutcome::reached;
+  if (s == "stalled") return WaypointOutcome::stalled;
+  if (s == "collided") return WaypointOutcome::collided;
+  throw py::value_error("waypoint outcome must be 'reached', 'stalled' or 'collided', not '" + s + "'");
+}
+
+/// (H, W, 3) uint8 view of a frame's pixels, alive as long as `owner`.
+py::array_t<std::uint8_t> rgb_view(Frame& f, py::handle owner) {
+  return py::array_t<std::uint8_t>({f.height, f.width, 3}, {f.width * 3, 3, 1}, f.rgb.data(), owner);
+}
+
+/// A C-contiguous uint8 (H, W, 3) array into a frame (copied: the frame owns its pixels).
+void set_rgb(Frame& f, const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& a) {
+  if (a.ndim() != 3 || a.shape(2) != 3)
+    throw py::value_error("rgb must have shape (height, width, 3), not " + py::repr(py::tuple(py::cast(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim())))).cast<std::string>());
+  f.height = static_cast<int>(a.shape(0));
+  f.width = static_cast<int>(a.shape(1));
+  f.rgb.assign(a.data(), a.data() + a.size());
+}
+
+/// Points as an (N, 3) float64 array (copied) and back.
+py::array_t<double> points_array(const std::vector<Eigen::Vector3d>& pts) {
+  py::array_t<double> a({static_cast<py::ssize_t>(pts.size()), py::ssize_t{3}});
+  auto m = a.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < pts.size(); ++i)
+    for (int k = 0; k < 3; ++k) m(static_cast<py::ssize_t>(i), k) = pts[i][k];
+  return a;
+}
+std::vector<Eigen::Vector3d> points_of(const py::array_t<double, py::array::c_style | py::array::forcecast>& a) {
+  if (a.size() == 0) return {};
+  if (a.ndim() != 2 || a.shape(1) != 3) throw py::value_error("points must have shape (N, 3)");
+  std::vector<Eigen::Vector3d> out(static_cast<std::size_t>(a.shape(0)));
+  auto r = a.unchecked<2>();
+  for (py::ssize_t i = 0; i < a.shape(0); ++i) out[static_cast<std::size_t>(i)] = {r(i, 0), r(i, 1), r(i, 2)};
+  return out;
+}
+
+Eigen::Vector4d wxyz(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
+
+}  // namespace
+
+void define_core(py::module_& m) {
+  // ---- geometry ----
+  py::class_<Pose>(m, "Pose", "A position (metres) and an orientation (unit quaternion, w x y z).")
+      .def(py::init([](const Eigen::Vector3d& position, const Eigen::Vector4d& orientation) {
+             Pose p;
+             p.position = position;
+             p.orientation = Eigen::Quaterniond(orientation[0], orientation[1], orientation[2], orientation[3]);
+             return p;
+           }),
+           py::arg("position") = Eigen::Vector3d::Zero(), py::arg("orientation") = Eigen::Vector4d(1, 0, 0, 0))
+      .def_readwrite("position", &Pose::position)
+      .def_property(
+          "orientation", [](const Pose& p) { return wxyz(p.orientation); },
+          [](Pose& p, const Eigen::Vector4d& q) { p.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]); },
+          "w, x, y, z")
+      .def("__eq__", [](const Pose& a, const Pose& b) {
+        return a.position == b.position && a.orientation.coeffs() == b.orientation.coeffs();
+      })
+      .def("__repr__", [](const Pose& p) {
+        return "Pose(position=" + py::repr(py::cast(p.position)).cast<std::string>() +
+               ", orientation=" + py::repr(py::cast(Eigen::Vector4d(wxyz(p.orientation)))).cast<std::string>() + ")";
+      })
+      .def(py::pickle([](const Pose& p) { return py::make_tuple(p.position, wxyz(p.orientation)); },
+                      [](const py::tuple& t) {
+                        Pose p;
+                        p.position = t[0].cast<Eigen::Vector3d>();
+                        const auto q = t[1].cast<Eigen::Vector4d>();
+                        p.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
+                        return p;
+                      }));
+
+  py::class_<Aabb>(m, "Aabb", "An axis-aligned box in metres.")
+      .def(py::init([](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return Aabb{lo, hi}; }), py::arg("min"),
+           py::arg("max"))
+      .def_readwrite("min", &Aabb::min)
+      .def_readwrite("max", &Aabb::max)
+      .def_property_readonly("center", &Aabb::center)
+      .def_property_readonly("extent", &Aabb::extent)
+      .def("contains", &Aabb::contains, py::arg("point"), py::arg("margin") = 0.0)
+      .def("__eq__", [](const Aabb& a, const Aabb& b) { return a.min == b.min && a.max == b.max; })
+      .def("__repr__", [](const Aabb& b) {
+        return "Aabb(min=" + py::repr(py::cast(b.min)).cast<std::string>() +
+               ", max=" + py::repr(py::cast(b.max)).cast<std::string>() + ")";
+      })
+      .def(py::pickle([](const Aabb& b) { return py::make_tuple(b.min, b.max); },
+                      [](const py::tuple& t) { return Aabb{t[0].cast<Eigen::Vector3d>(), t[1].cast<Eigen::Vector3d>()}; }));
+
+  py::class_<PointCloud>(m, "PointCloud", "Scene points (metres) with optional normals, as (N, 3) arrays.")
+      .def(py::init([](const py::array_t<double, py::array::c_style | py::array::forcecast>& points,
+                       const py::array_t<double, py::array::c_style | py::array::forcecast>& normals) {
+             PointCloud c;
+             c.points = points_of(points);
+             c.normals = points_of(normals);
+             if (!c.normals.empty() && c.normals.size() != c.points.size())
+               throw py::value_error("normals must be empty or one per point");
+             return c;
+           }),
+           py::arg("points") = py::array_t<double>(), py::arg("normals") = py::array_t<double>())
+      .def_property(
+          "points", [](const PointCloud& c) { return points_array(c.points); },
+          [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.points = points_of(a); })
+      .def_property(
+          "normals", [](const PointCloud& c) { return points_array(c.normals); },
+          [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.normals = points_of(a); })
+      .def("__len__", &PointCloud::size)
+      .def("__repr__", [](const PointCloud& c) { return "PointCloud(" + std::to_string(c.size()) + " points)"; });
+
+  // ---- tasks, plans, skills ----
+  auto task = py::class_<Task>(m, "Task", "A task: id, the language instruction (description), suite, group.")
+                  .def(py::init([](std::string id, std::string description, std::string suite, std::string group,
+                                   std::map<std::string, std::string> metadata) {
+                         return Task{std::move(id), std::move(description), std::move(suite), std::move(group),
+                                     std::move(metadata)};
+                       }),
+                       py::arg("id"), py::arg("description"), py::arg("suite") = "", py::arg("group") = "",
+                       py::arg("metadata") = std::map<std::string, std::string>{})
+                  .def_readwrite("id", &Task::id)
+                  .def_readwrite("description", &Task::description)
+                  .def_readwrite("suite", &Task::suite)
+                  .def_readwrite("group", &Task::group)
+                  .def_readwrite("metadata", &Task::metadata)
+                  .def(py::self == py::self)
+                  .def("__hash__", [](const Task& t) { return py::hash(py::str(t.id)); })
+                  .def("__repr__", [](const Task& t) { return "Task(" + repr_of(t.id) + ", " + repr_of(t.description) + ")"; });
+  json_form<Task>(task, [](const Task& t) { return to_json(t); }, [](const std::string& s) { return task_from_json(s); });
+
+  auto plan_cls = py::class_<Plan>(m, "Plan", "A plan: the steps' instructions, in order.")
+                  .def(py::init([](const std::vector<std::string>& steps) {
+                         Plan p;
+                         for (const auto& s : steps) p.steps.push_back(Step{s});
+                         return p;
+                       }),
+                       py::arg("steps") = std::vector<std::string>{})
+                  .def_property(
+                      "steps",
+                      [](const Plan& p) {
+                        std::vector<std::string> s;
+                        for (const auto& x : p.steps) s.push_back(x.instruction);
+                        return s;
+                      },
+                      [](Plan& p, const std::vector<std::string>& steps) {
+                        p.steps.clear();
+                        for (const auto& s : steps) p.steps.push_back(Step{s});
+                      })
+                  .def("__len__", [](const Plan& p) { return p.steps.size(); })
+                  .def(py::self == py::self)
+                  .def("__repr__", [](const Plan& p) {
+                    std::string r = "Plan([";
+                    for (std::size_t i = 0; i < p.steps.size(); ++i) r += (i ? ", " : "") + repr_of(p.steps[i].instruction);
+                    return r + "])";
+                  });
+  json_form<Plan>(plan_cls, [](const Plan& p) { return to_json(p); }, [](const std::string& s) { return plan_from_json(s); });
+
+  py::class_<Provenance>(m, "Provenance", "Who made a skill: planner, strategy, prompt version, round, iteration, seed.")
+      .def(py::init<>())
+      .def_readwrite("planner", &Provenance::planner)
+      .def_readwrite("strategy", &Provenance::strategy)
+      .def_readwrite("prompt_version", &Provenance::prompt_version)
+      .def_readwrite("round", &Provenance::round)
+      .def_readwrite("iteration", &Provenance::iteration)
+      .def_readwrite("seed", &Provenance::seed)
+      .def(py::self == py::self)
+      .def("__repr__", [](const Provenance& p) {
+        return "Provenance(planner=" + repr_of(p.planner) + ", strategy=" + repr_of(p.strategy) +
+               ", iteration=" + std::to_string(p.iteration) + ")";
+      });
+
+  auto skill =
+      py::class_<Skill>(m, "Skill", "A stored skill: the plan and every generated program, replayable with no model call.")
+          .def(py::init([](std::string task_id, Plan plan, std::string task_description) {
+                 Skill s;
+                 s.task_id = std::move(task_id);
+                 s.plan = std::move(plan);
+                 s.task_description = std::move(task_description);
+                 return s;
+               }),
+               py::arg("task_id"), py::arg("plan"), py::arg("task_description") = "")
+          .def_readwrite("task_id", &Skill::task_id)
+          .def_readwrite("task_description", &Skill::task_description)
+          .def_readwrite("plan", &Skill::plan)
+          .def_readwrite("provenance", &Skill::provenance)
+          .def_property(
+              "code",
+              [](const Skill& s) {
+                py::dict d;
+                for (const auto& [key, text] : s.code) d[py::make_tuple(std::string(to_string(key.kind)), key.query)] = text;
+                return d;
+              },
+              [](Skill& s, const py::dict& d) {
+                std::map<LmpKey, std::string> code;
+                for (auto [k, v] : d) {
+                  auto key = k.cast<std::pair<std::string, std::string>>();
+                  auto kind = lmp_kind_from_string(key.first);
+                  if (!kind) throw py::value_error("unknown LMP kind '" + key.first + "'");
+                  code[LmpKey{*kind, key.second}] = v.cast<std::string>();
+                }
+                s.code = std::move(code);
+              },
+              "{(kind, query): program}: kind is 'composer', 'affordance', 'avoidance', ...")
+          .def_property_readonly("content_hash", &Skill::content_hash)
+          .def(py::self == py::self)
+          .def("__repr__", [](const Skill& s) {
+            return "Skill(" + repr_of(s.task_id) + ", " + std::to_string(s.plan.steps.size()) + " steps, " +
+                   std::to_string(s.code.size()) + " programs)";
+          });
+  json_form<Skill>(skill, [](const Skill& s) { return to_json(s); }, [](const std::string& s) { return skill_from_json(s); });
+
+  py::class_<SkillVersion>(m, "SkillVersion", "One stored version of a task's skill, with its trial counts.")
+      .def_readonly("task_id", &SkillVersion::task_id)
+      .def_readonly("version", &SkillVersion::version)
+      .def_readonly("iterations", &SkillVersion::iterations)
+      .def_readonly("content_hash", &SkillVersion::content_hash)
+      .def_readonly("provenance", &SkillVersion::provenance)
+      .def_readonly("trials", &SkillVersion::trials)
+      .def_readonly("successes", &SkillVersion::successes)
+      .def(py::self == py::self)
+      .def("__repr__", [](const SkillVersion& v) {
+        return "SkillVersion(" + repr_of(v.task_id) + ", version=" + std::to_string(v.version) +
+               ", trials=" + std::to_string(v.trials) + ", successes=" + std::to_string(v.successes) + ")";
+      });
+
+  // ---- diagnoses ----
+  auto diagnosis =
+      py::class_<Diagnosis>(m, "Diagnosis", "Why a rollout failed: the failing chunk / step, an explanation, a cause.")
+          .def(py::init<>())
+          .def_property(
+              "kind", [](const Diagnosis& d) { return std::string(to_string(d.kind)); },
+              [](Diagnosis& d, const std::string& k) {
+                if (k == "execution_failure") d.kind = DiagnosisKind::execution_failure;
+                else if (k == "logic_error") d.kind = DiagnosisKind::logic_error;
+                else if (k == "code_error") d.kind = DiagnosisKind::code_error;
+                else throw py::value_error("kind must be execution_failure, logic_error or code_error");
+              })
+          .def_readwrite("chunk_index", &Diagnosis::chunk_index)
+          .def_readwrite("step_index", &Diagnosis::step_index)
+          .def_readwrite("explanation", &Diagnosis::explanation)
+          .def_readwrite("evidence_frames", &Diagnosis::evidence_frames)
+          .def_property(
+              "cause", [](const Diagnosis& d) { return std::string(to_string(d.cause)); },
+              [](Diagnosis& d, const std::string& c) {
+                auto cause = failure_cause_from_string(c);
+                if (!cause) throw py::value_error("unknown failure cause '" + c + "'");
+                d.cause = *cause;
+              })
+          .def_property_readonly("error_code",
+                                 [](const Diagnosis& d) -> std::optional<std::string> {
+                                   if (!d.error_code) return std::nullopt;
+                                   return std::string(to_string(*d.error_code));
+                                 })
+          .def(py::self == py::self)
+          .def("__repr__", [](const Diagnosis& d) {
+            return "Diagnosis(" + std::string(to_string(d.kind)) + ", step " + std::to_string(d.step_index) + ", " +
+                   std::string(to_string(d.cause)) + ": " + repr_of(d.explanation) + ")";
+          });
+  json_form<Diagnosis>(diagnosis, [](const Diagnosis& d) { return to_json(d); },
+                       [](const std::string& s) { return diagnosis_from_json(s); });
+
+  // ---- the world's observations ----
+  py::class_<ObjectObservation>(m, "ObjectObservation", "What perception gives for one object.")
+      .def(py::init([](std::string name, const Eigen::Vector3d& position, const Aabb& aabb, const Eigen::Vector3d& normal,
+                       const py::array_t<double, py::array::c_style | py::array::forcecast>& points) {
+             ObjectObservation o;
+             o.name = std::move(name);
+             o.position = position;
+             o.aabb = aabb;
+             o.normal = normal;
+             o.points.points = points_of(points);
+             return o;
+           }),
+           py::arg("name"), py::arg("position"), py::arg("aabb"), py::arg("normal") = Eigen::Vector3d::UnitZ(),
+           py::arg("points") = py::array_t<double>())
+      .def_readwrite("name", &ObjectObservation::name)
+      .def_readwrite("position", &ObjectObservation::position)
+      .def_readwrite("aabb", &ObjectObservation::aabb)
+      .def_readwrite("normal", &ObjectObservation::normal)
+      .def_readwrite("points", &ObjectObservation::points)
+      .def("__repr__", [](const ObjectObservation& o) { return "ObjectObservation(" + repr_of(o.name) + ")"; });
+
+  py::class_<EndEffectorState>(m, "EndEffectorState", "The gripper: pose, opening in [0, 1], held object.")
+      .def(py::init([](const Pose& pose, double opening, std::optional<std::string> holding) {
+             return EndEffectorState{pose, opening, std::move(holding)};
+           }),
+           py::arg("pose") = Pose{}, py::arg("gripper_opening") = 1.0, py::arg("holding") = std::nullopt)
+      .def_readwrite("pose", &EndEffectorState::pose)
+      .def_readwrite("gripper_opening", &EndEffectorState::gripper_opening)
+      .def_readwrite("holding", &EndEffectorState::holding)
+      .def("__repr__", [](const EndEffectorState& e) {
+        return "EndEffectorState(opening=" + std::to_string(e.gripper_opening) +
+               ", holding=" + (e.holding ? repr_of(*e.holding) : std::string("None")) + ")";
+      });
+
+  py::class_<SceneInfo>(m, "SceneInfo", "What reset() returns: the objects' names and the workspace.")
+      .def(py::init([](std::vector<std::string> names, const Aabb& workspace) { return SceneInfo{std::move(names), workspace}; }),
+           py::arg("object_names"), py::arg("workspace"))
+      .def_readwrite("object_names", &SceneInfo::object_names)
+      .def_readwrite("workspace", &SceneInfo::workspace)
+      .def("__repr__", [](const SceneInfo& s) { return "SceneInfo(" + std::to_string(s.object_names.size()) + " objects)"; });
+
+  py::class_<SceneState>(m, "SceneState", "Privileged simulator state (objects' poses, contacts, joints, predicates).")
+      .def(py::init<>())
+      .def_readwrite("contacts", &SceneState::contacts)
+      .def_readwrite("held", &SceneState::held)
+      .def_readwrite("joints", &SceneState::joints)
+      .def_readwrite("predicates", &SceneState::predicates)
+      .def_readwrite("end_effector", &SceneState::end_effector)
+      .def_property_readonly("object_names",
+                             [](const SceneState& s) {
+                               std::vector<std::string> n;
+                               for (const auto& o : s.objects) n.push_back(o.name);
+                               return n;
+                             })
+      .def("add_object", [](SceneState& s, std::string name, const Pose& pose, const Aabb& aabb) {
+        s.objects.push_back({std::move(name), pose, aabb});
+      }, py::arg("name"), py::arg("pose"), py::arg("aabb"))
+      .def("to_json", [](const SceneState& s) { return jd::scene_state_to_value(s).dump(); })
+      .def_static("from_json", [](const std::string& text) {
+        auto j = unwrap(jd::parse(text));
+        return unwrap(jd::read([&]() -> Result<SceneState> { return jd::scene_state_from(j, "$"); }, "scene state"));
+      });
+
+  // ---- trajectories ----
+  py::class_<Waypoint>(m, "Waypoint", "A pose, a gripper command in [0, 1], a speed scale in (0, 1], a time.")
+      .def(py::init([](const Pose& pose, double gripper, double speed_scale, double time_from_start) {
+             return Waypoint{pose, gripper, speed_scale, time_from_start};
+           }),
+           py::arg("pose"), py::arg("gripper") = 1.0, py::arg("speed_scale") = 1.0, py::arg("time_from_start") = 0.0)
+      .def_readwrite("pose", &Waypoint::pose)
+      .def_readwrite("gripper", &Waypoint::gripper)
+      .def_readwrite("speed_scale", &Waypoint::speed_scale)
+      .def_readwrite("time_from_start", &Waypoint::time_from_start)
+      .def("__repr__", [](const Waypoint& w) {
+        return "Waypoint(" + py::repr(py::cast(w.pose.position)).cast<std::string>() + ", gripper=" + std::to_string(w.gripper) + ")";
+      });
+  py::class_<Trajectory>(m, "Trajectory", "Waypoints the world follows.")
+      .def(py::init([](std::vector<Waypoint> w) { return Trajectory{std::move(w)}; }),
+           py::arg("waypoints") = std::vector<Waypoint>{})
+      .def_readwrite("waypoints", &Trajectory::waypoints)
+      .def("__len__", &Trajectory::size)
+      .def("__repr__", [](const Trajectory& t) { return "Trajectory(" + std::to_string(t.size()) + " waypoints)"; });
+  py::class_<FollowReport>(m, "FollowReport", "How following went: one outcome per waypoint followed.")
+      .def(py::init([](const std::vector<std::string>& outcomes, bool completed) {
+             FollowReport r;
+             for (const auto& o : outcomes) r.outcomes.push_back(outcome_of(o));
+             r.completed = completed;
+             return r;
+           }),
+           py::arg("outcomes") = std::vector<std::string>{}, py::arg("completed") = true)
+      .def_property(
+          "outcomes",
+          [](const FollowReport& r) {
+            std::vector<std::string> o;
+            for (auto x : r.outcomes) o.push_back(outcome_name(x));
+            return o;
+          },
+          [](FollowReport& r, const std::vector<std::string>& o) {
+            r.outcomes.clear();
+            for (const auto& x : o) r.outcomes.push_back(outcome_of(x));
+          })
+      .def_readwrite("completed", &FollowReport::completed);
+
+  // ---- frames and rollouts ----
+  py::class_<Frame>(m, "Frame", "A camera frame: rgb is a (height, width, 3) uint8 numpy view (no copy).")
+      .def(py::init([](const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& rgb, int step_index,
+                       double timestamp) {
+             Frame f;
+             set_rgb(f, rgb);
+             f.step_index = step_index;
+             f.timestamp = timestamp;
+             return f;
+           }),
+           py::arg("rgb"), py::arg("step_index") = -1, py::arg("timestamp") = 0.0)
+      .def_readonly("width", &Frame::width)
+      .def_readonly("height", &Frame::height)
+      .def_readwrite("step_index", &Frame::step_index)
+      .def_readwrite("timestamp", &Frame::timestamp)
+      .def_property(
+          "rgb", [](py::object self) { return rgb_view(self.cast<Frame&>(), self); },
+          [](Frame& f, const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& a) { set_rgb(f, a); })
+      .def("__repr__", [](const Frame& f) {
+        return "Frame(" + std::to_string(f.width) + "x" + std::to_string(f.height) + ", step " + std::to_string(f.step_index) + ")";
+      })
+      .def(py::pickle(
+          [](const Frame& f) {
+            return py::make_tuple(f.width, f.height, f.step_index, f.timestamp,
+                                  py::bytes(reinterpret_cast<const char*>(f.rgb.data()), f.rgb.size()));
+          },
+          [](const py::tuple& t) {
+            Frame f;
+            f.width = t[0].cast<int>();
+            f.height = t[1].cast<int>();
+            f.step_index = t[2].cast<int>();
+            f.timestamp = t[3].cast<double>();
+            const std::string bytes = t[4].cast<std::string>();
+            f.rgb.assign(bytes.begin(), bytes.end());
+            if (!f.well_formed()) throw py::value_error("frame pickle: pixels do not match the size");
+            return f;
+          }));
+
+  py::class_<StepRecord>(m, "StepRecord", "What one plan step did in a rollout.")
+      .def_readonly("step_index", &StepRecord::step_index)
+      .def_readonly("instruction", &StepRecord::instruction)
+      .def_readonly("frame_begin", &StepRecord::frame_begin)
+      .def_readonly("frame_end", &StepRecord::frame_end)
+      .def_readonly("seconds", &StepRecord::seconds)
+      .def_property_readonly("error",
+                             [](const StepRecord& s) -> std::optional<std::pair<std::string, std::string>> {
+                               if (!s.error) return std::nullopt;
+                               return std::pair{std::string(to_string(s.error->code)), s.error->message};
+                             },
+                             "(code, message) when the step failed, else None")
+      .def_readonly("end_state", &StepRecord::end_state)
+      .def("__repr__", [](const StepRecord& s) {
+        return "StepRecord(" + std::to_string(s.step_index) + ", " + repr_of(s.instruction) +
+               (s.error ? ", error=" + std::string(to_string(s.error->code)) : std::string()) + ")";
+      });
+
+  auto to_rollout_state = [](const Rollout& r) {
+    py::list frames;
+    for (const auto& f : r.frames) frames.append(py::cast(f));
+    return py::make_tuple(to_json(r), frames);
+  };
+  py::class_<Rollout>(m, "Rollout", "One execution of a skill: success, the steps, the trajectory and the frames.")
+      .def(py::init<>())
+      .def_readwrite("success", &Rollout::success)
+      .def_readwrite("seed", &Rollout::seed)
+      .def_readwrite("trajectory", &Rollout::trajectory)
+      .def_readonly("steps", &Rollout::steps)
+      .def_readwrite("frames", &Rollout::frames, "The recorded frames (a list copy; append with add_frame).")
+      .def("add_frame", [](Rollout& r, const Frame& f) { r.frames.push_back(f); }, py::arg("frame"))
+      .def_property_readonly("errors",
+                             [](const Rollout& r) {
+                               std::vector<std::pair<std::string, std::string>> e;
+                               for (const auto& x : r.errors) e.emplace_back(std::string(to_string(x.code)), x.message);
+                               return e;
+                             })
+      .def_property_readonly("model_calls", &Rollout::model_calls)
+      .def_readonly("timings", &Rollout::timings)
+      .def("to_json", [](const Rollout& r) { return to_json(r); }, "JSON without the pixels (docs/schema.md).")
+      .def_static("from_json", [](const std::string& s) { return unwrap(rollout_from_json(s)); }, py::arg("text"))
+      .def("__eq__", [](const Rollout& a, const Rollout& b) { return to_json(a) == to_json(b) && a.frames.size() == b.frames.size(); })
+      .def("__repr__", [](const Rollout& r) {
+        return std::string("Rollout(success=") + (r.success ? "True" : "False") + ", " + std::to_string(r.steps.size()) +
+               " steps, " + std::to_string(r.frames.size()) + " frames)";
+      })
+      .def(py::pickle(to_rollout_state, [](const py::tuple& t) {
+        Rollout r = unwrap(rollout_from_json(t[0].cast<std::string>()));
+        for (auto f : t[1]) r.frames.push_back(f.cast<Frame>());
+        return r;
+      }));
+
+  // ---- model calls ----
+  py::class_<Image>(m, "Image", "An encoded image in a chat message (PNG or JPEG bytes).")
+      .def(py::init([](py::bytes data, std::string mime) {
+             Image i;
+             const std::string s = data;
+             i.bytes.assign(s.begin(), s.end());
+             i.mime_type = std::move(mime);
+             return i;
+           }),
+           py::arg("data"), py::arg("mime_type") = "image/png")
+      .def_readwrite("mime_type", &Image::mime_type)
+      .def_property_readonly("data", [](const Image& i) {
+        return py::bytes(reinterpret_cast<const char*>(i.bytes.data()), i.bytes.size());
+      });
+  py::class_<ChatMessage>(m, "ChatMessage", "role ('system', 'user', 'assistant'), content, images.")
+      .def(py::init([](std::string role, std::string content, std::vector<Image> images) {
+             return ChatMessage{std::move(role), std::move(content), std::move(images)};
+           }),
+           py::arg("role"), py::arg("content"), py::arg("images") = std::vector<Image>{})
+      .def_readwrite("role", &ChatMessage::role)
+      .def_readwrite("content", &ChatMessage::content)
+      .def_readwrite("images", &ChatMessage::images)
+      .def("__repr__", [](const ChatMessage& c) { return "ChatMessage(" + repr_of(c.role) + ", " + std::to_string(c.content.size()) + " chars)"; });
+  py::class_<ChatRequest>(m, "ChatRequest", "One chat call as the library makes it.")
+      .def(py::init<>())
+      .def_readwrite("messages", &ChatRequest::messages)
+      .def_readwrite("model", &ChatRequest::model)
+      .def_readwrite("temperature", &ChatRequest::temperature)
+      .def_readwrite("max_tokens", &ChatRequest::max_tokens)
+      .def_readwrite("seed", &ChatRequest::seed)
+      .def_readwrite("stop", &ChatRequest::stop)
+      .def_readwrite("phase", &ChatRequest::phase, "accounting label: 'plan', 'composer', 'reflect', ...")
+      .def_property_readonly("response_schema",
+                             [](const ChatRequest& r) -> std::optional<std::string> {
+                               if (!r.response_format) return std::nullopt;
+                               return r.response_format->schema_json;
+                             },
+                             "The JSON schema the reply must follow, if any (JSON text).")
+      .def("__repr__", [](const ChatRequest& r) {
+        return "ChatRequest(phase=" + repr_of(r.phase) + ", " + std::to_string(r.messages.size()) + " messages)";
+      });
+  py::class_<Completion>(m, "Completion", "A model's reply: text, model, finish reason, token counts.")
+      .def(py::init([](std::string text, std::string model, long long prompt_tokens, long long completion_tokens) {
+             Completion c;
+             c.text = std::move(text);
+             c.model = std::move(model);
+             c.finish_reason = "stop";
+             c.prompt_tokens = prompt_tokens;
+             c.completion_tokens = completion_tokens;
+             return c;
+           }),
+           py::arg("text"), py::arg("model") = "", py::arg("prompt_tokens") = 0, py::arg("completion_tokens") = 0)
+      .def_readwrite("text", &Completion::text)
+      .def_readwrite("model", &Completion::model)
+      .def_readwrite("finish_reason", &Completion::finish_reason)
+      .def_readwrite("prompt_tokens", &Completion::prompt_tokens)
+      .def_readwrite("completion_tokens", &Completion::completion_tokens)
+      .def("__repr__", [](const Completion& c) { return "Completion(" + repr_of(c.text.substr(0, 60)) + ")"; });
+  py::class_<ModelUsage>(m, "ModelUsage", "Model calls, tokens and seconds spent.")
+      .def_readonly("calls", &ModelUsage::calls)
+      .def_readonly("failed", &ModelUsage::failed)
+      .def_readonly("prompt_tokens", &ModelUsage::prompt_tokens)
+      .def_readonly("completion_tokens", &ModelUsage::completion_tokens)
+      .def_readonly("seconds", &ModelUsage::seconds)
+      .def("__repr__", [](const ModelUsage& u) { return "ModelUsage(calls=" + std::to_string(u.calls) + ")"; });
+}
+
+}  // namespace vireskill::python

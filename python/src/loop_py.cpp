@@ -1,0 +1,209 @@
+// The executor and the lifelong loop: run a skill on an environment, train
+// and evaluate (Algorithms 1 and 2) as `vireskill train` does, reports.
+// Every long call releases the GIL, so the loop's worker threads can call
+// Python environments and models (each call takes the GIL itself).
+#include <pybind11/functional.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include "python/src/bindings.hpp"
+#include "python/src/interfaces.hpp"
+#include "vireskill/core/json.hpp"
+#include "vireskill/core/log.hpp"
+#include "vireskill/lmp/voxel_executor.hpp"
+#include "vireskill/loop/evaluator.hpp"
+#include "vireskill/loop/report.hpp"
+#include "vireskill/loop/study.hpp"
+#include "vireskill/memory/sqlite_skill_store.hpp"
+#include "vireskill/planning/offline_planner.hpp"
+
+#if VIRESKILL_PYTHON_HAVE_MUJOCO
+#include "vireskill/sim/executor_config.hpp"
+#endif
+
+namespace vireskill::python {
+namespace {
+
+lmp::VoxelExecutorConfig executor_config(const std::string& preset, std::optional<double> table_height,
+                                         std::optional<int> map_size) {
+  lmp::VoxelExecutorConfig c;
+  if (preset == "mujoco") {
+#if VIRESKILL_PYTHON_HAVE_MUJOCO
+    c = sim::executor_config();
+#else
+    raise(Error{ErrorCode::unsupported, "this vireskill was built without MuJoCo"});
+#endif
+  } else if (preset != "default") {
+    throw py::value_error("preset must be 'default' or 'mujoco'");
+  }
+  if (table_height) c.api.table_height = *table_height;
+  if (map_size) c.api.map_size = *map_size;
+  return c;
+}
+
+/// A Python callback run from the loop's worker threads (serialised by the
+/// loop); its exceptions are logged, never thrown into the loop.
+template <class... Args>
+std::function<void(Args...)> callback(std::optional<py::function> f, const char* who) {
+  if (!f) return {};
+  auto holder = std::shared_ptr<py::function>(new py::function(std::move(*f)), [](py::function* p) {
+    py::gil_scoped_acquire gil;
+    delete p;
+  });
+  return [holder, who](Args... args) {
+    py::gil_scoped_acquire gil;
+    try {
+      (*holder)(args...);
+    } catch (py::error_already_set& e) {
+      log(LogLevel::warning, "python", std::string(who) + " raised " + e.what());
+    }
+  };
+}
+
+}  // namespace
+
+void define_loop(py::module_& m) {
+  py::class_<lmp::VoxelExecutorConfig>(m, "ExecutorConfig", "The VoxPoser executor's settings.")
+      .def(py::init(&executor_config), py::arg("preset") = "default", py::arg("table_height") = std::nullopt,
+           py::arg("map_size") = std::nullopt)
+      .def_property("table_height", [](const lmp::VoxelExecutorConfig& c) { return c.api.table_height; },
+                    [](lmp::VoxelExecutorConfig& c, double z) { c.api.table_height = z; })
+      .def_property("map_size", [](const lmp::VoxelExecutorConfig& c) { return c.api.map_size; },
+                    [](lmp::VoxelExecutorConfig& c, int n) { c.api.map_size = n; })
+      .def_readwrite("optimiser", &lmp::VoxelExecutorConfig::optimiser);
+
+  py::class_<Executor, std::shared_ptr<Executor>>(m, "Executor", "Runs a skill on an environment.")
+      .def("name", &Executor::name)
+      .def(
+          "run",
+          [](Executor& ex, const Skill& skill, const Task& task, Environment& env, std::uint64_t seed,
+             std::shared_ptr<Planner> code_generator, bool reset) {
+            ExecOptions o;
+            o.seed = seed;
+            o.reset = reset;
+            o.code_generator = code_generator.get();
+                        return unwrap(without_gil([&] { return ex.run(skill, task, env, o); }));
+          },
+          py::arg("skill"), py::arg("task"), py::arg("environment"), py::arg("seed") = 0,
+          py::arg("code_generator") = nullptr, py::arg("reset") = true,
+          "Runs the skill (missing programs come from code_generator, or fail the step without one).");
+  py::class_<lmp::VoxelExecutor, Executor, std::shared_ptr<lmp::VoxelExecutor>>(
+      m, "VoxelExecutor", "VoxPoser's executor: LMP programs -> value maps -> optimised paths -> motion.")
+      .def(py::init([](const lmp::VoxelExecutorConfig& c) {
+             return std::shared_ptr<lmp::VoxelExecutor>(unwrap(lmp::VoxelExecutor::create(c)));
+           }),
+           py::arg("config") = lmp::VoxelExecutorConfig{});
+
+  py::class_<loop::IterationRecord>(m, "IterationRecord", "What one training iteration did.")
+      .def_readonly("task", &loop::IterationRecord::task)
+      .def_readonly("round", &loop::IterationRecord::round)
+      .def_readonly("iteration", &loop::IterationRecord::iteration)
+      .def_readonly("seed", &loop::IterationRecord::seed)
+      .def_readonly("success", &loop::IterationRecord::success)
+      .def_readonly("skill_hash", &loop::IterationRecord::skill_hash)
+      .def_readonly("stored_version", &loop::IterationRecord::stored_version)
+      .def_readonly("diagnosis", &loop::IterationRecord::diagnosis)
+      .def_readonly("seconds", &loop::IterationRecord::seconds)
+      .def_property_readonly("action", [](const loop::IterationRecord& r) { return std::string(loop::to_string(r.action)); })
+      .def_property_readonly("error", [](const loop::IterationRecord& r) -> std::optional<std::pair<std::string, std::string>> {
+        if (!r.error) return std::nullopt;
+        return std::pair{std::string(to_string(r.error->code)), r.error->message};
+      })
+      .def("__repr__", [](const loop::IterationRecord& r) {
+        return "IterationRecord(" + r.task + ", iteration " + std::to_string(r.iteration) + ", " +
+               (r.success ? "success" : "failure") + ", " + std::string(loop::to_string(r.action)) + ")";
+      });
+  py::class_<loop::SnapshotScore>(m, "SnapshotScore", "A task's skill at one snapshot, scored over N trials.")
+      .def_readonly("task", &loop::SnapshotScore::task)
+      .def_readonly("snapshot", &loop::SnapshotScore::snapshot)
+      .def_readonly("has_skill", &loop::SnapshotScore::has_skill)
+      .def_readonly("successes", &loop::SnapshotScore::successes)
+      .def_readonly("trials", &loop::SnapshotScore::trials)
+      .def_readonly("model_calls", &loop::SnapshotScore::model_calls)
+      .def_property_readonly("rate", &loop::SnapshotScore::rate)
+      .def("__repr__", [](const loop::SnapshotScore& s) {
+        return "SnapshotScore(" + s.task + ", snapshot " + std::to_string(s.snapshot) + ", " + std::to_string(s.successes) +
+               "/" + std::to_string(s.trials) + ")";
+      });
+  py::class_<loop::EvaluationResult>(m, "EvaluationResult", "Algorithm 2's scores.")
+      .def_readonly("scores", &loop::EvaluationResult::scores)
+      .def_readonly("complete", &loop::EvaluationResult::complete)
+      .def("learning_curve", &loop::EvaluationResult::learning_curve, py::arg("task_ids") = std::vector<TaskId>{},
+           "Mean success rate over tasks at each snapshot (index 0 = snapshot 1).");
+  py::class_<loop::StrategyRun>(m, "StrategyRun", "One strategy's training records and evaluation.")
+      .def_readonly("strategy", &loop::StrategyRun::strategy)
+      .def_property_readonly("records", [](const loop::StrategyRun& r) { return r.training.records; })
+      .def_readonly("evaluation", &loop::StrategyRun::evaluation)
+      .def_readonly("training_seconds", &loop::StrategyRun::training_seconds)
+      .def_readonly("evaluation_seconds", &loop::StrategyRun::evaluation_seconds);
+  py::class_<loop::ReportInput>(m, "Report", "A study's results: runs per strategy, the table, JSON and HTML.")
+      .def_readonly("title", &loop::ReportInput::title)
+      .def_readonly("tasks", &loop::ReportInput::tasks)
+      .def_readonly("runs", &loop::ReportInput::runs)
+      .def_readonly("notes", &loop::ReportInput::notes)
+      .def("run", [](const loop::ReportInput& r, const std::string& strategy) {
+        for (const auto& run : r.runs)
+          if (run.strategy == strategy) return run;
+        throw py::key_error(strategy);
+      }, py::arg("strategy"))
+      .def("table", [](const loop::ReportInput& r) { return loop::format_table(loop::last_iteration_table(r)); },
+           "The last-iteration success table as text.")
+      .def("to_json", &loop::report_json)
+      .def("to_html", &loop::report_html);
+
+  m.def(
+      "_train",
+      [](const std::vector<Task>& tasks, py::object make_environment, std::vector<std::string> strategies,
+         const std::string& out, int rounds, int iterations, int trials, int jobs, std::uint64_t seed, bool fresh,
+         bool wait, std::shared_ptr<LanguageModel> model, std::optional<ModelConfig> models,
+         const lmp::VoxelExecutorConfig& executor, std::optional<py::function> on_iteration,
+         std::optional<py::function> on_snapshot, const std::string& title) {
+        loop::StudyOptions so;
+        so.strategies = std::move(strategies);
+        so.out = out;
+        so.rounds = rounds;
+        so.iterations = iterations;
+        so.trials = trials;
+        so.jobs = jobs;
+        so.seed = seed;
+        so.fresh = fresh;
+        so.wait = wait;
+        so.title = title;
+        so.model = std::move(model);
+        so.models = std::move(models);
+        so.executor = executor;
+        so.notes = "World: a Python host.";
+        so.on_iteration = callback<const std::string&, const loop::IterationRecord&>(on_iteration, "on_iteration");
+        so.on_snapshot = callback<const std::string&, const TaskId&, int, int, int>(on_snapshot, "on_snapshot");
+        auto factory = environment_factory(std::move(make_environment));
+                return unwrap(without_gil([&] { return loop::run_study(tasks, factory, so); }));
+      },
+      py::arg("tasks"), py::arg("make_environment"), py::arg("strategies"), py::arg("out"), py::arg("rounds"),
+      py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"), py::arg("wait"),
+      py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"), py::arg("on_snapshot"),
+      py::arg("title"));
+
+  m.def(
+      "_evaluate",
+      [](const std::vector<Task>& tasks, py::object make_environment, const std::string& store_path, int snapshots,
+         int trials, int jobs, std::uint64_t seed, const std::string& journal, const lmp::VoxelExecutorConfig& executor) {
+        SqliteStoreOptions so;
+        so.path = store_path;
+        so.create_if_missing = false;
+        auto store = unwrap(SqliteSkillStore::open(so));
+        auto planner = unwrap(planning::OfflinePlanner::create());
+        auto exec = unwrap(lmp::VoxelExecutor::create(executor));
+        loop::EvaluatorOptions eo;
+        eo.snapshots = snapshots;
+        eo.trials = trials;
+        eo.jobs = jobs;
+        eo.seed = seed;
+        eo.journal = journal;
+        loop::LoopComponents parts{planner.get(), exec.get(), store.get(), environment_factory(std::move(make_environment))};
+                return unwrap(without_gil([&] { return loop::Evaluator(parts, eo).run(tasks); }));
+      },
+      py::arg("tasks"), py::arg("make_environment"), py::arg("store"), py::arg("snapshots"), py::arg("trials"),
+      py::arg("jobs"), py::arg("seed"), py::arg("journal"), py::arg("executor"));
+}
+
+}  // namespace vireskill::python

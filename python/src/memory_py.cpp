@@ -1,0 +1,89 @@
+// The SQLite skill store and the retriever (formula R).
+#include <pybind11/stl.h>
+
+#include <fstream>
+
+#include "python/src/bindings.hpp"
+#include "vireskill/memory/retriever.hpp"
+#include "vireskill/memory/skill_io.hpp"
+#include "vireskill/memory/sqlite_skill_store.hpp"
+
+namespace vireskill::python {
+
+void define_memory(py::module_& m) {
+  py::class_<SqliteSkillStore, SkillStore, std::shared_ptr<SqliteSkillStore>>(
+      m, "SqliteSkillStore", "The skill memory in one SQLite file (or ':memory:'). Thread-safe.")
+      .def(py::init([](const std::string& path, bool create_if_missing, bool read_only, int busy_timeout_ms) {
+             SqliteStoreOptions o;
+             o.path = path;
+             o.create_if_missing = create_if_missing;
+             o.read_only = read_only;
+             o.busy_timeout_ms = busy_timeout_ms;
+             return std::shared_ptr<SqliteSkillStore>(unwrap(SqliteSkillStore::open(o)));
+           }),
+           py::arg("path"), py::arg("create_if_missing") = true, py::arg("read_only") = false,
+           py::arg("busy_timeout_ms") = 10000)
+      .def("export_jsonl",
+           [](SqliteSkillStore& s, const std::string& path, bool latest_only) {
+             std::ofstream out(path, std::ios::binary | std::ios::trunc);
+             if (!out) raise(Error{ErrorCode::io_error, "cannot write '" + path + "'"});
+             ExportOptions o;
+             o.scope = latest_only ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
+             auto r = unwrap(export_skills(s, out, o));
+             return r.records;
+           },
+           py::arg("path"), py::arg("latest_only") = false, "Writes JSON lines; returns the number of records.")
+      .def("import_jsonl",
+           [](SqliteSkillStore& s, const std::string& path, bool partial) {
+             std::ifstream in(path, std::ios::binary);
+             if (!in) raise(Error{ErrorCode::not_found, "cannot read '" + path + "'"});
+             ImportOptions o;
+             o.partial = partial;
+             return unwrap(import_skills(s, in, o)).records;
+           },
+           py::arg("path"), py::arg("partial") = false,
+           "Reads JSON lines (all or nothing unless partial); returns the number of records stored.");
+
+  py::class_<RetrievalHit>(m, "RetrievalHit", "A retrieved skill, the rule that chose it and its scores.")
+      .def_property_readonly("skill", [](const RetrievalHit& h) { return *h.skill; })
+      .def_property_readonly("rule", [](const RetrievalHit& h) {
+        return h.rule == RetrievalRule::task_similarity ? "task_similarity" : "line_similarity";
+      })
+      .def_readonly("score", &RetrievalHit::score)
+      .def_readonly("task_score", &RetrievalHit::task_score)
+      .def_readonly("line_score", &RetrievalHit::line_score)
+      .def("__repr__", [](const RetrievalHit& h) {
+        return "RetrievalHit(" + h.skill->task_id + ", score=" + std::to_string(h.score) + ")";
+      });
+
+  // The retriever borrows its store and embedder: keep_alive ties their
+  // Python objects to it.
+  py::class_<Retriever, std::shared_ptr<Retriever>>(m, "Retriever",
+                                                   "Formula (R) over a store's skills. One thread at a time.")
+      .def(py::init([](SkillStore& store, Embedder& embedder) {
+             return std::shared_ptr<Retriever>(unwrap(Retriever::create(store, embedder)));
+           }),
+           py::arg("store"), py::arg("embedder"), py::keep_alive<1, 2>(), py::keep_alive<1, 3>())
+      .def(
+          "retrieve",
+          [](Retriever& r, const std::string& description, std::optional<Plan> failed_plan, int k, const std::string& task_id,
+             double task_threshold, bool exclude_current_task, bool skill_transfer) {
+            RetrievalQuery q;
+            q.task_description = description;
+            if (failed_plan) q.failed_plan = *failed_plan;
+            q.k = k;
+            q.task_id = task_id;
+            q.task_threshold = task_threshold;
+            q.exclude_current_task = exclude_current_task;
+            q.skill_transfer = skill_transfer;
+                        return unwrap(without_gil([&] { return r.retrieve(q); }));
+          },
+          py::arg("task_description"), py::arg("failed_plan") = std::nullopt, py::arg("k") = 4, py::arg("task_id") = "",
+          py::arg("task_threshold") = 0.5, py::arg("exclude_current_task") = false, py::arg("skill_transfer") = true)
+      .def("refresh", [](Retriever& r, std::optional<std::string> task) {
+        unwrap(task ? r.refresh_task(*task) : r.refresh());
+      }, py::arg("task_id") = std::nullopt)
+      .def("__len__", &Retriever::size);
+}
+
+}  // namespace vireskill::python

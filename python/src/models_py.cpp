@@ -1,0 +1,57 @@
+// Models: the OpenAI-compatible endpoint (chat and embeddings), the lexical
+// embedder, and the call log with its replay model.
+#include <pybind11/stl.h>
+
+#include "python/src/bindings.hpp"
+#include "vireskill/models/call_log.hpp"
+#include "vireskill/models/lexical_embedder.hpp"
+#include "vireskill/models/model_config.hpp"
+#include "vireskill/models/openai_client.hpp"
+
+namespace vireskill::python {
+
+void define_models(py::module_& m) {
+  py::class_<ModelConfig>(m, "ModelConfig", "The endpoint's settings (docs/models.md).")
+      .def(py::init<>())
+      .def_static("from_json", [](const std::string& text) { return unwrap(model_config_from_json(text)); }, py::arg("text"))
+      .def_static("from_file", [](const std::string& path) { return unwrap(model_config_from_file(path)); }, py::arg("path"))
+      .def_static("from_env", [] { return model_config_from_env(); }, "VIRESKILL_* / OPENAI_* environment variables.")
+      .def_readwrite("base_url", &ModelConfig::base_url)
+      .def_readwrite("api_key", &ModelConfig::api_key)
+      .def_readwrite("code_model", &ModelConfig::code_model)
+      .def_readwrite("vision_model", &ModelConfig::vision_model)
+      .def_readwrite("embedding_model", &ModelConfig::embedding_model)
+      .def_readwrite("embedding_dimension", &ModelConfig::embedding_dimension)
+      .def_readwrite("max_retries", &ModelConfig::max_retries)
+      .def_readwrite("call_log_path", &ModelConfig::call_log_path)
+      .def("describe", &ModelConfig::describe)
+      .def("__repr__", [](const ModelConfig& c) { return "ModelConfig(" + c.describe() + ")"; });
+
+  py::class_<OpenAiEndpoint, std::shared_ptr<OpenAiEndpoint>>(m, "OpenAiEndpoint",
+                                                             "An OpenAI-compatible server (OpenAI, vLLM, Ollama, llama.cpp).")
+      .def(py::init([](const ModelConfig& c) {
+             unwrap(validate(c));
+             return unwrap(OpenAiEndpoint::create(c));
+           }),
+           py::arg("config"));
+  py::class_<OpenAiClient, LanguageModel, std::shared_ptr<OpenAiClient>>(m, "OpenAiClient", "Chat over an endpoint.")
+      .def(py::init<std::shared_ptr<OpenAiEndpoint>>(), py::arg("endpoint"));
+  py::class_<OpenAiEmbedder, Embedder, std::shared_ptr<OpenAiEmbedder>>(m, "OpenAiEmbedder", "Embeddings over an endpoint.")
+      .def(py::init<std::shared_ptr<OpenAiEndpoint>>(), py::arg("endpoint"));
+
+  py::class_<LexicalEmbedder, Embedder, std::shared_ptr<LexicalEmbedder>>(
+      m, "LexicalEmbedder", "Hashed words, word pairs and character trigrams: no model, deterministic.")
+      .def(py::init([](int dimension) {
+             LexicalEmbedderOptions o;
+             o.dimension = dimension;
+             return std::shared_ptr<LexicalEmbedder>(unwrap(LexicalEmbedder::create(o)));
+           }),
+           py::arg("dimension") = 256);
+
+  py::class_<ReplayModel, LanguageModel, std::shared_ptr<ReplayModel>>(
+      m, "ReplayModel", "Answers from a call log (JSON lines) recorded earlier: a run replayed with no network.")
+      .def(py::init([](const std::string& path) { return std::shared_ptr<ReplayModel>(unwrap(ReplayModel::open(path))); }),
+           py::arg("path"));
+}
+
+}  // namespace vireskill::python

@@ -1,0 +1,54 @@
+// vireskill.sim: the MuJoCo tabletop world and its task suite (when built
+// with MuJoCo; otherwise the submodule says so).
+#include <pybind11/stl.h>
+
+#include "python/src/bindings.hpp"
+
+#if VIRESKILL_PYTHON_HAVE_MUJOCO
+#include "vireskill/sim/mujoco_environment.hpp"
+#include "vireskill/sim/task_suite.hpp"
+#endif
+
+namespace vireskill::python {
+
+void define_sim(py::module_& root) {
+  py::module_ m = root.def_submodule("sim", "The MuJoCo world and its task suite.");
+#if VIRESKILL_PYTHON_HAVE_MUJOCO
+  m.attr("available") = true;
+  py::class_<sim::MujocoEnvironment, Environment, std::shared_ptr<sim::MujocoEnvironment>>(
+      m, "MujocoEnvironment", "The MuJoCo tabletop world (software rendering). One thread at a time.")
+      .def(py::init([](int image_width, int image_height, double frame_rate_hz, bool rendering,
+                       bool ground_truth_perception, bool wrist_camera, const std::string& tasks_directory) {
+             sim::MujocoEnvironmentOptions o;
+             o.image_width = image_width;
+             o.image_height = image_height;
+             o.frame_rate_hz = frame_rate_hz;
+             o.rendering = rendering;
+             o.ground_truth_perception = ground_truth_perception;
+             o.wrist_camera = wrist_camera;
+             o.tasks_directory = tasks_directory;
+             return std::shared_ptr<sim::MujocoEnvironment>(unwrap(sim::MujocoEnvironment::create(o)));
+           }),
+           py::arg("image_width") = 256, py::arg("image_height") = 256, py::arg("frame_rate_hz") = 10.0,
+           py::arg("rendering") = true, py::arg("ground_truth_perception") = false, py::arg("wrist_camera") = false,
+           py::arg("tasks_directory") = "")
+      .def("idle", [](sim::MujocoEnvironment& e, double s) { unwrap(without_gil([&] { return e.idle(s); })); },
+           py::arg("seconds"))
+      .def("set_object_pose", [](sim::MujocoEnvironment& e, const std::string& n, const Pose& p) {
+        unwrap(e.set_object_pose(n, p));
+      }, py::arg("name"), py::arg("pose"));
+  m.def("task_suite", [](std::optional<std::string> directory) {
+    auto defs = unwrap(directory ? sim::load_task_directory(*directory) : sim::load_builtin_suite());
+    std::vector<Task> tasks;
+    for (auto& d : defs) tasks.push_back(std::move(d.task));
+    return tasks;
+  }, py::arg("directory") = std::nullopt, "The task suite: the built-in 18 tasks, or every task file under a directory.");
+#else
+  m.attr("available") = false;
+  m.def("task_suite", [](py::args, py::kwargs) {
+    raise(Error{ErrorCode::unsupported, "this vireskill was built without MuJoCo"});
+  });
+#endif
+}
+
+}  // namespace vireskill::python

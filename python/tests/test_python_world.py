@@ -1,0 +1,205 @@
+"""A world written in Python under the C++ executor, trainer and evaluator;
+Python models, embedders, planners, reflectors and stores plugged in."""
+import pickle
+import threading
+
+import numpy as np
+import pytest
+
+import vireskill
+from worlds import TASK, TableWorld
+
+PLAN = vireskill.Plan(["move to 12cm on top of the red block", "grasp the red block at 75% of its height",
+                       "move up by 12cm at 66% speed",
+                       "move the red block onto the plate, 2cm above its top, 4cm to the front of its center at 46% speed",
+                       "open gripper", "back to default pose"])
+
+
+def test_offline_plan_then_execute_in_a_python_world():
+    world = TableWorld()
+    planner = vireskill.OfflinePlanner()
+    ctx = vireskill.PlanContext()
+    ctx.object_names = ["red block", "plate"]
+    ctx.seed = 1
+    plan = planner.plan(TASK, ctx)
+    assert plan == PLAN  # the offline planner's plan for this seed (as tests/capi's)
+    rollout = vireskill.VoxelExecutor().run(vireskill.Skill(TASK.id, plan), TASK, world, seed=3, code_generator=planner)
+    assert rollout.success and world.resets == 1
+    assert len(rollout.steps) == len(plan) and rollout.frames  # the world's frames came back
+    assert rollout.frames[0].rgb.shape == (8, 8, 3)
+    assert rollout.model_calls == 0
+    again = pickle.loads(pickle.dumps(rollout))
+    assert again == rollout and len(again.frames) == len(rollout.frames)
+    # Replay with no code generator: the programs are missing, so the step fails (never a model call).
+    replay = vireskill.VoxelExecutor().run(vireskill.Skill(TASK.id, plan), TASK, world)
+    assert not replay.success and replay.steps[0].error[0] == "cache_miss"
+
+
+class WorldOnFire(Exception):
+    pass
+
+
+def test_a_python_exception_in_the_world_comes_back_as_itself():
+    world = TableWorld(fail_reset_with=WorldOnFire("the simulator crashed"))
+    with pytest.raises(WorldOnFire, match="the simulator crashed") as e:
+        vireskill.VoxelExecutor().run(vireskill.Skill(TASK.id, PLAN), TASK, world)
+    # The traceback reaches into the Python reset() that raised it.
+    assert any(frame.name == "reset" for frame in e.traceback)
+
+
+def test_an_environment_missing_a_method_is_a_clear_error():
+    class Half(vireskill.Environment):
+        def reset(self, task, seed):
+            return vireskill.SceneInfo([], vireskill.Aabb([0, 0, 0], [1, 1, 1]))
+
+    with pytest.raises(vireskill.UserError, match="must implement"):
+        vireskill.VoxelExecutor().run(vireskill.Skill(TASK.id, PLAN), TASK, Half(), code_generator=vireskill.OfflinePlanner())
+
+
+def test_train_and_evaluate_on_python_worlds_from_two_threads(tmp_path):
+    events = []
+    threads = set()
+
+    def on_iteration(strategy, record):
+        events.append((strategy, record.task, record.iteration, record.success))
+        threads.add(threading.get_ident())
+
+    report = vireskill.train([TASK, vireskill.Task("py/block_on_plate_2", TASK.description, group="object")],
+                             TableWorld, out=str(tmp_path / "run"), strategies=["vireskill", "voxposer"], rounds=1,
+                             iterations=2, trials=1, jobs=2, on_iteration=on_iteration)
+    assert [r.strategy for r in report.runs] == ["vireskill", "voxposer"]
+    assert len(events) == 2 * 2 * 2
+    records = report.run("vireskill").records
+    assert all(r.success for r in records) and records[0].action == "stored"
+    assert "object" in report.table() and '"vireskill.report/1"' in report.to_json()
+    assert (tmp_path / "run" / "report.html").exists()
+    # A second call resumes from the journals: nothing runs again.
+    events.clear()
+    vireskill.train([TASK, vireskill.Task("py/block_on_plate_2", TASK.description, group="object")], TableWorld,
+                    out=str(tmp_path / "run"), strategies=["vireskill", "voxposer"], rounds=1, iterations=2, trials=1,
+                    on_iteration=on_iteration)
+    result = vireskill.evaluate([TASK], TableWorld, store=str(tmp_path / "run" / "vireskill.db"), snapshots=2, trials=2)
+    assert result.complete and result.learning_curve() == [1.0, 1.0]
+    assert all(s.model_calls == 0 for s in result.scores)
+    store = vireskill.SqliteSkillStore(str(tmp_path / "run" / "vireskill.db"), read_only=True)
+    assert sorted(store.tasks()) == ["py/block_on_plate", "py/block_on_plate_2"]
+    assert store.history(TASK.id)[0].version == 1
+
+
+def test_train_errors_are_typed(tmp_path):
+    with pytest.raises(vireskill.InvalidArgumentError, match="bogus"):
+        vireskill.train([TASK], TableWorld, out=str(tmp_path / "x"), strategies=["bogus"])
+
+    def not_a_world():
+        return 42
+
+    with pytest.raises(vireskill.UserError, match="must return a vireskill.Environment"):
+        vireskill.train([TASK], not_a_world, out=str(tmp_path / "y"), rounds=1, iterations=1, trials=1)
+
+
+class ScriptedPlanner(vireskill.LanguageModel):
+    """A Python model answering the planner's prompt with a fixed plan."""
+
+    def __init__(self):
+        super().__init__()
+        self.requests = []
+
+    def name(self):
+        return "py-scripted"
+
+    def do_complete(self, request):
+        self.requests.append(request.phase)
+        assert "put the red block on the plate" in request.messages[-1].content
+        return "composer(\"grasp the red block\")\ncomposer(\"open gripper\")\n# done\n"
+
+
+def test_a_python_language_model_drives_the_llm_planner():
+    model = ScriptedPlanner()
+    planner = vireskill.LlmPlanner(model)
+    del model  # the planner keeps the Python model alive
+    ctx = vireskill.PlanContext()
+    ctx.object_names = ["red block", "plate"]
+    assert planner.plan(TASK, ctx).steps == ["grasp the red block", "open gripper"]
+    scripted = vireskill.testing.ScriptedModel().otherwise("composer(\"open gripper\")\n# done\n")
+    assert vireskill.LlmPlanner(scripted).plan(TASK, ctx).steps == ["open gripper"]
+    assert scripted.requests[0].phase == "plan"
+
+
+class Letters(vireskill.Embedder):
+    def name(self):
+        return "py-letters"
+
+    def dimension(self):
+        return 26
+
+    def do_embed(self, texts):
+        out = np.zeros((len(texts), 26), np.float32)
+        for i, t in enumerate(texts):
+            for c in t:
+                if "a" <= c <= "z":
+                    out[i, ord(c) - 97] += 1
+        return out
+
+
+def test_retrieval_with_a_python_embedder_and_store(tmp_path):
+    store = vireskill.SqliteSkillStore(str(tmp_path / "m.db"))
+    store.put(vireskill.Skill("t/drawer", vireskill.Plan(["grasp the handle"]), "open the top drawer"), 1)
+    store.put(vireskill.Skill("t/cup", vireskill.Plan(["grasp the cup"]), "put the cup on the tray"), 1)
+    embedder = Letters()
+    assert embedder.embed(["ab", "zz"]).shape == (2, 26)
+    hits = vireskill.Retriever(store, embedder).retrieve("open the bottom drawer", k=1)
+    assert [h.skill.task_id for h in hits] == ["t/drawer"] and hits[0].rule == "task_similarity"
+    hits = vireskill.Retriever(store, vireskill.LexicalEmbedder()).retrieve("put the cup onto the tray", k=1)
+    assert hits[0].skill.task_id == "t/cup"
+    assert store.export_jsonl(str(tmp_path / "m.jsonl")) == 2
+    copy = vireskill.testing.InMemorySkillStore()
+    with pytest.raises(vireskill.NotFoundError):
+        vireskill.SqliteSkillStore(str(tmp_path / "missing.db"), create_if_missing=False)
+    assert copy.tasks() == []
+
+
+class DictStore(vireskill.SkillStore):
+    """A store written in Python (the skill store contract, simplified)."""
+
+    def __init__(self):
+        super().__init__()
+        self.versions = {}
+
+    def do_put(self, skill, iteration):
+        raise RuntimeError("read-only store")
+
+    def do_get(self, task_id, as_of):
+        return None
+
+    def do_snapshot(self, as_of):
+        return []
+
+    def do_history(self, task_id):
+        return []
+
+    def do_record_trial(self, task_id, version, success, key):
+        pass
+
+    def do_tasks(self):
+        return []
+
+
+def test_a_python_store_and_reflector():
+    store = DictStore()
+    assert store.tasks() == [] and store.get("a") is None
+    with pytest.raises(RuntimeError, match="read-only store"):
+        store.put(vireskill.Skill("a", vireskill.Plan(["x"])), 1)
+
+    class Blame(vireskill.Reflector):
+        def name(self):
+            return "blame"
+
+        def do_diagnose(self, task, skill, rollout):
+            d = vireskill.Diagnosis()
+            d.step_index, d.explanation = 0, f"{len(rollout.frames)} frames of {task.id}"
+            return d
+
+    failed = vireskill.Rollout()
+    failed.add_frame(vireskill.Frame(np.zeros((2, 2, 3), np.uint8)))
+    d = Blame().diagnose(TASK, vireskill.Skill(TASK.id, PLAN), failed)
+    assert d.explanation == "1 frames of py/block_on_plate"

@@ -1,0 +1,31 @@
+"""vireskill.sim: the MuJoCo world from Python, frames as numpy arrays."""
+import numpy as np
+import pytest
+
+import vireskill
+import vireskill.sim
+
+pytestmark = pytest.mark.skipif(not vireskill.sim.available, reason="built without MuJoCo")
+
+
+def test_suite_and_a_rollout_with_frames():
+    tasks = {t.id: t for t in vireskill.sim.task_suite()}
+    assert len(tasks) == 18
+    task = tasks["object/red_block_in_basket"]
+    world = vireskill.sim.MujocoEnvironment(image_width=64, image_height=64, frame_rate_hz=5.0)
+    ctx = vireskill.PlanContext()
+    ctx.object_names = world.reset(task, 1).object_names
+    plan = vireskill.OfflinePlanner().plan(task, ctx)
+    rollout = vireskill.VoxelExecutor(vireskill.ExecutorConfig("mujoco")).run(
+        vireskill.Skill(task.id, plan), task, world, seed=1, code_generator=vireskill.OfflinePlanner())
+    assert 1 <= len(rollout.steps) <= len(plan)
+    assert rollout.frames and rollout.frames[0].rgb.shape == (64, 64, 3)
+    assert rollout.frames[-1].rgb.std() > 0  # a rendered image, not a blank buffer
+    assert world.detect("red block").name == "red block"
+    with pytest.raises(vireskill.NotFoundError):
+        world.detect("unicorn")
+
+
+def test_bad_options_are_typed():
+    with pytest.raises(vireskill.Error):
+        vireskill.sim.task_suite("/nonexistent/tasks")

@@ -1,0 +1,96 @@
+"""A small tabletop written in Python against vireskill.Environment: a red
+block and a plate, a gripper that goes to each waypoint it is given, grasps
+what lies within 3 cm of its fingertips when it closes and drops what it
+holds onto whatever is below (the same world as tests/capi/c_world.h)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import vireskill
+
+TASK = vireskill.Task("py/block_on_plate", "put the red block on the plate", suite="py", group="object")
+
+
+class TableWorld(vireskill.Environment):
+    def __init__(self, fail_reset_with: Exception | None = None, frame_size: int = 8):
+        super().__init__()
+        self.fail_reset_with = fail_reset_with
+        self.frame_size = frame_size
+        self.resets = 0
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self.boxes = {"red block": [np.array([0.10, 0.10, 0.0]), np.array([0.14, 0.14, 0.04])],
+                      "plate": [np.array([-0.20, -0.20, 0.0]), np.array([-0.05, -0.05, 0.01])]}
+        self.ee = np.array([0.0, 0.0, 0.3])
+        self.gripper = 1.0
+        self.held: str | None = None
+        self._frames: list[vireskill.Frame] = []
+
+    # ---- vireskill.Environment ----
+    def reset(self, task, seed):
+        if self.fail_reset_with is not None:
+            raise self.fail_reset_with
+        self.resets += 1
+        self._reset_state()
+        return vireskill.SceneInfo(list(self.boxes), self.workspace())
+
+    def object_names(self):
+        return list(self.boxes)
+
+    def workspace(self):
+        return vireskill.Aabb([-0.5, -0.5, 0.0], [0.5, 0.5, 0.6])
+
+    def detect(self, name):
+        if name not in self.boxes:
+            return None  # not_found
+        lo, hi = self.boxes[name]
+        grid = np.stack(np.meshgrid(*[np.linspace(lo[a], hi[a], 3) for a in range(3)], indexing="ij"), -1).reshape(-1, 3)
+        return vireskill.ObjectObservation(name, (lo + hi) / 2, vireskill.Aabb(lo, hi), points=grid)
+
+    def end_effector(self):
+        return vireskill.EndEffectorState(vireskill.Pose(self.ee), self.gripper, self.held)
+
+    def follow(self, trajectory, step_index):
+        for w in trajectory.waypoints:
+            pos = np.asarray(w.pose.position)
+            if self.held:
+                for corner in self.boxes[self.held]:
+                    corner += pos - self.ee
+            self.ee = pos.copy()
+            close = w.gripper < 0.5
+            if close and self.held is None and self.gripper >= 0.5:
+                lo, hi = self.boxes["red block"]
+                if np.all(self.ee >= lo - 0.03) and np.all(self.ee <= hi + 0.03):
+                    self.held = "red block"
+            elif not close and self.held:
+                self._drop(self.held)
+                self.held = None
+            self.gripper = 0.0 if close else 1.0
+        shade = min(255, 40 * (step_index + 1))
+        self._frames.append(vireskill.Frame(np.full((self.frame_size, self.frame_size, 3), shade, np.uint8), step_index,
+                                            0.1 * len(self._frames)))
+        return vireskill.FollowReport(["reached"] * len(trajectory.waypoints), True)
+
+    def frames(self):
+        return list(self._frames)
+
+    def frame_count(self):
+        return len(self._frames)
+
+    def success(self):
+        lo, hi = self.boxes["red block"]
+        plo, phi = self.boxes["plate"]
+        c = (lo + hi) / 2
+        return bool(self.held is None and plo[0] <= c[0] <= phi[0] and plo[1] <= c[1] <= phi[1] and abs(lo[2] - phi[2]) < 0.005)
+
+    def _drop(self, name):
+        lo, hi = self.boxes[name]
+        c = (lo + hi) / 2
+        support = 0.0
+        for other, (olo, ohi) in self.boxes.items():
+            if other != name and olo[0] <= c[0] <= ohi[0] and olo[1] <= c[1] <= ohi[1] and ohi[2] <= lo[2] + 1e-9:
+                support = max(support, ohi[2])
+        height = hi[2] - lo[2]
+        lo[2], hi[2] = support, support + height
