@@ -29,15 +29,18 @@ else()
   target_compile_definitions(vireskill_python PRIVATE VIRESKILL_PYTHON_HAVE_MUJOCO=0)
 endif()
 
-file(GLOB _py_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/*.py ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/*.pyi
-     ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/py.typed)
+file(GLOB _py_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/*.py ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/py.typed)
+# The extension's typing stubs (python/generate_stubs.py writes them; python:stubs_current checks them).
+file(GLOB _py_stubs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/_core/*.pyi)
 add_custom_target(vireskill_python_files ALL
-  COMMAND ${CMAKE_COMMAND} -E make_directory ${_py_package}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_py_package}/_core
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_py_files} ${_py_package}
-  DEPENDS ${_py_files}
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${_py_stubs} ${_py_package}/_core
+  DEPENDS ${_py_files} ${_py_stubs}
   COMMENT "Copying the vireskill Python package into the build tree")
 add_dependencies(vireskill_python vireskill_python_files)
 set(VIRESKILL_PYTHON_PATH ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "PYTHONPATH of the built package")
 
 install(TARGETS vireskill_python LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill)
 install(FILES ${_py_files} DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill)
+install(FILES ${_py_stubs} DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill/_core)

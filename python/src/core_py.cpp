@@ -474,7 +474,7 @@ void define_core(py::module_& m) {
       .def_readwrite("seed", &Rollout::seed)
       .def_readwrite("trajectory", &Rollout::trajectory)
       .def_readonly("steps", &Rollout::steps)
-      .def_readwrite("frames", &Rollout::frames, "The recorded frames (a list copy; append with add_frame).")
+      .def_readwrite("frames", &Rollout::frames)  // a list copy: append with add_frame
       .def("add_frame", [](Rollout& r, const Frame& f) { r.frames.push_back(f); }, py::arg("frame"))
       .def_property_readonly("errors",
                              [](const Rollout& r) {
@@ -528,7 +528,7 @@ void define_core(py::module_& m) {
       .def_readwrite("max_tokens", &ChatRequest::max_tokens)
       .def_readwrite("seed", &ChatRequest::seed)
       .def_readwrite("stop", &ChatRequest::stop)
-      .def_readwrite("phase", &ChatRequest::phase, "accounting label: 'plan', 'composer', 'reflect', ...")
+      .def_readwrite("phase", &ChatRequest::phase)  // accounting label: "plan", "composer", "reflect", ...
       .def_property_readonly("response_schema",
                              [](const ChatRequest& r) -> std::optional<std::string> {
                                if (!r.response_format) return std::nullopt;

@@ -19,7 +19,6 @@ arrays. Failures raise :class:`vireskill.Error` subclasses (vireskill.errors).
 
 from __future__ import annotations
 
-import sys as _sys
 from typing import Callable, Iterable, Optional, Sequence, Union
 
 from . import errors
@@ -80,14 +79,23 @@ from ._core import (  # noqa: F401 - the public API
     Waypoint,
     __version__,
     error_code_names,
-    sim,
-    testing,
 )
-from .errors import *  # noqa: F401,F403 - Error and its families at the top level
-
-# `import vireskill.sim` / `import vireskill.testing` work like real submodules.
-_sys.modules[__name__ + ".sim"] = sim
-_sys.modules[__name__ + ".testing"] = testing
+from . import sim, testing  # noqa: E402,F401 - vireskill.sim, vireskill.testing
+from .errors import (  # noqa: F401 - Error and its families at the top level
+    BusyError,
+    CancelledError,
+    DataError,
+    EnvironmentError,
+    Error,
+    InternalError,
+    InvalidArgumentError,
+    IOError,
+    ModelError,
+    NotFoundError,
+    PlanningError,
+    UnsupportedError,
+    UserError,
+)
 
 EnvironmentFactory = Callable[[], Environment]
 

@@ -115,4 +115,6 @@ def _from_code(code: str, message: str) -> Error:
     return _FAMILY.get(code, Error)(code, message)
 
 
-__all__ = [name for name, value in globals().items() if isinstance(value, type) and issubclass(value, Error)]
+__all__ = ["Error", "InvalidArgumentError", "NotFoundError", "UnsupportedError", "DataError", "IOError",
+           "CancelledError", "PlanningError", "ModelError", "EnvironmentError", "UserError", "BusyError",
+           "InternalError"]
