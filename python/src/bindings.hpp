@@ -6,7 +6,13 @@
 
 #include <pybind11/pybind11.h>
 
+#include <chrono>
+#include <condition_variable>
+#include <functional>
 #include <memory>
+#include <mutex>
+#include <stop_token>
+#include <thread>
 #include <optional>
 #include <string>
 #include <utility>
@@ -62,6 +68,69 @@ auto without_gil(F&& call) {
   if (!r)
     if (auto cause = take_deferred_failure()) return decltype(r)(std::move(*cause));
   return r;
+}
+
+/// vireskill.Cancel: a stop request another Python thread can make while a
+/// long call (train, evaluate, run) is running.
+struct Cancel {
+  std::stop_source source;
+};
+
+/// Runs a long C++ call on a worker thread while the calling thread keeps
+/// handling Python signals: Ctrl-C (KeyboardInterrupt) or `cancel` requests a
+/// stop through the stop token `call` is given; the call winds down at its
+/// next check and KeyboardInterrupt is raised (for Ctrl-C) or the call's own
+/// `cancelled` error comes back. The GIL is free meanwhile, so the worker's
+/// trampolines and other Python threads run.
+template <class F>
+auto interruptible(const Cancel* cancel, F&& call) -> decltype(call(std::stop_token{})) {
+  using R = decltype(call(std::stop_token{}));
+  std::stop_source interrupt;
+  std::optional<std::stop_callback<std::function<void()>>> forward;
+  if (cancel) forward.emplace(cancel->source.get_token(), std::function<void()>([&interrupt] { interrupt.request_stop(); }));
+  std::optional<R> result;
+  std::exception_ptr failure;
+  std::mutex mutex;
+  std::condition_variable finished;
+  bool done = false;
+  (void)take_deferred_failure();
+  std::thread worker([&] {
+    try {
+      R r = call(interrupt.get_token());
+      if (!r)
+        if (auto cause = take_deferred_failure()) r = R(std::move(*cause));
+      result.emplace(std::move(r));
+    } catch (...) {
+      failure = std::current_exception();
+    }
+    std::lock_guard lock(mutex);
+    done = true;
+    finished.notify_all();
+  });
+  bool interrupted = false;
+  PyObject *type = nullptr, *value = nullptr, *trace = nullptr;
+  for (;;) {
+    {
+      py::gil_scoped_release release;
+      std::unique_lock lock(mutex);
+      if (finished.wait_for(lock, std::chrono::milliseconds(50), [&] { return done; })) break;
+    }
+    if (!interrupted && PyErr_CheckSignals() != 0) {  // KeyboardInterrupt (or a signal handler's exception)
+      interrupted = true;
+      PyErr_Fetch(&type, &value, &trace);
+      interrupt.request_stop();
+    }
+  }
+  {
+    py::gil_scoped_release release;
+    worker.join();
+  }
+  if (interrupted) {
+    PyErr_Restore(type, value, trace);
+    throw py::error_already_set();
+  }
+  if (failure) std::rethrow_exception(failure);
+  return std::move(*result);
 }
 
 /// Inside a trampoline: the Python exception now being handled becomes a

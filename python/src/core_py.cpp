@@ -57,23 +57,33 @@ py::array_t<std::uint8_t> rgb_view(Frame& f, py::handle owner) {
   return py::array_t<std::uint8_t>({f.height, f.width, 3}, {f.width * 3, 3, 1}, f.rgb.data(), owner);
 }
 
-/// A C-contiguous uint8 (H, W, 3) array into a frame (copied: the frame owns its pixels).
-void set_rgb(Frame& f, const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& a) {
-  if (a.ndim() != 3 || a.shape(2) != 3)
-    throw py::value_error("rgb must have shape (height, width, 3), not " + py::repr(py::tuple(py::cast(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim())))).cast<std::string>());
+/// A uint8 (H, W, 3) array into a frame (copied: the frame owns its pixels).
+/// Another dtype is a TypeError: casting floats in [0, 1] to uint8 would
+/// silently give a black image.
+void set_rgb(Frame& f, const py::array& any) {
+  if (!any.dtype().is(py::dtype::of<std::uint8_t>()))
+    throw py::type_error("rgb must be a uint8 array of shape (height, width, 3), not " +
+                         py::str(any.dtype()).cast<std::string>());
+  auto a = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(any);
+  if (a.ndim() != 3 || a.shape(2) != 3 || a.shape(0) < 1 || a.shape(1) < 1)
+    throw py::value_error("rgb must have shape (height, width, 3), not " +
+                          py::repr(py::tuple(py::cast(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim()))))
+                              .cast<std::string>());
   f.height = static_cast<int>(a.shape(0));
   f.width = static_cast<int>(a.shape(1));
   f.rgb.assign(a.data(), a.data() + a.size());
 }
 
-/// Points as an (N, 3) float64 array (copied) and back.
-py::array_t<double> points_array(const std::vector<Eigen::Vector3d>& pts) {
-  py::array_t<double> a({static_cast<py::ssize_t>(pts.size()), py::ssize_t{3}});
-  auto m = a.mutable_unchecked<2>();
-  for (std::size_t i = 0; i < pts.size(); ++i)
-    for (int k = 0; k < 3; ++k) m(static_cast<py::ssize_t>(i), k) = pts[i][k];
-  return a;
+/// (N, 3) float64 view of a cloud's points (Eigen::Vector3d is three packed
+/// doubles), alive as long as `owner`.
+py::array_t<double> points_view(std::vector<Eigen::Vector3d>& pts, py::handle owner) {
+  static_assert(sizeof(Eigen::Vector3d) == 3 * sizeof(double));
+  return py::array_t<double>({static_cast<py::ssize_t>(pts.size()), py::ssize_t{3}},
+                             {static_cast<py::ssize_t>(sizeof(Eigen::Vector3d)), static_cast<py::ssize_t>(sizeof(double))},
+                             pts.empty() ? nullptr : pts.front().data(), owner);
 }
+
+/// Points as an (N, 3) float64 array (copied) and back.
 std::vector<Eigen::Vector3d> points_of(const py::array_t<double, py::array::c_style | py::array::forcecast>& a) {
   if (a.size() == 0) return {};
   if (a.ndim() != 2 || a.shape(1) != 3) throw py::value_error("points must have shape (N, 3)");
@@ -146,10 +156,10 @@ void define_core(py::module_& m) {
            }),
            py::arg("points") = py::array_t<double>(), py::arg("normals") = py::array_t<double>())
       .def_property(
-          "points", [](const PointCloud& c) { return points_array(c.points); },
+          "points", [](py::object self) { return points_view(self.cast<PointCloud&>().points, self); },
           [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.points = points_of(a); })
       .def_property(
-          "normals", [](const PointCloud& c) { return points_array(c.normals); },
+          "normals", [](py::object self) { return points_view(self.cast<PointCloud&>().normals, self); },
           [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.normals = points_of(a); })
       .def("__len__", &PointCloud::size)
       .def("__repr__", [](const PointCloud& c) { return "PointCloud(" + std::to_string(c.size()) + " points)"; });
@@ -409,7 +419,7 @@ void define_core(py::module_& m) {
 
   // ---- frames and rollouts ----
   py::class_<Frame>(m, "Frame", "A camera frame: rgb is a (height, width, 3) uint8 numpy view (no copy).")
-      .def(py::init([](const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& rgb, int step_index,
+      .def(py::init([](const py::array& rgb, int step_index,
                        double timestamp) {
              Frame f;
              set_rgb(f, rgb);
@@ -424,7 +434,7 @@ void define_core(py::module_& m) {
       .def_readwrite("timestamp", &Frame::timestamp)
       .def_property(
           "rgb", [](py::object self) { return rgb_view(self.cast<Frame&>(), self); },
-          [](Frame& f, const py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>& a) { set_rgb(f, a); })
+          [](Frame& f, const py::array& a) { set_rgb(f, a); })
       .def("__repr__", [](const Frame& f) {
         return "Frame(" + std::to_string(f.width) + "x" + std::to_string(f.height) + ", step " + std::to_string(f.step_index) + ")";
       })

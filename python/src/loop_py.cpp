@@ -63,6 +63,11 @@ std::function<void(Args...)> callback(std::optional<py::function> f, const char*
 }  // namespace
 
 void define_loop(py::module_& m) {
+  py::class_<Cancel>(m, "Cancel", "A stop request for a running train / evaluate / run, from any thread.")
+      .def(py::init<>())
+      .def("cancel", [](Cancel& c) { c.source.request_stop(); }, "Stops the calls given this token at their next check.")
+      .def_property_readonly("cancelled", [](const Cancel& c) { return c.source.stop_requested(); });
+
   py::class_<lmp::VoxelExecutorConfig>(m, "ExecutorConfig", "The VoxPoser executor's settings.")
       .def(py::init(&executor_config), py::arg("preset") = "default", py::arg("table_height") = std::nullopt,
            py::arg("map_size") = std::nullopt)
@@ -77,15 +82,18 @@ void define_loop(py::module_& m) {
       .def(
           "run",
           [](Executor& ex, const Skill& skill, const Task& task, Environment& env, std::uint64_t seed,
-             std::shared_ptr<Planner> code_generator, bool reset) {
+             std::shared_ptr<Planner> code_generator, bool reset, const Cancel* cancel) {
             ExecOptions o;
             o.seed = seed;
             o.reset = reset;
             o.code_generator = code_generator.get();
-                        return unwrap(without_gil([&] { return ex.run(skill, task, env, o); }));
+            return unwrap(interruptible(cancel, [&](std::stop_token stop) {
+              o.control.stop = stop;
+              return ex.run(skill, task, env, o);
+            }));
           },
           py::arg("skill"), py::arg("task"), py::arg("environment"), py::arg("seed") = 0,
-          py::arg("code_generator") = nullptr, py::arg("reset") = true,
+          py::arg("code_generator") = nullptr, py::arg("reset") = true, py::arg("cancel") = nullptr,
           "Runs the skill (missing programs come from code_generator, or fail the step without one).");
   py::class_<lmp::VoxelExecutor, Executor, std::shared_ptr<lmp::VoxelExecutor>>(
       m, "VoxelExecutor", "VoxPoser's executor: LMP programs -> value maps -> optimised paths -> motion.")
@@ -157,7 +165,7 @@ void define_loop(py::module_& m) {
          const std::string& out, int rounds, int iterations, int trials, int jobs, std::uint64_t seed, bool fresh,
          bool wait, std::shared_ptr<LanguageModel> model, std::optional<ModelConfig> models,
          const lmp::VoxelExecutorConfig& executor, std::optional<py::function> on_iteration,
-         std::optional<py::function> on_snapshot, const std::string& title) {
+         std::optional<py::function> on_snapshot, const std::string& title, const Cancel* cancel) {
         loop::StudyOptions so;
         so.strategies = std::move(strategies);
         so.out = out;
@@ -176,17 +184,21 @@ void define_loop(py::module_& m) {
         so.on_iteration = callback<const std::string&, const loop::IterationRecord&>(on_iteration, "on_iteration");
         so.on_snapshot = callback<const std::string&, const TaskId&, int, int, int>(on_snapshot, "on_snapshot");
         auto factory = environment_factory(std::move(make_environment));
-                return unwrap(without_gil([&] { return loop::run_study(tasks, factory, so); }));
+        return unwrap(interruptible(cancel, [&](std::stop_token stop) {
+          so.control.stop = stop;
+          return loop::run_study(tasks, factory, so);
+        }));
       },
       py::arg("tasks"), py::arg("make_environment"), py::arg("strategies"), py::arg("out"), py::arg("rounds"),
       py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"), py::arg("wait"),
       py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"), py::arg("on_snapshot"),
-      py::arg("title"));
+      py::arg("title"), py::arg("cancel"));
 
   m.def(
       "_evaluate",
       [](const std::vector<Task>& tasks, py::object make_environment, const std::string& store_path, int snapshots,
-         int trials, int jobs, std::uint64_t seed, const std::string& journal, const lmp::VoxelExecutorConfig& executor) {
+         int trials, int jobs, std::uint64_t seed, const std::string& journal, const lmp::VoxelExecutorConfig& executor,
+         const Cancel* cancel) {
         SqliteStoreOptions so;
         so.path = store_path;
         so.create_if_missing = false;
@@ -200,10 +212,15 @@ void define_loop(py::module_& m) {
         eo.seed = seed;
         eo.journal = journal;
         loop::LoopComponents parts{planner.get(), exec.get(), store.get(), environment_factory(std::move(make_environment))};
-                return unwrap(without_gil([&] { return loop::Evaluator(parts, eo).run(tasks); }));
+        auto result = unwrap(interruptible(cancel, [&](std::stop_token stop) {
+          eo.control.stop = stop;
+          return loop::Evaluator(parts, eo).run(tasks);
+        }));
+        if (!result.complete) raise(Error{ErrorCode::cancelled, "the evaluation was stopped (rerun with its journal to resume)"});
+        return result;
       },
       py::arg("tasks"), py::arg("make_environment"), py::arg("store"), py::arg("snapshots"), py::arg("trials"),
-      py::arg("jobs"), py::arg("seed"), py::arg("journal"), py::arg("executor"));
+      py::arg("jobs"), py::arg("seed"), py::arg("journal"), py::arg("executor"), py::arg("cancel"));
 }
 
 }  // namespace vireskill::python

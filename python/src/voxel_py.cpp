@@ -1,6 +1,7 @@
 // The value-map optimiser over numpy arrays: float64 (X, Y, Z) maps in C
-// order are read in place (ConstVoxelMap), never copied; anything else is
-// converted once (forcecast) and said so in the docstring.
+// order are read in place (ConstVoxelMap), never copied. Anything else is a
+// TypeError naming what is expected: converting silently would hide a copy
+// of up to a gigabyte per call.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
@@ -11,12 +12,20 @@
 namespace vireskill::python {
 namespace {
 
-using MapArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using MapArray = py::array;
 
 ConstVoxelMap map_of(const MapArray& a, const char* name) {
-  if (a.ndim() != 3) throw py::value_error(std::string(name) + " must be a 3-D array (X, Y, Z)");
+  const std::string hint = " (np.ascontiguousarray(" + std::string(name) + ", dtype=np.float64) makes one)";
+  if (!a.dtype().is(py::dtype::of<double>()))
+    throw py::type_error(std::string(name) + " must be a float64 array of shape (X, Y, Z), not " +
+                         py::str(a.dtype()).cast<std::string>() + hint);
+  if (!(a.flags() & py::array::c_style))
+    throw py::type_error(std::string(name) + " must be C-contiguous (row-major, numpy's default), not a strided or "
+                                             "Fortran-order view" + hint);
+  if (a.ndim() != 3)
+    throw py::value_error(std::string(name) + " must have shape (X, Y, Z), not " + std::to_string(a.ndim()) + " dimensions");
   return ConstVoxelMap{GridShape{static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), static_cast<int>(a.shape(2))},
-                       a.data()};
+                       static_cast<const double*>(a.data())};
 }
 
 py::array_t<double> path_array(const std::vector<Eigen::Vector3d>& path) {
@@ -101,8 +110,8 @@ void define_voxel(py::module_& m) {
                         return unwrap(without_gil([&] { return o.optimise(r); }));
           },
           py::arg("affordance"), py::arg("start"), py::arg("avoidance") = std::nullopt, py::arg("object_centric") = false,
-          "Plans a path from `start` (a voxel) to the voxels where affordance == 1. float64 C-order\n"
-          "maps are read in place; other dtypes or layouts are converted first (a copy).")
+          "Plans a path from `start` (a voxel) to the voxels where affordance == 1. The maps must be\n"
+          "C-contiguous float64 arrays of shape (X, Y, Z); they are read in place, never copied.")
       .def("cost_map", [](const ValueMapOptimiser& o) {
         VoxelGrid<double> g;
         unwrap(o.copy_cost_map(g));

@@ -24,13 +24,42 @@ def test_path_reaches_the_target_in_both_modes():
         assert opt.cost_map().shape == affordance.shape
 
 
-def test_other_layouts_and_dtypes_give_the_same_path():
+def test_maps_are_read_in_place_and_other_layouts_are_refused():
     affordance, avoidance = scene()
     opt = vireskill.ValueMapOptimiser()
     ref = opt.optimise(affordance, [5, 5, 30], avoidance).path
-    fortran = opt.optimise(np.asfortranarray(affordance), [5, 5, 30], np.asfortranarray(avoidance)).path
-    single = opt.optimise(affordance.astype(np.float32), [5, 5, 30], avoidance.astype(np.float32)).path
-    assert np.array_equal(ref, fortran) and np.array_equal(ref, single)
+    # No copy is made, so a wrong dtype or layout is an error naming what is expected, never a silent conversion.
+    with pytest.raises(TypeError, match="float64"):
+        opt.optimise(affordance.astype(np.float32), [5, 5, 30])
+    with pytest.raises(TypeError, match="C-contiguous"):
+        opt.optimise(np.asfortranarray(affordance), [5, 5, 30])
+    with pytest.raises(TypeError, match="C-contiguous"):
+        opt.optimise(affordance[:, :, ::2], [5, 5, 10])
+    converted = opt.optimise(np.ascontiguousarray(np.asfortranarray(affordance)), [5, 5, 30], avoidance).path
+    assert np.array_equal(ref, converted)
+
+
+def test_the_gil_is_released_while_it_runs():
+    import threading
+
+    affordance, avoidance = scene(120)
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+
+    t = threading.Thread(target=count)
+    opt = vireskill.ValueMapOptimiser()
+    t.start()
+    before = len(ticks)
+    for _ in range(3):
+        opt.optimise(affordance, [5, 5, 30], avoidance)
+    during = len(ticks) - before
+    stop.set()
+    t.join()
+    assert during > 1000  # the other thread kept running while C++ worked
 
 
 def test_bad_requests_raise_typed_errors():

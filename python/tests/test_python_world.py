@@ -203,3 +203,47 @@ def test_a_python_store_and_reflector():
     failed.add_frame(vireskill.Frame(np.zeros((2, 2, 3), np.uint8)))
     d = Blame().diagnose(TASK, vireskill.Skill(TASK.id, PLAN), failed)
     assert d.explanation == "1 frames of py/block_on_plate"
+
+
+class SlowWorld(TableWorld):
+    """Every follow() takes a while, so a run can be stopped in the middle."""
+
+    def follow(self, trajectory, step_index):
+        import time
+
+        time.sleep(0.05)
+        return super().follow(trajectory, step_index)
+
+
+def test_cancel_from_another_thread(tmp_path):
+    import time
+
+    cancel = vireskill.Cancel()
+    timer = threading.Timer(0.5, cancel.cancel)
+    timer.start()
+    t0 = time.monotonic()
+    with pytest.raises(vireskill.CancelledError):
+        vireskill.train([TASK], SlowWorld, out=str(tmp_path / "c"), rounds=1, iterations=40, trials=1, cancel=cancel)
+    assert time.monotonic() - t0 < 5.0
+    assert cancel.cancelled
+
+
+def test_keyboard_interrupt_stops_a_run_within_a_second(tmp_path):
+    import _thread
+    import time
+
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    t0 = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        vireskill.train([TASK], SlowWorld, out=str(tmp_path / "k"), rounds=1, iterations=40, trials=1)
+    assert time.monotonic() - t0 < 0.5 + 1.0
+    # The interrupted study resumes from its journal.
+    report = vireskill.train([TASK], TableWorld, out=str(tmp_path / "k"), rounds=1, iterations=2, trials=1, fresh=True)
+    assert report.run("vireskill").records
+
+
+def test_progress_bar(tmp_path, capsys):
+    vireskill.train([TASK], TableWorld, out=str(tmp_path / "p"), rounds=1, iterations=2, trials=1, progress=True)
+    err = capsys.readouterr().err
+    assert "[" in err and "4/4" in err and "\r" in err

@@ -57,8 +57,24 @@ def test_frames_are_numpy_views_without_a_copy():
     assert f.rgb[0, 0, 0] == 99
     g = pickle.loads(pickle.dumps(f))
     assert np.array_equal(g.rgb, f.rgb) and g.step_index == 2
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match=r"\(height, width, 3\)"):
         vireskill.Frame(np.zeros((4, 5), np.uint8))
+    with pytest.raises(TypeError, match="uint8"):
+        vireskill.Frame(np.zeros((4, 5, 3), np.float32))
+
+
+def test_views_keep_their_owner_alive():
+    import gc
+
+    view = vireskill.Frame(np.full((3, 3, 3), 7, np.uint8)).rgb  # the Frame is only referenced by the view
+    gc.collect()
+    assert view.base is not None and int(view.sum()) == 7 * 27
+    cloud = vireskill.PointCloud(np.arange(12, dtype=np.float64).reshape(4, 3))
+    points = cloud.points
+    assert np.shares_memory(points, cloud.points) and points[3, 2] == 11.0
+    del cloud
+    gc.collect()
+    assert points[3, 2] == 11.0
 
 
 def test_geometry_and_observations():

@@ -24,6 +24,7 @@ from typing import Callable, Iterable, Optional, Sequence, Union
 from . import errors
 from ._core import (  # noqa: F401 - the public API
     Aabb,
+    Cancel,
     ChatMessage,
     ChatRequest,
     Completion,
@@ -127,6 +128,8 @@ def train(
     on_iteration: Optional[Callable[[str, IterationRecord], None]] = None,
     on_snapshot: Optional[Callable[[str, str, int, int, int], None]] = None,
     title: str = "vireskill study",
+    progress: bool = False,
+    cancel: Optional[Cancel] = None,
 ) -> Report:
     """Trains and evaluates each strategy (Algorithms 1 and 2), as ``vireskill train``.
 
@@ -137,11 +140,23 @@ def train(
     ``executor`` is ``"default"``, ``"mujoco"`` (the MuJoCo world's table and
     gripper) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``,
     resumable journals and ``report.json`` / ``report.html``; a rerun resumes.
-    Callbacks run on worker threads (one at a time).
+    Callbacks run on worker threads (one at a time). ``progress=True`` shows a
+    text progress bar (terminals and notebooks). Ctrl-C or ``cancel.cancel()``
+    stops the run within about a second (KeyboardInterrupt / CancelledError);
+    calling train again resumes it.
     """
-    return _core_train(
-        list(tasks), make_environment, list(strategies), str(out), rounds, iterations, trials, jobs, seed, fresh,
-        wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title)
+    tasks = list(tasks)
+    bar = _Progress(len(strategies) * len(tasks) * rounds * iterations * 2, title) if progress else None
+    if bar is not None:
+        on_iteration = bar.wrap_iteration(on_iteration)
+        on_snapshot = bar.wrap_snapshot(on_snapshot)
+    try:
+        return _core_train(
+            tasks, make_environment, list(strategies), str(out), rounds, iterations, trials, jobs, seed, fresh,
+            wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel)
+    finally:
+        if bar is not None:
+            bar.close()
 
 
 def evaluate(
@@ -155,10 +170,49 @@ def evaluate(
     seed: int = 0,
     journal: str = "",
     executor: Union[str, ExecutorConfig, None] = None,
+    cancel: Optional[Cancel] = None,
 ) -> EvaluationResult:
-    """Scores the skills of one store at each snapshot 1..K over N trials (Algorithm 2); replays only."""
+    """Scores the skills of one store at each snapshot 1..K over N trials (Algorithm 2); replays only.
+    With a ``journal`` a stopped evaluation resumes where it stopped."""
     return _core_evaluate(list(tasks), make_environment, str(store), snapshots, trials, jobs, seed, journal,
-                          _executor_config(executor))
+                          _executor_config(executor), cancel)
+
+
+class _Progress:
+    """A one-line text progress bar; carriage returns redraw it in terminals and notebooks alike."""
+
+    def __init__(self, total: int, title: str, width: int = 30) -> None:
+        import sys
+        import time
+
+        self.total, self.done, self.title, self.width = max(1, total), 0, title, width
+        self.stream, self.start, self.clock = sys.stderr, time.monotonic(), time.monotonic
+
+    def step(self, label: str) -> None:
+        self.done = min(self.total, self.done + 1)
+        filled = int(self.width * self.done / self.total)
+        elapsed = self.clock() - self.start
+        self.stream.write(f"\r{self.title}: [{'#' * filled}{'.' * (self.width - filled)}] "
+                          f"{self.done}/{self.total} {elapsed:5.0f}s {label[:40]:<40}")
+        self.stream.flush()
+
+    def wrap_iteration(self, user):
+        def on_iteration(strategy, record):
+            self.step(f"{strategy} train {record.task} #{record.iteration}")
+            if user is not None:
+                user(strategy, record)
+        return on_iteration
+
+    def wrap_snapshot(self, user):
+        def on_snapshot(strategy, task, snapshot, successes, trials):
+            self.step(f"{strategy} eval {task} @{snapshot}")
+            if user is not None:
+                user(strategy, task, snapshot, successes, trials)
+        return on_snapshot
+
+    def close(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()
 
 
 from ._core import _evaluate as _core_evaluate  # noqa: E402

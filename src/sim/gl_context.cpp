@@ -69,6 +69,7 @@ class EglContext final : public GlContext {
   bool make_current() override {
     return g_egl.make_current(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_) == EGL_TRUE;
   }
+  void release() override { g_egl.make_current(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
   [[nodiscard]] std::string backend() const override { return "egl"; }
 
   static std::unique_ptr<GlContext> create() {
@@ -106,6 +107,7 @@ class EglContext final : public GlContext {
     if (context == EGL_NO_CONTEXT) return nullptr;
     auto out = std::make_unique<EglContext>(display, context);
     if (!out->make_current()) return nullptr;
+    out->release();  // made current per use (CurrentGl)
     return out;
   }
 
@@ -143,6 +145,8 @@ class OsMesaContext final : public GlContext {
   bool make_current() override {
     return g_osmesa.make_current(context_, buffer_.data(), 0x1401 /* GL_UNSIGNED_BYTE */, 64, 64) != 0;
   }
+  // OSMesaMakeCurrent(NULL, ...) detaches the calling thread's context.
+  void release() override { g_osmesa.make_current(nullptr, nullptr, 0, 0, 0); }
   [[nodiscard]] std::string backend() const override { return "osmesa"; }
   static std::unique_ptr<GlContext> create() {
     if (!g_osmesa.load()) return nullptr;
@@ -150,6 +154,7 @@ class OsMesaContext final : public GlContext {
     if (!context) return nullptr;
     auto out = std::make_unique<OsMesaContext>(context);
     if (!out->make_current()) return nullptr;
+    out->release();  // made current per use (CurrentGl)
     return out;
   }
 

@@ -5,7 +5,7 @@ namespace vireskill::sim {
 
 auto MujocoEnvironment::Impl::free_model() -> void {
   if (render_ready) {
-    if (gl) gl->make_current();
+    detail::CurrentGl current(gl.get());
     mjr_freeContext(&render_context);
     mjv_freeScene(&scene);
     render_ready = false;
@@ -135,7 +135,7 @@ auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed
   current_step = -1;
   update_lamp_colour();
   if (options.rendering) {
-    gl->make_current();
+    detail::CurrentGl current(gl.get());
     checked(data, [&] {
       mjv_defaultScene(&scene);
       mjv_makeScene(model, &scene, 2000);

@@ -20,7 +20,8 @@ auto MujocoEnvironment::Impl::render_raw(std::string_view camera, bool with_segm
   if (!render_ready) return make_error(ErrorCode::unsupported, "sim: rendering is off for this environment");
   const int id = mj_name2id(model, mjOBJ_CAMERA, std::string(camera).c_str());
   if (id < 0) return make_error(ErrorCode::not_found, "sim: no camera '" + std::string(camera) + "'");
-  if (!gl->make_current()) return make_error(ErrorCode::environment_error, "sim: cannot make the GL context current");
+  detail::CurrentGl current(gl.get());
+  if (!current.ok()) return make_error(ErrorCode::environment_error, "sim: cannot make the GL context current");
   const int w = options.image_width, h = options.image_height;
   mjvCamera cam;
   mjv_defaultCamera(&cam);

@@ -1,5 +1,6 @@
 // Task format, reset determinism, follow(), predicates and grasp physics.
 #include <cstring>
+#include <thread>
 
 #include <mujoco/mujoco.h>
 
@@ -337,4 +338,22 @@ TEST_CASE("grasps hold light objects and a heavy slippery one slips", "[sim][phy
   };
   CHECK(pick_lifts(""));
   CHECK_FALSE(pick_lifts(R"(, "mass": 6.0, "friction": 0.2)"));
+}
+
+TEST_CASE("a world made on one thread renders on others, one after another", "[sim][render][threads]") {
+  // A GL context can be current on one thread only: the world makes its
+  // context current for each use, so hosts may hand it between threads (a
+  // Python host runs long calls on a worker thread; the loop's workers).
+  auto env = sim::testing::make_env(true, 0.0, 64);
+  REQUIRE(env->reset(sim::testing::builtin("object/red_block_in_basket"), 1).ok());
+  auto here = env->render("front", false);
+  REQUIRE(here.ok());
+  for (int round = 0; round < 2; ++round) {
+    Result<RenderedView> there = make_error(ErrorCode::internal, "not run");
+    std::thread worker([&] { there = env->render("front", false); });
+    worker.join();
+    REQUIRE(there.ok());
+    CHECK(there->color.rgb == here->color.rgb);
+  }
+  CHECK(env->detect("red block").ok());  // and back on the first thread
 }
