@@ -30,6 +30,7 @@ void define_voxel(py::module_& m);
 void define_memory(py::module_& m);
 void define_models(py::module_& m);
 void define_planning(py::module_& m);
+void define_reflect(py::module_& m);
 void define_loop(py::module_& m);
 void define_sim(py::module_& m);
 void define_testing(py::module_& m);

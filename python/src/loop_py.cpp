@@ -112,6 +112,7 @@ void define_loop(py::module_& m) {
       .def_readonly("stored_version", &loop::IterationRecord::stored_version)
       .def_readonly("diagnosis", &loop::IterationRecord::diagnosis)
       .def_readonly("seconds", &loop::IterationRecord::seconds)
+      .def_readonly("evidence", &loop::IterationRecord::evidence, "Frames the diagnosis cites (for reports).")
       .def_property_readonly("action", [](const loop::IterationRecord& r) { return std::string(loop::to_string(r.action)); })
       .def_property_readonly("error", [](const loop::IterationRecord& r) -> std::optional<std::pair<std::string, std::string>> {
         if (!r.error) return std::nullopt;

@@ -14,6 +14,7 @@ PYBIND11_MODULE(_core, m) {
   vp::define_memory(m);
   vp::define_models(m);
   vp::define_planning(m);
+  vp::define_reflect(m);
   vp::define_loop(m);
   vp::define_sim(m);
   vp::define_testing(m);

@@ -34,6 +34,6 @@ set_tests_properties(python:stubs_current python:mypy_accepts python:mypy_reject
 
 # The notebook example runs top to bottom in a real Jupyter kernel (nbclient).
 add_test(NAME python:notebook
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/run_notebook.py ${PROJECT_SOURCE_DIR}/examples/notebooks/tour.ipynb
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/run_notebook.py ${PROJECT_SOURCE_DIR}/examples/notebooks/quickstart.ipynb
           ${CMAKE_CURRENT_BINARY_DIR}/notebook)
 set_tests_properties(python:notebook PROPERTIES TIMEOUT 600 ENVIRONMENT "${_py_env}")

@@ -28,5 +28,5 @@ with tempfile.TemporaryDirectory() as jupyter:
     nbformat.write(nb, os.path.join(work, os.path.basename(notebook)))
     images = sum(1 for c in nb.cells for o in c.get("outputs", []) if "image/png" in o.get("data", {}))
     print(f"{len(nb.cells)} cells ran; {images} figures")
-    if images < 2:
+    if images < 2:  # quickstart: the learning curve and the failed rollout's frames
         sys.exit("expected the notebook's figures (a camera frame and the optimised path)")
