@@ -18,4 +18,5 @@ PYBIND11_MODULE(_core, m) {
   vp::define_loop(m);
   vp::define_sim(m);
   vp::define_testing(m);
+  vp::define_bench(m);
 }
