@@ -15,10 +15,13 @@ pybind11_add_module(vireskill_python ${_py_sources})
 set(_py_package ${PROJECT_BINARY_DIR}/python/vireskill)
 set_target_properties(vireskill_python PROPERTIES
   OUTPUT_NAME _core
-  LIBRARY_OUTPUT_DIRECTORY ${_py_package}
-  # The extension finds libvireskill*.so beside it once installed, and in the
-  # build tree through its build rpath.
-  INSTALL_RPATH "$ORIGIN/../../..")
+  LIBRARY_OUTPUT_DIRECTORY ${_py_package})
+# Installed by CMake (lib/python3/dist-packages/vireskill/), the extension finds
+# libvireskill*.so three levels up; the pip build (setup.py) sets
+# CMAKE_INSTALL_RPATH=$ORIGIN itself and puts the libraries beside it.
+if(NOT CMAKE_INSTALL_RPATH)
+  set_target_properties(vireskill_python PROPERTIES INSTALL_RPATH "$ORIGIN/../../..")
+endif()
 target_include_directories(vireskill_python PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(vireskill_python PRIVATE vireskill::vireskill vireskill::testing nlohmann_json::nlohmann_json
                                                vireskill_warnings)

@@ -7,6 +7,8 @@
 #include <pybind11/operators.h>
 #include <pybind11/stl.h>
 
+#include <tuple>
+
 #include "core/json_internal.hpp"
 #include "python/src/bindings.hpp"
 #include "vireskill/core/json.hpp"
@@ -61,7 +63,7 @@ py::array_t<std::uint8_t> rgb_view(Frame& f, py::handle owner) {
 /// Another dtype is a TypeError: casting floats in [0, 1] to uint8 would
 /// silently give a black image.
 void set_rgb(Frame& f, const py::array& any) {
-  if (!any.dtype().is(py::dtype::of<std::uint8_t>()))
+  if (!py::isinstance<py::array_t<std::uint8_t>>(any))
     throw py::type_error("rgb must be a uint8 array of shape (height, width, 3), not " +
                          py::str(any.dtype()).cast<std::string>());
   auto a = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(any);
@@ -94,6 +96,11 @@ std::vector<Eigen::Vector3d> points_of(const py::array_t<double, py::array::c_st
 }
 
 Eigen::Vector4d wxyz(const Eigen::Quaterniond& q) { return {q.w(), q.x(), q.y(), q.z()}; }
+
+SceneState scene_state_of(const std::string& text) {
+  auto j = unwrap(jd::parse(text));
+  return unwrap(jd::read([&]() -> Result<SceneState> { return jd::scene_state_from(j, "$"); }, "scene state"));
+}
 
 }  // namespace
 
@@ -371,11 +378,21 @@ void define_core(py::module_& m) {
       .def("add_object", [](SceneState& s, std::string name, const Pose& pose, const Aabb& aabb) {
         s.objects.push_back({std::move(name), pose, aabb});
       }, py::arg("name"), py::arg("pose"), py::arg("aabb"))
+      .def_property_readonly("objects",
+                             [](const SceneState& s) {
+                               std::vector<std::tuple<std::string, Pose, Aabb>> o;
+                               for (const auto& x : s.objects) o.emplace_back(x.name, x.pose, x.aabb);
+                               return o;
+                             },
+                             "[(name, pose, aabb)] (copies)")
       .def("to_json", [](const SceneState& s) { return jd::scene_state_to_value(s).dump(); })
-      .def_static("from_json", [](const std::string& text) {
-        auto j = unwrap(jd::parse(text));
-        return unwrap(jd::read([&]() -> Result<SceneState> { return jd::scene_state_from(j, "$"); }, "scene state"));
-      });
+      .def_static("from_json", [](const std::string& text) { return scene_state_of(text); }, py::arg("text"))
+      .def("__eq__", [](const SceneState& a, const SceneState& b) {
+        return jd::scene_state_to_value(a) == jd::scene_state_to_value(b);
+      })
+      .def("__repr__", [](const SceneState& s) { return "SceneState(" + std::to_string(s.objects.size()) + " objects)"; })
+      .def(py::pickle([](const SceneState& s) { return py::make_tuple(jd::scene_state_to_value(s).dump()); },
+                      [](const py::tuple& t) { return scene_state_of(t[0].cast<std::string>()); }));
 
   // ---- trajectories ----
   py::class_<Waypoint>(m, "Waypoint", "A pose, a gripper command in [0, 1], a speed scale in (0, 1], a time.")
@@ -393,7 +410,8 @@ void define_core(py::module_& m) {
   py::class_<Trajectory>(m, "Trajectory", "Waypoints the world follows.")
       .def(py::init([](std::vector<Waypoint> w) { return Trajectory{std::move(w)}; }),
            py::arg("waypoints") = std::vector<Waypoint>{})
-      .def_readwrite("waypoints", &Trajectory::waypoints)
+      .def_property("waypoints", [](const Trajectory& t) { return t.waypoints; },
+                    [](Trajectory& t, std::vector<Waypoint> w) { t.waypoints = std::move(w); }, "A copy of the waypoints (a list).")
       .def("__len__", &Trajectory::size)
       .def("__repr__", [](const Trajectory& t) { return "Trajectory(" + std::to_string(t.size()) + " waypoints)"; });
   py::class_<FollowReport>(m, "FollowReport", "How following went: one outcome per waypoint followed.")
@@ -483,8 +501,10 @@ void define_core(py::module_& m) {
       .def_readwrite("success", &Rollout::success)
       .def_readwrite("seed", &Rollout::seed)
       .def_readwrite("trajectory", &Rollout::trajectory)
-      .def_readonly("steps", &Rollout::steps)
-      .def_readwrite("frames", &Rollout::frames)  // a list copy: append with add_frame
+      // Lists of copies: a reference into the vector would dangle once it grows.
+      .def_property_readonly("steps", [](const Rollout& r) { return r.steps; })
+      .def_property("frames", [](const Rollout& r) { return r.frames; },
+                    [](Rollout& r, std::vector<Frame> f) { r.frames = std::move(f); }, "A copy of the frames (a list).")
       .def("add_frame", [](Rollout& r, const Frame& f) { r.frames.push_back(f); }, py::arg("frame"))
       .def_property_readonly("errors",
                              [](const Rollout& r) {
@@ -528,11 +548,13 @@ void define_core(py::module_& m) {
            py::arg("role"), py::arg("content"), py::arg("images") = std::vector<Image>{})
       .def_readwrite("role", &ChatMessage::role)
       .def_readwrite("content", &ChatMessage::content)
-      .def_readwrite("images", &ChatMessage::images)
+      .def_property("images", [](const ChatMessage& c) { return c.images; },
+                    [](ChatMessage& c, std::vector<Image> i) { c.images = std::move(i); })
       .def("__repr__", [](const ChatMessage& c) { return "ChatMessage(" + repr_of(c.role) + ", " + std::to_string(c.content.size()) + " chars)"; });
   py::class_<ChatRequest>(m, "ChatRequest", "One chat call as the library makes it.")
       .def(py::init<>())
-      .def_readwrite("messages", &ChatRequest::messages)
+      .def_property("messages", [](const ChatRequest& r) { return r.messages; },
+                    [](ChatRequest& r, std::vector<ChatMessage> messages) { r.messages = std::move(messages); })
       .def_readwrite("model", &ChatRequest::model)
       .def_readwrite("temperature", &ChatRequest::temperature)
       .def_readwrite("max_tokens", &ChatRequest::max_tokens)

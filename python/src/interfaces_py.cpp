@@ -410,15 +410,17 @@ void define_interfaces(py::module_& m) {
       .def(py::init<>())
       .def("put", [](SkillStore& s, const Skill& k, int it) { return unwrap(without_gil([&] { return s.put(k, it); })); },
            py::arg("skill"), py::arg("iteration"))
-      .def("get", [](SkillStore& s, const TaskId& t, std::optional<int> as_of) { return unwrap(s.get(t, as_of)); },
+      .def("get", [](SkillStore& s, const TaskId& t, std::optional<int> as_of) { return unwrap(without_gil([&] { return s.get(t, as_of); })); },
            py::arg("task_id"), py::arg("as_of") = std::nullopt)
-      .def("snapshot", [](SkillStore& s, std::optional<int> as_of) { return unwrap(s.snapshot(as_of)); },
+      .def("snapshot", [](SkillStore& s, std::optional<int> as_of) { return unwrap(without_gil([&] { return s.snapshot(as_of); })); },
            py::arg("as_of") = std::nullopt)
-      .def("history", [](SkillStore& s, const TaskId& t) { return unwrap(s.history(t)); }, py::arg("task_id"))
+      .def("history", [](SkillStore& s, const TaskId& t) { return unwrap(without_gil([&] { return s.history(t); })); }, py::arg("task_id"))
       .def("record_trial",
-           [](SkillStore& s, const TaskId& t, int v, bool ok_, const std::string& key) { unwrap(s.record_trial(t, v, ok_, key)); },
+           [](SkillStore& s, const TaskId& t, int v, bool ok_, const std::string& key) {
+             unwrap(without_gil([&] { return s.record_trial(t, v, ok_, key); }));
+           },
            py::arg("task_id"), py::arg("version"), py::arg("success"), py::arg("trial_key") = "")
-      .def("tasks", [](SkillStore& s) { return unwrap(s.tasks()); });
+      .def("tasks", [](SkillStore& s) { return unwrap(without_gil([&] { return s.tasks(); })); });
 }
 
 // ---- environments owned by C++ (interfaces.hpp) ----

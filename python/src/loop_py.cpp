@@ -112,7 +112,8 @@ void define_loop(py::module_& m) {
       .def_readonly("stored_version", &loop::IterationRecord::stored_version)
       .def_readonly("diagnosis", &loop::IterationRecord::diagnosis)
       .def_readonly("seconds", &loop::IterationRecord::seconds)
-      .def_readonly("evidence", &loop::IterationRecord::evidence, "Frames the diagnosis cites (for reports).")
+      .def_property_readonly("evidence", [](const loop::IterationRecord& r) { return r.evidence; },
+                             "Frames the diagnosis cites (copies).")
       .def_property_readonly("action", [](const loop::IterationRecord& r) { return std::string(loop::to_string(r.action)); })
       .def_property_readonly("error", [](const loop::IterationRecord& r) -> std::optional<std::pair<std::string, std::string>> {
         if (!r.error) return std::nullopt;
@@ -135,7 +136,7 @@ void define_loop(py::module_& m) {
                "/" + std::to_string(s.trials) + ")";
       });
   py::class_<loop::EvaluationResult>(m, "EvaluationResult", "Algorithm 2's scores.")
-      .def_readonly("scores", &loop::EvaluationResult::scores)
+      .def_property_readonly("scores", [](const loop::EvaluationResult& r) { return r.scores; })
       .def_readonly("complete", &loop::EvaluationResult::complete)
       .def("learning_curve", &loop::EvaluationResult::learning_curve, py::arg("task_ids") = std::vector<TaskId>{},
            "Mean success rate over tasks at each snapshot (index 0 = snapshot 1).");
@@ -147,8 +148,8 @@ void define_loop(py::module_& m) {
       .def_readonly("evaluation_seconds", &loop::StrategyRun::evaluation_seconds);
   py::class_<loop::ReportInput>(m, "Report", "A study's results: runs per strategy, the table, JSON and HTML.")
       .def_readonly("title", &loop::ReportInput::title)
-      .def_readonly("tasks", &loop::ReportInput::tasks)
-      .def_readonly("runs", &loop::ReportInput::runs)
+      .def_property_readonly("tasks", [](const loop::ReportInput& r) { return r.tasks; })
+      .def_property_readonly("runs", [](const loop::ReportInput& r) { return r.runs; })
       .def_readonly("notes", &loop::ReportInput::notes)
       .def("run", [](const loop::ReportInput& r, const std::string& strategy) {
         for (const auto& run : r.runs)

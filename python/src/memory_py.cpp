@@ -61,7 +61,7 @@ void define_memory(py::module_& m) {
   py::class_<Retriever, std::shared_ptr<Retriever>>(m, "Retriever",
                                                    "Formula (R) over a store's skills. One thread at a time.")
       .def(py::init([](SkillStore& store, Embedder& embedder) {
-             return std::shared_ptr<Retriever>(unwrap(Retriever::create(store, embedder)));
+             return std::shared_ptr<Retriever>(unwrap(without_gil([&] { return Retriever::create(store, embedder); })));
            }),
            py::arg("store"), py::arg("embedder"), py::keep_alive<1, 2>(), py::keep_alive<1, 3>())
       .def(
@@ -81,7 +81,7 @@ void define_memory(py::module_& m) {
           py::arg("task_description"), py::arg("failed_plan") = std::nullopt, py::arg("k") = 4, py::arg("task_id") = "",
           py::arg("task_threshold") = 0.5, py::arg("exclude_current_task") = false, py::arg("skill_transfer") = true)
       .def("refresh", [](Retriever& r, std::optional<std::string> task) {
-        unwrap(task ? r.refresh_task(*task) : r.refresh());
+        unwrap(without_gil([&] { return task ? r.refresh_task(*task) : r.refresh(); }));
       }, py::arg("task_id") = std::nullopt)
       .def("__len__", &Retriever::size);
 }

@@ -1,5 +1,6 @@
 // vireskill.sim: the MuJoCo tabletop world and its task suite (when built
 // with MuJoCo; otherwise the submodule says so).
+#include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 #include "python/src/bindings.hpp"
@@ -15,6 +16,24 @@ void define_sim(py::module_& root) {
   py::module_ m = root.def_submodule("sim", "The MuJoCo world and its task suite.");
 #if VIRESKILL_PYTHON_HAVE_MUJOCO
   m.attr("available") = true;
+  py::class_<sim::RenderedView>(m, "RenderedView",
+                                "One camera render: color (Frame), depth (H, W) float32 metres (inf: background),\n"
+                                "item (H, W) int32 index into object_names() (-1: table, gripper, background).\n"
+                                "depth and item are views that keep the render alive.")
+      .def_readonly("color", &sim::RenderedView::color)
+      .def_property_readonly("depth", [](py::object self) {
+        auto& v = self.cast<sim::RenderedView&>();
+        const auto h = static_cast<py::ssize_t>(v.color.height), w = static_cast<py::ssize_t>(v.color.width);
+        return py::array_t<float>({h, w}, {w * static_cast<py::ssize_t>(sizeof(float)), static_cast<py::ssize_t>(sizeof(float))},
+                                  v.depth.data(), self);
+      })
+      .def_property_readonly("item", [](py::object self) -> py::object {
+        auto& v = self.cast<sim::RenderedView&>();
+        if (v.item.empty()) return py::none();
+        const auto h = static_cast<py::ssize_t>(v.color.height), w = static_cast<py::ssize_t>(v.color.width);
+        return py::array_t<int>({h, w}, {w * static_cast<py::ssize_t>(sizeof(int)), static_cast<py::ssize_t>(sizeof(int))},
+                                v.item.data(), self);
+      });
   py::class_<sim::MujocoEnvironment, Environment, std::shared_ptr<sim::MujocoEnvironment>>(
       m, "MujocoEnvironment", "The MuJoCo tabletop world (software rendering). One thread at a time.")
       .def(py::init([](int image_width, int image_height, double frame_rate_hz, bool rendering,
@@ -34,6 +53,12 @@ void define_sim(py::module_& root) {
            py::arg("tasks_directory") = "")
       .def("idle", [](sim::MujocoEnvironment& e, double s) { unwrap(without_gil([&] { return e.idle(s); })); },
            py::arg("seconds"))
+      .def("render",
+           [](sim::MujocoEnvironment& e, const std::string& camera, bool segmentation) {
+             return unwrap(without_gil([&] { return e.render(camera, segmentation); }));
+           },
+           py::arg("camera") = "front", py::arg("segmentation") = true,
+           "Renders a camera now: RGB, metric depth and (with segmentation) the object per pixel.")
       .def("set_object_pose", [](sim::MujocoEnvironment& e, const std::string& n, const Pose& p) {
         unwrap(e.set_object_pose(n, p));
       }, py::arg("name"), py::arg("pose"));

@@ -16,7 +16,7 @@ using MapArray = py::array;
 
 ConstVoxelMap map_of(const MapArray& a, const char* name) {
   const std::string hint = " (np.ascontiguousarray(" + std::string(name) + ", dtype=np.float64) makes one)";
-  if (!a.dtype().is(py::dtype::of<double>()))
+  if (!py::isinstance<py::array_t<double>>(a))  // an equivalent dtype, not only numpy's float64 singleton
     throw py::type_error(std::string(name) + " must be a float64 array of shape (X, Y, Z), not " +
                          py::str(a.dtype()).cast<std::string>() + hint);
   if (!(a.flags() & py::array::c_style))

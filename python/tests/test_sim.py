@@ -29,3 +29,22 @@ def test_suite_and_a_rollout_with_frames():
 def test_bad_options_are_typed():
     with pytest.raises(vireskill.Error):
         vireskill.sim.task_suite("/nonexistent/tasks")
+
+
+def test_depth_and_segmentation_as_views():
+    task = {t.id: t for t in vireskill.sim.tasks()}["object/red_block_in_basket"]
+    world = vireskill.sim.MujocoEnvironment(image_width=64, image_height=48)
+    names = world.reset(task, 1).object_names
+    view = world.render("front")
+    assert view.color.rgb.shape == (48, 64, 3)
+    depth, item = view.depth, view.item
+    assert depth.shape == (48, 64) and depth.dtype == np.float32 and item.shape == (48, 64)
+    assert np.shares_memory(depth, view.depth)
+    finite = depth[np.isfinite(depth)]
+    assert finite.size and 0.1 < finite.min() < 5.0
+    seen = {names[i] for i in np.unique(item) if i >= 0}
+    assert "red block" in seen
+    del view
+    assert np.isfinite(depth).any()  # the view keeps the render alive
+    with pytest.raises(vireskill.NotFoundError):
+        world.render("no such camera")

@@ -19,7 +19,14 @@ arrays. Failures raise :class:`vireskill.Error` subclasses (vireskill.errors).
 
 from __future__ import annotations
 
+import os as _os
 from typing import Callable, Iterable, Optional, Sequence, Union
+
+# An installed package carries the MuJoCo task suite (setup.py); a build-tree
+# package finds it in the source tree, where the library looks by itself.
+_packaged_tasks = _os.path.join(_os.path.dirname(__file__), "data", "tasks")
+if _os.path.isdir(_packaged_tasks) and not _os.environ.get("VIRESKILL_TASKS_DIR"):
+    _os.environ["VIRESKILL_TASKS_DIR"] = _packaged_tasks
 
 from . import errors
 from ._core import (  # noqa: F401 - the public API
@@ -137,7 +144,8 @@ def train(
 ) -> Report:
     """Trains and evaluates each strategy (Algorithms 1 and 2), as ``vireskill train``.
 
-    ``make_environment`` is called once per worker (``jobs``) and must return a
+    ``make_environment`` is called by each worker (``jobs``) at the start of
+    every training round and evaluation, and must return a
     :class:`Environment` (your subclass, ``sim.MujocoEnvironment``, ...). With
     neither ``model`` (your LanguageModel) nor ``models`` (the built-in
     OpenAI-compatible endpoint) the planner and reflectors are the offline ones.

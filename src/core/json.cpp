@@ -116,6 +116,7 @@ json scene_state_to_value(const SceneState& s) {
 
 SceneState scene_state_from(const json& j, const std::string& path) {
   SceneState s;
+  object(j, path);  // a number or an array is not an empty state
   if (const json* os = optional_field(j, "objects")) {
     const json& a = array(*os, path + ".objects");
     for (std::size_t i = 0; i < a.size(); ++i) {

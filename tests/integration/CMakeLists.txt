@@ -74,3 +74,11 @@ if(TARGET vireskill_mujoco)
                    ${CMAKE_CURRENT_BINARY_DIR}/resume_tasks/${_name}.json COPYONLY)
   endforeach()
 endif()
+
+# The Python package installed as a newcomer would, from a fresh clone into a
+# fresh venv, offline (a full Release build of its own: the slowest case).
+if(TARGET vireskill_python)
+  add_test(NAME integration:pip_install_fresh_clone
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pip_install_fresh_clone.sh ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/pip_fresh)
+  set_tests_properties(integration:pip_install_fresh_clone PROPERTIES TIMEOUT 2400 LABELS packaging RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,230 @@
+"""vireskill: LLM-based robot manipulation planning that learns over the robot's lifetime.
+
+The C++ library for Python (pybind11). Plug in your own world by subclassing
+:class:`Environment`, your own model by subclassing :class:`LanguageModel`,
+and run the lifelong loop::
+
+    import vireskill
+
+    tasks = vireskill.sim.task_suite()[:2]
+    report = vireskill.train(tasks, lambda: vireskill.sim.MujocoEnvironment(rendering=False),
+                             out="runs/demo", strategies=["vireskill", "voxposer"],
+                             rounds=1, iterations=2, trials=1, executor="mujoco")
+    print(report.table())
+
+Value types (Task, Plan, Skill, Rollout, Diagnosis, ...) have ``to_json()``,
+``from_json()``, equality and pickling. Frames and voxel maps are numpy
+arrays. Failures raise :class:`vireskill.Error` subclasses (vireskill.errors).
+"""
+
+from __future__ import annotations
+
+import os as _os
+from typing import Callable, Iterable, Optional, Sequence, Union
+
+# An installed package carries the MuJoCo task suite (setup.py); a build-tree
+# package finds it in the source tree, where the library looks by itself.
+_packaged_tasks = _os.path.join(_os.path.dirname(__file__), "data", "tasks")
+if _os.path.isdir(_packaged_tasks) and not _os.environ.get("VIRESKILL_TASKS_DIR"):
+    _os.environ["VIRESKILL_TASKS_DIR"] = _packaged_tasks
+
+from . import errors
+from ._core import (  # noqa: F401 - the public API
+    Aabb,
+    Cancel,
+    ChatMessage,
+    ChatRequest,
+    Completion,
+    Diagnosis,
+    Embedder,
+    EndEffectorState,
+    Environment,
+    EvaluationResult,
+    Executor,
+    ExecutorConfig,
+    FollowReport,
+    Frame,
+    Image,
+    IterationRecord,
+    LanguageModel,
+    LexicalEmbedder,
+    LlmPlanner,
+    LmpContext,
+    ModelConfig,
+    ModelUsage,
+    ObjectObservation,
+    OfflinePlanner,
+    OpenAiClient,
+    OpenAiEmbedder,
+    OpenAiEndpoint,
+    OptimiserConfig,
+    Plan,
+    PlanContext,
+    Planner,
+    PointCloud,
+    Pose,
+    Provenance,
+    Reflector,
+    ReplayModel,
+    Report,
+    RetrievalHit,
+    Retriever,
+    Rollout,
+    LastFrameReflector,
+    SceneInfo,
+    SceneState,
+    SceneSummaryReflector,
+    StateReflector,
+    VideoReflector,
+    Skill,
+    SkillStore,
+    SkillVersion,
+    SnapshotScore,
+    SqliteSkillStore,
+    StepRecord,
+    StrategyRun,
+    Task,
+    Trajectory,
+    ValueMapOptimiser,
+    VoxelExecutor,
+    VoxelPath,
+    Waypoint,
+    __version__,
+    error_code_names,
+)
+from . import sim, testing  # noqa: E402,F401 - vireskill.sim, vireskill.testing
+from .errors import (  # noqa: F401 - Error and its families at the top level
+    BusyError,
+    CancelledError,
+    DataError,
+    EnvironmentError,
+    Error,
+    InternalError,
+    InvalidArgumentError,
+    IOError,
+    ModelError,
+    NotFoundError,
+    PlanningError,
+    UnsupportedError,
+    UserError,
+)
+
+EnvironmentFactory = Callable[[], Environment]
+
+
+def _executor_config(executor: Union[str, ExecutorConfig, None]) -> ExecutorConfig:
+    if executor is None:
+        return ExecutorConfig()
+    if isinstance(executor, str):
+        return ExecutorConfig(preset=executor)
+    return executor
+
+
+def train(
+    tasks: Iterable[Task],
+    make_environment: EnvironmentFactory,
+    *,
+    out: str,
+    strategies: Sequence[str] = ("vireskill",),
+    rounds: int = 2,
+    iterations: int = 5,
+    trials: int = 5,
+    jobs: int = 1,
+    seed: int = 0,
+    fresh: bool = False,
+    wait: bool = False,
+    model: Optional[LanguageModel] = None,
+    models: Optional[ModelConfig] = None,
+    executor: Union[str, ExecutorConfig, None] = None,
+    on_iteration: Optional[Callable[[str, IterationRecord], None]] = None,
+    on_snapshot: Optional[Callable[[str, str, int, int, int], None]] = None,
+    title: str = "vireskill study",
+    progress: bool = False,
+    cancel: Optional[Cancel] = None,
+) -> Report:
+    """Trains and evaluates each strategy (Algorithms 1 and 2), as ``vireskill train``.
+
+    ``make_environment`` is called once per worker (``jobs``) and must return a
+    :class:`Environment` (your subclass, ``sim.MujocoEnvironment``, ...). With
+    neither ``model`` (your LanguageModel) nor ``models`` (the built-in
+    OpenAI-compatible endpoint) the planner and reflectors are the offline ones.
+    ``executor`` is ``"default"``, ``"mujoco"`` (the MuJoCo world's table and
+    gripper) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``,
+    resumable journals and ``report.json`` / ``report.html``; a rerun resumes.
+    Callbacks run on worker threads (one at a time). ``progress=True`` shows a
+    text progress bar (terminals and notebooks). Ctrl-C or ``cancel.cancel()``
+    stops the run within about a second (KeyboardInterrupt / CancelledError);
+    calling train again resumes it.
+    """
+    tasks = list(tasks)
+    bar = _Progress(len(strategies) * len(tasks) * rounds * iterations * 2, title) if progress else None
+    if bar is not None:
+        on_iteration = bar.wrap_iteration(on_iteration)
+        on_snapshot = bar.wrap_snapshot(on_snapshot)
+    try:
+        return _core_train(
+            tasks, make_environment, list(strategies), str(out), rounds, iterations, trials, jobs, seed, fresh,
+            wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def evaluate(
+    tasks: Iterable[Task],
+    make_environment: EnvironmentFactory,
+    *,
+    store: str,
+    snapshots: int,
+    trials: int = 5,
+    jobs: int = 1,
+    seed: int = 0,
+    journal: str = "",
+    executor: Union[str, ExecutorConfig, None] = None,
+    cancel: Optional[Cancel] = None,
+) -> EvaluationResult:
+    """Scores the skills of one store at each snapshot 1..K over N trials (Algorithm 2); replays only.
+    With a ``journal`` a stopped evaluation resumes where it stopped."""
+    return _core_evaluate(list(tasks), make_environment, str(store), snapshots, trials, jobs, seed, journal,
+                          _executor_config(executor), cancel)
+
+
+class _Progress:
+    """A one-line text progress bar; carriage returns redraw it in terminals and notebooks alike."""
+
+    def __init__(self, total: int, title: str, width: int = 30) -> None:
+        import sys
+        import time
+
+        self.total, self.done, self.title, self.width = max(1, total), 0, title, width
+        self.stream, self.start, self.clock = sys.stderr, time.monotonic(), time.monotonic
+
+    def step(self, label: str) -> None:
+        self.done = min(self.total, self.done + 1)
+        filled = int(self.width * self.done / self.total)
+        elapsed = self.clock() - self.start
+        self.stream.write(f"\r{self.title}: [{'#' * filled}{'.' * (self.width - filled)}] "
+                          f"{self.done}/{self.total} {elapsed:5.0f}s {label[:40]:<40}")
+        self.stream.flush()
+
+    def wrap_iteration(self, user):
+        def on_iteration(strategy, record):
+            self.step(f"{strategy} train {record.task} #{record.iteration}")
+            if user is not None:
+                user(strategy, record)
+        return on_iteration
+
+    def wrap_snapshot(self, user):
+        def on_snapshot(strategy, task, snapshot, successes, trials):
+            self.step(f"{strategy} eval {task} @{snapshot}")
+            if user is not None:
+                user(strategy, task, snapshot, successes, trials)
+        return on_snapshot
+
+    def close(self) -> None:
+        self.stream.write("\n")
+        self.stream.flush()
+
+
+from ._core import _evaluate as _core_evaluate  # noqa: E402
+from ._core import _train as _core_train  # noqa: E402
