@@ -1,8 +1,0 @@
-"""The MuJoCo tabletop world and its task suite (``available`` is False in a build without MuJoCo)."""
-from ._core.sim import *  # noqa: F401,F403
-from ._core.sim import available, task_suite  # noqa: F401
-
-
-def tasks(directory: "str | None" = None) -> list:
-    """The task suite (vireskill.Task): the built-in 18 tasks, or every task file under `directory`."""
-    return task_suite(directory)
