@@ -32,5 +32,11 @@ print("installed package OK:", vireskill.__version__, vireskill.__file__)
 PY
 # A wheel, from the same (now warm) build directory.
 ( cd "$work/clone/python" && /usr/bin/python3 -m build --no-isolation --wheel --outdir "$work/dist" . >/dev/null )
-ls "$work"/dist/vireskill-*.whl
-unzip -l "$work"/dist/vireskill-*.whl | grep -E "_core.*\.so|libvireskill\.so|data/tasks/.*\.json|_core/__init__.pyi" | head -5
+/usr/bin/python3 - "$work"/dist/vireskill-*.whl <<'PY'
+import re, sys, zipfile
+names = zipfile.ZipFile(sys.argv[1]).namelist()
+for pattern in [r"vireskill/_core\..*\.so$", r"vireskill/libvireskill\.so", r"vireskill/data/tasks/.*\.json$",
+                r"vireskill/_core/__init__\.pyi$", r"vireskill/py\.typed$"]:
+    assert any(re.search(pattern, n) for n in names), f"the wheel lacks {pattern}"
+print("wheel OK:", sys.argv[1], len(names), "files")
+PY
