@@ -48,6 +48,21 @@ void define_models(py::module_& m) {
            }),
            py::arg("dimension") = 256);
 
+  py::class_<CallLog, std::shared_ptr<CallLog>>(m, "CallLog", "Model calls as JSON lines (a file, or in memory).")
+      .def(py::init([](std::optional<std::string> path, bool append) {
+             return path ? unwrap(CallLog::open(*path, append)) : CallLog::in_memory();
+           }),
+           py::arg("path") = std::nullopt, py::arg("append") = true)
+      .def_property_readonly("lines", &CallLog::lines)
+      .def_property_readonly("path", &CallLog::path)
+      .def("__len__", &CallLog::size);
+  // RecordingModel borrows its inner model: keep_alive ties the Python objects.
+  py::class_<RecordingModel, LanguageModel, std::shared_ptr<RecordingModel>>(
+      m, "RecordingModel", "Any model, every call recorded into a CallLog (replay it later with ReplayModel).")
+      .def(py::init([](LanguageModel& inner, std::shared_ptr<CallLog> log) {
+             return std::make_shared<RecordingModel>(inner, std::move(log));
+           }),
+           py::arg("model"), py::arg("log"), py::keep_alive<1, 2>());
   py::class_<ReplayModel, LanguageModel, std::shared_ptr<ReplayModel>>(
       m, "ReplayModel", "Answers from a call log (JSON lines) recorded earlier: a run replayed with no network.")
       .def(py::init([](const std::string& path) { return std::shared_ptr<ReplayModel>(unwrap(ReplayModel::open(path))); }),

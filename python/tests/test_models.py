@@ -37,9 +37,20 @@ def test_model_config_and_a_dead_endpoint():
         client.complete(empty)
 
 
-def test_replay_model_needs_its_log(tmp_path):
+def test_record_then_replay_with_no_model(tmp_path):
     with pytest.raises(vireskill.Error):
         vireskill.ReplayModel(str(tmp_path / "missing.jsonl"))
+    path = str(tmp_path / "calls.jsonl")
+    live = vireskill.testing.ScriptedModel().otherwise('composer("open gripper")\n# done\n')
+    log = vireskill.CallLog(path)
+    recorded = vireskill.LlmPlanner(vireskill.RecordingModel(live, log))
+    ctx = vireskill.PlanContext()
+    ctx.object_names = ["red block"]
+    plan = recorded.plan(TASK, ctx)
+    assert len(log) == 1 and '"phase":"plan"' in log.lines[0].replace(" ", "")
+    del log, recorded
+    replayed = vireskill.LlmPlanner(vireskill.ReplayModel(path)).plan(TASK, ctx)
+    assert replayed == plan  # the same answer, from the file
 
 
 def test_scripted_model_and_the_model_based_reflectors():

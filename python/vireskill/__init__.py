@@ -31,6 +31,7 @@ if _os.path.isdir(_packaged_tasks) and not _os.environ.get("VIRESKILL_TASKS_DIR"
 from . import errors
 from ._core import (  # noqa: F401 - the public API
     Aabb,
+    CallLog,
     Cancel,
     ChatMessage,
     ChatRequest,
@@ -64,6 +65,7 @@ from ._core import (  # noqa: F401 - the public API
     PointCloud,
     Pose,
     Provenance,
+    RecordingModel,
     Reflector,
     ReplayModel,
     Report,
