@@ -27,6 +27,7 @@ void define_errors(py::module_& m);
 void define_core(py::module_& m);
 void define_interfaces(py::module_& m);
 void define_voxel(py::module_& m);
+void define_motion(py::module_& m);
 void define_memory(py::module_& m);
 void define_models(py::module_& m);
 void define_planning(py::module_& m);

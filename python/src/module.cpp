@@ -11,6 +11,7 @@ PYBIND11_MODULE(_core, m) {
   vp::define_core(m);
   vp::define_interfaces(m);
   vp::define_voxel(m);
+  vp::define_motion(m);
   vp::define_memory(m);
   vp::define_models(m);
   vp::define_planning(m);

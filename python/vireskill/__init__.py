@@ -35,10 +35,12 @@ from ._core import (  # noqa: F401 - the public API
     Cancel,
     ChatMessage,
     ChatRequest,
+    CollisionWorld,
     Completion,
     Diagnosis,
     Embedder,
     EndEffectorState,
+    EnvelopeViolation,
     Environment,
     EvaluationResult,
     Executor,
@@ -53,6 +55,8 @@ from ._core import (  # noqa: F401 - the public API
     LmpContext,
     ModelConfig,
     ModelUsage,
+    MotionLimits,
+    MotionPlanner,
     ObjectObservation,
     OfflinePlanner,
     OpenAiClient,
@@ -72,6 +76,7 @@ from ._core import (  # noqa: F401 - the public API
     RetrievalHit,
     Retriever,
     Rollout,
+    SafetyEnvelope,
     LastFrameReflector,
     SceneInfo,
     SceneState,
@@ -93,6 +98,7 @@ from ._core import (  # noqa: F401 - the public API
     Waypoint,
     __version__,
     error_code_names,
+    time_parametrise,
 )
 from . import sim, testing  # noqa: E402,F401 - vireskill.sim, vireskill.testing
 from .errors import (  # noqa: F401 - Error and its families at the top level

@@ -1,0 +1,106 @@
+// Motion: the collision world, the OMPL motion planner, time
+// parametrisation and the safety envelope, for a Python host's own stack.
+// Planners and envelopes borrow their world: keep_alive ties the objects.
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include "python/src/bindings.hpp"
+#include "vireskill/motion/collision_world.hpp"
+#include "vireskill/motion/motion_planner.hpp"
+#include "vireskill/motion/safety_envelope.hpp"
+#include "vireskill/motion/time_parametrisation.hpp"
+
+namespace vireskill::python {
+
+void define_motion(py::module_& m) {
+  py::class_<MotionLimits>(m, "MotionLimits", "Speed and acceleration limits of the tool centre point.")
+      .def(py::init<>())
+      .def_readwrite("max_linear_speed", &MotionLimits::max_linear_speed)
+      .def_readwrite("max_angular_speed", &MotionLimits::max_angular_speed)
+      .def_readwrite("max_linear_acceleration", &MotionLimits::max_linear_acceleration)
+      .def_readwrite("max_angular_acceleration", &MotionLimits::max_angular_acceleration);
+
+  py::class_<CollisionWorld, std::shared_ptr<CollisionWorld>>(m, "CollisionWorld",
+                                                             "Obstacles for planning (FCL). Not thread-safe while changed.")
+      .def(py::init([](const Aabb& workspace, std::optional<double> table_height, double safety_margin, double voxel_size) {
+             CollisionWorldOptions o;
+             o.workspace = workspace;
+             o.table_height = table_height;
+             o.safety_margin = safety_margin;
+             o.voxel_size = voxel_size;
+             return std::make_shared<CollisionWorld>(unwrap(CollisionWorld::create(o)));
+           }),
+           py::arg("workspace"), py::arg("table_height") = std::nullopt, py::arg("safety_margin") = 0.005,
+           py::arg("voxel_size") = 0.01)
+      .def("add_box", [](CollisionWorld& w, const std::string& name, const Aabb& box) { unwrap(w.add_box(name, box)); },
+           py::arg("name"), py::arg("box"))
+      .def("add_object", [](CollisionWorld& w, const ObjectObservation& o) { unwrap(w.add_object(o)); }, py::arg("object"))
+      .def("remove", [](CollisionWorld& w, const std::string& name) { unwrap(w.remove(name)); }, py::arg("name"))
+      .def("allow_contact", [](CollisionWorld& w, const std::string& name) { unwrap(w.allow_contact(name)); }, py::arg("name"))
+      .def("__contains__", [](const CollisionWorld& w, const std::string& name) { return w.contains(name); })
+      .def_property_readonly("entity_names", &CollisionWorld::entity_names)
+      .def("first_collision",
+           [](const CollisionWorld& w, const Pose& tcp, double opening) { return w.first_collision(tcp, opening); },
+           py::arg("tcp"), py::arg("opening") = 1.0, "The first entity the gripper touches at `tcp`, or None.");
+
+  py::class_<MotionPlanner, std::shared_ptr<MotionPlanner>>(m, "MotionPlanner",
+                                                           "Collision-free paths through waypoints (OMPL over FCL).")
+      .def(py::init([](const CollisionWorld& world, const std::string& planner, double time_budget, std::uint64_t seed,
+                       bool simplify) {
+             MotionPlannerOptions o;
+             o.planner = planner;
+             o.time_budget = time_budget;
+             o.seed = seed;
+             o.simplify = simplify;
+             return std::make_shared<MotionPlanner>(unwrap(MotionPlanner::create(world, o)));
+           }),
+           py::arg("world"), py::arg("planner") = "RRTConnect", py::arg("time_budget") = 1.0, py::arg("seed") = 1,
+           py::arg("simplify") = true, py::keep_alive<1, 2>())
+      .def("plan",
+           [](const MotionPlanner& p, const Trajectory& waypoints, const Cancel* cancel) {
+             return unwrap(interruptible(cancel, [&](std::stop_token stop) {
+               CallControl c;
+               c.stop = stop;
+               return p.plan(waypoints, c);
+             }));
+           },
+           py::arg("waypoints"), py::arg("cancel") = nullptr,
+           "Detours inserted around obstacles; every waypoint kept (the first is the current pose). Untimed.");
+
+  m.def("time_parametrise",
+        [](const Trajectory& path, const MotionLimits& limits, double limit_fraction) {
+          TimeParametrisationOptions o;
+          o.limits = limits;
+          o.limit_fraction = limit_fraction;
+          return unwrap(time_parametrise(path, o));
+        },
+        py::arg("path"), py::arg("limits") = MotionLimits{}, py::arg("limit_fraction") = 0.95,
+        "Samples and times a path under the limits (time_from_start set; first sample at t = 0).");
+
+  py::class_<EnvelopeViolation>(m, "EnvelopeViolation", "Why a trajectory was refused: the waypoint, the rule, the numbers.")
+      .def_readonly("waypoint", &EnvelopeViolation::waypoint)
+      .def_readonly("rule", &EnvelopeViolation::rule)
+      .def_readonly("detail", &EnvelopeViolation::detail)
+      .def("__repr__", [](const EnvelopeViolation& v) {
+        return "EnvelopeViolation(waypoint " + std::to_string(v.waypoint) + ", " + v.rule + ": " + v.detail + ")";
+      });
+  py::class_<SafetyEnvelope, std::shared_ptr<SafetyEnvelope>>(m, "SafetyEnvelope",
+                                                             "The last check before a trajectory reaches the robot.")
+      .def(py::init([](const Aabb& workspace, std::optional<double> table_height, const MotionLimits& limits,
+                       double max_step_distance, const CollisionWorld* world) {
+             SafetyEnvelopeConfig c;
+             c.workspace = workspace;
+             c.table_height = table_height;
+             c.limits = limits;
+             c.max_step_distance = max_step_distance;
+             return std::make_shared<SafetyEnvelope>(unwrap(SafetyEnvelope::create(c, world)));
+           }),
+           py::arg("workspace"), py::arg("table_height") = std::nullopt, py::arg("limits") = MotionLimits{},
+           py::arg("max_step_distance") = 0.05, py::arg("world") = nullptr, py::keep_alive<1, 6>())
+      .def("first_violation", &SafetyEnvelope::first_violation, py::arg("trajectory"),
+           "None when the trajectory passes, else the first EnvelopeViolation.")
+      .def("validate", [](const SafetyEnvelope& e, const Trajectory& t) { unwrap(e.validate(t)); }, py::arg("trajectory"),
+           "Raises PlanningError (envelope_violation) naming the waypoint and rule.");
+}
+
+}  // namespace vireskill::python
