@@ -26,6 +26,12 @@ Result<ModelConfig> model_config_of(const char* config_json) {
   return c;
 }
 
+Result<std::shared_ptr<OpenAiEndpoint>> endpoint_of(const char* config_json) {
+  auto config = model_config_of(config_json);
+  if (!config) return std::move(config).error();
+  return OpenAiEndpoint::create(*config);
+}
+
 namespace {
 
 class HostEmbedder final : public Embedder {
@@ -131,9 +137,7 @@ int vsk_embedder_create_openai(vsk_embedder** out, const char* config_json) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out);
     *out = nullptr;
-    auto config = model_config_of(config_json);
-    if (!config) return set_error(config.error());
-    auto endpoint = OpenAiEndpoint::create(*config);
+    auto endpoint = endpoint_of(config_json);
     if (!endpoint) return set_error(endpoint.error());
     *out = new vsk_embedder{std::make_shared<OpenAiEmbedder>(std::move(*endpoint))};
     return VSK_OK;

@@ -11,6 +11,7 @@
 #include "vireskill/core/trajectory.hpp"
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/models/model_config.hpp"
+#include "vireskill/models/openai_client.hpp"
 
 namespace vireskill::capi {
 
@@ -40,5 +41,7 @@ bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out);
 
 /// A model config from JSON (validated), or from the environment for NULL.
 Result<ModelConfig> model_config_of(const char* config_json);
+/// The OpenAI-compatible endpoint of such a config (makes no call).
+Result<std::shared_ptr<OpenAiEndpoint>> endpoint_of(const char* config_json);
 
 }  // namespace vireskill::capi

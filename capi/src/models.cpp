@@ -85,9 +85,7 @@ int vsk_language_model_create_openai(vsk_language_model** out, const char* confi
   return guarded([&]() -> int {
     VSK_REQUIRE(out);
     *out = nullptr;
-    auto config = model_config_of(config_json);
-    if (!config) return set_error(config.error());
-    auto endpoint = OpenAiEndpoint::create(*config);
+    auto endpoint = endpoint_of(config_json);
     if (!endpoint) return set_error(endpoint.error());
     *out = new vsk_language_model{std::make_shared<OpenAiClient>(std::move(*endpoint))};
     return VSK_OK;

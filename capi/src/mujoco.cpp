@@ -68,11 +68,13 @@ bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out) {
 using namespace vireskill;
 using namespace vireskill::capi;
 
+#if !VSK_HAVE_MUJOCO
 namespace {
 int no_mujoco() {
   return set_error(ErrorCode::unsupported, "this libvireskill_c was built without MuJoCo (vsk_have_mujoco() == 0)");
 }
 }  // namespace
+#endif
 
 extern "C" {
 

@@ -25,17 +25,6 @@ int store_reflector(vsk_reflector** out, Made&& made) {
   return VSK_OK;
 }
 
-json usage_value(const std::map<std::string, ModelUsage>& usage) {
-  json u = json::object();
-  for (const auto& [phase, m] : usage)
-    u[phase] = {{"calls", m.calls},
-                {"failed", m.failed},
-                {"prompt_tokens", m.prompt_tokens},
-                {"completion_tokens", m.completion_tokens},
-                {"seconds", m.seconds}};
-  return u;
-}
-
 }  // namespace
 
 extern "C" {
@@ -159,7 +148,7 @@ int vsk_reflector_diagnose(char** out_reflection_json, vsk_reflector* reflector,
     if (!skill) return set_error(skill.error());
     auto r = reflector->reflector->diagnose(*task, *skill, rollout->rollout, control_of(cancel));
     if (!r) return set_error(r.error());
-    *out_reflection_json = duplicate(dump({{"diagnosis", jd::to_value(r->diagnosis)}, {"usage", usage_value(r->usage)}}));
+    *out_reflection_json = duplicate(dump({{"diagnosis", jd::to_value(r->diagnosis)}, {"usage", jd::usage_to_value(r->usage)}}));
     return VSK_OK;
   });
 }

@@ -98,6 +98,17 @@ Aabb aabb_from(const json& j, const std::string& path) {
   return {vec3(field(j, "min", path), path + ".min"), vec3(field(j, "max", path), path + ".max")};
 }
 
+json usage_to_value(const std::map<std::string, ModelUsage>& usage) {
+  json u = json::object();
+  for (const auto& [phase, x] : usage)
+    u[phase] = {{"calls", x.calls},
+                {"failed", x.failed},
+                {"prompt_tokens", x.prompt_tokens},
+                {"completion_tokens", x.completion_tokens},
+                {"seconds", x.seconds}};
+  return u;
+}
+
 json scene_state_to_value(const SceneState& s) {
   json objects = json::array();
   for (const auto& o : s.objects) objects.push_back({{"name", o.name}, {"pose", pose_to_value(o.pose)}, {"aabb", aabb_to_value(o.aabb)}});

@@ -20,6 +20,7 @@
 
 #include "vireskill/core/json.hpp"
 #include "vireskill/core/observation.hpp"
+#include "vireskill/core/usage.hpp"
 #include "vireskill/export.hpp"
 
 namespace vireskill::json_detail {
@@ -49,6 +50,8 @@ VIRESKILL_EXPORT Pose pose_from(const json& j, const std::string& path);
 VIRESKILL_EXPORT json aabb_to_value(const Aabb& box);
 VIRESKILL_EXPORT Aabb aabb_from(const json& j, const std::string& path);
 VIRESKILL_EXPORT json scene_state_to_value(const SceneState& state);
+/// {phase: {"calls", "failed", "prompt_tokens", "completion_tokens", "seconds"}}
+VIRESKILL_EXPORT json usage_to_value(const std::map<std::string, ModelUsage>& usage);
 VIRESKILL_EXPORT SceneState scene_state_from(const json& j, const std::string& path);
 
 // ---- the path-precise reader ------------------------------------------------

@@ -5,18 +5,6 @@
 namespace vireskill::loop::detail {
 using nlohmann::json;
 
-namespace {
-json usage_value(const std::map<std::string, ModelUsage>& usage) {
-  json u = json::object();
-  for (const auto& [phase, x] : usage)
-    u[phase] = {{"calls", x.calls},
-                {"prompt_tokens", x.prompt_tokens},
-                {"completion_tokens", x.completion_tokens},
-                {"seconds", x.seconds},
-                {"failed", x.failed}};
-  return u;
-}
-}  // namespace
 
 json to_value(const IterationRecord& r) {
   json j = {{"task", r.task},
@@ -29,7 +17,7 @@ json to_value(const IterationRecord& r) {
             {"skill_hash", r.skill_hash},
             {"stored_version", r.stored_version},
             {"action", std::string(to_string(r.action))},
-            {"usage", usage_value(r.usage)},
+            {"usage", json_detail::usage_to_value(r.usage)},
             {"seconds", r.seconds}};
   j["diagnosis"] = r.diagnosis ? json_detail::to_value(*r.diagnosis) : json(nullptr);
   j["error"] = r.error ? json_detail::to_value(*r.error) : json(nullptr);
