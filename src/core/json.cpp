@@ -88,7 +88,9 @@ Pose pose_from(const json& j, const std::string& path) {
   p.position = vec3(field(j, "position", path), path + ".position");
   const json& q = array(field(j, "orientation", path), path + ".orientation");
   if (q.size() != 4) fail(path + ".orientation", "expected 4 numbers (w, x, y, z)");
-  p.orientation = Eigen::Quaterniond(num(q[0], path), num(q[1], path), num(q[2], path), num(q[3], path));
+  const std::string qp = path + ".orientation";
+  p.orientation = Eigen::Quaterniond(num(q[0], element_path(qp, 0)), num(q[1], element_path(qp, 1)),
+                                     num(q[2], element_path(qp, 2)), num(q[3], element_path(qp, 3)));
   return p;
 }
 json aabb_to_value(const Aabb& b) {
@@ -156,7 +158,8 @@ SceneState scene_state_from(const json& j, const std::string& path) {
   if (const json* ee = optional_field(j, "end_effector")) {
     const std::string p = path + ".end_effector";
     s.end_effector.pose = pose_from(field(*ee, "pose", p), p + ".pose");
-    if (const json* g = optional_field(*ee, "gripper_opening")) s.end_effector.gripper_opening = num(*g, p + ".gripper_opening");
+    if (const json* g = optional_field(*ee, "gripper_opening"))
+      s.end_effector.gripper_opening = num_in(*g, p + ".gripper_opening", 0.0, 1.0);
     if (const json* h = optional_field(*ee, "holding")) s.end_effector.holding = str(*h, p + ".holding");
   }
   return s;

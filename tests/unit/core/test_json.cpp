@@ -184,3 +184,23 @@ TEST_CASE("Step end states round-trip through rollout JSON", "[core][json]") {
   REQUIRE_FALSE(bad.ok());
   CHECK(bad.error().message.find("rollout.steps[0].end_state.contacts[0]") != std::string::npos);
 }
+
+TEST_CASE("Scene states: errors name the element, values are range-checked", "[core][json]") {
+  const auto step = [](const std::string& end_state) {
+    return rollout_from_json(R"({"success": false, "steps": [{"step_index": 0, "end_state": )" + end_state + "}]}");
+  };
+  // A quaternion element that is not a number is named by its index.
+  auto q = step(R"({"objects": [{"name": "cup", "pose": {"position": [0, 0, 0], "orientation": [1, 0, "x", 0]},
+                                 "aabb": {"min": [0, 0, 0], "max": [1, 1, 1]}}]})");
+  REQUIRE_FALSE(q.ok());
+  CHECK(q.error().message.find("objects[0].pose.orientation[2]") != std::string::npos);
+  // The gripper opening is a fraction.
+  auto g = step(R"({"end_effector": {"pose": {"position": [0, 0, 0], "orientation": [1, 0, 0, 0]}, "gripper_opening": 3}})");
+  REQUIRE_FALSE(g.ok());
+  CHECK(g.error().message.find("end_effector.gripper_opening") != std::string::npos);
+  // A number or an array is not an (empty) state.
+  auto n = step("5");
+  REQUIRE_FALSE(n.ok());
+  CHECK(n.error().code == ErrorCode::parse_error);
+  CHECK(step("null").ok());  // null: no end state
+}
