@@ -35,12 +35,7 @@ target_link_libraries(vireskill_c
   PRIVATE vireskill::vireskill $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:vireskill_warnings>)
 # With the MuJoCo world, vsk_environment_create_mujoco and vsk_task_suite work;
 # without it they return VSK_EUNSUPPORTED (the ABI is the same either way).
-if(TARGET vireskill_mujoco)
-  target_link_libraries(vireskill_c PRIVATE vireskill::mujoco)
-  target_compile_definitions(vireskill_c PRIVATE VSK_HAVE_MUJOCO=1)
-else()
-  target_compile_definitions(vireskill_c PRIVATE VSK_HAVE_MUJOCO=0)
-endif()
+vireskill_use_mujoco_world(vireskill_c)
 
 install(TARGETS vireskill_c EXPORT vireskillTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}

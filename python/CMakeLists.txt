@@ -25,12 +25,7 @@ endif()
 target_include_directories(vireskill_python PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(vireskill_python PRIVATE vireskill::vireskill vireskill::testing nlohmann_json::nlohmann_json
                                                vireskill_warnings)
-if(TARGET vireskill_mujoco)
-  target_link_libraries(vireskill_python PRIVATE vireskill::mujoco)
-  target_compile_definitions(vireskill_python PRIVATE VIRESKILL_PYTHON_HAVE_MUJOCO=1)
-else()
-  target_compile_definitions(vireskill_python PRIVATE VIRESKILL_PYTHON_HAVE_MUJOCO=0)
-endif()
+vireskill_use_mujoco_world(vireskill_python)
 
 file(GLOB _py_files CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/*.py ${CMAKE_CURRENT_SOURCE_DIR}/vireskill/py.typed)
 # The extension's typing stubs (python/generate_stubs.py writes them; python:stubs_current checks them).

@@ -79,5 +79,17 @@ if(VIRESKILL_BUILD_MUJOCO AND mujoco_FOUND)
   add_subdirectory(sim)
 endif()
 
+# vireskill_use_mujoco_world(<target>): links the MuJoCo world when it is
+# built and defines VIRESKILL_HAVE_MUJOCO to 1 or 0 (the C ABI and the Python
+# extension have the same surface either way; without it they say so).
+function(vireskill_use_mujoco_world target)
+  if(TARGET vireskill_mujoco)
+    target_link_libraries(${target} PRIVATE vireskill::mujoco)
+    target_compile_definitions(${target} PRIVATE VIRESKILL_HAVE_MUJOCO=1)
+  else()
+    target_compile_definitions(${target} PRIVATE VIRESKILL_HAVE_MUJOCO=0)
+  endif()
+endfunction()
+
 # The command line (after the MuJoCo world, which it drives).
 add_subdirectory(cli)

@@ -99,7 +99,7 @@ class HostEnvironment final : public Environment {
 
   Result<FollowReport> follow(const Trajectory& trajectory, int step_index) override {
     const char* out = nullptr;
-    const std::string text = jd::json(trajectory_value(trajectory)).dump();
+    const std::string text = dump(trajectory_value(trajectory));
     if (int rc = v_.follow(v_.user_data, text.c_str(), step_index, &out)) return host_error("follow", rc);
     return read_json<FollowReport>("follow", out, [&](const json& j) {
       FollowReport r;

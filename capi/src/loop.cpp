@@ -44,11 +44,17 @@ Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::s
   });
 }
 
-/// The run's executor settings: the MuJoCo world's when the factory is ours,
-/// then the config's "executor" object over them.
-lmp::VoxelExecutorConfig run_executor_config(const jd::json& v, const std::string& path, vsk_environment_factory make) {
+/// The executor settings a run starts from: the MuJoCo world's when the
+/// factory is ours (a host using it need not know its table and gripper).
+lmp::VoxelExecutorConfig base_executor_config(vsk_environment_factory make) {
   lmp::VoxelExecutorConfig base;
   if (make == &vsk_mujoco_environment_factory) mujoco_executor_preset(base);
+  return base;
+}
+
+/// A run config's "executor" object over `base`; throws ReadError (inside jd::read).
+lmp::VoxelExecutorConfig read_executor_config(const jd::json& v, const std::string& path,
+                                              const lmp::VoxelExecutorConfig& base) {
   auto c = executor_config(&v, path, base);
   if (!c) throw jd::ReadError(c.error().message);
   return *c;
@@ -218,6 +224,8 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     auto doc = jd::parse(config_json);
     if (!doc) return set_error(doc.error());
     loop::StudyOptions so;
+    const lmp::VoxelExecutorConfig base = base_executor_config(options.make_environment);
+    so.executor = base;
     std::vector<Task> tasks;
     const jd::json& j = *doc;
     auto read = jd::read([&]() -> Result<void> {
@@ -239,7 +247,7 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
         else if (key == "fresh") so.fresh = jd::boolean(v, p);
         else if (key == "wait") so.wait = jd::boolean(v, p);
         else if (key == "title") so.title = jd::str(v, p);
-        else if (key == "executor") so.executor = run_executor_config(v, p, options.make_environment);
+        else if (key == "executor") so.executor = read_executor_config(v, p, base);
         else if (key == "models") {
           auto c = model_config_from_json(dump(v));
           if (!c) jd::fail(p, c.error().message);
@@ -253,8 +261,6 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
       return ok();
     }, "run config");
     if (!read) return set_error(read.error());
-    if (!jd::optional_field(j, "executor") && options.make_environment == &vsk_mujoco_environment_factory)
-      mujoco_executor_preset(so.executor);
     so.control = control_of(options.cancel);
     if (options.model) so.model = options.model->model;
     so.notes = std::string("World: a host environment (C ABI).") +
@@ -286,7 +292,8 @@ int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_
     if (!doc) return set_error(doc.error());
     std::string store_path;
     std::vector<Task> tasks;
-    lmp::VoxelExecutorConfig executor;
+    const lmp::VoxelExecutorConfig base = base_executor_config(options.make_environment);
+    lmp::VoxelExecutorConfig executor = base;
     loop::EvaluatorOptions eo;
     eo.snapshots = 0;
     auto read = jd::read([&]() -> Result<void> {
@@ -300,7 +307,7 @@ int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_
         else if (key == "jobs") eo.jobs = static_cast<int>(jd::num_in(v, p, 1, 64));
         else if (key == "seed") eo.seed = static_cast<std::uint64_t>(jd::num_in(v, p, 0, 9.0e15));
         else if (key == "journal") eo.journal = jd::str(v, p);
-        else if (key == "executor") executor = run_executor_config(v, p, options.make_environment);
+        else if (key == "executor") executor = read_executor_config(v, p, base);
         else return false;
         return true;
       });
@@ -309,8 +316,6 @@ int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_
       return ok();
     }, "evaluation config");
     if (!read) return set_error(read.error());
-    if (!jd::optional_field(*doc, "executor") && options.make_environment == &vsk_mujoco_environment_factory)
-      mujoco_executor_preset(executor);
 
     SqliteStoreOptions store_options;
     store_options.path = store_path;

@@ -35,7 +35,7 @@ class HostModel final : public LanguageModel {
 
  protected:
   Result<Completion> do_complete(const ChatRequest& request) override {
-    const std::string text = request_value(request).dump(-1, ' ', false, json::error_handler_t::replace);
+    const std::string text = dump(request_value(request));
     const char* reply = nullptr;
     const auto t0 = Clock::now();
     if (int rc = v_.complete(v_.user_data, text.c_str(), &reply))

@@ -3,7 +3,7 @@
 #include "capi/src/json_forms.hpp"
 #include "vireskill/core/json.hpp"
 
-#if VSK_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
 #include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
@@ -11,7 +11,7 @@
 
 namespace vireskill::capi {
 
-#if VSK_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
 namespace {
 
 Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
@@ -54,7 +54,7 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
 #endif
 
 bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out) {
-#if VSK_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
   out = sim::executor_config();
   return true;
 #else
@@ -68,7 +68,7 @@ bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out) {
 using namespace vireskill;
 using namespace vireskill::capi;
 
-#if !VSK_HAVE_MUJOCO
+#if !VIRESKILL_HAVE_MUJOCO
 namespace {
 int no_mujoco() {
   return set_error(ErrorCode::unsupported, "this libvireskill_c was built without MuJoCo (vsk_have_mujoco() == 0)");
@@ -78,13 +78,13 @@ int no_mujoco() {
 
 extern "C" {
 
-int vsk_have_mujoco(void) { return VSK_HAVE_MUJOCO ? 1 : 0; }
+int vsk_have_mujoco(void) { return VIRESKILL_HAVE_MUJOCO ? 1 : 0; }
 
 int vsk_environment_create_mujoco(vsk_environment** out, const char* options_json) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out);
     *out = nullptr;
-#if VSK_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
     auto options = mujoco_options_from(options_json);
     if (!options) return set_error(options.error());
     auto env = sim::MujocoEnvironment::create(*options);
@@ -106,7 +106,7 @@ int vsk_task_suite(char** out_tasks_json, const char* directory) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out_tasks_json);
     *out_tasks_json = nullptr;
-#if VSK_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
     auto defs = directory ? sim::load_task_directory(directory) : sim::load_builtin_suite();
     if (!defs) return set_error(defs.error());
     json a = json::array();

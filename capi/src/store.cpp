@@ -65,7 +65,7 @@ int vsk_skill_store_history(char** out_json, vsk_skill_store* store, const char*
     VSK_REQUIRE(task_id);
     auto h = store->store->history(task_id);
     if (!h) return set_error(h.error());
-    jd::json a = jd::json::array();
+    json a = json::array();
     for (const auto& v : *h)
       a.push_back({{"version", v.version},
                    {"iterations", v.iterations},
@@ -73,7 +73,7 @@ int vsk_skill_store_history(char** out_json, vsk_skill_store* store, const char*
                    {"trials", v.trials},
                    {"successes", v.successes},
                    {"strategy", v.provenance.strategy}});
-    *out_json = duplicate(a.dump(-1, ' ', false, jd::json::error_handler_t::replace));
+    *out_json = duplicate(dump(a));
     return VSK_OK;
   });
 }
@@ -85,7 +85,7 @@ int vsk_skill_store_tasks(char** out_json, vsk_skill_store* store) {
     VSK_REQUIRE(store);
     auto t = store->store->tasks();
     if (!t) return set_error(t.error());
-    *out_json = duplicate(jd::json(*t).dump(-1, ' ', false, jd::json::error_handler_t::replace));
+    *out_json = duplicate(dump(json(*t)));
     return VSK_OK;
   });
 }

@@ -194,4 +194,16 @@ static vsk_environment_vtable c_world_vtable(c_world* w) {
   return v;
 }
 
+/* A vsk_environment_factory: a new world per call, owned by the environment
+ * handle (its destroy frees it). The loop's workers each make one. */
+static int c_world_factory(void* user_data, vsk_environment** out) {
+  (void)user_data;
+  c_world* w = (c_world*)malloc(sizeof(c_world));
+  if (!w) return 12;
+  c_world_init(w);
+  vsk_environment_vtable v = c_world_vtable(w);
+  v.destroy = free; /* the environment owns its world */
+  return vsk_environment_create(out, &v);
+}
+
 #endif /* VIRESKILL_EXAMPLES_C_WORLD_H */

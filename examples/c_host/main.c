@@ -22,17 +22,6 @@ static int check(int rc, const char* what) {
   return rc == VSK_OK;
 }
 
-/* The loop makes one world per worker through this factory. */
-static int make_world(void* user_data, vsk_environment** out) {
-  (void)user_data;
-  c_world* w = (c_world*)malloc(sizeof(c_world));
-  if (!w) return 12;
-  c_world_init(w);
-  vsk_environment_vtable v = c_world_vtable(w);
-  v.destroy = free; /* the environment owns its world */
-  return vsk_environment_create(out, &v);
-}
-
 static void on_progress(void* user_data, const char* event_json) {
   (void)user_data;
   printf("  progress %s\n", event_json);
@@ -84,7 +73,7 @@ int main(int argc, char** argv) {
            "\"trials\": 2, \"fresh\": true}",
            kTask, out_dir);
   vsk_run_options options = VSK_RUN_OPTIONS_INIT;
-  options.make_environment = make_world;
+  options.make_environment = c_world_factory;
   options.progress = on_progress;
   char* report = NULL;
   if (!check(vsk_train(&report, config, &options), "train")) return 1;

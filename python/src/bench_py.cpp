@@ -8,7 +8,6 @@
 
 #include "python/src/bindings.hpp"
 #include "vireskill/core/environment.hpp"
-#include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/voxel/value_map_optimiser.hpp"
 
 namespace vireskill::python {

@@ -159,6 +159,17 @@ Result<T> from_python(const std::string& who, F&& body) {
   }
 }
 
+/// A Python object that C++ copies around (a callback in a std::function)
+/// and destroys on threads without the GIL: the last copy releases it under
+/// the GIL.
+template <class T>
+std::shared_ptr<T> held_under_gil(T object) {
+  return std::shared_ptr<T>(new T(std::move(object)), [](T* p) {
+    py::gil_scoped_acquire gil;
+    delete p;
+  });
+}
+
 /// A C++ owner for an object implemented in Python: the pointer stays valid
 /// while the Python object lives, and the shared_ptr holds a reference to it
 /// (released under the GIL).

@@ -448,12 +448,7 @@ class OwnedEnvironment final : public Environment {
 }  // namespace
 
 loop::EnvironmentFactory environment_factory(py::object make) {
-  // Copies of the factory are destroyed on C++ threads without the GIL: the
-  // callable is released under the GIL by the last copy's deleter.
-  std::shared_ptr<py::object> holder(new py::object(std::move(make)), [](py::object* o) {
-    py::gil_scoped_acquire gil;
-    delete o;
-  });
+  auto holder = held_under_gil(std::move(make));
   return [holder]() -> Result<std::unique_ptr<Environment>> {
     return from_python<std::unique_ptr<Environment>>("the environment factory", [&] {
       py::object env = (*holder)();

@@ -17,7 +17,7 @@
 #include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 
-#if VIRESKILL_PYTHON_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
 #include "vireskill/sim/executor_config.hpp"
 #endif
 
@@ -28,7 +28,7 @@ lmp::VoxelExecutorConfig executor_config(const std::string& preset, std::optiona
                                          std::optional<int> map_size) {
   lmp::VoxelExecutorConfig c;
   if (preset == "mujoco") {
-#if VIRESKILL_PYTHON_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
     c = sim::executor_config();
 #else
     raise(Error{ErrorCode::unsupported, "this vireskill was built without MuJoCo"});
@@ -46,10 +46,7 @@ lmp::VoxelExecutorConfig executor_config(const std::string& preset, std::optiona
 template <class... Args>
 std::function<void(Args...)> callback(std::optional<py::function> f, const char* who) {
   if (!f) return {};
-  auto holder = std::shared_ptr<py::function>(new py::function(std::move(*f)), [](py::function* p) {
-    py::gil_scoped_acquire gil;
-    delete p;
-  });
+  auto holder = held_under_gil(std::move(*f));
   return [holder, who](Args... args) {
     py::gil_scoped_acquire gil;
     try {

@@ -5,7 +5,7 @@
 
 #include "python/src/bindings.hpp"
 
-#if VIRESKILL_PYTHON_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 #endif
@@ -14,7 +14,7 @@ namespace vireskill::python {
 
 void define_sim(py::module_& root) {
   py::module_ m = root.def_submodule("sim", "The MuJoCo world and its task suite.");
-#if VIRESKILL_PYTHON_HAVE_MUJOCO
+#if VIRESKILL_HAVE_MUJOCO
   m.attr("available") = true;
   py::class_<sim::RenderedView>(m, "RenderedView",
                                 "One camera render: color (Frame), depth (H, W) float32 metres (inf: background),\n"

@@ -101,6 +101,8 @@ from ._core import (  # noqa: F401 - the public API
     time_parametrise,
 )
 from . import sim, testing  # noqa: E402,F401 - vireskill.sim, vireskill.testing
+from ._core import _evaluate as _core_evaluate
+from ._core import _train as _core_train
 from .errors import (  # noqa: F401 - Error and its families at the top level
     BusyError,
     CancelledError,
@@ -234,6 +236,3 @@ class _Progress:
         self.stream.write("\n")
         self.stream.flush()
 
-
-from ._core import _evaluate as _core_evaluate  # noqa: E402
-from ._core import _train as _core_train  # noqa: E402

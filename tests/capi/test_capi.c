@@ -9,23 +9,9 @@
 #include <string.h>
 
 #include "c_world.h"
+#include "check.h"
 #include "vireskill/vireskill.h"
 
-static int passed = 0, failed = 0;
-#define CHECK(cond)                                                                 \
-  do {                                                                              \
-    if (cond) {                                                                     \
-      ++passed;                                                                     \
-    } else {                                                                        \
-      ++failed;                                                                     \
-      fprintf(stderr, "%s:%d: CHECK(%s) failed; last error: %s\n", __FILE__, __LINE__, #cond, \
-              vsk_last_error_message());                                            \
-    }                                                                               \
-  } while (0)
-
-static const char* kTask =
-    "{\"id\": \"c/block_on_plate\", \"description\": \"put the red block on the plate\", \"suite\": \"c\", "
-    "\"group\": \"object\"}";
 
 static void test_conventions(void) {
   CHECK(vsk_version_number() == VSK_VERSION_NUMBER);
@@ -269,16 +255,6 @@ static void test_two_threads(void) {
   CHECK(vsk_last_error_code() == VSK_OK); /* the threads' failures stayed theirs */
 }
 
-static int make_world(void* user_data, vsk_environment** out) {
-  c_world* w = (c_world*)malloc(sizeof(c_world));
-  if (!w) return 12;
-  c_world_init(w);
-  vsk_environment_vtable v = c_world_vtable(w);
-  v.destroy = free; /* the environment owns its world */
-  (void)user_data;
-  return vsk_environment_create(out, &v);
-}
-
 static int progress_events = 0;
 static void on_progress(void* user_data, const char* event_json) {
   (void)user_data;
@@ -287,7 +263,7 @@ static void on_progress(void* user_data, const char* event_json) {
 
 static int stop_after_first(void* user_data, vsk_environment** out) {
   vsk_cancel_request((vsk_cancel*)user_data);  /* the run is stopped as soon as it starts */
-  return make_world(NULL, out);
+  return c_world_factory(NULL, out);
 }
 
 static void test_train(const char* dir) {
@@ -304,7 +280,7 @@ static void test_train(const char* dir) {
   o.struct_size = sizeof o + 8;
   CHECK(vsk_train(&report, config, &o) == VSK_EVERSION);
   o.struct_size = sizeof o;
-  o.make_environment = make_world;
+  o.make_environment = c_world_factory;
   o.progress = on_progress;
   CHECK(vsk_train(&report, "{\"strategies\": [\"vireskill\"]}", &o) == VSK_EPARSE);
   CHECK(strstr(vsk_last_error_message(), "$.tasks") != NULL);

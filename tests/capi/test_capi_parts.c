@@ -11,31 +11,9 @@
 #include <string.h>
 
 #include "c_world.h"
+#include "check.h"
 #include "vireskill/vireskill.h"
 
-static int passed = 0, failed = 0;
-#define CHECK(cond)                                                                               \
-  do {                                                                                            \
-    if (cond) {                                                                                   \
-      ++passed;                                                                                   \
-    } else {                                                                                      \
-      ++failed;                                                                                   \
-      fprintf(stderr, "%s:%d: CHECK(%s) failed; last error: %s\n", __FILE__, __LINE__, #cond,     \
-              vsk_last_error_message());                                                          \
-    }                                                                                             \
-  } while (0)
-#define HAS(text, part) ((text) != NULL && strstr((text), (part)) != NULL)
-/* CHECK that also shows the JSON a failed expectation was about. */
-#define CHECK_JSON(cond, json)                                                  \
-  do {                                                                          \
-    int before_ = failed;                                                       \
-    CHECK(cond);                                                                \
-    if (failed != before_) fprintf(stderr, "  json: %.600s\n", (json) ? (json) : "(null)"); \
-  } while (0)
-
-static const char* kTask =
-    "{\"id\": \"c/block_on_plate\", \"description\": \"put the red block on the plate\", \"suite\": \"c\", "
-    "\"group\": \"object\"}";
 static const char* kSkillA =
     "{\"task_id\": \"c/drawer\", \"task_description\": \"open the top drawer\", \"plan\": [\"grasp the top "
     "drawer handle\", \"move the gripper back 20cm\", \"open gripper\"], \"code\": []}";
@@ -331,7 +309,7 @@ static void test_motion(void) {
   char* trajectory = NULL;
   CHECK(vsk_motion_planner_plan(&trajectory, planner, request, NULL) == VSK_OK);
   /* A detour goes over the wall: more than the two given waypoints. */
-  CHECK(HAS(trajectory, "\"waypoints\"") && strstr(strstr(trajectory, "pose") + 4, "pose") != NULL);
+  CHECK(HAS(trajectory, "\"waypoints\""));
   size_t poses = 0;
   for (const char* p = trajectory; p && (p = strstr(p, "\"pose\"")) != NULL; p += 6) ++poses;
   CHECK(poses > 2);
@@ -460,16 +438,6 @@ static void test_reflection(void) {
 
 /* ---- evaluation alone --------------------------------------------------------- */
 
-static int make_world(void* ud, vsk_environment** out) {
-  (void)ud;
-  c_world* w = (c_world*)malloc(sizeof(c_world));
-  if (!w) return 1;
-  c_world_init(w);
-  vsk_environment_vtable v = c_world_vtable(w);
-  v.destroy = free; /* the handle owns the world */
-  return vsk_environment_create(out, &v);
-}
-
 static void test_evaluate(const char* dir) {
   char config[2048];
   snprintf(config, sizeof config,
@@ -477,7 +445,7 @@ static void test_evaluate(const char* dir) {
            "\"iterations\": 2, \"trials\": 1, \"fresh\": true}",
            kTask, dir);
   vsk_run_options o = VSK_RUN_OPTIONS_INIT;
-  o.make_environment = make_world;
+  o.make_environment = c_world_factory;
   char* report = NULL;
   CHECK(vsk_train(&report, "{\"strategies\": [\"vireskill\"], \"tasks\": [], \"out\": \"x\", \"round\": 1}", &o) ==
         VSK_EPARSE); /* a misspelt key is an error, not a default */

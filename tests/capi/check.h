@@ -1,0 +1,35 @@
+/* What the C ABI tests share: pass / fail counting that shows the library's
+ * last error, and the task the C world (examples/c_host/c_world.h) solves. */
+#ifndef VIRESKILL_TESTS_CAPI_CHECK_H
+#define VIRESKILL_TESTS_CAPI_CHECK_H
+
+#include <stdio.h>
+#include <string.h>
+
+#include "vireskill/vireskill.h"
+
+static int passed = 0, failed = 0;
+#define CHECK(cond)                                                                               \
+  do {                                                                                            \
+    if (cond) {                                                                                   \
+      ++passed;                                                                                   \
+    } else {                                                                                      \
+      ++failed;                                                                                   \
+      fprintf(stderr, "%s:%d: CHECK(%s) failed; last error: %s\n", __FILE__, __LINE__, #cond,     \
+              vsk_last_error_message());                                                          \
+    }                                                                                             \
+  } while (0)
+#define HAS(text, part) ((text) != NULL && strstr((text), (part)) != NULL)
+/* CHECK that also shows the JSON a failed expectation was about. */
+#define CHECK_JSON(cond, json)                                                  \
+  do {                                                                          \
+    int before_ = failed;                                                       \
+    CHECK(cond);                                                                \
+    if (failed != before_) fprintf(stderr, "  json: %.600s\n", (json) ? (json) : "(null)"); \
+  } while (0)
+
+static const char* kTask =
+    "{\"id\": \"c/block_on_plate\", \"description\": \"put the red block on the plate\", \"suite\": \"c\", "
+    "\"group\": \"object\"}";
+
+#endif /* VIRESKILL_TESTS_CAPI_CHECK_H */
