@@ -26,13 +26,14 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
         {"settle_time", &o.settle_time},           {"gripper_time", &o.gripper_time},
         {"collision_force", &o.collision_force},   {"timestep", &o.timestep}};
     read_members(**doc, "$",
-                 "image_width, image_height, frame_rate_hz, wrist_camera, rendering, ground_truth_perception, "
+                 "image_width, image_height, frame_rate_hz, wrist_camera, record_perception, rendering, ground_truth_perception, "
                  "max_linear_speed, max_angular_speed, reach_tolerance, settle_time, gripper_time, collision_force, "
                  "timestep, tasks_directory",
                  [&](const std::string& key, const json& v, const std::string& p) {
                    if (key == "image_width") o.image_width = static_cast<int>(jd::num_in(v, p, 16, 4096));
                    else if (key == "image_height") o.image_height = static_cast<int>(jd::num_in(v, p, 16, 4096));
                    else if (key == "wrist_camera") o.wrist_camera = jd::boolean(v, p);
+                   else if (key == "record_perception") o.record_perception = jd::boolean(v, p);
                    else if (key == "rendering") o.rendering = jd::boolean(v, p);
                    else if (key == "ground_truth_perception") o.ground_truth_perception = jd::boolean(v, p);
                    else if (key == "tasks_directory") o.tasks_directory = jd::str(v, p);

@@ -6,6 +6,7 @@
 #include "vireskill/core/json.hpp"
 #include "vireskill/reflect/last_frame_reflector.hpp"
 #include "vireskill/reflect/scene_summary_reflector.hpp"
+#include "vireskill/reflect/perception_reflector.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/reflect/video_reflector.hpp"
 
@@ -132,6 +133,129 @@ int vsk_reflector_create_scene_summary(vsk_reflector** out, vsk_language_model* 
 }
 
 void vsk_reflector_destroy(vsk_reflector* reflector) { delete reflector; }
+
+namespace {
+
+Result<reflect::PerceptionReflectorOptions> perception_options_from(const char* text) {
+  reflect::PerceptionReflectorOptions o;
+  auto doc = parse_optional(text);
+  if (!doc) return std::move(doc).error();
+  if (!*doc) return o;
+  return jd::read([&]() -> Result<reflect::PerceptionReflectorOptions> {
+    const std::pair<const char*, double*> reals[] = {
+        {"on_tolerance", &o.on_tolerance},   {"footprint_margin", &o.footprint_margin}, {"near_distance", &o.near_distance},
+        {"hold_distance", &o.hold_distance}, {"min_held_opening", &o.min_held_opening}, {"press_depth", &o.press_depth}};
+    read_members(**doc, "$",
+                 "mode, frames, evidence_frames, memory_size, on_tolerance, footprint_margin, near_distance, "
+                 "hold_distance, min_held_opening, press_depth, noise",
+                 [&](const std::string& key, const json& v, const std::string& p) {
+                   if (key == "mode") {
+                     const std::string m = jd::str(v, p);
+                     if (m == "hierarchical") o.mode = reflect::PerceptionMode::hierarchical;
+                     else if (m == "step_summaries") o.mode = reflect::PerceptionMode::step_summaries;
+                     else if (m == "last_frame") o.mode = reflect::PerceptionMode::last_frame;
+                     else jd::fail(p, "expected hierarchical, step_summaries or last_frame");
+                   } else if (key == "frames") o.frames = static_cast<int>(jd::num_in(v, p, 1, 10000));
+                   else if (key == "evidence_frames") o.evidence_frames = static_cast<int>(jd::num_in(v, p, 0, 10000));
+                   else if (key == "memory_size") o.memory_size = static_cast<int>(jd::num_in(v, p, 1, 10000));
+                   else if (key == "noise") {
+                     auto& n = o.noise;
+                     read_members(v, p,
+                                  "mask_erosion_px, depth_noise_mm, depth_noise_per_m, missed_detection, min_pixels, "
+                                  "box_percentile",
+                                  [&](const std::string& k, const json& x, const std::string& q) {
+                                    if (k == "mask_erosion_px") n.mask_erosion_px = static_cast<int>(jd::num_in(x, q, 0, 64));
+                                    else if (k == "depth_noise_mm") n.depth_noise_mm = jd::num_in(x, q, 0, 1000);
+                                    else if (k == "depth_noise_per_m") n.depth_noise_per_m = jd::num_in(x, q, 0, 1000);
+                                    else if (k == "missed_detection") n.missed_detection = jd::num_in(x, q, 0, 1);
+                                    else if (k == "min_pixels") n.min_pixels = static_cast<int>(jd::num_in(x, q, 1, 1e7));
+                                    else if (k == "box_percentile") n.box_percentile = jd::num_in(x, q, 0, 24.9);
+                                    else return false;
+                                    return true;
+                                  });
+                   } else {
+                     for (const auto& [name, field] : reals)
+                       if (key == name) {
+                         *field = jd::num_in(v, p, 0, 10);
+                         return true;
+                       }
+                     return false;
+                   }
+                   return true;
+                 });
+    return o;
+  }, "perception reflector options");
+}
+
+}  // namespace
+
+int vsk_reflector_create_perception(vsk_reflector** out, const char* options_json) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(out);
+    *out = nullptr;
+    auto o = perception_options_from(options_json);
+    if (!o) return set_error(o.error());
+    return store_reflector(out, reflect::PerceptionReflector::create(*o));
+  });
+}
+
+int vsk_rollout_set_frame_perception(vsk_rollout* rollout, size_t index, const uint16_t* depth_mm, size_t depth_count,
+                                     const uint8_t* segments, size_t segment_count, const char* labels_and_camera_json) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(rollout);
+    VSK_REQUIRE(depth_mm);
+    VSK_REQUIRE(segments);
+    VSK_REQUIRE(labels_and_camera_json);
+    auto& frames = rollout->rollout.frames;
+    if (index >= frames.size())
+      return set_error(ErrorCode::not_found, "frame " + std::to_string(index) + " of " + std::to_string(frames.size()));
+    Frame& f = frames[index];
+    const size_t n = f.pixels();
+    if (depth_count != n || segment_count != n)
+      return set_error(ErrorCode::invalid_argument, "frame " + std::to_string(index) + " is " + std::to_string(f.width) +
+                                                        "x" + std::to_string(f.height) + ": depth and segments need " +
+                                                        std::to_string(n) + " values each, got " +
+                                                        std::to_string(depth_count) + " and " + std::to_string(segment_count));
+    auto doc = jd::parse(labels_and_camera_json);
+    if (!doc) return set_error(doc.error());
+    auto read = jd::read([&]() -> Result<std::pair<std::vector<std::string>, FrameCamera>> {
+      std::vector<std::string> labels;
+      FrameCamera cam;
+      read_members(*doc, "$", "labels, camera", [&](const std::string& key, const json& v, const std::string& p) {
+        if (key == "labels") {
+          const json& a = jd::array(v, p);
+          if (a.size() > 255) jd::fail(p, "at most 255 labels");
+          for (std::size_t i = 0; i < a.size(); ++i) labels.push_back(jd::str(a[i], p + "[" + std::to_string(i) + "]"));
+        } else if (key == "camera") {
+          read_members(v, p, "position, rotation, fovy_degrees", [&](const std::string& k, const json& x, const std::string& q) {
+            if (k == "position") cam.position = jd::vec3(x, q);
+            else if (k == "rotation") {
+              const json& a = jd::array(x, q);
+              if (a.size() != 9) jd::fail(q, "expected 9 numbers (row-major 3x3)");
+              for (int i = 0; i < 9; ++i) cam.rotation(i / 3, i % 3) = jd::num(a[static_cast<std::size_t>(i)], q);
+            } else if (k == "fovy_degrees") cam.fovy_degrees = jd::num_in(x, q, 1, 179);
+            else return false;
+            return true;
+          });
+        } else {
+          return false;
+        }
+        return true;
+      });
+      return std::pair{std::move(labels), cam};
+    }, "frame perception");
+    if (!read) return set_error(read.error());
+    for (size_t i = 0; i < n; ++i)
+      if (segments[i] > read->first.size())
+        return set_error(ErrorCode::invalid_argument, "segments[" + std::to_string(i) + "] = " + std::to_string(segments[i]) +
+                                                          " but there are " + std::to_string(read->first.size()) + " labels");
+    f.depth_mm.assign(depth_mm, depth_mm + n);
+    f.segments.assign(segments, segments + n);
+    f.segment_labels = std::move(read->first);
+    f.camera = read->second;
+    return VSK_OK;
+  });
+}
 
 int vsk_reflector_diagnose(char** out_reflection_json, vsk_reflector* reflector, const char* task_json,
                            const char* skill_json, const vsk_rollout* rollout, vsk_cancel* cancel) {

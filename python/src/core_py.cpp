@@ -7,6 +7,8 @@
 #include <pybind11/operators.h>
 #include <pybind11/stl.h>
 
+#include <cstring>
+
 #include <tuple>
 
 #include "core/json_internal.hpp"
@@ -436,7 +438,20 @@ void define_core(py::module_& m) {
       .def_readwrite("completed", &FollowReport::completed);
 
   // ---- frames and rollouts ----
-  py::class_<Frame>(m, "Frame", "A camera frame: rgb is a (height, width, 3) uint8 numpy view (no copy).")
+  py::class_<FrameCamera>(m, "FrameCamera",
+                          "A pinhole camera when a frame was taken: position, rotation (columns: the camera's x right, "
+                          "y up, z axes; it looks along -z) and the vertical field of view in degrees.")
+      .def(py::init([](const Eigen::Vector3d& position, const Eigen::Matrix3d& rotation, double fovy_degrees) {
+             return FrameCamera{position, rotation, fovy_degrees};
+           }),
+           py::arg("position"), py::arg("rotation"), py::arg("fovy_degrees") = 45.0)
+      .def_readwrite("position", &FrameCamera::position)
+      .def_readwrite("rotation", &FrameCamera::rotation)
+      .def_readwrite("fovy_degrees", &FrameCamera::fovy_degrees);
+
+  py::class_<Frame>(m, "Frame",
+                    "A camera frame: rgb is a (height, width, 3) uint8 numpy view (no copy); with perception, "
+                    "depth_mm (height, width) uint16 and segments (height, width) uint8 views, segment_labels and camera.")
       .def(py::init([](const py::array& rgb, int step_index,
                        double timestamp) {
              Frame f;
@@ -453,13 +468,62 @@ void define_core(py::module_& m) {
       .def_property(
           "rgb", [](py::object self) { return rgb_view(self.cast<Frame&>(), self); },
           [](Frame& f, const py::array& a) { set_rgb(f, a); })
+      .def_property_readonly(
+          "depth_mm",
+          [](py::object self) -> py::object {
+            Frame& f = self.cast<Frame&>();
+            if (f.depth_mm.empty()) return py::none();
+            return py::array_t<std::uint16_t>({f.height, f.width}, {f.width * 2, 2}, f.depth_mm.data(), self);
+          },
+          "Depth in millimetres (0 = no reading), a view; None without perception.")
+      .def_property_readonly(
+          "segments",
+          [](py::object self) -> py::object {
+            Frame& f = self.cast<Frame&>();
+            if (f.segments.empty()) return py::none();
+            return py::array_t<std::uint8_t>({f.height, f.width}, {f.width, 1}, f.segments.data(), self);
+          },
+          "Instance masks (0 = nothing, k = segment_labels[k - 1]), a view; None without perception.")
+      .def_property_readonly("segment_labels", [](const Frame& f) { return f.segment_labels; })
+      .def_readonly("camera", &Frame::camera)
+      .def_property_readonly("has_perception", &Frame::has_perception)
+      .def(
+          "set_perception",
+          [](Frame& f, const py::array& depth, const py::array& segments, std::vector<std::string> labels,
+             const FrameCamera& camera) {
+            if (!py::isinstance<py::array_t<std::uint16_t>>(depth) || !py::isinstance<py::array_t<std::uint8_t>>(segments))
+              throw py::type_error("depth_mm must be uint16 and segments uint8 arrays of shape (height, width)");
+            auto d = py::array_t<std::uint16_t, py::array::c_style | py::array::forcecast>::ensure(depth);
+            auto s = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(segments);
+            for (const py::array* a : {static_cast<const py::array*>(&d), static_cast<const py::array*>(&s)})
+              if (a->ndim() != 2 || a->shape(0) != f.height || a->shape(1) != f.width)
+                throw py::value_error("depth_mm and segments must have shape (" + std::to_string(f.height) + ", " +
+                                      std::to_string(f.width) + ")");
+            if (labels.size() > 255) throw py::value_error("at most 255 segment labels");
+            for (py::ssize_t i = 0; i < s.size(); ++i)
+              if (s.data()[i] > labels.size())
+                throw py::value_error("segments name label " + std::to_string(s.data()[i]) + " but there are " +
+                                      std::to_string(labels.size()) + " labels");
+            f.depth_mm.assign(d.data(), d.data() + d.size());
+            f.segments.assign(s.data(), s.data() + s.size());
+            f.segment_labels = std::move(labels);
+            f.camera = camera;
+          },
+          py::arg("depth_mm"), py::arg("segments"), py::arg("labels"), py::arg("camera"),
+          "Adds what an RGB-D camera with a segmenter gives (copied), for PerceptionReflector.")
       .def("__repr__", [](const Frame& f) {
-        return "Frame(" + std::to_string(f.width) + "x" + std::to_string(f.height) + ", step " + std::to_string(f.step_index) + ")";
+        return "Frame(" + std::to_string(f.width) + "x" + std::to_string(f.height) + ", step " + std::to_string(f.step_index) +
+               (f.has_perception() ? ", with perception" : "") + ")";
       })
       .def(py::pickle(
           [](const Frame& f) {
+            py::object cam = py::none();
+            if (f.camera) cam = py::make_tuple(f.camera->position, f.camera->rotation, f.camera->fovy_degrees);
             return py::make_tuple(f.width, f.height, f.step_index, f.timestamp,
-                                  py::bytes(reinterpret_cast<const char*>(f.rgb.data()), f.rgb.size()));
+                                  py::bytes(reinterpret_cast<const char*>(f.rgb.data()), f.rgb.size()),
+                                  py::bytes(reinterpret_cast<const char*>(f.depth_mm.data()), f.depth_mm.size() * 2),
+                                  py::bytes(reinterpret_cast<const char*>(f.segments.data()), f.segments.size()),
+                                  f.segment_labels, cam);
           },
           [](const py::tuple& t) {
             Frame f;
@@ -469,6 +533,17 @@ void define_core(py::module_& m) {
             f.timestamp = t[3].cast<double>();
             const std::string bytes = t[4].cast<std::string>();
             f.rgb.assign(bytes.begin(), bytes.end());
+            if (t.size() >= 9) {
+              const std::string depth = t[5].cast<std::string>(), seg = t[6].cast<std::string>();
+              f.depth_mm.resize(depth.size() / 2);
+              std::memcpy(f.depth_mm.data(), depth.data(), f.depth_mm.size() * 2);
+              f.segments.assign(seg.begin(), seg.end());
+              f.segment_labels = t[7].cast<std::vector<std::string>>();
+              if (!t[8].is_none()) {
+                auto c = t[8].cast<py::tuple>();
+                f.camera = FrameCamera{c[0].cast<Eigen::Vector3d>(), c[1].cast<Eigen::Matrix3d>(), c[2].cast<double>()};
+              }
+            }
             if (!f.well_formed()) throw py::value_error("frame pickle: pixels do not match the size");
             return f;
           }));
@@ -486,6 +561,7 @@ void define_core(py::module_& m) {
                              },
                              "(code, message) when the step failed, else None")
       .def_readonly("end_state", &StepRecord::end_state)
+      .def_readonly("end_effector", &StepRecord::end_effector, "The gripper's pose and opening when the step ended.")
       .def("__repr__", [](const StepRecord& s) {
         return "StepRecord(" + std::to_string(s.step_index) + ", " + repr_of(s.instruction) +
                (s.error ? ", error=" + std::string(to_string(s.error->code)) : std::string()) + ")";

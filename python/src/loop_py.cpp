@@ -109,6 +109,8 @@ void define_loop(py::module_& m) {
       .def_readonly("stored_version", &loop::IterationRecord::stored_version)
       .def_readonly("diagnosis", &loop::IterationRecord::diagnosis)
       .def_readonly("seconds", &loop::IterationRecord::seconds)
+      .def_readonly("planner_calls", &loop::IterationRecord::planner_calls)
+      .def_readonly("examples", &loop::IterationRecord::examples, "Retrieved examples given to the planner.")
       .def_property_readonly("evidence", [](const loop::IterationRecord& r) { return r.evidence; },
                              "Frames the diagnosis cites (copies).")
       .def_property_readonly("action", [](const loop::IterationRecord& r) { return std::string(loop::to_string(r.action)); })
@@ -139,6 +141,9 @@ void define_loop(py::module_& m) {
            "Mean success rate over tasks at each snapshot (index 0 = snapshot 1).");
   py::class_<loop::StrategyRun>(m, "StrategyRun", "One strategy's training records and evaluation.")
       .def_readonly("strategy", &loop::StrategyRun::strategy)
+      .def_readonly("label", &loop::StrategyRun::label, "What the column is: planner and reflector.")
+      .def_readonly("training_planner_calls", &loop::StrategyRun::training_planner_calls)
+      .def_readonly("evaluation_planner_calls", &loop::StrategyRun::evaluation_planner_calls)
       .def_property_readonly("records", [](const loop::StrategyRun& r) { return r.training.records; })
       .def_readonly("evaluation", &loop::StrategyRun::evaluation)
       .def_readonly("training_seconds", &loop::StrategyRun::training_seconds)
@@ -164,8 +169,10 @@ void define_loop(py::module_& m) {
          const std::string& out, int rounds, int iterations, int trials, int jobs, std::uint64_t seed, bool fresh,
          bool wait, std::shared_ptr<LanguageModel> model, std::optional<ModelConfig> models,
          const lmp::VoxelExecutorConfig& executor, std::optional<py::function> on_iteration,
-         std::optional<py::function> on_snapshot, const std::string& title, const Cancel* cancel) {
+         std::optional<py::function> on_snapshot, const std::string& title, const Cancel* cancel,
+         const std::string& offline_reflector) {
         loop::StudyOptions so;
+        so.offline_reflector = offline_reflector;
         so.strategies = std::move(strategies);
         so.out = out;
         so.rounds = rounds;
@@ -191,7 +198,7 @@ void define_loop(py::module_& m) {
       py::arg("tasks"), py::arg("make_environment"), py::arg("strategies"), py::arg("out"), py::arg("rounds"),
       py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"), py::arg("wait"),
       py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"), py::arg("on_snapshot"),
-      py::arg("title"), py::arg("cancel"));
+      py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception");
 
   m.def(
       "_evaluate",

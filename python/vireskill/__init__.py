@@ -151,14 +151,17 @@ def train(
     title: str = "vireskill study",
     progress: bool = False,
     cancel: Optional[Cancel] = None,
+    reflector: str = "perception",
 ) -> Report:
     """Trains and evaluates each strategy (Algorithms 1 and 2), as ``vireskill train``.
 
-    ``make_environment`` is called by each worker (``jobs``) at the start of
-    every training round and evaluation, and must return a
+    ``make_environment`` is called once by each worker (``jobs``) for
+    training and once for evaluation, and must return a
     :class:`Environment` (your subclass, ``sim.MujocoEnvironment``, ...). With
     neither ``model`` (your LanguageModel) nor ``models`` (the built-in
-    OpenAI-compatible endpoint) the planner and reflectors are the offline ones.
+    OpenAI-compatible endpoint) the planner and reflectors are the offline ones:
+    ``reflector="perception"`` (default: from the frames' depth and instance
+    masks) or ``"oracle"`` (privileged simulator state).
     ``executor`` is ``"default"``, ``"mujoco"`` (the MuJoCo world's table and
     gripper) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``,
     resumable journals and ``report.json`` / ``report.html``; a rerun resumes.
@@ -175,7 +178,7 @@ def train(
     try:
         return _core_train(
             tasks, make_environment, list(strategies), str(out), rounds, iterations, trials, jobs, seed, fresh,
-            wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel)
+            wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel, reflector)
     finally:
         if bar is not None:
             bar.close()

@@ -153,6 +153,7 @@ loop::EnvironmentFactory environment_factory(const WorldOptions& w) {
 struct ModelChoice {
   bool use_models = false;
   std::string config_file;  ///< "" = environment variables only
+  std::string offline_reflector = "perception";  ///< without a model: "perception" or "oracle"
 };
 
 Result<ModelConfig> model_config(const ModelChoice& models) {
@@ -173,6 +174,7 @@ Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strat
   o.read_only = read_only;
   o.executor = sim::executor_config();
   o.jobs = jobs;
+  o.offline_reflector = models.offline_reflector;
   if (models.use_models) {
     auto cfg = model_config(models);
     if (!cfg) return std::move(cfg).error();
@@ -275,6 +277,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   so.title = job.title;
   so.notes = "World: MuJoCo (" + (w.tasks_directory.empty() ? std::string("built-in suite") : w.tasks_directory) + ").";
   so.executor = sim::executor_config();
+  so.offline_reflector = models.offline_reflector;
   if (models.use_models) {
     auto cfg = model_config(models);
     if (!cfg) return fail("model config", cfg.error());
@@ -305,8 +308,10 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   for (const auto& run : report->runs) {
     int calls = 0, replans = 0;
     for (const auto& r : run.training.records) calls += r.model_calls(), replans += r.action == loop::IterationAction::replanned;
-    std::printf("  %-22s training %6.1f s, evaluation %6.1f s, %d replans, %d model calls\n", run.strategy.c_str(),
-                run.training_seconds, run.evaluation_seconds, replans, calls);
+    std::printf("  %-22s training %6.1f s, evaluation %6.1f s, %d replans, %d model calls, planner calls %d in training "
+                "and %d in evaluation\n",
+                run.strategy.c_str(), run.training_seconds, run.evaluation_seconds, replans, calls,
+                run.training_planner_calls, run.evaluation_planner_calls);
   }
   std::printf("\nReport: %s\nTotal time: %.1f s\n", (job.out / "report.html").string().c_str(),
               std::chrono::duration<double>(Clock::now() - t0).count());
@@ -337,6 +342,7 @@ struct CommandLine {
   TaskSelection tasks;
   std::string models_file;
   bool offline = false;
+  std::string reflector = "perception";
   bool wait = false;
   // demo
   fs::path demo_out = "out/demo";
@@ -364,6 +370,7 @@ struct CommandLine {
     ModelChoice m;
     m.config_file = models_file;
     m.use_models = !offline && (!models_file.empty() || model_configured_in_env());
+    m.offline_reflector = reflector;
     return m;
   }
 };
@@ -451,9 +458,10 @@ int cmd_demo(CommandLine& c) {
                   "long/both_cups_on_tray", "rlbench/rubbish_in_bin", "rlbench/push_button"};
   auto defs = select_tasks(subset);
   if (!defs) return fail("tasks", defs.error());
-  std::printf("vireskill %s demo: %zu tasks x {voxposer, retry, vireskill}, %d rounds x %d iterations, %d trials, %d jobs\n",
+  std::printf("vireskill %s demo: %zu tasks x the six strategies of the paper's Table I, %d rounds x %d iterations, %d "
+              "trials, %d jobs\n",
               version_string(), defs->size(), c.run.rounds, c.run.iterations, c.run.trials, c.run.jobs);
-  StrategiesRun job{{"voxposer", "retry", "vireskill"}, c.demo_out, true, c.wait, "vireskill demo"};
+  StrategiesRun job{loop::known_strategy_names(), c.demo_out, true, c.wait, "vireskill demo"};
   return run_strategies(job, *defs, c.world, c.run, c.model_choice());
 }
 
@@ -544,7 +552,12 @@ int main(int argc, char** argv) {
   auto add_models = [&](CLI::App* s) {
     s->add_option("--models", c.models_file, "model endpoint config (JSON, docs/models.md); default: environment variables")
         ->check(CLI::ExistingFile);
-    s->add_flag("--offline", c.offline, "ignore any configured endpoint: offline planner and state reflector");
+    s->add_flag("--offline", c.offline,
+                "ignore any configured endpoint: the offline planner, and perception from the frames for reflection");
+    s->add_option("--reflector", c.reflector,
+                  "offline reflection: perception (depth + instance masks of the frames, default) or oracle "
+                  "(privileged simulator state)")
+        ->check(CLI::IsMember({"perception", "oracle"}));
   };
   auto add_wait = [&](CLI::App* s) {
     s->add_flag("--wait", c.wait, "if another run holds the output directory, wait for it instead of refusing");
@@ -561,7 +574,7 @@ int main(int argc, char** argv) {
         ->check(number_in(0.0, 60.0));
   };
 
-  auto* demo = app.add_subcommand("demo", "train and evaluate voxposer, retry and vireskill on a representative subset");
+  auto* demo = app.add_subcommand("demo", "train and evaluate the six strategies of the paper's Table I on a representative subset");
   demo->add_option("--out", c.demo_out, "output directory (databases, journals, report)");
   demo->add_flag("--full", c.demo_full, "the whole built-in suite instead of the subset (slow)");
   add_run(demo);

@@ -111,6 +111,20 @@ json usage_to_value(const std::map<std::string, ModelUsage>& usage) {
   return u;
 }
 
+json end_effector_to_value(const EndEffectorState& e) {
+  return {{"pose", pose_to_value(e.pose)},
+          {"gripper_opening", e.gripper_opening},
+          {"holding", e.holding ? json(*e.holding) : json(nullptr)}};
+}
+
+EndEffectorState end_effector_from(const json& ee, const std::string& p) {
+  EndEffectorState e;
+  e.pose = pose_from(field(ee, "pose", p), p + ".pose");
+  if (const json* g = optional_field(ee, "gripper_opening")) e.gripper_opening = num_in(*g, p + ".gripper_opening", 0.0, 1.0);
+  if (const json* h = optional_field(ee, "holding")) e.holding = str(*h, p + ".holding");
+  return e;
+}
+
 json scene_state_to_value(const SceneState& s) {
   json objects = json::array();
   for (const auto& o : s.objects) objects.push_back({{"name", o.name}, {"pose", pose_to_value(o.pose)}, {"aabb", aabb_to_value(o.aabb)}});
@@ -121,10 +135,7 @@ json scene_state_to_value(const SceneState& s) {
           {"held", s.held ? json(*s.held) : json(nullptr)},
           {"joints", s.joints},
           {"predicates", s.predicates},
-          {"end_effector",
-           {{"pose", pose_to_value(s.end_effector.pose)},
-            {"gripper_opening", s.end_effector.gripper_opening},
-            {"holding", s.end_effector.holding ? json(*s.end_effector.holding) : json(nullptr)}}}};
+          {"end_effector", end_effector_to_value(s.end_effector)}};
 }
 
 SceneState scene_state_from(const json& j, const std::string& path) {
@@ -155,13 +166,7 @@ SceneState scene_state_from(const json& j, const std::string& path) {
     if (!ps->is_object()) fail(path + ".predicates", "expected an object");
     for (auto it = ps->begin(); it != ps->end(); ++it) s.predicates[it.key()] = boolean(*it, path + ".predicates." + it.key());
   }
-  if (const json* ee = optional_field(j, "end_effector")) {
-    const std::string p = path + ".end_effector";
-    s.end_effector.pose = pose_from(field(*ee, "pose", p), p + ".pose");
-    if (const json* g = optional_field(*ee, "gripper_opening"))
-      s.end_effector.gripper_opening = num_in(*g, p + ".gripper_opening", 0.0, 1.0);
-    if (const json* h = optional_field(*ee, "holding")) s.end_effector.holding = str(*h, p + ".holding");
-  }
+  if (const json* ee = optional_field(j, "end_effector")) s.end_effector = end_effector_from(*ee, path + ".end_effector");
   return s;
 }
 
@@ -218,7 +223,8 @@ json to_value(const Rollout& r) {
                      {"gripper_action", to_string(s.gripper_action)},
                      {"error", s.error ? to_value(*s.error) : json(nullptr)},
                      {"seconds", s.seconds},
-                     {"end_state", s.end_state ? scene_state_to_value(*s.end_state) : json(nullptr)}});
+                     {"end_state", s.end_state ? scene_state_to_value(*s.end_state) : json(nullptr)},
+                     {"end_effector", s.end_effector ? end_effector_to_value(*s.end_effector) : json(nullptr)}});
   json frame_steps = json::array();
   for (const auto& f : r.frames) frame_steps.push_back(f.step_index);
   json errors = json::array();
@@ -361,6 +367,7 @@ Result<Rollout> rollout_from_value(const json& j) {
         if (const json* e = optional_field(a[i], "error")) s.error = error_from(*e, p + ".error");
         if (const json* v = optional_field(a[i], "seconds")) s.seconds = num(*v, p + ".seconds");
         if (const json* v = optional_field(a[i], "end_state")) s.end_state = scene_state_from(*v, p + ".end_state");
+        if (const json* v = optional_field(a[i], "end_effector")) s.end_effector = end_effector_from(*v, p + ".end_effector");
         r.steps.push_back(std::move(s));
       }
     }

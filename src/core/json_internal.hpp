@@ -50,6 +50,8 @@ VIRESKILL_EXPORT Pose pose_from(const json& j, const std::string& path);
 VIRESKILL_EXPORT json aabb_to_value(const Aabb& box);
 VIRESKILL_EXPORT Aabb aabb_from(const json& j, const std::string& path);
 VIRESKILL_EXPORT json scene_state_to_value(const SceneState& state);
+VIRESKILL_EXPORT json end_effector_to_value(const EndEffectorState& end_effector);
+VIRESKILL_EXPORT EndEffectorState end_effector_from(const json& j, const std::string& path);
 /// {phase: {"calls", "failed", "prompt_tokens", "completion_tokens", "seconds"}}
 VIRESKILL_EXPORT json usage_to_value(const std::map<std::string, ModelUsage>& usage);
 VIRESKILL_EXPORT SceneState scene_state_from(const json& j, const std::string& path);

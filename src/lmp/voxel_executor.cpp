@@ -419,6 +419,7 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
     rec.frame_end = static_cast<int>(env.frame_count());
     rec.gripper_action = backend.step_gripper_action();
     rec.end_state = env.state();
+    rec.end_effector = env.end_effector();
     if (!result) {
       Error e = std::move(result).error();
       if (is_stop(e)) return e;

@@ -18,7 +18,9 @@ json to_value(const IterationRecord& r) {
             {"stored_version", r.stored_version},
             {"action", std::string(to_string(r.action))},
             {"usage", json_detail::usage_to_value(r.usage)},
-            {"seconds", r.seconds}};
+            {"seconds", r.seconds},
+            {"planner_calls", r.planner_calls},
+            {"examples", r.examples}};
   j["diagnosis"] = r.diagnosis ? json_detail::to_value(*r.diagnosis) : json(nullptr);
   j["error"] = r.error ? json_detail::to_value(*r.error) : json(nullptr);
   return j;
@@ -41,6 +43,8 @@ Result<IterationRecord> record_from_value(const json& j) {
     const std::string action = jd::str_field(j, "action", p);
     if (!iteration_action_from_string(action, r.action)) jd::fail(p + ".action", "unknown action '" + printable(action, 40) + "'");
     if (const json* sec = jd::optional_field(j, "seconds")) r.seconds = jd::num(*sec, p + ".seconds");
+    r.planner_calls = jd::int_or<int>(j, "planner_calls", p, 0);
+    r.examples = jd::int_or<int>(j, "examples", p, 0);
     const json& usage = jd::object(jd::field(j, "usage", p), p + ".usage");
     for (const auto& [phase, u] : usage.items()) {
       const std::string up = jd::member_path(p + ".usage", phase);

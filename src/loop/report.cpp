@@ -123,7 +123,10 @@ ResultsTable last_iteration_table(const ReportInput& in) {
   ResultsTable t;
   t.groups = groups_of(in.tasks);
   t.groups.push_back("overall");
-  for (const auto& r : in.runs) t.strategies.push_back(r.strategy);
+  for (const auto& r : in.runs) {
+    t.strategies.push_back(r.strategy);
+    t.labels.push_back(r.label);
+  }
   for (const auto& g : t.groups) {
     const std::vector<TaskId> ids = g == "overall" ? std::vector<TaskId>{} : tasks_in(in.tasks, g);
     std::vector<double> row;
@@ -151,6 +154,8 @@ std::string format_table(const ResultsTable& t) {
     }
     s << '\n';
   }
+  for (std::size_t j = 0; j < t.strategies.size() && j < t.labels.size(); ++j)
+    if (!t.labels[j].empty()) s << "  " << t.strategies[j] << ": " << t.labels[j] << '\n';
   return s.str();
 }
 
@@ -172,6 +177,8 @@ std::string report_json(const ReportInput& in) {
     json evaluation = json::array();
     for (const auto& s : r.evaluation.scores) evaluation.push_back(detail::to_value(s));
     runs.push_back({{"strategy", r.strategy},
+                    {"label", r.label},
+                    {"planner_calls", {{"training", r.training_planner_calls}, {"evaluation", r.evaluation_planner_calls}}},
                     {"learning_curve", r.evaluation.learning_curve()},
                     {"learning_curve_by_group", by_group},
                     {"model_calls", {{"training", training_calls(r)},
@@ -191,7 +198,7 @@ std::string report_json(const ReportInput& in) {
     for (std::size_t k = 0; k < t.strategies.size(); ++k) row[t.strategies[k]] = t.rate[i][k];
     rows.push_back(row);
   }
-  j["last_iteration_table"] = {{"strategies", t.strategies}, {"rows", rows}};
+  j["last_iteration_table"] = {{"strategies", t.strategies}, {"labels", t.labels}, {"rows", rows}};
   return j.dump(1, ' ', false, json::error_handler_t::replace);
 }
 
@@ -211,14 +218,18 @@ std::string report_html(const ReportInput& in) {
   // Last-iteration table
   const ResultsTable t = last_iteration_table(in);
   h << "<h2>Success rate at the last iteration</h2><table id=\"results\"><tr><th class=\"l\">group</th>";
-  for (const auto& s : t.strategies) h << "<th>" << escape(s) << "</th>";
+  for (std::size_t k = 0; k < t.strategies.size(); ++k)
+    h << "<th title=\"" << escape(t.labels[k]) << "\">" << escape(t.strategies[k]) << "</th>";
   h << "</tr>";
   for (std::size_t i = 0; i < t.groups.size(); ++i) {
     h << "<tr><td class=\"l\">" << escape(t.groups[i]) << "</td>";
     for (double v : t.rate[i]) h << "<td>" << fmt(v) << "</td>";
     h << "</tr>";
   }
-  h << "</table>";
+  h << "</table><ul class=\"legend\">";
+  for (std::size_t k = 0; k < t.strategies.size(); ++k)
+    if (!t.labels[k].empty()) h << "<li><b>" << escape(t.strategies[k]) << "</b>: " << escape(t.labels[k]) << "</li>";
+  h << "</ul>";
 
   // Learning curves: overall and per group
   h << "<h2>Learning curves</h2><div class=\"curves\">";
@@ -233,12 +244,13 @@ std::string report_html(const ReportInput& in) {
 
   // Model calls and failure kinds
   h << "<h2>Model calls and failures</h2><table id=\"calls\"><tr><th class=\"l\">strategy</th><th>training calls</th>"
-       "<th>evaluation calls</th><th>training s</th><th>evaluation s</th><th class=\"l\">failure kinds (training)</th></tr>";
+       "<th>evaluation calls</th><th>planner calls (training)</th><th>planner calls (evaluation)</th><th>training s</th><th>evaluation s</th><th class=\"l\">failure kinds (training)</th></tr>";
   for (const auto& r : in.runs) {
     std::string kinds;
     for (const auto& [k, n] : failure_kinds(r)) kinds += (kinds.empty() ? "" : ", ") + k + " " + std::to_string(n);
     h << "<tr><td class=\"l\">" << escape(r.strategy) << "</td><td>" << training_calls(r) << "</td><td>"
-      << evaluation_calls(r) << "</td><td>" << fmt(r.training_seconds, "%.1f") << "</td><td>"
+      << evaluation_calls(r) << "</td><td>" << r.training_planner_calls << "</td><td>" << r.evaluation_planner_calls
+      << "</td><td>" << fmt(r.training_seconds, "%.1f") << "</td><td>"
       << fmt(r.evaluation_seconds, "%.1f") << "</td><td class=\"l\">" << escape(kinds) << "</td></tr>";
   }
   h << "</table>";

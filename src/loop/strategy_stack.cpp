@@ -8,26 +8,20 @@
 #include "vireskill/planning/llm_planner.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/reflect/last_frame_reflector.hpp"
+#include "vireskill/reflect/perception_reflector.hpp"
 #include "vireskill/reflect/scene_summary_reflector.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/reflect/video_reflector.hpp"
 
 namespace vireskill::loop {
 
-Result<void> check_strategy(const std::string& strategy, bool have_model) {
+Result<void> check_strategy(const std::string& strategy, bool /*have_model: every strategy runs offline*/) {
   const auto& known = known_strategy_names();
   if (std::find(known.begin(), known.end(), strategy) == known.end()) {
     std::string all;
     for (const auto& n : known) all += (all.empty() ? "" : ", ") + n;
     return make_error(ErrorCode::invalid_argument, "unknown strategy '" + strategy + "' (known: " + all + ")");
   }
-  if (!have_model && (strategy == "reflexion" || strategy == "reflect"))
-    return make_error(ErrorCode::unsupported,
-                      "strategy '" + strategy + "' needs a " + (strategy == "reflexion" ? "vision" : "language") +
-                          " model for its reflector (" +
-                          (strategy == "reflexion" ? "LastFrameReflector" : "SceneSummaryReflector") +
-                          "), and none is configured: set OPENAI_BASE_URL / VIRESKILL_MODEL or pass --models FILE "
-                          "(docs/models.md), or use voxposer, retry, vireskill, vireskill-no-transfer");
   return ok();
 }
 
@@ -99,35 +93,56 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
 
   Strategy& st = s->strategy;
   st.name = o.strategy;
+  const std::string planner_label = llm ? "LLM planner" : "offline planner";
   if (o.strategy == "voxposer") {
     st.on_failure = FailureResponse::keep;
+    st.plan_once = true;
+    s->label = planner_label + ", one plan per task";
     return s;
   }
   if (o.strategy == "retry") {
     st.on_failure = FailureResponse::regenerate;
+    s->label = planner_label + ", a fresh plan after each failure";
     return s;
   }
+  if (o.offline_reflector != "perception" && o.offline_reflector != "oracle")
+    return make_error(ErrorCode::invalid_argument,
+                      "unknown offline reflector '" + o.offline_reflector + "' (known: perception, oracle)");
+  const bool oracle = o.offline_reflector == "oracle";
   st.on_failure = FailureResponse::reflect_and_replan;
   Result<std::unique_ptr<Reflector>> reflector = make_error(ErrorCode::internal, "no reflector");
   auto as_reflector = [](auto made) -> Result<std::unique_ptr<Reflector>> {
     if (!made) return std::move(made).error();
     return std::unique_ptr<Reflector>(std::move(*made));
   };
+  auto offline = [&](reflect::PerceptionMode mode) -> Result<std::unique_ptr<Reflector>> {
+    if (oracle) return as_reflector(reflect::StateReflector::create());
+    reflect::PerceptionReflectorOptions po;
+    po.mode = mode;
+    return as_reflector(reflect::PerceptionReflector::create(po));
+  };
+  std::string reflector_label;
   if (o.strategy == "reflexion") {
-    reflector = as_reflector(reflect::LastFrameReflector::create(llm));
+    reflector = llm ? as_reflector(reflect::LastFrameReflector::create(llm)) : offline(reflect::PerceptionMode::last_frame);
+    reflector_label = llm ? "VLM last-frame reflection" : "perceived last frame";
   } else if (o.strategy == "reflect") {
-    reflector = as_reflector(reflect::SceneSummaryReflector::create(llm));
+    reflector = llm ? as_reflector(reflect::SceneSummaryReflector::create(llm)) : offline(reflect::PerceptionMode::step_summaries);
+    reflector_label = llm ? "LLM over scene summaries" : "perceived step summaries";
   } else {  // vireskill, vireskill-no-transfer: hierarchical reflection + retrieval
-    reflector = llm ? as_reflector(reflect::VideoReflector::create(llm, llm))
-                    : as_reflector(reflect::StateReflector::create());
+    reflector = llm ? as_reflector(reflect::VideoReflector::create(llm, llm)) : offline(reflect::PerceptionMode::hierarchical);
+    reflector_label = llm ? "VLM video reflection" : "perception reflector";
     st.transfer = o.strategy == "vireskill";
     st.examples = retriever_examples(*s->retriever);
   }
   if (!reflector) return std::move(reflector).error();
   s->reflector = std::move(*reflector);
   st.reflector = s->reflector.get();
+  if (!llm && oracle) reflector_label = "oracle (privileged state)";
+  s->label = planner_label + " + " + reflector_label + (st.examples ? (st.transfer ? ", skill transfer" : ", own skills only") : "");
   s->notes += " Reflector for " + o.strategy + ": " + s->reflector->name() +
-              (llm ? "." : " (privileged simulator state stands in for the VLM).");
+              (llm ? "."
+               : oracle ? " (oracle: privileged simulator state stands in for the VLM)."
+                        : " (perception from the frames' depth and instance masks stands in for the VLM).");
   if (auto v = validate(st); !v) return std::move(v).error();
   return s;
 }

@@ -1,5 +1,6 @@
 #include "vireskill/loop/study.hpp"
 
+#include "loop/counting_planner.hpp"
 #include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/run_directory.hpp"
 
@@ -44,14 +45,17 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     so.jobs = o.jobs;
     so.model = o.model;
     so.models = o.models;
+    so.offline_reflector = o.offline_reflector;
     auto stack = make_strategy_stack(so);
     if (!stack) return make_error(stack.error().code, "strategy " + name + ": " + stack.error().message);
     if (o.on_strategy) o.on_strategy(name, **stack);
     report.notes += (report.notes.empty() ? "" : " ") + name + ": " + (*stack)->notes;
-    LoopComponents parts{(*stack)->planner.get(), (*stack)->executor.get(), (*stack)->store.get(), make_environment};
+    detail::CountingPlanner planner(*(*stack)->planner);
+    LoopComponents parts{&planner, (*stack)->executor.get(), (*stack)->store.get(), make_environment};
 
     StrategyRun run;
     run.strategy = name;
+    run.label = (*stack)->label;
     TrainerOptions to;
     to.rounds = o.rounds;
     to.iterations_per_round = o.iterations;
@@ -65,6 +69,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (!trained) return make_error(trained.error().code, "training " + name + ": " + trained.error().message);
     run.training = std::move(*trained);
     run.training_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    run.training_planner_calls = planner.take();
     if (!run.training.complete) return make_error(ErrorCode::cancelled, "training " + name + " was stopped");
 
     EvaluatorOptions eo;
@@ -81,6 +86,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (!evaluated) return make_error(evaluated.error().code, "evaluating " + name + ": " + evaluated.error().message);
     run.evaluation = std::move(*evaluated);
     run.evaluation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    run.evaluation_planner_calls = planner.take();
     if (!run.evaluation.complete) return make_error(ErrorCode::cancelled, "evaluating " + name + " was stopped");
     report.runs.push_back(std::move(run));
   }

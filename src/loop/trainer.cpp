@@ -155,13 +155,20 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
     }
   }
 
+  // Iteration-synchronous: every task finishes iteration i before any starts
+  // i + 1, so retrieval at iteration i sees the memory P_{i-1} of every task,
+  // as Algorithm 1 reads it, whatever the number of workers.
   TrainingResult result;
+  detail::EnvironmentPool pool(parts_.make_environment, options_.jobs);
   for (int round = 1; round <= options_.rounds && result.complete; ++round) {
-    auto r = detail::for_each_task(tasks.size(), options_.jobs, parts_.make_environment,
-                                   [&](std::size_t i, Environment& env) { return run_round(tasks[i], round, env, states[i]); });
-    if (!r) {
-      if (!is_stop(r.error())) return r.error();
-      result.complete = false;
+    for (int k = 1; k <= options_.iterations_per_round && result.complete; ++k) {
+      auto r = detail::for_each_task(tasks.size(), pool, [&](std::size_t i, Environment& env) {
+        return run_iteration(tasks[i], round, k, env, states[i]);
+      });
+      if (!r) {
+        if (!is_stop(r.error())) return r.error();
+        result.complete = false;
+      }
     }
   }
   for (auto& s : states)
@@ -169,116 +176,120 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
   return result;
 }
 
-Result<void> Trainer::run_round(const Task& task, int round, Environment& env, TaskState& state) {
+Result<std::vector<RetrievedExample>> Trainer::examples_for(const Task& task, const Plan* failed, int iteration) const {
+  if (!strategy_.examples) return std::vector<RetrievedExample>{};
+  // Other tasks' skills as of the previous iteration: those are complete
+  // whatever the schedule (this iteration's are still being written).
+  const RetrievalRequest req{&task, failed, strategy_.transfer, iteration - 1};
+  auto ex = strategy_.examples(req);
+  if (!ex) log(LogLevel::warning, "loop.trainer", "retrieval failed, planning without examples: " + ex.error().describe());
+  return ex;
+}
+
+Result<void> Trainer::run_iteration(const Task& task, int round, int k, Environment& env, TaskState& state) {
   const int iters = options_.iterations_per_round;
   const int base = (round - 1) * iters;
-  if (state.done() >= base + iters) return ok();  // finished before a resume
+  if (state.done() >= base + k) return ok();  // finished before a resume
+  if (strategy_.plan_once && state.done() >= 1) return ok();  // VoxPoser: its one plan is made
 
   Planner& planner = *parts_.planner;
-  std::optional<Skill> c;
-  int first_k = 1;
-  if (state.done() > base) {  // resuming mid-round
-    c = state.current;
-    first_k = state.done() - base + 1;
-  } else {
+  std::optional<Skill>& c = state.current;
+  if (state.done() <= base) {  // the round starts: from the stored skill, if any (exploitation)
     auto stored = parts_.store->get(task.id, base);
     if (!stored) return stored.error();
     c = *stored;
     state.from_memory = c.has_value();
   }
 
-  for (int k = first_k; k <= iters; ++k) {
-    if (options_.control.should_stop())
-      return make_error(ErrorCode::cancelled, "training cancelled");
-    const auto t0 = Clock::now();
-    IterationRecord rec;
-    rec.task = task.id;
-    rec.round = round;
-    rec.k = k;
-    rec.iteration = base + k;
-    rec.seed = training_seed(options_.seed, task.id, rec.iteration);
-    // Every model call of this iteration is counted here, failed ones included.
-    CallControl control = options_.control;
-    control.usage = std::make_shared<UsageMeter>();
+  if (options_.control.should_stop()) return make_error(ErrorCode::cancelled, "training cancelled");
+  const auto t0 = Clock::now();
+  IterationRecord rec;
+  rec.task = task.id;
+  rec.round = round;
+  rec.k = k;
+  rec.iteration = base + k;
+  rec.seed = training_seed(options_.seed, task.id, rec.iteration);
+  // Every model call of this iteration is counted here, failed ones included.
+  CallControl control = options_.control;
+  control.usage = std::make_shared<UsageMeter>();
 
-    auto finish = [&]() -> Result<void> {
-      rec.usage = iteration_usage(*control.usage, rec.usage);
-      rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      if (auto j = state.journal->append(journal_line(rec, c, state.from_memory, strategy_.name)); !j) return j.error();
-      state.current = c;
-      if (options_.on_iteration) {
-        std::lock_guard lock(*state.progress_mutex);
-        options_.on_iteration(rec);
-      }
-      state.records.push_back(std::move(rec));
-      return ok();
-    };
+  auto finish = [&]() -> Result<void> {
+    rec.usage = iteration_usage(*control.usage, rec.usage);
+    rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    if (auto j = state.journal->append(journal_line(rec, c, state.from_memory, strategy_.name)); !j) return j.error();
+    if (options_.on_iteration) {
+      std::lock_guard lock(*state.progress_mutex);
+      options_.on_iteration(rec);
+    }
+    state.records.push_back(std::move(rec));
+    return ok();
+  };
 
+  bool planned_now = false;
+  if (!c) {  // no skill yet: plan from the description (the paper's C.planning(D)), with retrieved examples
     PlanContext ctx;
     ctx.control = control;
-    if (!c) {  // no skill yet: plan from the description (the paper's C.planning(D))
-      auto info = env.reset(task, rec.seed);
-      if (!info) {
-        rec.action = IterationAction::error;
-        rec.error = info.error();
-        if (auto f = finish(); !f) return f;
-        continue;
-      }
-      ctx.object_names = info->object_names;
-      ctx.seed = planner_seed(options_.seed, task.id, round, k - 1);
-      auto p = planner.plan(task, ctx);
-      if (!p) {
-        if (is_stop(p.error())) return p.error();
-        rec.action = IterationAction::error;
-        rec.error = p.error();
-        if (auto f = finish(); !f) return f;
-        continue;
-      }
-      add_usage(rec.usage, p->usage);
-      c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
-      state.from_memory = false;
-    }
-    rec.from_memory = state.from_memory;
-
-    ExecOptions exec;
-    exec.seed = rec.seed;
-    exec.code_generator = &planner;  // only called for programs missing from the cache
-    exec.control = control;
-    auto rollout = parts_.executor->run(*c, task, env, exec);
-    if (!rollout) {
-      if (is_stop(rollout.error())) return rollout.error();
+    auto info = env.reset(task, rec.seed);
+    if (!info) {
       rec.action = IterationAction::error;
-      rec.error = rollout.error();
-      rec.skill_hash = c->content_hash();
-      if (auto f = finish(); !f) return f;
-      continue;
+      rec.error = info.error();
+      return finish();
     }
-    add_usage(rec.usage, rollout->model_usage);
-    for (auto& [key, code] : rollout->generated_code) c->code.insert_or_assign(key, code);
-    rec.skill_hash = c->content_hash();
-    rec.success = rollout->success;
-    if (const Error* e = rollout->terminal_error()) rec.error = *e;
-
-    if (rollout->success) {
-      // The prompt version of whatever wrote this skill: the planner's when it
-      // planned or repaired it in this round or generated code for it now, else
-      // the version the stored skill came with.
-      const bool planner_wrote = !state.from_memory || !rollout->generated_code.empty();
-      c->provenance = Provenance{planner.name(), strategy_.name,
-                                 planner_wrote ? planner.prompt_version() : c->provenance.prompt_version, round,
-                                 rec.iteration, rec.seed};
-      auto v = parts_.store->put(*c, rec.iteration);
-      if (!v) return v.error();  // the memory must not silently miss a success
-      rec.stored_version = v->version;
-      rec.action = IterationAction::stored;
-    } else if (k == iters) {
-      rec.action = IterationAction::no_replan;  // a repair now would never be verified in this round
-    } else {
-      if (auto r = respond_to_failure(task, round, k, env, *rollout, control, rec, c, state); !r) return r;
+    ctx.object_names = info->object_names;
+    ctx.seed = planner_seed(options_.seed, task.id, round, k - 1);
+    if (auto ex = examples_for(task, nullptr, rec.iteration)) ctx.examples = std::move(*ex);
+    rec.examples = static_cast<int>(ctx.examples.size());
+    auto p = planner.plan(task, ctx);
+    ++rec.planner_calls;
+    if (!p) {
+      if (is_stop(p.error())) return p.error();
+      rec.action = IterationAction::error;
+      rec.error = p.error();
+      return finish();
     }
-    if (auto f = finish(); !f) return f;
+    add_usage(rec.usage, p->usage);
+    c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
+    state.from_memory = false;
+    planned_now = true;
   }
-  return ok();
+  rec.from_memory = state.from_memory;
+
+  ExecOptions exec;
+  exec.seed = rec.seed;
+  exec.code_generator = &planner;  // only called for programs missing from the cache
+  exec.control = control;
+  auto rollout = parts_.executor->run(*c, task, env, exec);
+  if (!rollout) {
+    if (is_stop(rollout.error())) return rollout.error();
+    rec.action = IterationAction::error;
+    rec.error = rollout.error();
+    rec.skill_hash = c->content_hash();
+    return finish();
+  }
+  add_usage(rec.usage, rollout->model_usage);
+  for (auto& [key, code] : rollout->generated_code) c->code.insert_or_assign(key, code);
+  rec.skill_hash = c->content_hash();
+  rec.success = rollout->success;
+  if (const Error* e = rollout->terminal_error()) rec.error = *e;
+
+  if (rollout->success || (strategy_.plan_once && planned_now)) {
+    // The prompt version of whatever wrote this skill: the planner's when it
+    // planned or repaired it in this round or generated code for it now, else
+    // the version the stored skill came with.
+    const bool planner_wrote = !state.from_memory || !rollout->generated_code.empty();
+    c->provenance = Provenance{planner.name(), strategy_.name,
+                               planner_wrote ? planner.prompt_version() : c->provenance.prompt_version, round,
+                               rec.iteration, rec.seed};
+    auto v = parts_.store->put(*c, rec.iteration);
+    if (!v) return v.error();  // the memory must not silently miss a success
+    rec.stored_version = v->version;
+    rec.action = rollout->success ? IterationAction::stored : IterationAction::kept;
+  } else if (k == iters) {
+    rec.action = IterationAction::no_replan;  // a repair now would never be verified in this round
+  } else {
+    if (auto r = respond_to_failure(task, round, k, env, *rollout, control, rec, c, state); !r) return r;
+  }
+  return finish();
 }
 
 Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Environment& env, const Rollout& rollout,
@@ -303,7 +314,8 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
       rec.action = IterationAction::kept;
       return ok();
     case FailureResponse::regenerate: {
-      auto p = planner.plan(task, ctx);
+      auto p = planner.plan(task, ctx);  // a new planner seed: a fresh plan, not a resend
+      ++rec.planner_calls;
       if (!p) return keep_after(p.error());
       add_usage(rec.usage, p->usage);
       c = Skill{task.id, task.description, std::move(p->plan), {}, {}};
@@ -321,13 +333,10 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
         if (f >= 0 && f < static_cast<int>(rollout.frames.size()))
           rec.evidence.push_back(rollout.frames[static_cast<std::size_t>(f)]);
       }
-      if (strategy_.examples) {
-        const RetrievalRequest req{&task, &c->plan, strategy_.transfer, (round - 1) * options_.iterations_per_round};
-        auto ex = strategy_.examples(req);
-        if (ex) ctx.examples = std::move(*ex);
-        else log(LogLevel::warning, "loop.trainer", "retrieval failed, replanning without examples: " + ex.error().describe());
-      }
+      if (auto ex = examples_for(task, &c->plan, rec.iteration)) ctx.examples = std::move(*ex);
+      rec.examples = static_cast<int>(ctx.examples.size());
       auto p = planner.replan(task, c->plan, refl->diagnosis, ctx);
+      ++rec.planner_calls;
       if (!p) return keep_after(p.error());
       add_usage(rec.usage, p->usage);
       c = repaired(*c, std::move(p->plan), refl->diagnosis);

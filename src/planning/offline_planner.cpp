@@ -444,11 +444,25 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
       }
     }
   };
+  // Transfer first: a retrieved skill that succeeded with other numbers for
+  // the same kind of object (and target) is verified knowledge; the rules
+  // only guess. When the examples hold nothing different, the rules repair.
+  auto transfer_or_repair = [&](std::size_t i) {
+    if (config_.transfer && !context.examples.empty()) {
+      Choices t = p.choices[i];
+      transfer_from(context.examples, p.goals[i], t);
+      if (render(p.goals[i], t) != render(p.goals[i], p.choices[i])) {
+        p.choices[i] = t;
+        return;
+      }
+    }
+    repair(p.choices[i], p.goals[i]);
+  };
   if (goal >= 0) {
-    repair(p.choices[static_cast<std::size_t>(goal)], p.goals[static_cast<std::size_t>(goal)]);
+    transfer_or_repair(static_cast<std::size_t>(goal));
   } else {
     // A plan-level failure: every goal gets the repair.
-    for (std::size_t i = 0; i < p.goals.size(); ++i) repair(p.choices[i], p.goals[i]);
+    for (std::size_t i = 0; i < p.goals.size(); ++i) transfer_or_repair(i);
   }
   PlanResult out;
   out.plan = to_plan(p);

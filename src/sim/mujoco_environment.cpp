@@ -222,6 +222,9 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
         break;
       }
     }
+    // Where the motion ended, seen: perception-grounded reflection checks
+    // each step at its end, which the periodic frames may miss.
+    if (s.render_ready && s.options.frame_rate_hz > 0 && s.options.record_perception) s.record_frame();
   } catch (const MujocoFailure& e) {
     return make_error(ErrorCode::environment_error, std::string("sim: MuJoCo failed: ") + e.what());
   }

@@ -111,4 +111,40 @@ auto MujocoEnvironment::Impl::render_view(std::string_view camera, bool with_seg
   return v;
 }
 
+auto MujocoEnvironment::Impl::recorded_frame(std::string_view camera) -> Result<Frame> {
+  auto raw = render_raw(camera, options.record_perception);
+  if (!raw) return raw.error();
+  Frame f = std::move(raw->color);
+  if (!options.record_perception) return f;
+  auto cam = camera_model(camera);
+  if (!cam) return cam.error();
+  f.camera = FrameCamera{cam->position, cam->rotation, cam->fovy_degrees};
+  f.depth_mm.resize(raw->depth.size());
+  for (std::size_t i = 0; i < raw->depth.size(); ++i) {
+    const float d = raw->depth[i];
+    f.depth_mm[i] = std::isfinite(d) && d > 0 ? static_cast<std::uint16_t>(std::min(65535.0f, std::round(d * 1000.0f))) : 0;
+  }
+  // Segment labels are the names a detector is asked for: the scene's
+  // objects and their named parts (drawers, a switch's ends share its name).
+  std::vector<int> segment_of_name(names.size(), 0);
+  f.segments.assign(raw->geom.size(), 0);
+  for (std::size_t i = 0; i < raw->geom.size(); ++i) {
+    const int idx = geom_item(raw->geom[i]);
+    if (idx < 0 || idx >= static_cast<int>(names.size())) continue;
+    int& seg = segment_of_name[static_cast<std::size_t>(idx)];
+    if (seg == 0) {
+      const auto same = std::find(f.segment_labels.begin(), f.segment_labels.end(), names[static_cast<std::size_t>(idx)]);
+      if (same != f.segment_labels.end()) {
+        seg = static_cast<int>(same - f.segment_labels.begin()) + 1;
+      } else {
+        if (f.segment_labels.size() >= 255) continue;
+        f.segment_labels.push_back(names[static_cast<std::size_t>(idx)]);
+        seg = static_cast<int>(f.segment_labels.size());
+      }
+    }
+    f.segments[i] = static_cast<std::uint8_t>(seg);
+  }
+  return f;
+}
+
 }  // namespace vireskill::sim

@@ -112,17 +112,12 @@ auto MujocoEnvironment::Impl::update_lamp_colour() -> void {
 }
 
 auto MujocoEnvironment::Impl::record_frame() -> void {
-  auto v = render_view("front", false);
-  if (v) {
-    v->color.step_index = current_step;
-    frames.push_back(std::move(v->color));
-  }
-  if (options.wrist_camera) {
-    auto w = render_view("wrist", false);
-    if (w) {
-      w->color.step_index = current_step;
-      frames.push_back(std::move(w->color));
-    }
+  for (const char* camera : {"front", "wrist"}) {
+    if (std::string_view(camera) == "wrist" && !options.wrist_camera) break;
+    auto f = recorded_frame(camera);
+    if (!f) continue;
+    f->step_index = current_step;
+    frames.push_back(std::move(*f));
   }
 }
 

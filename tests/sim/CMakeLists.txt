@@ -6,3 +6,11 @@ target_link_libraries(sim_tests PRIVATE vireskill::mujoco vireskill::testing vir
 # test_world.cpp checks the private MuJoCo error trap (src/sim/mujoco_errors.hpp).
 target_include_directories(sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 catch_discover_tests(sim_tests TEST_PREFIX "sim:" PROPERTIES TIMEOUT 1200)
+
+# The perception reflector's agreement with the oracle (docs/reflect.md):
+# a bounded measurement in ctest with a threshold it can fail; the documented
+# figure is the same tool with --failures 200.
+add_executable(reflector_agreement tools/reflector_agreement.cpp)
+target_link_libraries(reflector_agreement PRIVATE vireskill::mujoco vireskill_warnings)
+add_test(NAME sim:reflector_agreement COMMAND reflector_agreement --failures 40 --min-agreement 0.6 --jobs 2)
+set_tests_properties(sim:reflector_agreement PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE LABELS sim)

@@ -496,6 +496,35 @@ VSK_API int vsk_reflector_create_last_frame(vsk_reflector** out, vsk_language_mo
 /** REFLECT's scene-summary reflector (a text model over scene relations). */
 VSK_API int vsk_reflector_create_scene_summary(vsk_reflector** out, vsk_language_model* llm);
 VSK_API void vsk_reflector_destroy(vsk_reflector* reflector);
+/* added in 0.2 ------------------------------------------------------------- */
+
+/**
+ * Gives frame `index` what an RGB-D camera with a segmenter adds to colour,
+ * which vsk_reflector_create_perception reads: `depth_mm` (width*height
+ * values, millimetres along the optical axis, 0 = no reading), `segments`
+ * (width*height bytes: 0 = nothing, k = the k-th label) and
+ * `labels_and_camera_json` {"labels": ["red block", ...] (at most 255),
+ * "camera": {"position": [x,y,z], "rotation": [9 numbers, row-major; its
+ * columns are the camera's x (right), y (up) and z axes, the camera looks
+ * along -z], "fovy_degrees": f}}. VSK_EINVAL for a count that is not
+ * width*height (nothing is changed), VSK_ENOTFOUND for an index out of range,
+ * VSK_EPARSE for bad JSON.
+ */
+VSK_API int vsk_rollout_set_frame_perception(vsk_rollout* rollout, size_t index, const uint16_t* depth_mm,
+                                             size_t depth_count, const uint8_t* segments, size_t segment_count,
+                                             const char* labels_and_camera_json);
+/**
+ * The offline, vision-grounded reflector (docs/reflect.md): reads only the
+ * frames' depth, masks and camera and the gripper's pose and opening, never
+ * privileged state. `options_json` may be NULL or {"mode": "hierarchical" |
+ * "step_summaries" | "last_frame", "frames", "evidence_frames", "memory_size",
+ * "on_tolerance", "footprint_margin", "near_distance", "hold_distance",
+ * "min_held_opening", "press_depth", "noise": {"mask_erosion_px",
+ * "depth_noise_mm", "depth_noise_per_m", "missed_detection", "min_pixels",
+ * "box_percentile"}}; an unknown key is VSK_EPARSE naming its path.
+ */
+VSK_API int vsk_reflector_create_perception(vsk_reflector** out, const char* options_json);
+
 /** Diagnoses a failed rollout -> {"diagnosis": diagnosis (docs/schema.md), "usage": {phase: {"calls", ...}}}.
  *  VSK_EINVAL for a successful rollout. */
 VSK_API int vsk_reflector_diagnose(char** out_reflection_json, vsk_reflector* reflector, const char* task_json,

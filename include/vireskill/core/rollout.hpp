@@ -29,11 +29,15 @@ struct StepRecord {
   /// Environment::state() when the step ended, if the environment has
   /// privileged state (simulators); the state-based reflector reads it.
   std::optional<SceneState> end_state;
-  /// end_state is compared by presence only: poses have no exact equality.
+  /// The robot's own sensors when the step ended (Environment::end_effector():
+  /// the gripper's pose and opening), which every environment has.
+  std::optional<EndEffectorState> end_effector;
+  /// end_state and end_effector are compared by presence only: poses have no exact equality.
   friend bool operator==(const StepRecord& a, const StepRecord& b) {
     return a.step_index == b.step_index && a.instruction == b.instruction && a.frame_begin == b.frame_begin &&
            a.frame_end == b.frame_end && a.gripper_action == b.gripper_action && a.error == b.error &&
-           a.seconds == b.seconds && a.end_state.has_value() == b.end_state.has_value();
+           a.seconds == b.seconds && a.end_state.has_value() == b.end_state.has_value() &&
+           a.end_effector.has_value() == b.end_effector.has_value();
   }
 };
 

@@ -17,6 +17,11 @@ namespace vireskill::loop {
 
 struct StrategyRun {
   std::string strategy;
+  std::string label;  ///< what the column is ("offline planner + perception reflector"; StrategyStack::label)
+  /// Planner invocations (plan, replan, program generation) measured in each
+  /// phase; evaluation replays, so its count must be 0.
+  int training_planner_calls = 0;
+  int evaluation_planner_calls = 0;
   TrainingResult training;
   EvaluationResult evaluation;
   double training_seconds = 0.0;
@@ -38,11 +43,13 @@ struct ReportInput {
 struct ResultsTable {
   std::vector<std::string> groups;
   std::vector<std::string> strategies;
+  std::vector<std::string> labels;  ///< what each column is (StrategyRun::label; "" if not known)
   std::vector<std::vector<double>> rate;
 };
 
 [[nodiscard]] VIRESKILL_EXPORT ResultsTable last_iteration_table(const ReportInput& input);
-/// The table as aligned plain text, for terminals.
+/// The table as aligned plain text, for terminals, with a legend naming what
+/// each column is (planner and reflector) when the labels are known.
 [[nodiscard]] VIRESKILL_EXPORT std::string format_table(const ResultsTable& table);
 
 [[nodiscard]] VIRESKILL_EXPORT std::string report_json(const ReportInput& input);

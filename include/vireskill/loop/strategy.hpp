@@ -21,8 +21,8 @@ namespace vireskill::loop {
 
 /// What the loop does after a failed rollout (before the round's last iteration).
 enum class FailureResponse {
-  keep,                ///< VoxPoser: one plan, no replanning
-  regenerate,          ///< Retry: a fresh plan from the description
+  keep,                ///< keep the skill and execute it again
+  regenerate,          ///< Retry: a fresh plan from the description (a new planner seed)
   reflect_and_replan,  ///< Reflexion, REFLECT, ViReSkill: diagnose, then repair
 };
 
@@ -42,8 +42,15 @@ struct Strategy {
   std::string name;
   FailureResponse on_failure = FailureResponse::reflect_and_replan;
   Reflector* reflector = nullptr;  ///< required for reflect_and_replan (not owned)
-  ExampleSource examples;          ///< empty: no retrieval
+  /// Retrieved examples (formula R) for the first plan of every task and for
+  /// every replan; empty: no retrieval.
+  ExampleSource examples;
   bool transfer = true;
+  /// VoxPoser as the paper runs it: one plan per task, generated and executed
+  /// once (its programs are generated then), stored whatever the outcome and
+  /// never planned again; evaluation scores it over its trials. Training runs
+  /// only the first iteration of each task.
+  bool plan_once = false;
 };
 
 /// The strategy names the CLI knows, in the paper's order.

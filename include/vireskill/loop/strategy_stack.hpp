@@ -47,6 +47,10 @@ struct StrategyStackOptions {
   /// The built-in OpenAI-compatible endpoint (docs/models.md). Neither set:
   /// offline. An empty call_log_path logs to `<database dir>/<strategy>.calls.jsonl`.
   std::optional<ModelConfig> models;
+  /// Offline only: how reflection sees a failure. "perception" (default):
+  /// PerceptionReflector, from the frames' depth and masks and the gripper's
+  /// own sensors; "oracle": StateReflector, privileged simulator state.
+  std::string offline_reflector = "perception";
 };
 
 struct StrategyStack {
@@ -59,11 +63,14 @@ struct StrategyStack {
   std::shared_ptr<OpenAiEndpoint> endpoint;  ///< null unless `models` was used
   Strategy strategy;
   std::string notes;  ///< which planner and reflector run, for reports
+  /// What the column of a results table is, e.g. "offline planner + perception
+  /// reflector" or "LLM planner + VLM video reflector"; "oracle (privileged
+  /// state)" is named when the StateReflector is used.
+  std::string label;
 };
 
-/// invalid_argument for an unknown name (listing the known ones);
-/// unsupported for a strategy whose reflector needs a model when
-/// `have_model` is false (saying how to configure one).
+/// invalid_argument for an unknown name (listing the known ones). Every
+/// strategy runs offline (`have_model` is kept for callers of 0.1).
 VIRESKILL_EXPORT Result<void> check_strategy(const std::string& strategy, bool have_model);
 
 /// Builds the stack. The errors of check_strategy, of the store's open

@@ -37,6 +37,7 @@ struct StudyOptions {
   lmp::VoxelExecutorConfig executor;          ///< the world's executor settings
   std::shared_ptr<LanguageModel> model;       ///< a host's model (see StrategyStackOptions)
   std::optional<ModelConfig> models;          ///< or the built-in endpoint; neither: offline
+  std::string offline_reflector = "perception";  ///< or "oracle" (StrategyStackOptions::offline_reflector)
   /// Called after each training iteration and each evaluated snapshot
   /// (serialised, from worker threads).
   std::function<void(const std::string& strategy, const IterationRecord&)> on_iteration;

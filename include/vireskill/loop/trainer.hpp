@@ -8,9 +8,12 @@
 // failure respond as the strategy says (at most iterations-1 replans a round:
 // a replan after the round's last iteration would never be verified).
 //
-// Rounds are barriers: every task finishes round j before any starts j+1, as
-// in the paper's loop order. Within a round, tasks run in parallel over
-// `jobs` workers, one Environment each. Results do not depend on `jobs`.
+// Iterations are barriers: every task finishes iteration i before any starts
+// i + 1 (so rounds are too), as in the paper's loop order. Tasks run in
+// parallel over `jobs` workers, one Environment each (kept for the whole
+// run). Retrieved examples (formula R) go into the first plan of every task
+// and into every replan, with other tasks' skills as of the previous
+// iteration (P_{i-1}), so results do not depend on `jobs`.
 //
 // Resumable: with a journal path, every finished iteration is appended (with
 // the skill to continue from); a rerun with the same journal continues each
@@ -80,6 +83,11 @@ struct IterationRecord {
   /// and its repairs, reflection, replanning), failed calls included.
   std::map<std::string, ModelUsage> usage;
   double seconds = 0.0;
+  /// Planner invocations (plan, replan) in this iteration, whatever the planner
+  /// (the offline planner makes no model calls, so usage alone cannot show them).
+  int planner_calls = 0;
+  /// Retrieved examples given to the planner in this iteration.
+  int examples = 0;
   /// Copies of the diagnosis's evidence frames (at most TrainerOptions::
   /// evidence_frames), for the report's failure gallery. Not journaled.
   std::vector<Frame> evidence;
@@ -120,7 +128,8 @@ class VIRESKILL_EXPORT Trainer {
 
  private:
   struct TaskState;
-  Result<void> run_round(const Task& task, int round, Environment& env, TaskState& state);
+  Result<void> run_iteration(const Task& task, int round, int k, Environment& env, TaskState& state);
+  Result<std::vector<RetrievedExample>> examples_for(const Task& task, const Plan* failed, int iteration) const;
   Result<void> respond_to_failure(const Task& task, int round, int k, Environment& env, const Rollout& rollout,
                                   const CallControl& control, IterationRecord& rec, std::optional<Skill>& skill,
                                   TaskState& state);

@@ -47,7 +47,10 @@ struct OfflinePriors {
 
 struct OfflinePlannerConfig {
   OfflinePriors priors;
-  /// Seed the choices of a fresh plan from retrieved examples (skill transfer):
+  /// Skill transfer: retrieved examples seed the choices of a fresh plan, and
+  /// a replan adopts a successful example's numbers for the failing goal
+  /// before its repair rules guess (numbers of a line for the same kind of
+  /// object, and for placements the same kind of target).
   /// numbers of a successful line for the same kind of object are reused.
   bool transfer = true;
   /// Replans change one choice by this fraction of its prior's width.

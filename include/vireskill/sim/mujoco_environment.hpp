@@ -31,6 +31,11 @@ struct MujocoEnvironmentOptions {
   int image_height = 256;
   double frame_rate_hz = 10.0;      ///< frames recorded per simulated second during follow(); 0 = none
   bool wrist_camera = false;        ///< also record the wrist camera (frames alternate front, wrist)
+  /// Recorded frames also carry depth (mm), instance masks labelled with the
+  /// object names, and the camera's pose: what an RGB-D camera with an
+  /// open-vocabulary detector + segmenter gives (a second render pass per
+  /// frame), and a frame is also recorded where each follow() ends.
+  bool record_perception = true;
   bool rendering = true;            ///< false: no GL context; no frames, detect() falls back to ground truth
   bool ground_truth_perception = false;  ///< detect()/scene_points() from the model's geometry, not the camera
   double max_linear_speed = 0.35;   ///< m/s of the gripper at speed_scale 1

@@ -1,10 +1,17 @@
-#include "offline_language.hpp"
+#include "vireskill/core/instruction.hpp"
+
+#include <optional>
 
 #include <algorithm>
 #include <cctype>
 
-namespace vireskill::planning::detail {
+namespace vireskill {
 namespace {
+
+using Goal = InstructionGoal;
+std::string normalise(std::string_view text) { return normalise_instruction(text); }
+std::string kind_of(const std::string& name) { return object_kind(name); }
+
 
 bool starts(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }
 
@@ -174,7 +181,7 @@ std::vector<std::string> split_clauses(const std::string& s) {
 
 }  // namespace
 
-std::string normalise(std::string_view text) {
+std::string normalise_instruction(std::string_view text) {
   std::string out;
   for (unsigned char c : text) {
     if (c == '.' || c == '!' || c == '?' || c == ';' || c == '"') continue;
@@ -189,7 +196,7 @@ std::string normalise(std::string_view text) {
   return out;
 }
 
-std::string kind_of(const std::string& name) {
+std::string object_kind(const std::string& name) {
   std::string n = normalise(name);
   // drop a trailing number ("black bowl 1")
   auto sp = n.find_last_of(' ');
@@ -199,7 +206,7 @@ std::string kind_of(const std::string& name) {
   return sp == std::string::npos ? n : n.substr(sp + 1);
 }
 
-Result<std::vector<Goal>> parse_instruction(std::string_view instruction, const std::vector<std::string>& names) {
+Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruction, const std::vector<std::string>& names) {
   const std::string whole = normalise(instruction);
   if (whole.empty()) return make_error(ErrorCode::invalid_argument, "empty instruction");
   const Resolver res(names);
@@ -340,4 +347,4 @@ Result<std::vector<Goal>> parse_instruction(std::string_view instruction, const 
   return goals;
 }
 
-}  // namespace vireskill::planning::detail
+}  // namespace vireskill

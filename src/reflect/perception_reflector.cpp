@@ -1,0 +1,558 @@
+#include "vireskill/reflect/perception_reflector.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <set>
+
+#include "reflect/reflect_support.hpp"
+#include "vireskill/core/instruction.hpp"
+#include "vireskill/core/plan_line.hpp"
+#include "vireskill/reflect/chunking.hpp"
+#include "vireskill/reflect/scene_summary_reflector.hpp"
+
+namespace vireskill::reflect {
+
+using detail::cm;
+using detail::point;
+using detail::quoted_step;
+
+Result<std::unique_ptr<PerceptionReflector>> PerceptionReflector::create(PerceptionReflectorOptions o) {
+  if (auto v = validate(o.noise); !v) return v.error();
+  if (o.frames < 1 || o.evidence_frames < 0 || o.memory_size < 1)
+    return make_error(ErrorCode::invalid_argument,
+                      "PerceptionReflectorOptions: frames and memory_size must be >= 1, evidence_frames >= 0");
+  for (double d : {o.on_tolerance, o.footprint_margin, o.near_distance, o.hold_distance, o.min_held_opening, o.press_depth})
+    if (!(d >= 0.0))
+      return make_error(ErrorCode::invalid_argument, "PerceptionReflectorOptions: tolerances and distances must be >= 0");
+  return std::unique_ptr<PerceptionReflector>(new PerceptionReflector(std::move(o)));
+}
+
+std::string PerceptionReflector::name() const {
+  switch (options_.mode) {
+    case PerceptionMode::hierarchical: return "perception";
+    case PerceptionMode::step_summaries: return "perception_steps";
+    case PerceptionMode::last_frame: return "perception_last_frame";
+  }
+  return "perception";
+}
+
+std::vector<std::string> PerceptionReflector::memory(const TaskId& task) const {
+  std::lock_guard lock(mutex_);
+  auto it = memory_.find(task);
+  return it == memory_.end() ? std::vector<std::string>{} : std::vector<std::string>(it->second.begin(), it->second.end());
+}
+
+namespace {
+
+std::string describe(const PerceivedObject& o) {
+  const Eigen::Vector3d e = o.box.extent();
+  return o.label + " (seen " + cm(e.x()) + " x " + cm(e.y()) + " x " + cm(e.z()) + ", centre " + point(o.box.center()) + ")";
+}
+
+/// What the camera showed during one diagnosis: frames perceived lazily, once each.
+class Sight {
+ public:
+  Sight(const Rollout& rollout, const PerceptionNoise& noise) : rollout_(rollout), noise_(noise) {}
+
+  /// The perceived frame, or null when it carries no depth / masks.
+  const PerceivedScene* at(int frame) {
+    if (frame < 0 || frame >= static_cast<int>(rollout_.frames.size())) return nullptr;
+    auto it = cache_.find(frame);
+    if (it == cache_.end()) {
+      std::optional<PerceivedScene> seen;
+      const Frame& f = rollout_.frames[static_cast<std::size_t>(frame)];
+      if (f.has_perception()) {
+        auto p = perceive(f, noise_, rollout_.seed * 0x100000001b3ULL + static_cast<std::uint64_t>(frame));
+        if (p) {
+          p->frame = frame;
+          seen = std::move(*p);
+        }
+      }
+      it = cache_.emplace(frame, std::move(seen)).first;
+    }
+    return it->second ? &*it->second : nullptr;
+  }
+
+  /// The scene at the end of frames [begin, end): the newest detection of
+  /// each label among the last `depth` perceived frames (a missed detection
+  /// or an occluded object in the very last frame is filled from the ones before).
+  PerceivedScene ending(int begin, int end, int depth = 3) {
+    PerceivedScene out;
+    int used = 0;
+    for (int f = std::min(end, static_cast<int>(rollout_.frames.size())) - 1; f >= std::max(begin, 0) && used < depth; --f) {
+      const PerceivedScene* s = at(f);
+      if (!s) continue;
+      if (out.frame < 0) out.frame = f;
+      ++used;
+      for (const auto& o : s->objects)
+        if (!out.find(o.label)) out.objects.push_back(o);
+    }
+    return out;
+  }
+  /// The scene when the video starts (the first perceived frames).
+  PerceivedScene starting() {
+    PerceivedScene out;
+    int used = 0;
+    for (int f = 0; f < static_cast<int>(rollout_.frames.size()) && used < 3; ++f) {
+      const PerceivedScene* s = at(f);
+      if (!s) continue;
+      if (out.frame < 0) out.frame = f;
+      ++used;
+      for (const auto& o : s->objects)
+        if (!out.find(o.label)) out.objects.push_back(o);
+    }
+    return out;
+  }
+  bool any_perception() const {
+    return std::any_of(rollout_.frames.begin(), rollout_.frames.end(), [](const Frame& f) { return f.has_perception(); });
+  }
+  /// Every label the segmenter was asked for in this video (the scene's names).
+  std::vector<std::string> labels() const {
+    std::vector<std::string> out;
+    for (const auto& f : rollout_.frames)
+      for (const auto& l : f.segment_labels)
+        if (std::find(out.begin(), out.end(), l) == out.end()) out.push_back(l);
+    return out;
+  }
+
+ private:
+  const Rollout& rollout_;
+  const PerceptionNoise& noise_;
+  std::map<int, std::optional<PerceivedScene>> cache_;
+};
+
+struct Finding {
+  DiagnosisKind kind;
+  std::string why;
+  FailureCause cause;
+};
+
+/// Relations between perceived boxes, allowing for visible surfaces only.
+struct Relations {
+  const PerceptionReflectorOptions& o;
+  [[nodiscard]] bool over(const PerceivedObject& x, const PerceivedObject& y) const {
+    const Eigen::Vector3d c = x.box.center();
+    const double m = o.footprint_margin;
+    return c.x() >= y.box.min.x() - m && c.x() <= y.box.max.x() + m && c.y() >= y.box.min.y() - m &&
+           c.y() <= y.box.max.y() + m;
+  }
+  [[nodiscard]] bool on(const PerceivedObject& x, const PerceivedObject& y) const {
+    return over(x, y) && x.box.min.z() >= y.box.max.z() - o.on_tolerance && x.box.min.z() <= y.box.max.z() + o.on_tolerance;
+  }
+  [[nodiscard]] bool in(const PerceivedObject& x, const PerceivedObject& y) const {
+    return over(x, y) && x.box.min.z() >= y.box.min.z() - o.on_tolerance && x.box.min.z() < y.box.max.z() + 0.5 * o.on_tolerance;
+  }
+  [[nodiscard]] bool near(const PerceivedObject& x, const PerceivedObject& y) const {
+    return (x.box.center() - y.box.center()).head<2>().norm() <= o.near_distance;
+  }
+  /// Resting on the table: as low as the lowest thing seen.
+  [[nodiscard]] bool on_table(const PerceivedObject& x, const PerceivedScene& s) const {
+    double floor = x.box.min.z();
+    for (const auto& other : s.objects) floor = std::min(floor, other.box.min.z());
+    return x.box.min.z() <= floor + o.on_tolerance;
+  }
+};
+
+/// Between closed fingers: the opening says something is there and the box is at the gripper.
+bool held(const PerceptionReflectorOptions& o, const PerceivedObject* x, const std::optional<EndEffectorState>& ee) {
+  if (!ee || ee->gripper_opening <= o.min_held_opening) return false;
+  if (!x) return true;  // hidden by the fingers: the opening is all there is to go on
+  const Eigen::Vector3d tcp = ee->pose.position;
+  const Eigen::Vector3d c = x->box.center();
+  return (c - tcp).head<2>().norm() <= o.hold_distance && x->box.max.z() >= tcp.z() - 0.05 && x->box.min.z() <= tcp.z() + 0.04;
+}
+
+/// Resolves a phrase of the plan against the names seen, positions from `scene`.
+std::optional<std::string> resolve(const std::string& phrase, const PerceivedScene& scene, const std::vector<std::string>& labels) {
+  if (auto r = resolve_object(phrase, to_scene_state(scene, std::nullopt))) return r;
+  return resolve_object(phrase, labels);
+}
+
+struct Walk {
+  const Skill& skill;
+  const Rollout& rollout;
+  const PerceptionReflectorOptions& o;
+  Sight& sight;
+  std::vector<std::string> labels;
+  bool track_hold = true;
+  std::optional<std::string> holding;
+  std::optional<std::string> target;
+  PlanLine::Relation relation = PlanLine::Relation::none;
+  std::set<std::string> pressed;  ///< buttons a press reached deep enough
+  const StepRecord* previous = nullptr;
+  PerceivedScene previous_scene;
+
+  std::optional<Finding> check_hold(const PlanLine& line, const PerceivedScene& s, const StepRecord& r, int step) {
+    const bool keeps = line.kind != PlanLine::Kind::grasp && line.kind != PlanLine::Kind::release;
+    if (!track_hold || !keeps || !holding || held(o, s.find(*holding), r.end_effector)) return std::nullopt;
+    const auto* x = s.find(*holding);
+    return Finding{DiagnosisKind::execution_failure,
+                   "The " + *holding + " slipped out of the gripper during " + quoted_step(skill, step) +
+                       ": the gripper is " + (r.end_effector && r.end_effector->gripper_opening <= o.min_held_opening
+                                                  ? std::string("closed on nothing")
+                                                  : "away from it") +
+                       "." + (x ? " The camera sees the " + describe(*x) + "." : std::string()),
+                   FailureCause::slipped};
+  }
+
+  std::optional<Finding> check_grasp(const PlanLine& line, const PerceivedScene& s, const StepRecord& r, int step) {
+    auto x = resolve(line.object, previous_scene.objects.empty() ? s : previous_scene, labels);
+    if (!x)
+      return Finding{DiagnosisKind::logic_error,
+                     "The " + quoted_step(skill, step) + " names '" + line.object + "', which the camera does not see.",
+                     FailureCause::goal_unmet};
+    if (track_hold && holding && *holding != *x)
+      return Finding{DiagnosisKind::logic_error,
+                     "The " + quoted_step(skill, step) + " grasps the " + *x + " while the " + *holding +
+                         " is still held: the gripper must be opened first.",
+                     FailureCause::not_released};
+    const auto* seen = s.find(*x);
+    if (!held(o, seen, r.end_effector)) {
+      std::string why = "The grasp of the " + *x + " failed: after " + quoted_step(skill, step) + " the gripper is ";
+      why += r.end_effector && r.end_effector->gripper_opening <= o.min_held_opening ? "closed on nothing"
+                                                                                     : "not at the " + *x;
+      why += ".";
+      if (seen && r.end_effector) {
+        const Eigen::Vector3d ee = r.end_effector->pose.position;
+        why += " The camera sees the " + describe(*seen) + "; the gripper closed at " + point(ee) + ", " +
+               cm((ee - seen->box.center()).head<2>().norm()) + " from its centre (horizontally) and " +
+               cm(ee.z() - seen->box.min.z()) + " above its lowest visible point.";
+      }
+      return Finding{DiagnosisKind::execution_failure, why, FailureCause::grasp_missed};
+    }
+    holding = x;
+    return std::nullopt;
+  }
+
+  void note_move(const PlanLine& line, const PerceivedScene& s) {
+    if (auto y = resolve(line.target, s, labels)) {
+      target = y;
+      relation = line.relation;
+    } else if (line.target == "table") {
+      target = "table";
+      relation = PlanLine::Relation::on;
+    } else if (!line.target.empty()) {
+      target.reset();
+    }
+  }
+
+  std::optional<Finding> check_release(const PerceivedScene& s) {
+    std::optional<Finding> f;
+    const Relations rel{o};
+    if (holding && target) {
+      const auto* x = s.find(*holding);
+      if (*target == "table") {
+        if (x && !rel.on_table(*x, s))
+          f = Finding{DiagnosisKind::execution_failure,
+                      "The " + *holding + " was released but is not on the table: the camera sees it resting higher, " +
+                          "the " + describe(*x) + ".",
+                      FailureCause::placed_off_target};
+      } else if (const auto* y = s.find(*target); x && y) {
+        const bool met = relation == PlanLine::Relation::in     ? rel.in(*x, *y)
+                         : relation == PlanLine::Relation::near ? rel.near(*x, *y)
+                         : relation == PlanLine::Relation::on   ? rel.on(*x, *y)
+                                                                : true;
+        const char* word = relation == PlanLine::Relation::in ? "in" : relation == PlanLine::Relation::near ? "next to" : "on";
+        if (!met) {
+          const Eigen::Vector3d off = x->box.center() - y->box.center();
+          f = Finding{DiagnosisKind::execution_failure,
+                      "The " + *holding + " was released but is not " + word + " the " + *target + ": its centre is " +
+                          cm(off.x()) + " (x) and " + cm(off.y()) + " (y) from the " + *target +
+                          "'s centre, and its lowest visible point is at z = " + cm(x->box.min.z()) + ". The camera sees the " +
+                          describe(*y) + "; its top is at z = " + cm(y->box.max.z()) + ", and the " + describe(*x) + ".",
+                      FailureCause::placed_off_target};
+        }
+      } else if (!x) {
+        f = Finding{DiagnosisKind::execution_failure,
+                    "The " + *holding + " was released, but the camera no longer sees it (it may have fallen off the table "
+                    "or behind something).",
+                    FailureCause::placed_off_target};
+      }
+    }
+    holding.reset();
+    return f;
+  }
+
+  std::optional<Finding> check_articulation(const PlanLine& line, const PerceivedScene& s, const StepRecord& r, int step) {
+    auto x = resolve(line.object, s, labels);
+    if (!x) return std::nullopt;
+    const auto* now = s.find(*x);
+    const auto* then = previous_scene.find(*x);
+    char b[320];
+    if (line.kind == PlanLine::Kind::pull) {
+      if (!now || !then) return std::nullopt;
+      const double moved = now->box.max.x() - then->box.max.x();
+      if (moved >= 0.6 * 0.01 * line.offset_cm) return std::nullopt;
+      std::snprintf(b, sizeof b, "The %s moved out only %.1f cm of the %.0f cm asked in %s (its front, as the camera sees it).",
+                    x->c_str(), 100 * moved, line.offset_cm, quoted_step(skill, step).c_str());
+      return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
+    }
+    // A press: a lamp's light must change; a button's top must be reached deep enough by the pads.
+    std::string owner = *x;
+    if (owner.ends_with(" switch")) owner = owner.substr(0, owner.size() - 7);
+    const auto* lamp_now = s.find(owner);
+    const auto* lamp_then = previous_scene.find(owner);
+    if (owner != *x && lamp_now && lamp_then) {
+      if ((lamp_now->lit_fraction > 0.2) != (lamp_then->lit_fraction > 0.2)) return std::nullopt;
+      std::snprintf(b, sizeof b, "The %s did not change during %s: the %s is still %s.", x->c_str(),
+                    quoted_step(skill, step).c_str(), owner.c_str(), lamp_now->lit_fraction > 0.2 ? "lit" : "dark");
+      return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
+    }
+    if (!then || !r.end_effector) return std::nullopt;
+    const double pads = r.end_effector->pose.position.z() - 0.02;  // the pads reach 2 cm below the gripper point
+    const double depth = then->box.max.z() - pads;
+    if (depth >= o.press_depth) {
+      pressed.insert(*x);
+      return std::nullopt;
+    }
+    std::snprintf(b, sizeof b,
+                  "The press of %s did not reach the %s: the pads stopped %.1f cm %s its top (they must go %.1f cm below it).",
+                  quoted_step(skill, step).c_str(), x->c_str(), 100 * std::abs(depth), depth >= 0 ? "below" : "above",
+                  100 * o.press_depth);
+    return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
+  }
+
+  std::optional<Finding> check(const PlanLine& line, const PerceivedScene& s, const StepRecord& r, int step) {
+    if (auto f = check_hold(line, s, r, step)) return f;
+    switch (line.kind) {
+      case PlanLine::Kind::grasp: return check_grasp(line, s, r, step);
+      case PlanLine::Kind::move: note_move(line, s); return std::nullopt;
+      case PlanLine::Kind::release: return check_release(s);
+      case PlanLine::Kind::pull:
+      case PlanLine::Kind::press: return check_articulation(line, s, r, step);
+      default: return std::nullopt;
+    }
+  }
+};
+
+/// The instruction's goals checked against the final perceived scene; the unmet ones, in words.
+struct GoalCheck {
+  std::vector<std::string> unmet;
+  FailureCause first_cause = FailureCause::goal_unmet;
+  bool parsed = true;
+};
+
+GoalCheck check_goals(const Task& task, const PerceptionReflectorOptions& o, const PerceivedScene& start,
+                      const PerceivedScene& end, const std::vector<std::string>& labels, const std::set<std::string>& pressed,
+                      const std::optional<EndEffectorState>& last_ee, bool start_seen = true) {
+  GoalCheck out;
+  auto goals = parse_instruction(task.description, labels);
+  if (!goals) {
+    out.parsed = false;
+    return out;
+  }
+  const Relations rel{o};
+  auto unmet = [&](std::string what, FailureCause c) {
+    if (out.unmet.empty()) out.first_cause = c;
+    out.unmet.push_back(std::move(what));
+  };
+  for (const auto& g : *goals) {
+    // References ("the bowl to the left of the plate") mean what they meant when the task began.
+    const auto x_name = resolve(g.object, start, labels);
+    const PerceivedObject* x = x_name ? end.find(*x_name) : nullptr;
+    const PerceivedObject* x0 = x_name ? start.find(*x_name) : nullptr;
+    const std::string xn = x_name.value_or(g.object);
+    switch (g.kind) {
+      case InstructionGoal::Kind::place: {
+        const auto y_name = resolve(g.target, start, labels);
+        const PerceivedObject* y = y_name ? end.find(*y_name) : nullptr;
+        if (!x || !y) {
+          unmet("the camera does not see " + std::string(!x ? "the " + xn : "the " + g.target) + " at the end",
+                FailureCause::placed_off_target);
+        } else if (g.onto_table) {
+          if (rel.on(*x, *y) || !rel.on_table(*x, end)) unmet("the " + xn + " is not on the table beside the " + *y_name, FailureCause::placed_off_target);
+        } else if (!(g.inside ? rel.in(*x, *y) : rel.on(*x, *y))) {
+          unmet("the " + xn + " is not " + (g.inside ? "in" : "on") + " the " + *y_name + " (the camera sees the " +
+                    describe(*x) + " and the " + describe(*y) + ")",
+                start_seen && x0 && (x->box.center() - x0->box.center()).norm() < 0.02 ? FailureCause::grasp_missed
+                                                                           : FailureCause::placed_off_target);
+        }
+        break;
+      }
+      case InstructionGoal::Kind::pick_up:
+        if (!(x && x0 && x->box.min.z() > x0->box.min.z() + 0.05) && !held(o, x, last_ee))
+          unmet("the " + xn + " is not lifted", FailureCause::grasp_missed);
+        break;
+      case InstructionGoal::Kind::open:
+      case InstructionGoal::Kind::close: {
+        if (!x) {
+          unmet("the camera does not see the " + xn, FailureCause::articulation);
+          break;
+        }
+        // Closed drawers line up with the cabinet's other closed drawers; an open one sticks out.
+        double closed_front = 1e9;
+        for (const auto& other : end.objects)
+          if (other.label != x->label && object_kind(other.label) == object_kind(x->label))
+            closed_front = std::min(closed_front, other.box.max.x());
+        const double out_by = closed_front < 1e8 ? x->box.max.x() - closed_front
+                              : x0                ? x->box.max.x() - x0->box.max.x()
+                                                  : 0.0;
+        const bool open_now = out_by > 0.04;
+        if (g.kind == InstructionGoal::Kind::open && !open_now)
+          unmet("the " + xn + " is not open (it sticks out " + cm(out_by) + ")", FailureCause::articulation);
+        if (g.kind == InstructionGoal::Kind::close && out_by > 0.015)
+          unmet("the " + xn + " is not closed (it sticks out " + cm(out_by) + ")", FailureCause::articulation);
+        break;
+      }
+      case InstructionGoal::Kind::press: {
+        std::string owner = xn;
+        if (owner.ends_with(" switch")) owner = owner.substr(0, owner.size() - 7);
+        if (g.target == "on" || g.target == "off") {
+          const auto* lamp = end.find(owner);
+          const bool lit = lamp && lamp->lit_fraction > 0.2;
+          if (!lamp) unmet("the camera does not see the " + owner, FailureCause::articulation);
+          else if (lit != (g.target == "on")) unmet("the " + owner + " is still " + (lit ? "on" : "off"), FailureCause::articulation);
+        } else if (!pressed.count(xn)) {
+          unmet("no press reached the " + xn, FailureCause::articulation);
+        }
+        break;
+      }
+      case InstructionGoal::Kind::push: {
+        if (!x || !x0) {
+          unmet("the camera does not see the " + xn, FailureCause::unknown);
+          break;
+        }
+        const Eigen::Vector3d d = x->box.center() - x0->box.center();
+        const double along = g.target == "front" ? d.x() : g.target == "back" ? -d.x() : g.target == "right" ? d.y() : -d.y();
+        if (along < 0.05) unmet("the " + xn + " moved only " + cm(along) + " towards the " + g.target, FailureCause::articulation);
+        break;
+      }
+    }
+  }
+  return out;
+}
+
+std::string joined(const std::vector<std::string>& v, const char* sep = "; ") {
+  std::string s;
+  for (const auto& x : v) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
+}  // namespace
+
+Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
+                                                    const CallControl& /*control: no model calls*/) {
+  if (options_.mode == PerceptionMode::last_frame) return reflect_on_last_frame(task, skill, rollout);
+  Reflection out;
+  const auto chunks = split_into_chunks(skill.plan, rollout.steps);
+  auto terminal = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.evidence_frames);
+  Sight sight(rollout, options_.noise);
+  if (!sight.any_perception()) {
+    if (terminal) {
+      out.diagnosis = *terminal;
+      return out;
+    }
+    return make_error(ErrorCode::unsupported,
+                      "PerceptionReflector needs frames with depth, instance masks and the camera pose; this rollout has " +
+                          std::to_string(rollout.frames.size()) + " frames and none carries them");
+  }
+  auto diagnosed = [&](Diagnosis d) {
+    out.diagnosis = std::move(d);
+    return out;
+  };
+  std::map<int, const StepRecord*> record_of;
+  for (const auto& r : rollout.steps) record_of[r.step_index] = &r;
+
+  Walk w{skill, rollout, options_, sight, sight.labels()};
+  w.track_hold = options_.mode == PerceptionMode::hierarchical;
+  w.previous_scene = sight.starting();
+  std::vector<std::string> summaries;
+  for (const auto& chunk : chunks) {
+    w.target.reset();
+    w.relation = PlanLine::Relation::none;
+    for (int s = chunk.first_step; s <= chunk.last_step; ++s) {
+      if (terminal && s >= terminal->step_index) return diagnosed(*terminal);
+      auto it = record_of.find(s);
+      if (it == record_of.end()) {
+        Diagnosis d;
+        d.step_index = s;
+        d.chunk_index = chunk.index;
+        d.explanation = "The rollout stopped before " + quoted_step(skill, s) + " ran.";
+        return diagnosed(d);
+      }
+      const StepRecord& rec = *it->second;
+      const PerceivedScene scene = sight.ending(rec.frame_begin, rec.frame_end);
+      const PerceivedScene& seen = scene.frame >= 0 ? scene : w.previous_scene;  // a step without frames: as before it
+      if (options_.mode == PerceptionMode::step_summaries)
+        summaries.push_back("After " + quoted_step(skill, s) + ": " + describe_scene(to_scene_state(seen, rec.end_effector)));
+      const PlanLine line = parse_plan_line(skill.plan.steps[static_cast<std::size_t>(s)].instruction);
+      if (auto f = w.check(line, seen, rec, s)) {
+        Diagnosis d;
+        d.kind = f->kind;
+        d.cause = f->cause;
+        d.step_index = s;
+        d.chunk_index = chunk_of_step(chunks, s);
+        d.explanation = options_.mode == PerceptionMode::step_summaries
+                            ? "First failed subgoal: " + quoted_step(skill, s) + ". " + f->why + " Scene: " + summaries.back()
+                            : std::move(f->why);
+        d.evidence_frames = sample_frames(rec.frame_begin, rec.frame_end, options_.evidence_frames);
+        return diagnosed(d);
+      }
+      w.previous = &rec;
+      if (scene.frame >= 0) w.previous_scene = scene;
+    }
+  }
+  if (terminal) return diagnosed(*terminal);
+
+  // Every chunk did its part: the plan-level logic check against the instruction.
+  const int n = static_cast<int>(rollout.frames.size());
+  const PerceivedScene end = sight.ending(0, n);
+  const std::optional<EndEffectorState> last_ee = rollout.steps.empty() ? std::nullopt : rollout.steps.back().end_effector;
+  const GoalCheck goals = check_goals(task, options_, sight.starting(), end, w.labels, w.pressed, last_ee);
+  Diagnosis d;
+  d.kind = DiagnosisKind::logic_error;
+  d.cause = FailureCause::goal_unmet;
+  d.explanation = "Every chunk of the plan achieved what its lines describe, but the task '" + task.description + "' is not done" +
+                  (!goals.parsed        ? std::string(".")
+                   : goals.unmet.empty() ? std::string(", although the camera sees no unmet part of it.")
+                                         : ": " + joined(goals.unmet) + ".") +
+                  " The plan is missing or misordering steps.";
+  const auto sampled = sample_frames(0, n, options_.frames);
+  const auto take = std::min<std::size_t>(sampled.size(), static_cast<std::size_t>(options_.evidence_frames));
+  d.evidence_frames.assign(sampled.end() - static_cast<long>(take), sampled.end());
+  return diagnosed(d);
+}
+
+Result<Reflection> PerceptionReflector::reflect_on_last_frame(const Task& task, const Skill& skill, const Rollout& rollout) {
+  Reflection out;
+  const auto chunks = split_into_chunks(skill.plan, rollout.steps);
+  if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.evidence_frames)) {
+    out.diagnosis = *e;
+    return out;
+  }
+  Sight sight(rollout, options_.noise);
+  const int n = static_cast<int>(rollout.frames.size());
+  int last = n - 1;
+  while (last >= 0 && !rollout.frames[static_cast<std::size_t>(last)].has_perception()) --last;
+  if (last < 0)
+    return make_error(ErrorCode::unsupported,
+                      "PerceptionReflector (last frame) needs a final frame with depth, instance masks and the camera pose");
+  // Reflexion sees only the last frame: the start is not compared, a missed detection is not filled in.
+  PerceivedScene end;
+  if (const PerceivedScene* s = sight.at(last)) end = *s;
+  const std::optional<EndEffectorState> last_ee = rollout.steps.empty() ? std::nullopt : rollout.steps.back().end_effector;
+  const GoalCheck goals = check_goals(task, options_, end, end, sight.labels(), {}, last_ee, /*start_seen=*/false);
+  Diagnosis d;
+  d.kind = DiagnosisKind::execution_failure;
+  d.cause = goals.unmet.empty() ? FailureCause::unknown : goals.first_cause;
+  const std::string now = "In the last frame " +
+                          (goals.unmet.empty() ? std::string("nothing looks wrong, yet the task '") + task.description + "' failed"
+                                               : joined(goals.unmet)) +
+                          ".";
+  std::vector<std::string> remembered;
+  {
+    std::lock_guard lock(mutex_);
+    auto& m = memory_[task.id];
+    m.push_back(now);
+    while (m.size() > static_cast<std::size_t>(options_.memory_size)) m.pop_front();
+    remembered.assign(m.rbegin(), m.rend());
+  }
+  d.explanation = "Reflection: " + joined(remembered, " Earlier: ");
+  d.evidence_frames = {last};
+  out.diagnosis = std::move(d);
+  return out;
+}
+
+}  // namespace vireskill::reflect
