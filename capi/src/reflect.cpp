@@ -208,7 +208,7 @@ int vsk_rollout_set_frame_perception(vsk_rollout* rollout, size_t index, const u
     VSK_REQUIRE(labels_and_camera_json);
     auto& frames = rollout->rollout.frames;
     if (index >= frames.size())
-      return set_error(ErrorCode::not_found, "frame " + std::to_string(index) + " of " + std::to_string(frames.size()));
+      return set_error(ErrorCode::out_of_range, "frame " + std::to_string(index) + " of " + std::to_string(frames.size()));
     Frame& f = frames[index];
     const size_t n = f.pixels();
     if (depth_count != n || segment_count != n)

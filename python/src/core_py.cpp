@@ -288,6 +288,12 @@ void define_core(py::module_& m) {
       });
 
   // ---- diagnoses ----
+  py::class_<ObjectProperty>(m, "ObjectProperty", "An object involved in a failure, as the reflector saw it: name and box.")
+      .def(py::init([](std::string name, const Aabb& box) { return ObjectProperty{std::move(name), box}; }),
+           py::arg("name"), py::arg("box"))
+      .def_readwrite("name", &ObjectProperty::name)
+      .def_readwrite("box", &ObjectProperty::box)
+      .def("__repr__", [](const ObjectProperty& o) { return "ObjectProperty(" + repr_of(o.name) + ")"; });
   auto diagnosis =
       py::class_<Diagnosis>(m, "Diagnosis", "Why a rollout failed: the failing chunk / step, an explanation, a cause.")
           .def(py::init<>())
@@ -303,6 +309,7 @@ void define_core(py::module_& m) {
           .def_readwrite("step_index", &Diagnosis::step_index)
           .def_readwrite("explanation", &Diagnosis::explanation)
           .def_readwrite("evidence_frames", &Diagnosis::evidence_frames)
+          .def_readwrite("objects", &Diagnosis::objects, "Properties of the objects involved (a copy).")
           .def_property(
               "cause", [](const Diagnosis& d) { return std::string(to_string(d.cause)); },
               [](Diagnosis& d, const std::string& c) {

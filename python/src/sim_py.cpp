@@ -37,7 +37,8 @@ void define_sim(py::module_& root) {
   py::class_<sim::MujocoEnvironment, Environment, std::shared_ptr<sim::MujocoEnvironment>>(
       m, "MujocoEnvironment", "The MuJoCo tabletop world (software rendering). One thread at a time.")
       .def(py::init([](int image_width, int image_height, double frame_rate_hz, bool rendering,
-                       bool ground_truth_perception, bool wrist_camera, const std::string& tasks_directory) {
+                       bool ground_truth_perception, bool wrist_camera, const std::string& tasks_directory,
+                       bool record_perception) {
              sim::MujocoEnvironmentOptions o;
              o.image_width = image_width;
              o.image_height = image_height;
@@ -46,11 +47,12 @@ void define_sim(py::module_& root) {
              o.ground_truth_perception = ground_truth_perception;
              o.wrist_camera = wrist_camera;
              o.tasks_directory = tasks_directory;
+             o.record_perception = record_perception;
              return std::shared_ptr<sim::MujocoEnvironment>(unwrap(sim::MujocoEnvironment::create(o)));
            }),
            py::arg("image_width") = 256, py::arg("image_height") = 256, py::arg("frame_rate_hz") = 10.0,
            py::arg("rendering") = true, py::arg("ground_truth_perception") = false, py::arg("wrist_camera") = false,
-           py::arg("tasks_directory") = "")
+           py::arg("tasks_directory") = "", py::arg("record_perception") = true)
       .def("idle", [](sim::MujocoEnvironment& e, double s) { unwrap(without_gil([&] { return e.idle(s); })); },
            py::arg("seconds"))
       .def("render",

@@ -48,3 +48,31 @@ def test_depth_and_segmentation_as_views():
     assert np.isfinite(depth).any()  # the view keeps the render alive
     with pytest.raises(vireskill.NotFoundError):
         world.render("no such camera")
+
+
+def test_frames_carry_perception_and_the_perception_reflector_reads_them():
+    import pickle
+    tasks = {t.id: t for t in vireskill.sim.task_suite()}
+    task = tasks["object/red_block_in_basket"]
+    world = vireskill.sim.MujocoEnvironment(image_width=96, image_height=96, frame_rate_hz=2.0)
+    ctx = vireskill.PlanContext()
+    ctx.object_names = world.reset(task, 1).object_names
+    # A plan that lifts the block and never lets go: it fails without an error.
+    plan = ["move to 10cm on top of the red block", "grasp the red block at 50% of its height", "move up by 10cm"]
+    rollout = vireskill.VoxelExecutor(vireskill.ExecutorConfig("mujoco")).run(
+        vireskill.Skill(task.id, plan), task, world, seed=1, code_generator=vireskill.OfflinePlanner())
+    assert not rollout.success
+    frame = rollout.frames[-1]
+    assert frame.has_perception
+    assert frame.depth_mm.shape == (96, 96) and frame.depth_mm.dtype == np.uint16
+    assert frame.segments.shape == (96, 96) and "red block" in frame.segment_labels
+    assert frame.camera.fovy_degrees > 0
+    back = pickle.loads(pickle.dumps(frame))
+    assert back.has_perception and back.segment_labels == frame.segment_labels
+    assert np.array_equal(back.depth_mm, frame.depth_mm)
+    assert rollout.steps[-1].end_effector.gripper_opening > 0  # the block is between the fingers
+    d = vireskill.PerceptionReflector().diagnose(task, vireskill.Skill(task.id, plan), rollout).diagnosis
+    assert d.kind == "logic_error"  # every chunk did its part; the plan never puts the block in the basket
+    assert "basket" in d.explanation
+    with pytest.raises(ValueError):
+        vireskill.PerceptionReflector(mode="sideways")

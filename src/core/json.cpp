@@ -201,6 +201,9 @@ json to_value(const Diagnosis& d) {
             {"explanation", d.explanation},      {"evidence_frames", d.evidence_frames}};
   j["error_code"] = d.error_code ? json(to_string(*d.error_code)) : json(nullptr);
   j["cause"] = to_string(d.cause);
+  json objects = json::array();
+  for (const auto& o : d.objects) objects.push_back({{"name", o.name}, {"aabb", aabb_to_value(o.box)}});
+  j["objects"] = objects;
   return j;
 }
 
@@ -325,6 +328,13 @@ Result<Diagnosis> diagnosis_from_value(const json& j) {
       auto cause = failure_cause_from_string(name);
       if (!cause) fail("diagnosis.cause", "unknown failure cause '" + name + "'");
       d.cause = *cause;
+    }
+    if (const json* os = optional_field(j, "objects")) {
+      const json& a = array(*os, "diagnosis.objects");
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        const std::string p = "diagnosis.objects[" + std::to_string(i) + "]";
+        d.objects.push_back({str_field(a[i], "name", p), aabb_from(field(a[i], "aabb", p), p + ".aabb")});
+      }
     }
     return d;
   });

@@ -1,6 +1,7 @@
 #include "vireskill/planning/llm_planner.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -130,6 +131,17 @@ Values failure_values(const Task& task, const Plan& failed, const Diagnosis& d, 
   v["error"] = d.error_code ? std::string(to_string(*d.error_code)) : std::string("none");
   const std::string why = d.explanation.find_first_not_of(" \t\r\n") == std::string::npos ? "none given" : d.explanation;
   v["explanation"] = pd::as_comment("Explanation: " + why);
+  // Object properties (the paper grounds replanning on them): sizes and
+  // positions of the objects the failure involves, as the reflector saw them.
+  std::string props;
+  for (const auto& o : d.objects) {
+    const Eigen::Vector3d e = o.box.extent(), c = o.box.center();
+    char b[200];
+    std::snprintf(b, sizeof b, "%s: size %.1f x %.1f x %.1f cm, centre (%.3f, %.3f, %.3f) m, top at z = %.3f m",
+                  o.name.c_str(), 100 * e.x(), 100 * e.y(), 100 * e.z(), c.x(), c.y(), c.z(), o.box.max.z());
+    props += (props.empty() ? "" : "; ") + std::string(b);
+  }
+  v["properties"] = pd::as_comment("Object properties: " + (props.empty() ? std::string("none observed") : props));
   return v;
 }
 
@@ -161,6 +173,8 @@ Result<std::unique_ptr<LlmPlanner>> LlmPlanner::create(std::shared_ptr<LanguageM
   if (!model) return invalid("LlmPlanner needs a language model");
   if (!std::isfinite(config.temperature) || config.temperature < 0.0)
     return invalid("LlmPlannerConfig::temperature must be a finite number >= 0");
+  if (!std::isfinite(config.retry_temperature) || config.retry_temperature < 0.0)
+    return invalid("LlmPlannerConfig::retry_temperature must be a finite number >= 0");
   if (config.plan_max_tokens < 1 || config.lmp_max_tokens < 1)
     return invalid("LlmPlannerConfig::plan_max_tokens and lmp_max_tokens must be >= 1");
   if (config.max_plan_lines < 1) return invalid("LlmPlannerConfig::max_plan_lines must be >= 1");
@@ -237,6 +251,7 @@ struct Call {
   int max_tokens = 512;
   std::uint64_t seed = 0;
   CallControl control;
+  std::optional<double> temperature;  ///< instead of the config's
 };
 
 Result<Completion> ask(LanguageModel& model, const LlmPlannerConfig& cfg, const Call& call,
@@ -244,7 +259,7 @@ Result<Completion> ask(LanguageModel& model, const LlmPlannerConfig& cfg, const 
   ChatRequest req;
   req.messages = call.messages;
   req.model = cfg.model;
-  req.temperature = cfg.temperature;
+  req.temperature = call.temperature.value_or(cfg.temperature);
   req.max_tokens = call.max_tokens;
   if (cfg.send_seed) req.seed = call.seed;
   req.stop = cfg.stop;
@@ -262,11 +277,12 @@ std::vector<ChatMessage> prompt_messages(std::string user) {
 
 /// One plan-producing call (planner or repair prompt) and its checked reply.
 Result<PlanResult> ask_for_plan(LanguageModel& model, const LlmPlannerConfig& config, std::string_view template_text,
-                                const Values& v, const char* phase, const PlanContext& context) {
+                                const Values& v, const char* phase, const PlanContext& context,
+                                std::optional<double> temperature = std::nullopt) {
   PlanResult out;
   auto r = ask(model, config,
                Call{prompt_messages(pd::fill(template_text, v)), phase, config.plan_max_tokens, context.seed,
-                    context.control},
+                    context.control, temperature},
                out.usage);
   if (!r) return r.error();
   auto plan = pd::parse_plan_reply(r->text, {config.max_plan_lines, config.max_line_chars}, r->finish_reason == "length");
@@ -281,7 +297,8 @@ Result<PlanResult> LlmPlanner::do_plan(const Task& task, const PlanContext& cont
   const Values v{{"examples", render_examples(context.examples, config_)},
                  {"objects", pd::python_list(context.object_names)},
                  {"query", pd::one_line(task.description)}};
-  return ask_for_plan(*model_, config_, template_text("planner"), v, "plan", context);
+  const std::optional<double> t = context.attempt > 0 ? std::optional<double>(config_.retry_temperature) : std::nullopt;
+  return ask_for_plan(*model_, config_, template_text("planner"), v, "plan", context, t);
 }
 
 Result<PlanResult> LlmPlanner::do_replan(const Task& task, const Plan& failed, const Diagnosis& diagnosis,

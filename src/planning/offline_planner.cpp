@@ -383,12 +383,19 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
         }
         c.lift = clampi(c.lift - step_of(pr.lift_height_cm) / 2, pr.lift_height_cm);
         break;
-      case FailureCause::placed_off_target:
-        // Closer to the centre and lower, so it cannot roll or bounce off.
+      case FailureCause::placed_off_target: {
+        // Closer to the centre and lower, so it cannot roll or bounce off;
+        // when the reflector saw the target, well inside its footprint.
         c.offset = c.offset / 2;
+        for (const auto& o : diagnosis.objects)
+          if (o.name == g.target && o.box.valid()) {
+            const double footprint_cm = 100.0 * std::min(o.box.extent().x(), o.box.extent().y());
+            c.offset = std::min(c.offset, static_cast<int>(std::floor(0.2 * footprint_cm)));
+          }
         c.release = clampi(c.release - step_of(pr.release_height_cm), pr.release_height_cm);
         c.speed = clampi(c.speed - step_of(pr.transport_speed_percent) / 2, pr.transport_speed_percent);
         break;
+      }
       case FailureCause::collision:
         // Something was hit on the way: go higher, and place on a free part of the target.
         if (failed_line.starts_with("grasp ")) {

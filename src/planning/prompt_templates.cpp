@@ -43,8 +43,8 @@ const std::vector<TemplateSpec>& template_specs() {
       s.push_back({n, lmp_required, {}});
     s.push_back({"repair_execution",
                  {"objects", "task", "plan", "explanation"},
-                 {"examples", "chunk", "step", "kind", "cause", "error"}});
-    s.push_back({"repair_logic", {"objects", "task", "plan", "explanation"}, {"examples", "cause"}});
+                 {"examples", "chunk", "step", "kind", "cause", "error", "properties"}});
+    s.push_back({"repair_logic", {"objects", "task", "plan", "explanation"}, {"examples", "cause", "properties"}});
     s.push_back({"repair_code", {"error"}, {"kind", "query", "code"}});
     return s;
   }();

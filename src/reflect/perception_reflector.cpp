@@ -76,9 +76,11 @@ class Sight {
   }
 
   /// The scene at the end of frames [begin, end): the newest detection of
-  /// each label among the last `depth` perceived frames (a missed detection
-  /// or an occluded object in the very last frame is filled from the ones before).
-  PerceivedScene ending(int begin, int end, int depth = 3) {
+  /// each label among the last `depth` perceived frames. Steps use depth 1:
+  /// an earlier frame may show a moving object elsewhere, so an object missed
+  /// at a step's end is unseen (the checks then draw no conclusion from it);
+  /// the final scene, at rest, fills misses from the frames before.
+  PerceivedScene ending(int begin, int end, int depth = 1) {
     PerceivedScene out;
     int used = 0;
     for (int f = std::min(end, static_cast<int>(rollout_.frames.size())) - 1; f >= std::max(begin, 0) && used < depth; --f) {
@@ -104,6 +106,21 @@ class Sight {
         if (!out.find(o.label)) out.objects.push_back(o);
     }
     return out;
+  }
+  /// Whether a lamp is lit at the end of frames [begin, end), judged from the
+  /// newest frame in which it is well in view (at least 60 % of the most
+  /// pixels it has anywhere in the video: a gripper in front of the shade
+  /// would otherwise look like the light going out). nullopt if never in view.
+  std::optional<bool> lit(const std::string& label, int begin, int end) {
+    int most = 0;
+    for (int f = 0; f < static_cast<int>(rollout_.frames.size()); ++f)
+      if (const PerceivedScene* s = at(f))
+        if (const auto* o = s->find(label)) most = std::max(most, o->pixels);
+    if (most == 0) return std::nullopt;
+    for (int f = std::min(end, static_cast<int>(rollout_.frames.size())) - 1; f >= std::max(begin, 0); --f)
+      if (const PerceivedScene* s = at(f))
+        if (const auto* o = s->find(label); o && o->pixels >= 0.6 * most) return o->lit_fraction > 0.2;
+    return std::nullopt;
   }
   bool any_perception() const {
     return std::any_of(rollout_.frames.begin(), rollout_.frames.end(), [](const Frame& f) { return f.has_perception(); });
@@ -290,14 +307,16 @@ struct Walk {
       return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
     }
     // A press: a lamp's light must change; a button's top must be reached deep enough by the pads.
-    std::string owner = *x;
-    if (owner.ends_with(" switch")) owner = owner.substr(0, owner.size() - 7);
-    const auto* lamp_now = s.find(owner);
-    const auto* lamp_then = previous_scene.find(owner);
-    if (owner != *x && lamp_now && lamp_then) {
-      if ((lamp_now->lit_fraction > 0.2) != (lamp_then->lit_fraction > 0.2)) return std::nullopt;
+    const bool lamp = line.object.find("switch") != std::string::npos || object_kind(*x) == "lamp";
+    if (lamp) {
+      std::string owner = *x;
+      if (owner.ends_with(" switch")) owner = owner.substr(0, owner.size() - 7);
+      const int from = previous ? previous->frame_begin : 0;
+      const auto before = sight.lit(owner, from, r.frame_begin);
+      const auto after = sight.lit(owner, r.frame_begin, r.frame_end);
+      if (!before || !after || *before != *after) return std::nullopt;
       std::snprintf(b, sizeof b, "The %s did not change during %s: the %s is still %s.", x->c_str(),
-                    quoted_step(skill, step).c_str(), owner.c_str(), lamp_now->lit_fraction > 0.2 ? "lit" : "dark");
+                    quoted_step(skill, step).c_str(), owner.c_str(), *after ? "lit" : "dark");
       return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
     }
     if (!then || !r.end_effector) return std::nullopt;
@@ -330,13 +349,15 @@ struct Walk {
 /// The instruction's goals checked against the final perceived scene; the unmet ones, in words.
 struct GoalCheck {
   std::vector<std::string> unmet;
+  std::vector<std::string> objects;  ///< the scene names the goals are about
   FailureCause first_cause = FailureCause::goal_unmet;
   bool parsed = true;
 };
 
 GoalCheck check_goals(const Task& task, const PerceptionReflectorOptions& o, const PerceivedScene& start,
                       const PerceivedScene& end, const std::vector<std::string>& labels, const std::set<std::string>& pressed,
-                      const std::optional<EndEffectorState>& last_ee, bool start_seen = true) {
+                      const std::optional<EndEffectorState>& last_ee, Sight& sight, int begin, int frames,
+                      bool start_seen = true) {
   GoalCheck out;
   auto goals = parse_instruction(task.description, labels);
   if (!goals) {
@@ -354,6 +375,8 @@ GoalCheck check_goals(const Task& task, const PerceptionReflectorOptions& o, con
     const PerceivedObject* x = x_name ? end.find(*x_name) : nullptr;
     const PerceivedObject* x0 = x_name ? start.find(*x_name) : nullptr;
     const std::string xn = x_name.value_or(g.object);
+    if (x_name) out.objects.push_back(*x_name);
+    if (auto t = resolve(g.target, start, labels)) out.objects.push_back(*t);
     switch (g.kind) {
       case InstructionGoal::Kind::place: {
         const auto y_name = resolve(g.target, start, labels);
@@ -400,10 +423,9 @@ GoalCheck check_goals(const Task& task, const PerceptionReflectorOptions& o, con
         std::string owner = xn;
         if (owner.ends_with(" switch")) owner = owner.substr(0, owner.size() - 7);
         if (g.target == "on" || g.target == "off") {
-          const auto* lamp = end.find(owner);
-          const bool lit = lamp && lamp->lit_fraction > 0.2;
-          if (!lamp) unmet("the camera does not see the " + owner, FailureCause::articulation);
-          else if (lit != (g.target == "on")) unmet("the " + owner + " is still " + (lit ? "on" : "off"), FailureCause::articulation);
+          const auto lit = sight.lit(owner, begin, frames);
+          if (!lit) unmet("the camera does not see the " + owner, FailureCause::articulation);
+          else if (*lit != (g.target == "on")) unmet("the " + owner + " is still " + (*lit ? "on" : "off"), FailureCause::articulation);
         } else if (!pressed.count(xn)) {
           unmet("no press reached the " + xn, FailureCause::articulation);
         }
@@ -421,6 +443,24 @@ GoalCheck check_goals(const Task& task, const PerceptionReflectorOptions& o, con
       }
     }
   }
+  return out;
+}
+
+/// The perceived properties of the named objects and of their neighbours
+/// (centres within `near` horizontally), for the repair.
+std::vector<ObjectProperty> involved(const PerceivedScene& scene, const std::vector<std::string>& names, double near) {
+  std::vector<ObjectProperty> out;
+  auto add = [&](const PerceivedObject& o) {
+    for (const auto& p : out)
+      if (p.name == o.label) return;
+    out.push_back({o.label, o.box});
+  };
+  for (const auto& n : names)
+    if (const auto* o = scene.find(n)) add(*o);
+  const std::size_t named = out.size();
+  for (std::size_t i = 0; i < named; ++i)
+    for (const auto& o : scene.objects)
+      if ((o.box.center() - out[i].box.center()).head<2>().norm() <= near) add(o);
   return out;
 }
 
@@ -488,6 +528,12 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
                             ? "First failed subgoal: " + quoted_step(skill, s) + ". " + f->why + " Scene: " + summaries.back()
                             : std::move(f->why);
         d.evidence_frames = sample_frames(rec.frame_begin, rec.frame_end, options_.evidence_frames);
+        if (options_.mode == PerceptionMode::hierarchical) {  // object-property grounding (the paper's)
+          std::vector<std::string> names;
+          for (const auto& phrase : {line.object, line.target, w.holding.value_or(""), w.target.value_or("")})
+            if (auto n = resolve(phrase, seen, w.labels)) names.push_back(*n);
+          d.objects = involved(seen, names, options_.near_distance);
+        }
         return diagnosed(d);
       }
       w.previous = &rec;
@@ -498,9 +544,9 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
 
   // Every chunk did its part: the plan-level logic check against the instruction.
   const int n = static_cast<int>(rollout.frames.size());
-  const PerceivedScene end = sight.ending(0, n);
+  const PerceivedScene end = sight.ending(0, n, 3);
   const std::optional<EndEffectorState> last_ee = rollout.steps.empty() ? std::nullopt : rollout.steps.back().end_effector;
-  const GoalCheck goals = check_goals(task, options_, sight.starting(), end, w.labels, w.pressed, last_ee);
+  const GoalCheck goals = check_goals(task, options_, sight.starting(), end, w.labels, w.pressed, last_ee, sight, 0, n);
   Diagnosis d;
   d.kind = DiagnosisKind::logic_error;
   d.cause = FailureCause::goal_unmet;
@@ -509,6 +555,7 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
                    : goals.unmet.empty() ? std::string(", although the camera sees no unmet part of it.")
                                          : ": " + joined(goals.unmet) + ".") +
                   " The plan is missing or misordering steps.";
+  d.objects = involved(end, goals.objects, options_.near_distance);
   const auto sampled = sample_frames(0, n, options_.frames);
   const auto take = std::min<std::size_t>(sampled.size(), static_cast<std::size_t>(options_.evidence_frames));
   d.evidence_frames.assign(sampled.end() - static_cast<long>(take), sampled.end());
@@ -533,7 +580,8 @@ Result<Reflection> PerceptionReflector::reflect_on_last_frame(const Task& task, 
   PerceivedScene end;
   if (const PerceivedScene* s = sight.at(last)) end = *s;
   const std::optional<EndEffectorState> last_ee = rollout.steps.empty() ? std::nullopt : rollout.steps.back().end_effector;
-  const GoalCheck goals = check_goals(task, options_, end, end, sight.labels(), {}, last_ee, /*start_seen=*/false);
+  const GoalCheck goals =
+      check_goals(task, options_, end, end, sight.labels(), {}, last_ee, sight, last, last + 1, /*start_seen=*/false);
   Diagnosis d;
   d.kind = DiagnosisKind::execution_failure;
   d.cause = goals.unmet.empty() ? FailureCause::unknown : goals.first_cause;

@@ -289,7 +289,8 @@ static void test_train(const char* dir) {
   CHECK(vsk_train(&report, config, &o) == VSK_OK);
   CHECK(report != NULL && strstr(report, "\"vireskill.report/1\"") != NULL);
   CHECK(report != NULL && strstr(report, "\"voxposer\"") != NULL);
-  CHECK(progress_events == 2 * (2 + 2)); /* per strategy: 2 iterations + 2 snapshots */
+  /* vireskill: 2 iterations + 2 snapshots; voxposer: its one plan's iteration + 2 snapshots */
+  CHECK(progress_events == (2 + 2) + (1 + 2));
   vsk_free(report);
 
   /* Cancelled from the host: VSK_ECANCELLED, and a rerun resumes. */

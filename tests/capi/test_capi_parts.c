@@ -403,6 +403,34 @@ static void test_reflection(void) {
   CHECK_JSON(rc == VSK_EUNSUPPORTED, json);
   vsk_reflector_destroy(state);
 
+  /* The perception reflector reads depth and masks a host gives its frames. */
+  vsk_reflector* seeing = NULL;
+  CHECK(vsk_reflector_create_perception(&seeing, "{\"mode\": \"sideways\"}") == VSK_EPARSE);
+  CHECK(vsk_reflector_create_perception(&seeing, "{\"noise\": {\"colour\": 1}}") == VSK_EPARSE);
+  CHECK(HAS(vsk_last_error_message(), "colour"));
+  CHECK(vsk_reflector_create_perception(&seeing, "{\"mode\": \"hierarchical\", \"noise\": {\"missed_detection\": 0}}") ==
+        VSK_OK);
+  /* Frames without depth and masks: the perception reflector cannot see. */
+  rc = vsk_reflector_diagnose(&json, seeing, kTask, skill, rollout, NULL);
+  CHECK_JSON(rc == VSK_EUNSUPPORTED, json);
+  static uint16_t depth[16];
+  static uint8_t segments[16];
+  for (int i = 0; i < 16; ++i) depth[i] = 900, segments[i] = i < 8 ? 1 : 0;
+  const char* cam = "{\"labels\": [\"red block\"], \"camera\": {\"position\": [1, 0, 0.5], "
+                    "\"rotation\": [0, 0, 1, 1, 0, 0, 0, 1, 0], \"fovy_degrees\": 45}}";
+  CHECK(vsk_rollout_set_frame_perception(rollout, 0, depth, 15, segments, 16, cam) == VSK_EINVAL); /* wrong size */
+  CHECK(HAS(vsk_last_error_message(), "16 values"));
+  CHECK(vsk_rollout_set_frame_perception(rollout, 3, depth, 16, segments, 16, cam) == VSK_ERANGE);
+  CHECK(vsk_rollout_set_frame_perception(rollout, 0, depth, 16, segments, 16, "{\"labels\": 3}") == VSK_EPARSE);
+  segments[0] = 2; /* names a second label that is not there */
+  CHECK(vsk_rollout_set_frame_perception(rollout, 0, depth, 16, segments, 16, cam) == VSK_EINVAL);
+  segments[0] = 1;
+  CHECK(vsk_rollout_set_frame_perception(rollout, 0, depth, 16, segments, 16, cam) == VSK_OK);
+  rc = vsk_reflector_diagnose(&json, seeing, kTask, skill, rollout, NULL);
+  CHECK_JSON(rc == VSK_OK && HAS(json, "\"diagnosis\""), json);
+  vsk_free(json);
+  vsk_reflector_destroy(seeing);
+
   c_vlm m;
   memset(&m, 0, sizeof m);
   vsk_language_model_vtable mv = VSK_LANGUAGE_MODEL_VTABLE_INIT;

@@ -1,7 +1,8 @@
 // Fuzz target for the C ABI's JSON entry points: a skill put into a store,
 // an executor config, a task and an object-name list given to the planner,
 // a retrieval query, optimiser / collision-world / motion-planner / envelope
-// configs, a trajectory checked by the envelope, a rollout and an evaluation config. Any bytes end in VSK_OK or a negative code with
+// configs, a trajectory checked by the envelope, a rollout, an evaluation config and perception-reflector
+// options. Any bytes end in VSK_OK or a negative code with
 // a message — never a crash or an exception through the ABI. The first byte
 // picks the entry point. (vsk_train is left out: a valid config would run a
 // study in the working directory.)
@@ -51,7 +52,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       __builtin_trap();
     return e;
   }();
-  switch (data[0] % 11) {
+  switch (data[0] % 12) {
     case 3: {
       char* hits = nullptr;
       expect_message(vsk_retriever_retrieve(&hits, retriever, text.c_str()));
@@ -105,6 +106,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       o.make_environment = [](void*, vsk_environment**) { return 1; };
       expect_message(vsk_evaluate(&result, text.c_str(), &o));
       vsk_free(result);
+      break;
+    }
+    case 11: {
+      vsk_reflector* r = nullptr;
+      expect_message(vsk_reflector_create_perception(&r, text.c_str()));
+      vsk_reflector_destroy(r);
       break;
     }
     case 0: {

@@ -41,6 +41,13 @@ if(TARGET vireskill_mujoco)
             ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/cli)
   set_tests_properties(integration:cli_end_to_end PROPERTIES TIMEOUT 300)
 
+  # The paper's Table I offline: all six strategies, labelled columns, no
+  # planner call in evaluation (docs/loop.md "Strategies").
+  add_test(NAME integration:six_strategies
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/six_strategies.py $<TARGET_FILE:vireskill_cli>
+            ${CMAKE_CURRENT_BINARY_DIR}/six_strategies)
+  set_tests_properties(integration:six_strategies PROPERTIES TIMEOUT 1500 RUN_SERIAL TRUE)
+
   # Two runs on one output directory: refused, or waited for with --wait.
   add_test(NAME integration:two_runs_one_directory
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_runs_one_directory.sh $<TARGET_FILE:vireskill_cli>

@@ -507,7 +507,7 @@ VSK_API void vsk_reflector_destroy(vsk_reflector* reflector);
  * "camera": {"position": [x,y,z], "rotation": [9 numbers, row-major; its
  * columns are the camera's x (right), y (up) and z axes, the camera looks
  * along -z], "fovy_degrees": f}}. VSK_EINVAL for a count that is not
- * width*height (nothing is changed), VSK_ENOTFOUND for an index out of range,
+ * width*height (nothing is changed), VSK_ERANGE for an index out of range,
  * VSK_EPARSE for bad JSON.
  */
 VSK_API int vsk_rollout_set_frame_perception(vsk_rollout* rollout, size_t index, const uint16_t* depth_mm,

@@ -88,6 +88,17 @@ VIRESKILL_EXPORT std::string_view to_string(DiagnosisKind k) noexcept;
 VIRESKILL_EXPORT std::string_view to_string(FailureCause c) noexcept;
 VIRESKILL_EXPORT std::optional<FailureCause> failure_cause_from_string(std::string_view name) noexcept;
 
+/// What the reflector saw of an object involved in a failure (the objects the
+/// failing step names and their neighbours): the size and place a repair
+/// picks new numbers from.
+struct ObjectProperty {
+  std::string name;
+  Aabb box;
+  friend bool operator==(const ObjectProperty& a, const ObjectProperty& b) {
+    return a.name == b.name && a.box.min == b.box.min && a.box.max == b.box.max;
+  }
+};
+
 /// Where and why a rollout failed.
 struct Diagnosis {
   DiagnosisKind kind = DiagnosisKind::execution_failure;
@@ -97,6 +108,9 @@ struct Diagnosis {
   std::vector<int> evidence_frames;  ///< indices into Rollout::frames
   std::optional<ErrorCode> error_code;  ///< for code_error / no_path / envelope failures
   FailureCause cause = FailureCause::unknown;
+  /// Properties of the objects involved, as the reflector perceived them
+  /// (may be empty); repair prompts and the offline repair read them.
+  std::vector<ObjectProperty> objects;
   friend bool operator==(const Diagnosis&, const Diagnosis&) = default;
 };
 

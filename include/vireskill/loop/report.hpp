@@ -17,15 +17,15 @@ namespace vireskill::loop {
 
 struct StrategyRun {
   std::string strategy;
+  TrainingResult training;
+  EvaluationResult evaluation;
+  double training_seconds = 0.0;
+  double evaluation_seconds = 0.0;
   std::string label;  ///< what the column is ("offline planner + perception reflector"; StrategyStack::label)
   /// Planner invocations (plan, replan, program generation) measured in each
   /// phase; evaluation replays, so its count must be 0.
   int training_planner_calls = 0;
   int evaluation_planner_calls = 0;
-  TrainingResult training;
-  EvaluationResult evaluation;
-  double training_seconds = 0.0;
-  double evaluation_seconds = 0.0;
 };
 
 struct ReportInput {

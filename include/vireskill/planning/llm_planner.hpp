@@ -44,6 +44,10 @@ namespace vireskill::planning {
 struct LlmPlannerConfig {
   std::string model;                    ///< ChatRequest::model; "" = the LanguageModel's configured (code) model
   double temperature = 0.0;             ///< VoxPoser: 0
+  /// plan() for an attempt after the first (PlanContext::attempt > 0: Retry's
+  /// fresh plan after a failure) samples at this temperature, so the retry is
+  /// not the identical request again (its seed differs too).
+  double retry_temperature = 0.7;
   int plan_max_tokens = 512;            ///< planner and repair replies
   int lmp_max_tokens = 512;             ///< composer / low-level programs (VoxPoser: 512)
   bool send_seed = true;                ///< pass PlanContext::seed / LmpContext::seed as ChatRequest::seed

@@ -21,6 +21,7 @@
 
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/reflect/perception.hpp"
 #include "vireskill/reflect/perception_reflector.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/sim/executor_config.hpp"
@@ -59,6 +60,10 @@ int main(int argc, char** argv) {
   const double frame_rate = arg_real(argc, argv, "--frame-rate", 2.0);
   const int jobs = std::max(1, arg_int(argc, argv, "--jobs", 2));
   const bool verbose = arg_int(argc, argv, "--verbose", 0) != 0;
+  std::string only_task;
+  for (int i = 1; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--task") only_task = argv[i + 1];
+  const auto only_seed = static_cast<std::uint64_t>(arg_int(argc, argv, "--seed", 1));
   // --judged N: collect until N failures not ended by an error (0: count every failure).
   const int judged_wanted = arg_int(argc, argv, "--judged", 0);
 
@@ -94,10 +99,35 @@ int main(int argc, char** argv) {
       auto plan = (*planner)->plan(def.task, ctx);
       if (!plan) continue;
       Skill skill{def.task.id, def.task.description, plan->plan, {}, {}};
+      if (!only_task.empty() && (def.task.id != only_task || seed != only_seed)) continue;
       ExecOptions x;
       x.seed = seed;
       x.code_generator = planner->get();
       auto rollout = (*executor)->run(skill, def.task, **env, x);
+      if (rollout && !only_task.empty()) {
+        // --task ID --seed S: what each step ended with, seen and as the simulator knows it.
+        for (const auto& r : rollout->steps) {
+          std::printf("step %d '%s' frames [%d, %d)\n", r.step_index, r.instruction.c_str(), r.frame_begin, r.frame_end);
+          if (r.end_effector)
+            std::printf("  gripper at (%.3f %.3f %.3f) opening %.2f\n", r.end_effector->pose.position.x(),
+                        r.end_effector->pose.position.y(), r.end_effector->pose.position.z(), r.end_effector->gripper_opening);
+          if (r.frame_end > r.frame_begin) {
+            auto seen = reflect::perceive(rollout->frames[static_cast<std::size_t>(r.frame_end - 1)], {}, 1);
+            if (seen)
+              for (const auto& o : seen->objects)
+                std::printf("  seen  %-14s min (%.3f %.3f %.3f) max (%.3f %.3f %.3f) px %d lit %.2f rgb (%.2f %.2f %.2f)\n",
+                            o.label.c_str(), o.box.min.x(), o.box.min.y(), o.box.min.z(), o.box.max.x(), o.box.max.y(),
+                            o.box.max.z(), o.pixels, o.lit_fraction, o.mean_rgb.x(), o.mean_rgb.y(), o.mean_rgb.z());
+          }
+          if (r.end_state)
+            for (const auto& [j, v] : r.end_state->joints) std::printf("  joint %-14s %.3f\n", j.c_str(), v);
+          if (r.end_state)
+            for (const auto& o : r.end_state->objects)
+              std::printf("  truth %-14s min (%.3f %.3f %.3f) max (%.3f %.3f %.3f)%s\n", o.name.c_str(), o.aabb.min.x(),
+                          o.aabb.min.y(), o.aabb.min.z(), o.aabb.max.x(), o.aabb.max.y(), o.aabb.max.z(),
+                          r.end_state->held == o.name ? " held" : "");
+        }
+      }
       ++rollouts;
       if (!rollout || rollout->success) continue;
       for (auto& [k, code] : rollout->generated_code) skill.code[k] = code;

@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <fstream>
 
 #include "vireskill/loop/evaluator.hpp"
@@ -106,14 +108,22 @@ TEST_CASE("Trainer: at most iterations-1 replans per round", "[loop][trainer]") 
 }
 
 TEST_CASE("Trainer: strategies differ only in the failure response", "[loop][trainer]") {
-  SECTION("voxposer keeps its one plan") {
+  SECTION("voxposer makes one plan per task, stores it whatever the outcome, and never plans again") {
     Rig rig;
-    Trainer t(rig.parts(), Strategy{"voxposer", FailureResponse::keep, nullptr, {}, true});
-    auto r = t.run(tasks(1));
+    Strategy voxposer{"voxposer", FailureResponse::keep, nullptr, {}, true};
+    voxposer.plan_once = true;
+    Trainer t(rig.parts(), voxposer);
+    auto r = t.run(tasks(2));
     REQUIRE(r.ok());
     CHECK(rig.planner.count(What::replan) == 0);
-    CHECK(rig.planner.count(What::plan) == 2);  // one per round: memory stays empty
-    CHECK(count_action(*r, IterationAction::kept) == 8);
+    CHECK(rig.planner.count(What::plan) == 2);  // one per task, over both rounds
+    REQUIRE(r->records.size() == 2);            // only the first iteration of each task runs
+    CHECK_FALSE(r->records[0].success);
+    CHECK(r->records[0].action == IterationAction::kept);
+    CHECK(r->records[0].stored_version == 1);
+    // The failed plan is the task's skill at every snapshot: evaluation scores it.
+    REQUIRE(rig.store.get("task/0", 10)->has_value());
+    CHECK((*rig.store.get("task/0", 10))->plan == short_plan());
   }
   SECTION("retry regenerates from the description") {
     Rig rig;
@@ -133,30 +143,124 @@ TEST_CASE("Trainer: strategies differ only in the failure response", "[loop][tra
   }
 }
 
-TEST_CASE("Trainer: retrieval is asked with the failed plan and the transfer flag", "[loop][trainer]") {
+TEST_CASE("Trainer: retrieval is asked for the first plan and every replan", "[loop][trainer]") {
   Rig rig;
   std::vector<RetrievalRequest> seen;
-  std::vector<Plan> failed;
+  std::vector<std::optional<Plan>> failed;
   Strategy s = rig.vireskill();
   s.transfer = false;
   s.examples = [&](const RetrievalRequest& q) -> Result<std::vector<RetrievedExample>> {
     seen.push_back(q);
-    failed.push_back(*q.failed_plan);
+    failed.push_back(q.failed_plan ? std::optional<Plan>(*q.failed_plan) : std::nullopt);
     RetrievedExample e;
     e.skill.task_id = "other";
     e.skill.plan = fixed_plan();
     return std::vector<RetrievedExample>{e};
   };
   Trainer t(rig.parts(), s);
-  REQUIRE(t.run(tasks(1)).ok());
-  REQUIRE(seen.size() == 1);
+  auto r = t.run(tasks(1));
+  REQUIRE(r.ok());
+  REQUIRE(seen.size() == 2);  // the first plan, then the replan after iteration 1
   CHECK_FALSE(seen[0].transfer);
+  CHECK_FALSE(failed[0]);
   CHECK(seen[0].other_tasks_as_of == 0);
-  CHECK(failed[0] == short_plan());
+  REQUIRE(failed[1]);
+  CHECK(*failed[1] == short_plan());
+  CHECK(seen[1].other_tasks_as_of == 0);  // iteration 1's replan: other tasks as of iteration 0
   const auto calls = rig.planner.calls();
+  auto plan = std::find_if(calls.begin(), calls.end(), [](const auto& c) { return c.what == What::plan; });
   auto replan = std::find_if(calls.begin(), calls.end(), [](const auto& c) { return c.what == What::replan; });
+  REQUIRE(plan != calls.end());
   REQUIRE(replan != calls.end());
+  CHECK(plan->examples == 1);
   CHECK(replan->examples == 1);
+  CHECK(r->records[0].examples == 1);
+  CHECK(r->records[0].planner_calls == 2);  // plan + replan
+}
+
+namespace {
+// A planner that adopts a retrieved skill that has the "move" line (the
+// transfer), and otherwise finds that line by itself only at its
+// `difficulty`-th replan of a task.
+class LearningPlanner final : public Planner {
+ public:
+  [[nodiscard]] std::string name() const override { return "learning"; }
+
+ protected:
+  Result<PlanResult> do_plan(const Task&, const PlanContext& c) override { return adopt(c).value_or(PlanResult{short_plan(), {}}); }
+  Result<PlanResult> do_replan(const Task& task, const Plan&, const Diagnosis&, const PlanContext& c) override {
+    if (auto a = adopt(c)) return *a;
+    const int difficulty = task.id == "task/0" ? 1 : 4;
+    if (c.attempt >= difficulty) return PlanResult{fixed_plan(), {}};
+    Plan p = short_plan();
+    p.steps.push_back({"wait " + std::to_string(c.attempt)});
+    return PlanResult{p, {}};
+  }
+  Result<LmpResult> do_generate_lmp(LmpKind, std::string_view, const LmpContext&) override { return LmpResult{"pass", {}}; }
+
+ private:
+  static std::optional<PlanResult> adopt(const PlanContext& c) {
+    for (const auto& e : c.examples)
+      if (e.skill.plan == fixed_plan()) return PlanResult{e.skill.plan, {}};
+    return std::nullopt;
+  }
+};
+
+/// Formula R's contract in miniature: other tasks' skills as of the request's
+/// iteration when transfer is on, else only the task's own.
+ExampleSource store_examples(SkillStore& store) {
+  return [&store](const RetrievalRequest& q) -> Result<std::vector<RetrievedExample>> {
+    std::vector<RetrievedExample> out;
+    auto ids = store.tasks();
+    if (!ids) return ids.error();
+    for (const auto& id : *ids) {
+      const bool own = id == q.task->id;
+      if (!own && !q.transfer) continue;
+      auto skill = own ? store.get(id) : store.get(id, q.other_tasks_as_of.value_or(1000000));
+      if (!skill) return skill.error();
+      if (*skill) out.push_back(RetrievedExample{**skill, own ? 1.0 : 0.5, RetrievalRule::task_similarity});
+    }
+    return out;
+  };
+}
+}  // namespace
+
+TEST_CASE("Trainer: skill transfer makes related tasks learn in fewer iterations (the ablation)", "[loop][trainer]") {
+  auto first_success = [](bool transfer, int jobs) {
+    LearningPlanner planner;
+    RecordingExecutor executor;
+    executor.set_outcome([](const Skill& s, const Task&, std::uint64_t) { return s.plan == fixed_plan(); });
+    RecordingReflector reflector;
+    InMemorySkillStore store;
+    Strategy s{transfer ? "vireskill" : "vireskill-no-transfer", FailureResponse::reflect_and_replan, &reflector,
+               store_examples(store), transfer};
+    TrainerOptions o;
+    o.rounds = 1;
+    o.jobs = jobs;
+    auto r = Trainer({&planner, &executor, &store, fake_envs()}, s, o).run(tasks(4));
+    REQUIRE(r.ok());
+    std::map<std::string, int> first;
+    int successes = 0;
+    for (const auto& x : r->records) {
+      successes += x.success;
+      if (x.success && !first.count(x.task)) first[x.task] = x.iteration;
+    }
+    return std::pair{first, successes};
+  };
+  const auto [with, with_successes] = first_success(true, 1);
+  const auto [without, without_successes] = first_success(false, 1);
+  // task/0 learns alone at iteration 2 either way; its siblings see its skill
+  // from iteration 3 (P_2) and succeed at 4 with transfer, at 5 without.
+  CHECK(with.at("task/0") == 2);
+  CHECK(without.at("task/0") == 2);
+  for (const char* t : {"task/1", "task/2", "task/3"}) {
+    CHECK(with.at(t) == 4);
+    CHECK(without.at(t) == 5);
+  }
+  CHECK(with_successes == 4 + 3 * 2);
+  CHECK(without_successes == 4 + 3 * 1);
+  // Iteration-synchronous: the same with parallel workers.
+  CHECK(first_success(true, 3).first == with);
 }
 
 TEST_CASE("Trainer: results do not depend on --jobs", "[loop][trainer]") {
