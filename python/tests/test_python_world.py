@@ -68,7 +68,9 @@ def test_train_and_evaluate_on_python_worlds_from_two_threads(tmp_path):
                              TableWorld, out=str(tmp_path / "run"), strategies=["vireskill", "voxposer"], rounds=1,
                              iterations=2, trials=1, jobs=2, on_iteration=on_iteration)
     assert [r.strategy for r in report.runs] == ["vireskill", "voxposer"]
-    assert len(events) == 2 * 2 * 2
+    # vireskill: 2 tasks x 2 iterations; voxposer: its one plan per task (one iteration each)
+    assert len(events) == 2 * 2 + 2
+    assert len(report.run("voxposer").records) == 2
     records = report.run("vireskill").records
     assert all(r.success for r in records) and records[0].action == "stored"
     assert "object" in report.table() and '"vireskill.report/1"' in report.to_json()

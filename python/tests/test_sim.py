@@ -58,7 +58,8 @@ def test_frames_carry_perception_and_the_perception_reflector_reads_them():
     ctx = vireskill.PlanContext()
     ctx.object_names = world.reset(task, 1).object_names
     # A plan that lifts the block and never lets go: it fails without an error.
-    plan = ["move to 10cm on top of the red block", "grasp the red block at 50% of its height", "move up by 10cm"]
+    plan = vireskill.Plan(["move to 10cm on top of the red block", "grasp the red block at 75% of its height",
+                           "move up by 10cm"])
     rollout = vireskill.VoxelExecutor(vireskill.ExecutorConfig("mujoco")).run(
         vireskill.Skill(task.id, plan), task, world, seed=1, code_generator=vireskill.OfflinePlanner())
     assert not rollout.success
@@ -71,7 +72,7 @@ def test_frames_carry_perception_and_the_perception_reflector_reads_them():
     assert back.has_perception and back.segment_labels == frame.segment_labels
     assert np.array_equal(back.depth_mm, frame.depth_mm)
     assert rollout.steps[-1].end_effector.gripper_opening > 0  # the block is between the fingers
-    d = vireskill.PerceptionReflector().diagnose(task, vireskill.Skill(task.id, plan), rollout).diagnosis
+    d = vireskill.PerceptionReflector().diagnose(task, vireskill.Skill(task.id, plan), rollout)
     assert d.kind == "logic_error"  # every chunk did its part; the plan never puts the block in the basket
     assert "basket" in d.explanation
     with pytest.raises(ValueError):
