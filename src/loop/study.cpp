@@ -69,7 +69,9 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (!trained) return make_error(trained.error().code, "training " + name + ": " + trained.error().message);
     run.training = std::move(*trained);
     run.training_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    run.training_planner_calls = planner.take();
+    // From the journaled records, so a resumed study reports what an uninterrupted one does.
+    planner.take();
+    for (const auto& r : run.training.records) run.training_planner_calls += r.planner_calls;
     if (!run.training.complete) return make_error(ErrorCode::cancelled, "training " + name + " was stopped");
 
     EvaluatorOptions eo;
@@ -86,7 +88,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (!evaluated) return make_error(evaluated.error().code, "evaluating " + name + ": " + evaluated.error().message);
     run.evaluation = std::move(*evaluated);
     run.evaluation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    run.evaluation_planner_calls = planner.take();
+    run.evaluation_planner_calls = planner.take();  // measured: evaluation must never reach the planner
     if (!run.evaluation.complete) return make_error(ErrorCode::cancelled, "evaluating " + name + " was stopped");
     report.runs.push_back(std::move(run));
   }

@@ -267,6 +267,7 @@ Result<void> Trainer::run_iteration(const Task& task, int round, int k, Environm
     return finish();
   }
   add_usage(rec.usage, rollout->model_usage);
+  rec.planner_calls += static_cast<int>(rollout->generated_code.size());  // programs the planner wrote
   for (auto& [key, code] : rollout->generated_code) c->code.insert_or_assign(key, code);
   rec.skill_hash = c->content_hash();
   rec.success = rollout->success;

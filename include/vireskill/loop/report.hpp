@@ -22,8 +22,9 @@ struct StrategyRun {
   double training_seconds = 0.0;
   double evaluation_seconds = 0.0;
   std::string label;  ///< what the column is ("offline planner + perception reflector"; StrategyStack::label)
-  /// Planner invocations (plan, replan, program generation) measured in each
-  /// phase; evaluation replays, so its count must be 0.
+  /// Planner use in each phase: training sums its records' planner_calls
+  /// (journaled, so a resumed study gives the same); evaluation counts every
+  /// call that reaches the planner (a counting wrapper) and must be 0.
   int training_planner_calls = 0;
   int evaluation_planner_calls = 0;
 };

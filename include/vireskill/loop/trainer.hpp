@@ -83,8 +83,9 @@ struct IterationRecord {
   /// and its repairs, reflection, replanning), failed calls included.
   std::map<std::string, ModelUsage> usage;
   double seconds = 0.0;
-  /// Planner invocations (plan, replan) in this iteration, whatever the planner
-  /// (the offline planner makes no model calls, so usage alone cannot show them).
+  /// What the planner did in this iteration: plan and replan invocations plus
+  /// the programs it generated during the rollout, whatever the planner (the
+  /// offline planner makes no model calls, so usage alone cannot show them).
   int planner_calls = 0;
   /// Retrieved examples given to the planner in this iteration.
   int examples = 0;

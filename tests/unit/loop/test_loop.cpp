@@ -175,7 +175,8 @@ TEST_CASE("Trainer: retrieval is asked for the first plan and every replan", "[l
   CHECK(plan->examples == 1);
   CHECK(replan->examples == 1);
   CHECK(r->records[0].examples == 1);
-  CHECK(r->records[0].planner_calls == 2);  // plan + replan
+  // plan + replan + the two programs generated for the plan's lines in the rollout
+  CHECK(r->records[0].planner_calls == 2 + 2);
 }
 
 namespace {
