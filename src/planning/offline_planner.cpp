@@ -210,13 +210,22 @@ void apply(const LineNumbers& r, Choices& c) {
   if (r.edge) c.edge = *r.edge;
 }
 
+/// The kind of what a reference phrase names: "black bowl to the left of the
+/// plate" is a bowl (kind_of alone would read its last word).
+std::string referent_kind(const std::string& phrase) {
+  std::string head = phrase;
+  for (const char* rel : {" to the left of ", " to the right of ", " in front of ", " behind ", " next to "})
+    if (const auto at = head.find(rel); at != std::string::npos) head = head.substr(0, at);
+  return kind_of(head);
+}
+
 /// Transfer: the numbers a successful example used for the same kind of
 /// object (and target), most similar example first.
 void transfer_from(const std::vector<RetrievedExample>& examples, const Goal& g, Choices& c) {
   std::vector<const RetrievedExample*> sorted;
   for (const auto& e : examples) sorted.push_back(&e);
   std::stable_sort(sorted.begin(), sorted.end(), [](auto* a, auto* b) { return a->score > b->score; });
-  const std::string kind = kind_of(g.object);
+  const std::string kind = referent_kind(g.object);
   for (const auto* e : sorted) {
     std::vector<std::string> lines;
     for (const auto& s : e->skill.plan.steps) lines.push_back(s.instruction);
@@ -231,7 +240,7 @@ void transfer_from(const std::vector<RetrievedExample>& examples, const Goal& g,
       if ((std::regex_match(l, m, grasp) || std::regex_match(l, m, opened) || std::regex_match(l, m, pressed))) {
         std::string obj = m[1];
         if (const auto at = obj.rfind(" of the "); at != std::string::npos) obj = obj.substr(at + 8);
-        if (kind_of(obj) == kind) {
+        if (referent_kind(obj) == kind) {
           same = obj;
           break;
         }
@@ -244,7 +253,7 @@ void transfer_from(const std::vector<RetrievedExample>& examples, const Goal& g,
     static const std::regex carry(kCarry);
     for (const auto& raw : lines) {
       const std::string l = detail::normalise(raw);
-      if (std::regex_match(l, m, carry) && m[1] == *same && kind_of(m[3]) == kind_of(g.target)) same_target = true;
+      if (std::regex_match(l, m, carry) && m[1] == *same && referent_kind(m[3]) == referent_kind(g.target)) same_target = true;
     }
     if (!same_target) r.release.reset(), r.offset.reset(), r.dir.reset();
     apply(r, c);

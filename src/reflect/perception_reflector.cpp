@@ -81,32 +81,10 @@ class Sight {
   /// at a step's end is unseen (the checks then draw no conclusion from it);
   /// the final scene, at rest, fills misses from the frames before.
   PerceivedScene ending(int begin, int end, int depth = 1) {
-    PerceivedScene out;
-    int used = 0;
-    for (int f = std::min(end, static_cast<int>(rollout_.frames.size())) - 1; f >= std::max(begin, 0) && used < depth; --f) {
-      const PerceivedScene* s = at(f);
-      if (!s) continue;
-      if (out.frame < 0) out.frame = f;
-      ++used;
-      for (const auto& o : s->objects)
-        if (!out.find(o.label)) out.objects.push_back(o);
-    }
-    return out;
+    return merged(std::min(end, static_cast<int>(rollout_.frames.size())) - 1, std::max(begin, 0) - 1, -1, depth);
   }
-  /// The scene when the video starts (the first perceived frames).
-  PerceivedScene starting() {
-    PerceivedScene out;
-    int used = 0;
-    for (int f = 0; f < static_cast<int>(rollout_.frames.size()) && used < 3; ++f) {
-      const PerceivedScene* s = at(f);
-      if (!s) continue;
-      if (out.frame < 0) out.frame = f;
-      ++used;
-      for (const auto& o : s->objects)
-        if (!out.find(o.label)) out.objects.push_back(o);
-    }
-    return out;
-  }
+  /// The scene when the video starts (the first three perceived frames).
+  PerceivedScene starting() { return merged(0, static_cast<int>(rollout_.frames.size()), +1, 3); }
   /// Whether a lamp is lit at the end of frames [begin, end), judged from the
   /// newest frame in which it is well in view (at least 60 % of the most
   /// pixels it has anywhere in the video: a gripper in front of the shade
@@ -135,6 +113,21 @@ class Sight {
   }
 
  private:
+  /// Frames from `first` towards `stop` (exclusive) by `step`: the first
+  /// detection of each label among the first `depth` perceived frames.
+  PerceivedScene merged(int first, int stop, int step, int depth) {
+    PerceivedScene out;
+    int used = 0;
+    for (int f = first; (step < 0 ? f > stop : f < stop) && used < depth; f += step) {
+      const PerceivedScene* s = at(f);
+      if (!s) continue;
+      if (out.frame < 0) out.frame = f;
+      ++used;
+      for (const auto& o : s->objects)
+        if (!out.find(o.label)) out.objects.push_back(o);
+    }
+    return out;
+  }
   const Rollout& rollout_;
   const PerceptionNoise& noise_;
   std::map<int, std::optional<PerceivedScene>> cache_;

@@ -195,6 +195,29 @@ TEST_CASE("llm planner: the plan prompt holds the objects, the query and the ret
   CHECK(bounded.find("two plates") == std::string::npos);
 }
 
+TEST_CASE("llm planner: a retry's fresh plan is not the identical request (temperature and seed)", "[planning][llm]") {
+  auto model = std::make_shared<ScriptedModel>();
+  model->otherwise(kGoodPlan);
+  LlmPlannerConfig cfg;
+  cfg.retry_temperature = 0.8;
+  auto p = make_planner(model, cfg);
+  PlanContext first = scene_context();
+  first.seed = 1;
+  PlanContext retry = first;
+  retry.attempt = 2;  // Retry's second fresh plan
+  retry.seed = 2;
+  REQUIRE(p->plan(cup_task(), first));
+  REQUIRE(p->plan(cup_task(), retry));
+  const auto reqs = model->requests();
+  REQUIRE(reqs.size() == 2);
+  CHECK(reqs[0].temperature == 0.0);
+  CHECK(reqs[1].temperature == 0.8);
+  CHECK(reqs[1].seed == std::optional<std::uint64_t>(2));
+  LlmPlannerConfig bad;
+  bad.retry_temperature = -1;
+  CHECK(LlmPlanner::create(model, bad).error().code == ErrorCode::invalid_argument);
+}
+
 TEST_CASE("llm planner: plan replies are cleaned: fences, bare lines, list markers, # done", "[planning][llm]") {
   const Plan expected = plan_of({"grasp the red block", "move to 10cm on top of the basket", "open gripper"});
   const std::vector<std::string> replies = {

@@ -291,3 +291,38 @@ TEST_CASE("OfflinePlanner: with transfer, a sibling task's successful numbers se
   CHECK(without == plan_for(*q, text, names, 5));
   CHECK(without.steps[1].instruction != with.steps[1].instruction);
 }
+
+TEST_CASE("OfflinePlanner: a replan adopts a sibling's successful numbers, also for a referenced object",
+          "[planning][offline]") {
+  auto p = make();
+  // "the black bowl to the left of the plate" is a bowl: a sibling's bowl numbers apply to it.
+  const std::vector<std::string> names{"black bowl 1", "black bowl 2", "plate"};
+  const Task task{"spatial", "put the black bowl to the left of the plate on the plate", "test", "spatial", {}};
+  Skill sibling;
+  sibling.task_id = "goal/bowl_on_plate";
+  sibling.task_description = "put the black bowl on the plate";
+  sibling.plan.steps = {{"move to 12cm on top of the black bowl"},
+                        {"grasp the black bowl at 66% of its height by its right rim"},
+                        {"move up by 18cm"},
+                        {"move the black bowl onto the plate, 4cm above its top, 4cm to the right of its center at 97% speed"},
+                        {"open gripper"},
+                        {"back to default pose"}};
+  PlanContext ctx;
+  ctx.object_names = names;
+  ctx.seed = 3;
+  auto first = p->plan(task, ctx);
+  REQUIRE(first.ok());
+  Diagnosis d;
+  d.cause = FailureCause::grasp_missed;
+  d.step_index = 1;
+  d.chunk_index = 0;
+  ctx.attempt = 1;
+  auto alone = p->replan(task, first->plan, d, ctx);
+  ctx.examples = {{sibling, 0.8, RetrievalRule::task_similarity}};
+  auto helped = p->replan(task, first->plan, d, ctx);
+  REQUIRE(alone.ok());
+  REQUIRE(helped.ok());
+  CHECK(helped->plan.steps[1].instruction == "grasp the black bowl to the left of the plate at 66% of its height");
+  CHECK(helped->plan.steps[3].instruction.find("4cm above its top") != std::string::npos);
+  CHECK(alone->plan != helped->plan);
+}
