@@ -15,6 +15,7 @@
 #include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/reflect/last_frame_reflector.hpp"
 #include "vireskill/reflect/scene_summary_reflector.hpp"
+#include "vireskill/reflect/perception_reflector.hpp"
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/reflect/video_reflector.hpp"
 #include "vireskill/testing/testing.hpp"
@@ -170,18 +171,30 @@ TEST_CASE("Executor and Reflector conformance over the real implementations", "[
   REQUIRE(r->terminal_error());
   CHECK(r->terminal_error()->code == ErrorCode::cache_miss);
 
-  auto refl_made = reflect::StateReflector::create();
-
-  REQUIRE(refl_made.ok());
-
-  auto& refl = **refl_made;
-  Rollout good;
-  good.success = true;
-  CHECK(refl.diagnose(task(), s, good).error().code == ErrorCode::invalid_argument);
-  auto d = refl.diagnose(task(), s, *r);
-  REQUIRE(d.ok());
-  CHECK(d->diagnosis.kind == DiagnosisKind::code_error);
-  CHECK(d->diagnosis.error_code == ErrorCode::cache_miss);
+  // The offline reflectors: the oracle and every mode of the perception reflector.
+  std::vector<std::unique_ptr<Reflector>> offline;
+  auto oracle = reflect::StateReflector::create();
+  REQUIRE(oracle.ok());
+  offline.push_back(std::move(*oracle));
+  for (auto mode : {reflect::PerceptionMode::hierarchical, reflect::PerceptionMode::step_summaries,
+                    reflect::PerceptionMode::last_frame}) {
+    reflect::PerceptionReflectorOptions o;
+    o.mode = mode;
+    auto p = reflect::PerceptionReflector::create(o);
+    REQUIRE(p.ok());
+    offline.push_back(std::move(*p));
+  }
+  for (auto& refl : offline) {
+    INFO(refl->name());
+    Rollout good;
+    good.success = true;
+    CHECK(refl->diagnose(task(), s, good).error().code == ErrorCode::invalid_argument);
+    // An error-ended rollout is that error's diagnosis, whatever the reflector sees.
+    auto d = refl->diagnose(task(), s, *r);
+    REQUIRE(d.ok());
+    CHECK(d->diagnosis.kind == DiagnosisKind::code_error);
+    CHECK(d->diagnosis.error_code == ErrorCode::cache_miss);
+  }
 }
 
 TEST_CASE("Reflector conformance over the model-based reflectors", "[conformance][reflector]") {
