@@ -51,4 +51,14 @@ void read_members(const json& j, const std::string& path, const char* known,
   }
 }
 
+bool read_listed_number(const std::string& key, const json& value, const std::string& path,
+                        std::initializer_list<std::pair<const char*, double*>> fields, double lo, double hi) {
+  for (const auto& [name, field] : fields)
+    if (key == name) {
+      *field = jd::num_in(value, path, lo, hi);
+      return true;
+    }
+  return false;
+}
+
 }  // namespace vireskill::capi

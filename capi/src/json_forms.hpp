@@ -3,6 +3,7 @@
 // option objects) and the small helpers that read a caller's JSON argument.
 
 #include <functional>
+#include <initializer_list>
 #include <optional>
 #include <string>
 
@@ -34,6 +35,11 @@ Result<std::optional<json>> parse_optional(const char* text);
 /// the known keys.
 void read_members(const json& j, const std::string& path, const char* known,
                   const std::function<bool(const std::string& key, const json& value, const std::string& path)>& on_key);
+
+/// One named number of an options object: when `key` is one of `fields`'
+/// names, reads `value` (within [lo, hi]) into that field and returns true.
+bool read_listed_number(const std::string& key, const json& value, const std::string& path,
+                        std::initializer_list<std::pair<const char*, double*>> fields, double lo, double hi);
 
 /// The MuJoCo world's executor settings (its table height and gripper);
 /// false, leaving `out` alone, in a build without MuJoCo.

@@ -20,11 +20,6 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
   if (!doc) return std::move(doc).error();
   if (!*doc) return o;
   return jd::read([&]() -> Result<sim::MujocoEnvironmentOptions> {
-    const std::pair<const char*, double*> reals[] = {
-        {"frame_rate_hz", &o.frame_rate_hz},       {"max_linear_speed", &o.max_linear_speed},
-        {"max_angular_speed", &o.max_angular_speed}, {"reach_tolerance", &o.reach_tolerance},
-        {"settle_time", &o.settle_time},           {"gripper_time", &o.gripper_time},
-        {"collision_force", &o.collision_force},   {"timestep", &o.timestep}};
     read_members(**doc, "$",
                  "image_width, image_height, frame_rate_hz, wrist_camera, record_perception, rendering, ground_truth_perception, "
                  "max_linear_speed, max_angular_speed, reach_tolerance, settle_time, gripper_time, collision_force, "
@@ -37,14 +32,17 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
                    else if (key == "rendering") o.rendering = jd::boolean(v, p);
                    else if (key == "ground_truth_perception") o.ground_truth_perception = jd::boolean(v, p);
                    else if (key == "tasks_directory") o.tasks_directory = jd::str(v, p);
-                   else {
-                     for (const auto& [name, field] : reals)
-                       if (key == name) {
-                         *field = jd::num_in(v, p, 0, 1e6);
-                         return true;
-                       }
-                     return false;
-                   }
+                   else
+                     return read_listed_number(key, v, p,
+                                               {{"frame_rate_hz", &o.frame_rate_hz},
+                                                {"max_linear_speed", &o.max_linear_speed},
+                                                {"max_angular_speed", &o.max_angular_speed},
+                                                {"reach_tolerance", &o.reach_tolerance},
+                                                {"settle_time", &o.settle_time},
+                                                {"gripper_time", &o.gripper_time},
+                                                {"collision_force", &o.collision_force},
+                                                {"timestep", &o.timestep}},
+                                               0, 1e6);
                    return true;
                  });
     return o;

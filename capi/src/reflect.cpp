@@ -142,9 +142,6 @@ Result<reflect::PerceptionReflectorOptions> perception_options_from(const char* 
   if (!doc) return std::move(doc).error();
   if (!*doc) return o;
   return jd::read([&]() -> Result<reflect::PerceptionReflectorOptions> {
-    const std::pair<const char*, double*> reals[] = {
-        {"on_tolerance", &o.on_tolerance},   {"footprint_margin", &o.footprint_margin}, {"near_distance", &o.near_distance},
-        {"hold_distance", &o.hold_distance}, {"min_held_opening", &o.min_held_opening}, {"press_depth", &o.press_depth}};
     read_members(**doc, "$",
                  "mode, frames, evidence_frames, memory_size, on_tolerance, footprint_margin, near_distance, "
                  "hold_distance, min_held_opening, press_depth, noise",
@@ -174,12 +171,14 @@ Result<reflect::PerceptionReflectorOptions> perception_options_from(const char* 
                                     return true;
                                   });
                    } else {
-                     for (const auto& [name, field] : reals)
-                       if (key == name) {
-                         *field = jd::num_in(v, p, 0, 10);
-                         return true;
-                       }
-                     return false;
+                     return read_listed_number(key, v, p,
+                                               {{"on_tolerance", &o.on_tolerance},
+                                                {"footprint_margin", &o.footprint_margin},
+                                                {"near_distance", &o.near_distance},
+                                                {"hold_distance", &o.hold_distance},
+                                                {"min_held_opening", &o.min_held_opening},
+                                                {"press_depth", &o.press_depth}},
+                                               0, 10);
                    }
                    return true;
                  });
