@@ -142,7 +142,7 @@ void define_loop(py::module_& m) {
   py::class_<loop::StrategyRun>(m, "StrategyRun", "One strategy's training records and evaluation.")
       .def_readonly("strategy", &loop::StrategyRun::strategy)
       .def_readonly("label", &loop::StrategyRun::label)  // what the column is (planner and reflector)
-      .def_readonly("training_planner_calls", &loop::StrategyRun::training_planner_calls)
+      .def_property_readonly("training_planner_calls", &loop::StrategyRun::training_planner_calls)
       .def_readonly("evaluation_planner_calls", &loop::StrategyRun::evaluation_planner_calls)
       .def_property_readonly("records", [](const loop::StrategyRun& r) { return r.training.records; })
       .def_readonly("evaluation", &loop::StrategyRun::evaluation)

@@ -311,7 +311,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
     std::printf("  %-22s training %6.1f s, evaluation %6.1f s, %d replans, %d model calls, planner calls %d in training "
                 "and %d in evaluation\n",
                 run.strategy.c_str(), run.training_seconds, run.evaluation_seconds, replans, calls,
-                run.training_planner_calls, run.evaluation_planner_calls);
+                run.training_planner_calls(), run.evaluation_planner_calls);
   }
   std::printf("\nReport: %s\nTotal time: %.1f s\n", (job.out / "report.html").string().c_str(),
               std::chrono::duration<double>(Clock::now() - t0).count());

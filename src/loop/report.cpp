@@ -178,7 +178,7 @@ std::string report_json(const ReportInput& in) {
     for (const auto& s : r.evaluation.scores) evaluation.push_back(detail::to_value(s));
     runs.push_back({{"strategy", r.strategy},
                     {"label", r.label},
-                    {"planner_calls", {{"training", r.training_planner_calls}, {"evaluation", r.evaluation_planner_calls}}},
+                    {"planner_calls", {{"training", r.training_planner_calls()}, {"evaluation", r.evaluation_planner_calls}}},
                     {"learning_curve", r.evaluation.learning_curve()},
                     {"learning_curve_by_group", by_group},
                     {"model_calls", {{"training", training_calls(r)},
@@ -249,7 +249,7 @@ std::string report_html(const ReportInput& in) {
     std::string kinds;
     for (const auto& [k, n] : failure_kinds(r)) kinds += (kinds.empty() ? "" : ", ") + k + " " + std::to_string(n);
     h << "<tr><td class=\"l\">" << escape(r.strategy) << "</td><td>" << training_calls(r) << "</td><td>"
-      << evaluation_calls(r) << "</td><td>" << r.training_planner_calls << "</td><td>" << r.evaluation_planner_calls
+      << evaluation_calls(r) << "</td><td>" << r.training_planner_calls() << "</td><td>" << r.evaluation_planner_calls
       << "</td><td>" << fmt(r.training_seconds, "%.1f") << "</td><td>"
       << fmt(r.evaluation_seconds, "%.1f") << "</td><td class=\"l\">" << escape(kinds) << "</td></tr>";
   }

@@ -69,9 +69,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (!trained) return make_error(trained.error().code, "training " + name + ": " + trained.error().message);
     run.training = std::move(*trained);
     run.training_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    // From the journaled records, so a resumed study reports what an uninterrupted one does.
-    planner.take();
-    for (const auto& r : run.training.records) run.training_planner_calls += r.planner_calls;
+    planner.take();  // training's planner use is in its journaled records (StrategyRun::training_planner_calls)
     if (!run.training.complete) return make_error(ErrorCode::cancelled, "training " + name + " was stopped");
 
     EvaluatorOptions eo;

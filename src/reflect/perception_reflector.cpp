@@ -182,7 +182,6 @@ std::optional<std::string> resolve(const std::string& phrase, const PerceivedSce
 
 struct Walk {
   const Skill& skill;
-  const Rollout& rollout;
   const PerceptionReflectorOptions& o;
   Sight& sight;
   std::vector<std::string> labels;
@@ -485,10 +484,8 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
     out.diagnosis = std::move(d);
     return out;
   };
-  std::map<int, const StepRecord*> record_of;
-  for (const auto& r : rollout.steps) record_of[r.step_index] = &r;
 
-  Walk w{skill, rollout, options_, sight, sight.labels()};
+  Walk w{skill, options_, sight, sight.labels()};
   w.track_hold = options_.mode == PerceptionMode::hierarchical;
   w.previous_scene = sight.starting();
   std::vector<std::string> summaries;
@@ -497,15 +494,15 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
     w.relation = PlanLine::Relation::none;
     for (int s = chunk.first_step; s <= chunk.last_step; ++s) {
       if (terminal && s >= terminal->step_index) return diagnosed(*terminal);
-      auto it = record_of.find(s);
-      if (it == record_of.end()) {
+      const StepRecord* found = detail::record_of(rollout, s);
+      if (!found) {
         Diagnosis d;
         d.step_index = s;
         d.chunk_index = chunk.index;
         d.explanation = "The rollout stopped before " + quoted_step(skill, s) + " ran.";
         return diagnosed(d);
       }
-      const StepRecord& rec = *it->second;
+      const StepRecord& rec = *found;
       const PerceivedScene scene = sight.ending(rec.frame_begin, rec.frame_end);
       const PerceivedScene& seen = scene.frame >= 0 ? scene : w.previous_scene;  // a step without frames: as before it
       if (options_.mode == PerceptionMode::step_summaries)

@@ -112,13 +112,14 @@ auto MujocoEnvironment::Impl::update_lamp_colour() -> void {
 }
 
 auto MujocoEnvironment::Impl::record_frame() -> void {
-  for (const char* camera : {"front", "wrist"}) {
-    if (std::string_view(camera) == "wrist" && !options.wrist_camera) break;
+  auto record = [&](std::string_view camera) {
     auto f = recorded_frame(camera);
-    if (!f) continue;
+    if (!f) return;
     f->step_index = current_step;
     frames.push_back(std::move(*f));
-  }
+  };
+  record("front");
+  if (options.wrist_camera) record("wrist");
 }
 
 }  // namespace vireskill::sim

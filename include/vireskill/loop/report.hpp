@@ -22,11 +22,16 @@ struct StrategyRun {
   double training_seconds = 0.0;
   double evaluation_seconds = 0.0;
   std::string label;  ///< what the column is ("offline planner + perception reflector"; StrategyStack::label)
-  /// Planner use in each phase: training sums its records' planner_calls
-  /// (journaled, so a resumed study gives the same); evaluation counts every
-  /// call that reaches the planner (a counting wrapper) and must be 0.
-  int training_planner_calls = 0;
+  /// Planner calls that reached the planner during evaluation (a counting
+  /// wrapper): evaluation replays, so this must be 0.
   int evaluation_planner_calls = 0;
+  /// Planner use in training: the sum of the records' planner_calls
+  /// (journaled, so a resumed study gives the same).
+  [[nodiscard]] int training_planner_calls() const {
+    int n = 0;
+    for (const auto& r : training.records) n += r.planner_calls;
+    return n;
+  }
 };
 
 struct ReportInput {
