@@ -26,6 +26,8 @@ if(VIRESKILL_BUILD_MUJOCO)
   find_package(mujoco 2.2 QUIET)
   if(mujoco_FOUND)
     message(STATUS "vireskill: MuJoCo ${mujoco_VERSION} found; building vireskill::mujoco")
+    # LIBERO's object XMLs are read with tinyxml2 (the parser MuJoCo itself uses).
+    find_package(tinyxml2 REQUIRED)
   else()
     message(STATUS "vireskill: MuJoCo not found; the MuJoCo world is not built")
   endif()

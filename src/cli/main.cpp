@@ -32,6 +32,7 @@
 #include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/models/model_config.hpp"
 #include "vireskill/sim/executor_config.hpp"
+#include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 #include "vireskill/version.hpp"
@@ -98,10 +99,11 @@ struct TaskSelection {
   std::vector<std::string> ids;
   std::vector<std::string> groups;
   std::string directory;  // "" = built-in suite
+  std::string libero;     // LIBERO BDDL files (with `directory`: both)
 };
 
 Result<std::vector<sim::TaskDefinition>> select_tasks(const TaskSelection& sel) {
-  auto suite = sel.directory.empty() ? sim::load_builtin_suite() : sim::load_task_directory(sel.directory);
+  auto suite = sim::load_task_sources(sel.directory, sel.libero);
   if (!suite) return suite;
   std::vector<sim::TaskDefinition> out;
   std::set<std::string> known, groups;
@@ -135,6 +137,7 @@ struct WorldOptions {
   int image = 128;
   double frame_rate = 2.0;
   std::string tasks_directory;
+  std::string libero_directory;
 };
 
 loop::EnvironmentFactory environment_factory(const WorldOptions& w) {
@@ -143,6 +146,7 @@ loop::EnvironmentFactory environment_factory(const WorldOptions& w) {
     o.image_width = o.image_height = w.image;
     o.frame_rate_hz = w.frame_rate;
     o.tasks_directory = w.tasks_directory;
+    o.libero_directory = w.libero_directory;
     auto env = sim::MujocoEnvironment::create(o);
     if (!env) return std::move(env).error();
     return std::unique_ptr<Environment>(std::move(*env));
@@ -275,7 +279,11 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   so.resume = o.resume;
   so.wait = job.wait;
   so.title = job.title;
-  so.notes = "World: MuJoCo (" + (w.tasks_directory.empty() ? std::string("built-in suite") : w.tasks_directory) + ").";
+  std::string sources = w.tasks_directory;
+  if (!w.libero_directory.empty())
+    sources += (sources.empty() ? "" : " and ") + std::string("LIBERO's BDDL files in ") + w.libero_directory +
+               ", planner settings frozen (not tuned on them)";
+  so.notes = "World: MuJoCo (" + (sources.empty() ? std::string("built-in suite") : sources) + ").";
   so.executor = sim::executor_config();
   so.offline_reflector = models.offline_reflector;
   if (models.use_models) {
@@ -365,6 +373,10 @@ struct CommandLine {
   bool partial = false;
   // tasks
   std::string task_id;
+  fs::path png;
+  std::uint64_t show_seed = 0;
+  fs::path import_out;
+  std::vector<std::string> import_sources;
 
   [[nodiscard]] ModelChoice model_choice() const {
     ModelChoice m;
@@ -384,12 +396,50 @@ int cmd_tasks(const CommandLine& c, bool list) {
   }
   for (const auto& d : *suite)
     if (d.task.id == c.task_id) {
-      std::printf("%s\n", to_json(d.task).c_str());
-      auto it = d.task.metadata.find("task_json");
-      if (it != d.task.metadata.end()) std::printf("%s\n", it->second.c_str());
+      std::printf("%s\n", d.source_json.c_str());
+      if (c.png.empty()) return 0;
+      sim::MujocoEnvironmentOptions o;
+      o.image_width = o.image_height = c.world.image;
+      auto env = sim::MujocoEnvironment::create(o);
+      if (!env) return fail("tasks show --png", env.error());
+      if (auto r = (*env)->reset(d, c.show_seed); !r) return fail("building " + d.task.id, r.error());
+      auto view = (*env)->render("front", false);
+      if (!view) return fail("tasks show --png", view.error());
+      if (auto w = sim::write_png(c.png.string(), view->color); !w) return fail("tasks show --png", w.error());
+      std::fprintf(stderr, "wrote %s (seed %llu)\n", c.png.string().c_str(), static_cast<unsigned long long>(c.show_seed));
       return 0;
     }
   return fail("unknown task '" + c.task_id + "' (see `vireskill tasks list`)");
+}
+
+/// `tasks import`: LIBERO BDDL files (or directories of them) -> task JSON files under --out/<group>/.
+int cmd_tasks_import(const CommandLine& c) {
+  std::vector<sim::TaskDefinition> defs;
+  for (const auto& source : c.import_sources) {
+    std::error_code ec;
+    if (fs::is_directory(source, ec)) {
+      auto all = sim::load_libero_directory(source);
+      if (!all) return fail("tasks import", all.error());
+      for (auto& d : *all) defs.push_back(std::move(d));
+    } else {
+      auto one = sim::import_bddl_file(source);
+      if (!one) return fail("tasks import", one.error());
+      defs.push_back(std::move(*one));
+    }
+  }
+  for (const auto& d : defs) {
+    const fs::path file = c.import_out / (d.task.id + ".json");
+    std::error_code ec;
+    fs::create_directories(file.parent_path(), ec);
+    std::ofstream out(file);
+    if (!out || !(out << d.source_json << "\n")) return fail("cannot write '" + file.string() + "'");
+  }
+  std::map<std::string, int> per_group;
+  for (const auto& d : defs) ++per_group[d.task.group];
+  std::string groups;
+  for (const auto& [g, n] : per_group) groups += (groups.empty() ? "" : ", ") + g + " " + std::to_string(n);
+  std::printf("imported %zu tasks (%s) into %s\n", defs.size(), groups.c_str(), c.import_out.string().c_str());
+  return 0;
 }
 
 enum class SkillsAction { list, show, export_lines, import_lines };
@@ -453,11 +503,20 @@ int cmd_skills(const CommandLine& c, SkillsAction action) {
 
 int cmd_demo(CommandLine& c) {
   TaskSelection subset;
-  if (!c.demo_full)
+  subset.libero = c.tasks.libero;
+  if (!c.demo_full && subset.libero.empty())
     subset.ids = {"object/red_block_in_basket", "spatial/bowl_left_of_plate_on_plate", "goal/push_plate_to_front",
                   "long/both_cups_on_tray", "rlbench/rubbish_in_bin", "rlbench/push_button"};
   auto defs = select_tasks(subset);
   if (!defs) return fail("tasks", defs.error());
+  if (!c.demo_full && !subset.libero.empty()) {
+    // LIBERO: the first task of each suite.
+    std::vector<sim::TaskDefinition> firsts;
+    std::set<std::string> seen;
+    for (auto& d : *defs)
+      if (seen.insert(d.task.group).second) firsts.push_back(std::move(d));
+    *defs = std::move(firsts);
+  }
   std::printf("vireskill %s demo: %zu tasks x the six strategies of the paper's Table I, %d rounds x %d iterations, %d "
               "trials, %d jobs\n",
               version_string(), defs->size(), c.run.rounds, c.run.iterations, c.run.trials, c.run.jobs);
@@ -546,8 +605,11 @@ int main(int argc, char** argv) {
   CommandLine c;
   auto add_tasks = [&](CLI::App* s) {
     s->add_option("--tasks", c.tasks.ids, "task ids (comma-separated or repeated); default: all")->delimiter(',');
-    s->add_option("--group", c.tasks.groups, "task groups (object, spatial, goal, long, rlbench)")->delimiter(',');
+    s->add_option("--group", c.tasks.groups, "task groups (object, spatial, goal, long, rlbench; LIBERO: libero_object, libero_spatial, libero_goal, libero_10, ...)")->delimiter(',');
     s->add_option("--tasks-dir", c.tasks.directory, "a directory of task JSON files instead of the built-in suite");
+    s->add_option("--libero", c.tasks.libero,
+                  "a directory of LIBERO BDDL task files (recursively; groups are their directories' names)")
+        ->check(CLI::ExistingDirectory);
   };
   auto add_models = [&](CLI::App* s) {
     s->add_option("--models", c.models_file, "model endpoint config (JSON, docs/models.md); default: environment variables")
@@ -577,6 +639,8 @@ int main(int argc, char** argv) {
   auto* demo = app.add_subcommand("demo", "train and evaluate the six strategies of the paper's Table I on a representative subset");
   demo->add_option("--out", c.demo_out, "output directory (databases, journals, report)");
   demo->add_flag("--full", c.demo_full, "the whole built-in suite instead of the subset (slow)");
+  demo->add_option("--libero", c.tasks.libero, "LIBERO BDDL files: the first task of each suite instead of the built-in subset")
+      ->check(CLI::ExistingDirectory);
   add_run(demo);
   add_models(demo);
   add_wait(demo);
@@ -627,6 +691,13 @@ int main(int argc, char** argv) {
   tk_show->add_option("task", c.task_id, "task id")->required();
   add_tasks(tk_list);
   tk_show->add_option("--tasks-dir", c.tasks.directory, "a directory of task JSON files");
+  tk_show->add_option("--libero", c.tasks.libero, "a directory of LIBERO BDDL task files")->check(CLI::ExistingDirectory);
+  tk_show->add_option("--png", c.png, "also build the scene and write the front camera's view as PNG");
+  tk_show->add_option("--seed", c.show_seed, "the scene's seed (with --png)")->check(number_in<std::uint64_t>(0, UINT64_MAX));
+  tk_show->add_option("--image", c.world.image, "PNG size (square)")->check(number_in(32, 1024));
+  auto* tk_import = tasks->add_subcommand("import", "convert LIBERO BDDL files into task JSON files (with libero_source)");
+  tk_import->add_option("--out", c.import_out, "output directory: <out>/<group>/<task>.json")->required();
+  tk_import->add_option("sources", c.import_sources, "BDDL files or directories of them")->required();
 
   if (auto bad = unknown_command(app, argc, argv)) return *bad;
   try {
@@ -635,6 +706,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
 
+  if (*tk_import) return cmd_tasks_import(c);
   if (*tasks) return cmd_tasks(c, static_cast<bool>(*tk_list));
   if (*skills) {
     const SkillsAction a = *sk_list     ? SkillsAction::list
@@ -644,6 +716,7 @@ int main(int argc, char** argv) {
     return cmd_skills(c, a);
   }
   c.world.tasks_directory = c.tasks.directory;
+  c.world.libero_directory = c.tasks.libero;
   if (*demo) return cmd_demo(c);
 
   auto defs = select_tasks(c.tasks);

@@ -22,6 +22,7 @@ target_link_libraries(vireskill_mujoco
     $<BUILD_INTERFACE:mujoco::mujoco>
     $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
     $<BUILD_INTERFACE:PkgConfig::VIRESKILL_STB>
+    $<BUILD_INTERFACE:tinyxml2::tinyxml2>
     ${CMAKE_DL_LIBS})
 # EGL and OSMesa are opened at run time (dlopen), not linked: only their headers are used
 # (gl_context.cpp explains why).
@@ -39,3 +40,8 @@ target_compile_definitions(vireskill_mujoco PRIVATE
   VIRESKILL_SIM_BUILD_TASKS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/tasks"
   VIRESKILL_SIM_INSTALL_TASKS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/vireskill/tasks")
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/tasks/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vireskill/tasks)
+# LIBERO's object XMLs (MIT), for scenes built from BDDL files; VIRESKILL_LIBERO_ASSETS overrides.
+target_compile_definitions(vireskill_mujoco PRIVATE
+  VIRESKILL_SIM_BUILD_LIBERO_ASSETS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/libero_assets"
+  VIRESKILL_SIM_INSTALL_LIBERO_ASSETS_DIR="${CMAKE_INSTALL_FULL_DATADIR}/vireskill/libero_assets")
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/libero_assets/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vireskill/libero_assets)

@@ -1,5 +1,6 @@
 // MujocoEnvironment: the Environment API over the world's units (sim/mujoco_world.hpp).
 #include "sim/mujoco_world.hpp"
+#include "vireskill/sim/libero.hpp"
 
 namespace vireskill::sim {
 
@@ -52,9 +53,7 @@ Result<SceneInfo> MujocoEnvironment::reset(const Task& task, std::uint64_t seed)
   if (task.id.empty()) return make_error(ErrorCode::invalid_argument, "sim: the task has no id");
   // The suite is read once per environment; later resets look ids up in memory.
   if (!impl_->suite_cache) {
-    Result<std::vector<TaskDefinition>> suite = impl_->options.tasks_directory.empty()
-                                                    ? load_builtin_suite()
-                                                    : load_task_directory(impl_->options.tasks_directory);
+    auto suite = load_task_sources(impl_->options.tasks_directory, impl_->options.libero_directory);
     if (!suite) return suite.error();
     impl_->suite_cache = std::move(*suite);
   }
@@ -88,7 +87,7 @@ GripperModel MujocoEnvironment::gripper_model() {
 }
 
 std::vector<std::string> MujocoEnvironment::object_names() const { return impl_->public_names(); }
-Aabb MujocoEnvironment::workspace() const { return Impl::workspace(); }
+Aabb MujocoEnvironment::workspace() const { return impl_->workspace(); }
 
 Result<ObjectObservation> MujocoEnvironment::detect(std::string_view name) {
   if (!impl_->model) return make_error(ErrorCode::invalid_argument, "sim: detect() before reset()");

@@ -27,7 +27,126 @@ auto MujocoEnvironment::Impl::in_region(const Eigen::Vector3d& p, const Region& 
   return false;
 }
 
+auto MujocoEnvironment::Impl::libero_position(int item) const -> Eigen::Vector3d {
+  const auto& it = layout.items[static_cast<std::size_t>(item)];
+  const int body = mj_name2id(model, mjOBJ_BODY, it.body.c_str());
+  const Eigen::Vector3d origin = to_vec(data->xpos + 3 * body);
+  if (it.spec->kind != Kind::asset) return origin;
+  return origin + to_mat(data->xmat + 9 * body) * it.spec->model->root.pos;
+}
+
+auto MujocoEnvironment::Impl::libero_joint_values(const std::string& name, const LiberoArticulation** rules) const
+    -> std::vector<double> {
+  std::vector<double> values;
+  *rules = nullptr;
+  auto value_of = [&](const std::string& joint) {
+    const int j = mj_name2id(model, mjOBJ_JOINT, joint.c_str());
+    if (j >= 0) values.push_back(data->qpos[model->jnt_qposadr[j]]);
+  };
+  if (const Region* r = region(name); r && !r->site.empty()) {
+    const int t = name_index(r->target);
+    if (t < 0) return values;
+    const auto& it = layout.items[static_cast<std::size_t>(t)];
+    if (it.spec->category->articulation) *rules = &*it.spec->category->articulation;
+    if (auto site = it.spec->model->find_site(r->site))
+      for (const AssetBody* b : site->path)
+        for (const auto& j : b->joints) value_of(it.body + "_" + j.name);
+    return values;
+  }
+  const int t = name_index(name);
+  if (t < 0 || is_part(t)) return values;
+  const auto& it = layout.items[static_cast<std::size_t>(t)];
+  if (it.spec->kind != Kind::asset) return values;
+  if (it.spec->category->articulation) *rules = &*it.spec->category->articulation;
+  for (const auto* j : it.spec->model->joints()) value_of(it.body + "_" + j->name);
+  return values;
+}
+
+// LIBERO's predicates (envs/predicates, envs/object_states; docs/sim.md):
+//   On(a, b)         b an object: b's origin not above a's, a touches b, origins within 3 cm in xy;
+//                    b a site region: a's origin within the site's xy box and between the site's
+//                    top - 5 mm and top + 10 cm, and a touches the site's owner;
+//                    b a table region: the same, on the zone LIBERO makes of its first range (7 mm
+//                    half height, centred TaskSpec::zone_z from the table top); no contact asked.
+//   In(a, site)      a's origin inside the site's box (its bottom lowered by 1 cm).
+//   Open / Close     any / every joint of the region's bodies (or the object) past LIBERO's thresholds.
+//   TurnOn / TurnOff any joint at or above the on range's minimum / every joint below the off range's maximum.
+auto MujocoEnvironment::Impl::evaluate_libero(const GoalNode& node, const Facts& f) const -> bool {
+  const std::string& p = node.predicate;
+  if (p == "Open" || p == "Close" || p == "TurnOn" || p == "TurnOff") {
+    const LiberoArticulation* rules = nullptr;
+    const auto values = libero_joint_values(node.args[0], &rules);
+    if (!rules || values.empty()) return false;
+    auto any = [&](auto test) { return std::any_of(values.begin(), values.end(), test); };
+    auto all = [&](auto test) { return std::all_of(values.begin(), values.end(), test); };
+    if (p == "Open") return any([&](double q) { return rules->is_open(q); });
+    if (p == "Close") return all([&](double q) { return rules->is_closed(q); });
+    if (p == "TurnOn") return any([&](double q) { return rules->is_on(q); });
+    return all([&](double q) { return rules->is_off(q); });
+  }
+  const int a = name_index(node.args[0]);
+  if (a < 0 || is_part(a)) return false;
+  const Eigen::Vector3d pa = libero_position(a);
+  if (p == "Up") return pa.z() >= 0.1;  // LIBERO: z >= 1.0 m, its table tops at 0.9 m
+  if (node.args.size() < 2) return false;
+  const std::string& target = node.args[1];
+  // A box site (centre, rotation, half sizes) and the item it belongs to (-1: the table).
+  struct Zone {
+    Eigen::Vector3d centre;
+    Eigen::Matrix3d rotation;
+    Eigen::Vector3d half;
+    int owner;
+  };
+  std::optional<Zone> zone;
+  if (const Region* r = region(target)) {
+    if (!r->site.empty()) {
+      const int t = name_index(r->target);
+      if (t < 0) return false;
+      const std::string site = layout.items[static_cast<std::size_t>(t)].body + "_" + r->site;
+      const int sid = mj_name2id(model, mjOBJ_SITE, site.c_str());
+      if (sid < 0) return false;
+      zone = Zone{to_vec(data->site_xpos + 3 * sid), to_mat(data->site_xmat + 9 * sid), to_vec(model->site_size + 3 * sid), t};
+    } else if (r->target == "table" && !r->ranges.empty()) {
+      const auto& range = r->ranges.front();  // LIBERO's zone is its first range
+      zone = Zone{Eigen::Vector3d((range[0] + range[2]) / 2, (range[1] + range[3]) / 2, spec->zone_z), Eigen::Matrix3d::Identity(),
+                  Eigen::Vector3d((range[2] - range[0]) / 2, (range[3] - range[1]) / 2, 0.007), -1};
+    }
+  }
+  const bool touches_owner = [&] {
+    if (!zone) return false;
+    return zone->owner < 0 || touching(f.contacts, a, zone->owner);  // a table zone asks for no contact
+  }();
+  if (p == "On") {
+    if (zone) {
+      // LIBERO rotates the offset by the site's matrix; R^T is the world-to-site map
+      // (the same for the half-turn yaws its files use).
+      const Eigen::Vector3d d = zone->rotation.transpose() * (pa - zone->centre);
+      return d.z() > zone->half.z() - 0.005 && d.z() < zone->half.z() + 0.10 && std::abs(d.x()) < zone->half.x() &&
+             std::abs(d.y()) < zone->half.y() && touches_owner;
+    }
+    const int b = name_index(target);
+    if (b < 0 || is_part(b)) return false;
+    const Eigen::Vector3d pb = libero_position(b);
+    return pb.z() <= pa.z() && touching(f.contacts, a, b) && (pa.head<2>() - pb.head<2>()).norm() < 0.03;
+  }
+  if (p == "In") {
+    if (zone) {
+      const Eigen::Vector3d half = (zone->rotation * zone->half).cwiseAbs();
+      Eigen::Vector3d lo = zone->centre - half;
+      const Eigen::Vector3d hi = zone->centre + half;
+      lo.z() -= 0.01;
+      return (pa.array() > lo.array()).all() && (pa.array() < hi.array()).all();
+    }
+    // An object as the container: inside its box (LIBERO's objects have no such test of their own).
+    const int b = name_index(target);
+    if (b < 0) return false;
+    return f.boxes[static_cast<std::size_t>(b)].contains(pa) && touching(f.contacts, a, b);
+  }
+  return false;
+}
+
 auto MujocoEnvironment::Impl::evaluate(const GoalNode& node, const Facts& f) const -> bool {
+  if (node.op == GoalNode::Op::leaf && spec->libero_semantics) return evaluate_libero(node, f);
   switch (node.op) {
     case GoalNode::Op::all:
       return std::all_of(node.children.begin(), node.children.end(), [&](const GoalNode& c) { return evaluate(c, f); });

@@ -112,7 +112,7 @@ struct MujocoEnvironment::Impl {
   }
   bool is_part(int idx) const { return name_owner[static_cast<std::size_t>(idx)] >= 0; }
   bool is_movable(int idx) const {
-    return !is_part(idx) && !is_fixture(layout.items[static_cast<std::size_t>(idx)].spec->kind);
+    return !is_part(idx) && !layout.items[static_cast<std::size_t>(idx)].spec->fixture;
   }
   /// Whether geom-level name `fine` belongs to `coarse` (itself or one of its parts).
   bool belongs(int fine, int coarse) const {
@@ -130,8 +130,10 @@ struct MujocoEnvironment::Impl {
   // ---- loading ----
   Result<SceneInfo> load(const TaskSpec& task_spec, std::uint64_t seed);
 
-  static Aabb workspace() {
-    return {Eigen::Vector3d(-kTableHalfX, -kTableHalfY, kWorkspaceMinZ), Eigen::Vector3d(kTableHalfX, kTableHalfY, 0.7)};
+  /// The table's extent up to 0.7 m (before any task is loaded: the built-in table).
+  Aabb workspace() const {
+    const double hx = spec ? spec->table_half[0] : kTableHalfX, hy = spec ? spec->table_half[1] : kTableHalfY;
+    return {Eigen::Vector3d(-hx, -hy, kWorkspaceMinZ), Eigen::Vector3d(hx, hy, 0.7)};
   }
 
   void apply_target();
@@ -309,6 +311,13 @@ struct MujocoEnvironment::Impl {
   bool in_region(const Eigen::Vector3d& p, const Region& r) const;
 
   bool evaluate(const GoalNode& node, const Facts& f) const;
+  /// A leaf as LIBERO's object states decide it (TaskSpec::libero_semantics).
+  bool evaluate_libero(const GoalNode& leaf, const Facts& f) const;
+  /// LIBERO's object position: the asset's root body (robosuite's "<name>_main").
+  Eigen::Vector3d libero_position(int item) const;
+  /// The joint values LIBERO's Open/Close/TurnOn/TurnOff read for `name`: a
+  /// site region reads the joints of the bodies carrying its site, an item all its joints.
+  std::vector<double> libero_joint_values(const std::string& name, const LiberoArticulation** rules) const;
 
   EndEffectorState end_effector(const ContactFacts& f) const;
 };

@@ -2,6 +2,8 @@
 #include "sim/scene.hpp"
 
 #include <cmath>
+#include <functional>
+#include <map>
 #include <iomanip>
 #include <sstream>
 
@@ -103,18 +105,141 @@ void measure(PlacedItem& it) {
     case Kind::cabinet: it.footprint_radius = 0.5 * std::hypot(s[0] + 0.12, s[1]); it.top_height = s[2]; break;
     case Kind::button: it.footprint_radius = 0.06; it.top_height = s[1] + 0.012; break;
     case Kind::lamp: it.footprint_radius = s[0] + 0.05; it.top_height = s[1]; break;
+    case Kind::asset: {
+      Eigen::Isometry3d tilt = Eigen::Isometry3d::Identity();
+      tilt.linear() = it.tilt.toRotationMatrix();
+      const Aabb b = it.spec->model->collision_bounds(tilt);
+      // LIBERO's samplers keep objects apart by the radius the XML states
+      // (horizontal_radius_site, about the origin), not by their geometry: its
+      // scenes put a bowl's rim over a plate's. Without that site, the geometry's.
+      if (auto r = it.spec->model->find_site("horizontal_radius_site")) {
+        it.footprint_radius = std::abs(r->pose.translation().x());
+      } else {
+        it.footprint_offset = Eigen::Vector2d(b.center().x(), b.center().y());
+        it.footprint_radius = 0.5 * std::max(b.extent().x(), b.extent().y());
+      }
+      it.top_height = b.max.z() - b.min.z();
+      it.origin_height = -b.min.z();
+      break;
+    }
   }
 }
 
-void write_item(std::ostringstream& x, const PlacedItem& it, std::vector<PartInfo>& parts, int index) {
+std::string quat_text(const Eigen::Quaterniond& q) {
+  const Eigen::Quaterniond n = q.normalized();
+  return vec({n.w(), n.x(), n.y(), n.z()});
+}
+std::string vec3_text(const Eigen::Vector3d& v) { return vec({v.x(), v.y(), v.z()}); }
+
+/// The contents of one LIBERO asset body, written into the MuJoCo body being
+/// written with `place` (the asset body's pose relative to it). A body with no
+/// joint of its own is merged into its parent (MuJoCo wants mass on every body
+/// that moves, and LIBERO's static wrapper bodies carry none); a jointed body
+/// (a drawer, a door, a knob) becomes a MuJoCo body of its own.
+void write_asset_contents(std::ostringstream& x, const AssetBody& b, const Eigen::Isometry3d& place, const PlacedItem& it,
+                          const std::string& rgba, std::vector<std::string>& bodies) {
+  auto pose_of = [](const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = q.normalized().toRotationMatrix();
+    t.translation() = p;
+    return t;
+  };
+  const Eigen::Isometry3d own = place * pose_of(b.pos, b.quat);
+  Eigen::Isometry3d frame = own;  // what geoms and sites are written relative to
+  const bool jointed = !b.joints.empty();
+  if (jointed) {
+    const std::string name = it.body + "_" + (b.name.empty() ? "b" + std::to_string(bodies.size()) : b.name);
+    bodies.push_back(name);
+    x << "<body name=\"" << name << "\" pos=\"" << vec3_text(own.translation()) << "\" quat=\""
+      << quat_text(Eigen::Quaterniond(own.linear())) << "\">\n";
+    frame = Eigen::Isometry3d::Identity();
+    if (b.inertial)
+      x << "<inertial pos=\"" << vec3_text(b.inertial->pos) << "\" mass=\"" << num(b.inertial->mass) << "\" diaginertia=\""
+        << vec3_text(b.inertial->diaginertia) << "\"/>\n";
+    for (const auto& j : b.joints) {
+      x << "<joint name=\"" << it.body << "_" << j.name << "\" type=\"" << j.type << "\" pos=\"" << vec3_text(j.pos)
+        << "\" axis=\"" << vec3_text(j.axis) << "\"";
+      if (j.range) x << " range=\"" << num(j.range->first) << " " << num(j.range->second) << "\"";
+      x << " damping=\"" << num(j.damping) << "\" armature=\"" << num(j.armature) << "\" frictionloss=\""
+        << num(j.frictionloss) << "\"/>\n";
+    }
+  }
+  for (const auto& g : b.geoms) {
+    const Eigen::Isometry3d gp = frame * pose_of(g.pos, g.quat);
+    x << "<geom type=\"" << g.type << "\" size=\"";
+    const int n = g.type == "sphere" ? 1 : (g.type == "cylinder" || g.type == "capsule") ? 2 : 3;
+    for (int k = 0; k < n; ++k) x << (k ? " " : "") << num(g.size[static_cast<std::size_t>(k)]);
+    x << "\" pos=\"" << vec3_text(gp.translation()) << "\" quat=\"" << quat_text(Eigen::Quaterniond(gp.linear()))
+      << "\" rgba=\"" << rgba << "\" friction=\"" << vec({g.friction[0], g.friction[1], g.friction[2]}) << "\"";
+    if (g.mass) x << " mass=\"" << num(*g.mass) << "\"";
+    else x << " density=\"" << num(g.density) << "\"";
+    x << "/>\n";
+  }
+  for (const auto& site : b.sites) {
+    if (site.name.empty()) continue;
+    const Eigen::Isometry3d sp = frame * pose_of(site.pos, site.quat);
+    x << "<site name=\"" << it.body << "_" << site.name << "\" type=\"" << site.type << "\" size=\""
+      << vec({site.size[0], site.size[1], site.size[2]}) << "\" pos=\"" << vec3_text(sp.translation()) << "\" quat=\""
+      << quat_text(Eigen::Quaterniond(sp.linear())) << "\" rgba=\"0 0 0 0\" group=\"4\"/>\n";
+  }
+  for (const auto& c : b.children) write_asset_contents(x, c, frame, it, rgba, bodies);
+  if (jointed) x << "</body>\n";
+}
+
+/// A LIBERO asset inside the item's (free or welded) body; its named joints become parts.
+void write_asset(std::ostringstream& x, PlacedItem& it, std::vector<PartInfo>& parts, int index) {
+  const auto& spec = *it.spec;
+  it.bodies.push_back(it.body);
+  write_asset_contents(x, spec.model->root, Eigen::Isometry3d::Identity(), it, rgba_of(spec.rgba), it.bodies);
+  for (std::size_t k = 0; k < spec.asset_joints.size(); ++k) {
+    const std::string& joint = spec.asset_joints[k];
+    // The MuJoCo body that carries the joint: the jointed bodies were written depth first.
+    std::string body;
+    std::size_t counter = 1;  // it.bodies[0] is the item body
+    std::function<bool(const AssetBody&)> find = [&](const AssetBody& b) {
+      if (!b.joints.empty()) {
+        const std::size_t mine = counter++;
+        for (const auto& j : b.joints)
+          if (j.name == joint) {
+            body = it.bodies[mine];
+            return true;
+          }
+      }
+      for (const auto& c : b.children)
+        if (find(c)) return true;
+      return false;
+    };
+    find(spec.model->root);
+    double open_value = 0.0;
+    if (const auto& art = spec.category->articulation) {
+      if (art->open) open_value = art->open_below ? art->open->first : art->open->second;
+      else if (art->turn_on) open_value = art->turn_on->second;
+    }
+    parts.push_back({spec.drawers[k], body, it.body + "_" + joint, index, open_value});
+  }
+}
+
+void write_item(std::ostringstream& x, PlacedItem& it, std::vector<PartInfo>& parts, int index) {
   const auto& spec = *it.spec;
   const auto& s = it.size;
   const std::string rgba = rgba_of(spec.rgba);
   const std::string dark = rgba_of(spec.rgba, 0.75f);
-  x << "<body name=\"" << it.body << "\" pos=\"" << vec({it.position.x(), it.position.y(), it.position.z()})
-    << "\" quat=\"" << quat_yaw(it.yaw) << "\">\n";
-  if (!is_fixture(spec.kind)) x << "<freejoint name=\"" << it.body << "_free\"/>\n";
-  BodyWriter b(x, is_fixture(spec.kind) ? 0.0 : it.mass, it.friction);
+  if (spec.kind == Kind::asset) {
+    const Eigen::Isometry3d frame = it.frame();
+    x << "<body name=\"" << it.body << "\" pos=\"" << vec3_text(frame.translation()) << "\" quat=\""
+      << quat_text(Eigen::Quaterniond(frame.linear())) << "\">\n";
+  } else {
+    x << "<body name=\"" << it.body << "\" pos=\"" << vec({it.position.x(), it.position.y(), it.position.z()})
+      << "\" quat=\"" << quat_yaw(it.yaw) << "\">\n";
+  }
+  if (!spec.fixture) x << "<freejoint name=\"" << it.body << "_free\"/>\n";
+  if (spec.kind == Kind::asset) {
+    write_asset(x, it, parts, index);
+    x << "</body>\n";
+    return;
+  }
+  it.bodies.push_back(it.body);
+  BodyWriter b(x, spec.fixture ? 0.0 : it.mass, it.friction);
   switch (spec.kind) {
     case Kind::block: b.box({s[0] / 2, s[1] / 2, s[2] / 2}, {0, 0, s[2] / 2}, rgba); break;
     case Kind::can: b.cylinder(s[0], s[1] / 2, {0, 0, s[1] / 2}, rgba); break;
@@ -197,6 +322,7 @@ void write_item(std::ostringstream& x, const PlacedItem& it, std::vector<PartInf
       parts.push_back({spec.name, body, body + "_press", index, -0.012});
       break;
     }
+    case Kind::asset: break;  // written above
     case Kind::lamp: {
       const double r = s[0], h = s[1];
       b.cylinder(r, 0.012, {0, 0, 0.012}, rgba);
@@ -221,7 +347,29 @@ void write_item(std::ostringstream& x, const PlacedItem& it, std::vector<PartInf
   x << "</body>\n";
 }
 
+/// The asset joints of `item` that the task's init_joints set, by joint name.
+std::map<std::string, double> initial_joint_values(const TaskSpec& spec, const ItemSpec& item) {
+  std::map<std::string, double> out;
+  for (const auto& [part, value] : spec.joints)
+    for (std::size_t k = 0; k < item.drawers.size() && k < item.asset_joints.size(); ++k)
+      if (item.drawers[k] == part) out[item.asset_joints[k]] = value;
+  return out;
+}
+
 }  // namespace
+
+Eigen::Isometry3d PlacedItem::frame() const {
+  Eigen::Isometry3d f = Eigen::Isometry3d::Identity();
+  f.translation() = position + Eigen::Vector3d(0, 0, origin_height);
+  f.linear() = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * tilt).toRotationMatrix();
+  return f;
+}
+
+Eigen::Vector2d PlacedItem::footprint_centre() const {
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  return position.head<2>() + Eigen::Vector2d(c * footprint_offset.x() - s * footprint_offset.y(),
+                                              s * footprint_offset.x() + c * footprint_offset.y());
+}
 
 std::uint64_t SeededRandom::next() {
   std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
@@ -254,6 +402,15 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
     for (int k = 0; k < 3; ++k) it.size[static_cast<std::size_t>(k)] = rng.uniform(item_spec->size_min[k], item_spec->size_max[k]);
     it.mass = item_spec->mass * rng.uniform(0.9, 1.1);
     it.friction = item_spec->friction * rng.uniform(0.9, 1.1);
+    // LIBERO: a movable object turns as its class says, whatever its region's yaw;
+    // a fixture turns by its region's yaw only.
+    const bool own_rotation = item_spec->kind == Kind::asset && !item_spec->fixture;
+    if (own_rotation) {
+      const auto& c = *item_spec->category;
+      it.tilt = c.placement_quat ? *c.placement_quat
+                                 : Eigen::Quaterniond(Eigen::AngleAxisd(rng.uniform(c.placement_yaw.first, c.placement_yaw.second),
+                                                                        Eigen::Vector3d::UnitZ()));
+    }
     measure(it);
 
     const Region* region = nullptr;
@@ -262,6 +419,22 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
     const int target_item = index_of(region ? region->target : pl.target);
     Eigen::Vector3d base = Eigen::Vector3d::Zero();
     double base_yaw = 0.0;
+    if (region && !region->site.empty()) {
+      // A site of the target's asset (a drawer's inside, a cabinet's top): on or in its box.
+      if (target_item < 0) return make_error(ErrorCode::parse_error, "task: place '" + region->target + "' before '" + pl.item + "'");
+      const auto& t = layout.items[static_cast<std::size_t>(target_item)];
+      const auto site = t.spec->model->find_site(region->site, initial_joint_values(spec, *t.spec));
+      if (!site) return make_error(ErrorCode::parse_error, "task: '" + t.spec->name + "' has no site '" + region->site + "'");
+      const Eigen::Isometry3d world = t.frame() * Eigen::Translation3d(t.spec->model->root.pos) *
+                                      Eigen::Quaterniond(t.spec->model->root.quat) * site->pose;
+      const Eigen::Vector3d half = world.linear().cwiseAbs() *
+                                   Eigen::Vector3d(site->site->size[0], site->site->size[1], site->site->size[2]);
+      it.position = world.translation();
+      it.position.z() += pl.relation == "In" ? -half.z() + 0.002 : half.z() + 0.001;
+      it.yaw = own_rotation ? 0.0 : t.yaw + rng.uniform(region->yaw_min, region->yaw_max);
+      layout.items.push_back(it);
+      continue;
+    }
     if (target_item >= 0) {
       const auto& t = layout.items[static_cast<std::size_t>(target_item)];
       base = t.position;
@@ -279,7 +452,7 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
         Eigen::Vector3d offset(rng.uniform(range[0], range[2]), rng.uniform(range[1], range[3]), 0.0);
         const double c = std::cos(base_yaw), s = std::sin(base_yaw);
         p += Eigen::Vector3d(c * offset.x() - s * offset.y(), s * offset.x() + c * offset.y(), 0.0);
-        yaw = base_yaw + rng.uniform(region->yaw_min, region->yaw_max);
+        yaw = own_rotation ? 0.0 : base_yaw + rng.uniform(region->yaw_min, region->yaw_max);
       }
       it.position = p;
       it.yaw = yaw;
@@ -287,19 +460,26 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
         placed = true;
         break;
       }
-      if (std::abs(p.x()) > kTableHalfX - 0.02 || std::abs(p.y()) > kTableHalfY - 0.02) continue;
+      if (std::abs(p.x()) > spec.table_half[0] - 0.02 || std::abs(p.y()) > spec.table_half[1] - 0.02) continue;
       placed = true;
       for (const auto& other : layout.items) {
         if (std::abs(other.position.z() - p.z()) > 0.02) continue;  // different support surface
-        if ((other.position.head<2>() - p.head<2>()).norm() < other.footprint_radius + it.footprint_radius + 0.008) {
+        const double margin = other.spec->kind == Kind::asset && it.spec->kind == Kind::asset ? 0.0 : 0.008;
+        if ((other.footprint_centre() - it.footprint_centre()).norm() <= other.footprint_radius + it.footprint_radius + margin) {
           placed = false;
           break;
         }
       }
     }
-    if (!placed)
-      return make_error(ErrorCode::invalid_argument,
-                        "task '" + spec.task.id + "': no free place for '" + pl.item + "' in '" + pl.target + "'");
+    if (!placed) {
+      std::string near;
+      for (const auto& other : layout.items)
+        if (std::abs(other.position.z() - it.position.z()) <= 0.02 &&
+            (other.footprint_centre() - it.footprint_centre()).norm() < other.footprint_radius + it.footprint_radius + 0.008)
+          near += (near.empty() ? "" : ", ") + other.spec->name;
+      return make_error(ErrorCode::invalid_argument, "task '" + spec.task.id + "': no free place for '" + pl.item + "' in '" +
+                                                         pl.target + "'" + (near.empty() ? "" : " (it overlaps " + near + ")"));
+    }
     layout.items.push_back(it);
   }
 
@@ -316,8 +496,9 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
     << "<worldbody>\n"
     << "<light directional=\"true\" pos=\"0.5 0.3 2\" dir=\"-0.3 -0.2 -1\" diffuse=\"0.55 0.55 0.55\" castshadow=\"true\"/>\n"
     << "<geom name=\"floor\" type=\"plane\" pos=\"0 0 -0.76\" size=\"4 4 0.1\" rgba=\"0.32 0.33 0.36 1\"/>\n"
-    << "<geom name=\"table\" type=\"box\" size=\"" << vec({kTableHalfX, kTableHalfY, 0.025})
-    << "\" pos=\"0 0 -0.025\" rgba=\"0.78 0.7 0.58 1\" friction=\"0.8 0.005 0.0001\"/>\n"
+    << "<geom name=\"table\" type=\"box\" size=\"" << vec({spec.table_half[0], spec.table_half[1], 0.025})
+    << "\" pos=\"0 0 -0.025\" rgba=\"" << vec({spec.table_rgba[0], spec.table_rgba[1], spec.table_rgba[2]})
+    << " 1\" friction=\"0.8 0.005 0.0001\"/>\n"
     // Cameras: `front` looks back at the table from +x; `overhead` looks down.
     << "<camera name=\"front\" pos=\"0.85 0 0.62\" xyaxes=\"0 1 0 -0.55 0 0.835\" fovy=\"50\"/>\n"
     << "<camera name=\"overhead\" pos=\"0.3 0 1.15\" xyaxes=\"0 1 0 -0.96 0 0.28\" fovy=\"55\"/>\n"
@@ -344,7 +525,14 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
   // Parts of fixtures ride in or on their fixture: a welded parent is the world
   // to MuJoCo's parent filter, so exclude those pairs explicitly.
   for (const auto& part : layout.parts)
-    x << "<exclude body1=\"" << layout.items[static_cast<std::size_t>(part.owner)].body << "\" body2=\"" << part.body << "\"/>\n";
+    if (layout.items[static_cast<std::size_t>(part.owner)].spec->kind != Kind::asset)
+      x << "<exclude body1=\"" << layout.items[static_cast<std::size_t>(part.owner)].body << "\" body2=\"" << part.body << "\"/>\n";
+  // An asset's bodies overlap where LIBERO's meshes nest (drawers in their carcass): never collide within one.
+  for (const auto& it : layout.items)
+    if (it.spec->kind == Kind::asset)
+      for (std::size_t a = 0; a < it.bodies.size(); ++a)
+        for (std::size_t b = a + 1; b < it.bodies.size(); ++b)
+          x << "<exclude body1=\"" << it.bodies[a] << "\" body2=\"" << it.bodies[b] << "\"/>\n";
   x << "</contact>\n"
     << "<actuator>\n"
     << "<position name=\"finger_left_act\" joint=\"finger_left_slide\" kp=\"300\" ctrlrange=\"0 " << num(kFingerTravel)

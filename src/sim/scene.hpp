@@ -3,6 +3,7 @@
 // of the items in it.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -34,6 +35,17 @@ struct PlacedItem {
   double footprint_radius = 0.0;     ///< for non-overlapping placement
   double top_height = 0.0;           ///< above the item's base: where On(x, item) rests
   double floor_height = 0.0;         ///< above the base: where In(x, item) rests
+  // kind == asset:
+  Eigen::Quaterniond tilt = Eigen::Quaterniond::Identity();  ///< LIBERO's rotation about its rotation axis, before the yaw
+  double origin_height = 0.0;        ///< the asset's origin above its lowest collision point
+  std::vector<std::string> bodies;   ///< every MuJoCo body the item is made of (the scene fills it)
+  Eigen::Vector2d footprint_offset = Eigen::Vector2d::Zero();  ///< footprint centre from `position`, before the yaw
+
+  /// The centre of the footprint disc (footprint_radius) in the world's xy.
+  [[nodiscard]] Eigen::Vector2d footprint_centre() const;
+
+  /// The item's frame in the world (its body's pose: position lifted by origin_height).
+  [[nodiscard]] Eigen::Isometry3d frame() const;
 };
 
 /// A named articulated part: a drawer, a button cap, a lamp switch.

@@ -60,7 +60,7 @@ struct Arity {
 constexpr Arity kPredicates[] = {
     {"On", 2},      {"In", 2},      {"Open", 1},    {"Close", 1},   {"Pressed", 1},
     {"Grasped", 1}, {"Lifted", 1},  {"NextTo", 2},  {"LeftOf", 2},  {"RightOf", 2},
-    {"InFrontOf", 2}, {"Behind", 2}, {"InRegion", 2}, {"TurnOn", 1}, {"TurnOff", 1},
+    {"InFrontOf", 2}, {"Behind", 2}, {"InRegion", 2}, {"TurnOn", 1}, {"TurnOff", 1}, {"Up", 1},
 };
 
 // Every problem is reported as "task: <path>: <what>" (the shared reader's
@@ -117,6 +117,11 @@ std::optional<std::pair<double, double>> joint_range(const std::vector<ItemSpec>
       return std::pair{0.0, 0.75 * depth};
     }
     if (i.kind == Kind::button && part == i.name) return std::pair{-0.016, 0.0};
+    if (i.kind == Kind::asset)
+      for (std::size_t k = 0; k < i.drawers.size(); ++k)
+        if (part == i.drawers[k])
+          for (const auto* joint : i.model->joints())
+            if (joint->name == i.asset_joints[k]) return joint->range.value_or(std::pair{-10.0, 10.0});
     if (i.kind == Kind::lamp && part == i.name + " switch") return std::pair{-0.3, 0.3};
   }
   return std::nullopt;
@@ -131,6 +136,64 @@ void parse_header(const json& doc, TaskSpec& spec) {
   spec.task.suite = suite.empty() ? "builtin" : suite;
   spec.task.group = json_detail::str_or(doc, "group", "$");
   if (const json* src = optional_field(doc, "libero_source")) spec.task.metadata["libero_source"] = str(*src, "$.libero_source");
+  const std::string semantics = json_detail::str_or(doc, "semantics", "$", "vireskill");
+  if (semantics != "vireskill" && semantics != "libero") fail("$.semantics", "must be \"vireskill\" or \"libero\"");
+  spec.libero_semantics = semantics == "libero";
+  if (const json* t = optional_field(doc, "table")) {
+    json_detail::object(*t, "$.table");
+    if (const json* h = optional_field(*t, "half_extents")) {
+      if (!h->is_array() || h->size() != 2) fail("$.table.half_extents", "must be [half_x, half_y] in metres");
+      for (std::size_t i = 0; i < 2; ++i)
+        spec.table_half[i] = num_in((*h)[i], element_path("$.table.half_extents", i), 0.2, 2.0, "metres");
+    }
+    if (const json* z = optional_field(*t, "zone_z")) spec.zone_z = num_in(*z, "$.table.zone_z", -1.0, 1.0, "metres");
+    if (const json* c = optional_field(*t, "rgba")) {
+      if (!c->is_array() || c->size() != 3) fail("$.table.rgba", "must be [r, g, b] in [0, 1]");
+      for (std::size_t i = 0; i < 3; ++i)
+        spec.table_rgba[i] = num_in((*c)[i], element_path("$.table.rgba", i), 0.0, 1.0);
+    }
+  }
+}
+
+/// An object built from one of LIBERO's XMLs: {"name", "kind": "asset", "asset": category,
+/// "libero_name"?, "parts"?: {joint: part name}, "colour"?}.
+ItemSpec parse_asset_item(const json& o, const std::string& path, ItemSpec item, bool fixture_section) {
+  item.kind = Kind::asset;
+  item.fixture = fixture_section;
+  auto registry = LiberoRegistry::shared();
+  if (!registry) fail(path, registry.error().message);
+  item.registry = *registry;
+  const std::string category = json_detail::str_field(o, "asset", path);
+  item.category = item.registry->category(category);
+  if (!item.category) fail(member_path(path, "asset"), "unknown LIBERO object category '" + category + "'");
+  auto model = item.registry->model(*item.category);
+  if (!model) fail(member_path(path, "asset"), model.error().message);
+  item.model = *model;
+  item.libero_name = json_detail::str_or(o, "libero_name", path);
+  const auto& tint = item.category->tint;
+  item.rgba = {tint[0], tint[1], tint[2], 1.0f};
+  if (const json* c = optional_field(o, "colour")) {
+    auto colour = palette().find(str(*c, member_path(path, "colour")));
+    if (colour == palette().end()) fail(member_path(path, "colour"), "unknown colour for '" + item.name + "'");
+    item.rgba = {colour->second[0], colour->second[1], colour->second[2], 1.0f};
+  }
+  // Parts: the category's joint -> name table, renamed where the task says so.
+  std::map<std::string, std::string> parts = item.category->parts;
+  if (const json* p = optional_field(o, "parts")) {
+    const std::string pp = member_path(path, "parts");
+    if (!p->is_object()) fail(pp, "must map joint names to part names");
+    for (auto it = p->begin(); it != p->end(); ++it) {
+      if (!parts.count(it.key())) fail(member_path(pp, it.key()), "'" + category + "' has no articulated joint '" + it.key() + "'");
+      parts[it.key()] = str(it.value(), member_path(pp, it.key()));
+    }
+  }
+  for (const auto* joint : item.model->joints())
+    if (auto it = parts.find(joint->name); it != parts.end()) {
+      item.drawers.push_back(it->second);
+      item.asset_joints.push_back(joint->name);
+    }
+  item.mass = 0.0;  // from the asset's densities
+  return item;
 }
 
 ItemSpec parse_item(const json& o, const std::string& path, bool fixture_section) {
@@ -139,9 +202,11 @@ ItemSpec parse_item(const json& o, const std::string& path, bool fixture_section
   item.name = json_detail::str_field(o, "name", path);
   if (item.name.empty() || item.name == "table") fail(member_path(path, "name"), "invalid item name '" + item.name + "'");
   const auto kind_name = json_detail::str_field(o, "kind", path);
+  if (kind_name == "asset") return parse_asset_item(o, path, std::move(item), fixture_section);
   const auto* info = std::find_if(std::begin(kKinds), std::end(kKinds), [&](const KindInfo& k) { return k.name == kind_name; });
   if (info == std::end(kKinds)) fail(member_path(path, "kind"), "unknown kind '" + kind_name + "' for '" + item.name + "'");
   item.kind = info->kind;
+  item.fixture = is_fixture(item.kind);
   if (fixture_section != is_fixture(item.kind))
     fail(path, "'" + item.name + "': kind " + kind_name + " belongs in '" + (is_fixture(item.kind) ? "fixtures" : "objects") + "'");
   item.colour = json_detail::str_or(o, "colour", path, item.kind == Kind::cabinet ? "wood" : "grey");
@@ -203,6 +268,11 @@ void parse_items(const json& doc, TaskSpec& spec, std::set<std::string>& names) 
   if (spec.items.empty()) fail("$", "a task needs at least one object or fixture");
 }
 
+const json& empty_ranges() {
+  static const json none = json::array();
+  return none;
+}
+
 void parse_regions(const json& doc, TaskSpec& spec, const std::set<std::string>& names) {
   const json* regions = optional_field(doc, "regions");
   if (!regions) return;
@@ -214,8 +284,15 @@ void parse_regions(const json& doc, TaskSpec& spec, const std::set<std::string>&
     const json& v = json_detail::object(it.value(), path);
     r.target = json_detail::str_or(v, "target", path, "table");
     if (!names.count(r.target)) fail(member_path(path, "target"), "region '" + r.name + "' targets unknown '" + r.target + "'");
+    r.site = json_detail::str_or(v, "site", path);
+    if (!r.site.empty()) {
+      const auto target = std::find_if(spec.items.begin(), spec.items.end(), [&](const ItemSpec& i) { return i.name == r.target; });
+      if (target == spec.items.end() || target->kind != Kind::asset || !target->model->find_site(r.site))
+        fail(member_path(path, "site"), "region '" + r.name + "': '" + r.target + "' has no site '" + r.site + "'");
+    }
     const json* ranges = optional_field(v, "ranges");
-    if (!ranges || !ranges->is_array() || ranges->empty())
+    if (!r.site.empty() && !ranges) ranges = &empty_ranges();
+    else if (!ranges || !ranges->is_array() || ranges->empty())
       fail(path, "region '" + r.name + "' needs 'ranges': [[x_min, y_min, x_max, y_max], ...]");
     for (std::size_t k = 0; k < ranges->size(); ++k) {
       const std::string rp = element_path(member_path(path, "ranges"), k);
@@ -317,7 +394,7 @@ std::string_view to_string(Kind kind) {
   return "unknown";
 }
 
-bool is_fixture(Kind kind) { return kind == Kind::cabinet || kind == Kind::button || kind == Kind::lamp; }
+bool is_fixture(Kind kind) { return kind == Kind::cabinet || kind == Kind::button || kind == Kind::lamp; }  // asset: per item
 
 Result<TaskSpec> parse_task_spec(std::string_view json_text) {
   const json doc = json::parse(json_text.begin(), json_text.end(), nullptr, /*allow_exceptions=*/false);

@@ -2,20 +2,25 @@
 // Private: the parsed form of a task document (docs/sim.md, "Task format").
 
 #include <array>
+#include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
 
+#include "sim/libero_registry.hpp"
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/task.hpp"
 
 namespace vireskill::sim::detail {
 
-enum class Kind { block, can, bottle, cup, mug, bowl, plate, tray, basket, bin, saucepan, lid, cabinet, button, lamp };
+/// `asset`: an object built from one of LIBERO's XMLs (sim/libero_asset.hpp).
+enum class Kind { block, can, bottle, cup, mug, bowl, plate, tray, basket, bin, saucepan, lid, cabinet, button, lamp, asset };
 
 std::string_view to_string(Kind kind);
 /// Fixtures are welded to the table; everything else has a free joint.
+/// (An asset is a fixture when the task lists it under "fixtures": ItemSpec::fixture.)
 bool is_fixture(Kind kind);
 
 /// A placement region: x/y ranges (metres, world frame when the target is the
@@ -26,6 +31,7 @@ struct Region {
   std::vector<std::array<double, 4>> ranges;  ///< (x_min, y_min, x_max, y_max)
   double yaw_min = 0.0;
   double yaw_max = 0.0;
+  std::string site;  ///< a site of the target's asset that is the region (LIBERO: "top_region"); ranges may be empty
 };
 
 struct ItemSpec {
@@ -37,8 +43,15 @@ struct ItemSpec {
   std::array<double, 3> size_max{};
   double mass = 0.1;                   ///< kg (movable items)
   double friction = 1.0;               ///< sliding friction coefficient
-  std::vector<std::string> drawers;    ///< cabinet: drawer names, top first
+  std::vector<std::string> drawers;    ///< cabinet: drawer names, top first; asset: its parts' names (asset_joints order)
   bool initially_on = true;            ///< lamp: initial state
+  bool fixture = false;                ///< welded to the table (is_fixture(kind), or an asset listed under fixtures)
+  // kind == asset:
+  const LiberoCategory* category = nullptr;      ///< points into `registry`
+  std::shared_ptr<const LiberoRegistry> registry;
+  std::shared_ptr<const AssetModel> model;
+  std::string libero_name;                       ///< the BDDL instance name ("akita_black_bowl_1")
+  std::vector<std::string> asset_joints;         ///< the asset's joints that are named parts (drawers' order)
 };
 
 struct Placement {
@@ -61,6 +74,12 @@ struct TaskSpec {
   std::vector<Placement> placements;
   std::vector<std::pair<std::string, double>> joints;  ///< initial articulation ("top drawer" -> 0.12 m)
   GoalNode goal;
+  /// Goal predicates decided as LIBERO's object states decide them (a task
+  /// imported from BDDL; mujoco_predicates.cpp), not by vireskill's own rules.
+  bool libero_semantics = false;
+  std::array<double, 2> table_half{0.45, 0.6};   ///< the work surface's half extents (m)
+  std::array<double, 3> table_rgba{0.78, 0.7, 0.58};
+  double zone_z = -0.005;  ///< LIBERO: where its surface goal zones sit relative to the table top
 };
 
 Result<TaskSpec> parse_task_spec(std::string_view json_text);

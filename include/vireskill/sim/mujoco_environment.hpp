@@ -46,6 +46,7 @@ struct MujocoEnvironmentOptions {
   double collision_force = 60.0;    ///< N: a gripper contact above this is reported as collided
   double timestep = 0.002;          ///< s, physics step
   std::string tasks_directory;      ///< where reset() finds task ids; "" = the built-in suite
+  std::string libero_directory;     ///< LIBERO BDDL files reset() also finds (load_task_sources, vireskill/sim/libero.hpp)
 };
 
 /// A pinhole camera of the world, for projecting points into frames.
