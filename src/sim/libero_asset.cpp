@@ -280,6 +280,12 @@ Aabb AssetModel::collision_bounds(const Eigen::Isometry3d& frame) const {
 std::optional<AssetSiteInfo> AssetModel::find_site(const std::string& name,
                                                   const std::map<std::string, double>& joint_values) const {
   AssetSiteInfo info;
+  for (const auto& s : descriptive_sites)
+    if (s.name == name) {
+      info.site = &s;
+      info.pose = pose_of(s.pos, s.quat);
+      return info;
+    }
   if (!walk_sites(root, Eigen::Isometry3d::Identity(), name, info, joint_values)) return std::nullopt;
   // The root's own placement is the world's: report poses in the root frame.
   info.pose = pose_of(root.pos, root.quat).inverse() * info.pose;
@@ -315,7 +321,21 @@ Result<AssetModel> read_asset(const std::string& path) {
     if (!top) r.fail(world, "no <worldbody><body>");
     AssetModel model;
     model.path = path;
-    model.root = read_body(top, r, defaults);
+    // robosuite takes the body named "object" as the object, without its own
+    // pos and quat; the outer body's sites (bottom_site, top_site,
+    // horizontal_radius_site) only describe it.
+    const XMLElement* object = top->FirstChildElement("body");
+    while (object && !(object->Attribute("name") && std::string(object->Attribute("name")) == "object"))
+      object = object->NextSiblingElement("body");
+    if (object) {
+      model.root = read_body(object, r, defaults);
+      model.root.pos = Eigen::Vector3d::Zero();
+      model.root.quat = Eigen::Quaterniond::Identity();
+      AssetBody outer = read_body(top, r, defaults);
+      model.descriptive_sites = std::move(outer.sites);
+    } else {
+      model.root = read_body(top, r, defaults);
+    }
     bool any = false;
     Aabb box;
     walk_bounds(model.root, Eigen::Isometry3d::Identity(), box, any);

@@ -77,7 +77,10 @@ struct AssetSiteInfo {
 
 struct AssetModel {
   std::string path;
-  AssetBody root;  ///< the worldbody's first body: LIBERO's object frame
+  AssetBody root;  ///< the body named "object" (else the worldbody's first), at the origin: LIBERO's object frame
+  /// The outer body's sites, which describe the object (bottom_site, top_site,
+  /// horizontal_radius_site) but are not part of it; find_site() finds them too.
+  std::vector<AssetSite> descriptive_sites;
 
   /// The box around every collision geom, in the root frame, after `frame`.
   [[nodiscard]] Aabb collision_bounds(const Eigen::Isometry3d& frame = Eigen::Isometry3d::Identity()) const;

@@ -368,4 +368,52 @@ std::vector<std::string> MujocoEnvironment::goal_predicates() const {
 double MujocoEnvironment::sim_time() const { return impl_->data ? impl_->data->time : 0.0; }
 const std::string& MujocoEnvironment::scene_xml() const { return impl_->layout.xml; }
 
+Result<MujocoEnvironment::RegionBox> MujocoEnvironment::region_box(std::string_view name) const {
+  if (!impl_->model) return make_error(ErrorCode::invalid_argument, "sim: region_box() before reset()");
+  auto zone = impl_->libero_zone(std::string(name));
+  if (!zone) return make_error(ErrorCode::not_found, "sim: no box region '" + std::string(name) + "' in this task");
+  return RegionBox{zone->centre, zone->rotation, zone->half};
+}
+
+std::optional<std::string> MujocoEnvironment::part_of(std::string_view name) const {
+  const auto& s = *impl_;
+  if (!s.model) return std::nullopt;
+  int idx = -1;
+  if (const auto* r = s.region(std::string(name)); r && !r->site.empty()) {
+    idx = s.region_part(*r);
+  } else {
+    idx = s.articulation(s.name_index(name));
+  }
+  if (idx < 0) return std::nullopt;
+  return s.names[static_cast<std::size_t>(idx)];
+}
+
+Result<MujocoEnvironment::JointState> MujocoEnvironment::joint_state(std::string_view name) const {
+  const auto& s = *impl_;
+  if (!s.model) return make_error(ErrorCode::invalid_argument, "sim: joint_state() before reset()");
+  const auto part = part_of(name);
+  const int idx = part ? s.name_index(*part) : -1;
+  const int j = idx >= 0 ? s.name_joint[static_cast<std::size_t>(idx)] : -1;
+  if (j < 0 || (s.model->jnt_type[j] != mjJNT_SLIDE && s.model->jnt_type[j] != mjJNT_HINGE))
+    return make_error(ErrorCode::not_found, "sim: '" + std::string(name) + "' is no articulated part");
+  JointState js;
+  js.axis = to_vec(s.data->xaxis + 3 * j);
+  js.anchor = to_vec(s.data->xanchor + 3 * j);
+  js.value = s.data->qpos[s.model->jnt_qposadr[j]];
+  js.lower = s.model->jnt_range[2 * j];
+  js.upper = s.model->jnt_range[2 * j + 1];
+  js.slide = s.model->jnt_type[j] == mjJNT_SLIDE;
+  js.open_value = s.name_open_value[static_cast<std::size_t>(idx)];
+  const auto& owner = *s.layout.items[static_cast<std::size_t>(s.name_owner[static_cast<std::size_t>(idx)])].spec;
+  if (owner.kind == detail::Kind::asset && owner.category->articulation) {
+    const auto& art = *owner.category->articulation;
+    auto mid = [](const std::pair<double, double>& r) { return 0.5 * (r.first + r.second); };
+    if (art.open) js.open_value = mid(*art.open);
+    else if (art.turn_on) js.open_value = mid(*art.turn_on);
+    if (art.close) js.closed_value = art.close_above ? art.close->second : art.close->first;
+    else if (art.turn_off) js.closed_value = art.turn_off_below ? art.turn_off->first : art.turn_off->second;
+  }
+  return js;
+}
+
 }  // namespace vireskill::sim

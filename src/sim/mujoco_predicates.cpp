@@ -71,6 +71,36 @@ auto MujocoEnvironment::Impl::libero_joint_values(const std::string& name, const
 //   In(a, site)      a's origin inside the site's box (its bottom lowered by 1 cm).
 //   Open / Close     any / every joint of the region's bodies (or the object) past LIBERO's thresholds.
 //   TurnOn / TurnOff any joint at or above the on range's minimum / every joint below the off range's maximum.
+auto MujocoEnvironment::Impl::region_part(const Region& r) const -> int {
+  const int t = name_index(r.target);
+  if (t < 0 || r.site.empty()) return -1;
+  const auto& it = layout.items[static_cast<std::size_t>(t)];
+  auto site = it.spec->model->find_site(r.site);
+  if (!site) return -1;
+  for (auto b = site->path.rbegin(); b != site->path.rend(); ++b)
+    for (const auto& j : (*b)->joints)
+      for (std::size_t k = 0; k < it.spec->asset_joints.size(); ++k)
+        if (it.spec->asset_joints[k] == j.name) return name_index(it.spec->drawers[k]);
+  return -1;
+}
+
+auto MujocoEnvironment::Impl::libero_zone(const std::string& name) const -> std::optional<Zone> {
+  const Region* r = region(name);
+  if (!r) return std::nullopt;
+  if (!r->site.empty()) {
+    const int t = name_index(r->target);
+    if (t < 0) return std::nullopt;
+    const std::string site = layout.items[static_cast<std::size_t>(t)].body + "_" + r->site;
+    const int sid = mj_name2id(model, mjOBJ_SITE, site.c_str());
+    if (sid < 0) return std::nullopt;
+    return Zone{to_vec(data->site_xpos + 3 * sid), to_mat(data->site_xmat + 9 * sid), to_vec(model->site_size + 3 * sid), t};
+  }
+  if (r->target != "table" || r->ranges.empty()) return std::nullopt;
+  const auto& range = r->ranges.front();  // LIBERO's zone is its first range
+  return Zone{Eigen::Vector3d((range[0] + range[2]) / 2, (range[1] + range[3]) / 2, spec->zone_z), Eigen::Matrix3d::Identity(),
+              Eigen::Vector3d((range[2] - range[0]) / 2, (range[3] - range[1]) / 2, 0.007), -1};
+}
+
 auto MujocoEnvironment::Impl::evaluate_libero(const GoalNode& node, const Facts& f) const -> bool {
   const std::string& p = node.predicate;
   if (p == "Open" || p == "Close" || p == "TurnOn" || p == "TurnOff") {
@@ -90,28 +120,7 @@ auto MujocoEnvironment::Impl::evaluate_libero(const GoalNode& node, const Facts&
   if (p == "Up") return pa.z() >= 0.1;  // LIBERO: z >= 1.0 m, its table tops at 0.9 m
   if (node.args.size() < 2) return false;
   const std::string& target = node.args[1];
-  // A box site (centre, rotation, half sizes) and the item it belongs to (-1: the table).
-  struct Zone {
-    Eigen::Vector3d centre;
-    Eigen::Matrix3d rotation;
-    Eigen::Vector3d half;
-    int owner;
-  };
-  std::optional<Zone> zone;
-  if (const Region* r = region(target)) {
-    if (!r->site.empty()) {
-      const int t = name_index(r->target);
-      if (t < 0) return false;
-      const std::string site = layout.items[static_cast<std::size_t>(t)].body + "_" + r->site;
-      const int sid = mj_name2id(model, mjOBJ_SITE, site.c_str());
-      if (sid < 0) return false;
-      zone = Zone{to_vec(data->site_xpos + 3 * sid), to_mat(data->site_xmat + 9 * sid), to_vec(model->site_size + 3 * sid), t};
-    } else if (r->target == "table" && !r->ranges.empty()) {
-      const auto& range = r->ranges.front();  // LIBERO's zone is its first range
-      zone = Zone{Eigen::Vector3d((range[0] + range[2]) / 2, (range[1] + range[3]) / 2, spec->zone_z), Eigen::Matrix3d::Identity(),
-                  Eigen::Vector3d((range[2] - range[0]) / 2, (range[3] - range[1]) / 2, 0.007), -1};
-    }
-  }
+  const std::optional<Zone> zone = libero_zone(target);
   const bool touches_owner = [&] {
     if (!zone) return false;
     return zone->owner < 0 || touching(f.contacts, a, zone->owner);  // a table zone asks for no contact

@@ -311,6 +311,17 @@ struct MujocoEnvironment::Impl {
   bool in_region(const Eigen::Vector3d& p, const Region& r) const;
 
   bool evaluate(const GoalNode& node, const Facts& f) const;
+  /// A region as LIBERO's goal checks see it: a box site (centre, rotation, half
+  /// sizes) and the item it belongs to (-1: a table zone).
+  struct Zone {
+    Eigen::Vector3d centre;
+    Eigen::Matrix3d rotation;
+    Eigen::Vector3d half;
+    int owner;
+  };
+  std::optional<Zone> libero_zone(const std::string& region) const;
+  /// The part (name index) whose joint moves a site region (a drawer's inside), or -1.
+  int region_part(const Region& r) const;
   /// A leaf as LIBERO's object states decide it (TaskSpec::libero_semantics).
   bool evaluate_libero(const GoalNode& leaf, const Facts& f) const;
   /// LIBERO's object position: the asset's root body (robosuite's "<name>_main").

@@ -14,3 +14,12 @@ add_executable(reflector_agreement tools/reflector_agreement.cpp)
 target_link_libraries(reflector_agreement PRIVATE vireskill::mujoco vireskill_warnings)
 add_test(NAME sim:reflector_agreement COMMAND reflector_agreement --failures 40 --min-agreement 0.6 --jobs 2)
 set_tests_properties(sim:reflector_agreement PROPERTIES TIMEOUT 1200 RUN_SERIAL TRUE LABELS sim)
+
+# LIBERO's 40 task files: the scripted solution solves each on most seeds and
+# doing nothing never does (docs/sim.md, "LIBERO's task files").
+add_executable(libero_solvability tools/libero_solvability.cpp)
+target_link_libraries(libero_solvability PRIVATE vireskill::mujoco vireskill_warnings)
+add_test(NAME sim:libero_solvability
+         COMMAND libero_solvability --libero ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl --seeds 10 --min-successes 8
+                 --max-unsupported 4 --jobs 2)
+set_tests_properties(sim:libero_solvability PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE LABELS "sim;libero")

@@ -115,6 +115,30 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   /// unknown camera; unsupported when rendering is off.
   Result<RenderedView> render(std::string_view camera, bool segmentation = true);
   Result<CameraModel> camera(std::string_view camera) const;
+  /// An oriented box: a LIBERO region as its goal checks see it (a table zone or an object's site).
+  struct RegionBox {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d half = Eigen::Vector3d::Zero();
+  };
+  /// The current task's region `name` now ("basket_1_contain_region"). not_found
+  /// for a name that is no such region (vireskill's own regions are not boxes).
+  Result<RegionBox> region_box(std::string_view name) const;
+  /// An articulated part's joint now, in the world frame.
+  struct JointState {
+    Eigen::Vector3d axis = Eigen::Vector3d::UnitX();  ///< slide direction or hinge axis (world)
+    Eigen::Vector3d anchor = Eigen::Vector3d::Zero();  ///< a point on the hinge axis (world)
+    double value = 0.0;
+    double lower = 0.0, upper = 0.0;                   ///< its range
+    bool slide = true;
+    double open_value = 0.0;    ///< a value that counts as open / on (LIBERO: the middle of its open range)
+    double closed_value = 0.0;  ///< a value that counts as closed / off
+  };
+  /// A part, an item with parts (its first) or a LIBERO region on a drawer
+  /// ("wooden_cabinet_1_top_region": the drawer that carries it). not_found otherwise.
+  Result<JointState> joint_state(std::string_view name) const;
+  /// The part behind such a name ("top drawer"), if any.
+  [[nodiscard]] std::optional<std::string> part_of(std::string_view name) const;
   /// The task's goal predicates as text, e.g. "In(red block, basket)".
   [[nodiscard]] std::vector<std::string> goal_predicates() const;
   /// Seconds simulated since reset.
