@@ -230,6 +230,20 @@ bool walk_sites(const AssetBody& b, const Eigen::Isometry3d& parent, const std::
   return false;
 }
 
+void walk_support(const AssetBody& b, const Eigen::Isometry3d& parent, const std::map<std::string, double>& values,
+                  const Aabb& footprint, double below_z, std::optional<double>& best) {
+  const Eigen::Isometry3d frame = articulated(b, parent * pose_of(b.pos, b.quat), values);
+  for (const auto& g : b.geoms) {
+    Aabb box;
+    bool any = false;
+    extend_bounds(g, frame, box, any);
+    const bool overlaps = box.min.x() < footprint.max.x() && box.max.x() > footprint.min.x() &&
+                          box.min.y() < footprint.max.y() && box.max.y() > footprint.min.y();
+    if (overlaps && box.max.z() <= below_z && (!best || box.max.z() > *best)) best = box.max.z();
+  }
+  for (const auto& c : b.children) walk_support(c, frame, values, footprint, below_z, best);
+}
+
 void walk_joints(const AssetBody& b, std::vector<const AssetJoint*>& out) {
   for (const auto& j : b.joints) out.push_back(&j);
   for (const auto& c : b.children) walk_joints(c, out);
@@ -290,6 +304,13 @@ std::optional<AssetSiteInfo> AssetModel::find_site(const std::string& name,
   // The root's own placement is the world's: report poses in the root frame.
   info.pose = pose_of(root.pos, root.quat).inverse() * info.pose;
   return info;
+}
+
+std::optional<double> AssetModel::support_under(const Aabb& footprint, double below_z,
+                                                const std::map<std::string, double>& joint_values) const {
+  std::optional<double> best;
+  walk_support(root, Eigen::Isometry3d::Identity(), joint_values, footprint, below_z, best);
+  return best;
 }
 
 std::vector<const AssetJoint*> AssetModel::joints() const {

@@ -88,6 +88,12 @@ struct AssetModel {
   /// drawer or door as MuJoCo would move it; joints not listed stay at zero.
   [[nodiscard]] std::optional<AssetSiteInfo> find_site(const std::string& name,
                                                        const std::map<std::string, double>& joint_values = {}) const;
+  /// The highest top of the collision geoms (root frame, joints at
+  /// `joint_values`) whose xy box overlaps `footprint`'s, counting only tops
+  /// at or below `below_z`; nullopt when none does. Where an object placed on
+  /// or in a site must stand so it does not start inside the geometry.
+  [[nodiscard]] std::optional<double> support_under(const Aabb& footprint, double below_z,
+                                                    const std::map<std::string, double>& joint_values = {}) const;
   /// Every joint, depth first.
   [[nodiscard]] std::vector<const AssetJoint*> joints() const;
 };

@@ -425,12 +425,20 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
       const auto& t = layout.items[static_cast<std::size_t>(target_item)];
       const auto site = t.spec->model->find_site(region->site, initial_joint_values(spec, *t.spec));
       if (!site) return make_error(ErrorCode::parse_error, "task: '" + t.spec->name + "' has no site '" + region->site + "'");
+      const auto joints = initial_joint_values(spec, *t.spec);
+      const Eigen::Vector3d size(site->site->size[0], site->site->size[1], site->site->size[2]);
+      // In the target's frame: the site's box, and the geometry under it the object must stand on.
+      const Eigen::Vector3d local_half = site->pose.linear().cwiseAbs() * size;
+      const Eigen::Vector3d local_c = site->pose.translation();
+      const Aabb footprint{local_c - local_half, local_c + local_half};
+      const bool inside = pl.relation == "In";
+      double stand = inside ? local_c.z() - local_half.z() : local_c.z() + local_half.z();
+      // In: the highest floor inside the box; On: whatever is highest under the box (a stove's burner).
+      if (auto floor = t.spec->model->support_under(footprint, inside ? local_c.z() : local_c.z() + local_half.z() + 0.05, joints))
+        stand = inside ? std::max(stand, *floor) : std::max(stand, *floor);
       const Eigen::Isometry3d world = t.frame() * Eigen::Translation3d(t.spec->model->root.pos) *
-                                      Eigen::Quaterniond(t.spec->model->root.quat) * site->pose;
-      const Eigen::Vector3d half = world.linear().cwiseAbs() *
-                                   Eigen::Vector3d(site->site->size[0], site->site->size[1], site->site->size[2]);
-      it.position = world.translation();
-      it.position.z() += pl.relation == "In" ? -half.z() + 0.002 : half.z() + 0.001;
+                                      Eigen::Quaterniond(t.spec->model->root.quat);
+      it.position = world * Eigen::Vector3d(local_c.x(), local_c.y(), stand + 0.002);
       it.yaw = own_rotation ? 0.0 : t.yaw + rng.uniform(region->yaw_min, region->yaw_max);
       layout.items.push_back(it);
       continue;

@@ -46,11 +46,24 @@ class LiberoSolver {
 
   /// Solves every goal leaf in order; false as soon as one step cannot be taken.
   bool solve() {
+    // Every leaf is tried: a step that ends early (a retreat that touched
+    // something) may still have done its job; success() is the judge.
+    bool all = true;
+    std::vector<GoalLeaf> leaves;
     for (const auto& text : env_.goal_predicates()) {
       auto leaf = parse_leaf(text);
       if (!leaf) return false;
-      if (!solve_leaf(*leaf)) return false;
+      leaves.push_back(*leaf);
     }
+    // Several objects bound for one region ("both moka pots on the stove") share it side by side.
+    for (const auto& l : leaves)
+      if ((l.predicate == "On" || l.predicate == "In") && l.args.size() == 2) sharing_[l.args[1]].push_back(l.args[0]);
+    // Open and turn on first, close last: "put the bowl in the drawer and close it"
+    // lists Close first, and nothing goes into a closed drawer.
+    auto rank = [](const GoalLeaf& l) { return l.predicate == "Open" || l.predicate == "TurnOn" ? 0 : l.predicate == "Close" ? 2 : 1; };
+    std::stable_sort(leaves.begin(), leaves.end(), [&](const GoalLeaf& a, const GoalLeaf& b) { return rank(a) < rank(b); });
+    for (const auto& leaf : leaves) all = solve_leaf(leaf) && all;
+    if (!all && std::getenv("PROBE_VERBOSE")) std::fprintf(stderr, "a step ended early\n");
     return script_.run({wp(env_.end_effector().pose.position + Eigen::Vector3d(0, 0, 0.05), 1)});
   }
 
@@ -74,39 +87,156 @@ class LiberoSolver {
     return std::min(0.62, top + 0.12);
   }
 
-  /// A top-down grasp of `name`: across its narrow side when that fits the jaws, else on its near rim.
+  /// A top-down grasp of `name`: across its narrow side when that fits the
+  /// jaws, else on a rim (bowls, plates), the side with the most room first;
+  /// the next candidate when nothing is held.
   bool grasp(const std::string& name) {
     const auto o = script_.object(name);
     const Eigen::Vector3d c = o.aabb.center(), e = o.aabb.extent();
     const double lift = clearance();
-    double yaw = e.x() < e.y() ? kPi / 2 : 0.0;  // the jaws close along the gripper's y
+    struct Candidate {
+      Eigen::Vector3d at;
+      double yaw;
+      double room;
+    };
+    std::vector<Candidate> candidates;
     // Low enough to hold, high enough that the palm (7 cm above the TCP) clears the top.
-    Eigen::Vector3d at(c.x(), c.y(), std::max({o.aabb.min.z() + 0.024, std::min(c.z(), o.aabb.min.z() + 0.07), o.aabb.max.z() - 0.06}));
-    if (std::min(e.x(), e.y()) > kMaxGrasp) {
-      // Too wide for the jaws (bowls, plates): pinch the wall nearest the camera.
-      at.x() = o.aabb.max.x() - 0.012;
-      at.z() = std::max(o.aabb.min.z() + 0.022, o.aabb.max.z() - 0.02);
-      yaw = kPi / 2;
+    const double mid_z = std::max({o.aabb.min.z() + 0.024, std::min(c.z(), o.aabb.min.z() + 0.07), o.aabb.max.z() - 0.06});
+    if (std::min(e.x(), e.y()) <= kMaxGrasp) {
+      candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? kPi / 2 : 0.0, 1.0});  // the jaws close along the gripper's y
+      if (std::max(e.x(), e.y()) <= kMaxGrasp) candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? 0.0 : kPi / 2, 0.5});
+    } else {
+      const double rim_z = std::max(o.aabb.min.z() + 0.022, o.aabb.max.z() - 0.02);
+      const auto state = env_.state();
+      for (int side = 0; side < 4; ++side) {
+        const Eigen::Vector3d n(side == 0 ? 1.0 : side == 1 ? -1.0 : 0.0, side == 2 ? 1.0 : side == 3 ? -1.0 : 0.0, 0.0);
+        const double reach = std::abs(n.x()) * e.x() / 2 + std::abs(n.y()) * e.y() / 2;
+        const Eigen::Vector3d at = Eigen::Vector3d(c.x(), c.y(), rim_z) + n * (reach - 0.012);
+        // Room: the distance from the outer finger to the nearest other thing's box.
+        double room = 1.0;
+        const Eigen::Vector3d finger = at + n * 0.05;
+        for (const auto& other : state->objects) {
+          if (other.name == name || other.aabb.max.z() < o.aabb.min.z() + 0.005) continue;
+          if (other.aabb.contains(finger, 0.0)) room = 0.0;
+          const Eigen::Vector3d q = finger.cwiseMax(other.aabb.min).cwiseMin(other.aabb.max);
+          room = std::min(room, (q - finger).head<2>().norm());
+        }
+        candidates.push_back({at, std::abs(n.x()) > 0.5 ? kPi / 2 : 0.0, room});
+      }
+      std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.room > b.room; });
     }
-    return script_.run({wp({at.x(), at.y(), lift}, 1, yaw), wp(at, 1, yaw, 0.5), wp(at, 0, yaw), wp(at, 0, yaw),
-                        wp({at.x(), at.y(), lift}, 0, yaw, 0.5)});
+    for (const auto& cand : candidates) {
+      const Eigen::Vector3d from = env_.end_effector().pose.position;
+      const auto& at = cand.at;
+      script_.run({wp({from.x(), from.y(), std::max(from.z(), lift)}, 1, cand.yaw), wp({at.x(), at.y(), lift}, 1, cand.yaw),
+                   wp(at, 1, cand.yaw, 0.5), wp(at, 0, cand.yaw), wp(at, 0, cand.yaw), wp({at.x(), at.y(), lift}, 0, cand.yaw, 0.5)});
+      const auto held = env_.end_effector().holding;
+      if (std::getenv("PROBE_VERBOSE"))
+        std::fprintf(stderr, "grasp %s at %.3f %.3f %.3f yaw %.2f: holding %s\n", name.c_str(), at.x(), at.y(), at.z(), cand.yaw,
+                     held.value_or("nothing").c_str());
+      if (held && *held == name) {
+        grasp_offset_ = at.head<2>() - o.pose.position.head<2>();  // the object still flat, as it will land
+        return true;
+      }
+      script_.run({wp(env_.end_effector().pose.position, 1, cand.yaw)});
+    }
+    return false;
   }
 
   /// Pick `name` and set it on or into `target` (an object or a region).
   bool move_onto(const std::string& name, const std::string& target, bool inside) {
+    if (auto box = env_.region_box(target); box && !inside && box->centre.z() < 0.01) {
+      const auto object = script_.object(name);
+      if (std::min(object.aabb.extent().x(), object.aabb.extent().y()) > kMaxGrasp)
+        return push(name, box->centre.head<2>());  // a plate to a spot on the table: slide it there
+    }
     if (!grasp(name)) return false;
     Eigen::Vector2d xy;
     double release;
     if (auto box = env_.region_box(target)) {
       const Eigen::Vector3d half = (box->rotation * box->half).cwiseAbs();
-      xy = box->centre.head<2>();
+      xy = spot_for(*box, target, name);
       release = inside ? box->centre.z() - half.z() + 0.015 : box->centre.z() + half.z() + 0.012;
     } else {
       const auto t = script_.object(target);
       xy = t.pose.position.head<2>();  // LIBERO's On compares origins
       release = inside ? t.aabb.min.z() + 0.03 : t.aabb.max.z() + 0.01;
     }
-    return script_.place(name, xy, std::max(release, 0.005), clearance() + 0.04);
+    return place(name, xy, std::max(release, 0.005), clearance() + 0.04);
+  }
+
+  /// Lower the held object so its origin lands over `xy` (LIBERO's checks read
+  /// origins), its base at `release_z`; open; retreat.
+  bool place(const std::string& held, const Eigen::Vector2d& xy, double release_z, double lift) {
+    const auto o = script_.object(held);
+    const auto ee = env_.end_effector();
+    const double yaw = Script::yaw_of(ee.pose);
+    const double tcp_above_base = ee.pose.position.z() - o.aabb.min.z();
+    const Eigen::Vector2d t = xy + grasp_offset_;
+    const double z = release_z + tcp_above_base;
+    const double high = std::min(0.66, std::max(lift, z + 0.02));
+    return script_.run({wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, yaw), wp({t.x(), t.y(), high}, 0, yaw),
+                        wp({t.x(), t.y(), z}, 0, yaw, 0.4), wp({t.x(), t.y(), z}, 1, yaw),
+                        wp({t.x(), t.y(), std::min(0.66, z + 0.1)}, 1, yaw)});
+  }
+
+  /// The k-th of n objects bound for one region goes to the k-th of n slots
+  /// along the axis the object is narrower in; a lone object to the free spot.
+  Eigen::Vector2d spot_for(const MujocoEnvironment::RegionBox& box, const std::string& region, const std::string& moving) {
+    const auto& list = sharing_[region];
+    if (list.size() < 2) return free_spot(box, moving);
+    const std::size_t k = static_cast<std::size_t>(std::find(list.begin(), list.end(), moving) - list.begin());
+    const Eigen::Vector3d half = (box.rotation * box.half).cwiseAbs();
+    const auto o = script_.object(moving);
+    const bool along_x = o.aabb.extent().x() <= o.aabb.extent().y();
+    const double t = 2.0 * (static_cast<double>(k) + 0.5) / static_cast<double>(list.size()) - 1.0;  // -0.5, 0.5 for two
+    Eigen::Vector2d p = box.centre.head<2>();
+    (along_x ? p.x() : p.y()) += 1.3 * t * (along_x ? half.x() : half.y());
+    return p;
+  }
+
+  /// Slide a flat object over the table until its origin is at `xy`: the closed
+  /// gripper low behind it, then straight through.
+  bool push(const std::string& name, const Eigen::Vector2d& xy) {
+    const auto o = script_.object(name);
+    const Eigen::Vector2d from = o.pose.position.head<2>();
+    Eigen::Vector2d dir = xy - from;
+    const double distance = dir.norm();
+    if (distance < 0.005) return true;
+    dir /= distance;
+    const double radius = 0.5 * std::max(o.aabb.extent().x(), o.aabb.extent().y());
+    const double yaw = std::atan2(dir.y(), dir.x()) + kPi / 2;  // the palm's length along the push: narrow behind
+    const Eigen::Vector2d start = from - dir * (radius + 0.03), end = xy - dir * (radius + 0.012);
+    const double z = std::max(0.022, o.aabb.min.z() + 0.022);
+    const double safe = clearance();
+    return script_.run({wp({start.x(), start.y(), safe}, 0, yaw), wp({start.x(), start.y(), z}, 0, yaw, 0.4),
+                        wp({end.x(), end.y(), z}, 0, yaw, 0.25), wp({end.x(), end.y(), safe}, 0, yaw, 0.5)});
+  }
+
+  /// Where in a region's box to set an object: its centre, or when other things
+  /// already stand in it, the point of its inner part farthest from them.
+  Eigen::Vector2d free_spot(const MujocoEnvironment::RegionBox& box, const std::string& moving) {
+    const Eigen::Vector3d half = (box.rotation * box.half).cwiseAbs();
+    const auto state = env_.state();
+    std::vector<Eigen::Vector2d> occupied;
+    for (const auto& other : state->objects) {
+      if (other.name == moving) continue;
+      const Eigen::Vector2d p = other.pose.position.head<2>();
+      if (std::abs(p.x() - box.centre.x()) < half.x() && std::abs(p.y() - box.centre.y()) < half.y() &&
+          other.aabb.min.z() > box.centre.z() - half.z() - 0.02 && other.aabb.extent().norm() < 0.3)
+        occupied.push_back(p);
+    }
+    if (occupied.empty()) return box.centre.head<2>();
+    Eigen::Vector2d best = box.centre.head<2>();
+    double best_d = -1.0;
+    for (int i = -3; i <= 3; ++i)
+      for (int j = -3; j <= 3; ++j) {
+        const Eigen::Vector2d p = box.centre.head<2>() + Eigen::Vector2d(0.6 * half.x() * i / 3, 0.6 * half.y() * j / 3);
+        double d = 1e9;
+        for (const auto& q : occupied) d = std::min(d, (p - q).norm());
+        if (d > best_d) best_d = d, best = p;
+      }
+    return best;
   }
 
   /// A gripper orientation whose fingers point along -d (horizontal) with the jaws closing vertically.
@@ -174,12 +304,15 @@ class LiberoSolver {
     const double delta = (target - js->value) * (js->axis.z() >= 0 ? 1.0 : -1.0);
     const double yaw0 = k.aabb.extent().x() < k.aabb.extent().y() ? kPi / 2 : 0.0;
     const double safe = clearance();
-    const Eigen::Vector3d at(c.x(), c.y(), std::max(k.aabb.min.z() + 0.022, c.z()));
+    // Near the knob's top: its lower part sits inside the stove's base.
+    const Eigen::Vector3d at(c.x(), c.y(), k.aabb.max.z() - 0.004);
     std::vector<Waypoint> w{wp({at.x(), at.y(), safe}, 1, yaw0), wp(at, 1, yaw0, 0.4), wp(at, 0, yaw0)};
     for (int i = 1; i <= 6; ++i) w.push_back(wp(at, 0, yaw0 + delta * i / 6.0, 0.3));
-    w.push_back(wp(at, 1, yaw0 + delta));
-    w.push_back(wp({at.x(), at.y(), safe}, 1, yaw0 + delta));
-    return script_.run(w);
+    script_.run(w);  // the knob's inertia may stop the wrist early: let go wherever it stopped
+    const Pose now = env_.end_effector().pose;
+    const double yaw = Script::yaw_of(now);
+    script_.run({wp(now.position, 1, yaw)});
+    return script_.run({wp(now.position + Eigen::Vector3d(0, 0, 0.03), 1, yaw, 0.2), wp({at.x(), at.y(), safe}, 1, yaw)});
   }
 
   /// The part a region or item name stands for, for its box in the state.
@@ -187,6 +320,8 @@ class LiberoSolver {
 
   MujocoEnvironment& env_;
   Script script_;
+  Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
+  std::map<std::string, std::vector<std::string>> sharing_;  // region -> the objects the goal sends there
 };
 
 }  // namespace vireskill::sim::scripted

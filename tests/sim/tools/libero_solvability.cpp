@@ -119,6 +119,7 @@ int main(int argc, char** argv) {
             if (verbose && !solved) {
               const auto st = (*env)->state();
               for (const auto& g : (*env)->goal_predicates()) std::fprintf(stderr, "  goal %s\n", g.c_str());
+              for (const auto& [part, q] : st->joints) std::fprintf(stderr, "  joint %s = %.3f\n", part.c_str(), q);
               for (const auto& ob : st->objects)
                 std::fprintf(stderr, "  %-28s origin %.3f %.3f %.3f  box %.3f..%.3f %.3f..%.3f %.3f..%.3f\n", ob.name.c_str(),
                              ob.pose.position.x(), ob.pose.position.y(), ob.pose.position.z(), ob.aabb.min.x(), ob.aabb.max.x(),
