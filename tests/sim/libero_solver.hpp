@@ -57,7 +57,7 @@ class LiberoSolver {
     }
     // Several objects bound for one region ("both moka pots on the stove") share it side by side.
     for (const auto& l : leaves)
-      if ((l.predicate == "On" || l.predicate == "In") && l.args.size() == 2) sharing_[l.args[1]].push_back(l.args[0]);
+      if (l.predicate == "On" && l.args.size() == 2) sharing_[l.args[1]].push_back(l.args[0]);  // into a basket: a pile
     // Open and turn on first, close last: "put the bowl in the drawer and close it"
     // lists Close first, and nothing goes into a closed drawer.
     auto rank = [](const GoalLeaf& l) { return l.predicate == "Open" || l.predicate == "TurnOn" ? 0 : l.predicate == "Close" ? 2 : 1; };
@@ -145,6 +145,13 @@ class LiberoSolver {
 
   /// Pick `name` and set it on or into `target` (an object or a region).
   bool move_onto(const std::string& name, const std::string& target, bool inside) {
+    // Into a drawer: open it first when it is shut ("open the top drawer and put the bowl inside" asks only In),
+    // after moving the object out of where the drawer will slide.
+    if (inside)
+      if (auto js = env_.joint_state(target); js && js->slide && std::abs(js->value - js->open_value) > 0.03) {
+        if (grasp(name)) place(name, staging_spot(name), 0.005, clearance() + 0.04);
+        articulate(target, true);
+      }
     if (auto box = env_.region_box(target); box && !inside && box->centre.z() < 0.01) {
       const auto object = script_.object(name);
       if (std::min(object.aabb.extent().x(), object.aabb.extent().y()) > kMaxGrasp)
@@ -157,6 +164,14 @@ class LiberoSolver {
       const Eigen::Vector3d half = (box->rotation * box->half).cwiseAbs();
       xy = spot_for(*box, target, name);
       release = inside ? box->centre.z() - half.z() + 0.015 : box->centre.z() + half.z() + 0.012;
+      if (inside) {
+        // The palm (7 cm above the TCP, 13 cm long) must stay above the container's rim.
+        const auto state = env_.state();
+        for (const auto& other : state->objects)
+          if (other.name != name && other.aabb.min.x() < xy.x() && other.aabb.max.x() > xy.x() && other.aabb.min.y() < xy.y() &&
+              other.aabb.max.y() > xy.y() && other.aabb.max.z() < box->centre.z() + half.z() + 0.05)
+            min_tcp_z_ = std::max(min_tcp_z_, other.aabb.max.z() - 0.06);
+      }
     } else {
       const auto t = script_.object(target);
       xy = t.pose.position.head<2>();  // LIBERO's On compares origins
@@ -173,11 +188,33 @@ class LiberoSolver {
     const double yaw = Script::yaw_of(ee.pose);
     const double tcp_above_base = ee.pose.position.z() - o.aabb.min.z();
     const Eigen::Vector2d t = xy + grasp_offset_;
-    const double z = release_z + tcp_above_base;
+    const double z = std::max(release_z + tcp_above_base, min_tcp_z_);
+    min_tcp_z_ = 0.0;
     const double high = std::min(0.66, std::max(lift, z + 0.02));
     return script_.run({wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, yaw), wp({t.x(), t.y(), high}, 0, yaw),
                         wp({t.x(), t.y(), z}, 0, yaw, 0.4), wp({t.x(), t.y(), z}, 1, yaw),
                         wp({t.x(), t.y(), std::min(0.66, z + 0.1)}, 1, yaw)});
+  }
+
+  /// A free spot on the front of the table (towards the camera) to set an object down for a while.
+  Eigen::Vector2d staging_spot(const std::string& moving) {
+    const auto state = env_.state();
+    const Aabb ws = env_.workspace();
+    Eigen::Vector2d best(0.25, 0.0);
+    double best_d = -1.0;
+    for (int i = 0; i <= 4; ++i)
+      for (int j = -6; j <= 6; ++j) {
+        const Eigen::Vector2d p(ws.max.x() - 0.12 - 0.05 * i, 0.05 * j);
+        if (std::abs(p.y()) > ws.max.y() - 0.12) continue;
+        double d = 1e9;
+        for (const auto& other : state->objects) {
+          if (other.name == moving) continue;
+          const Eigen::Vector2d q = p.cwiseMax(other.aabb.min.head<2>()).cwiseMin(other.aabb.max.head<2>());
+          d = std::min(d, (q - p).norm());
+        }
+        if (d > best_d) best_d = d, best = p;
+      }
+    return best;
   }
 
   /// The k-th of n objects bound for one region goes to the k-th of n slots
@@ -222,8 +259,9 @@ class LiberoSolver {
     for (const auto& other : state->objects) {
       if (other.name == moving) continue;
       const Eigen::Vector2d p = other.pose.position.head<2>();
+      // Things standing in the box (not the drawer or basket the box belongs to: their origins lie below it).
       if (std::abs(p.x() - box.centre.x()) < half.x() && std::abs(p.y() - box.centre.y()) < half.y() &&
-          other.aabb.min.z() > box.centre.z() - half.z() - 0.02 && other.aabb.extent().norm() < 0.3)
+          other.pose.position.z() > box.centre.z() - half.z() - 0.02 && other.aabb.extent().norm() < 0.3)
         occupied.push_back(p);
     }
     if (occupied.empty()) return box.centre.head<2>();
@@ -282,7 +320,9 @@ class LiberoSolver {
       };
       return script_.run({w(bar + dir * 0.12 + Eigen::Vector3d(0, 0, 0.02), 1, 1.0), w(bar + dir * 0.06, 1), w(bar, 1, 0.3),
                           w(bar, 0), w(bar, 0), w(bar + dir * travel, 0, 0.2), w(bar + dir * travel, 1),
-                          w(bar + dir * (travel + 0.08), 1)});
+                          w(bar + dir * (travel + 0.08), 1), w(bar + dir * (travel + 0.08) + Eigen::Vector3d(0, 0, safe - bar.z()), 1),
+                          // Turn back to pointing down up here, clear of the cabinet.
+                          wp(bar + dir * (travel + 0.08) + Eigen::Vector3d(0, 0, safe - bar.z()), 1)});
     }
     // Close: push the front back with the closed gripper, pointing down.
     const double travel = std::abs(js->value - js->closed_value) + 0.015;
@@ -321,7 +361,8 @@ class LiberoSolver {
   MujocoEnvironment& env_;
   Script script_;
   Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
-  std::map<std::string, std::vector<std::string>> sharing_;  // region -> the objects the goal sends there
+  std::map<std::string, std::vector<std::string>> sharing_;
+  double min_tcp_z_ = 0.0;  // the next place() lowers the TCP no further  // region -> the objects the goal sends there
 };
 
 }  // namespace vireskill::sim::scripted
