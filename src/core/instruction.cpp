@@ -31,6 +31,24 @@ bool contains_words(const std::string& haystack, const std::string& needle) {
   return (" " + haystack + " ").find(" " + needle + " ") != std::string::npos;
 }
 
+/// Splits "X <prep> Y" at the first of the prepositions; returns {X, prep, Y}.
+struct Split {
+  std::string before, prep, after;
+};
+std::optional<Split> split_at(const std::string& s, std::initializer_list<std::string_view> preps) {
+  std::optional<Split> best;
+  std::size_t best_at = std::string::npos;
+  for (auto p : preps) {
+    const std::string needle = " " + std::string(p) + " ";
+    const auto at = (s + " ").find(needle);
+    if (at == std::string::npos || at >= best_at) continue;
+    best_at = at;
+    const std::size_t after_at = std::min(s.size(), at + needle.size());
+    best = Split{s.substr(0, at), std::string(p), s.substr(after_at)};
+  }
+  return best;
+}
+
 /// Spatial relations a reference may use, in the words of the instruction and
 /// as the canonical phrase the parse_query_obj program understands.
 struct RelationWords {
@@ -42,6 +60,7 @@ constexpr RelationWords kRelations[] = {
     {"to the right of ", "to the right of"}, {"on the right of ", "to the right of"}, {"right of ", "to the right of"},
     {"in front of ", "in front of"}, {"behind ", "behind"}, {"at the back of ", "behind"},
     {"next to ", "next to"}, {"near ", "next to"}, {"beside ", "next to"}, {"closest to ", "next to"},
+    {"on top of ", "on top of"}, {"on ", "on top of"}, {"in ", "in"}, {"inside ", "in"},
 };
 
 struct Resolver {
@@ -95,10 +114,39 @@ struct Resolver {
     phrase = strip_articles(phrase);
     for (std::string_view lead : {"one of ", "some of "})
       if (starts(phrase, lead)) phrase = strip_articles(phrase.substr(lead.size()));
+    // "the left plate", "the right plate": the one furthest that way, seen at run time.
+    for (std::string_view side : {"left ", "right "})
+      if (starts(phrase, side)) {
+        auto h = head_of(phrase.substr(side.size()));
+        if (h && h->rest.empty() && h->names.size() > 1) return h->head + " on the " + std::string(side.substr(0, side.size() - 1)) + " side";
+      }
     auto h = head_of(phrase);
+    // "the back compartment of the caddy": a part the scene does not name; its owner is the target.
+    if (!h)
+      if (const auto of = phrase.find(" of "); of != std::string::npos) return reference(phrase.substr(of + 4), whole);
     if (!h)
       return make_error(ErrorCode::unsupported_instruction,
                         "the instruction '" + whole + "' names '" + phrase + "', which is not one of the objects");
+    // "the bottom drawer of the cabinet", "the back compartment of the caddy": the owner only qualifies.
+    if (starts(h->rest, "of ")) {
+      auto owner = head_of(strip_articles(h->rest.substr(3)));
+      if (h->names.size() == 1 && owner) return h->names.front();
+    }
+    if (h->names.size() > 1) {
+      // "the black bowl between the plate and the ramekin", "... from table center": seen at run time.
+      if (starts(h->rest, "between ")) {
+        auto s = split_at(h->rest.substr(8), {"and"});
+        if (!s) return make_error(ErrorCode::unsupported_instruction, "the instruction '" + whole + "': 'between' needs 'X and Y'");
+        auto a = reference(s->before, whole);
+        if (!a) return a;
+        auto b = reference(s->after, whole);
+        if (!b) return b;
+        return h->head + " between the " + *a + " and the " + *b;
+      }
+      for (std::string_view centre : {"from table center", "from the table center", "at the table center", "at table center",
+                                      "in the middle of the table", "at the center of the table", "from the center of the table"})
+        if (h->rest == centre) return h->head + " at the table centre";
+    }
     if (h->names.size() == 1 && (h->rest.empty() || !relation_of(h->rest))) return h->names.front();
     if (h->names.size() > 1 && h->rest.empty()) {
       std::string all;
@@ -124,32 +172,26 @@ struct Resolver {
   }
 };
 
-/// Splits "X <prep> Y" at the first of the prepositions; returns {X, prep, Y}.
-struct Split {
-  std::string before, prep, after;
-};
-std::optional<Split> split_at(const std::string& s, std::initializer_list<std::string_view> preps) {
-  std::optional<Split> best;
-  std::size_t best_at = std::string::npos;
-  for (auto p : preps) {
-    const std::string needle = " " + std::string(p) + " ";
-    const auto at = (s + " ").find(needle);
-    if (at == std::string::npos || at >= best_at) continue;
-    best_at = at;
-    const std::size_t after_at = std::min(s.size(), at + needle.size());
-    best = Split{s.substr(0, at), std::string(p), s.substr(after_at)};
-  }
-  return best;
-}
-
-std::vector<std::string> split_clauses(const std::string& s) {
-  // "and" separates clauses, except inside "both X and Y".
+std::vector<std::string> split_clauses(const std::string& s, const std::vector<std::string>& and_names) {
+  // "and" separates clauses, except inside "both X and Y", "between X and Y"
+  // and names that contain it ("yellow and white mug").
   std::vector<std::string> out;
   std::string cur;
   bool in_both = false;
   std::size_t i = 0;
   while (i < s.size()) {
-    if (starts(std::string_view(s).substr(i), "both ") && (i == 0 || s[i - 1] == ' ')) in_both = true;
+    bool in_name = false;
+    for (const auto& n : and_names)
+      if (starts(std::string_view(s).substr(i), n) && (i == 0 || s[i - 1] == ' ')) {
+        cur += n;
+        i += n.size();
+        in_name = true;
+        break;
+      }
+    if (in_name) continue;
+    if ((starts(std::string_view(s).substr(i), "both ") || starts(std::string_view(s).substr(i), "between ")) &&
+        (i == 0 || s[i - 1] == ' '))
+      in_both = true;
     if (starts(std::string_view(s).substr(i), " and ")) {
       if (in_both) {
         in_both = false;
@@ -177,6 +219,27 @@ std::vector<std::string> split_clauses(const std::string& s) {
   }
   std::erase_if(out, [](const std::string& c) { return c.empty(); });
   return out;
+}
+
+/// LIBERO's words for drawers: "the top layer of the drawer", "the middle
+/// layer of the wooden cabinet" -> "the top drawer", "the middle drawer".
+std::string layers_as_drawers(std::string s) {
+  for (std::string_view level : {"top", "middle", "bottom"}) {
+    const std::string key = std::string(level) + " layer of the ";
+    for (auto at = s.find(key); at != std::string::npos; at = s.find(key, at)) {
+      // up to the next word that ends the noun phrase ("and", a preposition) or the end
+      auto end = s.find(' ', at + key.size());
+      while (end != std::string::npos) {
+        const auto next = s.find(' ', end + 1);
+        const std::string word = s.substr(end + 1, next == std::string::npos ? std::string::npos : next - end - 1);
+        if (word == "and" || word == "then" || word == "on" || word == "in" || word == "into" || word == "onto") break;
+        end = next;
+      }
+      s.replace(at, (end == std::string::npos ? s.size() : end) - at, std::string(level) + " drawer");
+      at += level.size() + 7;
+    }
+  }
+  return s;
 }
 
 }  // namespace
@@ -213,6 +276,10 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
   std::vector<Goal> goals;
   std::optional<std::string> last_object;  // what "it" means
   std::optional<std::string> last_opened;  // what "inside" alone means
+  std::optional<std::string> last_target;  // what "close it" means after "put X in the drawer"
+  std::vector<std::string> and_names;
+  for (const auto& n : names)
+    if (normalise(n).find(" and ") != std::string::npos) and_names.push_back(normalise(n));
 
   auto ref = [&](const std::string& phrase) -> Result<std::string> {
     const std::string p = strip_articles(phrase);
@@ -224,24 +291,41 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
     std::string w = strip_articles(what);
     if (starts(w, "both ")) {
       auto s = split_at(w.substr(5), {"and"});
-      if (!s) return make_error(ErrorCode::unsupported_instruction, "'" + whole + "': 'both' needs 'X and Y'");
-      items = {s->before, s->after};
+      if (s) {
+        items = {s->before, s->after};
+      } else {
+        // "both moka pots": the two of that kind.
+        std::string one = w.substr(5);
+        if (!one.empty() && one.back() == 's') one.pop_back();
+        const auto h = res.head_of(one);
+        if (!h || h->names.size() != 2 || !h->rest.empty())
+          return make_error(ErrorCode::unsupported_instruction, "'" + whole + "': 'both' needs 'X and Y' or two of a kind");
+        items = h->names;
+      }
     } else {
       items = {w};
     }
     const bool inside = prep == "in" || prep == "into" || prep == "inside";
     std::string target;
     if (where.empty() || where == "it") {
-      if (!last_opened)
-        return make_error(ErrorCode::unsupported_instruction, "'" + whole + "': '" + prep + "' of what?");
-      target = *last_opened;
+      // "put the bowl inside" -> what was opened; "put the moka pot on it" -> what was just named.
+      const auto& it = inside ? (last_opened ? last_opened : last_object) : (last_object ? last_object : last_opened);
+      if (!it) return make_error(ErrorCode::unsupported_instruction, "'" + whole + "': '" + prep + "' of what?");
+      target = *it;
     } else {
       std::string t = strip_articles(where);
-      if (starts(t, "top of ")) t = strip_articles(t.substr(7));
+      if (starts(t, "top of ")) {
+        t = strip_articles(t.substr(7));
+        // "the top of the drawer": of the cabinet the drawers belong to.
+        if (kind_of(t) == "drawer")
+          for (const auto& n : names)
+            if (kind_of(n) == "cabinet") t = normalise(n);
+      }
       auto r = ref(t);
       if (!r) return std::move(r).error();
       target = *r;
     }
+    last_target = target;
     for (const auto& it : items) {
       auto o = ref(it);
       if (!o) return std::move(o).error();
@@ -251,12 +335,12 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
     return ok();
   };
 
-  for (std::string c : split_clauses(whole)) {
+  for (std::string c : split_clauses(layers_as_drawers(whole), and_names)) {
     if (starts(c, "please ")) c.erase(0, 7);
     const auto clause_error = [&](const std::string& why) {
       return make_error(ErrorCode::unsupported_instruction, "cannot plan '" + c + "' (in '" + whole + "'): " + why);
     };
-    if (starts(c, "pick up ") || starts(c, "grab ") || starts(c, "lift ")) {
+    if (starts(c, "pick ") || starts(c, "grab ") || starts(c, "lift ")) {
       const std::string rest = c.substr(c.find(' ', starts(c, "pick up ") ? 5 : 0) + 1);
       auto o = ref(rest);
       if (!o) return std::move(o).error();
@@ -265,6 +349,18 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
     } else if (starts(c, "put ") || starts(c, "place ") || starts(c, "move ") || starts(c, "stack ") ||
                starts(c, "drop ") || starts(c, "set ")) {
       const std::string rest = c.substr(c.find(' ') + 1);
+      // "put the chocolate pudding to the right of the plate": on the table, on that side of it.
+      if (auto beside = split_at(rest, {"to the right of", "to the left of", "in front of", "behind"})) {
+        auto o = ref(beside->before);
+        if (!o) return std::move(o).error();
+        auto t = ref(beside->after);
+        if (!t) return std::move(t).error();
+        const std::string side = beside->prep == "to the right of" ? "right" : beside->prep == "to the left of" ? "left"
+                                 : beside->prep == "in front of"   ? "front" : "back";
+        goals.push_back(Goal{Goal::Kind::place, *o, *t, false, true, side});
+        last_object = *o;
+        continue;
+      }
       auto s = split_at(rest, {"into", "inside", "in", "onto", "on", "on top of"});
       if (s && s->prep == "on" && starts(s->after, "top of ")) s->after = s->after.substr(7);
       if (!s) {
@@ -286,11 +382,12 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
       auto t = ref(s->after);
       if (!o) return std::move(o).error();
       if (!t) return std::move(t).error();
-      goals.push_back(Goal{Goal::Kind::place, *o, *t, false, true});
+      goals.push_back(Goal{Goal::Kind::place, *o, *t, false, true, ""});
       last_object = *o;
     } else if (starts(c, "open ") || starts(c, "close ") || starts(c, "shut ")) {
       const bool open = starts(c, "open ");
       std::string what = strip_articles(c.substr(c.find(' ') + 1));
+      if ((what == "it" || what == "them") && (last_target || last_object)) what = normalise(last_target ? *last_target : *last_object);
       if (auto s = split_at(what, {"of"})) what = s->before;  // "the top drawer of the cabinet"
       std::string object;
       auto h = res.head_of(what);
@@ -307,6 +404,7 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
       }
       goals.push_back(Goal{open ? Goal::Kind::open : Goal::Kind::close, object, "", false, false});
       if (open) last_opened = object;
+      last_object = object;
     } else if (starts(c, "push ") || starts(c, "press ") || starts(c, "slide ")) {
       std::string rest = c.substr(c.find(' ') + 1);
       auto s = split_at(rest, {"to", "towards", "forward", "backward", "left", "right"});
@@ -339,6 +437,7 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
       for (const auto& n : names)
         if (normalise(n) == normalise(*o) + " switch") sw = n;
       goals.push_back(Goal{Goal::Kind::press, sw, on ? "on" : "off", false, false});
+      last_object = *o;
     } else {
       return clause_error("no known verb (pick up, put/place, take ... off, open, close, push, press, turn on/off, stack)");
     }

@@ -139,7 +139,45 @@ std::optional<std::string> resolve_object(std::string_view phrase, const SceneSt
   };
   static constexpr Rel rels[] = {{" to the left of the ", 1, 1.0}, {" to the right of the ", 1, -1.0},
                                  {" in front of the ", 0, -1.0},   {" behind the ", 0, 1.0},
-                                 {" next to the ", -1, 1.0}};
+                                 {" next to the ", -1, 1.0},       {" on top of the ", -2, 1.0},
+                                 {" in the ", -3, 1.0}};
+  // Of the objects named <head>..., the one with the smallest score.
+  auto best_of = [&](const std::string& head, auto score) -> std::optional<std::string> {
+    const SceneState::Object* best = nullptr;
+    double best_score = 0;
+    for (const auto& o : state.objects) {
+      std::string ln;
+      for (unsigned char c : o.name) ln.push_back(static_cast<char>(std::tolower(c)));
+      if (ln != head && !starts(ln, head + " ")) continue;
+      const double sc = score(o);
+      if (!best || sc < best_score) best = &o, best_score = sc;
+    }
+    if (best) return best->name;
+    return std::nullopt;
+  };
+  if (const auto at = s.find(" between the "); at != std::string::npos) {
+    const auto and_at = s.find(" and the ", at);
+    const auto a = and_at == std::string::npos ? std::nullopt : resolve_object(s.substr(at + 13, and_at - at - 13), names);
+    const auto b = and_at == std::string::npos ? std::nullopt : resolve_object(s.substr(and_at + 9), names);
+    if (a && b && state.find(*a) && state.find(*b)) {
+      const Eigen::Vector3d mid = 0.5 * (state.find(*a)->aabb.center() + state.find(*b)->aabb.center());
+      if (auto r = best_of(without_articles(s.substr(0, at)),
+                           [&](const SceneState::Object& o) { return (o.aabb.center() - mid).head<2>().norm(); }))
+        return r;
+    }
+  }
+  for (std::string_view centre : {" at the table centre"})
+    if (s.size() > centre.size() && s.substr(s.size() - centre.size()) == centre)
+      if (auto r = best_of(without_articles(s.substr(0, s.size() - centre.size())),
+                           [](const SceneState::Object& o) { return o.aabb.center().head<2>().norm(); }))
+        return r;
+  for (std::string_view side : {" on the left side", " on the right side"})
+    if (s.size() > side.size() && s.substr(s.size() - side.size()) == side) {
+      const double sign = side == " on the left side" ? 1.0 : -1.0;
+      if (auto r = best_of(without_articles(s.substr(0, s.size() - side.size())),
+                           [&](const SceneState::Object& o) { return sign * o.aabb.center().y(); }))
+        return r;
+    }
   for (const auto& r : rels) {
     const auto at = s.find(r.words);
     if (at == std::string::npos) continue;
@@ -155,7 +193,8 @@ std::optional<std::string> resolve_object(std::string_view phrase, const SceneSt
       for (unsigned char c : o.name) ln.push_back(static_cast<char>(std::tolower(c)));
       if (ln != head && !starts(ln, head + " ")) continue;
       const Eigen::Vector3d d = o.aabb.center() - anchor->aabb.center();
-      const double score = r.axis < 0 ? d.head<2>().norm() : r.sign * d[r.axis];
+      const double score = r.axis == -1 ? d.head<2>().norm() : r.axis == -2 ? d.head<2>().norm() - d.z()
+                           : r.axis == -3 ? d.norm() : r.sign * d[r.axis];
       if (!best || score < best_score) {
         best = &o;
         best_score = score;

@@ -77,7 +77,8 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
       // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"
       std::string carry = "move the " + o + (g.inside ? " into the " : " onto the ");
       if (g.onto_table) {
-        carry += "table, " + n(c.release) + "cm above its top, " + n(c.away) + "cm to the " + c.dir + " of the " + g.target;
+        carry += "table, " + n(c.release) + "cm above its top, " + n(c.away) + "cm to the " + (g.side.empty() ? c.dir : g.side) +
+                 " of the " + g.target;
       } else {
         carry += g.target + ", " + n(c.release) + "cm above its " + (g.inside ? "rim" : "top");
         if (c.offset > 0) carry += ", " + n(c.offset) + "cm to the " + c.dir + " of its center";

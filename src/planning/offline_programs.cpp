@@ -157,7 +157,7 @@ Result<std::string> affordance(const std::string& query) {
 /// "<head> <relation> the <anchor>" resolved from detections.
 Result<std::string> parse_query(const std::string& query) {
   std::smatch m;
-  static const std::regex rel("(.+?) (to the left of|to the right of|in front of|behind|next to) the (.+)");
+  static const std::regex rel("(.+?) (to the left of|to the right of|in front of|behind|next to|on top of|in) the (.+)");
   if (query == "open drawer") {
     // The drawer that sticks out furthest towards the front (+x).
     return std::string("best = None\nfor name in objects:\n"
@@ -167,6 +167,27 @@ Result<std::string> parse_query(const std::string& query) {
                        "            best = d\n"
                        "ret_val = best\n");
   }
+  // References with no single anchor: between two objects, at the table's centre, the leftmost/rightmost.
+  static const std::regex between("(.+?) between the (.+?) and the (.+)");
+  static const std::regex centre("(.+?) at the table centre");
+  static const std::regex side("(.+?) on the (left|right) side");
+  auto best_of = [](const std::string& head, const std::string& setup, const std::string& score) {
+    return setup + "best = None\nbest_score = 0\nfor name in objects:\n"
+           "    if name.startswith(" + q(head + " ") + ") or name == " + q(head) + ":\n"
+           "        o = detect(name)\n"
+           "        score = " + score + "\n"
+           "        if best is None or score < best_score:\n"
+           "            best = o\n"
+           "            best_score = score\n"
+           "ret_val = best\n";
+  };
+  if (std::regex_match(query, m, between))
+    return best_of(m[1], "a = parse_query_obj(" + q(m[2]) + ")\nb = parse_query_obj(" + q(m[3]) + ")\n",
+                   "((o.position[0] - (a.position[0] + b.position[0]) / 2) ** 2 + "
+                   "(o.position[1] - (a.position[1] + b.position[1]) / 2) ** 2) ** 0.5");
+  if (std::regex_match(query, m, centre)) return best_of(m[1], "", "(o.position[0] ** 2 + o.position[1] ** 2) ** 0.5");
+  if (std::regex_match(query, m, side))
+    return best_of(m[1], "", m[2] == "left" ? "o.position[1]" : "0 - o.position[1]");
   if (std::regex_match(query, m, rel)) {
     const std::string head = m[1], relation = m[2], anchor = m[3];
     // score: smaller is better. x grows to the front, y to the right.
@@ -175,6 +196,11 @@ Result<std::string> parse_query(const std::string& query) {
     else if (relation == "to the right of") score = "a.position[1] - o.position[1]";
     else if (relation == "in front of") score = "a.position[0] - o.position[0]";
     else if (relation == "behind") score = "o.position[0] - a.position[0]";
+    // On top of: close in xy and higher up; in: closest to the container's centre.
+    else if (relation == "on top of")
+      score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2) ** 0.5 - (o.position[2] - a.position[2])";
+    else if (relation == "in")
+      score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2 + (o.position[2] - a.position[2]) ** 2) ** 0.5";
     else score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2) ** 0.5";
     return "a = parse_query_obj(" + q(anchor) + ")\nbest = None\nbest_score = 0\nfor name in objects:\n"
            "    if name.startswith(" + q(head + " ") + ") or name == " + q(head) + ":\n"

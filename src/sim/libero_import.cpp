@@ -351,6 +351,15 @@ Result<std::vector<TaskDefinition>> load_task_sources(const std::string& tasks_d
 
 Result<std::string> libero_assets_directory() { return detail::libero_assets_directory(); }
 
+Result<std::vector<LiberoAssetProblem>> check_libero_assets() {
+  auto registry = LiberoRegistry::shared();
+  if (!registry) return registry.error();
+  std::vector<LiberoAssetProblem> problems;
+  for (const auto& name : (*registry)->category_names())
+    if (auto model = (*registry)->model(*(*registry)->category(name)); !model) problems.push_back({name, model.error()});
+  return problems;
+}
+
 Result<std::vector<std::string>> libero_categories() {
   auto registry = LiberoRegistry::shared();
   if (!registry) return registry.error();

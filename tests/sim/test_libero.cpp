@@ -9,7 +9,6 @@
 #include <set>
 #include <string>
 
-#include "sim/libero_asset.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
@@ -118,11 +117,11 @@ TEST_CASE("libero: every task builds, deterministically per seed, and its goal d
     CHECK(env->scene_xml() == xml);
   }
   // Seeds move objects within their regions.
-  const auto& d = task("libero_object/pick_up_the_alphabet_soup_and_place_it_in_the_basket");
+  const auto& d = task("libero_goal/put_the_bowl_on_the_plate");
   REQUIRE(env->reset(d, 1).ok());
-  const auto a = origin_of(*env, "alphabet soup");
+  const auto a = origin_of(*env, "akita black bowl");
   REQUIRE(env->reset(d, 2).ok());
-  CHECK((origin_of(*env, "alphabet soup") - a).norm() > 1e-4);
+  CHECK((origin_of(*env, "akita black bowl") - a).norm() > 1e-3);
 }
 
 TEST_CASE("libero: In(x, site) holds with x's origin inside the site's box, no contact asked", "[libero]") {
@@ -241,16 +240,19 @@ TEST_CASE("libero: init (Open ...) opens the drawer and what is in it stands on 
 
 TEST_CASE("libero: the offline planner turns every instruction of the 40 files into a plan", "[libero]") {
   auto env = world();
-  planning::OfflinePlanner planner;
+  auto planner = planning::OfflinePlanner::create();
+  REQUIRE(planner.ok());
   for (const auto& d : libero_tasks()) {
     INFO(d.task.id << ": " << d.task.description);
     auto scene = env->reset(d, 0);
     REQUIRE(scene.ok());
     PlanContext ctx;
     ctx.object_names = scene->object_names;
-    auto plan = planner.plan(d.task, ctx);
-    REQUIRE(plan.ok());
-    CHECK_FALSE(plan->plan.lines.empty());
+    auto plan = (*planner)->plan(d.task, ctx);
+    INFO((plan ? std::string() : plan.error().describe()));
+    CHECK(plan.ok());
+    if (!plan) continue;
+    CHECK_FALSE(plan->plan.steps.empty());
   }
 }
 
@@ -286,7 +288,7 @@ TEST_CASE("libero: categories and scenes beyond the four suites import and build
   (:regions
     (tray_region (:target study_table) (:ranges ((0.0 -0.2 0.02 -0.18))))
     (mug_region (:target study_table) (:ranges ((0.0 0.1 0.02 0.12))))
-    (shelf_region (:target study_table) (:ranges ((-0.3 0.25 -0.28 0.27))) (:yaw_rotation ((3.14 3.14))))
+    (shelf_region (:target study_table) (:ranges ((0.2 0.3 0.22 0.32))) (:yaw_rotation ((3.14 3.14))))
   )
   (:fixtures study_table - study_table wooden_two_layer_shelf_1 - wooden_two_layer_shelf)
   (:objects red_coffee_mug_1 - red_coffee_mug wooden_tray_1 - wooden_tray)
@@ -298,6 +300,7 @@ TEST_CASE("libero: categories and scenes beyond the four suites import and build
   REQUIRE(def.ok());
   auto env = world();
   auto scene = env->reset(*def, 0);
+  INFO((scene ? std::string() : scene.error().describe()));
   REQUIRE(scene.ok());
   const std::set<std::string> names(scene->object_names.begin(), scene->object_names.end());
   CHECK(names.count("red coffee mug"));
@@ -305,42 +308,39 @@ TEST_CASE("libero: categories and scenes beyond the four suites import and build
   CHECK_FALSE(env->success());
 }
 
-TEST_CASE("libero: asset XMLs that are not what the reader models fail with the file and line", "[libero]") {
-  using detail::read_asset;
-  auto missing = read_asset("/nonexistent/asset.xml");
-  REQUIRE_FALSE(missing.ok());
-  CHECK(missing.error().code == ErrorCode::io_error);
-  auto malformed = read_asset(write_file("malformed.xml", "<mujoco><worldbody><body><geom type=\"box\"</body></mujoco>"));
-  REQUIRE_FALSE(malformed.ok());
-  CHECK(malformed.error().code == ErrorCode::parse_error);
-  CHECK_THAT(malformed.error().message, Catch::Contains("malformed.xml:"));
-  auto mesh = read_asset(write_file(
-      "mesh.xml", "<mujoco><worldbody><body><body name=\"object\">\n<geom type=\"mesh\" mesh=\"m\" group=\"0\"/></body></body></worldbody></mujoco>"));
-  REQUIRE_FALSE(mesh.ok());
-  CHECK_THAT(mesh.error().message, Catch::Contains("mesh.xml:2:") && Catch::Contains("only primitive collision geoms"));
-  auto numbers = read_asset(write_file(
-      "numbers.xml", "<mujoco><worldbody><body><body name=\"object\"><geom type=\"box\" size=\"0.1 x 0.1\"/></body></body></worldbody></mujoco>"));
-  REQUIRE_FALSE(numbers.ok());
-  CHECK_THAT(numbers.error().message, Catch::Contains("not a list of numbers"));
-}
-
-TEST_CASE("libero: every object XML of the assets reads, with collision geometry", "[libero]") {
-  auto dir = libero_assets_directory();
-  REQUIRE(dir.ok());
+TEST_CASE("libero: every category's object XML builds", "[libero]") {
   auto categories = libero_categories();
   REQUIRE(categories.ok());
   CHECK(categories->size() >= 40);
-  int read = 0;
-  for (const auto& entry : std::filesystem::recursive_directory_iterator(*dir)) {
-    if (entry.path().extension() != ".xml" || entry.path().filename().string().find("_site") != std::string::npos) continue;
-    auto model = read_asset(entry.path().string());
-    if (!model) {
-      // A few are not objects (a wall, a site-only file) or use meshes for collision: named clearly.
-      CHECK(model.error().code == ErrorCode::parse_error);
-      continue;
-    }
-    ++read;
-    CHECK(model->collision_bounds().valid());
-  }
-  CHECK(read >= 45);
+  auto problems = check_libero_assets();
+  REQUIRE(problems.ok());
+  for (const auto& p : *problems) FAIL_CHECK(p.category << ": " << p.error.describe());
+}
+
+TEST_CASE("libero: an asset XML the reader does not model fails with its file and line", "[libero]") {
+  // An assets folder of our own: the registry names one object whose XML is broken in turn.
+  const auto dir = std::filesystem::temp_directory_path() / "vireskill_libero_assets_test";
+  std::filesystem::create_directories(dir / "objects");
+  std::ofstream(dir / "registry.json") << R"({"categories": {"plate": {"asset": "objects/plate.xml"}},
+    "problems": {"libero_tabletop_manipulation": {"surfaces": ["main_table"]}}})";
+  const char* old = std::getenv("VIRESKILL_LIBERO_ASSETS");
+  const std::string saved = old ? old : "";
+  setenv("VIRESKILL_LIBERO_ASSETS", dir.c_str(), 1);
+  auto expect = [&](const std::string& xml, ErrorCode code, const std::string& says) {
+    if (!xml.empty()) std::ofstream(dir / "objects" / "plate.xml") << xml;  // failures are not cached: each case reads afresh
+    auto problems = check_libero_assets();
+    REQUIRE(problems.ok());
+    REQUIRE(problems->size() == 1);
+    CHECK(problems->front().error.code == code);
+    CHECK_THAT(problems->front().error.message, Catch::Contains(says));
+  };
+  expect("<mujoco><worldbody><body><body name=\"object\">\n<geom type=\"mesh\" mesh=\"m\" group=\"0\"/></body></body></worldbody></mujoco>",
+         ErrorCode::parse_error, "plate.xml:2: a colliding mesh geom: only primitive collision geoms are modelled");
+  expect("<mujoco><worldbody><body><geom type=\"box\"</body></mujoco>", ErrorCode::parse_error, "plate.xml:1: malformed XML");
+  expect("<mujoco><worldbody><body><body name=\"object\"><geom type=\"box\" size=\"0.1 x 0.1\"/></body></body></worldbody></mujoco>",
+         ErrorCode::parse_error, "is not a list of numbers");
+  std::filesystem::remove(dir / "objects" / "plate.xml");
+  expect("", ErrorCode::not_found, "the asset of category 'plate' is missing");
+  if (saved.empty()) unsetenv("VIRESKILL_LIBERO_ASSETS");
+  else setenv("VIRESKILL_LIBERO_ASSETS", saved.c_str(), 1);
 }

@@ -24,6 +24,7 @@ struct InstructionGoal {
   std::string target;   ///< place: where to; push: "front"/"back"/"left"/"right" (of the table); press: "on"/"off"/""
   bool inside = false;  ///< place: "in" (else "on")
   bool onto_table = false;  ///< place: put down on the table next to `target` ("take X off Y")
+  std::string side;         ///< onto_table: which side of `target` ("left", "right", "front", "back"), "" = any
   friend bool operator==(const InstructionGoal&, const InstructionGoal&) = default;
 };
 

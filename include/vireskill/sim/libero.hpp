@@ -53,6 +53,15 @@ namespace vireskill::sim {
 /// share/vireskill/libero_assets. not_found when none exists.
 [[nodiscard]] VIRESKILL_SIM_EXPORT Result<std::string> libero_assets_directory();
 
+/// A category whose object XML cannot be built, and why (io_error, not_found,
+/// parse_error "<file>:<line>: ...").
+struct LiberoAssetProblem {
+  std::string category;
+  Error error;
+};
+/// Reads every category's object XML once; the ones that cannot be built.
+[[nodiscard]] VIRESKILL_SIM_EXPORT Result<std::vector<LiberoAssetProblem>> check_libero_assets();
+
 /// The object categories the registry knows, sorted.
 [[nodiscard]] VIRESKILL_SIM_EXPORT Result<std::vector<std::string>> libero_categories();
 
