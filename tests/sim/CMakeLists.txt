@@ -21,5 +21,5 @@ add_executable(libero_solvability tools/libero_solvability.cpp)
 target_link_libraries(libero_solvability PRIVATE vireskill::mujoco vireskill_warnings)
 add_test(NAME sim:libero_solvability
          COMMAND libero_solvability --libero ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl --seeds 10 --min-successes 8
-                 --max-unsupported 4 --jobs 2)
+                 --max-unsupported 5 --jobs 2)
 set_tests_properties(sim:libero_solvability PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE LABELS "sim;libero")

@@ -116,10 +116,13 @@ class LiberoSolver {
         double room = 1.0;
         const Eigen::Vector3d finger = at + n * 0.05;
         for (const auto& other : state->objects) {
-          if (other.name == name || other.aabb.max.z() < o.aabb.min.z() + 0.005) continue;
-          if (other.aabb.contains(finger, 0.0)) room = 0.0;
-          const Eigen::Vector3d q = finger.cwiseMax(other.aabb.min).cwiseMin(other.aabb.max);
-          room = std::min(room, (q - finger).head<2>().norm());
+          if (other.name == name) continue;
+          // What the object stands on is beside every side alike; low things (a plate) count: the fingers would push them.
+          if (other.aabb.max.z() <= o.aabb.min.z() + 0.005 && other.aabb.contains(Eigen::Vector3d(c.x(), c.y(), other.aabb.max.z()), 0.001))
+            continue;
+          const Eigen::Vector2d f2 = finger.head<2>();
+          const Eigen::Vector2d q = f2.cwiseMax(other.aabb.min.head<2>()).cwiseMin(other.aabb.max.head<2>());
+          room = std::min(room, (q - f2).norm());
         }
         candidates.push_back({at, std::abs(n.x()) > 0.5 ? kPi / 2 : 0.0, room});
       }
@@ -136,6 +139,7 @@ class LiberoSolver {
                      held.value_or("nothing").c_str());
       if (held && *held == name) {
         grasp_offset_ = at.head<2>() - o.pose.position.head<2>();  // the object still flat, as it will land
+        grasp_height_ = at.z() - o.aabb.min.z();
         return true;
       }
       script_.run({wp(env_.end_effector().pose.position, 1, cand.yaw)});
@@ -152,17 +156,24 @@ class LiberoSolver {
         if (grasp(name)) place(name, staging_spot(name), 0.005, clearance() + 0.04);
         articulate(target, true);
       }
-    if (auto box = env_.region_box(target); box && !inside && box->centre.z() < 0.01) {
-      const auto object = script_.object(name);
-      if (std::min(object.aabb.extent().x(), object.aabb.extent().y()) > kMaxGrasp)
-        return push(name, box->centre.head<2>());  // a plate to a spot on the table: slide it there
-    }
     if (!grasp(name)) return false;
     Eigen::Vector2d xy;
     double release;
     if (auto box = env_.region_box(target)) {
       const Eigen::Vector3d half = (box->rotation * box->half).cwiseAbs();
       xy = spot_for(*box, target, name);
+      // Into a drawer: the part of it that is out of the cabinet, clear of the drawers above.
+      if (auto js = env_.joint_state(target); inside && js && js->slide) {
+        Eigen::Vector3d pull = js->axis * (js->open_value > js->closed_value ? 1.0 : -1.0);
+        pull.z() = 0;
+        if (pull.norm() > 1e-6) {
+          pull.normalize();
+          const double along = std::abs(pull.x()) * half.x() + std::abs(pull.y()) * half.y();
+          const auto o = script_.object(name);
+          const double radius = 0.5 * std::max(o.aabb.extent().x(), o.aabb.extent().y());
+          xy += pull.head<2>() * std::max(0.0, along - 0.6 * radius);
+        }
+      }
       release = inside ? box->centre.z() - half.z() + 0.015 : box->centre.z() + half.z() + 0.012;
       if (inside) {
         // The palm (7 cm above the TCP, 13 cm long) must stay above the container's rim.
@@ -170,7 +181,8 @@ class LiberoSolver {
         for (const auto& other : state->objects)
           if (other.name != name && other.aabb.min.x() < xy.x() && other.aabb.max.x() > xy.x() && other.aabb.min.y() < xy.y() &&
               other.aabb.max.y() > xy.y() && other.aabb.max.z() < box->centre.z() + half.z() + 0.05)
-            min_tcp_z_ = std::max(min_tcp_z_, other.aabb.max.z() - 0.06);
+            // Let go just above the rim: it drops in without the fingers brushing the walls.
+            release = std::max(release, other.aabb.max.z() + 0.01);
       }
     } else {
       const auto t = script_.object(target);
@@ -186,10 +198,11 @@ class LiberoSolver {
     const auto o = script_.object(held);
     const auto ee = env_.end_effector();
     const double yaw = Script::yaw_of(ee.pose);
-    const double tcp_above_base = ee.pose.position.z() - o.aabb.min.z();
+    // Where the TCP was above the object's base when it stood flat: a plate held by its rim hangs
+    // tilted, and lowering by its tilted box would drop it from high up.
+    const double tcp_above_base = std::max(grasp_height_, 0.0);
     const Eigen::Vector2d t = xy + grasp_offset_;
-    const double z = std::max(release_z + tcp_above_base, min_tcp_z_);
-    min_tcp_z_ = 0.0;
+    const double z = release_z + tcp_above_base;
     const double high = std::min(0.66, std::max(lift, z + 0.02));
     return script_.run({wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, yaw), wp({t.x(), t.y(), high}, 0, yaw),
                         wp({t.x(), t.y(), z}, 0, yaw, 0.4), wp({t.x(), t.y(), z}, 1, yaw),
@@ -230,24 +243,6 @@ class LiberoSolver {
     Eigen::Vector2d p = box.centre.head<2>();
     (along_x ? p.x() : p.y()) += 1.3 * t * (along_x ? half.x() : half.y());
     return p;
-  }
-
-  /// Slide a flat object over the table until its origin is at `xy`: the closed
-  /// gripper low behind it, then straight through.
-  bool push(const std::string& name, const Eigen::Vector2d& xy) {
-    const auto o = script_.object(name);
-    const Eigen::Vector2d from = o.pose.position.head<2>();
-    Eigen::Vector2d dir = xy - from;
-    const double distance = dir.norm();
-    if (distance < 0.005) return true;
-    dir /= distance;
-    const double radius = 0.5 * std::max(o.aabb.extent().x(), o.aabb.extent().y());
-    const double yaw = std::atan2(dir.y(), dir.x()) + kPi / 2;  // the palm's length along the push: narrow behind
-    const Eigen::Vector2d start = from - dir * (radius + 0.03), end = xy - dir * (radius + 0.012);
-    const double z = std::max(0.022, o.aabb.min.z() + 0.022);
-    const double safe = clearance();
-    return script_.run({wp({start.x(), start.y(), safe}, 0, yaw), wp({start.x(), start.y(), z}, 0, yaw, 0.4),
-                        wp({end.x(), end.y(), z}, 0, yaw, 0.25), wp({end.x(), end.y(), safe}, 0, yaw, 0.5)});
   }
 
   /// Where in a region's box to set an object: its centre, or when other things
@@ -325,12 +320,15 @@ class LiberoSolver {
                           wp(bar + dir * (travel + 0.08) + Eigen::Vector3d(0, 0, safe - bar.z()), 1)});
     }
     // Close: push the front back with the closed gripper, pointing down.
+    // The palm narrow along the push, so it passes under the drawers above.
     const double travel = std::abs(js->value - js->closed_value) + 0.015;
     const Eigen::Vector3d start = front + dir * 0.03;
-    return script_.run({wp({start.x(), start.y(), safe}, 0), wp({start.x(), start.y(), c.z()}, 0, 0, 0.5),
-                        wp(Eigen::Vector3d(start.x(), start.y(), c.z()) - dir * (travel + 0.03), 0, 0, 0.25),
-                        wp({start.x() + dir.x() * 0.05, start.y() + dir.y() * 0.05, c.z()}, 0, 0, 0.5),
-                        wp({start.x(), start.y(), safe}, 0)});
+    const double yaw = std::atan2(dir.y(), dir.x());
+    const double z = std::max(0.022, c.z() - 0.01);
+    return script_.run({wp({start.x(), start.y(), safe}, 0, yaw), wp({start.x(), start.y(), z}, 0, yaw, 0.5),
+                        wp(Eigen::Vector3d(start.x(), start.y(), z) - dir * (travel + 0.03), 0, yaw, 0.25),
+                        wp({start.x() + dir.x() * 0.05, start.y() + dir.y() * 0.05, z}, 0, yaw, 0.5),
+                        wp({start.x() + dir.x() * 0.05, start.y() + dir.y() * 0.05, safe}, 0, yaw)});
   }
 
   /// Turn a knob (the stove's) by grasping it and rotating the wrist.
@@ -361,6 +359,7 @@ class LiberoSolver {
   MujocoEnvironment& env_;
   Script script_;
   Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
+  double grasp_height_ = 0.0;                                // TCP above the held object's base, at the grasp
   std::map<std::string, std::vector<std::string>> sharing_;
   double min_tcp_z_ = 0.0;  // the next place() lowers the TCP no further  // region -> the objects the goal sends there
 };

@@ -118,7 +118,13 @@ int main(int argc, char** argv) {
             solved = (*env)->success();
             if (verbose && !solved) {
               const auto st = (*env)->state();
-              for (const auto& g : (*env)->goal_predicates()) std::fprintf(stderr, "  goal %s\n", g.c_str());
+              for (const auto& g : (*env)->goal_predicates()) {
+                std::fprintf(stderr, "  goal %s\n", g.c_str());
+                if (auto leaf = scripted::parse_leaf(g); leaf && leaf->args.size() == 2)
+                  if (auto box = (*env)->region_box(leaf->args[1]))
+                    std::fprintf(stderr, "    region centre %.3f %.3f %.3f half %.3f %.3f %.3f\n", box->centre.x(), box->centre.y(),
+                                 box->centre.z(), box->half.x(), box->half.y(), box->half.z());
+              }
               for (const auto& [part, q] : st->joints) std::fprintf(stderr, "  joint %s = %.3f\n", part.c_str(), q);
               for (const auto& ob : st->objects)
                 std::fprintf(stderr, "  %-28s origin %.3f %.3f %.3f  box %.3f..%.3f %.3f..%.3f %.3f..%.3f\n", ob.name.c_str(),
