@@ -360,8 +360,7 @@ class LiberoSolver {
   Script script_;
   Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
   double grasp_height_ = 0.0;                                // TCP above the held object's base, at the grasp
-  std::map<std::string, std::vector<std::string>> sharing_;
-  double min_tcp_z_ = 0.0;  // the next place() lowers the TCP no further  // region -> the objects the goal sends there
+  std::map<std::string, std::vector<std::string>> sharing_;  // region -> the objects the goal sends there
 };
 
 }  // namespace vireskill::sim::scripted

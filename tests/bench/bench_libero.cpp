@@ -1,0 +1,80 @@
+// LIBERO's task files in the MuJoCo world: import, scene build and a scripted
+// pick-and-place rollout (issue #20: import + build <= 200 ms per task, a
+// pick-and-place rollout <= 2 s wall).
+//   scripts/bench libero
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <memory>
+
+#include "../sim/libero_solver.hpp"
+#include "vireskill/sim/libero.hpp"
+#include "vireskill/sim/mujoco_environment.hpp"
+
+using namespace vireskill;
+using namespace vireskill::sim;
+
+namespace {
+
+const std::filesystem::path kLibero = std::filesystem::path(VIRESKILL_BENCH_LIBERO_DIR);
+const std::filesystem::path kPickPlace = kLibero / "libero_object" / "pick_up_the_alphabet_soup_and_place_it_in_the_basket.bddl";
+const std::filesystem::path kKitchen = kLibero / "libero_goal" / "open_the_top_drawer_and_put_the_bowl_inside.bddl";
+
+std::unique_ptr<MujocoEnvironment> world(bool rendering) {
+  MujocoEnvironmentOptions o;
+  o.rendering = rendering;
+  o.image_width = o.image_height = 128;  // the command line's default
+  o.frame_rate_hz = rendering ? 2.0 : 0.0;
+  auto env = MujocoEnvironment::create(o);
+  return env ? std::move(env).value() : nullptr;
+}
+
+void BM_LiberoImport(benchmark::State& state) {
+  const auto& file = state.range(0) == 0 ? kPickPlace : kKitchen;
+  for (auto _ : state) {
+    auto def = import_bddl_file(file);
+    if (!def) return state.SkipWithError(def.error().describe().c_str());
+    benchmark::DoNotOptimize(def->source_json.data());
+  }
+}
+BENCHMARK(BM_LiberoImport)->ArgName("kitchen")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// Import and build: what `reset()` of a LIBERO task costs from its file.
+void BM_LiberoImportAndBuild(benchmark::State& state) {
+  const auto& file = state.range(0) == 0 ? kPickPlace : kKitchen;
+  auto env = world(state.range(1) != 0);
+  if (!env) return state.SkipWithError("environment");
+  std::uint64_t seed = 0;
+  for (auto _ : state) {
+    auto def = import_bddl_file(file);
+    if (!def) return state.SkipWithError(def.error().describe().c_str());
+    if (!env->reset(*def, seed++)) return state.SkipWithError("reset");
+  }
+}
+BENCHMARK(BM_LiberoImportAndBuild)->ArgNames({"kitchen", "render"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
+    ->Unit(benchmark::kMillisecond)->UseRealTime();
+
+/// The scripted solution of a LIBERO-Object task, frames and perception recorded as in a run.
+void BM_LiberoPickPlaceRollout(benchmark::State& state) {
+  auto env = world(state.range(0) != 0);
+  if (!env) return state.SkipWithError("environment");
+  auto def = import_bddl_file(kPickPlace);
+  if (!def) return state.SkipWithError(def.error().describe().c_str());
+  std::uint64_t seed = 0, solved = 0, runs = 0;
+  double sim_seconds = 0;
+  for (auto _ : state) {
+    if (!env->reset(*def, seed++)) return state.SkipWithError("reset");
+    scripted::LiberoSolver solver(*env);
+    solver.solve();
+    solved += env->success() ? 1 : 0;
+    ++runs;
+    sim_seconds += env->sim_time();
+  }
+  state.counters["success"] = static_cast<double>(solved) / static_cast<double>(std::max<std::uint64_t>(runs, 1));
+  state.counters["sim_s"] = sim_seconds / static_cast<double>(std::max<std::uint64_t>(runs, 1));
+}
+BENCHMARK(BM_LiberoPickPlaceRollout)->ArgName("render")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+
+}  // namespace
+
+BENCHMARK_MAIN();
