@@ -298,7 +298,8 @@ Result<TaskDefinition> import_bddl(const BddlProblem& problem, const std::string
   try {
     Converter c{problem, **registry};
     const json doc = c.document(group, stem);
-    auto def = parse_task(doc.dump(2), problem.source);
+    // Invalid UTF-8 in the file's words becomes U+FFFD rather than an exception.
+    auto def = parse_task(doc.dump(2, ' ', false, json::error_handler_t::replace), problem.source);
     if (!def) return make_error(def.error().code, problem.source + ": the imported task is invalid: " + def.error().message);
     return def;
   } catch (const ImportError& e) {

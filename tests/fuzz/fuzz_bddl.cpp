@@ -1,6 +1,7 @@
-// Fuzz target for LIBERO BDDL problem files (vireskill/sim/bddl.hpp): any text
-// is a checked problem or a parse_error "<source>:<line>:<column>: ..." — never
-// a crash, a hang or an exception. Its seeds are LIBERO task files (MIT,
+// Fuzz target for LIBERO BDDL problem files (vireskill/sim/bddl.hpp) and their
+// import (vireskill/sim/libero.hpp): any text is a checked problem or a
+// parse_error "<source>:<line>:<column>: ..."; a problem imports or fails with
+// a typed error — never a crash, a hang or an exception. Its seeds are LIBERO task files (MIT,
 // tests/data/libero_bddl/LICENSE).
 #include <algorithm>
 #include <cstddef>
@@ -8,6 +9,7 @@
 #include <string_view>
 
 #include "vireskill/sim/bddl.hpp"
+#include "vireskill/sim/libero.hpp"
 
 using namespace vireskill;
 
@@ -25,5 +27,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (!p->thing(r.target) &&
         std::find(p->dangling_regions.begin(), p->dangling_regions.end(), r.key()) == p->dangling_regions.end())
       __builtin_trap();
+  // The importer on what reads: a task, or a typed error (an unknown category,
+  // problem class or site; a predicate it cannot check; a missing asset).
+  auto def = sim::import_bddl(*p, "fuzz", "task");
+  if (!def && def.error().code != ErrorCode::parse_error && def.error().code != ErrorCode::not_found &&
+      def.error().code != ErrorCode::invalid_argument)
+    __builtin_trap();
   return 0;
 }

@@ -41,6 +41,12 @@ if(TARGET vireskill_mujoco)
             ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/cli)
   set_tests_properties(integration:cli_end_to_end PROPERTIES TIMEOUT 300)
 
+  # LIBERO's BDDL files through the command line: import, list, show, train.
+  add_test(NAME integration:cli_libero
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_libero.sh $<TARGET_FILE:vireskill_cli> ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl
+            ${CMAKE_CURRENT_BINARY_DIR}/cli_libero)
+  set_tests_properties(integration:cli_libero PROPERTIES TIMEOUT 300)
+
   # The paper's Table I offline: all six strategies, labelled columns, no
   # planner call in evaluation (docs/loop.md "Strategies").
   add_test(NAME integration:six_strategies
