@@ -134,7 +134,7 @@ std::optional<std::string> resolve_object(std::string_view phrase, const SceneSt
   // "<head> <relation> the <anchor>": the object named <head>... nearest the relation.
   struct Rel {
     std::string_view words;
-    int axis;      // 0 x, 1 y, -1 distance
+    int axis;      // 0 x, 1 y, -1 distance, -2 on top (near in xy, higher), -3 in (3-D distance)
     double sign;   // score = sign * (o - a)[axis]; smaller wins
   };
   static constexpr Rel rels[] = {{" to the left of the ", 1, 1.0}, {" to the right of the ", 1, -1.0},
@@ -186,21 +186,12 @@ std::optional<std::string> resolve_object(std::string_view phrase, const SceneSt
     const auto anchor_name = resolve_object(s.substr(at + r.words.size()), names);
     const SceneState::Object* anchor = anchor_name ? state.find(*anchor_name) : nullptr;
     if (!anchor) break;
-    const SceneState::Object* best = nullptr;
-    double best_score = 0;
-    for (const auto& o : state.objects) {
-      std::string ln;
-      for (unsigned char c : o.name) ln.push_back(static_cast<char>(std::tolower(c)));
-      if (ln != head && !starts(ln, head + " ")) continue;
+    auto found = best_of(head, [&](const SceneState::Object& o) {
       const Eigen::Vector3d d = o.aabb.center() - anchor->aabb.center();
-      const double score = r.axis == -1 ? d.head<2>().norm() : r.axis == -2 ? d.head<2>().norm() - d.z()
-                           : r.axis == -3 ? d.norm() : r.sign * d[r.axis];
-      if (!best || score < best_score) {
-        best = &o;
-        best_score = score;
-      }
-    }
-    if (best) return best->name;
+      return r.axis == -1 ? d.head<2>().norm() : r.axis == -2 ? d.head<2>().norm() - d.z() : r.axis == -3 ? d.norm()
+                                                                                               : r.sign * d[r.axis];
+    });
+    if (found) return found;
     break;
   }
   return resolve_object(phrase, names);

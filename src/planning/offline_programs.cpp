@@ -167,6 +167,7 @@ Result<std::string> parse_query(const std::string& query) {
                        "            best = d\n"
                        "ret_val = best\n");
   }
+  // Of the objects named <head>..., the detection with the smallest score.
   // References with no single anchor: between two objects, at the table's centre, the leftmost/rightmost.
   static const std::regex between("(.+?) between the (.+?) and the (.+)");
   static const std::regex centre("(.+?) at the table centre");
@@ -202,14 +203,7 @@ Result<std::string> parse_query(const std::string& query) {
     else if (relation == "in")
       score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2 + (o.position[2] - a.position[2]) ** 2) ** 0.5";
     else score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2) ** 0.5";
-    return "a = parse_query_obj(" + q(anchor) + ")\nbest = None\nbest_score = 0\nfor name in objects:\n"
-           "    if name.startswith(" + q(head + " ") + ") or name == " + q(head) + ":\n"
-           "        o = detect(name)\n"
-           "        score = " + score + "\n"
-           "        if best is None or score < best_score:\n"
-           "            best = o\n"
-           "            best_score = score\n"
-           "ret_val = best\n";
+    return best_of(head, "a = parse_query_obj(" + q(anchor) + ")\n", score);
   }
   const std::string v = var(query);
   return v + " = detect(" + q(query) + ")\nret_val = " + v + "\n";

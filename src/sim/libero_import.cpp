@@ -7,6 +7,7 @@
 #include <set>
 
 #include "sim/libero_registry.hpp"
+#include "sim/task_files.hpp"
 #include "vireskill/sim/libero.hpp"
 
 namespace vireskill::sim {
@@ -317,22 +318,16 @@ Result<TaskDefinition> import_bddl_file(const std::filesystem::path& file) {
 Result<std::vector<TaskDefinition>> load_libero_directory(const std::string& directory) {
   std::error_code ec;
   if (!fs::is_directory(directory, ec)) return make_error(ErrorCode::io_error, "libero: '" + directory + "' is not a directory");
-  std::vector<fs::path> files;
-  for (auto it = fs::recursive_directory_iterator(directory, ec); !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
-    if (it->is_regular_file() && it->path().extension() == ".bddl") files.push_back(it->path());
-  if (ec) return make_error(ErrorCode::io_error, "libero: cannot list '" + directory + "': " + ec.message());
-  if (files.empty()) return make_error(ErrorCode::io_error, "libero: no .bddl file below '" + directory + "'");
+  auto files = detail::files_below(directory, ".bddl", "libero");
+  if (!files) return files.error();
+  if (files->empty()) return make_error(ErrorCode::io_error, "libero: no .bddl file below '" + directory + "'");
   std::vector<TaskDefinition> out;
-  for (const auto& f : files) {
+  for (const auto& f : *files) {
     auto def = import_bddl_file(f);
     if (!def) return def.error();
     out.push_back(std::move(*def));
   }
-  std::sort(out.begin(), out.end(), [](const TaskDefinition& a, const TaskDefinition& b) { return a.task.id < b.task.id; });
-  for (std::size_t i = 1; i < out.size(); ++i)
-    if (out[i].task.id == out[i - 1].task.id)
-      return make_error(ErrorCode::already_exists, "libero: task id '" + out[i].task.id + "' appears twice in " + directory);
-  return out;
+  return detail::sorted_by_id(std::move(out), directory);
 }
 
 Result<std::vector<TaskDefinition>> load_task_sources(const std::string& tasks_directory, const std::string& libero_directory) {
@@ -343,11 +338,7 @@ Result<std::vector<TaskDefinition>> load_task_sources(const std::string& tasks_d
   if (!own) return own.error();
   std::vector<TaskDefinition> out = std::move(*own);
   for (auto& d : *libero) out.push_back(std::move(d));
-  std::sort(out.begin(), out.end(), [](const TaskDefinition& a, const TaskDefinition& b) { return a.task.id < b.task.id; });
-  for (std::size_t i = 1; i < out.size(); ++i)
-    if (out[i].task.id == out[i - 1].task.id)
-      return make_error(ErrorCode::already_exists, "sim: task id '" + out[i].task.id + "' is both a LIBERO task and a task file");
-  return out;
+  return detail::sorted_by_id(std::move(out), tasks_directory + " and " + libero_directory);
 }
 
 Result<std::string> libero_assets_directory() { return detail::libero_assets_directory(); }

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "sim/task_files.hpp"
 #include "sim/task_spec.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 
@@ -42,23 +43,38 @@ Result<std::vector<TaskDefinition>> load_task_directory(const std::string& direc
   std::error_code ec;
   if (!fs::is_directory(directory, ec))
     return make_error(ErrorCode::io_error, "sim: task directory '" + directory + "' does not exist");
-  std::vector<std::string> files;
-  for (auto it = fs::recursive_directory_iterator(directory, ec); !ec && it != fs::recursive_directory_iterator();
-       it.increment(ec))
-    if (it->is_regular_file() && it->path().extension() == ".json") files.push_back(it->path().string());
-  if (ec) return make_error(ErrorCode::io_error, "sim: cannot list '" + directory + "': " + ec.message());
+  auto files = detail::files_below(directory, ".json", "sim");
+  if (!files) return files.error();
   std::vector<TaskDefinition> out;
-  for (const auto& f : files) {
-    auto def = load_task_file(f);
+  for (const auto& f : *files) {
+    auto def = load_task_file(f.string());
     if (!def) return def.error();
     out.push_back(std::move(*def));
   }
-  std::sort(out.begin(), out.end(), [](const TaskDefinition& a, const TaskDefinition& b) { return a.task.id < b.task.id; });
-  for (std::size_t i = 1; i < out.size(); ++i)
-    if (out[i].task.id == out[i - 1].task.id)
-      return make_error(ErrorCode::already_exists, "sim: task id '" + out[i].task.id + "' appears twice in " + directory);
-  return out;
+  return detail::sorted_by_id(std::move(out), directory);
 }
+
+namespace detail {
+
+Result<std::vector<fs::path>> files_below(const std::string& directory, const std::string& extension, const std::string& what) {
+  std::error_code ec;
+  std::vector<fs::path> files;
+  for (auto it = fs::recursive_directory_iterator(directory, ec); !ec && it != fs::recursive_directory_iterator();
+       it.increment(ec))
+    if (it->is_regular_file() && it->path().extension() == extension) files.push_back(it->path());
+  if (ec) return make_error(ErrorCode::io_error, what + ": cannot list '" + directory + "': " + ec.message());
+  return files;
+}
+
+Result<std::vector<TaskDefinition>> sorted_by_id(std::vector<TaskDefinition> tasks, const std::string& where) {
+  std::sort(tasks.begin(), tasks.end(), [](const TaskDefinition& a, const TaskDefinition& b) { return a.task.id < b.task.id; });
+  for (std::size_t i = 1; i < tasks.size(); ++i)
+    if (tasks[i].task.id == tasks[i - 1].task.id)
+      return make_error(ErrorCode::already_exists, "sim: task id '" + tasks[i].task.id + "' appears twice in " + where);
+  return tasks;
+}
+
+}  // namespace detail
 
 Result<std::string> builtin_tasks_directory() {
   std::error_code ec;
