@@ -349,8 +349,10 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
     } else if (starts(c, "put ") || starts(c, "place ") || starts(c, "move ") || starts(c, "stack ") ||
                starts(c, "drop ") || starts(c, "set ")) {
       const std::string rest = c.substr(c.find(' ') + 1);
-      // "put the chocolate pudding to the right of the plate": on the table, on that side of it.
-      if (auto beside = split_at(rest, {"to the right of", "to the left of", "in front of", "behind"})) {
+      // "put the chocolate pudding to the right of the plate": on the table, on that side of it
+      // (when no "on"/"in" target follows: "put the bowl to the left of the plate on the plate").
+      const auto target_split = split_at(rest, {"into", "inside", "in", "onto", "on", "on top of"});
+      if (auto beside = split_at(rest, {"to the right of", "to the left of", "in front of", "behind"}); beside && !target_split) {
         auto o = ref(beside->before);
         if (!o) return std::move(o).error();
         auto t = ref(beside->after);

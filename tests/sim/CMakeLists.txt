@@ -19,7 +19,11 @@ set_tests_properties(sim:reflector_agreement PROPERTIES TIMEOUT 1200 RUN_SERIAL 
 # doing nothing never does (docs/sim.md, "LIBERO's task files").
 add_executable(libero_solvability tools/libero_solvability.cpp)
 target_link_libraries(libero_solvability PRIVATE vireskill::mujoco vireskill_warnings)
+# Sanitizer builds run the world ~10x slower: one seed of each task, for memory safety (no threshold).
+set(_solvability_args --seeds 10 --min-successes 8 --max-unsupported 5)
+if(CMAKE_CXX_FLAGS MATCHES "sanitize")
+  set(_solvability_args --seeds 1 --min-successes 0 --max-unsupported 40)
+endif()
 add_test(NAME sim:libero_solvability
-         COMMAND libero_solvability --libero ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl --seeds 10 --min-successes 8
-                 --max-unsupported 5 --jobs 2)
+         COMMAND libero_solvability --libero ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl ${_solvability_args} --jobs 2)
 set_tests_properties(sim:libero_solvability PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE LABELS "sim;libero")
