@@ -6,6 +6,7 @@
 #include "python/src/bindings.hpp"
 
 #if VIRESKILL_HAVE_MUJOCO
+#include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 #include "vireskill/sim/task_suite.hpp"
 #endif
@@ -38,7 +39,7 @@ void define_sim(py::module_& root) {
       m, "MujocoEnvironment", "The MuJoCo tabletop world (software rendering). One thread at a time.")
       .def(py::init([](int image_width, int image_height, double frame_rate_hz, bool rendering,
                        bool ground_truth_perception, bool wrist_camera, const std::string& tasks_directory,
-                       bool record_perception) {
+                       bool record_perception, const std::string& libero_directory) {
              sim::MujocoEnvironmentOptions o;
              o.image_width = image_width;
              o.image_height = image_height;
@@ -48,11 +49,12 @@ void define_sim(py::module_& root) {
              o.wrist_camera = wrist_camera;
              o.tasks_directory = tasks_directory;
              o.record_perception = record_perception;
+             o.libero_directory = libero_directory;
              return std::shared_ptr<sim::MujocoEnvironment>(unwrap(sim::MujocoEnvironment::create(o)));
            }),
            py::arg("image_width") = 256, py::arg("image_height") = 256, py::arg("frame_rate_hz") = 10.0,
            py::arg("rendering") = true, py::arg("ground_truth_perception") = false, py::arg("wrist_camera") = false,
-           py::arg("tasks_directory") = "", py::arg("record_perception") = true)
+           py::arg("tasks_directory") = "", py::arg("record_perception") = true, py::arg("libero_directory") = "")
       .def("idle", [](sim::MujocoEnvironment& e, double s) { unwrap(without_gil([&] { return e.idle(s); })); },
            py::arg("seconds"))
       .def("render",
@@ -64,12 +66,13 @@ void define_sim(py::module_& root) {
       .def("set_object_pose", [](sim::MujocoEnvironment& e, const std::string& n, const Pose& p) {
         unwrap(e.set_object_pose(n, p));
       }, py::arg("name"), py::arg("pose"));
-  m.def("task_suite", [](std::optional<std::string> directory) {
-    auto defs = unwrap(directory ? sim::load_task_directory(*directory) : sim::load_builtin_suite());
+  m.def("task_suite", [](std::optional<std::string> directory, std::optional<std::string> libero) {
+    auto defs = unwrap(sim::load_task_sources(directory.value_or(""), libero.value_or("")));
     std::vector<Task> tasks;
     for (auto& d : defs) tasks.push_back(std::move(d.task));
     return tasks;
-  }, py::arg("directory") = std::nullopt, "The task suite: the built-in 18 tasks, or every task file under a directory.");
+  }, py::arg("directory") = std::nullopt, py::arg("libero") = std::nullopt,
+     "The task suite: the built-in 18 tasks, or every task file under a directory, and/or LIBERO's BDDL files under libero.");
 #else
   m.attr("available") = false;
   m.def("task_suite", [](py::args, py::kwargs) {

@@ -77,3 +77,20 @@ def test_frames_carry_perception_and_the_perception_reflector_reads_them():
     assert "basket" in d.explanation
     with pytest.raises(ValueError):
         vireskill.PerceptionReflector(mode="sideways")
+
+
+LIBERO = __import__("pathlib").Path(__file__).resolve().parents[2] / "tests" / "data" / "libero_bddl"
+
+
+def test_libero_task_files_from_python():
+    tasks = vireskill.sim.task_suite(libero=str(LIBERO))
+    assert len(tasks) == 40
+    assert {t.group for t in tasks} == {"libero_object", "libero_spatial", "libero_goal", "libero_10"}
+    task = next(t for t in tasks if t.id == "libero_goal/turn_on_the_stove")
+    assert task.metadata["libero_source"] == "libero_goal/turn_on_the_stove.bddl"
+    world = vireskill.sim.MujocoEnvironment(rendering=False, frame_rate_hz=0.0, libero_directory=str(LIBERO))
+    names = world.reset(task, 0).object_names
+    assert "flat stove" in names and "stove knob" in names
+    assert not world.success()
+    with pytest.raises(vireskill.Error):
+        vireskill.sim.task_suite(libero=str(LIBERO / "no_such_suite"))

@@ -3,6 +3,7 @@ from ._core.sim import *  # noqa: F401,F403
 from ._core.sim import available, task_suite  # noqa: F401
 
 
-def tasks(directory: "str | None" = None) -> list:
-    """The task suite (vireskill.Task): the built-in 18 tasks, or every task file under `directory`."""
-    return task_suite(directory)
+def tasks(directory: "str | None" = None, libero: "str | None" = None) -> list:
+    """The task suite (vireskill.Task): the built-in 18 tasks, or every task file under `directory`,
+    and/or LIBERO's BDDL files under `libero` (groups: their directories' names)."""
+    return task_suite(directory, libero)
