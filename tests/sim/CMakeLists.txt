@@ -20,7 +20,7 @@ set_tests_properties(sim:reflector_agreement PROPERTIES TIMEOUT 1200 RUN_SERIAL 
 add_executable(libero_solvability tools/libero_solvability.cpp)
 target_link_libraries(libero_solvability PRIVATE vireskill::mujoco vireskill_warnings)
 # Sanitizer builds run the world ~10x slower: one seed of each task, for memory safety (no threshold).
-set(_solvability_args --seeds 10 --min-successes 8 --max-unsupported 5)
+set(_solvability_args --seeds 10 --min-successes 8 --max-unsupported 4)
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   set(_solvability_args --seeds 1 --min-successes 0 --max-unsupported 40)
 endif()

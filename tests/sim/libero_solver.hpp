@@ -128,11 +128,29 @@ class LiberoSolver {
       }
       std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.room > b.room; });
     }
+    auto bottoms = [&] {
+      std::map<std::string, double> z;
+      const auto state = env_.state();
+      for (const auto& other : state->objects)
+        if (other.name != name) z[other.name] = other.aabb.min.z();
+      return z;
+    };
     for (const auto& cand : candidates) {
       const Eigen::Vector3d from = env_.end_effector().pose.position;
       const auto& at = cand.at;
+      const auto before = bottoms();
       script_.run({wp({from.x(), from.y(), std::max(from.z(), lift)}, 1, cand.yaw), wp({at.x(), at.y(), lift}, 1, cand.yaw),
                    wp(at, 1, cand.yaw, 0.5), wp(at, 0, cand.yaw), wp(at, 0, cand.yaw), wp({at.x(), at.y(), lift}, 0, cand.yaw, 0.5)});
+      // A pinch that took something else along (a bowl resting on a plate's rim, the plate with it): set it all
+      // back down and try the next side.
+      bool dragged = false;
+      for (const auto& [other, z] : bottoms())
+        if (before.count(other) && z > before.at(other) + 0.02) dragged = true;
+      if (dragged) {
+        script_.run({wp(at + Eigen::Vector3d(0, 0, 0.01), 0, cand.yaw, 0.5), wp(at + Eigen::Vector3d(0, 0, 0.01), 1, cand.yaw),
+                     wp({at.x(), at.y(), lift}, 1, cand.yaw, 0.5)});
+        continue;
+      }
       const auto held = env_.end_effector().holding;
       if (std::getenv("PROBE_VERBOSE"))
         std::fprintf(stderr, "grasp %s at %.3f %.3f %.3f yaw %.2f: holding %s\n", name.c_str(), at.x(), at.y(), at.z(), cand.yaw,
@@ -203,6 +221,7 @@ class LiberoSolver {
     const double tcp_above_base = std::max(grasp_height_, 0.0);
     const Eigen::Vector2d t = xy + grasp_offset_;
     const double z = release_z + tcp_above_base;
+
     const double high = std::min(0.66, std::max(lift, z + 0.02));
     return script_.run({wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, yaw), wp({t.x(), t.y(), high}, 0, yaw),
                         wp({t.x(), t.y(), z}, 0, yaw, 0.4), wp({t.x(), t.y(), z}, 1, yaw),
