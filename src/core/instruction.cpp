@@ -78,11 +78,17 @@ struct Resolver {
     std::vector<std::string> out;
     for (std::size_t i = 0; i < names.size(); ++i)
       if (lower[i] == head) return {names[i]};
+    // A prefix of the same kind ("black bowl" -> "black bowl 1"); then a name of that kind
+    // ("stove" -> "flat stove", not the part "stove knob"); then any longer name ("cream cheese"
+    // -> "cream cheese box").
     for (std::size_t i = 0; i < names.size(); ++i)
-      if (starts(lower[i], head + " ")) out.push_back(names[i]);
+      if (starts(lower[i], head + " ") && kind_of(lower[i]) == kind_of(head)) out.push_back(names[i]);
     if (!out.empty()) return out;
     for (std::size_t i = 0; i < names.size(); ++i)
       if (contains_words(lower[i], head) && kind_of(lower[i]) == kind_of(head)) out.push_back(names[i]);
+    if (!out.empty()) return out;
+    for (std::size_t i = 0; i < names.size(); ++i)
+      if (starts(lower[i], head + " ")) out.push_back(names[i]);
     return out;
   }
 
