@@ -21,7 +21,11 @@ struct Reader {
     throw std::runtime_error(path + ":" + std::to_string(e ? e->GetLineNum() : 0) + ": " + what);
   }
   std::vector<double> numbers(const XMLElement* e, const char* attr, std::size_t min_count, std::size_t max_count) const {
-    const char* text = e->Attribute(attr);
+    return numbers(e, attr, e->Attribute(attr), min_count, max_count);
+  }
+  /// `text` is the attribute's value, the element's own or its default class's; errors name the element's line.
+  std::vector<double> numbers(const XMLElement* e, const char* attr, const char* text, std::size_t min_count,
+                              std::size_t max_count) const {
     std::vector<double> out;
     if (!text) return out;
     std::istringstream in(text);
@@ -104,12 +108,7 @@ AssetBody read_body(const XMLElement* e, const Reader& r, const Defaults& defaul
       if (g.type != "box" && g.type != "cylinder" && g.type != "capsule" && g.type != "sphere" && g.type != "ellipsoid")
         r.fail(c, "unknown geom type '" + g.type + "'");
       auto read_list = [&](const char* attr, std::size_t lo, std::size_t hi) {
-        const char* v = attribute(c, attr, defaults);
-        if (!v) return std::vector<double>{};
-        tinyxml2::XMLDocument tmp;
-        XMLElement* probe = tmp.NewElement(c->Name());
-        probe->SetAttribute(attr, v);
-        return r.numbers(probe, attr, lo, hi);
+        return r.numbers(c, attr, attribute(c, attr, defaults), lo, hi);
       };
       const auto size = read_list("size", 1, 3);
       if (size.empty()) r.fail(c, "a collision geom without 'size'");

@@ -57,10 +57,6 @@ LiberoCategory read_category(const std::string& name, const json& j, const std::
       fail(pp, "needs 'quat' or 'yaw'");
     }
   }
-  if (const json* al = optional_field(j, "aliases")) {
-    json_detail::array(*al, member_path(path, "aliases"));
-    for (std::size_t i = 0; i < al->size(); ++i) c.aliases.push_back(json_detail::str((*al)[i], element_path(member_path(path, "aliases"), i)));
-  }
   if (const json* a = optional_field(j, "articulation"); a && !a->is_null()) {
     const std::string ap = member_path(path, "articulation");
     json_detail::object(*a, ap);

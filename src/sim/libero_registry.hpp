@@ -49,7 +49,6 @@ struct LiberoCategory {
   /// region's yaw only.
   std::optional<Eigen::Quaterniond> placement_quat;
   std::pair<double, double> placement_yaw{0.0, 0.0};
-  std::vector<std::string> aliases;  ///< other words LIBERO's instructions use ("bowl", "black bowl")
   std::optional<LiberoArticulation> articulation;
   std::map<std::string, std::string> parts;  ///< joint -> part name shown to planners ("top_level" -> "top drawer")
   std::array<float, 3> tint{0.6f, 0.6f, 0.6f};

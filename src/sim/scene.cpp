@@ -2,7 +2,6 @@
 #include "sim/scene.hpp"
 
 #include <cmath>
-#include <functional>
 #include <map>
 #include <iomanip>
 #include <sstream>
@@ -137,7 +136,8 @@ std::string vec3_text(const Eigen::Vector3d& v) { return vec({v.x(), v.y(), v.z(
 /// that moves, and LIBERO's static wrapper bodies carry none); a jointed body
 /// (a drawer, a door, a knob) becomes a MuJoCo body of its own.
 void write_asset_contents(std::ostringstream& x, const AssetBody& b, const Eigen::Isometry3d& place, const PlacedItem& it,
-                          const std::string& rgba, std::vector<std::string>& bodies) {
+                          const std::string& rgba, std::vector<std::string>& bodies,
+                          std::map<std::string, std::string>& body_of_joint) {
   auto pose_of = [](const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
     Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
     t.linear() = q.normalized().toRotationMatrix();
@@ -157,6 +157,7 @@ void write_asset_contents(std::ostringstream& x, const AssetBody& b, const Eigen
       x << "<inertial pos=\"" << vec3_text(b.inertial->pos) << "\" mass=\"" << num(b.inertial->mass) << "\" diaginertia=\""
         << vec3_text(b.inertial->diaginertia) << "\"/>\n";
     for (const auto& j : b.joints) {
+      body_of_joint[j.name] = name;
       x << "<joint name=\"" << it.body << "_" << j.name << "\" type=\"" << j.type << "\" pos=\"" << vec3_text(j.pos)
         << "\" axis=\"" << vec3_text(j.axis) << "\"";
       if (j.range) x << " range=\"" << num(j.range->first) << " " << num(j.range->second) << "\"";
@@ -182,7 +183,7 @@ void write_asset_contents(std::ostringstream& x, const AssetBody& b, const Eigen
       << vec({site.size[0], site.size[1], site.size[2]}) << "\" pos=\"" << vec3_text(sp.translation()) << "\" quat=\""
       << quat_text(Eigen::Quaterniond(sp.linear())) << "\" rgba=\"0 0 0 0\" group=\"4\"/>\n";
   }
-  for (const auto& c : b.children) write_asset_contents(x, c, frame, it, rgba, bodies);
+  for (const auto& c : b.children) write_asset_contents(x, c, frame, it, rgba, bodies, body_of_joint);
   if (jointed) x << "</body>\n";
 }
 
@@ -190,26 +191,11 @@ void write_asset_contents(std::ostringstream& x, const AssetBody& b, const Eigen
 void write_asset(std::ostringstream& x, PlacedItem& it, std::vector<PartInfo>& parts, int index) {
   const auto& spec = *it.spec;
   it.bodies.push_back(it.body);
-  write_asset_contents(x, spec.model->root, Eigen::Isometry3d::Identity(), it, rgba_of(spec.rgba), it.bodies);
+  std::map<std::string, std::string> body_of_joint;  // asset joint -> the MuJoCo body that carries it
+  write_asset_contents(x, spec.model->root, Eigen::Isometry3d::Identity(), it, rgba_of(spec.rgba), it.bodies, body_of_joint);
   for (std::size_t k = 0; k < spec.asset_joints.size(); ++k) {
     const std::string& joint = spec.asset_joints[k];
-    // The MuJoCo body that carries the joint: the jointed bodies were written depth first.
-    std::string body;
-    std::size_t counter = 1;  // it.bodies[0] is the item body
-    std::function<bool(const AssetBody&)> find = [&](const AssetBody& b) {
-      if (!b.joints.empty()) {
-        const std::size_t mine = counter++;
-        for (const auto& j : b.joints)
-          if (j.name == joint) {
-            body = it.bodies[mine];
-            return true;
-          }
-      }
-      for (const auto& c : b.children)
-        if (find(c)) return true;
-      return false;
-    };
-    find(spec.model->root);
+    const std::string& body = body_of_joint[joint];
     double open_value = 0.0;
     if (const auto& art = spec.category->articulation) {
       if (art->open) open_value = art->open_below ? art->open->first : art->open->second;
