@@ -5,6 +5,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(SQLite3 REQUIRED)
+find_package(PostgreSQL REQUIRED)  # libpq (libpq-dev): the fleet skill store
 find_package(CURL REQUIRED)
 find_package(fcl 0.7 REQUIRED)
 find_package(ccd REQUIRED)

@@ -51,6 +51,7 @@ target_link_libraries(vireskill
     $<BUILD_INTERFACE:vireskill_warnings>
     $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
     $<BUILD_INTERFACE:SQLite::SQLite3>
+    $<BUILD_INTERFACE:PostgreSQL::PostgreSQL>
     $<BUILD_INTERFACE:CURL::libcurl>
     $<BUILD_INTERFACE:fcl>
     $<BUILD_INTERFACE:ccd>

@@ -7,7 +7,7 @@
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/study.hpp"
-#include "vireskill/memory/sqlite_skill_store.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 
 struct vsk_executor {
@@ -317,10 +317,7 @@ int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_
     }, "evaluation config");
     if (!read) return set_error(read.error());
 
-    SqliteStoreOptions store_options;
-    store_options.path = store_path;
-    store_options.create_if_missing = false;
-    auto store = SqliteSkillStore::open(store_options);
+    auto store = open_skill_memory(store_path, {.create_if_missing = false});
     if (!store) return set_error(store.error());
     if (eo.snapshots == 0) {  // default: every iteration the store has seen
       for (const auto& t : tasks) {

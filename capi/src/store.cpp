@@ -1,9 +1,10 @@
-// vsk_skill_store: the SQLite skill memory.
+// vsk_skill_store: the skill memory (SQLite, or PostgreSQL by URL).
 #include <fstream>
 
 #include "capi/src/json_forms.hpp"
 #include "vireskill/core/json.hpp"
 #include "vireskill/memory/skill_io.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
 
 using namespace vireskill;
@@ -17,6 +18,15 @@ int vsk_skill_store_open(vsk_skill_store** out, const vsk_skill_store_options* o
     *out = nullptr;
     if (int rc = check_size(options, "options")) return rc;
     VSK_REQUIRE(options->path);
+    auto locator = parse_store_locator(options->path);
+    if (!locator) return set_error(locator.error());
+    if (locator->kind == StoreLocator::Kind::postgresql) {
+      auto s = open_skill_memory(options->path, {.create_if_missing = options->create_if_missing != 0,
+                                                 .read_only = options->read_only != 0});
+      if (!s) return set_error(s.error());
+      *out = new vsk_skill_store{std::move(*s)};
+      return VSK_OK;
+    }
     SqliteStoreOptions o;
     o.path = options->path;
     o.create_if_missing = options->create_if_missing != 0;

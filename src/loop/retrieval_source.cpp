@@ -5,7 +5,7 @@ namespace vireskill::loop {
 ExampleSource retriever_examples(Retriever& retriever, int k, double task_threshold) {
   return [&retriever, k, task_threshold](const RetrievalRequest& request) -> Result<std::vector<RetrievedExample>> {
     if (!request.task) return make_error(ErrorCode::invalid_argument, "retrieval request without a task");
-    if (auto r = retriever.refresh(); !r) return r.error();
+    if (auto r = retriever.sync(); !r) return r.error();
     RetrievalQuery q;
     q.task_id = request.task->id;
     q.task_description = request.task->description;

@@ -55,19 +55,28 @@ Result<void> add_planner(StrategyStack& s, const StrategyStackOptions& o, std::s
 }
 
 Result<void> add_memory(StrategyStack& s, const StrategyStackOptions& o) {
-  if (o.database.has_parent_path() && !o.read_only) {
+  const std::string locator = o.store.empty() ? o.database.string() : o.store;
+  auto parsed = parse_store_locator(locator);
+  if (!parsed) return std::move(parsed).error();
+  if (parsed->kind == StoreLocator::Kind::sqlite && !o.read_only) {
+    const std::filesystem::path file(parsed->path);
     std::error_code ec;
-    std::filesystem::create_directories(o.database.parent_path(), ec);
+    if (file.has_parent_path()) std::filesystem::create_directories(file.parent_path(), ec);
   }
-  auto store = SqliteSkillStore::open({.path = o.database.string(), .read_only = o.read_only});
+  auto store = open_skill_memory(locator, {.read_only = o.read_only});
   if (!store)
-    return make_error(store.error().code,
-                      "cannot open the skill database '" + o.database.string() + "': " + store.error().message);
+    return make_error(store.error().code, "cannot open the skill database '" + locator + "': " + store.error().message);
   s.store = std::move(*store);
   auto emb = LexicalEmbedder::create();
   if (!emb) return std::move(emb).error();
   s.embedder = std::move(*emb);
-  auto ret = Retriever::create(*s.store, *s.embedder);
+  // The store's change sequence keeps the index current (other hosts' skills
+  // included) without a reload per query.
+  // Stored texts' vectors live in the store too, for every later process.
+  RetrieverOptions ro;
+  ro.changes = s.store.get();
+  if (!o.read_only) ro.cache = s.store.get();
+  auto ret = Retriever::create(*s.store, *s.embedder, ro);
   if (!ret) return std::move(ret).error();
   s.retriever = std::move(*ret);
   return ok();
@@ -76,7 +85,8 @@ Result<void> add_memory(StrategyStack& s, const StrategyStackOptions& o) {
 }  // namespace
 
 Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOptions& o) {
-  if (o.database.empty()) return make_error(ErrorCode::invalid_argument, "the strategy stack needs a database path");
+  if (o.database.empty() && o.store.empty())
+    return make_error(ErrorCode::invalid_argument, "the strategy stack needs a database path or a store");
   if (o.jobs < 1) return make_error(ErrorCode::invalid_argument, "jobs must be >= 1");
   if (auto r = check_strategy(o.strategy, o.model || o.models); !r) return std::move(r).error();
   auto s = std::make_unique<StrategyStack>();

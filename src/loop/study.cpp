@@ -6,6 +6,23 @@
 
 namespace vireskill::loop {
 
+Result<std::string> study_store_for(const std::string& store, const std::filesystem::path& out,
+                                   const std::string& strategy, std::size_t strategies) {
+  if (store.empty()) return (out / (strategy + ".db")).string();
+  auto parsed = parse_store_locator(store);
+  if (!parsed) return std::move(parsed).error();
+  if (parsed->kind == StoreLocator::Kind::postgresql && parsed->schema.empty()) {
+    parsed->schema = schema_name_for(strategy);
+    return to_string(*parsed);
+  }
+  if (strategies > 1)
+    return make_error(ErrorCode::invalid_argument,
+                      "the store '" + store + "' is one memory, but the study trains " + std::to_string(strategies) +
+                          " strategies; give a postgresql:// URL without schema= (one schema per strategy) or "
+                          "train one strategy");
+  return store;
+}
+
 Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentFactory& make_environment,
                               const StudyOptions& o) {
   if (!make_environment) return make_error(ErrorCode::invalid_argument, "run_study needs an environment factory");
@@ -14,6 +31,8 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
   for (const auto& name : o.strategies)
     if (auto r = check_strategy(name, o.model || o.models); !r)
       return make_error(r.error().code, "strategy " + name + ": " + r.error().message);
+  for (const auto& name : o.strategies)
+    if (auto r = study_store_for(o.store, o.out, name, o.strategies.size()); !r) return std::move(r).error();
   RunDirectoryLockOptions lo;
   lo.wait = o.wait;
   lo.holder_description = o.title;
@@ -34,9 +53,10 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     const auto eval_journal = o.out / (name + ".eval.jsonl");
     if (o.fresh) {
       std::error_code ec;
-      for (const auto& p : {db, journal, eval_journal, std::filesystem::path(db.string() + "-wal"),
-                            std::filesystem::path(db.string() + "-shm")})
-        std::filesystem::remove(p, ec);
+      for (const auto& p : {journal, eval_journal}) std::filesystem::remove(p, ec);
+      if (o.store.empty())
+        for (const auto& p : {db, std::filesystem::path(db.string() + "-wal"), std::filesystem::path(db.string() + "-shm")})
+          std::filesystem::remove(p, ec);
     }
     StrategyStackOptions so;
     so.strategy = name;
@@ -46,6 +66,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     so.model = o.model;
     so.models = o.models;
     so.offline_reflector = o.offline_reflector;
+    if (!o.store.empty()) so.store = study_store_for(o.store, o.out, name, o.strategies.size()).value();
     auto stack = make_strategy_stack(so);
     if (!stack) return make_error(stack.error().code, "strategy " + name + ": " + stack.error().message);
     if (o.on_strategy) o.on_strategy(name, **stack);

@@ -176,6 +176,8 @@ struct Retriever::Impl {
   std::unordered_map<TaskId, std::uint32_t> task_numbers;
   std::vector<std::vector<std::size_t>> task_entries;  // per task number: its live entries
   std::size_t live = 0;                                 // tasks with at least one live entry
+  std::uint64_t synced = 0;  // the change sequence the index reflects (with options.changes)
+  std::size_t dead = 0;      // entries replaced since the last full build
 
   Impl(SkillStore& s, Embedder& e, const RetrieverOptions& o) : store(s), embedder(e), options(o) {}
 
@@ -281,6 +283,7 @@ struct Retriever::Impl {
       auto& mine = task_entries[it->second];
       if (!mine.empty()) --live;
       for (std::size_t idx : mine) entries[idx].skill.reset();  // their line ids stay as garbage until refresh()
+      dead += mine.size();
       mine.clear();
       for (const auto& v : versions) {
         Entry e;
@@ -310,6 +313,7 @@ struct Retriever::Impl {
     task_numbers.clear();
     task_entries.clear();
     live = 0;
+    dead = 0;
   }
 };
 
@@ -336,6 +340,14 @@ std::size_t Retriever::size() const {
 }
 
 Result<void> Retriever::refresh() {
+  // The sequence first: a put that lands while the snapshot is read is then
+  // read again by the next sync, never missed.
+  std::optional<std::uint64_t> sequence;
+  if (impl_->options.changes) {
+    auto c = impl_->options.changes->changes_since(UINT64_MAX);
+    if (!c) return c.error();
+    sequence = c->sequence;
+  }
   // The latest skills in one read; history() per task for the iteration
   // ranges, and get() only for older versions (other_tasks_as_of needs them).
   auto snap = impl_->store.snapshot();
@@ -350,8 +362,45 @@ Result<void> Retriever::refresh() {
   std::unique_lock lock(impl_->mutex);
   impl_->clear();
   auto r = impl_->index(tasks);
-  if (!r) impl_->clear();  // never leave a half-built index behind
+  if (!r) {
+    impl_->clear();  // never leave a half-built index behind
+    impl_->synced = 0;
+    return r;
+  }
+  impl_->synced = sequence.value_or(0);
   return r;
+}
+
+Result<void> Retriever::sync() {
+  if (!impl_->options.changes) return refresh();
+  std::uint64_t after;
+  {
+    std::shared_lock lock(impl_->mutex);
+    after = impl_->synced;
+  }
+  auto changes = impl_->options.changes->changes_since(after);
+  if (!changes) return changes.error();
+  if (changes->sequence < after) return refresh();  // the store was replaced or rebuilt under us
+  if (changes->tasks.empty()) return ok();
+  {
+    // Replaced entries are skipped by queries but still scanned: rebuild
+    // once they are most of the index.
+    std::shared_lock lock(impl_->mutex);
+    if (impl_->dead > 4096 && impl_->dead > impl_->entries.size() / 2) {
+      lock.unlock();
+      return refresh();
+    }
+  }
+  std::vector<std::pair<TaskId, std::vector<Versioned>>> tasks;
+  for (const auto& task : changes->tasks) {
+    auto versions = impl_->load_task(task, nullptr);
+    if (!versions) return versions.error();
+    tasks.emplace_back(task, std::move(versions).value());
+  }
+  std::unique_lock lock(impl_->mutex);
+  if (auto r = impl_->index(tasks); !r) return r;
+  impl_->synced = std::max(impl_->synced, changes->sequence);
+  return ok();
 }
 
 Result<void> Retriever::refresh_task(const TaskId& task) {

@@ -5,23 +5,21 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
-#include <bit>
+#include <algorithm>
 #include <chrono>
 #include <climits>
-#include <cstring>
 #include <filesystem>
 #include <mutex>
 #include <thread>
 #include <unordered_map>
 
-#include "core/json_internal.hpp"
+#include "memory/store_rows.hpp"
 #include "vireskill/core/log.hpp"
 
 namespace vireskill {
 namespace {
 
-namespace jd = json_detail;
-using jd::json;
+namespace md = memory_detail;
 
 constexpr int kApplicationId = 0x56534B4D;  // "VSKM"
 constexpr const char* kLogSource = "memory.sqlite";
@@ -93,8 +91,6 @@ CREATE TABLE trials(
 constexpr int kMigrationCount = static_cast<int>(sizeof kMigrations / sizeof kMigrations[0]);
 static_assert(kMigrationCount == SqliteSkillStore::kSchemaVersion, "one migration per schema version");
 
-std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
-
 ErrorCode code_for(int rc) {
   switch (rc & 0xff) {
     case SQLITE_CORRUPT:
@@ -117,30 +113,6 @@ ErrorCode code_for(int rc) {
 }
 
 bool is_busy(int rc) { return (rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED; }
-
-// Vectors are stored as float32 little-endian blobs on every platform.
-std::string pack(const Embedding& v) {
-  std::string blob(v.size() * 4, '\0');
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    std::uint32_t bits = std::bit_cast<std::uint32_t>(v[i]);
-    if constexpr (std::endian::native == std::endian::big)
-      bits = (bits >> 24) | ((bits >> 8) & 0xff00u) | ((bits << 8) & 0xff0000u) | (bits << 24);
-    std::memcpy(blob.data() + 4 * i, &bits, 4);
-  }
-  return blob;
-}
-Embedding unpack(const void* data, std::size_t dim) {
-  Embedding v(dim);
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < dim; ++i) {
-    std::uint32_t bits;
-    std::memcpy(&bits, p + 4 * i, 4);
-    if constexpr (std::endian::native == std::endian::big)
-      bits = (bits >> 24) | ((bits >> 8) & 0xff00u) | ((bits << 8) & 0xff0000u) | (bits << 24);
-    v[i] = std::bit_cast<float>(bits);
-  }
-  return v;
-}
 
 // A path as a file: URI path (RFC 3986: '%', '?' and '#' would end or escape it).
 std::string uri_escape(const std::string& path) {
@@ -326,22 +298,8 @@ struct SqliteSkillStore::Impl {
 
   Skill skill_from_row(const std::string& task_id, const std::string& description, const std::string& plan_json,
                        const std::string& code_json, const std::string& provenance_json) {
-    auto parse = [&](const std::string& text, const char* what) {
-      auto j = jd::parse(text);
-      if (!j)
-        throw DbError{make_error(ErrorCode::corrupt_data, std::string("stored ") + what + " of task '" + task_id +
-                                                              "' is not valid JSON: " + j.error().message)};
-      return std::move(j).value();
-    };
-    json doc = {{"task_id", task_id},
-                {"task_description", description},
-                {"plan", parse(plan_json, "plan")},
-                {"code", parse(code_json, "code")},
-                {"provenance", parse(provenance_json, "provenance")}};
-    auto s = jd::skill_from_value(doc);
-    if (!s)
-      throw DbError{make_error(ErrorCode::corrupt_data,
-                               "stored skill of task '" + task_id + "' does not decode: " + s.error().message)};
+    auto s = md::skill_from_columns(task_id, description, plan_json, code_json, provenance_json);
+    if (!s) throw DbError{std::move(s).error()};
     return std::move(s).value();
   }
 
@@ -375,6 +333,7 @@ SqliteSkillStore::~SqliteSkillStore() = default;
 
 int SqliteSkillStore::schema_version() const noexcept { return impl_->schema_version; }
 const std::string& SqliteSkillStore::path() const noexcept { return impl_->options.path; }
+std::string SqliteSkillStore::location() const { return impl_->options.path; }
 
 Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteStoreOptions& options) {
   if (options.path.empty()) return make_error(ErrorCode::invalid_argument, "skill store path is empty");
@@ -502,11 +461,7 @@ Result<SkillVersion> SqliteSkillStore::do_put(const Skill& skill, int iteration)
   Impl& d = *impl_;
   return d.guarded([&]() -> Result<SkillVersion> {
     d.require_writable();
-    const json doc = jd::to_value(skill);
-    const std::string plan_json = dump(doc.at("plan"));
-    const std::string code_json = dump(doc.at("code"));
-    const std::string provenance_json = dump(doc.at("provenance"));
-    const std::string hash = skill.content_hash();
+    const auto [plan_json, code_json, provenance_json, hash] = md::skill_columns(skill);
     return d.transaction(true, [&]() -> Result<SkillVersion> {
       {
         auto st = d.sql("SELECT max(iteration) FROM puts WHERE task_id = ?1");
@@ -687,12 +642,30 @@ Result<std::vector<TaskId>> SqliteSkillStore::do_tasks() {
   });
 }
 
+Result<StoreChanges> SqliteSkillStore::changes_since(std::uint64_t after) {
+  Impl& d = *impl_;
+  return d.guarded([&]() -> Result<StoreChanges> {
+    return d.transaction(false, [&]() -> Result<StoreChanges> {
+      StoreChanges out;
+      {
+        auto st = d.sql("SELECT coalesce(max(seq), 0) FROM puts");
+        if (st.step()) out.sequence = static_cast<std::uint64_t>(st.integer(0));
+      }
+      if (out.sequence <= after) return out;
+      auto st = d.sql("SELECT DISTINCT task_id FROM puts WHERE seq > ?1 ORDER BY task_id");
+      st.bind(1, static_cast<long long>(std::min<std::uint64_t>(after, LLONG_MAX)));
+      while (st.step()) out.tasks.push_back(st.text(0));
+      return out;
+    });
+  });
+}
+
 Result<void> SqliteSkillStore::put_task(const Task& task) {
   if (task.id.empty()) return make_error(ErrorCode::invalid_argument, "task has an empty id");
   Impl& d = *impl_;
   return d.guarded([&]() -> Result<void> {
     d.require_writable();
-    const std::string metadata_json = dump(json(task.metadata));
+    const std::string metadata_json = md::metadata_to_json(task.metadata);
     return d.transaction(true, [&]() -> Result<void> {
       const long long desc_id = d.text_id(task.description);
       d.sql("INSERT INTO tasks(id, description, description_text_id, suite, grp, metadata_json) "
@@ -723,14 +696,9 @@ Result<std::optional<Task>> SqliteSkillStore::task(const TaskId& id) {
     t.description = st.text(0);
     t.suite = st.text(1);
     t.group = st.text(2);
-    auto j = jd::parse(st.text(3));
-    if (!j || !j->is_object())
-      return make_error(ErrorCode::corrupt_data, "stored metadata of task '" + id + "' is not a JSON object");
-    for (const auto& [k, v] : j->items()) {
-      if (!v.is_string())
-        return make_error(ErrorCode::corrupt_data, "stored metadata of task '" + id + "' has a non-string value");
-      t.metadata[k] = v.get<std::string>();
-    }
+    auto metadata = md::metadata_from_json(id, st.text(3));
+    if (!metadata) return std::move(metadata).error();
+    t.metadata = std::move(metadata).value();
     return std::optional<Task>(std::move(t));
   });
 }
@@ -802,7 +770,7 @@ Result<std::vector<std::optional<Embedding>>> SqliteSkillStore::load_embeddings(
           return make_error(ErrorCode::corrupt_data, "stored embedding of '" + texts[i] + "' has " +
                                                          std::to_string(size) + " bytes, expected " +
                                                          std::to_string(dim * 4));
-        out[i] = unpack(blob, static_cast<std::size_t>(dim));
+        out[i] = md::unpack_vector(blob, static_cast<std::size_t>(dim));
       }
       return out;
     });
@@ -840,7 +808,7 @@ Result<void> SqliteSkillStore::save_embeddings(const std::string& embedder, int 
             .bind(1, embedder)
             .bind(2, tid)
             .bind(3, dimension)
-            .bind_blob(4, pack(vectors[i]))
+            .bind_blob(4, md::pack_vector(vectors[i]))
             .run();
       }
       return ok();

@@ -11,6 +11,8 @@
 #include <string>
 #include <tuple>
 
+#include "support/postgres_test_server.hpp"
+#include "vireskill/memory/postgres_skill_store.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/testing/testing.hpp"
 
@@ -43,7 +45,19 @@ struct SqliteStoreFixture {
   }
   std::filesystem::path dir;
 };
-using SkillStoreFixtures = std::tuple<InMemoryStoreFixture, SqliteStoreFixture>;
+// A fresh schema on the test server (ctest's "postgres" fixture).
+struct PostgresStoreFixture {
+  static constexpr const char* name = "PostgresSkillStore";
+  std::unique_ptr<vireskill::SkillStore> make() {
+    vireskill::PostgresStoreOptions o;
+    o.connection = vireskill::test::postgres_url();
+    o.schema = vireskill::test::unique_schema("conformance");
+    auto s = vireskill::PostgresSkillStore::open(o);
+    if (!s) throw std::runtime_error("PostgresSkillStore::open: " + s.error().describe());
+    return std::move(s).value();
+  }
+};
+using SkillStoreFixtures = std::tuple<InMemoryStoreFixture, SqliteStoreFixture, PostgresStoreFixture>;
 
 struct ScriptedModelFixture {
   static constexpr const char* name = "ScriptedModel";

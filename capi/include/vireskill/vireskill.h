@@ -191,14 +191,16 @@ VSK_API void vsk_language_model_destroy(vsk_language_model* model);
 
 /* ---- skill store ------------------------------------------------------------ */
 
-/** The SQLite skill store. Thread-safe: one handle may be shared by threads. */
+/** The skill store: a SQLite file, or a PostgreSQL memory shared by many
+ * robots and trainers. Thread-safe: one handle may be shared by threads. */
 typedef struct vsk_skill_store vsk_skill_store;
 typedef struct vsk_skill_store_options {
   uint32_t struct_size;
-  const char* path;          /**< file path, or ":memory:" */
+  /** file path, ":memory:", "sqlite:PATH", or "postgresql://...[?schema=NAME]" (libpq's URI; docs/memory.md) */
+  const char* path;
   int32_t create_if_missing; /**< default 1 */
   int32_t read_only;         /**< default 0 */
-  int32_t busy_timeout_ms;   /**< default 10000 */
+  int32_t busy_timeout_ms;   /**< default 10000 (SQLite: how long a write waits for another process's lock) */
 } vsk_skill_store_options;
 #define VSK_SKILL_STORE_OPTIONS_INIT {sizeof(vsk_skill_store_options), NULL, 1, 0, 10000}
 

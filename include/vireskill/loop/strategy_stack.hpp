@@ -1,6 +1,6 @@
 #pragma once
 // StrategyStack: everything one strategy's training and evaluation run on —
-// planner, executor, SQLite skill store, embedder, retriever, reflector and
+// planner, executor, skill store (SQLite or PostgreSQL), embedder, retriever, reflector and
 // the Strategy itself — built from a name, the way the `vireskill` command
 // (and the Python `vireskill.train`) build it.
 //
@@ -26,7 +26,7 @@
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/loop/strategy.hpp"
 #include "vireskill/memory/retriever.hpp"
-#include "vireskill/memory/sqlite_skill_store.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 #include "vireskill/models/model_config.hpp"
 #include "vireskill/models/openai_client.hpp"
 
@@ -34,7 +34,9 @@ namespace vireskill::loop {
 
 struct StrategyStackOptions {
   std::string strategy = "vireskill";   ///< one of known_strategy_names()
-  std::filesystem::path database;       ///< the strategy's SQLite skill store (parent directories are created)
+  /// The strategy's SQLite skill store (parent directories are created), and
+  /// the directory of its call log. `store` replaces it as the skills' home.
+  std::filesystem::path database;
   bool read_only = false;               ///< open the store read-only (evaluation of a database you may not write)
   /// The executor for the world the stack runs on (sim::executor_config()
   /// for the MuJoCo world).
@@ -51,12 +53,15 @@ struct StrategyStackOptions {
   /// PerceptionReflector, from the frames' depth and masks and the gripper's
   /// own sensors; "oracle": StateReflector, privileged simulator state.
   std::string offline_reflector = "perception";
+  /// A store locator (memory/skill_memory.hpp: a SQLite path, or
+  /// postgresql://... shared by many trainers); "" = `database`.
+  std::string store{};
 };
 
 struct StrategyStack {
   std::unique_ptr<Planner> planner;
   std::unique_ptr<lmp::VoxelExecutor> executor;
-  std::unique_ptr<SqliteSkillStore> store;
+  std::unique_ptr<SkillMemory> store;
   std::unique_ptr<Embedder> embedder;
   std::unique_ptr<Retriever> retriever;
   std::unique_ptr<Reflector> reflector;  ///< null for voxposer and retry

@@ -3,7 +3,8 @@
 // output directory — `vireskill train`, the Python `vireskill.train` and the
 // C ABI's `vsk_train` are this function.
 //
-// For each strategy: `<out>/<strategy>.db` (the skill memory), a training
+// For each strategy: `<out>/<strategy>.db` (the skill memory; or a shared
+// store, StudyOptions::store), a training
 // journal and an evaluation journal (so a killed study resumes exactly), then
 // `<out>/report.json` and `report.html` for all strategies. The directory is
 // locked for the whole study (RunDirectoryLock).
@@ -45,7 +46,19 @@ struct StudyOptions {
   /// Called when a strategy starts (before any of its work).
   std::function<void(const std::string& strategy, const StrategyStack&)> on_strategy;
   CallControl control;
+  /// Where the strategies' memories live instead of `<out>/<strategy>.db`
+  /// (study_store_for). `fresh` never deletes anything in it: a shared
+  /// memory is not this study's to wipe.
+  std::string store{};
 };
+
+/// The store locator of one strategy of a study given `store`: a PostgreSQL
+/// URL without schema= keeps each strategy in the schema named after it
+/// (schema_name_for: "vireskill", "vireskill_no_transfer", "retry", ...); a URL
+/// with schema= or a SQLite path is one memory, so it serves a study of one
+/// strategy only (invalid_argument for more). "" = `<out>/<strategy>.db`.
+VIRESKILL_EXPORT Result<std::string> study_store_for(const std::string& store, const std::filesystem::path& out,
+                                                     const std::string& strategy, std::size_t strategies);
 
 /// Runs the study and writes the report. Errors: those of check_strategy
 /// (before anything runs), busy (another study holds `out`), the stores',

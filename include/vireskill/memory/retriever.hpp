@@ -20,8 +20,12 @@
 // different embedder re-embeds (or fails, under require_stored). Vectors of
 // two embedders are never mixed.
 //
-// The index does not follow the store by itself: call refresh() (everything)
-// or refresh_task() (one task, e.g. right after a put) to bring it up to date.
+// The index does not follow the store by itself: call sync() (what changed
+// since the last sync, by the store's change sequence; everything when the
+// store has no change feed), refresh() (everything) or refresh_task() (one
+// task, e.g. right after a put) to bring it up to date. With a change feed,
+// a query sees another process's or host's new skills after one sync that
+// reads only the tasks they touched.
 //
 // Threading: retrieve() may run on several threads at once; refresh and
 // refresh_task take an exclusive lock. The store, embedder and cache must
@@ -41,6 +45,7 @@
 #include "vireskill/core/skill_store.hpp"
 #include "vireskill/export.hpp"
 #include "vireskill/memory/embedding_cache.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 
 namespace vireskill {
 
@@ -75,6 +80,9 @@ struct RetrieverOptions {
   /// naming the embedders the cache has), for costly remote embedders.
   enum class MissingVectors { reembed, require_stored } missing_vectors = MissingVectors::reembed;
   std::size_t embed_batch = 512;  ///< texts per Embedder::embed call when indexing; >= 1
+  /// The store's change sequence (SqliteSkillStore and PostgresSkillStore
+  /// are feeds of their own); nullptr: sync() rebuilds the whole index.
+  StoreChangeFeed* changes = nullptr;
 };
 
 class VIRESKILL_EXPORT Retriever : public Interface {
@@ -90,6 +98,9 @@ class VIRESKILL_EXPORT Retriever : public Interface {
   /// Formula (R). invalid_argument for k outside 0..1000 or a threshold
   /// outside [-1, 1]; the embedder's errors are passed through.
   Result<std::vector<RetrievalHit>> retrieve(const RetrievalQuery& query);
+  /// Brings the index up to date: with a change feed, re-reads only the
+  /// tasks put since the last sync (or refresh); without one, refresh().
+  Result<void> sync();
   /// Rebuilds the whole index from the store.
   Result<void> refresh();
   /// Re-reads one task's versions from the store (e.g. right after a put;

@@ -34,6 +34,7 @@
 #include "vireskill/core/task.hpp"
 #include "vireskill/export.hpp"
 #include "vireskill/memory/embedding_cache.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 
 namespace vireskill {
 
@@ -50,7 +51,7 @@ struct SqliteStoreOptions {
   bool verify_on_open = true;
 };
 
-class VIRESKILL_EXPORT SqliteSkillStore final : public SkillStore, public EmbeddingCache {
+class VIRESKILL_EXPORT SqliteSkillStore final : public SkillMemory {
  public:
   /// The schema version this build writes (PRAGMA user_version).
   static constexpr int kSchemaVersion = 2;
@@ -63,20 +64,20 @@ class VIRESKILL_EXPORT SqliteSkillStore final : public SkillStore, public Embedd
   static Result<std::unique_ptr<SqliteSkillStore>> open(const SqliteStoreOptions& options);
   ~SqliteSkillStore() override;
 
-  /// Records or updates a task (description, suite, group, metadata).
-  /// put() also records the task from the skill's id and description.
-  Result<void> put_task(const Task& task);
-  /// The task record, or nullopt when the store has none.
-  Result<std::optional<Task>> task(const TaskId& id);
-
-  /// Key/value run metadata (e.g. "model", "suite", "trainer.seed").
-  Result<void> set_metadata(const std::string& key, const std::string& value);
-  Result<std::optional<std::string>> metadata(const std::string& key);
+  // SkillMemory
+  Result<void> put_task(const Task& task) override;
+  Result<std::optional<Task>> task(const TaskId& id) override;
+  Result<void> set_metadata(const std::string& key, const std::string& value) override;
+  Result<std::optional<std::string>> metadata(const std::string& key) override;
+  /// The change sequence is the `puts` table's row number: SQLite has one
+  /// writer at a time, so numbers are given in commit order.
+  Result<StoreChanges> changes_since(std::uint64_t after) override;
+  [[nodiscard]] std::string location() const override;
 
   /// Full `PRAGMA integrity_check`; corrupt_data with SQLite's report if it fails.
   Result<void> check_integrity();
   /// The schema version of the open file (== kSchemaVersion after open()).
-  [[nodiscard]] int schema_version() const noexcept;
+  [[nodiscard]] int schema_version() const noexcept override;
   [[nodiscard]] const std::string& path() const noexcept;
 
   // EmbeddingCache

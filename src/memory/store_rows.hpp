@@ -1,0 +1,35 @@
+#pragma once
+// What the SQL stores (SQLite, PostgreSQL) share: a skill as the columns they
+// keep, decoded back with typed errors, and embeddings as float32 bytes.
+#include <cstddef>
+#include <map>
+#include <string>
+
+#include "vireskill/core/error.hpp"
+#include "vireskill/core/language_model.hpp"
+#include "vireskill/core/plan.hpp"
+#include "vireskill/core/task.hpp"
+
+namespace vireskill::memory_detail {
+
+/// A skill's stored columns (compact JSON, invalid UTF-8 replaced).
+struct SkillColumns {
+  std::string plan_json, code_json, provenance_json, content_hash;
+};
+SkillColumns skill_columns(const Skill& skill);
+
+/// A skill from its stored columns; corrupt_data naming the task when a
+/// column is not valid JSON or does not decode.
+Result<Skill> skill_from_columns(const std::string& task_id, const std::string& description,
+                                 const std::string& plan_json, const std::string& code_json,
+                                 const std::string& provenance_json);
+
+/// A metadata map stored as a JSON object of strings (corrupt_data otherwise).
+Result<std::map<std::string, std::string>> metadata_from_json(const TaskId& task, const std::string& json_text);
+std::string metadata_to_json(const std::map<std::string, std::string>& metadata);
+
+/// Vectors as float32 little-endian bytes, on every platform.
+std::string pack_vector(const Embedding& v);
+Embedding unpack_vector(const void* data, std::size_t dimension);
+
+}  // namespace vireskill::memory_detail
