@@ -20,6 +20,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <sstream>
 
 #include "vireskill/core/json.hpp"
 #include "vireskill/loop/evaluator.hpp"
@@ -29,7 +30,7 @@
 #include "vireskill/loop/study.hpp"
 #include "vireskill/loop/trainer.hpp"
 #include "vireskill/memory/skill_io.hpp"
-#include "vireskill/memory/sqlite_skill_store.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 #include "vireskill/models/model_config.hpp"
 #include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/libero.hpp"
@@ -170,11 +171,12 @@ Result<ModelConfig> model_config(const ModelChoice& models) {
   return model_config_from_env(cfg);
 }
 
-Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strategy, const fs::path& db, int jobs,
+/// `store` is a locator (a SQLite path or postgresql://...): memory/skill_memory.hpp.
+Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strategy, const std::string& store, int jobs,
                                                         const ModelChoice& models, bool read_only = false) {
   loop::StrategyStackOptions o;
   o.strategy = strategy;
-  o.database = db;
+  o.store = store;
   o.read_only = read_only;
   o.executor = sim::executor_config();
   o.jobs = jobs;
@@ -187,9 +189,26 @@ Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strat
   return loop::make_strategy_stack(o);
 }
 
-/// Commands that evaluate write trial counters when they can: a database the
-/// user may not write is still evaluated (opened read-only, counters unchanged).
-bool writable(const fs::path& db) { return ::access(db.c_str(), W_OK) == 0; }
+/// Commands that evaluate write trial counters when they can: a database file
+/// the user may not write is still evaluated (opened read-only, counters
+/// unchanged). A PostgreSQL memory is opened for writing.
+bool writable(const StoreLocator& store) {
+  return store.kind != StoreLocator::Kind::sqlite || ::access(store.path.c_str(), W_OK) == 0;
+}
+
+/// The memory a command reads: `store` (a locator; a postgresql:// URL
+/// without schema= means the schema of `strategy`) or `db` (a file).
+Result<StoreLocator> memory_of(const std::string& store, const fs::path& db, const std::string& strategy) {
+  if (store.empty() == db.empty())
+    return make_error(ErrorCode::invalid_argument, "give the skill memory as --db FILE or --store LOCATOR (one of them)");
+  auto named = loop::study_store_for(store.empty() ? db.string() : store, {}, strategy, 1);
+  if (!named) return std::move(named).error();
+  auto parsed = parse_store_locator(*named);
+  if (!parsed) return std::move(parsed).error();
+  if (parsed->kind == StoreLocator::Kind::sqlite && parsed->path != ":memory:" && !fs::exists(parsed->path))
+    return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "'");
+  return parsed;
+}
 
 // ---- progress ----------------------------------------------------------------
 
@@ -260,6 +279,7 @@ struct StrategiesRun {
   bool fresh = false;
   bool wait = false;  ///< wait for another run's lock on `out` instead of refusing
   std::string title;
+  std::string store;  ///< "" = <out>/<strategy>.db; else loop::StudyOptions::store
 };
 
 /// Trains and evaluates each strategy into `out/<strategy>.db` (loop::run_study),
@@ -279,6 +299,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   so.resume = o.resume;
   so.wait = job.wait;
   so.title = job.title;
+  so.store = job.store;
   std::string sources = w.tasks_directory;
   if (!w.libero_directory.empty())
     sources += (sources.empty() ? "" : " and ") + std::string("LIBERO's BDDL files in ") + w.libero_directory +
@@ -361,8 +382,11 @@ struct CommandLine {
   bool fresh = false;
   // eval
   fs::path eval_db;
+  std::string store;  ///< --store of train, eval and skills
+  std::string strategy = "vireskill";  ///< eval and skills: whose schema a bare postgresql:// URL means
   // report
   std::vector<std::string> report_dbs;
+  std::vector<std::string> report_stores;
   fs::path report_out = "out/report";
   // skills
   fs::path skills_db;
@@ -371,6 +395,8 @@ struct CommandLine {
   fs::path export_file;
   fs::path import_file;
   bool partial = false;
+  std::string copy_from, copy_to;
+  bool copy_latest = false;
   // tasks
   std::string task_id;
   fs::path png;
@@ -442,14 +468,50 @@ int cmd_tasks_import(const CommandLine& c) {
   return 0;
 }
 
-enum class SkillsAction { list, show, export_lines, import_lines };
+enum class SkillsAction { list, show, export_lines, import_lines, copy };
+
+/// `skills copy FROM TO`: every version at every iteration (or the latest
+/// only), with trial counters, through the JSON-lines form both stores share.
+int cmd_skills_copy(const CommandLine& c) {
+  auto from_locator = memory_of(c.copy_from, {}, c.strategy);
+  if (!from_locator) return fail("skills copy: FROM", from_locator.error());
+  auto from = open_skill_memory(to_string(*from_locator), {.create_if_missing = false, .read_only = true});
+  if (!from) return fail("skills copy: opening " + c.copy_from, from.error());
+  auto to_locator = loop::study_store_for(c.copy_to, {}, c.strategy, 1);
+  if (!to_locator) return fail("skills copy: TO", to_locator.error());
+  auto to = open_skill_memory(*to_locator);
+  if (!to) return fail("skills copy: opening " + c.copy_to, to.error());
+  std::stringstream lines;
+  ExportOptions eo;
+  eo.scope = c.copy_latest ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
+  auto out = export_skills(**from, lines, eo);
+  if (!out) return fail("skills copy: reading " + (*from)->location(), out.error());
+  auto in = import_skills(**to, lines);  // all or nothing: every record is checked before the first put
+  if (!in) return fail("skills copy: writing " + (*to)->location(), in.error());
+  std::printf("copied %zu records of %zu tasks from %s to %s\n", in->records, out->tasks,
+              printable((*from)->location()).c_str(), printable((*to)->location()).c_str());
+  return 0;
+}
 
 int cmd_skills(const CommandLine& c, SkillsAction action) {
+  if (action == SkillsAction::copy) return cmd_skills_copy(c);
   const bool reading = action != SkillsAction::import_lines;
-  if (reading && !fs::exists(c.skills_db)) return fail("no skill database at '" + c.skills_db.string() + "'");
-  // Listing, showing and exporting never write: they work on a database the user may only read.
-  auto store = SqliteSkillStore::open({.path = c.skills_db.string(), .create_if_missing = !reading, .read_only = reading});
-  if (!store) return fail("opening " + c.skills_db.string(), store.error());
+  std::string where;
+  Result<std::unique_ptr<SkillMemory>> store = make_error(ErrorCode::internal, "not opened");
+  if (reading) {
+    auto locator = memory_of(c.store, c.skills_db, c.strategy);
+    if (!locator) return fail("skills", locator.error());
+    where = to_string(*locator);
+    // Listing, showing and exporting never write: they work on a memory the user may only read.
+    store = open_skill_memory(where, {.create_if_missing = false, .read_only = true});
+  } else {
+    if (c.store.empty() == c.skills_db.empty()) return fail("give the skill memory as --db FILE or --store LOCATOR");
+    auto named = loop::study_store_for(c.store.empty() ? c.skills_db.string() : c.store, {}, c.strategy, 1);
+    if (!named) return fail("skills", named.error());
+    where = *named;
+    store = open_skill_memory(where);
+  }
+  if (!store) return fail("opening " + where, store.error());
   switch (action) {
     case SkillsAction::list: {
       auto ids = (*store)->tasks();
@@ -470,7 +532,7 @@ int cmd_skills(const CommandLine& c, SkillsAction action) {
     case SkillsAction::show: {
       auto s = (*store)->get(c.show_task, c.as_of);
       if (!s) return fail("skills show", s.error());
-      if (!*s) return fail("no skill for task '" + c.show_task + "' in " + c.skills_db.string());
+      if (!*s) return fail("no skill for task '" + c.show_task + "' in " + (*store)->location());
       std::printf("%s\n", to_json(**s).c_str());
       return 0;
     }
@@ -497,6 +559,8 @@ int cmd_skills(const CommandLine& c, SkillsAction action) {
       for (const auto& p : r->problems) std::printf("  line %zu: %s\n", p.line, printable(p.error.describe()).c_str());
       return r->problems.empty() ? 0 : 1;
     }
+    case SkillsAction::copy:
+      break;
   }
   return 0;
 }
@@ -525,15 +589,16 @@ int cmd_demo(CommandLine& c) {
 }
 
 int cmd_train(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
-  StrategiesRun job{split_list(c.strategies), c.out, c.fresh, c.wait, "vireskill train"};
+  StrategiesRun job{split_list(c.strategies), c.out, c.fresh, c.wait, "vireskill train", c.store};
   return run_strategies(job, defs, c.world, c.run, c.model_choice());
 }
 
 int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
-  if (!fs::exists(c.eval_db)) return fail("no skill database at '" + c.eval_db.string() + "'");
-  const bool read_only = !writable(c.eval_db);
-  if (read_only) std::fprintf(stderr, "note: %s is read-only; trial counters are not updated\n", c.eval_db.c_str());
-  auto stack = make_stack("voxposer", c.eval_db, c.run.jobs, {}, read_only);
+  auto memory = memory_of(c.store, c.eval_db, c.strategy);
+  if (!memory) return fail("eval", memory.error());
+  const bool read_only = !writable(*memory);
+  if (read_only) std::fprintf(stderr, "note: %s is read-only; trial counters are not updated\n", memory->path.c_str());
+  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, read_only);
   if (!stack) return fail("eval", stack.error());
   auto r = evaluate(**stack, tasks_of(defs), c.world, c.run);
   if (!r) return fail("eval", r.error());
@@ -562,15 +627,31 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
   lo.holder_description = "vireskill report";
   auto lock = loop::RunDirectoryLock::acquire(c.report_out, lo);
   if (!lock) return fail("output directory", lock.error());
+  // NAME=LOCATOR from --db and --store; a bare postgresql:// URL in --store
+  // stands for the memories of the --strategy list (one schema each).
+  std::vector<std::pair<std::string, std::string>> memories;
   for (const auto& spec : c.report_dbs) {
     const auto eq = spec.find('=');
     if (eq == std::string::npos || eq == 0) return fail("--db takes NAME=PATH, got '" + spec + "'");
-    const fs::path db = spec.substr(eq + 1);
-    if (!fs::exists(db)) return fail("no skill database at '" + db.string() + "'");
-    auto stack = make_stack("voxposer", db, c.run.jobs, {}, !writable(db));
+    memories.emplace_back(spec.substr(0, eq), spec.substr(eq + 1));
+  }
+  for (const auto& spec : c.report_stores) {
+    const auto eq = spec.find('='), colon = spec.find(':');
+    if (eq != std::string::npos && eq > 0 && (colon == std::string::npos || eq < colon)) {
+      memories.emplace_back(spec.substr(0, eq), spec.substr(eq + 1));
+      continue;
+    }
+    for (const auto& name : split_list(c.strategies)) memories.emplace_back(name, spec);
+  }
+  if (memories.empty()) return fail("report: give the memories as --db NAME=PATH or --store [NAME=]LOCATOR");
+  for (const auto& [name, spec] : memories) {
+    const bool file = parse_store_locator(spec).ok() && parse_store_locator(spec)->kind == StoreLocator::Kind::sqlite;
+    auto memory = memory_of(file ? std::string() : spec, file ? fs::path(spec) : fs::path(), name);
+    if (!memory) return fail("report: " + name, memory.error());
+    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, !writable(*memory));
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
-    sr.strategy = spec.substr(0, eq);
+    sr.strategy = name;
     auto r = evaluate(**stack, report.tasks, c.world, c.run);
     if (!r) return fail("report", r.error());
     sr.evaluation = std::move(*r);
@@ -651,20 +732,31 @@ int main(int argc, char** argv) {
                  "strategies (comma-separated): voxposer, retry, reflexion, reflect, vireskill, vireskill-no-transfer")
       ->delimiter(',');
   tr->add_option("--out", c.out, "output directory: <strategy>.db, journals, report.html/json");
-  tr->add_flag("--fresh", c.fresh, "delete earlier databases and journals in --out (default: resume)");
+  tr->add_flag("--fresh", c.fresh, "delete earlier databases and journals in --out (default: resume; a --store is never deleted)");
+  tr->add_option("--store", c.store,
+                 "keep the skill memories in this store instead of <out>/<strategy>.db: postgresql://... (shared "
+                 "by many trainers; one schema per strategy unless the URL names one with schema=), or a SQLite "
+                 "file for one strategy");
   add_tasks(tr);
   add_run(tr);
   add_models(tr);
   add_wait(tr);
 
   auto* ev = app.add_subcommand("eval", "evaluate the snapshots of one skill database (Algorithm 2)");
-  ev->add_option("--db", c.eval_db, "skill database")->required();
+  ev->add_option("--db", c.eval_db, "skill database file");
+  ev->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]");
+  ev->add_option("--strategy", c.strategy, "with a postgresql:// URL without schema=: the strategy whose schema to read");
   add_tasks(ev);
   add_run(ev);
   ev->add_flag("!--no-reuse", c.run.reuse, "evaluate identical skill versions again in every snapshot");
 
   auto* rep = app.add_subcommand("report", "evaluate databases and write a comparison report");
-  rep->add_option("--db", c.report_dbs, "NAME=PATH of a strategy's skill database (repeat)")->required();
+  rep->add_option("--db", c.report_dbs, "NAME=PATH of a strategy's skill database (repeat)");
+  rep->add_option("--store", c.report_stores,
+                  "NAME=LOCATOR of a strategy's memory, or a postgresql:// URL holding the --strategy list's "
+                  "memories (repeat)");
+  rep->add_option("--strategy,-s", c.strategies, "with a bare --store URL: the strategies to report (comma-separated)")
+      ->delimiter(',');
   rep->add_option("--out", c.report_out, "output directory");
   add_tasks(rep);
   add_run(rep);
@@ -672,7 +764,10 @@ int main(int argc, char** argv) {
 
   auto* skills = app.add_subcommand("skills", "inspect, export and import a skill database");
   skills->require_subcommand(1);
-  skills->add_option("--db", c.skills_db, "skill database")->required();
+  skills->add_option("--db", c.skills_db, "skill database file");
+  skills->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]");
+  skills->add_option("--strategy", c.strategy,
+                     "with a postgresql:// URL without schema=: the strategy whose schema to use (default vireskill)");
   auto* sk_list = skills->add_subcommand("list", "every task's versions");
   auto* sk_show = skills->add_subcommand("show", "one task's latest skill (plan and code) as JSON");
   sk_show->add_option("task", c.show_task, "task id")->required();
@@ -683,6 +778,10 @@ int main(int argc, char** argv) {
   auto* sk_import = skills->add_subcommand("import", "read JSON lines written by export");
   sk_import->add_option("file", c.import_file, "input file")->required()->check(CLI::ExistingFile);
   sk_import->add_flag("--partial", c.partial, "import the good lines and list the bad ones");
+  auto* sk_copy = skills->add_subcommand("copy", "copy every version (and trial counters) from one store to another");
+  sk_copy->add_option("from", c.copy_from, "source: a SQLite path or postgresql://...")->required();
+  sk_copy->add_option("to", c.copy_to, "destination (created if missing)")->required();
+  sk_copy->add_flag("--latest", c.copy_latest, "only each task's latest skill");
 
   auto* tasks = app.add_subcommand("tasks", "the task suite");
   tasks->require_subcommand(1);
@@ -712,6 +811,7 @@ int main(int argc, char** argv) {
     const SkillsAction a = *sk_list     ? SkillsAction::list
                            : *sk_show   ? SkillsAction::show
                            : *sk_export ? SkillsAction::export_lines
+                           : *sk_copy   ? SkillsAction::copy
                                         : SkillsAction::import_lines;
     return cmd_skills(c, a);
   }

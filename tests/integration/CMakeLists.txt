@@ -54,6 +54,12 @@ if(TARGET vireskill_mujoco)
             ${CMAKE_CURRENT_BINARY_DIR}/six_strategies)
   set_tests_properties(integration:six_strategies PROPERTIES TIMEOUT 1500 RUN_SERIAL TRUE)
 
+  # Trainers in several processes sharing one PostgreSQL memory (a server of the test's own).
+  add_test(NAME integration:cli_postgres
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_postgres.py $<TARGET_FILE:vireskill_cli>
+            ${VIRESKILL_POSTGRES_SERVER_SCRIPT} ${CMAKE_CURRENT_BINARY_DIR}/cli_postgres)
+  set_tests_properties(integration:cli_postgres PROPERTIES TIMEOUT 600)
+
   # Two runs on one output directory: refused, or waited for with --wait.
   add_test(NAME integration:two_runs_one_directory
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/two_runs_one_directory.sh $<TARGET_FILE:vireskill_cli>
