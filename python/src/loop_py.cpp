@@ -14,6 +14,7 @@
 #include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/report.hpp"
 #include "vireskill/loop/study.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 
@@ -170,9 +171,10 @@ void define_loop(py::module_& m) {
          bool wait, std::shared_ptr<LanguageModel> model, std::optional<ModelConfig> models,
          const lmp::VoxelExecutorConfig& executor, std::optional<py::function> on_iteration,
          std::optional<py::function> on_snapshot, const std::string& title, const Cancel* cancel,
-         const std::string& offline_reflector) {
+         const std::string& offline_reflector, const std::string& store) {
         loop::StudyOptions so;
         so.offline_reflector = offline_reflector;
+        so.store = store;
         so.strategies = std::move(strategies);
         so.out = out;
         so.rounds = rounds;
@@ -198,17 +200,14 @@ void define_loop(py::module_& m) {
       py::arg("tasks"), py::arg("make_environment"), py::arg("strategies"), py::arg("out"), py::arg("rounds"),
       py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"), py::arg("wait"),
       py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"), py::arg("on_snapshot"),
-      py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception");
+      py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception", py::arg("store") = "");
 
   m.def(
       "_evaluate",
       [](const std::vector<Task>& tasks, py::object make_environment, const std::string& store_path, int snapshots,
          int trials, int jobs, std::uint64_t seed, const std::string& journal, const lmp::VoxelExecutorConfig& executor,
          const Cancel* cancel) {
-        SqliteStoreOptions so;
-        so.path = store_path;
-        so.create_if_missing = false;
-        auto store = unwrap(SqliteSkillStore::open(so));
+        auto store = unwrap(open_skill_memory(store_path, {.create_if_missing = false}));
         auto planner = unwrap(planning::OfflinePlanner::create());
         auto exec = unwrap(lmp::VoxelExecutor::create(executor));
         loop::EvaluatorOptions eo;

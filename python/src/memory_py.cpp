@@ -1,4 +1,4 @@
-// The SQLite skill store and the retriever (formula R).
+// The skill stores (SQLite, PostgreSQL) and the retriever (formula R).
 #include <pybind11/stl.h>
 
 #include <fstream>
@@ -6,12 +6,48 @@
 #include "python/src/bindings.hpp"
 #include "vireskill/memory/retriever.hpp"
 #include "vireskill/memory/skill_io.hpp"
+#include "vireskill/memory/postgres_skill_store.hpp"
+#include "vireskill/memory/skill_memory.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
 
 namespace vireskill::python {
 
 void define_memory(py::module_& m) {
-  py::class_<SqliteSkillStore, SkillStore, std::shared_ptr<SqliteSkillStore>>(
+  // The durable stores share SkillMemory: JSON lines, task records, metadata.
+  py::class_<SkillMemory, SkillStore, std::shared_ptr<SkillMemory>>(
+      m, "SkillMemory", "A durable skill store (SQLite or PostgreSQL). Thread-safe.")
+      .def_property_readonly("location", &SkillMemory::location, "Where it lives (a path, or a URL without password).")
+      .def_property_readonly("schema_version", &SkillMemory::schema_version)
+      .def("changes_since",
+           [](SkillMemory& s, std::uint64_t after) {
+             auto c = unwrap(without_gil([&] { return s.changes_since(after); }));
+             return py::make_tuple(c.sequence, c.tasks);
+           },
+           py::arg("after") = 0, "(sequence, tasks put since `after`): the store's change sequence.")
+      .def("set_metadata", [](SkillMemory& s, const std::string& k, const std::string& v) { unwrap(s.set_metadata(k, v)); })
+      .def("metadata", [](SkillMemory& s, const std::string& k) { return unwrap(s.metadata(k)); })
+      .def("export_jsonl",
+           [](SkillMemory& s, const std::string& path, bool latest_only) {
+             std::ofstream out(path, std::ios::binary | std::ios::trunc);
+             if (!out) raise(Error{ErrorCode::io_error, "cannot write '" + path + "'"});
+             ExportOptions o;
+             o.scope = latest_only ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
+             auto r = unwrap(without_gil([&] { return export_skills(s, out, o); }));
+             return r.records;
+           },
+           py::arg("path"), py::arg("latest_only") = false, "Writes JSON lines; returns the number of records.")
+      .def("import_jsonl",
+           [](SkillMemory& s, const std::string& path, bool partial) {
+             std::ifstream in(path, std::ios::binary);
+             if (!in) raise(Error{ErrorCode::not_found, "cannot read '" + path + "'"});
+             ImportOptions o;
+             o.partial = partial;
+             return unwrap(without_gil([&] { return import_skills(s, in, o); })).records;
+           },
+           py::arg("path"), py::arg("partial") = false,
+           "Reads JSON lines (all or nothing unless partial); returns the number of records stored.");
+
+  py::class_<SqliteSkillStore, SkillMemory, std::shared_ptr<SqliteSkillStore>>(
       m, "SqliteSkillStore", "The skill memory in one SQLite file (or ':memory:'). Thread-safe.")
       .def(py::init([](const std::string& path, bool create_if_missing, bool read_only, int busy_timeout_ms) {
              SqliteStoreOptions o;
@@ -22,27 +58,35 @@ void define_memory(py::module_& m) {
              return std::shared_ptr<SqliteSkillStore>(unwrap(SqliteSkillStore::open(o)));
            }),
            py::arg("path"), py::arg("create_if_missing") = true, py::arg("read_only") = false,
-           py::arg("busy_timeout_ms") = 10000)
-      .def("export_jsonl",
-           [](SqliteSkillStore& s, const std::string& path, bool latest_only) {
-             std::ofstream out(path, std::ios::binary | std::ios::trunc);
-             if (!out) raise(Error{ErrorCode::io_error, "cannot write '" + path + "'"});
-             ExportOptions o;
-             o.scope = latest_only ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
-             auto r = unwrap(export_skills(s, out, o));
-             return r.records;
-           },
-           py::arg("path"), py::arg("latest_only") = false, "Writes JSON lines; returns the number of records.")
-      .def("import_jsonl",
-           [](SqliteSkillStore& s, const std::string& path, bool partial) {
-             std::ifstream in(path, std::ios::binary);
-             if (!in) raise(Error{ErrorCode::not_found, "cannot read '" + path + "'"});
-             ImportOptions o;
-             o.partial = partial;
-             return unwrap(import_skills(s, in, o)).records;
-           },
-           py::arg("path"), py::arg("partial") = false,
-           "Reads JSON lines (all or nothing unless partial); returns the number of records stored.");
+           py::arg("busy_timeout_ms") = 10000);
+
+  py::class_<PostgresSkillStore, SkillMemory, std::shared_ptr<PostgresSkillStore>>(
+      m, "PostgresSkillStore",
+      "The skill memory in a PostgreSQL schema, shared by many robots and trainers (docs/memory.md). Thread-safe.")
+      .def(py::init([](const std::string& connection, const std::string& schema, bool create_if_missing,
+                       bool read_only, int reconnect_timeout_ms) {
+             PostgresStoreOptions o;
+             o.connection = connection;
+             o.schema = schema;
+             o.create_if_missing = create_if_missing;
+             o.read_only = read_only;
+             o.reconnect_timeout_ms = reconnect_timeout_ms;
+             return std::shared_ptr<PostgresSkillStore>(
+                 unwrap(without_gil([&] { return PostgresSkillStore::open(o); })));
+           }),
+           py::arg("connection") = "", py::arg("schema") = "vireskill", py::arg("create_if_missing") = true,
+           py::arg("read_only") = false, py::arg("reconnect_timeout_ms") = 30000)
+      .def_property_readonly("schema", &PostgresSkillStore::schema);
+
+  m.def(
+      "open_store",
+      [](const std::string& locator, bool create_if_missing, bool read_only) {
+        return std::shared_ptr<SkillMemory>(unwrap(without_gil([&] {
+          return open_skill_memory(locator, {.create_if_missing = create_if_missing, .read_only = read_only});
+        })));
+      },
+      py::arg("locator"), py::arg("create_if_missing") = true, py::arg("read_only") = false,
+      "Opens a store by locator: a SQLite path, 'sqlite:PATH', or 'postgresql://...[?schema=NAME]'.");
 
   py::class_<RetrievalHit>(m, "RetrievalHit", "A retrieved skill, the rule that chose it and its scores.")
       .def_property_readonly("skill", [](const RetrievalHit& h) { return *h.skill; })

@@ -14,8 +14,12 @@ foreach(t IN LISTS _py_tests)
   add_test(NAME python:${name}
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${t}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-  set_tests_properties(python:${name} PROPERTIES TIMEOUT 600
-    ENVIRONMENT "${_py_env}")
+  set(_env ${_py_env})
+  if(name STREQUAL "test_postgres")  # against ctest's PostgreSQL server
+    list(APPEND _env "VIRESKILL_TEST_POSTGRES=${VIRESKILL_TEST_POSTGRES_URL}")
+    set_tests_properties(python:${name} PROPERTIES FIXTURES_REQUIRED postgres)
+  endif()
+  set_tests_properties(python:${name} PROPERTIES TIMEOUT 600 ENVIRONMENT "${_env}")
 endforeach()
 
 # The checked-in typing stubs match the built extension, and mypy checks user

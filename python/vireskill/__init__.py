@@ -87,6 +87,8 @@ from ._core import (  # noqa: F401 - the public API
     FrameCamera,
     VideoReflector,
     Skill,
+    PostgresSkillStore,
+    SkillMemory,
     SkillStore,
     SkillVersion,
     SnapshotScore,
@@ -101,6 +103,7 @@ from ._core import (  # noqa: F401 - the public API
     Waypoint,
     __version__,
     error_code_names,
+    open_store,
     time_parametrise,
 )
 from . import sim, testing  # noqa: E402,F401 - vireskill.sim, vireskill.testing
@@ -155,6 +158,7 @@ def train(
     progress: bool = False,
     cancel: Optional[Cancel] = None,
     reflector: str = "perception",
+    store: str = "",
 ) -> Report:
     """Trains and evaluates each strategy (Algorithms 1 and 2), as ``vireskill train``.
 
@@ -166,8 +170,11 @@ def train(
     ``reflector="perception"`` (default: from the frames' depth and instance
     masks) or ``"oracle"`` (privileged simulator state).
     ``executor`` is ``"default"``, ``"mujoco"`` (the MuJoCo world's table and
-    gripper) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``,
-    resumable journals and ``report.json`` / ``report.html``; a rerun resumes.
+    gripper) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``
+    (or, with ``store``, the memories in that store: ``postgresql://...`` is
+    shared with other trainers, one schema per strategy unless it names one
+    with ``schema=``), resumable journals and ``report.json`` /
+    ``report.html``; a rerun resumes.
     Callbacks run on worker threads (one at a time). ``progress=True`` shows a
     text progress bar (terminals and notebooks). Ctrl-C or ``cancel.cancel()``
     stops the run within about a second (KeyboardInterrupt / CancelledError);
@@ -181,7 +188,8 @@ def train(
     try:
         return _core_train(
             tasks, make_environment, list(strategies), str(out), rounds, iterations, trials, jobs, seed, fresh,
-            wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel, reflector)
+            wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel, reflector,
+            str(store))
     finally:
         if bar is not None:
             bar.close()
@@ -200,7 +208,8 @@ def evaluate(
     executor: Union[str, ExecutorConfig, None] = None,
     cancel: Optional[Cancel] = None,
 ) -> EvaluationResult:
-    """Scores the skills of one store at each snapshot 1..K over N trials (Algorithm 2); replays only.
+    """Scores the skills of one store (a SQLite path or ``postgresql://...?schema=NAME``) at each
+    snapshot 1..K over N trials (Algorithm 2); replays only.
     With a ``journal`` a stopped evaluation resumes where it stopped."""
     return _core_evaluate(list(tasks), make_environment, str(store), snapshots, trials, jobs, seed, journal,
                           _executor_config(executor), cancel)
