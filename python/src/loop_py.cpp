@@ -108,6 +108,9 @@ void define_loop(py::module_& m) {
       .def_readonly("success", &loop::IterationRecord::success)
       .def_readonly("skill_hash", &loop::IterationRecord::skill_hash)
       .def_readonly("stored_version", &loop::IterationRecord::stored_version)
+      .def_readonly("k", &loop::IterationRecord::k, "The iteration within its round (1-based).")
+      .def_readonly("from_memory", &loop::IterationRecord::from_memory,
+                    "The round started from a stored skill and this is still it.")
       .def_readonly("diagnosis", &loop::IterationRecord::diagnosis)
       .def_readonly("seconds", &loop::IterationRecord::seconds)
       .def_readonly("planner_calls", &loop::IterationRecord::planner_calls)
@@ -171,10 +174,12 @@ void define_loop(py::module_& m) {
          bool wait, std::shared_ptr<LanguageModel> model, std::optional<ModelConfig> models,
          const lmp::VoxelExecutorConfig& executor, std::optional<py::function> on_iteration,
          std::optional<py::function> on_snapshot, const std::string& title, const Cancel* cancel,
-         const std::string& offline_reflector, const std::string& store) {
+         const std::string& offline_reflector, const std::string& store, int train_until, bool evaluate) {
         loop::StudyOptions so;
         so.offline_reflector = offline_reflector;
         so.store = store;
+        so.train_until = train_until;
+        so.evaluate = evaluate;
         so.strategies = std::move(strategies);
         so.out = out;
         so.rounds = rounds;
@@ -200,7 +205,16 @@ void define_loop(py::module_& m) {
       py::arg("tasks"), py::arg("make_environment"), py::arg("strategies"), py::arg("out"), py::arg("rounds"),
       py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"), py::arg("wait"),
       py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"), py::arg("on_snapshot"),
-      py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception", py::arg("store") = "");
+      py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception", py::arg("store") = "",
+      py::arg("train_until") = 0, py::arg("evaluate") = true);
+
+  m.def(
+      "study_store_for",
+      [](const std::string& store, const std::string& out, const std::string& strategy, std::size_t strategies) {
+        return unwrap(loop::study_store_for(store, out, strategy, strategies));
+      },
+      py::arg("store"), py::arg("out"), py::arg("strategy"), py::arg("strategies"),
+      "The store locator of one strategy of a study (a postgresql:// URL without schema=: the strategy's schema).");
 
   m.def(
       "_evaluate",

@@ -15,7 +15,7 @@ foreach(t IN LISTS _py_tests)
     COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${t}
     WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
   set(_env ${_py_env})
-  if(name STREQUAL "test_postgres")  # against ctest's PostgreSQL server
+  if(name STREQUAL "test_postgres" OR name STREQUAL "test_distributed")  # against ctest's PostgreSQL server
     list(APPEND _env "VIRESKILL_TEST_POSTGRES=${VIRESKILL_TEST_POSTGRES_URL}")
     set_tests_properties(python:${name} PROPERTIES FIXTURES_REQUIRED postgres)
   endif()

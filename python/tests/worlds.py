@@ -94,3 +94,26 @@ class TableWorld(vireskill.Environment):
                 support = max(support, ohi[2])
         height = hi[2] - lo[2]
         lo[2], hi[2] = support, support + height
+
+
+def mujoco_world():
+    """The MuJoCo world at a small camera size: a picklable factory for Dask workers."""
+    return vireskill.sim.MujocoEnvironment(image_width=64, image_height=64, frame_rate_hz=2.0)
+
+
+class DieOnce:
+    """An environment factory that kills its worker process the first time it
+    is called for `task_id` (a marker file remembers), then builds the MuJoCo
+    world: a worker lost in the middle of a unit."""
+
+    def __init__(self, marker: str) -> None:
+        self.marker = marker
+
+    def __call__(self):
+        import os
+
+        if not os.path.exists(self.marker):
+            with open(self.marker, "w") as f:
+                f.write(str(os.getpid()))
+            os._exit(9)
+        return mujoco_world()

@@ -14,6 +14,7 @@ ExampleSource retriever_examples(Retriever& retriever, int k, double task_thresh
     q.task_threshold = task_threshold;
     q.skill_transfer = request.transfer;
     q.other_tasks_as_of = request.other_tasks_as_of;
+    q.own_task_as_of = request.other_tasks_as_of;  // the same memory P_{i-1}, own task included
     auto hits = retriever.retrieve(q);
     if (!hits) return hits.error();
     return to_examples(*hits);

@@ -84,6 +84,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     to.jobs = o.jobs;
     to.journal = o.resume ? journal : std::filesystem::path();
     to.control = o.control;
+    to.until_iteration = o.train_until;
     if (o.on_iteration) to.on_iteration = [&](const IterationRecord& r) { o.on_iteration(name, r); };
     auto t0 = Clock::now();
     auto trained = Trainer(parts, (*stack)->strategy, to).run(tasks);
@@ -92,6 +93,11 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     run.training_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     planner.take();  // training's planner use is in its journaled records (StrategyRun::training_planner_calls)
     if (!run.training.complete) return make_error(ErrorCode::cancelled, "training " + name + " was stopped");
+    const bool partial = o.train_until > 0 && o.train_until < o.rounds * o.iterations;
+    if (!o.evaluate || partial) {
+      report.runs.push_back(std::move(run));
+      continue;
+    }
 
     EvaluatorOptions eo;
     eo.snapshots = o.rounds * o.iterations;

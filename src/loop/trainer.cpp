@@ -132,6 +132,7 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
   if (auto v = validate(strategy_); !v) return v.error();
   if (options_.rounds < 1 || options_.iterations_per_round < 1 || options_.jobs < 1)
     return invalid("rounds, iterations_per_round and jobs must be >= 1");
+  if (options_.until_iteration < 0) return invalid("until_iteration must be >= 0");
   std::set<TaskId> ids;
   for (const auto& t : tasks) {
     if (t.id.empty()) return invalid("a task has an empty id");
@@ -162,6 +163,8 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
   detail::EnvironmentPool pool(parts_.make_environment, options_.jobs);
   for (int round = 1; round <= options_.rounds && result.complete; ++round) {
     for (int k = 1; k <= options_.iterations_per_round && result.complete; ++k) {
+      if (options_.until_iteration > 0 && (round - 1) * options_.iterations_per_round + k > options_.until_iteration)
+        break;
       auto r = detail::for_each_task(tasks.size(), pool, [&](std::size_t i, Environment& env) {
         return run_iteration(tasks[i], round, k, env, states[i]);
       });

@@ -820,8 +820,7 @@ constexpr std::size_t kBatch = 4096;  // texts per array parameter: bounded mess
 Result<std::vector<std::optional<Embedding>>> PostgresSkillStore::load_embeddings(const std::string& embedder,
                                                                                   int dimension,
                                                                                   std::span<const std::string> texts) {
-  if (embedder.empty()) return make_error(ErrorCode::invalid_argument, "empty embedder name");
-  if (dimension < 1) return make_error(ErrorCode::invalid_argument, "embedding dimension must be >= 1");
+  if (auto r = md::check_embedder(embedder, dimension); !r) return std::move(r).error();
   Impl& d = *impl_;
   return d.guarded([&]() -> Result<std::vector<std::optional<Embedding>>> {
     return d.run(Impl::Tx::read, true, [&]() -> Result<std::vector<std::optional<Embedding>>> {
@@ -838,11 +837,7 @@ Result<std::vector<std::optional<Embedding>>> PostgresSkillStore::load_embedding
         for (int r = 0; r < rows.size(); ++r) {
           const std::size_t i = b + static_cast<std::size_t>(rows.integer(r, 0) - 1);
           const long long dim = rows.integer(r, 1);
-          if (dim != dimension)
-            return make_error(ErrorCode::version_mismatch,
-                              "embeddings stored under '" + embedder + "' have dimension " + std::to_string(dim) +
-                                  ", but the embedder now has dimension " + std::to_string(dimension) +
-                                  "; two embedders share one name");
+          if (dim != dimension) return md::stored_dimension_differs(embedder, dim, dimension, false);
           std::size_t n = 0;
           const char* hex = rows.raw(r, 2, n);
           if (i >= e || !unhex_bytea(hex, n, bytes) || bytes.size() != static_cast<std::size_t>(dim) * 4)
@@ -860,15 +855,7 @@ Result<std::vector<std::optional<Embedding>>> PostgresSkillStore::load_embedding
 Result<void> PostgresSkillStore::save_embeddings(const std::string& embedder, int dimension,
                                                  std::span<const std::string> texts,
                                                  std::span<const Embedding> vectors) {
-  if (embedder.empty()) return make_error(ErrorCode::invalid_argument, "empty embedder name");
-  if (dimension < 1) return make_error(ErrorCode::invalid_argument, "embedding dimension must be >= 1");
-  if (texts.size() != vectors.size())
-    return make_error(ErrorCode::invalid_argument, std::to_string(texts.size()) + " texts but " +
-                                                       std::to_string(vectors.size()) + " vectors");
-  for (const auto& v : vectors)
-    if (static_cast<int>(v.size()) != dimension)
-      return make_error(ErrorCode::invalid_argument, "a vector has dimension " + std::to_string(v.size()) +
-                                                         ", expected " + std::to_string(dimension));
+  if (auto r = md::check_vectors(embedder, dimension, texts, vectors); !r) return r;
   Impl& d = *impl_;
   return d.guarded([&]() -> Result<void> {
     d.require_writable();
@@ -876,10 +863,7 @@ Result<void> PostgresSkillStore::save_embeddings(const std::string& embedder, in
       {
         auto rows = d.query("SELECT dimension FROM embeddings WHERE embedder = $1 LIMIT 1", {embedder});
         if (rows.size() > 0 && rows.integer(0, 0) != dimension)
-          return make_error(ErrorCode::version_mismatch, "embeddings stored under '" + embedder + "' have dimension " +
-                                                             rows.text(0, 0) +
-                                                             "; refusing to add vectors of dimension " +
-                                                             std::to_string(dimension));
+          return md::stored_dimension_differs(embedder, rows.integer(0, 0), dimension, true);
       }
       // One row per text (the last vector given wins), rows locked in text order.
       std::map<std::string, const Embedding*> latest;

@@ -503,11 +503,12 @@ Result<std::vector<RetrievalHit>> Retriever::retrieve(const RetrievalQuery& q) {
     if (!e.skill) continue;
     const bool own = e.task == own_task;
     if ((own && q.exclude_current_task) || (!own && !q.skill_transfer)) continue;
-    // One version per task: the own task's latest; another task's latest, or
-    // the one current at other_tasks_as_of.
-    if (own || !q.other_tasks_as_of) {
+    // One version per task: the one current at the iteration asked for
+    // (own_task_as_of, other_tasks_as_of), else the task's latest.
+    const std::optional<int>& as_of = own ? q.own_task_as_of : q.other_tasks_as_of;
+    if (!as_of) {
       if (e.valid_until != INT_MAX) continue;
-    } else if (e.valid_from > *q.other_tasks_as_of || e.valid_until <= *q.other_tasks_as_of) {
+    } else if (e.valid_from > *as_of || e.valid_until <= *as_of) {
       continue;
     }
     if (by_task && e.has_desc) {

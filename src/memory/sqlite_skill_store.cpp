@@ -652,9 +652,13 @@ Result<StoreChanges> SqliteSkillStore::changes_since(std::uint64_t after) {
         if (st.step()) out.sequence = static_cast<std::uint64_t>(st.integer(0));
       }
       if (out.sequence <= after) return out;
-      auto st = d.sql("SELECT DISTINCT task_id FROM puts WHERE seq > ?1 ORDER BY task_id");
+      // A range of the rowid, deduplicated here: with DISTINCT or ORDER BY,
+      // SQLite may walk the whole (task_id, ...) index instead.
+      auto st = d.sql("SELECT task_id FROM puts WHERE seq > ?1");
       st.bind(1, static_cast<long long>(std::min<std::uint64_t>(after, LLONG_MAX)));
       while (st.step()) out.tasks.push_back(st.text(0));
+      std::sort(out.tasks.begin(), out.tasks.end());
+      out.tasks.erase(std::unique(out.tasks.begin(), out.tasks.end()), out.tasks.end());
       return out;
     });
   });
@@ -746,8 +750,7 @@ Result<void> SqliteSkillStore::check_integrity() {
 Result<std::vector<std::optional<Embedding>>> SqliteSkillStore::load_embeddings(const std::string& embedder,
                                                                                 int dimension,
                                                                                 std::span<const std::string> texts) {
-  if (embedder.empty()) return make_error(ErrorCode::invalid_argument, "empty embedder name");
-  if (dimension < 1) return make_error(ErrorCode::invalid_argument, "embedding dimension must be >= 1");
+  if (auto r = md::check_embedder(embedder, dimension); !r) return std::move(r).error();
   Impl& d = *impl_;
   return d.guarded([&]() -> Result<std::vector<std::optional<Embedding>>> {
     return d.transaction(false, [&]() -> Result<std::vector<std::optional<Embedding>>> {
@@ -759,11 +762,7 @@ Result<std::vector<std::optional<Embedding>>> SqliteSkillStore::load_embeddings(
         st.bind(1, texts[i]).bind(2, embedder);
         if (!st.step()) continue;
         const long long dim = st.integer(0);
-        if (dim != dimension)
-          return make_error(ErrorCode::version_mismatch,
-                            "embeddings stored under '" + embedder + "' have dimension " + std::to_string(dim) +
-                                ", but the embedder now has dimension " + std::to_string(dimension) +
-                                "; two embedders share one name");
+        if (dim != dimension) return md::stored_dimension_differs(embedder, dim, dimension, false);
         std::size_t size = 0;
         const void* blob = st.blob(1, size);
         if (size != static_cast<std::size_t>(dim) * 4)
@@ -780,15 +779,7 @@ Result<std::vector<std::optional<Embedding>>> SqliteSkillStore::load_embeddings(
 Result<void> SqliteSkillStore::save_embeddings(const std::string& embedder, int dimension,
                                                std::span<const std::string> texts,
                                                std::span<const Embedding> vectors) {
-  if (embedder.empty()) return make_error(ErrorCode::invalid_argument, "empty embedder name");
-  if (dimension < 1) return make_error(ErrorCode::invalid_argument, "embedding dimension must be >= 1");
-  if (texts.size() != vectors.size())
-    return make_error(ErrorCode::invalid_argument, std::to_string(texts.size()) + " texts but " +
-                                                       std::to_string(vectors.size()) + " vectors");
-  for (const auto& v : vectors)
-    if (static_cast<int>(v.size()) != dimension)
-      return make_error(ErrorCode::invalid_argument, "a vector has dimension " + std::to_string(v.size()) +
-                                                         ", expected " + std::to_string(dimension));
+  if (auto r = md::check_vectors(embedder, dimension, texts, vectors); !r) return r;
   Impl& d = *impl_;
   return d.guarded([&]() -> Result<void> {
     d.require_writable();
@@ -797,10 +788,7 @@ Result<void> SqliteSkillStore::save_embeddings(const std::string& embedder, int 
         auto st = d.sql("SELECT dimension FROM embeddings WHERE embedder = ?1 LIMIT 1");
         st.bind(1, embedder);
         if (st.step() && st.integer(0) != dimension)
-          return make_error(ErrorCode::version_mismatch,
-                            "embeddings stored under '" + embedder + "' have dimension " +
-                                std::to_string(st.integer(0)) + "; refusing to add vectors of dimension " +
-                                std::to_string(dimension));
+          return md::stored_dimension_differs(embedder, st.integer(0), dimension, true);
       }
       for (std::size_t i = 0; i < texts.size(); ++i) {
         const long long tid = d.text_id(texts[i]);

@@ -60,6 +60,33 @@ Result<std::map<std::string, std::string>> metadata_from_json(const TaskId& task
 
 std::string metadata_to_json(const std::map<std::string, std::string>& metadata) { return dump(json(metadata)); }
 
+Result<void> check_embedder(const std::string& embedder, int dimension) {
+  if (embedder.empty()) return make_error(ErrorCode::invalid_argument, "empty embedder name");
+  if (dimension < 1) return make_error(ErrorCode::invalid_argument, "embedding dimension must be >= 1");
+  return ok();
+}
+
+Result<void> check_vectors(const std::string& embedder, int dimension, std::span<const std::string> texts,
+                           std::span<const Embedding> vectors) {
+  if (auto r = check_embedder(embedder, dimension); !r) return r;
+  if (texts.size() != vectors.size())
+    return make_error(ErrorCode::invalid_argument, std::to_string(texts.size()) + " texts but " +
+                                                       std::to_string(vectors.size()) + " vectors");
+  for (const auto& v : vectors)
+    if (static_cast<int>(v.size()) != dimension)
+      return make_error(ErrorCode::invalid_argument, "a vector has dimension " + std::to_string(v.size()) +
+                                                         ", expected " + std::to_string(dimension));
+  return ok();
+}
+
+Error stored_dimension_differs(const std::string& embedder, long long stored, int wanted, bool saving) {
+  const std::string head = "embeddings stored under '" + embedder + "' have dimension " + std::to_string(stored);
+  return make_error(ErrorCode::version_mismatch,
+                    saving ? head + "; refusing to add vectors of dimension " + std::to_string(wanted)
+                           : head + ", but the embedder now has dimension " + std::to_string(wanted) +
+                                 "; two embedders share one name");
+}
+
 std::string pack_vector(const Embedding& v) {
   std::string blob(v.size() * 4, '\0');
   for (std::size_t i = 0; i < v.size(); ++i) {

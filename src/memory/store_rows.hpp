@@ -3,6 +3,7 @@
 // keep, decoded back with typed errors, and embeddings as float32 bytes.
 #include <cstddef>
 #include <map>
+#include <span>
 #include <string>
 
 #include "vireskill/core/error.hpp"
@@ -27,6 +28,13 @@ Result<Skill> skill_from_columns(const std::string& task_id, const std::string& 
 /// A metadata map stored as a JSON object of strings (corrupt_data otherwise).
 Result<std::map<std::string, std::string>> metadata_from_json(const TaskId& task, const std::string& json_text);
 std::string metadata_to_json(const std::map<std::string, std::string>& metadata);
+
+/// The EmbeddingCache argument checks every store makes (invalid_argument).
+Result<void> check_embedder(const std::string& embedder, int dimension);
+Result<void> check_vectors(const std::string& embedder, int dimension, std::span<const std::string> texts,
+                           std::span<const Embedding> vectors);
+/// version_mismatch: vectors stored under `embedder` have another dimension.
+Error stored_dimension_differs(const std::string& embedder, long long stored, int wanted, bool saving);
 
 /// Vectors as float32 little-endian bytes, on every platform.
 std::string pack_vector(const Embedding& v);

@@ -29,3 +29,8 @@ if(TARGET bench_capi)
     set_target_properties(bench_capi PROPERTIES EXCLUDE_FROM_ALL ON)
   endif()
 endif()
+# The PostgreSQL store's suite starts a server of its own with the tests' script.
+if(TARGET bench_postgres)
+  target_compile_definitions(bench_postgres PRIVATE
+    VIRESKILL_POSTGRES_SERVER_SCRIPT="${PROJECT_SOURCE_DIR}/tests/support/postgres_server.sh")
+endif()

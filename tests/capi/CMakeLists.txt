@@ -19,6 +19,16 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/parts_runs)
 add_test(NAME capi:parts COMMAND capi_test_parts ${CMAKE_CURRENT_BINARY_DIR}/parts_runs)
 set_tests_properties(capi:parts PROPERTIES TIMEOUT 300)
 
+# The store by PostgreSQL URL, against ctest's test server.
+add_executable(capi_test_postgres test_capi_postgres.c)
+set_target_properties(capi_test_postgres PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(capi_test_postgres PRIVATE -Wall -Wextra -Werror -pedantic)
+target_link_libraries(capi_test_postgres PRIVATE vireskill::c)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/postgres_runs)
+add_test(NAME capi:postgres COMMAND capi_test_postgres ${CMAKE_CURRENT_BINARY_DIR}/postgres_runs)
+set_tests_properties(capi:postgres PROPERTIES TIMEOUT 120)
+vireskill_requires_postgres(capi:postgres)
+
 # The header compiles on its own — nothing but itself and the C library —
 # as strict C11 and as C++: at build time (its macros used from C) and as a
 # ctest that compiles the bare header file.

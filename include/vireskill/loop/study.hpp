@@ -50,6 +50,12 @@ struct StudyOptions {
   /// (study_store_for). `fresh` never deletes anything in it: a shared
   /// memory is not this study's to wipe.
   std::string store{};
+  /// Train only the iterations numbered <= this (0: all) and, when that is
+  /// not every iteration, evaluate nothing: the work unit of an outside
+  /// scheduler, resumed from the journals in `out` (vireskill.distributed).
+  int train_until = 0;
+  /// false: train only (no evaluation, the report has no evaluation).
+  bool evaluate = true;
 };
 
 /// The store locator of one strategy of a study given `store`: a PostgreSQL

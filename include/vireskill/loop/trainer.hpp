@@ -110,6 +110,11 @@ struct TrainerOptions {
   /// Called after each iteration (serialised; from worker threads).
   std::function<void(const IterationRecord&)> on_iteration;
   CallControl control;
+  /// Run only the iterations numbered <= this (global, 1-based; 0: all), e.g.
+  /// one iteration at a time under an outside scheduler (vireskill.distributed
+  /// runs each task's iteration i as a unit, resumed from its journal). The
+  /// result is then `complete` when those iterations ran.
+  int until_iteration = 0;
 };
 
 struct TrainingResult {

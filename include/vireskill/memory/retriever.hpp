@@ -60,8 +60,11 @@ struct RetrievalQuery {
   /// Other tasks' skills as of this training iteration (their version
   /// current at it; tasks with none yet are left out), so parallel workers
   /// see the same memory whatever order they finish in. nullopt: latest.
-  /// The own task always uses its latest skill.
   std::optional<int> other_tasks_as_of{};
+  /// The own task's skill as of this iteration; nullopt: its latest. The
+  /// loop sets it with other_tasks_as_of: a retried or resumed iteration then
+  /// reads what its first attempt read, even after that attempt's put.
+  std::optional<int> own_task_as_of{};
 };
 
 struct RetrievalHit {

@@ -1,5 +1,6 @@
 #pragma once
 // Helpers shared by the memory tests: temporary files and small skills.
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -31,6 +32,12 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+/// Waits for a forked child; true when it exited with status 0.
+inline bool exited_cleanly(pid_t pid) {
+  int status = 0;
+  return ::waitpid(pid, &status, 0) == pid && WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
 
 inline Skill make_skill(const std::string& task, std::vector<std::string> lines, const std::string& description = "") {
   Skill s;

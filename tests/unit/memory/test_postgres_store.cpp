@@ -143,11 +143,7 @@ TEST_CASE("postgres store: the schema's version guards the data", "[memory][post
         ::_exit(s && (*s)->put(make_skill("t", {"open gripper"}), 1).ok() ? 0 : 1);
       }
     }
-    for (pid_t k : kids) {
-      int status = 0;
-      ::waitpid(k, &status, 0);
-      CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 0));
-    }
+    for (pid_t k : kids) CHECK(test::exited_cleanly(k));
     auto store = open_ok(options_for(schema));
     CHECK(store->history("t")->size() == 1);  // the same content thrice: one version
   }
@@ -374,11 +370,7 @@ TEST_CASE("postgres store: 4 processes x 200 puts and trials on the same tasks",
       ::_exit(0);
     }
   }
-  for (pid_t k : kids) {
-    int status = 0;
-    ::waitpid(k, &status, 0);
-    CHECK((WIFEXITED(status) && WEXITSTATUS(status) == 0));
-  }
+  for (pid_t k : kids) CHECK(test::exited_cleanly(k));
   auto store = open_ok(options_for(schema));
   std::set<std::string> lines;
   for (int t = 0; t < kTasks; ++t) {

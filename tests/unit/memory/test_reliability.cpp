@@ -169,12 +169,7 @@ TEST_CASE("sqlite store: two processes writing and reading concurrently lose not
       ::_exit(0);
     }
   }
-  for (pid_t pid : children) {
-    int status = 0;
-    ::waitpid(pid, &status, 0);
-    CHECK(WIFEXITED(status));
-    CHECK(WEXITSTATUS(status) == 0);
-  }
+  for (pid_t pid : children) CHECK(vireskill::test::exited_cleanly(pid));
   auto store = SqliteSkillStore::open({.path = path});
   REQUIRE(store.ok());
   REQUIRE((*store)->check_integrity().ok());
