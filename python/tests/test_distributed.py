@@ -63,7 +63,8 @@ def reference(tmp_path_factory):
 def cluster():
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as c:
         with Client(c) as client:
             yield client
 
@@ -123,10 +124,11 @@ def test_the_scheduler_gone_then_continued(reference, tmp_path):
     port = free_port()
     env = dict(os.environ)
     scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
-                                  "--port", str(port), "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                                  "--port", str(port), "--no-dashboard", "--dashboard-address", "127.0.0.1:0"], env=env, stdout=subprocess.DEVNULL,
                                  stderr=subprocess.DEVNULL)
     worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", "tcp://127.0.0.1:%d" % port,
-                               "--nthreads", "1", "--no-dashboard"], env=env, stdout=subprocess.DEVNULL,
+                               "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1",
+                               "--dashboard-address", "127.0.0.1:0"], env=env, stdout=subprocess.DEVNULL,
                               stderr=subprocess.DEVNULL)
     out = str(tmp_path / "out")
     try:
@@ -149,7 +151,8 @@ def test_the_scheduler_gone_then_continued(reference, tmp_path):
             p.wait()
     stored = memory(url)  # readable, and what the finished units stored
     # A new cluster continues the study from the journals and the store.
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as c:
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as c:
         with Client(c) as client:
             report = vireskill.distributed.train(tasks(), mujoco_world, client=client, store=url, out=out,
                                                  **SETTINGS)
