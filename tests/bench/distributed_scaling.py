@@ -29,33 +29,40 @@ def records(report):
     return [(r.task, r.iteration, r.success, r.skill_hash, r.action) for run in report.runs for r in run.records]
 
 
-server = "/tmp/vireskill-scaling-pg-%d" % os.getpid()
-subprocess.run([server_script, "start", server], check=True, stdout=subprocess.DEVNULL)
-try:
-    url = "postgresql:///vireskill_test?host=%s/socket&user=vireskill" % server
-    tasks = vireskill.sim.tasks()[:n_tasks]
-    rows = []
-    with tempfile.TemporaryDirectory() as scratch:
-        t0 = time.perf_counter()
-        single = vireskill.train(tasks, mujoco_world, out=os.path.join(scratch, "single"), store=url + "&schema=single",
-                                 **settings)
-        rows.append(("one process, vireskill.train", time.perf_counter() - t0))
-        for workers in (1, 2):
-            with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                              dashboard_address=None) as c:
-                with Client(c) as client:
-                    t0 = time.perf_counter()
-                    report = vireskill.distributed.train(tasks, mujoco_world, client=client,
-                                                         store=url + "&schema=w%d" % workers,
-                                                         out=os.path.join(scratch, "w%d" % workers), **settings)
-                    rows.append(("%d worker%s" % (workers, "" if workers == 1 else "s"), time.perf_counter() - t0))
-            assert records(report) == records(single), "the distributed run differs from the single-process one"
-    print("# %d MuJoCo tasks x 1 round x %d iterations, 2 trials; %d cores; load %s" %
-          (n_tasks, iterations, os.cpu_count(), open("/proc/loadavg").read().split()[:3]))
-    print("| workers | wall time | speed-up over 1 worker |")
-    print("|---|---|---|")
-    for name, seconds in rows:
-        print("| %s | %.1f s | %s |" % (name, seconds, "—" if name.startswith("one") else "%.2f×" % (rows[1][1] / seconds)))
-    print("records identical in all three runs")
-finally:
-    subprocess.run([server_script, "stop", server], check=False, stdout=subprocess.DEVNULL)
+def main():
+    # Dask's worker processes are spawned and import this file again: only the
+    # parent may run the study (hence main() and the guard below).
+    server = "/tmp/vireskill-scaling-pg-%d" % os.getpid()
+    subprocess.run([server_script, "start", server], check=True, stdout=subprocess.DEVNULL)
+    try:
+        url = "postgresql:///vireskill_test?host=%s/socket&user=vireskill" % server
+        tasks = vireskill.sim.tasks()[:n_tasks]
+        rows = []
+        with tempfile.TemporaryDirectory() as scratch:
+            t0 = time.perf_counter()
+            single = vireskill.train(tasks, mujoco_world, out=os.path.join(scratch, "single"), store=url + "&schema=single",
+                                     **settings)
+            rows.append(("one process, vireskill.train", time.perf_counter() - t0))
+            for workers in (1, 2):
+                with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as c:
+                    with Client(c) as client:
+                        t0 = time.perf_counter()
+                        report = vireskill.distributed.train(tasks, mujoco_world, client=client,
+                                                             store=url + "&schema=w%d" % workers,
+                                                             out=os.path.join(scratch, "w%d" % workers), **settings)
+                        rows.append(("%d worker%s" % (workers, "" if workers == 1 else "s"), time.perf_counter() - t0))
+                assert records(report) == records(single), "the distributed run differs from the single-process one"
+        print("# %d MuJoCo tasks x 1 round x %d iterations, 2 trials; %d cores; load %s" %
+              (n_tasks, iterations, os.cpu_count(), open("/proc/loadavg").read().split()[:3]))
+        print("| workers | wall time | speed-up over 1 worker |")
+        print("|---|---|---|")
+        for name, seconds in rows:
+            print("| %s | %.1f s | %s |" % (name, seconds, "—" if name.startswith("one") else "%.2f×" % (rows[1][1] / seconds)))
+        print("records identical in all three runs")
+    finally:
+        subprocess.run([server_script, "stop", server], check=False, stdout=subprocess.DEVNULL)
+
+
+if __name__ == "__main__":
+    main()
