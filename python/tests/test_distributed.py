@@ -161,3 +161,18 @@ def test_the_scheduler_gone_then_continued(reference, tmp_path):
     assert memory(url) == ref_memory
     for task, versions in stored.items():  # nothing stored before the loss went missing
         assert [v[:3] for v in versions] == [v[:3] for v in ref_memory[task]][:len(versions)]
+
+
+def test_evaluate_on_the_cluster_equals_one_process(reference, cluster):
+    url = store_url("single")  # the reference's memory: evaluating it again counts no trial twice (keyed)
+    before = memory(url)
+    kwargs = dict(store=url, snapshots=3, trials=2, seed=7, executor="mujoco")
+    spread = vireskill.distributed.evaluate(tasks(), mujoco_world, client=cluster, **kwargs)
+    local = vireskill.evaluate(tasks(), mujoco_world, **kwargs)
+
+    def scores(result):
+        return [(s.task, s.snapshot, s.has_skill, s.successes, s.trials) for s in result.scores]
+
+    assert spread.complete and scores(spread) == scores(local)
+    assert spread.learning_curve() == local.learning_curve() == reference[0].runs[0].evaluation.learning_curve()
+    assert memory(url) == before

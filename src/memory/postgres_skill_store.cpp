@@ -407,16 +407,7 @@ struct PostgresSkillStore::Impl {
 
   template <class F>
   auto guarded(F&& f) -> decltype(f()) {
-    std::lock_guard lock(mutex);
-    try {
-      return f();
-    } catch (const PgError& e) {
-      return e.error;
-    } catch (const std::bad_alloc&) {
-      return make_error(ErrorCode::internal, "out of memory in the PostgreSQL skill store");
-    } catch (const std::exception& e) {
-      return make_error(ErrorCode::internal, std::string("PostgreSQL skill store: ") + e.what());
-    }
+    return md::guarded_call<PgError>(mutex, "PostgreSQL skill store", std::forward<F>(f));
   }
 
   void require_writable() const {

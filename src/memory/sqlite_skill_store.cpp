@@ -271,16 +271,7 @@ struct SqliteSkillStore::Impl {
   // Every public entry point: lock, run, turn thrown DbErrors into values.
   template <class F>
   auto guarded(F&& f) -> decltype(f()) {
-    std::lock_guard lock(mutex);
-    try {
-      return f();
-    } catch (const DbError& e) {
-      return e.error;
-    } catch (const std::bad_alloc&) {
-      return make_error(ErrorCode::internal, "out of memory in the SQLite skill store");
-    } catch (const std::exception& e) {
-      return make_error(ErrorCode::internal, std::string("SQLite skill store: ") + e.what());
-    }
+    return md::guarded_call<DbError>(mutex, "SQLite skill store", std::forward<F>(f));
   }
 
   void require_writable() const {

@@ -3,6 +3,8 @@
 // keep, decoded back with typed errors, and embeddings as float32 bytes.
 #include <cstddef>
 #include <map>
+#include <mutex>
+#include <new>
 #include <span>
 #include <string>
 
@@ -35,6 +37,23 @@ Result<void> check_vectors(const std::string& embedder, int dimension, std::span
                            std::span<const Embedding> vectors);
 /// version_mismatch: vectors stored under `embedder` have another dimension.
 Error stored_dimension_differs(const std::string& embedder, long long stored, int wanted, bool saving);
+
+/// A store's public entry point: `f` under the store's mutex, with the
+/// store's own exception type `Thrown` (it has `.error`) and any other
+/// exception turned into an Error value.
+template <class Thrown, class F>
+auto guarded_call(std::mutex& mutex, const char* store, F&& f) -> decltype(f()) {
+  std::lock_guard lock(mutex);
+  try {
+    return f();
+  } catch (const Thrown& e) {
+    return e.error;
+  } catch (const std::bad_alloc&) {
+    return make_error(ErrorCode::internal, std::string("out of memory in the ") + store);
+  } catch (const std::exception& e) {
+    return make_error(ErrorCode::internal, std::string(store) + ": " + e.what());
+  }
+}
 
 /// Vectors as float32 little-endian bytes, on every platform.
 std::string pack_vector(const Embedding& v);
