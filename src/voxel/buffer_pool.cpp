@@ -1,5 +1,8 @@
 #include "vireskill/voxel/buffer_pool.hpp"
 
+#include <sys/mman.h>
+
+#include <cstdint>
 #include <mutex>
 #include <utility>
 #include <vector>
@@ -7,7 +10,48 @@
 namespace vireskill::voxel_pool {
 namespace {
 
-constexpr std::align_val_t kAlign{64};
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
+#ifndef MADV_POPULATE_WRITE
+#define MADV_POPULATE_WRITE 23  // Linux 5.14; older kernels say EINVAL and pages are touched instead
+#endif
+
+constexpr std::size_t kPage = 4096;
+
+// Blocks of a huge page or more are whole huge pages; smaller ones whole pages.
+std::size_t mapped_size(std::size_t bytes) {
+  const std::size_t unit = bytes >= kHugePage ? kHugePage : kPage;
+  return (bytes + unit - 1) / unit * unit;
+}
+
+void populate(char* block, std::size_t len) {
+  if (::madvise(block, len, MADV_POPULATE_WRITE) != 0)
+    for (std::size_t off = 0; off < len; off += kPage) block[off] = 0;  // the kernel's zero page is not enough
+}
+
+// A fresh block: 2 MiB-aligned (so THP can back it), huge pages asked for,
+// and every page mapped and zeroed now rather than at first touch.
+void* map_block(std::size_t bytes) {
+  const std::size_t len = mapped_size(bytes);
+  if (bytes < kHugePage) {
+    void* raw = ::mmap(nullptr, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (raw == MAP_FAILED) throw std::bad_alloc();
+    populate(static_cast<char*>(raw), len);
+    return raw;
+  }
+  void* raw = ::mmap(nullptr, len + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  const auto start = reinterpret_cast<std::uintptr_t>(raw);
+  const std::uintptr_t aligned = (start + kHugePage - 1) & ~(kHugePage - 1);
+  if (aligned > start) ::munmap(raw, aligned - start);
+  const std::uintptr_t end = aligned + len, raw_end = start + len + kHugePage;
+  if (raw_end > end) ::munmap(reinterpret_cast<void*>(end), raw_end - end);
+  auto* block = reinterpret_cast<char*>(aligned);
+  (void)::madvise(block, len, MADV_HUGEPAGE);
+  populate(block, len);
+  return block;
+}
+
+void unmap_block(void* block, std::size_t bytes) noexcept { ::munmap(block, mapped_size(bytes)); }
 
 struct Pool {
   std::mutex mutex;
@@ -34,7 +78,7 @@ void* acquire(std::size_t bytes) {
       return block;
     }
   }
-  return ::operator new(bytes, kAlign);
+  return map_block(bytes);
 }
 
 void release(void* block, std::size_t bytes) noexcept {
@@ -48,7 +92,7 @@ void release(void* block, std::size_t bytes) noexcept {
       return;
     }
   }
-  ::operator delete(block, kAlign);
+  unmap_block(block, bytes);
 }
 
 std::size_t cached_bytes() noexcept {
@@ -65,7 +109,7 @@ void trim() noexcept {
     blocks.swap(p.blocks);
     p.bytes = 0;
   }
-  for (auto& [b, n] : blocks) ::operator delete(b, kAlign);
+  for (auto& [b, n] : blocks) unmap_block(b, n);
 }
 
 }  // namespace vireskill::voxel_pool

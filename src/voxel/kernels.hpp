@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "vireskill/voxel/buffer_pool.hpp"
 #include "vireskill/voxel/voxel_grid.hpp"
 
 namespace vireskill::voxel_detail {
@@ -49,8 +50,8 @@ struct GaussianThreadScratch {
 };
 
 struct GaussianScratch {
-  std::vector<double> pass_a;  // full-grid buffers between passes
-  std::vector<double> pass_b;
+  voxel_pool::PooledVector<double> pass_a;  // full-grid buffers between passes
+  voxel_pool::PooledVector<double> pass_b;
   std::vector<double> zeros;   // a zero row for taps outside the box
   std::vector<GaussianThreadScratch> per_thread;
 };
@@ -72,8 +73,8 @@ Box gaussian_boxed(const double* in, const Box& in_box, double* out, const GridS
                    const std::vector<double>& kernel, int threads, GaussianScratch& scratch);
 
 struct EdtScratch {
-  std::vector<std::int32_t> pass_a;
-  std::vector<std::int32_t> pass_b;
+  voxel_pool::PooledVector<std::int32_t> pass_a;
+  voxel_pool::PooledVector<std::int32_t> pass_b;
   std::vector<unsigned char> plane_has_feature;
   std::vector<int> planes;
   std::vector<int> rows;

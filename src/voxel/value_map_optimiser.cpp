@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "vireskill/core/log.hpp"
+#include "vireskill/voxel/buffer_pool.hpp"
 #include "vireskill/voxel/gaussian_filter.hpp"
 #include "vireskill/voxel/path_smoothing.hpp"
 #include "voxel/kernels.hpp"
@@ -28,16 +29,16 @@ struct ValueMapOptimiser::Workspace {
   bool has_fields = false;
 
   // Inputs as seen by the last call.
-  std::vector<std::uint8_t> feature;  // affordance == 1
+  voxel_pool::PooledVector<std::uint8_t> feature;  // affordance == 1
   Box feature_box;
   std::vector<VoxelIndex> targets;    // target voxels in C order (numpy.argwhere order)
   const double* affordance = nullptr;  // the request's map (borrowed for the call)
 
   // Target field: exact squared distances.
-  std::vector<std::int32_t> d2;
+  voxel_pool::PooledVector<std::int32_t> d2;
   voxel_detail::EdtScratch edt;
   // Obstacle field: the Gaussian, exactly zero outside gauss_box.
-  std::vector<double> gauss;
+  voxel_pool::PooledVector<double> gauss;
   Box gauss_box;
   voxel_detail::GaussianScratch gaussian;
   std::vector<double> kernel;
@@ -67,7 +68,7 @@ struct ValueMapOptimiser::Workspace {
     std::int32_t parent;
     std::uint32_t stamp;
   };
-  std::vector<Node> nodes;
+  voxel_pool::PooledVector<Node> nodes;
   std::uint32_t generation = 0;
   std::vector<std::pair<double, std::int32_t>> heap;
 

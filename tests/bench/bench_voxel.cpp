@@ -5,11 +5,13 @@
 // golden case. Run through scripts/bench voxel.
 #include <benchmark/benchmark.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "../support/voxel_golden.hpp"
 #include "../support/voxel_scene.hpp"
+#include "vireskill/voxel/buffer_pool.hpp"
 #include "vireskill/voxel/distance_transform.hpp"
 #include "vireskill/voxel/gaussian_filter.hpp"
 #include "vireskill/voxel/value_map_optimiser.hpp"
@@ -69,6 +71,35 @@ void BM_Optimise(benchmark::State& state, OptimiserMode mode) {
   state.counters["raw_path"] = static_cast<double>(raw);
 }
 
+// The first optimise of a new optimiser, apart from the warm calls above:
+// `fresh:1` empties the process-wide buffer pool first (as in a new
+// process: every buffer is new memory the kernel must map and zero),
+// `fresh:0` leaves it warm (a new optimiser in a process that has used one).
+void BM_OptimiseFirstCall(benchmark::State& state, OptimiserMode mode) {
+  const Scene s = make_scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+  const bool fresh = state.range(2) != 0;
+  const PlanRequest req{.start = s.start, .affordance = &s.affordance, .avoidance = &s.avoidance};
+  {  // warm the pool once, so fresh:0 measures reuse
+    auto warm = ValueMapOptimiser::create({.mode = mode, .threads = 1});
+    (void)warm->optimise(req);
+  }
+  for (auto _ : state) {
+    state.PauseTiming();
+    if (fresh) voxel_pool::trim();
+    std::optional<ValueMapOptimiser> opt(ValueMapOptimiser::create({.mode = mode, .threads = 1}).value());
+    state.ResumeTiming();
+    auto r = opt->optimise(req);
+    if (!r) {
+      state.SkipWithError(r.error().describe().c_str());
+      break;
+    }
+    benchmark::DoNotOptimize(r->path.data());
+    state.PauseTiming();
+    opt.reset();  // its buffers go back to the pool outside the timing
+    state.ResumeTiming();
+  }
+}
+
 void BM_Golden(benchmark::State& state, const testing_golden::GoldenCase& g) {
   VoxelGrid<double> affordance, avoidance;
   testing_golden::build_maps(g, affordance, avoidance);
@@ -97,6 +128,14 @@ void register_all() {
       for (int blob : {0, 5})
         for (int t : {1, 0})
           benchmark::RegisterBenchmark(name, BM_Optimise, mode)->Args({n, blob, t})->ArgNames({"map", "blob", "threads"});
+  for (auto [name, mode] : {std::pair{"voxel/first_call_voxposer", OptimiserMode::voxposer},
+                            std::pair{"voxel/first_call_improved", OptimiserMode::improved}})
+    for (int n : {50, 100, 150})
+      for (int fresh : {1, 0})
+        benchmark::RegisterBenchmark(name, BM_OptimiseFirstCall, mode)
+            ->Args({n, 0, fresh})
+            ->ArgNames({"map", "blob", "fresh"})
+            ->Unit(benchmark::kMillisecond);
   try {
     static const auto cases = testing_golden::load_golden_cases(testing_golden::golden_path(data_dir()));
     for (const auto& g : cases)

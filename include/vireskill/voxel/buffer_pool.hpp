@@ -6,15 +6,22 @@
 // per rollout, measured in docs/benchmarks.md). Freed blocks of at least
 // `kPooledBytes` are kept here, up to `kPoolCapacityBytes` in all, and reused
 // for the next block of the same size. Thread-safe.
+//
+// A block the cache does not have is mapped fresh, 2 MiB-aligned, with
+// transparent huge pages asked for (madvise) and every page mapped and zeroed
+// up front (MADV_POPULATE_WRITE): one call instead of ~2000 page faults per
+// 8 MB, so the first optimise of a process is not several times a warm one
+// (docs/benchmarks.md "voxel", first call).
 
 #include <cstddef>
 #include <new>
+#include <vector>
 
 #include "vireskill/export.hpp"
 
 namespace vireskill::voxel_pool {
 
-inline constexpr std::size_t kPooledBytes = std::size_t{1} << 20;          ///< smaller blocks go to operator new
+inline constexpr std::size_t kPooledBytes = std::size_t{256} << 10;        ///< smaller blocks go to operator new
 inline constexpr std::size_t kPoolCapacityBytes = std::size_t{256} << 20;  ///< most kept at once
 
 /// A block of `bytes` (from the cache when one of that size is free).
@@ -50,5 +57,10 @@ struct Allocator {
   template <class U>
   friend bool operator==(const Allocator&, const Allocator<U>&) noexcept { return true; }
 };
+
+/// A std::vector whose large buffers come from the cache (workspaces kept
+/// across calls and shared by the optimisers of a process).
+template <class T>
+using PooledVector = std::vector<T, Allocator<T>>;
 
 }  // namespace vireskill::voxel_pool
