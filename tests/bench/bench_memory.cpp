@@ -7,6 +7,7 @@
 // (8 colours x 12 objects x 8 places), as a trained memory looks.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -139,6 +140,119 @@ void BM_SqliteSnapshot(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SqliteSnapshot)->Unit(benchmark::kMillisecond);
+
+// ---- the workload of ../shared/bench/retrieval_numpy.py -------------------
+// Dense random unit embeddings, d = 512; N skills with distinct descriptions
+// and 4-12 lines drawn from a vocabulary of max(200, N/10) lines; a query of
+// one description and 8 vocabulary lines, k = 6. Texts name their vectors
+// ("d17", "l42", "q3"), which a table embedder looks up.
+constexpr int kDenseDim = 512;
+
+class TableEmbedder final : public Embedder {
+ public:
+  TableEmbedder(int descriptions, int lines, int queries) {
+    std::mt19937 rng(0);
+    std::normal_distribution<float> normal;
+    auto fill = [&](std::vector<Embedding>& table, int n) {
+      table.resize(static_cast<std::size_t>(n));
+      for (auto& v : table) {
+        v.resize(kDenseDim);
+        double n2 = 0;
+        for (auto& x : v) x = normal(rng), n2 += static_cast<double>(x) * x;
+        for (auto& x : v) x = static_cast<float>(x / std::sqrt(n2));
+      }
+    };
+    fill(desc_, descriptions);
+    fill(line_, lines);
+    fill(query_, queries);
+  }
+  [[nodiscard]] std::string name() const override { return "table"; }
+  [[nodiscard]] int dimension() const override { return kDenseDim; }
+
+ protected:
+  Result<std::vector<Embedding>> do_embed(std::span<const std::string> texts) override {
+    std::vector<Embedding> out;
+    out.reserve(texts.size());
+    for (const auto& t : texts) {
+      const auto& table = t[0] == 'd' ? desc_ : t[0] == 'l' ? line_ : query_;
+      out.push_back(table.at(static_cast<std::size_t>(std::stoi(t.substr(1)))));
+    }
+    return out;
+  }
+
+ private:
+  std::vector<Embedding> desc_, line_, query_;
+};
+
+struct DenseMemory {
+  std::unique_ptr<SqliteSkillStore> store;
+  std::unique_ptr<TableEmbedder> embedder;
+  std::unique_ptr<Retriever> retriever;
+  int vocabulary = 0;
+  std::size_t line_refs = 0;
+};
+
+DenseMemory& dense_memory(int n) {
+  static std::map<int, DenseMemory> cache;
+  DenseMemory& m = cache[n];
+  if (m.store) return m;
+  m.vocabulary = std::max(200, n / 10);
+  m.embedder = std::make_unique<TableEmbedder>(n, m.vocabulary, 64);
+  m.store = SqliteSkillStore::open({.path = ":memory:", .durability = SqliteStoreOptions::Durability::normal}).value();
+  std::mt19937 rng(1);
+  for (int i = 0; i < n; ++i) {
+    Skill s;
+    s.task_id = "dense/" + std::to_string(i);
+    s.task_description = "d" + std::to_string(i);
+    const int lines = 4 + static_cast<int>(rng() % 9);
+    for (int k = 0; k < lines; ++k) s.plan.steps.push_back({"l" + std::to_string(rng() % m.vocabulary)});
+    m.line_refs += static_cast<std::size_t>(lines);
+    (void)m.store->put(s, 1);
+  }
+  m.retriever = Retriever::create(*m.store, *m.embedder).value();
+  return m;
+}
+
+// bytes_per_query: what a query must read at least (every description vector,
+// every vocabulary vector, every skill's line ids), for the bandwidth floor.
+void BM_RetrieveDense(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(0));
+  DenseMemory& m = dense_memory(n);
+  std::mt19937 rng(7);
+  std::vector<RetrievalQuery> queries;
+  for (int q = 0; q < 64; ++q) {
+    RetrievalQuery query{.task_id = "query", .task_description = "q" + std::to_string(q), .k = 6};
+    for (int i = 0; i < 8; ++i) query.failed_plan.steps.push_back({"l" + std::to_string(rng() % m.vocabulary)});
+    queries.push_back(std::move(query));
+  }
+  std::size_t q = 0;
+  for (auto _ : state) {
+    auto r = m.retriever->retrieve(queries[q++ % queries.size()]);
+    if (!r) state.SkipWithError(r.error().describe().c_str());
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["bytes_per_query"] = static_cast<double>(
+      (static_cast<std::size_t>(n) + static_cast<std::size_t>(m.vocabulary)) * kDenseDim * sizeof(float) +
+      m.line_refs * sizeof(std::uint32_t));
+  state.counters["vocabulary"] = m.vocabulary;
+}
+BENCHMARK(BM_RetrieveDense)->ArgName("skills")->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
+
+// This machine's single-thread read bandwidth: an integer sum over 512 MB
+// (far bigger than any cache; integer adds vectorise without reassociation
+// concerns). bytes_per_second is the floor's divisor.
+void BM_ReadBandwidth(benchmark::State& state) {
+  static std::vector<std::uint64_t> buffer(std::size_t{64} << 20, 1);
+  for (auto _ : state) {
+    std::uint64_t a = 0, b = 0, c = 0, d = 0;
+    const std::uint64_t* p = buffer.data();
+    for (std::size_t i = 0; i < buffer.size(); i += 4) a += p[i], b += p[i + 1], c += p[i + 2], d += p[i + 3];
+    benchmark::DoNotOptimize(a + b + c + d);
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(buffer.size() * sizeof(std::uint64_t)));
+}
+BENCHMARK(BM_ReadBandwidth)->Unit(benchmark::kMillisecond);
 
 void BM_LexicalEmbed(benchmark::State& state) {
   auto e = LexicalEmbedder::create().value();
