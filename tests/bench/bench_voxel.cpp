@@ -128,9 +128,12 @@ void register_all() {
       for (int blob : {0, 5})
         for (int t : {1, 0})
           benchmark::RegisterBenchmark(name, BM_Optimise, mode)->Args({n, blob, t})->ArgNames({"map", "blob", "threads"});
+  for (auto [name, mode] : {std::pair{"voxel/optimise_voxposer", OptimiserMode::voxposer},
+                            std::pair{"voxel/optimise_improved", OptimiserMode::improved}})
+    benchmark::RegisterBenchmark(name, BM_Optimise, mode)->Args({200, 0, 1})->ArgNames({"map", "blob", "threads"});
   for (auto [name, mode] : {std::pair{"voxel/first_call_voxposer", OptimiserMode::voxposer},
                             std::pair{"voxel/first_call_improved", OptimiserMode::improved}})
-    for (int n : {50, 100, 150})
+    for (int n : {50, 100, 150, 200})
       for (int fresh : {1, 0})
         benchmark::RegisterBenchmark(name, BM_OptimiseFirstCall, mode)
             ->Args({n, 0, fresh})
