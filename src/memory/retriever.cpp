@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <climits>
 #include <cmath>
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#endif
 #include <cstdint>
 #include <cstring>
 #include <limits>
@@ -87,6 +90,7 @@ void score_block4(const float* const* queries, const float* block, std::size_t d
   std::memcpy(out + 2 * kBlock, &a2, sizeof a2);
   std::memcpy(out + 3 * kBlock, &a3, sizeof a3);
 }
+
 #pragma GCC diagnostic pop
 #else
 void score_block(const float* query, const float* block, std::size_t dim, float* out) {
@@ -97,6 +101,49 @@ void score_block(const float* query, const float* block, std::size_t dim, float*
 }
 void score_block4(const float* const* queries, const float* block, std::size_t dim, float* out) {
   for (std::size_t k = 0; k < 4; ++k) score_block(queries[k], block, dim, out + k * kBlock);
+}
+#endif
+
+// One query against one int8 block (the compressed screen); the caller
+// scales each row. GCC 12 does not vectorise the int8 -> float widening of
+// generic vectors, so x86-64 with AVX2 gets intrinsics, picked at run time.
+void score_block8_portable(const float* query, const std::int8_t* block, std::size_t dim, float* out) {
+  float acc[kBlock] = {};
+  for (std::size_t d = 0; d < dim; ++d)
+    for (std::size_t r = 0; r < kBlock; ++r) acc[r] += query[d] * static_cast<float>(block[d * kBlock + r]);
+  for (std::size_t r = 0; r < kBlock; ++r) out[r] = acc[r];
+}
+#if defined(__x86_64__) && defined(__GNUC__)
+__attribute__((target("avx2,fma"))) void score_block8_avx2(const float* query, const std::int8_t* block,
+                                                            std::size_t dim, float* out) {
+  __m256 a0 = _mm256_setzero_ps(), a1 = _mm256_setzero_ps();
+  std::size_t d = 0;
+  for (; d + 2 <= dim; d += 2) {
+    const __m256 c0 = _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(block + d * kBlock))));
+    const __m256 c1 =
+        _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(block + (d + 1) * kBlock))));
+    a0 = _mm256_fmadd_ps(_mm256_set1_ps(query[d]), c0, a0);
+    a1 = _mm256_fmadd_ps(_mm256_set1_ps(query[d + 1]), c1, a1);
+  }
+  for (; d < dim; ++d) {
+    const __m256 c0 = _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(block + d * kBlock))));
+    a0 = _mm256_fmadd_ps(_mm256_set1_ps(query[d]), c0, a0);
+  }
+  _mm256_storeu_ps(out, _mm256_add_ps(a0, a1));
+}
+void score_block8(const float* query, const std::int8_t* block, std::size_t dim, float* out) {
+  static const bool have_avx2 = [] {
+    __builtin_cpu_init();  // may run before the library's constructors have
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  }();
+  if (have_avx2)
+    score_block8_avx2(query, block, dim, out);
+  else
+    score_block8_portable(query, block, dim, out);
+}
+#else
+void score_block8(const float* query, const std::int8_t* block, std::size_t dim, float* out) {
+  score_block8_portable(query, block, dim, out);
 }
 #endif
 
@@ -118,6 +165,11 @@ struct VectorTable {
   std::size_t dim = 0;
   std::vector<float> blocks;  // size: ceil(rows / kBlock) * kBlock * dim; padding rows are zero
   std::unordered_map<std::string, std::uint32_t> rows;
+  // The compressed screen (RetrieverOptions::compressed_descriptions): each
+  // row also as int8 with its own scale (max |component| / 127), same layout.
+  bool compressed = false;
+  std::vector<std::int8_t> blocks8;
+  std::vector<float> scale;  // per row (padding rows: 0)
   [[nodiscard]] std::size_t size() const { return rows.size(); }
   [[nodiscard]] std::size_t block_count() const { return (size() + kBlock - 1) / kBlock; }
   void append(const std::string& text, const Embedding& v) {
@@ -126,6 +178,46 @@ struct VectorTable {
     float* block = blocks.data() + (r / kBlock) * kBlock * dim;
     for (std::size_t d = 0; d < dim; ++d) block[d * kBlock + r % kBlock] = v[d];
     rows.emplace(text, static_cast<std::uint32_t>(r));
+    if (!compressed) return;
+    if (r % kBlock == 0) {
+      blocks8.resize(blocks8.size() + kBlock * dim, 0);
+      scale.resize(scale.size() + kBlock, 0.0f);
+    }
+    float top = 0.0f;
+    for (float x : v) top = std::max(top, std::fabs(x));
+    const float sc = top > 0.0f ? top / 127.0f : 0.0f;
+    scale[r] = sc;
+    std::int8_t* b8 = blocks8.data() + (r / kBlock) * kBlock * dim;
+    for (std::size_t d = 0; d < dim; ++d)
+      b8[d * kBlock + r % kBlock] = sc > 0.0f ? static_cast<std::int8_t>(std::lround(v[d] / sc)) : 0;
+  }
+  /// Bound on |<q, v> - screen score| for a unit query: each component's
+  /// rounding error is at most scale / 2, so the error vector's norm at most
+  /// sqrt(dim) * scale / 2; plus a margin for the float sums.
+  [[nodiscard]] float screen_error(std::size_t r) const {
+    return 0.5f * scale[r] * std::sqrt(static_cast<float>(dim)) + 1e-4f;
+  }
+  /// out[r] = the exact score of every row whose screen score could reach
+  /// `threshold`, and -infinity for the rest (whose exact score cannot reach
+  /// it either). Reads about a quarter of the bytes score_all reads.
+  void score_screened(const float* query, float threshold, float* out) const {
+    float approx[kBlock];
+    for (std::size_t b = 0; b < block_count(); ++b) {
+      score_block8(query, blocks8.data() + b * kBlock * dim, dim, approx);
+      bool any = false;
+      for (std::size_t r = 0; r < kBlock; ++r)
+        any = any || approx[r] * scale[b * kBlock + r] + screen_error(b * kBlock + r) >= threshold;
+      if (any)
+        score_block(query, blocks.data() + b * kBlock * dim, dim, out + b * kBlock);  // the exact kernel
+      else
+        std::fill(out + b * kBlock, out + (b + 1) * kBlock, -std::numeric_limits<float>::infinity());
+    }
+  }
+  /// One row's exact score (the block kernel: bit-identical to score_all's).
+  [[nodiscard]] float score_row(const float* query, std::uint32_t r) const {
+    float out[kBlock];
+    score_block(query, blocks.data() + (r / kBlock) * kBlock * dim, dim, out);
+    return out[r % kBlock];
   }
   /// out[r] = <query, row r> for every row (out has block_count() * kBlock entries).
   void score_all(const float* query, float* out) const {
@@ -308,6 +400,7 @@ struct Retriever::Impl {
     descriptions = {};
     lines = {};
     descriptions.dim = lines.dim = dim;
+    descriptions.compressed = options.compressed_descriptions;
     entries.clear();
     line_ids.clear();
     task_numbers.clear();
@@ -441,7 +534,12 @@ Result<std::vector<RetrievalHit>> Retriever::retrieve(const RetrievalQuery& q) {
   std::vector<float> desc_score;
   if (by_task) {
     desc_score.resize(d.descriptions.block_count() * kBlock);
-    d.descriptions.score_all(qdesc->data(), desc_score.data());
+    // Compressed: exact scores only where the int8 screen says the threshold
+    // can be reached; every hit of the task rule is among them.
+    if (d.descriptions.compressed)
+      d.descriptions.score_screened(qdesc->data(), static_cast<float>(q.task_threshold), desc_score.data());
+    else
+      d.descriptions.score_all(qdesc->data(), desc_score.data());
   }
   // line_sim[u * stride + i] = cos(stored line u, failed line i), rows padded
   // to a multiple of kBlock with -inf so the per-skill max runs in fixed-size,
@@ -533,7 +631,9 @@ Result<std::vector<RetrievalHit>> Retriever::retrieve(const RetrievalQuery& q) {
     h.skill = e.skill;
     h.rule = rule;
     h.score = c.score;
-    h.task_score = (by_task && e.has_desc) ? desc_score[e.desc_row] : 0.0;
+    if (by_task && e.has_desc)
+      h.task_score = d.descriptions.compressed ? d.descriptions.score_row(qdesc->data(), e.desc_row)
+                                               : desc_score[e.desc_row];
     h.line_score = rule == RetrievalRule::line_similarity ? c.score : line_score(e);
     return h;
   };

@@ -187,7 +187,7 @@ class TableEmbedder final : public Embedder {
 struct DenseMemory {
   std::unique_ptr<SqliteSkillStore> store;
   std::unique_ptr<TableEmbedder> embedder;
-  std::unique_ptr<Retriever> retriever;
+  std::unique_ptr<Retriever> retriever, compressed;
   int vocabulary = 0;
   std::size_t line_refs = 0;
 };
@@ -210,6 +210,7 @@ DenseMemory& dense_memory(int n) {
     (void)m.store->put(s, 1);
   }
   m.retriever = Retriever::create(*m.store, *m.embedder).value();
+  m.compressed = Retriever::create(*m.store, *m.embedder, {.compressed_descriptions = true}).value();
   return m;
 }
 
@@ -218,6 +219,7 @@ DenseMemory& dense_memory(int n) {
 void BM_RetrieveDense(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0));
   DenseMemory& m = dense_memory(n);
+  Retriever& retriever = state.range(1) ? *m.compressed : *m.retriever;
   std::mt19937 rng(7);
   std::vector<RetrievalQuery> queries;
   for (int q = 0; q < 64; ++q) {
@@ -227,7 +229,7 @@ void BM_RetrieveDense(benchmark::State& state) {
   }
   std::size_t q = 0;
   for (auto _ : state) {
-    auto r = m.retriever->retrieve(queries[q++ % queries.size()]);
+    auto r = retriever.retrieve(queries[q++ % queries.size()]);
     if (!r) state.SkipWithError(r.error().describe().c_str());
     benchmark::DoNotOptimize(r);
   }
@@ -236,7 +238,10 @@ void BM_RetrieveDense(benchmark::State& state) {
       m.line_refs * sizeof(std::uint32_t));
   state.counters["vocabulary"] = m.vocabulary;
 }
-BENCHMARK(BM_RetrieveDense)->ArgName("skills")->Arg(1000)->Arg(10000)->Arg(100000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RetrieveDense)
+    ->ArgNames({"skills", "compressed"})
+    ->ArgsProduct({{1000, 10000, 100000}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 
 // This machine's single-thread read bandwidth: an integer sum over 512 MB
 // (far bigger than any cache; integer adds vectorise without reassociation

@@ -86,6 +86,12 @@ struct RetrieverOptions {
   /// The store's change sequence (SqliteSkillStore and PostgresSkillStore
   /// are feeds of their own); nullptr: sync() rebuilds the whole index.
   StoreChangeFeed* changes = nullptr;
+  /// An int8 copy of every description vector screens the task rule: exact
+  /// scores are computed only for the blocks of rows the screen cannot rule
+  /// out (its error is bounded), so results equal the exact index's while a
+  /// query reads about a quarter of the description bytes. Memory: +25 % for
+  /// the description vectors.
+  bool compressed_descriptions = false;
 };
 
 class VIRESKILL_EXPORT Retriever : public Interface {

@@ -309,3 +309,40 @@ TEST_CASE("retriever: other tasks as of an iteration, own task latest", "[memory
   for (const auto& h : v5)
     if (h.skill->task_id == "other") CHECK(h.skill->plan.steps[0].instruction == "grasp the green cup");
 }
+
+TEST_CASE("retriever: the compressed description screen gives the exact index's hits", "[memory][retriever]") {
+  auto store = SqliteSkillStore::open({.path = ":memory:"}).value();
+  auto lex = LexicalEmbedder::create().value();
+  std::mt19937 rng(11);
+  for (int i = 0; i < 300; ++i) REQUIRE(store->put(random_skill(rng, i), 1).ok());
+  auto exact = Retriever::create(*store, *lex).value();
+  auto compressed = Retriever::create(*store, *lex, {.compressed_descriptions = true}).value();
+  int hits_seen = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Skill failed = random_skill(rng, 5000 + trial);
+    // Thresholds from "everything passes" to "almost nothing does", where the screen must keep
+    // every row that can reach the threshold and nothing else changes.
+    const double thresholds[] = {-1.0, 0.0, 0.3, 0.5, 0.7, 0.9, 0.99};
+    RetrievalQuery q{.task_id = "task/" + std::to_string(trial % 300),
+                     .task_description = failed.task_description,
+                     .failed_plan = trial % 4 == 0 ? Plan{} : failed.plan,
+                     .k = 1 + trial % 8,
+                     .task_threshold = thresholds[trial % 7],
+                     .exclude_current_task = trial % 3 == 0};
+    auto a = exact->retrieve(q);
+    auto b = compressed->retrieve(q);
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    INFO("trial " << trial << ", threshold " << q.task_threshold);
+    REQUIRE(a->size() == b->size());
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      CHECK((*a)[i].skill->task_id == (*b)[i].skill->task_id);
+      CHECK((*a)[i].rule == (*b)[i].rule);
+      CHECK((*a)[i].score == (*b)[i].score);  // the same kernel: bit-identical
+      CHECK((*a)[i].task_score == (*b)[i].task_score);
+      CHECK((*a)[i].line_score == (*b)[i].line_score);
+    }
+    hits_seen += static_cast<int>(a->size());
+  }
+  CHECK(hits_seen > 300);  // the comparison had hits to compare
+}
