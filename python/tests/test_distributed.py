@@ -2,12 +2,12 @@
 PostgreSQL server (VIRESKILL_TEST_POSTGRES): the same records, memory and
 report as one process; a worker killed mid-unit; a unit run twice; the
 scheduler gone, then the study continued."""
+import json
 import os
 import signal
 import socket
 import subprocess
 import sys
-import time
 
 import pytest
 
@@ -96,18 +96,31 @@ def test_a_killed_worker_changes_nothing(reference, cluster, tmp_path):
     assert memory(url) == ref_memory  # no duplicate version, every trial once
 
 
-def test_a_unit_run_twice_adds_nothing(tmp_path):
+def test_a_unit_run_twice_adds_nothing(reference):
     """A unit retried after its put (its worker died before answering): the same line, the same memory."""
     url = store_url("twice")
-    task = tasks()[0]
-    first = vireskill.distributed._run_unit(task, mujoco_world, "vireskill", url, [], False, 1, 1, 3, 2, 7, "mujoco",
-                                            "perception", None, None)
+    # The first iteration of the reference run that stored a skill: the unit to run twice.
+    stored = next(r for run in reference[0].runs for r in run.records if r.action == "stored")
+    task = next(t for t in tasks() if t.id == stored.task)
+
+    def unit(lines, iteration):
+        return vireskill.distributed._run_unit(task, mujoco_world, "vireskill", url, lines, False, iteration,
+                                               SETTINGS["rounds"], SETTINGS["iterations"], SETTINGS["trials"],
+                                               SETTINGS["seed"], "mujoco", "perception", None, None)
+
+    def without_timing(lines):
+        docs = [json.loads(line) for line in lines]
+        for d in docs:
+            d["record"].pop("seconds")
+        return docs
+
+    lines = []
+    for iteration in range(1, stored.iteration):
+        lines += unit(lines, iteration)
+    first = unit(lines, stored.iteration)
     before = memory(url)
-    again = vireskill.distributed._run_unit(task, mujoco_world, "vireskill", url, [], False, 1, 1, 3, 2, 7, "mujoco",
-                                            "perception", None, None)
-    strip = [line.replace(line[line.find('"seconds"'):line.find(",", line.find('"seconds"'))], "") for line in first]
-    assert [line.replace(line[line.find('"seconds"'):line.find(",", line.find('"seconds"'))], "") for line in again] \
-        == strip
+    assert before, "the unit stored no skill: the retry after a put was not exercised"
+    assert without_timing(unit(lines, stored.iteration)) == without_timing(first)
     assert memory(url) == before
 
 

@@ -42,6 +42,7 @@ SQLite path works only when all workers share its file system and host).
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 import uuid
@@ -85,10 +86,10 @@ def _run_unit(task, make_environment, strategy, store, training_lines, evaluatio
         return _read_lines(_journal_path(scratch, strategy))[len(training_lines):]
 
 
-def _task_id_of_line(line: str) -> str:
-    import json
-
-    return json.loads(line)["record"]["task"]
+def _task_of(line: str) -> str:
+    """The task of a training journal line (its record) or of an evaluation journal line (its score)."""
+    doc = json.loads(line)
+    return doc["record"]["task"] if "record" in doc else doc["score"]["task"]
 
 
 def _gather(client, futures):
@@ -107,11 +108,9 @@ def _gather(client, futures):
 
 
 def _is_cluster_failure(e: BaseException) -> bool:
-    from distributed.comm.core import CommClosedError
-    from distributed.scheduler import KilledWorker
-
-    names = {"CancelledError", "TimeoutError", "CommClosedError", "KilledWorker", "StreamClosedError"}
-    return isinstance(e, (CommClosedError, KilledWorker, OSError, TimeoutError)) or type(e).__name__ in names
+    """A lost scheduler, worker or connection (as opposed to an error of the unit itself)."""
+    names = {"CancelledError", "CommClosedError", "KilledWorker", "StreamClosedError"}
+    return isinstance(e, (OSError, TimeoutError)) or type(e).__name__ in names
 
 
 def train(
@@ -156,7 +155,6 @@ def train(
         raise vireskill.InvalidArgumentError(
             "invalid_argument", "vireskill.distributed takes the executor as a preset name ('default', 'mujoco'): "
             "it is sent to the workers")
-    config = executor
     strategies = list(strategies)
     os.makedirs(out, exist_ok=True)
     run = uuid.uuid4().hex[:8]
@@ -169,51 +167,48 @@ def train(
             for p in (path, eval_path):
                 if os.path.exists(p):
                     os.remove(p)
-        lines: Dict[str, List[str]] = {t.id: [] for t in tasks}
-        for line in _read_lines(path):  # a previous call's finished iterations
-            if _task_id_of_line(line) in lines:
-                lines[_task_id_of_line(line)].append(line)
-        done = min(len(v) for v in lines.values()) if lines else total
-        for it in range(done + 1, total + 1):
-            todo = [t for t in tasks if len(lines[t.id]) < it]
-            futures = [client.submit(_run_unit, t, make_environment, strategy, memory, lines[t.id], False, it,
-                                     rounds, iterations, trials, seed, config, reflector, model, models,
-                                     key="vireskill-train-%s-%s-%s-%d" % (run, strategy, t.id, it), pure=False)
+
+        def run_units(todo, lines, iteration):
+            """One unit per task in `todo` (iteration 0: evaluation), all at once; their journal lines."""
+            evaluation = iteration == 0
+            futures = [client.submit(_run_unit, t, make_environment, strategy, memory, lines[t.id], evaluation,
+                                     iteration, rounds, iterations, trials, seed, executor, reflector, model, models,
+                                     key="vireskill-%s-%s-%s-%d" % (run, strategy, t.id, iteration), pure=False)
                        for t in todo]
-            for t, added in zip(todo, _gather(client, futures)):
+            added = _gather(client, futures)
+            if on_unit is not None:
+                for t in todo:
+                    on_unit(strategy, t.id, iteration)
+            return added
+
+        # A previous call's finished iterations and evaluations.
+        lines: Dict[str, List[str]] = {t.id: [] for t in tasks}
+        for line in _read_lines(path):
+            lines.get(_task_of(line), []).append(line)
+        evaluated: Dict[str, List[str]] = {t.id: [] for t in tasks}
+        for line in _read_lines(eval_path):
+            evaluated.get(_task_of(line), []).append(line)
+        for it in range(1, total + 1):
+            todo = [t for t in tasks if len(lines[t.id]) < it]
+            if not todo:
+                continue
+            for t, added in zip(todo, run_units(todo, lines, it)):
                 lines[t.id].extend(added)
-                if on_unit is not None:
-                    on_unit(strategy, t.id, it)
             # Journaled after each barrier: a later call continues from here.
             _write_lines(path, [line for t in tasks for line in lines[t.id]])
             if progress:
                 print("%s %s: iteration %d/%d of %d tasks done" % (title, strategy, it, total, len(tasks)),
                       flush=True)
-        evaluated = {}
-        for line in _read_lines(eval_path):
-            evaluated.setdefault(_eval_task_of_line(line), []).append(line)
-        todo = [t for t in tasks if len(evaluated.get(t.id, [])) < total]
-        futures = [client.submit(_run_unit, t, make_environment, strategy, memory, lines[t.id], True, 0, rounds,
-                                 iterations, trials, seed, config, reflector, model, models,
-                                 key="vireskill-eval-%s-%s-%s" % (run, strategy, t.id), pure=False)
-                   for t in todo]
-        for t, added in zip(todo, _gather(client, futures)):
+        todo = [t for t in tasks if len(evaluated[t.id]) < total]
+        for t, added in zip(todo, run_units(todo, lines, 0) if todo else []):
             evaluated[t.id] = added
-            if on_unit is not None:
-                on_unit(strategy, t.id, 0)
-        _write_lines(eval_path, [line for t in tasks for line in evaluated.get(t.id, [])])
+        _write_lines(eval_path, [line for t in tasks for line in evaluated[t.id]])
         if progress:
             print("%s %s: evaluation of %d tasks done" % (title, strategy, len(tasks)), flush=True)
     # Everything is journaled: the single-process study only reads it and writes the report.
     return vireskill.train(tasks, make_environment, out=out, strategies=strategies, rounds=rounds,
                            iterations=iterations, trials=trials, jobs=jobs, seed=seed, wait=wait, model=model,
                            models=models, executor=executor, title=title, reflector=reflector, store=store)
-
-
-def _eval_task_of_line(line: str) -> str:
-    import json
-
-    return json.loads(line)["score"]["task"]
 
 
 def _evaluate_unit(task, make_environment, store, snapshots, trials, seed, executor):

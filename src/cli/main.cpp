@@ -196,18 +196,25 @@ bool writable(const StoreLocator& store) {
   return store.kind != StoreLocator::Kind::sqlite || ::access(store.path.c_str(), W_OK) == 0;
 }
 
-/// The memory a command reads: `store` (a locator; a postgresql:// URL
-/// without schema= means the schema of `strategy`) or `db` (a file).
-Result<StoreLocator> memory_of(const std::string& store, const fs::path& db, const std::string& strategy) {
-  if (store.empty() == db.empty())
-    return make_error(ErrorCode::invalid_argument, "give the skill memory as --db FILE or --store LOCATOR (one of them)");
-  auto named = loop::study_store_for(store.empty() ? db.string() : store, {}, strategy, 1);
+/// The memory `locator` names for `strategy` (a postgresql:// URL without
+/// schema= means the strategy's schema); `must_exist`: a missing SQLite file
+/// is not_found instead of created.
+Result<StoreLocator> memory_of(const std::string& locator, const std::string& strategy, bool must_exist) {
+  auto named = loop::study_store_for(locator, {}, strategy, 1);
   if (!named) return std::move(named).error();
   auto parsed = parse_store_locator(*named);
   if (!parsed) return std::move(parsed).error();
-  if (parsed->kind == StoreLocator::Kind::sqlite && parsed->path != ":memory:" && !fs::exists(parsed->path))
+  if (must_exist && parsed->kind == StoreLocator::Kind::sqlite && parsed->path != ":memory:" &&
+      !fs::exists(parsed->path))
     return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "'");
   return parsed;
+}
+
+/// `--db FILE` or `--store LOCATOR`, exactly one of them.
+Result<std::string> db_or_store(const fs::path& db, const std::string& store) {
+  if (store.empty() == db.empty())
+    return make_error(ErrorCode::invalid_argument, "give the skill memory as --db FILE or --store LOCATOR (one of them)");
+  return store.empty() ? db.string() : store;
 }
 
 // ---- progress ----------------------------------------------------------------
@@ -473,13 +480,13 @@ enum class SkillsAction { list, show, export_lines, import_lines, copy };
 /// `skills copy FROM TO`: every version at every iteration (or the latest
 /// only), with trial counters, through the JSON-lines form both stores share.
 int cmd_skills_copy(const CommandLine& c) {
-  auto from_locator = memory_of(c.copy_from, {}, c.strategy);
+  auto from_locator = memory_of(c.copy_from, c.strategy, true);
   if (!from_locator) return fail("skills copy: FROM", from_locator.error());
   auto from = open_skill_memory(to_string(*from_locator), {.create_if_missing = false, .read_only = true});
   if (!from) return fail("skills copy: opening " + c.copy_from, from.error());
-  auto to_locator = loop::study_store_for(c.copy_to, {}, c.strategy, 1);
+  auto to_locator = memory_of(c.copy_to, c.strategy, false);
   if (!to_locator) return fail("skills copy: TO", to_locator.error());
-  auto to = open_skill_memory(*to_locator);
+  auto to = open_skill_memory(to_string(*to_locator));
   if (!to) return fail("skills copy: opening " + c.copy_to, to.error());
   std::stringstream lines;
   ExportOptions eo;
@@ -496,21 +503,13 @@ int cmd_skills_copy(const CommandLine& c) {
 int cmd_skills(const CommandLine& c, SkillsAction action) {
   if (action == SkillsAction::copy) return cmd_skills_copy(c);
   const bool reading = action != SkillsAction::import_lines;
-  std::string where;
-  Result<std::unique_ptr<SkillMemory>> store = make_error(ErrorCode::internal, "not opened");
-  if (reading) {
-    auto locator = memory_of(c.store, c.skills_db, c.strategy);
-    if (!locator) return fail("skills", locator.error());
-    where = to_string(*locator);
-    // Listing, showing and exporting never write: they work on a memory the user may only read.
-    store = open_skill_memory(where, {.create_if_missing = false, .read_only = true});
-  } else {
-    if (c.store.empty() == c.skills_db.empty()) return fail("give the skill memory as --db FILE or --store LOCATOR");
-    auto named = loop::study_store_for(c.store.empty() ? c.skills_db.string() : c.store, {}, c.strategy, 1);
-    if (!named) return fail("skills", named.error());
-    where = *named;
-    store = open_skill_memory(where);
-  }
+  auto chosen = db_or_store(c.skills_db, c.store);
+  if (!chosen) return fail("skills", chosen.error());
+  auto locator = memory_of(*chosen, c.strategy, reading);
+  if (!locator) return fail("skills", locator.error());
+  const std::string where = to_string(*locator);
+  // Listing, showing and exporting never write: they work on a memory the user may only read.
+  auto store = open_skill_memory(where, {.create_if_missing = !reading, .read_only = reading});
   if (!store) return fail("opening " + where, store.error());
   switch (action) {
     case SkillsAction::list: {
@@ -594,7 +593,9 @@ int cmd_train(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs
 }
 
 int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
-  auto memory = memory_of(c.store, c.eval_db, c.strategy);
+  auto chosen = db_or_store(c.eval_db, c.store);
+  if (!chosen) return fail("eval", chosen.error());
+  auto memory = memory_of(*chosen, c.strategy, true);
   if (!memory) return fail("eval", memory.error());
   const bool read_only = !writable(*memory);
   if (read_only) std::fprintf(stderr, "note: %s is read-only; trial counters are not updated\n", memory->path.c_str());
@@ -645,8 +646,7 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
   }
   if (memories.empty()) return fail("report: give the memories as --db NAME=PATH or --store [NAME=]LOCATOR");
   for (const auto& [name, spec] : memories) {
-    const bool file = parse_store_locator(spec).ok() && parse_store_locator(spec)->kind == StoreLocator::Kind::sqlite;
-    auto memory = memory_of(file ? std::string() : spec, file ? fs::path(spec) : fs::path(), name);
+    auto memory = memory_of(spec, name, true);
     if (!memory) return fail("report: " + name, memory.error());
     auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, !writable(*memory));
     if (!stack) return fail("report", stack.error());

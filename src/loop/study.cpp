@@ -31,8 +31,13 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
   for (const auto& name : o.strategies)
     if (auto r = check_strategy(name, o.model || o.models); !r)
       return make_error(r.error().code, "strategy " + name + ": " + r.error().message);
-  for (const auto& name : o.strategies)
-    if (auto r = study_store_for(o.store, o.out, name, o.strategies.size()); !r) return std::move(r).error();
+  // Every strategy's store, checked before anything runs.
+  std::vector<std::string> stores;
+  for (const auto& name : o.strategies) {
+    auto s = study_store_for(o.store, o.out, name, o.strategies.size());
+    if (!s) return std::move(s).error();
+    stores.push_back(std::move(*s));
+  }
   RunDirectoryLockOptions lo;
   lo.wait = o.wait;
   lo.holder_description = o.title;
@@ -47,7 +52,8 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
   report.trials = o.trials;
   report.seed = o.seed;
   report.notes = o.notes;
-  for (const auto& name : o.strategies) {
+  for (std::size_t i = 0; i < o.strategies.size(); ++i) {
+    const std::string& name = o.strategies[i];
     const auto db = o.out / (name + ".db");
     const auto journal = o.out / (name + ".journal.jsonl");
     const auto eval_journal = o.out / (name + ".eval.jsonl");
@@ -66,7 +72,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     so.model = o.model;
     so.models = o.models;
     so.offline_reflector = o.offline_reflector;
-    if (!o.store.empty()) so.store = study_store_for(o.store, o.out, name, o.strategies.size()).value();
+    so.store = stores[i];
     auto stack = make_strategy_stack(so);
     if (!stack) return make_error(stack.error().code, "strategy " + name + ": " + stack.error().message);
     if (o.on_strategy) o.on_strategy(name, **stack);

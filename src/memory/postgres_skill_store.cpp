@@ -103,12 +103,7 @@ constexpr int kMigrationCount = static_cast<int>(sizeof kMigrations / sizeof kMi
 static_assert(kMigrationCount == PostgresSkillStore::kSchemaVersion, "one migration per schema version");
 
 // The text digest the `texts` table is unique on (a btree cannot index long texts themselves).
-constexpr const char* kDigest = "sha256(convert_to(%s, 'UTF8'))";
-std::string digest_of(const std::string& expr) {
-  std::string out = kDigest;
-  out.replace(out.find("%s"), 2, expr);
-  return out;
-}
+std::string digest_of(const std::string& expr) { return "sha256(convert_to(" + expr + ", 'UTF8'))"; }
 
 long long to_ll(const char* s) {
   long long v = 0;
@@ -158,14 +153,6 @@ std::string hex_bytea(const std::string& bytes) {
     out += kHex[c & 15];
   }
   return out;
-}
-
-bool is_identifier(const std::string& s) {
-  if (s.empty() || s.size() > 63) return false;
-  if (s[0] >= '0' && s[0] <= '9') return false;
-  return std::all_of(s.begin(), s.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_';
-  });
 }
 
 std::string lower(std::string s) {
@@ -539,7 +526,7 @@ std::string PostgresSkillStore::location() const { return impl_->where; }
 const std::string& PostgresSkillStore::schema() const noexcept { return impl_->schema; }
 
 Result<std::unique_ptr<PostgresSkillStore>> PostgresSkillStore::open(const PostgresStoreOptions& options) {
-  if (!is_identifier(options.schema))
+  if (!md::is_plain_identifier(options.schema))
     return make_error(ErrorCode::invalid_argument,
                       "schema '" + options.schema +
                           "' is not a plain identifier (letters, digits, '_', at most 63 bytes, not starting with a "

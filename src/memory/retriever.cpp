@@ -114,21 +114,19 @@ void score_block8_portable(const float* query, const std::int8_t* block, std::si
   for (std::size_t r = 0; r < kBlock; ++r) out[r] = acc[r];
 }
 #if defined(__x86_64__) && defined(__GNUC__)
+// Eight int8 values widened to float (one block column).
+__attribute__((target("avx2"), always_inline)) inline __m256 widen8(const std::int8_t* p) {
+  return _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+}
 __attribute__((target("avx2,fma"))) void score_block8_avx2(const float* query, const std::int8_t* block,
                                                             std::size_t dim, float* out) {
-  __m256 a0 = _mm256_setzero_ps(), a1 = _mm256_setzero_ps();
+  __m256 a0 = _mm256_setzero_ps(), a1 = _mm256_setzero_ps();  // two chains in flight
   std::size_t d = 0;
   for (; d + 2 <= dim; d += 2) {
-    const __m256 c0 = _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(block + d * kBlock))));
-    const __m256 c1 =
-        _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(block + (d + 1) * kBlock))));
-    a0 = _mm256_fmadd_ps(_mm256_set1_ps(query[d]), c0, a0);
-    a1 = _mm256_fmadd_ps(_mm256_set1_ps(query[d + 1]), c1, a1);
+    a0 = _mm256_fmadd_ps(_mm256_set1_ps(query[d]), widen8(block + d * kBlock), a0);
+    a1 = _mm256_fmadd_ps(_mm256_set1_ps(query[d + 1]), widen8(block + (d + 1) * kBlock), a1);
   }
-  for (; d < dim; ++d) {
-    const __m256 c0 = _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(block + d * kBlock))));
-    a0 = _mm256_fmadd_ps(_mm256_set1_ps(query[d]), c0, a0);
-  }
+  if (d < dim) a0 = _mm256_fmadd_ps(_mm256_set1_ps(query[d]), widen8(block + d * kBlock), a0);
   _mm256_storeu_ps(out, _mm256_add_ps(a0, a1));
 }
 void score_block8(const float* query, const std::int8_t* block, std::size_t dim, float* out) {

@@ -1,6 +1,7 @@
 // Store locators: a SQLite path or a PostgreSQL URI, opened behind SkillMemory.
 #include "vireskill/memory/skill_memory.hpp"
 
+#include "memory/store_rows.hpp"
 #include "vireskill/memory/postgres_skill_store.hpp"
 #include "vireskill/memory/sqlite_skill_store.hpp"
 
@@ -8,13 +9,6 @@ namespace vireskill {
 namespace {
 
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
-
-bool plain_identifier(const std::string& s) {
-  if (s.empty() || s.size() > 63 || (s[0] >= '0' && s[0] <= '9')) return false;
-  for (const char c : s)
-    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_')) return false;
-  return true;
-}
 
 }  // namespace
 
@@ -34,7 +28,7 @@ Result<StoreLocator> parse_store_locator(const std::string& locator) {
       const std::string param = locator.substr(b, e - b);
       if (starts_with(param, "schema=")) {
         out.schema = param.substr(7);
-        if (!plain_identifier(out.schema))
+        if (!memory_detail::is_plain_identifier(out.schema))
           return make_error(ErrorCode::invalid_argument,
                             "schema '" + out.schema +
                                 "' in the store URL is not a plain identifier (letters, digits, '_', at most 63 "

@@ -60,6 +60,13 @@ Result<std::map<std::string, std::string>> metadata_from_json(const TaskId& task
 
 std::string metadata_to_json(const std::map<std::string, std::string>& metadata) { return dump(json(metadata)); }
 
+bool is_plain_identifier(const std::string& s) {
+  if (s.empty() || s.size() > 63 || (s[0] >= '0' && s[0] <= '9')) return false;
+  for (const char c : s)
+    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_')) return false;
+  return true;
+}
+
 Result<void> check_embedder(const std::string& embedder, int dimension) {
   if (embedder.empty()) return make_error(ErrorCode::invalid_argument, "empty embedder name");
   if (dimension < 1) return make_error(ErrorCode::invalid_argument, "embedding dimension must be >= 1");

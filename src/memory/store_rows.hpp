@@ -38,6 +38,10 @@ Result<void> check_vectors(const std::string& embedder, int dimension, std::span
 /// version_mismatch: vectors stored under `embedder` have another dimension.
 Error stored_dimension_differs(const std::string& embedder, long long stored, int wanted, bool saving);
 
+/// A plain SQL identifier: letters, digits, '_', at most 63 bytes, not
+/// starting with a digit (PostgreSQL schema names; safe to quote into SQL).
+bool is_plain_identifier(const std::string& s);
+
 /// A store's public entry point: `f` under the store's mutex, with the
 /// store's own exception type `Thrown` (it has `.error`) and any other
 /// exception turned into an Error value.

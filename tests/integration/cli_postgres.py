@@ -101,17 +101,22 @@ try:
 
     # 4. The server restarted under a running trainer.
     restart_store = url + "&schema=restart"
-    p = train("r", ["goal/bowl_on_plate"], restart_store, iterations=4, background=True)
+    p = train("r", ["goal/bowl_on_plate"], restart_store, iterations=8, background=True)
     journal_file = os.path.join(work, "r", "vireskill.journal.jsonl")
     deadline = time.time() + 120
     while time.time() < deadline and p.poll() is None:
         if os.path.exists(journal_file) and open(journal_file).read().count("\n") >= 1:
             break
         time.sleep(0.05)
+    if p.poll() is not None:
+        fail("the trainer finished before the server restart: the restart was not exercised")
     server("restart")
     rc = p.wait()
     if rc != 0:  # gave up on the server: a rerun resumes from the journal
-        train("r", ["goal/bowl_on_plate"], restart_store, iterations=4)
+        train("r", ["goal/bowl_on_plate"], restart_store, iterations=8)
+    iterations_done = [json.loads(line)["record"]["iteration"] for line in open(journal_file) if line.strip()]
+    if iterations_done != list(range(1, 9)):
+        fail("after the restart the journal holds iterations %s, not 1..8 once each" % iterations_done)
     hist = subprocess.run([vireskill, "skills", "--store", restart_store, "list"], capture_output=True, text=True).stdout
     if "goal/bowl_on_plate" not in hist:
         fail("no skill after the restart:\n" + hist)

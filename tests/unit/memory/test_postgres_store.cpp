@@ -10,7 +10,6 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <set>
 #include <sstream>
 #include <thread>
 
@@ -372,23 +371,18 @@ TEST_CASE("postgres store: 4 processes x 200 puts and trials on the same tasks",
   }
   for (pid_t k : kids) CHECK(test::exited_cleanly(k));
   auto store = open_ok(options_for(schema));
-  std::set<std::string> lines;
   for (int t = 0; t < kTasks; ++t) {
     auto h = store->history("task/" + std::to_string(t));
     REQUIRE(h.ok());
     REQUIRE(h->size() == kProcs * kOps / kTasks);
     for (std::size_t v = 0; v < h->size(); ++v) CHECK((*h)[v].version == static_cast<int>(v) + 1);  // no gap, no duplicate
     CHECK((*h)[0].trials == kProcs * kOps / kTasks);  // unkeyed trials: none lost
-    for (int v = 1; v <= static_cast<int>(h->size()); ++v) {
-      // Every version is someone's put, each put exactly one version.
-      auto skill = store->get("task/" + std::to_string(t), 1);
-      REQUIRE(skill->has_value());
-    }
   }
   auto shared = store->history("shared").value();
   CHECK(shared[0].trials == kProcs * kOps + kOps);  // each keyed trial once, the shared keys once in all
   CHECK(shared[0].successes == kProcs * kOps / 2 + kOps);
   CHECK(store->changes_since(0)->sequence == 1 + kProcs * kOps);
+  // Every put is exactly one version: as many distinct contents as puts.
   CHECK(psql_value("SELECT count(DISTINCT content_hash) FROM " + schema + ".skill_versions WHERE task_id <> 'shared'") ==
         std::to_string(kProcs * kOps));
 }
