@@ -18,6 +18,7 @@
 #include "vireskill/voxel/buffer_pool.hpp"
 #include "vireskill/voxel/gaussian_filter.hpp"
 #include "vireskill/voxel/path_smoothing.hpp"
+#include "voxel/improved_search.hpp"
 #include "voxel/kernels.hpp"
 
 namespace vireskill {
@@ -60,17 +61,11 @@ struct ValueMapOptimiser::Workspace {
   std::uint32_t mark_generation = 0;
   std::size_t mark_mask = 0;
 
-  // Improved mode (A*): one 16-byte record per voxel (one cache line touch per
-  // relaxation); generation stamps (2 * gen = seen, 2 * gen + 1 = closed)
-  // avoid clearing the array per call.
-  struct Node {
-    double g;
-    std::int32_t parent;
-    std::uint32_t stamp;
-  };
-  voxel_pool::PooledVector<Node> nodes;
-  std::uint32_t generation = 0;
-  std::vector<std::pair<double, std::int32_t>> heap;
+  // Improved mode: the coarse-to-fine search. Its T, O and C are built only
+  // when asked for (cost_at, copy_cost_map), from the target mask and the
+  // coarse obstacle field the search keeps.
+  voxel_detail::ImprovedSearch improved;
+  bool fields_pending = false;
 
   [[nodiscard]] std::size_t lin(int i, int j, int k) const {
     return (static_cast<std::size_t>(i) * static_cast<std::size_t>(shape.ny) + static_cast<std::size_t>(j)) *
@@ -244,7 +239,9 @@ Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const ConstVoxelMap&
 }
 
 // Scans the avoidance map: validity and the box of non-zero voxels.
-Result<Box> scan_obstacles(const ValueMapOptimiser::Workspace& ws, const double* obstacle, const GridShape& s) {
+// The improved mode's search also takes every non-zero row (`cells`).
+Result<Box> scan_obstacles(const ValueMapOptimiser::Workspace& ws, const double* obstacle, const GridShape& s,
+                           voxel_detail::ImprovedSearch* cells = nullptr) {
   Box box;
   for (int i = 0; i < s.nx; ++i)
     for (int j = 0; j < s.ny; ++j) {
@@ -257,6 +254,7 @@ Result<Box> scan_obstacles(const ValueMapOptimiser::Workspace& ws, const double*
                               "avoidance map has a non-finite value at voxel " + voxel_str({i, j, k}));
       }
       if (!any) continue;
+      if (cells) cells->add_obstacle_row(i, j, r);
       int lo = 0, hi = s.nz - 1;
       while (r[lo] == 0.0) ++lo;
       while (r[hi] == 0.0) --hi;
@@ -288,7 +286,8 @@ Result<void> obstacle_field(ValueMapOptimiser::Workspace& ws, const OptimiserCon
 // monotone. Outside the Gaussian's box g == 0, so only the smallest and
 // largest d2 there matter; inside it, per d2 value only the smallest and
 // largest g can be extreme. One scan collects both (and max d2 for T).
-void cost_normalisation(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg) {
+// `own_o`: O's normalisation is already set (the improved mode's coarse field).
+void cost_normalisation(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, bool own_o = false) {
   const GridShape s = ws.shape;
   ws.t_weight = cfg.target_map_weight;
   ws.o_weight = cfg.obstacle_map_weight;
@@ -341,8 +340,10 @@ void cost_normalisation(ValueMapOptimiser::Workspace& ws, const OptimiserConfig&
     g_lo = std::min(g_lo, 0.0);
     g_hi = std::max(g_hi, 0.0);
   }
-  ws.o_min = g_lo;
-  ws.o_den = g_hi - g_lo;
+  if (!own_o) {
+    ws.o_min = g_lo;
+    ws.o_den = g_hi - g_lo;
+  }
   const std::int32_t d2max = std::max(out_hi, in_hi);
   ws.t_den = std::sqrt(static_cast<double>(d2max)) - 0.0;
   auto t_of = [&](std::int32_t d) {
@@ -393,6 +394,7 @@ Result<void> build_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfi
   const ConstVoxelMap& aff = req.affordance;
   const GridShape s = aff.shape;
   ws.has_fields = false;
+  ws.fields_pending = false;
   ws.shape = s;
   ws.affordance = aff.data;
   const int threads = voxel_detail::resolve_threads(cfg.threads);
@@ -588,119 +590,68 @@ Result<std::vector<Eigen::Vector3d>> voxposer_postprocess(const ValueMapOptimise
 
 // ---- improved mode -------------------------------------------------------
 
-Result<void> astar(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
-                   VoxelPath& out, const CallControl& control) {
-  const GridShape s = ws.shape;
-  const std::size_t n = s.size();
+// Scans the maps (the obstacle rows also go into the search's cells), builds
+// the coarse obstacle field and searches; T, O and C wait until asked for.
+Result<void> improved_search(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const PlanRequest& req,
+                             VoxelPath& out, const CallControl& control) {
+  const GridShape s = req.affordance.shape;
+  ws.has_fields = false;
+  ws.fields_pending = false;
+  ws.shape = s;
+  ws.affordance = req.affordance.data;
+  if (auto r = scan_targets(ws, req.affordance); !r) return r;
+  const voxel_detail::ImprovedParams params{.sigma = cfg.obstacle_map_gaussian_sigma,
+                                            .hard_threshold = cfg.hard_obstacle_threshold,
+                                            .cost_weight = cfg.improved_cost_weight,
+                                            .free_level = cfg.improved_free_obstacle_cost,
+                                            .max_expansions = cfg.max_expansions};
+  ws.improved.begin(s, params);
   const double* avoid = req.avoidance ? req.avoidance.data : nullptr;
-  const double threshold = cfg.hard_obstacle_threshold;
-  auto blocked = [&](std::size_t q) { return avoid != nullptr && avoid[q] >= threshold; };
+  if (avoid) {
+    if (auto b = scan_obstacles(ws, avoid, s, &ws.improved); !b) return std::move(b).error();
+  }
+  ws.improved.build_field(voxel_detail::resolve_threads(cfg.threads));
+  ws.has_fields = true;
+  ws.fields_pending = true;
+  if (control.should_stop()) return stop_error(control);
 
-  if (ws.nodes.size() != n) {
-    ws.nodes.assign(n, {0.0, -1, 0});
-    ws.generation = 0;
+  const voxel_detail::ImprovedRequest sr{.feature = ws.feature.data(),
+                                         .targets = &ws.targets,
+                                         .target_box = ws.feature_box,
+                                         .avoidance = avoid,
+                                         .start = req.start,
+                                         .planar = req.object_centric};
+  using voxel_detail::SearchOutcome;
+  switch (ws.improved.search(sr, out.raw_path, out.expansions, control)) {
+    case SearchOutcome::found: return ok();
+    case SearchOutcome::stopped: return stop_error(control);
+    case SearchOutcome::budget_spent:
+      return make_error(ErrorCode::no_path,
+                        "no path to the target within " + std::to_string(cfg.max_expansions) + " expansions");
+    case SearchOutcome::enclosed: break;
   }
-  if (++ws.generation >= (1u << 31)) {  // stamps would wrap: clear once every 2^31 calls
-    for (auto& node : ws.nodes) node.stamp = 0;
-    ws.generation = 1;
-  }
-  const std::uint32_t seen_stamp = 2 * ws.generation, closed_stamp = 2 * ws.generation + 1;
-  auto* nodes = ws.nodes.data();
+  return make_error(ErrorCode::no_path, "every target voxel is enclosed by avoidance voxels >= " +
+                                            std::to_string(cfg.hard_obstacle_threshold) + " (hard obstacles)");
+}
 
-  struct Step {
-    int di, dj, dk;
-    double len;
-  };
-  std::array<Step, 26> steps{};
-  int nsteps = 0;
-  for (int di = -1; di <= 1; ++di)
-    for (int dj = -1; dj <= 1; ++dj)
-      for (int dk = -1; dk <= 1; ++dk) {
-        if ((di | dj | dk) == 0) continue;
-        if (req.object_centric && dk != 0) continue;
-        steps[static_cast<std::size_t>(nsteps++)] = {di, dj, dk, std::sqrt(static_cast<double>(di * di + dj * dj + dk * dk))};
-      }
-
-  // Two consistent lower bounds on the remaining cost (every step costs at
-  // least its length): the Euclidean distance to the nearest target (from
-  // the EDT) and the 26-connected (octile) distance to the targets' box.
-  const Box& tb = ws.feature_box;
-  const bool planar = req.object_centric;
-  auto heuristic = [&](std::size_t q, int i, int j, int k) {
-    const double euclid = std::sqrt(static_cast<double>(ws.d2[q]));
-    int d[3] = {std::max({tb.lo[0] - i, 0, i - tb.hi[0]}), std::max({tb.lo[1] - j, 0, j - tb.hi[1]}),
-                std::max({tb.lo[2] - k, 0, k - tb.hi[2]})};
-    if (planar) d[2] = 0;  // planar moves cannot change z; the target box test keeps its z anyway
-    std::sort(d, d + 3);
-    const double octile = (std::sqrt(3.0) - std::sqrt(2.0)) * d[0] + (std::sqrt(2.0) - 1.0) * d[1] + 1.0 * d[2];
-    return std::max(euclid, octile * (1.0 - 1e-12));
-  };
-  const double free_level = cfg.improved_free_obstacle_cost;
-  const double inv_o_den = ws.o_den == 0.0 ? 1.0 : 1.0 / ws.o_den;  // this mode need not be bit-exact
-  auto penalty = [&](int i, int j, int k) {
-    const double o = (ws.g_at(i, j, k) - (ws.o_den == 0.0 ? 0.0 : ws.o_min)) * inv_o_den;
-    return o > free_level ? cfg.improved_cost_weight * o : 0.0;
-  };
-  auto cmp = [](const std::pair<double, std::int32_t>& a, const std::pair<double, std::int32_t>& b) {
-    return a.first > b.first || (a.first == b.first && a.second > b.second);
-  };
-  ws.heap.clear();
-  const std::size_t start_q = ws.lin(req.start.x(), req.start.y(), req.start.z());
-  nodes[start_q] = {0.0, -1, seen_stamp};
-  ws.heap.emplace_back(heuristic(start_q, req.start.x(), req.start.y(), req.start.z()),
-                       static_cast<std::int32_t>(start_q));
-  const long budget = cfg.max_expansions > 0 ? cfg.max_expansions : static_cast<long>(n);
-  long expansions = 0;
-  std::int64_t goal = -1;
-  const std::size_t plane = static_cast<std::size_t>(s.ny) * static_cast<std::size_t>(s.nz);
-  while (!ws.heap.empty()) {
-    std::pop_heap(ws.heap.begin(), ws.heap.end(), cmp);
-    const auto [f, qi] = ws.heap.back();
-    ws.heap.pop_back();
-    const auto q = static_cast<std::size_t>(qi);
-    if (nodes[q].stamp == closed_stamp) continue;
-    nodes[q].stamp = closed_stamp;
-    if (ws.feature[q]) {
-      goal = qi;
-      break;
-    }
-    if (++expansions > budget) break;
-    if ((expansions & 4095) == 0 && control.should_stop()) return stop_error(control);
-    const int i = static_cast<int>(q / plane);
-    const int j = static_cast<int>((q / static_cast<std::size_t>(s.nz)) % static_cast<std::size_t>(s.ny));
-    const int k = static_cast<int>(q % static_cast<std::size_t>(s.nz));
-    const double gq = nodes[q].g;
-    for (int si = 0; si < nsteps; ++si) {
-      const Step& st = steps[static_cast<std::size_t>(si)];
-      const int a = i + st.di, b = j + st.dj, c = k + st.dk;
-      if (a < 0 || b < 0 || c < 0 || a >= s.nx || b >= s.ny || c >= s.nz) continue;
-      const std::size_t nq = ws.lin(a, b, c);
-      auto& node = nodes[nq];
-      if (node.stamp == closed_stamp || blocked(nq)) continue;
-      const double ng = gq + st.len * (1.0 + penalty(a, b, c));
-      if (node.stamp != seen_stamp || ng < node.g) {
-        node = {ng, qi, seen_stamp};
-        ws.heap.emplace_back(ng + heuristic(nq, a, b, c), static_cast<std::int32_t>(nq));
-        std::push_heap(ws.heap.begin(), ws.heap.end(), cmp);
-      }
-    }
-  }
-  out.expansions = expansions;
-  if (goal < 0) {
-    if (expansions > budget)
-      return make_error(ErrorCode::no_path, "no path to the target within " + std::to_string(budget) + " expansions");
-    return make_error(ErrorCode::no_path, "every target voxel is enclosed by avoidance voxels >= " +
-                                              std::to_string(threshold) + " (hard obstacles)");
-  }
-  out.raw_path.clear();
-  for (std::int64_t q = goal; q >= 0; q = nodes[static_cast<std::size_t>(q)].parent) {
-    const auto uq = static_cast<std::size_t>(q);
-    out.raw_path.emplace_back(static_cast<int>(uq / plane),
-                              static_cast<int>((uq / static_cast<std::size_t>(s.nz)) % static_cast<std::size_t>(s.ny)),
-                              static_cast<int>(uq % static_cast<std::size_t>(s.nz)));
-  }
-  std::reverse(out.raw_path.begin(), out.raw_path.end());
-  return ok();
+// The improved mode's T, O and C over the whole grid, on first use: the EDT
+// of the kept target mask, O read from the coarse field, C normalised as in
+// voxposer mode.
+void materialise_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg) {
+  if (!ws.fields_pending) return;
+  const GridShape s = ws.shape;
+  ws.d2.resize(s.size());
+  voxel_detail::squared_edt(ws.feature.data(), ws.feature_box, ws.d2.data(), s, ws.edt, 1);
+  ws.gauss.resize(s.size());
+  std::size_t q = 0;
+  for (int i = 0; i < s.nx; ++i)
+    for (int j = 0; j < s.ny; ++j)
+      for (int k = 0; k < s.nz; ++k) ws.gauss[q++] = ws.improved.raw_obstacle(i, j, k);
+  ws.gauss_box = Box::whole(s);
+  ws.o_min = ws.improved.o_min();
+  ws.o_den = ws.improved.o_den();
+  cost_normalisation(ws, cfg, /*own_o=*/true);
+  ws.fields_pending = false;
 }
 
 Result<std::vector<Eigen::Vector3d>> improved_postprocess(const ValueMapOptimiser::Workspace& ws,
@@ -754,16 +705,15 @@ Result<VoxelPath> ValueMapOptimiser::optimise(const PlanRequest& req, const Call
   if (control.should_stop()) return stop_error(control);
 
   Workspace& ws = *ws_;
-  if (auto r = build_fields(ws, config_, req, control); !r) return std::move(r).error();
-
   VoxelPath out;
   if (config_.mode == OptimiserMode::voxposer) {
+    if (auto r = build_fields(ws, config_, req, control); !r) return std::move(r).error();
     if (auto r = greedy_walk(ws, config_, req, out, control); !r) return std::move(r).error();
     auto post = voxposer_postprocess(ws, config_, out.raw_path, req.object_centric);
     if (!post) return std::move(post).error();
     out.path = std::move(post).value();
   } else {
-    if (auto r = astar(ws, config_, req, out, control); !r) return std::move(r).error();
+    if (auto r = improved_search(ws, config_, req, out, control); !r) return std::move(r).error();
     auto post = improved_postprocess(ws, config_, req, out.raw_path);
     if (!post) return std::move(post).error();
     out.path = std::move(post).value();
@@ -778,34 +728,36 @@ Result<VoxelPath> ValueMapOptimiser::optimise(const PlanRequest& req, const Call
 }
 
 namespace {
-Result<std::size_t> field_index(const ValueMapOptimiser::Workspace& ws, const VoxelIndex& v) {
+Result<std::size_t> field_index(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg, const VoxelIndex& v) {
   if (!ws.has_fields) return make_error(ErrorCode::invalid_argument, "no cost field yet: call optimise() first");
   if (!ws.shape.contains(v))
     return make_error(ErrorCode::out_of_range, "voxel " + voxel_str(v) + " is outside the " + ws.shape.to_string() + " grid");
+  materialise_fields(ws, cfg);
   return ws.lin(v.x(), v.y(), v.z());
 }
 }  // namespace
 
 Result<double> ValueMapOptimiser::cost_at(const VoxelIndex& v) const {
-  auto q = field_index(*ws_, v);
+  auto q = field_index(*ws_, config_, v);
   if (!q) return std::move(q).error();
   return ws_->cost_at(v.x(), v.y(), v.z());
 }
 
 Result<double> ValueMapOptimiser::target_cost_at(const VoxelIndex& v) const {
-  auto q = field_index(*ws_, v);
+  auto q = field_index(*ws_, config_, v);
   if (!q) return std::move(q).error();
   return ws_->t_at(*q);
 }
 
 Result<double> ValueMapOptimiser::obstacle_cost_at(const VoxelIndex& v) const {
-  auto q = field_index(*ws_, v);
+  auto q = field_index(*ws_, config_, v);
   if (!q) return std::move(q).error();
   return ws_->o_from_g(ws_->g_at(v.x(), v.y(), v.z()));
 }
 
 Result<void> ValueMapOptimiser::copy_cost_map(VoxelGrid<double>& out) const {
   if (!ws_->has_fields) return make_error(ErrorCode::invalid_argument, "no cost field yet: call optimise() first");
+  materialise_fields(*ws_, config_);
   if (auto r = out.reshape_for_overwrite(ws_->shape); !r) return r;
   const GridShape s = ws_->shape;
   auto dst = out.data();

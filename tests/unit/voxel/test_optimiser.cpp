@@ -175,3 +175,160 @@ TEST_CASE("improved mode reports no_path for an enclosed target", "[voxel][optim
   auto g = greedy.optimise({.start = {2, 2, 2}, .affordance = &m.affordance, .avoidance = &m.avoidance});
   REQUIRE(g.ok());
 }
+
+namespace {
+
+// The cheapest path cost from `start` to any target under the improved
+// mode's own step cost (|step| * (1 + w * O) where O > free level, hard
+// obstacles impassable), by Dijkstra over every voxel: the reference the
+// coarse-to-fine search is measured against. Infinity when none exists.
+double cheapest_cost(const ValueMapOptimiser& opt, const Maps& m, const VoxelIndex& start) {
+  const OptimiserConfig& c = opt.config();
+  const GridShape s = m.affordance.shape();
+  std::vector<double> factor(s.size()), dist(s.size(), std::numeric_limits<double>::infinity());
+  auto lin = [&](int i, int j, int k) {
+    return (static_cast<std::size_t>(i) * static_cast<std::size_t>(s.ny) + static_cast<std::size_t>(j)) *
+               static_cast<std::size_t>(s.nz) + static_cast<std::size_t>(k);
+  };
+  for (int i = 0; i < s.nx; ++i)
+    for (int j = 0; j < s.ny; ++j)
+      for (int k = 0; k < s.nz; ++k) {
+        const double o = *opt.obstacle_cost_at({i, j, k});
+        factor[lin(i, j, k)] = o > c.improved_free_obstacle_cost ? 1.0 + c.improved_cost_weight * o : 1.0;
+      }
+  using Entry = std::pair<double, VoxelIndex>;
+  auto later = [](const Entry& a, const Entry& b) { return a.first > b.first; };
+  std::vector<Entry> heap{{0.0, start}};
+  dist[lin(start.x(), start.y(), start.z())] = 0.0;
+  while (!heap.empty()) {
+    std::pop_heap(heap.begin(), heap.end(), later);
+    const auto [d, v] = heap.back();
+    heap.pop_back();
+    if (d > dist[lin(v.x(), v.y(), v.z())]) continue;
+    if (m.affordance[v] == 1.0) return d;
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int dk = -1; dk <= 1; ++dk) {
+          const VoxelIndex n = v + VoxelIndex(di, dj, dk);
+          if ((di | dj | dk) == 0 || !s.contains(n) || m.avoidance[n] >= c.hard_obstacle_threshold) continue;
+          const double nd = d + std::sqrt(double(di * di + dj * dj + dk * dk)) * factor[lin(n.x(), n.y(), n.z())];
+          if (nd < dist[lin(n.x(), n.y(), n.z())]) {
+            dist[lin(n.x(), n.y(), n.z())] = nd;
+            heap.emplace_back(nd, n);
+            std::push_heap(heap.begin(), heap.end(), later);
+          }
+        }
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+double path_cost(const ValueMapOptimiser& opt, const std::vector<VoxelIndex>& raw) {
+  const OptimiserConfig& c = opt.config();
+  double cost = 0.0;
+  for (std::size_t i = 1; i < raw.size(); ++i) {
+    const double o = *opt.obstacle_cost_at(raw[i]);
+    cost += (raw[i] - raw[i - 1]).cast<double>().norm() * (o > c.improved_free_obstacle_cost ? 1.0 + c.improved_cost_weight * o : 1.0);
+  }
+  return cost;
+}
+
+}  // namespace
+
+TEST_CASE("improved mode: paths within a few percent of the cheapest on random scenes", "[voxel][optimiser]") {
+  std::uint32_t seed = 12345;
+  auto next = [&](int n) {
+    seed = seed * 1664525u + 1013904223u;
+    return static_cast<int>((seed >> 8) % static_cast<std::uint32_t>(n));
+  };
+  auto opt = *ValueMapOptimiser::create({.mode = OptimiserMode::improved});
+  double worst = 0.0, total = 0.0;
+  int solved = 0, unsolvable = 0;
+  for (int scene = 0; scene < 30; ++scene) {
+    const int n = 40 + next(3) * 12;  // 40, 52, 64: 10-16 cells per axis
+    Maps m = open_scene(n);
+    for (int b = 0; b < 3 + next(6); ++b) {  // hard boxes, and a soft one that is only a penalty
+      const VoxelIndex lo(next(n - 4), next(n - 4), next(n - 4));
+      const VoxelIndex size(2 + next(n / 3), 2 + next(n / 3), 2 + next(n / 3));
+      m.avoidance.fill_box(lo, (lo + size).cwiseMin(n - 1), b == 0 ? 0.3 : 1.0);
+    }
+    VoxelIndex start, target;
+    do start = VoxelIndex(next(n), next(n), next(n)); while (m.avoidance[start] >= 0.5);
+    do target = VoxelIndex(next(n), next(n), next(n)); while (m.avoidance[target] >= 0.5 || target == start);
+    m.affordance[target] = 1.0;
+    const PlanRequest req{.start = start, .affordance = &m.affordance, .avoidance = &m.avoidance};
+    auto r = opt.optimise(req);
+    const double best = cheapest_cost(opt, m, start);
+    INFO("scene " << scene << " n " << n);
+    if (!std::isfinite(best)) {
+      REQUIRE_FALSE(r.ok());
+      CHECK(r.error().code == ErrorCode::no_path);
+      ++unsolvable;
+      continue;
+    }
+    REQUIRE(r.ok());
+    CHECK(r->reached_target);
+    CHECK(r->raw_path.front() == start);
+    for (std::size_t i = 1; i < r->raw_path.size(); ++i) {
+      CHECK((r->raw_path[i] - r->raw_path[i - 1]).cwiseAbs().maxCoeff() == 1);
+      CHECK(m.avoidance[r->raw_path[i]] < 0.5);
+    }
+    const double ratio = path_cost(opt, r->raw_path) / best;
+    CHECK(ratio >= 1.0 - 1e-6);  // the reference is the cheapest: a test of the test
+    CHECK(ratio <= 1.05);
+    total += ratio;
+    worst = std::max(worst, ratio);
+    ++solved;
+  }
+  INFO("worst ratio " << worst << ", solved " << solved << ", unsolvable " << unsolvable);
+  CHECK(solved >= 20);
+  CHECK(total / solved <= 1.02);  // measured: mean 1.013, worst 1.042
+}
+
+TEST_CASE("improved mode finds a gap the coarse cells hide", "[voxel][optimiser]") {
+  // A wall 8 voxels thick (two cells) across the grid. Pockets cut into it
+  // leave its cells near the straight line partly free, so the coarse path
+  // runs through them, but they lead nowhere; the only way through is a
+  // one-voxel hole in a far corner, more than three cells from that line.
+  Maps m = open_scene(64);
+  m.avoidance.fill_box({0, 28, 0}, {63, 35, 63}, 1.0);
+  m.avoidance.fill_box({30, 28, 30}, {33, 31, 33}, 0.0);  // pocket from one side
+  m.avoidance.fill_box({30, 32, 30}, {33, 35, 33}, 0.0);  // and from the other, with no way between: see below
+  m.avoidance.fill_box({30, 31, 30}, {33, 32, 33}, 1.0);  // the pockets' shared face stays solid
+  m.avoidance.fill_box({2, 28, 2}, {2, 35, 2}, 0.0);      // the hole
+  m.affordance(32, 60, 32) = 1.0;
+  auto opt = *ValueMapOptimiser::create({.mode = OptimiserMode::improved});
+  auto r = opt.optimise({.start = {32, 3, 32}, .affordance = &m.affordance, .avoidance = &m.avoidance});
+  REQUIRE(r.ok());
+  CHECK(r->reached_target);
+  bool through_hole = false;
+  for (const auto& v : r->raw_path) {
+    CHECK(m.avoidance[v] < 0.5);
+    through_hole = through_hole || (v.y() == 31 && v.x() == 2 && v.z() == 2);
+  }
+  CHECK(through_hole);
+  // The same wall with the hole closed: no path at all.
+  m.avoidance(2, 31, 2) = 1.0;
+  auto none = opt.optimise({.start = {32, 3, 32}, .affordance = &m.affordance, .avoidance = &m.avoidance});
+  REQUIRE_FALSE(none.ok());
+  CHECK(none.error().code == ErrorCode::no_path);
+}
+
+TEST_CASE("improved mode: T, O and C are there after the call", "[voxel][optimiser]") {
+  Maps m = open_scene(48);
+  m.affordance(40, 40, 40) = 1.0;
+  m.avoidance.fill_box({20, 20, 20}, {27, 27, 27}, 1.0);
+  auto opt = *ValueMapOptimiser::create({.mode = OptimiserMode::improved});
+  REQUIRE(opt.optimise({.start = {4, 4, 4}, .affordance = &m.affordance, .avoidance = &m.avoidance}).ok());
+  CHECK(*opt.target_cost_at({40, 40, 40}) == 0.0);
+  CHECK(*opt.target_cost_at({0, 0, 0}) == Approx(1.0));  // the farthest voxel from the target
+  const double inside = *opt.obstacle_cost_at({23, 23, 23}), far = *opt.obstacle_cost_at({47, 0, 47});
+  CHECK(inside > 0.8);
+  CHECK(inside <= 1.0);
+  CHECK(far == Approx(0.0).margin(0.05));
+  VoxelGrid<double> c;
+  REQUIRE(opt.copy_cost_map(c).ok());
+  const auto [lo, hi] = std::minmax_element(c.data().begin(), c.data().end());
+  CHECK(*lo == Approx(0.0).margin(1e-12));
+  CHECK(*hi == Approx(1.0));
+  CHECK(c(10, 10, 10) == *opt.cost_at({10, 10, 10}));
+}
