@@ -58,6 +58,7 @@ void BM_Optimise(benchmark::State& state, OptimiserMode mode) {
   auto opt = ValueMapOptimiser::create({.mode = mode, .threads = threads_arg(state.range(2))});
   const PlanRequest req{.start = s.start, .affordance = &s.affordance, .avoidance = &s.avoidance};
   std::size_t raw = 0;
+  (void)opt->optimise(req);  // warm calls only: first calls are BM_OptimiseFirstCall's
   for (auto _ : state) {
     auto r = opt->optimise(req);
     if (!r) {

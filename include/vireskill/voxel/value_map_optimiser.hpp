@@ -13,15 +13,17 @@
 //    smoothing, curvature cut, thinning, nearest-target append and the
 //    object-centric variant, reproducing the original bit for bit on the
 //    golden cases (tests/data/voxposer_planner_cases.json).
-//  * improved: A* over the same field (26-connected, or 8-connected in the
-//    xy plane when object-centric). A step costs |step| * (1 + w * O) where
-//    O > improved_free_obstacle_cost (else |step|), avoidance voxels >=
-//    hard_obstacle_threshold are impassable, and the target term T enters as
-//    the heuristic (Euclidean distance to the nearest target, with the
-//    octile distance to the target box: both consistent, so the path is
-//    optimal for this cost). It stops on the first target voxel reached,
-//    returns ErrorCode::no_path instead of wandering, then smooths (never
-//    into blocked voxels) and spaces the points.
+//  * improved: built for speed and path quality, not bit-identity. A step
+//    (26-connected, or 8-connected in the xy plane when object-centric)
+//    costs |step| * (1 + w * O) where O > improved_free_obstacle_cost (else
+//    |step|); avoidance voxels >= hard_obstacle_threshold are impassable.
+//    O is the Gaussian computed on cells of sigma / 2.5 voxels and read back
+//    trilinearly; an A* over the cells picks a corridor, and an A* over the
+//    corridor's voxels finds the path (widening to the whole grid when the
+//    corridor holds none, so no_path means none exists). Paths are within a
+//    few percent of the cheapest for this cost (docs/voxel.md). It stops on
+//    the first target voxel reached, then smooths (never into blocked
+//    voxels) and spaces the points. T, O and C are built when first asked for.
 //
 // Threading: one optimiser per thread. `threads` only parallelises the
 // filters inside one call (OpenMP); results are identical for any count.
@@ -63,7 +65,7 @@ struct OptimiserConfig {
   double improved_cost_weight = 4.0;          ///< step cost factor 1 + weight * O where O > improved_free_obstacle_cost
   double improved_free_obstacle_cost = 0.2;   ///< O at or below this costs nothing extra (free space)
   double improved_waypoint_spacing = 2.0;     ///< voxels between kept points after smoothing
-  long max_expansions = 0;                    ///< A* budget (0 = no limit besides the grid)
+  long max_expansions = 0;                    ///< voxel expansions per search (0 = no limit besides the grid)
 };
 
 /// A borrowed, read-only voxel map: `shape` and shape.size() doubles in the
@@ -97,7 +99,7 @@ struct VoxelPath {
   std::vector<Eigen::Vector3d> path;    ///< post-processed, fractional voxel coordinates, clipped to the grid
   bool reached_target = false;          ///< the raw path ends on a target voxel
   bool stopped = false;                 ///< voxposer: the stop rule fired before max_steps
-  long expansions = 0;                  ///< improved: A* nodes expanded
+  long expansions = 0;                  ///< improved: cells and voxels expanded by the searches
 };
 
 class VIRESKILL_EXPORT ValueMapOptimiser {
@@ -121,7 +123,8 @@ class VIRESKILL_EXPORT ValueMapOptimiser {
 
   /// The fields of the last successful optimise() at voxel `v` (before the
   /// walk's +1 marks): C, T and O. out_of_range outside the grid,
-  /// invalid_argument before the first call.
+  /// invalid_argument before the first call. After an improved-mode call the
+  /// first of these calls builds the fields (O is that mode's own; see above).
   [[nodiscard]] Result<double> cost_at(const VoxelIndex& v) const;
   [[nodiscard]] Result<double> target_cost_at(const VoxelIndex& v) const;
   [[nodiscard]] Result<double> obstacle_cost_at(const VoxelIndex& v) const;
