@@ -45,6 +45,11 @@ target_include_directories(vireskill
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(vireskill PUBLIC cxx_std_20)
+# Calls between the library's own exported functions bind directly (no PLT,
+# and inlining within a file): the interpreter's value accessors are such calls.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(vireskill PRIVATE -fno-semantic-interposition)
+endif()
 target_link_libraries(vireskill
   PUBLIC Eigen3::Eigen Threads::Threads
   PRIVATE

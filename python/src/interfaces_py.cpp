@@ -130,6 +130,12 @@ class PyEnvironment : public Environment {
       return s.cast<SceneState>();
     });
   }
+  void set_frame_recording(bool wanted) override {
+    or_default<bool>("Environment.set_frame_recording", false, [&] {
+      if (auto f = override_of<Environment>(this, "set_frame_recording")) f(wanted);
+      return false;
+    });
+  }
 };
 
 class PyLanguageModel : public LanguageModel {
@@ -342,7 +348,9 @@ void define_interfaces(py::module_& m) {
       .def("frames", &Environment::frames)
       .def("frame_count", &Environment::frame_count)
       .def("success", &Environment::success)
-      .def("state", &Environment::state);
+      .def("state", &Environment::state)
+      .def("set_frame_recording", &Environment::set_frame_recording, py::arg("wanted"),
+           "A hint: whether the next rollouts' frames will be used (evaluation says False). Default: ignored.");
 
   py::class_<LanguageModel, PyLanguageModel, std::shared_ptr<LanguageModel>>(
       m, "LanguageModel",

@@ -2,6 +2,7 @@
 // the builtin types, Globals, compile() and the program cache.
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -878,11 +879,40 @@ bool is_identifier(std::string_view n) {
 }
 }  // namespace
 
+namespace {
+std::uint64_t next_stamp() {
+  static std::atomic<std::uint64_t> counter{0};
+  return ++counter;
+}
+}  // namespace
+
+Globals::Globals() : stamp_(next_stamp()) {}
+Globals::Globals(const Globals& other) : values_(other.values_), stamp_(next_stamp()) {}
+Globals::Globals(Globals&& other) noexcept : values_(std::move(other.values_)), stamp_(next_stamp()) {
+  other.stamp_ = next_stamp();
+}
+Globals& Globals::operator=(const Globals& other) {
+  if (this != &other) {
+    values_ = other.values_;
+    stamp_ = next_stamp();
+  }
+  return *this;
+}
+Globals& Globals::operator=(Globals&& other) noexcept {
+  if (this != &other) {
+    values_ = std::move(other.values_);
+    stamp_ = next_stamp();
+    other.stamp_ = next_stamp();
+  }
+  return *this;
+}
+
 Result<void> Globals::set(std::string name, Value value) {
   if (!is_identifier(name) || name[0] == '_' || is_python_keyword(name))
     return make_error(ErrorCode::invalid_argument,
                       "'" + name + "' cannot be bound: names must be identifiers, not start with '_', and not be keywords");
   values_.insert_or_assign(std::move(name), std::move(value));
+  stamp_ = next_stamp();
   return ok();
 }
 

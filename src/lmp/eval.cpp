@@ -3,6 +3,7 @@
 // exhausting the host.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <new>
@@ -44,14 +45,21 @@ class RunState final : public CallContext {
     return ok();
   }
 
-  void step(std::int64_t n = 1) {
-    result_.stats.steps += n;
-    if (result_.stats.steps > budgets_.max_steps)
-      raise(make_error(ErrorCode::code_error, "step budget exceeded (more than " + std::to_string(budgets_.max_steps) +
-                                                  " evaluation steps). Hint: the program does too much work; "
-                                                  "use fewer or shorter loops"));
-    if ((result_.stats.steps & 255) == 0 || n > 255) poll();
+  // Steps are counted here (not in the result) so the hot path touches one
+  // member; finish() writes the count back.
+  [[gnu::always_inline]] void step(std::int64_t n = 1) {
+    steps_ += n;
+    if (steps_ > max_steps_) [[unlikely]]
+      step_budget_spent();
+    if ((steps_ & 255) == 0 || n > 255) [[unlikely]]
+      poll();
   }
+  [[noreturn]] void step_budget_spent() const {
+    raise(make_error(ErrorCode::code_error, "step budget exceeded (more than " + std::to_string(budgets_.max_steps) +
+                                                " evaluation steps). Hint: the program does too much work; "
+                                                "use fewer or shorter loops"));
+  }
+  void finish() { result_.stats.steps = steps_; }
   void poll() const {
     if (options_.control.stop_requested()) raise(make_error(ErrorCode::cancelled, "the run was cancelled"));
     if (options_.control.expired())
@@ -68,6 +76,8 @@ class RunState final : public CallContext {
   const RunOptions& options_;
   const Budgets& budgets_;
   RunResult& result_;
+  std::int64_t steps_ = 0;
+  const std::int64_t max_steps_ = static_cast<std::int64_t>(budgets_.max_steps);
   bool print_truncated_ = false;
 };
 
@@ -100,7 +110,18 @@ const void* container_identity(const Value& v) {
 }
 
 void check_no_cycle(const Value& inserted, const void* target, CallContext& ctx) {
-  if (!container_identity(inserted)) return;
+  const void* own = container_identity(inserted);
+  if (!own) return;
+  if (own == target)
+    raise(make_error(ErrorCode::code_error, "a list or dict cannot contain itself. Hint: insert a copy, e.g. list(x)"));
+  // The common case, a tuple or list of scalars: nothing below it to walk.
+  if (inserted.kind() != ValueKind::dict) {
+    const auto& items = inserted.items();
+    if (std::none_of(items.begin(), items.end(), [](const Value& x) { return container_identity(x) != nullptr; })) {
+      state_of(ctx).step(1);
+      return;
+    }
+  }
   std::vector<const Value*> stack{&inserted};
   std::unordered_set<const void*> seen;
   std::int64_t visited = 0;
@@ -729,7 +750,9 @@ class Runner {
       case StmtKind::expr: (void)eval(*s.value); return Flow::normal;
       case StmtKind::assign: {
         Value v = eval(*s.value);
-        for (const auto& t : s.targets) assign(*t, v);
+        const std::size_t n = s.targets.size();
+        for (std::size_t i = 0; i + 1 < n; ++i) assign(*s.targets[i], v);
+        assign(*s.targets[n - 1], std::move(v));
         return Flow::normal;
       }
       case StmtKind::augassign: return exec_augassign(s);
@@ -779,9 +802,9 @@ class Runner {
     Value iterable = eval(*s.value);
     const Expr& target = *s.targets.front();
     const Block& body = s.bodies.front();
-    auto iterate_one = [&](const Value& item) -> bool {  // false: break
+    auto iterate_one = [&](Value item) -> bool {  // false: break
       state_.loop_iteration();
-      assign(target, item);
+      assign(target, std::move(item));
       return exec_block(body) != Flow::break_;
     };
     line = s.line;
@@ -801,8 +824,7 @@ class Runner {
         // Like Python: index-based, so appending inside the loop extends it
         // (and the loop budget stops a loop that never ends).
         for (std::size_t i = 0; i < iterable.items().size(); ++i) {
-          Value item = iterable.items()[i];
-          if (!iterate_one(item)) break;
+          if (!iterate_one(iterable.items()[i])) break;
         }
         return Flow::normal;
       }
@@ -829,18 +851,20 @@ class Runner {
     return slots[s];
   }
 
-  void assign(const Expr& target, const Value& v) {
+  void assign(const Expr& target, Value v) {
     switch (target.kind) {
-      case ExprKind::name: store(target.slot, v); return;
+      case ExprKind::name: store(target.slot, std::move(v)); return;
       case ExprKind::tuple:
       case ExprKind::list: {
         at(target);
         if (v.kind() == ValueKind::host || v.kind() == ValueKind::string || v.kind() == ValueKind::dict ||
             v.kind() == ValueKind::list || v.kind() == ValueKind::tuple || v.kind() == ValueKind::array ||
             v.kind() == ValueKind::range) {
-          const std::vector<Value> items = v.kind() == ValueKind::tuple || v.kind() == ValueKind::list
-                                               ? v.items()
-                                               : materialize(v, state_);
+          // A tuple's or list's own items (v keeps them alive); anything else materialised.
+          std::vector<Value> materialised;
+          const bool sequence = v.kind() == ValueKind::tuple || v.kind() == ValueKind::list;
+          if (!sequence) materialised = materialize(v, state_);
+          const std::vector<Value>& items = sequence ? v.items() : materialised;
           if (items.size() != target.children.size())
             raise(make_error(ErrorCode::code_error,
                              "cannot unpack " + std::to_string(items.size()) + " values into " +
@@ -877,6 +901,22 @@ class Runner {
   }
 
  public:
+  // An operand by reference when it is a name or a constant (no copy of the
+  // value); anything else is evaluated into `scratch`. Evaluating one operand
+  // never rebinds a name, so the reference stays valid for the other.
+  const Value& operand(const Expr& e, Value& scratch) {
+    if (e.kind == ExprKind::name) {
+      state_.step();
+      return load(e);
+    }
+    if (e.kind == ExprKind::constant) {
+      state_.step();
+      return e.constant;
+    }
+    scratch = eval(e);
+    return scratch;
+  }
+
   Value eval(const Expr& e) {
     state_.step();
     switch (e.kind) {
@@ -907,13 +947,15 @@ class Runner {
         return out;
       }
       case ExprKind::attribute: {
-        Value obj = eval(*e.children[0]);
+        Value scratch;
+        const Value& obj = operand(*e.children[0], scratch);
         at(e);
         return get_attribute(obj, e.text);
       }
       case ExprKind::subscript: {
-        Value obj = eval(*e.children[0]);
-        Value key = eval(*e.children[1]);
+        Value so, sk;
+        const Value& obj = operand(*e.children[0], so);
+        const Value& key = operand(*e.children[1], sk);
         at(e);
         return get_item(obj, key, state_);
       }
@@ -939,8 +981,9 @@ class Runner {
         return Value(-v.as_int());
       }
       case ExprKind::binary: {
-        Value a = eval(*e.children[0]);
-        Value b = eval(*e.children[1]);
+        Value sa, sb;
+        const Value& a = operand(*e.children[0], sa);
+        const Value& b = operand(*e.children[1], sb);
         at(e);
         return binary_op(e.op, a, b, state_);
       }
@@ -951,6 +994,13 @@ class Runner {
         return eval(*e.children[1]);
       }
       case ExprKind::compare: {
+        if (e.ops.size() == 1) {  // the common a < b: no copies
+          Value sa, sb;
+          const Value& a = operand(*e.children[0], sa);
+          const Value& b = operand(*e.children[1], sb);
+          at(*e.children[1]);
+          return Value(compare(e.ops[0], a, b));
+        }
         Value left = eval(*e.children[0]);
         for (std::size_t i = 0; i < e.ops.size(); ++i) {
           Value right = eval(*e.children[i + 1]);
@@ -1068,11 +1118,19 @@ class Runner {
     } else {
       fn = eval(callee);
     }
-    std::vector<Value> args;
-    args.reserve(npos);
-    for (std::size_t i = 0; i < npos; ++i) args.push_back(eval(*e.children[1 + i]));
+    // Up to four positional arguments live on the stack (no allocation per call).
+    std::array<Value, 4> few;
+    std::vector<Value> many;
+    if (npos > few.size()) many.reserve(npos);
+    for (std::size_t i = 0; i < npos; ++i) {
+      Value v = eval(*e.children[1 + i]);
+      if (npos <= few.size()) few[i] = std::move(v);
+      else many.push_back(std::move(v));
+    }
+    const std::span<const Value> args = npos <= few.size() ? std::span<const Value>(few.data(), npos)
+                                                           : std::span<const Value>(many);
     std::vector<KeywordArg> kwargs;
-    kwargs.reserve(nkw);
+    if (nkw) kwargs.reserve(nkw);
     for (std::size_t i = 0; i < nkw; ++i) kwargs.push_back(KeywordArg{e.keywords[i], eval(*e.children[1 + npos + i])});
     at(e);
     CallArgs call{args, kwargs, state_};
@@ -1081,18 +1139,20 @@ class Runner {
   }
 
   Value invoke(const Value& fn, const CallArgs& call) {
-    const std::string what = fn.kind() == ValueKind::function ? fn.function_name() : fn.type_name();
+    auto what = [&]() -> std::string {
+      return fn.kind() == ValueKind::function ? fn.function_name() : std::string(fn.type_name());
+    };
     try {
       if (fn.kind() == ValueKind::function) return unwrap(fn.function_body()(call));
       if (fn.kind() == ValueKind::host) return unwrap(fn.host()->call(call));
     } catch (const Failure&) {
       throw;
     } catch (const std::bad_alloc&) {
-      raise(make_error(ErrorCode::code_error, "out of memory in a call to '" + std::string(what) + "'"));
+      raise(make_error(ErrorCode::code_error, "out of memory in a call to '" + what() + "'"));
     } catch (const std::exception& ex) {
-      raise(make_error(ErrorCode::user, "host function '" + std::string(what) + "' threw: " + ex.what()));
+      raise(make_error(ErrorCode::user, "host function '" + what() + "' threw: " + ex.what()));
     } catch (...) {
-      raise(make_error(ErrorCode::user, "host function '" + std::string(what) + "' threw an exception"));
+      raise(make_error(ErrorCode::user, "host function '" + what() + "' threw an exception"));
     }
     raise(make_error(ErrorCode::code_error, "'" + std::string(fn.type_name()) + "' object is not callable"));
   }
@@ -1122,12 +1182,46 @@ Result<void> check_names(const Program& program, const Globals& globals) {
   return ok();
 }
 
+namespace {
+
+// What a program's names are bound to in one Globals, kept per thread for the
+// last few (program, globals) pairs: a cached program run again against the
+// same globals (the executor's case) skips every name lookup and check.
+struct Bindings {
+  std::uint64_t program = 0, globals = 0;
+  std::vector<const Value*> values;  // per slot: the global or builtin, or null
+};
+
+const Bindings& bindings_for(const Program& program, const Globals& globals, Result<void>& names) {
+  constexpr std::size_t kEntries = 8;
+  thread_local std::array<Bindings, kEntries> cache;
+  thread_local std::size_t next = 0;
+  for (const Bindings& b : cache)
+    if (program.id != 0 && b.program == program.id && b.globals == globals.stamp()) return b;
+  names = check_names(program, globals);
+  Bindings& b = cache[next];
+  b.program = 0;  // filled only when the names check out
+  const std::size_t n = program.slot_names.size();
+  b.values.assign(n, nullptr);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Value* v = globals.find(program.slot_names[i]);
+    b.values[i] = v ? v : find_builtin(program.slot_names[i]);
+  }
+  if (names && program.id != 0) {
+    b.program = program.id;
+    b.globals = globals.stamp();
+    next = (next + 1) % kEntries;
+  }
+  return b;
+}
+
+}  // namespace
+
 Result<RunResult> run(const Program& program, const Globals& globals, const RunOptions& options) {
   RunResult result;
-  {
-    auto names = check_names(program, globals);
-    if (!names) return std::move(names).error();
-  }
+  Result<void> names = ok();
+  const Bindings& bound = bindings_for(program, globals, names);
+  if (!names) return std::move(names).error();
   RunState state(options, result);
   Runner runner(state);
   try {
@@ -1135,15 +1229,14 @@ Result<RunResult> run(const Program& program, const Globals& globals, const RunO
     runner.slots.resize(n);
     runner.bound.assign(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
-      const Value* v = globals.find(program.slot_names[i]);
-      if (!v) v = find_builtin(program.slot_names[i]);
-      if (v) {
+      if (const Value* v = bound.values[i]) {
         runner.slots[i] = *v;
         runner.bound[i] = 1;
       }
     }
     state.poll();
     runner.run_block(program.body);
+    state.finish();
   } catch (const Failure& f) {
     return finish_error(program, f, runner.line, runner.column);
   } catch (const std::bad_alloc&) {
@@ -1153,6 +1246,7 @@ Result<RunResult> run(const Program& program, const Globals& globals, const RunO
     log(LogLevel::error, "lmp.eval", std::string("unexpected exception: ") + ex.what());
     return make_error(ErrorCode::internal, std::string("interpreter bug: ") + ex.what());
   }
+  result.variables.reserve(program.slot_names.size());
   for (std::size_t i = 0; i < program.slot_names.size(); ++i) {
     if (!program.slot_assigned[i] || !runner.bound[i]) continue;
     if (program.slot_names[i] == options.result_variable) {

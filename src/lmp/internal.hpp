@@ -136,6 +136,7 @@ namespace vireskill::lmp {
 
 class Program {
  public:
+  std::uint64_t id = 0;  // unique per parse: keys the per-thread cache of name bindings
   std::string source;
   Block body;
   std::vector<std::string> slot_names;

@@ -5,6 +5,7 @@
 // evaluator's stack later.
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
 #include <charconv>
 #include <cstdlib>
@@ -1299,7 +1300,9 @@ std::string located_message(const Program* program, int line, int column, std::s
 }
 
 std::shared_ptr<Program> parse_program(std::string_view source, const Budgets& budgets) {
+  static std::atomic<std::uint64_t> next_id{0};
   auto program = std::make_shared<Program>();
+  program->id = ++next_id;
   if (source.size() > budgets.max_source_bytes)
     fail_at(1, 1, "program is too long (" + std::to_string(source.size()) + " bytes, the limit is " +
                       std::to_string(budgets.max_source_bytes) + "). Hint: write a shorter program");

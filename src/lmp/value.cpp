@@ -137,23 +137,6 @@ std::string Value::type_name() const {
   return std::string(kind_name(kind()));
 }
 
-bool Value::is_number() const noexcept {
-  const auto k = kind();
-  return k == ValueKind::boolean || k == ValueKind::integer || k == ValueKind::real;
-}
-
-bool Value::as_bool() const { return std::get<bool>(data_); }
-std::int64_t Value::as_int() const {
-  if (kind() == ValueKind::boolean) return std::get<bool>(data_) ? 1 : 0;
-  return std::get<std::int64_t>(data_);
-}
-double Value::as_double() const {
-  switch (kind()) {
-    case ValueKind::boolean: return std::get<bool>(data_) ? 1.0 : 0.0;
-    case ValueKind::integer: return static_cast<double>(std::get<std::int64_t>(data_));
-    default: return std::get<double>(data_);
-  }
-}
 const std::string& Value::as_string() const { return *std::get<std::shared_ptr<const std::string>>(data_); }
 const std::vector<Value>& Value::items() const {
   if (kind() == ValueKind::tuple) return std::get<std::shared_ptr<const detail::TupleData>>(data_)->items;

@@ -381,6 +381,12 @@ Result<std::unique_ptr<VoxelExecutor>> VoxelExecutor::create(VoxelExecutorConfig
 
 Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Environment& env, const ExecOptions& options) {
   const auto run_start = Clock::now();
+  // Frames only when they will be used; the environment records again afterwards.
+  env.set_frame_recording(options.record_frames);
+  struct RecordAgain {
+    Environment& env;
+    ~RecordAgain() { env.set_frame_recording(true); }
+  } record_again{env};
   if (options.reset) {
     auto info = env.reset(task, options.seed);
     if (!info) return std::move(info).error();

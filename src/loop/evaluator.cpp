@@ -91,6 +91,7 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
             exec.seed = evaluation_seed(options_.seed, task.id, n);
             exec.control = options_.control;
             exec.code_generator = nullptr;  // replay only: evaluation never calls a model
+            exec.record_frames = false;     // only success counts here
             auto r = parts_.executor->run(**skill, task, env, exec);
             bool ok_run = false;
             if (!r) {

@@ -223,7 +223,7 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
     }
     // Where the motion ended, seen: perception-grounded reflection checks
     // each step at its end, which the periodic frames may miss.
-    if (s.render_ready && s.options.frame_rate_hz > 0 && s.options.record_perception) s.record_frame();
+    if (s.render_ready && s.frames_wanted && s.options.frame_rate_hz > 0 && s.options.record_perception) s.record_frame();
   } catch (const MujocoFailure& e) {
     return make_error(ErrorCode::environment_error, std::string("sim: MuJoCo failed: ") + e.what());
   }
@@ -241,6 +241,8 @@ bool MujocoEnvironment::success() {
   if (!impl_->model) return false;
   return impl_->evaluate(impl_->spec->goal, impl_->facts());
 }
+
+void MujocoEnvironment::set_frame_recording(bool wanted) { impl_->frames_wanted = wanted; }
 
 std::optional<SceneState> MujocoEnvironment::state() const {
   const auto& s = *impl_;

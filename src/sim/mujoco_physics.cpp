@@ -93,7 +93,7 @@ auto MujocoEnvironment::Impl::step_once() -> void {
     collision_with = step_with;
   }
   update_lamp_colour();
-  if (render_ready && options.frame_rate_hz > 0 && data->time + 1e-9 >= next_frame_time) {
+  if (render_ready && frames_wanted && options.frame_rate_hz > 0 && data->time + 1e-9 >= next_frame_time) {
     record_frame();
     next_frame_time += 1.0 / options.frame_rate_hz;
   }

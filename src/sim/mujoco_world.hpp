@@ -94,6 +94,7 @@ struct MujocoEnvironment::Impl {
 
   std::vector<Frame> frames;
   double next_frame_time = 0.0;
+  bool frames_wanted = true;  // set_frame_recording(): evaluation turns frames off
   int current_step = -1;
   double gripper_command = 1.0;
   Pose target;

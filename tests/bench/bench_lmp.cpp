@@ -1,5 +1,7 @@
 // Interpreter overhead of typical VoxPoser-style programs (map operations are
-// a trivial fake here, so the time measured is the interpreter's own).
+// a trivial fake here, so the time measured is the interpreter's own). The
+// same programs and host behaviour under CPython: tests/bench/lmp_cpython.py
+// (scripts/lmp_vs_cpython prints both).
 // Target (issue 6): <= 50 us for a typical 10-line program from the cache.
 
 #include <benchmark/benchmark.h>
@@ -27,14 +29,20 @@ class NullMap final : public HostObject {
   long writes = 0;
 };
 
+// Its attributes are built once and shared (a copy is a reference count), as
+// CPython's property returns a constant tuple: the run measures the interpreter.
 class Obj final : public HostObject {
  public:
   std::string type_name() const override { return "object observation"; }
   Result<Value> get_attr(std::string_view name, CallContext& ctx) override {
-    if (name == "aabb") return Value::tuple({Value::tuple({10, 20, 0}), Value::tuple({30, 40, 12})});
-    if (name == "position") return Value::array({20.0, 30.0, 6.0});
+    if (name == "aabb") return aabb_;
+    if (name == "position") return position_;
     return HostObject::get_attr(name, ctx);
   }
+
+ private:
+  const Value aabb_ = Value::tuple({Value::tuple({10, 20, 0}), Value::tuple({30, 40, 12})});
+  const Value position_ = Value::tuple({20.0, 30.0, 6.0});
 };
 
 Globals make_globals() {

@@ -140,3 +140,46 @@ TEST_CASE("offline planner: first attempts fail for physical reasons and repairs
     CHECK(2 * recovered >= failed_first);
   }
 }
+
+TEST_CASE("a rollout without recorded frames is the same rollout", "[sim][planner]") {
+  // Evaluation turns frames off (ExecOptions::record_frames): it must change
+  // nothing but the frames, and recording must come back on afterwards.
+  auto env = make_env(true, 2.0, 64);
+  const TaskDefinition def = builtin("object/red_block_in_basket");
+  auto planner = planning::OfflinePlanner::create();
+  auto executor = lmp::VoxelExecutor::create(sim::executor_config());
+  REQUIRE(planner.ok());
+  REQUIRE(executor.ok());
+  auto info = env->reset(def, 3);
+  REQUIRE(info.ok());
+  PlanContext ctx;
+  ctx.object_names = info->object_names;
+  ctx.seed = 3;
+  auto planned = (*planner)->plan(def.task, ctx);
+  REQUIRE(planned.ok());
+  Skill skill;
+  skill.task_id = def.task.id;
+  skill.plan = planned->plan;
+  ExecOptions opts;
+  opts.seed = 3;
+  opts.code_generator = planner->get();
+  auto with = (*executor)->run(skill, def.task, *env, opts);
+  REQUIRE(with.ok());
+  for (const auto& [key, code] : with->generated_code) skill.code[key] = code;
+  opts.code_generator = nullptr;  // replay, as evaluation does
+  opts.record_frames = false;
+  auto without = (*executor)->run(skill, def.task, *env, opts);
+  REQUIRE(without.ok());
+  CHECK_FALSE(with->frames.empty());
+  CHECK(without->frames.empty());
+  CHECK(env->frame_count() == 0);
+  CHECK(without->success == with->success);
+  REQUIRE(without->trajectory.size() == with->trajectory.size());
+  for (std::size_t i = 0; i < with->trajectory.size(); ++i)
+    CHECK(without->trajectory.waypoints[i].pose.position == with->trajectory.waypoints[i].pose.position);
+  REQUIRE(env->state().has_value());
+  opts.record_frames = true;
+  auto again = (*executor)->run(skill, def.task, *env, opts);
+  REQUIRE(again.ok());
+  CHECK(again->frames.size() == with->frames.size());
+}

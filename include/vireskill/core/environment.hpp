@@ -45,6 +45,11 @@ class Environment : public Interface {
   virtual bool success() = 0;
   /// Privileged state, if the environment can give it (simulators). Default: none.
   [[nodiscard]] virtual std::optional<SceneState> state() const { return std::nullopt; }
+  /// A hint from the executor: whether the next rollouts' frames will be
+  /// used. Evaluation only counts successes, so it turns recording off; an
+  /// environment may then skip rendering them (the rollout must not change
+  /// otherwise). Default: ignored, frames are recorded as always.
+  virtual void set_frame_recording(bool wanted) { (void)wanted; }
 };
 
 }  // namespace vireskill

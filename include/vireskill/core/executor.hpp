@@ -28,6 +28,9 @@ struct ExecOptions {
   /// replay only: a missing program is a cache_miss failure, never a model call.
   Planner* code_generator = nullptr;
   CallControl control;
+  /// false: the rollout's frames are not needed (evaluation), so the
+  /// environment is told it may skip recording them (Environment::set_frame_recording).
+  bool record_frames = true;
 };
 
 /// A failed rollout is a Rollout with success = false, not an Error: an Error

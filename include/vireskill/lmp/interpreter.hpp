@@ -49,12 +49,24 @@ class VIRESKILL_EXPORT Globals {
   [[nodiscard]] const Value* find(std::string_view name) const;
   [[nodiscard]] std::size_t size() const noexcept { return values_.size(); }
 
+  Globals();
+  Globals(const Globals& other);
+  Globals(Globals&& other) noexcept;
+  Globals& operator=(const Globals& other);
+  Globals& operator=(Globals&& other) noexcept;
+  ~Globals() = default;
+  /// Unique to this object and its current bindings: changes with every
+  /// set(), copy and move, so a run can reuse the name lookups of an earlier
+  /// run with the same program and globals.
+  [[nodiscard]] std::uint64_t stamp() const noexcept { return stamp_; }
+
  private:
   struct Hash {
     using is_transparent = void;
     std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
   };
   std::unordered_map<std::string, Value, Hash, std::equal_to<>> values_;
+  std::uint64_t stamp_;
 };
 
 /// A parsed and validated program; immutable, shareable across threads.

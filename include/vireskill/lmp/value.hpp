@@ -83,12 +83,25 @@ class VIRESKILL_EXPORT Value {
   [[nodiscard]] std::string type_name() const;  ///< kind_name, or the host object's type name
   [[nodiscard]] bool is_none() const noexcept { return kind() == ValueKind::none; }
   /// bool, int or float (bool counts as a number, as in Python).
-  [[nodiscard]] bool is_number() const noexcept;
+  [[nodiscard]] bool is_number() const noexcept {
+    const auto k = kind();
+    return k == ValueKind::boolean || k == ValueKind::integer || k == ValueKind::real;
+  }
 
-  // Accessors: calling the wrong one is a programmer error (asserted).
-  [[nodiscard]] bool as_bool() const;
-  [[nodiscard]] std::int64_t as_int() const;  ///< int or bool
-  [[nodiscard]] double as_double() const;     ///< any number
+  // Accessors: calling the wrong one is a programmer error (std::bad_variant_access).
+  // The number accessors are inline: the interpreter calls them for every operation.
+  [[nodiscard]] bool as_bool() const { return std::get<bool>(data_); }
+  [[nodiscard]] std::int64_t as_int() const {  ///< int or bool
+    if (kind() == ValueKind::boolean) return std::get<bool>(data_) ? 1 : 0;
+    return std::get<std::int64_t>(data_);
+  }
+  [[nodiscard]] double as_double() const {  ///< any number
+    switch (kind()) {
+      case ValueKind::boolean: return std::get<bool>(data_) ? 1.0 : 0.0;
+      case ValueKind::integer: return static_cast<double>(std::get<std::int64_t>(data_));
+      default: return std::get<double>(data_);
+    }
+  }
   [[nodiscard]] const std::string& as_string() const;
   [[nodiscard]] const std::vector<Value>& items() const;  ///< list or tuple elements
   [[nodiscard]] std::vector<Value>& list_items();          ///< mutable list elements

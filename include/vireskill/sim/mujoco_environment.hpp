@@ -101,6 +101,8 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   [[nodiscard]] std::size_t frame_count() const override;
   bool success() override;
   [[nodiscard]] std::optional<SceneState> state() const override;
+  /// While false, follow() records no frames (the physics is unchanged).
+  void set_frame_recording(bool wanted) override;
 
   // --- simulator-only controls (tests, debugging, scripted demos) ---
 
