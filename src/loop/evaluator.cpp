@@ -30,6 +30,24 @@ const SnapshotScore* EvaluationResult::find(const TaskId& task, int snapshot) co
   return nullptr;
 }
 
+std::optional<EvaluationOutcomes::Outcome> EvaluationOutcomes::find(const std::string& key) const {
+  std::lock_guard lock(mutex_);
+  auto it = outcomes_.find(key);
+  if (it == outcomes_.end()) return std::nullopt;
+  ++hits_;
+  return it->second;
+}
+
+void EvaluationOutcomes::put(const std::string& key, Outcome outcome) {
+  std::lock_guard lock(mutex_);
+  outcomes_.emplace(key, std::move(outcome));
+}
+
+std::size_t EvaluationOutcomes::hits() const {
+  std::lock_guard lock(mutex_);
+  return hits_;
+}
+
 Evaluator::Evaluator(LoopComponents components, EvaluatorOptions options)
     : parts_(std::move(components)), options_(std::move(options)) {}
 
@@ -86,14 +104,31 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
           score.failure_kinds = seen->second.failure_kinds;
           score.reused = true;
         } else {
+          // Another evaluator of this study may have run this very version
+          // with these seeds: its outcomes are this run's (the rollouts are deterministic).
+          const std::string shared_key = task.id + '\n' + score.skill_hash + '\n' + std::to_string(options_.seed) +
+                                         '\n' + std::to_string(options_.trials) + '\n' + parts_.executor->name();
+          const std::optional<EvaluationOutcomes::Outcome> shared =
+              options_.shared_outcomes ? options_.shared_outcomes->find(shared_key) : std::nullopt;
+          EvaluationOutcomes::Outcome outcome;
           for (int n = 1; n <= options_.trials; ++n) {
             ExecOptions exec;
             exec.seed = evaluation_seed(options_.seed, task.id, n);
             exec.control = options_.control;
             exec.code_generator = nullptr;  // replay only: evaluation never calls a model
             exec.record_frames = false;     // only success counts here
-            auto r = parts_.executor->run(**skill, task, env, exec);
             bool ok_run = false;
+            if (shared) {
+              ok_run = shared->successes[static_cast<std::size_t>(n - 1)];
+              outcome.successes.push_back(ok_run);
+              if (ok_run) ++score.successes;
+              if (auto v = version_of.find(score.skill_hash); v != version_of.end())
+                if (auto rt = parts_.store->record_trial(task.id, v->second, ok_run, "eval:" + std::to_string(exec.seed));
+                    !rt)
+                  log(LogLevel::warning, "loop.evaluator", task.id + ": trial counter not updated: " + rt.error().describe());
+              continue;
+            }
+            auto r = parts_.executor->run(**skill, task, env, exec);
             if (!r) {
               if (r.error().code == ErrorCode::cancelled || r.error().code == ErrorCode::deadline_exceeded)
                 return r.error();
@@ -106,11 +141,20 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
                 score.failure_kinds.emplace_back(e ? std::string(to_string(e->code)) : "goal_not_met");
               }
             }
+            outcome.successes.push_back(ok_run);
             if (ok_run) ++score.successes;
             if (auto v = version_of.find(score.skill_hash); v != version_of.end())
               if (auto rt = parts_.store->record_trial(task.id, v->second, ok_run, "eval:" + std::to_string(exec.seed));
                   !rt)
                 log(LogLevel::warning, "loop.evaluator", task.id + ": trial counter not updated: " + rt.error().describe());
+          }
+          if (shared) {
+            score.failure_kinds = shared->failure_kinds;
+            score.model_calls = shared->model_calls;
+          } else if (options_.shared_outcomes) {
+            outcome.failure_kinds = score.failure_kinds;
+            outcome.model_calls = score.model_calls;
+            options_.shared_outcomes->put(shared_key, std::move(outcome));
           }
           evaluated.emplace(score.skill_hash, score);
         }

@@ -45,6 +45,9 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
   auto lock = RunDirectoryLock::acquire(o.out, lo);
   if (!lock) return lock.error();
 
+  // The strategies share one world and one executor configuration, so a skill
+  // version two of them stored is evaluated once (EvaluationOutcomes).
+  const auto shared_outcomes = std::make_shared<EvaluationOutcomes>();
   ReportInput report;
   report.title = o.title;
   report.tasks = tasks;
@@ -112,6 +115,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     eo.jobs = o.jobs;
     eo.journal = o.resume ? eval_journal : std::filesystem::path();
     eo.control = o.control;
+    eo.shared_outcomes = shared_outcomes;
     if (o.on_snapshot)
       eo.on_snapshot = [&](const TaskId& t, int k, int s, int n) { o.on_snapshot(name, t, k, s, n); };
     t0 = Clock::now();

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <random>
@@ -242,6 +243,17 @@ BENCHMARK(BM_RetrieveDense)
     ->ArgNames({"skills", "compressed"})
     ->ArgsProduct({{1000, 10000, 100000}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
+// The 1M point of the scaling plot: building it takes minutes and ~6 GB, so
+// it runs only when asked for (VIRESKILL_BENCH_1M=1 scripts/bench memory ...).
+const bool kMillion = [] {
+  const char* e = std::getenv("VIRESKILL_BENCH_1M");
+  if (e && std::string(e) == "1")
+    benchmark::RegisterBenchmark("BM_RetrieveDense", BM_RetrieveDense)
+        ->ArgNames({"skills", "compressed"})
+        ->ArgsProduct({{1000000}, {0, 1}})
+        ->Unit(benchmark::kMillisecond);
+  return true;
+}();
 
 // This machine's single-thread read bandwidth: an integer sum over 512 MB
 // (far bigger than any cache; integer adds vectorise without reassociation

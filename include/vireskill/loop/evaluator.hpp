@@ -22,6 +22,8 @@
 #include <filesystem>
 #include <functional>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -29,6 +31,31 @@
 #include "vireskill/loop/trainer.hpp"
 
 namespace vireskill::loop {
+
+/// Trial outcomes of skill versions, shared by evaluators whose executors and
+/// environments behave identically (the strategies of one study share one
+/// world and one executor configuration). A rollout is deterministic in
+/// (task, skill content, seed), so a version another strategy already
+/// evaluated with the same seeds and trial count is not run again; its
+/// outcomes are recorded as this evaluator's own (trial counters included).
+/// Thread-safe.
+class VIRESKILL_EXPORT EvaluationOutcomes {
+ public:
+  struct Outcome {
+    std::vector<bool> successes;             ///< per trial, in order
+    std::vector<std::string> failure_kinds;
+    int model_calls = 0;
+  };
+  [[nodiscard]] std::optional<Outcome> find(const std::string& key) const;
+  void put(const std::string& key, Outcome outcome);
+  /// How many evaluations were taken from here instead of run.
+  [[nodiscard]] std::size_t hits() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::string, Outcome> outcomes_;
+  mutable std::size_t hits_ = 0;
+};
 
 struct EvaluatorOptions {
   int snapshots = 10;     ///< K
@@ -40,6 +67,8 @@ struct EvaluatorOptions {
   /// Called after each (task, snapshot), journaled ones included (serialised; from worker threads).
   std::function<void(const TaskId&, int snapshot, int successes, int trials)> on_snapshot;
   CallControl control;
+  /// Outcomes shared with other evaluators of the same study (see EvaluationOutcomes); null: none.
+  std::shared_ptr<EvaluationOutcomes> shared_outcomes;
 };
 
 struct SnapshotScore {

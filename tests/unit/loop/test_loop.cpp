@@ -392,6 +392,44 @@ TEST_CASE("Evaluator: scores 0 without a skill, replays with zero model calls, r
   CHECK(r2->learning_curve() == curve);  // reuse changes cost, not results
 }
 
+TEST_CASE("Evaluator: a version another strategy evaluated is not run again", "[loop][evaluator]") {
+  // Two strategies' memories holding the same skill versions (as two
+  // strategies of a study whose first plans succeed), one set of shared outcomes.
+  Rig a, b;
+  REQUIRE(Trainer(a.parts(), a.vireskill()).run(tasks(2)).ok());
+  REQUIRE(Trainer(b.parts(), b.vireskill()).run(tasks(2)).ok());
+  auto outcome = [](const Skill& s, const Task&, std::uint64_t seed) { return s.plan.steps.size() == 3 && seed % 2; };
+  EvaluatorOptions eo;
+  eo.shared_outcomes = std::make_shared<EvaluationOutcomes>();
+  RecordingExecutor first, second;
+  first.set_outcome(outcome);
+  second.set_outcome(outcome);
+  auto ra = Evaluator(LoopComponents{nullptr, &first, &a.store, fake_envs()}, eo).run(tasks(2));
+  auto rb = Evaluator(LoopComponents{nullptr, &second, &b.store, fake_envs()}, eo).run(tasks(2));
+  REQUIRE(ra.ok());
+  REQUIRE(rb.ok());
+  CHECK(first.calls().size() == 10);  // one version per task, 5 trials each
+  CHECK(second.calls().empty());
+  CHECK(eo.shared_outcomes->hits() == 2);
+  REQUIRE(ra->scores.size() == rb->scores.size());
+  for (std::size_t i = 0; i < ra->scores.size(); ++i) {
+    CHECK(rb->scores[i].successes == ra->scores[i].successes);
+    CHECK(rb->scores[i].failure_kinds == ra->scores[i].failure_kinds);
+    CHECK(rb->scores[i].reused == ra->scores[i].reused);
+  }
+  // The second memory's trial counters are its own, as if it had run them.
+  CHECK(*b.store.history("task/0") == *a.store.history("task/0"));
+  CHECK(b.store.history("task/0")->front().trials == 5);
+
+  // Other seeds are other trials: nothing is shared.
+  EvaluatorOptions other = eo;
+  other.seed = 7;
+  RecordingExecutor third;
+  third.set_outcome(outcome);
+  REQUIRE(Evaluator(LoopComponents{nullptr, &third, &b.store, fake_envs()}, other).run(tasks(2)).ok());
+  CHECK(third.calls().size() == 10);
+}
+
 TEST_CASE("Seeds: deterministic, distinct, disjoint halves", "[loop][seeds]") {
   CHECK(training_seed(1, "a", 1) == training_seed(1, "a", 1));
   CHECK(training_seed(1, "a", 1) != training_seed(1, "a", 2));
