@@ -81,6 +81,9 @@ void rollout(benchmark::State& state, const std::string& id) {
   auto config = sim::executor_config();
   // BENCH_OPTIMISER_THREADS=N: the optimiser's filters on N threads (0 = all cores).
   if (const char* t = std::getenv("BENCH_OPTIMISER_THREADS")) config.optimiser.threads = std::atoi(t);
+  // BENCH_OPTIMISER_MODE=improved: the coarse-to-fine planner instead of VoxPoser's exact one.
+  if (const char* m = std::getenv("BENCH_OPTIMISER_MODE"); m && std::string(m) == "improved")
+    config.optimiser.mode = OptimiserMode::improved;
   auto executor = lmp::VoxelExecutor::create(config);
   if (!suite || !world || !planner || !executor) {
     state.SkipWithError("set-up failed");
