@@ -48,6 +48,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
   // The strategies share one world and one executor configuration, so a skill
   // version two of them stored is evaluated once (EvaluationOutcomes).
   const auto shared_outcomes = std::make_shared<EvaluationOutcomes>();
+  const auto shared_rollouts = std::make_shared<SharedRollouts>();
   ReportInput report;
   report.title = o.title;
   report.tasks = tasks;
@@ -94,6 +95,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     to.journal = o.resume ? journal : std::filesystem::path();
     to.control = o.control;
     to.until_iteration = o.train_until;
+    to.shared_rollouts = shared_rollouts;
     if (o.on_iteration) to.on_iteration = [&](const IterationRecord& r) { o.on_iteration(name, r); };
     auto t0 = Clock::now();
     auto trained = Trainer(parts, (*stack)->strategy, to).run(tasks);

@@ -123,6 +123,27 @@ struct Trainer::TaskState {
   [[nodiscard]] int done() const { return records.empty() ? 0 : records.back().iteration; }
 };
 
+std::optional<Rollout> SharedRollouts::find(const std::string& key) const {
+  std::lock_guard lock(mutex_);
+  auto it = rollouts_.find(key);
+  if (it == rollouts_.end()) return std::nullopt;
+  ++hits_;
+  return it->second;
+}
+
+void SharedRollouts::put(const std::string& key, const Rollout& rollout) {
+  std::lock_guard lock(mutex_);
+  if (rollouts_.size() >= capacity_ || rollouts_.count(key)) return;
+  Rollout kept = rollout;
+  if (kept.success) kept.frames.clear();  // only a failure is reflected on
+  rollouts_.emplace(key, std::move(kept));
+}
+
+std::size_t SharedRollouts::hits() const {
+  std::lock_guard lock(mutex_);
+  return hits_;
+}
+
 Trainer::Trainer(LoopComponents components, Strategy strategy, TrainerOptions options)
     : parts_(std::move(components)), strategy_(std::move(strategy)), options_(std::move(options)) {}
 
@@ -261,7 +282,25 @@ Result<void> Trainer::run_iteration(const Task& task, int round, int k, Environm
   exec.seed = rec.seed;
   exec.code_generator = &planner;  // only called for programs missing from the cache
   exec.control = control;
-  auto rollout = parts_.executor->run(*c, task, env, exec);
+  // A replay another strategy of this study already ran: the same rollout.
+  // The environment is still reset, so it shows this task's scene afterwards.
+  const std::string shared_key = options_.shared_rollouts ? task.id + '\n' + c->content_hash() + '\n' +
+                                                                std::to_string(rec.seed) + '\n' + parts_.executor->name()
+                                                          : std::string();
+  std::optional<Rollout> shared = options_.shared_rollouts ? options_.shared_rollouts->find(shared_key) : std::nullopt;
+  Result<Rollout> rollout = make_error(ErrorCode::internal, "no rollout");
+  if (shared) {
+    if (auto info = env.reset(task, rec.seed); !info) {
+      rec.action = IterationAction::error;
+      rec.error = info.error();
+      return finish();
+    }
+    rollout = std::move(*shared);
+  } else {
+    rollout = parts_.executor->run(*c, task, env, exec);
+    if (rollout && options_.shared_rollouts && rollout->generated_code.empty() && rollout->model_calls() == 0)
+      options_.shared_rollouts->put(shared_key, *rollout);
+  }
   if (!rollout) {
     if (is_stop(rollout.error())) return rollout.error();
     rec.action = IterationAction::error;

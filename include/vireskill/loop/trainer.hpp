@@ -24,6 +24,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -100,6 +101,28 @@ struct IterationRecord {
   }
 };
 
+/// Rollouts of stored skills, shared by trainers whose executors and
+/// environments behave identically (the strategies of one study). A rollout
+/// that generated no code and called no model is a pure function of (task,
+/// skill content, seed), so another strategy replaying the same skill version
+/// with the same seed takes it from here instead of running it again. Only
+/// failures keep their frames (reflection reads them); at most `capacity`
+/// rollouts are kept. Thread-safe.
+class VIRESKILL_EXPORT SharedRollouts {
+ public:
+  explicit SharedRollouts(std::size_t capacity = 512) : capacity_(capacity) {}
+  [[nodiscard]] std::optional<Rollout> find(const std::string& key) const;
+  void put(const std::string& key, const Rollout& rollout);
+  /// How many rollouts were taken from here instead of run.
+  [[nodiscard]] std::size_t hits() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::size_t capacity_;
+  std::map<std::string, Rollout> rollouts_;
+  mutable std::size_t hits_ = 0;
+};
+
 struct TrainerOptions {
   int rounds = 2;
   int iterations_per_round = 5;
@@ -115,6 +138,8 @@ struct TrainerOptions {
   /// runs each task's iteration i as a unit, resumed from its journal). The
   /// result is then `complete` when those iterations ran.
   int until_iteration = 0;
+  /// Replays shared with other trainers of the same study (see SharedRollouts); null: none.
+  std::shared_ptr<SharedRollouts> shared_rollouts;
 };
 
 struct TrainingResult {

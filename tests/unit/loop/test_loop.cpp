@@ -392,6 +392,50 @@ TEST_CASE("Evaluator: scores 0 without a skill, replays with zero model calls, r
   CHECK(r2->learning_curve() == curve);  // reuse changes cost, not results
 }
 
+TEST_CASE("Trainer: a replay another strategy ran is not run again", "[loop][trainer]") {
+  // Two trainers of one study on the same tasks: the second finds the
+  // replays of the same skill content and seed already made.
+  Rig a, b;
+  TrainerOptions to;
+  to.shared_rollouts = std::make_shared<SharedRollouts>();
+  auto ra = Trainer(a.parts(), a.vireskill(), to).run(tasks(2));
+  auto rb = Trainer(b.parts(), b.vireskill(), to).run(tasks(2));
+  REQUIRE(ra.ok());
+  REQUIRE(rb.ok());
+  // Rollouts that wrote code (the first run of each new plan) are run again;
+  // the replays (16 of the 20 here) are not.
+  CHECK(a.executor.calls().size() == 20);
+  CHECK(to.shared_rollouts->hits() == 16);
+  CHECK(b.executor.calls().size() == 4);
+  for (const auto& call : b.executor.calls()) {
+    const auto& first = a.executor.calls();
+    CHECK(std::any_of(first.begin(), first.end(), [&](const auto& x) {
+      return x.task == call.task && x.skill_hash == call.skill_hash && x.seed == call.seed;
+    }));
+  }
+  REQUIRE(ra->records.size() == rb->records.size());
+  for (std::size_t i = 0; i < ra->records.size(); ++i) {
+    CHECK(rb->records[i].success == ra->records[i].success);
+    CHECK(rb->records[i].action == ra->records[i].action);
+    CHECK(rb->records[i].skill_hash == ra->records[i].skill_hash);
+    CHECK(rb->records[i].stored_version == ra->records[i].stored_version);
+  }
+  // The failures were reflected on in both, with the same frames.
+  CHECK(b.reflector.calls().size() == a.reflector.calls().size());
+  for (std::size_t i = 0; i < a.reflector.calls().size(); ++i)
+    CHECK(b.reflector.calls()[i].frames == a.reflector.calls()[i].frames);
+  CHECK(*b.store.history("task/0") == *a.store.history("task/0"));
+
+  // Another seed base: other rollouts, all run.
+  Rig c;
+  TrainerOptions other = to;
+  other.seed = 5;
+  const std::size_t hits = to.shared_rollouts->hits();
+  REQUIRE(Trainer(c.parts(), c.vireskill(), other).run(tasks(2)).ok());
+  CHECK(to.shared_rollouts->hits() == hits);
+  CHECK(c.executor.calls().size() == 20);
+}
+
 TEST_CASE("Evaluator: a version another strategy evaluated is not run again", "[loop][evaluator]") {
   // Two strategies' memories holding the same skill versions (as two
   // strategies of a study whose first plans succeed), one set of shared outcomes.
