@@ -282,11 +282,14 @@ Result<void> Trainer::run_iteration(const Task& task, int round, int k, Environm
   exec.seed = rec.seed;
   exec.code_generator = &planner;  // only called for programs missing from the cache
   exec.control = control;
-  // A replay another strategy of this study already ran: the same rollout.
-  // The environment is still reset, so it shows this task's scene afterwards.
-  const std::string shared_key = options_.shared_rollouts ? task.id + '\n' + c->content_hash() + '\n' +
-                                                                std::to_string(rec.seed) + '\n' + parts_.executor->name()
-                                                          : std::string();
+  // A rollout another strategy of this study already ran: the same rollout
+  // (with the code it generated, if any). The environment is still reset, so
+  // it shows this task's scene afterwards.
+  const std::string shared_key = options_.shared_rollouts
+                                     ? task.id + '\n' + c->content_hash() + '\n' + std::to_string(rec.seed) + '\n' +
+                                           parts_.executor->name() + '\n' + planner.name() + '\n' +
+                                           planner.prompt_version()
+                                     : std::string();
   std::optional<Rollout> shared = options_.shared_rollouts ? options_.shared_rollouts->find(shared_key) : std::nullopt;
   Result<Rollout> rollout = make_error(ErrorCode::internal, "no rollout");
   if (shared) {
@@ -298,7 +301,7 @@ Result<void> Trainer::run_iteration(const Task& task, int round, int k, Environm
     rollout = std::move(*shared);
   } else {
     rollout = parts_.executor->run(*c, task, env, exec);
-    if (rollout && options_.shared_rollouts && rollout->generated_code.empty() && rollout->model_calls() == 0)
+    if (rollout && options_.shared_rollouts && rollout->model_calls() == 0)
       options_.shared_rollouts->put(shared_key, *rollout);
   }
   if (!rollout) {

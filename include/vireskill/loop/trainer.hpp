@@ -101,13 +101,15 @@ struct IterationRecord {
   }
 };
 
-/// Rollouts of stored skills, shared by trainers whose executors and
-/// environments behave identically (the strategies of one study). A rollout
-/// that generated no code and called no model is a pure function of (task,
-/// skill content, seed), so another strategy replaying the same skill version
-/// with the same seed takes it from here instead of running it again. Only
-/// failures keep their frames (reflection reads them); at most `capacity`
-/// rollouts are kept. Thread-safe.
+/// Rollouts shared by trainers whose executors, planners and environments
+/// behave identically (the strategies of one study). A rollout that called no
+/// model is a pure function of (task, skill content, seed, executor, planner):
+/// the programs a rule-based planner writes for missing code are too. So
+/// another strategy running the same skill with the same seed takes the
+/// rollout, and the code it generated, from here instead of running it
+/// again. Rollouts that called a model are never shared. Only failures keep
+/// their frames (reflection reads them); at most `capacity` rollouts are
+/// kept. Thread-safe.
 class VIRESKILL_EXPORT SharedRollouts {
  public:
   explicit SharedRollouts(std::size_t capacity = 512) : capacity_(capacity) {}

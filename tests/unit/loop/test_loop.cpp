@@ -393,8 +393,8 @@ TEST_CASE("Evaluator: scores 0 without a skill, replays with zero model calls, r
 }
 
 TEST_CASE("Trainer: a replay another strategy ran is not run again", "[loop][trainer]") {
-  // Two trainers of one study on the same tasks: the second finds the
-  // replays of the same skill content and seed already made.
+  // Two trainers of one study on the same tasks: the second finds every
+  // rollout of the same skill content and seed already made.
   Rig a, b;
   TrainerOptions to;
   to.shared_rollouts = std::make_shared<SharedRollouts>();
@@ -402,23 +402,19 @@ TEST_CASE("Trainer: a replay another strategy ran is not run again", "[loop][tra
   auto rb = Trainer(b.parts(), b.vireskill(), to).run(tasks(2));
   REQUIRE(ra.ok());
   REQUIRE(rb.ok());
-  // Rollouts that wrote code (the first run of each new plan) are run again;
-  // the replays (16 of the 20 here) are not.
+  // The rollouts whose code generation called a model (the fake planner
+  // reports one call per program: the first run of each new plan, 4 here)
+  // run again; the other 16 are taken.
   CHECK(a.executor.calls().size() == 20);
   CHECK(to.shared_rollouts->hits() == 16);
   CHECK(b.executor.calls().size() == 4);
-  for (const auto& call : b.executor.calls()) {
-    const auto& first = a.executor.calls();
-    CHECK(std::any_of(first.begin(), first.end(), [&](const auto& x) {
-      return x.task == call.task && x.skill_hash == call.skill_hash && x.seed == call.seed;
-    }));
-  }
   REQUIRE(ra->records.size() == rb->records.size());
   for (std::size_t i = 0; i < ra->records.size(); ++i) {
     CHECK(rb->records[i].success == ra->records[i].success);
     CHECK(rb->records[i].action == ra->records[i].action);
     CHECK(rb->records[i].skill_hash == ra->records[i].skill_hash);
     CHECK(rb->records[i].stored_version == ra->records[i].stored_version);
+    CHECK(rb->records[i].planner_calls == ra->records[i].planner_calls);  // the journal's counts stay exact
   }
   // The failures were reflected on in both, with the same frames.
   CHECK(b.reflector.calls().size() == a.reflector.calls().size());
@@ -434,6 +430,53 @@ TEST_CASE("Trainer: a replay another strategy ran is not run again", "[loop][tra
   REQUIRE(Trainer(c.parts(), c.vireskill(), other).run(tasks(2)).ok());
   CHECK(to.shared_rollouts->hits() == hits);
   CHECK(c.executor.calls().size() == 20);
+}
+
+namespace {
+// A planner that writes programs without a model (as the offline planner does):
+// the fake planner's results with their usage removed.
+class RuleBasedPlanner final : public Planner {
+ public:
+  explicit RuleBasedPlanner(Planner& inner) : inner_(inner) {}
+  std::string name() const override { return "rule-based"; }
+  int programs = 0;
+
+ protected:
+  Result<PlanResult> do_plan(const Task& t, const PlanContext& c) override { return inner_.plan(t, c); }
+  Result<PlanResult> do_replan(const Task& t, const Plan& f, const Diagnosis& d, const PlanContext& c) override {
+    return inner_.replan(t, f, d, c);
+  }
+  Result<LmpResult> do_generate_lmp(LmpKind kind, std::string_view query, const LmpContext& c) override {
+    auto r = inner_.generate_lmp(kind, query, c);
+    if (r) r->usage.clear();
+    ++programs;
+    return r;
+  }
+
+ private:
+  Planner& inner_;
+};
+}  // namespace
+
+TEST_CASE("Trainer: rollouts that wrote code without a model are shared with that code", "[loop][trainer]") {
+  Rig a, b;
+  RuleBasedPlanner pa(a.planner), pb(b.planner);
+  TrainerOptions to;
+  to.shared_rollouts = std::make_shared<SharedRollouts>();
+  auto ra = Trainer(LoopComponents{&pa, &a.executor, &a.store, fake_envs()}, a.vireskill(), to).run(tasks(2));
+  auto rb = Trainer(LoopComponents{&pb, &b.executor, &b.store, fake_envs()}, b.vireskill(), to).run(tasks(2));
+  REQUIRE(ra.ok());
+  REQUIRE(rb.ok());
+  CHECK(a.executor.calls().size() == 20);
+  CHECK(b.executor.calls().empty());
+  CHECK(pa.programs > 0);
+  CHECK(pb.programs == 0);  // the shared rollouts brought their programs
+  REQUIRE(ra->records.size() == rb->records.size());
+  for (std::size_t i = 0; i < ra->records.size(); ++i) {
+    CHECK(rb->records[i].planner_calls == ra->records[i].planner_calls);
+    CHECK(rb->records[i].skill_hash == ra->records[i].skill_hash);
+  }
+  CHECK(*b.store.history("task/1") == *a.store.history("task/1"));
 }
 
 TEST_CASE("Evaluator: a version another strategy evaluated is not run again", "[loop][evaluator]") {
