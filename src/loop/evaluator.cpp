@@ -120,16 +120,7 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
             bool ok_run = false;
             if (shared) {
               ok_run = shared->successes[static_cast<std::size_t>(n - 1)];
-              outcome.successes.push_back(ok_run);
-              if (ok_run) ++score.successes;
-              if (auto v = version_of.find(score.skill_hash); v != version_of.end())
-                if (auto rt = parts_.store->record_trial(task.id, v->second, ok_run, "eval:" + std::to_string(exec.seed));
-                    !rt)
-                  log(LogLevel::warning, "loop.evaluator", task.id + ": trial counter not updated: " + rt.error().describe());
-              continue;
-            }
-            auto r = parts_.executor->run(**skill, task, env, exec);
-            if (!r) {
+            } else if (auto r = parts_.executor->run(**skill, task, env, exec); !r) {
               if (r.error().code == ErrorCode::cancelled || r.error().code == ErrorCode::deadline_exceeded)
                 return r.error();
               score.failure_kinds.emplace_back(to_string(r.error().code));

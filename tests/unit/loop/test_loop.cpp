@@ -479,6 +479,17 @@ TEST_CASE("Trainer: rollouts that wrote code without a model are shared with tha
   CHECK(*b.store.history("task/1") == *a.store.history("task/1"));
 }
 
+namespace {
+// Evaluates `store` (two tasks) with a fresh executor scripted by `outcome`:
+// the number of rollouts it ran.
+std::size_t evaluation_rollouts(SkillStore& store, const EvaluatorOptions& options, RecordingExecutor::Outcome outcome) {
+  RecordingExecutor executor;
+  executor.set_outcome(std::move(outcome));
+  REQUIRE(Evaluator(LoopComponents{nullptr, &executor, &store, fake_envs()}, options).run(tasks(2)).ok());
+  return executor.calls().size();
+}
+}  // namespace
+
 TEST_CASE("Evaluator: a version another strategy evaluated is not run again", "[loop][evaluator]") {
   // Two strategies' memories holding the same skill versions (as two
   // strategies of a study whose first plans succeed), one set of shared outcomes.
@@ -511,10 +522,7 @@ TEST_CASE("Evaluator: a version another strategy evaluated is not run again", "[
   // Other seeds are other trials: nothing is shared.
   EvaluatorOptions other = eo;
   other.seed = 7;
-  RecordingExecutor third;
-  third.set_outcome(outcome);
-  REQUIRE(Evaluator(LoopComponents{nullptr, &third, &b.store, fake_envs()}, other).run(tasks(2)).ok());
-  CHECK(third.calls().size() == 10);
+  CHECK(evaluation_rollouts(b.store, other, outcome) == 10);
 }
 
 TEST_CASE("Seeds: deterministic, distinct, disjoint halves", "[loop][seeds]") {
@@ -630,18 +638,13 @@ TEST_CASE("Evaluator: evaluating again counts no trial twice; a journal resumes 
   // Another seed is another set of trials: those count.
   EvaluatorOptions other;
   other.seed = 99;
-  RecordingExecutor fourth;
-  fourth.set_outcome(outcome);
-  REQUIRE(Evaluator(LoopComponents{nullptr, &fourth, &rig.store, fake_envs()}, other).run(tasks(2)).ok());
+  CHECK(evaluation_rollouts(rig.store, other, outcome) == 10);
   CHECK(rig.store.history("task/0")->front().trials == 10);
 
   // A journal made with other settings is not taken.
   EvaluatorOptions three_trials = eo;
   three_trials.trials = 3;
-  RecordingExecutor fifth;
-  fifth.set_outcome(outcome);
-  REQUIRE(Evaluator(LoopComponents{nullptr, &fifth, &rig.store, fake_envs()}, three_trials).run(tasks(2)).ok());
-  CHECK(fifth.calls().size() == 6);
+  CHECK(evaluation_rollouts(rig.store, three_trials, outcome) == 6);
   std::filesystem::remove_all(dir);
 }
 
