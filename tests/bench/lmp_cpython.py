@@ -2,7 +2,7 @@
 """The LMP benchmark's programs under CPython: `exec` of the compiled code.
 
 The same two programs as tests/bench/bench_lmp.cpp (the 10-line affordance
-LMP and the 10 lines with two loops), with host objects that do what the
+LMP and the 10 lines with two loops, read from that file), with host objects that do what the
 C++ benchmark's do: a map whose item assignment checks a 3-index key and
 counts, an object whose `aabb` is a pair of 3-tuples and `position` a
 3-tuple (a tuple, not a numpy array, which would make CPython slower), and
@@ -14,28 +14,16 @@ starts each run from its globals. Prints microseconds per run (best of 7).
 import sys
 import timeit
 
-TEN_LINE = """# Query: a point 5cm above the blue cup.
-affordance_map = get_empty_affordance_map()
-cup = parse_query_obj('blue cup')
-(min_x, min_y, min_z), (max_x, max_y, max_z) = cup.aabb
-center_x, center_y, center_z = cup.position
-z = max_z + cm2index(5, 'z')
-affordance_map[center_x, center_y, z] = 1
-label = f'target at ({center_x:.0f}, {center_y:.0f}, {z})'
-ret_val = affordance_map
-"""
+def programs():
+    """The two programs, read from bench_lmp.cpp's raw string literals: one text for both sides."""
+    import os
+    import re
+    src = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "bench_lmp.cpp")).read()
+    found = dict(re.findall(r'const char\* (k\w+) = R"\((.*?)\)";', src, re.S))
+    return found["kTenLine"], found["kLoop"]
 
-LOOP = """points = []
-for i in range(20):
-    x = i * 2 + 1
-    if x % 3 == 0:
-        continue
-    points.append((x, x + 1, 5))
-total = 0
-for (a, b, c) in points:
-    total += a * b - c
-ret_val = total
-"""
+
+TEN_LINE, LOOP = programs()
 
 
 class NullMap:
