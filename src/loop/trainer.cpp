@@ -134,8 +134,14 @@ std::optional<Rollout> SharedRollouts::find(const std::string& key) const {
 void SharedRollouts::put(const std::string& key, const Rollout& rollout) {
   std::lock_guard lock(mutex_);
   if (rollouts_.size() >= capacity_ || rollouts_.count(key)) return;
+  std::size_t bytes = 0;
+  if (!rollout.success)  // only a failure is reflected on: successes keep no frames
+    for (const Frame& f : rollout.frames)
+      bytes += f.rgb.size() + f.depth_mm.size() * sizeof(std::uint16_t) + f.segments.size();
+  if (frame_bytes_ + bytes > frame_budget_) return;
   Rollout kept = rollout;
-  if (kept.success) kept.frames.clear();  // only a failure is reflected on
+  if (kept.success) kept.frames.clear();
+  frame_bytes_ += bytes;
   rollouts_.emplace(key, std::move(kept));
 }
 

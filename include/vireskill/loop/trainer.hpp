@@ -108,11 +108,13 @@ struct IterationRecord {
 /// another strategy running the same skill with the same seed takes the
 /// rollout, and the code it generated, from here instead of running it
 /// again. Rollouts that called a model are never shared. Only failures keep
-/// their frames (reflection reads them); at most `capacity` rollouts are
-/// kept. Thread-safe.
+/// their frames (reflection reads them); at most `capacity` rollouts and
+/// `frame_bytes` of their pixels are kept (a failure that would pass the
+/// latter is not kept). Thread-safe.
 class VIRESKILL_EXPORT SharedRollouts {
  public:
-  explicit SharedRollouts(std::size_t capacity = 512) : capacity_(capacity) {}
+  explicit SharedRollouts(std::size_t capacity = 512, std::size_t frame_bytes = std::size_t{256} << 20)
+      : capacity_(capacity), frame_budget_(frame_bytes) {}
   [[nodiscard]] std::optional<Rollout> find(const std::string& key) const;
   void put(const std::string& key, const Rollout& rollout);
   /// How many rollouts were taken from here instead of run.
@@ -121,6 +123,8 @@ class VIRESKILL_EXPORT SharedRollouts {
  private:
   mutable std::mutex mutex_;
   std::size_t capacity_;
+  std::size_t frame_budget_;
+  std::size_t frame_bytes_ = 0;
   std::map<std::string, Rollout> rollouts_;
   mutable std::size_t hits_ = 0;
 };

@@ -458,6 +458,26 @@ class RuleBasedPlanner final : public Planner {
 };
 }  // namespace
 
+TEST_CASE("SharedRollouts: successes drop their frames, failures stay within the frame budget", "[loop][trainer]") {
+  Frame frame;
+  frame.width = frame.height = 10;
+  frame.rgb.assign(300, 7);
+  SharedRollouts shared(8, 500);  // room for one failure's frame (300 bytes), not two
+  Rollout ok_run, failed;
+  ok_run.success = true;
+  ok_run.frames = {frame, frame};
+  failed.frames = {frame};
+  shared.put("ok", ok_run);
+  shared.put("failed", failed);
+  shared.put("failed again", failed);
+  REQUIRE(shared.find("ok").has_value());
+  CHECK(shared.find("ok")->frames.empty());
+  REQUIRE(shared.find("failed").has_value());
+  CHECK(shared.find("failed")->frames.size() == 1);
+  CHECK_FALSE(shared.find("failed again").has_value());  // over the budget: run again, never frameless
+  CHECK(shared.hits() == 4);  // every find that found one
+}
+
 TEST_CASE("Trainer: rollouts that wrote code without a model are shared with that code", "[loop][trainer]") {
   Rig a, b;
   RuleBasedPlanner pa(a.planner), pb(b.planner);
