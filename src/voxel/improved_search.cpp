@@ -439,7 +439,7 @@ SearchOutcome ImprovedSearch::fine_search(const ImprovedRequest& req, std::vecto
     if (node.stamp == closed) continue;
     node.stamp = closed;
     const VoxelIndex v = voxel_of(q);
-    if (req.feature[voxel_lin(v.x(), v.y(), v.z())]) {
+    if (req.affordance[voxel_lin(v.x(), v.y(), v.z())] == 1.0) {
       goal = static_cast<std::int64_t>(q);
       break;
     }

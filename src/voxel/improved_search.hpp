@@ -39,7 +39,7 @@ struct ImprovedParams {
 
 /// What the search needs of the validated request.
 struct ImprovedRequest {
-  const std::uint8_t* feature = nullptr;       ///< target mask (affordance == 1)
+  const double* affordance = nullptr;          ///< targets: voxels equal to 1
   const std::vector<VoxelIndex>* targets = nullptr;
   Box target_box;
   const double* avoidance = nullptr;           ///< may be null (no obstacles)

@@ -279,19 +279,22 @@ namespace {
   }
   return out;
 }
-[[gnu::always_inline]] inline RowScan scan_obstacle_vector(const double* r, int n) {
+// `any`: a value is non-zero (obstacles) or, with kTargets, equals 1.
+template <bool kTargets>
+[[gnu::always_inline]] inline RowScan scan_any_vector(const double* r, int n) {
   v4l bad = {0, 0, 0, 0}, any = {0, 0, 0, 0};
-  const v4d zero = {0.0, 0.0, 0.0, 0.0};
+  const v4d zero = {0.0, 0.0, 0.0, 0.0}, one = {1.0, 1.0, 1.0, 1.0};
   int k = 0;
   for (; k + 4 <= n; k += 4) {
     const v4d v = *reinterpret_cast<const v4d*>(r + k);
     bad |= ~((v - v) == zero);
-    any |= v != zero;
+    if constexpr (kTargets) any |= v == one;
+    else any |= v != zero;
   }
   RowScan out{(bad[0] | bad[1] | bad[2] | bad[3]) != 0, (any[0] | any[1] | any[2] | any[3]) != 0};
   for (; k < n; ++k) {
     out.bad = out.bad || !(r[k] - r[k] == 0.0);
-    out.any = out.any || r[k] != 0.0;
+    out.any = out.any || (kTargets ? r[k] == 1.0 : r[k] != 0.0);
   }
   return out;
 }
@@ -300,8 +303,9 @@ __attribute__((target("avx2"))) RowScan scan_affordance_avx2(const double* r, st
   return scan_affordance_vector(r, f, n);
 }
 __attribute__((target("avx2"))) RowScan scan_obstacle_avx2(const double* r, int n) {
-  return scan_obstacle_vector(r, n);
+  return scan_any_vector<false>(r, n);
 }
+__attribute__((target("avx2"))) RowScan scan_target_avx2(const double* r, int n) { return scan_any_vector<true>(r, n); }
 RowScan scan_affordance_portable(const double* r, std::uint8_t* f, int n) {
   bool bad = false, any = false;
   for (int k = 0; k < n; ++k) {
@@ -313,11 +317,12 @@ RowScan scan_affordance_portable(const double* r, std::uint8_t* f, int n) {
   }
   return {bad, any};
 }
-RowScan scan_obstacle_portable(const double* r, int n) {
+template <bool kTargets>
+RowScan scan_any_portable(const double* r, int n) {
   bool bad = false, any = false;
   for (int k = 0; k < n; ++k) {
     bad |= !(r[k] - r[k] == 0.0);
-    any |= r[k] != 0.0;
+    any |= kTargets ? r[k] == 1.0 : r[k] != 0.0;
   }
   return {bad, any};
 }
@@ -329,7 +334,11 @@ RowScan scan_affordance_row(const double* r, std::uint8_t* f, int n) {
 }
 
 RowScan scan_obstacle_row(const double* r, int n) {
-  return kAvx2 ? scan_obstacle_avx2(r, n) : scan_obstacle_portable(r, n);
+  return kAvx2 ? scan_obstacle_avx2(r, n) : scan_any_portable<false>(r, n);
+}
+
+RowScan scan_target_row(const double* r, int n) {
+  return kAvx2 ? scan_target_avx2(r, n) : scan_any_portable<true>(r, n);
 }
 
 namespace {

@@ -119,6 +119,8 @@ struct RowScan {
 };
 RowScan scan_affordance_row(const double* row, std::uint8_t* feature, int n);
 RowScan scan_obstacle_row(const double* row, int n);
+/// As scan_affordance_row without writing a mask: `any` when a value equals 1.
+RowScan scan_target_row(const double* row, int n);
 
 /// Number of OpenMP threads to use for `requested` (0 = all cores); 1 without OpenMP.
 int resolve_threads(int requested);

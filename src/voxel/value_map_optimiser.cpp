@@ -207,10 +207,11 @@ Result<ValueMapOptimiser> ValueMapOptimiser::create(const OptimiserConfig& confi
 namespace {
 
 // Scans the affordance map once per row: finiteness (v - v == 0 only for
-// finite v), the target mask, and the target list / box for rows with targets.
-Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const ConstVoxelMap& aff) {
+// finite v), the target mask (unless `mask` is false: the improved mode
+// tests the map itself), and the target list / box for rows with targets.
+Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const ConstVoxelMap& aff, bool mask = true) {
   const GridShape s = aff.shape;
-  ws.feature.resize(s.size());
+  if (mask) ws.feature.resize(s.size());
   ws.targets.clear();
   ws.feature_box = Box{};
   const double* a = aff.data;
@@ -218,8 +219,8 @@ Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const ConstVoxelMap&
     for (int j = 0; j < s.ny; ++j) {
       const std::size_t row = ws.lin(i, j, 0);
       const double* r = a + row;
-      std::uint8_t* f = ws.feature.data() + row;
-      const auto [bad, any] = voxel_detail::scan_affordance_row(r, f, s.nz);
+      const auto [bad, any] = mask ? voxel_detail::scan_affordance_row(r, ws.feature.data() + row, s.nz)
+                                   : voxel_detail::scan_target_row(r, s.nz);
       if (bad) {
         for (int k = 0; k < s.nz; ++k)
           if (!std::isfinite(r[k]))
@@ -228,7 +229,7 @@ Result<void> scan_targets(ValueMapOptimiser::Workspace& ws, const ConstVoxelMap&
       }
       if (any)
         for (int k = 0; k < s.nz; ++k)
-          if (f[k]) {
+          if (r[k] == 1.0) {
             ws.targets.emplace_back(i, j, k);
             ws.feature_box.include(i, j, k);
           }
@@ -599,7 +600,7 @@ Result<void> improved_search(ValueMapOptimiser::Workspace& ws, const OptimiserCo
   ws.fields_pending = false;
   ws.shape = s;
   ws.affordance = req.affordance.data;
-  if (auto r = scan_targets(ws, req.affordance); !r) return r;
+  if (auto r = scan_targets(ws, req.affordance, /*mask=*/false); !r) return r;
   const voxel_detail::ImprovedParams params{.sigma = cfg.obstacle_map_gaussian_sigma,
                                             .hard_threshold = cfg.hard_obstacle_threshold,
                                             .cost_weight = cfg.improved_cost_weight,
@@ -615,7 +616,7 @@ Result<void> improved_search(ValueMapOptimiser::Workspace& ws, const OptimiserCo
   ws.fields_pending = true;
   if (control.should_stop()) return stop_error(control);
 
-  const voxel_detail::ImprovedRequest sr{.feature = ws.feature.data(),
+  const voxel_detail::ImprovedRequest sr{.affordance = req.affordance.data,
                                          .targets = &ws.targets,
                                          .target_box = ws.feature_box,
                                          .avoidance = avoid,
@@ -640,6 +641,8 @@ Result<void> improved_search(ValueMapOptimiser::Workspace& ws, const OptimiserCo
 void materialise_fields(ValueMapOptimiser::Workspace& ws, const OptimiserConfig& cfg) {
   if (!ws.fields_pending) return;
   const GridShape s = ws.shape;
+  ws.feature.assign(s.size(), 0);  // the search kept only the target list
+  for (const VoxelIndex& t : ws.targets) ws.feature[ws.lin(t.x(), t.y(), t.z())] = 1;
   ws.d2.resize(s.size());
   voxel_detail::squared_edt(ws.feature.data(), ws.feature_box, ws.d2.data(), s, ws.edt, 1);
   ws.gauss.resize(s.size());
@@ -719,7 +722,7 @@ Result<VoxelPath> ValueMapOptimiser::optimise(const PlanRequest& req, const Call
     out.path = std::move(post).value();
   }
   const VoxelIndex end = out.raw_path.back();
-  out.reached_target = ws.feature[ws.lin(end.x(), end.y(), end.z())] != 0;
+  out.reached_target = ws.affordance[ws.lin(end.x(), end.y(), end.z())] == 1.0;
   if (log_enabled(LogLevel::debug))
     log(LogLevel::debug, "voxel.optimiser",
         "raw path " + std::to_string(out.raw_path.size()) + " voxels, post-processed " +
