@@ -1192,36 +1192,35 @@ struct Bindings {
   std::vector<const Value*> values;  // per slot: the global or builtin, or null
 };
 
-const Bindings& bindings_for(const Program& program, const Globals& globals, Result<void>& names) {
+// check_names' error when a name is undefined. Programs without an id (not
+// made by parse_program) are bound but never cached.
+Result<const Bindings*> bindings_for(const Program& program, const Globals& globals) {
   constexpr std::size_t kEntries = 8;
   thread_local std::array<Bindings, kEntries> cache;
   thread_local std::size_t next = 0;
-  for (const Bindings& b : cache)
-    if (program.id != 0 && b.program == program.id && b.globals == globals.stamp()) return b;
-  names = check_names(program, globals);
+  if (program.id != 0)
+    for (const Bindings& b : cache)
+      if (b.program == program.id && b.globals == globals.stamp()) return &b;
+  if (auto names = check_names(program, globals); !names) return std::move(names).error();
   Bindings& b = cache[next];
-  b.program = 0;  // filled only when the names check out
   const std::size_t n = program.slot_names.size();
   b.values.assign(n, nullptr);
   for (std::size_t i = 0; i < n; ++i) {
     const Value* v = globals.find(program.slot_names[i]);
     b.values[i] = v ? v : find_builtin(program.slot_names[i]);
   }
-  if (names && program.id != 0) {
-    b.program = program.id;
-    b.globals = globals.stamp();
-    next = (next + 1) % kEntries;
-  }
-  return b;
+  b.program = program.id;
+  b.globals = globals.stamp();
+  if (program.id != 0) next = (next + 1) % kEntries;
+  return &b;
 }
 
 }  // namespace
 
 Result<RunResult> run(const Program& program, const Globals& globals, const RunOptions& options) {
   RunResult result;
-  Result<void> names = ok();
-  const Bindings& bound = bindings_for(program, globals, names);
-  if (!names) return std::move(names).error();
+  auto bound = bindings_for(program, globals);
+  if (!bound) return std::move(bound).error();
   RunState state(options, result);
   Runner runner(state);
   try {
@@ -1229,7 +1228,7 @@ Result<RunResult> run(const Program& program, const Globals& globals, const RunO
     runner.slots.resize(n);
     runner.bound.assign(n, 0);
     for (std::size_t i = 0; i < n; ++i) {
-      if (const Value* v = bound.values[i]) {
+      if (const Value* v = (*bound)->values[i]) {
         runner.slots[i] = *v;
         runner.bound[i] = 1;
       }

@@ -296,20 +296,17 @@ Result<void> Trainer::run_iteration(const Task& task, int round, int k, Environm
                                            parts_.executor->name() + '\n' + planner.name() + '\n' +
                                            planner.prompt_version()
                                      : std::string();
-  std::optional<Rollout> shared = options_.shared_rollouts ? options_.shared_rollouts->find(shared_key) : std::nullopt;
-  Result<Rollout> rollout = make_error(ErrorCode::internal, "no rollout");
-  if (shared) {
-    if (auto info = env.reset(task, rec.seed); !info) {
-      rec.action = IterationAction::error;
-      rec.error = info.error();
-      return finish();
-    }
-    rollout = std::move(*shared);
-  } else {
-    rollout = parts_.executor->run(*c, task, env, exec);
-    if (rollout && options_.shared_rollouts && rollout->model_calls() == 0)
-      options_.shared_rollouts->put(shared_key, *rollout);
-  }
+  auto run_or_share = [&]() -> Result<Rollout> {
+    if (options_.shared_rollouts)
+      if (auto shared = options_.shared_rollouts->find(shared_key)) {
+        if (auto info = env.reset(task, rec.seed); !info) return info.error();
+        return std::move(*shared);
+      }
+    auto r = parts_.executor->run(*c, task, env, exec);
+    if (r && options_.shared_rollouts && r->model_calls() == 0) options_.shared_rollouts->put(shared_key, *r);
+    return r;
+  };
+  auto rollout = run_or_share();
   if (!rollout) {
     if (is_stop(rollout.error())) return rollout.error();
     rec.action = IterationAction::error;

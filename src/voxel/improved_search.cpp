@@ -14,10 +14,11 @@ namespace {
 // Breaks the many exact ties of grid paths towards the node nearer the goal
 // (larger g): the path is at most this factor above the cheapest.
 constexpr double kTieBreak = 1.0 + 1e-7;
-// The voxel search follows this multiple of the coarse cost to go. 1 would
-// stay nearer the corridor's cheapest path but floods the obstacle penalty
-// zones (2,000-11,000 expansions at 100^3-200^3 against 100-1,100 at 1.25);
-// measured paths cost 0.4-2.7 % more than the full-grid optimum (docs/voxel.md).
+// The voxel search follows this multiple of the coarse cost to go. 1 stays
+// nearer the cheapest path but floods the obstacle penalty zones (on the
+// benchmark scenes up to 11,000 voxel expansions against 60-1,100 at 1.15-1.3);
+// on random scenes the paths cost 1.3 % more than the optimum on average and
+// 4.2 % at worst (unit_voxel, docs/voxel.md).
 constexpr double kGuideWeight = 1.25;
 
 struct Step {
@@ -161,18 +162,7 @@ void ImprovedSearch::build_field(int threads) {
 
 double ImprovedSearch::raw_obstacle(int i, int j, int k) const {
   if (cell_box_.empty()) return 0.0;
-  const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j), uk = static_cast<std::size_t>(k);
-  const int x0 = ax_[0].c0[ui], x1 = ax_[0].c1[ui], y0 = ax_[1].c0[uj], y1 = ax_[1].c1[uj];
-  const int z0 = ax_[2].c0[uk], z1 = ax_[2].c1[uk];
-  const double tx = ax_[0].t[ui], ty = ax_[1].t[uj], tz = ax_[2].t[uk];
-  const double* g = field_.data();
-  auto along_z = [&](int x, int y) {
-    const std::size_t row = cell_lin(x, y, 0);
-    return g[row + static_cast<std::size_t>(z0)] * (1.0 - tz) + g[row + static_cast<std::size_t>(z1)] * tz;
-  };
-  const double a = along_z(x0, y0) * (1.0 - ty) + along_z(x0, y1) * ty;
-  const double b = along_z(x1, y0) * (1.0 - ty) + along_z(x1, y1) * ty;
-  return a * (1.0 - tx) + b * tx;
+  return interpolate(i, j, k, [&](int x, int y, int z) { return field_[cell_lin(x, y, z)]; });
 }
 
 std::uint32_t ImprovedSearch::next_generation(std::vector<Node>& nodes, std::uint32_t& generation) {
@@ -193,10 +183,7 @@ bool ImprovedSearch::coarse_path(const ImprovedRequest& req, long& expansions, c
   cell_target_.assign(nc, 0);
   Box target_cells;
   for (const VoxelIndex& t : *req.targets) {
-    const std::size_t q = (static_cast<std::size_t>(t.x()) * static_cast<std::size_t>(shape_.ny) +
-                           static_cast<std::size_t>(t.y())) * static_cast<std::size_t>(shape_.nz) +
-                          static_cast<std::size_t>(t.z());
-    if (req.avoidance && req.avoidance[q] >= params_.hard_threshold) continue;
+    if (req.avoidance && req.avoidance[voxel_lin(t.x(), t.y(), t.z())] >= params_.hard_threshold) continue;
     cell_target_[cell_lin(t.x() / f, t.y() / f, t.z() / f)] = 1;
     target_cells.include(t.x() / f, t.y() / f, t.z() / f);
   }
@@ -216,7 +203,6 @@ bool ImprovedSearch::coarse_path(const ImprovedRequest& req, long& expansions, c
   heap_.clear();
   cnodes_[start] = {0.0, 0.0f, -1, seen};
   heap_.emplace_back(octile_to_box(target_cells, si, sj, sk, false) * f * kTieBreak, static_cast<std::int32_t>(start));
-  const std::size_t plane = static_cast<std::size_t>(cs_.ny) * static_cast<std::size_t>(cs_.nz);
   std::int64_t goal = -1;
   while (!heap_.empty()) {
     std::pop_heap(heap_.begin(), heap_.end(), heap_after);
@@ -234,8 +220,7 @@ bool ImprovedSearch::coarse_path(const ImprovedRequest& req, long& expansions, c
       outcome = SearchOutcome::stopped;
       return false;
     }
-    const int i = static_cast<int>(c / plane), j = static_cast<int>((c / static_cast<std::size_t>(cs_.nz)) % static_cast<std::size_t>(cs_.ny));
-    const int k = static_cast<int>(c % static_cast<std::size_t>(cs_.nz));
+    const auto [i, j, k] = cell_coords(c);
     for (int s = 0; s < nsteps; ++s) {
       const Step& st = steps[static_cast<std::size_t>(s)];
       const int a = i + st.di, b = j + st.dj, d = k + st.dk;
@@ -274,11 +259,8 @@ bool ImprovedSearch::coarse_path(const ImprovedRequest& req, long& expansions, c
 void ImprovedSearch::mark_corridor(int radius) {
   slot_of_cell_.assign(cs_.size(), -1);
   cell_of_slot_.clear();
-  const std::size_t plane = static_cast<std::size_t>(cs_.ny) * static_cast<std::size_t>(cs_.nz);
-  for (const std::int32_t c32 : coarse_path_) {
-    const auto c = static_cast<std::size_t>(c32);
-    const int i = static_cast<int>(c / plane), j = static_cast<int>((c / static_cast<std::size_t>(cs_.nz)) % static_cast<std::size_t>(cs_.ny));
-    const int k = static_cast<int>(c % static_cast<std::size_t>(cs_.nz));
+  for (const std::int32_t c : coarse_path_) {
+    const auto [i, j, k] = cell_coords(static_cast<std::size_t>(c));
     for (int a = std::max(0, i - radius); a <= std::min(cs_.nx - 1, i + radius); ++a)
       for (int b = std::max(0, j - radius); b <= std::min(cs_.ny - 1, j + radius); ++b)
         for (int d = std::max(0, k - radius); d <= std::min(cs_.nz - 1, k + radius); ++d) {
@@ -310,11 +292,10 @@ void ImprovedSearch::mark_everything(const ImprovedRequest& req) {
 void ImprovedSearch::corridor_cost_to_go() {
   const std::size_t slots = cell_of_slot_.size();
   cost_to_go_.assign(slots, std::numeric_limits<double>::infinity());
-  const std::size_t plane = static_cast<std::size_t>(cs_.ny) * static_cast<std::size_t>(cs_.nz);
   std::array<Step, 26> steps{};
   const int nsteps = steps_of(false, steps);
-  heap_.clear();
-  std::vector<std::pair<double, std::int32_t>>& heap = heap_;
+  auto& heap = heap_;
+  heap.clear();
   for (std::size_t slot = 0; slot < slots; ++slot)
     if (cell_target_[static_cast<std::size_t>(cell_of_slot_[slot])]) {
       cost_to_go_[slot] = 0.0;
@@ -328,8 +309,7 @@ void ImprovedSearch::corridor_cost_to_go() {
     const auto slot = static_cast<std::size_t>(slot32);
     if (d > cost_to_go_[slot]) continue;
     const auto c = static_cast<std::size_t>(cell_of_slot_[slot]);
-    const int i = static_cast<int>(c / plane), j = static_cast<int>((c / static_cast<std::size_t>(cs_.nz)) % static_cast<std::size_t>(cs_.ny));
-    const int k = static_cast<int>(c % static_cast<std::size_t>(cs_.nz));
+    const auto [i, j, k] = cell_coords(c);
     // Entering this cell from a neighbour costs f * |step| * factor(this cell).
     const double enter = f_ * factor_of(normalise(field_[c]));
     for (int s = 0; s < nsteps; ++s) {
@@ -362,7 +342,6 @@ SearchOutcome ImprovedSearch::fine_search(const ImprovedRequest& req, std::vecto
   std::array<Step, 26> steps{};
   const int nsteps = steps_of(req.planar, steps);
   const GridShape s = shape_;
-  const std::size_t cplane = static_cast<std::size_t>(cs_.ny) * static_cast<std::size_t>(cs_.nz);
   auto node_of = [&](int i, int j, int k) -> std::int64_t {
     const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j), uk = static_cast<std::size_t>(k);
     const std::int32_t slot = slot_of_cell_[cell_lin(ax_[0].cell[ui], ax_[1].cell[uj], ax_[2].cell[uk])];
@@ -373,19 +352,11 @@ SearchOutcome ImprovedSearch::fine_search(const ImprovedRequest& req, std::vecto
                                      static_cast<std::size_t>(ax_[2].local[uk]));
   };
   auto voxel_of = [&](std::size_t node) {
-    const auto cell = static_cast<std::size_t>(cell_of_slot_[node / f3]);
+    const auto [ci, cj, ck] = cell_coords(static_cast<std::size_t>(cell_of_slot_[node / f3]));
+    const auto uf = static_cast<std::size_t>(f);
     const std::size_t local = node % f3;
-    const int lz = static_cast<int>(local % static_cast<std::size_t>(f));
-    const int ly = static_cast<int>((local / static_cast<std::size_t>(f)) % static_cast<std::size_t>(f));
-    const int lx = static_cast<int>(local / (static_cast<std::size_t>(f) * static_cast<std::size_t>(f)));
-    return VoxelIndex(static_cast<int>(cell / cplane) * f + lx,
-                      static_cast<int>((cell / static_cast<std::size_t>(cs_.nz)) % static_cast<std::size_t>(cs_.ny)) * f + ly,
-                      static_cast<int>(cell % static_cast<std::size_t>(cs_.nz)) * f + lz);
-  };
-  auto voxel_lin = [&](int i, int j, int k) {
-    return (static_cast<std::size_t>(i) * static_cast<std::size_t>(s.ny) + static_cast<std::size_t>(j)) *
-               static_cast<std::size_t>(s.nz) +
-           static_cast<std::size_t>(k);
+    return VoxelIndex(ci * f + static_cast<int>(local / (uf * uf)), cj * f + static_cast<int>((local / uf) % uf),
+                      ck * f + static_cast<int>(local % uf));
   };
   const Box& tb = req.target_box;
   // The heuristic: the octile distance to the targets' box, or the guide
@@ -400,19 +371,11 @@ SearchOutcome ImprovedSearch::fine_search(const ImprovedRequest& req, std::vecto
   auto guide = [&](std::int64_t node, int i, int j, int k) {
     const double own = cost_to_go_[static_cast<std::size_t>(node) / f3];
     if (!(own < inf)) return own;
-    const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j), uk = static_cast<std::size_t>(k);
-    auto at = [&](int x, int y, int z) {
+    return interpolate(i, j, k, [&](int x, int y, int z) {
       const std::int32_t slot = slot_of_cell_[cell_lin(x, y, z)];
       const double v = slot < 0 ? own : cost_to_go_[static_cast<std::size_t>(slot)];
       return v < inf ? v : own;
-    };
-    const int x0 = ax_[0].c0[ui], x1 = ax_[0].c1[ui], y0 = ax_[1].c0[uj], y1 = ax_[1].c1[uj];
-    const int z0 = ax_[2].c0[uk], z1 = ax_[2].c1[uk];
-    const double tx = ax_[0].t[ui], ty = ax_[1].t[uj], tz = ax_[2].t[uk];
-    auto along_z = [&](int x, int y) { return at(x, y, z0) * (1.0 - tz) + at(x, y, z1) * tz; };
-    const double lo = along_z(x0, y0) * (1.0 - ty) + along_z(x0, y1) * ty;
-    const double hi = along_z(x1, y0) * (1.0 - ty) + along_z(x1, y1) * ty;
-    return lo * (1.0 - tx) + hi * tx;
+    });
   };
   auto heuristic = [&](std::int64_t node, int i, int j, int k) {
     const double octile = octile_to_box(tb, i, j, k, req.planar);

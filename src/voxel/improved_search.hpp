@@ -19,6 +19,7 @@
 // Planar (object-centric) requests and grids without a coarse level (f = 1)
 // search the voxels directly.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -64,7 +65,6 @@ class ImprovedSearch {
   [[nodiscard]] double obstacle_cost(int i, int j, int k) const { return normalise(raw_obstacle(i, j, k)); }
   [[nodiscard]] double o_min() const { return o_min_; }
   [[nodiscard]] double o_den() const { return o_den_; }
-  [[nodiscard]] int cell_size() const { return f_; }
 
   /// Finds the cheapest path within the corridor (widening on failure) from
   /// the start to a target voxel. `raw` gets the voxels, start first;
@@ -86,6 +86,29 @@ class ImprovedSearch {
 
   [[nodiscard]] double normalise(double g) const { return o_den_ == 0.0 ? g : (g - o_min_) / o_den_; }
   [[nodiscard]] double factor_of(double o) const { return o > params_.free_level ? 1.0 + params_.cost_weight * o : 1.0; }
+  [[nodiscard]] std::size_t voxel_lin(int i, int j, int k) const {
+    return (static_cast<std::size_t>(i) * static_cast<std::size_t>(shape_.ny) + static_cast<std::size_t>(j)) *
+               static_cast<std::size_t>(shape_.nz) +
+           static_cast<std::size_t>(k);
+  }
+  /// The cell of linear index c, as (ci, cj, ck).
+  [[nodiscard]] std::array<int, 3> cell_coords(std::size_t c) const {
+    const auto nz = static_cast<std::size_t>(cs_.nz), ny = static_cast<std::size_t>(cs_.ny);
+    return {static_cast<int>(c / (ny * nz)), static_cast<int>((c / nz) % ny), static_cast<int>(c % nz)};
+  }
+  /// Trilinear interpolation at voxel (i, j, k) between the centres of the
+  /// cells around it; `at(ci, cj, ck)` gives a cell's value.
+  template <class At>
+  [[nodiscard]] double interpolate(int i, int j, int k, At&& at) const {
+    const auto ui = static_cast<std::size_t>(i), uj = static_cast<std::size_t>(j), uk = static_cast<std::size_t>(k);
+    const int x0 = ax_[0].c0[ui], x1 = ax_[0].c1[ui], y0 = ax_[1].c0[uj], y1 = ax_[1].c1[uj];
+    const int z0 = ax_[2].c0[uk], z1 = ax_[2].c1[uk];
+    const double tx = ax_[0].t[ui], ty = ax_[1].t[uj], tz = ax_[2].t[uk];
+    auto along_z = [&](int x, int y) { return at(x, y, z0) * (1.0 - tz) + at(x, y, z1) * tz; };
+    const double lo = along_z(x0, y0) * (1.0 - ty) + along_z(x0, y1) * ty;
+    const double hi = along_z(x1, y0) * (1.0 - ty) + along_z(x1, y1) * ty;
+    return lo * (1.0 - tx) + hi * tx;
+  }
   [[nodiscard]] std::size_t cell_lin(int ci, int cj, int ck) const {
     return (static_cast<std::size_t>(ci) * static_cast<std::size_t>(cs_.ny) + static_cast<std::size_t>(cj)) *
                static_cast<std::size_t>(cs_.nz) +

@@ -62,7 +62,7 @@ struct ValueMapOptimiser::Workspace {
   std::size_t mark_mask = 0;
 
   // Improved mode: the coarse-to-fine search. Its T, O and C are built only
-  // when asked for (cost_at, copy_cost_map), from the target mask and the
+  // when asked for (cost_at, copy_cost_map), from the target list and the
   // coarse obstacle field the search keeps.
   voxel_detail::ImprovedSearch improved;
   bool fields_pending = false;

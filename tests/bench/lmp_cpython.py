@@ -11,13 +11,13 @@ starts each run from its globals. Prints microseconds per run (best of 7).
 
   /usr/bin/python3 tests/bench/lmp_cpython.py
 """
+import os
+import re
 import sys
 import timeit
 
 def programs():
     """The two programs, read from bench_lmp.cpp's raw string literals: one text for both sides."""
-    import os
-    import re
     src = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "bench_lmp.cpp")).read()
     found = dict(re.findall(r'const char\* (k\w+) = R"\((.*?)\)";', src, re.S))
     return found["kTenLine"], found["kLoop"]

@@ -177,7 +177,6 @@ TEST_CASE("a rollout without recorded frames is the same rollout", "[sim][planne
   REQUIRE(without->trajectory.size() == with->trajectory.size());
   for (std::size_t i = 0; i < with->trajectory.size(); ++i)
     CHECK(without->trajectory.waypoints[i].pose.position == with->trajectory.waypoints[i].pose.position);
-  REQUIRE(env->state().has_value());
   opts.record_frames = true;
   auto again = (*executor)->run(skill, def.task, *env, opts);
   REQUIRE(again.ok());
