@@ -310,6 +310,14 @@ void define_core(py::module_& m) {
           .def_readwrite("explanation", &Diagnosis::explanation)
           .def_readwrite("evidence_frames", &Diagnosis::evidence_frames)
           .def_readwrite("objects", &Diagnosis::objects, "Properties of the objects involved (a copy).")
+          .def_readwrite("error_message", &Diagnosis::error_message,
+                         "The message of the error that ended the rollout, as the executor reported it (\"\" if none).")
+          .def_readwrite("expected", &Diagnosis::expected, "What the failing step (or the task) should have achieved.")
+          .def_readwrite("observed", &Diagnosis::observed, "What was seen instead.")
+          .def_readwrite("measured", &Diagnosis::measured,
+                         "Quantities the reflector measured, in metres, by name (a copy; docs/reflect.md lists them).")
+          .def_readwrite("earlier_reflections", &Diagnosis::earlier_reflections,
+                         "The reflector's memory of earlier reflections on this task, newest first (a copy).")
           .def_property(
               "cause", [](const Diagnosis& d) { return std::string(to_string(d.cause)); },
               [](Diagnosis& d, const std::string& c) {

@@ -1,4 +1,5 @@
 // JSON forms of the core types (docs/schema.md).
+#include <cmath>
 #include <optional>
 #include <stdexcept>
 
@@ -204,6 +205,11 @@ json to_value(const Diagnosis& d) {
   json objects = json::array();
   for (const auto& o : d.objects) objects.push_back({{"name", o.name}, {"aabb", aabb_to_value(o.box)}});
   j["objects"] = objects;
+  j["error_message"] = d.error_message;
+  j["expected"] = d.expected;
+  j["observed"] = d.observed;
+  j["measured"] = d.measured;
+  j["earlier_reflections"] = d.earlier_reflections;
   return j;
 }
 
@@ -335,6 +341,24 @@ Result<Diagnosis> diagnosis_from_value(const json& j) {
         const std::string p = "diagnosis.objects[" + std::to_string(i) + "]";
         d.objects.push_back({str_field(a[i], "name", p), aabb_from(field(a[i], "aabb", p), p + ".aabb")});
       }
+    }
+    d.error_message = str_or(j, "error_message", "diagnosis");
+    d.expected = str_or(j, "expected", "diagnosis");
+    d.observed = str_or(j, "observed", "diagnosis");
+    if (const json* ms = optional_field(j, "measured")) {
+      if (!ms->is_object()) fail("diagnosis.measured", "expected an object of numbers");
+      for (const auto& [name, value] : ms->items()) {
+        const std::string p = "diagnosis.measured." + name;
+        if (!value.is_number()) fail(p, "expected a number");
+        const double v = value.get<double>();
+        if (!std::isfinite(v)) fail(p, "expected a finite number");
+        d.measured[name] = v;
+      }
+    }
+    if (const json* er = optional_field(j, "earlier_reflections")) {
+      const json& a = array(*er, "diagnosis.earlier_reflections");
+      for (std::size_t i = 0; i < a.size(); ++i)
+        d.earlier_reflections.push_back(str(a[i], "diagnosis.earlier_reflections[" + std::to_string(i) + "]"));
     }
     return d;
   });

@@ -54,6 +54,8 @@ Evaluator::Evaluator(LoopComponents components, EvaluatorOptions options)
 Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
   if (!parts_.executor || !parts_.store || !parts_.make_environment)
     return make_error(ErrorCode::invalid_argument, "Evaluator needs an executor, a skill store and an environment factory");
+  if (options_.generate_missing_code && !parts_.planner)
+    return make_error(ErrorCode::invalid_argument, "Evaluator: generate_missing_code needs a planner");
   if (options_.snapshots < 1 || options_.trials < 1 || options_.jobs < 1)
     return make_error(ErrorCode::invalid_argument, "snapshots, trials and jobs must be >= 1");
 
@@ -107,7 +109,9 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
           // Another evaluator of this study may have run this very version
           // with these seeds: its outcomes are this run's (the rollouts are deterministic).
           const std::string shared_key = task.id + '\n' + score.skill_hash + '\n' + std::to_string(options_.seed) +
-                                         '\n' + std::to_string(options_.trials) + '\n' + parts_.executor->name();
+                                         '\n' + std::to_string(options_.trials) + '\n' + parts_.executor->name() +
+                                         (options_.generate_missing_code ? "\ngenerates:" + parts_.planner->name() : "");
+          Skill version = **skill;  // with generate_missing_code: the programs written so far
           const std::optional<EvaluationOutcomes::Outcome> shared =
               options_.shared_outcomes ? options_.shared_outcomes->find(shared_key) : std::nullopt;
           EvaluationOutcomes::Outcome outcome;
@@ -115,18 +119,21 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
             ExecOptions exec;
             exec.seed = evaluation_seed(options_.seed, task.id, n);
             exec.control = options_.control;
-            exec.code_generator = nullptr;  // replay only: evaluation never calls a model
+            // Replay only, unless the strategy writes programs as it reaches lines (VoxPoser).
+            exec.code_generator = options_.generate_missing_code ? parts_.planner : nullptr;
             exec.record_frames = false;     // only success counts here
             bool ok_run = false;
             if (shared) {
               ok_run = shared->successes[static_cast<std::size_t>(n - 1)];
-            } else if (auto r = parts_.executor->run(**skill, task, env, exec); !r) {
+            } else if (auto r = parts_.executor->run(version, task, env, exec); !r) {
               if (r.error().code == ErrorCode::cancelled || r.error().code == ErrorCode::deadline_exceeded)
                 return r.error();
               score.failure_kinds.emplace_back(to_string(r.error().code));
             } else {
               ok_run = r->success;
               score.model_calls += r->model_calls();
+              score.planner_calls += static_cast<int>(r->generated_code.size());
+              for (auto& [key, code] : r->generated_code) version.code.insert_or_assign(key, std::move(code));
               if (!ok_run) {
                 const Error* e = r->terminal_error();
                 score.failure_kinds.emplace_back(e ? std::string(to_string(e->code)) : "goal_not_met");
@@ -142,9 +149,11 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
           if (shared) {
             score.failure_kinds = shared->failure_kinds;
             score.model_calls = shared->model_calls;
+            score.planner_calls = shared->planner_calls;
           } else if (options_.shared_outcomes) {
             outcome.failure_kinds = score.failure_kinds;
             outcome.model_calls = score.model_calls;
+            outcome.planner_calls = score.planner_calls;
             options_.shared_outcomes->put(shared_key, std::move(outcome));
           }
           evaluated.emplace(score.skill_hash, score);

@@ -103,6 +103,9 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
 
   Strategy& st = s->strategy;
   st.name = o.strategy;
+  auto contract = information_contract(o.strategy);
+  if (!contract) return std::move(contract).error();
+  st.contract = *contract;
   const std::string planner_label = llm ? "LLM planner" : "offline planner";
   if (o.strategy == "voxposer") {
     st.on_failure = FailureResponse::keep;

@@ -118,6 +118,9 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     eo.journal = o.resume ? eval_journal : std::filesystem::path();
     eo.control = o.control;
     eo.shared_outcomes = shared_outcomes;
+    // VoxPoser writes a line's programs when it first reaches it, in
+    // evaluation too (its training rollout may have stopped early).
+    eo.generate_missing_code = (*stack)->strategy.plan_once;
     if (o.on_snapshot)
       eo.on_snapshot = [&](const TaskId& t, int k, int s, int n) { o.on_snapshot(name, t, k, s, n); };
     t0 = Clock::now();
@@ -125,7 +128,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (!evaluated) return make_error(evaluated.error().code, "evaluating " + name + ": " + evaluated.error().message);
     run.evaluation = std::move(*evaluated);
     run.evaluation_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-    run.evaluation_planner_calls = planner.take();  // measured: evaluation must never reach the planner
+    run.evaluation_planner_calls = planner.take();  // measured: 0 unless the strategy writes programs as it goes
     if (!run.evaluation.complete) return make_error(ErrorCode::cancelled, "evaluating " + name + " was stopped");
     report.runs.push_back(std::move(run));
   }

@@ -376,19 +376,22 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
       auto refl = strategy_.reflector->diagnose(task, *c, rollout, control);
       if (!refl) return keep_after(refl.error());
       add_usage(rec.usage, refl->usage);
-      rec.diagnosis = refl->diagnosis;
-      for (int f : refl->diagnosis.evidence_frames) {
+      // The repair gets what the strategy's method has, nothing more; the
+      // record keeps the same (what this column knew about the failure).
+      const Diagnosis given = filter_diagnosis(refl->diagnosis, strategy_.contract);
+      rec.diagnosis = given;
+      for (int f : given.evidence_frames) {
         if (static_cast<int>(rec.evidence.size()) >= options_.evidence_frames) break;
         if (f >= 0 && f < static_cast<int>(rollout.frames.size()))
           rec.evidence.push_back(rollout.frames[static_cast<std::size_t>(f)]);
       }
       if (auto ex = examples_for(task, &c->plan, rec.iteration)) ctx.examples = std::move(*ex);
       rec.examples = static_cast<int>(ctx.examples.size());
-      auto p = planner.replan(task, c->plan, refl->diagnosis, ctx);
+      auto p = planner.replan(task, c->plan, given, ctx);
       ++rec.planner_calls;
       if (!p) return keep_after(p.error());
       add_usage(rec.usage, p->usage);
-      c = repaired(*c, std::move(p->plan), refl->diagnosis);
+      c = repaired(*c, std::move(p->plan), given);
       state.from_memory = false;
       rec.action = IterationAction::replanned;
       return ok();

@@ -129,8 +129,25 @@ Values failure_values(const Task& task, const Plan& failed, const Diagnosis& d, 
   v["kind"] = std::string(to_string(d.kind));
   v["cause"] = std::string(to_string(d.cause));
   v["error"] = d.error_code ? std::string(to_string(*d.error_code)) : std::string("none");
+  if (d.error_code && !d.error_message.empty()) v["error"] += " (" + pd::one_line(d.error_message) + ")";
   const std::string why = d.explanation.find_first_not_of(" \t\r\n") == std::string::npos ? "none given" : d.explanation;
-  v["explanation"] = pd::as_comment("Explanation: " + why);
+  // Whatever else the strategy's information contract let through.
+  std::string more;
+  if (!d.expected.empty()) more += "\nExpected: " + d.expected;
+  if (!d.observed.empty()) more += "\nObserved: " + d.observed;
+  if (!d.measured.empty()) {
+    more += "\nMeasured:";
+    for (const auto& [name, value] : d.measured) {
+      char b[96];
+      std::snprintf(b, sizeof b, " %s = %.1f cm;", name.c_str(), 100.0 * value);
+      more += b;
+    }
+  }
+  if (!d.earlier_reflections.empty()) {
+    more += "\nEarlier reflections on this task (newest first): don't repeat a change that already failed.";
+    for (const auto& r : d.earlier_reflections) more += "\n- " + pd::one_line(r);
+  }
+  v["explanation"] = pd::as_comment("Explanation: " + why + more);
   // Object properties (the paper grounds replanning on them): sizes and
   // positions of the objects the failure involves, as the reflector saw them.
   std::string props;

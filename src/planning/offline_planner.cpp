@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <regex>
 
 #include "offline_language.hpp"
@@ -290,6 +291,8 @@ Result<std::unique_ptr<OfflinePlanner>> OfflinePlanner::create(OfflinePlannerCon
     return make_error(ErrorCode::invalid_argument, "OfflinePriors: percentages must lie in 0..100 (speed 5..100)");
   if (!(config.repair_step > 0 && config.repair_step <= 1))
     return make_error(ErrorCode::invalid_argument, "OfflinePlannerConfig::repair_step must be in (0, 1]");
+  if (!(config.grasp_clearance_cm >= 0 && config.grasp_clearance_cm <= 10))
+    return make_error(ErrorCode::invalid_argument, "OfflinePlannerConfig::grasp_clearance_cm must be in [0, 10]");
   return std::unique_ptr<OfflinePlanner>(new OfflinePlanner(std::move(config)));
 }
 
@@ -341,13 +344,43 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
     fresh.attempt += 1000;
     return do_plan(task, fresh);
   }
-  int goal = -1;
+  // What the diagnosis lets the repair target: the goal whose lines hold the
+  // failing step; without a step, the goals the reflection names (a logic
+  // check's unmet goals, a last-frame reflection); else every goal.
+  std::vector<std::size_t> targets;
   for (std::size_t i = 0; i < ranges.size(); ++i)
-    if (diagnosis.step_index >= ranges[i].first && diagnosis.step_index <= ranges[i].second) goal = static_cast<int>(i);
+    if (diagnosis.step_index >= ranges[i].first && diagnosis.step_index <= ranges[i].second) targets.push_back(i);
+  if (targets.empty()) {
+    const std::string said = detail::normalise(diagnosis.observed + " " + diagnosis.explanation);
+    for (std::size_t i = 0; i < p.goals.size(); ++i)
+      if (said.find("the " + detail::normalise(p.goals[i].object)) != std::string::npos) targets.push_back(i);
+  }
+  if (targets.empty())
+    for (std::size_t i = 0; i < p.goals.size(); ++i) targets.push_back(i);
   const std::string failed_line =
       diagnosis.step_index >= 0 && diagnosis.step_index < static_cast<int>(lines.size())
           ? detail::normalise(lines[static_cast<std::size_t>(diagnosis.step_index)])
           : std::string();
+  // Reflexion's memory: the same reflection came back after earlier repairs,
+  // so the change those made did not help; try the next alternative.
+  int variant = 0;
+  if (!diagnosis.earlier_reflections.empty()) {
+    const std::string now = detail::normalise(diagnosis.explanation);
+    for (const auto& e : diagnosis.earlier_reflections)
+      if (detail::normalise(e) == now) ++variant;
+    variant %= 3;
+  }
+  auto measured = [&](const char* name) -> std::optional<double> {
+    auto it = diagnosis.measured.find(name);
+    return it == diagnosis.measured.end() ? std::nullopt : std::optional<double>(it->second);
+  };
+  // The height of a goal's object as the reflector saw it (measured, else its box).
+  auto object_height = [&](const Goal& g) -> std::optional<double> {
+    if (auto h = measured("object_height"); h && *h > 0.003) return h;
+    for (const auto& o : diagnosis.objects)
+      if (o.name == g.object && o.box.valid() && o.box.extent().z() > 0.003) return o.box.extent().z();
+    return std::nullopt;
+  };
 
   const OfflinePriors& pr = config_.priors;
   const double k = config_.repair_step;
@@ -372,16 +405,52 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
       c.offset = c.offset / 2;
     }
   };
+  auto resample = [&](Choices& c, const Goal& g) {
+    c = sample(pr, context.seed ^ mix(0xabcdefULL + static_cast<std::uint64_t>(context.attempt)),
+               static_cast<std::size_t>(&g - p.goals.data()));
+  };
   auto repair = [&](Choices& c, const Goal& g) {
     switch (diagnosis.cause) {
-      case FailureCause::grasp_missed:
+      case FailureCause::grasp_missed: {
+        if (variant == 1) {  // aiming lower did not help: higher
+          c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent), 5, 95);
+          break;
+        }
+        if (variant == 2) {  // nor higher: lower, from higher up
+          c.grasp = std::clamp(c.grasp - step_of(pr.grasp_height_percent), 5, 95);
+          c.approach = clampi(c.approach + step_of(pr.approach_height_cm), pr.approach_height_cm);
+          break;
+        }
+        // Measured: where the gripper closed against where it aimed. Correct
+        // by that bias so the fingers close at the object's middle (a
+        // horizontal miss is not a height problem: the rule below).
+        const auto h = measured("grasp_height");
+        const auto H = object_height(g);
+        if (h && H && measured("grasp_offset").value_or(0.0) < 0.02) {
+          const double bias = *h - 0.01 * c.grasp * *H;
+          const int aimed = std::clamp(static_cast<int>(std::lround(100.0 * (0.5 * *H - bias) / *H)), 10, 90);
+          if (aimed != c.grasp) {
+            c.grasp = aimed;
+            break;
+          }
+        }
         // Nothing held: aim at the middle of the object, where the pads reach most of it.
         // Halve the distance to mid-height, so that alternating refusals
         // (too low) and misses (too high) converge instead of oscillating.
         c.grasp = c.grasp == 50 ? 45 : 50 + (c.grasp - 50) / 2;
         c.approach = clampi(c.approach + 2, pr.approach_height_cm);
         break;
+      }
       case FailureCause::slipped:
+        if (variant == 1) {
+          c.grasp = std::clamp(c.grasp - step_of(pr.grasp_height_percent), 5, 100);
+          break;
+        }
+        if (variant == 2) {
+          c.speed = clampi(static_cast<int>(pr.transport_speed_percent.lo), pr.transport_speed_percent);
+          c.lift = clampi(c.lift - step_of(pr.lift_height_cm), pr.lift_height_cm);
+          break;
+        }
         // A slip: carry slower and lift less; grasp lower (more of the object
         // between the pads) only once the carry is at its slowest. Lowering
         // first walked shallow objects (a bowl by its rim) into heights the
@@ -394,6 +463,22 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
         c.lift = clampi(c.lift - step_of(pr.lift_height_cm) / 2, pr.lift_height_cm);
         break;
       case FailureCause::placed_off_target: {
+        if (variant == 1) {
+          move_to_free_part(c, g);
+          break;
+        }
+        if (variant == 2) {
+          c.release = clampi(static_cast<int>(pr.release_height_cm.lo), pr.release_height_cm);
+          c.speed = clampi(c.speed - step_of(pr.transport_speed_percent), pr.transport_speed_percent);
+          break;
+        }
+        // Measured: resting on something else on the target (its bottom well
+        // above the target's top): another part of the target.
+        if (const auto bottom = measured("place_bottom"), top = measured("target_top");
+            bottom && top && *bottom > *top + 0.03 && !g.inside) {
+          move_to_free_part(c, g);
+          break;
+        }
         // Closer to the centre and lower, so it cannot roll or bounce off;
         // when the reflector saw the target, well inside its footprint.
         c.offset = c.offset / 2;
@@ -404,9 +489,23 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
           }
         c.release = clampi(c.release - step_of(pr.release_height_cm), pr.release_height_cm);
         c.speed = clampi(c.speed - step_of(pr.transport_speed_percent) / 2, pr.transport_speed_percent);
+        // Measured: it ended much further off than the offset asked: it
+        // bounced or rolled. Release from the lowest height.
+        if (const auto x = measured("place_offset_x"), y = measured("place_offset_y");
+            x && y && 100.0 * std::hypot(*x, *y) > c.offset + 3.0)
+          c.release = clampi(static_cast<int>(pr.release_height_cm.lo), pr.release_height_cm);
         break;
       }
       case FailureCause::collision:
+        if (variant == 1) {
+          c.approach = clampi(c.approach + step_of(pr.approach_height_cm), pr.approach_height_cm);
+          c.lift = clampi(c.lift + step_of(pr.lift_height_cm), pr.lift_height_cm);
+          break;
+        }
+        if (variant == 2) {
+          move_to_free_part(c, g);
+          break;
+        }
         // Something was hit on the way: go higher, and place on a free part of the target.
         if (failed_line.starts_with("grasp ")) {
           c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent), 5, 100);
@@ -419,10 +518,23 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
         }
         break;
       case FailureCause::unreachable:
+        if (variant == 1) {
+          c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent) / 2, 5, 100);
+          c.release = clampi(c.release + 2, pr.release_height_cm);
+          break;
+        }
+        if (variant == 2) {
+          move_to_free_part(c, g);
+          break;
+        }
         // The motion was refused. At a grasp, the point was too low for the
-        // fingertips (they reach below the gripper point): grasp higher.
+        // fingertips (they reach below the gripper point): grasp higher; with
+        // the object's height seen, high enough to clear what it stands on.
         if (failed_line.starts_with("grasp ")) {
           c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent) / 2, 5, 100);
+          if (const auto H = object_height(g))
+            c.grasp = std::clamp(std::max(c.grasp, static_cast<int>(std::ceil(config_.grasp_clearance_cm / (*H * 100.0) * 100.0))),
+                                 5, 95);
           break;
         }
         if (failed_line.starts_with("move the ")) {
@@ -439,26 +551,42 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
         c.pull = clampi(c.pull - step_of(pr.drawer_pull_cm) / 2, pr.drawer_pull_cm);
         break;
       case FailureCause::articulation:
-      case FailureCause::goal_unmet:
+      case FailureCause::goal_unmet: {
+        if (variant == 2) {
+          resample(c, g);
+          break;
+        }
+        const int times = variant == 1 ? 2 : 1;  // the same shortfall again: a bigger change
+        // Measured shortfalls: pull the rest of the way, press the missing depth.
+        const auto moved = measured("pull_moved"), asked = measured("pull_asked");
+        const auto depth = measured("press_depth"), needed = measured("press_needed");
+        if (moved && asked && *asked > *moved) {
+          c.pull = clampi(c.pull + times * static_cast<int>(std::ceil(100.0 * (*asked - *moved))), pr.drawer_pull_cm);
+          break;
+        }
+        if (depth && needed && *needed > *depth) {
+          c.press = clampi(c.press - times * static_cast<int>(std::ceil(100.0 * (*needed - *depth))), pr.press_height_cm);
+          break;
+        }
         // Not far enough: pull further, press deeper, push closer to the middle
         // of its range, place nearer the centre.
-        c.pull = clampi(c.pull + step_of(pr.drawer_pull_cm), pr.drawer_pull_cm);
-        c.gap = clampi(c.gap - step_of(pr.drawer_close_gap_cm), pr.drawer_close_gap_cm);
-        c.press = clampi(c.press - 1, pr.press_height_cm);
-        c.edge = static_cast<int>(std::lround(0.5 * (c.edge + 0.5 * (pr.push_edge_distance_cm.lo + pr.push_edge_distance_cm.hi))));
-        c.offset = c.offset / 2;
-        (void)g;
+        for (int t = 0; t < times; ++t) {
+          c.pull = clampi(c.pull + step_of(pr.drawer_pull_cm), pr.drawer_pull_cm);
+          c.gap = clampi(c.gap - step_of(pr.drawer_close_gap_cm), pr.drawer_close_gap_cm);
+          c.press = clampi(c.press - 1, pr.press_height_cm);
+          c.edge = static_cast<int>(std::lround(0.5 * (c.edge + 0.5 * (pr.push_edge_distance_cm.lo + pr.push_edge_distance_cm.hi))));
+          c.offset = c.offset / 2;
+        }
         break;
+      }
       case FailureCause::not_released:
         c.release = clampi(c.release + 1, pr.release_height_cm);
         break;
       case FailureCause::code:
-      case FailureCause::unknown: {
+      case FailureCause::unknown:
         // No physical hint: sample this goal's choices anew.
-        c = sample(pr, context.seed ^ mix(0xabcdefULL + static_cast<std::uint64_t>(context.attempt)),
-                   static_cast<std::size_t>(&g - p.goals.data()));
+        resample(c, g);
         break;
-      }
     }
   };
   // Transfer first: a retrieved skill that succeeded with other numbers for
@@ -475,12 +603,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
     }
     repair(p.choices[i], p.goals[i]);
   };
-  if (goal >= 0) {
-    transfer_or_repair(static_cast<std::size_t>(goal));
-  } else {
-    // A plan-level failure: every goal gets the repair.
-    for (std::size_t i = 0; i < p.goals.size(); ++i) transfer_or_repair(i);
-  }
+  for (std::size_t i : targets) transfer_or_repair(i);
   PlanResult out;
   out.plan = to_plan(p);
   if (out.plan == failed) {

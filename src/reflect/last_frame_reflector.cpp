@@ -107,10 +107,7 @@ Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill
   d.chunk_index = d.step_index >= 0 ? chunk_of_step(chunks, d.step_index) : -1;
   d.evidence_frames = std::move(evidence);
   d.explanation = reflection;
-  if (!prior.empty()) {
-    d.explanation += "\n\nEarlier reflections on this task (newest first):";
-    for (const auto& p : prior) d.explanation += "\n- " + p;
-  }
+  d.earlier_reflections = std::move(prior);  // the repair prompt lists them (docs/llm_planner.md)
   return out;
 }
 

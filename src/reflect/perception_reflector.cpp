@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <optional>
 #include <set>
 
 #include "reflect/reflect_support.hpp"
+#include "reflect/sight.hpp"
 #include "vireskill/core/instruction.hpp"
 #include "vireskill/core/plan_line.hpp"
 #include "vireskill/reflect/chunking.hpp"
@@ -17,6 +19,10 @@ namespace vireskill::reflect {
 using detail::cm;
 using detail::point;
 using detail::quoted_step;
+using detail::describe;
+using detail::held;
+using detail::involved;
+using detail::Sight;
 
 Result<std::unique_ptr<PerceptionReflector>> PerceptionReflector::create(PerceptionReflectorOptions o) {
   if (auto v = validate(o.noise); !v) return v.error();
@@ -46,98 +52,21 @@ std::vector<std::string> PerceptionReflector::memory(const TaskId& task) const {
 
 namespace {
 
-std::string describe(const PerceivedObject& o) {
-  const Eigen::Vector3d e = o.box.extent();
-  return o.label + " (seen " + cm(e.x()) + " x " + cm(e.y()) + " x " + cm(e.z()) + ", centre " + point(o.box.center()) + ")";
-}
-
-/// What the camera showed during one diagnosis: frames perceived lazily, once each.
-class Sight {
- public:
-  Sight(const Rollout& rollout, const PerceptionNoise& noise) : rollout_(rollout), noise_(noise) {}
-
-  /// The perceived frame, or null when it carries no depth / masks.
-  const PerceivedScene* at(int frame) {
-    if (frame < 0 || frame >= static_cast<int>(rollout_.frames.size())) return nullptr;
-    auto it = cache_.find(frame);
-    if (it == cache_.end()) {
-      std::optional<PerceivedScene> seen;
-      const Frame& f = rollout_.frames[static_cast<std::size_t>(frame)];
-      if (f.has_perception()) {
-        auto p = perceive(f, noise_, rollout_.seed * 0x100000001b3ULL + static_cast<std::uint64_t>(frame));
-        if (p) {
-          p->frame = frame;
-          seen = std::move(*p);
-        }
-      }
-      it = cache_.emplace(frame, std::move(seen)).first;
-    }
-    return it->second ? &*it->second : nullptr;
-  }
-
-  /// The scene at the end of frames [begin, end): the newest detection of
-  /// each label among the last `depth` perceived frames. Steps use depth 1:
-  /// an earlier frame may show a moving object elsewhere, so an object missed
-  /// at a step's end is unseen (the checks then draw no conclusion from it);
-  /// the final scene, at rest, fills misses from the frames before.
-  PerceivedScene ending(int begin, int end, int depth = 1) {
-    return merged(std::min(end, static_cast<int>(rollout_.frames.size())) - 1, std::max(begin, 0) - 1, -1, depth);
-  }
-  /// The scene when the video starts (the first three perceived frames).
-  PerceivedScene starting() { return merged(0, static_cast<int>(rollout_.frames.size()), +1, 3); }
-  /// Whether a lamp is lit at the end of frames [begin, end), judged from the
-  /// newest frame in which it is well in view (at least 60 % of the most
-  /// pixels it has anywhere in the video: a gripper in front of the shade
-  /// would otherwise look like the light going out). nullopt if never in view.
-  std::optional<bool> lit(const std::string& label, int begin, int end) {
-    int most = 0;
-    for (int f = 0; f < static_cast<int>(rollout_.frames.size()); ++f)
-      if (const PerceivedScene* s = at(f))
-        if (const auto* o = s->find(label)) most = std::max(most, o->pixels);
-    if (most == 0) return std::nullopt;
-    for (int f = std::min(end, static_cast<int>(rollout_.frames.size())) - 1; f >= std::max(begin, 0); --f)
-      if (const PerceivedScene* s = at(f))
-        if (const auto* o = s->find(label); o && o->pixels >= 0.6 * most) return o->lit_fraction > 0.2;
-    return std::nullopt;
-  }
-  bool any_perception() const {
-    return std::any_of(rollout_.frames.begin(), rollout_.frames.end(), [](const Frame& f) { return f.has_perception(); });
-  }
-  /// Every label the segmenter was asked for in this video (the scene's names).
-  std::vector<std::string> labels() const {
-    std::vector<std::string> out;
-    for (const auto& f : rollout_.frames)
-      for (const auto& l : f.segment_labels)
-        if (std::find(out.begin(), out.end(), l) == out.end()) out.push_back(l);
-    return out;
-  }
-
- private:
-  /// Frames from `first` towards `stop` (exclusive) by `step`: the first
-  /// detection of each label among the first `depth` perceived frames.
-  PerceivedScene merged(int first, int stop, int step, int depth) {
-    PerceivedScene out;
-    int used = 0;
-    for (int f = first; (step < 0 ? f > stop : f < stop) && used < depth; f += step) {
-      const PerceivedScene* s = at(f);
-      if (!s) continue;
-      if (out.frame < 0) out.frame = f;
-      ++used;
-      for (const auto& o : s->objects)
-        if (!out.find(o.label)) out.objects.push_back(o);
-    }
-    return out;
-  }
-  const Rollout& rollout_;
-  const PerceptionNoise& noise_;
-  std::map<int, std::optional<PerceivedScene>> cache_;
-};
 
 struct Finding {
   DiagnosisKind kind;
   std::string why;
   FailureCause cause;
+  /// The structured content of `why` (Diagnosis::expected / observed / measured).
+  std::string expected;
+  std::string observed;
+  std::map<std::string, double> measured;
 };
+
+Finding finding(DiagnosisKind kind, std::string why, FailureCause cause, std::string expected, std::string observed,
+                std::map<std::string, double> measured = {}) {
+  return Finding{kind, std::move(why), cause, std::move(expected), std::move(observed), std::move(measured)};
+}
 
 /// Relations between perceived boxes, allowing for visible surfaces only.
 struct Relations {
@@ -165,14 +94,6 @@ struct Relations {
   }
 };
 
-/// Between closed fingers: the opening says something is there and the box is at the gripper.
-bool held(const PerceptionReflectorOptions& o, const PerceivedObject* x, const std::optional<EndEffectorState>& ee) {
-  if (!ee || ee->gripper_opening <= o.min_held_opening) return false;
-  if (!x) return true;  // hidden by the fingers: the opening is all there is to go on
-  const Eigen::Vector3d tcp = ee->pose.position;
-  const Eigen::Vector3d c = x->box.center();
-  return (c - tcp).head<2>().norm() <= o.hold_distance && x->box.max.z() >= tcp.z() - 0.05 && x->box.min.z() <= tcp.z() + 0.04;
-}
 
 /// Resolves a phrase of the plan against the names seen, positions from `scene`.
 std::optional<std::string> resolve(const std::string& phrase, const PerceivedScene& scene, const std::vector<std::string>& labels) {
@@ -197,39 +118,45 @@ struct Walk {
     const bool keeps = line.kind != PlanLine::Kind::grasp && line.kind != PlanLine::Kind::release;
     if (!track_hold || !keeps || !holding || held(o, s.find(*holding), r.end_effector)) return std::nullopt;
     const auto* x = s.find(*holding);
-    return Finding{DiagnosisKind::execution_failure,
+    const std::string gripper = r.end_effector && r.end_effector->gripper_opening <= o.min_held_opening
+                                    ? std::string("closed on nothing")
+                                    : "away from it";
+    return finding(DiagnosisKind::execution_failure,
                    "The " + *holding + " slipped out of the gripper during " + quoted_step(skill, step) +
-                       ": the gripper is " + (r.end_effector && r.end_effector->gripper_opening <= o.min_held_opening
-                                                  ? std::string("closed on nothing")
-                                                  : "away from it") +
-                       "." + (x ? " The camera sees the " + describe(*x) + "." : std::string()),
-                   FailureCause::slipped};
+                       ": the gripper is " + gripper + "." + (x ? " The camera sees the " + describe(*x) + "." : std::string()),
+                   FailureCause::slipped, "the " + *holding + " stays between the fingers", "the gripper is " + gripper);
   }
 
   std::optional<Finding> check_grasp(const PlanLine& line, const PerceivedScene& s, const StepRecord& r, int step) {
     auto x = resolve(line.object, previous_scene.objects.empty() ? s : previous_scene, labels);
     if (!x)
-      return Finding{DiagnosisKind::logic_error,
+      return finding(DiagnosisKind::logic_error,
                      "The " + quoted_step(skill, step) + " names '" + line.object + "', which the camera does not see.",
-                     FailureCause::goal_unmet};
+                     FailureCause::goal_unmet, "the camera sees the " + line.object, "no object of that name");
     if (track_hold && holding && *holding != *x)
-      return Finding{DiagnosisKind::logic_error,
+      return finding(DiagnosisKind::logic_error,
                      "The " + quoted_step(skill, step) + " grasps the " + *x + " while the " + *holding +
                          " is still held: the gripper must be opened first.",
-                     FailureCause::not_released};
+                     FailureCause::not_released, "an empty gripper before grasping the " + *x,
+                     "the " + *holding + " is still held");
     const auto* seen = s.find(*x);
     if (!held(o, seen, r.end_effector)) {
-      std::string why = "The grasp of the " + *x + " failed: after " + quoted_step(skill, step) + " the gripper is ";
-      why += r.end_effector && r.end_effector->gripper_opening <= o.min_held_opening ? "closed on nothing"
-                                                                                     : "not at the " + *x;
-      why += ".";
+      const std::string state = r.end_effector && r.end_effector->gripper_opening <= o.min_held_opening
+                                    ? std::string("closed on nothing")
+                                    : "not at the " + *x;
+      std::string why = "The grasp of the " + *x + " failed: after " + quoted_step(skill, step) + " the gripper is " + state + ".";
+      std::map<std::string, double> measured;
       if (seen && r.end_effector) {
         const Eigen::Vector3d ee = r.end_effector->pose.position;
+        measured["grasp_offset"] = (ee - seen->box.center()).head<2>().norm();
+        measured["grasp_height"] = ee.z() - seen->box.min.z();
+        measured["object_height"] = seen->box.extent().z();
         why += " The camera sees the " + describe(*seen) + "; the gripper closed at " + point(ee) + ", " +
-               cm((ee - seen->box.center()).head<2>().norm()) + " from its centre (horizontally) and " +
-               cm(ee.z() - seen->box.min.z()) + " above its lowest visible point.";
+               cm(measured["grasp_offset"]) + " from its centre (horizontally) and " + cm(measured["grasp_height"]) +
+               " above its lowest visible point.";
       }
-      return Finding{DiagnosisKind::execution_failure, why, FailureCause::grasp_missed};
+      return finding(DiagnosisKind::execution_failure, why, FailureCause::grasp_missed,
+                     "the " + *x + " between the closed fingers", "the gripper is " + state, std::move(measured));
     }
     holding = x;
     return std::nullopt;
@@ -254,10 +181,11 @@ struct Walk {
       const auto* x = s.find(*holding);
       if (*target == "table") {
         if (x && !rel.on_table(*x, s))
-          f = Finding{DiagnosisKind::execution_failure,
+          f = finding(DiagnosisKind::execution_failure,
                       "The " + *holding + " was released but is not on the table: the camera sees it resting higher, " +
                           "the " + describe(*x) + ".",
-                      FailureCause::placed_off_target};
+                      FailureCause::placed_off_target, "the " + *holding + " on the table",
+                      "the " + *holding + " rests higher, its bottom at z = " + cm(x->box.min.z()));
       } else if (const auto* y = s.find(*target); x && y) {
         const bool met = relation == PlanLine::Relation::in     ? rel.in(*x, *y)
                          : relation == PlanLine::Relation::near ? rel.near(*x, *y)
@@ -266,18 +194,23 @@ struct Walk {
         const char* word = relation == PlanLine::Relation::in ? "in" : relation == PlanLine::Relation::near ? "next to" : "on";
         if (!met) {
           const Eigen::Vector3d off = x->box.center() - y->box.center();
-          f = Finding{DiagnosisKind::execution_failure,
-                      "The " + *holding + " was released but is not " + word + " the " + *target + ": its centre is " +
-                          cm(off.x()) + " (x) and " + cm(off.y()) + " (y) from the " + *target +
-                          "'s centre, and its lowest visible point is at z = " + cm(x->box.min.z()) + ". The camera sees the " +
-                          describe(*y) + "; its top is at z = " + cm(y->box.max.z()) + ", and the " + describe(*x) + ".",
-                      FailureCause::placed_off_target};
+          const std::string seen_at = "its centre is " + cm(off.x()) + " (x) and " + cm(off.y()) + " (y) from the " +
+                                      *target + "'s centre, and its lowest visible point is at z = " + cm(x->box.min.z());
+          f = finding(DiagnosisKind::execution_failure,
+                      "The " + *holding + " was released but is not " + word + " the " + *target + ": " + seen_at +
+                          ". The camera sees the " + describe(*y) + "; its top is at z = " + cm(y->box.max.z()) +
+                          ", and the " + describe(*x) + ".",
+                      FailureCause::placed_off_target, "the " + *holding + " " + word + " the " + *target, seen_at,
+                      {{"place_offset_x", off.x()},
+                       {"place_offset_y", off.y()},
+                       {"place_bottom", x->box.min.z()},
+                       {"target_top", y->box.max.z()}});
         }
       } else if (!x) {
-        f = Finding{DiagnosisKind::execution_failure,
+        f = finding(DiagnosisKind::execution_failure,
                     "The " + *holding + " was released, but the camera no longer sees it (it may have fallen off the table "
                     "or behind something).",
-                    FailureCause::placed_off_target};
+                    FailureCause::placed_off_target, "the " + *holding + " at the " + *target, "the " + *holding + " is not in view");
       }
     }
     holding.reset();
@@ -296,7 +229,9 @@ struct Walk {
       if (moved >= 0.6 * 0.01 * line.offset_cm) return std::nullopt;
       std::snprintf(b, sizeof b, "The %s moved out only %.1f cm of the %.0f cm asked in %s (its front, as the camera sees it).",
                     x->c_str(), 100 * moved, line.offset_cm, quoted_step(skill, step).c_str());
-      return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
+      return finding(DiagnosisKind::execution_failure, b, FailureCause::articulation,
+                     "the " + *x + " out by " + cm(0.01 * line.offset_cm), "it moved out " + cm(moved),
+                     {{"pull_moved", moved}, {"pull_asked", 0.01 * line.offset_cm}});
     }
     // A press: a lamp's light must change; a button's top must be reached deep enough by the pads.
     const bool lamp = line.object.find("switch") != std::string::npos || object_kind(*x) == "lamp";
@@ -309,7 +244,8 @@ struct Walk {
       if (!before || !after || *before != *after) return std::nullopt;
       std::snprintf(b, sizeof b, "The %s did not change during %s: the %s is still %s.", x->c_str(),
                     quoted_step(skill, step).c_str(), owner.c_str(), *after ? "lit" : "dark");
-      return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
+      return finding(DiagnosisKind::execution_failure, b, FailureCause::articulation,
+                     "the " + owner + " turns " + (*after ? "dark" : "lit"), "it is still " + std::string(*after ? "lit" : "dark"));
     }
     if (!then || !r.end_effector) return std::nullopt;
     const double pads = r.end_effector->pose.position.z() - 0.02;  // the pads reach 2 cm below the gripper point
@@ -322,7 +258,10 @@ struct Walk {
                   "The press of %s did not reach the %s: the pads stopped %.1f cm %s its top (they must go %.1f cm below it).",
                   quoted_step(skill, step).c_str(), x->c_str(), 100 * std::abs(depth), depth >= 0 ? "below" : "above",
                   100 * o.press_depth);
-    return Finding{DiagnosisKind::execution_failure, b, FailureCause::articulation};
+    return finding(DiagnosisKind::execution_failure, b, FailureCause::articulation,
+                   "the pads " + cm(o.press_depth) + " below the top of the " + *x,
+                   "they stopped " + cm(std::abs(depth)) + (depth >= 0 ? " below" : " above") + " it",
+                   {{"press_depth", depth}, {"press_needed", o.press_depth}});
   }
 
   std::optional<Finding> check(const PlanLine& line, const PerceivedScene& s, const StepRecord& r, int step) {
@@ -438,23 +377,6 @@ GoalCheck check_goals(const Task& task, const PerceptionReflectorOptions& o, con
   return out;
 }
 
-/// The perceived properties of the named objects and of their neighbours
-/// (centres within `near` horizontally), for the repair.
-std::vector<ObjectProperty> involved(const PerceivedScene& scene, const std::vector<std::string>& names, double near) {
-  std::vector<ObjectProperty> out;
-  auto add = [&](const PerceivedObject& o) {
-    for (const auto& p : out)
-      if (p.name == o.label) return;
-    out.push_back({o.label, o.box});
-  };
-  for (const auto& n : names)
-    if (const auto* o = scene.find(n)) add(*o);
-  const std::size_t named = out.size();
-  for (std::size_t i = 0; i < named; ++i)
-    for (const auto& o : scene.objects)
-      if ((o.box.center() - out[i].box.center()).head<2>().norm() <= near) add(o);
-  return out;
-}
 
 std::string joined(const std::vector<std::string>& v, const char* sep = "; ") {
   std::string s;
@@ -484,6 +406,22 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
     out.diagnosis = std::move(d);
     return out;
   };
+  // The objects a failing line names (and their neighbours) as seen at that
+  // step: the object-property grounding the paper gives the repair, for
+  // failures that ended on an error too.
+  auto grounded = [&](Diagnosis d, const PerceivedScene& seen, const std::vector<std::string>& labels) {
+    if (options_.mode != PerceptionMode::hierarchical || d.step_index < 0 ||
+        d.step_index >= static_cast<int>(skill.plan.steps.size()))
+      return d;
+    const PlanLine line = parse_plan_line(skill.plan.steps[static_cast<std::size_t>(d.step_index)].instruction);
+    std::vector<std::string> names;
+    for (const auto& phrase : {line.object, line.target})
+      if (auto n = resolve(phrase, seen, labels)) names.push_back(*n);
+    d.objects = involved(seen, names, options_.near_distance);
+    if (!names.empty())
+      if (const auto* o = seen.find(names.front())) d.measured["object_height"] = o->box.extent().z();
+    return d;
+  };
 
   Walk w{skill, options_, sight, sight.labels()};
   w.track_hold = options_.mode == PerceptionMode::hierarchical;
@@ -493,7 +431,7 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
     w.target.reset();
     w.relation = PlanLine::Relation::none;
     for (int s = chunk.first_step; s <= chunk.last_step; ++s) {
-      if (terminal && s >= terminal->step_index) return diagnosed(*terminal);
+      if (terminal && s >= terminal->step_index) return diagnosed(grounded(*terminal, w.previous_scene, w.labels));
       const StepRecord* found = detail::record_of(rollout, s);
       if (!found) {
         Diagnosis d;
@@ -519,6 +457,9 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
                             : std::move(f->why);
         d.evidence_frames = sample_frames(rec.frame_begin, rec.frame_end, options_.evidence_frames);
         if (options_.mode == PerceptionMode::hierarchical) {  // object-property grounding (the paper's)
+          d.expected = std::move(f->expected);
+          d.observed = std::move(f->observed);
+          d.measured = std::move(f->measured);
           std::vector<std::string> names;
           for (const auto& phrase : {line.object, line.target, w.holding.value_or(""), w.target.value_or("")})
             if (auto n = resolve(phrase, seen, w.labels)) names.push_back(*n);
@@ -546,6 +487,8 @@ Result<Reflection> PerceptionReflector::do_diagnose(const Task& task, const Skil
                                          : ": " + joined(goals.unmet) + ".") +
                   " The plan is missing or misordering steps.";
   d.objects = involved(end, goals.objects, options_.near_distance);
+  d.expected = task.description;
+  d.observed = goals.unmet.empty() ? std::string("no unmet part of the task in view") : joined(goals.unmet);
   const auto sampled = sample_frames(0, n, options_.frames);
   const auto take = std::min<std::size_t>(sampled.size(), static_cast<std::size_t>(options_.evidence_frames));
   d.evidence_frames.assign(sampled.end() - static_cast<long>(take), sampled.end());
@@ -587,7 +530,8 @@ Result<Reflection> PerceptionReflector::reflect_on_last_frame(const Task& task, 
     while (m.size() > static_cast<std::size_t>(options_.memory_size)) m.pop_front();
     remembered.assign(m.rbegin(), m.rend());
   }
-  d.explanation = "Reflection: " + joined(remembered, " Earlier: ");
+  d.explanation = now;
+  d.earlier_reflections.assign(remembered.begin() + 1, remembered.end());
   d.evidence_frames = {last};
   out.diagnosis = std::move(d);
   return out;

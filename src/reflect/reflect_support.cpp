@@ -72,6 +72,7 @@ std::optional<Diagnosis> terminal_error_diagnosis(const Skill& skill, const Roll
     d.kind = code ? DiagnosisKind::code_error : DiagnosisKind::execution_failure;
     d.cause = code ? FailureCause::code : cause_of(r.error->code);
     d.error_code = r.error->code;
+    d.error_message = r.error->describe();
     d.step_index = r.step_index;
     d.chunk_index = chunk_of_step(chunks, r.step_index);
     const bool in_plan = r.step_index >= 0 && r.step_index < static_cast<int>(skill.plan.steps.size());

@@ -8,6 +8,7 @@
 
 #include "reflect/reflect_support.hpp"
 #include "reflect/reflector_prompts.hpp"
+#include "reflect/sight.hpp"
 #include "vireskill/reflect/chunking.hpp"
 
 namespace vireskill::reflect {
@@ -126,22 +127,27 @@ Result<Reflection> SceneSummaryReflector::do_diagnose(const Task& task, const Sk
     out.diagnosis = std::move(*e);
     return out;
   }
-  if (std::none_of(rollout.steps.begin(), rollout.steps.end(), [](const StepRecord& r) { return r.end_state.has_value(); }))
+  detail::Sight sight(rollout, options_.noise);
+  if (!sight.any_perception())
     return make_error(ErrorCode::unsupported,
-                      "SceneSummaryReflector needs the steps' end states; this environment gives no state()");
+                      "SceneSummaryReflector needs frames with depth, instance masks and the camera pose; this rollout has " +
+                          std::to_string(rollout.frames.size()) + " frames and none carries them");
 
-  // Per-step scene summaries, in plan order.
+  // Per-step scene summaries, in plan order, from what the camera saw at each step's end.
   const int n_steps = static_cast<int>(skill.plan.steps.size());
-  std::string scenes = "The scene after each plan step:\n";
+  std::string scenes = "The scene after each plan step (as perceived by the camera):\n";
   for (int s = 0; s < n_steps; ++s) {
     const StepRecord* r = detail::record_of(rollout, s);
     scenes += "After [" + std::to_string(s) + "] " + skill.plan.steps[static_cast<std::size_t>(s)].instruction + ":\n";
-    if (!r)
+    if (!r) {
       scenes += "(this step was not executed)\n";
-    else if (!r->end_state)
-      scenes += "(no scene state recorded)\n";
+      continue;
+    }
+    const PerceivedScene seen = sight.ending(r->frame_begin, r->frame_end);
+    if (seen.frame < 0)
+      scenes += "(no camera frame recorded)\n";
     else
-      scenes += describe_scene(*r->end_state, options_.relations);
+      scenes += describe_scene(detail::perceived_state(seen, r->end_effector), options_.relations);
   }
   const std::string head =
       "Task: " + task.description + "\n\nPlan (each step is a subgoal):\n" + detail::plan_listing(skill.plan) + "\n" + scenes;

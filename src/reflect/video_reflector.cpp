@@ -7,6 +7,7 @@
 
 #include "reflect/reflect_support.hpp"
 #include "reflect/reflector_prompts.hpp"
+#include "reflect/sight.hpp"
 #include "vireskill/core/plan_line.hpp"
 #include "vireskill/reflect/chunking.hpp"
 #include "vireskill/reflect/prompting.hpp"
@@ -69,23 +70,31 @@ int chunk_of_frame(const std::vector<Chunk>& chunks, const Rollout& rollout, int
   return chunk_of_step(chunks, rollout.frames[static_cast<std::size_t>(f)].step_index);
 }
 
-/// The objects the chunk's lines name, with sizes and positions before the
-/// chunk and after each of its executed steps; "" when no step has a state.
-std::string object_properties(const Skill& skill, const Rollout& rollout, const Chunk& c) {
-  std::vector<std::pair<std::string, const SceneState*>> states;
-  if (const StepRecord* before = detail::record_of(rollout, c.first_step - 1); before && before->end_state)
-    states.emplace_back("Before the chunk", &*before->end_state);
-  for (int s = c.first_step; s <= c.last_step; ++s) {
-    const StepRecord* r = detail::record_of(rollout, s);
-    if (r && r->end_state)
-      states.emplace_back("After [" + std::to_string(s - c.first_step) + "] " +
-                              skill.plan.steps[static_cast<std::size_t>(s)].instruction,
-                          &*r->end_state);
-  }
-  if (states.empty()) return "";
+struct ObjectProperties {
+  std::string text;                    ///< "" when no frame of the chunk carries perception
+  std::vector<ObjectProperty> objects;  ///< as perceived at the chunk's last perceived step
+};
+
+/// The objects the chunk's lines name, with sizes and positions as perceived
+/// before the chunk and after each of its executed steps.
+ObjectProperties object_properties(const Skill& skill, const Rollout& rollout, const Chunk& c, detail::Sight& sight) {
+  std::vector<std::pair<std::string, SceneState>> states;
+  auto add_state = [&](std::string label, const StepRecord& r) {
+    const PerceivedScene seen = sight.ending(r.frame_begin, r.frame_end);
+    if (seen.frame >= 0) states.emplace_back(std::move(label), detail::perceived_state(seen, r.end_effector));
+  };
+  if (const StepRecord* before = detail::record_of(rollout, c.first_step - 1)) add_state("Before the chunk", *before);
+  else if (PerceivedScene start = sight.starting(); start.frame >= 0)
+    states.emplace_back("Before the chunk", detail::perceived_state(start, std::nullopt));
+  for (int s = c.first_step; s <= c.last_step; ++s)
+    if (const StepRecord* r = detail::record_of(rollout, s))
+      add_state("After [" + std::to_string(s - c.first_step) + "] " + skill.plan.steps[static_cast<std::size_t>(s)].instruction, *r);
+  if (states.empty()) return {};
 
   std::vector<std::string> names;
-  for (const auto& o : states.front().second->objects) names.push_back(o.name);
+  for (const auto& [label, st] : states)
+    for (const auto& o : st.objects)
+      if (std::find(names.begin(), names.end(), o.name) == names.end()) names.push_back(o.name);
   std::vector<std::string> related;
   auto add = [&](const std::string& phrase) {
     if (phrase.empty()) return;
@@ -99,19 +108,23 @@ std::string object_properties(const Skill& skill, const Rollout& rollout, const 
   }
   if (related.empty()) related = names;  // nothing named: the whole (small) scene
 
-  std::string out =
-      "Objects involved (from the simulator's state; metres, x from back to front, y from left to right, z up):\n";
+  ObjectProperties out;
+  out.text = "Objects involved (as the camera sees them: boxes of their visible surfaces; metres, x from back to front, "
+             "y from left to right, z up):\n";
   for (const auto& [label, st] : states) {
-    out += label + ": ";
+    out.text += label + ": ";
     bool first = true;
     for (const auto& n : related) {
-      const auto* o = st->find(n);
+      const auto* o = st.find(n);
       if (!o) continue;
-      out += (first ? "" : "; ") + detail::describe(*o);
+      out.text += (first ? "" : "; ") + detail::describe(*o);
       first = false;
     }
-    out += std::string(first ? "" : "; ") + "the gripper holds " + (st->held ? "the " + *st->held : "nothing") + ".\n";
+    out.text += std::string(first ? "" : "; ") + "the gripper seems to hold " + (st.held ? "the " + *st.held : "nothing") +
+                " (from its opening).\n";
   }
+  for (const auto& n : related)
+    if (const auto* o = states.back().second.find(n)) out.objects.push_back({o->name, o->aabb});
   return out;
 }
 
@@ -256,7 +269,9 @@ Result<void> explain_chunk(Session& s, LanguageModel& vlm, const Chunk& c, const
   std::string text = s.task_line + "Failing chunk [" + std::to_string(c.index) + "] (" + steps_range(c) + "): " + summary +
                      "\nWhat the video check saw: " + reason + "\n\nThe chunk's lines and the code that ran for each:\n" +
                      chunk_code(s.skill, s.rollout, c);
-  if (auto props = object_properties(s.skill, s.rollout, c); !props.empty()) text += "\n" + props;
+  detail::Sight sight(s.rollout, s.options.noise);
+  ObjectProperties props = object_properties(s.skill, s.rollout, c, sight);
+  if (!props.text.empty()) text += "\n" + props.text;
   if (frames.empty()) {
     text += "\nNo video frames were recorded for this chunk.\n";
   } else {
@@ -286,6 +301,9 @@ Result<void> explain_chunk(Session& s, LanguageModel& vlm, const Chunk& c, const
   d.explanation = (*why)["explanation"].get<std::string>();
   d.cause = detail::cause_or(*why, "cause", FailureCause::unknown);
   d.evidence_frames = frames;
+  d.objects = std::move(props.objects);
+  d.expected = summary;
+  d.observed = reason;
   return ok();
 }
 
@@ -301,6 +319,8 @@ Result<void> check_logic(Session& s, LanguageModel& llm, const std::string& summ
                                        s.skill.plan, s.chunks, s.out.diagnosis, s.out.usage);
   if (!logic) return std::move(logic).error();
   s.out.diagnosis.evidence_frames = verdict.video;
+  s.out.diagnosis.expected = s.task.description;
+  s.out.diagnosis.observed = verdict.reason;
   return ok();
 }
 

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <thread>
 
+#include "unit/reflect/perception_scene.hpp"
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/llm_planner.hpp"
 #include "vireskill/planning/offline_planner.hpp"
@@ -290,11 +291,10 @@ Rollout silent_failure(const Plan& p) {
     s.instruction = p.steps[i].instruction;
     s.frame_begin = static_cast<int>(r.frames.size());
     for (int k = 0; k < 2; ++k) {
-      Frame f;
-      f.width = 4;
-      f.height = 3;
-      f.step_index = static_cast<int>(i);
-      f.rgb.assign(36, static_cast<std::uint8_t>(40 * i + k));
+      // RGB-D with instance masks: what every reflector may read.
+      Frame f = reflect_test::render({{"red block", Aabb{{0.1, 0.1, 0.0}, {0.14, 0.14, 0.04}}, {220, 30, 30}}}, 80, 60,
+                                     static_cast<int>(i));
+      f.rgb[0] = static_cast<std::uint8_t>(40 * i + k);
       r.frames.push_back(f);
     }
     s.frame_end = static_cast<int>(r.frames.size());

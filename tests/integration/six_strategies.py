@@ -2,8 +2,10 @@
 """The paper's Table I offline: `vireskill train` with all six strategies and
 --offline on two built-in tasks. Checks the table has the six columns and the
 legend names each column's planner and reflector (perception, not the
-oracle), that evaluation made no planner call and no model call, that
-voxposer made one plan per task, and that the oracle is labelled when asked for.
+oracle), that evaluation made no model call and — except VoxPoser, which
+writes a line's programs when it first reaches it — no planner call, that no
+VoxPoser trial failed with a cache_miss, that voxposer made one plan per task,
+and that the oracle is labelled when asked for.
 
     six_strategies.py VIRESKILL_BINARY WORK_DIR
 """
@@ -48,12 +50,20 @@ def main() -> None:
     if sorted(runs) != sorted(STRATEGIES):
         fail(f"report runs {sorted(runs)}")
     for name, r in runs.items():
-        if r["planner_calls"]["evaluation"] != 0 or r["model_calls"]["evaluation"] != 0:
+        if r["model_calls"]["evaluation"] != 0:
+            fail(f"{name}: evaluation made {r['model_calls']['evaluation']} model calls")
+        if name != "voxposer" and r["planner_calls"]["evaluation"] != 0:
             fail(f"{name}: evaluation must replay, but made {r['planner_calls']['evaluation']} planner calls")
+        written = sum(s.get("planner_calls", 0) for s in r["evaluation"])
+        if written > r["planner_calls"]["evaluation"]:
+            fail(f"{name}: {written} programs written in evaluation, {r['planner_calls']['evaluation']} planner calls")
         if r["planner_calls"]["training"] <= 0:
             fail(f"{name}: no planner call counted in training")
         if not r["label"]:
             fail(f"{name}: no label")
+    kinds = [k for s in runs["voxposer"]["evaluation"] for k in s["failure_kinds"]]
+    if "cache_miss" in kinds:
+        fail(f"voxposer: evaluation trials failed with cache_miss (it writes programs as it reaches lines): {kinds}")
     plans = [x for x in runs["voxposer"]["training"]]
     if len(plans) != 2 or any(x["iteration"] != 1 for x in plans):
         fail(f"voxposer should run one iteration (its one plan) per task: {[(x['task'], x['iteration']) for x in plans]}")

@@ -111,6 +111,22 @@ struct Diagnosis {
   /// Properties of the objects involved, as the reflector perceived them
   /// (may be empty); repair prompts and the offline repair read them.
   std::vector<ObjectProperty> objects;
+  /// The message of the error that ended the rollout, as the executor
+  /// reported it ("" when it ended without one).
+  std::string error_message;
+  /// The structured content of the explanation: what the failing step (or,
+  /// for a logic error, the task) should have achieved, and what was seen
+  /// instead. "" when the reflector cannot say.
+  std::string expected;
+  std::string observed;
+  /// Quantities the reflector measured, in metres, by name (docs/reflect.md
+  /// lists them: "grasp_height", "grasp_offset", "object_height",
+  /// "place_offset_x", "place_offset_y", "pull_moved", "pull_asked",
+  /// "press_depth", "press_needed"). A repair may use any it finds.
+  std::map<std::string, double> measured;
+  /// The reflector's memory of earlier reflections on this task, newest
+  /// first (Reflexion's bounded memory); empty for memoryless reflectors.
+  std::vector<std::string> earlier_reflections;
   friend bool operator==(const Diagnosis&, const Diagnosis&) = default;
 };
 

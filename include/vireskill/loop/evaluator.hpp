@@ -5,7 +5,10 @@
 // round): if the snapshot holds a skill for the task, run it `trials` times
 // (default 5) with evaluation seeds (disjoint from training seeds) and record
 // the success rate; else the rate is 0. Runs are pure replays: no code
-// generator is passed, so a missing program is a failure, never a model call.
+// generator is passed, so a missing program is a failure, never a model call
+// — except with generate_missing_code (VoxPoser, which writes a line's
+// programs when it first reaches it): the planner then writes what the
+// version lacks, once per version, counted in SnapshotScore::planner_calls.
 //
 // Identical skill versions (same content hash) are evaluated once per task and
 // their result reused for every snapshot holding them — the seeds depend only
@@ -45,6 +48,7 @@ class VIRESKILL_EXPORT EvaluationOutcomes {
     std::vector<bool> successes;             ///< per trial, in order
     std::vector<std::string> failure_kinds;
     int model_calls = 0;
+    int planner_calls = 0;
   };
   [[nodiscard]] std::optional<Outcome> find(const std::string& key) const;
   void put(const std::string& key, Outcome outcome);
@@ -69,6 +73,11 @@ struct EvaluatorOptions {
   CallControl control;
   /// Outcomes shared with other evaluators of the same study (see EvaluationOutcomes); null: none.
   std::shared_ptr<EvaluationOutcomes> shared_outcomes;
+  /// Programs missing from a version are written by LoopComponents::planner
+  /// when a trial first reaches their line (kept for the version's later
+  /// trials, never stored), as VoxPoser runs. Off: a missing program fails
+  /// the trial with cache_miss. Strategy::plan_once strategies turn it on.
+  bool generate_missing_code = false;
 };
 
 struct SnapshotScore {
@@ -80,6 +89,8 @@ struct SnapshotScore {
   int trials = 0;
   bool reused = false;  ///< taken from an identical version's evaluation
   int model_calls = 0;  ///< should be 0: evaluation only replays
+  /// Programs the planner wrote during these trials (generate_missing_code only).
+  int planner_calls = 0;
   std::vector<std::string> failure_kinds;  ///< error code names of failed trials ("goal_not_met" if none)
 
   [[nodiscard]] double rate() const { return trials == 0 ? 0.0 : static_cast<double>(successes) / trials; }

@@ -16,6 +16,7 @@
 #include "vireskill/core/reflector.hpp"
 #include "vireskill/core/task.hpp"
 #include "vireskill/export.hpp"
+#include "vireskill/loop/information_contract.hpp"
 
 namespace vireskill::loop {
 
@@ -51,6 +52,9 @@ struct Strategy {
   /// never planned again; evaluation scores it over its trials. Training runs
   /// only the first iteration of each task.
   bool plan_once = false;
+  /// What the repair receives of a diagnosis (information_contract(name)
+  /// for the built-in strategies); the default passes everything.
+  InformationContract contract = InformationContract::everything();
 };
 
 /// The strategy names the CLI knows, in the paper's order.

@@ -4,12 +4,16 @@
 // the Strategy itself — built from a name, the way the `vireskill` command
 // (and the Python `vireskill.train`) build it.
 //
-//   offline (no model):  OfflinePlanner; StateReflector for vireskill and
-//                        vireskill-no-transfer; reflexion and reflect are
-//                        refused (their reflectors need a model)
+//   offline (no model):  OfflinePlanner; PerceptionReflector in its
+//                        hierarchical mode (vireskill, vireskill-no-transfer),
+//                        step-summary mode (reflect) and last-frame mode
+//                        (reflexion); "oracle" swaps in the StateReflector
 //   with a model:        LlmPlanner; VideoReflector (vireskill),
 //                        LastFrameReflector (reflexion),
 //                        SceneSummaryReflector (reflect)
+//
+// Every strategy gets its information contract (information_contract.hpp):
+// what its repair receives of a diagnosis.
 //
 // Threading: a stack is shared by the loop's workers as Trainer and
 // Evaluator allow (their parts are thread-safe); build and destroy it on one

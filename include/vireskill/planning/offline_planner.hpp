@@ -55,6 +55,10 @@ struct OfflinePlannerConfig {
   bool transfer = true;
   /// Replans change one choice by this fraction of its prior's width.
   double repair_step = 0.35;
+  /// A grasp the motion layer refused is raised at least this far above the
+  /// object's bottom when the diagnosis gives the object's height (the
+  /// fingertips reach below the grasp point).
+  double grasp_clearance_cm = 1.2;
 };
 
 class VIRESKILL_EXPORT OfflinePlanner final : public Planner {

@@ -7,9 +7,11 @@
 //
 // The reflector keeps a bounded memory per task (Task::id) of its last
 // `memory_size` reflections (default 3). Earlier reflections are included
-// in the prompt, and the Diagnosis's explanation is the memory after this
-// reflection was added (newest first), so the planner's next repair prompt
-// sees every remembered reflection.
+// in the prompt; the Diagnosis's explanation is this reflection and its
+// earlier_reflections the ones before it (newest first), so the planner's
+// next repair prompt sees every remembered reflection. The VLM's
+// failing_step and kind are its own guesses from the last frame; the
+// reflexion strategy's information contract does not pass them on.
 //
 // A rollout that ended on an error gives a Diagnosis of that kind without a
 // model call (as StateReflector); such diagnoses are not remembered. A

@@ -18,7 +18,10 @@
 //   moved out; a press went deep enough (the pads' height from proprioception
 //   against the button's perceived top) or the lamp's light changed. The
 //   first unmet expectation names its chunk, step, FailureCause and the
-//   perceived sizes and positions of the objects involved. 4. When every
+//   perceived sizes and positions of the objects involved, with what was
+//   expected and observed and what was measured (Diagnosis::expected,
+//   observed, measured; an error's diagnosis gets the objects its line names
+//   too). 4. When every
 //   chunk passed, a plan-level logic check: the instruction's goals
 //   (parse_instruction) against the relations perceived in the final frames.
 //   `frames` frames sampled uniformly from the whole video are the evidence
@@ -29,8 +32,9 @@
 // * last_frame (Reflexion offline): only the last frame is perceived; the
 //   instruction's goals are checked in it and the reflection names what is
 //   wrong without localising it (no chunk, no step). The reflector keeps the
-//   last `memory_size` reflections per task; the explanation is that memory,
-//   newest first.
+//   last `memory_size` reflections per task; the explanation is this
+//   reflection and Diagnosis::earlier_reflections the ones before it, newest
+//   first.
 //
 // Perception noise (mask erosion, depth noise, missed detections) is seeded
 // from the rollout's seed: the same rollout gives the same diagnosis.

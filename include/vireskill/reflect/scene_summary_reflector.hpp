@@ -1,10 +1,13 @@
 #pragma once
-// SceneSummaryReflector: the REFLECT baseline. Each executed step's scene
-// (the step record's end_state) becomes a text summary: the objects with
-// their sizes and positions, what the gripper holds, the articulated
-// fixtures, and spatial relations computed from the boxes (on, in, next to,
-// left of / right of / in front of / behind). Goal predicates are never
-// shown (a real robot's perception does not have them).
+// SceneSummaryReflector: the REFLECT baseline. Each executed step's scene,
+// as perception sees it at the step's end (object boxes from the frames'
+// depth and instance masks, reflect/perception.hpp) plus the gripper's own
+// pose and opening and the heuristic "grasped object" they imply (as the
+// paper gives REFLECT), becomes a text summary: the objects with their
+// sizes and positions, what the gripper holds, and spatial relations
+// computed from the boxes (on, in, next to, left of / right of / in front
+// of / behind). The simulator's privileged state (end_state: true poses,
+// contacts, joints, predicates) is never read.
 //
 // The LLM verifies the plan's steps (subgoals) in order against those
 // summaries and names the first failed one (phase "reflect_steps"):
@@ -15,8 +18,8 @@
 // -> logic_error with cause goal_unmet.
 //
 // A rollout that ended on an error gives a Diagnosis of that kind without a
-// model call (as StateReflector). A rollout none of whose steps has an
-// end_state is `unsupported`. Bad replies are asked again once, then
+// model call (as StateReflector). A rollout none of whose frames carries
+// depth, instance masks and the camera is `unsupported`. Bad replies are asked again once, then
 // bad_response. Thread-safe (no mutable state).
 
 #include <memory>
@@ -26,6 +29,7 @@
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/observation.hpp"
 #include "vireskill/core/reflector.hpp"
+#include "vireskill/reflect/perception.hpp"
 
 namespace vireskill::reflect {
 
@@ -53,6 +57,7 @@ struct SceneRelationOptions {
 
 struct SceneSummaryReflectorOptions {
   SceneRelationOptions relations;
+  PerceptionNoise noise;    ///< of the perception the summaries are built from
   int evidence_frames = 4;  ///< frames of the failing step cited as evidence
   std::string llm_model;    ///< ChatRequest::model ("" = the model's configured one)
   int max_tokens = 512;

@@ -17,11 +17,14 @@
 //    (phase "reflect_video").
 // 5. For a failing chunk the VLM gets that chunk's code, up to `chunk_frames`
 //    of its frames, and the sizes and positions of the objects its lines name
-//    (from the step records' end_state, when the environment has one) and
-//    answers {"explanation": str, "cause": FailureCause name,
-//    "failing_step": index within the chunk (optional)} (phase
-//    "reflect_chunk") -> execution_failure. evidence_frames are the frames
-//    shown in this step.
+//    as perception sees them before the chunk and after each of its steps
+//    (boxes from the frames' depth and instance masks, reflect/perception.hpp;
+//    never the simulator's privileged state) and answers {"explanation": str,
+//    "cause": FailureCause name, "failing_step": index within the chunk
+//    (optional)} (phase "reflect_chunk") -> execution_failure. The perceived
+//    objects fill Diagnosis::objects; the chunk's summary is
+//    Diagnosis::expected and the video check's reason Diagnosis::observed.
+//    evidence_frames are the frames shown in this step.
 // 6. When every chunk succeeded but the task failed, the LLM checks the
 //    plan's logic {"explanation": str, "failing_step": plan step or -1}
 //    (phase "reflect_logic") -> logic_error with cause goal_unmet;
@@ -48,6 +51,7 @@
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/reflector.hpp"
 #include "vireskill/reflect/chunking.hpp"
+#include "vireskill/reflect/perception.hpp"
 
 namespace vireskill::reflect {
 
@@ -60,6 +64,7 @@ struct VideoReflectorOptions {
   std::string vlm_model;    ///< ChatRequest::model for the VLM ("" = its configured model)
   int max_tokens = 512;     ///< per answer (summaries: 128)
   std::size_t summary_cache_capacity = 4096;  ///< chunk summaries kept (oldest dropped first)
+  PerceptionNoise noise;    ///< of the perception behind the object properties
 };
 
 class VIRESKILL_EXPORT VideoReflector final : public Reflector {

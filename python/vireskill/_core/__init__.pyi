@@ -73,10 +73,15 @@ class Diagnosis:
     __hash__: ClassVar[None] = ...
     cause: str
     chunk_index: int
+    earlier_reflections: List[str]
+    error_message: str
     evidence_frames: List[int]
+    expected: str
     explanation: str
     kind: str
+    measured: Dict[str, float]
     objects: List[ObjectProperty]
+    observed: str
     step_index: int
     def __init__(self) -> None: ...
     @staticmethod

@@ -692,3 +692,52 @@ TEST_CASE("RunDirectoryLock: one run per directory; released on destruction", "[
   CHECK(again.ok());
   std::filesystem::remove_all(dir);
 }
+
+TEST_CASE("Evaluator: VoxPoser writes a line's programs when a trial first reaches it", "[loop][evaluator]") {
+  // A stored version whose second line never ran in training: no program for it.
+  InMemorySkillStore store;
+  Skill s;
+  s.task_id = "task/0";
+  s.task_description = "put block 0 on the plate";
+  s.plan = fixed_plan();
+  s.code[LmpKey{LmpKind::composer, "grasp the red block"}] = "# grasp\n";
+  REQUIRE(store.put(s, 1).ok());
+  RecordingPlanner planner;
+  auto run = [&](bool generate) {
+    RecordingExecutor exec;
+    exec.set_outcome([](const Skill&, const Task&, std::uint64_t) { return true; });
+    EvaluatorOptions o;
+    o.snapshots = 2;
+    o.trials = 3;
+    o.generate_missing_code = generate;
+    auto r = Evaluator(LoopComponents{&planner, &exec, &store, fake_envs()}, o).run(tasks(1));
+    REQUIRE(r.ok());
+    return std::make_pair(*r, exec.calls());
+  };
+  SECTION("replay only: the unreached line is a cache_miss in every trial") {
+    auto [r, calls] = run(false);
+    CHECK(r.find("task/0", 1)->successes == 0);
+    CHECK(r.find("task/0", 1)->failure_kinds == std::vector<std::string>(3, "cache_miss"));
+    CHECK(r.find("task/0", 1)->planner_calls == 0);
+    CHECK(planner.count(What::generate_lmp) == 0);
+  }
+  SECTION("generate_missing_code: written once for the version, kept for its later trials, counted") {
+    auto [r, calls] = run(true);
+    const auto* s1 = r.find("task/0", 1);
+    CHECK(s1->successes == 3);
+    CHECK(s1->failure_kinds.empty());
+    CHECK(s1->planner_calls == 2);  // "move to 5cm above the plate" and "open gripper", in trial 1 only
+    CHECK(planner.count(What::generate_lmp) == 2);
+    CHECK(r.find("task/0", 2)->reused);
+    for (const auto& c : calls) CHECK(c.could_generate);
+    // Nothing is stored: the version in memory is unchanged.
+    CHECK((*store.get("task/0", 1))->code.size() == 1);
+  }
+  SECTION("refused without a planner") {
+    EvaluatorOptions o;
+    o.generate_missing_code = true;
+    RecordingExecutor exec;
+    CHECK(Evaluator(LoopComponents{nullptr, &exec, &store, fake_envs()}, o).run(tasks(1)).error().code ==
+          ErrorCode::invalid_argument);
+  }
+}

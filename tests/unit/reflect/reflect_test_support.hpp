@@ -11,6 +11,7 @@
 #include "vireskill/core/rollout.hpp"
 #include "vireskill/core/task.hpp"
 #include "vireskill/testing/scripted_model.hpp"
+#include "perception_scene.hpp"
 
 namespace reflect_test {
 
@@ -120,6 +121,20 @@ inline testing::ScriptedModel::Matcher phase_is(std::string phase) {
 
 inline SceneState::Object box(const std::string& name, Eigen::Vector3d min, Eigen::Vector3d max) {
   return {name, Pose{0.5 * (min + max), Eigen::Quaterniond::Identity()}, Aabb{min, max}};
+}
+
+
+/// Makes every frame of step i an RGB-D frame with instance masks ray-cast
+/// from boxes_per_step[i] (160 x 120), keeping each frame's PNG distinct (its
+/// index is stamped into the first pixel, as frame_of does).
+inline void perceivable(Rollout& r, const std::vector<std::vector<LabelledBox>>& boxes_per_step) {
+  for (std::size_t i = 0; i < r.steps.size() && i < boxes_per_step.size(); ++i)
+    for (int f = r.steps[i].frame_begin; f < r.steps[i].frame_end; ++f) {
+      Frame& frame = r.frames[static_cast<std::size_t>(f)];
+      frame = render(boxes_per_step[i], 160, 120, r.steps[i].step_index);
+      frame.rgb[0] = static_cast<std::uint8_t>(f % 256);
+      frame.rgb[1] = static_cast<std::uint8_t>(f / 256);
+    }
 }
 
 }  // namespace reflect_test

@@ -9,6 +9,7 @@
 #include "reflect_test_support.hpp"
 #include "vireskill/reflect/last_frame_reflector.hpp"
 #include "vireskill/reflect/scene_summary_reflector.hpp"
+#include "vireskill/reflect/video_reflector.hpp"
 
 using namespace vireskill;
 using namespace vireskill::reflect;
@@ -98,7 +99,8 @@ TEST_CASE("LastFrameReflector: the reflection memory is per task and bounded at 
   CHECK(has(fifth, "1. r2\n2. r3\n3. r4\n"));
   CHECK_FALSE(has(fifth, "r1"));
   // Its explanation is the memory as the next planner prompt should see it: r5, then r4, r3.
-  CHECK(last->diagnosis.explanation == "r5\n\nEarlier reflections on this task (newest first):\n- r4\n- r3");
+  CHECK(last->diagnosis.explanation == "r5");
+  CHECK(last->diagnosis.earlier_reflections == std::vector<std::string>{"r4", "r3"});
 
   // Another task has its own memory.
   Task other{"u", "stack the cups", "test", "test", {}};
@@ -274,20 +276,37 @@ TEST_CASE("describe_scene: objects, the held object, fixtures, relations, never 
 
 namespace {
 
-Rollout with_states(const Skill& skill) {
+/// A failed pick-and-place: the block is carried (steps 0-1) and released
+/// beside the plate (steps 2-3). Every frame is an RGB-D frame with instance
+/// masks ray-cast from those boxes; the gripper reads its pose and opening.
+/// With `lies`, the steps' privileged end_state says something else entirely.
+Rollout with_states(const Skill& skill, bool lies = false) {
   Rollout r = rollout_of(skill.plan, {4, 4, 4, 4});
-  const auto plate = box("plate", {0.0, 0.0, 0.0}, {0.2, 0.2, 0.01});
-  auto block_at = [](double x, double y, double z) {
-    return box("red block", {x, y, z}, {x + 0.04, y + 0.04, z + 0.04});
-  };
-  const std::vector<SceneState::Object> blocks{block_at(0.4, 0.4, 0.1), block_at(0.1, 0.3, 0.2),
-                                               block_at(0.2, 0.05, 0.0), block_at(0.2, 0.05, 0.0)};
+  const Aabb plate{{0.0, 0.0, 0.0}, {0.2, 0.2, 0.01}};
+  auto block_at = [](double x, double y, double z) { return Aabb{{x, y, z}, {x + 0.04, y + 0.04, z + 0.04}}; };
+  const std::vector<Aabb> blocks{block_at(0.08, 0.08, 0.1), block_at(0.05, 0.13, 0.2), block_at(0.2, 0.05, 0.0),
+                                 block_at(0.2, 0.05, 0.0)};
   for (std::size_t i = 0; i < r.steps.size(); ++i) {
+    auto& s = r.steps[i];
+    for (int f = s.frame_begin; f < s.frame_end; ++f)
+      r.frames[static_cast<std::size_t>(f)] =
+          reflect_test::render({{"plate", plate, {230, 230, 230}}, {"red block", blocks[i], {220, 30, 30}}}, 160, 120, s.step_index);
+    EndEffectorState ee;
+    ee.pose.position = i < 2 ? blocks[i].center() : Eigen::Vector3d(0.0, 0.0, 0.35);
+    ee.gripper_opening = i < 2 ? 0.4 : 1.0;
+    s.end_effector = ee;
     SceneState st;
-    st.objects = {plate, blocks[i]};
+    st.objects = {box("plate", plate.min, plate.max), box("red block", blocks[i].min, blocks[i].max)};
     if (i < 2) st.held = "red block";
     st.predicates["On(red block, plate)"] = false;
-    r.steps[i].end_state = st;
+    if (lies) {  // what a simulator could know and a camera could not
+      st.objects = {box("plate", {0.5, 0.5, 0.3}, {0.6, 0.6, 0.31}), box("red block", {-0.4, -0.4, 0.5}, {-0.3, -0.3, 0.6}),
+                    box("hidden gem", {0, 0, 0}, {0.01, 0.01, 0.01})};
+      st.held = "hidden gem";
+      st.joints["secret drawer"] = 0.42;
+      st.end_effector.gripper_opening = 0.77;
+    }
+    s.end_state = st;
   }
   return r;
 }
@@ -310,12 +329,14 @@ TEST_CASE("SceneSummaryReflector: per-step scene summaries, the first failed sub
   const auto req = llm->requests().at(0);
   const std::string text = user_text(req);
   CHECK(image_count(req) == 0);
+  CHECK(has(text, "(as perceived by the camera)"));
   CHECK(has(text, "After [0] grasp the red block:\nObjects: plate"));
-  CHECK(has(text, "holding the red block"));
+  CHECK(has(text, "holding the red block"));  // the heuristic from the gripper's opening and the boxes
   CHECK(has(text, "After [2] open gripper:"));
-  CHECK(has(text, "red block (size 4.0 cm x 4.0 cm x 4.0 cm, centre (0.220, 0.070, 0.020) m)"));
+  CHECK(has(text, "holding nothing"));
   CHECK(has(text, "the plate is next to the red block; the plate is behind the red block"));
   CHECK_FALSE(has(text, "On(red block, plate)"));
+  CHECK_FALSE(has(text, "Fixtures"));
   REQUIRE(req.response_format);
   CHECK(has(req.response_format->schema_json, "first_failed_step"));
   const auto& d = r->diagnosis;
@@ -405,4 +426,43 @@ TEST_CASE("SceneSummaryReflector: error rollouts make no call; no state is unsup
   CHECK(refl.diagnose(task_of(), skill, blind).error().code == ErrorCode::unsupported);
   CHECK(llm->call_count() == 0);
   CHECK(SceneSummaryReflector::create(nullptr).error().code == ErrorCode::invalid_argument);
+}
+
+// ------------------------------------------------------------------ no privileged state in any prompt
+
+TEST_CASE("No model prompt reads privileged state: lies in end_state change nothing", "[reflect][privileged]") {
+  const Skill skill = skill_of(kPickPlace);
+  auto prompts = [&](bool lies) {
+    std::vector<std::string> out;
+    auto llm = std::make_shared<ScriptedModel>();
+    llm->when(phase_is("reflect_steps"), {R"({"first_failed_step": 2, "explanation": "beside the plate", "cause": "placed_off_target"})"})
+        .when(phase_is("summarise"), {"Puts the red block on the plate."})
+        .when(phase_is("reflect_video"), {R"({"first_failing_chunk": 0, "reason": "the block landed beside the plate"})"})
+        .when(phase_is("reflect_chunk"), {R"({"explanation": "released beside it", "cause": "placed_off_target", "failing_step": 2})"})
+        .when(phase_is("reflect"), {R"({"reflection": "it is beside the plate", "kind": "execution_failure"})"});
+    const Rollout rollout = with_states(skill, lies);
+    REQUIRE((*SceneSummaryReflector::create(llm))->diagnose(task_of(), skill, rollout).ok());
+    auto video = VideoReflector::create(llm, llm);
+    REQUIRE(video.ok());
+    auto v = (*video)->diagnose(task_of(), skill, rollout);
+    REQUIRE(v.ok());
+    REQUIRE((*LastFrameReflector::create(llm))->diagnose(task_of(), skill, rollout).ok());
+    for (const auto& r : llm->requests()) out.push_back(user_text(r));
+    // The repair prompt's object properties come from the same perception.
+    for (const auto& o : v->diagnosis.objects) {
+      char b[160];
+      std::snprintf(b, sizeof b, "%s %.4f %.4f %.4f", o.name.c_str(), o.box.center().x(), o.box.center().y(), o.box.center().z());
+      out.emplace_back(b);
+    }
+    return out;
+  };
+  const auto honest = prompts(false);
+  const auto lied = prompts(true);
+  REQUIRE(honest.size() >= 5);
+  CHECK(honest == lied);
+  for (const auto& text : lied) {
+    CHECK_FALSE(has(text, "hidden gem"));
+    CHECK_FALSE(has(text, "secret drawer"));
+    CHECK_FALSE(has(text, "0.77"));
+  }
 }

@@ -128,13 +128,24 @@ TEST_CASE("VideoReflector: the failing chunk gets its own code, frames and objec
   skill.code.erase(LmpKey{LmpKind::composer, "grasp the blue block"});
   Rollout rollout = rollout_of(skill.plan, {5, 5, 5, 5, 5, 5, 5});
   rollout.generated_code[LmpKey{LmpKind::composer, "grasp the blue block"}] = "# generated grasp of the blue block\n";
-  SceneState st;
-  st.objects = {box("red block", {0.10, 0.10, 0.0}, {0.14, 0.14, 0.04}),
-                box("blue block", {0.20, 0.10, 0.0}, {0.25, 0.15, 0.05}),
-                box("plate", {0.0, 0.0, 0.0}, {0.15, 0.15, 0.01}),
-                box("green mug", {-0.3, 0.3, 0.0}, {-0.22, 0.38, 0.1})};
-  for (auto& s : rollout.steps) s.end_state = st;
-  rollout.steps[3].end_state->held = "blue block";
+  const std::vector<reflect_test::LabelledBox> scene{{"red block", Aabb{{0.10, 0.10, 0.0}, {0.14, 0.14, 0.04}}, {220, 30, 30}},
+                                                    {"blue block", Aabb{{0.20, 0.10, 0.0}, {0.25, 0.15, 0.05}}, {30, 30, 220}},
+                                                    {"plate", Aabb{{0.0, 0.0, 0.0}, {0.15, 0.15, 0.01}}, {230, 230, 230}},
+                                                    {"green mug", Aabb{{-0.3, 0.3, 0.0}, {-0.22, 0.38, 0.1}}, {30, 200, 30}}};
+  reflect_test::perceivable(rollout, std::vector<std::vector<reflect_test::LabelledBox>>(7, scene));
+  for (auto& s : rollout.steps) {
+    EndEffectorState ee;
+    ee.pose.position = {0.0, 0.0, 0.35};
+    ee.gripper_opening = 1.0;
+    s.end_effector = ee;
+  }
+  rollout.steps[3].end_effector->pose.position = {0.225, 0.125, 0.025};  // closed on the blue block
+  rollout.steps[3].end_effector->gripper_opening = 0.5;
+  // The simulator's privileged state is never read: here it says something else.
+  SceneState lie;
+  lie.objects = {box("blue block", {0.5, 0.5, 0.5}, {0.9, 0.9, 0.9})};
+  lie.held = "green mug";
+  for (auto& s : rollout.steps) s.end_state = lie;
 
   auto r = refl->diagnose(task_of(), skill, rollout);
   REQUIRE(r.ok());
@@ -145,14 +156,26 @@ TEST_CASE("VideoReflector: the failing chunk gets its own code, frames and objec
   CHECK(has(text, "# code for: move to 5cm on top of the red block"));
   CHECK_FALSE(has(text, "# code for: grasp the red block"));
   CHECK(has(text, "What the video check saw: the blue block fell off"));
-  // Objects the chunk's lines name, with sizes and centres; nothing else.
-  CHECK(has(text, "blue block (size 5.0 cm x 5.0 cm x 5.0 cm, centre (0.225, 0.125, 0.025) m)"));
-  CHECK(has(text, "red block (size 4.0 cm x 4.0 cm x 4.0 cm, centre (0.120, 0.120, 0.020) m)"));
+  // Objects the chunk's lines name, as perceived (boxes of visible surfaces); nothing else.
+  CHECK(has(text, "as the camera sees them"));
+  CHECK(has(text, "blue block (size "));
+  CHECK(has(text, "red block (size "));
   CHECK(has(text, "Before the chunk:"));
   CHECK(has(text, "After [0] grasp the blue block:"));
-  CHECK(has(text, "the gripper holds the blue block"));
+  CHECK(has(text, "the gripper seems to hold the blue block"));
   CHECK_FALSE(has(text, "green mug"));
   CHECK_FALSE(has(text, "plate ("));
+  CHECK_FALSE(has(text, "(0.700, 0.700, 0.700)"));  // the lie's centre
+  // The perceived objects reach the repair, with the chunk's summary and what the video check saw.
+  std::vector<std::string> names;
+  for (const auto& seen : r->diagnosis.objects) names.push_back(seen.name);
+  CHECK(names == std::vector<std::string>{"blue block", "red block"});
+  // The blue block stands in front of the red one: the camera sees all of it and only the red one's top.
+  REQUIRE(r->diagnosis.objects.size() == 2);
+  CHECK(r->diagnosis.objects[0].box.extent().z() == Approx(0.05).margin(0.01));
+  CHECK(r->diagnosis.objects[1].box.extent().z() > 0.01);
+  CHECK(r->diagnosis.expected == "Stacks the blue block on the red block.");
+  CHECK(r->diagnosis.observed == "the blue block fell off");
   // Chunk 1 is frames 15..29; 4 of them: 15, 19.67, 24.33, 29 rounded.
   const std::vector<int> expected{15, 20, 24, 29};
   CHECK(frames_shown(chunk[0], rollout) == expected);
@@ -161,7 +184,7 @@ TEST_CASE("VideoReflector: the failing chunk gets its own code, frames and objec
   CHECK(has(chunk[0].response_format->schema_json, "placed_off_target"));
 }
 
-TEST_CASE("VideoReflector: without end states the object section is omitted", "[reflect][video]") {
+TEST_CASE("VideoReflector: without perception the object section is omitted", "[reflect][video]") {
   Models m;
   m.vlm->when(phase_is("reflect_video"), {kChunk1Fails}).when(phase_is("reflect_chunk"), {kChunkAnswer});
   auto refl = make(m);
