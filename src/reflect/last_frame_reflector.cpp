@@ -12,7 +12,7 @@ namespace vireskill::reflect {
 using detail::json;
 
 LastFrameReflector::LastFrameReflector(std::shared_ptr<LanguageModel> vlm, LastFrameReflectorOptions options)
-    : vlm_(std::move(vlm)), options_(std::move(options)) {}
+    : vlm_(std::move(vlm)), options_(std::move(options)), memory_(options_.memory_size) {}
 
 Result<std::unique_ptr<LastFrameReflector>> LastFrameReflector::create(std::shared_ptr<LanguageModel> vlm,
                                                                        LastFrameReflectorOptions options) {
@@ -23,17 +23,9 @@ Result<std::unique_ptr<LastFrameReflector>> LastFrameReflector::create(std::shar
   return std::unique_ptr<LastFrameReflector>(new LastFrameReflector(std::move(vlm), std::move(options)));
 }
 
-std::vector<std::string> LastFrameReflector::memory(const TaskId& task) const {
-  std::lock_guard lock(mutex_);
-  auto it = memory_.find(task);
-  if (it == memory_.end()) return {};
-  return {it->second.begin(), it->second.end()};
-}
+std::vector<std::string> LastFrameReflector::memory(const TaskId& task) const { return memory_.of(task); }
 
-void LastFrameReflector::clear_memory() {
-  std::lock_guard lock(mutex_);
-  memory_.clear();
-}
+void LastFrameReflector::clear_memory() { memory_.clear(); }
 
 Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) {
   if (skill.plan.steps.empty()) return make_error(ErrorCode::invalid_argument, "the skill's plan is empty");
@@ -42,6 +34,7 @@ Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill
   const auto chunks = split_into_chunks(skill.plan, rollout.steps);
   if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, /*evidence_count=*/4)) {
     out.diagnosis = std::move(*e);
+    out.diagnosis.earlier_reflections = memory_.add(task.id, out.diagnosis.explanation);  // every failure is remembered
     return out;
   }
 
@@ -89,15 +82,7 @@ Result<Reflection> LastFrameReflector::do_diagnose(const Task& task, const Skill
   if (!reply) return std::move(reply).error();
 
   const std::string reflection = (*reply)["reflection"].get<std::string>();
-  std::vector<std::string> prior;  // the memory before this reflection, newest first, at most memory_size - 1
-  {
-    std::lock_guard lock(mutex_);
-    auto& m = memory_[task.id];
-    for (auto it = m.rbegin(); it != m.rend() && prior.size() + 1 < static_cast<std::size_t>(options_.memory_size); ++it)
-      prior.push_back(*it);
-    m.push_back(reflection);
-    while (m.size() > static_cast<std::size_t>(options_.memory_size)) m.pop_front();
-  }
+  std::vector<std::string> prior = memory_.add(task.id, reflection);  // newest first, at most memory_size - 1
 
   Diagnosis& d = out.diagnosis;
   const bool logic = (*reply)["kind"].get<std::string>() == "logic_error";

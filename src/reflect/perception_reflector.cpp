@@ -44,11 +44,7 @@ std::string PerceptionReflector::name() const {
   return "perception";
 }
 
-std::vector<std::string> PerceptionReflector::memory(const TaskId& task) const {
-  std::lock_guard lock(mutex_);
-  auto it = memory_.find(task);
-  return it == memory_.end() ? std::vector<std::string>{} : std::vector<std::string>(it->second.begin(), it->second.end());
-}
+std::vector<std::string> PerceptionReflector::memory(const TaskId& task) const { return memory_.of(task); }
 
 namespace {
 
@@ -500,6 +496,7 @@ Result<Reflection> PerceptionReflector::reflect_on_last_frame(const Task& task, 
   const auto chunks = split_into_chunks(skill.plan, rollout.steps);
   if (auto e = detail::terminal_error_diagnosis(skill, rollout, chunks, options_.evidence_frames)) {
     out.diagnosis = *e;
+    out.diagnosis.earlier_reflections = memory_.add(task.id, e->explanation);  // Reflexion remembers every failure
     return out;
   }
   Sight sight(rollout, options_.noise);
@@ -522,16 +519,8 @@ Result<Reflection> PerceptionReflector::reflect_on_last_frame(const Task& task, 
                           (goals.unmet.empty() ? std::string("nothing looks wrong, yet the task '") + task.description + "' failed"
                                                : joined(goals.unmet)) +
                           ".";
-  std::vector<std::string> remembered;
-  {
-    std::lock_guard lock(mutex_);
-    auto& m = memory_[task.id];
-    m.push_back(now);
-    while (m.size() > static_cast<std::size_t>(options_.memory_size)) m.pop_front();
-    remembered.assign(m.rbegin(), m.rend());
-  }
   d.explanation = now;
-  d.earlier_reflections.assign(remembered.begin() + 1, remembered.end());
+  d.earlier_reflections = memory_.add(task.id, now);
   d.evidence_frames = {last};
   out.diagnosis = std::move(d);
   return out;

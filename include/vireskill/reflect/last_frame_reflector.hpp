@@ -14,7 +14,7 @@
 // reflexion strategy's information contract does not pass them on.
 //
 // A rollout that ended on an error gives a Diagnosis of that kind without a
-// model call (as StateReflector); such diagnoses are not remembered. A
+// model call (as StateReflector); it is remembered like any reflection. A
 // rollout without frames is reflected on from the plan alone. Bad replies
 // are asked again once, then bad_response. Thread-safe (the memory is locked).
 
@@ -27,6 +27,7 @@
 
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/reflector.hpp"
+#include "vireskill/reflect/reflection_memory.hpp"
 
 namespace vireskill::reflect {
 
@@ -56,8 +57,7 @@ class VIRESKILL_EXPORT LastFrameReflector final : public Reflector {
   LastFrameReflector(std::shared_ptr<LanguageModel> vlm, LastFrameReflectorOptions options);
   std::shared_ptr<LanguageModel> vlm_;
   LastFrameReflectorOptions options_;
-  mutable std::mutex mutex_;
-  std::map<TaskId, std::deque<std::string>> memory_;
+  ReflectionMemory memory_;
 };
 
 }  // namespace vireskill::reflect

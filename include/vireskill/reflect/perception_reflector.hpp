@@ -50,6 +50,7 @@
 
 #include "vireskill/core/reflector.hpp"
 #include "vireskill/reflect/perception.hpp"
+#include "vireskill/reflect/reflection_memory.hpp"
 
 namespace vireskill::reflect {
 
@@ -86,8 +87,7 @@ class VIRESKILL_EXPORT PerceptionReflector final : public Reflector {
   explicit PerceptionReflector(PerceptionReflectorOptions options) : options_(std::move(options)) {}
   Result<Reflection> reflect_on_last_frame(const Task& task, const Skill& skill, const Rollout& rollout);
   PerceptionReflectorOptions options_;
-  mutable std::mutex mutex_;
-  std::map<TaskId, std::deque<std::string>> memory_;
+  ReflectionMemory memory_{options_.memory_size};
 };
 
 }  // namespace vireskill::reflect

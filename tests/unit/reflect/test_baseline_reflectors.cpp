@@ -130,7 +130,7 @@ TEST_CASE("LastFrameReflector: a memory of 1 keeps only the newest", "[reflect][
   CHECK(refl.memory("t") == std::vector<std::string>{"b"});
 }
 
-TEST_CASE("LastFrameReflector: error-ended rollouts make no call and are not remembered", "[reflect][last_frame]") {
+TEST_CASE("LastFrameReflector: error-ended rollouts make no call and are remembered", "[reflect][last_frame]") {
   auto vlm = std::make_shared<ScriptedModel>();
   auto refl_made = LastFrameReflector::create(vlm);
   REQUIRE(refl_made.ok());
@@ -144,7 +144,11 @@ TEST_CASE("LastFrameReflector: error-ended rollouts make no call and are not rem
   CHECK(r->diagnosis.step_index == 1);
   CHECK(r->diagnosis.evidence_frames == std::vector<int>{2, 3});
   CHECK(vlm->call_count() == 0);
-  CHECK(refl.memory("t").empty());
+  CHECK(refl.memory("t") == std::vector<std::string>{r->diagnosis.explanation});
+  CHECK(r->diagnosis.earlier_reflections.empty());
+  auto again = refl.diagnose(task_of(), skill, rollout);
+  REQUIRE(again.ok());
+  CHECK(again->diagnosis.earlier_reflections == std::vector<std::string>{r->diagnosis.explanation});
 }
 
 TEST_CASE("LastFrameReflector: bad answers are retried once, then bad_response", "[reflect][last_frame]") {
