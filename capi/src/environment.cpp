@@ -121,22 +121,26 @@ class HostEnvironment final : public Environment {
     std::vector<Frame> out;
     const std::size_t n = frame_count();
     for (std::size_t i = 0; i < n; ++i) {
-      vsk_frame f{};
-      if (int rc = v_.frame(v_.user_data, i, &f)) {
+      // Zeroed and padded: a host built against a newer header may fill more
+      // than this library's struct (it must not write past struct_size, but
+      // the padding keeps a careless one from corrupting memory).
+      union {
+        vsk_frame frame;
+        unsigned char padding[1024];
+      } slot;
+      std::memset(&slot, 0, sizeof slot);
+      slot.frame = vsk_frame VSK_FRAME_INIT;
+      if (int rc = v_.frame(v_.user_data, i, &slot.frame)) {
         log(LogLevel::warning, "capi.environment", host_error("frame", rc).describe());
         break;
       }
-      if (f.width <= 0 || f.height <= 0 || f.width > 8192 || f.height > 8192 || !f.rgb) {
-        log(LogLevel::warning, "capi.environment", "frame " + std::to_string(i) + ": bad size or no pixels");
+      slot.frame.struct_size = sizeof(vsk_frame);  // the fields this library reads
+      auto frame = frame_from_c(slot.frame, "frame " + std::to_string(i));
+      if (!frame) {
+        log(LogLevel::warning, "capi.environment", frame.error().describe());
         break;
       }
-      Frame frame;
-      frame.width = f.width;
-      frame.height = f.height;
-      frame.step_index = f.step_index;
-      frame.timestamp = f.timestamp;
-      frame.rgb.assign(f.rgb, f.rgb + static_cast<std::size_t>(f.width) * f.height * 3);
-      out.push_back(std::move(frame));
+      out.push_back(std::move(*frame));
     }
     return out;
   }

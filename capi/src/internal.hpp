@@ -8,8 +8,10 @@
 #include <new>
 #include <stop_token>
 #include <string>
+#include <vector>
 
 #include "vireskill/core/environment.hpp"
+#include "vireskill/core/frame.hpp"
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/planner.hpp"
@@ -18,6 +20,17 @@
 #include "vireskill/vireskill.h"
 
 namespace vireskill::capi {
+
+/// A host's frame as the library's Frame: the struct's version checked, RGB
+/// required, depth, masks, labels and the camera taken when given (each
+/// checked: sizes, at most 255 labels, mask values that name a label, a
+/// finite camera with a rotation whose columns are unit and orthogonal).
+/// `what` names the frame in messages ("frame 3").
+Result<Frame> frame_from_c(const vsk_frame& frame, const std::string& what);
+/// Fills `out` (whose struct_size the caller set) with views of `frame`;
+/// `labels` receives the label pointers and must outlive the views.
+/// version_mismatch for an unknown struct_size.
+Result<void> frame_to_c(const Frame& frame, vsk_frame& out, std::vector<const char*>& labels);
 
 /// Records `e` as this thread's last error; returns its C code.
 int set_error(const Error& e);
@@ -108,6 +121,8 @@ struct vsk_planner {
 /// A rollout with its frames (its JSON form has no pixels).
 struct vsk_rollout {
   vireskill::Rollout rollout;
+  /// The label pointers vsk_rollout_frame hands out, per frame (built on request).
+  mutable std::vector<std::vector<const char*>> label_pointers{};
 };
 
 /// Shared: retrievers keep their store and embedder alive.

@@ -71,8 +71,9 @@ int vsk_rollout_frame(vsk_frame* out_frame, const vsk_rollout* rollout, size_t i
     if (index >= frames.size())
       return set_error(ErrorCode::out_of_range,
                        "frame " + std::to_string(index) + " of a rollout with " + std::to_string(frames.size()));
-    const Frame& f = frames[index];
-    *out_frame = vsk_frame{f.width, f.height, f.step_index, f.timestamp, f.rgb.data()};
+    auto& pointers = rollout->label_pointers;
+    if (pointers.size() < frames.size()) pointers.resize(frames.size());
+    if (auto r = frame_to_c(frames[index], *out_frame, pointers[index]); !r) return set_error(r.error());
     return VSK_OK;
   });
 }
@@ -81,18 +82,10 @@ int vsk_rollout_add_frame(vsk_rollout* rollout, const vsk_frame* frame) {
   return guarded([&]() -> int {
     VSK_REQUIRE(rollout);
     VSK_REQUIRE(frame);
-    VSK_REQUIRE(frame->rgb);
-    if (frame->width <= 0 || frame->height <= 0 || frame->width > 8192 || frame->height > 8192)
-      return set_error(ErrorCode::invalid_argument, "frame size " + std::to_string(frame->width) + "x" +
-                                                        std::to_string(frame->height) + " (expected 1..8192 each)");
-    if (!std::isfinite(frame->timestamp)) return set_error(ErrorCode::invalid_argument, "frame timestamp is not finite");
-    Frame f;
-    f.width = frame->width;
-    f.height = frame->height;
-    f.step_index = frame->step_index;
-    f.timestamp = frame->timestamp;
-    f.rgb.assign(frame->rgb, frame->rgb + static_cast<size_t>(frame->width) * frame->height * 3);
-    rollout->rollout.frames.push_back(std::move(f));
+    auto f = frame_from_c(*frame, "frame");
+    if (!f) return set_error(f.error());
+    rollout->rollout.frames.push_back(std::move(*f));
+    rollout->label_pointers.clear();  // the frames may have moved
     return VSK_OK;
   });
 }

@@ -8,6 +8,7 @@
 // exception and return an empty answer, as the C ABI's host world does.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
+#include <pybind11/operators.h>
 #include <pybind11/stl.h>
 
 #include "python/src/bindings.hpp"
@@ -128,6 +129,15 @@ class PyEnvironment : public Environment {
       py::object s = f();
       if (s.is_none()) return std::nullopt;
       return s.cast<SceneState>();
+    });
+  }
+  [[nodiscard]] std::optional<Sensors> sensors() const override {
+    return or_default<std::optional<Sensors>>("Environment.sensors", std::nullopt, [&]() -> std::optional<Sensors> {
+      auto f = override_of<Environment>(this, "sensors");
+      if (!f) return std::nullopt;
+      py::object s = f();
+      if (s.is_none()) return std::nullopt;
+      return s.cast<Sensors>();
     });
   }
   void set_frame_recording(bool wanted) override {
@@ -350,7 +360,24 @@ void define_interfaces(py::module_& m) {
       .def("success", &Environment::success)
       .def("state", &Environment::state)
       .def("set_frame_recording", &Environment::set_frame_recording, py::arg("wanted"),
-           "A hint: whether the next rollouts' frames will be used (evaluation says False). Default: ignored.");
+           "A hint: whether the next rollouts' frames will be used (evaluation says False). Default: ignored.")
+      .def("sensors", &Environment::sensors,
+           "What this world's sensors give reflection: a Sensors(frames, perception, state), or None (not declared; "
+           "the default). Declare it so that a reflector that cannot work with this world is refused before training.");
+
+  py::class_<Sensors>(m, "Sensors",
+                      "What an Environment's sensors give reflection: frames (camera frames), perception (frames with "
+                      "depth_mm, segments and camera: what the perception reflector needs), state (privileged state).")
+      .def(py::init([](bool frames, bool perception, bool state) { return Sensors{frames, perception, state}; }),
+           py::arg("frames") = false, py::arg("perception") = false, py::arg("state") = false)
+      .def_readwrite("frames", &Sensors::frames)
+      .def_readwrite("perception", &Sensors::perception)
+      .def_readwrite("state", &Sensors::state)
+      .def(py::self == py::self)
+      .def("__repr__", [](const Sensors& s) {
+        return std::string("Sensors(frames=") + (s.frames ? "True" : "False") + ", perception=" +
+               (s.perception ? "True" : "False") + ", state=" + (s.state ? "True" : "False") + ")";
+      });
 
   py::class_<LanguageModel, PyLanguageModel, std::shared_ptr<LanguageModel>>(
       m, "LanguageModel",
@@ -449,6 +476,8 @@ class OwnedEnvironment final : public Environment {
   [[nodiscard]] std::size_t frame_count() const override { return inner_->frame_count(); }
   bool success() override { return inner_->success(); }
   [[nodiscard]] std::optional<SceneState> state() const override { return inner_->state(); }
+  [[nodiscard]] std::optional<Sensors> sensors() const override { return inner_->sensors(); }
+  void set_frame_recording(bool wanted) override { inner_->set_frame_recording(wanted); }
 
  private:
   std::shared_ptr<Environment> inner_;

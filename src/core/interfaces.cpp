@@ -119,6 +119,19 @@ Result<Rollout> Executor::run(const Skill& skill, const Task& task, Environment&
   return do_run(skill, task, env, options);
 }
 
+std::string missing_sensors(const ReflectorNeeds& needs, const Sensors& sensors) {
+  std::vector<std::string> missing;
+  if (needs.perception && !sensors.perception)
+    missing.emplace_back(sensors.frames ? "depth, instance masks and the camera in its frames (they are RGB only)"
+                                        : "frames with depth, instance masks and the camera");
+  else if (needs.frames && !sensors.frames)
+    missing.emplace_back("camera frames");
+  if (needs.state && !sensors.state) missing.emplace_back("privileged state (Environment::state())");
+  std::string out;
+  for (const auto& m : missing) out += (out.empty() ? "" : " and ") + m;
+  return out;
+}
+
 Result<Reflection> Reflector::diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
                                        const CallControl& control) {
   if (rollout.success) return invalid("cannot diagnose a successful rollout");

@@ -244,6 +244,11 @@ bool MujocoEnvironment::success() {
 
 void MujocoEnvironment::set_frame_recording(bool wanted) { impl_->frames_wanted = wanted; }
 
+std::optional<Sensors> MujocoEnvironment::sensors() const {
+  const auto& o = impl_->options;
+  return Sensors{o.frame_rate_hz > 0, o.frame_rate_hz > 0 && o.record_perception, true};
+}
+
 std::optional<SceneState> MujocoEnvironment::state() const {
   const auto& s = *impl_;
   if (!s.model) return std::nullopt;

@@ -384,17 +384,43 @@ static void test_reflection(void) {
   CHECK(vsk_rollout_frame_count(&frames, rollout) == VSK_OK && frames == 0); /* the C world records none */
   static uint8_t rgb[4 * 4 * 3];
   memset(rgb, 200, sizeof rgb);
-  vsk_frame f = {4, 4, 0, 0.5, rgb};
+  vsk_frame f = VSK_FRAME_INIT;
+  f.width = f.height = 4;
+  f.step_index = 0;
+  f.timestamp = 0.5;
+  f.rgb = rgb;
   CHECK(vsk_rollout_add_frame(rollout, &f) == VSK_OK);
-  vsk_frame bad = {0, 4, 0, 0.5, rgb};
+  vsk_frame bad = f;
+  bad.width = 0;
   CHECK(vsk_rollout_add_frame(rollout, &bad) == VSK_EINVAL);
   bad.width = 4;
   bad.rgb = NULL;
   CHECK(vsk_rollout_add_frame(rollout, &bad) == VSK_EINVAL);
-  vsk_frame back;
+  bad = f;
+  bad.struct_size = 40; /* a header this library does not know */
+  CHECK(vsk_rollout_add_frame(rollout, &bad) == VSK_EVERSION);
+  CHECK(HAS(vsk_last_error_message(), "VSK_FRAME_INIT"));
+  bad = f;
+  static uint8_t masks[16];
+  masks[3] = 2; /* names a second label, but there is one */
+  static const char* one_label[] = {"red block"};
+  bad.segments = masks;
+  bad.labels = one_label;
+  bad.label_count = 1;
+  CHECK(vsk_rollout_add_frame(rollout, &bad) == VSK_EINVAL);
+  CHECK(HAS(vsk_last_error_message(), "segments[3]"));
+  bad = f;
+  bad.has_camera = 1;
+  bad.camera_rotation[0] = 2.0; /* not a rotation */
+  CHECK(vsk_rollout_add_frame(rollout, &bad) == VSK_EINVAL);
+  vsk_frame back = VSK_FRAME_INIT;
   CHECK(vsk_rollout_frame(&back, rollout, 0) == VSK_OK);
   CHECK(back.width == 4 && back.height == 4 && back.rgb != NULL && back.rgb != rgb && back.rgb[5] == 200);
+  CHECK(back.depth_mm == NULL && back.segments == NULL && back.label_count == 0 && back.has_camera == 0);
   CHECK(vsk_rollout_frame(&back, rollout, 1) == VSK_ERANGE);
+  vsk_frame old = VSK_FRAME_INIT;
+  old.struct_size = 40;
+  CHECK(vsk_rollout_frame(&old, rollout, 0) == VSK_EVERSION);
 
   /* The state reflector needs privileged state, which this world does not give. */
   vsk_reflector* state = NULL;
@@ -426,6 +452,12 @@ static void test_reflection(void) {
   CHECK(vsk_rollout_set_frame_perception(rollout, 0, depth, 16, segments, 16, cam) == VSK_EINVAL);
   segments[0] = 1;
   CHECK(vsk_rollout_set_frame_perception(rollout, 0, depth, 16, segments, 16, cam) == VSK_OK);
+  vsk_frame seen = VSK_FRAME_INIT;
+  CHECK(vsk_rollout_frame(&seen, rollout, 0) == VSK_OK);
+  CHECK(seen.depth_mm != NULL && seen.depth_mm[2] == 900 && seen.segments != NULL && seen.segments[0] == 1);
+  CHECK(seen.label_count == 1 && strcmp(seen.labels[0], "red block") == 0);
+  CHECK(seen.has_camera == 1 && seen.camera_position[0] == 1.0 && seen.camera_rotation[2] == 1.0 &&
+        seen.camera_fovy_degrees == 45.0);
   rc = vsk_reflector_diagnose(&json, seeing, kTask, skill, rollout, NULL);
   CHECK_JSON(rc == VSK_OK && HAS(json, "\"diagnosis\""), json);
   vsk_free(json);

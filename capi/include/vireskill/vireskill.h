@@ -104,16 +104,48 @@ VSK_API void vsk_cancel_destroy(vsk_cancel* cancel);
 
 /* ---- host environments ----------------------------------------------------- */
 
-/** A recorded camera frame as the host gives it. `rgb` is width*height*3
- *  bytes, row-major, top row first, owned by the host and valid until the
- *  next callback on the same environment. */
+/**
+ * A recorded camera frame. Every buffer is row-major, top row first, owned by
+ * whoever filled the struct (the host in the environment's `frame` callback,
+ * valid until the next callback on the same environment; the rollout in
+ * vsk_rollout_frame, valid while it lives).
+ *
+ * `rgb` (width*height*3 bytes) is required. What an RGB-D camera with an
+ * instance segmenter adds is optional, and it is what the perception-grounded
+ * reflectors need (docs/c-api.md "What each reflector needs"):
+ *   `depth_mm`   width*height values, millimetres along the optical axis, 0 = no reading;
+ *   `segments`   width*height bytes, 0 = nothing, k = labels[k - 1];
+ *   `labels`     label_count names (at most 255), the scene's object names;
+ *   the camera   position (world, metres), rotation (row-major 3x3: its columns
+ *                are the camera's x (right), y (up) and z axes; it looks along
+ *                -z), fovy_degrees (pinhole, square pixels, principal point at
+ *                the centre). has_camera = 0: no camera.
+ * A frame carries perception when depth_mm, segments, labels and the camera
+ * are all given.
+ *
+ * Versioned: `struct_size` first (VSK_FRAME_INIT). In the `frame` callback
+ * the library passes a zeroed struct with struct_size set to its own size;
+ * a host fills the fields its header has. A frame the host gives
+ * (vsk_rollout_add_frame) or asks for (vsk_rollout_frame) with a struct_size
+ * the library does not know is VSK_EVERSION. Grows only at the end.
+ */
 typedef struct vsk_frame {
+  uint32_t struct_size;
   int32_t width;
   int32_t height;
   int32_t step_index;   /**< the plan step it was recorded in (-1: none) */
   double timestamp;     /**< seconds since reset */
   const uint8_t* rgb;
+  const uint16_t* depth_mm;
+  const uint8_t* segments;
+  const char* const* labels;
+  uint32_t label_count;
+  int32_t has_camera;
+  double camera_position[3];
+  double camera_rotation[9];
+  double camera_fovy_degrees;
 } vsk_frame;
+#define VSK_FRAME_INIT {sizeof(vsk_frame), 0, 0, -1, 0.0, NULL, NULL, NULL, NULL, 0, 0, {0, 0, 0}, {1, 0, 0, 0, 1, 0, 0, 0, 1}, 45.0}
 
 /**
  * A host's world (simulator or robot). Every callback receives `user_data`

@@ -20,6 +20,16 @@
 
 namespace vireskill {
 
+/// What an environment's sensors give reflection, as it declares it
+/// (Environment::sensors()). The loop checks a strategy's reflector against
+/// this before the first rollout (Reflector::needs()).
+struct Sensors {
+  bool frames = false;      ///< frames() returns the camera frames recorded since reset (RGB at least)
+  bool perception = false;  ///< ...and they carry depth, instance masks and the camera (Frame::has_perception())
+  bool state = false;       ///< state() gives privileged simulator state
+  friend bool operator==(const Sensors&, const Sensors&) = default;
+};
+
 class Environment : public Interface {
  public:
   /// Build the task's scene. `seed` is the stochastic factor xi: the same
@@ -50,6 +60,11 @@ class Environment : public Interface {
   /// environment may then skip rendering them (the rollout must not change
   /// otherwise). Default: ignored, frames are recorded as always.
   virtual void set_frame_recording(bool wanted) { (void)wanted; }
+  /// What this environment's sensors give (see Sensors). Default: nullopt,
+  /// "not declared": the loop then learns it from the first failure it
+  /// cannot diagnose. Declare it so that a reflector that cannot work with
+  /// this world is refused before training starts.
+  [[nodiscard]] virtual std::optional<Sensors> sensors() const { return std::nullopt; }
 };
 
 }  // namespace vireskill

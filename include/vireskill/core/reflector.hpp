@@ -5,6 +5,7 @@
 #include <string>
 
 #include "vireskill/core/control.hpp"
+#include "vireskill/core/environment.hpp"
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/noncopyable.hpp"
 #include "vireskill/core/plan.hpp"
@@ -13,6 +14,18 @@
 #include "vireskill/export.hpp"
 
 namespace vireskill {
+
+/// What a reflector needs of an environment (Sensors) to diagnose more than
+/// the failures that ended on an error.
+struct ReflectorNeeds {
+  bool frames = false;
+  bool perception = false;  ///< frames with depth, instance masks and the camera
+  bool state = false;       ///< privileged simulator state
+};
+
+/// What `sensors` lacks of `needs`, in words ("frames with depth, instance
+/// masks and the camera"); "" when nothing is missing.
+VIRESKILL_EXPORT std::string missing_sensors(const ReflectorNeeds& needs, const Sensors& sensors);
 
 struct Reflection {
   Diagnosis diagnosis;
@@ -30,6 +43,8 @@ class VIRESKILL_EXPORT Reflector : public Interface {
   Result<Reflection> diagnose(const Task& task, const Skill& skill, const Rollout& rollout,
                               const CallControl& control = {});
   [[nodiscard]] virtual std::string name() const = 0;
+  /// What it needs of the environment (default: nothing declared).
+  [[nodiscard]] virtual ReflectorNeeds needs() const { return {}; }
 
  protected:
   virtual Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) = 0;

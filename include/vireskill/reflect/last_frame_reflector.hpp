@@ -45,6 +45,8 @@ class VIRESKILL_EXPORT LastFrameReflector final : public Reflector {
   [[nodiscard]] static Result<std::unique_ptr<LastFrameReflector>> create(std::shared_ptr<LanguageModel> vlm,
                                                                          LastFrameReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "last_frame"; }
+  /// Reflects from the plan alone without frames: needs nothing.
+  [[nodiscard]] ReflectorNeeds needs() const override { return {}; }
 
   /// The remembered reflections of a task, oldest first.
   [[nodiscard]] std::vector<std::string> memory(const TaskId& task) const;

@@ -76,6 +76,8 @@ class VIRESKILL_EXPORT PerceptionReflector final : public Reflector {
   [[nodiscard]] static Result<std::unique_ptr<PerceptionReflector>> create(PerceptionReflectorOptions options = {});
   /// "perception", "perception_steps" or "perception_last_frame".
   [[nodiscard]] std::string name() const override;
+  /// Frames with depth, instance masks and the camera.
+  [[nodiscard]] ReflectorNeeds needs() const override { return {true, true, false}; }
   [[nodiscard]] const PerceptionReflectorOptions& options() const noexcept { return options_; }
   /// last_frame mode: the remembered reflections of a task, oldest first.
   [[nodiscard]] std::vector<std::string> memory(const TaskId& task) const;

@@ -69,6 +69,8 @@ class VIRESKILL_EXPORT SceneSummaryReflector final : public Reflector {
   [[nodiscard]] static Result<std::unique_ptr<SceneSummaryReflector>> create(
       std::shared_ptr<LanguageModel> llm, SceneSummaryReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "scene_summary"; }
+  /// Frames with depth, instance masks and the camera (the summaries are perceived).
+  [[nodiscard]] ReflectorNeeds needs() const override { return {true, true, false}; }
 
  protected:
   Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;

@@ -37,6 +37,8 @@ class VIRESKILL_EXPORT StateReflector final : public Reflector {
   /// invalid_argument for a negative tolerance or distance, or evidence_frames < 0.
   [[nodiscard]] static Result<std::unique_ptr<StateReflector>> create(StateReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "state"; }
+  /// Privileged simulator state.
+  [[nodiscard]] ReflectorNeeds needs() const override { return {false, false, true}; }
 
  protected:
   Result<Reflection> do_diagnose(const Task& task, const Skill& skill, const Rollout& rollout, const CallControl& control) override;

@@ -76,6 +76,8 @@ class VIRESKILL_EXPORT VideoReflector final : public Reflector {
                                                                      std::shared_ptr<LanguageModel> vlm,
                                                                      VideoReflectorOptions options = {});
   [[nodiscard]] std::string name() const override { return "video"; }
+  /// The video (object properties also read depth and masks when the frames have them).
+  [[nodiscard]] ReflectorNeeds needs() const override { return {true, false, false}; }
   [[nodiscard]] const VideoReflectorOptions& options() const { return options_; }
   /// Chunk summaries currently cached.
   [[nodiscard]] std::size_t cached_summaries() const;
