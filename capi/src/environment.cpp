@@ -163,6 +163,13 @@ class HostEnvironment final : public Environment {
     return ok_flag != 0;
   }
 
+  [[nodiscard]] std::optional<Sensors> sensors() const override {
+    if (!(v_.sensors & VSK_SENSORS_DECLARED)) return std::nullopt;
+    // What the vtable can give at all bounds what it declares.
+    const bool frames = (v_.sensors & VSK_SENSORS_FRAMES) && v_.frame_count && v_.frame;
+    return Sensors{frames, frames && (v_.sensors & VSK_SENSORS_PERCEPTION) != 0, (v_.sensors & VSK_SENSORS_STATE) && v_.state};
+  }
+
   [[nodiscard]] std::optional<SceneState> state() const override {
     if (!v_.state) return std::nullopt;
     const char* out = nullptr;

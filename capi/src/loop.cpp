@@ -111,6 +111,21 @@ loop::EnvironmentFactory factory_of(const vsk_run_options& options) {
 
 }  // namespace
 
+namespace {
+Result<std::vector<std::string>> object_names_from(const char* object_names_json) {
+  auto names = jd::parse(object_names_json);
+  if (!names) return std::move(names).error();
+  std::vector<std::string> out;
+  auto read = jd::read([&]() -> Result<void> {
+    const auto& a = jd::array(*names, "$");
+    for (std::size_t i = 0; i < a.size(); ++i) out.push_back(jd::str(a[i], jd::element_path("$", i)));
+    return ok();
+  }, "object names");
+  if (!read) return std::move(read).error();
+  return out;
+}
+}  // namespace
+
 extern "C" {
 
 int vsk_planner_create_offline(vsk_planner** out) {
@@ -136,17 +151,42 @@ int vsk_planner_plan(char** out_plan_json, vsk_planner* planner, const char* tas
     VSK_REQUIRE(object_names_json);
     auto task = task_from_json(task_json);
     if (!task) return set_error(task.error());
-    auto names = jd::parse(object_names_json);
+    auto names = object_names_from(object_names_json);
     if (!names) return set_error(names.error());
     PlanContext ctx;
     ctx.seed = seed;
-    auto read = jd::read([&]() -> Result<void> {
-      const auto& a = jd::array(*names, "$");
-      for (std::size_t i = 0; i < a.size(); ++i) ctx.object_names.push_back(jd::str(a[i], jd::element_path("$", i)));
-      return ok();
-    }, "object names");
-    if (!read) return set_error(read.error());
+    ctx.object_names = std::move(*names);
     auto plan = planner->planner->plan(*task, ctx);
+    if (!plan) return set_error(plan.error());
+    *out_plan_json = duplicate(to_json(plan->plan));
+    return VSK_OK;
+  });
+}
+
+int vsk_planner_replan(char** out_plan_json, vsk_planner* planner, const char* task_json, const char* failed_plan_json,
+                       const char* diagnosis_json, const char* object_names_json, uint64_t seed, int32_t attempt) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(out_plan_json);
+    *out_plan_json = nullptr;
+    VSK_REQUIRE(planner);
+    VSK_REQUIRE(task_json);
+    VSK_REQUIRE(failed_plan_json);
+    VSK_REQUIRE(diagnosis_json);
+    VSK_REQUIRE(object_names_json);
+    if (attempt < 1) return set_error(ErrorCode::invalid_argument, "attempt must be >= 1 (the first replan is 1)");
+    auto task = task_from_json(task_json);
+    if (!task) return set_error(task.error());
+    auto failed = plan_from_json(failed_plan_json);
+    if (!failed) return set_error(failed.error());
+    auto diagnosis = diagnosis_from_json(diagnosis_json);
+    if (!diagnosis) return set_error(diagnosis.error());
+    auto names = object_names_from(object_names_json);
+    if (!names) return set_error(names.error());
+    PlanContext ctx;
+    ctx.seed = seed;
+    ctx.attempt = attempt;
+    ctx.object_names = std::move(*names);
+    auto plan = planner->planner->replan(*task, *failed, *diagnosis, ctx);
     if (!plan) return set_error(plan.error());
     *out_plan_json = duplicate(to_json(plan->plan));
     return VSK_OK;
@@ -230,7 +270,7 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     const jd::json& j = *doc;
     auto read = jd::read([&]() -> Result<void> {
       bool strategies = false, have_tasks = false, out = false;
-      read_members(j, "$", "strategies, tasks, out, rounds, iterations, trials, jobs, seed, fresh, wait, title, executor, models",
+      read_members(j, "$", "strategies, tasks, out, rounds, iterations, trials, jobs, seed, fresh, wait, title, executor, models, reflector",
                    [&](const std::string& key, const json& v, const std::string& p) {
         if (key == "strategies") {
           const json& names = jd::array(v, p);
@@ -247,7 +287,11 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
         else if (key == "fresh") so.fresh = jd::boolean(v, p);
         else if (key == "wait") so.wait = jd::boolean(v, p);
         else if (key == "title") so.title = jd::str(v, p);
-        else if (key == "executor") so.executor = read_executor_config(v, p, base);
+        else if (key == "reflector") {
+          so.offline_reflector = jd::str(v, p);
+          if (so.offline_reflector != "perception" && so.offline_reflector != "oracle" && so.offline_reflector != "auto")
+            jd::fail(p, "expected \"perception\", \"oracle\" or \"auto\", got '" + printable(so.offline_reflector, 40) + "'");
+        } else if (key == "executor") so.executor = read_executor_config(v, p, base);
         else if (key == "models") {
           auto c = model_config_from_json(dump(v));
           if (!c) jd::fail(p, c.error().message);
@@ -262,6 +306,7 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     }, "run config");
     if (!read) return set_error(read.error());
     so.control = control_of(options.cancel);
+    so.wait_hint = "\"wait\": true in the run config";
     if (options.model) so.model = options.model->model;
     so.notes = std::string("World: a host environment (C ABI).") +
                (options.model ? " Model: " + options.model->model->name() + " (a host model)."

@@ -36,7 +36,7 @@ int main(int argc, char** argv) {
 
   /* 1. One rollout: plan, then execute with the planner writing the missing programs. */
   c_world world;
-  c_world_init(&world);
+  c_world_make(&world, (c_world_options){0, 0.0});
   vsk_environment_vtable vtable = c_world_vtable(&world);
   vsk_environment* env = NULL;
   vsk_planner* planner = NULL;

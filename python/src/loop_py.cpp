@@ -122,6 +122,13 @@ void define_loop(py::module_& m) {
         if (!r.error) return std::nullopt;
         return std::pair{std::string(to_string(r.error->code)), r.error->message};
       })
+      .def_property_readonly(
+          "response_error",
+          [](const loop::IterationRecord& r) -> std::optional<std::pair<std::string, std::string>> {
+            if (!r.response_error) return std::nullopt;
+            return std::pair{std::string(to_string(r.response_error->code)), r.response_error->message};
+          },
+          "(code, message) when the failure could not be diagnosed or repaired (the iteration kept its skill).")
       .def("__repr__", [](const loop::IterationRecord& r) {
         return "IterationRecord(" + r.task + ", iteration " + std::to_string(r.iteration) + ", " +
                (r.success ? "success" : "failure") + ", " + std::string(loop::to_string(r.action)) + ")";
@@ -148,6 +155,8 @@ void define_loop(py::module_& m) {
       .def_readonly("label", &loop::StrategyRun::label)  // what the column is (planner and reflector)
       .def_property_readonly("training_planner_calls", &loop::StrategyRun::training_planner_calls)
       .def_readonly("evaluation_planner_calls", &loop::StrategyRun::evaluation_planner_calls)
+      .def_property_readonly("failures_not_diagnosed", &loop::StrategyRun::failures_not_diagnosed,
+                             "Failed rollouts the strategy could not diagnose or repair.")
       .def_property_readonly("records", [](const loop::StrategyRun& r) { return r.training.records; })
       .def_readonly("evaluation", &loop::StrategyRun::evaluation)
       .def_readonly("training_seconds", &loop::StrategyRun::training_seconds)
@@ -189,6 +198,7 @@ void define_loop(py::module_& m) {
         so.seed = seed;
         so.fresh = fresh;
         so.wait = wait;
+        so.wait_hint = "wait=True";
         so.title = title;
         so.model = std::move(model);
         so.models = std::move(models);

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import vireskill
-from worlds import TASK, TableWorld
+from worlds import TASK, SeeingTableWorld, TableWorld
 
 PLAN = vireskill.Plan(["move to 12cm on top of the red block", "grasp the red block at 75% of its height",
                        "move up by 12cm at 66% speed",
@@ -86,6 +86,40 @@ def test_train_and_evaluate_on_python_worlds_from_two_threads(tmp_path):
     store = vireskill.SqliteSkillStore(str(tmp_path / "run" / "vireskill.db"), read_only=True)
     assert sorted(store.tasks()) == ["py/block_on_plate", "py/block_on_plate_2"]
     assert store.history(TASK.id)[0].version == 1
+
+
+def test_reflection_and_repair_from_a_python_world_with_depth_and_masks(tmp_path):
+    """A Python world whose frames carry depth, instance masks and the camera:
+    the perception reflector sees the block bounce off the plate, the repair
+    lowers the release, and ViReSkill beats Retry on the same seeds."""
+    rates = {"vireskill": 0.0, "retry": 0.0}
+    repaired = 0
+    for seed in range(1, 7):
+        report = vireskill.train([TASK], SeeingTableWorld, out=str(tmp_path / f"s{seed}"),
+                                 strategies=["vireskill", "retry"], rounds=1, iterations=2, trials=2, seed=seed)
+        for run in report.runs:
+            rates[run.strategy] += run.evaluation.learning_curve()[-1] / 6
+            assert run.failures_not_diagnosed == 0
+        repaired += any(r.action == "replanned" and r.diagnosis.cause == "placed_off_target"
+                        for r in report.run("vireskill").records)
+    assert repaired >= 1
+    assert rates["vireskill"] > rates["retry"], rates
+
+
+def test_a_reflector_the_world_cannot_serve_is_refused_before_training(tmp_path):
+    rollouts = []
+
+    class Counting(SeeingTableWorld):
+        def follow(self, trajectory, step_index):
+            rollouts.append(step_index)
+            return super().follow(trajectory, step_index)
+
+    with pytest.raises(vireskill.UnsupportedError, match="depth, instance masks and the camera"):
+        vireskill.train([TASK], lambda: Counting(depth=False), out=str(tmp_path / "rgb"), strategies=["vireskill"],
+                        rounds=1, iterations=2, trials=1)
+    assert rollouts == []  # refused before the first rollout
+    with pytest.raises(ValueError, match="reflector"):
+        vireskill.train([TASK], SeeingTableWorld, out=str(tmp_path / "bad"), reflector="sideways")
 
 
 def test_train_errors_are_typed(tmp_path):

@@ -50,7 +50,12 @@ class TableWorld(vireskill.Environment):
         return vireskill.ObjectObservation(name, (lo + hi) / 2, vireskill.Aabb(lo, hi), points=grid)
 
     def end_effector(self):
-        return vireskill.EndEffectorState(vireskill.Pose(self.ee), self.gripper, self.held)
+        # The measured jaw gap: the held block's width over the 8 cm jaws (> 0 while holding).
+        opening = self.gripper
+        if self.held:
+            lo, hi = self.boxes[self.held]
+            opening = float(hi[1] - lo[1]) / 0.08
+        return vireskill.EndEffectorState(vireskill.Pose(self.ee), opening, self.held)
 
     def follow(self, trajectory, step_index):
         for w in trajectory.waypoints:
@@ -94,6 +99,85 @@ class TableWorld(vireskill.Environment):
                 support = max(support, ohi[2])
         height = hi[2] - lo[2]
         lo[2], hi[2] = support, support + height
+
+
+class SeeingTableWorld(TableWorld):
+    """TableWorld seen by an RGB-D camera with an instance segmenter (what the
+    perception reflector needs), whose block bounces off the plate when it is
+    released more than `bounce_cm` above it: a physical failure the camera
+    sees and a lower release repairs. `depth=False` gives RGB frames only."""
+
+    LABELS = ["red block", "plate"]
+    CAMERA_AT = np.array([0.4, 0.0, 0.6])
+    TARGET = np.array([-0.03, -0.03, 0.0])
+    FOVY = 50.0
+
+    def __init__(self, depth: bool = True, bounce_cm: float = 3.0, size=(160, 120)):
+        self.depth = depth
+        self.bounce_cm = bounce_cm
+        self.size = size
+        back = self.CAMERA_AT - self.TARGET
+        back /= np.linalg.norm(back)
+        right = np.cross([0.0, 0.0, 1.0], back)
+        right /= np.linalg.norm(right)
+        self.rotation = np.stack([right, np.cross(back, right), back], axis=1)
+        super().__init__()
+
+    def sensors(self):
+        return vireskill.Sensors(frames=True, perception=self.depth, state=False)
+
+    def reset(self, task, seed):
+        info = super().reset(task, seed)
+        self._record(-1)
+        return info
+
+    def follow(self, trajectory, step_index):
+        report = super().follow(trajectory, step_index)
+        self._frames.pop()  # the plain world's grey frame
+        self._record(step_index)
+        return report
+
+    def _drop(self, name):
+        lo, hi = self.boxes[name]
+        before = lo[2]
+        super()._drop(name)
+        if self.bounce_cm > 0 and before - lo[2] > 0.01 * self.bounce_cm:
+            height = hi[2] - lo[2]
+            lo[0] += 0.15
+            hi[0] += 0.15
+            lo[2], hi[2] = 0.0, height
+
+    def _record(self, step_index):
+        w, h = self.size
+        f = 0.5 * h / np.tan(np.radians(0.5 * self.FOVY))
+        cols, rows = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+        d_cam = np.stack([(cols - 0.5 * w) / f, (0.5 * h - rows) / f, -np.ones_like(cols)], -1)
+        dirs = d_cam @ self.rotation.T  # t along a ray = depth along the optical axis
+        best = np.full((h, w), np.inf)
+        owner = np.zeros((h, w), np.uint8)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            for k, name in enumerate(self.LABELS, start=1):
+                lo, hi = self.boxes[name]
+                ta = (lo - self.CAMERA_AT) / dirs
+                tb = (hi - self.CAMERA_AT) / dirs
+                t0 = np.nanmax(np.minimum(ta, tb), -1)
+                t1 = np.nanmin(np.maximum(ta, tb), -1)
+                hit = (t0 <= t1) & (t0 > 0) & (t0 < best)
+                best[hit] = t0[hit]
+                owner[hit] = k
+            table = -self.CAMERA_AT[2] / dirs[..., 2]
+            floor = (table > 0) & (table < best)
+        best[floor] = table[floor]
+        rgb = np.zeros((h, w, 3), np.uint8)
+        rgb[floor] = (120, 100, 80)
+        rgb[owner == 1] = (200, 30, 30)
+        rgb[owner == 2] = (235, 235, 235)
+        frame = vireskill.Frame(rgb, step_index, 0.1 * len(self._frames))
+        if self.depth:
+            depth = np.where(np.isfinite(best), np.rint(best * 1000.0), 0).astype(np.uint16)
+            frame.set_perception(depth, owner, self.LABELS,
+                                 vireskill.FrameCamera(self.CAMERA_AT, self.rotation, self.FOVY))
+        self._frames.append(frame)
 
 
 def mujoco_world():

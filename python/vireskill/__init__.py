@@ -80,6 +80,7 @@ from ._core import (  # noqa: F401 - the public API
     LastFrameReflector,
     SceneInfo,
     SceneState,
+    Sensors,
     SceneSummaryReflector,
     StateReflector,
     PerceptionReflector,
@@ -168,7 +169,12 @@ def train(
     neither ``model`` (your LanguageModel) nor ``models`` (the built-in
     OpenAI-compatible endpoint) the planner and reflectors are the offline ones:
     ``reflector="perception"`` (default: from the frames' depth and instance
-    masks) or ``"oracle"`` (privileged simulator state).
+    masks), ``"oracle"`` (privileged simulator state) or ``"auto"`` (the best
+    one the world's declared ``Environment.sensors()`` support; the report's
+    column labels say which). A reflector the world cannot serve (declared
+    sensors) is refused before the first rollout; a run none of whose failures
+    could be diagnosed raises, and each run reports
+    ``failures_not_diagnosed``.
     ``executor`` is ``"default"``, ``"mujoco"`` (the MuJoCo world's table and
     gripper) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``
     (or, with ``store``, the memories in that store: ``postgresql://...`` is
@@ -181,6 +187,8 @@ def train(
     calling train again resumes it.
     """
     tasks = list(tasks)
+    if reflector not in ("perception", "oracle", "auto"):
+        raise ValueError(f"train(reflector=...) must be 'perception', 'oracle' or 'auto', not {reflector!r}")
     bar = _Progress(len(strategies) * len(tasks) * rounds * iterations * 2, title) if progress else None
     if bar is not None:
         on_iteration = bar.wrap_iteration(on_iteration)

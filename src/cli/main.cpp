@@ -305,6 +305,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   so.fresh = job.fresh;
   so.resume = o.resume;
   so.wait = job.wait;
+  so.wait_hint = "--wait";
   so.title = job.title;
   so.store = job.store;
   std::string sources = w.tasks_directory;
@@ -345,9 +346,11 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
     int calls = 0, replans = 0;
     for (const auto& r : run.training.records) calls += r.model_calls(), replans += r.action == loop::IterationAction::replanned;
     std::printf("  %-22s training %6.1f s, evaluation %6.1f s, %d replans, %d model calls, planner calls %d in training "
-                "and %d in evaluation\n",
+                "and %d in evaluation%s\n",
                 run.strategy.c_str(), run.training_seconds, run.evaluation_seconds, replans, calls,
-                run.training_planner_calls(), run.evaluation_planner_calls);
+                run.training_planner_calls(), run.evaluation_planner_calls,
+                run.failures_not_diagnosed() ? (", " + std::to_string(run.failures_not_diagnosed()) + " failures not diagnosed").c_str()
+                                             : "");
   }
   std::printf("\nReport: %s\nTotal time: %.1f s\n", (job.out / "report.html").string().c_str(),
               std::chrono::duration<double>(Clock::now() - t0).count());
@@ -625,6 +628,7 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
   report.seed = c.run.seed;
   loop::RunDirectoryLockOptions lo;
   lo.wait = c.wait;
+  lo.wait_hint = "--wait";
   lo.holder_description = "vireskill report";
   auto lock = loop::RunDirectoryLock::acquire(c.report_out, lo);
   if (!lock) return fail("output directory", lock.error());
@@ -698,9 +702,9 @@ int main(int argc, char** argv) {
     s->add_flag("--offline", c.offline,
                 "ignore any configured endpoint: the offline planner, and perception from the frames for reflection");
     s->add_option("--reflector", c.reflector,
-                  "offline reflection: perception (depth + instance masks of the frames, default) or oracle "
-                  "(privileged simulator state)")
-        ->check(CLI::IsMember({"perception", "oracle"}));
+                  "offline reflection: perception (depth + instance masks of the frames, default), oracle "
+                  "(privileged simulator state) or auto (the best the world's sensors support)")
+        ->check(CLI::IsMember({"perception", "oracle", "auto"}));
   };
   auto add_wait = [&](CLI::App* s) {
     s->add_flag("--wait", c.wait, "if another run holds the output directory, wait for it instead of refusing");

@@ -16,6 +16,22 @@
 namespace vireskill::lmp {
 namespace {
 
+/// The perception reflectors tell a grasp from a miss by the *measured* jaw
+/// gap (EndEffectorState::gripper_opening > 0 while an object is held). A
+/// host that reports 0 while its own `holding` names an object has every
+/// failure diagnosed grasp_missed; say so once per process.
+void warn_if_opening_unmeasured(const EndEffectorState& ee) {
+  static std::once_flag warned;
+  if (!ee.holding || ee.gripper_opening > 0.0) return;
+  std::call_once(warned, [&] {
+    log(LogLevel::warning, "lmp.executor",
+        "the environment reports gripper_opening 0 while holding '" + *ee.holding +
+            "': gripper_opening must be the measured jaw gap as a fraction of the maximum (> 0 while an object is "
+            "between the fingers), or reflection diagnoses every failure as grasp_missed "
+            "(EndEffectorState::gripper_opening, docs/c-api.md, docs/python.md)");
+  });
+}
+
 using Seconds = std::chrono::duration<double>;
 
 double since(Clock::time_point t0) { return Seconds(Clock::now() - t0).count(); }
@@ -426,6 +442,7 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
     rec.gripper_action = backend.step_gripper_action();
     rec.end_state = env.state();
     rec.end_effector = env.end_effector();
+    warn_if_opening_unmeasured(*rec.end_effector);
     if (!result) {
       Error e = std::move(result).error();
       if (is_stop(e)) return e;

@@ -23,6 +23,7 @@ json to_value(const IterationRecord& r) {
             {"examples", r.examples}};
   j["diagnosis"] = r.diagnosis ? json_detail::to_value(*r.diagnosis) : json(nullptr);
   j["error"] = r.error ? json_detail::to_value(*r.error) : json(nullptr);
+  j["response_error"] = r.response_error ? json_detail::to_value(*r.response_error) : json(nullptr);
   return j;
 }
 
@@ -61,13 +62,18 @@ Result<IterationRecord> record_from_value(const json& j) {
       if (!diagnosis) jd::fail(p + ".diagnosis", diagnosis.error().message);
       r.diagnosis = *diagnosis;
     }
-    if (const json* e = jd::optional_field(j, "error")) {
+    auto error_of = [&](const char* key) -> std::optional<Error> {
+      const json* e = jd::optional_field(j, key);
+      if (!e) return std::nullopt;
+      const std::string ep = p + "." + key;
       Error err;
-      const std::string code = jd::str_field(*e, "code", p + ".error");
-      if (!error_code_from_string(code, err.code)) jd::fail(p + ".error.code", "unknown error code '" + printable(code, 40) + "'");
-      err.message = jd::str_or(*e, "message", p + ".error");
-      r.error = err;
-    }
+      const std::string code = jd::str_field(*e, "code", ep);
+      if (!error_code_from_string(code, err.code)) jd::fail(ep + ".code", "unknown error code '" + printable(code, 40) + "'");
+      err.message = jd::str_or(*e, "message", ep);
+      return err;
+    };
+    r.error = error_of("error");
+    r.response_error = error_of("response_error");
     return r;
   });
 }

@@ -185,6 +185,7 @@ std::string report_json(const ReportInput& in) {
                                      {"evaluation", evaluation_calls(r)},
                                      {"per_iteration", calls_per_iteration(r, in.snapshots)}}},
                     {"failure_kinds", failure_kinds(r)},
+                    {"failures_not_diagnosed", r.failures_not_diagnosed()},
                     {"seconds", {{"training", r.training_seconds}, {"evaluation", r.evaluation_seconds}}},
                     {"training_complete", r.training.complete},
                     {"training", training},

@@ -42,7 +42,8 @@ Result<RunDirectoryLock> RunDirectoryLock::acquire(const std::filesystem::path& 
       ::close(fd);
       return make_error(ErrorCode::busy, "the directory '" + directory.string() + "' is in use by another run (" +
                                              (holder.empty() ? std::string("holder unknown") : holder) +
-                                             "); wait for it to finish, pass --wait, or use another directory");
+                                             "); wait for it to finish, ask to wait (" + options.wait_hint +
+                                             "), or use another directory");
     }
     if (options.control.should_stop()) {
       ::close(fd);

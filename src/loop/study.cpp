@@ -41,9 +41,21 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
   RunDirectoryLockOptions lo;
   lo.wait = o.wait;
   lo.holder_description = o.title;
+  lo.wait_hint = o.wait_hint;
   lo.control = o.control;
   auto lock = RunDirectoryLock::acquire(o.out, lo);
   if (!lock) return lock.error();
+
+  // "auto": the best reflector the world's declared sensors support, named in
+  // every column's label (perception when its frames carry depth and masks,
+  // else the labelled oracle when it gives state).
+  std::string reflector = o.offline_reflector;
+  if (reflector == "auto") {
+    auto env = make_environment();
+    if (!env) return make_error(env.error().code, "the environment factory: " + env.error().message);
+    const auto sensors = (*env)->sensors();
+    reflector = !sensors || sensors->perception ? "perception" : sensors->state ? "oracle" : "perception";
+  }
 
   // The strategies share one world and one executor configuration, so a skill
   // version two of them stored is evaluated once (EvaluationOutcomes).
@@ -75,7 +87,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     so.jobs = o.jobs;
     so.model = o.model;
     so.models = o.models;
-    so.offline_reflector = o.offline_reflector;
+    so.offline_reflector = reflector;
     so.store = stores[i];
     auto stack = make_strategy_stack(so);
     if (!stack) return make_error(stack.error().code, "strategy " + name + ": " + stack.error().message);
@@ -104,6 +116,18 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     run.training_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     planner.take();  // training's planner use is in its journaled records (StrategyRun::training_planner_calls)
     if (!run.training.complete) return make_error(ErrorCode::cancelled, "training " + name + " was stopped");
+    // Reflection that never worked is an error, not a column of "kept"s.
+    if ((*stack)->strategy.on_failure == FailureResponse::reflect_and_replan) {
+      int answered = 0;
+      const Error* first = nullptr;
+      for (const auto& r : run.training.records) {
+        answered += r.action == IterationAction::replanned;
+        if (r.response_error && !first) first = &*r.response_error;
+      }
+      if (first && answered == 0)
+        return make_error(first->code, "training " + name + ": none of its " + std::to_string(run.failures_not_diagnosed()) +
+                                           " failed rollouts could be diagnosed and repaired (" + first->describe() + ")");
+    }
     const bool partial = o.train_until > 0 && o.train_until < o.rounds * o.iterations;
     if (!o.evaluate || partial) {
       report.runs.push_back(std::move(run));

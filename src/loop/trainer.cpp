@@ -150,6 +150,26 @@ std::size_t SharedRollouts::hits() const {
   return hits_;
 }
 
+Result<void> check_sensors(const Strategy& strategy, const Environment& env) {
+  if (!strategy.reflector) return ok();
+  const auto sensors = env.sensors();
+  if (!sensors) return ok();  // not declared: the first failure it cannot diagnose tells (response_error)
+  const std::string gap = missing_sensors(strategy.reflector->needs(), *sensors);
+  if (gap.empty()) return ok();
+  std::string instead;
+  if (sensors->state) instead = "reflector \"oracle\" (privileged state, labelled so)";
+  if (sensors->frames) instead += std::string(instead.empty() ? "" : ", or ") + "a model's video or last-frame reflector";
+  return make_error(ErrorCode::unsupported,
+                    "strategy '" + strategy.name + "': its reflector '" + strategy.reflector->name() + "' needs " + gap +
+                        ", which this environment does not give (it declares frames: " + (sensors->frames ? "yes" : "no") +
+                        ", depth and masks: " + (sensors->perception ? "yes" : "no") + ", state: " +
+                        (sensors->state ? "yes" : "no") + "). " +
+                        (instead.empty() ? std::string("Give frames with depth, instance masks and the camera "
+                                                       "(docs/c-api.md, docs/python.md: \"What each reflector needs\")")
+                                         : "Give frames with depth, instance masks and the camera, or use " + instead) +
+                        ".");
+}
+
 Trainer::Trainer(LoopComponents components, Strategy strategy, TrainerOptions options)
     : parts_(std::move(components)), strategy_(std::move(strategy)), options_(std::move(options)) {}
 
@@ -164,6 +184,15 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
   for (const auto& t : tasks) {
     if (t.id.empty()) return invalid("a task has an empty id");
     if (!ids.insert(t.id).second) return invalid("task id '" + t.id + "' appears twice");
+  }
+
+  // A reflector that cannot work with what the world's sensors give is
+  // refused before the first rollout, not discovered as silent "kept"s.
+  detail::EnvironmentPool pool(parts_.make_environment, options_.jobs);
+  if (strategy_.on_failure == FailureResponse::reflect_and_replan) {
+    auto env = pool.slot(0);
+    if (!env) return env.error();
+    if (auto e = check_sensors(strategy_, **env); !e) return e.error();
   }
 
   auto resumed = read_journal(options_.journal, strategy_.name);
@@ -187,7 +216,6 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
   // i + 1, so retrieval at iteration i sees the memory P_{i-1} of every task,
   // as Algorithm 1 reads it, whatever the number of workers.
   TrainingResult result;
-  detail::EnvironmentPool pool(parts_.make_environment, options_.jobs);
   for (int round = 1; round <= options_.rounds && result.complete; ++round) {
     for (int k = 1; k <= options_.iterations_per_round && result.complete; ++k) {
       if (options_.until_iteration > 0 && (round - 1) * options_.iterations_per_round + k > options_.until_iteration)
@@ -349,6 +377,7 @@ Result<void> Trainer::respond_to_failure(const Task& task, int round, int k, Env
   auto keep_after = [&](const Error& e) -> Result<void> {
     if (is_stop(e)) return e;
     rec.action = IterationAction::kept;
+    rec.response_error = e;
     log(LogLevel::warning, "loop.trainer", task.id + ": could not respond to the failure: " + e.describe());
     return ok();
   };

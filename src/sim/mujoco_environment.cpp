@@ -246,7 +246,8 @@ void MujocoEnvironment::set_frame_recording(bool wanted) { impl_->frames_wanted 
 
 std::optional<Sensors> MujocoEnvironment::sensors() const {
   const auto& o = impl_->options;
-  return Sensors{o.frame_rate_hz > 0, o.frame_rate_hz > 0 && o.record_perception, true};
+  const bool frames = o.rendering && o.frame_rate_hz > 0;
+  return Sensors{frames, frames && o.record_perception, true};
 }
 
 std::optional<SceneState> MujocoEnvironment::state() const {

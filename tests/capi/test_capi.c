@@ -84,7 +84,7 @@ static void test_environment_errors(void) {
   CHECK(vsk_environment_create(&env, &v) == VSK_EINVAL); /* required callbacks missing */
   CHECK(strstr(vsk_last_error_message(), "reset") != NULL);
   c_world w;
-  c_world_init(&w);
+  c_world_make(&w, (c_world_options){0, 0.0});
   v = c_world_vtable(&w);
   v.struct_size = sizeof v + 8;
   CHECK(vsk_environment_create(&env, &v) == VSK_EVERSION);
@@ -160,7 +160,7 @@ static int plan_and_run(c_world* w, int* out_success) {
 
 static void test_plan_and_execute(void) {
   c_world w;
-  c_world_init(&w);
+  c_world_make(&w, (c_world_options){0, 0.0});
   int success = 0;
   CHECK(plan_and_run(&w, &success) == VSK_OK);
   CHECK(success == 1);
@@ -230,7 +230,7 @@ static void test_llm_planner(void) {
 static void* thread_body(void* arg) {
   int* result = (int*)arg;
   c_world w;
-  c_world_init(&w);
+  c_world_make(&w, (c_world_options){0, 0.0});
   int success = 0;
   result[0] = plan_and_run(&w, &success);
   result[1] = success;
@@ -309,6 +309,119 @@ static void test_train(const char* dir) {
   vsk_cancel_destroy(cancel);
 }
 
+/* The last-iteration overall rate of `strategy` in a report (its table's "overall" row). */
+static double last_rate(const char* report, const char* strategy) {
+  const char* row = strstr(report, "\"group\": \"overall\"");
+  if (!row) return -1.0;
+  char key[96];
+  snprintf(key, sizeof key, "\"%s\": ", strategy);
+  const char* at = strstr(row, key);
+  return at ? strtod(at + strlen(key), NULL) : -1.0;
+}
+
+/* Reflection from a C host: a world whose frames carry depth, instance masks
+ * and the camera, and whose blocks bounce off when dropped from high up. The
+ * perception reflector sees the block beside the plate, the repair lowers the
+ * release, and ViReSkill beats Retry on the same seeds. Without depth, the
+ * run is refused before training. */
+/* The planner's other half: a repair from a diagnosis. */
+static void test_replan(void) {
+  vsk_planner* planner = NULL;
+  CHECK(vsk_planner_create_offline(&planner) == VSK_OK);
+  char* plan = NULL;
+  CHECK(vsk_planner_plan(&plan, planner, kTask, "[\"red block\", \"plate\"]", 7) == VSK_OK);
+  const char* diagnosis =
+      "{\"kind\": \"execution_failure\", \"step_index\": 3, \"chunk_index\": 0, \"cause\": \"placed_off_target\", "
+      "\"measured\": {\"place_offset_x\": 0.09, \"place_offset_y\": 0.0}}";
+  char* repaired = NULL;
+  CHECK(vsk_planner_replan(&repaired, planner, kTask, plan, diagnosis, "[\"red block\", \"plate\"]", 7, 1) == VSK_OK);
+  CHECK(repaired != NULL && plan != NULL && strcmp(repaired, plan) != 0);
+  vsk_free(repaired);
+  repaired = NULL;
+  CHECK(vsk_planner_replan(&repaired, planner, kTask, plan, "{\"kind\": \"sideways\"}", "[]", 7, 1) == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "diagnosis.kind") != NULL);
+  CHECK(vsk_planner_replan(&repaired, planner, kTask, plan, diagnosis, "[]", 7, 0) == VSK_EINVAL);
+  CHECK(vsk_planner_replan(&repaired, planner, kTask, NULL, diagnosis, "[]", 7, 1) == VSK_EINVAL);
+  CHECK(repaired == NULL);
+  vsk_free(plan);
+  vsk_planner_destroy(planner);
+}
+
+static void test_reflection(const char* dir) {
+  c_world_options seeing = {2, 3.0};
+  vsk_run_options o = VSK_RUN_OPTIONS_INIT;
+  o.make_environment = c_world_factory;
+  o.environment_user_data = &seeing;
+  double vireskill = 0, retry = 0;
+  int repaired = 0;
+  for (int seed = 1; seed <= 6; ++seed) {
+    char config[2048];
+    snprintf(config, sizeof config,
+             "{\"strategies\": [\"vireskill\", \"retry\"], \"tasks\": [%s], \"out\": \"%s/seeing%d\", \"rounds\": 1, "
+             "\"iterations\": 2, \"trials\": 2, \"seed\": %d, \"fresh\": true}",
+             kTask, dir, seed, seed);
+    char* report = NULL;
+    int rc = vsk_train(&report, config, &o);
+    CHECK(rc == VSK_OK);
+    if (rc != VSK_OK) {
+      fprintf(stderr, "vsk_train: %s\n", vsk_last_error_message());
+      continue;
+    }
+    const double v = last_rate(report, "vireskill"), r = last_rate(report, "retry");
+    CHECK(v >= 0 && r >= 0);
+    vireskill += v;
+    retry += r;
+    if (strstr(report, "\"cause\": \"placed_off_target\"") && strstr(report, "\"action\": \"replanned\"")) ++repaired;
+    CHECK(strstr(report, "\"failures_not_diagnosed\": 0") != NULL);
+    vsk_free(report);
+  }
+  printf("reflection from a C host over 6 seeds: vireskill %.2f, retry %.2f, %d repaired from perception\n",
+         vireskill / 6, retry / 6, repaired);
+  CHECK(repaired >= 1);
+  CHECK(vireskill > retry);
+
+  /* RGB only, declared: the perception reflector is refused before any rollout. */
+  c_world_options rgb_only = {1, 3.0};
+  o.environment_user_data = &rgb_only;
+  char config[2048];
+  snprintf(config, sizeof config,
+           "{\"strategies\": [\"vireskill\"], \"tasks\": [%s], \"out\": \"%s/rgb\", \"rounds\": 1, \"iterations\": 2, "
+           "\"trials\": 1, \"fresh\": true}",
+           kTask, dir);
+  char* report = NULL;
+  CHECK(vsk_train(&report, config, &o) == VSK_EUNSUPPORTED);
+  CHECK(strstr(vsk_last_error_message(), "depth, instance masks and the camera") != NULL);
+  CHECK(report == NULL);
+  /* ...and "oracle" is not offered: this world gives no state. "reflector": "auto" cannot help either. */
+  CHECK(strstr(vsk_last_error_message(), "oracle") == NULL);
+  snprintf(config, sizeof config,
+           "{\"strategies\": [\"vireskill\"], \"tasks\": [%s], \"out\": \"%s/rgb\", \"rounds\": 1, \"iterations\": 2, "
+           "\"trials\": 1, \"fresh\": true, \"reflector\": \"sideways\"}",
+           kTask, dir);
+  CHECK(vsk_train(&report, config, &o) == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "$.reflector") != NULL);
+
+  /* Undeclared and blind: failures that cannot be diagnosed fail the run, never silently "kept". */
+  c_world_options blind = {0, 3.0};
+  o.environment_user_data = &blind;
+  int refused = 0;
+  for (int seed = 1; seed <= 6 && !refused; ++seed) {
+    snprintf(config, sizeof config,
+             "{\"strategies\": [\"vireskill\"], \"tasks\": [%s], \"out\": \"%s/blind%d\", \"rounds\": 1, "
+             "\"iterations\": 2, \"trials\": 1, \"seed\": %d, \"fresh\": true}",
+             kTask, dir, seed, seed);
+    const int rc = vsk_train(&report, config, &o);
+    if (rc == VSK_OK) {
+      vsk_free(report);
+      continue;
+    }
+    CHECK(rc == VSK_EUNSUPPORTED);
+    CHECK(strstr(vsk_last_error_message(), "could be diagnosed") != NULL);
+    refused = 1;
+  }
+  CHECK(refused);
+}
+
 int main(int argc, char** argv) {
   const char* dir = argc > 1 ? argv[1] : ".";
   test_conventions();
@@ -318,6 +431,8 @@ int main(int argc, char** argv) {
   test_llm_planner();
   test_two_threads();
   test_train(dir);
+  test_replan();
+  test_reflection(dir);
   printf("%d passed, %d failed\n", passed, failed);
   return failed == 0 ? 0 : 1;
 }

@@ -363,7 +363,7 @@ static int vlm_complete(void* ud, const char* request_json, const char** out) {
 
 static void test_reflection(void) {
   c_world w;
-  c_world_init(&w);
+  c_world_make(&w, (c_world_options){0, 0.0});
   vsk_environment_vtable v = c_world_vtable(&w);
   vsk_environment* env = NULL;
   CHECK(vsk_environment_create(&env, &v) == VSK_OK);

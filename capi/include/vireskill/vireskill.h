@@ -158,7 +158,11 @@ typedef struct vsk_frame {
  * {"min": [x,y,z], "max": [x,y,z]}}; observation {"name", "position": [..],
  * "aabb": {"min", "max"}, "normal": [..]?, "points": [[x,y,z]...]?};
  * end effector {"pose": {"position": [..], "orientation": [w,x,y,z]},
- * "gripper_opening": 0..1, "holding": name|null}; trajectory (given to the
+ * "gripper_opening": 0..1, "holding": name|null} — gripper_opening is the
+ * *measured* jaw gap over the maximum: 1 open, 0 closed on nothing, > 0 while
+ * an object is between the closed fingers (the perception reflector tells a
+ * grasp from a miss by it; the executor warns once when a world reports 0
+ * while `holding` names an object); trajectory (given to the
  * host) {"waypoints": [{"pose", "gripper", "speed_scale",
  * "time_from_start"}...]}; follow report {"outcomes": ["reached"|"stalled"|
  * "collided"...], "completed": bool}; points {"points": [[x,y,z]...]}.
@@ -182,8 +186,18 @@ typedef struct vsk_environment_vtable {
   int (*state)(void* user_data, const char** out_state_json); /* docs/schema.md "Scene state"; NULL json = none */
   const char* (*last_error)(void* user_data);                 /* the message of the last failed callback */
   void (*destroy)(void* user_data);                           /* called once by vsk_environment_destroy */
+  /* What the world's sensors give reflection: VSK_SENSORS_DECLARED plus any of
+   * VSK_SENSORS_FRAMES, _PERCEPTION and _STATE; 0 = not declared. Declared,
+   * a reflector that cannot work with this world is refused before training
+   * (vsk_train's "reflector"); undeclared, the first failure it cannot
+   * diagnose tells. */
+  uint32_t sensors;
 } vsk_environment_vtable;
-#define VSK_ENVIRONMENT_VTABLE_INIT {sizeof(vsk_environment_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL}
+#define VSK_ENVIRONMENT_VTABLE_INIT {sizeof(vsk_environment_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0u}
+#define VSK_SENSORS_DECLARED 1u   /**< the host says what it has (vsk_environment_vtable.sensors) */
+#define VSK_SENSORS_FRAMES 2u     /**< frame_count / frame give camera frames */
+#define VSK_SENSORS_PERCEPTION 4u /**< ...with depth_mm, segments, labels and the camera (vsk_frame) */
+#define VSK_SENSORS_STATE 8u      /**< the state callback gives privileged simulator state */
 
 typedef struct vsk_environment vsk_environment;
 /** Wraps the host's vtable (copied; user_data must outlive the handle). VSK_EINVAL if a required member is NULL. */
@@ -262,6 +276,16 @@ VSK_API void vsk_planner_destroy(vsk_planner* planner);
 /** A plan (docs/schema.md "plan") for `task_json` given the scene's object names (a JSON array). */
 VSK_API int vsk_planner_plan(char** out_plan_json, vsk_planner* planner, const char* task_json,
                              const char* object_names_json, uint64_t seed);
+/**
+ * A repaired plan: `failed_plan_json` (docs/schema.md "plan") failed as
+ * `diagnosis_json` says (docs/schema.md "diagnosis"; vsk_reflector_diagnose
+ * gives one). `attempt` counts the replans (1 for the first); `seed` as for
+ * vsk_planner_plan. The diagnosis is used as given: pass only what your
+ * strategy's method has (docs/loop.md "What each strategy is given").
+ */
+VSK_API int vsk_planner_replan(char** out_plan_json, vsk_planner* planner, const char* task_json,
+                               const char* failed_plan_json, const char* diagnosis_json,
+                               const char* object_names_json, uint64_t seed, int32_t attempt);
 
 /** The VoxPoser executor. Thread-safe: concurrent runs, one environment each. */
 typedef struct vsk_executor vsk_executor;

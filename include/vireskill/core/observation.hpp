@@ -20,10 +20,18 @@ struct ObjectObservation {
   PointCloud points;                                   ///< the object's points (may be empty)
 };
 
-/// The end effector: pose, opening of the gripper (0 closed .. 1 fully open), what it holds.
+/// The end effector, as the robot's own sensors report it.
 struct EndEffectorState {
-  Pose pose;
+  Pose pose;  ///< the tool centre point in the world
+  /// The *measured* jaw gap as a fraction of the maximum opening: 1 fully
+  /// open, 0 closed on nothing, and > 0 while an object is between the closed
+  /// fingers (its width over the maximum). The perception reflectors tell a
+  /// grasp from a miss by it, so a world must not report 0 whenever the
+  /// gripper was commanded closed (the executor warns once if a world does
+  /// so while `holding` names an object).
   double gripper_opening = 1.0;
+  /// What the world says is held (simulators know; a robot may not): used by
+  /// the executor's bookkeeping and the oracle, never by perception.
   std::optional<std::string> holding;
 };
 

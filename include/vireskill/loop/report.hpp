@@ -32,6 +32,14 @@ struct StrategyRun {
     for (const auto& r : training.records) n += r.planner_calls;
     return n;
   }
+  /// Failed rollouts the strategy could not respond to (the reflector or the
+  /// planner failed: IterationRecord::response_error), reported as "n
+  /// failures not diagnosed".
+  [[nodiscard]] int failures_not_diagnosed() const {
+    int n = 0;
+    for (const auto& r : training.records) n += r.response_error.has_value();
+    return n;
+  }
 };
 
 struct ReportInput {

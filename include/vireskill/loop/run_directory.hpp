@@ -27,6 +27,9 @@ struct RunDirectoryLockOptions {
   /// deadline_exceeded).
   bool wait = false;
   std::string holder_description = "vireskill run";  ///< written into the lock file for the other run's message
+  /// How the caller's user asks to wait, for the busy message: the CLI's
+  /// "--wait", the C run config's "\"wait\": true", Python's "wait=True".
+  std::string wait_hint = "RunDirectoryLockOptions::wait";
   CallControl control;
 };
 

@@ -33,12 +33,17 @@ struct StudyOptions {
   bool fresh = false;   ///< delete earlier databases and journals of these strategies first
   bool resume = true;   ///< journal training and evaluation (false: neither is resumable)
   bool wait = false;    ///< wait for another study's lock on `out` instead of failing with busy
+  std::string wait_hint = "StudyOptions::wait";  ///< how the user asks to wait, named in the busy message
   std::string title = "vireskill study";
   std::string notes;    ///< shown at the top of the report (e.g. the world)
   lmp::VoxelExecutorConfig executor;          ///< the world's executor settings
   std::shared_ptr<LanguageModel> model;       ///< a host's model (see StrategyStackOptions)
   std::optional<ModelConfig> models;          ///< or the built-in endpoint; neither: offline
-  std::string offline_reflector = "perception";  ///< or "oracle" (StrategyStackOptions::offline_reflector)
+  /// "perception", "oracle" (StrategyStackOptions::offline_reflector) or
+  /// "auto": the best one the world's declared sensors support (perception
+  /// when its frames carry depth and masks, else the oracle when it gives
+  /// state); the columns' labels say which.
+  std::string offline_reflector = "perception";
   /// Called after each training iteration and each evaluated snapshot
   /// (serialised, from worker threads).
   std::function<void(const std::string& strategy, const IterationRecord&)> on_iteration;

@@ -80,6 +80,10 @@ struct IterationRecord {
   IterationAction action = IterationAction::error;
   std::optional<Diagnosis> diagnosis;
   std::optional<Error> error;   ///< the rollout's terminal error, or why nothing ran
+  /// Why the failure could not be diagnosed or repaired (the reflector or the
+  /// planner failed); the iteration then kept its skill. Counted and reported
+  /// ("n failures not diagnosed"), never silent.
+  std::optional<Error> response_error;
   /// Every model call of the iteration by phase (planning, code generation
   /// and its repairs, reflection, replanning), failed calls included.
   std::map<std::string, ModelUsage> usage;
@@ -152,6 +156,13 @@ struct TrainingResult {
   std::vector<IterationRecord> records;  ///< ordered by task (input order), then iteration
   bool complete = true;                  ///< false if cancelled before every iteration ran
 };
+
+/// unsupported when the strategy's reflector needs more than the
+/// environment's declared sensors give (Reflector::needs against
+/// Environment::sensors), naming what is missing and what would work; ok when
+/// it fits or the environment declares nothing. Trainer::run checks it before
+/// the first rollout.
+VIRESKILL_EXPORT Result<void> check_sensors(const Strategy& strategy, const Environment& env);
 
 class VIRESKILL_EXPORT Trainer {
  public:

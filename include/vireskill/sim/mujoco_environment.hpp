@@ -101,8 +101,8 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   [[nodiscard]] std::size_t frame_count() const override;
   bool success() override;
   [[nodiscard]] std::optional<SceneState> state() const override;
-  /// Frames when frame_rate_hz > 0 (with depth, masks and the camera when
-  /// record_perception), and privileged state.
+  /// Frames when rendering and frame_rate_hz > 0 (with depth, masks and the
+  /// camera when record_perception), and privileged state.
   [[nodiscard]] std::optional<Sensors> sensors() const override;
   /// While false, follow() records no frames (the physics is unchanged).
   void set_frame_recording(bool wanted) override;
