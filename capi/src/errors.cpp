@@ -3,6 +3,7 @@
 #include <cstdlib>
 
 #include "capi/src/internal.hpp"
+#include "vireskill/core/log.hpp"
 #include "vireskill/version.hpp"
 
 namespace vireskill::capi {
@@ -55,6 +56,24 @@ const char* vsk_error_code_name(int code) {
 }
 
 void vsk_free(void* pointer) { std::free(pointer); }
+
+int vsk_set_log_callback(vsk_log_callback callback, void* user_data, int32_t min_level) {
+  return guarded([&]() -> int {
+    if (min_level < VSK_LOG_DEBUG || min_level > VSK_LOG_ERROR)
+      return set_error(ErrorCode::invalid_argument, "min_level must be VSK_LOG_DEBUG .. VSK_LOG_ERROR (0..3), got " +
+                                                        std::to_string(min_level));
+    set_log_level(static_cast<LogLevel>(min_level));
+    if (!callback) {
+      set_log_sink(nullptr);
+      return VSK_OK;
+    }
+    set_log_sink([callback, user_data](LogLevel level, std::string_view message, std::string_view source) {
+      const std::string m(message), s(source);
+      callback(user_data, static_cast<int32_t>(level), s.c_str(), m.c_str());
+    });
+    return VSK_OK;
+  });
+}
 
 int vsk_cancel_create(vsk_cancel** out) {
   return guarded([&]() -> int {

@@ -57,6 +57,7 @@ typedef struct c_world {
   char error[256];
   int fail_reset;      /* test hook: reset fails with code 42 */
   int malformed_reset; /* test hook: reset returns broken JSON */
+  int fail_follow;     /* test hook: follow fails with code 7 */
   int destroyed;
   c_world_options options;
   c_video* video;      /* NULL unless options.camera */
@@ -181,9 +182,10 @@ static int c_reset(void* ud, const char* task_json, uint64_t seed, const char** 
     snprintf(w->error, sizeof w->error, "the simulator is not running");
     return 42;
   }
-  const int malformed = w->malformed_reset; /* a test hook survives the reset */
+  const int malformed = w->malformed_reset, fail_follow = w->fail_follow; /* test hooks survive the reset */
   c_world_init(w);
   w->malformed_reset = malformed;
+  w->fail_follow = fail_follow;
   c_record(w, -1);
   if (w->malformed_reset) {
     snprintf(w->json, sizeof w->json, "{\"object_names\": [\"red block\"");
@@ -269,22 +271,39 @@ static void c_drop(c_world* w, int i) {
 
 static int c_follow(void* ud, const char* trajectory_json, int32_t step_index, const char** out) {
   c_world* w = (c_world*)ud;
-  (void)step_index;
+  if (w->fail_follow) {
+    snprintf(w->error, sizeof w->error, "the arm's controller is off");
+    return 7;
+  }
   int n = snprintf(w->json, sizeof w->json, "{\"outcomes\": [");
   int count = 0;
-  const char* p = trajectory_json;
-  /* Each waypoint is {"gripper": g, "pose": {"orientation": [...], "position": [x, y, z]}, ...}
-     (keys in alphabetical order). */
-  while ((p = strstr(p, "\"gripper\"")) != NULL) {
+  /* Each waypoint is an object {"gripper": g, "pose": {"orientation": [...],
+     "position": [x, y, z]}, ...} in any key order: each one is cut out by
+     its braces and its two fields looked up inside it. */
+  const char* p = strstr(trajectory_json, "\"waypoints\"");
+  p = p ? strchr(p, '[') : NULL;
+  char waypoint[1024];
+  while (p && (p = strchr(p, '{')) != NULL) {
+    const char* start = p;
+    int depth = 0;
+    do {
+      if (*p == '{') ++depth;
+      else if (*p == '}') --depth;
+      ++p;
+    } while (*p && depth > 0);
+    const size_t len = (size_t)(p - start) < sizeof waypoint - 1 ? (size_t)(p - start) : sizeof waypoint - 1;
+    memcpy(waypoint, start, len);
+    waypoint[len] = '\0';
+    const char* gk = strstr(waypoint, "\"gripper\"");
+    const char* pk = strstr(waypoint, "\"position\"");
+    if (!gk || !pk) break;
     double pos[3], g;
-    p += 9;
-    g = c_number(&p);
-    p = strstr(p, "\"position\"");
-    if (!p) break;
-    p += 10;
-    pos[0] = c_number(&p);
-    pos[1] = c_number(&p);
-    pos[2] = c_number(&p);
+    gk += 9;
+    g = c_number(&gk);
+    pk += 10;
+    pos[0] = c_number(&pk);
+    pos[1] = c_number(&pk);
+    pos[2] = c_number(&pk);
     if (w->held >= 0)
       for (int a = 0; a < 3; ++a) {
         w->boxes[w->held].min[a] += pos[a] - w->ee[a];

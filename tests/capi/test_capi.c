@@ -113,6 +113,18 @@ static void test_environment_errors(void) {
   CHECK(vsk_executor_run(&rollout, exec, skill, kTask, env, 1, NULL, NULL) == VSK_OK);
   CHECK(rollout != NULL && strstr(rollout, "cache_miss") != NULL);
   vsk_free(rollout);
+  /* A failing follow fails the step, not the call: the rollout ends there,
+     its terminal error naming the callback (reflection diagnoses it). */
+  w.fail_follow = 1;
+  vsk_planner* writer = NULL;
+  CHECK(vsk_planner_create_offline(&writer) == VSK_OK);
+  const char* lift = "{\"task_id\": \"c/block_on_plate\", \"plan\": [\"move up by 5cm\"], \"code\": []}";
+  CHECK(vsk_executor_run(&rollout, exec, lift, kTask, env, 1, writer, NULL) == VSK_OK);
+  CHECK(rollout != NULL && strstr(rollout, "\"success\":false") != NULL);
+  CHECK(rollout != NULL && strstr(rollout, "host environment's follow failed with code 7") != NULL);
+  vsk_free(rollout);
+  vsk_planner_destroy(writer);
+  w.fail_follow = 0;
   /* A stop requested before the call. */
   vsk_cancel* cancel = NULL;
   CHECK(vsk_cancel_create(&cancel) == VSK_OK);
@@ -324,6 +336,38 @@ static double last_rate(const char* report, const char* strategy) {
  * perception reflector sees the block beside the plate, the repair lowers the
  * release, and ViReSkill beats Retry on the same seeds. Without depth, the
  * run is refused before training. */
+static int logged_warnings = 0;
+static void count_log(void* user_data, int32_t level, const char* source, const char* message) {
+  (void)user_data;
+  if (level >= VSK_LOG_INFO && source && *source && message && *message) ++logged_warnings;
+}
+
+/* The library logs through the host's callback, not stderr. */
+static void test_log_callback(void) {
+  CHECK(vsk_set_log_callback(count_log, NULL, 7) == VSK_EINVAL);
+  CHECK(vsk_set_log_callback(count_log, NULL, VSK_LOG_INFO) == VSK_OK);
+  c_world w;
+  c_world_make(&w, (c_world_options){2, 0.0});
+  vsk_environment_vtable v = c_world_vtable(&w);
+  v.frame_count = NULL; /* frames need both callbacks: none now */
+  vsk_environment* env = NULL;
+  CHECK(vsk_environment_create(&env, &v) == VSK_OK);
+  vsk_executor* exec = NULL;
+  CHECK(vsk_executor_create(&exec, NULL) == VSK_OK);
+  char* rollout = NULL;
+  /* A program that asks for an object the world does not have: the failed step is logged (info). */
+  const char* skill = "{\"task_id\": \"c/block_on_plate\", \"plan\": [\"grasp the unicorn\"], \"code\": "
+                      "[{\"kind\": \"composer\", \"query\": \"grasp the unicorn\", \"code\": \"u = parse_query_obj('unicorn')\\n\"}]}";
+  const int before = logged_warnings;
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, env, 1, NULL, NULL) == VSK_OK);
+  vsk_free(rollout);
+  CHECK(vsk_set_log_callback(NULL, NULL, VSK_LOG_WARNING) == VSK_OK); /* stderr again */
+  vsk_executor_destroy(exec);
+  vsk_environment_destroy(env);
+  c_world_free(&w);
+  CHECK(logged_warnings > before);
+}
+
 /* The planner's other half: a repair from a diagnosis. */
 static void test_replan(void) {
   vsk_planner* planner = NULL;
@@ -432,6 +476,7 @@ int main(int argc, char** argv) {
   test_two_threads();
   test_train(dir);
   test_replan();
+  test_log_callback();
   test_reflection(dir);
   printf("%d passed, %d failed\n", passed, failed);
   return failed == 0 ? 0 : 1;

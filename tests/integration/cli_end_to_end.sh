@@ -50,7 +50,7 @@ diff <(grep -A4 "Success rate" "$work/train.txt") <(grep -A4 "Success rate" "$wo
   2>/dev/null | grep -q "mean success rate by snapshot" || fail "eval"
 
 expect_error "unknown strategy 'bogus'" "$bin" train --tasks-dir "$work/tasks" --strategy bogus --out "$work/x"
-expect_error "crystal-ball not in {perception,oracle}" "$bin" train --tasks-dir "$work/tasks" --reflector crystal-ball --out "$work/x"
+expect_error "crystal-ball not in {perception,oracle,auto}" "$bin" train --tasks-dir "$work/tasks" --reflector crystal-ball --out "$work/x"
 expect_error "unknown task 'nope'" "$bin" train --tasks-dir "$work/tasks" --tasks nope --out "$work/x"
 expect_error "no skill database" "$bin" skills --db "$work/none.db" list
 expect_error "cannot create the directory '/proc/no/such'" "$bin" train --tasks-dir "$work/tasks" --out /proc/no/such

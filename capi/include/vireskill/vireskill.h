@@ -84,7 +84,10 @@ VSK_API int vsk_version_number(void);
 /** "0.1.0": static storage. */
 VSK_API const char* vsk_version_string(void);
 /** The message of the last failed call on this thread ("" if none). Borrowed:
- *  valid until the next vsk_* call on this thread. */
+ *  valid until the next vsk_* call on this thread that can fail (every call
+ *  returning an int code clears it when it succeeds; vsk_version_number,
+ *  vsk_version_string, vsk_last_error_*, vsk_error_code_name, vsk_free and
+ *  the *_destroy functions leave it as it is). */
 VSK_API const char* vsk_last_error_message(void);
 /** The code of the last failed call on this thread (VSK_OK if none). */
 VSK_API int vsk_last_error_code(void);
@@ -92,6 +95,23 @@ VSK_API int vsk_last_error_code(void);
 VSK_API const char* vsk_error_code_name(int code);
 /** Frees anything this library returned through an out-parameter. NULL is a no-op. */
 VSK_API void vsk_free(void* pointer);
+
+/** Log levels of vsk_set_log_callback. */
+#define VSK_LOG_DEBUG 0
+#define VSK_LOG_INFO 1
+#define VSK_LOG_WARNING 2
+#define VSK_LOG_ERROR 3
+/** A host's log sink: `source` names the module ("loop.trainer"), both strings valid for the call only. */
+typedef void (*vsk_log_callback)(void* user_data, int32_t level, const char* source, const char* message);
+/**
+ * Routes the library's log messages (by default warnings and errors go to
+ * stderr) to `callback`; NULL restores stderr. `min_level` (VSK_LOG_*) drops
+ * what is below it before the callback. The callback is called from any
+ * thread that calls into the library (the loop's workers too): it must be
+ * thread-safe and must not call back into vireskill. VSK_EINVAL for a level
+ * outside 0..3.
+ */
+VSK_API int vsk_set_log_callback(vsk_log_callback callback, void* user_data, int32_t min_level);
 
 /* ---- cancellation -------------------------------------------------------- */
 
