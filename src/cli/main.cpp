@@ -438,6 +438,7 @@ int cmd_tasks(const CommandLine& c, bool list) {
       if (auto r = (*env)->reset(d, c.show_seed); !r) return fail("building " + d.task.id, r.error());
       auto view = (*env)->render("front", false);
       if (!view) return fail("tasks show --png", view.error());
+      if (auto g = check_write_destination(c.png); !g) return fail("tasks show --png", g.error());
       if (auto w = sim::write_png(c.png.string(), view->color); !w) return fail("tasks show --png", w.error());
       std::fprintf(stderr, "wrote %s (seed %llu)\n", c.png.string().c_str(), static_cast<unsigned long long>(c.show_seed));
       return 0;
@@ -486,8 +487,17 @@ int cmd_skills_copy(const CommandLine& c) {
   if (!from) return fail("skills copy: opening " + c.copy_from, from.error());
   auto to_locator = memory_of(c.copy_to, c.strategy, false);
   if (!to_locator) return fail("skills copy: TO", to_locator.error());
+  // Copying a memory onto itself would replay every trial twice: a SQLite TO
+  // that is FROM's file (by inode, whatever its spelling), or a PostgreSQL TO
+  // on the same server, database and schema, is refused before any write.
+  if (to_locator->kind == StoreLocator::Kind::sqlite)
+    if (auto g = check_write_destination(to_locator->path); !g) return fail("skills copy: TO", g.error());
   auto to = open_skill_memory(to_string(*to_locator));
   if (!to) return fail("skills copy: opening " + c.copy_to, to.error());
+  if (to_locator->kind == StoreLocator::Kind::postgresql && (*to)->location() == (*from)->location())
+    return fail("skills copy: TO", make_error(ErrorCode::invalid_argument,
+                                              "'" + c.copy_to + "' is the memory FROM names ('" + c.copy_from + "', " +
+                                                  (*from)->location() + "); copy into another one"));
   std::stringstream lines;
   ExportOptions eo;
   eo.scope = c.copy_latest ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
@@ -539,6 +549,8 @@ int cmd_skills(const CommandLine& c, SkillsAction action) {
       std::ofstream file;
       std::ostream* os = &std::cout;
       if (c.export_file != "-") {
+        // Never truncate the database being read (or any other one open here), however its path is spelled.
+        if (auto g = check_write_destination(c.export_file); !g) return fail("skills export", g.error());
         file.open(c.export_file);
         if (!file) return fail("cannot write '" + c.export_file.string() + "'");
         os = &file;

@@ -13,6 +13,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "memory/open_files.hpp"
 #include "memory/store_rows.hpp"
 #include "vireskill/core/log.hpp"
 
@@ -150,10 +151,12 @@ struct SqliteSkillStore::Impl {
   int schema_version = 0;
   std::mutex mutex;
   std::unordered_map<std::string, sqlite3_stmt*> statements;
+  std::uint64_t open_ticket = 0;  ///< the file in the write guard's registry (open_files.hpp)
 
   ~Impl() {
     for (auto& [sql, st] : statements) sqlite3_finalize(st);
     if (db) sqlite3_close_v2(db);
+    md::forget_open_database(open_ticket);
   }
 
   [[noreturn]] void fail(int rc, const std::string& what) const {
@@ -445,6 +448,7 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
       e.message = "skill store " + options.path + ": " + e.message;
     return e;
   }
+  if (!in_memory) impl->open_ticket = md::remember_open_database(options.path);
   return std::unique_ptr<SqliteSkillStore>(new SqliteSkillStore(std::move(impl)));
 }
 

@@ -19,6 +19,7 @@
 //                              (default "vireskill"); one database holds many.
 
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -92,6 +93,14 @@ VIRESKILL_EXPORT std::string to_string(const StoreLocator& locator);
 /// the store's own open() (SqliteSkillStore::open, PostgresSkillStore::open).
 VIRESKILL_EXPORT Result<std::unique_ptr<SkillMemory>> open_skill_memory(const std::string& locator,
                                                                         const SkillMemoryOptions& options = {});
+
+/// The write guard every command that writes a file runs first: invalid_argument,
+/// naming both paths, when `destination` is a database file a store of this
+/// process has open (a SqliteSkillStore, from open() to its destructor) or
+/// the -wal, -shm or -journal file beside one. Files are compared by device
+/// and inode, so a symlink, a hard link or another spelling of the path is
+/// caught. ok() for a file that does not exist yet. Thread-safe.
+VIRESKILL_EXPORT Result<void> check_write_destination(const std::filesystem::path& destination);
 
 /// A PostgreSQL schema name for `name` (a strategy's name, say): lower-case
 /// letters, digits and '_', other characters as '_', "_" prefixed when it
