@@ -329,50 +329,63 @@ int SqliteSkillStore::schema_version() const noexcept { return impl_->schema_ver
 const std::string& SqliteSkillStore::path() const noexcept { return impl_->options.path; }
 std::string SqliteSkillStore::location() const { return impl_->options.path; }
 
+// Opening never changes a file it refuses: the file is first opened
+// read-only and checked (header, application, schema version, quick_check);
+// only a file that passes, and only for a read-write store, is then opened
+// for writing, switched to WAL and migrated.
 Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteStoreOptions& options) {
   if (options.path.empty()) return make_error(ErrorCode::invalid_argument, "skill store path is empty");
   if (options.busy_timeout_ms < 1) return make_error(ErrorCode::invalid_argument, "busy_timeout_ms must be >= 1");
   const bool in_memory = options.path == ":memory:";
+  bool exists = false, empty = false;
   if (!in_memory) {
     std::error_code ec;
-    const bool exists = std::filesystem::exists(options.path, ec);
-    if (!exists && (!options.create_if_missing || options.read_only))
-      return make_error(ErrorCode::not_found, "skill store file does not exist: " + options.path);
+    exists = std::filesystem::exists(options.path, ec);
     if (exists && std::filesystem::is_directory(options.path, ec))
       return make_error(ErrorCode::invalid_argument, "skill store path is a directory: " + options.path);
+    const auto size = exists ? std::filesystem::file_size(options.path, ec) : 0;
+    empty = exists && !ec && size == 0;
+    // Nothing to read: a missing file, or a 0-byte one (which SQLite would take for a new database).
+    if ((!exists || empty) && (!options.create_if_missing || options.read_only))
+      return make_error(ErrorCode::not_found, exists ? "skill store file is empty (0 bytes), no skill store: " + options.path
+                                                     : "skill store file does not exist: " + options.path);
   }
 
-  auto impl = std::make_unique<Impl>();
-  impl->options = options;
-  int flags = (options.read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)) |
-              SQLITE_OPEN_NOMUTEX;  // our own mutex serialises the connection
-  std::string target = options.path;
-  if (options.read_only && !in_memory) {
-    // A WAL database is read through its -shm index, which SQLite must be
-    // able to create. In a directory the reader may not write, with no -wal
-    // file (so no WAL writer is active), open it as immutable instead:
-    // "attempt to write a readonly database" for a listing helps no one.
-    std::error_code ec;
-    const auto absolute = std::filesystem::absolute(options.path, ec);
-    const auto dir = absolute.has_parent_path() ? absolute.parent_path() : std::filesystem::path(".");
-    if (!ec && ::access(dir.c_str(), W_OK) != 0 && !std::filesystem::exists(options.path + "-wal", ec) &&
-        !std::filesystem::exists(options.path + "-shm", ec)) {
-      target = "file:" + uri_escape(absolute.string()) + "?immutable=1";
-      flags |= SQLITE_OPEN_URI;
+  // A connection, read-only or read-write (creating the file).
+  auto connect = [&](bool read_only) -> Result<std::unique_ptr<Impl>> {
+    auto impl = std::make_unique<Impl>();
+    impl->options = options;
+    int flags = (read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)) |
+                SQLITE_OPEN_NOMUTEX;  // our own mutex serialises the connection
+    std::string target = options.path;
+    if (read_only && !in_memory) {
+      // A WAL database is read through its -shm index, which SQLite must be
+      // able to create. In a directory the reader may not write, with no -wal
+      // file (so no WAL writer is active), open it as immutable instead:
+      // "attempt to write a readonly database" for a listing helps no one.
+      std::error_code ec;
+      const auto absolute = std::filesystem::absolute(options.path, ec);
+      const auto dir = absolute.has_parent_path() ? absolute.parent_path() : std::filesystem::path(".");
+      if (!ec && ::access(dir.c_str(), W_OK) != 0 && !std::filesystem::exists(options.path + "-wal", ec) &&
+          !std::filesystem::exists(options.path + "-shm", ec)) {
+        target = "file:" + uri_escape(absolute.string()) + "?immutable=1";
+        flags |= SQLITE_OPEN_URI;
+      }
     }
-  }
-  const int rc = sqlite3_open_v2(target.c_str(), &impl->db, flags, nullptr);
-  if (rc != SQLITE_OK) {
-    std::string msg = impl->db ? sqlite3_errmsg(impl->db) : sqlite3_errstr(rc);
-    return make_error(code_for(rc) == ErrorCode::corrupt_data ? ErrorCode::corrupt_data : ErrorCode::io_error,
-                      "cannot open skill store " + options.path + ": " + msg);
-  }
-  sqlite3_extended_result_codes(impl->db, 1);
-  sqlite3_busy_timeout(impl->db, options.busy_timeout_ms);
+    const int rc = sqlite3_open_v2(target.c_str(), &impl->db, flags, nullptr);
+    if (rc != SQLITE_OK) {
+      std::string msg = impl->db ? sqlite3_errmsg(impl->db) : sqlite3_errstr(rc);
+      return make_error(code_for(rc) == ErrorCode::corrupt_data ? ErrorCode::corrupt_data : ErrorCode::io_error,
+                        "cannot open skill store " + options.path + ": " + msg);
+    }
+    sqlite3_extended_result_codes(impl->db, 1);
+    sqlite3_busy_timeout(impl->db, options.busy_timeout_ms);
+    return impl;
+  };
 
-  Impl& d = *impl;
-  auto opened = d.guarded([&]() -> Result<void> {
-    // Read the header before changing anything: a newer or foreign file must stay untouched.
+  // The checks that decide whether the file is ours, readable by this
+  // build and undamaged; they only read. Returns the schema version.
+  auto validate = [&](Impl& d, bool quick_check) -> Result<long long> {
     long long app_id = 0, version = 0;
     try {
       app_id = d.pragma_int("application_id");
@@ -398,16 +411,7 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
         return make_error(ErrorCode::corrupt_data,
                           "file " + options.path + " is a SQLite database with other tables, not a vireskill skill store");
     }
-    if (!options.read_only && !in_memory) {
-      auto st = d.sql("PRAGMA journal_mode=WAL");
-      const std::string mode = st.step() ? st.text(0) : std::string();
-      if (mode != "wal")
-        log(LogLevel::warning, kLogSource, "could not switch " + options.path + " to WAL (journal_mode=" + mode + ")");
-    }
-    d.exec(options.durability == SqliteStoreOptions::Durability::full ? "PRAGMA synchronous=FULL"
-                                                                     : "PRAGMA synchronous=NORMAL");
-    d.exec("PRAGMA foreign_keys=ON");
-    if (options.verify_on_open && version > 0) {
+    if (quick_check && options.verify_on_open && version > 0) {
       auto st = d.sql("PRAGMA quick_check");
       std::string report;
       while (st.step()) {
@@ -417,37 +421,82 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
       if (!report.empty())
         return make_error(ErrorCode::corrupt_data, "skill store " + options.path + " is damaged: " + report);
     }
-    if (version < kSchemaVersion) {
-      if (options.read_only)
-        return make_error(ErrorCode::unsupported, "skill store " + options.path + " uses schema " +
-                                                      std::to_string(version) +
-                                                      "; open it read-write once to migrate it to schema " +
-                                                      std::to_string(kSchemaVersion));
-      // Forward migrations, one transaction per step; another process may be
-      // migrating at the same moment, so re-read the version under the lock.
-      for (;;) {
-        const bool done = d.transaction(true, [&] {
-          const long long v = d.pragma_int("user_version");
-          if (v >= kSchemaVersion) return true;
-          d.exec(kMigrations[v]);
-          d.exec(("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
-          d.exec(("PRAGMA user_version=" + std::to_string(v + 1)).c_str());
-          log(LogLevel::info, kLogSource,
-              "migrated " + options.path + " to schema " + std::to_string(v + 1));
-          return false;
-        });
-        if (done) break;
-      }
-    }
-    d.schema_version = static_cast<int>(d.pragma_int("user_version"));
-    return ok();
-  });
-  if (!opened) {
-    Error e = opened.error();
+    return version;
+  };
+  auto named = [&](Error e) {
     if (e.code == ErrorCode::corrupt_data && e.message.find(options.path) == std::string::npos)
       e.message = "skill store " + options.path + ": " + e.message;
     return e;
+  };
+
+  std::unique_ptr<Impl> impl;
+  bool checked = false;  // the full checks passed on a read-only connection
+  if (!in_memory && exists && !empty) {
+    auto reader = connect(true);
+    if (!reader) return std::move(reader).error();
+    Impl& d = **reader;
+    auto version = d.guarded([&] { return validate(d, true); });
+    if (version) {
+      checked = true;
+      if (options.read_only) {
+        if (*version < kSchemaVersion)
+          return make_error(ErrorCode::unsupported, "skill store " + options.path + " uses schema " +
+                                                        std::to_string(*version) +
+                                                        "; open it read-write once to migrate it to schema " +
+                                                        std::to_string(kSchemaVersion));
+        impl = std::move(*reader);
+      }
+    } else if (options.read_only || version.error().code != ErrorCode::unsupported) {
+      return named(std::move(version).error());
+    }
+    // else: reading needs write access (a hot rollback journal to roll
+    // back): the read-write connection below runs every check first.
   }
+  if (!impl) {
+    auto writer = connect(false);
+    if (!writer) return std::move(writer).error();
+    impl = std::move(*writer);
+    Impl& d = *impl;
+    auto opened = d.guarded([&]() -> Result<void> {
+      // Again under this connection (another process may have changed the
+      // file since); everything before the journal switch only reads.
+      auto version = validate(d, !checked);
+      if (!version) return std::move(version).error();
+      if (!in_memory) {
+        auto st = d.sql("PRAGMA journal_mode=WAL");
+        const std::string mode = st.step() ? st.text(0) : std::string();
+        if (mode != "wal")
+          log(LogLevel::warning, kLogSource, "could not switch " + options.path + " to WAL (journal_mode=" + mode + ")");
+      }
+      d.exec(options.durability == SqliteStoreOptions::Durability::full ? "PRAGMA synchronous=FULL"
+                                                                       : "PRAGMA synchronous=NORMAL");
+      if (*version < kSchemaVersion) {
+        // Forward migrations, one transaction per step; another process may be
+        // migrating at the same moment, so re-read the version under the lock.
+        for (;;) {
+          const bool done = d.transaction(true, [&] {
+            const long long v = d.pragma_int("user_version");
+            if (v >= kSchemaVersion) return true;
+            d.exec(kMigrations[v]);
+            d.exec(("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
+            d.exec(("PRAGMA user_version=" + std::to_string(v + 1)).c_str());
+            log(LogLevel::info, kLogSource, "migrated " + options.path + " to schema " + std::to_string(v + 1));
+            return false;
+          });
+          if (done) break;
+        }
+      }
+      return ok();
+    });
+    if (!opened) return named(std::move(opened).error());
+  }
+  Impl& d = *impl;
+  auto finished = d.guarded([&]() -> Result<void> {
+    d.exec("PRAGMA foreign_keys=ON");
+    d.schema_version = static_cast<int>(d.pragma_int("user_version"));
+    return ok();
+  });
+  if (!finished) return named(std::move(finished).error());
   if (!in_memory) impl->open_ticket = md::remember_open_database(options.path);
   return std::unique_ptr<SqliteSkillStore>(new SqliteSkillStore(std::move(impl)));
 }

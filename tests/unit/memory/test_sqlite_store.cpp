@@ -32,6 +32,17 @@ void write_user_version(const std::string& path, std::uint32_t v) {
   f.write(bytes, 4);
   REQUIRE(f.good());
 }
+std::string file_bytes(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+void set_journal_mode(const std::string& path, const char* mode) {
+  sqlite3* db = nullptr;
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(db, (std::string("PRAGMA journal_mode=") + mode).c_str(), nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(db);
+}
 }  // namespace
 
 TEST_CASE("sqlite store: put/get round-trips a skill with its code and provenance", "[memory][sqlite]") {
@@ -267,6 +278,64 @@ TEST_CASE("sqlite store: a schema-1 file is migrated and keeps its versions and 
     REQUIRE_FALSE(r.ok());
     CHECK(r.error().code == ErrorCode::unsupported);
     CHECK_THAT(r.error().message, Catch::Contains("migrate"));
+  }
+}
+
+TEST_CASE("sqlite store: a file it refuses is left byte for byte as it was", "[memory][sqlite][untouched]") {
+  TempDir dir;
+  const auto path = dir.file("m.db");
+  {
+    auto store = open_ok(path, SqliteStoreOptions{.durability = SqliteStoreOptions::Durability::normal});
+    for (int i = 0; i < 200; ++i)
+      REQUIRE(store->put(make_skill("task/" + std::to_string(i), {"grasp object " + std::to_string(i), "open gripper"}), 1).ok());
+  }
+  const bool wal = GENERATE(true, false);
+  if (!wal) set_journal_mode(path, "DELETE");
+  REQUIRE(file_bytes(path)[18] == (wal ? 2 : 1));  // header bytes 18-19: 2 = WAL, 1 = rollback journal
+  const std::string kind = GENERATE(as<std::string>{}, "damaged", "newer", "foreign");
+  INFO(kind << " file, " << (wal ? "WAL" : "rollback journal"));
+  ErrorCode expected = ErrorCode::corrupt_data;
+  if (kind == "damaged") {
+    // Garbage over the head of every third page after the first: the header
+    // still reads, quick_check does not pass.
+    const auto size = std::filesystem::file_size(path);
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    for (std::uintmax_t page = 2; page * 4096 < size; page += 3) {
+      f.seekp(static_cast<std::streamoff>(page * 4096));
+      for (int i = 0; i < 64; ++i) f.put(static_cast<char>(0xA5 ^ i));
+    }
+    REQUIRE(f.good());
+  } else if (kind == "newer") {
+    write_user_version(path, SqliteSkillStore::kSchemaVersion + 1);
+    expected = ErrorCode::version_mismatch;
+  } else {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(68);  // application_id
+    f.write("ABCD", 4);
+  }
+  const std::string before = file_bytes(path);
+  const bool read_only = GENERATE(false, true);
+  auto r = SqliteSkillStore::open({.path = path, .read_only = read_only});
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().code == expected);
+  CHECK_THAT(r.error().message, Catch::Contains(path));
+  const std::string after = file_bytes(path);
+  CHECK(after.size() == before.size());
+  CHECK(after == before);  // not a byte changed: journal mode (18-19), change counter (24-27), pages
+  CHECK_FALSE(std::filesystem::exists(path + "-journal"));
+}
+
+TEST_CASE("sqlite store: a 0-byte file is no store to read", "[memory][sqlite]") {
+  TempDir dir;
+  const auto path = dir.file("empty.db");
+  { std::ofstream f(path); }
+  for (const SqliteStoreOptions& o : {SqliteStoreOptions{.path = path, .create_if_missing = false},
+                                      SqliteStoreOptions{.path = path, .read_only = true}}) {
+    auto r = SqliteSkillStore::open(o);
+    REQUIRE_FALSE(r.ok());
+    CHECK(r.error().code == ErrorCode::not_found);
+    CHECK_THAT(r.error().message, Catch::Contains(path) && Catch::Contains("0 bytes"));
+    CHECK(std::filesystem::file_size(path) == 0);
   }
 }
 
