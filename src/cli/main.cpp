@@ -189,24 +189,22 @@ Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strat
   return loop::make_strategy_stack(o);
 }
 
-/// Commands that evaluate write trial counters when they can: a database file
-/// the user may not write is still evaluated (opened read-only, counters
-/// unchanged). A PostgreSQL memory is opened for writing.
-bool writable(const StoreLocator& store) {
-  return store.kind != StoreLocator::Kind::sqlite || ::access(store.path.c_str(), W_OK) == 0;
-}
-
 /// The memory `locator` names for `strategy` (a postgresql:// URL without
 /// schema= means the strategy's schema); `must_exist`: a missing SQLite file
-/// is not_found instead of created.
+/// (or a 0-byte one, which SQLite would take for a new database) is
+/// not_found instead of created.
 Result<StoreLocator> memory_of(const std::string& locator, const std::string& strategy, bool must_exist) {
   auto named = loop::study_store_for(locator, {}, strategy, 1);
   if (!named) return std::move(named).error();
   auto parsed = parse_store_locator(*named);
   if (!parsed) return std::move(parsed).error();
-  if (must_exist && parsed->kind == StoreLocator::Kind::sqlite && parsed->path != ":memory:" &&
-      !fs::exists(parsed->path))
-    return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "'");
+  if (must_exist && parsed->kind == StoreLocator::Kind::sqlite && parsed->path != ":memory:") {
+    std::error_code ec;
+    if (!fs::exists(parsed->path, ec))
+      return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "'");
+    if (fs::is_regular_file(parsed->path, ec) && fs::file_size(parsed->path, ec) == 0 && !ec)
+      return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "' (the file is empty, 0 bytes)");
+  }
   return parsed;
 }
 
@@ -609,9 +607,8 @@ int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs)
   if (!chosen) return fail("eval", chosen.error());
   auto memory = memory_of(*chosen, c.strategy, true);
   if (!memory) return fail("eval", memory.error());
-  const bool read_only = !writable(*memory);
-  if (read_only) std::fprintf(stderr, "note: %s is read-only; trial counters are not updated\n", memory->path.c_str());
-  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, read_only);
+  // Evaluation only reads (docs/cli.md): no trial counters, no embedding cache rows.
+  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true);
   if (!stack) return fail("eval", stack.error());
   auto r = evaluate(**stack, tasks_of(defs), c.world, c.run);
   if (!r) return fail("eval", r.error());
@@ -660,7 +657,7 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
   for (const auto& [name, spec] : memories) {
     auto memory = memory_of(spec, name, true);
     if (!memory) return fail("report: " + name, memory.error());
-    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, !writable(*memory));
+    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true);
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
     sr.strategy = name;

@@ -41,6 +41,14 @@ if(TARGET vireskill_mujoco)
             ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/cli)
   set_tests_properties(integration:cli_end_to_end PROPERTIES TIMEOUT 300)
 
+  # Databases the command is not asked to change stay byte for byte as they
+  # were: export onto its own input, damaged files, reads (issue 34).
+  add_test(NAME integration:cli_databases
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_databases.sh $<TARGET_FILE:vireskill_cli>
+            ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/cli_databases)
+  set_tests_properties(integration:cli_databases PROPERTIES TIMEOUT 300)
+  vireskill_requires_postgres(integration:cli_databases)
+
   # LIBERO's BDDL files through the command line: import, list, show, train.
   add_test(NAME integration:cli_libero
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_libero.sh $<TARGET_FILE:vireskill_cli> ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl

@@ -83,7 +83,7 @@ sqlite3 "$work/corrupt.db" "UPDATE skill_versions SET plan_json = CAST(X'7B22FF1
 out="$("$bin" skills --db "$work/corrupt.db" show rlbench/push_button 2>&1)" && fail "a corrupt row was shown"
 grep -q "corrupt_data" <<<"$out" || fail "no corrupt_data in: $out"
 if LC_ALL=C grep -q "$(printf '\033')" <<<"$out"; then fail "raw escape bytes reached the terminal: $out"; fi
-# A database the user may not write is still listed and evaluated (counters untouched).
+# A database the user may not write is still listed and evaluated (evaluation only reads: docs/cli.md).
 cp "$work/run/vireskill.db" "$work/readonly.db"
 chmod a-w "$work/readonly.db"
 as_reader=()
@@ -91,5 +91,4 @@ if [ "$(id -u)" -eq 0 ]; then as_reader=(runuser -u nobody --); chmod -R a+rX "$
 "${as_reader[@]}" "$bin" skills --db "$work/readonly.db" list | grep -q "rlbench/push_button" || fail "read-only list"
 "${as_reader[@]}" "$bin" eval --db "$work/readonly.db" --tasks-dir "$work/tasks" --rounds 1 --iterations 2 --trials 1 \
   --image 64 2>"$work/ro_eval.txt" | grep -q "mean success rate" || fail "read-only eval: $(cat "$work/ro_eval.txt")"
-grep -q "read-only; trial counters are not updated" "$work/ro_eval.txt" || fail "no read-only note"
 echo "cli end to end: ok"
