@@ -542,8 +542,12 @@ void define_core(py::module_& m) {
             f.rgb.assign(bytes.begin(), bytes.end());
             if (t.size() >= 9) {
               const std::string depth = t[5].cast<std::string>(), seg = t[6].cast<std::string>();
-              f.depth_mm.resize(depth.size() / 2);
-              std::memcpy(f.depth_mm.data(), depth.data(), f.depth_mm.size() * 2);
+              if (depth.size() % sizeof(std::uint16_t) != 0)
+                throw py::value_error("frame pickle: the depth buffer has " + std::to_string(depth.size()) +
+                                      " bytes, not a whole number of uint16 pixels");
+              f.depth_mm.resize(depth.size() / sizeof(std::uint16_t));
+              // No depth (a frame without perception): nothing to copy, and an empty vector's data() may be null.
+              if (!depth.empty()) std::memcpy(f.depth_mm.data(), depth.data(), depth.size());
               f.segments.assign(seg.begin(), seg.end());
               f.segment_labels = t[7].cast<std::vector<std::string>>();
               if (!t[8].is_none()) {

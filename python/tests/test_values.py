@@ -63,6 +63,34 @@ def test_frames_are_numpy_views_without_a_copy():
         vireskill.Frame(np.zeros((4, 5, 3), np.float32))
 
 
+def test_frame_pickles_with_and_without_depth_and_refuses_odd_depth_bytes():
+    # Without perception the depth buffer is empty (no memcpy from a null
+    # pointer: UBSan's "null pointer passed as argument" under scripts/test asan).
+    plain = vireskill.Frame(np.full((2, 3, 3), 5, np.uint8), step_index=1)
+    state = plain.__getstate__()
+    assert state[5] == b"" and not plain.has_perception
+    g = pickle.loads(pickle.dumps(plain))
+    assert g.depth_mm is None and np.array_equal(g.rgb, plain.rgb) and not g.has_perception
+
+    f = vireskill.Frame(np.zeros((2, 3, 3), np.uint8))
+    depth = np.arange(6, dtype=np.uint16).reshape(2, 3) * 1000
+    f.set_perception(depth, np.ones((2, 3), np.uint8), ["cup"], vireskill.FrameCamera(np.zeros(3), np.eye(3)))
+    g = pickle.loads(pickle.dumps(f))
+    assert g.has_perception and np.array_equal(g.depth_mm, depth) and g.segment_labels == ["cup"]
+
+    # An odd-sized depth buffer is refused, never cut to a whole pixel count.
+    state = list(f.__getstate__())
+    for extra in (b"\x01", b"\x01\x02\x03"):
+        bad = tuple(state[:5] + [state[5] + extra] + state[6:])
+        h = vireskill.Frame.__new__(vireskill.Frame)
+        with pytest.raises(ValueError, match=r"depth buffer has %d bytes, not a whole number of uint16" % (12 + len(extra))):
+            h.__setstate__(bad)
+    # A whole number of pixels that is not the frame's is refused too.
+    bad = tuple(state[:5] + [state[5] + b"\x00\x00"] + state[6:])
+    with pytest.raises(ValueError, match="do not match"):
+        vireskill.Frame.__new__(vireskill.Frame).__setstate__(bad)
+
+
 def test_views_keep_their_owner_alive():
     import gc
 
