@@ -21,6 +21,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "vireskill/core/json.hpp"
 #include "vireskill/loop/evaluator.hpp"
@@ -429,15 +430,27 @@ int cmd_tasks(const CommandLine& c, bool list) {
     if (d.task.id == c.task_id) {
       std::printf("%s\n", d.source_json.c_str());
       if (c.png.empty()) return 0;
-      sim::MujocoEnvironmentOptions o;
-      o.image_width = o.image_height = c.world.image;
-      auto env = sim::MujocoEnvironment::create(o);
-      if (!env) return fail("tasks show --png", env.error());
-      if (auto r = (*env)->reset(d, c.show_seed); !r) return fail("building " + d.task.id, r.error());
-      auto view = (*env)->render("front", false);
-      if (!view) return fail("tasks show --png", view.error());
+      // The world lives, renders and is destroyed on a thread of its own, as
+      // in train and eval: no GL state stays on the main thread.
+      Result<Frame> view = make_error(ErrorCode::internal, "not rendered");
+      std::string what = "tasks show --png";
+      std::thread([&] {
+        sim::MujocoEnvironmentOptions o;
+        o.image_width = o.image_height = c.world.image;
+        auto env = sim::MujocoEnvironment::create(o);
+        if (!env) return void(view = std::move(env).error());
+        if (auto r = (*env)->reset(d, c.show_seed); !r) {
+          what = "building " + d.task.id;
+          view = std::move(r).error();
+          return;
+        }
+        auto rendered = (*env)->render("front", false);
+        if (!rendered) return void(view = std::move(rendered).error());
+        view = std::move(rendered->color);
+      }).join();
+      if (!view) return fail(what, view.error());
       if (auto g = check_write_destination(c.png); !g) return fail("tasks show --png", g.error());
-      if (auto w = sim::write_png(c.png.string(), view->color); !w) return fail("tasks show --png", w.error());
+      if (auto w = sim::write_png(c.png.string(), *view); !w) return fail("tasks show --png", w.error());
       std::fprintf(stderr, "wrote %s (seed %llu)\n", c.png.string().c_str(), static_cast<unsigned long long>(c.show_seed));
       return 0;
     }
