@@ -95,6 +95,12 @@ CLI::Validator number_in(T lo, T hi) {
       std::is_floating_point_v<T> ? "NUMBER in " + range() : "INT in " + range());
 }
 
+/// A CLI11 check that a path or locator is not empty (`--store ""` is no store).
+CLI::Validator non_empty() {
+  return CLI::Validator([](std::string& text) -> std::string { return text.empty() ? "must not be empty" : ""; },
+                        "NON-EMPTY");
+}
+
 // ---- tasks -----------------------------------------------------------------
 
 struct TaskSelection {
@@ -218,10 +224,17 @@ Result<std::string> db_or_store(const fs::path& db, const std::string& store) {
 
 // ---- progress ----------------------------------------------------------------
 
+/// Text from task files, stored rows or the command line, as it may be shown
+/// on a terminal: control characters, invalid UTF-8 and NUL escaped (`\x1b`),
+/// cut at `max_bytes` — the one printer for such text (error messages use it too).
+std::string shown(std::string_view untrusted, std::size_t max_bytes = 200) { return printable(untrusted, max_bytes); }
+
 class Progress {
  public:
-  Progress(std::string label, int total) : label_(std::move(label)), total_(total), tty_(isatty(2) != 0) {}
-  void tick(const std::string& what, bool success) {
+  Progress(std::string label, int total) : label_(shown(label, 80)), total_(total), tty_(isatty(2) != 0) {}
+  /// `what` names a task (untrusted text): it is shown escaped.
+  void tick(const std::string& what_raw, bool success) {
+    const std::string what = shown(what_raw, 200);
     std::lock_guard lock(mutex_);
     ++done_;
     successes_ += success;
@@ -329,7 +342,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
     training->tick(r.task + " it " + std::to_string(r.iteration) + " " + std::string(to_string(r.action)), r.success);
     // Nothing could run (a dead endpoint, a bad task): say why, a few times.
     if (r.action == loop::IterationAction::error && r.error && errors_shown.fetch_add(1) < 3)
-      std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration,
+      std::fprintf(stderr, "\n  %s iteration %d: %s\n", shown(r.task).c_str(), r.iteration,
                    printable(r.error->describe(), 1000).c_str());
   };
   so.on_snapshot = [&](const std::string&, const TaskId& t, int k, int succ, int n) {
@@ -365,6 +378,16 @@ std::vector<std::string> split_list(const std::vector<std::string>& in) {
       b = e + 1;
     }
   }
+  return out;
+}
+
+/// The --strategy list, each strategy once (two identical columns compare nothing).
+Result<std::vector<std::string>> strategy_list(const std::vector<std::string>& in) {
+  auto out = split_list(in);
+  std::set<std::string> seen;
+  for (const auto& name : out)
+    if (!seen.insert(name).second)
+      return make_error(ErrorCode::invalid_argument, "--strategy: '" + printable(name, 80) + "' is given twice");
   return out;
 }
 
@@ -423,7 +446,9 @@ int cmd_tasks(const CommandLine& c, bool list) {
   auto suite = select_tasks(c.tasks);
   if (!suite) return fail("tasks", suite.error());
   if (list) {
-    for (const auto& d : *suite) std::printf("%-40s %-8s %s\n", d.task.id.c_str(), d.task.group.c_str(), d.task.description.c_str());
+    for (const auto& d : *suite)
+      std::printf("%-40s %-8s %s\n", shown(d.task.id).c_str(), shown(d.task.group, 80).c_str(),
+                  shown(d.task.description, 1000).c_str());
     return 0;
   }
   for (const auto& d : *suite)
@@ -451,7 +476,7 @@ int cmd_tasks(const CommandLine& c, bool list) {
       if (!view) return fail(what, view.error());
       if (auto g = check_write_destination(c.png); !g) return fail("tasks show --png", g.error());
       if (auto w = sim::write_png(c.png.string(), *view); !w) return fail("tasks show --png", w.error());
-      std::fprintf(stderr, "wrote %s (seed %llu)\n", c.png.string().c_str(), static_cast<unsigned long long>(c.show_seed));
+      std::fprintf(stderr, "wrote %s (seed %llu)\n", shown(c.png.string(), 400).c_str(), static_cast<unsigned long long>(c.show_seed));
       return 0;
     }
   return fail("unknown task '" + c.task_id + "' (see `vireskill tasks list`)");
@@ -483,7 +508,8 @@ int cmd_tasks_import(const CommandLine& c) {
   for (const auto& d : defs) ++per_group[d.task.group];
   std::string groups;
   for (const auto& [g, n] : per_group) groups += (groups.empty() ? "" : ", ") + g + " " + std::to_string(n);
-  std::printf("imported %zu tasks (%s) into %s\n", defs.size(), groups.c_str(), c.import_out.string().c_str());
+  std::printf("imported %zu tasks (%s) into %s\n", defs.size(), shown(groups, 2000).c_str(),
+              shown(c.import_out.string(), 400).c_str());
   return 0;
 }
 
@@ -611,7 +637,9 @@ int cmd_demo(CommandLine& c) {
 }
 
 int cmd_train(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
-  StrategiesRun job{split_list(c.strategies), c.out, c.fresh, c.wait, "vireskill train", c.store};
+  auto strategies = strategy_list(c.strategies);
+  if (!strategies) return fail("train", strategies.error());
+  StrategiesRun job{*strategies, c.out, c.fresh, c.wait, "vireskill train", c.store};
   return run_strategies(job, defs, c.world, c.run, c.model_choice());
 }
 
@@ -627,7 +655,7 @@ int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs)
   if (!r) return fail("eval", r.error());
   for (const auto& d : defs) {
     const auto* last = r->find(d.task.id, c.run.rounds * c.run.iterations);
-    std::printf("%-40s %s\n", d.task.id.c_str(),
+    std::printf("%-40s %s\n", shown(d.task.id).c_str(),
                 last && last->has_skill ? (std::to_string(last->successes) + "/" + std::to_string(last->trials)).c_str()
                                         : "no skill");
   }
@@ -664,9 +692,16 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
       memories.emplace_back(spec.substr(0, eq), spec.substr(eq + 1));
       continue;
     }
-    for (const auto& name : split_list(c.strategies)) memories.emplace_back(name, spec);
+    auto strategies = strategy_list(c.strategies);
+    if (!strategies) return fail("report", strategies.error());
+    for (const auto& name : *strategies) memories.emplace_back(name, spec);
   }
   if (memories.empty()) return fail("report: give the memories as --db NAME=PATH or --store [NAME=]LOCATOR");
+  std::set<std::string> names;
+  for (const auto& m : memories)
+    if (!names.insert(m.first).second)
+      return fail("report", make_error(ErrorCode::invalid_argument,
+                                       "the memory name '" + printable(m.first, 80) + "' is given twice"));
   for (const auto& [name, spec] : memories) {
     auto memory = memory_of(spec, name, true);
     if (!memory) return fail("report: " + name, memory.error());
@@ -758,25 +793,25 @@ int main(int argc, char** argv) {
   tr->add_option("--store", c.store,
                  "keep the skill memories in this store instead of <out>/<strategy>.db: postgresql://... (shared "
                  "by many trainers; one schema per strategy unless the URL names one with schema=), or a SQLite "
-                 "file for one strategy");
+                 "file for one strategy")->check(non_empty());
   add_tasks(tr);
   add_run(tr);
   add_models(tr);
   add_wait(tr);
 
   auto* ev = app.add_subcommand("eval", "evaluate the snapshots of one skill database (Algorithm 2)");
-  ev->add_option("--db", c.eval_db, "skill database file");
-  ev->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]");
+  ev->add_option("--db", c.eval_db, "skill database file")->check(non_empty());
+  ev->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]")->check(non_empty());
   ev->add_option("--strategy", c.strategy, "with a postgresql:// URL without schema=: the strategy whose schema to read");
   add_tasks(ev);
   add_run(ev);
   ev->add_flag("!--no-reuse", c.run.reuse, "evaluate identical skill versions again in every snapshot");
 
   auto* rep = app.add_subcommand("report", "evaluate databases and write a comparison report");
-  rep->add_option("--db", c.report_dbs, "NAME=PATH of a strategy's skill database (repeat)");
+  rep->add_option("--db", c.report_dbs, "NAME=PATH of a strategy's skill database (repeat)")->check(non_empty());
   rep->add_option("--store", c.report_stores,
                   "NAME=LOCATOR of a strategy's memory, or a postgresql:// URL holding the --strategy list's "
-                  "memories (repeat)");
+                  "memories (repeat)")->check(non_empty());
   rep->add_option("--strategy,-s", c.strategies, "with a bare --store URL: the strategies to report (comma-separated)")
       ->delimiter(',');
   rep->add_option("--out", c.report_out, "output directory");
@@ -786,8 +821,8 @@ int main(int argc, char** argv) {
 
   auto* skills = app.add_subcommand("skills", "inspect, export and import a skill database");
   skills->require_subcommand(1);
-  skills->add_option("--db", c.skills_db, "skill database file");
-  skills->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]");
+  skills->add_option("--db", c.skills_db, "skill database file")->check(non_empty());
+  skills->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]")->check(non_empty());
   skills->add_option("--strategy", c.strategy,
                      "with a postgresql:// URL without schema=: the strategy whose schema to use (default vireskill)");
   auto* sk_list = skills->add_subcommand("list", "every task's versions");

@@ -132,6 +132,9 @@ void parse_header(const json& doc, TaskSpec& spec) {
   spec.task.id = json_detail::str_field(doc, "id", "$");
   if (spec.task.id.empty()) fail("$.id", "must not be empty");
   spec.task.description = json_detail::str_field(doc, "language", "$");
+  // The instruction is what every planner plans from: an empty one would fail every iteration.
+  if (spec.task.description.find_first_not_of(" \t\r\n") == std::string::npos)
+    fail("$.language", "must not be empty (the task's instruction)");
   const std::string suite = json_detail::str_or(doc, "suite", "$");
   spec.task.suite = suite.empty() ? "builtin" : suite;
   spec.task.group = json_detail::str_or(doc, "group", "$");

@@ -49,6 +49,12 @@ if(TARGET vireskill_mujoco)
   set_tests_properties(integration:cli_databases PROPERTIES TIMEOUT 300)
   vireskill_requires_postgres(integration:cli_databases)
 
+  # Untrusted text printed escaped; empty instructions, `--store ""` and names given twice refused.
+  add_test(NAME integration:cli_untrusted_input
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_untrusted_input.sh $<TARGET_FILE:vireskill_cli>
+            ${PROJECT_SOURCE_DIR}/src/sim/tasks/rlbench/push_button.json ${CMAKE_CURRENT_BINARY_DIR}/cli_untrusted_input)
+  set_tests_properties(integration:cli_untrusted_input PROPERTIES TIMEOUT 300)
+
   # LIBERO's BDDL files through the command line: import, list, show, train.
   add_test(NAME integration:cli_libero
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli_libero.sh $<TARGET_FILE:vireskill_cli> ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl
