@@ -1,6 +1,8 @@
 // JSON forms of the core types (docs/schema.md).
 #include <optional>
+#include <set>
 #include <stdexcept>
+#include <vector>
 
 #include "core/json_internal.hpp"
 
@@ -414,6 +416,69 @@ Result<json> parse(std::string_view text) {
     // e.what() quotes the bytes last read, which may be anything: keep it printable.
     return make_error(ErrorCode::parse_error, "malformed JSON: " + printable(e.what(), 300));
   }
+}
+
+namespace {
+
+// Follows the document's structure (no values kept) and stops at the first
+// key an object already has.
+class DuplicateKeyFinder final : public nlohmann::json_sax<json> {
+ public:
+  std::optional<std::string> found;
+
+  bool null() override { return value(); }
+  bool boolean(bool) override { return value(); }
+  bool number_integer(number_integer_t) override { return value(); }
+  bool number_unsigned(number_unsigned_t) override { return value(); }
+  bool number_float(number_float_t, const string_t&) override { return value(); }
+  bool string(string_t&) override { return value(); }
+  bool binary(binary_t&) override { return value(); }
+  bool start_object(std::size_t) override { return value(), frames_.push_back({true}), true; }
+  bool key(string_t& k) override {
+    Frame& f = frames_.back();
+    if (!f.keys.insert(k).second) {
+      found = member_path(path(frames_.size() - 1), k);
+      return false;
+    }
+    f.key = k;
+    return true;
+  }
+  bool end_object() override { return frames_.pop_back(), true; }
+  bool start_array(std::size_t) override { return value(), frames_.push_back({false}), true; }
+  bool end_array() override { return frames_.pop_back(), true; }
+  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
+
+ private:
+  struct Frame {
+    bool object = false;
+    std::set<std::string> keys{};
+    std::string key{};
+    std::size_t next = 0;  // arrays: the index of the next element
+  };
+  bool value() {
+    if (!frames_.empty() && !frames_.back().object) ++frames_.back().next;
+    return true;
+  }
+  /// The path of the value the first `depth` frames lead to.
+  std::string path(std::size_t depth) const {
+    std::string p = "$";
+    for (std::size_t i = 0; i < depth; ++i)
+      p = frames_[i].object ? member_path(p, frames_[i].key) : element_path(p, frames_[i].next - 1);
+    return p;
+  }
+  std::vector<Frame> frames_;
+};
+
+}  // namespace
+
+std::optional<std::string> duplicate_key(std::string_view text) {
+  DuplicateKeyFinder finder;
+  try {
+    json::sax_parse(text.begin(), text.end(), &finder);
+  } catch (const json::exception&) {  // not JSON: the real parse reports it
+    return std::nullopt;
+  }
+  return finder.found;
 }
 
 }  // namespace vireskill::json_detail

@@ -11,6 +11,7 @@
 // not C++ API.
 
 #include <cstdio>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <stdexcept>
@@ -42,6 +43,10 @@ VIRESKILL_EXPORT Result<Rollout> rollout_from_value(const json& j);
 
 /// Parses text into a json value; parse_error with the byte offset on failure.
 VIRESKILL_EXPORT Result<json> parse(std::string_view text);
+/// The path of the first key that appears twice in one object of `text`
+/// ("$.objects[0].mass"; nlohmann-json would keep the last silently), or
+/// nullopt: none, or `text` is not JSON (parse() says why).
+VIRESKILL_EXPORT std::optional<std::string> duplicate_key(std::string_view text);
 
 // Geometry forms (docs/schema.md); the readers throw ReadError naming `path`.
 VIRESKILL_EXPORT Eigen::Vector3d vec3(const json& j, const std::string& path);
@@ -73,6 +78,21 @@ inline std::string element_path(const std::string& path, std::size_t i) { return
 inline const json& object(const json& j, const std::string& path) {
   if (!j.is_object()) fail(path, "expected an object");
   return j;
+}
+/// Fails at `<path>.<key>` for a member of the object `o` whose key is not in
+/// `known` (a misspelt "weight" for "mass" must not pass silently). A
+/// "$comment" member is allowed in every object.
+inline void only_keys(const json& o, const std::string& path, std::initializer_list<std::string_view> known) {
+  if (!o.is_object()) return;
+  for (auto it = o.begin(); it != o.end(); ++it) {
+    if (it.key() == "$comment") continue;
+    bool found = false;
+    for (const auto k : known) found = found || k == it.key();
+    if (found) continue;
+    std::string list;
+    for (const auto k : known) list += (list.empty() ? "" : ", ") + std::string(k);
+    fail(member_path(path, it.key()), "unknown key (known here: " + list + ")");
+  }
 }
 inline const json& field(const json& j, const char* key, const std::string& path) {
   object(j, path);

@@ -129,6 +129,9 @@ std::optional<std::pair<double, double>> joint_range(const std::vector<ItemSpec>
 
 /// Task-level fields: id, language, suite, group, libero_source.
 void parse_header(const json& doc, TaskSpec& spec) {
+  json_detail::only_keys(doc, "$",
+                         {"id", "language", "suite", "group", "libero_source", "semantics", "table", "fixtures",
+                          "objects", "regions", "init", "init_joints", "goal"});
   spec.task.id = json_detail::str_field(doc, "id", "$");
   if (spec.task.id.empty()) fail("$.id", "must not be empty");
   spec.task.description = json_detail::str_field(doc, "language", "$");
@@ -144,6 +147,7 @@ void parse_header(const json& doc, TaskSpec& spec) {
   spec.libero_semantics = semantics == "libero";
   if (const json* t = optional_field(doc, "table")) {
     json_detail::object(*t, "$.table");
+    json_detail::only_keys(*t, "$.table", {"half_extents", "zone_z", "rgba"});
     if (const json* h = optional_field(*t, "half_extents")) {
       if (!h->is_array() || h->size() != 2) fail("$.table.half_extents", "must be [half_x, half_y] in metres");
       for (std::size_t i = 0; i < 2; ++i)
@@ -163,6 +167,7 @@ void parse_header(const json& doc, TaskSpec& spec) {
 ItemSpec parse_asset_item(const json& o, const std::string& path, ItemSpec item, bool fixture_section) {
   item.kind = Kind::asset;
   item.fixture = fixture_section;
+  json_detail::only_keys(o, path, {"name", "kind", "asset", "libero_name", "parts", "colour"});
   auto registry = LiberoRegistry::shared();
   if (!registry) fail(path, registry.error().message);
   item.registry = *registry;
@@ -210,6 +215,12 @@ ItemSpec parse_item(const json& o, const std::string& path, bool fixture_section
   if (info == std::end(kKinds)) fail(member_path(path, "kind"), "unknown kind '" + kind_name + "' for '" + item.name + "'");
   item.kind = info->kind;
   item.fixture = is_fixture(item.kind);
+  if (item.kind == Kind::cabinet)
+    json_detail::only_keys(o, path, {"name", "kind", "colour", "size", "mass", "friction", "drawers"});
+  else if (item.kind == Kind::lamp)
+    json_detail::only_keys(o, path, {"name", "kind", "colour", "size", "mass", "friction", "on"});
+  else
+    json_detail::only_keys(o, path, {"name", "kind", "colour", "size", "mass", "friction"});
   if (fixture_section != is_fixture(item.kind))
     fail(path, "'" + item.name + "': kind " + kind_name + " belongs in '" + (is_fixture(item.kind) ? "fixtures" : "objects") + "'");
   item.colour = json_detail::str_or(o, "colour", path, item.kind == Kind::cabinet ? "wood" : "grey");
@@ -220,6 +231,7 @@ ItemSpec parse_item(const json& o, const std::string& path, bool fixture_section
   if (const json* s = optional_field(o, "size")) {
     const std::string sp = member_path(path, "size");
     if (s->is_object()) {
+      json_detail::only_keys(*s, sp, {"min", "max"});
       item.size_min = size_array(json_detail::field(*s, "min", sp), member_path(sp, "min"));
       item.size_max = size_array(json_detail::field(*s, "max", sp), member_path(sp, "max"));
     } else {
@@ -285,6 +297,7 @@ void parse_regions(const json& doc, TaskSpec& spec, const std::set<std::string>&
     r.name = it.key();
     const std::string path = member_path("$.regions", r.name);
     const json& v = json_detail::object(it.value(), path);
+    json_detail::only_keys(v, path, {"target", "site", "ranges", "yaw"});
     r.target = json_detail::str_or(v, "target", path, "table");
     if (!names.count(r.target)) fail(member_path(path, "target"), "region '" + r.name + "' targets unknown '" + r.target + "'");
     r.site = json_detail::str_or(v, "site", path);
@@ -402,6 +415,8 @@ bool is_fixture(Kind kind) { return kind == Kind::cabinet || kind == Kind::butto
 Result<TaskSpec> parse_task_spec(std::string_view json_text) {
   const json doc = json::parse(json_text.begin(), json_text.end(), nullptr, /*allow_exceptions=*/false);
   if (doc.is_discarded()) return make_error(ErrorCode::parse_error, "task: malformed JSON");
+  // nlohmann-json keeps the last of two equal keys: a task file says one thing once.
+  if (auto dup = json_detail::duplicate_key(json_text)) return make_error(ErrorCode::parse_error, "task: " + *dup + ": duplicate key");
   return json_detail::read([&]() -> Result<TaskSpec> { return parse_document(doc); }, "task");
 }
 

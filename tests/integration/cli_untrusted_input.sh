@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Untrusted text is printed escaped, and input that cannot mean anything is
 # refused (issue 34): task ids and instructions with control characters in
-# `tasks list`, progress lines and results; an empty instruction; `--store ""`;
+# `tasks list`, progress lines and results; an empty instruction, unknown and
+# duplicate keys in task files; `--store ""`;
 # a strategy or report name given twice.
 #   cli_untrusted_input.sh VIRESKILL_BINARY TASK_JSON WORK_DIR
 set -euo pipefail
@@ -28,6 +29,14 @@ json.dump(hostile, open(sys.argv[2] + "/tasks/evil.json", "w"))
 empty = dict(task)
 empty["language"] = "  "
 json.dump(empty, open(sys.argv[2] + "/empty_instruction/empty.json", "w"))
+import os
+os.makedirs(sys.argv[2] + "/misspelt"); os.makedirs(sys.argv[2] + "/twice")
+misspelt = json.loads(json.dumps(task))
+section = "objects" if task.get("objects") else "fixtures"
+misspelt[section][0]["weight"] = 0.2
+json.dump(misspelt, open(sys.argv[2] + "/misspelt/misspelt.json", "w"))
+text = json.dumps(task)
+open(sys.argv[2] + "/twice/twice.json", "w").write(text.replace('"id":', '"group": "again", "id":', 1) if '"group"' in text else text.replace('"id":', '"id": "x/twice", "id":', 1))
 PY
 
 # tasks list: escaped, whole (a NUL no longer cuts the line).
@@ -49,6 +58,8 @@ raw_bytes "$work/eval_progress.txt" && fail "eval progress holds raw control byt
 
 # Input that cannot mean anything.
 expect_error '$.language: must not be empty' "$bin" tasks list --tasks-dir "$work/empty_instruction"
+expect_error '[0].weight: unknown key (known here: name, kind, colour, size, mass, friction' "$bin" tasks list --tasks-dir "$work/misspelt"
+expect_error ': duplicate key' "$bin" tasks list --tasks-dir "$work/twice"
 expect_error "--store: must not be empty" "$bin" train --tasks-dir "$work/tasks" --store "" --out "$work/x"
 expect_error "--store: must not be empty" "$bin" eval --store "" --tasks-dir "$work/tasks"
 expect_error "--db: must not be empty" "$bin" skills --db "" list

@@ -28,7 +28,7 @@ const char* kBlocksTask = R"({
     {"name": "blue block", "kind": "block", "colour": "blue"},
     {"name": "basket", "kind": "basket", "colour": "brown"}
   ],
-  "regions_note": "ignored keys are allowed",
+  "$comment": "a comment is allowed in every object",
   "init": [["On", "red block", "a_region"], ["On", "blue block", "b_region"], ["On", "basket", "c_region"],
            ["On", "cabinet", "cab_region"]],
   "goal": ["And", ["On", "red block", "blue block"], ["Not", ["Open", "top drawer"]]]
@@ -93,13 +93,23 @@ TEST_CASE("task format: every malformed document is a parse_error naming the pro
   expect_error(replaced("[[0.0, 0.0, 0.0, 0.0]]", "[[-1e308, 0.0, 1e308, 0.0]]"),
                "$.regions.b_region.ranges[0][0]: must lie in [-2, 2] metres, got -1e+308");
   expect_error(replaced("[[0.2, -0.3, 0.4, 0.3]]", "[[0.2, -0.3, 2.5, 0.3]]"), "[-2, 2] metres");
-  expect_error(replaced("\"regions_note\"", "\"init_joints\": {\"top drawer\": 5.0},\n  \"regions_note\""),
+  expect_error(replaced("\"$comment\"", "\"init_joints\": {\"top drawer\": 5.0},\n  \"$comment\""),
                "init_joints: 'top drawer' must lie in [0, ");
-  expect_error(replaced("\"regions_note\"", "\"init_joints\": {\"red block\": 0.0},\n  \"regions_note\""),
+  expect_error(replaced("\"$comment\"", "\"init_joints\": {\"red block\": 0.0},\n  \"$comment\""),
                "'red block' is not a drawer, button or lamp switch");
-  expect_error(replaced("\"regions_note\"", "\"init_joints\": {\"top drawer\": -0.01},\n  \"regions_note\""),
+  expect_error(replaced("\"$comment\"", "\"init_joints\": {\"top drawer\": -0.01},\n  \"$comment\""),
                "must lie in");
-  CHECK(parse_task(replaced("\"regions_note\"", "\"init_joints\": {\"top drawer\": 0.1},\n  \"regions_note\"")).ok());
+  CHECK(parse_task(replaced("\"$comment\"", "\"init_joints\": {\"top drawer\": 0.1},\n  \"$comment\"")).ok());
+  // Unknown keys (a misspelling would otherwise pass silently) and keys given twice, by path.
+  expect_error(replaced("\"kind\": \"block\", \"colour\": \"red\"", "\"kind\": \"block\", \"colour\": \"red\", \"weight\": 0.1"),
+               "$.objects[0].weight: unknown key (known here: name, kind, colour, size, mass, friction)");
+  expect_error(replaced("\"$comment\"", "\"langauge\": \"stack\",\n  \"$comment\""), "$.langauge: unknown key");
+  expect_error(replaced("{\"ranges\": [[0.0, 0.0, 0.0, 0.0]]}", "{\"ranges\": [[0.0, 0.0, 0.0, 0.0]], \"yaww\": [0, 1]}"),
+               "$.regions.b_region.yaww: unknown key");
+  expect_error(replaced("\"colour\": \"blue\"", "\"colour\": \"blue\", \"colour\": \"red\""),
+               "task: $.objects[1].colour: duplicate key");
+  expect_error(replaced("\"$comment\"", "\"id\": \"test/again\",\n  \"$comment\""), "task: $.id: duplicate key");
+  expect_error(replaced("\"language\": \"stack the blocks\"", "\"language\": \" \""), "$.language: must not be empty");
 }
 
 TEST_CASE("MuJoCo errors: a host's own handler survives; ours are typed values", "[sim][errors]") {
