@@ -7,9 +7,12 @@
 // * The schema version lives in `PRAGMA user_version` and the file is marked
 //   with `PRAGMA application_id` = 0x56534B4D ("VSKM"). Older schemas are
 //   migrated forward on open (each step in its own transaction); a file
-//   written by a newer schema is refused with version_mismatch and left
-//   untouched; a file that is not a vireskill store, or is damaged, is
-//   refused with corrupt_data.
+//   written by a newer schema is refused with version_mismatch; a file that
+//   is not a vireskill store, or is damaged, is refused with corrupt_data.
+//   An existing file is opened read-only and checked first (header,
+//   application id, schema, quick_check): a refused file is left byte for
+//   byte as it was; only then is a read-write store reopened for writing,
+//   switched to WAL and migrated.
 // * Several processes may open the same file: writers take the write lock
 //   up front (BEGIN IMMEDIATE) and wait up to busy_timeout_ms for it;
 //   SQLITE_BUSY only surfaces (as io_error) after that time.
@@ -40,7 +43,9 @@ namespace vireskill {
 
 struct SqliteStoreOptions {
   std::string path{};               ///< file path; ":memory:" for a private in-memory store
-  bool create_if_missing = true;    ///< false: not_found when the file does not exist
+  /// false: not_found when the file does not exist or is empty (0 bytes; a
+  /// read-only open treats it so too); true: a read-write open makes it a new store.
+  bool create_if_missing = true;
   bool read_only = false;           ///< open read-only (writes fail with unsupported)
   int busy_timeout_ms = 10000;      ///< how long a write waits for another process's lock
   /// full: fsync every commit (survives power loss). normal: survives a
@@ -57,8 +62,8 @@ class VIRESKILL_EXPORT SqliteSkillStore final : public SkillMemory {
   static constexpr int kSchemaVersion = 2;
 
   /// Opens or creates the store. invalid_argument for an empty path or a
-  /// non-positive busy timeout; not_found when the file is missing and
-  /// create_if_missing is false; version_mismatch for a newer schema;
+  /// non-positive busy timeout; not_found when the file is missing or empty
+  /// and create_if_missing is false (or read_only); version_mismatch for a newer schema;
   /// corrupt_data for a damaged file or one that is not a vireskill store;
   /// io_error when SQLite cannot open or lock it.
   static Result<std::unique_ptr<SqliteSkillStore>> open(const SqliteStoreOptions& options);
