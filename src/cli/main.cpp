@@ -21,6 +21,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "vireskill/core/json.hpp"
 #include "vireskill/loop/evaluator.hpp"
@@ -92,6 +93,12 @@ CLI::Validator number_in(T lo, T hi) {
         return {};
       },
       std::is_floating_point_v<T> ? "NUMBER in " + range() : "INT in " + range());
+}
+
+/// A CLI11 check that a path or locator is not empty (`--store ""` is no store).
+CLI::Validator non_empty() {
+  return CLI::Validator([](std::string& text) -> std::string { return text.empty() ? "must not be empty" : ""; },
+                        "NON-EMPTY");
 }
 
 // ---- tasks -----------------------------------------------------------------
@@ -189,24 +196,22 @@ Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strat
   return loop::make_strategy_stack(o);
 }
 
-/// Commands that evaluate write trial counters when they can: a database file
-/// the user may not write is still evaluated (opened read-only, counters
-/// unchanged). A PostgreSQL memory is opened for writing.
-bool writable(const StoreLocator& store) {
-  return store.kind != StoreLocator::Kind::sqlite || ::access(store.path.c_str(), W_OK) == 0;
-}
-
 /// The memory `locator` names for `strategy` (a postgresql:// URL without
 /// schema= means the strategy's schema); `must_exist`: a missing SQLite file
-/// is not_found instead of created.
+/// (or a 0-byte one, which SQLite would take for a new database) is
+/// not_found instead of created.
 Result<StoreLocator> memory_of(const std::string& locator, const std::string& strategy, bool must_exist) {
   auto named = loop::study_store_for(locator, {}, strategy, 1);
   if (!named) return std::move(named).error();
   auto parsed = parse_store_locator(*named);
   if (!parsed) return std::move(parsed).error();
-  if (must_exist && parsed->kind == StoreLocator::Kind::sqlite && parsed->path != ":memory:" &&
-      !fs::exists(parsed->path))
-    return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "'");
+  if (must_exist && parsed->kind == StoreLocator::Kind::sqlite && parsed->path != ":memory:") {
+    std::error_code ec;
+    if (!fs::exists(parsed->path, ec))
+      return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "'");
+    if (fs::is_regular_file(parsed->path, ec) && fs::file_size(parsed->path, ec) == 0 && !ec)
+      return make_error(ErrorCode::not_found, "no skill database at '" + parsed->path + "' (the file is empty, 0 bytes)");
+  }
   return parsed;
 }
 
@@ -219,10 +224,17 @@ Result<std::string> db_or_store(const fs::path& db, const std::string& store) {
 
 // ---- progress ----------------------------------------------------------------
 
+/// Text from task files, stored rows or the command line, as it may be shown
+/// on a terminal: control characters, invalid UTF-8 and NUL escaped (`\x1b`),
+/// cut at `max_bytes` — the one printer for such text (error messages use it too).
+std::string shown(std::string_view untrusted, std::size_t max_bytes = 200) { return printable(untrusted, max_bytes); }
+
 class Progress {
  public:
-  Progress(std::string label, int total) : label_(std::move(label)), total_(total), tty_(isatty(2) != 0) {}
-  void tick(const std::string& what, bool success) {
+  Progress(std::string label, int total) : label_(shown(label, 80)), total_(total), tty_(isatty(2) != 0) {}
+  /// `what` names a task (untrusted text): it is shown escaped.
+  void tick(const std::string& what_raw, bool success) {
+    const std::string what = shown(what_raw, 200);
     std::lock_guard lock(mutex_);
     ++done_;
     successes_ += success;
@@ -331,7 +343,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
     training->tick(r.task + " it " + std::to_string(r.iteration) + " " + std::string(to_string(r.action)), r.success);
     // Nothing could run (a dead endpoint, a bad task): say why, a few times.
     if (r.action == loop::IterationAction::error && r.error && errors_shown.fetch_add(1) < 3)
-      std::fprintf(stderr, "\n  %s iteration %d: %s\n", r.task.c_str(), r.iteration,
+      std::fprintf(stderr, "\n  %s iteration %d: %s\n", shown(r.task).c_str(), r.iteration,
                    printable(r.error->describe(), 1000).c_str());
   };
   so.on_snapshot = [&](const std::string&, const TaskId& t, int k, int succ, int n) {
@@ -369,6 +381,16 @@ std::vector<std::string> split_list(const std::vector<std::string>& in) {
       b = e + 1;
     }
   }
+  return out;
+}
+
+/// The --strategy list, each strategy once (two identical columns compare nothing).
+Result<std::vector<std::string>> strategy_list(const std::vector<std::string>& in) {
+  auto out = split_list(in);
+  std::set<std::string> seen;
+  for (const auto& name : out)
+    if (!seen.insert(name).second)
+      return make_error(ErrorCode::invalid_argument, "--strategy: '" + printable(name, 80) + "' is given twice");
   return out;
 }
 
@@ -427,22 +449,37 @@ int cmd_tasks(const CommandLine& c, bool list) {
   auto suite = select_tasks(c.tasks);
   if (!suite) return fail("tasks", suite.error());
   if (list) {
-    for (const auto& d : *suite) std::printf("%-40s %-8s %s\n", d.task.id.c_str(), d.task.group.c_str(), d.task.description.c_str());
+    for (const auto& d : *suite)
+      std::printf("%-40s %-8s %s\n", shown(d.task.id).c_str(), shown(d.task.group, 80).c_str(),
+                  shown(d.task.description, 1000).c_str());
     return 0;
   }
   for (const auto& d : *suite)
     if (d.task.id == c.task_id) {
       std::printf("%s\n", d.source_json.c_str());
       if (c.png.empty()) return 0;
-      sim::MujocoEnvironmentOptions o;
-      o.image_width = o.image_height = c.world.image;
-      auto env = sim::MujocoEnvironment::create(o);
-      if (!env) return fail("tasks show --png", env.error());
-      if (auto r = (*env)->reset(d, c.show_seed); !r) return fail("building " + d.task.id, r.error());
-      auto view = (*env)->render("front", false);
-      if (!view) return fail("tasks show --png", view.error());
-      if (auto w = sim::write_png(c.png.string(), view->color); !w) return fail("tasks show --png", w.error());
-      std::fprintf(stderr, "wrote %s (seed %llu)\n", c.png.string().c_str(), static_cast<unsigned long long>(c.show_seed));
+      // The world lives, renders and is destroyed on a thread of its own, as
+      // in train and eval: no GL state stays on the main thread.
+      Result<Frame> view = make_error(ErrorCode::internal, "not rendered");
+      std::string what = "tasks show --png";
+      std::thread([&] {
+        sim::MujocoEnvironmentOptions o;
+        o.image_width = o.image_height = c.world.image;
+        auto env = sim::MujocoEnvironment::create(o);
+        if (!env) return void(view = std::move(env).error());
+        if (auto r = (*env)->reset(d, c.show_seed); !r) {
+          what = "building " + d.task.id;
+          view = std::move(r).error();
+          return;
+        }
+        auto rendered = (*env)->render("front", false);
+        if (!rendered) return void(view = std::move(rendered).error());
+        view = std::move(rendered->color);
+      }).join();
+      if (!view) return fail(what, view.error());
+      if (auto g = check_write_destination(c.png); !g) return fail("tasks show --png", g.error());
+      if (auto w = sim::write_png(c.png.string(), *view); !w) return fail("tasks show --png", w.error());
+      std::fprintf(stderr, "wrote %s (seed %llu)\n", shown(c.png.string(), 400).c_str(), static_cast<unsigned long long>(c.show_seed));
       return 0;
     }
   return fail("unknown task '" + c.task_id + "' (see `vireskill tasks list`)");
@@ -474,7 +511,8 @@ int cmd_tasks_import(const CommandLine& c) {
   for (const auto& d : defs) ++per_group[d.task.group];
   std::string groups;
   for (const auto& [g, n] : per_group) groups += (groups.empty() ? "" : ", ") + g + " " + std::to_string(n);
-  std::printf("imported %zu tasks (%s) into %s\n", defs.size(), groups.c_str(), c.import_out.string().c_str());
+  std::printf("imported %zu tasks (%s) into %s\n", defs.size(), shown(groups, 2000).c_str(),
+              shown(c.import_out.string(), 400).c_str());
   return 0;
 }
 
@@ -489,8 +527,17 @@ int cmd_skills_copy(const CommandLine& c) {
   if (!from) return fail("skills copy: opening " + c.copy_from, from.error());
   auto to_locator = memory_of(c.copy_to, c.strategy, false);
   if (!to_locator) return fail("skills copy: TO", to_locator.error());
+  // Copying a memory onto itself would replay every trial twice: a SQLite TO
+  // that is FROM's file (by inode, whatever its spelling), or a PostgreSQL TO
+  // on the same server, database and schema, is refused before any write.
+  if (to_locator->kind == StoreLocator::Kind::sqlite)
+    if (auto g = check_write_destination(to_locator->path); !g) return fail("skills copy: TO", g.error());
   auto to = open_skill_memory(to_string(*to_locator));
   if (!to) return fail("skills copy: opening " + c.copy_to, to.error());
+  if (to_locator->kind == StoreLocator::Kind::postgresql && (*to)->location() == (*from)->location())
+    return fail("skills copy: TO", make_error(ErrorCode::invalid_argument,
+                                              "'" + c.copy_to + "' is the memory FROM names ('" + c.copy_from + "', " +
+                                                  (*from)->location() + "); copy into another one"));
   std::stringstream lines;
   ExportOptions eo;
   eo.scope = c.copy_latest ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
@@ -542,6 +589,8 @@ int cmd_skills(const CommandLine& c, SkillsAction action) {
       std::ofstream file;
       std::ostream* os = &std::cout;
       if (c.export_file != "-") {
+        // Never truncate the database being read (or any other one open here), however its path is spelled.
+        if (auto g = check_write_destination(c.export_file); !g) return fail("skills export", g.error());
         file.open(c.export_file);
         if (!file) return fail("cannot write '" + c.export_file.string() + "'");
         os = &file;
@@ -591,7 +640,9 @@ int cmd_demo(CommandLine& c) {
 }
 
 int cmd_train(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
-  StrategiesRun job{split_list(c.strategies), c.out, c.fresh, c.wait, "vireskill train", c.store};
+  auto strategies = strategy_list(c.strategies);
+  if (!strategies) return fail("train", strategies.error());
+  StrategiesRun job{*strategies, c.out, c.fresh, c.wait, "vireskill train", c.store};
   return run_strategies(job, defs, c.world, c.run, c.model_choice());
 }
 
@@ -600,15 +651,14 @@ int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs)
   if (!chosen) return fail("eval", chosen.error());
   auto memory = memory_of(*chosen, c.strategy, true);
   if (!memory) return fail("eval", memory.error());
-  const bool read_only = !writable(*memory);
-  if (read_only) std::fprintf(stderr, "note: %s is read-only; trial counters are not updated\n", memory->path.c_str());
-  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, read_only);
+  // Evaluation only reads (docs/cli.md): no trial counters, no embedding cache rows.
+  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true);
   if (!stack) return fail("eval", stack.error());
   auto r = evaluate(**stack, tasks_of(defs), c.world, c.run);
   if (!r) return fail("eval", r.error());
   for (const auto& d : defs) {
     const auto* last = r->find(d.task.id, c.run.rounds * c.run.iterations);
-    std::printf("%-40s %s\n", d.task.id.c_str(),
+    std::printf("%-40s %s\n", shown(d.task.id).c_str(),
                 last && last->has_skill ? (std::to_string(last->successes) + "/" + std::to_string(last->trials)).c_str()
                                         : "no skill");
   }
@@ -646,13 +696,20 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
       memories.emplace_back(spec.substr(0, eq), spec.substr(eq + 1));
       continue;
     }
-    for (const auto& name : split_list(c.strategies)) memories.emplace_back(name, spec);
+    auto strategies = strategy_list(c.strategies);
+    if (!strategies) return fail("report", strategies.error());
+    for (const auto& name : *strategies) memories.emplace_back(name, spec);
   }
   if (memories.empty()) return fail("report: give the memories as --db NAME=PATH or --store [NAME=]LOCATOR");
+  std::set<std::string> names;
+  for (const auto& m : memories)
+    if (!names.insert(m.first).second)
+      return fail("report", make_error(ErrorCode::invalid_argument,
+                                       "the memory name '" + printable(m.first, 80) + "' is given twice"));
   for (const auto& [name, spec] : memories) {
     auto memory = memory_of(spec, name, true);
     if (!memory) return fail("report: " + name, memory.error());
-    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, !writable(*memory));
+    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true);
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
     sr.strategy = name;
@@ -740,25 +797,25 @@ int main(int argc, char** argv) {
   tr->add_option("--store", c.store,
                  "keep the skill memories in this store instead of <out>/<strategy>.db: postgresql://... (shared "
                  "by many trainers; one schema per strategy unless the URL names one with schema=), or a SQLite "
-                 "file for one strategy");
+                 "file for one strategy")->check(non_empty());
   add_tasks(tr);
   add_run(tr);
   add_models(tr);
   add_wait(tr);
 
   auto* ev = app.add_subcommand("eval", "evaluate the snapshots of one skill database (Algorithm 2)");
-  ev->add_option("--db", c.eval_db, "skill database file");
-  ev->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]");
+  ev->add_option("--db", c.eval_db, "skill database file")->check(non_empty());
+  ev->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]")->check(non_empty());
   ev->add_option("--strategy", c.strategy, "with a postgresql:// URL without schema=: the strategy whose schema to read");
   add_tasks(ev);
   add_run(ev);
   ev->add_flag("!--no-reuse", c.run.reuse, "evaluate identical skill versions again in every snapshot");
 
   auto* rep = app.add_subcommand("report", "evaluate databases and write a comparison report");
-  rep->add_option("--db", c.report_dbs, "NAME=PATH of a strategy's skill database (repeat)");
+  rep->add_option("--db", c.report_dbs, "NAME=PATH of a strategy's skill database (repeat)")->check(non_empty());
   rep->add_option("--store", c.report_stores,
                   "NAME=LOCATOR of a strategy's memory, or a postgresql:// URL holding the --strategy list's "
-                  "memories (repeat)");
+                  "memories (repeat)")->check(non_empty());
   rep->add_option("--strategy,-s", c.strategies, "with a bare --store URL: the strategies to report (comma-separated)")
       ->delimiter(',');
   rep->add_option("--out", c.report_out, "output directory");
@@ -768,8 +825,8 @@ int main(int argc, char** argv) {
 
   auto* skills = app.add_subcommand("skills", "inspect, export and import a skill database");
   skills->require_subcommand(1);
-  skills->add_option("--db", c.skills_db, "skill database file");
-  skills->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]");
+  skills->add_option("--db", c.skills_db, "skill database file")->check(non_empty());
+  skills->add_option("--store", c.store, "or a store locator: a SQLite path or postgresql://...[?schema=NAME]")->check(non_empty());
   skills->add_option("--strategy", c.strategy,
                      "with a postgresql:// URL without schema=: the strategy whose schema to use (default vireskill)");
   auto* sk_list = skills->add_subcommand("list", "every task's versions");
