@@ -275,8 +275,10 @@ struct RunOptions {
   bool reuse = true;
 };
 
+/// `label` names the memory in the progress lines (its name or locator; the
+/// stack itself is only a vehicle for the executor and store).
 Result<loop::EvaluationResult> evaluate(loop::StrategyStack& s, const std::vector<Task>& tasks, const WorldOptions& w,
-                                        const RunOptions& o) {
+                                        const RunOptions& o, const std::string& label) {
   loop::LoopComponents parts{s.planner.get(), s.executor.get(), s.store.get(), environment_factory(w)};
   loop::EvaluatorOptions eo;
   eo.snapshots = o.rounds * o.iterations;
@@ -284,7 +286,7 @@ Result<loop::EvaluationResult> evaluate(loop::StrategyStack& s, const std::vecto
   eo.seed = o.seed;
   eo.jobs = o.jobs;
   eo.reuse_identical_versions = o.reuse;
-  Progress progress("eval  " + s.strategy.name, static_cast<int>(tasks.size()) * eo.snapshots);
+  Progress progress("eval  " + label, static_cast<int>(tasks.size()) * eo.snapshots);
   eo.on_snapshot = [&](const TaskId& t, int k, int succ, int n) {
     progress.tick(t + " snapshot " + std::to_string(k) + " " + std::to_string(succ) + "/" + std::to_string(n), succ > 0);
   };
@@ -303,6 +305,19 @@ struct StrategiesRun {
 
 /// Trains and evaluates each strategy into `out/<strategy>.db` (loop::run_study),
 /// writes the report and prints the table: the body of `demo` and `train`.
+/// The one place the exit status of a run that ran is decided (docs/cli.md
+/// "Exit status"): 0 when it did what was asked, kRanWithErrors when some
+/// iterations or evaluations failed for reasons other than the task itself,
+/// with the counts as the last line.
+constexpr int kRanWithErrors = 3;
+int exit_status(const loop::RunErrors& e) {
+  if (e.total() == 0) return 0;
+  std::printf("completed with %d errors: %d iterations could not run, %d failures not diagnosed, %d evaluation "
+              "trials could not run\n",
+              e.total(), e.iterations, e.not_diagnosed, e.evaluation_trials);
+  return kRanWithErrors;
+}
+
 int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefinition>& defs, const WorldOptions& w,
                    const RunOptions& o, const ModelChoice& models) {
   const auto t0 = Clock::now();
@@ -366,7 +381,7 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   }
   std::printf("\nReport: %s\nTotal time: %.1f s\n", (job.out / "report.html").string().c_str(),
               std::chrono::duration<double>(Clock::now() - t0).count());
-  return 0;
+  return exit_status(loop::run_errors(*report));
 }
 
 std::vector<std::string> split_list(const std::vector<std::string>& in) {
@@ -654,7 +669,7 @@ int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs)
   // Evaluation only reads (docs/cli.md): no trial counters, no embedding cache rows.
   auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true);
   if (!stack) return fail("eval", stack.error());
-  auto r = evaluate(**stack, tasks_of(defs), c.world, c.run);
+  auto r = evaluate(**stack, tasks_of(defs), c.world, c.run, shown(*chosen));
   if (!r) return fail("eval", r.error());
   for (const auto& d : defs) {
     const auto* last = r->find(d.task.id, c.run.rounds * c.run.iterations);
@@ -666,7 +681,9 @@ int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs)
   std::printf("mean success rate by snapshot:");
   for (double v : curve) std::printf(" %.2f", v);
   std::printf("\n");
-  return 0;
+  loop::RunErrors errors;
+  for (const auto& s : r->scores) errors.evaluation_trials += s.errors;
+  return exit_status(errors);
 }
 
 int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs) {
@@ -713,7 +730,7 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
     sr.strategy = name;
-    auto r = evaluate(**stack, report.tasks, c.world, c.run);
+    auto r = evaluate(**stack, report.tasks, c.world, c.run, shown(name));
     if (!r) return fail("report", r.error());
     sr.evaluation = std::move(*r);
     report.runs.push_back(std::move(sr));
@@ -721,7 +738,7 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
   if (auto w = loop::write_report(report, c.report_out); !w) return fail("writing the report", w.error());
   std::printf("%s\nReport: %s\n", loop::format_table(loop::last_iteration_table(report)).c_str(),
               (c.report_out / "report.html").string().c_str());
-  return 0;
+  return exit_status(loop::run_errors(report));
 }
 
 /// An unknown first word gets named, with the commands there are (CLI11
@@ -882,7 +899,14 @@ int main(int argc, char** argv) {
 
   auto defs = select_tasks(c.tasks);
   if (!defs) return fail("tasks", defs.error());
-  if (defs->empty()) return fail("no tasks selected");
+  if (defs->empty()) {
+    std::string why = "the selection matched nothing";
+    if (!c.tasks.libero.empty())
+      why = "the LIBERO directory '" + c.tasks.libero + "' holds no task files (LIBERO's .bddl files, in suite folders)";
+    else if (!c.tasks.directory.empty())
+      why = "the tasks directory '" + c.tasks.directory + "' holds no task files (*.json, docs/sim.md \"Task files\")";
+    return fail("no tasks selected: " + why);
+  }
   if (*tr) return cmd_train(c, *defs);
   if (*ev) return cmd_eval(c, *defs);
   return cmd_report(c, *defs);

@@ -129,6 +129,7 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
               if (r.error().code == ErrorCode::cancelled || r.error().code == ErrorCode::deadline_exceeded)
                 return r.error();
               score.failure_kinds.emplace_back(to_string(r.error().code));
+              ++score.errors;
             } else {
               ok_run = r->success;
               score.model_calls += r->model_calls();
@@ -150,10 +151,12 @@ Result<EvaluationResult> Evaluator::run(const std::vector<Task>& tasks) {
             score.failure_kinds = shared->failure_kinds;
             score.model_calls = shared->model_calls;
             score.planner_calls = shared->planner_calls;
+            score.errors = shared->errors;
           } else if (options_.shared_outcomes) {
             outcome.failure_kinds = score.failure_kinds;
             outcome.model_calls = score.model_calls;
             outcome.planner_calls = score.planner_calls;
+            outcome.errors = score.errors;
             options_.shared_outcomes->put(shared_key, std::move(outcome));
           }
           evaluated.emplace(score.skill_hash, score);

@@ -81,7 +81,7 @@ Result<IterationRecord> record_from_value(const json& j) {
 json to_value(const SnapshotScore& s) {
   return {{"task", s.task},           {"snapshot", s.snapshot},   {"has_skill", s.has_skill},
           {"skill_hash", s.skill_hash}, {"successes", s.successes}, {"trials", s.trials},
-          {"rate", s.rate()},         {"reused", s.reused},       {"model_calls", s.model_calls}, {"planner_calls", s.planner_calls},
+          {"rate", s.rate()},         {"reused", s.reused},       {"model_calls", s.model_calls}, {"planner_calls", s.planner_calls}, {"errors", s.errors},
           {"failure_kinds", s.failure_kinds}};
 }
 
@@ -99,6 +99,7 @@ Result<SnapshotScore> score_from_value(const json& j) {
     if (const json* r = jd::optional_field(j, "reused")) s.reused = jd::boolean(*r, p + ".reused");
     s.model_calls = jd::int_or<int>(j, "model_calls", p, 0);
     s.planner_calls = jd::int_or<int>(j, "planner_calls", p, 0);
+    s.errors = jd::int_or<int>(j, "errors", p, 0);
     const json& kinds = jd::array(jd::field(j, "failure_kinds", p), p + ".failure_kinds");
     for (std::size_t i = 0; i < kinds.size(); ++i) s.failure_kinds.push_back(jd::str(kinds[i], jd::element_path(p + ".failure_kinds", i)));
     if (s.snapshot < 1 || s.trials < 0 || s.successes < 0 || s.successes > s.trials)

@@ -12,6 +12,16 @@
 #include "vireskill/core/image.hpp"
 
 namespace vireskill::loop {
+
+RunErrors run_errors(const ReportInput& in) {
+  RunErrors e;
+  for (const auto& run : in.runs) {
+    for (const auto& r : run.training.records) e.iterations += r.action == IterationAction::error;
+    e.not_diagnosed += run.failures_not_diagnosed();
+    for (const auto& s : run.evaluation.scores) e.evaluation_trials += s.errors;
+  }
+  return e;
+}
 namespace {
 using nlohmann::json;
 

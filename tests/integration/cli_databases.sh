@@ -15,14 +15,7 @@ set -euo pipefail
 bin="$1"; task_json="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work/tasks"
 cp "$task_json" "$work/tasks/"
-fail() { echo "FAIL: $*" >&2; exit 1; }
-expect_error() {  # expect_error "substring" command...
-  local want="$1"; shift
-  local out rc=0
-  out="$("$@" 2>&1)" || rc=$?
-  [ "$rc" -ne 0 ] || fail "expected a failure from: $*"
-  grep -q -- "$want" <<<"$out" || fail "expected '$want' in: $out"
-}
+source "$(dirname "${BASH_SOURCE[0]}")/cli_checks.sh"
 # The database and its WAL, as bytes: a write by any connection shows in one of them.
 state() { for f in "$1" "$1-wal"; do if [ -e "$f" ] && [ -s "$f" ]; then sha256sum <"$f"; else echo "$f: none"; fi; done; }
 task=rlbench/push_button

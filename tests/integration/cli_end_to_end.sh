@@ -7,14 +7,7 @@ set -euo pipefail
 bin="$1"; task_json="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work/tasks"
 cp "$task_json" "$work/tasks/"
-fail() { echo "FAIL: $*" >&2; exit 1; }
-expect_error() {  # expect_error "substring" command...
-  local want="$1"; shift
-  local out rc=0
-  out="$("$@" 2>&1)" || rc=$?
-  [ "$rc" -ne 0 ] || fail "expected a failure from: $*"
-  grep -q -- "$want" <<<"$out" || fail "expected '$want' in: $out"
-}
+source "$(dirname "${BASH_SOURCE[0]}")/cli_checks.sh"
 
 "$bin" --help | grep -q "train" || fail "--help lists no train"
 "$bin" train --help | grep -q -- "--strategy" || fail "train --help"

@@ -8,14 +8,7 @@
 set -euo pipefail
 bin="$1"; task_json="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work/tasks" "$work/empty_instruction"
-fail() { echo "FAIL: $*" >&2; exit 1; }
-expect_error() {  # expect_error "substring" command...
-  local want="$1"; shift
-  local out rc=0
-  out="$("$@" 2>&1)" || rc=$?
-  [ "$rc" -ne 0 ] || fail "expected a failure from: $*"
-  grep -qF -- "$want" <<<"$out" || fail "expected '$want' in: $out"
-}
+source "$(dirname "${BASH_SOURCE[0]}")/cli_checks.sh"
 raw_bytes() {  # raw_bytes FILE: does it hold ESC, NUL or another C0 control byte (other than \n, \t)?
   LC_ALL=C grep -qaP '[\x00-\x08\x0b-\x1f\x7f]' "$1"
 }
@@ -57,14 +50,14 @@ raw_bytes "$work/eval.txt" && fail "eval printed raw control bytes"
 raw_bytes "$work/eval_progress.txt" && fail "eval progress holds raw control bytes"
 
 # Input that cannot mean anything.
-expect_error '$.language: must not be empty' "$bin" tasks list --tasks-dir "$work/empty_instruction"
-expect_error '[0].weight: unknown key (known here: name, kind, colour, size, mass, friction' "$bin" tasks list --tasks-dir "$work/misspelt"
-expect_error ': duplicate key' "$bin" tasks list --tasks-dir "$work/twice"
-expect_error "--store: must not be empty" "$bin" train --tasks-dir "$work/tasks" --store "" --out "$work/x"
-expect_error "--store: must not be empty" "$bin" eval --store "" --tasks-dir "$work/tasks"
-expect_error "--db: must not be empty" "$bin" skills --db "" list
-expect_error "'voxposer' is given twice" "$bin" train --tasks-dir "$work/tasks" --strategy voxposer,voxposer --out "$work/x"
-expect_error "'a' is given twice" "$bin" report --db "a=$work/run/voxposer.db" --db "a=$work/run/voxposer.db" \
+expect_error_text '$.language: must not be empty' "$bin" tasks list --tasks-dir "$work/empty_instruction"
+expect_error_text '[0].weight: unknown key (known here: name, kind, colour, size, mass, friction' "$bin" tasks list --tasks-dir "$work/misspelt"
+expect_error_text ': duplicate key' "$bin" tasks list --tasks-dir "$work/twice"
+expect_error_text "--store: must not be empty" "$bin" train --tasks-dir "$work/tasks" --store "" --out "$work/x"
+expect_error_text "--store: must not be empty" "$bin" eval --store "" --tasks-dir "$work/tasks"
+expect_error_text "--db: must not be empty" "$bin" skills --db "" list
+expect_error_text "'voxposer' is given twice" "$bin" train --tasks-dir "$work/tasks" --strategy voxposer,voxposer --out "$work/x"
+expect_error_text "'a' is given twice" "$bin" report --db "a=$work/run/voxposer.db" --db "a=$work/run/voxposer.db" \
   --tasks-dir "$work/tasks" --out "$work/x"
 [ ! -e "$work/x/voxposer.db" ] || fail "a refused train made a database"
 echo "cli untrusted input: ok"

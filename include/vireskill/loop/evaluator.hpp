@@ -49,6 +49,7 @@ class VIRESKILL_EXPORT EvaluationOutcomes {
     std::vector<std::string> failure_kinds;
     int model_calls = 0;
     int planner_calls = 0;
+    int errors = 0;
   };
   [[nodiscard]] std::optional<Outcome> find(const std::string& key) const;
   void put(const std::string& key, Outcome outcome);
@@ -91,6 +92,9 @@ struct SnapshotScore {
   int model_calls = 0;  ///< should be 0: evaluation only replays
   /// Programs the planner wrote during these trials (generate_missing_code only).
   int planner_calls = 0;
+  /// Trials that could not run at all (the executor or the world failed, not
+  /// the skill: a reset error, a dead endpoint); they count as failures too.
+  int errors = 0;
   std::vector<std::string> failure_kinds;  ///< error code names of failed trials ("goal_not_met" if none)
 
   [[nodiscard]] double rate() const { return trials == 0 ? 0.0 : static_cast<double>(successes) / trials; }

@@ -42,6 +42,19 @@ struct StrategyRun {
   }
 };
 
+/// What went wrong in a study other than the task itself (failed rollouts are
+/// results, not errors): the basis of the CLI's exit status.
+struct RunErrors {
+  int iterations = 0;         ///< training iterations that could not run (IterationAction::error)
+  int not_diagnosed = 0;      ///< failures the strategy could not diagnose or repair
+  int evaluation_trials = 0;  ///< evaluation trials that could not run
+  [[nodiscard]] int total() const { return iterations + not_diagnosed + evaluation_trials; }
+};
+
+struct ReportInput;
+/// The study's errors, counted from its records.
+[[nodiscard]] VIRESKILL_EXPORT RunErrors run_errors(const ReportInput& input);
+
 struct ReportInput {
   std::string title = "vireskill run";
   std::vector<Task> tasks;          ///< their `group` fields define the table's rows

@@ -8,6 +8,7 @@
 
 #include "unit/reflect/perception_scene.hpp"
 #include "vireskill/loop/information_contract.hpp"
+#include "vireskill/loop/report.hpp"
 #include "vireskill/loop/strategy_stack.hpp"
 #include "vireskill/loop/trainer.hpp"
 #include "vireskill/planning/offline_planner.hpp"
@@ -336,4 +337,27 @@ TEST_CASE("one constructed failure, six columns: repair inputs differ as the con
   };
   CHECK(grasp_percent(repaired["vireskill-no-transfer"]) < grasp_percent(repaired["reflect"]));
   CHECK(grasp_percent(repaired["vireskill"]) == 62);  // the transferred grasp
+}
+
+TEST_CASE("run_errors: what went wrong other than the task, counted from the records", "[loop][report]") {
+  ReportInput in;
+  StrategyRun a;
+  IterationRecord ok_rec, failed, error, undiagnosed;
+  failed.action = IterationAction::replanned;  // a failed rollout, repaired: a result, not an error
+  error.action = IterationAction::error;
+  undiagnosed.action = IterationAction::kept;
+  undiagnosed.response_error = make_error(ErrorCode::unsupported, "no frames");
+  ok_rec.action = IterationAction::stored;
+  a.training.records = {ok_rec, failed, error, undiagnosed};
+  SnapshotScore s;
+  s.trials = 5;
+  s.errors = 2;
+  a.evaluation.scores = {s, SnapshotScore{}};
+  in.runs = {a, StrategyRun{}};
+  const RunErrors e = run_errors(in);
+  CHECK(e.iterations == 1);
+  CHECK(e.not_diagnosed == 1);
+  CHECK(e.evaluation_trials == 2);
+  CHECK(e.total() == 4);
+  CHECK(run_errors(ReportInput{}).total() == 0);
 }
