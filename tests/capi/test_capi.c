@@ -355,9 +355,9 @@ static void test_log_callback(void) {
   vsk_executor* exec = NULL;
   CHECK(vsk_executor_create(&exec, NULL) == VSK_OK);
   char* rollout = NULL;
-  /* A program that asks for an object the world does not have: the failed step is logged (info). */
+  /* A program that fails (an unknown name): the failed step is logged (info). */
   const char* skill = "{\"task_id\": \"c/block_on_plate\", \"plan\": [\"grasp the unicorn\"], \"code\": "
-                      "[{\"kind\": \"composer\", \"query\": \"grasp the unicorn\", \"code\": \"u = parse_query_obj('unicorn')\\n\"}]}";
+                      "[{\"kind\": \"composer\", \"query\": \"grasp the unicorn\", \"code\": \"u = no_such_name\\n\"}]}";
   const int before = logged_warnings;
   CHECK(vsk_executor_run(&rollout, exec, skill, kTask, env, 1, NULL, NULL) == VSK_OK);
   vsk_free(rollout);

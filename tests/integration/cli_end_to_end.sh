@@ -50,9 +50,13 @@ expect_error "cannot create the directory '/proc/no/such'" "$bin" train --tasks-
 expect_error "unknown task group" "$bin" train --tasks-dir "$work/tasks" --group nonsense --out "$work/x"
 expect_error "The following argument was not expected\|not expected\|INI" "$bin" train --no-such-option
 # A configured but dead endpoint (loopback port 9): every iteration is an
-# "error" naming model_unavailable, the run still finishes and reports.
+# "error" naming model_unavailable, the run still finishes and reports, and
+# exits 3 (it ran, but iterations could not) with the count as the last line.
+rc=0
 out="$(OPENAI_BASE_URL=http://127.0.0.1:9/v1 "$bin" train --tasks-dir "$work/tasks" --strategy reflexion --rounds 1 \
-  --iterations 1 --trials 1 --image 64 --out "$work/dead" 2>&1)" || fail "dead endpoint run failed: $out"
+  --iterations 1 --trials 1 --image 64 --out "$work/dead" 2>&1)" || rc=$?
+[ "$rc" -eq 3 ] || fail "dead endpoint run: exit $rc, expected 3: $out"
+tail -n 1 <<<"$out" | grep -q "^completed with 1 errors: 1 iterations could not run" || fail "no error count last: $out"
 grep -q "model_unavailable" <<<"$out" || fail "no model_unavailable in: $out"
 [ -s "$work/dead/report.html" ] || fail "no report for the dead-endpoint run"
 # Every bad input is named at the first command that reads it.

@@ -39,8 +39,13 @@ grep -qF 'rlbench/evil\x1b[2J\x00cut' "$work/list.txt" || fail "the id is not sh
 grep -qF 'push the button\x1b[31m red \x07 bell\x00 hidden' "$work/list.txt" || fail "the instruction is not shown escaped"
 
 # Progress lines (standard error, not a terminal) and the results.
+# (The planner cannot read that instruction: the run ends with exit status 3,
+# "completed with 1 errors", as any run whose iterations could not run.)
+rc=0
 "$bin" train --tasks-dir "$work/tasks" --strategy voxposer --rounds 1 --iterations 1 --trials 1 --jobs 1 --image 32 \
-  --out "$work/run" >"$work/train.txt" 2>"$work/progress.txt" || fail "train: $(cat "$work/progress.txt")"
+  --out "$work/run" >"$work/train.txt" 2>"$work/progress.txt" || rc=$?
+[ "$rc" -eq 3 ] || fail "train: exit $rc, expected 3: $(cat "$work/progress.txt")"
+tail -n 1 "$work/train.txt" | grep -q "^completed with 1 errors" || fail "no error count last: $(cat "$work/train.txt")"
 grep -q "train voxposer 1/1" "$work/progress.txt" || fail "no progress line: $(cat "$work/progress.txt")"
 raw_bytes "$work/progress.txt" && fail "progress lines hold raw control bytes: $(od -c "$work/progress.txt" | head -20)"
 grep -qF 'rlbench/evil\x1b[2J\x00cut' "$work/progress.txt" || fail "progress does not name the task escaped"
