@@ -144,7 +144,7 @@ TEST_CASE("Trainer: the repair receives the diagnosis through the strategy's con
 
 namespace {
 
-Aabb box_at(const Eigen::Vector3d& centre, const Eigen::Vector3d& size) { return {centre - 0.5 * size, centre + 0.5 * size}; }
+using reflect_test::box_at;
 const Eigen::Vector3d kBlock{0.04, 0.04, 0.04};
 const Eigen::Vector3d kRedStart{0.1, -0.2, 0.02}, kBlueStart{-0.05, -0.08, 0.02};
 const Eigen::Vector3d kPlateAt{0.0, 0.12, 0.0075};
@@ -156,12 +156,7 @@ std::vector<LabelledBox> scene(const Eigen::Vector3d& red, const Eigen::Vector3d
           {"blue block", box_at(blue, kBlock), {30, 30, 220}}};
 }
 
-EndEffectorState gripper(const Eigen::Vector3d& tcp, double opening) {
-  EndEffectorState e;
-  e.pose.position = tcp;
-  e.gripper_opening = opening;
-  return e;
-}
+EndEffectorState gripper(const Eigen::Vector3d& tcp, double opening) { return reflect_test::gripper_at(tcp, opening); }
 
 const Task kTask{"two", "put both the red block and the blue block on the plate", "test", "long", {}};
 const std::vector<std::string> kObjects{"red block", "blue block", "plate"};

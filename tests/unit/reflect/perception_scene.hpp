@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "vireskill/core/frame.hpp"
+#include "vireskill/core/observation.hpp"
 
 namespace reflect_test {
 
@@ -21,6 +22,19 @@ struct LabelledBox {
   std::array<std::uint8_t, 3> rgb{200, 40, 40};
   bool segmented = true;  ///< false: part of the background (the table), never labelled
 };
+
+/// The box of `size` centred at `centre`.
+inline Aabb box_at(const Eigen::Vector3d& centre, const Eigen::Vector3d& size) {
+  return {centre - 0.5 * size, centre + 0.5 * size};
+}
+
+/// What the gripper's own sensors read: its pose and measured opening.
+inline EndEffectorState gripper_at(const Eigen::Vector3d& tcp, double opening) {
+  EndEffectorState e;
+  e.pose.position = tcp;
+  e.gripper_opening = opening;
+  return e;
+}
 
 /// A camera in front of and above the table, looking at `target` (x grows to the front).
 inline FrameCamera front_camera(const Eigen::Vector3d& target = {0.0, 0.0, 0.05}) {

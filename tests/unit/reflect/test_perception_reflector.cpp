@@ -15,7 +15,7 @@ using reflect_test::LabelledBox;
 
 namespace {
 
-Aabb box_at(const Eigen::Vector3d& centre, const Eigen::Vector3d& size) { return {centre - 0.5 * size, centre + 0.5 * size}; }
+using reflect_test::box_at;
 const Eigen::Vector3d kBlock{0.04, 0.04, 0.04};
 const Eigen::Vector3d kPlate{0.16, 0.16, 0.015};
 const Eigen::Vector3d kPlateAt{0.0, 0.12, 0.0075};
@@ -26,12 +26,7 @@ std::vector<LabelledBox> scene_with_block_at(const Eigen::Vector3d& block_centre
           {"red block", box_at(block_centre, kBlock), {220, 30, 30}}};
 }
 
-EndEffectorState ee(const Eigen::Vector3d& tcp, double opening) {
-  EndEffectorState e;
-  e.pose.position = tcp;
-  e.gripper_opening = opening;
-  return e;
-}
+EndEffectorState ee(const Eigen::Vector3d& tcp, double opening) { return reflect_test::gripper_at(tcp, opening); }
 
 const std::vector<std::string> kLines{"move to 10cm on top of the red block",
                                       "grasp the red block at 50% of its height",
