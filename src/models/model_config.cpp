@@ -50,8 +50,11 @@ Result<void> validate(const ModelConfig& c) {
   if (c.max_tokens_field != "max_tokens" && c.max_tokens_field != "max_completion_tokens")
     return invalid("max_tokens_field must be \"max_tokens\" or \"max_completion_tokens\"");
   using ms = std::chrono::milliseconds;
-  if (c.connect_timeout <= ms::zero() || c.read_timeout <= ms::zero() || c.request_timeout <= ms::zero())
-    return invalid("timeouts must be > 0 ms");
+  for (const auto& [key, value] : {std::pair{"connect_timeout_ms", c.connect_timeout},
+                                   std::pair{"read_timeout_ms", c.read_timeout},
+                                   std::pair{"request_timeout_ms", c.request_timeout}})
+    if (value <= ms::zero())
+      return invalid(std::string(key) + " must be > 0 ms (got " + std::to_string(value.count()) + ")");
   if (c.max_retries < 0 || c.max_retries > 100) return invalid("max_retries must be in [0, 100]");
   if (c.initial_backoff < ms::zero() || c.max_backoff < ms::zero() || c.max_retry_after < ms::zero())
     return invalid("backoff durations must be >= 0 ms");
@@ -120,8 +123,11 @@ void read_member(const std::string& key, const json& v, ModelConfig& c) {
 }  // namespace
 
 Result<ModelConfig> model_config_from_json(std::string_view text, const ModelConfig& base) {
-  json j = json::parse(text.begin(), text.end(), nullptr, false);
-  if (j.is_discarded()) return make_error(ErrorCode::parse_error, "model config: not valid JSON");
+  auto parsed = jd::parse(text);  // says where and why (a number that overflows, a stray comma)
+  if (!parsed) return make_error(ErrorCode::parse_error, "model config: not valid JSON: " + parsed.error().message);
+  json j = std::move(*parsed);
+  if (auto twice = jd::duplicate_key(text))
+    return invalid("model config: " + *twice + ": duplicate key (a key may be given once)");
   if (!j.is_object()) return make_error(ErrorCode::parse_error, "model config: expected a JSON object");
   ModelConfig c = base;
   if (const json* schema = jd::optional_field(j, "schema")) {

@@ -83,6 +83,16 @@ TEST_CASE("config: bad documents are typed errors naming the field", "[models][c
   CHECK(code(R"({"schema": "vireskill.model_config/2"})") == ErrorCode::version_mismatch);
   auto typo = model_config_from_json(R"({"code_modle": "x"})");
   CHECK(typo.error().message.find("code_modle") != std::string::npos);
+  // The key and the value, not "timeouts"; why the JSON is not JSON; a key given twice.
+  auto negative = model_config_from_json(R"({"read_timeout_ms": -5})");
+  CHECK(negative.error().message.find("read_timeout_ms") != std::string::npos);
+  auto huge = model_config_from_json(R"({"read_timeout_ms": 1e400})");
+  CHECK(huge.error().code == ErrorCode::parse_error);
+  CHECK(huge.error().message.find("not valid JSON: ") != std::string::npos);
+  CHECK(huge.error().message.size() > std::string("model config: not valid JSON: ").size() + 5);
+  auto twice = model_config_from_json(R"({"code_model": "a", "code_model": "b"})");
+  CHECK(twice.error().code == ErrorCode::invalid_argument);
+  CHECK(twice.error().message.find("code_model: duplicate key") != std::string::npos);
 }
 
 TEST_CASE("config: api_key_env reads the key from a named variable", "[models][config]") {
