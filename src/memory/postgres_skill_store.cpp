@@ -394,7 +394,7 @@ struct PostgresSkillStore::Impl {
 
   template <class F>
   auto guarded(F&& f) -> decltype(f()) {
-    return md::guarded_call<PgError>(mutex, "PostgreSQL skill store", std::forward<F>(f));
+    return md::guarded_call<PgError>(mutex, "PostgreSQL skill store", where, std::forward<F>(f));
   }
 
   void require_writable() const {

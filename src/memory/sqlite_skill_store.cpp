@@ -274,7 +274,7 @@ struct SqliteSkillStore::Impl {
   // Every public entry point: lock, run, turn thrown DbErrors into values.
   template <class F>
   auto guarded(F&& f) -> decltype(f()) {
-    return md::guarded_call<DbError>(mutex, "SQLite skill store", std::forward<F>(f));
+    return md::guarded_call<DbError>(mutex, "SQLite skill store", options.path, std::forward<F>(f));
   }
 
   void require_writable() const {

@@ -44,13 +44,17 @@ bool is_plain_identifier(const std::string& s);
 
 /// A store's public entry point: `f` under the store's mutex, with the
 /// store's own exception type `Thrown` (it has `.error`) and any other
-/// exception turned into an Error value.
+/// exception turned into an Error value; a corrupt_data error names
+/// `location` (the database path or the PostgreSQL memory).
 template <class Thrown, class F>
-auto guarded_call(std::mutex& mutex, const char* store, F&& f) -> decltype(f()) {
+auto guarded_call(std::mutex& mutex, const char* store, const std::string& location, F&& f) -> decltype(f()) {
   std::lock_guard lock(mutex);
   try {
     return f();
   } catch (const Thrown& e) {
+    // A damaged row names the task; say which memory it is in (a report reads several).
+    if (e.error.code == ErrorCode::corrupt_data && e.error.message.find(location) == std::string::npos)
+      return make_error(e.error.code, e.error.message + " (in " + location + ")");
     return e.error;
   } catch (const std::bad_alloc&) {
     return make_error(ErrorCode::internal, std::string("out of memory in the ") + store);

@@ -397,3 +397,18 @@ TEST_CASE("sqlite store: in-memory path works without a file", "[memory][sqlite]
   REQUIRE(store->put(make_skill("a", {"x"}), 1).ok());
   CHECK(store->get("a")->has_value());
 }
+
+TEST_CASE("sqlite store: a damaged row's error names the task and the database", "[memory][sqlite]") {
+  TempDir dir;
+  const auto path = dir.file("damaged_row.db");
+  { REQUIRE(open_ok(path)->put(make_skill("task/a", {"grasp the cup", "open gripper"}), 1).ok()); }
+  sqlite3* db = nullptr;
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(db, "UPDATE skill_versions SET plan_json = '[oops'", nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(db);
+  auto store = open_ok(path);
+  auto r = store->get("task/a");
+  REQUIRE_FALSE(r.ok());
+  CHECK(r.error().code == ErrorCode::corrupt_data);
+  CHECK_THAT(r.error().message, Catch::Contains("task/a") && Catch::Contains("damaged_row.db"));
+}
