@@ -47,7 +47,9 @@ Result<Completion> LanguageModel::complete(const ChatRequest& request) {
     Nesting nested;
     return do_complete(request);
   }();
-  if (depth == 0 && request.control.usage) {
+  // A call the run's budget refused never reached the model: not a model call.
+  const bool refused = !r && r.error().code == ErrorCode::budget_exceeded;
+  if (depth == 0 && request.control.usage && !refused) {
     ModelUsage u;
     u.calls = 1;
     if (r) {

@@ -13,7 +13,7 @@ namespace vireskill {
 /// Model usage of one phase ("plan", "replan", "composer", "affordance",
 /// "repair_code", "summarise", "reflect", ...).
 struct ModelUsage {
-  int calls = 0;                ///< logical calls (one per LanguageModel::complete), failed ones included
+  int calls = 0;                ///< logical calls (one per LanguageModel::complete), failed ones included (not those the budget refused: they never reached the model)
   long long prompt_tokens = 0;
   long long completion_tokens = 0;
   double seconds = 0.0;

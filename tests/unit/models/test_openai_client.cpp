@@ -490,12 +490,19 @@ TEST_CASE("budget: calls and tokens per run", "[models][openai][budget]") {
     cfg.budget.max_calls = 2;
     auto ep = endpoint(cfg);
     OpenAiClient client(ep);
-    REQUIRE(client.complete(ping()).ok());
-    REQUIRE(client.complete(ping()).ok());
-    auto third = client.complete(ping());
+    auto meter = std::make_shared<UsageMeter>();
+    auto metered = ping();
+    metered.control.usage = meter;
+    REQUIRE(client.complete(metered).ok());
+    REQUIRE(client.complete(metered).ok());
+    auto third = client.complete(metered);
     REQUIRE_FALSE(third.ok());
     CHECK(third.error().code == ErrorCode::budget_exceeded);
-    CHECK(server.count() == 2);  // the refused call never reached the server
+    CHECK(server.count() == 2);  // the refused call never reached the server ...
+    const auto counted = meter->totals();
+    REQUIRE(counted.count(metered.phase) == 1);
+    CHECK(counted.at(metered.phase).calls == 2);  // ... and is not counted as a model call
+    CHECK(counted.at(metered.phase).failed == 0);
     ep->reset_usage();
     CHECK(client.complete(ping()).ok());
   }
