@@ -94,3 +94,7 @@ def test_libero_task_files_from_python():
     assert not world.success()
     with pytest.raises(vireskill.Error):
         vireskill.sim.task_suite(libero=str(LIBERO / "no_such_suite"))
+    # A world that was not given LIBERO's directory says so, and how to give it.
+    plain = vireskill.sim.MujocoEnvironment(rendering=False, frame_rate_hz=0.0)
+    with pytest.raises(vireskill.NotFoundError, match="libero_directory"):
+        plain.reset(task, 0)

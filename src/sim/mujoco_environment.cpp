@@ -59,7 +59,16 @@ Result<SceneInfo> MujocoEnvironment::reset(const Task& task, std::uint64_t seed)
   }
   for (const auto& def : *impl_->suite_cache)
     if (def.task.id == task.id) return reset(def, seed);
-  return make_error(ErrorCode::not_found, "sim: no task '" + task.id + "' in the suite");
+  // Say where the world looked, and what it would need for a task from LIBERO's files.
+  const auto& o = impl_->options;
+  std::string looked = "the built-in suite";
+  if (!o.tasks_directory.empty()) looked += ", the tasks directory '" + o.tasks_directory + "'";
+  if (!o.libero_directory.empty()) looked += ", LIBERO's files in '" + o.libero_directory + "'";
+  std::string hint;
+  if (task.metadata.count("libero_source") && o.libero_directory.empty())
+    hint = "; it comes from LIBERO's task files: give the world the same directory "
+           "(MujocoEnvironmentOptions::libero_directory, Python MujocoEnvironment(libero_directory=...), CLI --libero)";
+  return make_error(ErrorCode::not_found, "sim: no task '" + task.id + "' in " + looked + hint);
 }
 
 Result<SceneInfo> MujocoEnvironment::reset(const TaskDefinition& definition, std::uint64_t seed) {
