@@ -54,7 +54,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     auto env = make_environment();
     if (!env) return make_error(env.error().code, "the environment factory: " + env.error().message);
     const auto sensors = (*env)->sensors();
-    reflector = !sensors || sensors->perception ? "perception" : sensors->state ? "oracle" : "perception";
+    reflector = sensors && !sensors->perception && sensors->state ? "oracle" : "perception";
   }
 
   // The strategies share one world and one executor configuration, so a skill

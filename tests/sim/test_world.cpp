@@ -72,6 +72,8 @@ TEST_CASE("task format: every malformed document is a parse_error naming the pro
     REQUIRE(pos != std::string::npos);
     return t.replace(pos, from.size(), to);
   };
+  // The task with one more top-level member (before its "$comment").
+  auto with_member = [&](const std::string& member) { return replaced("\"$comment\"", member + ",\n  \"$comment\""); };
   expect_error("{not json", "malformed JSON");
   expect_error("[1, 2]", "$: expected an object");
   expect_error(replaced("\"kind\": \"block\", \"colour\": \"red\"", "\"kind\": \"spaceship\""), "unknown kind");
@@ -93,22 +95,22 @@ TEST_CASE("task format: every malformed document is a parse_error naming the pro
   expect_error(replaced("[[0.0, 0.0, 0.0, 0.0]]", "[[-1e308, 0.0, 1e308, 0.0]]"),
                "$.regions.b_region.ranges[0][0]: must lie in [-2, 2] metres, got -1e+308");
   expect_error(replaced("[[0.2, -0.3, 0.4, 0.3]]", "[[0.2, -0.3, 2.5, 0.3]]"), "[-2, 2] metres");
-  expect_error(replaced("\"$comment\"", "\"init_joints\": {\"top drawer\": 5.0},\n  \"$comment\""),
+  expect_error(with_member("\"init_joints\": {\"top drawer\": 5.0}"),
                "init_joints: 'top drawer' must lie in [0, ");
-  expect_error(replaced("\"$comment\"", "\"init_joints\": {\"red block\": 0.0},\n  \"$comment\""),
+  expect_error(with_member("\"init_joints\": {\"red block\": 0.0}"),
                "'red block' is not a drawer, button or lamp switch");
-  expect_error(replaced("\"$comment\"", "\"init_joints\": {\"top drawer\": -0.01},\n  \"$comment\""),
+  expect_error(with_member("\"init_joints\": {\"top drawer\": -0.01}"),
                "must lie in");
-  CHECK(parse_task(replaced("\"$comment\"", "\"init_joints\": {\"top drawer\": 0.1},\n  \"$comment\"")).ok());
+  CHECK(parse_task(with_member("\"init_joints\": {\"top drawer\": 0.1}")).ok());
   // Unknown keys (a misspelling would otherwise pass silently) and keys given twice, by path.
   expect_error(replaced("\"kind\": \"block\", \"colour\": \"red\"", "\"kind\": \"block\", \"colour\": \"red\", \"weight\": 0.1"),
                "$.objects[0].weight: unknown key (known here: name, kind, colour, size, mass, friction)");
-  expect_error(replaced("\"$comment\"", "\"langauge\": \"stack\",\n  \"$comment\""), "$.langauge: unknown key");
+  expect_error(with_member("\"langauge\": \"stack\""), "$.langauge: unknown key");
   expect_error(replaced("{\"ranges\": [[0.0, 0.0, 0.0, 0.0]]}", "{\"ranges\": [[0.0, 0.0, 0.0, 0.0]], \"yaww\": [0, 1]}"),
                "$.regions.b_region.yaww: unknown key");
   expect_error(replaced("\"colour\": \"blue\"", "\"colour\": \"blue\", \"colour\": \"red\""),
                "task: $.objects[1].colour: duplicate key");
-  expect_error(replaced("\"$comment\"", "\"id\": \"test/again\",\n  \"$comment\""), "task: $.id: duplicate key");
+  expect_error(with_member("\"id\": \"test/again\""), "task: $.id: duplicate key");
   expect_error(replaced("\"language\": \"stack the blocks\"", "\"language\": \" \""), "$.language: must not be empty");
 }
 
