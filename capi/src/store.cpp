@@ -125,17 +125,21 @@ int vsk_skill_store_snapshot(char** out_json, vsk_skill_store* store, int32_t it
   });
 }
 
-int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int latest_only) {
+int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int flags) {
   return guarded([&]() -> int {
     if (out_report_json) *out_report_json = nullptr;
     VSK_REQUIRE(store);
     VSK_REQUIRE(path);
+    if (flags & ~(VSK_EXPORT_LATEST_ONLY | VSK_EXPORT_PARTIAL))
+      return set_error(ErrorCode::invalid_argument, "vsk_skill_store_export: unknown flags " + std::to_string(flags) +
+                                                        " (VSK_EXPORT_LATEST_ONLY | VSK_EXPORT_PARTIAL)");
     // Written beside the target and renamed, so a failed export never leaves half a file.
     const std::string temporary = std::string(path) + ".partial";
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) return set_error(ErrorCode::io_error, "cannot write '" + printable(path, 300) + "'");
     ExportOptions o;
-    o.scope = latest_only ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
+    o.scope = (flags & VSK_EXPORT_LATEST_ONLY) ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
+    o.partial = (flags & VSK_EXPORT_PARTIAL) != 0;
     auto r = export_skills(*store->store, out, o);
     out.close();
     if (!r || !out) {
@@ -147,7 +151,11 @@ int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const
       std::remove(temporary.c_str());
       return set_error(ErrorCode::io_error, "cannot rename the export into '" + printable(path, 300) + "'");
     }
-    if (out_report_json) *out_report_json = duplicate(dump({{"tasks", r->tasks}, {"records", r->records}}));
+    json problems = json::array();
+    for (const auto& p : r->problems)
+      problems.push_back({{"task", p.task}, {"iteration", p.iteration}, {"message", p.error.describe()}});
+    if (out_report_json)
+      *out_report_json = duplicate(dump({{"tasks", r->tasks}, {"records", r->records}, {"errors", problems}}));
     return VSK_OK;
   });
 }

@@ -13,6 +13,38 @@
 namespace vireskill::python {
 
 void define_memory(py::module_& m) {
+  py::class_<ExportReport>(m, "ExportReport", "What export_jsonl wrote.")
+      .def_readonly("tasks", &ExportReport::tasks, "Tasks with at least one record written.")
+      .def_readonly("records", &ExportReport::records, "Records (lines) written.")
+      .def_property_readonly(
+          "problems",
+          [](const ExportReport& r) {
+            py::list out;
+            for (const auto& p : r.problems) out.append(py::make_tuple(p.task, p.iteration, p.error.describe()));
+            return out;
+          },
+          "[(task, iteration, message)]: records that could not be read (partial mode; iteration 0 = the\n"
+          "task's history).")
+      .def("__repr__", [](const ExportReport& r) {
+        return "ExportReport(tasks=" + std::to_string(r.tasks) + ", records=" + std::to_string(r.records) +
+               ", problems=" + std::to_string(r.problems.size()) + ")";
+      });
+  py::class_<ImportReport>(m, "ImportReport", "What import_jsonl stored.")
+      .def_readonly("records", &ImportReport::records, "Records stored.")
+      .def_readonly("skipped", &ImportReport::skipped, "Records filtered out.")
+      .def_property_readonly(
+          "problems",
+          [](const ImportReport& r) {
+            py::list out;
+            for (const auto& p : r.problems) out.append(py::make_tuple(p.line, p.error.describe()));
+            return out;
+          },
+          "[(line, message)]: lines that could not be imported (partial mode; 1-based).")
+      .def("__repr__", [](const ImportReport& r) {
+        return "ImportReport(records=" + std::to_string(r.records) + ", skipped=" + std::to_string(r.skipped) +
+               ", problems=" + std::to_string(r.problems.size()) + ")";
+      });
+
   // The durable stores share SkillMemory: JSON lines, task records, metadata.
   py::class_<SkillMemory, SkillStore, std::shared_ptr<SkillMemory>>(
       m, "SkillMemory", "A durable skill store (SQLite or PostgreSQL). Thread-safe.")
@@ -27,25 +59,31 @@ void define_memory(py::module_& m) {
       .def("set_metadata", [](SkillMemory& s, const std::string& k, const std::string& v) { unwrap(s.set_metadata(k, v)); })
       .def("metadata", [](SkillMemory& s, const std::string& k) { return unwrap(s.metadata(k)); })
       .def("export_jsonl",
-           [](SkillMemory& s, const std::string& path, bool latest_only) {
+           [](SkillMemory& s, const std::string& path, bool latest_only, bool partial) {
              std::ofstream out(path, std::ios::binary | std::ios::trunc);
              if (!out) raise(Error{ErrorCode::io_error, "cannot write '" + path + "'"});
              ExportOptions o;
              o.scope = latest_only ? ExportOptions::Scope::latest : ExportOptions::Scope::history;
-             auto r = unwrap(without_gil([&] { return export_skills(s, out, o); }));
-             return r.records;
+             o.partial = partial;
+             return unwrap(without_gil([&] { return export_skills(s, out, o); }));
            },
-           py::arg("path"), py::arg("latest_only") = false, "Writes JSON lines; returns the number of records.")
+           py::arg("path"), py::arg("latest_only") = false, py::arg("partial") = false,
+           "Writes JSON lines (docs/memory.md \"Export / import\"): every version, or each task's latest with\n"
+           "latest_only. A record that cannot be read fails the export unless partial, which writes the\n"
+           "readable ones and lists the rest in the report's `problems`. Returns an ExportReport.")
       .def("import_jsonl",
            [](SkillMemory& s, const std::string& path, bool partial) {
              std::ifstream in(path, std::ios::binary);
              if (!in) raise(Error{ErrorCode::not_found, "cannot read '" + path + "'"});
              ImportOptions o;
              o.partial = partial;
-             return unwrap(without_gil([&] { return import_skills(s, in, o); })).records;
+             return unwrap(without_gil([&] { return import_skills(s, in, o); }));
            },
            py::arg("path"), py::arg("partial") = false,
-           "Reads JSON lines (all or nothing unless partial); returns the number of records stored.");
+           "Reads JSON lines: all or nothing (the first bad line is the error, nothing stored) unless\n"
+           "partial, which stores the good lines and lists the bad ones in the report's `problems`.\n"
+           "Returns an ImportReport.");
+
 
   py::class_<SqliteSkillStore, SkillMemory, std::shared_ptr<SqliteSkillStore>>(
       m, "SqliteSkillStore", "The skill memory in one SQLite file (or ':memory:'). Thread-safe.")

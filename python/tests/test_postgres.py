@@ -29,9 +29,9 @@ def test_a_store_by_url_and_by_class(tmp_path):
     hits = vireskill.Retriever(same, vireskill.LexicalEmbedder()).retrieve("open the bottom drawer", k=1)
     assert [h.skill.task_id for h in hits] == ["t/drawer"]
     # JSON lines move the memory to a SQLite file and back.
-    assert store.export_jsonl(str(tmp_path / "m.jsonl")) == 1
+    assert store.export_jsonl(str(tmp_path / "m.jsonl")).records == 1
     laptop = vireskill.SqliteSkillStore(str(tmp_path / "laptop.db"))
-    assert laptop.import_jsonl(str(tmp_path / "m.jsonl")) == 1
+    assert laptop.import_jsonl(str(tmp_path / "m.jsonl")).records == 1
     assert laptop.get("t/drawer") == store.get("t/drawer")
     with pytest.raises(vireskill.NotFoundError):
         vireskill.PostgresSkillStore(URL, schema="py_never_made_%d" % os.getpid(), create_if_missing=False)

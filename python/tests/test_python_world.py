@@ -187,7 +187,18 @@ def test_retrieval_with_a_python_embedder_and_store(tmp_path):
     assert [h.skill.task_id for h in hits] == ["t/drawer"] and hits[0].rule == "task_similarity"
     hits = vireskill.Retriever(store, vireskill.LexicalEmbedder()).retrieve("put the cup onto the tray", k=1)
     assert hits[0].skill.task_id == "t/cup"
-    assert store.export_jsonl(str(tmp_path / "m.jsonl")) == 2
+    exported = store.export_jsonl(str(tmp_path / "m.jsonl"))
+    assert (exported.records, exported.tasks, exported.problems) == (2, 2, [])
+    # A bad line: all or nothing by default; partial imports the rest and says which line.
+    lines = (tmp_path / "m.jsonl").read_text().splitlines()
+    (tmp_path / "bad.jsonl").write_text(lines[0] + "\n{\"schema\": \"vireskill.skill_record/1\"\n" + lines[1] + "\n")
+    fresh = vireskill.SqliteSkillStore(str(tmp_path / "fresh.db"))
+    with pytest.raises(vireskill.DataError, match="line 2"):
+        fresh.import_jsonl(str(tmp_path / "bad.jsonl"))
+    assert fresh.tasks() == []
+    imported = fresh.import_jsonl(str(tmp_path / "bad.jsonl"), partial=True)
+    assert imported.records == 2 and [line for line, _ in imported.problems] == [2]
+    assert "ImportReport(records=2" in repr(imported)
     copy = vireskill.testing.InMemorySkillStore()
     with pytest.raises(vireskill.NotFoundError):
         vireskill.SqliteSkillStore(str(tmp_path / "missing.db"), create_if_missing=False)

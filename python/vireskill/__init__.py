@@ -90,6 +90,8 @@ from ._core import (  # noqa: F401 - the public API
     Skill,
     PostgresSkillStore,
     SkillMemory,
+    ExportReport,
+    ImportReport,
     SkillStore,
     SkillVersion,
     SnapshotScore,

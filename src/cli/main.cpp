@@ -603,17 +603,38 @@ int cmd_skills(const CommandLine& c, SkillsAction action) {
     case SkillsAction::export_lines: {
       std::ofstream file;
       std::ostream* os = &std::cout;
+      // Written beside the destination and renamed over it at the end, so a
+      // failed export leaves whatever the file held before.
+      const fs::path temporary = c.export_file.string() + ".partial";
       if (c.export_file != "-") {
         // Never truncate the database being read (or any other one open here), however its path is spelled.
         if (auto g = check_write_destination(c.export_file); !g) return fail("skills export", g.error());
-        file.open(c.export_file);
-        if (!file) return fail("cannot write '" + c.export_file.string() + "'");
+        if (auto g = check_write_destination(temporary); !g) return fail("skills export", g.error());
+        file.open(temporary, std::ios::binary | std::ios::trunc);
+        if (!file) return fail("cannot write '" + printable(temporary.string()) + "'");
         os = &file;
       }
-      auto r = export_skills(**store, *os);
+      ExportOptions eo;
+      eo.partial = c.partial;
+      auto r = export_skills(**store, *os, eo);
+      if (file.is_open()) {
+        file.close();
+        std::error_code ec;
+        if (r && !file) r = Error{ErrorCode::io_error, "writing '" + printable(temporary.string()) + "' failed"};
+        if (r) fs::rename(temporary, c.export_file, ec);
+        if (r && ec) r = Error{ErrorCode::io_error, "cannot rename the export into '" + printable(c.export_file.string()) + "': " + ec.message()};
+        if (!r) fs::remove(temporary, ec);
+      }
       if (!r) return fail("skills export", r.error());
       std::fprintf(stderr, "exported %zu records of %zu tasks\n", r->records, r->tasks);
-      return 0;
+      for (const auto& p : r->problems)
+        std::fprintf(stderr, "  %s%s: %s\n", printable(p.task, 200).c_str(),
+                     p.iteration > 0 ? (" as of iteration " + std::to_string(p.iteration)).c_str() : "",
+                     printable(p.error.describe()).c_str());
+      if (r->problems.empty()) return 0;
+      std::fprintf(stderr, "completed with %zu errors: %zu records could not be read\n", r->problems.size(),
+                   r->problems.size());
+      return kRanWithErrors;
     }
     case SkillsAction::import_lines: {
       std::ifstream in(c.import_file);
@@ -623,7 +644,10 @@ int cmd_skills(const CommandLine& c, SkillsAction action) {
       if (!r) return fail("skills import", r.error());
       std::printf("imported %zu records (%zu skipped)\n", r->records, r->skipped);
       for (const auto& p : r->problems) std::printf("  line %zu: %s\n", p.line, printable(p.error.describe()).c_str());
-      return r->problems.empty() ? 0 : 1;
+      if (r->problems.empty()) return 0;
+      std::printf("completed with %zu errors: %zu lines could not be imported\n", r->problems.size(),
+                  r->problems.size());
+      return kRanWithErrors;
     }
     case SkillsAction::copy:
       break;
@@ -853,6 +877,7 @@ int main(int argc, char** argv) {
       ->check(number_in(0, 1'000'000));
   auto* sk_export = skills->add_subcommand("export", "write every version as JSON lines");
   sk_export->add_option("file", c.export_file, "output file ('-' = standard output)")->required();
+  sk_export->add_flag("--partial", c.partial, "export the readable records and list the unreadable ones");
   auto* sk_import = skills->add_subcommand("import", "read JSON lines written by export");
   sk_import->add_option("file", c.import_file, "input file")->required()->check(CLI::ExistingFile);
   sk_import->add_flag("--partial", c.partial, "import the good lines and list the bad ones");

@@ -119,32 +119,54 @@ Result<ExportReport> export_skills(SkillStore& store, std::ostream& out, const E
     ++report.records;
     return ok();
   };
+  // A read error either fails the export or, in partial mode, is listed and
+  // the export goes on with the next record. Stream errors always fail.
+  auto unreadable = [&](const TaskId& task, int iteration, const Error& e) -> Result<void> {
+    if (!options.partial) return e;
+    report.problems.push_back({task, iteration, e});
+    return ok();
+  };
   for (const auto& task : tasks) {
+    const std::size_t before = report.records;
     auto hist = store.history(task);
-    if (!hist) return hist.error();
-    if (hist->empty()) return make_error(ErrorCode::not_found, "task '" + task + "' has no skill to export");
-    ++report.tasks;
-    if (options.scope == ExportOptions::Scope::latest) {
-      const SkillVersion& v = hist->back();
-      auto s = store.get(task);
-      if (!s) return s.error();
-      if (!*s) return make_error(ErrorCode::internal, "task '" + task + "' has history but no skill");
-      const int it = v.iterations.empty() ? 1 : v.iterations.back();
-      if (auto w = write(**s, it, v.version, v.trials, v.successes); !w) return w.error();
+    if (!hist) {
+      if (auto u = unreadable(task, 0, hist.error()); !u) return u.error();
       continue;
     }
-    for (const SkillVersion& v : *hist) {
-      bool first = true;
-      for (int it : v.iterations) {
-        auto s = store.get(task, it);
-        if (!s) return s.error();
-        // A version replaced by a later one at the same iteration is in no
-        // snapshot and cannot be read back through SkillStore: skip it.
-        if (!*s || (*s)->content_hash() != v.content_hash) continue;
-        if (auto w = write(**s, it, v.version, first ? v.trials : 0, first ? v.successes : 0); !w) return w.error();
-        first = false;
+    if (hist->empty()) {
+      if (auto u = unreadable(task, 0, Error{ErrorCode::not_found, "task '" + task + "' has no skill to export"}); !u)
+        return u.error();
+      continue;
+    }
+    if (options.scope == ExportOptions::Scope::latest) {
+      const SkillVersion& v = hist->back();
+      const int it = v.iterations.empty() ? 1 : v.iterations.back();
+      auto s = store.get(task);
+      if (s && !*s) s = Error{ErrorCode::internal, "task '" + task + "' has history but no skill"};
+      if (!s) {
+        if (auto u = unreadable(task, it, s.error()); !u) return u.error();
+      } else if (auto w = write(**s, it, v.version, v.trials, v.successes); !w) {
+        return w.error();
+      }
+    } else {
+      for (const SkillVersion& v : *hist) {
+        bool first = true;
+        for (int it : v.iterations) {
+          auto s = store.get(task, it);
+          if (!s) {
+            if (auto u = unreadable(task, it, s.error()); !u) return u.error();
+            continue;
+          }
+          // A version replaced by a later one at the same iteration is in no
+          // snapshot and cannot be read back through SkillStore: skip it.
+          if (!*s || (*s)->content_hash() != v.content_hash) continue;
+          if (auto w = write(**s, it, v.version, first ? v.trials : 0, first ? v.successes : 0); !w)
+            return w.error();
+          first = false;
+        }
       }
     }
+    if (report.records > before) ++report.tasks;
   }
   out.flush();
   if (!out) return make_error(ErrorCode::io_error, "flushing the export stream failed");

@@ -141,6 +141,14 @@ static void test_store_io(const char* dir) {
   CHECK(HAS(json, "\"records\":2"));
   vsk_free(json);
   CHECK(vsk_skill_store_export(NULL, store, "/nonexistent-dir/x.jsonl", 0) == VSK_EIO);
+  /* Flags: latest only and partial together; an unknown flag is refused, the file untouched. */
+  CHECK(vsk_skill_store_export(&json, store, path, VSK_EXPORT_LATEST_ONLY | VSK_EXPORT_PARTIAL) == VSK_OK);
+  CHECK(HAS(json, "\"records\":2") && HAS(json, "\"errors\":[]"));
+  vsk_free(json);
+  CHECK(vsk_skill_store_export(&json, store, path, 8) == VSK_EINVAL && json == NULL);
+  CHECK(HAS(vsk_last_error_message(), "unknown flags"));
+  CHECK(vsk_skill_store_export(&json, store, path, 0) == VSK_OK);
+  vsk_free(json);
 
   vsk_skill_store* copy = memory_store();
   CHECK(vsk_skill_store_import(&json, copy, path, 0) == VSK_OK);

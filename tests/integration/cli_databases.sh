@@ -85,6 +85,26 @@ PY
   done
 done
 
+# 4. A damaged row: export fails and leaves the old export file as it was;
+#    --partial writes the readable records, lists the damaged one, exits 3.
+db="$work/rows.db"
+cp "$work/delete/skills.db" "$db"
+"$bin" skills --db "$db" show "$task" | sed 's#"task_id": *"[^"]*"#"task_id":"other/task"#' >"$work/other.json"
+grep -q '"other/task"' "$work/other.json" || fail "could not make a second task's skill"
+tr -d '\n' <"$work/other.json" >"$work/other.jsonl"; echo >>"$work/other.jsonl"
+"$bin" skills --db "$db" import "$work/other.jsonl" >/dev/null || fail "import of a second task"
+sqlite3 "$db" "UPDATE skill_versions SET plan_json = '[oops' WHERE task_id = '$task';"
+echo "the previous export" >"$work/rows.jsonl"
+expect_error "corrupt_data.*$task" "$bin" skills --db "$db" export "$work/rows.jsonl"
+[ "$(cat "$work/rows.jsonl")" = "the previous export" ] || fail "a failed export changed the file it was to replace"
+[ ! -e "$work/rows.jsonl.partial" ] || fail "a failed export left its temporary file"
+rc=0; out="$("$bin" skills --db "$db" export --partial "$work/rows.jsonl" 2>&1)" || rc=$?
+[ "$rc" = 3 ] || fail "export --partial with a damaged row: exit $rc, want 3: $out"
+grep -q "$task" <<<"$out" || fail "export --partial does not name the damaged task: $out"
+[ "$(tail -n 1 <<<"$out")" = "completed with 1 errors: 1 records could not be read" ] || fail "last line: $out"
+[ "$(wc -l <"$work/rows.jsonl")" = 1 ] && grep -q '"other/task"' "$work/rows.jsonl" ||
+  fail "export --partial did not write the readable record"
+
 # 3. A 0-byte file is not_found for the commands that read, and stays 0 bytes.
 : >"$work/empty.db"
 expect_error "not_found" "$bin" eval --db "$work/empty.db" "${run[@]}"

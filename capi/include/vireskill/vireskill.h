@@ -376,10 +376,16 @@ VSK_API int vsk_evaluate(char** out_result_json, const char* config_json, const 
 
 /** Every task's skill as of iteration `iteration` (< 0: the latest): {"task/a": skill, ...}. */
 VSK_API int vsk_skill_store_snapshot(char** out_json, vsk_skill_store* store, int32_t iteration);
+/** Flags of vsk_skill_store_export (or them together; 0 = every version, all or nothing). */
+#define VSK_EXPORT_LATEST_ONLY 1 /**< one record per task: its latest skill */
+#define VSK_EXPORT_PARTIAL 2     /**< write every readable record; list the unreadable ones in "errors" */
 /** Writes the store as JSON lines (docs/memory.md "Export") to `path` (through a
- *  temporary file, renamed at the end); `latest_only` keeps one version per task.
- *  Returns {"tasks", "records"} (out_report_json may be NULL). */
-VSK_API int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int latest_only);
+ *  temporary file, renamed at the end). `flags`: VSK_EXPORT_* (1 was and is
+ *  "latest only"). Without VSK_EXPORT_PARTIAL a record that cannot be read (a
+ *  damaged row) fails the export and leaves `path` as it was. Returns
+ *  {"tasks", "records", "errors": [{"task", "iteration", "message"}...]}
+ *  (iteration 0 = the task's history; out_report_json may be NULL). */
+VSK_API int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int flags);
 /** Reads JSON lines from `path` into the store. `partial` = 0: all or nothing
  *  (a bad line stores nothing and names its line number). Returns
  *  {"records", "skipped", "errors": [{"line", "message"}...]} (out_report_json may be NULL). */

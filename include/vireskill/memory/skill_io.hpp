@@ -26,15 +26,28 @@ struct ExportOptions {
   /// history: every version at every iteration it was stored (reproduces
   /// every snapshot). latest: one record per task, its latest skill.
   enum class Scope { history, latest } scope = Scope::history;
+  /// false: the first record that cannot be read (a damaged row, a task with
+  /// no skill) fails the export. true: every readable record is written and
+  /// the unreadable ones are listed in the report, as import's partial mode
+  /// lists bad lines. Stream errors fail the export in both modes.
+  bool partial = false;
+};
+
+struct ExportProblem {
+  TaskId task{};
+  int iteration = 0;  ///< the snapshot that could not be read; 0 = the task's history
+  Error error{};
 };
 
 struct ExportReport {
-  std::size_t tasks = 0;
+  std::size_t tasks = 0;    ///< tasks with at least one record written
   std::size_t records = 0;
+  std::vector<ExportProblem> problems{};  ///< unreadable records (partial mode only)
 };
 
 /// Writes the records to `out`. not_found when a requested task has no skill;
-/// io_error when the stream fails; store errors pass through.
+/// io_error when the stream fails; store errors pass through (in partial
+/// mode they are listed in ExportReport::problems instead).
 VIRESKILL_EXPORT Result<ExportReport> export_skills(SkillStore& store, std::ostream& out,
                                                     const ExportOptions& options = {});
 

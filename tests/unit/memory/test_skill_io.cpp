@@ -1,5 +1,6 @@
 // JSON-lines export/import between stores.
 #include <catch2/catch.hpp>
+#include <sqlite3.h>
 
 #include <sstream>
 
@@ -10,6 +11,7 @@
 
 using namespace vireskill;
 using vireskill::test::make_skill;
+using vireskill::test::TempDir;
 
 namespace {
 std::unique_ptr<SqliteSkillStore> mem() { return SqliteSkillStore::open({.path = ":memory:"}).value(); }
@@ -147,4 +149,56 @@ TEST_CASE("skill io: bad records are typed errors", "[memory][io]") {
   CHECK(back.error().code == ErrorCode::out_of_range);
   CHECK_THAT(back.error().message, Catch::StartsWith("line 2: "));
   CHECK_FALSE(dst->get("c")->has_value());
+}
+
+TEST_CASE("skill io: a damaged row fails the export unless partial, which writes the rest and lists it",
+          "[memory][io]") {
+  TempDir dir;
+  const auto path = dir.file("damaged_row.db");
+  {
+    auto s = SqliteSkillStore::open({.path = path}).value();
+    REQUIRE(s->put(make_skill("a", {"grasp the cup", "open gripper"}), 1).ok());
+    REQUIRE(s->put(make_skill("b", {"push the drawer"}), 1).ok());
+    REQUIRE(s->put(make_skill("b", {"pull the drawer"}), 2).ok());
+  }
+  sqlite3* db = nullptr;
+  REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK);
+  REQUIRE(sqlite3_exec(db, "UPDATE skill_versions SET plan_json = '[oops' WHERE task_id = 'b' AND version = 1",
+                       nullptr, nullptr, nullptr) == SQLITE_OK);
+  sqlite3_close(db);
+  auto store = SqliteSkillStore::open({.path = path}).value();
+
+  std::ostringstream all_or_nothing;
+  auto strict = export_skills(*store, all_or_nothing);
+  REQUIRE_FALSE(strict.ok());
+  CHECK(strict.error().code == ErrorCode::corrupt_data);
+
+  std::ostringstream out;
+  auto r = export_skills(*store, out, {.partial = true});
+  REQUIRE(r.ok());
+  CHECK(r->records == 2);  // a@1 and b@2; b@1 unreadable
+  CHECK(r->tasks == 2);
+  REQUIRE(r->problems.size() == 1);
+  CHECK(r->problems[0].task == "b");
+  CHECK(r->problems[0].iteration == 1);
+  CHECK(r->problems[0].error.code == ErrorCode::corrupt_data);
+
+  // What was written imports as it is: the readable history survives.
+  auto dst = mem();
+  std::istringstream in(out.str());
+  auto imported = import_skills(*dst, in);
+  REQUIRE(imported.ok());
+  CHECK(imported->records == 2);
+  CHECK((*dst->get("b"))->plan.steps.front().instruction == "pull the drawer");
+  CHECK(dst->get("a")->has_value());
+
+  SECTION("a task that is asked for and has no skill is listed too") {
+    std::ostringstream again;
+    auto missing = export_skills(*store, again, {.tasks = {"a", "zzz"}, .partial = true});
+    REQUIRE(missing.ok());
+    CHECK(missing->records == 1);
+    REQUIRE(missing->problems.size() == 1);
+    CHECK(missing->problems[0].task == "zzz");
+    CHECK(missing->problems[0].error.code == ErrorCode::not_found);
+  }
 }
