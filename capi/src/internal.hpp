@@ -15,6 +15,7 @@
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/planner.hpp"
+#include "vireskill/core/reflector.hpp"
 #include "vireskill/core/rollout.hpp"
 #include "vireskill/core/skill_store.hpp"
 #include "vireskill/vireskill.h"
@@ -114,13 +115,21 @@ struct vsk_language_model {
   std::shared_ptr<vireskill::LanguageModel> model;
 };
 
+/// Shared: a run borrows the planner and reflector for all its strategies.
 struct vsk_planner {
-  std::unique_ptr<vireskill::Planner> planner;
+  std::shared_ptr<vireskill::Planner> planner;
+};
+struct vsk_reflector {
+  std::shared_ptr<vireskill::Reflector> reflector;
 };
 
 /// A rollout with its frames (its JSON form has no pixels).
 struct vsk_rollout {
   vireskill::Rollout rollout;
+  /// Set when the library lends a rollout to a host callback (a host
+  /// reflector's diagnose): read through view(), never changed, no copy.
+  const vireskill::Rollout* borrowed = nullptr;
+  [[nodiscard]] const vireskill::Rollout& view() const { return borrowed ? *borrowed : rollout; }
   /// The label pointers vsk_rollout_frame hands out, per frame (built on request).
   mutable std::vector<std::vector<const char*>> label_pointers{};
 };

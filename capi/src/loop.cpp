@@ -308,9 +308,22 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     so.control = control_of(options.cancel);
     so.wait_hint = "\"wait\": true in the run config";
     if (options.model) so.model = options.model->model;
+    if (options.planner) so.planner = options.planner->planner;
+    if (options.reflector) so.reflector = options.reflector->reflector;
+    if (options.make_store)
+      so.make_store = [make = options.make_store,
+                       data = options.store_user_data](const std::string& strategy) -> Result<std::shared_ptr<SkillStore>> {
+        vsk_skill_store* made = nullptr;
+        const int rc = make(data, strategy.c_str(), &made);
+        std::unique_ptr<vsk_skill_store> owned(made);  // the run owns what the factory made, even on failure
+        if (rc) return make_error(ErrorCode::user, "the host's store factory failed with code " + std::to_string(rc));
+        if (!owned || !owned->store) return make_error(ErrorCode::user, "the host's store factory returned no store");
+        return owned->store;
+      };
     so.notes = std::string("World: a host environment (C ABI).") +
                (options.model ? " Model: " + options.model->model->name() + " (a host model)."
-                              : so.models ? " Model: " + so.models->describe() + "." : "");
+                              : so.models ? " Model: " + so.models->describe() + "." : "") +
+               (options.make_store ? " Skill stores: the host's." : "");
     Progress progress(options);
     so.on_iteration = [&](const std::string& strategy, const loop::IterationRecord& r) {
       progress({{"phase", "train"}, {"strategy", strategy}, {"task", r.task}, {"iteration", r.iteration},

@@ -10,10 +10,6 @@
 #include "vireskill/reflect/state_reflector.hpp"
 #include "vireskill/reflect/video_reflector.hpp"
 
-struct vsk_reflector {
-  std::unique_ptr<vireskill::Reflector> reflector;
-};
-
 using namespace vireskill;
 using namespace vireskill::capi;
 
@@ -49,7 +45,7 @@ int vsk_rollout_json(char** out_json, const vsk_rollout* rollout) {
     VSK_REQUIRE(out_json);
     *out_json = nullptr;
     VSK_REQUIRE(rollout);
-    *out_json = duplicate(to_json(rollout->rollout));
+    *out_json = duplicate(to_json(rollout->view()));
     return VSK_OK;
   });
 }
@@ -58,7 +54,7 @@ int vsk_rollout_frame_count(size_t* out_count, const vsk_rollout* rollout) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out_count);
     VSK_REQUIRE(rollout);
-    *out_count = rollout->rollout.frames.size();
+    *out_count = rollout->view().frames.size();
     return VSK_OK;
   });
 }
@@ -67,7 +63,7 @@ int vsk_rollout_frame(vsk_frame* out_frame, const vsk_rollout* rollout, size_t i
   return guarded([&]() -> int {
     VSK_REQUIRE(out_frame);
     VSK_REQUIRE(rollout);
-    const auto& frames = rollout->rollout.frames;
+    const auto& frames = rollout->view().frames;
     if (index >= frames.size())
       return set_error(ErrorCode::out_of_range,
                        "frame " + std::to_string(index) + " of a rollout with " + std::to_string(frames.size()));
@@ -82,6 +78,7 @@ int vsk_rollout_add_frame(vsk_rollout* rollout, const vsk_frame* frame) {
   return guarded([&]() -> int {
     VSK_REQUIRE(rollout);
     VSK_REQUIRE(frame);
+    if (rollout->borrowed) return set_error(ErrorCode::invalid_argument, "a rollout lent to a callback cannot be changed");
     auto f = frame_from_c(*frame, "frame");
     if (!f) return set_error(f.error());
     rollout->rollout.frames.push_back(std::move(*f));
@@ -198,6 +195,7 @@ int vsk_rollout_set_frame_perception(vsk_rollout* rollout, size_t index, const u
     VSK_REQUIRE(depth_mm);
     VSK_REQUIRE(segments);
     VSK_REQUIRE(labels_and_camera_json);
+    if (rollout->borrowed) return set_error(ErrorCode::invalid_argument, "a rollout lent to a callback cannot be changed");
     auto& frames = rollout->rollout.frames;
     if (index >= frames.size())
       return set_error(ErrorCode::out_of_range, "frame " + std::to_string(index) + " of " + std::to_string(frames.size()));
@@ -262,7 +260,7 @@ int vsk_reflector_diagnose(char** out_reflection_json, vsk_reflector* reflector,
     if (!task) return set_error(task.error());
     auto skill = skill_from_json(skill_json);
     if (!skill) return set_error(skill.error());
-    auto r = reflector->reflector->diagnose(*task, *skill, rollout->rollout, control_of(cancel));
+    auto r = reflector->reflector->diagnose(*task, *skill, rollout->view(), control_of(cancel));
     if (!r) return set_error(r.error());
     *out_reflection_json = duplicate(dump({{"diagnosis", jd::to_value(r->diagnosis)}, {"usage", jd::usage_to_value(r->usage)}}));
     return VSK_OK;

@@ -30,6 +30,10 @@ namespace {
 Result<void> add_planner(StrategyStack& s, const StrategyStackOptions& o, std::shared_ptr<LanguageModel>& llm) {
   llm = o.model;
   std::string where = "a host model";
+  if (o.planner) {
+    s.planner = o.planner;
+    s.notes = "Planner: the host's " + s.planner->name() + ".";
+  }
   if (!llm && o.models) {
     ModelConfig cfg = *o.models;
     if (cfg.call_log_path.empty())
@@ -40,6 +44,7 @@ Result<void> add_planner(StrategyStack& s, const StrategyStackOptions& o, std::s
     llm = std::make_shared<OpenAiClient>(s.endpoint);
     where = cfg.base_url + ". Calls logged to " + cfg.call_log_path;
   }
+  if (o.planner) return ok();
   if (llm) {
     auto planner = planning::LlmPlanner::create(llm);
     if (!planner) return std::move(planner).error();
@@ -55,6 +60,16 @@ Result<void> add_planner(StrategyStack& s, const StrategyStackOptions& o, std::s
 }
 
 Result<void> add_memory(StrategyStack& s, const StrategyStackOptions& o) {
+  auto emb = LexicalEmbedder::create();
+  if (!emb) return std::move(emb).error();
+  s.embedder = std::move(*emb);
+  if (o.skill_store) {
+    s.store = o.skill_store;
+    auto ret = Retriever::create(*s.store, *s.embedder);
+    if (!ret) return make_error(ret.error().code, "the host's skill store: " + ret.error().message);
+    s.retriever = std::move(*ret);
+    return ok();
+  }
   const std::string locator = o.store.empty() ? o.database.string() : o.store;
   auto parsed = parse_store_locator(locator);
   if (!parsed) return std::move(parsed).error();
@@ -66,16 +81,15 @@ Result<void> add_memory(StrategyStack& s, const StrategyStackOptions& o) {
   auto store = open_skill_memory(locator, {.read_only = o.read_only});
   if (!store)
     return make_error(store.error().code, "cannot open the skill database '" + locator + "': " + store.error().message);
-  s.store = std::move(*store);
-  auto emb = LexicalEmbedder::create();
-  if (!emb) return std::move(emb).error();
-  s.embedder = std::move(*emb);
+  std::shared_ptr<SkillMemory> memory = std::move(*store);
+  s.memory = memory.get();
+  s.store = std::move(memory);
   // The store's change sequence keeps the index current (other hosts' skills
   // included) without a reload per query.
   // Stored texts' vectors live in the store too, for every later process.
   RetrieverOptions ro;
-  ro.changes = s.store.get();
-  if (!o.read_only) ro.cache = s.store.get();
+  ro.changes = s.memory;
+  if (!o.read_only) ro.cache = s.memory;
   auto ret = Retriever::create(*s.store, *s.embedder, ro);
   if (!ret) return std::move(ret).error();
   s.retriever = std::move(*ret);
@@ -85,7 +99,7 @@ Result<void> add_memory(StrategyStack& s, const StrategyStackOptions& o) {
 }  // namespace
 
 Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOptions& o) {
-  if (o.database.empty() && o.store.empty())
+  if (o.database.empty() && o.store.empty() && !o.skill_store)
     return make_error(ErrorCode::invalid_argument, "the strategy stack needs a database path or a store");
   if (o.jobs < 1) return make_error(ErrorCode::invalid_argument, "jobs must be >= 1");
   if (auto r = check_strategy(o.strategy, o.model || o.models); !r) return std::move(r).error();
@@ -106,7 +120,9 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
   auto contract = information_contract(o.strategy);
   if (!contract) return std::move(contract).error();
   st.contract = *contract;
-  const std::string planner_label = llm ? "LLM planner" : "offline planner";
+  const std::string planner_label = o.planner ? "host planner " + o.planner->name()
+                                    : llm       ? "LLM planner"
+                                                : "offline planner";
   if (o.strategy == "voxposer") {
     st.on_failure = FailureResponse::keep;
     st.plan_once = true;
@@ -135,7 +151,11 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
     return as_reflector(reflect::PerceptionReflector::create(po));
   };
   std::string reflector_label;
-  if (o.strategy == "reflexion") {
+  const bool hierarchical = o.strategy != "reflexion" && o.strategy != "reflect";
+  if (o.reflector) {
+    reflector = std::unique_ptr<Reflector>();  // the host's, set below
+    reflector_label = "host reflector " + o.reflector->name();
+  } else if (o.strategy == "reflexion") {
     reflector = llm ? as_reflector(reflect::LastFrameReflector::create(llm)) : offline(reflect::PerceptionMode::last_frame);
     reflector_label = llm ? "VLM last-frame reflection" : "perceived last frame";
   } else if (o.strategy == "reflect") {
@@ -144,18 +164,21 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
   } else {  // vireskill, vireskill-no-transfer: hierarchical reflection + retrieval
     reflector = llm ? as_reflector(reflect::VideoReflector::create(llm, llm)) : offline(reflect::PerceptionMode::hierarchical);
     reflector_label = llm ? "VLM video reflection" : "perception reflector";
+  }
+  if (hierarchical) {
     st.transfer = o.strategy == "vireskill";
     st.examples = retriever_examples(*s->retriever);
   }
   if (!reflector) return std::move(reflector).error();
-  s->reflector = std::move(*reflector);
+  s->reflector = o.reflector ? o.reflector : std::shared_ptr<Reflector>(std::move(*reflector));
   st.reflector = s->reflector.get();
-  if (!llm && oracle) reflector_label = "oracle (privileged state)";
+  if (!llm && oracle && !o.reflector) reflector_label = "oracle (privileged state)";
   s->label = planner_label + " + " + reflector_label + (st.examples ? (st.transfer ? ", skill transfer" : ", own skills only") : "");
   s->notes += " Reflector for " + o.strategy + ": " + s->reflector->name() +
-              (llm ? "."
-               : oracle ? " (oracle: privileged simulator state stands in for the VLM)."
-                        : " (perception from the frames' depth and instance masks stands in for the VLM).");
+              (o.reflector ? " (the host's)."
+               : llm       ? "."
+               : oracle    ? " (oracle: privileged simulator state stands in for the VLM)."
+                           : " (perception from the frames' depth and instance masks stands in for the VLM).");
   if (auto v = validate(st); !v) return std::move(v).error();
   return s;
 }

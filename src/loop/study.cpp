@@ -33,6 +33,8 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
       return make_error(r.error().code, "strategy " + name + ": " + r.error().message);
   // Every strategy's store, checked before anything runs.
   std::vector<std::string> stores;
+  if (o.make_store && !o.store.empty())
+    return make_error(ErrorCode::invalid_argument, "a study takes a store locator or a store factory, not both");
   for (const auto& name : o.strategies) {
     auto s = study_store_for(o.store, o.out, name, o.strategies.size());
     if (!s) return std::move(s).error();
@@ -76,7 +78,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (o.fresh) {
       std::error_code ec;
       for (const auto& p : {journal, eval_journal}) std::filesystem::remove(p, ec);
-      if (o.store.empty())
+      if (o.store.empty() && !o.make_store)
         for (const auto& p : {db, std::filesystem::path(db.string() + "-wal"), std::filesystem::path(db.string() + "-shm")})
           std::filesystem::remove(p, ec);
     }
@@ -89,6 +91,14 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     so.models = o.models;
     so.offline_reflector = reflector;
     so.store = stores[i];
+    so.planner = o.planner;
+    so.reflector = o.reflector;
+    if (o.make_store) {
+      auto made = o.make_store(name);
+      if (!made) return make_error(made.error().code, "strategy " + name + ": the store factory: " + made.error().message);
+      if (!*made) return make_error(ErrorCode::invalid_argument, "strategy " + name + ": the store factory returned no store");
+      so.skill_store = std::move(*made);
+    }
     auto stack = make_strategy_stack(so);
     if (!stack) return make_error(stack.error().code, "strategy " + name + ": " + stack.error().message);
     if (o.on_strategy) o.on_strategy(name, **stack);

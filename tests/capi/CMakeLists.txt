@@ -8,6 +8,16 @@ target_link_libraries(capi_test_c PRIVATE vireskill::c Threads::Threads m)
 add_test(NAME capi:c COMMAND capi_test_c ${CMAKE_CURRENT_BINARY_DIR}/c_runs)
 set_tests_properties(capi:c PROPERTIES TIMEOUT 300)
 
+# A C host's own planner, reflector and skill store under vsk_train.
+add_executable(capi_test_host_parts test_capi_host_parts.c)
+set_target_properties(capi_test_host_parts PROPERTIES C_STANDARD 11 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(capi_test_host_parts PRIVATE -Wall -Wextra -Werror -pedantic)
+target_include_directories(capi_test_host_parts PRIVATE ${PROJECT_SOURCE_DIR}/examples/c_host)
+target_link_libraries(capi_test_host_parts PRIVATE vireskill::c Threads::Threads m)
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/host_parts_runs)
+add_test(NAME capi:host_parts COMMAND capi_test_host_parts ${CMAKE_CURRENT_BINARY_DIR}/host_parts_runs)
+set_tests_properties(capi:host_parts PROPERTIES TIMEOUT 300)
+
 # The library's parts from C: embedders, store I/O, retriever, optimiser,
 # motion, rollouts and reflectors, evaluation alone, the MuJoCo world.
 add_executable(capi_test_parts test_capi_parts.c)

@@ -4,6 +4,7 @@
 #define VIRESKILL_TESTS_CAPI_CHECK_H
 
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "vireskill/vireskill.h"
@@ -27,6 +28,16 @@ static int passed = 0, failed = 0;
     CHECK(cond);                                                                \
     if (failed != before_) fprintf(stderr, "  json: %.600s\n", (json) ? (json) : "(null)"); \
   } while (0)
+
+/* The last-iteration overall rate of `strategy` in a report (its table's "overall" row). */
+static inline double last_rate(const char* report, const char* strategy) {
+  const char* row = strstr(report, "\"group\": \"overall\"");
+  if (!row) return -1.0;
+  char key[96];
+  snprintf(key, sizeof key, "\"%s\": ", strategy);
+  const char* at = strstr(row, key);
+  return at ? strtod(at + strlen(key), NULL) : -1.0;
+}
 
 static const char* kTask =
     "{\"id\": \"c/block_on_plate\", \"description\": \"put the red block on the plate\", \"suite\": \"c\", "

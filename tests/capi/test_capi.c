@@ -321,16 +321,6 @@ static void test_train(const char* dir) {
   vsk_cancel_destroy(cancel);
 }
 
-/* The last-iteration overall rate of `strategy` in a report (its table's "overall" row). */
-static double last_rate(const char* report, const char* strategy) {
-  const char* row = strstr(report, "\"group\": \"overall\"");
-  if (!row) return -1.0;
-  char key[96];
-  snprintf(key, sizeof key, "\"%s\": ", strategy);
-  const char* at = strstr(row, key);
-  return at ? strtod(at + strlen(key), NULL) : -1.0;
-}
-
 /* Reflection from a C host: a world whose frames carry depth, instance masks
  * and the camera, and whose blocks bounce off when dropped from high up. The
  * perception reflector sees the block beside the plate, the repair lowers the

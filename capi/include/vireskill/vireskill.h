@@ -288,6 +288,8 @@ VSK_API int vsk_skill_store_record_trial(vsk_skill_store* store, const char* tas
 
 /** A planner. Thread-safe: may be shared by threads. */
 typedef struct vsk_planner vsk_planner;
+/** A failure diagnoser (below). */
+typedef struct vsk_reflector vsk_reflector;
 /** The rule-based offline planner (no model). */
 VSK_API int vsk_planner_create_offline(vsk_planner** out);
 /** The LLM planner (VoxPoser prompts) over a host model; it keeps the model alive. */
@@ -326,6 +328,10 @@ VSK_API int vsk_executor_run(char** out_rollout_json, vsk_executor* executor, co
 
 /** Makes one environment per worker (called from the worker's thread). Return 0 and set *out. */
 typedef int (*vsk_environment_factory)(void* user_data, vsk_environment** out);
+/** Makes the skill store of one strategy (called once per strategy, before it
+ *  trains, on the calling thread). Return 0 and set *out; the run destroys the
+ *  handle when it is done with it. */
+typedef int (*vsk_store_factory)(void* user_data, const char* strategy, vsk_skill_store** out);
 /** Progress: a JSON object {"phase": "train"|"eval", "task", "iteration"|"snapshot", ...} per unit. */
 typedef void (*vsk_progress_callback)(void* user_data, const char* event_json);
 
@@ -337,8 +343,15 @@ typedef struct vsk_run_options {
   void* progress_user_data;
   vsk_cancel* cancel;                        /**< may be NULL */
   vsk_language_model* model;                 /**< NULL: offline; else the LLM planner and the model-based reflectors */
+  /* added in 0.2: a host's own parts (vsk_planner_create, vsk_reflector_create,
+   * vsk_skill_store_create, or any built-in handle). The run borrows the
+   * planner and reflector: they must outlive the call. */
+  vsk_planner* planner;              /**< NULL: built in; else plans, repairs and programs for every strategy */
+  vsk_reflector* reflector;          /**< NULL: built in; else diagnoses for every strategy that reflects */
+  vsk_store_factory make_store;      /**< NULL: <out>/<strategy>.db; else each strategy's store */
+  void* store_user_data;
 } vsk_run_options;
-#define VSK_RUN_OPTIONS_INIT {sizeof(vsk_run_options), NULL, NULL, NULL, NULL, NULL, NULL}
+#define VSK_RUN_OPTIONS_INIT {sizeof(vsk_run_options), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL}
 
 /**
  * Trains and evaluates (Algorithms 1 and 2) offline, as `vireskill train`:
@@ -348,7 +361,8 @@ typedef struct vsk_run_options {
  * {...}, "models": {model config}?} (unknown keys are VSK_EPARSE).
  * "models" selects the built-in OpenAI-compatible endpoint (docs/models.md). With options->model the
  * planner is the LLM planner and the reflectors the model-based ones
- * (docs/loop.md "Strategies"); without, offline. Writes <out>/<strategy>.db,
+ * (docs/loop.md "Strategies"); without, offline. options->planner /
+ * reflector / make_store replace those parts with the host's (0.2). Writes <out>/<strategy>.db,
  * journals and report.json/html (resumable, one run per directory) and
  * returns the report (docs/report.md) through *out_report_json.
  */
@@ -569,8 +583,7 @@ VSK_API int vsk_rollout_frame(vsk_frame* out_frame, const vsk_rollout* rollout, 
 /** Appends a copy of a host's frame (width*height*3 bytes of rgb). */
 VSK_API int vsk_rollout_add_frame(vsk_rollout* rollout, const vsk_frame* frame);
 
-/** A failure diagnoser. Thread-safe. */
-typedef struct vsk_reflector vsk_reflector;
+/* A failure diagnoser (vsk_reflector, declared above). Thread-safe. */
 /** From privileged simulator state (the rollout's scene states); no model. */
 VSK_API int vsk_reflector_create_state(vsk_reflector** out);
 /** The paper's video reflector: the first failing chunk in the video, then its explanation (a VLM). */
@@ -613,6 +626,98 @@ VSK_API int vsk_reflector_create_perception(vsk_reflector** out, const char* opt
  *  VSK_EINVAL for a successful rollout. */
 VSK_API int vsk_reflector_diagnose(char** out_reflection_json, vsk_reflector* reflector, const char* task_json,
                                    const char* skill_json, const vsk_rollout* rollout, vsk_cancel* cancel);
+
+/* ---- a host's own planner, reflector and skill store (added in 0.2) ------- */
+
+/*
+ * Each vtable follows vsk_language_model_vtable's rules: struct_size first
+ * (its VSK_*_VTABLE_INIT macro), user_data passed back, a string the host
+ * returns is the host's and must stay valid until the next call of the same
+ * callback on the same thread, a non-zero return is a failure whose text
+ * `last_error` gives, `destroy` is called once when the last user is gone.
+ * Every callback may be called from several threads at once (the loop's
+ * workers): it must be thread-safe. What a host returns is checked like any
+ * untrusted input: malformed JSON fails the call with VSK_EPARSE-class
+ * errors naming the callback, never a crash.
+ */
+
+/**
+ * A host's planner. `context_json` of plan and replan: {"object_names":
+ * [...], "examples": [{"skill": skill, "score": s, "rule":
+ * "task_similarity"|"line_similarity"}...] (formula R's retrieved skills;
+ * empty for strategies without retrieval), "seed": n, "attempt": n (0 for a
+ * first plan, k for the k-th repair)}. `diagnosis_json`: docs/schema.md
+ * "diagnosis", already filtered to what the strategy is given (docs/loop.md).
+ * `generate_code` writes the program of one LMP call: `kind` is "composer",
+ * "parse_query_obj", "affordance", "avoidance", "rotation", "velocity" or
+ * "gripper", `query` the plan line or sub-query, context {"object_names",
+ * "parent_query", "seed"}; NULL: the offline planner writes the programs.
+ */
+typedef struct vsk_planner_vtable {
+  uint32_t struct_size;
+  void* user_data;
+  const char* name; /**< required, copied; named in reports and provenance */
+  int (*plan)(void* user_data, const char* task_json, const char* context_json, const char** out_plan_json); /* required */
+  int (*replan)(void* user_data, const char* task_json, const char* failed_plan_json, const char* diagnosis_json,
+                const char* context_json, const char** out_plan_json); /* required */
+  int (*generate_code)(void* user_data, const char* kind, const char* query, const char* context_json,
+                       const char** out_code); /* optional */
+  const char* (*last_error)(void* user_data); /* optional */
+  void (*destroy)(void* user_data);           /* optional */
+} vsk_planner_vtable;
+#define VSK_PLANNER_VTABLE_INIT {sizeof(vsk_planner_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL}
+VSK_API int vsk_planner_create(vsk_planner** out, const vsk_planner_vtable* vtable);
+
+/**
+ * A host's reflector. `diagnose` gets the failed rollout as a handle (its
+ * JSON through vsk_rollout_json, its frames through vsk_rollout_frame, valid
+ * during the call) and returns a diagnosis (docs/schema.md "diagnosis").
+ * `needs`: the VSK_SENSORS_FRAMES / _PERCEPTION / _STATE bits it reads,
+ * checked against the world's declared sensors before training.
+ */
+typedef struct vsk_reflector_vtable {
+  uint32_t struct_size;
+  void* user_data;
+  const char* name; /**< required, copied */
+  uint32_t needs;
+  int (*diagnose)(void* user_data, const char* task_json, const char* skill_json, const vsk_rollout* rollout,
+                  const char** out_diagnosis_json); /* required */
+  const char* (*last_error)(void* user_data);      /* optional */
+  void (*destroy)(void* user_data);                /* optional */
+} vsk_reflector_vtable;
+#define VSK_REFLECTOR_VTABLE_INIT {sizeof(vsk_reflector_vtable), NULL, NULL, 0u, NULL, NULL, NULL}
+VSK_API int vsk_reflector_create(vsk_reflector** out, const vsk_reflector_vtable* vtable);
+
+/**
+ * A host's skill store, held to the store contract (docs/memory.md
+ * "Semantics"): put(skill, k) stores the skill as its task's at training
+ * iteration k (non-decreasing per task; content equal to the latest
+ * version makes no new version) and sets *out_version; get returns the
+ * task's skill as of iteration `as_of` (< 0: the latest), *out NULL when
+ * there is none; history [{"version", "iterations": [k...],
+ * "content_hash"? (computed from the version's skill when absent),
+ * "trials", "successes"}...] oldest first; tasks ["task/a", ...] sorted;
+ * record_trial counts once per (version, non-empty key). vsk_skill_store_*
+ * functions, export and retrieval work on it like on a built-in store.
+ */
+typedef struct vsk_skill_store_vtable {
+  uint32_t struct_size;
+  void* user_data;
+  const char* name; /**< required, copied; the store's location in messages */
+  int (*put)(void* user_data, const char* skill_json, int32_t iteration, int32_t* out_version);   /* required */
+  int (*get)(void* user_data, const char* task_id, int32_t as_of, const char** out_skill_json);  /* required */
+  int (*history)(void* user_data, const char* task_id, const char** out_history_json);          /* required */
+  int (*record_trial)(void* user_data, const char* task_id, int32_t version, int success,
+                      const char* trial_key);                                                     /* required */
+  int (*tasks)(void* user_data, const char** out_tasks_json);                                    /* required */
+  const char* (*last_error)(void* user_data);                                                    /* optional */
+  void (*destroy)(void* user_data);                                                              /* optional */
+} vsk_skill_store_vtable;
+#define VSK_SKILL_STORE_VTABLE_INIT {sizeof(vsk_skill_store_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL}
+VSK_API int vsk_skill_store_create(vsk_skill_store** out, const vsk_skill_store_vtable* vtable);
+/** The content hash of a skill (its plan and code; what "equal to the latest
+ *  version" compares), as a hex string: for a host store's put. */
+VSK_API int vsk_skill_content_hash(char** out_hash, const char* skill_json);
 
 /* ---- the MuJoCo world and task suite (builds with MuJoCo) -------------------- */
 

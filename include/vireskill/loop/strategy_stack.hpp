@@ -60,15 +60,31 @@ struct StrategyStackOptions {
   /// A store locator (memory/skill_memory.hpp: a SQLite path, or
   /// postgresql://... shared by many trainers); "" = `database`.
   std::string store{};
+
+  // A host's own parts (the C ABI's vtables, Python subclasses). Each
+  // replaces the built-in one it names; the others are built as above.
+  /// Plans, repairs and writes the executor's programs for every strategy
+  /// (`model` / `models` then serve only the model-based reflectors).
+  std::shared_ptr<Planner> planner{};
+  /// Diagnoses the failures of the strategies that reflect (reflexion,
+  /// reflect, vireskill, vireskill-no-transfer); its needs() are checked
+  /// against the world's sensors like a built-in one's. Each strategy still
+  /// gets its information contract (the repair sees only what its paper gives).
+  std::shared_ptr<Reflector> reflector{};
+  /// The skill store instead of `database` / `store`. Retrieval indexes it
+  /// in memory and rebuilds the index on each sync (a host store has no
+  /// change feed or vector cache: those are SkillMemory's).
+  std::shared_ptr<SkillStore> skill_store{};
 };
 
 struct StrategyStack {
-  std::unique_ptr<Planner> planner;
+  std::shared_ptr<Planner> planner;      ///< built in, or the host's
   std::unique_ptr<lmp::VoxelExecutor> executor;
-  std::unique_ptr<SkillMemory> store;
+  std::shared_ptr<SkillStore> store;     ///< built in (== memory), or the host's
+  SkillMemory* memory = nullptr;         ///< the built-in store; null for a host's
   std::unique_ptr<Embedder> embedder;
   std::unique_ptr<Retriever> retriever;
-  std::unique_ptr<Reflector> reflector;  ///< null for voxposer and retry
+  std::shared_ptr<Reflector> reflector;  ///< null for voxposer and retry
   std::shared_ptr<OpenAiEndpoint> endpoint;  ///< null unless `models` was used
   Strategy strategy;
   std::string notes;  ///< which planner and reflector run, for reports

@@ -61,6 +61,14 @@ struct StudyOptions {
   int train_until = 0;
   /// false: train only (no evaluation, the report has no evaluation).
   bool evaluate = true;
+
+  // A host's own parts for every strategy (StrategyStackOptions).
+  std::shared_ptr<Planner> planner{};
+  std::shared_ptr<Reflector> reflector{};
+  /// Each strategy's skill store (called once per strategy, before it
+  /// trains), instead of `<out>/<strategy>.db` / `store`. `fresh` deletes
+  /// the journals only: the host's store is not the study's to wipe.
+  std::function<Result<std::shared_ptr<SkillStore>>(const std::string& strategy)> make_store{};
 };
 
 /// The store locator of one strategy of a study given `store`: a PostgreSQL
