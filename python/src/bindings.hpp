@@ -15,7 +15,9 @@
 #include <thread>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <utility>
+#include <vector>
 
 #include "vireskill/core/error.hpp"
 
@@ -156,6 +158,48 @@ Result<T> from_python(const std::string& who, F&& body) {
     return make_error(ErrorCode::user, who + ": " + e.what());
   } catch (const std::exception& e) {
     return make_error(ErrorCode::internal, who + ": " + e.what());
+  }
+}
+
+/// The Python name of what a C++ type converts from, for messages:
+/// "vireskill.Plan", "str", "list[vireskill.Skill]", "vireskill.Skill or None".
+template <class T>
+struct python_name_of {
+  static std::string get() {
+    if (const auto* info = py::detail::get_type_info(typeid(T))) {
+      std::string name = info->type->tp_name;
+      if (name.rfind("vireskill._core.", 0) == 0) name = "vireskill." + name.substr(16);
+      return name.find('.') == std::string::npos ? "vireskill." + name : name;
+    }
+    if constexpr (std::is_same_v<T, bool>) return "bool";
+    else if constexpr (std::is_integral_v<T>) return "int";
+    else if constexpr (std::is_floating_point_v<T>) return "float";
+    else return "a value of the documented type";
+  }
+};
+template <>
+struct python_name_of<std::string> {
+  static std::string get() { return "str"; }
+};
+template <class X>
+struct python_name_of<std::vector<X>> {
+  static std::string get() { return "list[" + python_name_of<X>::get() + "]"; }
+};
+template <class X>
+struct python_name_of<std::optional<X>> {
+  static std::string get() { return python_name_of<X>::get() + " or None"; }
+};
+
+/// A Python override's return value as T; a value of another type is a
+/// TypeError naming both ("returned dict, expected vireskill.Plan"), which
+/// from_python reports with the method's name.
+template <class T>
+T returned(const py::handle& value) {
+  try {
+    return value.cast<T>();
+  } catch (const py::cast_error&) {
+    throw py::type_error("returned " + std::string(Py_TYPE(value.ptr())->tp_name) + ", expected " +
+                         python_name_of<T>::get());
   }
 }
 

@@ -19,6 +19,7 @@
 #include "vireskill/core/planner.hpp"
 #include "vireskill/core/reflector.hpp"
 #include "vireskill/core/skill_store.hpp"
+#include "vireskill/planning/offline_planner.hpp"
 
 namespace vireskill::python {
 namespace {
@@ -56,21 +57,21 @@ class PyEnvironment : public Environment {
     return from_python<SceneInfo>("Environment.reset", [&] {
       auto f = override_of<Environment>(this, "reset");
       if (!f) missing("Environment", "reset");
-      return f(task, seed).cast<SceneInfo>();
+      return returned<SceneInfo>(f(task, seed));
     });
   }
   [[nodiscard]] std::vector<std::string> object_names() const override {
     return or_default<std::vector<std::string>>("Environment.object_names", {}, [&] {
       auto f = override_of<Environment>(this, "object_names");
       if (!f) missing("Environment", "object_names");
-      return f().cast<std::vector<std::string>>();
+      return returned<std::vector<std::string>>(f());
     });
   }
   [[nodiscard]] Aabb workspace() const override {
     return or_default<Aabb>("Environment.workspace", {}, [&] {
       auto f = override_of<Environment>(this, "workspace");
       if (!f) missing("Environment", "workspace");
-      return f().cast<Aabb>();
+      return returned<Aabb>(f());
     });
   }
   Result<ObjectObservation> detect(std::string_view name) override {
@@ -79,38 +80,38 @@ class PyEnvironment : public Environment {
       if (!f) missing("Environment", "detect");
       py::object r = f(std::string(name));
       if (r.is_none()) return Result<ObjectObservation>(make_error(ErrorCode::not_found, "no object '" + std::string(name) + "'"));
-      return Result<ObjectObservation>(r.cast<ObjectObservation>());
+      return Result<ObjectObservation>(returned<ObjectObservation>(r));
     });
   }
   PointCloud scene_points() override {
     return or_default<PointCloud>("Environment.scene_points", {}, [&] {
       auto f = override_of<Environment>(this, "scene_points");
-      return f ? f().cast<PointCloud>() : PointCloud{};
+      return f ? returned<PointCloud>(f()) : PointCloud{};
     });
   }
   [[nodiscard]] EndEffectorState end_effector() const override {
     return or_default<EndEffectorState>("Environment.end_effector", {}, [&] {
       auto f = override_of<Environment>(this, "end_effector");
       if (!f) missing("Environment", "end_effector");
-      return f().cast<EndEffectorState>();
+      return returned<EndEffectorState>(f());
     });
   }
   Result<FollowReport> follow(const Trajectory& trajectory, int step_index) override {
     return from_python<FollowReport>("Environment.follow", [&] {
       auto f = override_of<Environment>(this, "follow");
       if (!f) missing("Environment", "follow");
-      return f(trajectory, step_index).cast<FollowReport>();
+      return returned<FollowReport>(f(trajectory, step_index));
     });
   }
   [[nodiscard]] std::vector<Frame> frames() const override {
     return or_default<std::vector<Frame>>("Environment.frames", {}, [&] {
       auto f = override_of<Environment>(this, "frames");
-      return f ? f().cast<std::vector<Frame>>() : std::vector<Frame>{};
+      return f ? returned<std::vector<Frame>>(f()) : std::vector<Frame>{};
     });
   }
   [[nodiscard]] std::size_t frame_count() const override {
     return or_default<std::size_t>("Environment.frame_count", 0, [&]() -> std::size_t {
-      if (auto f = override_of<Environment>(this, "frame_count")) return f().cast<std::size_t>();
+      if (auto f = override_of<Environment>(this, "frame_count")) return returned<std::size_t>(f());
       auto all = override_of<Environment>(this, "frames");
       return all ? py::len(all()) : 0;
     });
@@ -119,7 +120,7 @@ class PyEnvironment : public Environment {
     return or_default<bool>("Environment.success", false, [&] {
       auto f = override_of<Environment>(this, "success");
       if (!f) missing("Environment", "success");
-      return f().cast<bool>();
+      return returned<bool>(f());
     });
   }
   [[nodiscard]] std::optional<SceneState> state() const override {
@@ -128,7 +129,7 @@ class PyEnvironment : public Environment {
       if (!f) return std::nullopt;
       py::object s = f();
       if (s.is_none()) return std::nullopt;
-      return s.cast<SceneState>();
+      return returned<SceneState>(s);
     });
   }
   [[nodiscard]] std::optional<Sensors> sensors() const override {
@@ -137,7 +138,7 @@ class PyEnvironment : public Environment {
       if (!f) return std::nullopt;
       py::object s = f();
       if (s.is_none()) return std::nullopt;
-      return s.cast<Sensors>();
+      return returned<Sensors>(s);
     });
   }
   void set_frame_recording(bool wanted) override {
@@ -153,7 +154,7 @@ class PyLanguageModel : public LanguageModel {
   [[nodiscard]] std::string name() const override {
     return or_default<std::string>("LanguageModel.name", "python-model", [&] {
       auto f = override_of<LanguageModel>(this, "name");
-      return f ? f().cast<std::string>() : std::string("python-model");
+      return f ? returned<std::string>(f()) : std::string("python-model");
     });
   }
 
@@ -165,11 +166,11 @@ class PyLanguageModel : public LanguageModel {
       py::object r = f(request);
       if (py::isinstance<py::str>(r)) {
         Completion c;
-        c.text = r.cast<std::string>();
+        c.text = returned<std::string>(r);
         c.finish_reason = "stop";
         return c;
       }
-      return r.cast<Completion>();
+      return returned<Completion>(r);
     });
   }
 };
@@ -180,14 +181,14 @@ class PyEmbedder : public Embedder {
     return or_default<std::string>("Embedder.name", "python-embedder", [&] {
       auto f = override_of<Embedder>(this, "name");
       if (!f) missing("Embedder", "name");
-      return f().cast<std::string>();
+      return returned<std::string>(f());
     });
   }
   [[nodiscard]] int dimension() const override {
     return or_default<int>("Embedder.dimension", 0, [&] {
       auto f = override_of<Embedder>(this, "dimension");
       if (!f) missing("Embedder", "dimension");
-      return f().cast<int>();
+      return returned<int>(f());
     });
   }
 
@@ -210,8 +211,18 @@ class PyEmbedder : public Embedder {
 
 PlanResult plan_result(py::object r) {
   PlanResult p;
-  p.plan = r.cast<Plan>();
+  p.plan = returned<Plan>(r);
   return p;
+}
+
+/// Writes the programs of a Python planner that does not (thread-safe).
+Planner& program_writer() {
+  static const std::unique_ptr<Planner> writer = [] {
+    auto p = planning::OfflinePlanner::create();
+    if (!p) throw std::runtime_error("the offline planner: " + p.error().describe());
+    return std::unique_ptr<Planner>(std::move(*p));
+  }();
+  return *writer;
 }
 
 class PyPlanner : public Planner {
@@ -219,7 +230,7 @@ class PyPlanner : public Planner {
   [[nodiscard]] std::string name() const override {
     return or_default<std::string>("Planner.name", "python-planner", [&] {
       auto f = override_of<Planner>(this, "name");
-      return f ? f().cast<std::string>() : std::string("python-planner");
+      return f ? returned<std::string>(f()) : std::string("python-planner");
     });
   }
 
@@ -242,9 +253,12 @@ class PyPlanner : public Planner {
   Result<LmpResult> do_generate_lmp(LmpKind kind, std::string_view query, const LmpContext& context) override {
     return from_python<LmpResult>("Planner.do_generate_lmp", [&] {
       auto f = override_of<Planner>(this, "do_generate_lmp");
-      if (!f) return Result<LmpResult>(make_error(ErrorCode::unsupported, "this Python planner writes no programs"));
+      if (!f) {  // a planner that only plans: the offline planner writes the programs (as for a C host's)
+        py::gil_scoped_release release;
+        return program_writer().generate_lmp(kind, query, context);
+      }
       LmpResult r;
-      r.code = f(std::string(to_string(kind)), std::string(query), context).cast<std::string>();
+      r.code = returned<std::string>(f(std::string(to_string(kind)), std::string(query), context));
       return Result<LmpResult>(std::move(r));
     });
   }
@@ -255,8 +269,16 @@ class PyReflector : public Reflector {
   [[nodiscard]] std::string name() const override {
     return or_default<std::string>("Reflector.name", "python-reflector", [&] {
       auto f = override_of<Reflector>(this, "name");
-      return f ? f().cast<std::string>() : std::string("python-reflector");
+      return f ? returned<std::string>(f()) : std::string("python-reflector");
     });
+  }
+  /// needs() -> Sensors: what the reflector reads, checked against the world's.
+  [[nodiscard]] ReflectorNeeds needs() const override {
+    const Sensors s = or_default<Sensors>("Reflector.needs", Sensors{}, [&] {
+      auto f = override_of<Reflector>(this, "needs");
+      return f ? returned<Sensors>(f()) : Sensors{};
+    });
+    return {.frames = s.frames || s.perception, .perception = s.perception, .state = s.state};
   }
 
  protected:
@@ -266,7 +288,7 @@ class PyReflector : public Reflector {
       auto f = override_of<Reflector>(this, "do_diagnose");
       if (!f) missing("Reflector", "do_diagnose");
       Reflection r;
-      r.diagnosis = f(task, skill, rollout).cast<Diagnosis>();
+      r.diagnosis = returned<Diagnosis>(f(task, skill, rollout));
       return r;
     });
   }
@@ -278,28 +300,28 @@ class PySkillStore : public SkillStore {
     return from_python<SkillVersion>("SkillStore.do_put", [&] {
       auto f = override_of<SkillStore>(this, "do_put");
       if (!f) missing("SkillStore", "do_put");
-      return f(skill, iteration).cast<SkillVersion>();
+      return returned<SkillVersion>(f(skill, iteration));
     });
   }
   Result<std::optional<Skill>> do_get(const TaskId& task, std::optional<int> as_of) override {
     return from_python<std::optional<Skill>>("SkillStore.do_get", [&] {
       auto f = override_of<SkillStore>(this, "do_get");
       if (!f) missing("SkillStore", "do_get");
-      return f(task, as_of).cast<std::optional<Skill>>();
+      return returned<std::optional<Skill>>(f(task, as_of));
     });
   }
   Result<std::vector<Skill>> do_snapshot(std::optional<int> as_of) override {
     return from_python<std::vector<Skill>>("SkillStore.do_snapshot", [&] {
       auto f = override_of<SkillStore>(this, "do_snapshot");
       if (!f) missing("SkillStore", "do_snapshot");
-      return f(as_of).cast<std::vector<Skill>>();
+      return returned<std::vector<Skill>>(f(as_of));
     });
   }
   Result<std::vector<SkillVersion>> do_history(const TaskId& task) override {
     return from_python<std::vector<SkillVersion>>("SkillStore.do_history", [&] {
       auto f = override_of<SkillStore>(this, "do_history");
       if (!f) missing("SkillStore", "do_history");
-      return f(task).cast<std::vector<SkillVersion>>();
+      return returned<std::vector<SkillVersion>>(f(task));
     });
   }
   Result<void> do_record_trial(const TaskId& task, int version, bool success, const std::string& key) override {
@@ -314,7 +336,7 @@ class PySkillStore : public SkillStore {
     return from_python<std::vector<TaskId>>("SkillStore.do_tasks", [&] {
       auto f = override_of<SkillStore>(this, "do_tasks");
       if (!f) missing("SkillStore", "do_tasks");
-      return f().cast<std::vector<TaskId>>();
+      return returned<std::vector<TaskId>>(f());
     });
   }
 };
@@ -407,7 +429,7 @@ void define_interfaces(py::module_& m) {
       m, "Planner",
       "A planner. Subclass it and implement name(), do_plan(task, context) -> Plan,\n"
       "do_replan(task, failed_plan, diagnosis, context) -> Plan and, to write programs,\n"
-      "do_generate_lmp(kind, query, context) -> str.")
+      "do_generate_lmp(kind, query, context) -> str (without it the offline planner writes them).")
       .def(py::init<>())
       .def("name", &Planner::name)
       .def("plan",
@@ -429,9 +451,19 @@ void define_interfaces(py::module_& m) {
            py::arg("kind"), py::arg("query"), py::arg("context") = LmpContext{});
 
   py::class_<Reflector, PyReflector, std::shared_ptr<Reflector>>(
-      m, "Reflector", "A failure diagnoser. Subclass it and implement do_diagnose(task, skill, rollout) -> Diagnosis.")
+      m, "Reflector",
+      "A failure diagnoser. Subclass it and implement do_diagnose(task, skill, rollout) -> Diagnosis;\n"
+      "optionally name() -> str and needs() -> Sensors (what it reads: frames, perception = depth and\n"
+      "masks, state), which train() checks against the world's sensors before the first rollout.")
       .def(py::init<>())
       .def("name", &Reflector::name)
+      .def(
+          "needs",
+          [](const Reflector& r) {
+            const ReflectorNeeds n = r.needs();
+            return Sensors{n.frames, n.perception, n.state};
+          },
+          "What the reflector reads of a rollout, as Sensors.")
       .def("diagnose",
            [](Reflector& r, const Task& t, const Skill& s, const Rollout& ro) {
              return unwrap(without_gil([&] { return r.diagnose(t, s, ro); })).diagnosis;

@@ -183,10 +183,27 @@ void define_loop(py::module_& m) {
          bool wait, std::shared_ptr<LanguageModel> model, std::optional<ModelConfig> models,
          const lmp::VoxelExecutorConfig& executor, std::optional<py::function> on_iteration,
          std::optional<py::function> on_snapshot, const std::string& title, const Cancel* cancel,
-         const std::string& offline_reflector, const std::string& store, int train_until, bool evaluate) {
+         const std::string& offline_reflector, const std::string& store, int train_until, bool evaluate,
+         py::object planner, py::object reflector, py::object make_store) {
         loop::StudyOptions so;
         so.offline_reflector = offline_reflector;
         so.store = store;
+        // A host's own parts: owned through their Python objects, so a
+        // subclass's overrides live as long as the run uses them.
+        if (!planner.is_none()) so.planner = python_owned<Planner>(planner);
+        if (!reflector.is_none()) so.reflector = python_owned<Reflector>(reflector);
+        if (!make_store.is_none()) {
+          auto factory = held_under_gil(py::function(make_store));
+          so.make_store = [factory](const std::string& strategy) -> Result<std::shared_ptr<SkillStore>> {
+            return from_python<std::shared_ptr<SkillStore>>("train(store=...)", [&] {
+              py::object made = (*factory)(strategy);
+              if (!py::isinstance<SkillStore>(made))
+                throw py::type_error("returned " + std::string(Py_TYPE(made.ptr())->tp_name) + " for strategy '" +
+                                     strategy + "', expected a vireskill.SkillStore");
+              return python_owned<SkillStore>(made);
+            });
+          };
+        }
         so.train_until = train_until;
         so.evaluate = evaluate;
         so.strategies = std::move(strategies);
@@ -216,7 +233,8 @@ void define_loop(py::module_& m) {
       py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"), py::arg("wait"),
       py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"), py::arg("on_snapshot"),
       py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception", py::arg("store") = "",
-      py::arg("train_until") = 0, py::arg("evaluate") = true);
+      py::arg("train_until") = 0, py::arg("evaluate") = true, py::arg("planner") = py::none(),
+      py::arg("reflector") = py::none(), py::arg("make_store") = py::none());
 
   m.def(
       "study_store_for",

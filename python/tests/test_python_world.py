@@ -106,6 +106,122 @@ def test_reflection_and_repair_from_a_python_world_with_depth_and_masks(tmp_path
     assert rates["vireskill"] > rates["retry"], rates
 
 
+class CountingPlanner(vireskill.Planner):
+    """A lab's planner: here the offline planner, counted; it writes no programs itself."""
+
+    def __init__(self):
+        super().__init__()
+        self.inner, self.calls = vireskill.OfflinePlanner(), {"plan": 0, "replan": 0}
+
+    def name(self):
+        return "lab-planner"
+
+    def do_plan(self, task, context):
+        self.calls["plan"] += 1
+        return self.inner.plan(task, context)
+
+    def do_replan(self, task, failed_plan, diagnosis, context):
+        self.calls["replan"] += 1
+        return self.inner.replan(task, failed_plan, diagnosis, context)
+
+
+class CountingReflector(vireskill.Reflector):
+    """A lab's reflector: the perception reflector, counted."""
+
+    def __init__(self, needs=vireskill.Sensors(frames=True, perception=True)):
+        super().__init__()
+        self.inner, self.calls, self.wanted = vireskill.PerceptionReflector(), 0, needs
+
+    def name(self):
+        return "lab-reflector"
+
+    def needs(self):
+        return self.wanted
+
+    def do_diagnose(self, task, skill, rollout):
+        self.calls += 1
+        return self.inner.diagnose(task, skill, rollout)
+
+
+class CountingStore(vireskill.SkillStore):
+    """A lab's store: the in-memory one behind a Python class, counted."""
+
+    def __init__(self):
+        super().__init__()
+        self.inner, self.puts = vireskill.testing.InMemorySkillStore(), 0
+
+    def do_put(self, skill, iteration):
+        self.puts += 1
+        return self.inner.put(skill, iteration)
+
+    def do_get(self, task_id, as_of):
+        return self.inner.get(task_id, as_of)
+
+    def do_snapshot(self, as_of):
+        return self.inner.snapshot(as_of)
+
+    def do_history(self, task_id):
+        return self.inner.history(task_id)
+
+    def do_record_trial(self, task_id, version, success, key):
+        self.inner.record_trial(task_id, version, success, key)
+
+    def do_tasks(self):
+        return self.inner.tasks()
+
+
+def test_a_python_hosts_own_planner_reflector_and_store(tmp_path):
+    """train() with the host's planner, reflector and store: each is used, the
+    labels name them, and ViReSkill repairs through the host's reflector."""
+    planner, reflector, stores = CountingPlanner(), CountingReflector(), {}
+
+    def make_store(strategy):
+        stores[strategy] = CountingStore()
+        return stores[strategy]
+
+    rates = {"vireskill": 0.0, "retry": 0.0}
+    for seed in range(1, 7):
+        report = vireskill.train([TASK], SeeingTableWorld, out=str(tmp_path / f"own{seed}"),
+                                 strategies=["vireskill", "retry"], rounds=1, iterations=2, trials=2, seed=seed,
+                                 planner=planner, reflector=reflector, store=make_store)
+        assert report.run("vireskill").label.startswith("host planner lab-planner + host reflector lab-reflector")
+        for run in report.runs:
+            rates[run.strategy] += run.evaluation.learning_curve()[-1] / 6
+        assert sorted(stores) == ["retry", "vireskill"]
+        assert not (tmp_path / f"own{seed}" / "vireskill.db").exists()  # the skills live in the host's store
+    assert planner.calls["plan"] > 0 and planner.calls["replan"] > 0 and reflector.calls > 0
+    assert sum(s.puts for s in stores.values()) > 0
+    assert rates["vireskill"] > rates["retry"], rates
+
+    # A reflector needing state this world lacks: refused before training.
+    with pytest.raises(vireskill.UnsupportedError, match="state"):
+        vireskill.train([TASK], SeeingTableWorld, out=str(tmp_path / "needs"), strategies=["vireskill"],
+                        rounds=1, iterations=1, trials=1, reflector=CountingReflector(vireskill.Sensors(state=True)))
+    # Wrong kinds of argument: named before anything runs.
+    with pytest.raises(TypeError, match="train\\(planner=...\\) must be a vireskill.Planner"):
+        vireskill.train([TASK], SeeingTableWorld, out=str(tmp_path / "bad"), planner=object())
+    with pytest.raises(TypeError, match="train\\(store=...\\)"):
+        vireskill.train([TASK], SeeingTableWorld, out=str(tmp_path / "bad"), store=3)
+    with pytest.raises(vireskill.UserError, match="expected a vireskill.SkillStore"):
+        vireskill.train([TASK], SeeingTableWorld, out=str(tmp_path / "bad2"), strategies=["retry"], rounds=1,
+                        iterations=1, trials=1, store=lambda strategy: "not a store")
+
+
+def test_a_callback_returning_the_wrong_type_names_the_expected_one():
+    class Sloppy(vireskill.Planner):
+        def name(self):
+            return "sloppy"
+
+        def do_plan(self, task, context):
+            return {"steps": ["grasp"]}
+
+        def do_replan(self, task, failed_plan, diagnosis, context):
+            return None
+
+    with pytest.raises(vireskill.UserError, match="Planner.do_plan: returned dict, expected vireskill.Plan"):
+        Sloppy().plan(TASK)
+
+
 def test_a_reflector_the_world_cannot_serve_is_refused_before_training(tmp_path):
     rollouts = []
 

@@ -160,8 +160,9 @@ def train(
     title: str = "vireskill study",
     progress: bool = False,
     cancel: Optional[Cancel] = None,
-    reflector: str = "perception",
-    store: str = "",
+    reflector: Union[str, Reflector] = "perception",
+    store: Union[str, Callable[[str], SkillStore]] = "",
+    planner: Optional[Planner] = None,
 ) -> Report:
     """Trains and evaluates each strategy (Algorithms 1 and 2), as ``vireskill train``.
 
@@ -183,14 +184,34 @@ def train(
     shared with other trainers, one schema per strategy unless it names one
     with ``schema=``), resumable journals and ``report.json`` /
     ``report.html``; a rerun resumes.
+    Your own parts replace the built-in ones for every strategy: ``planner``
+    (a :class:`Planner` subclass: plans, repairs and, through
+    ``do_generate_lmp``, the executor's programs), ``reflector`` (a
+    :class:`Reflector` subclass instead of a name: diagnoses the failures of
+    the strategies that reflect; its ``needs()`` are checked against the
+    world's sensors) and ``store`` (a callable ``strategy -> SkillStore``
+    instead of a locator: each strategy's skill memory). Report labels name
+    them (``host planner <name>``).
     Callbacks run on worker threads (one at a time). ``progress=True`` shows a
     text progress bar (terminals and notebooks). Ctrl-C or ``cancel.cancel()``
     stops the run within about a second (KeyboardInterrupt / CancelledError);
     calling train again resumes it.
     """
     tasks = list(tasks)
-    if reflector not in ("perception", "oracle", "auto"):
-        raise ValueError(f"train(reflector=...) must be 'perception', 'oracle' or 'auto', not {reflector!r}")
+    own_reflector = None
+    if isinstance(reflector, Reflector):
+        own_reflector, reflector = reflector, "perception"
+    elif reflector not in ("perception", "oracle", "auto"):
+        raise ValueError(
+            f"train(reflector=...) must be 'perception', 'oracle', 'auto' or a vireskill.Reflector, not {reflector!r}")
+    if planner is not None and not isinstance(planner, Planner):
+        raise TypeError(f"train(planner=...) must be a vireskill.Planner, not {type(planner).__name__}")
+    make_store = None
+    if callable(store):
+        make_store, store = store, ""
+    elif not isinstance(store, (str, _os.PathLike)):
+        raise TypeError(f"train(store=...) must be a locator (str) or a callable strategy -> SkillStore, "
+                        f"not {type(store).__name__}")
     bar = _Progress(len(strategies) * len(tasks) * rounds * iterations * 2, title) if progress else None
     if bar is not None:
         on_iteration = bar.wrap_iteration(on_iteration)
@@ -199,7 +220,7 @@ def train(
         return _core_train(
             tasks, make_environment, list(strategies), str(out), rounds, iterations, trials, jobs, seed, fresh,
             wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel, reflector,
-            str(store))
+            _os.fspath(store), planner=planner, reflector=own_reflector, make_store=make_store)
     finally:
         if bar is not None:
             bar.close()
