@@ -116,7 +116,9 @@ void define_core(py::module_& m) {
              return p;
            }),
            py::arg("position") = Eigen::Vector3d::Zero(), py::arg("orientation") = Eigen::Vector4d(1, 0, 0, 0))
-      .def_readwrite("position", &Pose::position)
+      .def_readwrite("position", &Pose::position,
+                     "Position in metres (world frame: x back to front, y left to right, z up), a read-only float64 "
+                     "(3,) view; assign the attribute to change it.")
       .def_property(
           "orientation", [](const Pose& p) { return wxyz(p.orientation); },
           [](Pose& p, const Eigen::Vector4d& q) { p.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]); },
@@ -140,11 +142,17 @@ void define_core(py::module_& m) {
   py::class_<Aabb>(m, "Aabb", "An axis-aligned box in metres.")
       .def(py::init([](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) { return Aabb{lo, hi}; }), py::arg("min"),
            py::arg("max"))
-      .def_readwrite("min", &Aabb::min)
-      .def_readwrite("max", &Aabb::max)
-      .def_property_readonly("center", &Aabb::center)
-      .def_property_readonly("extent", &Aabb::extent)
-      .def("contains", &Aabb::contains, py::arg("point"), py::arg("margin") = 0.0)
+      .def_readwrite("min", &Aabb::min,
+                     "The low corner (x, y, z) in metres, a read-only float64 (3,) view; a box with min > max on an "
+                     "axis is empty.")
+      .def_readwrite("max", &Aabb::max, "The high corner (x, y, z) in metres, a read-only float64 (3,) view.")
+      .def_property_readonly("center", &Aabb::center, "The centre (min + max) / 2 in metres, float64 (3,) (a copy).")
+      .def_property_readonly("extent", &Aabb::extent,
+                             "The size max - min per axis in metres, float64 (3,) (a copy; negative on an axis where "
+                             "the box is empty).")
+      .def("contains", &Aabb::contains, py::arg("point"), py::arg("margin") = 0.0,
+           "Whether point (x, y, z in metres) lies in the box grown by margin metres on every side (faces included; "
+           "a negative margin shrinks it).")
       .def("__eq__", [](const Aabb& a, const Aabb& b) { return a.min == b.min && a.max == b.max; })
       .def("__repr__", [](const Aabb& b) {
         return "Aabb(min=" + py::repr(py::cast(b.min)).cast<std::string>() +
@@ -166,10 +174,13 @@ void define_core(py::module_& m) {
            py::arg("points") = py::array_t<double>(), py::arg("normals") = py::array_t<double>())
       .def_property(
           "points", [](py::object self) { return points_view(self.cast<PointCloud&>().points, self); },
-          [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.points = points_of(a); })
+          [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.points = points_of(a); },
+          "The points in metres (world frame), an (N, 3) float64 view that keeps the cloud alive; assigning copies\n"
+          "(any numeric dtype; a shape other than (N, 3) is a ValueError).")
       .def_property(
           "normals", [](py::object self) { return points_view(self.cast<PointCloud&>().normals, self); },
-          [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.normals = points_of(a); })
+          [](PointCloud& c, const py::array_t<double, py::array::c_style | py::array::forcecast>& a) { c.normals = points_of(a); },
+          "Unit surface normals, one per point or none, an (N, 3) float64 view (empty: no normals); assigning copies.")
       .def("__len__", &PointCloud::size)
       .def("__repr__", [](const PointCloud& c) { return "PointCloud(" + std::to_string(c.size()) + " points)"; });
 
@@ -182,11 +193,16 @@ void define_core(py::module_& m) {
                        }),
                        py::arg("id"), py::arg("description"), py::arg("suite") = "", py::arg("group") = "",
                        py::arg("metadata") = std::map<std::string, std::string>{})
-                  .def_readwrite("id", &Task::id)
-                  .def_readwrite("description", &Task::description)
-                  .def_readwrite("suite", &Task::suite)
-                  .def_readwrite("group", &Task::group)
-                  .def_readwrite("metadata", &Task::metadata)
+                  .def_readwrite("id", &Task::id,
+                                 "Stable identifier (str), e.g. 'libero_object/alphabet_soup_in_basket'.")
+                  .def_readwrite("description", &Task::description, "The language instruction (the paper's D), str.")
+                  .def_readwrite("suite", &Task::suite, "The suite it belongs to, e.g. 'builtin' ('' if none).")
+                  .def_readwrite("group", &Task::group,
+                                 "The group (a row of the report's table), e.g. 'object', 'spatial', 'goal', 'long' "
+                                 "('' if none).")
+                  .def_readwrite("metadata", &Task::metadata,
+                                 "Free-form dict str -> str (a copy: assign a dict to change it); LIBERO tasks keep "
+                                 "'libero_source'.")
                   .def(py::self == py::self)
                   .def("__hash__", [](const Task& t) { return py::hash(py::str(t.id)); })
                   .def("__repr__", [](const Task& t) { return "Task(" + repr_of(t.id) + ", " + repr_of(t.description) + ")"; });
@@ -209,7 +225,9 @@ void define_core(py::module_& m) {
                       [](Plan& p, const std::vector<std::string>& steps) {
                         p.steps.clear();
                         for (const auto& s : steps) p.steps.push_back(Step{s});
-                      })
+                      },
+                      "The steps' instructions in order, a list of str, e.g. ['grasp the red block', 'open gripper']\n"
+                      "(a copy: assign a list to replace them).")
                   .def("__len__", [](const Plan& p) { return p.steps.size(); })
                   .def(py::self == py::self)
                   .def("__repr__", [](const Plan& p) {
@@ -221,12 +239,18 @@ void define_core(py::module_& m) {
 
   py::class_<Provenance>(m, "Provenance", "Who made a skill: planner, strategy, prompt version, round, iteration, seed.")
       .def(py::init<>())
-      .def_readwrite("planner", &Provenance::planner)
-      .def_readwrite("strategy", &Provenance::strategy)
-      .def_readwrite("prompt_version", &Provenance::prompt_version)
-      .def_readwrite("round", &Provenance::round)
-      .def_readwrite("iteration", &Provenance::iteration)
-      .def_readwrite("seed", &Provenance::seed)
+      .def_readwrite("planner", &Provenance::planner,
+                     "The planner that made the skill, e.g. 'offline', 'llm:gpt-4.1-mini'.")
+      .def_readwrite("strategy", &Provenance::strategy,
+                     "The training strategy that stored it, e.g. 'vireskill', 'retry'.")
+      .def_readwrite("prompt_version", &Provenance::prompt_version,
+                     "Version of the prompt templates that made it ('' for planners without prompts).")
+      .def_readwrite("round", &Provenance::round, "The training round that produced it, 1-based (0 = unknown).")
+      .def_readwrite("iteration", &Provenance::iteration,
+                     "The training iteration that produced it, global and 1-based (0 = unknown).")
+      .def_readwrite("seed", &Provenance::seed,
+                     "The environment seed (non-negative int) of the training rollout that produced it (0 if not "
+                     "set).")
       .def(py::self == py::self)
       .def("__repr__", [](const Provenance& p) {
         return "Provenance(planner=" + repr_of(p.planner) + ", strategy=" + repr_of(p.strategy) +
@@ -243,10 +267,12 @@ void define_core(py::module_& m) {
                  return s;
                }),
                py::arg("task_id"), py::arg("plan"), py::arg("task_description") = "")
-          .def_readwrite("task_id", &Skill::task_id)
-          .def_readwrite("task_description", &Skill::task_description)
-          .def_readwrite("plan", &Skill::plan)
-          .def_readwrite("provenance", &Skill::provenance)
+          .def_readwrite("task_id", &Skill::task_id, "The id of the task the skill is for.")
+          .def_readwrite("task_description", &Skill::task_description,
+                         "The task's instruction when the skill was made ('' if not given).")
+          .def_readwrite("plan", &Skill::plan, "The Plan the skill runs, step by step.")
+          .def_readwrite("provenance", &Skill::provenance,
+                         "Where the skill came from (a Provenance); not part of content_hash.")
           .def_property(
               "code",
               [](const Skill& s) {
@@ -265,7 +291,9 @@ void define_core(py::module_& m) {
                 s.code = std::move(code);
               },
               "{(kind, query): program}: kind is 'composer', 'affordance', 'avoidance', ...")
-          .def_property_readonly("content_hash", &Skill::content_hash)
+          .def_property_readonly("content_hash", &Skill::content_hash,
+                                 "A hash of plan and code, not provenance (FNV-1a 64 bit, 16 hex digits): equal "
+                                 "content, equal hash.")
           .def(py::self == py::self)
           .def("__repr__", [](const Skill& s) {
             return "Skill(" + repr_of(s.task_id) + ", " + std::to_string(s.plan.steps.size()) + " steps, " +
@@ -274,13 +302,15 @@ void define_core(py::module_& m) {
   json_form<Skill>(skill, [](const Skill& s) { return to_json(s); }, [](const std::string& s) { return skill_from_json(s); });
 
   py::class_<SkillVersion>(m, "SkillVersion", "One stored version of a task's skill, with its trial counts.")
-      .def_readonly("task_id", &SkillVersion::task_id)
-      .def_readonly("version", &SkillVersion::version)
-      .def_readonly("iterations", &SkillVersion::iterations)
-      .def_readonly("content_hash", &SkillVersion::content_hash)
-      .def_readonly("provenance", &SkillVersion::provenance)
-      .def_readonly("trials", &SkillVersion::trials)
-      .def_readonly("successes", &SkillVersion::successes)
+      .def_readonly("task_id", &SkillVersion::task_id, "The task's id.")
+      .def_readonly("version", &SkillVersion::version, "The version number, 1-based per task.")
+      .def_readonly("iterations", &SkillVersion::iterations,
+                    "Training iterations (1-based) at which this version was stored, a list of int.")
+      .def_readonly("content_hash", &SkillVersion::content_hash, "The stored skill's content_hash (16 hex digits).")
+      .def_readonly("provenance", &SkillVersion::provenance, "The stored skill's Provenance.")
+      .def_readonly("trials", &SkillVersion::trials,
+                    "Evaluation or replay trials recorded for this version by record_trial().")
+      .def_readonly("successes", &SkillVersion::successes, "Of trials, those that succeeded.")
       .def(py::self == py::self)
       .def("__repr__", [](const SkillVersion& v) {
         return "SkillVersion(" + repr_of(v.task_id) + ", version=" + std::to_string(v.version) +
@@ -291,8 +321,8 @@ void define_core(py::module_& m) {
   py::class_<ObjectProperty>(m, "ObjectProperty", "An object involved in a failure, as the reflector saw it: name and box.")
       .def(py::init([](std::string name, const Aabb& box) { return ObjectProperty{std::move(name), box}; }),
            py::arg("name"), py::arg("box"))
-      .def_readwrite("name", &ObjectProperty::name)
-      .def_readwrite("box", &ObjectProperty::box)
+      .def_readwrite("name", &ObjectProperty::name, "The object's name, as in the world's object_names().")
+      .def_readwrite("box", &ObjectProperty::box, "The object's box (an Aabb, metres) as the reflector perceived it.")
       .def("__repr__", [](const ObjectProperty& o) { return "ObjectProperty(" + repr_of(o.name) + ")"; });
   auto diagnosis =
       py::class_<Diagnosis>(m, "Diagnosis", "Why a rollout failed: the failing chunk / step, an explanation, a cause.")
@@ -304,11 +334,15 @@ void define_core(py::module_& m) {
                 else if (k == "logic_error") d.kind = DiagnosisKind::logic_error;
                 else if (k == "code_error") d.kind = DiagnosisKind::code_error;
                 else throw py::value_error("kind must be execution_failure, logic_error or code_error");
-              })
-          .def_readwrite("chunk_index", &Diagnosis::chunk_index)
-          .def_readwrite("step_index", &Diagnosis::step_index)
-          .def_readwrite("explanation", &Diagnosis::explanation)
-          .def_readwrite("evidence_frames", &Diagnosis::evidence_frames)
+              },
+              "What failed: 'execution_failure', 'logic_error' or 'code_error' (another value is a ValueError).")
+          .def_readwrite("chunk_index", &Diagnosis::chunk_index,
+                         "The failing chunk (the plan split after each 'open gripper' step), 0-based; -1 if none.")
+          .def_readwrite("step_index", &Diagnosis::step_index, "The failing plan step, 0-based; -1 if none.")
+          .def_readwrite("explanation", &Diagnosis::explanation,
+                         "The grounded explanation the repair is given (plain text).")
+          .def_readwrite("evidence_frames", &Diagnosis::evidence_frames,
+                         "Indices into Rollout.frames that show the failure (a list copy).")
           .def_readwrite("objects", &Diagnosis::objects, "Properties of the objects involved (a copy).")
           .def_readwrite("error_message", &Diagnosis::error_message,
                          "The message of the error that ended the rollout, as the executor reported it (\"\" if none).")
@@ -324,12 +358,15 @@ void define_core(py::module_& m) {
                 auto cause = failure_cause_from_string(c);
                 if (!cause) throw py::value_error("unknown failure cause '" + c + "'");
                 d.cause = *cause;
-              })
+              },
+              "What physically went wrong: 'unknown', 'grasp_missed', 'slipped', 'placed_off_target', 'not_released',\n"
+              "'collision', 'unreachable', 'articulation', 'goal_unmet' or 'code' (another value is a ValueError).")
           .def_property_readonly("error_code",
                                  [](const Diagnosis& d) -> std::optional<std::string> {
                                    if (!d.error_code) return std::nullopt;
                                    return std::string(to_string(*d.error_code));
-                                 })
+                                 },
+                                 "The ErrorCode name of a code, motion or envelope failure (e.g. 'no_path'), else None.")
           .def(py::self == py::self)
           .def("__repr__", [](const Diagnosis& d) {
             return "Diagnosis(" + std::string(to_string(d.kind)) + ", step " + std::to_string(d.step_index) + ", " +
@@ -352,11 +389,14 @@ void define_core(py::module_& m) {
            }),
            py::arg("name"), py::arg("position"), py::arg("aabb"), py::arg("normal") = Eigen::Vector3d::UnitZ(),
            py::arg("points") = py::array_t<double>())
-      .def_readwrite("name", &ObjectObservation::name)
-      .def_readwrite("position", &ObjectObservation::position)
-      .def_readwrite("aabb", &ObjectObservation::aabb)
-      .def_readwrite("normal", &ObjectObservation::normal)
-      .def_readwrite("points", &ObjectObservation::points)
+      .def_readwrite("name", &ObjectObservation::name, "The object's name, as given to detect().")
+      .def_readwrite("position", &ObjectObservation::position,
+                     "The mean of the object's points in metres, a read-only float64 (3,) view.")
+      .def_readwrite("aabb", &ObjectObservation::aabb, "The object's axis-aligned box (an Aabb, metres).")
+      .def_readwrite("normal", &ObjectObservation::normal,
+                     "The dominant surface normal, a unit vector (read-only float64 (3,) view).")
+      .def_readwrite("points", &ObjectObservation::points,
+                     "The object's points (a PointCloud in metres; may be empty).")
       .def("__repr__", [](const ObjectObservation& o) { return "ObjectObservation(" + repr_of(o.name) + ")"; });
 
   py::class_<EndEffectorState>(m, "EndEffectorState", "The gripper: pose, opening in [0, 1], held object.")
@@ -364,9 +404,14 @@ void define_core(py::module_& m) {
              return EndEffectorState{pose, opening, std::move(holding)};
            }),
            py::arg("pose") = Pose{}, py::arg("gripper_opening") = 1.0, py::arg("holding") = std::nullopt)
-      .def_readwrite("pose", &EndEffectorState::pose)
-      .def_readwrite("gripper_opening", &EndEffectorState::gripper_opening)
-      .def_readwrite("holding", &EndEffectorState::holding)
+      .def_readwrite("pose", &EndEffectorState::pose,
+                     "The tool centre point's Pose in the world (metres; unit quaternion w, x, y, z).")
+      .def_readwrite("gripper_opening", &EndEffectorState::gripper_opening,
+                     "The measured jaw gap as a fraction of the maximum opening, in [0, 1]: 1 fully open, 0 closed "
+                     "on nothing, > 0 while an object is between the closed fingers.")
+      .def_readwrite("holding", &EndEffectorState::holding,
+                     "The name of the object the world says is held, or None (simulators know; perception never "
+                     "reads it).")
       .def("__repr__", [](const EndEffectorState& e) {
         return "EndEffectorState(opening=" + std::to_string(e.gripper_opening) +
                ", holding=" + (e.holding ? repr_of(*e.holding) : std::string("None")) + ")";
@@ -375,26 +420,32 @@ void define_core(py::module_& m) {
   py::class_<SceneInfo>(m, "SceneInfo", "What reset() returns: the objects' names and the workspace.")
       .def(py::init([](std::vector<std::string> names, const Aabb& workspace) { return SceneInfo{std::move(names), workspace}; }),
            py::arg("object_names"), py::arg("workspace"))
-      .def_readwrite("object_names", &SceneInfo::object_names)
-      .def_readwrite("workspace", &SceneInfo::workspace)
+      .def_readwrite("object_names", &SceneInfo::object_names, "Names usable with detect(), a list of str (a copy).")
+      .def_readwrite("workspace", &SceneInfo::workspace, "The reachable workspace, an Aabb in metres.")
       .def("__repr__", [](const SceneInfo& s) { return "SceneInfo(" + std::to_string(s.object_names.size()) + " objects)"; });
 
   py::class_<SceneState>(m, "SceneState", "Privileged simulator state (objects' poses, contacts, joints, predicates).")
       .def(py::init<>())
-      .def_readwrite("contacts", &SceneState::contacts)
-      .def_readwrite("held", &SceneState::held)
-      .def_readwrite("joints", &SceneState::joints)
-      .def_readwrite("predicates", &SceneState::predicates)
-      .def_readwrite("end_effector", &SceneState::end_effector)
+      .def_readwrite("contacts", &SceneState::contacts,
+                     "Pairs (name, name) of objects in contact, a list of tuples (a copy).")
+      .def_readwrite("held", &SceneState::held, "The name of the object in the gripper, or None.")
+      .def_readwrite("joints", &SceneState::joints,
+                     "Articulated fixtures' joint positions by name (drawer slide in metres, hinge in radians), a "
+                     "dict copy.")
+      .def_readwrite("predicates", &SceneState::predicates,
+                     "Goal predicates (text, e.g. 'On(cup, plate)') -> whether each holds now, a dict copy.")
+      .def_readwrite("end_effector", &SceneState::end_effector, "The gripper's EndEffectorState.")
       .def_property_readonly("object_names",
                              [](const SceneState& s) {
                                std::vector<std::string> n;
                                for (const auto& o : s.objects) n.push_back(o.name);
                                return n;
-                             })
+                             },
+                             "The objects' names, in order (a list of str).")
       .def("add_object", [](SceneState& s, std::string name, const Pose& pose, const Aabb& aabb) {
         s.objects.push_back({std::move(name), pose, aabb});
-      }, py::arg("name"), py::arg("pose"), py::arg("aabb"))
+      }, py::arg("name"), py::arg("pose"), py::arg("aabb"),
+           "Appends an object: its name, Pose and box (an Aabb), in metres. Returns None.")
       .def_property_readonly("objects",
                              [](const SceneState& s) {
                                std::vector<std::tuple<std::string, Pose, Aabb>> o;
@@ -402,7 +453,8 @@ void define_core(py::module_& m) {
                                return o;
                              },
                              "[(name, pose, aabb)] (copies)")
-      .def("to_json", [](const SceneState& s) { return jd::scene_state_to_value(s).dump(); })
+      .def("to_json", [](const SceneState& s) { return jd::scene_state_to_value(s).dump(); },
+           "The scene state as JSON text (docs/schema.md \"Scene state\"; no \"schema\" member).")
       .def_static("from_json", [](const std::string& text) { return scene_state_of(text); }, py::arg("text"))
       .def("__eq__", [](const SceneState& a, const SceneState& b) {
         return jd::scene_state_to_value(a) == jd::scene_state_to_value(b);
@@ -417,10 +469,13 @@ void define_core(py::module_& m) {
              return Waypoint{pose, gripper, speed_scale, time_from_start};
            }),
            py::arg("pose"), py::arg("gripper") = 1.0, py::arg("speed_scale") = 1.0, py::arg("time_from_start") = 0.0)
-      .def_readwrite("pose", &Waypoint::pose)
-      .def_readwrite("gripper", &Waypoint::gripper)
-      .def_readwrite("speed_scale", &Waypoint::speed_scale)
-      .def_readwrite("time_from_start", &Waypoint::time_from_start)
+      .def_readwrite("pose", &Waypoint::pose,
+                     "The target Pose of the tool centre point (metres; unit quaternion w, x, y, z).")
+      .def_readwrite("gripper", &Waypoint::gripper, "The gripper command in [0, 1]: 1 = open, 0 = closed.")
+      .def_readwrite("speed_scale", &Waypoint::speed_scale,
+                     "The fraction of the configured maximum speed, in (0, 1].")
+      .def_readwrite("time_from_start", &Waypoint::time_from_start,
+                     "Seconds from the trajectory's start, set by time_parametrise (0 if untimed).")
       .def("__repr__", [](const Waypoint& w) {
         return "Waypoint(" + py::repr(py::cast(w.pose.position)).cast<std::string>() + ", gripper=" + std::to_string(w.gripper) + ")";
       });
@@ -449,8 +504,11 @@ void define_core(py::module_& m) {
           [](FollowReport& r, const std::vector<std::string>& o) {
             r.outcomes.clear();
             for (const auto& x : o) r.outcomes.push_back(outcome_of(x));
-          })
-      .def_readwrite("completed", &FollowReport::completed);
+          },
+          "One outcome per waypoint followed: 'reached', 'stalled' or 'collided' (a list copy; another name is a\n"
+          "ValueError).")
+      .def_readwrite("completed", &FollowReport::completed,
+                     "False if following stopped early, before the last waypoint.");
 
   // ---- frames and rollouts ----
   py::class_<FrameCamera>(m, "FrameCamera",
@@ -460,9 +518,14 @@ void define_core(py::module_& m) {
              return FrameCamera{position, rotation, fovy_degrees};
            }),
            py::arg("position"), py::arg("rotation"), py::arg("fovy_degrees") = 45.0)
-      .def_readwrite("position", &FrameCamera::position)
-      .def_readwrite("rotation", &FrameCamera::rotation)
-      .def_readwrite("fovy_degrees", &FrameCamera::fovy_degrees);
+      .def_readwrite("position", &FrameCamera::position,
+                     "The camera's position in the world in metres, a read-only float64 (3,) view.")
+      .def_readwrite("rotation", &FrameCamera::rotation,
+                     "A 3x3 rotation whose columns are the camera's x (right in the image), y (up) and z axes in the "
+                     "world; it looks along -z.")
+      .def_readwrite("fovy_degrees", &FrameCamera::fovy_degrees,
+                     "The vertical field of view in degrees, in (0, 180) (square pixels, principal point at the "
+                     "centre).");
 
   py::class_<Frame>(m, "Frame",
                     "A camera frame: rgb is a (height, width, 3) uint8 numpy view (no copy); with perception, "
@@ -476,13 +539,17 @@ void define_core(py::module_& m) {
              return f;
            }),
            py::arg("rgb"), py::arg("step_index") = -1, py::arg("timestamp") = 0.0)
-      .def_readonly("width", &Frame::width)
-      .def_readonly("height", &Frame::height)
-      .def_readwrite("step_index", &Frame::step_index)
-      .def_readwrite("timestamp", &Frame::timestamp)
+      .def_readonly("width", &Frame::width, "The image width in pixels (set with rgb).")
+      .def_readonly("height", &Frame::height, "The image height in pixels (set with rgb).")
+      .def_readwrite("step_index", &Frame::step_index,
+                     "The plan step (0-based) executing when the frame was taken; -1 outside any step.")
+      .def_readwrite("timestamp", &Frame::timestamp, "Seconds since the environment's reset.")
       .def_property(
           "rgb", [](py::object self) { return rgb_view(self.cast<Frame&>(), self); },
-          [](Frame& f, const py::array& a) { set_rgb(f, a); })
+          [](Frame& f, const py::array& a) { set_rgb(f, a); },
+          "The pixels, top row first: a (height, width, 3) uint8 view (no copy; keeps the frame alive). Assigning\n"
+          "copies a uint8 (H, W, 3) array and sets width and height (another dtype: TypeError; another shape:\n"
+          "ValueError).")
       .def_property_readonly(
           "depth_mm",
           [](py::object self) -> py::object {
@@ -499,9 +566,14 @@ void define_core(py::module_& m) {
             return py::array_t<std::uint8_t>({f.height, f.width}, {f.width, 1}, f.segments.data(), self);
           },
           "Instance masks (0 = nothing, k = segment_labels[k - 1]), a view; None without perception.")
-      .def_property_readonly("segment_labels", [](const Frame& f) { return f.segment_labels; })
-      .def_readonly("camera", &Frame::camera)
-      .def_property_readonly("has_perception", &Frame::has_perception)
+      .def_property_readonly("segment_labels", [](const Frame& f) { return f.segment_labels; },
+                             "The segments' object names: value k in segments is segment_labels[k - 1] (at most 255; "
+                             "a list copy; [] without perception).")
+      .def_readonly("camera", &Frame::camera,
+                    "The FrameCamera when the frame was taken, or None (needed to lift depth into the world).")
+      .def_property_readonly("has_perception", &Frame::has_perception,
+                             "True when the frame has depth_mm, segments of its size and a camera: what "
+                             "PerceptionReflector needs.")
       .def(
           "set_perception",
           [](Frame& f, const py::array& depth, const py::array& segments, std::vector<std::string> labels,
@@ -568,18 +640,22 @@ void define_core(py::module_& m) {
           }));
 
   py::class_<StepRecord>(m, "StepRecord", "What one plan step did in a rollout.")
-      .def_readonly("step_index", &StepRecord::step_index)
-      .def_readonly("instruction", &StepRecord::instruction)
-      .def_readonly("frame_begin", &StepRecord::frame_begin)
-      .def_readonly("frame_end", &StepRecord::frame_end)
-      .def_readonly("seconds", &StepRecord::seconds)
+      .def_readonly("step_index", &StepRecord::step_index, "The plan step, 0-based.")
+      .def_readonly("instruction", &StepRecord::instruction, "The plan line that ran.")
+      .def_readonly("frame_begin", &StepRecord::frame_begin,
+                    "The index into Rollout.frames of the step's first frame.")
+      .def_readonly("frame_end", &StepRecord::frame_end,
+                    "One past the index of the step's last frame (equal to frame_begin: no frames).")
+      .def_readonly("seconds", &StepRecord::seconds, "The step's wall time in seconds.")
       .def_property_readonly("error",
                              [](const StepRecord& s) -> std::optional<std::pair<std::string, std::string>> {
                                if (!s.error) return std::nullopt;
                                return std::pair{std::string(to_string(s.error->code)), s.error->message};
                              },
                              "(code, message) when the step failed, else None")
-      .def_readonly("end_state", &StepRecord::end_state)
+      .def_readonly("end_state", &StepRecord::end_state,
+                    "Environment.state() when the step ended (a SceneState), or None when the world has no "
+                    "privileged state.")
       .def_readonly("end_effector", &StepRecord::end_effector, "The gripper's pose and opening when the step ended.")
       .def("__repr__", [](const StepRecord& s) {
         return "StepRecord(" + std::to_string(s.step_index) + ", " + repr_of(s.instruction) +
@@ -593,22 +669,31 @@ void define_core(py::module_& m) {
   };
   py::class_<Rollout>(m, "Rollout", "One execution of a skill: success, the steps, the trajectory and the frames.")
       .def(py::init<>())
-      .def_readwrite("success", &Rollout::success)
-      .def_readwrite("seed", &Rollout::seed)
-      .def_readwrite("trajectory", &Rollout::trajectory)
+      .def_readwrite("success", &Rollout::success, "Whether the task's goal held at the end.")
+      .def_readwrite("seed", &Rollout::seed,
+                     "The environment seed (the stochastic factor xi, a non-negative int) given to reset.")
+      .def_readwrite("trajectory", &Rollout::trajectory,
+                     "Everything sent to Environment.follow, in order (a Trajectory).")
       // Lists of copies: a reference into the vector would dangle once it grows.
-      .def_property_readonly("steps", [](const Rollout& r) { return r.steps; })
+      .def_property_readonly("steps", [](const Rollout& r) { return r.steps; },
+                             "One StepRecord per plan step run, in order (a list of copies).")
       .def_property("frames", [](const Rollout& r) { return r.frames; },
                     [](Rollout& r, std::vector<Frame> f) { r.frames = std::move(f); }, "A copy of the frames (a list).")
-      .def("add_frame", [](Rollout& r, const Frame& f) { r.frames.push_back(f); }, py::arg("frame"))
+      .def("add_frame", [](Rollout& r, const Frame& f) { r.frames.push_back(f); }, py::arg("frame"),
+           "Appends a copy of the Frame to the rollout's frames. Returns None.")
       .def_property_readonly("errors",
                              [](const Rollout& r) {
                                std::vector<std::pair<std::string, std::string>> e;
                                for (const auto& x : r.errors) e.emplace_back(std::string(to_string(x.code)), x.message);
                                return e;
-                             })
-      .def_property_readonly("model_calls", &Rollout::model_calls)
-      .def_readonly("timings", &Rollout::timings)
+                             },
+                             "Every error met, in order, as (code, message) tuples; code is an ErrorCode name (e.g.\n"
+                             "'no_path').")
+      .def_property_readonly("model_calls", &Rollout::model_calls,
+                             "Model calls made during the rollout over every phase, failed ones included (0 for a "
+                             "pure replay).")
+      .def_readonly("timings", &Rollout::timings,
+                    "Seconds spent by phase ('execute', 'optimise', 'motion', ...), a dict copy.")
       .def("to_json", [](const Rollout& r) { return to_json(r); }, "JSON without the pixels (docs/schema.md).")
       .def_static("from_json", [](const std::string& s) { return unwrap(rollout_from_json(s)); }, py::arg("text"))
       .def("__eq__", [](const Rollout& a, const Rollout& b) { return to_json(a) == to_json(b) && a.frames.size() == b.frames.size(); })
@@ -632,30 +717,34 @@ void define_core(py::module_& m) {
              return i;
            }),
            py::arg("data"), py::arg("mime_type") = "image/png")
-      .def_readwrite("mime_type", &Image::mime_type)
+      .def_readwrite("mime_type", &Image::mime_type, "'image/png' or 'image/jpeg'.")
       .def_property_readonly("data", [](const Image& i) {
         return py::bytes(reinterpret_cast<const char*>(i.bytes.data()), i.bytes.size());
-      });
+      }, "The encoded image file (bytes, a copy).");
   py::class_<ChatMessage>(m, "ChatMessage", "role ('system', 'user', 'assistant'), content, images.")
       .def(py::init([](std::string role, std::string content, std::vector<Image> images) {
              return ChatMessage{std::move(role), std::move(content), std::move(images)};
            }),
            py::arg("role"), py::arg("content"), py::arg("images") = std::vector<Image>{})
-      .def_readwrite("role", &ChatMessage::role)
-      .def_readwrite("content", &ChatMessage::content)
+      .def_readwrite("role", &ChatMessage::role, "'system', 'user' or 'assistant'.")
+      .def_readwrite("content", &ChatMessage::content, "The message's text.")
       .def_property("images", [](const ChatMessage& c) { return c.images; },
-                    [](ChatMessage& c, std::vector<Image> i) { c.images = std::move(i); })
+                    [](ChatMessage& c, std::vector<Image> i) { c.images = std::move(i); },
+                    "Images attached to the message (a list of Image copies; assign a list to replace them).")
       .def("__repr__", [](const ChatMessage& c) { return "ChatMessage(" + repr_of(c.role) + ", " + std::to_string(c.content.size()) + " chars)"; });
   py::class_<ChatRequest>(m, "ChatRequest", "One chat call as the library makes it.")
       .def(py::init<>())
       .def_property("messages", [](const ChatRequest& r) { return r.messages; },
-                    [](ChatRequest& r, std::vector<ChatMessage> messages) { r.messages = std::move(messages); })
-      .def_readwrite("model", &ChatRequest::model)
-      .def_readwrite("temperature", &ChatRequest::temperature)
-      .def_readwrite("max_tokens", &ChatRequest::max_tokens)
-      .def_readwrite("seed", &ChatRequest::seed)
-      .def_readwrite("stop", &ChatRequest::stop)
-      .def_readwrite("phase", &ChatRequest::phase)  // accounting label: "plan", "composer", "reflect", ...
+                    [](ChatRequest& r, std::vector<ChatMessage> messages) { r.messages = std::move(messages); },
+                    "The conversation, a list of ChatMessage (copies; assign a list to replace it); must not be empty.")
+      .def_readwrite("model", &ChatRequest::model, "The model to ask; '' = the implementation's configured model.")
+      .def_readwrite("temperature", &ChatRequest::temperature,
+                     "The sampling temperature, a finite number (0 = the most deterministic; always sent).")
+      .def_readwrite("max_tokens", &ChatRequest::max_tokens,
+                     "The most tokens the reply may have, >= 1 (default 512).")
+      .def_readwrite("seed", &ChatRequest::seed, "The sampling seed (a non-negative int), or None.")
+      .def_readwrite("stop", &ChatRequest::stop, "Stop sequences, a list of str (a copy).")
+      .def_readwrite("phase", &ChatRequest::phase, "The accounting label: 'plan', 'composer', 'reflect', ...")
       .def_property_readonly("response_schema",
                              [](const ChatRequest& r) -> std::optional<std::string> {
                                if (!r.response_format) return std::nullopt;
@@ -676,18 +765,25 @@ void define_core(py::module_& m) {
              return c;
            }),
            py::arg("text"), py::arg("model") = "", py::arg("prompt_tokens") = 0, py::arg("completion_tokens") = 0)
-      .def_readwrite("text", &Completion::text)
-      .def_readwrite("model", &Completion::model)
-      .def_readwrite("finish_reason", &Completion::finish_reason)
-      .def_readwrite("prompt_tokens", &Completion::prompt_tokens)
-      .def_readwrite("completion_tokens", &Completion::completion_tokens)
+      .def_readwrite("text", &Completion::text, "The reply's text.")
+      .def_readwrite("model", &Completion::model,
+                     "The model that answered, as the server names it ('' if not reported).")
+      .def_readwrite("finish_reason", &Completion::finish_reason,
+                     "Why generation ended, as the server says: 'stop', 'length', ...")
+      .def_readwrite("prompt_tokens", &Completion::prompt_tokens,
+                     "Prompt tokens, as reported by the server (0 if not reported).")
+      .def_readwrite("completion_tokens", &Completion::completion_tokens,
+                     "Completion tokens, as reported by the server (0 if not reported).")
       .def("__repr__", [](const Completion& c) { return "Completion(" + repr_of(c.text.substr(0, 60)) + ")"; });
   py::class_<ModelUsage>(m, "ModelUsage", "Model calls, tokens and seconds spent.")
-      .def_readonly("calls", &ModelUsage::calls)
-      .def_readonly("failed", &ModelUsage::failed)
-      .def_readonly("prompt_tokens", &ModelUsage::prompt_tokens)
-      .def_readonly("completion_tokens", &ModelUsage::completion_tokens)
-      .def_readonly("seconds", &ModelUsage::seconds)
+      .def_readonly("calls", &ModelUsage::calls,
+                    "Logical model calls (one per LanguageModel.complete), failed ones included.")
+      .def_readonly("failed", &ModelUsage::failed, "Of calls, those that returned an error.")
+      .def_readonly("prompt_tokens", &ModelUsage::prompt_tokens,
+                    "Prompt tokens over the calls, as the server reported them.")
+      .def_readonly("completion_tokens", &ModelUsage::completion_tokens,
+                    "Completion tokens over the calls, as the server reported them.")
+      .def_readonly("seconds", &ModelUsage::seconds, "Wall time spent in the calls, in seconds.")
       .def("__repr__", [](const ModelUsage& u) { return "ModelUsage(calls=" + std::to_string(u.calls) + ")"; });
 }
 
