@@ -38,6 +38,7 @@ void define_loop(py::module_& m);
 void define_sim(py::module_& m);
 void define_testing(py::module_& m);
 void define_bench(py::module_& m);
+void define_logging(py::module_& m);
 
 /// Raises the vireskill.Error subclass of `error` (or, for a `user` error
 /// that carried a Python exception out of a trampoline, that exception).

@@ -7,6 +7,7 @@ PYBIND11_MODULE(_core, m) {
   namespace vp = vireskill::python;
   m.doc() = "vireskill's C++ core (use the `vireskill` package).";
   m.attr("__version__") = vireskill::version_string();
+  vp::define_logging(m);
   vp::define_errors(m);
   vp::define_core(m);
   vp::define_interfaces(m);

@@ -30,9 +30,9 @@ add_test(NAME python:mypy_accepts
   COMMAND /usr/bin/python3 -m mypy --no-incremental --cache-dir=/dev/null ${CMAKE_CURRENT_SOURCE_DIR}/typed_user_code.py)
 add_test(NAME python:mypy_rejects
   COMMAND /usr/bin/python3 -m mypy --no-incremental --cache-dir=/dev/null ${CMAKE_CURRENT_SOURCE_DIR}/bad_user_code.py)
-# Rejected for the two planted mistakes (not, say, for a missing module).
+# Rejected for the planted mistakes (not, say, for a missing module).
 set_tests_properties(python:mypy_rejects PROPERTIES
-  PASS_REGULAR_EXPRESSION "bad_user_code.py:4: error: Argument 1 to \"Task\" has incompatible type \"int\"; expected \"str\".*bad_user_code.py:5: error: Incompatible types in assignment")
+  PASS_REGULAR_EXPRESSION "bad_user_code.py:4: error: Argument 1 to \"Task\" has incompatible type \"int\"; expected \"str\".*bad_user_code.py:5: error: Incompatible types in assignment.*bad_user_code.py:6: error: Incompatible types in assignment.*bad_user_code.py:7: error: Incompatible types in assignment")
 set_tests_properties(python:stubs_current python:mypy_accepts python:mypy_rejects PROPERTIES TIMEOUT 300
   ENVIRONMENT "${_py_env}")
 

@@ -19,6 +19,8 @@ arrays. Failures raise :class:`vireskill.Error` subclasses (vireskill.errors).
 
 from __future__ import annotations
 
+import atexit as _atexit
+import logging as _logging
 import os as _os
 from typing import Callable, Iterable, Optional, Sequence, Union
 
@@ -109,7 +111,7 @@ from ._core import (  # noqa: F401 - the public API
     open_store,
     time_parametrise,
 )
-from . import sim, testing  # noqa: E402,F401 - vireskill.sim, vireskill.testing
+from . import _core, sim, testing  # noqa: E402,F401 - vireskill.sim, vireskill.testing
 from ._core import _evaluate as _core_evaluate
 from ._core import _train as _core_train
 from .errors import (  # noqa: F401 - Error and its families at the top level
@@ -130,6 +132,36 @@ from .errors import (  # noqa: F401 - Error and its families at the top level
 
 EnvironmentFactory = Callable[[], Environment]
 
+# The library's log goes to Python's logging: the "vireskill.<source>" loggers
+# ("vireskill.executor", "vireskill.memory.sqlite", ...). With no handler
+# configured, logging's last resort prints warnings and errors to stderr, as
+# the library did by itself.
+_PY_LEVELS = (_logging.DEBUG, _logging.INFO, _logging.WARNING, _logging.ERROR)
+_logger = _logging.getLogger("vireskill")
+
+
+def _route_log(level: int, source: str, message: str) -> None:
+    _logging.getLogger(f"vireskill.{source}" if source else "vireskill").log(_PY_LEVELS[min(level, 3)], message)
+
+
+def set_log_level(level: Union[int, str]) -> None:
+    """Sets the level of the ``vireskill`` logger and of the library's own log.
+
+    ``level`` is a :mod:`logging` level (``logging.DEBUG``, ``"INFO"``, ...).
+    Messages below it are not even produced by the C++ library (the library
+    starts at WARNING); handlers and formatting are :mod:`logging`'s.
+    """
+    numeric = _logging.getLevelName(level.upper()) if isinstance(level, str) else level
+    if not isinstance(numeric, int):
+        raise ValueError(f"set_log_level: unknown level {level!r} (DEBUG, INFO, WARNING, ERROR)")
+    _logger.setLevel(numeric)
+    _core._set_log_level(0 if numeric <= _logging.DEBUG else 1 if numeric <= _logging.INFO
+                         else 2 if numeric <= _logging.WARNING else 3 if numeric <= _logging.ERROR else 4)
+
+
+_core._route_log(_route_log)
+_atexit.register(_core._route_log, None)  # no Python calls from the library after shutdown begins
+
 
 def _executor_config(executor: Union[str, ExecutorConfig, None]) -> ExecutorConfig:
     if executor is None:
@@ -137,6 +169,48 @@ def _executor_config(executor: Union[str, ExecutorConfig, None]) -> ExecutorConf
     if isinstance(executor, str):
         return ExecutorConfig(preset=executor)
     return executor
+
+
+def _whole(function: str, name: str, value: object, lo: int, hi: int) -> int:
+    """An int argument within [lo, hi], or the error naming it (bool is not a number here)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise TypeError(f"{function}({name}=...) must be an int, not {type(value).__name__}")
+    if not lo <= value <= hi:
+        raise ValueError(f"{function}({name}=...) must lie in {lo}..{hi}, got {value}")
+    return value
+
+
+def _checked_tasks(function: str, tasks: Iterable[Task]) -> list:
+    if isinstance(tasks, Task):
+        raise TypeError(f"{function}(tasks=...) must be a list of vireskill.Task, not one Task (wrap it: [task])")
+    out = list(tasks)
+    if not out:
+        raise ValueError(f"{function}(tasks=...) is empty: give at least one vireskill.Task")
+    for i, t in enumerate(out):
+        if not isinstance(t, Task):
+            raise TypeError(f"{function}(tasks=...)[{i}] must be a vireskill.Task, not {type(t).__name__}")
+    return out
+
+
+def _checked_factory(function: str, make_environment: object) -> None:
+    if isinstance(make_environment, Environment):
+        raise TypeError(f"{function}(make_environment=...) must make an environment per worker: pass the class or "
+                        f"a function (lambda: {type(make_environment).__name__}(...)), not an instance")
+    if not callable(make_environment):
+        raise TypeError(f"{function}(make_environment=...) must be callable, not {type(make_environment).__name__}")
+
+
+def _checked_common(function: str, trials: int, jobs: int, seed: int, executor: object, cancel: object) -> None:
+    _whole(function, "trials", trials, 1, 1000)
+    _whole(function, "jobs", jobs, 1, 64)
+    _whole(function, "seed", seed, 0, 2**64 - 1)
+    if executor is not None and not isinstance(executor, (str, ExecutorConfig)):
+        raise TypeError(f"{function}(executor=...) must be 'default', 'mujoco' or an ExecutorConfig, "
+                        f"not {type(executor).__name__}")
+    if isinstance(executor, str) and executor not in ("default", "mujoco"):
+        raise ValueError(f"{function}(executor=...) must be 'default' or 'mujoco', not {executor!r}")
+    if cancel is not None and not isinstance(cancel, Cancel):
+        raise TypeError(f"{function}(cancel=...) must be a vireskill.Cancel, not {type(cancel).__name__}")
 
 
 def train(
@@ -197,7 +271,30 @@ def train(
     stops the run within about a second (KeyboardInterrupt / CancelledError);
     calling train again resumes it.
     """
-    tasks = list(tasks)
+    # Every argument is checked here, by its own name, before anything runs.
+    tasks = _checked_tasks("train", tasks)
+    _checked_factory("train", make_environment)
+    if not isinstance(out, (str, _os.PathLike)) or not _os.fspath(out):
+        raise ValueError("train(out=...) must name an output directory")
+    if isinstance(strategies, str) or not all(isinstance(n, str) for n in strategies):
+        raise TypeError(f"train(strategies=...) must be a list of names, e.g. [{strategies!r}]"
+                        if isinstance(strategies, str) else "train(strategies=...) must be a list of str")
+    strategies = list(strategies)
+    if not strategies:
+        raise ValueError("train(strategies=...) is empty")
+    _whole("train", "rounds", rounds, 1, 100)
+    _whole("train", "iterations", iterations, 1, 100)
+    _checked_common("train", trials, jobs, seed, executor, cancel)
+    for name, value in (("fresh", fresh), ("wait", wait), ("progress", progress)):
+        if not isinstance(value, bool):
+            raise TypeError(f"train({name}=...) must be True or False, not {type(value).__name__}")
+    if model is not None and not isinstance(model, LanguageModel):
+        raise TypeError(f"train(model=...) must be a vireskill.LanguageModel, not {type(model).__name__}")
+    if models is not None and not isinstance(models, ModelConfig):
+        raise TypeError(f"train(models=...) must be a vireskill.ModelConfig, not {type(models).__name__}")
+    for name, value in (("on_iteration", on_iteration), ("on_snapshot", on_snapshot)):
+        if value is not None and not callable(value):
+            raise TypeError(f"train({name}=...) must be callable, not {type(value).__name__}")
     own_reflector = None
     if isinstance(reflector, Reflector):
         own_reflector, reflector = reflector, "perception"
@@ -218,7 +315,7 @@ def train(
         on_snapshot = bar.wrap_snapshot(on_snapshot)
     try:
         return _core_train(
-            tasks, make_environment, list(strategies), str(out), rounds, iterations, trials, jobs, seed, fresh,
+            tasks, make_environment, strategies, _os.fspath(out), rounds, iterations, trials, jobs, seed, fresh,
             wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel, reflector,
             _os.fspath(store), planner=planner, reflector=own_reflector, make_store=make_store)
     finally:
@@ -242,7 +339,13 @@ def evaluate(
     """Scores the skills of one store (a SQLite path or ``postgresql://...?schema=NAME``) at each
     snapshot 1..K over N trials (Algorithm 2); replays only.
     With a ``journal`` a stopped evaluation resumes where it stopped."""
-    return _core_evaluate(list(tasks), make_environment, str(store), snapshots, trials, jobs, seed, journal,
+    tasks = _checked_tasks("evaluate", tasks)
+    _checked_factory("evaluate", make_environment)
+    if not isinstance(store, (str, _os.PathLike)) or not _os.fspath(store):
+        raise ValueError("evaluate(store=...) must name a skill store (a path or a postgresql:// locator)")
+    _whole("evaluate", "snapshots", snapshots, 1, 10000)
+    _checked_common("evaluate", trials, jobs, seed, executor, cancel)
+    return _core_evaluate(tasks, make_environment, _os.fspath(store), snapshots, trials, jobs, seed, journal,
                           _executor_config(executor), cancel)
 
 
@@ -282,3 +385,14 @@ class _Progress:
         self.stream.write("\n")
         self.stream.flush()
 
+
+
+# The public API, for help(vireskill), pydoc and `from vireskill import *`:
+# every class, function and error family the package exports (they are
+# defined in vireskill._core, so pydoc would otherwise list none of them).
+__all__ = sorted(
+    [name for name, value in globals().items()
+     if not name.startswith("_")
+     and (getattr(value, "__module__", "") or "").startswith("vireskill")
+     and not isinstance(value, type(_os))]
+    + ["EnvironmentFactory", "errors", "sim", "testing", "__version__"])
