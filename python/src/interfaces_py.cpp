@@ -346,9 +346,10 @@ class PySkillStore : public SkillStore {
 void define_interfaces(py::module_& m) {
   py::class_<PlanContext>(m, "PlanContext", "What a planner is told: the objects, retrieved examples, seed, attempt.")
       .def(py::init<>())
-      .def_readwrite("object_names", &PlanContext::object_names)
-      .def_readwrite("seed", &PlanContext::seed)
-      .def_readwrite("attempt", &PlanContext::attempt)
+      .def_readwrite("object_names", &PlanContext::object_names,
+                     "The scene's object names, as the prompt's objects = [...] (a list copy).")
+      .def_readwrite("seed", &PlanContext::seed, "A seed (non-negative int) for planners that sample choices.")
+      .def_readwrite("attempt", &PlanContext::attempt, "0 for the first plan, n for the n-th replan.")
       .def_property_readonly("examples", [](const PlanContext& c) {
         py::list l;
         for (const auto& e : c.examples)
@@ -357,9 +358,10 @@ void define_interfaces(py::module_& m) {
       }, "[(skill, score, rule)]");
   py::class_<LmpContext>(m, "LmpContext", "What a program writer is told: the objects, the composer line, seed.")
       .def(py::init<>())
-      .def_readwrite("object_names", &LmpContext::object_names)
-      .def_readwrite("parent_query", &LmpContext::parent_query)
-      .def_readwrite("seed", &LmpContext::seed);
+      .def_readwrite("object_names", &LmpContext::object_names, "The scene's object names (a list copy).")
+      .def_readwrite("parent_query", &LmpContext::parent_query,
+                     "The composer line this low-level call came from ('' for a composer program).")
+      .def_readwrite("seed", &LmpContext::seed, "A seed (non-negative int) for program writers that sample.");
 
   py::class_<Environment, PyEnvironment, std::shared_ptr<Environment>>(
       m, "Environment",
@@ -367,20 +369,38 @@ void define_interfaces(py::module_& m) {
       "end_effector, follow, success (and optionally scene_points, frames, frame_count, state).")
       .def(py::init<>())
       .def("reset", [](Environment& e, const Task& t, std::uint64_t seed) { return unwrap(without_gil([&] { return e.reset(t, seed); })); },
-           py::arg("task"), py::arg("seed"))
-      .def("object_names", &Environment::object_names)
-      .def("workspace", &Environment::workspace)
+           py::arg("task"), py::arg("seed"),
+           "Builds the task's scene and returns a SceneInfo. seed is the stochastic factor xi (a non-negative int):\n"
+           "the same task and seed must give the same scene. Override it; raises what the world's reset raises.")
+      .def("object_names", &Environment::object_names,
+           "The names usable with detect(), as planners are shown them (objects = [...]): a list of str. Override "
+           "it.")
+      .def("workspace", &Environment::workspace,
+           "The reachable workspace, an Aabb in metres (the voxel maps cover exactly this box). Override it.")
       .def("detect", [](Environment& e, const std::string& n) { return unwrap(without_gil([&] { return e.detect(n); })); },
-           py::arg("name"))
-      .def("scene_points", &Environment::scene_points)
-      .def("end_effector", &Environment::end_effector)
+           py::arg("name"),
+           "Observes one object by name and returns its ObjectObservation (metres). An override returns None for an\n"
+           "unknown name, which raises NotFoundError here. Override it.")
+      .def("scene_points", &Environment::scene_points,
+           "Scene points for collision checking (a PointCloud in metres, without the robot). Optional override "
+           "(default: an empty cloud).")
+      .def("end_effector", &Environment::end_effector,
+           "The gripper as the robot's own sensors report it: an EndEffectorState (pose, measured opening in [0, "
+           "1]). Override it.")
       .def("follow", [](Environment& e, const Trajectory& t, int s) { return unwrap(without_gil([&] { return e.follow(t, s); })); },
            py::arg("trajectory"),
-           py::arg("step_index"))
-      .def("frames", &Environment::frames)
-      .def("frame_count", &Environment::frame_count)
-      .def("success", &Environment::success)
-      .def("state", &Environment::state)
+           py::arg("step_index"),
+           "Follows a Trajectory that has passed the SafetyEnvelope and returns a FollowReport; frames recorded\n"
+           "meanwhile are tagged with step_index (the plan step, 0-based). Override it.")
+      .def("frames", &Environment::frames,
+           "Every Frame recorded since reset, in order (a list). Optional override (default: []).")
+      .def("frame_count", &Environment::frame_count,
+           "The number of frames recorded since reset (default: len(frames())); override it when frames() is costly.")
+      .def("success", &Environment::success,
+           "Whether the task's goal holds now (bool). Override it; an exception is logged and counts as False.")
+      .def("state", &Environment::state,
+           "Privileged simulator state (a SceneState), or None when the world has none (the default, e.g. a real "
+           "robot).")
       .def("set_frame_recording", &Environment::set_frame_recording, py::arg("wanted"),
            "A hint: whether the next rollouts' frames will be used (evaluation says False). Default: ignored.")
       .def("sensors", &Environment::sensors,
@@ -392,9 +412,11 @@ void define_interfaces(py::module_& m) {
                       "depth_mm, segments and camera: what the perception reflector needs), state (privileged state).")
       .def(py::init([](bool frames, bool perception, bool state) { return Sensors{frames, perception, state}; }),
            py::arg("frames") = false, py::arg("perception") = false, py::arg("state") = false)
-      .def_readwrite("frames", &Sensors::frames)
-      .def_readwrite("perception", &Sensors::perception)
-      .def_readwrite("state", &Sensors::state)
+      .def_readwrite("frames", &Sensors::frames,
+                     "True when frames() returns the camera frames recorded since reset (RGB at least).")
+      .def_readwrite("perception", &Sensors::perception,
+                     "True when those frames also carry depth_mm, segments and camera (Frame.has_perception).")
+      .def_readwrite("state", &Sensors::state, "True when state() gives privileged simulator state.")
       .def(py::self == py::self)
       .def("__repr__", [](const Sensors& s) {
         return std::string("Sensors(frames=") + (s.frames ? "True" : "False") + ", perception=" +
@@ -405,7 +427,9 @@ void define_interfaces(py::module_& m) {
       m, "LanguageModel",
       "A chat model. Subclass it and implement name() and do_complete(request) -> Completion | str.")
       .def(py::init<>())
-      .def("name", &LanguageModel::name)
+      .def("name", &LanguageModel::name,
+           "A short name for logs and provenance, e.g. 'openai:gpt-4.1-mini' (a Python subclass without it: "
+           "'python-model').")
       .def("complete", [](LanguageModel& lm, const ChatRequest& r) { return unwrap(without_gil([&] { return lm.complete(r); })); },
            py::arg("request"), "Validates the request, then calls do_complete.");
 
@@ -413,8 +437,10 @@ void define_interfaces(py::module_& m) {
       m, "Embedder",
       "Text embeddings. Subclass it and implement name(), dimension() and do_embed(texts) -> (n, d) array.")
       .def(py::init<>())
-      .def("name", &Embedder::name)
-      .def("dimension", &Embedder::dimension)
+      .def("name", &Embedder::name,
+           "The embedder's name, stored with every vector so that vectors of two embedders are never mixed. Override "
+           "it.")
+      .def("dimension", &Embedder::dimension, "The length of every vector embed() returns (an int > 0). Override it.")
       .def("embed",
            [](Embedder& e, const std::vector<std::string>& texts) {
              std::vector<Embedding> v = unwrap(without_gil([&] { return e.embed(texts); }));
@@ -431,24 +457,32 @@ void define_interfaces(py::module_& m) {
       "do_replan(task, failed_plan, diagnosis, context) -> Plan and, to write programs,\n"
       "do_generate_lmp(kind, query, context) -> str (without it the offline planner writes them).")
       .def(py::init<>())
-      .def("name", &Planner::name)
+      .def("name", &Planner::name,
+           "A short name for logs, provenance and the report's labels (a Python subclass without it: "
+           "'python-planner').")
       .def("plan",
            [](Planner& p, const Task& t, const PlanContext& c) {
              return unwrap(without_gil([&] { return p.plan(t, c); })).plan;
            },
-           py::arg("task"), py::arg("context") = PlanContext{})
+           py::arg("task"), py::arg("context") = PlanContext{},
+           "A fresh Plan for the task (calls do_plan). InvalidArgumentError for an empty description; the\n"
+           "planner's own errors otherwise (e.g. ModelError).")
       .def("replan",
            [](Planner& p, const Task& t, const Plan& failed, const Diagnosis& d, const PlanContext& c) {
              return unwrap(without_gil([&] { return p.replan(t, failed, d, c); })).plan;
            },
-           py::arg("task"), py::arg("failed_plan"), py::arg("diagnosis"), py::arg("context") = PlanContext{})
+           py::arg("task"), py::arg("failed_plan"), py::arg("diagnosis"), py::arg("context") = PlanContext{},
+           "A repaired Plan from the failed one and its Diagnosis (calls do_replan); raises the planner's errors.")
       .def("generate_lmp",
            [](Planner& p, const std::string& kind, const std::string& query, const LmpContext& c) {
              auto k = lmp_kind_from_string(kind);
              if (!k) throw py::value_error("unknown LMP kind '" + kind + "'");
              return unwrap(without_gil([&] { return p.generate_lmp(*k, query, c); })).code;
            },
-           py::arg("kind"), py::arg("query"), py::arg("context") = LmpContext{});
+           py::arg("kind"), py::arg("query"), py::arg("context") = LmpContext{},
+           "The program text (str) for one (kind, query): kind is 'composer', 'parse_query_obj',\n"
+           "'get_affordance_map', 'get_avoidance_map', 'get_rotation_map', 'get_velocity_map' or 'get_gripper_map'\n"
+           "(another is a ValueError); InvalidArgumentError for an empty query.");
 
   py::class_<Reflector, PyReflector, std::shared_ptr<Reflector>>(
       m, "Reflector",
@@ -456,7 +490,8 @@ void define_interfaces(py::module_& m) {
       "optionally name() -> str and needs() -> Sensors (what it reads: frames, perception = depth and\n"
       "masks, state), which train() checks against the world's sensors before the first rollout.")
       .def(py::init<>())
-      .def("name", &Reflector::name)
+      .def("name", &Reflector::name,
+           "A short name for logs and the report's labels (a Python subclass without it: 'python-reflector').")
       .def(
           "needs",
           [](const Reflector& r) {
@@ -468,7 +503,9 @@ void define_interfaces(py::module_& m) {
            [](Reflector& r, const Task& t, const Skill& s, const Rollout& ro) {
              return unwrap(without_gil([&] { return r.diagnose(t, s, ro); })).diagnosis;
            },
-           py::arg("task"), py::arg("skill"), py::arg("rollout"));
+           py::arg("task"), py::arg("skill"), py::arg("rollout"),
+           "Where and why a failed rollout failed: a Diagnosis (calls do_diagnose). InvalidArgumentError when the\n"
+           "rollout succeeded; the reflector's own errors otherwise.");
 
   py::class_<SkillStore, PySkillStore, std::shared_ptr<SkillStore>>(
       m, "SkillStore",
@@ -476,18 +513,28 @@ void define_interfaces(py::module_& m) {
       "or use SqliteSkillStore.")
       .def(py::init<>())
       .def("put", [](SkillStore& s, const Skill& k, int it) { return unwrap(without_gil([&] { return s.put(k, it); })); },
-           py::arg("skill"), py::arg("iteration"))
+           py::arg("skill"), py::arg("iteration"),
+           "Records the skill as its task's skill at training iteration (>= 1, non-decreasing per task) and returns\n"
+           "the SkillVersion it was stored as (unchanged content: the latest version). InvalidArgumentError for an\n"
+           "empty task id, iteration < 1 or an iteration below the task's latest.")
       .def("get", [](SkillStore& s, const TaskId& t, std::optional<int> as_of) { return unwrap(without_gil([&] { return s.get(t, as_of); })); },
-           py::arg("task_id"), py::arg("as_of") = std::nullopt)
+           py::arg("task_id"), py::arg("as_of") = std::nullopt,
+           "The task's Skill as of training iteration as_of (the version current after the last put with\n"
+           "iteration <= as_of), or its latest with None; None when there is none.")
       .def("snapshot", [](SkillStore& s, std::optional<int> as_of) { return unwrap(without_gil([&] { return s.snapshot(as_of); })); },
-           py::arg("as_of") = std::nullopt)
-      .def("history", [](SkillStore& s, const TaskId& t) { return unwrap(without_gil([&] { return s.history(t); })); }, py::arg("task_id"))
+           py::arg("as_of") = std::nullopt,
+           "Every task's Skill as of training iteration as_of (None: the latest), ordered by task id (a list).")
+      .def("history", [](SkillStore& s, const TaskId& t) { return unwrap(without_gil([&] { return s.history(t); })); }, py::arg("task_id"),
+           "All SkillVersions of a task, oldest first ([] if it has none).")
       .def("record_trial",
            [](SkillStore& s, const TaskId& t, int v, bool ok_, const std::string& key) {
              unwrap(without_gil([&] { return s.record_trial(t, v, ok_, key); }));
            },
-           py::arg("task_id"), py::arg("version"), py::arg("success"), py::arg("trial_key") = "")
-      .def("tasks", [](SkillStore& s) { return unwrap(without_gil([&] { return s.tasks(); })); });
+           py::arg("task_id"), py::arg("version"), py::arg("success"), py::arg("trial_key") = "",
+           "Adds one evaluation or replay outcome to a version's trial counters. With a non-empty trial_key (e.g.\n"
+           "the trial's seed) it counts once per (version, key). NotFoundError for an unknown version.")
+      .def("tasks", [](SkillStore& s) { return unwrap(without_gil([&] { return s.tasks(); })); },
+           "The ids of all tasks with at least one skill, sorted (a list of str).");
 }
 
 // ---- environments owned by C++ (interfaces.hpp) ----
