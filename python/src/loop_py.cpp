@@ -64,19 +64,23 @@ void define_loop(py::module_& m) {
   py::class_<Cancel>(m, "Cancel", "A stop request for a running train / evaluate / run, from any thread.")
       .def(py::init<>())
       .def("cancel", [](Cancel& c) { c.source.request_stop(); }, "Stops the calls given this token at their next check.")
-      .def_property_readonly("cancelled", [](const Cancel& c) { return c.source.stop_requested(); });
+      .def_property_readonly("cancelled", [](const Cancel& c) { return c.source.stop_requested(); },
+                             "True once cancel() has been called.");
 
   py::class_<lmp::VoxelExecutorConfig>(m, "ExecutorConfig", "The VoxPoser executor's settings.")
       .def(py::init(&executor_config), py::arg("preset") = "default", py::arg("table_height") = std::nullopt,
            py::arg("map_size") = std::nullopt)
       .def_property("table_height", [](const lmp::VoxelExecutorConfig& c) { return c.api.table_height; },
-                    [](lmp::VoxelExecutorConfig& c, double z) { c.api.table_height = z; })
+                    [](lmp::VoxelExecutorConfig& c, double z) { c.api.table_height = z; },
+                    "The z of the table top in metres (for detect('table')); None (the default): the workspace's min z.")
       .def_property("map_size", [](const lmp::VoxelExecutorConfig& c) { return c.api.map_size; },
-                    [](lmp::VoxelExecutorConfig& c, int n) { c.api.map_size = n; })
-      .def_readwrite("optimiser", &lmp::VoxelExecutorConfig::optimiser);
+                    [](lmp::VoxelExecutorConfig& c, int n) { c.api.map_size = n; },
+                    "Voxels per axis of the value maps, 2..512 (VoxPoser: 100; checked when a VoxelExecutor is made).")
+      .def_readwrite("optimiser", &lmp::VoxelExecutorConfig::optimiser,
+                     "The value-map optimiser's settings (an OptimiserConfig; mode 'voxposer' by default).");
 
   py::class_<Executor, std::shared_ptr<Executor>>(m, "Executor", "Runs a skill on an environment.")
-      .def("name", &Executor::name)
+      .def("name", &Executor::name, "The executor's name, for logs.")
       .def(
           "run",
           [](Executor& ex, const Skill& skill, const Task& task, Environment& env, std::uint64_t seed,
@@ -101,27 +105,37 @@ void define_loop(py::module_& m) {
            py::arg("config") = lmp::VoxelExecutorConfig{});
 
   py::class_<loop::IterationRecord>(m, "IterationRecord", "What one training iteration did.")
-      .def_readonly("task", &loop::IterationRecord::task)
-      .def_readonly("round", &loop::IterationRecord::round)
-      .def_readonly("iteration", &loop::IterationRecord::iteration)
-      .def_readonly("seed", &loop::IterationRecord::seed)
-      .def_readonly("success", &loop::IterationRecord::success)
-      .def_readonly("skill_hash", &loop::IterationRecord::skill_hash)
-      .def_readonly("stored_version", &loop::IterationRecord::stored_version)
+      .def_readonly("task", &loop::IterationRecord::task, "The task's id.")
+      .def_readonly("round", &loop::IterationRecord::round, "The training round, 1-based.")
+      .def_readonly("iteration", &loop::IterationRecord::iteration,
+                    "The global training iteration, 1-based: (round - 1) * iterations per round + k.")
+      .def_readonly("seed", &loop::IterationRecord::seed,
+                    "The environment seed (non-negative int) of the iteration's rollout.")
+      .def_readonly("success", &loop::IterationRecord::success, "Whether the rollout succeeded.")
+      .def_readonly("skill_hash", &loop::IterationRecord::skill_hash,
+                    "The content_hash of the skill that was executed ('' if there was none).")
+      .def_readonly("stored_version", &loop::IterationRecord::stored_version,
+                    "The store's version number of the skill after a success, else 0.")
       .def_readonly("k", &loop::IterationRecord::k, "The iteration within its round (1-based).")
       .def_readonly("from_memory", &loop::IterationRecord::from_memory,
                     "The round started from a stored skill and this is still it.")
-      .def_readonly("diagnosis", &loop::IterationRecord::diagnosis)
-      .def_readonly("seconds", &loop::IterationRecord::seconds)
-      .def_readonly("planner_calls", &loop::IterationRecord::planner_calls)
+      .def_readonly("diagnosis", &loop::IterationRecord::diagnosis,
+                    "The failure's Diagnosis as the strategy was given it (fields its information contract withholds "
+                    "are at their defaults), or None.")
+      .def_readonly("seconds", &loop::IterationRecord::seconds, "The iteration's wall time in seconds.")
+      .def_readonly("planner_calls", &loop::IterationRecord::planner_calls,
+                    "What the planner did in the iteration: plan and replan calls plus the programs it wrote during "
+                    "the rollout.")
       .def_readonly("examples", &loop::IterationRecord::examples, "Retrieved examples given to the planner.")
       .def_property_readonly("evidence", [](const loop::IterationRecord& r) { return r.evidence; },
                              "Frames the diagnosis cites (copies).")
-      .def_property_readonly("action", [](const loop::IterationRecord& r) { return std::string(loop::to_string(r.action)); })
+      .def_property_readonly("action", [](const loop::IterationRecord& r) { return std::string(loop::to_string(r.action)); },
+                             "What the iteration did: 'stored', 'kept', 'regenerated', 'replanned', 'no_replan' or\n"
+                             "'error' (nothing could run).")
       .def_property_readonly("error", [](const loop::IterationRecord& r) -> std::optional<std::pair<std::string, std::string>> {
         if (!r.error) return std::nullopt;
         return std::pair{std::string(to_string(r.error->code)), r.error->message};
-      })
+      }, "(code, message) of the rollout's terminal error, or of why nothing ran; None without one.")
       .def_property_readonly(
           "response_error",
           [](const loop::IterationRecord& r) -> std::optional<std::pair<std::string, std::string>> {
@@ -134,47 +148,67 @@ void define_loop(py::module_& m) {
                (r.success ? "success" : "failure") + ", " + std::string(loop::to_string(r.action)) + ")";
       });
   py::class_<loop::SnapshotScore>(m, "SnapshotScore", "A task's skill at one snapshot, scored over N trials.")
-      .def_readonly("task", &loop::SnapshotScore::task)
-      .def_readonly("snapshot", &loop::SnapshotScore::snapshot)
-      .def_readonly("has_skill", &loop::SnapshotScore::has_skill)
-      .def_readonly("successes", &loop::SnapshotScore::successes)
-      .def_readonly("trials", &loop::SnapshotScore::trials)
-      .def_readonly("model_calls", &loop::SnapshotScore::model_calls)
-      .def_property_readonly("rate", &loop::SnapshotScore::rate)
+      .def_readonly("task", &loop::SnapshotScore::task, "The task's id.")
+      .def_readonly("snapshot", &loop::SnapshotScore::snapshot,
+                    "The snapshot k, 1-based: the skill memory as of training iteration k.")
+      .def_readonly("has_skill", &loop::SnapshotScore::has_skill,
+                    "Whether the snapshot held a skill for the task (without one the rate is 0).")
+      .def_readonly("successes", &loop::SnapshotScore::successes, "Trials that succeeded.")
+      .def_readonly("trials", &loop::SnapshotScore::trials,
+                    "Trials run (N); trials that could not run count as failures.")
+      .def_readonly("model_calls", &loop::SnapshotScore::model_calls,
+                    "Model calls during the trials (should be 0: evaluation replays).")
+      .def_property_readonly("rate", &loop::SnapshotScore::rate,
+                             "The success rate successes / trials, in [0, 1] (0 with no trials).")
       .def("__repr__", [](const loop::SnapshotScore& s) {
         return "SnapshotScore(" + s.task + ", snapshot " + std::to_string(s.snapshot) + ", " + std::to_string(s.successes) +
                "/" + std::to_string(s.trials) + ")";
       });
   py::class_<loop::EvaluationResult>(m, "EvaluationResult", "Algorithm 2's scores.")
-      .def_property_readonly("scores", [](const loop::EvaluationResult& r) { return r.scores; })
-      .def_readonly("complete", &loop::EvaluationResult::complete)
+      .def_property_readonly("scores", [](const loop::EvaluationResult& r) { return r.scores; },
+                             "One SnapshotScore per (task, snapshot), by task in input order, then snapshot (a list "
+                             "of copies).")
+      .def_readonly("complete", &loop::EvaluationResult::complete,
+                    "False when the evaluation was stopped before every (task, snapshot) was scored.")
       .def("learning_curve", &loop::EvaluationResult::learning_curve, py::arg("task_ids") = std::vector<TaskId>{},
            "Mean success rate over tasks at each snapshot (index 0 = snapshot 1).");
   py::class_<loop::StrategyRun>(m, "StrategyRun", "One strategy's training records and evaluation.")
-      .def_readonly("strategy", &loop::StrategyRun::strategy)
-      .def_readonly("label", &loop::StrategyRun::label)  // what the column is (planner and reflector)
-      .def_property_readonly("training_planner_calls", &loop::StrategyRun::training_planner_calls)
-      .def_readonly("evaluation_planner_calls", &loop::StrategyRun::evaluation_planner_calls)
+      .def_readonly("strategy", &loop::StrategyRun::strategy, "The strategy's name, e.g. 'vireskill', 'retry'.")
+      .def_readonly("label", &loop::StrategyRun::label,
+                    "What the report's column is (planner and reflector), e.g. 'offline planner + perception\n"
+                    "reflector'.")
+      .def_property_readonly("training_planner_calls", &loop::StrategyRun::training_planner_calls,
+                             "Planner use in training: the sum of the records' planner_calls.")
+      .def_readonly("evaluation_planner_calls", &loop::StrategyRun::evaluation_planner_calls,
+                    "Calls that reached the planner during evaluation (replays, so 0 unless the strategy writes "
+                    "programs as it goes).")
       .def_property_readonly("failures_not_diagnosed", &loop::StrategyRun::failures_not_diagnosed,
                              "Failed rollouts the strategy could not diagnose or repair.")
-      .def_property_readonly("records", [](const loop::StrategyRun& r) { return r.training.records; })
-      .def_readonly("evaluation", &loop::StrategyRun::evaluation)
-      .def_readonly("training_seconds", &loop::StrategyRun::training_seconds)
-      .def_readonly("evaluation_seconds", &loop::StrategyRun::evaluation_seconds);
+      .def_property_readonly("records", [](const loop::StrategyRun& r) { return r.training.records; },
+                             "Every training IterationRecord, in order (a list of copies).")
+      .def_readonly("evaluation", &loop::StrategyRun::evaluation, "The EvaluationResult of the strategy's snapshots.")
+      .def_readonly("training_seconds", &loop::StrategyRun::training_seconds,
+                    "The wall time of training, in seconds.")
+      .def_readonly("evaluation_seconds", &loop::StrategyRun::evaluation_seconds,
+                    "The wall time of evaluation, in seconds.");
   py::class_<loop::ReportInput>(m, "Report", "A study's results: runs per strategy, the table, JSON and HTML.")
-      .def_readonly("title", &loop::ReportInput::title)
-      .def_property_readonly("tasks", [](const loop::ReportInput& r) { return r.tasks; })
-      .def_property_readonly("runs", [](const loop::ReportInput& r) { return r.runs; })
-      .def_readonly("notes", &loop::ReportInput::notes)
+      .def_readonly("title", &loop::ReportInput::title, "The study's title, shown at the top of the report.")
+      .def_property_readonly("tasks", [](const loop::ReportInput& r) { return r.tasks; },
+                             "The study's Tasks; their group fields are the table's rows (a list of copies).")
+      .def_property_readonly("runs", [](const loop::ReportInput& r) { return r.runs; },
+                             "One StrategyRun per strategy, in column order (a list of copies).")
+      .def_readonly("notes", &loop::ReportInput::notes,
+                    "Free text shown at the top (e.g. which world, planner and reflector ran).")
       .def("run", [](const loop::ReportInput& r, const std::string& strategy) {
         for (const auto& run : r.runs)
           if (run.strategy == strategy) return run;
         throw py::key_error(strategy);
-      }, py::arg("strategy"))
+      }, py::arg("strategy"), "The StrategyRun of the named strategy (a copy); KeyError when the study has none.")
       .def("table", [](const loop::ReportInput& r) { return loop::format_table(loop::last_iteration_table(r)); },
            "The last-iteration success table as text.")
-      .def("to_json", &loop::report_json)
-      .def("to_html", &loop::report_html);
+      .def("to_json", &loop::report_json, "The report as JSON text (schema vireskill.report/1, docs/report.md).")
+      .def("to_html", &loop::report_html,
+           "The report as one self-contained HTML page (table, learning curves, failure gallery; docs/report.md).");
 
   m.def(
       "_train",
