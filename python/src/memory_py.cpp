@@ -49,15 +49,19 @@ void define_memory(py::module_& m) {
   py::class_<SkillMemory, SkillStore, std::shared_ptr<SkillMemory>>(
       m, "SkillMemory", "A durable skill store (SQLite or PostgreSQL). Thread-safe.")
       .def_property_readonly("location", &SkillMemory::location, "Where it lives (a path, or a URL without password).")
-      .def_property_readonly("schema_version", &SkillMemory::schema_version)
+      .def_property_readonly("schema_version", &SkillMemory::schema_version,
+                             "The schema version of the open store (an int).")
       .def("changes_since",
            [](SkillMemory& s, std::uint64_t after) {
              auto c = unwrap(without_gil([&] { return s.changes_since(after); }));
              return py::make_tuple(c.sequence, c.tasks);
            },
            py::arg("after") = 0, "(sequence, tasks put since `after`): the store's change sequence.")
-      .def("set_metadata", [](SkillMemory& s, const std::string& k, const std::string& v) { unwrap(s.set_metadata(k, v)); })
-      .def("metadata", [](SkillMemory& s, const std::string& k) { return unwrap(s.metadata(k)); })
+      .def("set_metadata", [](SkillMemory& s, const std::string& k, const std::string& v) { unwrap(s.set_metadata(k, v)); },
+           "Records run metadata: the value (second argument, str) under the key (first argument, str; e.g. 'model',\n"
+           "'suite', 'trainer.seed'). InvalidArgumentError for an empty key; UnsupportedError on a read-only store.")
+      .def("metadata", [](SkillMemory& s, const std::string& k) { return unwrap(s.metadata(k)); },
+           "The metadata value (str) recorded under the key (the argument, str), or None when it is unset.")
       .def("export_jsonl",
            [](SkillMemory& s, const std::string& path, bool latest_only, bool partial) {
              std::ofstream out(path, std::ios::binary | std::ios::trunc);
@@ -114,7 +118,8 @@ void define_memory(py::module_& m) {
            }),
            py::arg("connection") = "", py::arg("schema") = "vireskill", py::arg("create_if_missing") = true,
            py::arg("read_only") = false, py::arg("reconnect_timeout_ms") = 30000)
-      .def_property_readonly("schema", &PostgresSkillStore::schema);
+      .def_property_readonly("schema", &PostgresSkillStore::schema,
+                             "The PostgreSQL schema that holds the store (default 'vireskill').");
 
   m.def(
       "open_store",
@@ -127,13 +132,17 @@ void define_memory(py::module_& m) {
       "Opens a store by locator: a SQLite path, 'sqlite:PATH', or 'postgresql://...[?schema=NAME]'.");
 
   py::class_<RetrievalHit>(m, "RetrievalHit", "A retrieved skill, the rule that chose it and its scores.")
-      .def_property_readonly("skill", [](const RetrievalHit& h) { return *h.skill; })
+      .def_property_readonly("skill", [](const RetrievalHit& h) { return *h.skill; }, "The retrieved Skill (a copy).")
       .def_property_readonly("rule", [](const RetrievalHit& h) {
         return h.rule == RetrievalRule::task_similarity ? "task_similarity" : "line_similarity";
-      })
-      .def_readonly("score", &RetrievalHit::score)
-      .def_readonly("task_score", &RetrievalHit::task_score)
-      .def_readonly("line_score", &RetrievalHit::line_score)
+      }, "The rule that selected it: 'task_similarity' or 'line_similarity'.")
+      .def_readonly("score", &RetrievalHit::score,
+                    "Its score under rule: task_score or line_score, a cosine in [-1, 1].")
+      .def_readonly("task_score", &RetrievalHit::task_score,
+                    "The cosine of the task descriptions' embeddings, in [-1, 1] (computed for every hit).")
+      .def_readonly("line_score", &RetrievalHit::line_score,
+                    "The mean over the failed plan's lines of the best line cosine, in [-1, 1] (0 without a failed "
+                    "plan).")
       .def("__repr__", [](const RetrievalHit& h) {
         return "RetrievalHit(" + h.skill->task_id + ", score=" + std::to_string(h.score) + ")";
       });
@@ -161,10 +170,16 @@ void define_memory(py::module_& m) {
                         return unwrap(without_gil([&] { return r.retrieve(q); }));
           },
           py::arg("task_description"), py::arg("failed_plan") = std::nullopt, py::arg("k") = 4, py::arg("task_id") = "",
-          py::arg("task_threshold") = 0.5, py::arg("exclude_current_task") = false, py::arg("skill_transfer") = true)
+          py::arg("task_threshold") = 0.5, py::arg("exclude_current_task") = false, py::arg("skill_transfer") = true,
+          "Formula (R): up to ceil(k/2) skills by task-description cosine (those >= task_threshold, in [-1, 1]) and\n"
+          "floor(k/2) by similarity to failed_plan's lines, deduplicated by task; k in 0..1000. task_id is the task\n"
+          "being planned: exclude_current_task drops its own skill, skill_transfer=False drops every other task's.\n"
+          "Returns a list of RetrievalHit. InvalidArgumentError for k or task_threshold out of range.")
       .def("refresh", [](Retriever& r, std::optional<std::string> task) {
         unwrap(without_gil([&] { return task ? r.refresh_task(*task) : r.refresh(); }));
-      }, py::arg("task_id") = std::nullopt)
+      }, py::arg("task_id") = std::nullopt,
+         "Brings the index up to date with the store (it does not follow it by itself): one task's versions with\n"
+         "task_id (e.g. right after a put), else the whole index. Raises the store's and embedder's errors.")
       .def("__len__", &Retriever::size);
 }
 
