@@ -16,15 +16,28 @@ void define_models(py::module_& m) {
       .def_static("from_json", [](const std::string& text) { return unwrap(model_config_from_json(text)); }, py::arg("text"))
       .def_static("from_file", [](const std::string& path) { return unwrap(model_config_from_file(path)); }, py::arg("path"))
       .def_static("from_env", [] { return model_config_from_env(); }, "VIRESKILL_* / OPENAI_* environment variables.")
-      .def_readwrite("base_url", &ModelConfig::base_url)
-      .def_readwrite("api_key", &ModelConfig::api_key)
-      .def_readwrite("code_model", &ModelConfig::code_model)
-      .def_readwrite("vision_model", &ModelConfig::vision_model)
-      .def_readwrite("embedding_model", &ModelConfig::embedding_model)
-      .def_readwrite("embedding_dimension", &ModelConfig::embedding_dimension)
-      .def_readwrite("max_retries", &ModelConfig::max_retries)
-      .def_readwrite("call_log_path", &ModelConfig::call_log_path)
-      .def("describe", &ModelConfig::describe)
+      .def_readwrite("base_url", &ModelConfig::base_url,
+                     "The API root up to and including the version segment (http or https), e.g. "
+                     "'https://api.openai.com/v1', 'http://host:8000/v1' (vLLM), 'http://host:11434/v1' (Ollama).")
+      .def_readwrite("api_key", &ModelConfig::api_key,
+                     "Sent as 'Authorization: Bearer <key>'; '' = no Authorization header. Never logged (describe() "
+                     "masks it).")
+      .def_readwrite("code_model", &ModelConfig::code_model,
+                     "The model for text-only chat requests (planner, composer, LMPs), e.g. 'gpt-4.1-mini'; not "
+                     "empty.")
+      .def_readwrite("vision_model", &ModelConfig::vision_model,
+                     "The model for chat requests that carry images (reflection), e.g. 'gpt-4o-mini'; not empty.")
+      .def_readwrite("embedding_model", &ModelConfig::embedding_model,
+                     "The model for /embeddings, e.g. 'text-embedding-3-small'; not empty.")
+      .def_readwrite("embedding_dimension", &ModelConfig::embedding_dimension,
+                     "The expected embedding length, >= 0; 0 = learn it from the first reply (every later reply must "
+                     "match).")
+      .def_readwrite("max_retries", &ModelConfig::max_retries,
+                     "Retries after the first attempt for 408/409/429/5xx replies and connection failures, >= 0 "
+                     "(default 3).")
+      .def_readwrite("call_log_path", &ModelConfig::call_log_path,
+                     "When not '', every call is appended to this JSON-lines file (see CallLog); '' = no log.")
+      .def("describe", &ModelConfig::describe, "One line for logs and reports, with the API key masked.")
       .def("__repr__", [](const ModelConfig& c) { return "ModelConfig(" + c.describe() + ")"; });
 
   py::class_<OpenAiEndpoint, std::shared_ptr<OpenAiEndpoint>>(m, "OpenAiEndpoint",
@@ -53,8 +66,9 @@ void define_models(py::module_& m) {
              return path ? unwrap(CallLog::open(*path, append)) : CallLog::in_memory();
            }),
            py::arg("path") = std::nullopt, py::arg("append") = true)
-      .def_property_readonly("lines", &CallLog::lines)
-      .def_property_readonly("path", &CallLog::path)
+      .def_property_readonly("lines", &CallLog::lines,
+                             "The JSON lines written so far by this object, one per call (a list of str).")
+      .def_property_readonly("path", &CallLog::path, "The file the log appends to; '' for an in-memory log.")
       .def("__len__", &CallLog::size);
   // RecordingModel borrows its inner model: keep_alive ties the Python objects.
   py::class_<RecordingModel, LanguageModel, std::shared_ptr<RecordingModel>>(
