@@ -15,10 +15,14 @@ namespace vireskill::python {
 void define_motion(py::module_& m) {
   py::class_<MotionLimits>(m, "MotionLimits", "Speed and acceleration limits of the tool centre point.")
       .def(py::init<>())
-      .def_readwrite("max_linear_speed", &MotionLimits::max_linear_speed)
-      .def_readwrite("max_angular_speed", &MotionLimits::max_angular_speed)
-      .def_readwrite("max_linear_acceleration", &MotionLimits::max_linear_acceleration)
-      .def_readwrite("max_angular_acceleration", &MotionLimits::max_angular_acceleration);
+      .def_readwrite("max_linear_speed", &MotionLimits::max_linear_speed,
+                     "The tool centre point's speed limit in m/s, finite and > 0 (default 0.5).")
+      .def_readwrite("max_angular_speed", &MotionLimits::max_angular_speed,
+                     "The angular speed limit in rad/s, finite and > 0 (default 1.5).")
+      .def_readwrite("max_linear_acceleration", &MotionLimits::max_linear_acceleration,
+                     "The linear acceleration limit in m/s^2, finite and > 0 (default 1.0).")
+      .def_readwrite("max_angular_acceleration", &MotionLimits::max_angular_acceleration,
+                     "The angular acceleration limit in rad/s^2, finite and > 0 (default 3.0).");
 
   py::class_<CollisionWorld, std::shared_ptr<CollisionWorld>>(m, "CollisionWorld",
                                                              "Obstacles for planning (FCL). Not thread-safe while changed.")
@@ -33,12 +37,20 @@ void define_motion(py::module_& m) {
            py::arg("workspace"), py::arg("table_height") = std::nullopt, py::arg("safety_margin") = 0.005,
            py::arg("voxel_size") = 0.01)
       .def("add_box", [](CollisionWorld& w, const std::string& name, const Aabb& box) { unwrap(w.add_box(name, box)); },
-           py::arg("name"), py::arg("box"))
-      .def("add_object", [](CollisionWorld& w, const ObjectObservation& o) { unwrap(w.add_object(o)); }, py::arg("object"))
-      .def("remove", [](CollisionWorld& w, const std::string& name) { unwrap(w.remove(name)); }, py::arg("name"))
-      .def("allow_contact", [](CollisionWorld& w, const std::string& name) { unwrap(w.allow_contact(name)); }, py::arg("name"))
+           py::arg("name"), py::arg("box"),
+           "Adds a named box obstacle (an Aabb in metres). InvalidArgumentError for an empty name, an invalid box or\n"
+           "a name already used.")
+      .def("add_object", [](CollisionWorld& w, const ObjectObservation& o) { unwrap(w.add_object(o)); }, py::arg("object"),
+           "Adds an observed object as its AABB, under its name. InvalidArgumentError as add_box.")
+      .def("remove", [](CollisionWorld& w, const std::string& name) { unwrap(w.remove(name)); }, py::arg("name"),
+           "Removes the named entity. NotFoundError when no entity has that name.")
+      .def("allow_contact", [](CollisionWorld& w, const std::string& name) { unwrap(w.allow_contact(name)); }, py::arg("name"),
+           "Contacts with the named entity are ignored by every query from now on (e.g. the object to grasp). "
+           "NotFoundError for an unknown name.")
       .def("__contains__", [](const CollisionWorld& w, const std::string& name) { return w.contains(name); })
-      .def_property_readonly("entity_names", &CollisionWorld::entity_names)
+      .def_property_readonly("entity_names", &CollisionWorld::entity_names,
+                             "The scene entities' names (the table and the held object included), in insertion "
+                             "order.")
       .def("first_collision",
            [](const CollisionWorld& w, const Pose& tcp, double opening) { return w.first_collision(tcp, opening); },
            py::arg("tcp"), py::arg("opening") = 1.0, "The first entity the gripper touches at `tcp`, or None.");
@@ -78,9 +90,12 @@ void define_motion(py::module_& m) {
         "Samples and times a path under the limits (time_from_start set; first sample at t = 0).");
 
   py::class_<EnvelopeViolation>(m, "EnvelopeViolation", "Why a trajectory was refused: the waypoint, the rule, the numbers.")
-      .def_readonly("waypoint", &EnvelopeViolation::waypoint)
-      .def_readonly("rule", &EnvelopeViolation::rule)
-      .def_readonly("detail", &EnvelopeViolation::detail)
+      .def_readonly("waypoint", &EnvelopeViolation::waypoint, "The index (0-based) of the first offending waypoint.")
+      .def_readonly("rule", &EnvelopeViolation::rule,
+                    "The rule it breaks: 'non_finite', 'time', 'orientation', 'gripper', 'speed_scale', 'workspace', "
+                    "'table', 'jump', 'linear_speed', 'angular_speed', 'collision', 'linear_acceleration' or "
+                    "'angular_acceleration'.")
+      .def_readonly("detail", &EnvelopeViolation::detail, "The numbers that break it, human-readable.")
       .def("__repr__", [](const EnvelopeViolation& v) {
         return "EnvelopeViolation(waypoint " + std::to_string(v.waypoint) + ", " + v.rule + ": " + v.detail + ")";
       });
