@@ -21,20 +21,21 @@ void define_sim(py::module_& root) {
                                 "One camera render: color (Frame), depth (H, W) float32 metres (inf: background),\n"
                                 "item (H, W) int32 index into object_names() (-1: table, gripper, background).\n"
                                 "depth and item are views that keep the render alive.")
-      .def_readonly("color", &sim::RenderedView::color)
+      .def_readonly("color", &sim::RenderedView::color, "The RGB image, a Frame.")
       .def_property_readonly("depth", [](py::object self) {
         auto& v = self.cast<sim::RenderedView&>();
         const auto h = static_cast<py::ssize_t>(v.color.height), w = static_cast<py::ssize_t>(v.color.width);
         return py::array_t<float>({h, w}, {w * static_cast<py::ssize_t>(sizeof(float)), static_cast<py::ssize_t>(sizeof(float))},
                                   v.depth.data(), self);
-      })
+      }, "Metric depth along the optical axis, an (H, W) float32 view in metres (inf: background).")
       .def_property_readonly("item", [](py::object self) -> py::object {
         auto& v = self.cast<sim::RenderedView&>();
         if (v.item.empty()) return py::none();
         const auto h = static_cast<py::ssize_t>(v.color.height), w = static_cast<py::ssize_t>(v.color.width);
         return py::array_t<int>({h, w}, {w * static_cast<py::ssize_t>(sizeof(int)), static_cast<py::ssize_t>(sizeof(int))},
                                 v.item.data(), self);
-      });
+      }, "The object per pixel, an (H, W) int32 view: an index into object_names() (-1: table, gripper or\n"
+         "background); None when rendered without segmentation.");
   py::class_<sim::MujocoEnvironment, Environment, std::shared_ptr<sim::MujocoEnvironment>>(
       m, "MujocoEnvironment", "The MuJoCo tabletop world (software rendering). One thread at a time.")
       .def(py::init([](int image_width, int image_height, double frame_rate_hz, bool rendering,
@@ -56,7 +57,9 @@ void define_sim(py::module_& root) {
            py::arg("rendering") = true, py::arg("ground_truth_perception") = false, py::arg("wrist_camera") = false,
            py::arg("tasks_directory") = "", py::arg("record_perception") = true, py::arg("libero_directory") = "")
       .def("idle", [](sim::MujocoEnvironment& e, double s) { unwrap(without_gil([&] { return e.idle(s); })); },
-           py::arg("seconds"))
+           py::arg("seconds"),
+           "Lets physics run for seconds (in [0, 600]) with the gripper held where it is. InvalidArgumentError\n"
+           "before reset() or for seconds out of range; EnvironmentError when MuJoCo fails.")
       .def("render",
            [](sim::MujocoEnvironment& e, const std::string& camera, bool segmentation) {
              return unwrap(without_gil([&] { return e.render(camera, segmentation); }));
@@ -65,7 +68,10 @@ void define_sim(py::module_& root) {
            "Renders a camera now: RGB, metric depth and (with segmentation) the object per pixel.")
       .def("set_object_pose", [](sim::MujocoEnvironment& e, const std::string& n, const Pose& p) {
         unwrap(e.set_object_pose(n, p));
-      }, py::arg("name"), py::arg("pose"));
+      }, py::arg("name"), py::arg("pose"),
+         "Teleports a movable object to pose (metres; the quaternion is normalised) and zeroes its velocity.\n"
+         "InvalidArgumentError before reset() or for a non-finite pose; NotFoundError for an unknown name;\n"
+         "UnsupportedError for a fixture.");
   m.def("task_suite", [](std::optional<std::string> directory, std::optional<std::string> libero) {
     auto defs = unwrap(sim::load_task_sources(directory.value_or(""), libero.value_or("")));
     std::vector<Task> tasks;
