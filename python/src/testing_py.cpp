@@ -18,11 +18,16 @@ void define_testing(py::module_& root) {
            [](testing::ScriptedModel& s, std::string needle, std::vector<std::string> replies) -> testing::ScriptedModel& {
              return s.when_contains(std::move(needle), std::move(replies));
            },
-           py::arg("needle"), py::arg("replies"), py::return_value_policy::reference_internal)
+           py::arg("needle"), py::arg("replies"), py::return_value_policy::reference_internal,
+           "Answers with replies in turn (the last one repeats) whenever any message's text contains needle; rules\n"
+           "are tried in the order added. Returns the model, for chaining.")
       .def("otherwise", [](testing::ScriptedModel& s, std::string reply) -> testing::ScriptedModel& {
         return s.otherwise(std::move(reply));
-      }, py::arg("reply"), py::return_value_policy::reference_internal)
-      .def_property_readonly("requests", &testing::ScriptedModel::requests);
+      }, py::arg("reply"), py::return_value_policy::reference_internal,
+         "The reply when no rule matches (without one, an unmatched request is a ModelError, bad_response).\n"
+         "Returns the model, for chaining.")
+      .def_property_readonly("requests", &testing::ScriptedModel::requests,
+                             "Every ChatRequest received, in order (a list of copies).");
 
   py::class_<testing::InMemorySkillStore, SkillStore, std::shared_ptr<testing::InMemorySkillStore>>(
       m, "InMemorySkillStore", "The skill store's semantics in memory.")
@@ -50,8 +55,10 @@ void define_testing(py::module_& root) {
            }),
            py::arg("objects"), py::arg("fixtures") = std::vector<std::string>{}, py::arg("goal") = std::nullopt,
            py::arg("position_jitter") = 0.0)
-      .def_property_readonly("reset_count", &testing::FakeEnvironment::reset_count)
-      .def_property_readonly("follow_count", &testing::FakeEnvironment::follow_count);
+      .def_property_readonly("reset_count", &testing::FakeEnvironment::reset_count,
+                             "How many times reset() has been called.")
+      .def_property_readonly("follow_count", &testing::FakeEnvironment::follow_count,
+                             "How many times follow() has been called.");
 }
 
 }  // namespace vireskill::python
