@@ -60,34 +60,65 @@ void define_voxel(py::module_& m) {
             if (name == "voxposer") c.mode = OptimiserMode::voxposer;
             else if (name == "improved") c.mode = OptimiserMode::improved;
             else throw py::value_error("mode must be 'voxposer' or 'improved'");
-          })
-      .def_readwrite("target_map_weight", &OptimiserConfig::target_map_weight)
-      .def_readwrite("obstacle_map_weight", &OptimiserConfig::obstacle_map_weight)
-      .def_readwrite("obstacle_map_gaussian_sigma", &OptimiserConfig::obstacle_map_gaussian_sigma)
-      .def_readwrite("max_steps", &OptimiserConfig::max_steps)
-      .def_readwrite("stop_threshold", &OptimiserConfig::stop_threshold)
-      .def_readwrite("savgol_window_size", &OptimiserConfig::savgol_window_size)
-      .def_readwrite("savgol_polyorder", &OptimiserConfig::savgol_polyorder)
-      .def_readwrite("max_curvature", &OptimiserConfig::max_curvature)
-      .def_readwrite("target_spacing", &OptimiserConfig::target_spacing)
-      .def_readwrite("pushing_skip_per_k", &OptimiserConfig::pushing_skip_per_k)
-      .def_readwrite("threads", &OptimiserConfig::threads)
-      .def_readwrite("hard_obstacle_threshold", &OptimiserConfig::hard_obstacle_threshold)
-      .def_readwrite("improved_cost_weight", &OptimiserConfig::improved_cost_weight)
-      .def_readwrite("improved_free_obstacle_cost", &OptimiserConfig::improved_free_obstacle_cost)
-      .def_readwrite("improved_waypoint_spacing", &OptimiserConfig::improved_waypoint_spacing)
-      .def_readwrite("max_expansions", &OptimiserConfig::max_expansions);
+          },
+          "'voxposer' (VoxPoser's greedy walk, bit for bit) or 'improved' (A* search, for speed and path quality);\n"
+          "another value is a ValueError. Every setting's range is checked when a ValueMapOptimiser is made\n"
+          "(InvalidArgumentError).")
+      .def_readwrite("target_map_weight", &OptimiserConfig::target_map_weight,
+                     "The weight of the target distance field T in the cost C, finite (default 2.0).")
+      .def_readwrite("obstacle_map_weight", &OptimiserConfig::obstacle_map_weight,
+                     "The weight of the obstacle field O in the cost C, finite (default 1.0).")
+      .def_readwrite("obstacle_map_gaussian_sigma", &OptimiserConfig::obstacle_map_gaussian_sigma,
+                     "The Gaussian sigma of the obstacle field in voxels (not scaled with the map size), > 0 "
+                     "(default 10).")
+      .def_readwrite("max_steps", &OptimiserConfig::max_steps,
+                     "voxposer mode: greedy walk steps, in [1, 1e6] (default 300).")
+      .def_readwrite("stop_threshold", &OptimiserConfig::stop_threshold,
+                     "voxposer mode: stop when no neighbour costs less than the current voxel + this (C is in [0, "
+                     "1]); finite (default 0.001).")
+      .def_readwrite("savgol_window_size", &OptimiserConfig::savgol_window_size,
+                     "The Savitzky-Golay smoothing window in path points, >= 1 (default 20).")
+      .def_readwrite("savgol_polyorder", &OptimiserConfig::savgol_polyorder,
+                     "The Savitzky-Golay polynomial order, >= 0 (default 3).")
+      .def_readwrite("max_curvature", &OptimiserConfig::max_curvature,
+                     "Cut the smoothed path at its first point (index >= 5) with a sharper curvature than this, >= 0 "
+                     "(default 3.0).")
+      .def_readwrite("target_spacing", &OptimiserConfig::target_spacing,
+                     "The thinning spacing in voxels, scaled by map_size / 100 and truncated, >= 0 (default 1.0).")
+      .def_readwrite("pushing_skip_per_k", &OptimiserConfig::pushing_skip_per_k,
+                     "Object-centric (pushing) paths keep every k-th point, >= 1 (default 5).")
+      .def_readwrite("threads", &OptimiserConfig::threads,
+                     "Filter threads inside one call, in [0, 1024]: 1 = the caller only, 0 = all cores (results are "
+                     "identical for any count).")
+      .def_readwrite("hard_obstacle_threshold", &OptimiserConfig::hard_obstacle_threshold,
+                     "improved mode: avoidance values >= this are impassable (the start voxel exempt); finite "
+                     "(default 0.5).")
+      .def_readwrite("improved_cost_weight", &OptimiserConfig::improved_cost_weight,
+                     "improved mode: a step costs |step| * (1 + weight * O) where O > improved_free_obstacle_cost; "
+                     ">= 0 (default 4.0).")
+      .def_readwrite("improved_free_obstacle_cost", &OptimiserConfig::improved_free_obstacle_cost,
+                     "improved mode: an obstacle cost O (in [0, 1]) at or below this costs nothing extra; finite "
+                     "(default 0.2).")
+      .def_readwrite("improved_waypoint_spacing", &OptimiserConfig::improved_waypoint_spacing,
+                     "improved mode: voxels between kept points after smoothing, >= 0 (default 2.0).")
+      .def_readwrite("max_expansions", &OptimiserConfig::max_expansions,
+                     "improved mode: voxel expansions per search, >= 0 (0 = no limit besides the grid); spending it "
+                     "is a PlanningError (no_path).");
 
   py::class_<VoxelPath>(m, "VoxelPath", "An optimised path: path (N, 3) fractional voxels, raw_path (M, 3) voxels.")
-      .def_property_readonly("path", [](const VoxelPath& p) { return path_array(p.path); })
+      .def_property_readonly("path", [](const VoxelPath& p) { return path_array(p.path); },
+                             "The post-processed path: (N, 3) float64 fractional voxel coordinates, clipped to the grid\n"
+                             "(a new array per access).")
       .def_property_readonly("raw_path", [](const VoxelPath& p) {
         std::vector<Eigen::Vector3d> raw;
         for (const auto& v : p.raw_path) raw.push_back(v.cast<double>());
         return path_array(raw);
-      })
-      .def_readonly("reached_target", &VoxelPath::reached_target)
-      .def_readonly("stopped", &VoxelPath::stopped)
-      .def_readonly("expansions", &VoxelPath::expansions)
+      }, "The walk's or search's voxels, start included: (M, 3) float64 whole voxel indices (a new array).")
+      .def_readonly("reached_target", &VoxelPath::reached_target,
+                    "True when the raw path ends on a target voxel (affordance == 1).")
+      .def_readonly("stopped", &VoxelPath::stopped, "voxposer mode: the stop rule fired before max_steps.")
+      .def_readonly("expansions", &VoxelPath::expansions,
+                    "improved mode: cells and voxels the searches expanded (0 in voxposer mode).")
       .def("__repr__", [](const VoxelPath& p) {
         return "VoxelPath(" + std::to_string(p.path.size()) + " points, reached_target=" +
                (p.reached_target ? "True" : "False") + ")";
@@ -97,7 +128,7 @@ void define_voxel(py::module_& m) {
                                 "VoxPoser's path optimiser. One per thread; the GIL is released while it runs.")
       .def(py::init([](const OptimiserConfig& c) { return unwrap(ValueMapOptimiser::create(c)); }),
            py::arg("config") = OptimiserConfig{})
-      .def_property_readonly("config", &ValueMapOptimiser::config)
+      .def_property_readonly("config", &ValueMapOptimiser::config, "The OptimiserConfig the optimiser was made with.")
       .def(
           "optimise",
           [](ValueMapOptimiser& o, const MapArray& affordance, const Eigen::Vector3i& start,
