@@ -201,8 +201,8 @@ void define_core(py::module_& m) {
                                  "The group (a row of the report's table), e.g. 'object', 'spatial', 'goal', 'long' "
                                  "('' if none).")
                   .def_readwrite("metadata", &Task::metadata,
-                                 "Free-form dict str -> str (a copy: assign a dict to change it); LIBERO tasks keep "
-                                 "'libero_source'.")
+                                 "Free-form metadata, a dict of str to str (a copy: assign a dict to change it); LIBERO "
+                                 "tasks keep 'libero_source'.")
                   .def(py::self == py::self)
                   .def("__hash__", [](const Task& t) { return py::hash(py::str(t.id)); })
                   .def("__repr__", [](const Task& t) { return "Task(" + repr_of(t.id) + ", " + repr_of(t.description) + ")"; });
@@ -433,7 +433,7 @@ void define_core(py::module_& m) {
                      "Articulated fixtures' joint positions by name (drawer slide in metres, hinge in radians), a "
                      "dict copy.")
       .def_readwrite("predicates", &SceneState::predicates,
-                     "Goal predicates (text, e.g. 'On(cup, plate)') -> whether each holds now, a dict copy.")
+                     "Goal predicates by their text (e.g. 'On(cup, plate)'): whether each holds now, a dict copy.")
       .def_readwrite("end_effector", &SceneState::end_effector, "The gripper's EndEffectorState.")
       .def_property_readonly("object_names",
                              [](const SceneState& s) {
