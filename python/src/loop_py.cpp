@@ -206,7 +206,11 @@ void define_loop(py::module_& m) {
       }, py::arg("strategy"), "The StrategyRun of the named strategy (a copy); KeyError when the study has none.")
       .def("table", [](const loop::ReportInput& r) { return loop::format_table(loop::last_iteration_table(r)); },
            "The last-iteration success table as text.")
-      .def("to_json", &loop::report_json, "The report as JSON text (schema vireskill.report/1, docs/report.md).")
+      .def(
+          "to_json", [](const loop::ReportInput& r, int indent) { return loop::report_json(r, indent); },
+          py::arg("indent") = -1,
+          "The report as JSON text (schema vireskill.report/1, docs/report.md): compact like every to_json(),\n"
+          "or indented by `indent` spaces (report.json on disk uses 1).")
       .def("to_html", &loop::report_html,
            "The report as one self-contained HTML page (table, learning curves, failure gallery; docs/report.md).");
 
