@@ -20,7 +20,38 @@ import tempfile
 # extension): keep it off the path so the built package is the one imported.
 sys.path = [p for p in sys.path if os.path.abspath(p or ".") != os.path.dirname(os.path.abspath(__file__))]
 
+import mypy.stubgenc  # noqa: E402
 from mypy.stubgen import main as stubgen  # noqa: E402
+
+# stubgen reads types out of docstrings: it takes "The accounting label: ..."
+# for a type, and a name(...) quoted in a method's prose for an overload. The
+# types are in pybind11's signature lines only — the first line of a
+# function's docstring ("name(self: X, ...) -> T", or "1. name(...)" lines for
+# overloads) and the getter's "(self: X) -> T" — so stubgen is shown those
+# lines and never the prose a docstring carries (any docstring may be prose).
+_SIGNATURE = re.compile(r"^(\d+\. )?(\w+)?\(")
+
+
+def _signature_lines(docstr, name=None):
+    if docstr is None:
+        return None
+    kept = [line for line in docstr.splitlines()
+            if (m := _SIGNATURE.match(line)) and (m.group(2) in (None, name) or name is None) and "->" in line]
+    return "\n".join(kept) or None
+
+
+def _on_signatures(original, with_name):
+    def wrapped(docstr, *args):
+        lines = _signature_lines(docstr, args[0] if with_name and args else None)
+        return original(lines, *args) if lines is not None else None
+    return wrapped
+
+
+mypy.stubgenc.infer_sig_from_docstring = _on_signatures(mypy.stubgenc.infer_sig_from_docstring, True)
+mypy.stubgenc.infer_ret_type_sig_from_docstring = _on_signatures(mypy.stubgenc.infer_ret_type_sig_from_docstring, True)
+mypy.stubgenc.infer_ret_type_sig_from_anon_docstring = _on_signatures(
+    mypy.stubgenc.infer_ret_type_sig_from_anon_docstring, False)
+mypy.stubgenc.infer_prop_type_from_docstring = lambda docstr: None  # pybind11 never writes "name: type" lines
 
 # stubgen skips modules named like tests (".testing"), but ours is the fakes'
 # public API: it is generated under another name and renamed.
@@ -78,15 +109,11 @@ PRECISE = [
      "def depth_mm(self) -> Optional[numpy.typing.NDArray[numpy.uint16]]: ..."),
     ("__init__", "Frame", "def segments(self) -> object: ...",
      "def segments(self) -> Optional[numpy.typing.NDArray[numpy.uint8]]: ..."),
-    ("__init__", "Rollout", "frames: Any", "frames: List[Frame]"),
-    ("__init__", "Trajectory", "waypoints: Any", "waypoints: List[Waypoint]"),
     ("__init__", "ExportReport", "def problems(self) -> list: ...",
      "def problems(self) -> List[Tuple[str, int, str]]: ..."),
     ("__init__", "ImportReport", "def problems(self) -> list: ...", "def problems(self) -> List[Tuple[int, str]]: ..."),
     ("__init__", "PlanContext", "def examples(self) -> list: ...",
      "def examples(self) -> List[Tuple[Skill, float, str]]: ..."),
-    ("__init__", "IterationRecord", "def response_error(self) -> Any: ...",
-     "def response_error(self) -> Optional[Tuple[str, str]]: ..."),
     ("__init__", None, "def error_code_names() -> list: ...", "def error_code_names() -> List[str]: ..."),
 ]
 # A parameter that is an Eigen vector or matrix takes any array-like (a list

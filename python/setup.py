@@ -2,13 +2,15 @@
 (the repository's own build), then packages them with the pure-Python files.
 
 The libraries are placed beside _core*.so and found through an $ORIGIN rpath;
-the MuJoCo task suite is packaged under vireskill/data/tasks. Environment:
+the MuJoCo task suite and LIBERO's object assets are packaged under
+vireskill/data/ (tasks, libero_assets). Each library is packaged once, under its SONAME. Environment:
 VIRESKILL_BUILD_DIR (default build/python-package in the repository: reused,
 so a second install is incremental), VIRESKILL_BUILD_JOBS (default: all cores),
 VIRESKILL_CMAKE_ARGS (extra -D options).
 """
 import glob
 import os
+import re
 import shlex
 import shutil
 import subprocess
@@ -47,16 +49,24 @@ class CMakeBuild(build_ext):
         built = os.path.join(build, "python", "vireskill")
         for so in glob.glob(os.path.join(built, "_core*.so")):
             shutil.copy2(so, target)
-        # The shared libraries the extension links (their real files and SONAME links).
-        for pattern in ["src/libvireskill.so*", "src/libvireskill_testing.so*", "src/sim/libvireskill_mujoco.so*"]:
-            for lib in glob.glob(os.path.join(build, pattern)):
-                dest = os.path.join(target, os.path.basename(lib))
-                if os.path.lexists(dest):
-                    os.remove(dest)
-                shutil.copy2(lib, dest, follow_symlinks=False)
-        tasks = os.path.join(ROOT, "src", "sim", "tasks")
-        if os.path.isdir(tasks):
-            shutil.copytree(tasks, os.path.join(target, "data", "tasks"), dirs_exist_ok=True)
+        # The shared libraries the extension links, once each: the real file
+        # under the SONAME the extension asks for (libvireskill.so.0). A wheel
+        # cannot hold symlinks, so copying the .so / .so.0 / .so.0.1.0 chain
+        # would put three copies of every library in it.
+        for name in ["src/libvireskill.so", "src/libvireskill_testing.so", "src/sim/libvireskill_mujoco.so"]:
+            sonames = [p for p in glob.glob(os.path.join(build, name + ".*")) if re.search(r"\.so\.\d+$", p)]
+            source = sonames[0] if sonames else os.path.join(build, name)
+            if not os.path.exists(source):
+                continue  # a build without that library (no MuJoCo)
+            for old in glob.glob(os.path.join(target, os.path.basename(name) + "*")):
+                os.remove(old)
+            shutil.copy2(os.path.realpath(source), os.path.join(target, os.path.basename(source)))
+        # Data the library reads at run time: the MuJoCo task suite and
+        # LIBERO's object assets (vireskill/__init__.py points the library at them).
+        for source, dest in [("tasks", "tasks"), ("libero_assets", "libero_assets")]:
+            path = os.path.join(ROOT, "src", "sim", source)
+            if os.path.isdir(path):
+                shutil.copytree(path, os.path.join(target, "data", dest), dirs_exist_ok=True)
 
 
 setup(

@@ -29,6 +29,10 @@ from typing import Callable, Iterable, Optional, Sequence, Union
 _packaged_tasks = _os.path.join(_os.path.dirname(__file__), "data", "tasks")
 if _os.path.isdir(_packaged_tasks) and not _os.environ.get("VIRESKILL_TASKS_DIR"):
     _os.environ["VIRESKILL_TASKS_DIR"] = _packaged_tasks
+# ...and LIBERO's object assets (the scenes of LIBERO's task files).
+_packaged_libero = _os.path.join(_os.path.dirname(__file__), "data", "libero_assets")
+if _os.path.isdir(_packaged_libero) and not _os.environ.get("VIRESKILL_LIBERO_ASSETS"):
+    _os.environ["VIRESKILL_LIBERO_ASSETS"] = _packaged_libero
 
 from . import errors
 from ._core import (  # noqa: F401 - the public API

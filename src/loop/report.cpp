@@ -169,7 +169,7 @@ std::string format_table(const ResultsTable& t) {
   return s.str();
 }
 
-std::string report_json(const ReportInput& in) {
+std::string report_json(const ReportInput& in, int indent) {
   json j;
   j["schema"] = "vireskill.report/1";
   j["title"] = in.title;
@@ -210,7 +210,7 @@ std::string report_json(const ReportInput& in) {
     rows.push_back(row);
   }
   j["last_iteration_table"] = {{"strategies", t.strategies}, {"labels", t.labels}, {"rows", rows}};
-  return j.dump(1, ' ', false, json::error_handler_t::replace);
+  return j.dump(indent < 0 ? -1 : indent, ' ', false, json::error_handler_t::replace);
 }
 
 std::string report_html(const ReportInput& in) {
@@ -306,7 +306,7 @@ Result<void> write_report(const ReportInput& input, const std::filesystem::path&
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return make_error(ErrorCode::io_error, "cannot create '" + dir.string() + "': " + ec.message());
-  for (const auto& [name, text] : {std::pair{"report.json", report_json(input)}, std::pair{"report.html", report_html(input)}}) {
+  for (const auto& [name, text] : {std::pair{"report.json", report_json(input, 1)}, std::pair{"report.html", report_html(input)}}) {
     // A reader (or a run killed mid-write) sees the old report or the new
     // one, never half of one: write a temporary file, then rename it over.
     const auto path = dir / name;

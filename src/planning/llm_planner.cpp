@@ -75,7 +75,8 @@ std::string render_plan(const Plan& plan, int first = 0, int last = -1) {
   std::string out;
   for (int i = first; i <= last; ++i) {
     if (!out.empty()) out += '\n';
-    out += "# " + std::to_string(i + 1) + ". " + pd::composer_call(plan.steps[static_cast<std::size_t>(i)].instruction);
+    // Steps are numbered as step_index counts them, from [0], everywhere (explanations, diagnoses, prompts).
+    out += "# [" + std::to_string(i) + "] " + pd::composer_call(plan.steps[static_cast<std::size_t>(i)].instruction);
   }
   return out.empty() ? "# (an empty plan)" : out;
 }
@@ -117,13 +118,13 @@ Values failure_values(const Task& task, const Plan& failed, const Diagnosis& d, 
   v["task"] = pd::one_line(task.description);
   v["plan"] = render_plan(failed);
   if (auto c = failing_chunk(failed, d))
-    v["chunk"] = "# The failing chunk (steps " + std::to_string(c->first + 1) + " to " + std::to_string(c->last + 1) +
-                 "):\n" + render_plan(failed, c->first, c->last);
+    v["chunk"] = "# The failing chunk (steps [" + std::to_string(c->first) + "] to [" + std::to_string(c->last) +
+                 "]):\n" + render_plan(failed, c->first, c->last);
   else
     v["chunk"] = "# The failing chunk: not known";
   const int n = static_cast<int>(failed.steps.size());
   v["step"] = d.step_index >= 0 && d.step_index < n
-                  ? std::to_string(d.step_index + 1) + ". " +
+                  ? "[" + std::to_string(d.step_index) + "] " +
                         pd::composer_call(failed.steps[static_cast<std::size_t>(d.step_index)].instruction)
                   : std::string("not known");
   v["kind"] = std::string(to_string(d.kind));

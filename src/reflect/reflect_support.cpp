@@ -29,7 +29,8 @@ std::string describe(const SceneState::Object& o) {
 }
 
 std::string quoted_step(const Skill& skill, int s) {
-  return "step " + std::to_string(s + 1) + " ('" + skill.plan.steps[static_cast<std::size_t>(s)].instruction + "')";
+  // Counted as step_index counts (from 0), as every plan listing writes them: "[1]" is step_index 1.
+  return "step [" + std::to_string(s) + "] ('" + skill.plan.steps[static_cast<std::size_t>(s)].instruction + "')";
 }
 
 std::string plan_listing(const Plan& plan) {
@@ -76,7 +77,7 @@ std::optional<Diagnosis> terminal_error_diagnosis(const Skill& skill, const Roll
     d.step_index = r.step_index;
     d.chunk_index = chunk_of_step(chunks, r.step_index);
     const bool in_plan = r.step_index >= 0 && r.step_index < static_cast<int>(skill.plan.steps.size());
-    d.explanation = "The " + (in_plan ? quoted_step(skill, r.step_index) : "step " + std::to_string(r.step_index + 1)) +
+    d.explanation = "The " + (in_plan ? quoted_step(skill, r.step_index) : "step [" + std::to_string(r.step_index) + "]") +
                     " failed: " + r.error->describe();
     d.evidence_frames = sample_frames(r.frame_begin, r.frame_end, evidence_count);
     return d;

@@ -31,10 +31,10 @@ static int passed = 0, failed = 0;
 
 /* The last-iteration overall rate of `strategy` in a report (its table's "overall" row). */
 static inline double last_rate(const char* report, const char* strategy) {
-  const char* row = strstr(report, "\"group\": \"overall\"");
+  const char* row = strstr(report, "\"group\":\"overall\"");
   if (!row) return -1.0;
   char key[96];
-  snprintf(key, sizeof key, "\"%s\": ", strategy);
+  snprintf(key, sizeof key, "\"%s\":", strategy);
   const char* at = strstr(row, key);
   return at ? strtod(at + strlen(key), NULL) : -1.0;
 }

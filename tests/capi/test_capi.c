@@ -405,8 +405,8 @@ static void test_reflection(const char* dir) {
     CHECK(v >= 0 && r >= 0);
     vireskill += v;
     retry += r;
-    if (strstr(report, "\"cause\": \"placed_off_target\"") && strstr(report, "\"action\": \"replanned\"")) ++repaired;
-    CHECK(strstr(report, "\"failures_not_diagnosed\": 0") != NULL);
+    if (strstr(report, "\"cause\":\"placed_off_target\"") && strstr(report, "\"action\":\"replanned\"")) ++repaired;
+    CHECK(strstr(report, "\"failures_not_diagnosed\":0") != NULL);
     vsk_free(report);
   }
   printf("reflection from a C host over 6 seeds: vireskill %.2f, retry %.2f, %d repaired from perception\n",

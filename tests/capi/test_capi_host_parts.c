@@ -510,12 +510,12 @@ int main(int argc, char** argv) {
     }
     ++runs;
     CHECK(strstr(report, "host planner c-planner + host reflector c-reflector") != NULL);
-    CHECK(strstr(report, "\"failures_not_diagnosed\": 0") != NULL);
+    CHECK(strstr(report, "\"failures_not_diagnosed\":0") != NULL);
     const double v = last_rate(report, "vireskill"), r = last_rate(report, "retry");
     CHECK(v >= 0 && r >= 0);
     vireskill += v;
     retry += r;
-    if (strstr(report, "\"action\": \"replanned\"")) ++repaired;
+    if (strstr(report, "\"action\":\"replanned\"")) ++repaired;
     stored += stores[0].put_count + stores[1].put_count;
     if (!checked_functions && stores[0].put_count) check_store_functions(&stores[0], dir), checked_functions = 1;
     vsk_free(report);

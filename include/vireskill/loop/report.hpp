@@ -79,7 +79,10 @@ struct ResultsTable {
 /// each column is (planner and reflector) when the labels are known.
 [[nodiscard]] VIRESKILL_EXPORT std::string format_table(const ResultsTable& table);
 
-[[nodiscard]] VIRESKILL_EXPORT std::string report_json(const ReportInput& input);
+/// The report (docs/report.md). Compact by default, like every JSON string the
+/// library returns (rollouts, skills, diagnoses); `indent` >= 0 indents it, as
+/// write_report does for the report.json people open.
+[[nodiscard]] VIRESKILL_EXPORT std::string report_json(const ReportInput& input, int indent = -1);
 [[nodiscard]] VIRESKILL_EXPORT std::string report_html(const ReportInput& input);
 
 /// Writes report.json and report.html into `directory` (created if needed).

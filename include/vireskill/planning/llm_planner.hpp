@@ -69,7 +69,7 @@ class VIRESKILL_EXPORT LlmPlanner final : public Planner {
  public:
   /// The version of the built-in templates; an override directory appends
   /// "+custom-<hash of the overriding files>".
-  static constexpr std::string_view kPromptVersion = "vireskill-prompts/1";
+  static constexpr std::string_view kPromptVersion = "vireskill-prompts/2";
 
   /// invalid_argument for a null model, a bad config (temperature, token
   /// limits, bounds) or a template override that fails its checks; io_error /

@@ -76,7 +76,7 @@ TEST_CASE("llm planner: create checks its arguments, name and prompt version", "
   auto p = make_planner(model);
   CHECK(p->name() == "llm:scripted");
   CHECK(p->prompt_version() == std::string(LlmPlanner::kPromptVersion));
-  CHECK(p->prompt_version() == "vireskill-prompts/1");
+  CHECK(p->prompt_version() == "vireskill-prompts/2");
   LlmPlannerConfig named;
   named.model = "gpt-4.1-mini";
   CHECK(make_planner(model, named)->name() == "llm:gpt-4.1-mini");
@@ -410,11 +410,11 @@ TEST_CASE("llm planner: execution failures get the execution repair prompt with 
   const std::string prompt = model->requests()[0].messages.at(1).content;
   CHECK_THAT(prompt, Catch::Contains("A plan you wrote failed while the robot carried it out"));
   CHECK_THAT(prompt, Catch::Contains("objects = ['red block', 'basket', 'green can']\n# Task: put the red block in the basket."));
-  CHECK_THAT(prompt, Catch::Contains("# The plan that failed:\n# 1. composer(\"grasp the green can\")\n"));
-  CHECK_THAT(prompt, Catch::Contains("# 7. composer(\"back to default pose\")\n"));
-  CHECK_THAT(prompt, Catch::Contains("# The failing chunk (steps 4 to 6):\n# 4. composer(\"grasp the red block\")\n"
-                                     "# 5. composer(\"move to 2cm on top of the basket\")\n# 6. composer(\"open gripper\")\n"));
-  CHECK_THAT(prompt, Catch::Contains("# The failing step: 5. composer(\"move to 2cm on top of the basket\")"));
+  CHECK_THAT(prompt, Catch::Contains("# The plan that failed:\n# [0] composer(\"grasp the green can\")\n"));
+  CHECK_THAT(prompt, Catch::Contains("# [6] composer(\"back to default pose\")\n"));
+  CHECK_THAT(prompt, Catch::Contains("# The failing chunk (steps [3] to [5]):\n# [3] composer(\"grasp the red block\")\n"
+                                     "# [4] composer(\"move to 2cm on top of the basket\")\n# [5] composer(\"open gripper\")\n"));
+  CHECK_THAT(prompt, Catch::Contains("# The failing step: [4] composer(\"move to 2cm on top of the basket\")"));
   CHECK_THAT(prompt, Catch::Contains("# Failure: execution_failure; cause: placed_off_target; error: none"));
   CHECK_THAT(prompt, Catch::Contains("# Explanation: The red block landed 6 cm left of the basket.\n"
                                      "# The basket is 16 cm wide."));
@@ -427,7 +427,7 @@ TEST_CASE("llm planner: execution failures get the execution repair prompt with 
   d.chunk_index = -1;
   d.step_index = 1;
   REQUIRE(p->replan(cup_task(), failed, d, ctx));
-  CHECK_THAT(model->requests()[0].messages[1].content, Catch::Contains("# The failing chunk (steps 1 to 3):"));
+  CHECK_THAT(model->requests()[0].messages[1].content, Catch::Contains("# The failing chunk (steps [0] to [2]):"));
   model->clear_requests();
   d.step_index = -1;
   REQUIRE(p->replan(cup_task(), failed, d, ctx));
@@ -444,12 +444,12 @@ TEST_CASE("llm planner: the repair prompt follows the diagnosis kind", "[plannin
   logic.kind = DiagnosisKind::logic_error;
   logic.cause = FailureCause::goal_unmet;
   logic.step_index = 1;
-  logic.explanation = "step 2 grasps the green can while the red block is held";
+  logic.explanation = "step [1] grasps the green can while the red block is held";
   REQUIRE(p->replan(cup_task(), failed, logic, scene_context()));
   const std::string lp = model->requests().back().messages[1].content;
   CHECK_THAT(lp, Catch::Contains("Every step of a plan you wrote did what it said"));
-  CHECK_THAT(lp, Catch::Contains("# Failure: logic_error; cause: goal_unmet\n# Explanation: step 2 grasps the green can"));
-  CHECK_THAT(lp, Catch::Contains("# 2. composer(\"grasp the green can\")"));
+  CHECK_THAT(lp, Catch::Contains("# Failure: logic_error; cause: goal_unmet\n# Explanation: step [1] grasps the green can"));
+  CHECK_THAT(lp, Catch::Contains("# [1] composer(\"grasp the green can\")"));
   CHECK(lp.find("failed while the robot carried it out") == std::string::npos);
 
   Diagnosis code;
@@ -457,7 +457,7 @@ TEST_CASE("llm planner: the repair prompt follows the diagnosis kind", "[plannin
   code.cause = FailureCause::code;
   code.step_index = 2;
   code.error_code = ErrorCode::code_error;
-  code.explanation = "The step 3 ('move into the basket') failed: code_error: line 2, column 1: unknown name 'bsket'";
+  code.explanation = "The step [2] ('move into the basket') failed: code_error: line 2, column 1: unknown name 'bsket'";
   REQUIRE(p->replan(cup_task(), failed, code, scene_context()));
   const std::string cp = model->requests().back().messages[1].content;
   CHECK_THAT(cp, Catch::Contains("failed while the robot carried it out"));
@@ -526,8 +526,8 @@ TEST_CASE("llm planner: a template directory overrides templates and changes the
   LlmPlannerConfig cfg;
   cfg.template_directory = dir.string();
   auto p = make_planner(model, cfg);
-  CHECK(p->prompt_version().rfind("vireskill-prompts/1+custom-", 0) == 0);
-  CHECK(p->prompt_version().size() == std::string("vireskill-prompts/1+custom-").size() + 16);
+  CHECK(p->prompt_version().rfind("vireskill-prompts/2+custom-", 0) == 0);
+  CHECK(p->prompt_version().size() == std::string("vireskill-prompts/2+custom-").size() + 16);
   CHECK(p->template_text("planner") == "# my planner\n{{examples}}objects = {{objects}}\n# Query: {{query}}.\n");
   CHECK(p->template_text("composer") == LlmPlanner::builtin_template("composer"));
   REQUIRE(p->plan(cup_task(), scene_context()));
@@ -538,7 +538,7 @@ TEST_CASE("llm planner: a template directory overrides templates and changes the
   write("planner.txt", "# my other planner\nobjects = {{objects}}\n# Query: {{query}}.\n");
   const std::string v2 = make_planner(model, cfg)->prompt_version();
   CHECK(v2 != p->prompt_version());
-  CHECK(v2.rfind("vireskill-prompts/1+custom-", 0) == 0);
+  CHECK(v2.rfind("vireskill-prompts/2+custom-", 0) == 0);
 
   write("planner.txt", "objects = {{objects}}\n# Query: {{query}}. {{colour}}\n");
   auto unknown_placeholder = LlmPlanner::create(model, cfg);
@@ -559,7 +559,7 @@ TEST_CASE("llm planner: a template directory overrides templates and changes the
   CHECK(LlmPlanner::create(model, cfg).error().code == ErrorCode::not_found);
   // An empty directory changes nothing.
   fs::create_directories(dir);
-  CHECK(make_planner(model, cfg)->prompt_version() == "vireskill-prompts/1");
+  CHECK(make_planner(model, cfg)->prompt_version() == "vireskill-prompts/2");
   fs::remove_all(dir);
 }
 
@@ -668,7 +668,7 @@ TEST_CASE("llm planner: the trainer stores the planner's prompt version with the
   auto stored = store.get(cup_task().id);
   REQUIRE(stored);
   REQUIRE(stored->has_value());
-  CHECK((*stored)->provenance.prompt_version == "vireskill-prompts/1");
+  CHECK((*stored)->provenance.prompt_version == "vireskill-prompts/2");
   CHECK((*stored)->provenance.planner == "llm:scripted");
   CHECK(model->call_count("plan") == 1);
 }
