@@ -290,7 +290,7 @@ void define_core(py::module_& m) {
                 }
                 s.code = std::move(code);
               },
-              "{(kind, query): program}: kind is 'composer', 'affordance', 'avoidance', ...")
+              "{(kind, query): program}: kind is 'composer', 'parse_query_obj', 'get_affordance_map', 'get_avoidance_map', ...")
           .def_property_readonly("content_hash", &Skill::content_hash,
                                  "A hash of plan and code, not provenance (FNV-1a 64 bit, 16 hex digits): equal "
                                  "content, equal hash.")

@@ -7,7 +7,8 @@ and run the lifelong loop::
     import vireskill
 
     tasks = vireskill.sim.task_suite()[:2]
-    report = vireskill.train(tasks, lambda: vireskill.sim.MujocoEnvironment(rendering=False),
+    world = lambda: vireskill.sim.MujocoEnvironment(image_width=64, image_height=64, frame_rate_hz=2.0)
+    report = vireskill.train(tasks, world,  # rendered frames: what the perception reflector reads
                              out="runs/demo", strategies=["vireskill", "voxposer"],
                              rounds=1, iterations=2, trials=1, executor="mujoco")
     print(report.table())

@@ -649,8 +649,9 @@ VSK_API int vsk_reflector_diagnose(char** out_reflection_json, vsk_reflector* re
  * first plan, k for the k-th repair)}. `diagnosis_json`: docs/schema.md
  * "diagnosis", already filtered to what the strategy is given (docs/loop.md).
  * `generate_code` writes the program of one LMP call: `kind` is "composer",
- * "parse_query_obj", "affordance", "avoidance", "rotation", "velocity" or
- * "gripper", `query` the plan line or sub-query, context {"object_names",
+ * "parse_query_obj", "get_affordance_map", "get_avoidance_map",
+ * "get_rotation_map", "get_velocity_map" or "get_gripper_map", `query` the
+ * plan line or sub-query, context {"object_names",
  * "parent_query", "seed"}; NULL: the offline planner writes the programs.
  */
 typedef struct vsk_planner_vtable {
