@@ -10,6 +10,7 @@ find_package(CURL REQUIRED)
 find_package(fcl 0.7 REQUIRED)
 find_package(ccd REQUIRED)
 find_package(ompl REQUIRED)
+find_package(urdfdom REQUIRED)  # liburdfdom-dev: RobotModel::from_urdf_*
 find_package(OpenMP)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)  # libstb-dev: compiled stb_image(_write)
@@ -21,6 +22,14 @@ if(NOT TARGET vireskill_ompl)
   list(GET OMPL_LIBRARIES 0 _vireskill_ompl_lib)
   target_include_directories(vireskill_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
   target_link_libraries(vireskill_ompl INTERFACE ${_vireskill_ompl_lib})
+endif()
+
+# urdfdom's config gives variables, not usable targets (its libraries and
+# console_bridge's): wrap them as one.
+if(NOT TARGET vireskill_urdfdom)
+  add_library(vireskill_urdfdom INTERFACE)
+  target_include_directories(vireskill_urdfdom SYSTEM INTERFACE ${urdfdom_INCLUDE_DIRS})
+  target_link_libraries(vireskill_urdfdom INTERFACE ${urdfdom_LIBRARIES})
 endif()
 
 if(VIRESKILL_BUILD_MUJOCO)

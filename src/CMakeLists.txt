@@ -61,6 +61,7 @@ target_link_libraries(vireskill
     $<BUILD_INTERFACE:fcl>
     $<BUILD_INTERFACE:ccd>
     $<BUILD_INTERFACE:vireskill_ompl>
+    $<BUILD_INTERFACE:vireskill_urdfdom>
     $<BUILD_INTERFACE:PkgConfig::STB>)
 if(OpenMP_CXX_FOUND)
   target_link_libraries(vireskill PRIVATE $<BUILD_INTERFACE:OpenMP::OpenMP_CXX>)
