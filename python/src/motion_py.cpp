@@ -7,6 +7,7 @@
 #include "python/src/bindings.hpp"
 #include "vireskill/motion/collision_world.hpp"
 #include "vireskill/motion/motion_planner.hpp"
+#include "vireskill/motion/robot_model.hpp"
 #include "vireskill/motion/safety_envelope.hpp"
 #include "vireskill/motion/time_parametrisation.hpp"
 
@@ -116,6 +117,72 @@ void define_motion(py::module_& m) {
            "None when the trajectory passes, else the first EnvelopeViolation.")
       .def("validate", [](const SafetyEnvelope& e, const Trajectory& t) { unwrap(e.validate(t)); }, py::arg("trajectory"),
            "Raises PlanningError (envelope_violation) naming the waypoint and rule.");
+  py::class_<RobotModel, std::shared_ptr<RobotModel>>(
+      m, "RobotModel",
+      "An arm as a serial chain: joints with limits, capsule links, a tool centre point (TCP). Poses are in\n"
+      "the chain's base frame; metres and radians. Immutable and thread-safe. RobotModel.panda() is the\n"
+      "built-in Franka Panda; RobotModel.from_urdf(path, base_link, tip_link) loads any arm.")
+      .def_static("panda", [] { return std::make_shared<RobotModel>(RobotModel::panda()); },
+                  "The Franka Emika Panda with its hand (published kinematics and limits; home = robosuite's "
+                  "start pose, LIBERO's).")
+      .def_static(
+          "from_urdf",
+          [](const std::string& path, const std::string& base_link, const std::string& tip_link, const Pose& tool) {
+            return std::make_shared<RobotModel>(unwrap(RobotModel::from_urdf_file(path, base_link, tip_link, tool)));
+          },
+          py::arg("path"), py::arg("base_link"), py::arg("tip_link"), py::arg("tool") = Pose{},
+          "The chain from base_link to tip_link of a URDF file; `tool` is the TCP in the tip link's frame.\n"
+          "Raises DataError (does not parse), NotFoundError (no such file, link or chain) or\n"
+          "InvalidArgumentError (a revolute or prismatic joint without limits), naming the file and element.")
+      .def_static(
+          "from_urdf_string",
+          [](const std::string& urdf, const std::string& base_link, const std::string& tip_link, const Pose& tool) {
+            return std::make_shared<RobotModel>(unwrap(RobotModel::from_urdf_string(urdf, base_link, tip_link, tool)));
+          },
+          py::arg("urdf"), py::arg("base_link"), py::arg("tip_link"), py::arg("tool") = Pose{},
+          "As from_urdf, from the URDF's text.")
+      .def_property_readonly("name", &RobotModel::name, "The robot's name (the URDF's <robot name>).")
+      .def_property_readonly("dof", &RobotModel::dof, "The number of moving joints.")
+      .def_property_readonly("joint_names", &RobotModel::joint_names, "The moving joints' names, base to tip.")
+      .def_property_readonly("lower_limits", &RobotModel::lower_limits, "Each joint's lower limit (rad or m; -inf: continuous).")
+      .def_property_readonly("upper_limits", &RobotModel::upper_limits, "Each joint's upper limit (rad or m; +inf: continuous).")
+      .def_property_readonly("velocity_limits", &RobotModel::velocity_limits, "Each joint's speed limit (rad/s or m/s).")
+      .def_property_readonly("home", [](const RobotModel& r) { return Eigen::VectorXd(r.home()); },
+                             "The configuration a world starts the arm in.")
+      .def_property_readonly("notes", &RobotModel::notes, "What loading left out (mesh collision elements).")
+      .def("forward", [](const RobotModel& r, const Eigen::VectorXd& q) {
+             unwrap(r.check(q));
+             return r.forward(q);
+           },
+           py::arg("q"), "The TCP's Pose in the base frame at configuration q (dof values within the limits).")
+      .def("jacobian", [](const RobotModel& r, const Eigen::VectorXd& q) {
+             unwrap(r.check(q));
+             return Eigen::MatrixXd(r.jacobian(q));
+           },
+           py::arg("q"), "The TCP's geometric Jacobian in the base frame: a (6, dof) array, linear rows first.")
+      .def(
+          "inverse",
+          [](const RobotModel& r, const Pose& target, std::optional<Eigen::VectorXd> seed, double position_tolerance,
+             double orientation_tolerance, bool orientation, int restarts, std::uint64_t random_seed) {
+            IkOptions o;
+            o.position_tolerance = position_tolerance;
+            o.orientation_tolerance = orientation_tolerance;
+            o.orientation = orientation;
+            o.restarts = restarts;
+            o.seed = random_seed;
+            return unwrap(r.inverse(target, seed ? *seed : r.home(), o));
+          },
+          py::arg("target"), py::arg("seed") = std::nullopt, py::arg("position_tolerance") = 1e-3,
+          py::arg("orientation_tolerance") = 1e-2, py::arg("orientation") = true, py::arg("restarts") = 20,
+          py::arg("random_seed") = 0,
+          "A configuration within the limits putting the TCP at `target` (base frame), from `seed` (default:\n"
+          "home). Tolerances in m and rad; orientation=False solves the position only. Raises PlanningError\n"
+          "('unreachable: ...', code out_of_workspace) when no attempt converges.")
+      .def("check", [](const RobotModel& r, const Eigen::VectorXd& q) { unwrap(r.check(q)); }, py::arg("q"),
+           "Raises InvalidArgumentError (wrong size, not finite) or InvalidArgumentError with code\n"
+           "out_of_range naming the joint outside its limits.")
+      .def("self_collision", &RobotModel::self_collision, py::arg("q"),
+           "The first pair of link names whose shapes overlap at q (neighbours excepted), or None.");
 }
 
 }  // namespace vireskill::python

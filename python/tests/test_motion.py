@@ -36,3 +36,31 @@ def test_detour_timing_and_envelope():
     assert e.value.code == "out_of_workspace"
     with pytest.raises(vireskill.InvalidArgumentError):
         vireskill.MotionPlanner(vireskill.CollisionWorld(WORKSPACE), planner="Dijkstra")
+
+
+def test_robot_model_panda_and_urdf():
+    """The built-in Panda and a URDF arm from Python: FK, IK round trip, Jacobian, errors."""
+    import os
+
+    panda = vireskill.RobotModel.panda()
+    assert panda.dof == 7 and panda.joint_names[0] == "joint1"
+    assert panda.upper_limits[3] == pytest.approx(-0.0698)
+    target = panda.forward(panda.home)
+    q = panda.inverse(target, seed=np.full(7, 0.1))
+    assert panda.forward(q).position == pytest.approx(target.position, abs=1e-3)
+    assert panda.jacobian(q).shape == (6, 7)
+    assert panda.self_collision(panda.home) is None
+    far = vireskill.Pose([2.0, 0.0, 0.5])
+    with pytest.raises(vireskill.PlanningError, match="unreachable"):
+        panda.inverse(far, restarts=1)
+    with pytest.raises(vireskill.InvalidArgumentError, match="7 joints"):
+        panda.forward(np.zeros(3))
+
+    data = os.path.join(os.path.dirname(__file__), "..", "..", "tests", "data", "robots", "panda_arm.urdf")
+    arm = vireskill.RobotModel.from_urdf(data, "panda_link0", "panda_hand", tool=vireskill.Pose([0, 0, 0.1034]))
+    assert arm.forward(panda.home).position == pytest.approx(target.position, abs=1e-9)
+    assert any("mesh" in n for n in arm.notes)
+    with pytest.raises(vireskill.NotFoundError, match="nowhere"):
+        vireskill.RobotModel.from_urdf(data, "panda_link0", "nowhere")
+    with pytest.raises(vireskill.DataError, match="does not parse"):
+        vireskill.RobotModel.from_urdf_string("<robot name='x'><link name='a'>", "a", "a")

@@ -74,6 +74,7 @@ from ._core import (  # noqa: F401 - the public API
     PlanContext,
     Planner,
     PointCloud,
+    RobotModel,
     Pose,
     Provenance,
     RecordingModel,

@@ -13,6 +13,7 @@
 
 #include "vireskill/motion/collision_world.hpp"
 #include "vireskill/motion/motion_planner.hpp"
+#include "vireskill/motion/robot_model.hpp"
 #include "vireskill/motion/safety_envelope.hpp"
 #include "vireskill/motion/time_parametrisation.hpp"
 
@@ -225,6 +226,73 @@ void BM_TimeParametrise_1000(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(time_parametrise(path, o));
 }
 BENCHMARK(BM_TimeParametrise_1000)->Unit(benchmark::kMicrosecond);
+
+// The arm (issue 35): forward kinematics, the Jacobian, and IK warm (seeded
+// from a nearby configuration, as a trajectory's next waypoint is) and cold
+// (seeded from the home pose towards a random reachable pose).
+std::vector<Eigen::VectorXd> panda_configurations(const RobotModel& m, int n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<Eigen::VectorXd> out;
+  for (int k = 0; k < n; ++k) {
+    Eigen::VectorXd q(m.dof());
+    for (int i = 0; i < m.dof(); ++i)
+      q[i] = std::uniform_real_distribution<double>(m.lower_limits()[i], m.upper_limits()[i])(rng);
+    out.push_back(q);
+  }
+  return out;
+}
+
+void BM_Panda_Forward(benchmark::State& state) {
+  const RobotModel panda = RobotModel::panda();
+  const auto qs = panda_configurations(panda, 256, 1);
+  std::size_t k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(panda.forward(qs[k++ % qs.size()]));
+}
+BENCHMARK(BM_Panda_Forward)->Unit(benchmark::kNanosecond);
+
+void BM_Panda_Jacobian(benchmark::State& state) {
+  const RobotModel panda = RobotModel::panda();
+  const auto qs = panda_configurations(panda, 256, 2);
+  std::size_t k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(panda.jacobian(qs[k++ % qs.size()]));
+}
+BENCHMARK(BM_Panda_Jacobian)->Unit(benchmark::kNanosecond);
+
+void BM_Panda_IK_Warm(benchmark::State& state) {
+  const RobotModel panda = RobotModel::panda();
+  const auto qs = panda_configurations(panda, 256, 3);
+  std::mt19937_64 rng(4);
+  std::vector<std::pair<Pose, Eigen::VectorXd>> cases;  // a target 1-2 cm and a few degrees from the seed's pose
+  for (const auto& q : qs) {
+    Eigen::VectorXd near = q;
+    for (int i = 0; i < near.size(); ++i) near[i] += std::uniform_real_distribution<double>(-0.03, 0.03)(rng);
+    cases.emplace_back(panda.forward(panda.clamp(near)), q);
+  }
+  std::size_t k = 0, solved = 0, n = 0;
+  for (auto _ : state) {
+    const auto& [target, seed] = cases[k++ % cases.size()];
+    auto r = panda.inverse(target, seed);
+    solved += r.ok();
+    ++n;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["solved"] = static_cast<double>(solved) / static_cast<double>(std::max<std::size_t>(n, 1));
+}
+BENCHMARK(BM_Panda_IK_Warm)->Unit(benchmark::kMicrosecond);
+
+void BM_Panda_IK_Cold(benchmark::State& state) {
+  const RobotModel panda = RobotModel::panda();
+  const auto qs = panda_configurations(panda, 256, 5);
+  std::size_t k = 0, solved = 0, n = 0;
+  for (auto _ : state) {
+    auto r = panda.inverse(panda.forward(qs[k++ % qs.size()]), panda.home());
+    solved += r.ok();
+    ++n;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["solved"] = static_cast<double>(solved) / static_cast<double>(std::max<std::size_t>(n, 1));
+}
+BENCHMARK(BM_Panda_IK_Cold)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

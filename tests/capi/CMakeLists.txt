@@ -25,6 +25,7 @@ set_target_properties(capi_test_parts PROPERTIES C_STANDARD 11 C_STANDARD_REQUIR
 target_compile_options(capi_test_parts PRIVATE -Wall -Wextra -Werror -pedantic)
 target_include_directories(capi_test_parts PRIVATE ${PROJECT_SOURCE_DIR}/examples/c_host)
 target_link_libraries(capi_test_parts PRIVATE vireskill::c m)
+target_compile_definitions(capi_test_parts PRIVATE VSK_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/parts_runs)
 add_test(NAME capi:parts COMMAND capi_test_parts ${CMAKE_CURRENT_BINARY_DIR}/parts_runs)
 set_tests_properties(capi:parts PROPERTIES TIMEOUT 300)

@@ -573,6 +573,64 @@ static void test_mujoco(void) {
   vsk_environment_destroy(env);
 }
 
+/* Robot models: the Panda, a URDF arm, FK, the Jacobian, IK and their errors. */
+static void test_robot(const char* dir) {
+  vsk_robot_model* panda = NULL;
+  CHECK(vsk_robot_model_create_panda(&panda) == VSK_OK);
+  char* json = NULL;
+  CHECK(vsk_robot_model_describe(&json, panda) == VSK_OK);
+  CHECK(HAS(json, "\"dof\":7") && HAS(json, "\"name\":\"joint4\"") && HAS(json, "\"upper\":-0.0698"));
+  vsk_free(json);
+  const double home[7] = {0, 0.19634954084936207, 0, -2.6179938779914944, 0, 2.941592653589793, 0.7853981633974483};
+  double p[3], o[4];
+  CHECK(vsk_robot_model_forward(panda, home, 7, p, o) == VSK_OK);
+  CHECK(p[0] > 0.3 && fabs(p[1]) < 1e-6);
+  /* IK back to the same pose from another seed. */
+  const double seed[7] = {0.3, 0.0, 0.2, -2.0, 0.1, 2.5, 0.5};
+  double q[7];
+  CHECK(vsk_robot_model_inverse(panda, p, o, seed, 7, NULL, q, 7) == VSK_OK);
+  double p2[3], o2[4];
+  CHECK(vsk_robot_model_forward(panda, q, 7, p2, o2) == VSK_OK);
+  CHECK(fabs(p2[0] - p[0]) < 1e-3 && fabs(p2[1] - p[1]) < 1e-3 && fabs(p2[2] - p[2]) < 1e-3);
+  double jac[42];
+  CHECK(vsk_robot_model_jacobian(panda, home, 7, jac, 42) == VSK_OK);
+  CHECK(vsk_robot_model_jacobian(panda, home, 7, jac, 41) == VSK_EINVAL);
+  CHECK(HAS(vsk_last_error_message(), "6 x 7"));
+  CHECK(vsk_robot_model_forward(panda, home, 6, p, o) == VSK_EINVAL);
+  /* Unreachable, a NaN target, bad options. */
+  const double far[3] = {2.0, 0.0, 0.5};
+  CHECK(vsk_robot_model_inverse(panda, far, o, NULL, 0, "{\"restarts\": 2}", q, 7) == VSK_EWORKSPACE);
+  CHECK(HAS(vsk_last_error_message(), "unreachable"));
+  const double nan_target[3] = {NAN, 0.0, 0.5};
+  CHECK(vsk_robot_model_inverse(panda, nan_target, o, NULL, 0, NULL, q, 7) == VSK_EINVAL);
+  CHECK(vsk_robot_model_inverse(panda, p, o, NULL, 0, "{\"restart\": 2}", q, 7) == VSK_EPARSE);
+  CHECK(HAS(vsk_last_error_message(), "$.restart"));
+  vsk_robot_model_destroy(panda);
+
+  /* A URDF arm: the test data's Panda; then one that does not parse. */
+  vsk_robot_model* arm = NULL;
+  const double tcp[3] = {0, 0, 0.1034};
+  CHECK(vsk_robot_model_create_urdf(&arm, VSK_TEST_DATA_DIR "/robots/panda_arm.urdf", "panda_link0", "panda_hand", tcp,
+                                    NULL) == VSK_OK);
+  double p3[3];
+  CHECK(vsk_robot_model_forward(arm, home, 7, p3, o2) == VSK_OK);
+  CHECK(fabs(p3[0] - p[0]) < 1e-9 && fabs(p3[2] - p[2]) < 1e-9);
+  vsk_robot_model_destroy(arm);
+  char bad[1024];
+  snprintf(bad, sizeof bad, "%s/broken.urdf", dir);
+  FILE* f = fopen(bad, "w");
+  if (f) {
+    fputs("<robot name='x'><link name='a'>", f);
+    fclose(f);
+  }
+  arm = NULL;
+  CHECK(vsk_robot_model_create_urdf(&arm, bad, "a", "a", NULL, NULL) == VSK_EPARSE && arm == NULL);
+  CHECK(HAS(vsk_last_error_message(), "broken.urdf"));
+  CHECK(vsk_robot_model_create_urdf(&arm, VSK_TEST_DATA_DIR "/robots/panda_arm.urdf", "panda_link0", "nowhere", NULL,
+                                    NULL) == VSK_ENOTFOUND);
+  vsk_robot_model_destroy(NULL);
+}
+
 int main(int argc, char** argv) {
   const char* dir = argc > 1 ? argv[1] : ".";
   test_embedders();
@@ -582,6 +640,7 @@ int main(int argc, char** argv) {
   test_reflection();
   test_evaluate(dir);
   test_mujoco();
+  test_robot(dir);
   printf("%d passed, %d failed\n", passed, failed);
   return failed == 0 ? 0 : 1;
 }

@@ -720,6 +720,46 @@ VSK_API int vsk_skill_store_create(vsk_skill_store** out, const vsk_skill_store_
  *  version" compares), as a hex string: for a host store's put. */
 VSK_API int vsk_skill_content_hash(char** out_hash, const char* skill_json);
 
+/* ---- robot models: an arm's kinematics (added in 0.2) ------------------------- */
+
+/** An arm as a serial chain (docs/motion.md "Robot models"): joints with
+ *  limits, capsule links, a tool centre point (TCP). Poses are in the chain's
+ *  base frame; positions in metres, orientations as unit quaternions (w, x,
+ *  y, z). Immutable: one handle may be used from several threads. */
+typedef struct vsk_robot_model vsk_robot_model;
+/** The built-in Franka Emika Panda with its hand. */
+VSK_API int vsk_robot_model_create_panda(vsk_robot_model** out);
+/** The chain from `base_link` to `tip_link` of a URDF file; the TCP sits at
+ *  `tool_position` / `tool_orientation_wxyz` in the tip link's frame (NULL:
+ *  the tip frame itself). VSK_EPARSE (does not parse), VSK_ENOTFOUND (no
+ *  such file, link or chain), VSK_EINVAL (a revolute or prismatic joint
+ *  without limits), each naming the file and the element. */
+VSK_API int vsk_robot_model_create_urdf(vsk_robot_model** out, const char* path, const char* base_link,
+                                        const char* tip_link, const double tool_position[3],
+                                        const double tool_orientation_wxyz[4]);
+VSK_API void vsk_robot_model_destroy(vsk_robot_model* model);
+/** {"name", "dof", "joints": [{"name", "type": "revolute"|"prismatic"|"continuous",
+ *  "lower", "upper", "max_velocity", "link"}...], "home": [...], "notes": [...]}
+ *  (continuous joints' limits are null). */
+VSK_API int vsk_robot_model_describe(char** out_json, const vsk_robot_model* model);
+/** The TCP pose at configuration `q` (`q_count` = dof values within the limits). */
+VSK_API int vsk_robot_model_forward(const vsk_robot_model* model, const double* q, size_t q_count,
+                                    double out_position[3], double out_orientation_wxyz[4]);
+/** The TCP's geometric Jacobian at `q`, row-major 6 x dof (linear rows first)
+ *  into `out_jacobian`, whose size `out_count` must be 6 * dof. */
+VSK_API int vsk_robot_model_jacobian(const vsk_robot_model* model, const double* q, size_t q_count,
+                                     double* out_jacobian, size_t out_count);
+/** Inverse kinematics: a configuration within the limits putting the TCP at
+ *  the target, starting from `seed` (dof values; NULL: the home pose), into
+ *  `out_q` (`out_count` = dof). `options_json`: NULL or {"position_tolerance"
+ *  (m, 1e-3), "orientation_tolerance" (rad, 1e-2), "orientation" (true),
+ *  "restarts" (20), "max_iterations" (100), "seed" (0)}. VSK_EWORKSPACE
+ *  ("unreachable: ...") when no attempt converges; VSK_EINVAL for a
+ *  non-finite target or seed or a wrong count. */
+VSK_API int vsk_robot_model_inverse(const vsk_robot_model* model, const double position[3],
+                                    const double orientation_wxyz[4], const double* seed, size_t seed_count,
+                                    const char* options_json, double* out_q, size_t out_count);
+
 /* ---- the MuJoCo world and task suite (builds with MuJoCo) -------------------- */
 
 /** 1 when this library was built with the MuJoCo world, else 0. */
