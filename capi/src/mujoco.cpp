@@ -23,7 +23,7 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
     read_members(**doc, "$",
                  "image_width, image_height, frame_rate_hz, wrist_camera, record_perception, rendering, ground_truth_perception, "
                  "max_linear_speed, max_angular_speed, reach_tolerance, settle_time, gripper_time, collision_force, "
-                 "timestep, tasks_directory",
+                 "timestep, tasks_directory, libero_directory, robot",
                  [&](const std::string& key, const json& v, const std::string& p) {
                    if (key == "image_width") o.image_width = static_cast<int>(jd::num_in(v, p, 16, 4096));
                    else if (key == "image_height") o.image_height = static_cast<int>(jd::num_in(v, p, 16, 4096));
@@ -32,6 +32,11 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
                    else if (key == "rendering") o.rendering = jd::boolean(v, p);
                    else if (key == "ground_truth_perception") o.ground_truth_perception = jd::boolean(v, p);
                    else if (key == "tasks_directory") o.tasks_directory = jd::str(v, p);
+                   else if (key == "libero_directory") o.libero_directory = jd::str(v, p);
+                   else if (key == "robot") {
+                     o.robot = jd::str(v, p);
+                     if (o.robot != "floating" && o.robot != "panda") jd::fail(p, "expected \"floating\" or \"panda\"");
+                   }
                    else
                      return read_listed_number(key, v, p,
                                                {{"frame_rate_hz", &o.frame_rate_hz},

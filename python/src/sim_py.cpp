@@ -37,11 +37,14 @@ void define_sim(py::module_& root) {
       }, "The object per pixel, an (H, W) int32 view: an index into object_names() (-1: table, gripper or\n"
          "background); None when rendered without segmentation.");
   py::class_<sim::MujocoEnvironment, Environment, std::shared_ptr<sim::MujocoEnvironment>>(
-      m, "MujocoEnvironment", "The MuJoCo tabletop world (software rendering). One thread at a time.")
+      m, "MujocoEnvironment",
+      "The MuJoCo tabletop world (software rendering). One thread at a time. robot: 'floating' (a free\n"
+      "gripper, 10 cm jaws) or 'panda' (the Franka Panda at the table's near edge, 8 cm jaws).")
       .def(py::init([](int image_width, int image_height, double frame_rate_hz, bool rendering,
                        bool ground_truth_perception, bool wrist_camera, const std::string& tasks_directory,
-                       bool record_perception, const std::string& libero_directory) {
+                       bool record_perception, const std::string& libero_directory, const std::string& robot) {
              sim::MujocoEnvironmentOptions o;
+             o.robot = robot;
              o.image_width = image_width;
              o.image_height = image_height;
              o.frame_rate_hz = frame_rate_hz;
@@ -55,7 +58,8 @@ void define_sim(py::module_& root) {
            }),
            py::arg("image_width") = 256, py::arg("image_height") = 256, py::arg("frame_rate_hz") = 10.0,
            py::arg("rendering") = true, py::arg("ground_truth_perception") = false, py::arg("wrist_camera") = false,
-           py::arg("tasks_directory") = "", py::arg("record_perception") = true, py::arg("libero_directory") = "")
+           py::arg("tasks_directory") = "", py::arg("record_perception") = true, py::arg("libero_directory") = "",
+           py::arg("robot") = "floating")
       .def("idle", [](sim::MujocoEnvironment& e, double s) { unwrap(without_gil([&] { return e.idle(s); })); },
            py::arg("seconds"),
            "Lets physics run for seconds (in [0, 600]) with the gripper held where it is. InvalidArgumentError\n"

@@ -146,6 +146,7 @@ struct WorldOptions {
   double frame_rate = 2.0;
   std::string tasks_directory;
   std::string libero_directory;
+  std::string robot = "floating";  ///< --robot: what carries the gripper (docs/sim.md "The arm")
 };
 
 loop::EnvironmentFactory environment_factory(const WorldOptions& w) {
@@ -155,6 +156,7 @@ loop::EnvironmentFactory environment_factory(const WorldOptions& w) {
     o.frame_rate_hz = w.frame_rate;
     o.tasks_directory = w.tasks_directory;
     o.libero_directory = w.libero_directory;
+    o.robot = w.robot;
     auto env = sim::MujocoEnvironment::create(o);
     if (!env) return std::move(env).error();
     return std::unique_ptr<Environment>(std::move(*env));
@@ -339,7 +341,8 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   if (!w.libero_directory.empty())
     sources += (sources.empty() ? "" : " and ") + std::string("LIBERO's BDDL files in ") + w.libero_directory +
                ", planner settings frozen (not tuned on them)";
-  so.notes = "World: MuJoCo (" + (sources.empty() ? std::string("built-in suite") : sources) + ").";
+  so.notes = "World: MuJoCo (" + (sources.empty() ? std::string("built-in suite") : sources) + "), " +
+             (w.robot == "panda" ? "the Franka Panda arm" : "the floating gripper") + ".";
   so.executor = sim::executor_config();
   so.offline_reflector = models.offline_reflector;
   if (models.use_models) {
@@ -480,6 +483,7 @@ int cmd_tasks(const CommandLine& c, bool list) {
       std::thread([&] {
         sim::MujocoEnvironmentOptions o;
         o.image_width = o.image_height = c.world.image;
+        o.robot = c.world.robot;
         auto env = sim::MujocoEnvironment::create(o);
         if (!env) return void(view = std::move(env).error());
         if (auto r = (*env)->reset(d, c.show_seed); !r) {
@@ -815,6 +819,9 @@ int main(int argc, char** argv) {
     s->add_option("--seed", c.run.seed, "base seed of every environment and planner seed")
         ->check(number_in<std::uint64_t>(0, UINT64_MAX));
     s->add_option("--image", c.world.image, "camera resolution (square)")->check(number_in(32, 1024));
+    s->add_option("--robot", c.world.robot,
+                  "what carries the gripper: floating (a free gripper, default) or panda (the Franka Panda arm)")
+        ->check(CLI::IsMember({"floating", "panda"}));
     s->add_option("--frame-rate", c.world.frame_rate, "recorded frames per simulated second")
         ->check(number_in(0.0, 60.0));
   };
@@ -897,6 +904,8 @@ int main(int argc, char** argv) {
   tk_show->add_option("--png", c.png, "also build the scene and write the front camera's view as PNG");
   tk_show->add_option("--seed", c.show_seed, "the scene's seed (with --png)")->check(number_in<std::uint64_t>(0, UINT64_MAX));
   tk_show->add_option("--image", c.world.image, "PNG size (square)")->check(number_in(32, 1024));
+  tk_show->add_option("--robot", c.world.robot, "floating or panda: what holds the gripper in the picture")
+      ->check(CLI::IsMember({"floating", "panda"}));
   auto* tk_import = tasks->add_subcommand("import", "convert LIBERO BDDL files into task JSON files (with libero_source)");
   tk_import->add_option("--out", c.import_out, "output directory: <out>/<group>/<task>.json")->required();
   tk_import->add_option("sources", c.import_sources, "BDDL files or directories of them")->required();

@@ -31,7 +31,8 @@ auto MujocoEnvironment::Impl::build_geom_items() -> void {
 }
 
 auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed) -> Result<SceneInfo> {
-  SceneOptions so{options.image_width, options.image_height, options.timestep};
+  SceneOptions so{options.image_width, options.image_height, options.timestep,
+                  options.robot == "panda" ? RobotKind::panda : RobotKind::floating};
   // The layout points into the spec: own it first, on the heap, so the pointers stay valid.
   auto owned = std::make_unique<const TaskSpec>(task_spec);
   auto built = build_scene(*owned, seed, so);
@@ -91,7 +92,30 @@ auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed
   finger_right_body = mj_name2id(model, mjOBJ_BODY, "finger_right");
   for (int b : {palm_body, finger_left_body, finger_right_body}) body_name[static_cast<std::size_t>(b)] = kGripperItem;
   build_geom_items();
-  mocap_id = model->body_mocapid[mj_name2id(model, mjOBJ_BODY, "ee_target")];
+  arm.reset();
+  arm_qpos.clear();
+  arm_dof.clear();
+  arm_act.clear();
+  if (so.robot == RobotKind::panda) {
+    arm = RobotModel::panda();
+    for (int i = 1; i <= arm->dof(); ++i) {
+      const int j = mj_name2id(model, mjOBJ_JOINT, ("panda_joint" + std::to_string(i)).c_str());
+      arm_qpos.push_back(model->jnt_qposadr[j]);
+      arm_dof.push_back(model->jnt_dofadr[j]);
+      arm_act.push_back(mj_name2id(model, mjOBJ_ACTUATOR, ("panda_act" + std::to_string(i)).c_str()));
+    }
+    // The whole arm is the gripper for contacts and masks: what it touches, it touched.
+    for (int b = 1; b < model->nbody; ++b) {
+      const char* nm = mj_id2name(model, mjOBJ_BODY, b);
+      if (nm && std::strncmp(nm, "panda_", 6) == 0) body_name[static_cast<std::size_t>(b)] = kGripperItem;
+    }
+    build_geom_items();
+    arm_base = Eigen::Isometry3d::Identity();
+    arm_base.translation() = panda_mount(*spec);
+    mocap_id = -1;
+  } else {
+    mocap_id = model->body_mocapid[mj_name2id(model, mjOBJ_BODY, "ee_target")];
+  }
   act_left = mj_name2id(model, mjOBJ_ACTUATOR, "finger_left_act");
   act_right = mj_name2id(model, mjOBJ_ACTUATOR, "finger_right_act");
 
@@ -113,11 +137,21 @@ auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed
   }
   pressed_latch.assign(names.size(), false);
   gripper_command = 1.0;
-  data->ctrl[act_left] = data->ctrl[act_right] = kFingerTravel;
-  data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_left_slide")]] = kFingerTravel;
-  data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_right_slide")]] = kFingerTravel;
-  target.position = Eigen::Vector3d(0.1, 0, 0.35);
-  target.orientation = Eigen::Quaterniond::Identity();
+  data->ctrl[act_left] = data->ctrl[act_right] = travel();
+  data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_left_slide")]] = travel();
+  data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_right_slide")]] = travel();
+  if (has_arm()) {
+    // LIBERO's start: robosuite's home pose, the palm where it puts the TCP.
+    arm_q = arm->home();
+    for (int i = 0; i < arm->dof(); ++i) data->qpos[arm_qpos[static_cast<std::size_t>(i)]] = arm_q[i];
+    const Pose tcp = arm->forward(arm_q);
+    const Eigen::Isometry3d palm = arm_base * motion_detail_pose(tcp) * Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX());
+    target.position = palm.translation();
+    target.orientation = Eigen::Quaterniond(palm.linear()).normalized();
+  } else {
+    target.position = Eigen::Vector3d(0.1, 0, 0.35);
+    target.orientation = Eigen::Quaterniond::Identity();
+  }
   apply_target();
   checked(data, [&] {
     mj_forward(model, data);
@@ -155,13 +189,26 @@ auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed
 }
 
 auto MujocoEnvironment::Impl::apply_target() -> void {
-  for (int k = 0; k < 3; ++k) data->mocap_pos[3 * mocap_id + k] = target.position[k];
+  data->ctrl[act_left] = data->ctrl[act_right] = gripper_command * travel();
   const auto q = target.orientation.normalized();
+  if (has_arm()) {
+    // The servos track the IK of the palm's target, warm from the last
+    // solution; a target the arm cannot reach keeps the last one (the
+    // waypoint then ends stalled).
+    const Eigen::Isometry3d palm = motion_detail_pose(Pose{target.position, q});
+    const Eigen::Isometry3d tcp = arm_base.inverse() * palm * Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX());
+    IkOptions o;
+    o.restarts = 0;
+    o.max_iterations = 30;
+    if (auto solved = arm->inverse(Pose{tcp.translation(), Eigen::Quaterniond(tcp.linear())}, arm_q, o)) arm_q = *solved;
+    for (int i = 0; i < arm->dof(); ++i) data->ctrl[arm_act[static_cast<std::size_t>(i)]] = arm_q[i];
+    return;
+  }
+  for (int k = 0; k < 3; ++k) data->mocap_pos[3 * mocap_id + k] = target.position[k];
   data->mocap_quat[4 * mocap_id + 0] = q.w();
   data->mocap_quat[4 * mocap_id + 1] = q.x();
   data->mocap_quat[4 * mocap_id + 2] = q.y();
   data->mocap_quat[4 * mocap_id + 3] = q.z();
-  data->ctrl[act_left] = data->ctrl[act_right] = gripper_command * kFingerTravel;
 }
 
 }  // namespace vireskill::sim

@@ -60,6 +60,9 @@ auto MujocoEnvironment::Impl::contacts() const -> ContactFacts {
 }
 
 auto MujocoEnvironment::Impl::step_once() -> void {
+  // The arm's gravity (and Coriolis) torques are cancelled, as a real Panda's
+  // controller does, so the servos only track.
+  for (int dof : arm_dof) data->qfrc_applied[dof] = data->qfrc_bias[dof];
   checked(data, [&] { mj_step(model, data); });
   world_changed();
   // Buttons register a press when pushed most of the way, like real ones.

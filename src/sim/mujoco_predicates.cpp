@@ -217,7 +217,7 @@ auto MujocoEnvironment::Impl::end_effector(const ContactFacts& f) const -> EndEf
   ee.pose.orientation = Eigen::Quaterniond(q[0], q[1], q[2], q[3]);
   const double ql = data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_left_slide")]];
   const double qr = data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_right_slide")]];
-  ee.gripper_opening = std::clamp((ql + qr) / (2 * kFingerTravel), 0.0, 1.0);
+  ee.gripper_opening = std::clamp((ql + qr) / (2 * travel()), 0.0, 1.0);
   const int h = held(f);
   if (h >= 0) ee.holding = names[static_cast<std::size_t>(h)];
   return ee;

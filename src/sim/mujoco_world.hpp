@@ -23,6 +23,7 @@
 
 #include "sim/gl_context.hpp"
 #include "sim/scene.hpp"
+#include "vireskill/motion/robot_model.hpp"
 #include "sim/mujoco_errors.hpp"
 #include "sim/task_spec.hpp"
 #include "vireskill/core/log.hpp"
@@ -88,6 +89,21 @@ struct MujocoEnvironment::Impl {
   std::vector<double> initial_min_z;
   int finger_left_body = -1, finger_right_body = -1, palm_body = -1, mocap_id = -1;
   int act_left = -1, act_right = -1;
+  // The Panda (options.robot == "panda"): its joints' qpos / dof addresses, its
+  // servos, its model (IK of each TCP target) and the base's place.
+  std::optional<RobotModel> arm;
+  std::vector<int> arm_qpos, arm_dof, arm_act;
+  Eigen::Isometry3d arm_base = Eigen::Isometry3d::Identity();
+  Eigen::VectorXd arm_q;  // the servos' current target, the next IK's seed
+  [[nodiscard]] bool has_arm() const { return arm.has_value(); }
+  static Eigen::Isometry3d motion_detail_pose(const Pose& p) {
+    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+    t.linear() = p.orientation.normalized().toRotationMatrix();
+    t.translation() = p.position;
+    return t;
+  }
+  static constexpr double kPi = 3.14159265358979323846;
+  [[nodiscard]] double travel() const { return has_arm() ? kPandaFingerTravel : kFingerTravel; }
 
   std::vector<int> item_of_geom;           // geom id -> geom_item()
   std::uint64_t world_version = 0;         // see world_changed()

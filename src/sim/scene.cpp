@@ -1,6 +1,8 @@
 // MJCF generation: table, gripper, cameras and the task's items.
 #include "sim/scene.hpp"
 
+#include "vireskill/motion/robot_model.hpp"
+
 #include <cmath>
 #include <map>
 #include <iomanip>
@@ -369,6 +371,8 @@ double SeededRandom::uniform(double lo, double hi) {
   return lo + (hi - lo) * u;
 }
 
+Eigen::Vector3d panda_mount(const TaskSpec& spec) { return {-spec.table_half[0] - 0.11, 0.0, 0.0}; }
+
 Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const SceneOptions& options) {
   SeededRandom rng(seed);
   SceneLayout layout;
@@ -496,26 +500,84 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
     // Cameras: `front` looks back at the table from +x; `overhead` looks down.
     << "<camera name=\"front\" pos=\"0.85 0 0.62\" xyaxes=\"0 1 0 -0.55 0 0.835\" fovy=\"50\"/>\n"
     << "<camera name=\"overhead\" pos=\"0.3 0 1.15\" xyaxes=\"0 1 0 -0.96 0 0.28\" fovy=\"55\"/>\n"
-    << "<body name=\"ee_target\" mocap=\"true\" pos=\"0.1 0 0.35\"><site name=\"ee_target_site\" size=\"0.004\" rgba=\"0 1 0 0.3\" group=\"3\"/></body>\n"
-    << "<body name=\"palm\" pos=\"0.1 0 0.35\">\n<freejoint name=\"palm_free\"/>\n"
-    << "<geom name=\"palm_geom\" type=\"box\" size=\"0.022 0.066 0.014\" pos=\"0 0 0.084\" rgba=\"0.25 0.25 0.28 1\" mass=\"0.3\"/>\n"
-    << "<geom name=\"wrist_geom\" type=\"cylinder\" size=\"0.02 0.03\" pos=\"0 0 0.128\" rgba=\"0.35 0.35 0.38 1\" mass=\"0.1\"/>\n"
-    << "<camera name=\"wrist\" pos=\"0.045 0 0.11\" xyaxes=\"0 1 0 -0.5 0 0.0\" fovy=\"70\"/>\n";
-  for (int side = 0; side < 2; ++side) {
-    const double sign = side == 0 ? -1.0 : 1.0;
-    const std::string name = side == 0 ? "finger_left" : "finger_right";
-    x << "<body name=\"" << name << "\">\n"
-      << "<joint name=\"" << name << "_slide\" type=\"slide\" axis=\"0 " << num(sign) << " 0\" range=\"0 "
-      << num(kFingerTravel) << "\" damping=\"4\" armature=\"0.01\"/>\n"
-      << "<geom name=\"" << name << "_geom\" type=\"box\" size=\"0.011 0.006 0.045\" pos=\"0 " << num(sign * 0.006)
-      << " 0.025\" rgba=\"0.15 0.15 0.17 1\" mass=\"0.05\" condim=\"4\" friction=\"1.4 0.01 0.0001\"/>\n"
-      << "</body>\n";
+    ;
+  const double travel = finger_travel(options.robot);
+  // The palm (frame: the TCP between the pads, +z towards the wrist) and its
+  // two fingers, sliding along y; the same hand on the floating mount and on the arm.
+  auto write_hand = [&](const std::string& palm_attributes, const std::string& palm_joint) {
+    x << "<body name=\"palm\" " << palm_attributes << ">\n" << palm_joint
+      << (options.robot == RobotKind::panda
+              ? "<geom name=\"palm_geom\" type=\"box\" size=\"0.03 0.1 0.028\" pos=\"0 0 0.075\" rgba=\"0.9 0.9 0.92 1\" mass=\"0.73\"/>\n"
+              : "<geom name=\"palm_geom\" type=\"box\" size=\"0.022 0.066 0.014\" pos=\"0 0 0.084\" rgba=\"0.25 0.25 0.28 1\" mass=\"0.3\"/>\n"
+                "<geom name=\"wrist_geom\" type=\"cylinder\" size=\"0.02 0.03\" pos=\"0 0 0.128\" rgba=\"0.35 0.35 0.38 1\" mass=\"0.1\"/>\n")
+      << "<camera name=\"wrist\" pos=\"0.045 0 0.11\" xyaxes=\"0 1 0 -0.5 0 0.0\" fovy=\"70\"/>\n";
+    for (int side = 0; side < 2; ++side) {
+      const double sign = side == 0 ? -1.0 : 1.0;
+      const std::string name = side == 0 ? "finger_left" : "finger_right";
+      x << "<body name=\"" << name << "\">\n"
+        << "<joint name=\"" << name << "_slide\" type=\"slide\" axis=\"0 " << num(sign) << " 0\" range=\"0 "
+        << num(travel) << "\" damping=\"4\" armature=\"0.01\"/>\n"
+        << "<geom name=\"" << name << "_geom\" type=\"box\" size=\"0.011 0.006 0.045\" pos=\"0 " << num(sign * 0.006)
+        << " 0.025\" rgba=\"0.15 0.15 0.17 1\" mass=\"0.05\" condim=\"4\" friction=\"1.4 0.01 0.0001\"/>\n"
+        << "</body>\n";
+    }
+    x << "</body>\n";
+  };
+  if (options.robot == RobotKind::panda) {
+    // The Franka Panda from RobotModel::panda() (its published chain and capsule
+    // links), on a pedestal; masses and inertias from shared/robots/panda.md.
+    // Arm geoms collide with the scene but not with each other (contype 2).
+    static const char* kInertia[8] = {
+        "0.629769\" pos=\"-0.041018 -0.00014 0.049974\" fullinertia=\"0.00315 0.00388 0.004285 8.2904e-7 0.00015 8.2299e-6",
+        "4.970684\" pos=\"0.003875 0.002081 -0.04762\" fullinertia=\"0.70337 0.70661 0.009117 -0.000139 0.006772 0.019169",
+        "0.646926\" pos=\"-0.003141 -0.02872 0.003495\" fullinertia=\"0.007962 0.02811 0.025995 -0.003925 0.010254 0.000704",
+        "3.228604\" pos=\"0.027518 0.039252 -0.066502\" fullinertia=\"0.037242 0.036155 0.01083 -0.004761 -0.011396 -0.012805",
+        "3.587895\" pos=\"-0.05317 0.104419 0.027454\" fullinertia=\"0.025853 0.019552 0.028323 0.007796 -0.001332 0.008641",
+        "1.225946\" pos=\"-0.011953 0.041065 -0.038437\" fullinertia=\"0.035549 0.029474 0.008627 -0.002117 -0.004037 0.000229",
+        "1.666555\" pos=\"0.060149 -0.014117 -0.010517\" fullinertia=\"0.001964 0.004354 0.005433 0.000109 -0.001158 0.000341",
+        "0.735522\" pos=\"0.010517 -0.004252 0.061597\" fullinertia=\"0.012516 0.010027 0.004815 -0.000428 -0.001196 -0.000741"};
+    const RobotModel panda = RobotModel::panda();
+    auto capsules = [&](const std::vector<CollisionShape>& shapes, const std::string& body) {
+      int k = 0;
+      for (const auto& c : shapes)
+        x << "<geom name=\"" << body << "_geom" << k++ << "\" type=\"capsule\" fromto=\"" << vec3_text(c.a) << " "
+          << vec3_text(c.b) << "\" size=\"" << num(c.radius) << "\" contype=\"2\" conaffinity=\"1\" mass=\"0\""
+          << " rgba=\"0.92 0.92 0.94 1\"/>\n";
+    };
+    const Eigen::Vector3d mount = panda_mount(spec);
+    x << "<geom name=\"pedestal\" type=\"cylinder\" size=\"0.1 " << num(0.5 * (mount.z() + 0.76)) << "\" pos=\""
+      << vec({mount.x(), mount.y(), 0.5 * (mount.z() - 0.76)}) << "\" rgba=\"0.2 0.2 0.22 1\"/>\n"
+      << "<body name=\"panda_link0\" pos=\"" << vec3_text(mount) << "\">\n<inertial mass=\"" << kInertia[0] << "\"/>\n";
+    capsules(panda.base_shapes(), "panda_link0");
+    const auto& joints = panda.joints();
+    const double damping[7] = {40, 40, 40, 40, 2, 2, 2};
+    for (std::size_t i = 0; i < joints.size(); ++i) {
+      const auto& j = joints[i];
+      const std::string body = "panda_" + j.child_link;
+      x << "<body name=\"" << body << "\" pos=\"" << vec3_text(j.origin.position) << "\" quat=\""
+        << vec({j.origin.orientation.w(), j.origin.orientation.x(), j.origin.orientation.y(), j.origin.orientation.z()})
+        << "\">\n<inertial mass=\"" << kInertia[i + 1] << "\"/>\n"
+        << "<joint name=\"panda_" << j.name << "\" axis=\"0 0 1\" range=\"" << num(j.lower) << " " << num(j.upper)
+        << "\" damping=\"" << num(damping[i]) << "\" armature=\"0.1\"/>\n";
+      // link7's own hand capsules stand for the hand the palm and fingers below are.
+      capsules(i + 1 == joints.size() ? std::vector<CollisionShape>{j.shapes.front()} : j.shapes, body);
+    }
+    // The palm at the TCP, turned so that its +z points back up the hand.
+    const Eigen::Quaterniond palm = panda.tool().orientation * Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()));
+    write_hand("pos=\"" + vec3_text(panda.tool().position) + "\" quat=\"" +
+                   vec({palm.w(), palm.x(), palm.y(), palm.z()}) + "\"",
+               "");
+    for (std::size_t i = 0; i < joints.size(); ++i) x << "</body>\n";
+    x << "</body>\n";
+  } else {
+    x << "<body name=\"ee_target\" mocap=\"true\" pos=\"0.1 0 0.35\"><site name=\"ee_target_site\" size=\"0.004\" rgba=\"0 1 0 0.3\" group=\"3\"/></body>\n";
+    write_hand("pos=\"0.1 0 0.35\"", "<freejoint name=\"palm_free\"/>\n");
   }
-  x << "</body>\n";
   for (std::size_t i = 0; i < layout.items.size(); ++i) write_item(x, layout.items[i], layout.parts, static_cast<int>(i));
-  x << "</worldbody>\n"
-    << "<equality><weld body1=\"palm\" body2=\"ee_target\" solref=\"0.006 1\" solimp=\"0.95 0.99 0.001\"/></equality>\n"
-    << "<contact><exclude body1=\"finger_left\" body2=\"finger_right\"/>\n";
+  x << "</worldbody>\n";
+  if (options.robot == RobotKind::floating)
+    x << "<equality><weld body1=\"palm\" body2=\"ee_target\" solref=\"0.006 1\" solimp=\"0.95 0.99 0.001\"/></equality>\n";
+  x << "<contact><exclude body1=\"finger_left\" body2=\"finger_right\"/>\n";
   // Parts of fixtures ride in or on their fixture: a welded parent is the world
   // to MuJoCo's parent filter, so exclude those pairs explicitly.
   for (const auto& part : layout.parts)
@@ -529,11 +591,20 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
           x << "<exclude body1=\"" << it.bodies[a] << "\" body2=\"" << it.bodies[b] << "\"/>\n";
   x << "</contact>\n"
     << "<actuator>\n"
-    << "<position name=\"finger_left_act\" joint=\"finger_left_slide\" kp=\"300\" ctrlrange=\"0 " << num(kFingerTravel)
+    << "<position name=\"finger_left_act\" joint=\"finger_left_slide\" kp=\"300\" ctrlrange=\"0 " << num(travel)
     << "\" forcerange=\"-12 12\"/>\n"
-    << "<position name=\"finger_right_act\" joint=\"finger_right_slide\" kp=\"300\" ctrlrange=\"0 " << num(kFingerTravel)
-    << "\" forcerange=\"-12 12\"/>\n"
-    << "</actuator>\n</mujoco>\n";
+    << "<position name=\"finger_right_act\" joint=\"finger_right_slide\" kp=\"300\" ctrlrange=\"0 " << num(travel)
+    << "\" forcerange=\"-12 12\"/>\n";
+  if (options.robot == RobotKind::panda) {
+    // Joint position servos (MuJoCo's Panda gains) tracking the IK of the
+    // planned TCP path; gravity is compensated in the step (mujoco_physics.cpp).
+    const double kp[7] = {1000, 1000, 750, 750, 300, 300, 300};
+    const double torque[7] = {87, 87, 87, 87, 12, 12, 12};
+    for (int i = 0; i < 7; ++i)
+      x << "<position name=\"panda_act" << i + 1 << "\" joint=\"panda_joint" << i + 1 << "\" kp=\"" << num(kp[i])
+        << "\" forcerange=\"" << num(-torque[i]) << " " << num(torque[i]) << "\"/>\n";
+  }
+  x    << "</actuator>\n</mujoco>\n";
   layout.xml = x.str();
   return layout;
 }

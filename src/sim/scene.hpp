@@ -63,14 +63,25 @@ struct SceneLayout {
   std::vector<PartInfo> parts;
 };
 
+/// What moves the gripper: a free palm welded to a mocap target, or the
+/// Franka Panda on a pedestal at the table's near edge (docs/sim.md "The arm").
+enum class RobotKind { floating, panda };
+
 struct SceneOptions {
   int offscreen_width = 256;
   int offscreen_height = 256;
   double timestep = 0.002;
+  RobotKind robot = RobotKind::floating;
 };
 
+/// The Panda's base in the world: behind the table's near edge (-x), at the
+/// table top's height, facing +x (towards the front camera).
+Eigen::Vector3d panda_mount(const TaskSpec& spec);
+
 /// Gripper geometry (palm frame: origin at the tool centre point between the pads).
-inline constexpr double kFingerTravel = 0.05;      ///< m per finger: 10 cm maximum opening
+inline constexpr double kFingerTravel = 0.05;      ///< m per finger: 10 cm maximum opening (the floating gripper)
+inline constexpr double kPandaFingerTravel = 0.04; ///< m per finger: the Panda hand's 8 cm
+inline double finger_travel(RobotKind r) { return r == RobotKind::panda ? kPandaFingerTravel : kFingerTravel; }
 inline constexpr double kFingertipBelowTcp = 0.02; ///< the pads extend this far below the TCP
 inline constexpr double kTableHalfX = 0.45;
 inline constexpr double kTableHalfY = 0.6;

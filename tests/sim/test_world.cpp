@@ -369,3 +369,43 @@ TEST_CASE("a world made on one thread renders on others, one after another", "[s
   }
   CHECK(env->detect("red block").ok());  // and back on the first thread
 }
+
+TEST_CASE("the Panda: starts at LIBERO's home pose, picks and lifts, is seen, refuses what it cannot reach",
+          "[sim][arm]") {
+  MujocoEnvironmentOptions o;
+  o.robot = "panda";
+  o.frame_rate_hz = 0.0;
+  o.image_width = o.image_height = 96;
+  auto made = MujocoEnvironment::create(o);
+  REQUIRE(made.ok());
+  auto& env = **made;
+  REQUIRE(env.reset(testing::from_json(blocks_task()), 0).ok());
+  // Home: the hand points down a few centimetres above the table, in front of the base.
+  const auto start = env.end_effector();
+  CHECK(start.pose.position.z() > 0.03);
+  CHECK(start.pose.position.z() < 0.15);
+  CHECK((start.pose.orientation * Eigen::Vector3d::UnitZ()).z() > 0.95);  // the palm's +z: up the hand
+  CHECK(start.gripper_opening > 0.95);
+  // A pick on the arm: the servos track the IK of each waypoint.
+  scripted::Script s(env);
+  s.pick("red block", 0.2);
+  REQUIRE(env.idle(0.5).ok());
+  const auto st = *env.state();
+  CHECK(st.held == std::optional<std::string>("red block"));
+  CHECK(st.find("red block")->aabb.min.z() > 0.1);
+  // The arm is in the scene the camera renders.
+  auto view = env.render("front", true);
+  REQUIRE(view.ok());
+  // Far beyond the arm's reach (but inside the workspace box): the waypoint ends stalled, nothing breaks.
+  const Aabb ws = env.workspace();
+  Trajectory far;
+  far.waypoints = {scripted::wp({ws.max.x() - 0.01, ws.max.y() - 0.01, ws.max.z() - 0.01}, 0)};
+  auto r = env.follow(far, 1);
+  REQUIRE(r.ok());
+  CHECK(r->outcomes.front() != WaypointOutcome::reached);
+
+  o.robot = "ufo";
+  auto bad = MujocoEnvironment::create(o);
+  REQUIRE_FALSE(bad.ok());
+  CHECK_THAT(bad.error().message, Catch::Contains("floating") && Catch::Contains("panda"));
+}

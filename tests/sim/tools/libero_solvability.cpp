@@ -5,7 +5,7 @@
 // more than --max-unsupported tasks succeed on fewer than --min-successes seeds.
 //
 //   libero_solvability --libero DIR [--seeds 10] [--min-successes 8]
-//                      [--max-unsupported 4] [--jobs 2] [--tasks a,b] [--verbose]
+//                      [--max-unsupported 4] [--jobs 2] [--tasks a,b] [--verbose] [--robot panda]
 
 #include <algorithm>
 #include <atomic>
@@ -42,6 +42,7 @@ int main(int argc, char** argv) {
   int seeds = 10, min_successes = 8, max_unsupported = 4, jobs = 2;
   bool verbose = false;
   std::string png_dir;  // debugging: the front camera after each attempt
+  std::string robot = "floating";  // --robot panda: the scripted solutions on the arm
   std::vector<std::string> only;
   for (int i = 1; i < argc; ++i) {
     auto next = [&]() -> std::string {
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--max-unsupported")) max_unsupported = std::atoi(next().c_str());
     else if (!std::strcmp(argv[i], "--jobs")) jobs = std::max(1, std::atoi(next().c_str()));
     else if (!std::strcmp(argv[i], "--verbose")) verbose = true;
+    else if (!std::strcmp(argv[i], "--robot")) robot = next();
     else if (!std::strcmp(argv[i], "--png")) png_dir = next();
     else if (!std::strcmp(argv[i], "--tasks")) {
       std::string list = next();
@@ -91,6 +93,7 @@ int main(int argc, char** argv) {
   auto worker = [&] {
     MujocoEnvironmentOptions o;
     o.rendering = !png_dir.empty();  // the script reads state, not frames
+    o.robot = robot;
     o.frame_rate_hz = 0.0;
     auto env = MujocoEnvironment::create(o);
     if (!env) {
