@@ -19,7 +19,13 @@ foreach(t IN LISTS _py_tests)
     list(APPEND _env "VIRESKILL_TEST_POSTGRES=${VIRESKILL_TEST_POSTGRES_URL}")
     set_tests_properties(python:${name} PROPERTIES FIXTURES_REQUIRED postgres)
   endif()
-  set_tests_properties(python:${name} PROPERTIES TIMEOUT 600 ENVIRONMENT "${_env}")
+  # Under the sanitizers every worker process of test_distributed's Dask
+  # cluster runs the instrumented library (about 10x slower): more time, not fewer cases.
+  set(_timeout 600)
+  if(CMAKE_CXX_FLAGS MATCHES "sanitize")
+    set(_timeout 2400)
+  endif()
+  set_tests_properties(python:${name} PROPERTIES TIMEOUT ${_timeout} ENVIRONMENT "${_env}")
 endforeach()
 
 # The checked-in typing stubs match the built extension, and mypy checks user
