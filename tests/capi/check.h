@@ -43,4 +43,20 @@ static const char* kTask =
     "{\"id\": \"c/block_on_plate\", \"description\": \"put the red block on the plate\", \"suite\": \"c\", "
     "\"group\": \"object\"}";
 
+/* ViReSkill and Retry on kTask, one round of two iterations and two trials, into
+ * DIR/<name><seed>: the report (vsk_free it), or NULL with the error printed. */
+static inline char* train_vireskill_and_retry(const char* dir, const char* name, int seed, const vsk_run_options* o) {
+  char config[2048];
+  snprintf(config, sizeof config,
+           "{\"strategies\": [\"vireskill\", \"retry\"], \"tasks\": [%s], \"out\": \"%s/%s%d\", \"rounds\": 1, "
+           "\"iterations\": 2, \"trials\": 2, \"seed\": %d, \"fresh\": true}",
+           kTask, dir, name, seed, seed);
+  char* report = NULL;
+  if (vsk_train(&report, config, o) != VSK_OK) {
+    fprintf(stderr, "vsk_train: %s\n", vsk_last_error_message());
+    return NULL;
+  }
+  return report;
+}
+
 #endif /* VIRESKILL_TESTS_CAPI_CHECK_H */

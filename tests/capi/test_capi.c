@@ -389,18 +389,9 @@ static void test_reflection(const char* dir) {
   double vireskill = 0, retry = 0;
   int repaired = 0;
   for (int seed = 1; seed <= 6; ++seed) {
-    char config[2048];
-    snprintf(config, sizeof config,
-             "{\"strategies\": [\"vireskill\", \"retry\"], \"tasks\": [%s], \"out\": \"%s/seeing%d\", \"rounds\": 1, "
-             "\"iterations\": 2, \"trials\": 2, \"seed\": %d, \"fresh\": true}",
-             kTask, dir, seed, seed);
-    char* report = NULL;
-    int rc = vsk_train(&report, config, &o);
-    CHECK(rc == VSK_OK);
-    if (rc != VSK_OK) {
-      fprintf(stderr, "vsk_train: %s\n", vsk_last_error_message());
-      continue;
-    }
+    char* report = train_vireskill_and_retry(dir, "seeing", seed, &o);
+    CHECK(report != NULL);
+    if (!report) continue;
     const double v = last_rate(report, "vireskill"), r = last_rate(report, "retry");
     CHECK(v >= 0 && r >= 0);
     vireskill += v;

@@ -496,18 +496,9 @@ int main(int argc, char** argv) {
   double vireskill = 0, retry = 0;
   int repaired = 0, runs = 0, stored = 0, checked_functions = 0;
   for (int seed = 1; seed <= 6; ++seed) {
-    char config[2048];
-    snprintf(config, sizeof config,
-             "{\"strategies\": [\"vireskill\", \"retry\"], \"tasks\": [%s], \"out\": \"%s/host%d\", \"rounds\": 1, "
-             "\"iterations\": 2, \"trials\": 2, \"seed\": %d, \"fresh\": true}",
-             kTask, dir, seed, seed);
-    char* report = NULL;
-    const int rc = vsk_train(&report, config, &o);
-    CHECK(rc == VSK_OK);
-    if (rc != VSK_OK) {
-      fprintf(stderr, "vsk_train: %s\n", vsk_last_error_message());
-      continue;
-    }
+    char* report = train_vireskill_and_retry(dir, "host", seed, &o);
+    CHECK(report != NULL);
+    if (!report) continue;
     ++runs;
     CHECK(strstr(report, "host planner c-planner + host reflector c-reflector") != NULL);
     CHECK(strstr(report, "\"failures_not_diagnosed\":0") != NULL);
