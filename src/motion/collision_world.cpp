@@ -8,6 +8,8 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/geometry/shape/capsule.h>
 
 #include <algorithm>
 #include <array>
@@ -452,6 +454,43 @@ std::optional<std::string> CollisionWorld::first_collision(const Pose& tcp, doub
   if (!tcp.is_finite()) return std::string(invalid_pose_name);  // never guess about NaN: report it as blocked
   auto shapes = impl_->shapes(opening_min, opening_max, impl_->inflation(check));
   if (const Entity* e = impl_->query(shapes, tcp)) return e->name;
+  return std::nullopt;
+}
+
+std::optional<std::string> CollisionWorld::first_collision_of_links(
+    const std::vector<std::vector<CollisionShape>>& link_shapes, const std::vector<Eigen::Isometry3d>& link_poses,
+    SegmentCheck check) const {
+  const double margin = impl_->inflation(check);
+  const std::size_t n = std::min(link_shapes.size(), link_poses.size());
+  for (std::size_t i = 0; i < n; ++i)
+    for (const auto& c : link_shapes[i]) {
+      std::shared_ptr<fcl::CollisionGeometryd> geom;
+      Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
+      switch (c.kind) {
+        case CollisionShape::Kind::sphere:
+          geom = std::make_shared<fcl::Sphered>(c.radius + margin);
+          local.translation() = c.a;
+          break;
+        case CollisionShape::Kind::box:
+          geom = std::make_shared<fcl::Boxd>(2.0 * (c.half_extents.array() + margin).matrix());
+          local.linear() = c.orientation.normalized().toRotationMatrix();
+          local.translation() = c.a;
+          break;
+        case CollisionShape::Kind::capsule: {
+          const Eigen::Vector3d d = c.b - c.a;
+          geom = std::make_shared<fcl::Capsuled>(c.radius + margin, d.norm());
+          local.translation() = 0.5 * (c.a + c.b);
+          if (d.norm() > 1e-12)
+            local.linear() = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), d.normalized()).toRotationMatrix();
+          break;
+        }
+      }
+      fcl::CollisionObjectd object(geom, link_poses[i] * local);
+      object.computeAABB();
+      QueryData data;
+      impl_->manager->collide(&object, &data, collide_callback);
+      if (data.hit != nullptr) return data.hit->name;
+    }
   return std::nullopt;
 }
 

@@ -371,7 +371,8 @@ double SeededRandom::uniform(double lo, double hi) {
   return lo + (hi - lo) * u;
 }
 
-Eigen::Vector3d panda_mount(const TaskSpec& spec) { return {-spec.table_half[0] - 0.11, 0.0, 0.0}; }
+// robosuite places the Panda 0.16 m behind the table's near edge (base_xpos_offset["table"]), as LIBERO does.
+Eigen::Vector3d panda_mount(const TaskSpec& spec) { return {-spec.table_half[0] - 0.16, 0.0, 0.0}; }
 
 Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const SceneOptions& options) {
   SeededRandom rng(seed);

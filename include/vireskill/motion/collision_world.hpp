@@ -35,6 +35,7 @@
 #include "vireskill/core/observation.hpp"
 #include "vireskill/export.hpp"
 #include "vireskill/motion/gripper_model.hpp"
+#include "vireskill/motion/robot_model.hpp"
 
 namespace vireskill {
 
@@ -149,6 +150,13 @@ class CollisionWorld {
   [[nodiscard]] VIRESKILL_EXPORT bool is_segment_free(const Pose& from, const Pose& to, double opening_from,
                                                       double opening_to,
                                                       SegmentCheck check = SegmentCheck::plan) const;
+  /// The first entity that any of a robot's link shapes touches, each shape at
+  /// `link_poses[i]` (world frame; RobotModel::link_frames composed with the
+  /// mount), inflated like the gripper; nullopt when free. The held object and
+  /// allowed contacts are as for the gripper's queries (ArmPlanner).
+  [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> first_collision_of_links(
+      const std::vector<std::vector<CollisionShape>>& link_shapes, const std::vector<Eigen::Isometry3d>& link_poses,
+      SegmentCheck check = SegmentCheck::plan) const;
   /// How many poses first_collision_on_segment checks for this motion (>= 2).
   [[nodiscard]] VIRESKILL_EXPORT std::size_t segment_samples(const Pose& from, const Pose& to,
                                                              SegmentCheck check = SegmentCheck::plan) const;

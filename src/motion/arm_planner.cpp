@@ -1,0 +1,200 @@
+// ArmPlanner: joint-space RRTConnect (OMPL) over a RobotModel with link,
+// gripper, held-object and self-collision checks; Cartesian segments through IK.
+#include "vireskill/motion/arm_planner.hpp"
+
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/ScopedState.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "motion/ompl_support.hpp"
+#include "motion/pose_math.hpp"
+
+namespace vireskill {
+namespace {
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+constexpr double kPi = 3.14159265358979323846;
+
+// The model's TCP frame points out of the hand (approach +z); the waypoint
+// convention's points up the hand (approach -z): a half turn about x apart.
+const Eigen::Isometry3d kFlip(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX()));
+
+Eigen::VectorXd from_state(const ob::State* s, int n) {
+  const auto* v = s->as<ob::RealVectorStateSpace::StateType>();
+  Eigen::VectorXd q(n);
+  for (int i = 0; i < n; ++i) q[i] = v->values[i];
+  return q;
+}
+
+}  // namespace
+
+Result<ArmPlanner> ArmPlanner::create(const RobotModel& robot, const CollisionWorld& world, ArmPlannerOptions o) {
+  if (!(o.timeout_seconds > 0) || !(o.joint_resolution > 0) || !(o.cartesian_step > 0) || !(o.max_joint_jump > 0) ||
+      !(o.gripper_opening >= 0 && o.gripper_opening <= 1) || !o.mount.matrix().allFinite())
+    return make_error(ErrorCode::invalid_argument,
+                      "ArmPlannerOptions: timeout, resolutions and steps must be > 0, the opening in [0, 1], the mount finite");
+  return ArmPlanner(robot, world, o);
+}
+
+Pose ArmPlanner::tool_pose(const Eigen::VectorXd& q) const {
+  const Eigen::Isometry3d t = options_.mount * motion_detail::to_isometry(robot_->forward(q)) * kFlip;
+  return motion_detail::from_isometry(t);
+}
+
+Result<Eigen::VectorXd> ArmPlanner::configuration_for(const Pose& tool, const Eigen::VectorXd& seed) const {
+  const Eigen::Isometry3d tcp = options_.mount.inverse() * motion_detail::to_isometry(tool) * kFlip;
+  IkOptions o;
+  o.seed = options_.seed;
+  return robot_->inverse(motion_detail::from_isometry(tcp), seed, o);
+}
+
+std::optional<std::string> ArmPlanner::collision(const Eigen::VectorXd& q) const {
+  if (auto c = robot_->check(q); !c) return c.error().message;
+  if (auto self = robot_->self_collision(q)) return self->first + " touches " + self->second;
+  std::vector<Eigen::Isometry3d> frames = robot_->link_frames(q);
+  const Eigen::Isometry3d tcp = frames.back();
+  frames.pop_back();
+  std::vector<std::vector<CollisionShape>> shapes{robot_->base_shapes()};
+  std::vector<Eigen::Isometry3d> poses{options_.mount};
+  for (std::size_t i = 0; i < robot_->joints().size(); ++i) {
+    shapes.push_back(robot_->joints()[i].shapes);
+    poses.push_back(options_.mount * frames[i]);
+  }
+  if (auto hit = world_->first_collision_of_links(shapes, poses)) {
+    // Which link: the first whose shapes touch it.
+    for (std::size_t i = 0; i < shapes.size(); ++i)
+      if (world_->first_collision_of_links({shapes[i]}, {poses[i]}))
+        return (i == 0 ? std::string("base") : robot_->joints()[i - 1].child_link) + " touches '" + *hit + "'";
+    return "the arm touches '" + *hit + "'";
+  }
+  const Pose tool = motion_detail::from_isometry(options_.mount * tcp * kFlip);
+  if (auto hit = world_->first_collision(tool, options_.gripper_opening)) return "the gripper touches '" + *hit + "'";
+  return std::nullopt;
+}
+
+bool ArmPlanner::motion_free(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
+  const double span = (b - a).cwiseAbs().maxCoeff();
+  const int n = std::max(1, static_cast<int>(std::ceil(span / options_.joint_resolution)));
+  for (int k = 0; k <= n; ++k)
+    if (collision(a + (b - a) * (static_cast<double>(k) / n))) return false;
+  return true;
+}
+
+Result<ArmPath> ArmPlanner::plan(const Eigen::VectorXd& start, const Eigen::VectorXd& goal, const CallControl& control) const {
+  if (auto c = collision(start)) return make_error(ErrorCode::invalid_argument, "the arm's start: " + *c);
+  if (auto c = collision(goal)) return make_error(ErrorCode::invalid_argument, "the arm's goal: " + *c);
+  ArmPath out;
+  if (motion_free(start, goal)) {  // the straight joint motion is free: nothing to plan
+    out.joints = {start, goal};
+  } else {
+    motion_detail::route_ompl_output_once();
+    const int n = robot_->dof();
+    auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(n));
+    ob::RealVectorBounds bounds(static_cast<unsigned>(n));
+    for (int i = 0; i < n; ++i) {
+      const auto& j = robot_->joints()[static_cast<std::size_t>(i)];
+      bounds.setLow(static_cast<unsigned>(i), std::isfinite(j.lower) ? j.lower : -kPi);
+      bounds.setHigh(static_cast<unsigned>(i), std::isfinite(j.upper) ? j.upper : kPi);
+    }
+    space->setBounds(bounds);
+    const auto seed = motion_detail::mix_seed(options_.seed, 11);
+    space->setStateSamplerAllocator([seed](const ob::StateSpace* s) {
+      return std::make_shared<motion_detail::SeededSampler<ob::RealVectorStateSampler>>(s, seed);
+    });
+    auto si = std::make_shared<ob::SpaceInformation>(space);
+    si->setStateValidityChecker([this, n](const ob::State* s) { return !collision(from_state(s, n)); });
+    si->setStateValidityCheckingResolution(options_.joint_resolution / std::max(1e-9, space->getMaximumExtent()));
+    si->setup();
+    ob::ScopedState<> a(space), b(space);
+    for (int i = 0; i < n; ++i) a[static_cast<unsigned>(i)] = start[i], b[static_cast<unsigned>(i)] = goal[i];
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+    pdef->setStartAndGoalStates(a, b);
+    auto planner = std::make_shared<motion_detail::SeededPlanner<og::RRTConnect>>(si, motion_detail::mix_seed(options_.seed, 12));
+    planner->setProblemDefinition(pdef);
+    if (!planner->isSetup()) planner->setup();  // setNearestNeighbors() may have set it up already
+    const auto t0 = std::chrono::steady_clock::now();
+    const ob::PlannerTerminationCondition ptc([&] {
+      return control.should_stop() ||
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > options_.timeout_seconds;
+    });
+    const ob::PlannerStatus status = planner->solve(ptc);
+    if (control.stop_requested()) return make_error(ErrorCode::cancelled, "arm motion planning cancelled");
+    if (status != ob::PlannerStatus::EXACT_SOLUTION)
+      return make_error(ErrorCode::no_path, "no collision-free arm motion found within " +
+                                                std::to_string(options_.timeout_seconds) + " s (robot '" +
+                                                robot_->name() + "')");
+    og::PathGeometric path(*pdef->getSolutionPath()->as<og::PathGeometric>());
+    if (options_.simplify) {
+      motion_detail::SeededSimplifier simplifier(si, motion_detail::mix_seed(options_.seed, 13));
+      const ob::PlannerTerminationCondition simplify_ptc([&control] { return control.should_stop(); });
+      simplifier.simplify(path, simplify_ptc);
+    }
+    for (std::size_t k = 0; k < path.getStateCount(); ++k) out.joints.push_back(from_state(path.getState(k), n));
+    // Independent re-check of the final polyline (the simplifier's edits included).
+    for (std::size_t k = 0; k + 1 < out.joints.size(); ++k)
+      if (!motion_free(out.joints[k], out.joints[k + 1]))
+        return make_error(ErrorCode::internal, "a planned arm motion collides between its waypoints " +
+                                                   std::to_string(k) + " and " + std::to_string(k + 1));
+  }
+  for (const auto& q : out.joints) out.tool.push_back(tool_pose(q));
+  return out;
+}
+
+Result<ArmPath> ArmPlanner::plan_to_pose(const Eigen::VectorXd& start, const Pose& tool, const CallControl& control) const {
+  // Several IK solutions (the seed's, then restarts' with other seeds): the
+  // free one nearest the start in joint space is planned to.
+  std::optional<Eigen::VectorXd> best;
+  std::string blocked;
+  for (std::uint64_t k = 0; k < 6; ++k) {
+    const Eigen::Isometry3d tcp = options_.mount.inverse() * motion_detail::to_isometry(tool) * kFlip;
+    IkOptions o;
+    o.seed = options_.seed + k;
+    auto q = robot_->inverse(motion_detail::from_isometry(tcp), k == 0 ? start : robot_->home(), o);
+    if (!q) {
+      if (k == 0) blocked = q.error().message;
+      continue;
+    }
+    if (auto c = collision(*q)) {
+      blocked = "every solution found collides (" + *c + ")";
+      continue;
+    }
+    if (!best || (*q - start).norm() < (*best - start).norm()) best = *q;
+  }
+  if (!best) return make_error(ErrorCode::no_path, "the arm cannot take the tool pose: " + blocked);
+  return plan(start, *best, control);
+}
+
+Result<ArmPath> ArmPlanner::cartesian(const Eigen::VectorXd& start, const Pose& tool) const {
+  if (auto c = collision(start)) return make_error(ErrorCode::invalid_argument, "the arm's start: " + *c);
+  const Pose from = tool_pose(start);
+  const double length = (tool.position - from.position).norm();
+  const int n = std::max(1, static_cast<int>(std::ceil(length / options_.cartesian_step)));
+  ArmPath out;
+  out.joints.push_back(start);
+  out.tool.push_back(from);
+  Eigen::VectorXd q = start;
+  for (int k = 1; k <= n; ++k) {
+    const Pose p = motion_detail::interpolate(from, tool, static_cast<double>(k) / n);
+    auto next = configuration_for(p, q);
+    if (!next) return make_error(next.error().code, "the Cartesian segment's sample " + std::to_string(k) + " of " +
+                                                        std::to_string(n) + ": " + next.error().message);
+    if ((*next - q).cwiseAbs().maxCoeff() > options_.max_joint_jump)
+      return make_error(ErrorCode::no_path, "the Cartesian segment's sample " + std::to_string(k) +
+                                                " needs the arm to jump (a joint moves more than " +
+                                                std::to_string(options_.max_joint_jump) + " rad)");
+    if (auto c = collision(*next))
+      return make_error(ErrorCode::no_path, "the Cartesian segment's sample " + std::to_string(k) + ": " + *c);
+    q = *next;
+    out.joints.push_back(q);
+    out.tool.push_back(tool_pose(q));
+  }
+  return out;
+}
+
+}  // namespace vireskill
