@@ -142,7 +142,7 @@ std::vector<Task> tasks_of(const std::vector<sim::TaskDefinition>& defs) {
 // ---- the components of a run -------------------------------------------------
 
 struct WorldOptions {
-  int image = 128;
+  int image = 0;  ///< --image; 0 = the default: 256 (the paper's) with LIBERO's tasks, else 128
   double frame_rate = 2.0;
   std::string tasks_directory;
   std::string libero_directory;
@@ -818,7 +818,9 @@ int main(int argc, char** argv) {
     s->add_option("--jobs,-j", c.run.jobs, "parallel workers (one MuJoCo world each)")->check(number_in(1, 64));
     s->add_option("--seed", c.run.seed, "base seed of every environment and planner seed")
         ->check(number_in<std::uint64_t>(0, UINT64_MAX));
-    s->add_option("--image", c.world.image, "camera resolution (square)")->check(number_in(32, 1024));
+    s->add_option("--image", c.world.image,
+                  "camera resolution (square; default 256 with --libero, LIBERO's agentview as the paper uses it, else 128)")
+        ->check(number_in(32, 1024));
     s->add_option("--robot", c.world.robot,
                   "what carries the gripper: floating (a free gripper, default) or panda (the Franka Panda arm)")
         ->check(CLI::IsMember({"floating", "panda"}));
@@ -917,6 +919,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
 
+  if (c.world.image == 0) c.world.image = c.tasks.libero.empty() ? 128 : 256;
   if (*tk_import) return cmd_tasks_import(c);
   if (*tasks) return cmd_tasks(c, static_cast<bool>(*tk_list));
   if (*skills) {

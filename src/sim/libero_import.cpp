@@ -210,6 +210,10 @@ struct Converter {
     doc["table"] = {{"half_extents", {problem_class->table_half[0], problem_class->table_half[1]}},
                     {"zone_z", problem_class->zone_z},
                     {"rgba", {problem_class->surface_rgba[0], problem_class->surface_rgba[1], problem_class->surface_rgba[2]}}};
+    // LIBERO's agentview (the paper's camera) becomes the front camera.
+    if (const auto& a = problem_class->agentview)
+      doc["camera"] = {{"position", {(*a)[0], (*a)[1], (*a)[2]}}, {"quaternion", {(*a)[3], (*a)[4], (*a)[5], (*a)[6]}},
+                       {"fovy_degrees", 45.0}};
 
     // Goal and init first: they decide which regions must exist.
     json goal = goal_json(problem.goal);

@@ -102,6 +102,13 @@ LiberoProblemClass read_problem(const std::string& name, const json& j, const st
   if (const json* c = optional_field(j, "surface_rgba")) p.surface_rgba = colour_of(*c, member_path(path, "surface_rgba"));
   if (const json* b = optional_field(j, "shrink_ranges")) p.shrink_ranges = json_detail::boolean(*b, member_path(path, "shrink_ranges"));
   if (const json* z = optional_field(j, "zone_z")) p.zone_z = json_detail::num_in(*z, member_path(path, "zone_z"), -1.0, 1.0, "metres");
+  if (const json* a = optional_field(j, "agentview")) {
+    const std::string ap = member_path(path, "agentview");
+    if (!a->is_array() || a->size() != 7) fail(ap, "must be [x, y, z, qw, qx, qy, qz]");
+    std::array<double, 7> v{};
+    for (std::size_t i = 0; i < 7; ++i) v[i] = json_detail::num_in((*a)[i], element_path(ap, i), -5.0, 5.0);
+    p.agentview = v;
+  }
   if (const json* o = optional_field(j, "region_offset")) {
     const std::string op = member_path(path, "region_offset");
     if (!o->is_array() || o->size() != 2) fail(op, "must be [x, y] in metres");

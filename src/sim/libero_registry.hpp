@@ -64,6 +64,10 @@ struct LiberoProblemClass {
   /// LIBERO's TableRegionSampler: a movable object's range shrinks by its
   /// horizontal radius on each side (swapped when that leaves nothing).
   bool shrink_ranges = false;
+  /// LIBERO's agentview camera for the class: position relative to the
+  /// table top's centre (m) and MuJoCo quaternion (w, x, y, z); none for
+  /// classes without a table (the world's own front camera then).
+  std::optional<std::array<double, 7>> agentview;
 };
 
 class LiberoRegistry {

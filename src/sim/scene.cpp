@@ -499,7 +499,11 @@ Result<SceneLayout> build_scene(const TaskSpec& spec, std::uint64_t seed, const 
     << "\" pos=\"0 0 -0.025\" rgba=\"" << vec({spec.table_rgba[0], spec.table_rgba[1], spec.table_rgba[2]})
     << " 1\" friction=\"0.8 0.005 0.0001\"/>\n"
     // Cameras: `front` looks back at the table from +x; `overhead` looks down.
-    << "<camera name=\"front\" pos=\"0.85 0 0.62\" xyaxes=\"0 1 0 -0.55 0 0.835\" fovy=\"50\"/>\n"
+    << (spec.camera ? "<camera name=\"front\" pos=\"" + vec3_text(spec.camera->position) + "\" quat=\"" +
+                          vec({spec.camera->orientation.w(), spec.camera->orientation.x(), spec.camera->orientation.y(),
+                               spec.camera->orientation.z()}) +
+                          "\" fovy=\"" + num(spec.camera->fovy_degrees) + "\"/>\n"
+                    : std::string("<camera name=\"front\" pos=\"0.85 0 0.62\" xyaxes=\"0 1 0 -0.55 0 0.835\" fovy=\"50\"/>\n"))
     << "<camera name=\"overhead\" pos=\"0.3 0 1.15\" xyaxes=\"0 1 0 -0.96 0 0.28\" fovy=\"55\"/>\n"
     ;
   const double travel = finger_travel(options.robot);

@@ -130,8 +130,8 @@ std::optional<std::pair<double, double>> joint_range(const std::vector<ItemSpec>
 /// Task-level fields: id, language, suite, group, libero_source.
 void parse_header(const json& doc, TaskSpec& spec) {
   json_detail::only_keys(doc, "$",
-                         {"id", "language", "suite", "group", "libero_source", "semantics", "table", "fixtures",
-                          "objects", "regions", "init", "init_joints", "goal"});
+                         {"id", "language", "suite", "group", "libero_source", "semantics", "table", "camera",
+                          "fixtures", "objects", "regions", "init", "init_joints", "goal"});
   spec.task.id = json_detail::str_field(doc, "id", "$");
   if (spec.task.id.empty()) fail("$.id", "must not be empty");
   spec.task.description = json_detail::str_field(doc, "language", "$");
@@ -145,6 +145,23 @@ void parse_header(const json& doc, TaskSpec& spec) {
   const std::string semantics = json_detail::str_or(doc, "semantics", "$", "vireskill");
   if (semantics != "vireskill" && semantics != "libero") fail("$.semantics", "must be \"vireskill\" or \"libero\"");
   spec.libero_semantics = semantics == "libero";
+  if (const json* c = optional_field(doc, "camera")) {
+    json_detail::object(*c, "$.camera");
+    json_detail::only_keys(*c, "$.camera", {"position", "quaternion", "fovy_degrees"});
+    TaskSpec::CameraPose cam;
+    const json& p = json_detail::field(*c, "position", "$.camera");
+    if (!p.is_array() || p.size() != 3) fail("$.camera.position", "must be [x, y, z] in metres");
+    for (std::size_t i = 0; i < 3; ++i) cam.position[static_cast<Eigen::Index>(i)] = num_in(p[i], element_path("$.camera.position", i), -5.0, 5.0, "metres");
+    const json& q = json_detail::field(*c, "quaternion", "$.camera");
+    if (!q.is_array() || q.size() != 4) fail("$.camera.quaternion", "must be [w, x, y, z]");
+    double v[4];
+    for (std::size_t i = 0; i < 4; ++i) v[i] = num_in(q[i], element_path("$.camera.quaternion", i), -1.0, 1.0);
+    cam.orientation = Eigen::Quaterniond(v[0], v[1], v[2], v[3]);
+    if (cam.orientation.norm() < 0.5) fail("$.camera.quaternion", "is not a rotation (its norm is near 0)");
+    cam.orientation.normalize();
+    if (const json* f = optional_field(*c, "fovy_degrees")) cam.fovy_degrees = num_in(*f, "$.camera.fovy_degrees", 5.0, 150.0, "degrees");
+    spec.camera = cam;
+  }
   if (const json* t = optional_field(doc, "table")) {
     json_detail::object(*t, "$.table");
     json_detail::only_keys(*t, "$.table", {"half_extents", "zone_z", "rgba"});

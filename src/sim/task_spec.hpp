@@ -1,6 +1,7 @@
 #pragma once
 // Private: the parsed form of a task document (docs/sim.md, "Task format").
 
+#include <Eigen/Geometry>
 #include <array>
 #include <memory>
 #include <optional>
@@ -80,6 +81,14 @@ struct TaskSpec {
   std::array<double, 2> table_half{0.45, 0.6};   ///< the work surface's half extents (m)
   std::array<double, 3> table_rgba{0.78, 0.7, 0.58};
   double zone_z = -0.005;  ///< LIBERO: where its surface goal zones sit relative to the table top
+  /// The front camera's pose when the task sets it ("camera": LIBERO's
+  /// agentview for its tasks); otherwise the world's own front camera.
+  struct CameraPose {
+    Eigen::Vector3d position = Eigen::Vector3d::Zero();
+    Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  ///< MuJoCo's: the camera looks along its -z
+    double fovy_degrees = 45.0;
+  };
+  std::optional<CameraPose> camera;
 };
 
 Result<TaskSpec> parse_task_spec(std::string_view json_text);

@@ -344,3 +344,33 @@ TEST_CASE("libero: an asset XML the reader does not model fails with its file an
   if (saved.empty()) unsetenv("VIRESKILL_LIBERO_ASSETS");
   else setenv("VIRESKILL_LIBERO_ASSETS", saved.c_str(), 1);
 }
+
+TEST_CASE("libero: tasks see through LIBERO's agentview camera, the built-in suite through the front one",
+          "[libero][camera]") {
+  const auto& kitchen = task("libero_goal/turn_on_the_stove");
+  REQUIRE(kitchen.source_json.find("\"camera\"") != std::string::npos);
+  MujocoEnvironmentOptions o;
+  o.rendering = true;
+  o.frame_rate_hz = 0.0;
+  o.image_width = o.image_height = 64;
+  auto env = MujocoEnvironment::create(o);
+  REQUIRE(env.ok());
+  REQUIRE((*env)->reset(kitchen, 0).ok());
+  auto cam = (*env)->camera("front");
+  REQUIRE(cam.ok());
+  // LIBERO's kitchen agentview: 0.6586 m in front of the table's centre, 0.7104 m above its top,
+  // looking back and down at the table (robosuite's quaternion 0.638 0.305 0.305 0.638).
+  CHECK((cam->position - Eigen::Vector3d(0.6586, 0.0, 0.7104)).norm() < 1e-3);
+  const Eigen::Vector3d forward = -cam->rotation.col(2);
+  CHECK(forward.x() < -0.5);
+  CHECK(forward.z() < -0.5);
+  CHECK(cam->fovy_degrees == Approx(45.0));
+  // A malformed camera in a task file is a named error.
+  std::string text = kitchen.source_json;
+  const auto at = text.find("\"quaternion\"");
+  REQUIRE(at != std::string::npos);
+  text.insert(at, "\"roll\": 1, ");
+  auto bad = parse_task(text);
+  REQUIRE_FALSE(bad.ok());
+  CHECK_THAT(bad.error().message, Catch::Contains("$.camera.roll"));
+}
