@@ -34,6 +34,32 @@ Eigen::VectorXd from_state(const ob::State* s, int n) {
 
 }  // namespace
 
+Pose model_tcp_for_tool(const Pose& tool, const Eigen::Isometry3d& mount) {
+  return motion_detail::from_isometry(mount.inverse() * motion_detail::to_isometry(tool) * kFlip);
+}
+
+Pose tool_for_model_tcp(const Pose& tcp, const Eigen::Isometry3d& mount) {
+  return motion_detail::from_isometry(mount * motion_detail::to_isometry(tcp) * kFlip);
+}
+
+std::optional<std::string> link_collision(const RobotModel& robot, const CollisionWorld& world,
+                                          const Eigen::Isometry3d& mount, const Eigen::VectorXd& q) {
+  std::vector<Eigen::Isometry3d> frames = robot.link_frames(q);
+  frames.pop_back();  // the TCP: the gripper's own query covers it
+  std::vector<std::vector<CollisionShape>> shapes{robot.base_shapes()};
+  std::vector<Eigen::Isometry3d> poses{mount};
+  for (std::size_t i = 0; i < robot.joints().size(); ++i) {
+    shapes.push_back(robot.joints()[i].shapes);
+    poses.push_back(mount * frames[i]);
+  }
+  const auto hit = world.first_collision_of_links(shapes, poses);
+  if (!hit) return std::nullopt;
+  for (std::size_t i = 0; i < shapes.size(); ++i)  // which link: the first whose shapes touch it
+    if (world.first_collision_of_links({shapes[i]}, {poses[i]}))
+      return (i == 0 ? std::string("base") : robot.joints()[i - 1].child_link) + " touches '" + *hit + "'";
+  return "the arm touches '" + *hit + "'";
+}
+
 Result<ArmPlanner> ArmPlanner::create(const RobotModel& robot, const CollisionWorld& world, ArmPlannerOptions o) {
   if (!(o.timeout_seconds > 0) || !(o.joint_resolution > 0) || !(o.cartesian_step > 0) || !(o.max_joint_jump > 0) ||
       !(o.gripper_opening >= 0 && o.gripper_opening <= 1) || !o.mount.matrix().allFinite())
@@ -43,38 +69,20 @@ Result<ArmPlanner> ArmPlanner::create(const RobotModel& robot, const CollisionWo
 }
 
 Pose ArmPlanner::tool_pose(const Eigen::VectorXd& q) const {
-  const Eigen::Isometry3d t = options_.mount * motion_detail::to_isometry(robot_->forward(q)) * kFlip;
-  return motion_detail::from_isometry(t);
+  return tool_for_model_tcp(robot_->forward(q), options_.mount);
 }
 
 Result<Eigen::VectorXd> ArmPlanner::configuration_for(const Pose& tool, const Eigen::VectorXd& seed) const {
-  const Eigen::Isometry3d tcp = options_.mount.inverse() * motion_detail::to_isometry(tool) * kFlip;
   IkOptions o;
   o.seed = options_.seed;
-  return robot_->inverse(motion_detail::from_isometry(tcp), seed, o);
+  return robot_->inverse(model_tcp_for_tool(tool, options_.mount), seed, o);
 }
 
 std::optional<std::string> ArmPlanner::collision(const Eigen::VectorXd& q) const {
   if (auto c = robot_->check(q); !c) return c.error().message;
   if (auto self = robot_->self_collision(q)) return self->first + " touches " + self->second;
-  std::vector<Eigen::Isometry3d> frames = robot_->link_frames(q);
-  const Eigen::Isometry3d tcp = frames.back();
-  frames.pop_back();
-  std::vector<std::vector<CollisionShape>> shapes{robot_->base_shapes()};
-  std::vector<Eigen::Isometry3d> poses{options_.mount};
-  for (std::size_t i = 0; i < robot_->joints().size(); ++i) {
-    shapes.push_back(robot_->joints()[i].shapes);
-    poses.push_back(options_.mount * frames[i]);
-  }
-  if (auto hit = world_->first_collision_of_links(shapes, poses)) {
-    // Which link: the first whose shapes touch it.
-    for (std::size_t i = 0; i < shapes.size(); ++i)
-      if (world_->first_collision_of_links({shapes[i]}, {poses[i]}))
-        return (i == 0 ? std::string("base") : robot_->joints()[i - 1].child_link) + " touches '" + *hit + "'";
-    return "the arm touches '" + *hit + "'";
-  }
-  const Pose tool = motion_detail::from_isometry(options_.mount * tcp * kFlip);
-  if (auto hit = world_->first_collision(tool, options_.gripper_opening)) return "the gripper touches '" + *hit + "'";
+  if (auto link = link_collision(*robot_, *world_, options_.mount, q)) return link;
+  if (auto hit = world_->first_collision(tool_pose(q), options_.gripper_opening)) return "the gripper touches '" + *hit + "'";
   return std::nullopt;
 }
 
@@ -152,10 +160,9 @@ Result<ArmPath> ArmPlanner::plan_to_pose(const Eigen::VectorXd& start, const Pos
   std::optional<Eigen::VectorXd> best;
   std::string blocked;
   for (std::uint64_t k = 0; k < 6; ++k) {
-    const Eigen::Isometry3d tcp = options_.mount.inverse() * motion_detail::to_isometry(tool) * kFlip;
     IkOptions o;
     o.seed = options_.seed + k;
-    auto q = robot_->inverse(motion_detail::from_isometry(tcp), k == 0 ? start : robot_->home(), o);
+    auto q = robot_->inverse(model_tcp_for_tool(tool, options_.mount), k == 0 ? start : robot_->home(), o);
     if (!q) {
       if (k == 0) blocked = q.error().message;
       continue;

@@ -1,5 +1,7 @@
 #include "vireskill/motion/safety_envelope.hpp"
 
+#include "vireskill/motion/arm_planner.hpp"
+
 #include <cmath>
 #include <sstream>
 
@@ -39,6 +41,14 @@ Result<SafetyEnvelope> SafetyEnvelope::create(SafetyEnvelopeConfig config, const
     return make_error(ErrorCode::invalid_argument, "safety envelope step bounds must be finite and > 0");
   if (!finite_non_negative(config.limit_tolerance))
     return make_error(ErrorCode::invalid_argument, "safety envelope limit_tolerance must be finite and >= 0");
+  if (config.arm) {
+    if (!config.arm->robot) return make_error(ErrorCode::invalid_argument, "safety envelope arm: robot is null");
+    if (!config.arm->mount.matrix().allFinite())
+      return make_error(ErrorCode::invalid_argument, "safety envelope arm: the mount is not finite");
+    if (config.arm->start.size() > 0)
+      if (auto c = config.arm->robot->check(config.arm->start); !c)
+        return make_error(ErrorCode::invalid_argument, "safety envelope arm: the start: " + c.error().message);
+  }
   return SafetyEnvelope(std::move(config), world);
 }
 
@@ -52,6 +62,8 @@ std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajector
   allowed.min.array() += c.workspace_margin;
   allowed.max.array() -= c.workspace_margin;
 
+  Eigen::VectorXd arm_q;  // the IK of the previous waypoint (the arm's rules' seed)
+  if (c.arm) arm_q = c.arm->start.size() > 0 ? c.arm->start : c.arm->robot->home();
   const auto violation = [](std::size_t i, const char* rule, std::string detail) {
     return EnvelopeViolation{i, rule, std::move(detail)};
   };
@@ -113,6 +125,26 @@ std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajector
         return violation(k, "linear_speed", fmt(speed) + " m/s > " + fmt(c.limits.max_linear_speed) + " m/s");
       if (spin > c.limits.max_angular_speed * slack)
         return violation(k, "angular_speed", fmt(spin) + " rad/s > " + fmt(c.limits.max_angular_speed) + " rad/s");
+    }
+    if (c.arm) {
+      // The arm's rules: reach within the limits, no self or scene contact, joint speeds.
+      const RobotModel& robot = *c.arm->robot;
+      IkOptions o;
+      o.restarts = 2;
+      auto q = robot.inverse(model_tcp_for_tool(p.pose, c.arm->mount), arm_q, o);
+      if (!q) return violation(k, "reach", q.error().message);
+      if (auto self = robot.self_collision(*q)) return violation(k, "self_collision", self->first + " touches " + self->second);
+      if (world_ != nullptr)
+        if (auto hit = link_collision(robot, *world_, c.arm->mount, *q)) return violation(k, "arm_collision", *hit);
+      if (k > 0 && current.dt > 0)
+        for (int j = 0; j < robot.dof(); ++j) {
+          const double speed = std::abs((*q)[j] - arm_q[j]) / current.dt;
+          const double limit = robot.joints()[static_cast<std::size_t>(j)].max_velocity;
+          if (speed > limit * slack)
+            return violation(k, "joint_speed", robot.joints()[static_cast<std::size_t>(j)].name + " moves " + fmt(speed) +
+                                                   " rad/s > " + fmt(limit) + " rad/s");
+        }
+      arm_q = *q;
     }
     if (world_ != nullptr) {
       if (k == 0 && w.size() == 1) {

@@ -379,7 +379,9 @@ TEST_CASE("the Panda: starts at LIBERO's home pose, picks and lifts, is seen, re
   auto made = MujocoEnvironment::create(o);
   REQUIRE(made.ok());
   auto& env = **made;
-  REQUIRE(env.reset(testing::from_json(blocks_task()), 0).ok());
+  // (The blocks task's cabinet stands at the back, where the arm's base is: a
+  // pick-and-place task with its objects in front.)
+  REQUIRE(env.reset(testing::builtin("object/red_block_in_basket"), 1).ok());
   // Home: the hand points down a few centimetres above the table, in front of the base.
   const auto start = env.end_effector();
   CHECK(start.pose.position.z() > 0.03);

@@ -44,6 +44,17 @@ struct ArmPath {
   std::vector<Pose> tool;
 };
 
+/// The model's TCP pose (base frame) for a world tool pose in the waypoint
+/// convention, and back: the model's TCP frame points out of the hand, the
+/// waypoint convention's up it (a half turn about x), and `mount` places the base.
+[[nodiscard]] VIRESKILL_EXPORT Pose model_tcp_for_tool(const Pose& tool, const Eigen::Isometry3d& mount);
+[[nodiscard]] VIRESKILL_EXPORT Pose tool_for_model_tcp(const Pose& tcp, const Eigen::Isometry3d& mount);
+/// Which of the robot's links (base included) touches an entity of `world`
+/// at q ("link3 touches 'shelf'"); nullopt when none does.
+[[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> link_collision(const RobotModel& robot, const CollisionWorld& world,
+                                                                       const Eigen::Isometry3d& mount,
+                                                                       const Eigen::VectorXd& q);
+
 class VIRESKILL_EXPORT ArmPlanner {
  public:
   /// invalid_argument for bad options.

@@ -17,6 +17,12 @@
 //   collision       the motion k-1 -> k touches a scene entity that is not
 //                   allowed (CollisionWorld, SegmentCheck::verify; only if a
 //                   world is given; blamed on k-1 if k-1 itself touches)
+//   reach, self_collision, arm_collision, joint_speed   with an arm
+//                   (SafetyEnvelopeConfig::arm): the IK of waypoint k, seeded
+//                   from waypoint k-1's (the first from the arm's start), must
+//                   exist within the joint limits; its links must not touch
+//                   each other, nor (with a world) the scene; each joint's
+//                   speed on the segment k-1 -> k stays within its limit
 //   linear_acceleration, angular_acceleration  at waypoint k-1, once the
 //                   segment into k is known (and at the last waypoint at the end)
 // Speeds of segment i are (pose[i+1] - pose[i]) / dt; the acceleration at
@@ -33,9 +39,17 @@
 #include "vireskill/core/trajectory.hpp"
 #include "vireskill/export.hpp"
 #include "vireskill/motion/collision_world.hpp"
+#include "vireskill/motion/robot_model.hpp"
 #include "vireskill/motion/motion_limits.hpp"
 
 namespace vireskill {
+
+/// The arm that follows the trajectory, for the envelope's joint rules.
+struct EnvelopeArm {
+  const RobotModel* robot = nullptr;  ///< borrowed: must outlive the envelope
+  Eigen::Isometry3d mount = Eigen::Isometry3d::Identity();  ///< the base in the world
+  Eigen::VectorXd start;  ///< the configuration the trajectory starts from; empty = the model's home
+};
 
 struct SafetyEnvelopeConfig {
   Aabb workspace;                      ///< required
@@ -46,6 +60,7 @@ struct SafetyEnvelopeConfig {
   double max_step_distance = 0.05;     ///< m between consecutive waypoints
   double max_step_rotation = 0.3;      ///< rad between consecutive waypoints
   double limit_tolerance = 1e-6;       ///< relative slack on speed/acceleration limits (rounding)
+  std::optional<EnvelopeArm> arm;      ///< nullopt: the gripper alone (no joint rules)
 };
 
 /// Why a trajectory was rejected, for programs (validate() gives the same as text).

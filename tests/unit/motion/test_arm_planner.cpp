@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "vireskill/motion/arm_planner.hpp"
+#include "vireskill/motion/safety_envelope.hpp"
 
 using namespace vireskill;
 
@@ -111,4 +112,65 @@ TEST_CASE("arm planner: tool poses, Cartesian segments and refusals", "[motion][
   ArmPlannerOptions broken;
   broken.timeout_seconds = 0;
   CHECK(ArmPlanner::create(panda, world, broken).error().code == ErrorCode::invalid_argument);
+}
+
+TEST_CASE("safety envelope with an arm: reach, self-collision, the arm against the scene, joint speeds",
+          "[motion][arm][envelope]") {
+  const RobotModel panda = RobotModel::panda();
+  const CollisionWorld world = world_with_wall();
+  auto planner = ArmPlanner::create(panda, world, {});
+  REQUIRE(planner.ok());
+  SafetyEnvelopeConfig c;
+  c.workspace = Aabb{{-1.5, -1.5, -0.5}, {1.5, 1.5, 1.5}};
+  c.limits.max_linear_speed = 10;
+  c.limits.max_angular_speed = 10;
+  c.limits.max_linear_acceleration = 1000;
+  c.limits.max_angular_acceleration = 1000;
+  c.max_step_distance = 2.0;
+  c.max_step_rotation = 3.2;
+  c.arm = EnvelopeArm{&panda, Eigen::Isometry3d::Identity(), panda.home()};
+  auto envelope = SafetyEnvelope::create(c, &world);
+  REQUIRE(envelope.ok());
+  auto waypoint = [](const Pose& p, double t) {
+    Waypoint w;
+    w.pose = p;
+    w.time_from_start = t;
+    return w;
+  };
+  // A slow 10 cm lift from home passes.
+  const Pose home = planner->tool_pose(panda.home());
+  Pose up = home;
+  up.position.z() += 0.1;
+  Trajectory lift;
+  lift.waypoints = {waypoint(home, 0.0), waypoint(up, 2.0)};
+  CHECK(envelope->validate(lift).ok());
+  // The same lift in 10 ms: a joint far over its speed limit.
+  lift.waypoints[1].time_from_start = 0.01;
+  auto fast = envelope->first_violation(lift);
+  REQUIRE(fast.has_value());
+  CHECK(fast->rule == "joint_speed");
+  CHECK_THAT(fast->detail, Catch::Contains("rad/s >"));
+  // Out of the arm's reach (inside the workspace box).
+  Pose far = home;
+  far.position = {1.2, 0.0, 0.3};
+  Trajectory reach;
+  reach.waypoints = {waypoint(home, 0.0), waypoint(far, 5.0)};
+  auto r = envelope->first_violation(reach);
+  REQUIRE(r.has_value());
+  CHECK(r->rule == "reach");
+  CHECK(r->waypoint == 1);
+  // The hand over the post with the arm's links in it: the tool is clear, a link is not.
+  Eigen::VectorXd in_post = panda.home();
+  in_post[0] = 0.75;
+  const Pose over = planner->tool_pose(in_post);
+  Trajectory through;
+  through.waypoints = {waypoint(home, 0.0), waypoint(over, 5.0)};
+  auto hit = envelope->first_violation(through);
+  REQUIRE(hit.has_value());
+  CHECK((hit->rule == "arm_collision" || hit->rule == "collision"));
+  CHECK_THAT(hit->detail, Catch::Contains("wall"));
+
+  SafetyEnvelopeConfig broken = c;
+  broken.arm->robot = nullptr;
+  CHECK(SafetyEnvelope::create(broken, &world).error().code == ErrorCode::invalid_argument);
 }
