@@ -18,6 +18,8 @@
 #include "vireskill/core/reflector.hpp"
 #include "vireskill/core/rollout.hpp"
 #include "vireskill/core/skill_store.hpp"
+#include "vireskill/motion/collision_world.hpp"
+#include "vireskill/motion/robot_model.hpp"
 #include "vireskill/vireskill.h"
 
 namespace vireskill::capi {
@@ -132,6 +134,14 @@ struct vsk_rollout {
   [[nodiscard]] const vireskill::Rollout& view() const { return borrowed ? *borrowed : rollout; }
   /// The label pointers vsk_rollout_frame hands out, per frame (built on request).
   mutable std::vector<std::vector<const char*>> label_pointers{};
+};
+
+/// Planners and envelopes share their world.
+struct vsk_collision_world {
+  std::shared_ptr<vireskill::CollisionWorld> world;
+};
+struct vsk_robot_model {
+  vireskill::RobotModel model;
 };
 
 /// Shared: retrievers keep their store and embedder alive.

@@ -7,9 +7,6 @@
 #include "vireskill/motion/safety_envelope.hpp"
 #include "vireskill/motion/time_parametrisation.hpp"
 
-struct vsk_collision_world {
-  std::shared_ptr<vireskill::CollisionWorld> world;
-};
 struct vsk_motion_planner {
   std::shared_ptr<vireskill::CollisionWorld> world;
   std::optional<vireskill::MotionPlanner> planner;

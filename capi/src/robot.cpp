@@ -3,11 +3,8 @@
 #include <cmath>
 
 #include "capi/src/json_forms.hpp"
+#include "vireskill/motion/arm_planner.hpp"
 #include "vireskill/motion/robot_model.hpp"
-
-struct vsk_robot_model {
-  vireskill::RobotModel model;
-};
 
 using namespace vireskill;
 using namespace vireskill::capi;
@@ -34,6 +31,13 @@ Pose pose_from(const double position[3], const double wxyz[4]) {
 }
 
 json limit_value(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+Eigen::Isometry3d motion_detail_isometry(const Pose& p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = p.orientation.normalized().toRotationMatrix();
+  t.translation() = p.position;
+  return t;
+}
 
 }  // namespace
 
@@ -168,6 +172,63 @@ int vsk_robot_model_inverse(const vsk_robot_model* model, const double position[
     auto q = m.inverse(pose_from(position, orientation_wxyz), start, o);
     if (!q) return set_error(q.error());
     for (int i = 0; i < m.dof(); ++i) out_q[i] = (*q)[i];
+    return VSK_OK;
+  });
+}
+
+int vsk_arm_plan(char** out_path_json, const vsk_robot_model* model, const vsk_collision_world* world,
+                 const char* request_json) {
+  return guarded([&]() -> int {
+    VSK_REQUIRE(out_path_json);
+    *out_path_json = nullptr;
+    VSK_REQUIRE(model);
+    VSK_REQUIRE(world);
+    VSK_REQUIRE(request_json);
+    auto doc = jd::parse(request_json);
+    if (!doc) return set_error(doc.error());
+    const RobotModel& m = model->model;
+    ArmPlannerOptions o;
+    Eigen::VectorXd start = m.home();
+    std::optional<Eigen::VectorXd> goal;
+    std::optional<Pose> goal_pose;
+    bool cartesian = false;
+    auto configuration = [&](const json& v, const std::string& p) {
+      const json& a = jd::array(v, p);
+      if (a.size() != static_cast<std::size_t>(m.dof()))
+        jd::fail(p, "expected " + std::to_string(m.dof()) + " joint values, got " + std::to_string(a.size()));
+      Eigen::VectorXd q(m.dof());
+      for (int i = 0; i < m.dof(); ++i) q[i] = jd::num(a[static_cast<std::size_t>(i)], jd::element_path(p, static_cast<std::size_t>(i)));
+      return q;
+    };
+    auto read = jd::read([&]() -> Result<void> {
+      read_members(*doc, "$", "start, goal, goal_pose, cartesian, mount, timeout_seconds, seed, gripper_opening",
+                   [&](const std::string& key, const json& v, const std::string& p) {
+                     if (key == "start") start = configuration(v, p);
+                     else if (key == "goal") goal = configuration(v, p);
+                     else if (key == "goal_pose") goal_pose = jd::pose_from(v, p);
+                     else if (key == "cartesian") cartesian = jd::boolean(v, p);
+                     else if (key == "mount") o.mount = motion_detail_isometry(jd::pose_from(v, p));
+                     else if (key == "timeout_seconds") o.timeout_seconds = jd::num_in(v, p, 1e-3, 600.0, "s");
+                     else if (key == "seed") o.seed = static_cast<std::uint64_t>(jd::num_in(v, p, 0, 9.0e15));
+                     else if (key == "gripper_opening") o.gripper_opening = jd::num_in(v, p, 0.0, 1.0);
+                     else return false;
+                     return true;
+                   });
+      if (goal.has_value() == goal_pose.has_value()) jd::fail("$", "give exactly one of \"goal\" (joints) and \"goal_pose\"");
+      if (cartesian && !goal_pose) jd::fail("$.cartesian", "a Cartesian segment needs \"goal_pose\"");
+      return ok();
+    }, "arm plan request");
+    if (!read) return set_error(read.error());
+    auto planner = ArmPlanner::create(m, *world->world, o);
+    if (!planner) return set_error(planner.error());
+    auto path = cartesian ? planner->cartesian(start, *goal_pose)
+                : goal_pose ? planner->plan_to_pose(start, *goal_pose)
+                            : planner->plan(start, *goal);
+    if (!path) return set_error(path.error());
+    json joints = json::array(), tool = json::array();
+    for (const auto& q : path->joints) joints.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+    for (const auto& p : path->tool) tool.push_back(jd::pose_to_value(p));
+    *out_path_json = duplicate(dump({{"joints", joints}, {"tool", tool}}));
     return VSK_OK;
   });
 }

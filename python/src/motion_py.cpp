@@ -5,6 +5,7 @@
 #include <pybind11/stl.h>
 
 #include "python/src/bindings.hpp"
+#include "vireskill/motion/arm_planner.hpp"
 #include "vireskill/motion/collision_world.hpp"
 #include "vireskill/motion/motion_planner.hpp"
 #include "vireskill/motion/robot_model.hpp"
@@ -183,6 +184,58 @@ void define_motion(py::module_& m) {
            "out_of_range naming the joint outside its limits.")
       .def("self_collision", &RobotModel::self_collision, py::arg("q"),
            "The first pair of link names whose shapes overlap at q (neighbours excepted), or None.");
+  py::class_<ArmPlanner, std::shared_ptr<ArmPlanner>>(
+      m, "ArmPlanner",
+      "Arm-aware motion: joint-space plans (OMPL RRTConnect) with every link of a RobotModel, the gripper and\n"
+      "self-collision checked against a CollisionWorld; Cartesian segments through IK. Tool poses are world\n"
+      "poses in the waypoint convention (identity = fingers down); `mount` places the base. Keeps the robot\n"
+      "and the world alive. One thread at a time.")
+      .def(py::init([](std::shared_ptr<RobotModel> robot, std::shared_ptr<CollisionWorld> world, const Pose& mount,
+                       double timeout_seconds, double gripper_opening, std::uint64_t seed) {
+             ArmPlannerOptions o;
+             o.mount = Eigen::Isometry3d::Identity();
+             o.mount.linear() = mount.orientation.normalized().toRotationMatrix();
+             o.mount.translation() = mount.position;
+             o.timeout_seconds = timeout_seconds;
+             o.gripper_opening = gripper_opening;
+             o.seed = seed;
+             auto planner = unwrap(ArmPlanner::create(*robot, *world, o));
+             // The planner borrows both: its deleter keeps them alive.
+             return std::shared_ptr<ArmPlanner>(new ArmPlanner(std::move(planner)),
+                                                [robot, world](ArmPlanner* p) { delete p; });
+           }),
+           py::arg("robot"), py::arg("world"), py::arg("mount") = Pose{}, py::arg("timeout_seconds") = 1.0,
+           py::arg("gripper_opening") = 1.0, py::arg("seed") = 0,
+           "timeout_seconds per plan (> 0); gripper_opening in [0, 1]; seed: the same seed gives the same path.")
+      .def("collision", &ArmPlanner::collision, py::arg("q"),
+           "What is wrong at configuration q ('link3 touches 'shelf'', 'link5 touches link7', a joint outside its\n"
+           "limits), or None when it is free.")
+      .def("tool_pose", &ArmPlanner::tool_pose, py::arg("q"), "The tool's world pose (waypoint convention) at q.")
+      .def(
+          "plan",
+          [](const ArmPlanner& p, const Eigen::VectorXd& start, const Eigen::VectorXd& goal) {
+            auto path = unwrap(without_gil([&] { return p.plan(start, goal); }));
+            return py::make_tuple(path.joints, path.tool);
+          },
+          py::arg("start"), py::arg("goal"),
+          "(joints, tool poses): a collision-free joint path from start to goal. InvalidArgumentError naming what\n"
+          "the start or goal touches; PlanningError (no_path) when none is found in time.")
+      .def(
+          "plan_to_pose",
+          [](const ArmPlanner& p, const Eigen::VectorXd& start, const Pose& tool) {
+            auto path = unwrap(without_gil([&] { return p.plan_to_pose(start, tool); }));
+            return py::make_tuple(path.joints, path.tool);
+          },
+          py::arg("start"), py::arg("tool"), "(joints, tool poses) to a tool pose (its free IK solution nearest start).")
+      .def(
+          "cartesian",
+          [](const ArmPlanner& p, const Eigen::VectorXd& start, const Pose& tool) {
+            auto path = unwrap(without_gil([&] { return p.cartesian(start, tool); }));
+            return py::make_tuple(path.joints, path.tool);
+          },
+          py::arg("start"), py::arg("tool"),
+          "(joints, tool poses) along the straight tool line to `tool`, through IK every 5 mm. PlanningError naming\n"
+          "the sample when the arm would jump or collide, or a sample is unreachable.");
 }
 
 }  // namespace vireskill::python

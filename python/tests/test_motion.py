@@ -64,3 +64,29 @@ def test_robot_model_panda_and_urdf():
         vireskill.RobotModel.from_urdf(data, "panda_link0", "nowhere")
     with pytest.raises(vireskill.DataError, match="does not parse"):
         vireskill.RobotModel.from_urdf_string("<robot name='x'><link name='a'>", "a", "a")
+
+
+def test_arm_planner_goes_around_a_post():
+    """Joint trajectories for a host's arm from Python: around a post, and a Cartesian lift."""
+    import math
+
+    panda = vireskill.RobotModel.panda()
+    world = vireskill.CollisionWorld(vireskill.Aabb([-1.5, -1.5, -0.5], [1.5, 1.5, 1.5]))
+    a, r = 0.75, 0.46
+    world.add_box("post", vireskill.Aabb([r * math.cos(a) - 0.05, r * math.sin(a) - 0.05, -0.05],
+                                         [r * math.cos(a) + 0.05, r * math.sin(a) + 0.05, 0.30]))
+    planner = vireskill.ArmPlanner(panda, world)
+    goal = panda.home.copy()
+    goal[0] = 1.5
+    assert "post" in planner.collision((panda.home + goal) / 2)
+    joints, tool = planner.plan(panda.home, goal)
+    assert len(joints) >= 3 and len(tool) == len(joints)
+    assert np.allclose(joints[-1], goal)
+    lift = planner.tool_pose(panda.home)
+    lift.position = lift.position + np.array([0.0, 0.0, 0.1])
+    joints, tool = planner.cartesian(panda.home, lift)
+    assert np.allclose(tool[-1].position, lift.position, atol=2e-3)
+    bad = panda.home.copy()
+    bad[0] = 0.75
+    with pytest.raises(vireskill.InvalidArgumentError, match="post"):
+        planner.plan(panda.home, bad)

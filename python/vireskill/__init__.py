@@ -75,6 +75,7 @@ from ._core import (  # noqa: F401 - the public API
     Planner,
     PointCloud,
     RobotModel,
+    ArmPlanner,
     Pose,
     Provenance,
     RecordingModel,

@@ -629,6 +629,30 @@ static void test_robot(const char* dir) {
   CHECK(vsk_robot_model_create_urdf(&arm, VSK_TEST_DATA_DIR "/robots/panda_arm.urdf", "panda_link0", "nowhere", NULL,
                                     NULL) == VSK_ENOTFOUND);
   vsk_robot_model_destroy(NULL);
+
+  /* Arm-aware motion from C: around a post a straight joint motion hits. */
+  vsk_robot_model* robot = NULL;
+  CHECK(vsk_robot_model_create_panda(&robot) == VSK_OK);
+  vsk_collision_world* world = NULL;
+  CHECK(vsk_collision_world_create(&world, "{\"workspace\": {\"min\": [-1.5, -1.5, -0.5], \"max\": [1.5, 1.5, 1.5]}}") ==
+        VSK_OK);
+  const double lo[3] = {0.46 * 0.7317 - 0.05, 0.46 * 0.6816 - 0.05, -0.05};
+  const double hi[3] = {0.46 * 0.7317 + 0.05, 0.46 * 0.6816 + 0.05, 0.30};
+  CHECK(vsk_collision_world_add_box(world, "post", lo, hi) == VSK_OK);
+  char* path = NULL;
+  CHECK(vsk_arm_plan(&path, robot, world,
+                     "{\"goal\": [1.5, 0.19634954084936207, 0, -2.6179938779914944, 0, 2.941592653589793, "
+                     "0.7853981633974483]}") == VSK_OK);
+  CHECK(HAS(path, "\"joints\":[[") && HAS(path, "\"tool\":[{"));
+  vsk_free(path);
+  CHECK(vsk_arm_plan(&path, robot, world, "{\"goal\": [0.75, 0.19634954084936207, 0, -2.6179938779914944, 0, "
+                                          "2.941592653589793, 0.7853981633974483]}") == VSK_EINVAL);
+  CHECK(HAS(vsk_last_error_message(), "post"));
+  CHECK(vsk_arm_plan(&path, robot, world, "{\"goal\": [1, 2]}") == VSK_EPARSE);
+  CHECK(HAS(vsk_last_error_message(), "expected 7 joint values"));
+  CHECK(vsk_arm_plan(&path, robot, world, "{}") == VSK_EPARSE);
+  vsk_collision_world_destroy(world);
+  vsk_robot_model_destroy(robot);
 }
 
 int main(int argc, char** argv) {

@@ -759,6 +759,18 @@ VSK_API int vsk_robot_model_jacobian(const vsk_robot_model* model, const double*
 VSK_API int vsk_robot_model_inverse(const vsk_robot_model* model, const double position[3],
                                     const double orientation_wxyz[4], const double* seed, size_t seed_count,
                                     const char* options_json, double* out_q, size_t out_count);
+/** Arm-aware motion (docs/motion.md "ArmPlanner"): a joint path with every
+ *  link, the gripper and self-collision checked against `world`.
+ *  `request_json`: {"start": [dof values] (default: home), exactly one of
+ *  "goal": [dof values] | "goal_pose": {"position", "orientation"} (a tool
+ *  pose in the waypoint convention), "cartesian": true (the straight tool
+ *  line to goal_pose through IK), "mount": {"position", "orientation"} (the
+ *  base in the world), "timeout_seconds", "seed", "gripper_opening"}.
+ *  Returns {"joints": [[...]...], "tool": [pose...]}. VSK_ENOPATH when no
+ *  motion is found (naming what blocks), VSK_EINVAL naming what the start or
+ *  goal touches, VSK_EPARSE for a bad request. */
+VSK_API int vsk_arm_plan(char** out_path_json, const vsk_robot_model* model, const vsk_collision_world* world,
+                         const char* request_json);
 
 /* ---- the MuJoCo world and task suite (builds with MuJoCo) -------------------- */
 
