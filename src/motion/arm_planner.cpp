@@ -2,6 +2,7 @@
 // gripper, held-object and self-collision checks; Cartesian segments through IK.
 #include "vireskill/motion/arm_planner.hpp"
 
+#include <ompl/base/MotionValidator.h>
 #include <ompl/base/ProblemDefinition.h>
 #include <ompl/base/ScopedState.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
@@ -9,6 +10,7 @@
 #include <ompl/geometric/planners/rrt/RRTConnect.h>
 
 #include <chrono>
+#include <functional>
 #include <cmath>
 
 #include "motion/ompl_support.hpp"
@@ -32,6 +34,39 @@ Eigen::VectorXd from_state(const ob::State* s, int n) {
   return q;
 }
 
+/// OMPL checks motions the way the planner's final check does (every joint
+/// step at most joint_resolution), so a path OMPL accepts passes it.
+class ArmMotionValidator final : public ob::MotionValidator {
+ public:
+  ArmMotionValidator(const ob::SpaceInformationPtr& si, std::function<bool(const Eigen::VectorXd&)> free, int n,
+                     double resolution)
+      : MotionValidator(si), free_(std::move(free)), n_(n), resolution_(resolution) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    std::pair<ob::State*, double> unused{nullptr, 0.0};
+    return checkMotion(s1, s2, unused);
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last_valid) const override {
+    const Eigen::VectorXd a = from_state(s1, n_), b = from_state(s2, n_);
+    const int steps = std::max(1, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / resolution_)));
+    for (int k = 1; k <= steps; ++k) {
+      const double t = static_cast<double>(k) / steps;
+      if (!free_(a + (b - a) * t)) {
+        last_valid.second = static_cast<double>(k - 1) / steps;
+        if (last_valid.first) si_->getStateSpace()->interpolate(s1, s2, last_valid.second, last_valid.first);
+        ++invalid_;
+        return false;
+      }
+    }
+    ++valid_;
+    return true;
+  }
+
+ private:
+  std::function<bool(const Eigen::VectorXd&)> free_;
+  int n_;
+  double resolution_;
+};
+
 }  // namespace
 
 Pose model_tcp_for_tool(const Pose& tool, const Eigen::Isometry3d& mount) {
@@ -46,8 +81,10 @@ std::optional<std::string> link_collision(const RobotModel& robot, const Collisi
                                           const Eigen::Isometry3d& mount, const Eigen::VectorXd& q) {
   std::vector<Eigen::Isometry3d> frames = robot.link_frames(q);
   frames.pop_back();  // the TCP: the gripper's own query covers it
-  std::vector<std::vector<CollisionShape>> shapes{robot.base_shapes()};
-  std::vector<Eigen::Isometry3d> poses{mount};
+  // The moving links only: the base never moves, so what it rests on (the
+  // table, a pedestal) is no obstacle a plan could avoid.
+  std::vector<std::vector<CollisionShape>> shapes;
+  std::vector<Eigen::Isometry3d> poses;
   for (std::size_t i = 0; i < robot.joints().size(); ++i) {
     shapes.push_back(robot.joints()[i].shapes);
     poses.push_back(mount * frames[i]);
@@ -56,7 +93,7 @@ std::optional<std::string> link_collision(const RobotModel& robot, const Collisi
   if (!hit) return std::nullopt;
   for (std::size_t i = 0; i < shapes.size(); ++i)  // which link: the first whose shapes touch it
     if (world.first_collision_of_links({shapes[i]}, {poses[i]}))
-      return (i == 0 ? std::string("base") : robot.joints()[i - 1].child_link) + " touches '" + *hit + "'";
+      return robot.joints()[i].child_link + " touches '" + *hit + "'";
   return "the arm touches '" + *hit + "'";
 }
 
@@ -117,7 +154,8 @@ Result<ArmPath> ArmPlanner::plan(const Eigen::VectorXd& start, const Eigen::Vect
     });
     auto si = std::make_shared<ob::SpaceInformation>(space);
     si->setStateValidityChecker([this, n](const ob::State* s) { return !collision(from_state(s, n)); });
-    si->setStateValidityCheckingResolution(options_.joint_resolution / std::max(1e-9, space->getMaximumExtent()));
+    si->setMotionValidator(std::make_shared<ArmMotionValidator>(
+        si, [this](const Eigen::VectorXd& q) { return !collision(q); }, n, options_.joint_resolution));
     si->setup();
     ob::ScopedState<> a(space), b(space);
     for (int i = 0; i < n; ++i) a[static_cast<unsigned>(i)] = start[i], b[static_cast<unsigned>(i)] = goal[i];

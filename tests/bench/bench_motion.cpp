@@ -11,6 +11,7 @@
 #include <random>
 #include <vector>
 
+#include "vireskill/motion/arm_planner.hpp"
 #include "vireskill/motion/collision_world.hpp"
 #include "vireskill/motion/motion_planner.hpp"
 #include "vireskill/motion/robot_model.hpp"
@@ -293,6 +294,37 @@ void BM_Panda_IK_Cold(benchmark::State& state) {
   state.counters["solved"] = static_cast<double>(solved) / static_cast<double>(std::max<std::size_t>(n, 1));
 }
 BENCHMARK(BM_Panda_IK_Cold)->Unit(benchmark::kMicrosecond);
+
+// A joint-space plan in a kitchen-like scene (issue 35's "a joint-space plan in
+// a LIBERO kitchen scene"): the arm at its home pose reaches over a cabinet
+// and around a rack to a tool pose on the far side; table, cabinet, rack,
+// a microwave box. Each iteration plans from scratch (seed varies).
+void BM_Panda_Plan_Kitchen(benchmark::State& state) {
+  const RobotModel panda = RobotModel::panda();
+  CollisionWorldOptions o;
+  o.workspace = Aabb{{-1.2, -1.2, -0.5}, {1.2, 1.2, 1.5}};
+  o.table_height = -0.001;
+  auto world = std::move(CollisionWorld::create(o)).value();
+  (void)world.add_box("cabinet", Aabb{{0.35, -0.45, 0.0}, {0.6, -0.15, 0.22}});
+  (void)world.add_box("rack", Aabb{{0.3, 0.12, 0.0}, {0.5, 0.2, 0.33}});
+  (void)world.add_box("microwave", Aabb{{0.55, 0.25, 0.0}, {0.8, 0.55, 0.3}});
+  ArmPlannerOptions po;
+  po.timeout_seconds = 5.0;
+  std::size_t k = 0, solved = 0, n = 0;
+  const Eigen::VectorXd start = panda.home();
+  Eigen::VectorXd goal = start;
+  goal[0] = 1.1;  // the hand low on the robot's left, past the rack
+  for (auto _ : state) {
+    po.seed = k++;
+    auto planner = std::move(ArmPlanner::create(panda, world, po)).value();
+    auto path = planner.plan(start, goal);
+    solved += path.ok();
+    ++n;
+    benchmark::DoNotOptimize(path);
+  }
+  state.counters["solved"] = static_cast<double>(solved) / static_cast<double>(std::max<std::size_t>(n, 1));
+}
+BENCHMARK(BM_Panda_Plan_Kitchen)->Unit(benchmark::kMillisecond)->Iterations(20);
 
 }  // namespace
 

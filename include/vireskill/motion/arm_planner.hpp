@@ -49,8 +49,9 @@ struct ArmPath {
 /// waypoint convention's up it (a half turn about x), and `mount` places the base.
 [[nodiscard]] VIRESKILL_EXPORT Pose model_tcp_for_tool(const Pose& tool, const Eigen::Isometry3d& mount);
 [[nodiscard]] VIRESKILL_EXPORT Pose tool_for_model_tcp(const Pose& tcp, const Eigen::Isometry3d& mount);
-/// Which of the robot's links (base included) touches an entity of `world`
-/// at q ("link3 touches 'shelf'"); nullopt when none does.
+/// Which of the robot's moving links touches an entity of `world` at q
+/// ("link3 touches 'shelf'"); nullopt when none does. The base is not
+/// checked: it never moves, and it rests on something.
 [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> link_collision(const RobotModel& robot, const CollisionWorld& world,
                                                                        const Eigen::Isometry3d& mount,
                                                                        const Eigen::VectorXd& q);
