@@ -32,13 +32,6 @@ Pose pose_from(const double position[3], const double wxyz[4]) {
 
 json limit_value(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
 
-Eigen::Isometry3d motion_detail_isometry(const Pose& p) {
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = p.orientation.normalized().toRotationMatrix();
-  t.translation() = p.position;
-  return t;
-}
-
 }  // namespace
 
 extern "C" {
@@ -207,7 +200,10 @@ int vsk_arm_plan(char** out_path_json, const vsk_robot_model* model, const vsk_c
                      else if (key == "goal") goal = configuration(v, p);
                      else if (key == "goal_pose") goal_pose = jd::pose_from(v, p);
                      else if (key == "cartesian") cartesian = jd::boolean(v, p);
-                     else if (key == "mount") o.mount = motion_detail_isometry(jd::pose_from(v, p));
+                     else if (key == "mount") {
+                       const Pose mount = jd::pose_from(v, p);
+                       o.mount = Eigen::Translation3d(mount.position) * mount.orientation.normalized();
+                     }
                      else if (key == "timeout_seconds") o.timeout_seconds = jd::num_in(v, p, 1e-3, 600.0, "s");
                      else if (key == "seed") o.seed = static_cast<std::uint64_t>(jd::num_in(v, p, 0, 9.0e15));
                      else if (key == "gripper_opening") o.gripper_opening = jd::num_in(v, p, 0.0, 1.0);

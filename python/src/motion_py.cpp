@@ -193,9 +193,7 @@ void define_motion(py::module_& m) {
       .def(py::init([](std::shared_ptr<RobotModel> robot, std::shared_ptr<CollisionWorld> world, const Pose& mount,
                        double timeout_seconds, double gripper_opening, std::uint64_t seed) {
              ArmPlannerOptions o;
-             o.mount = Eigen::Isometry3d::Identity();
-             o.mount.linear() = mount.orientation.normalized().toRotationMatrix();
-             o.mount.translation() = mount.position;
+             o.mount = Eigen::Translation3d(mount.position) * mount.orientation.normalized();
              o.timeout_seconds = timeout_seconds;
              o.gripper_opening = gripper_opening;
              o.seed = seed;

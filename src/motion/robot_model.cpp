@@ -81,11 +81,14 @@ bool overlap(const std::vector<FclShape>& a, const Eigen::Isometry3d& ta, const 
              const Eigen::Isometry3d& tb) {
   for (const auto& x : a)
     for (const auto& y : b) {
-      fcl::CollisionObjectd ox(x.geometry, ta * x.in_link);
-      fcl::CollisionObjectd oy(y.geometry, tb * y.in_link);
+      // The geometry-level query: it writes nothing into the shared shapes
+      // (a CollisionObject would recompute their local boxes), so one model
+      // serves threads at once.
       fcl::CollisionRequestd request;
       fcl::CollisionResultd result;
-      if (fcl::collide(&ox, &oy, request, result) > 0) return true;
+      if (fcl::collide(x.geometry.get(), Eigen::Isometry3d(ta * x.in_link), y.geometry.get(),
+                       Eigen::Isometry3d(tb * y.in_link), request, result) > 0)
+        return true;
     }
   return false;
 }
@@ -116,6 +119,10 @@ Result<void> check_shape(const CollisionShape& s, const std::string& where) {
 }
 
 }  // namespace
+
+struct RobotModel::CollisionGeometry {
+  std::vector<std::vector<FclShape>> shapes;  // index 0: the base, i + 1: joint i's link
+};
 
 Result<RobotModel> RobotModel::from_chain(std::string name, std::vector<RobotJoint> joints, Pose tool,
                                           std::vector<CollisionShape> base_shapes) {
@@ -167,7 +174,10 @@ void RobotModel::finish() {
   // Self-collision skips neighbours and the pairs whose shapes overlap at
   // every sampled configuration (links that meet at a joint): checking them
   // would report a collision everywhere.
-  const auto shapes = fcl_shapes(base_shapes_, joints_);
+  auto geometry = std::make_shared<CollisionGeometry>();
+  geometry->shapes = fcl_shapes(base_shapes_, joints_);
+  geometry_ = geometry;
+  const auto& shapes = geometry->shapes;
   std::mt19937_64 rng(0x5e1f);
   std::vector<Eigen::VectorXd> samples{home_};
   for (int k = 0; k < 64; ++k) {
@@ -354,7 +364,7 @@ Result<Eigen::VectorXd> RobotModel::inverse(const Pose& target, const Eigen::Vec
 
 std::optional<std::pair<std::string, std::string>> RobotModel::self_collision(const Eigen::VectorXd& q) const {
   if (q.size() != dof() || checked_pairs_.empty()) return std::nullopt;
-  const auto shapes = fcl_shapes(base_shapes_, joints_);
+  const auto& shapes = geometry_->shapes;
   auto frames = link_frames(q);
   frames.pop_back();
   frames.insert(frames.begin(), Eigen::Isometry3d::Identity());

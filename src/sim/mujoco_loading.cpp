@@ -144,10 +144,7 @@ auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed
     // LIBERO's start: robosuite's home pose, the palm where it puts the TCP.
     arm_q = arm->home();
     for (int i = 0; i < arm->dof(); ++i) data->qpos[arm_qpos[static_cast<std::size_t>(i)]] = arm_q[i];
-    const Pose tcp = arm->forward(arm_q);
-    const Eigen::Isometry3d palm = arm_base * motion_detail_pose(tcp) * Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX());
-    target.position = palm.translation();
-    target.orientation = Eigen::Quaterniond(palm.linear()).normalized();
+    target = tool_for_model_tcp(arm->forward(arm_q), arm_base);
   } else {
     target.position = Eigen::Vector3d(0.1, 0, 0.35);
     target.orientation = Eigen::Quaterniond::Identity();
@@ -195,12 +192,10 @@ auto MujocoEnvironment::Impl::apply_target() -> void {
     // The servos track the IK of the palm's target, warm from the last
     // solution; a target the arm cannot reach keeps the last one (the
     // waypoint then ends stalled).
-    const Eigen::Isometry3d palm = motion_detail_pose(Pose{target.position, q});
-    const Eigen::Isometry3d tcp = arm_base.inverse() * palm * Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitX());
     IkOptions o;
     o.restarts = 0;
     o.max_iterations = 30;
-    if (auto solved = arm->inverse(Pose{tcp.translation(), Eigen::Quaterniond(tcp.linear())}, arm_q, o)) arm_q = *solved;
+    if (auto solved = arm->inverse(model_tcp_for_tool(Pose{target.position, q}, arm_base), arm_q, o)) arm_q = *solved;
     for (int i = 0; i < arm->dof(); ++i) data->ctrl[arm_act[static_cast<std::size_t>(i)]] = arm_q[i];
     return;
   }

@@ -23,7 +23,7 @@
 
 #include "sim/gl_context.hpp"
 #include "sim/scene.hpp"
-#include "vireskill/motion/robot_model.hpp"
+#include "vireskill/motion/arm_planner.hpp"
 #include "sim/mujoco_errors.hpp"
 #include "sim/task_spec.hpp"
 #include "vireskill/core/log.hpp"
@@ -96,14 +96,7 @@ struct MujocoEnvironment::Impl {
   Eigen::Isometry3d arm_base = Eigen::Isometry3d::Identity();
   Eigen::VectorXd arm_q;  // the servos' current target, the next IK's seed
   [[nodiscard]] bool has_arm() const { return arm.has_value(); }
-  static Eigen::Isometry3d motion_detail_pose(const Pose& p) {
-    Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-    t.linear() = p.orientation.normalized().toRotationMatrix();
-    t.translation() = p.position;
-    return t;
-  }
-  static constexpr double kPi = 3.14159265358979323846;
-  [[nodiscard]] double travel() const { return has_arm() ? kPandaFingerTravel : kFingerTravel; }
+  [[nodiscard]] double travel() const { return finger_travel(has_arm() ? RobotKind::panda : RobotKind::floating); }
 
   std::vector<int> item_of_geom;           // geom id -> geom_item()
   std::uint64_t world_version = 0;         // see world_changed()

@@ -17,6 +17,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -150,6 +151,8 @@ class VIRESKILL_EXPORT RobotModel {
   Eigen::VectorXd home_;
   std::vector<std::string> notes_;
   std::vector<std::pair<int, int>> checked_pairs_;  // link indices, -1 = base
+  struct CollisionGeometry;  // the links' FCL shapes, built once (self_collision runs per planner state)
+  std::shared_ptr<const CollisionGeometry> geometry_;
 };
 
 }  // namespace vireskill
