@@ -85,16 +85,18 @@ Result<SceneInfo> MujocoEnvironment::reset(const TaskDefinition& definition, std
   }
 }
 
-GripperModel MujocoEnvironment::gripper_model() {
+GripperModel MujocoEnvironment::gripper_model(std::string_view robot) {
   // Matches the MJCF in scene.cpp: finger boxes 2.2 x 1.2 x 9 cm reaching 2 cm
-  // below the TCP, the palm (4.4 x 13.2 x 2.8 cm) on top of them.
+  // below the TCP, the palm (4.4 x 13.2 x 2.8 cm) on top of them; the Panda's
+  // palm (6 x 20 x 5.6 cm) starts 4.7 cm above the TCP.
   GripperModel g;
-  g.palm_half_extents = {0.022, 0.066, 0.014};
-  g.finger_length = 0.09;
+  const bool panda = robot == "panda";
+  g.palm_half_extents = panda ? Eigen::Vector3d(0.03, 0.1, 0.028) : Eigen::Vector3d(0.022, 0.066, 0.014);
+  g.finger_length = panda ? 0.067 : 0.09;
   g.tip_depth = 0.02;
   g.finger_thickness = 0.012;
   g.finger_depth = 0.022;
-  g.max_opening = 2.0 * kFingerTravel;
+  g.max_opening = 2.0 * finger_travel(panda ? RobotKind::panda : RobotKind::floating);
   return g;
 }
 
@@ -200,17 +202,35 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
       const double angle = start.orientation.angularDistance(goal_q);
       const double duration = std::max({distance / (s.options.max_linear_speed * w.speed_scale),
                                         angle / (s.options.max_angular_speed * w.speed_scale), dt});
-      const int steps = static_cast<int>(std::ceil(duration / dt));
+      int steps = static_cast<int>(std::ceil(duration / dt));
+      // The arm: servo targets per step (a straight line where IK allows it,
+      // else a joint-space move); none when the goal is out of its reach.
+      std::vector<Eigen::VectorXd> joint_path;
+      bool reachable = true;
+      if (s.has_arm()) {
+        joint_path = s.arm_path(start, Pose{w.pose.position, goal_q}, steps, w.speed_scale);
+        reachable = !joint_path.empty();
+        steps = static_cast<int>(joint_path.size());
+        if (!reachable) log(LogLevel::info, "sim.follow", "the arm cannot reach waypoint " + std::to_string(&w - trajectory.waypoints.data()) + " (" +
+                                                     std::to_string(w.pose.position.x()) + ", " + std::to_string(w.pose.position.y()) +
+                                                     ", " + std::to_string(w.pose.position.z()) + ")");
+      }
       for (int k = 1; k <= steps; ++k) {
-        const double u = static_cast<double>(k) / steps;
-        s.target.position = start.position + u * (w.pose.position - start.position);
-        s.target.orientation = start.orientation.slerp(u, goal_q);
-        s.apply_target();
+        if (s.has_arm()) {
+          s.apply_joints(joint_path[static_cast<std::size_t>(k - 1)]);
+        } else {
+          const double u = static_cast<double>(k) / steps;
+          s.target.position = start.position + u * (w.pose.position - start.position);
+          s.target.orientation = start.orientation.slerp(u, goal_q);
+          s.apply_target();
+        }
         s.step_once();
       }
-      s.target.position = w.pose.position;
-      s.target.orientation = goal_q;
-      s.apply_target();
+      if (reachable) {
+        s.target.position = w.pose.position;
+        s.target.orientation = goal_q;
+        s.apply_target();
+      }
       auto error = [&] {
         return (to_vec(s.data->xpos + 3 * s.palm_body) - w.pose.position).norm();
       };
@@ -225,6 +245,12 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
       const WaypointOutcome outcome = s.max_gripper_force > s.options.collision_force ? WaypointOutcome::collided
                                       : error() > s.options.reach_tolerance            ? WaypointOutcome::stalled
                                                                                       : WaypointOutcome::reached;
+      if (outcome == WaypointOutcome::stalled && log_enabled(LogLevel::info))
+        log(LogLevel::info, "sim.follow", "stalled " + std::to_string(std::lround(1000 * error())) + " mm short of waypoint " +
+                                              std::to_string(&w - trajectory.waypoints.data()) +
+                                              (s.max_gripper_force > 0 ? ", pressing on " + s.collision_with + " (" +
+                                                                             std::to_string(std::lround(s.max_gripper_force)) + " N)"
+                                                                       : std::string()));
       report.outcomes.push_back(outcome);
       if (outcome == WaypointOutcome::collided) {
         log(LogLevel::info, "sim.follow",
@@ -244,6 +270,17 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
     return make_error(ErrorCode::environment_error, "sim: the physics became unstable");
   }
   return report;
+}
+
+std::optional<MujocoEnvironment::ArmState> MujocoEnvironment::arm() const {
+  const auto& s = *impl_;
+  if (!s.model || !s.has_arm()) return std::nullopt;
+  ArmState a;
+  a.model = &*s.arm;
+  a.base = s.arm_base;
+  a.joints.resize(s.arm->dof());
+  for (int i = 0; i < s.arm->dof(); ++i) a.joints[i] = s.data->qpos[s.arm_qpos[static_cast<std::size_t>(i)]];
+  return a;
 }
 
 std::vector<Frame> MujocoEnvironment::frames() const { return impl_->frames; }

@@ -206,4 +206,66 @@ auto MujocoEnvironment::Impl::apply_target() -> void {
   data->mocap_quat[4 * mocap_id + 3] = q.z();
 }
 
+auto MujocoEnvironment::Impl::apply_joints(const Eigen::VectorXd& q) -> void {
+  data->ctrl[act_left] = data->ctrl[act_right] = gripper_command * travel();
+  arm_q = q;
+  for (int i = 0; i < arm->dof(); ++i) data->ctrl[arm_act[static_cast<std::size_t>(i)]] = arm_q[i];
+}
+
+auto MujocoEnvironment::Impl::arm_solve(const Pose& goal) const -> std::optional<Eigen::VectorXd> {
+  const Pose tcp = model_tcp_for_tool(goal, arm_base);
+  IkOptions o;
+  o.restarts = 0;
+  o.max_iterations = 150;
+  for (const Eigen::VectorXd& seed : {arm_q, arm->home()})
+    if (auto q = arm->inverse(tcp, seed, o); q && !arm->self_collision(*q)) return *q;
+  // Random starts land anywhere in joint space: of those that solve, the one
+  // the arm is nearest to moves it least (and sweeps least of the scene).
+  std::optional<Eigen::VectorXd> best;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (std::uint64_t k = 0; k < 12; ++k) {
+    o.restarts = 3;
+    o.seed = k + 1;
+    auto q = arm->inverse(tcp, arm_q, o);
+    if (!q || arm->self_collision(*q)) continue;
+    const double d = (*q - arm_q).cwiseAbs().maxCoeff();
+    if (d < best_d) best_d = d, best = *q;
+  }
+  return best;
+}
+
+auto MujocoEnvironment::Impl::arm_path(const Pose& start, const Pose& goal, int steps, double speed_scale) const
+    -> std::vector<Eigen::VectorXd> {
+  const double dt = model->opt.timestep;
+  const Eigen::VectorXd max_step = arm->velocity_limits() * (speed_scale * dt);
+  std::vector<Eigen::VectorXd> path;
+  path.reserve(static_cast<std::size_t>(steps));
+  IkOptions o;
+  o.restarts = 0;
+  o.max_iterations = 30;
+  Eigen::VectorXd q = arm_q;
+  bool straight = true;
+  for (int k = 1; k <= steps && straight; ++k) {
+    const double u = static_cast<double>(k) / steps;
+    const Pose p{start.position + u * (goal.position - start.position), start.orientation.slerp(u, goal.orientation)};
+    auto next = arm->inverse(model_tcp_for_tool(p, arm_base), q, o);
+    straight = next && ((*next - q).array().abs() <= max_step.array()).all();
+    if (straight) path.push_back(q = *next);
+  }
+  if (straight) return path;
+  // Not along the line (a wrist turn through a singularity, a reach past a
+  // joint limit): a joint-space move, timed by the slowest joint.
+  const auto end = arm_solve(goal);
+  if (!end) return {};
+  const Eigen::VectorXd delta = *end - arm_q;
+  const int n = std::max(steps, static_cast<int>(std::ceil((delta.cwiseAbs().array() / (0.5 * max_step.array())).maxCoeff())));
+  path.clear();
+  for (int k = 1; k <= n; ++k) {
+    // Smooth at both ends (zero speed at start and stop), as a servo's profile.
+    const double u = static_cast<double>(k) / n, s = u * u * (3.0 - 2.0 * u);
+    path.push_back(arm_q + s * delta);
+  }
+  return path;
+}
+
 }  // namespace vireskill::sim

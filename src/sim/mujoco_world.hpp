@@ -147,6 +147,16 @@ struct MujocoEnvironment::Impl {
   }
 
   void apply_target();
+  void apply_joints(const Eigen::VectorXd& q);  // the arm's servo targets (and the gripper's)
+  /// The arm's servo targets, one per control step, that move the tool from
+  /// `start` to `goal` in at least `steps` steps: the straight line through IK
+  /// when it is continuous within the joints' speed limits (`speed_scale` of
+  /// them), else a joint-space move to the goal's IK solution nearest the arm's
+  /// configuration. Empty when the arm cannot reach `goal`.
+  std::vector<Eigen::VectorXd> arm_path(const Pose& start, const Pose& goal, int steps, double speed_scale) const;
+  /// The configuration that puts the tool at `goal`: from the current one, then
+  /// from home, then the nearest of a few random starts' solutions.
+  std::optional<Eigen::VectorXd> arm_solve(const Pose& goal) const;
 
   // ---- geometry ----
   Aabb geom_aabb(int g) const;

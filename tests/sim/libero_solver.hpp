@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "scripted.hpp"
+#include "vireskill/motion/arm_planner.hpp"
 
 namespace vireskill::sim::scripted {
 
@@ -42,7 +43,8 @@ inline std::optional<GoalLeaf> parse_leaf(const std::string& text) {
 
 class LiberoSolver {
  public:
-  explicit LiberoSolver(MujocoEnvironment& env) : env_(env), script_(env) {}
+  explicit LiberoSolver(MujocoEnvironment& env)
+      : env_(env), script_(env), max_grasp_(MujocoEnvironment::gripper_model(env.arm() ? "panda" : "floating").max_opening + (env.arm() ? 0.004 : -0.012)) {}
 
   /// Solves every goal leaf in order; false as soon as one step cannot be taken.
   bool solve() {
@@ -77,7 +79,32 @@ class LiberoSolver {
 
  private:
   static constexpr double kPi = 3.14159265358979323846;
-  static constexpr double kMaxGrasp = 0.088;  // of the 10 cm opening, with room to spare
+
+  /// Whether the arm (if any) can put the gripper at `p` pointing down at `yaw`.
+  bool reachable(const Eigen::Vector3d& p, double yaw) {
+    const auto a = env_.arm();
+    if (!a) return true;
+    IkOptions o;
+    o.restarts = 4;
+    return a->model->inverse(model_tcp_for_tool(wp(p, 1, yaw).pose, a->base), a->joints, o).ok();
+  }
+  /// Well inside the arm's reach: low and high, either yaw.
+  bool comfortable(const Eigen::Vector2d& p) {
+    for (double z : {0.03, 0.3})
+      for (double yaw : {0.0, kPi / 2})
+        if (!reachable({p.x(), p.y(), z}, yaw)) return false;
+    return true;
+  }
+  /// `p`, lowered (by at most 25 cm) until the arm reaches it: lift heights far from the base.
+  Eigen::Vector3d within_reach(Eigen::Vector3d p, double yaw, double floor_z = -1.0) {
+    for (double dz = 0; dz <= 0.25 && p.z() - dz > floor_z; dz += 0.02)
+      if (reachable(p - Eigen::Vector3d(0, 0, dz), yaw)) return p - Eigen::Vector3d(0, 0, dz);
+    return p;
+  }
+  /// A waypoint up high (a lift or a transfer) the arm can reach.
+  Waypoint high_wp(const Eigen::Vector3d& p, double gripper, double yaw, double speed = 1.0, double floor_z = -1.0) {
+    return wp(within_reach(p, yaw, floor_z), gripper, yaw, speed);
+  }
 
   /// Lift height that clears everything on the table.
   double clearance() {
@@ -102,9 +129,10 @@ class LiberoSolver {
     std::vector<Candidate> candidates;
     // Low enough to hold, high enough that the palm (7 cm above the TCP) clears the top.
     const double mid_z = std::max({o.aabb.min.z() + 0.024, std::min(c.z(), o.aabb.min.z() + 0.07), o.aabb.max.z() - 0.06});
-    if (std::min(e.x(), e.y()) <= kMaxGrasp) {
+    if (std::getenv("PROBE_VERBOSE")) std::fprintf(stderr, "grasp %s: extent %.3f %.3f, jaws take %.3f\n", name.c_str(), e.x(), e.y(), max_grasp_);
+    if (std::min(e.x(), e.y()) <= max_grasp_) {
       candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? kPi / 2 : 0.0, 1.0});  // the jaws close along the gripper's y
-      if (std::max(e.x(), e.y()) <= kMaxGrasp) candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? 0.0 : kPi / 2, 0.5});
+      if (std::max(e.x(), e.y()) <= max_grasp_) candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? 0.0 : kPi / 2, 0.5});
     } else {
       const double rim_z = std::max(o.aabb.min.z() + 0.022, o.aabb.max.z() - 0.02);
       const auto state = env_.state();
@@ -139,8 +167,8 @@ class LiberoSolver {
       const Eigen::Vector3d from = env_.end_effector().pose.position;
       const auto& at = cand.at;
       const auto before = bottoms();
-      script_.run({wp({from.x(), from.y(), std::max(from.z(), lift)}, 1, cand.yaw), wp({at.x(), at.y(), lift}, 1, cand.yaw),
-                   wp(at, 1, cand.yaw, 0.5), wp(at, 0, cand.yaw), wp(at, 0, cand.yaw), wp({at.x(), at.y(), lift}, 0, cand.yaw, 0.5)});
+      script_.run({high_wp({from.x(), from.y(), std::max(from.z(), lift)}, 1, cand.yaw), high_wp({at.x(), at.y(), lift}, 1, cand.yaw),
+                   wp(at, 1, cand.yaw, 0.5), wp(at, 0, cand.yaw), wp(at, 0, cand.yaw), high_wp({at.x(), at.y(), lift}, 0, cand.yaw, 0.5)});
       // A pinch that took something else along (a bowl resting on a plate's rim, the plate with it): set it all
       // back down and try the next side.
       bool dragged = false;
@@ -148,7 +176,7 @@ class LiberoSolver {
         if (before.count(other) && z > before.at(other) + 0.02) dragged = true;
       if (dragged) {
         script_.run({wp(at + Eigen::Vector3d(0, 0, 0.01), 0, cand.yaw, 0.5), wp(at + Eigen::Vector3d(0, 0, 0.01), 1, cand.yaw),
-                     wp({at.x(), at.y(), lift}, 1, cand.yaw, 0.5)});
+                     high_wp({at.x(), at.y(), lift}, 1, cand.yaw, 0.5)});
         continue;
       }
       const auto held = env_.end_effector().holding;
@@ -223,7 +251,8 @@ class LiberoSolver {
     const double z = release_z + tcp_above_base;
 
     const double high = std::min(0.66, std::max(lift, z + 0.02));
-    return script_.run({wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, yaw), wp({t.x(), t.y(), high}, 0, yaw),
+    return script_.run({high_wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, yaw, 1.0, z + 0.02),
+                        high_wp({t.x(), t.y(), high}, 0, yaw, 1.0, z + 0.02),
                         wp({t.x(), t.y(), z}, 0, yaw, 0.4), wp({t.x(), t.y(), z}, 1, yaw),
                         wp({t.x(), t.y(), std::min(0.66, z + 0.1)}, 1, yaw)});
   }
@@ -234,10 +263,10 @@ class LiberoSolver {
     const Aabb ws = env_.workspace();
     Eigen::Vector2d best(0.25, 0.0);
     double best_d = -1.0;
-    for (int i = 0; i <= 4; ++i)
+    for (int i = 0; i <= (env_.arm() ? 16 : 4); ++i)
       for (int j = -6; j <= 6; ++j) {
         const Eigen::Vector2d p(ws.max.x() - 0.12 - 0.05 * i, 0.05 * j);
-        if (std::abs(p.y()) > ws.max.y() - 0.12) continue;
+        if (std::abs(p.y()) > ws.max.y() - 0.12 || !comfortable(p)) continue;
         double d = 1e9;
         for (const auto& other : state->objects) {
           if (other.name == moving) continue;
@@ -320,6 +349,18 @@ class LiberoSolver {
     const Eigen::Vector3d front = c + dir * reach;
     const double safe = clearance() + 0.05;
     if (open) {
+      // The hand (jaws closing vertically: its long side upright) sweeps the
+      // space in front of the drawer: move what stands there out of the way first.
+      const auto before = env_.state();
+      for (const auto& other : before->objects) {
+        // Things one hand can carry: small, and no fixture's part.
+        if (other.name == part || other.aabb.extent().norm() > 0.25 || env_.joint_state(other.name)) continue;
+        const Eigen::Vector3d oc = other.aabb.center();
+        const double ahead = (oc - front).dot(dir), across = std::abs((oc - front).cross(dir).z());
+        if (ahead > -0.01 && ahead < std::abs(js->open_value - js->value) + 0.16 && across < 0.12 && other.aabb.max.z() > front.z() - 0.11 &&
+            other.aabb.min.z() < front.z() + 0.11 && other.name != name)
+          if (grasp(other.name)) place(other.name, staging_spot(other.name), 0.005, clearance() + 0.04);
+      }
       // Pinch the handle bar from the front: fingers horizontal, jaws closing vertically.
       const Eigen::Quaterniond q = facing(dir);
       const Eigen::Vector3d bar = front - dir * 0.006;
@@ -377,6 +418,7 @@ class LiberoSolver {
 
   MujocoEnvironment& env_;
   Script script_;
+  double max_grasp_;  // the widest box the jaws close on (a moka pot: its box is wider than the body the Panda's pads meet)
   Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
   double grasp_height_ = 0.0;                                // TCP above the held object's base, at the grasp
   std::map<std::string, std::vector<std::string>> sharing_;  // region -> the objects the goal sends there

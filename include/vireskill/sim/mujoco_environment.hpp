@@ -21,6 +21,7 @@
 
 #include "vireskill/core/environment.hpp"
 #include "vireskill/motion/gripper_model.hpp"
+#include "vireskill/motion/robot_model.hpp"
 #include "vireskill/sim/export.hpp"
 #include "vireskill/sim/task_suite.hpp"
 
@@ -84,9 +85,11 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   static Result<std::unique_ptr<MujocoEnvironment>> create(MujocoEnvironmentOptions options = {});
   ~MujocoEnvironment() override;
 
-  /// The collision geometry of this world's gripper (palm, fingers, the pads
-  /// 2 cm below the TCP, 10 cm opening), for motion planning and the envelope.
-  static GripperModel gripper_model();
+  /// The collision geometry of this world's gripper for `robot` (the option's
+  /// values): the floating gripper's palm, fingers, pads 2 cm below the TCP and
+  /// 10 cm opening, or the Panda hand's wider palm and 8 cm opening. For motion
+  /// planning and the envelope.
+  static GripperModel gripper_model(std::string_view robot = "floating");
   // The executor settings for this world: sim::executor_config()
   // (vireskill/sim/executor_config.hpp).
 
@@ -150,6 +153,15 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   Result<JointState> joint_state(std::string_view name) const;
   /// The part behind such a name ("top drawer"), if any.
   [[nodiscard]] std::optional<std::string> part_of(std::string_view name) const;
+  /// The arm (robot "panda"): its model, where its base stands and its joints
+  /// now (the robot's own sensors). nullopt for the floating gripper. The model
+  /// lives as long as the environment's current scene.
+  struct ArmState {
+    const RobotModel* model = nullptr;
+    Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+    Eigen::VectorXd joints;
+  };
+  [[nodiscard]] std::optional<ArmState> arm() const;
   /// The task's goal predicates as text, e.g. "In(red block, basket)".
   [[nodiscard]] std::vector<std::string> goal_predicates() const;
   /// Seconds simulated since reset.

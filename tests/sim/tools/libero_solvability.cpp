@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "../libero_solver.hpp"
+#include "vireskill/core/log.hpp"
 #include "vireskill/sim/libero.hpp"
 
 using namespace vireskill;
@@ -77,6 +78,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: libero_solvability --libero DIR [--seeds N] ...\n");
     return 2;
   }
+  if (std::getenv("PROBE_VERBOSE")) set_log_level(LogLevel::info);  // the world says what the gripper hit
   auto all = load_libero_directory(dir);
   if (!all) {
     std::fprintf(stderr, "%s\n", all.error().describe().c_str());
