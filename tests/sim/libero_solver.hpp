@@ -80,30 +80,66 @@ class LiberoSolver {
  private:
   static constexpr double kPi = 3.14159265358979323846;
 
-  /// Whether the arm (if any) can put the gripper at `p` pointing down at `yaw`.
-  bool reachable(const Eigen::Vector3d& p, double yaw) {
+  static Eigen::Quaterniond down(double yaw) { return Eigen::Quaterniond(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ())); }
+  static Waypoint at_pose(const Eigen::Vector3d& p, const Eigen::Quaterniond& q, double gripper, double speed = 1.0) {
+    Waypoint w;
+    w.pose = {p, q};
+    w.gripper = gripper;
+    w.speed_scale = speed;
+    return w;
+  }
+  /// Whether the arm (if any) can put the gripper at `p` in orientation `q`.
+  bool reachable(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
     const auto a = env_.arm();
     if (!a) return true;
     IkOptions o;
     o.restarts = 4;
-    return a->model->inverse(model_tcp_for_tool(wp(p, 1, yaw).pose, a->base), a->joints, o).ok();
+    return a->model->inverse(model_tcp_for_tool(Pose{p, q}, a->base), a->joints, o).ok();
+  }
+  /// How high above the table the arm's lowest link is with the gripper at
+  /// `p` in `q` (from the arm's IK, seeded where it is); -1 when out of reach.
+  double link_clearance(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+    const auto a = env_.arm();
+    if (!a) return 1.0;
+    IkOptions o;
+    o.restarts = 4;
+    auto joints = a->model->inverse(model_tcp_for_tool(Pose{p, q}, a->base), a->joints, o);
+    if (!joints) return -1.0;
+    const auto frames = a->model->link_frames(*joints);
+    double low = 1.0;
+    for (std::size_t i = 0; i < a->model->joints().size() && i < frames.size(); ++i)
+      for (const auto& sh : a->model->joints()[i].shapes)
+        if (sh.kind == CollisionShape::Kind::capsule)
+          for (const auto& end : {sh.a, sh.b}) low = std::min(low, (a->base * frames[i] * end).z() - sh.radius);
+    return low;
   }
   /// Well inside the arm's reach: low and high, either yaw.
   bool comfortable(const Eigen::Vector2d& p) {
     for (double z : {0.03, 0.3})
       for (double yaw : {0.0, kPi / 2})
-        if (!reachable({p.x(), p.y(), z}, yaw)) return false;
+        if (!reachable({p.x(), p.y(), z}, down(yaw))) return false;
     return true;
   }
-  /// `p`, lowered (by at most 25 cm) until the arm reaches it: lift heights far from the base.
-  Eigen::Vector3d within_reach(Eigen::Vector3d p, double yaw, double floor_z = -1.0) {
+  /// `p`, lowered (by at most 25 cm, not below `floor_z`) until the arm reaches it: lift heights far from the base.
+  Eigen::Vector3d within_reach(Eigen::Vector3d p, const Eigen::Quaterniond& q, double floor_z = -1.0) {
     for (double dz = 0; dz <= 0.25 && p.z() - dz > floor_z; dz += 0.02)
-      if (reachable(p - Eigen::Vector3d(0, 0, dz), yaw)) return p - Eigen::Vector3d(0, 0, dz);
+      if (reachable(p - Eigen::Vector3d(0, 0, dz), q)) return p - Eigen::Vector3d(0, 0, dz);
     return p;
   }
   /// A waypoint up high (a lift or a transfer) the arm can reach.
+  Waypoint high_wp(const Eigen::Vector3d& p, double gripper, const Eigen::Quaterniond& q, double speed = 1.0, double floor_z = -1.0) {
+    return at_pose(within_reach(p, q, floor_z), q, gripper, speed);
+  }
   Waypoint high_wp(const Eigen::Vector3d& p, double gripper, double yaw, double speed = 1.0, double floor_z = -1.0) {
-    return wp(within_reach(p, yaw, floor_z), gripper, yaw, speed);
+    return high_wp(p, gripper, down(yaw), speed, floor_z);
+  }
+  /// Fingers horizontal along `a` (towards the object), the jaws closing horizontally across it.
+  static Eigen::Quaterniond sideways(const Eigen::Vector3d& a) {
+    Eigen::Matrix3d r;
+    r.col(2) = -a.normalized();  // the tool's +z points back to the wrist
+    r.col(1) = Eigen::Vector3d::UnitZ().cross(a).normalized();
+    r.col(0) = r.col(1).cross(r.col(2));
+    return Eigen::Quaterniond(r);
   }
 
   /// Lift height that clears everything on the table.
@@ -125,10 +161,11 @@ class LiberoSolver {
       Eigen::Vector3d at;
       double yaw;
       double room;
+      Eigen::Vector3d approach = Eigen::Vector3d::Zero();  // a side grasp: the horizontal direction the fingers move in
     };
     std::vector<Candidate> candidates;
-    // Low enough to hold, high enough that the palm (7 cm above the TCP) clears the top.
-    const double mid_z = std::max({o.aabb.min.z() + 0.024, std::min(c.z(), o.aabb.min.z() + 0.07), o.aabb.max.z() - 0.06});
+    // Low enough to hold, high enough that the palm clears the top.
+    const double mid_z = std::max({o.aabb.min.z() + 0.024, std::min(c.z(), o.aabb.min.z() + 0.07), o.aabb.max.z() - (palm_above_tcp_ - 0.01)});
     if (std::getenv("PROBE_VERBOSE")) std::fprintf(stderr, "grasp %s: extent %.3f %.3f, jaws take %.3f\n", name.c_str(), e.x(), e.y(), max_grasp_);
     if (std::min(e.x(), e.y()) <= max_grasp_) {
       candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? kPi / 2 : 0.0, 1.0});  // the jaws close along the gripper's y
@@ -156,6 +193,17 @@ class LiberoSolver {
       }
       std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.room > b.room; });
     }
+    // Tall and well narrower than the jaws (a bottle), when from above fails:
+    // from the side, on the arm (a top-down hand holds only the top, its palm
+    // sitting above the fingers). Measured as the first choice it loses more
+    // than it wins (its low sweep meets what stands beside).
+    if (const auto a = env_.arm(); a && e.z() > palm_above_tcp_ + 0.06 && std::min(e.x(), e.y()) <= max_grasp_ - 0.02) {
+      Eigen::Vector3d dir = c - a->base.translation();
+      dir.z() = 0;
+      // High enough that the wrist behind the hand clears the table.
+      const double z = std::clamp(o.aabb.min.z() + 0.5 * e.z(), o.aabb.min.z() + 0.085, o.aabb.min.z() + 0.1);
+      if (dir.norm() > 1e-6) candidates.push_back({{c.x(), c.y(), z}, 0.0, -1.0, dir.normalized()});
+    }
     auto bottoms = [&] {
       std::map<std::string, double> z;
       const auto state = env_.state();
@@ -167,16 +215,36 @@ class LiberoSolver {
       const Eigen::Vector3d from = env_.end_effector().pose.position;
       const auto& at = cand.at;
       const auto before = bottoms();
-      script_.run({high_wp({from.x(), from.y(), std::max(from.z(), lift)}, 1, cand.yaw), high_wp({at.x(), at.y(), lift}, 1, cand.yaw),
-                   wp(at, 1, cand.yaw, 0.5), wp(at, 0, cand.yaw), wp(at, 0, cand.yaw), high_wp({at.x(), at.y(), lift}, 0, cand.yaw, 0.5)});
+      const bool side = cand.approach.norm() > 0.5;
+      Eigen::Quaterniond q = side ? sideways(cand.approach) : down(cand.yaw);
+      if (side) {
+        // The jaws are symmetric: of the two rolls, the one that keeps the wrist up.
+        const Eigen::Quaterniond flipped = q * Eigen::Quaterniond(Eigen::AngleAxisd(kPi, Eigen::Vector3d::UnitZ()));
+        const double keep = link_clearance(at, q), flip = link_clearance(at, flipped);
+        if (std::getenv("PROBE_VERBOSE")) std::fprintf(stderr, "side grasp: links %.3f / %.3f above the table\n", keep, flip);
+        if (flip > keep) q = flipped;
+        if (std::max(keep, flip) < 0.005) continue;
+      }
+      if (side) {
+        // Turn the wrist up high, come down behind the object, slide the open
+        // fingers around it, close, lift straight up.
+        const Eigen::Vector3d behind = at - cand.approach * 0.1;
+        script_.run({high_wp({from.x(), from.y(), std::max(from.z(), lift)}, 1, q), high_wp({behind.x(), behind.y(), lift}, 1, q),
+                     at_pose(behind, q, 1, 0.5), at_pose(at, q, 1, 0.4), at_pose(at, q, 0), at_pose(at, q, 0),
+                     high_wp({at.x(), at.y(), lift}, 0, q, 0.5)});
+      } else {
+        script_.run({high_wp({from.x(), from.y(), std::max(from.z(), lift)}, 1, cand.yaw), high_wp({at.x(), at.y(), lift}, 1, cand.yaw),
+                     wp(at, 1, cand.yaw, 0.5), wp(at, 0, cand.yaw), wp(at, 0, cand.yaw), high_wp({at.x(), at.y(), lift}, 0, cand.yaw, 0.5)});
+      }
       // A pinch that took something else along (a bowl resting on a plate's rim, the plate with it): set it all
       // back down and try the next side.
       bool dragged = false;
       for (const auto& [other, z] : bottoms())
         if (before.count(other) && z > before.at(other) + 0.02) dragged = true;
       if (dragged) {
-        script_.run({wp(at + Eigen::Vector3d(0, 0, 0.01), 0, cand.yaw, 0.5), wp(at + Eigen::Vector3d(0, 0, 0.01), 1, cand.yaw),
-                     high_wp({at.x(), at.y(), lift}, 1, cand.yaw, 0.5)});
+        script_.run({at_pose(at + Eigen::Vector3d(0, 0, 0.01), q, 0, 0.5), at_pose(at + Eigen::Vector3d(0, 0, 0.01), q, 1),
+                     at_pose(at + Eigen::Vector3d(0, 0, 0.01) + q * Eigen::Vector3d(0, 0, 0.08), q, 1, 0.5),
+                     high_wp({at.x(), at.y(), lift}, 1, q, 0.5)});
         continue;
       }
       const auto held = env_.end_effector().holding;
@@ -188,7 +256,8 @@ class LiberoSolver {
         grasp_height_ = at.z() - o.aabb.min.z();
         return true;
       }
-      script_.run({wp(env_.end_effector().pose.position, 1, cand.yaw)});
+      const Eigen::Vector3d now = env_.end_effector().pose.position;
+      script_.run({at_pose(now, q, 1), at_pose(now + q * Eigen::Vector3d(0, 0, 0.08), q, 1, 0.5)});
     }
     return false;
   }
@@ -243,7 +312,7 @@ class LiberoSolver {
   bool place(const std::string& held, const Eigen::Vector2d& xy, double release_z, double lift) {
     const auto o = script_.object(held);
     const auto ee = env_.end_effector();
-    const double yaw = Script::yaw_of(ee.pose);
+    const Eigen::Quaterniond q = ee.pose.orientation;  // as grasped: down at a yaw, or sideways
     // Where the TCP was above the object's base when it stood flat: a plate held by its rim hangs
     // tilted, and lowering by its tilted box would drop it from high up.
     const double tcp_above_base = std::max(grasp_height_, 0.0);
@@ -251,10 +320,12 @@ class LiberoSolver {
     const double z = release_z + tcp_above_base;
 
     const double high = std::min(0.66, std::max(lift, z + 0.02));
-    return script_.run({high_wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, yaw, 1.0, z + 0.02),
-                        high_wp({t.x(), t.y(), high}, 0, yaw, 1.0, z + 0.02),
-                        wp({t.x(), t.y(), z}, 0, yaw, 0.4), wp({t.x(), t.y(), z}, 1, yaw),
-                        wp({t.x(), t.y(), std::min(0.66, z + 0.1)}, 1, yaw)});
+    const Eigen::Vector3d there(t.x(), t.y(), z);
+    // Let go and back off along the fingers (up, for a top-down hand), then up.
+    const Eigen::Vector3d back = there + q * Eigen::Vector3d(0, 0, 0.09);
+    return script_.run({high_wp({ee.pose.position.x(), ee.pose.position.y(), high}, 0, q, 1.0, z + 0.02),
+                        high_wp({t.x(), t.y(), high}, 0, q, 1.0, z + 0.02), at_pose(there, q, 0, 0.4), at_pose(there, q, 1),
+                        at_pose(back, q, 1, 0.5), at_pose({back.x(), back.y(), std::min(0.66, std::max(back.z(), z + 0.1))}, q, 1)});
   }
 
   /// A free spot on the front of the table (towards the camera) to set an object down for a while.
@@ -279,14 +350,19 @@ class LiberoSolver {
   }
 
   /// The k-th of n objects bound for one region goes to the k-th of n slots
-  /// along the axis the object is narrower in; a lone object to the free spot.
+  /// along its narrow axis (across the jaws if round); a lone object to the free spot.
   Eigen::Vector2d spot_for(const MujocoEnvironment::RegionBox& box, const std::string& region, const std::string& moving) {
     const auto& list = sharing_[region];
     if (list.size() < 2) return free_spot(box, moving);
     const std::size_t k = static_cast<std::size_t>(std::find(list.begin(), list.end(), moving) - list.begin());
     const Eigen::Vector3d half = (box.rotation * box.half).cwiseAbs();
+    // Side by side along the object's narrow axis; round things across the
+    // jaws, so the open fingers stay in the object's own slot and do not push
+    // what stands in the next.
     const auto o = script_.object(moving);
-    const bool along_x = o.aabb.extent().x() <= o.aabb.extent().y();
+    const Eigen::Vector3d across = env_.end_effector().pose.orientation * Eigen::Vector3d::UnitX();
+    const bool along_x = std::abs(o.aabb.extent().x() - o.aabb.extent().y()) < 0.015 ? std::abs(across.x()) >= std::abs(across.y())
+                                                                                     : o.aabb.extent().x() <= o.aabb.extent().y();
     const double t = 2.0 * (static_cast<double>(k) + 0.5) / static_cast<double>(list.size()) - 1.0;  // -0.5, 0.5 for two
     Eigen::Vector2d p = box.centre.head<2>();
     (along_x ? p.x() : p.y()) += 1.3 * t * (along_x ? half.x() : half.y());
@@ -418,6 +494,8 @@ class LiberoSolver {
 
   MujocoEnvironment& env_;
   Script script_;
+  double palm_above_tcp_ = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").finger_length -
+                          MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").tip_depth;
   double max_grasp_;  // the widest box the jaws close on (a moka pot: its box is wider than the body the Panda's pads meet)
   Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
   double grasp_height_ = 0.0;                                // TCP above the held object's base, at the grasp
