@@ -35,7 +35,8 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
                    else if (key == "libero_directory") o.libero_directory = jd::str(v, p);
                    else if (key == "robot") {
                      o.robot = jd::str(v, p);
-                     if (o.robot != "floating" && o.robot != "panda") jd::fail(p, "expected \"floating\" or \"panda\"");
+                     if (o.robot != "auto" && o.robot != "floating" && o.robot != "panda")
+                       jd::fail(p, "expected \"auto\", \"floating\" or \"panda\"");
                    }
                    else
                      return read_listed_number(key, v, p,

@@ -38,7 +38,8 @@ void define_sim(py::module_& root) {
          "background); None when rendered without segmentation.");
   py::class_<sim::MujocoEnvironment, Environment, std::shared_ptr<sim::MujocoEnvironment>>(
       m, "MujocoEnvironment",
-      "The MuJoCo tabletop world (software rendering). One thread at a time. robot: 'floating' (a free\n"
+      "The MuJoCo tabletop world (software rendering). One thread at a time. robot: 'auto' (each task's\n"
+      "own: LIBERO's tasks the Panda, the built-in suite the floating gripper), 'floating' (a free\n"
       "gripper, 10 cm jaws) or 'panda' (the Franka Panda at the table's near edge, 8 cm jaws).")
       .def(py::init([](int image_width, int image_height, double frame_rate_hz, bool rendering,
                        bool ground_truth_perception, bool wrist_camera, const std::string& tasks_directory,
@@ -59,7 +60,7 @@ void define_sim(py::module_& root) {
            py::arg("image_width") = 256, py::arg("image_height") = 256, py::arg("frame_rate_hz") = 10.0,
            py::arg("rendering") = true, py::arg("ground_truth_perception") = false, py::arg("wrist_camera") = false,
            py::arg("tasks_directory") = "", py::arg("record_perception") = true, py::arg("libero_directory") = "",
-           py::arg("robot") = "floating")
+           py::arg("robot") = "auto")
       .def("idle", [](sim::MujocoEnvironment& e, double s) { unwrap(without_gil([&] { return e.idle(s); })); },
            py::arg("seconds"),
            "Lets physics run for seconds (in [0, 600]) with the gripper held where it is. InvalidArgumentError\n"

@@ -146,7 +146,12 @@ struct WorldOptions {
   double frame_rate = 2.0;
   std::string tasks_directory;
   std::string libero_directory;
-  std::string robot = "floating";  ///< --robot: what carries the gripper (docs/sim.md "The arm")
+  std::string robot = "auto";  ///< --robot: what carries the gripper (docs/sim.md "The arm")
+  /// The robot the executor plans for: --robot, or with "auto" the Panda when
+  /// LIBERO's tasks are in the run (they run on it), else the floating gripper.
+  [[nodiscard]] std::string planned_robot() const {
+    return robot != "auto" ? robot : libero_directory.empty() ? "floating" : "panda";
+  }
 };
 
 loop::EnvironmentFactory environment_factory(const WorldOptions& w) {
@@ -182,12 +187,13 @@ Result<ModelConfig> model_config(const ModelChoice& models) {
 
 /// `store` is a locator (a SQLite path or postgresql://...): memory/skill_memory.hpp.
 Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strategy, const std::string& store, int jobs,
-                                                        const ModelChoice& models, bool read_only = false) {
+                                                        const ModelChoice& models, bool read_only = false,
+                                                        const std::string& robot = "floating") {
   loop::StrategyStackOptions o;
   o.strategy = strategy;
   o.store = store;
   o.read_only = read_only;
-  o.executor = sim::executor_config();
+  o.executor = sim::executor_config(robot);
   o.jobs = jobs;
   o.offline_reflector = models.offline_reflector;
   if (models.use_models) {
@@ -342,8 +348,12 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
     sources += (sources.empty() ? "" : " and ") + std::string("LIBERO's BDDL files in ") + w.libero_directory +
                ", planner settings frozen (not tuned on them)";
   so.notes = "World: MuJoCo (" + (sources.empty() ? std::string("built-in suite") : sources) + "), " +
-             (w.robot == "panda" ? "the Franka Panda arm" : "the floating gripper") + ".";
-  so.executor = sim::executor_config();
+             (w.robot == "auto" ? (w.libero_directory.empty() ? std::string("the floating gripper")
+                                                               : std::string("the Franka Panda arm for LIBERO's tasks"))
+              : w.robot == "panda" ? std::string("the Franka Panda arm")
+                                   : std::string("the floating gripper")) +
+             ".";
+  so.executor = sim::executor_config(w.planned_robot());
   so.offline_reflector = models.offline_reflector;
   if (models.use_models) {
     auto cfg = model_config(models);
@@ -695,7 +705,7 @@ int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs)
   auto memory = memory_of(*chosen, c.strategy, true);
   if (!memory) return fail("eval", memory.error());
   // Evaluation only reads (docs/cli.md): no trial counters, no embedding cache rows.
-  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true);
+  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true, c.world.planned_robot());
   if (!stack) return fail("eval", stack.error());
   auto r = evaluate(**stack, tasks_of(defs), c.world, c.run, shown(*chosen));
   if (!r) return fail("eval", r.error());
@@ -754,7 +764,7 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
   for (const auto& [name, spec] : memories) {
     auto memory = memory_of(spec, name, true);
     if (!memory) return fail("report: " + name, memory.error());
-    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true);
+    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true, c.world.planned_robot());
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
     sr.strategy = name;
@@ -822,8 +832,9 @@ int main(int argc, char** argv) {
                   "camera resolution (square; default 256 with --libero, LIBERO's agentview as the paper uses it, else 128)")
         ->check(number_in(32, 1024));
     s->add_option("--robot", c.world.robot,
-                  "what carries the gripper: floating (a free gripper, default) or panda (the Franka Panda arm)")
-        ->check(CLI::IsMember({"floating", "panda"}));
+                  "what carries the gripper: auto (default: each task's own, LIBERO's tasks the Panda, the built-in suite the "
+                  "floating gripper), floating or panda (the Franka Panda arm)")
+        ->check(CLI::IsMember({"auto", "floating", "panda"}));
     s->add_option("--frame-rate", c.world.frame_rate, "recorded frames per simulated second")
         ->check(number_in(0.0, 60.0));
   };
@@ -906,8 +917,8 @@ int main(int argc, char** argv) {
   tk_show->add_option("--png", c.png, "also build the scene and write the front camera's view as PNG");
   tk_show->add_option("--seed", c.show_seed, "the scene's seed (with --png)")->check(number_in<std::uint64_t>(0, UINT64_MAX));
   tk_show->add_option("--image", c.world.image, "PNG size (square)")->check(number_in(32, 1024));
-  tk_show->add_option("--robot", c.world.robot, "floating or panda: what holds the gripper in the picture")
-      ->check(CLI::IsMember({"floating", "panda"}));
+  tk_show->add_option("--robot", c.world.robot, "auto (the task's own), floating or panda: what holds the gripper in the picture")
+      ->check(CLI::IsMember({"auto", "floating", "panda"}));
   auto* tk_import = tasks->add_subcommand("import", "convert LIBERO BDDL files into task JSON files (with libero_source)");
   tk_import->add_option("--out", c.import_out, "output directory: <out>/<group>/<task>.json")->required();
   tk_import->add_option("sources", c.import_sources, "BDDL files or directories of them")->required();

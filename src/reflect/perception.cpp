@@ -102,6 +102,7 @@ Result<PerceivedScene> perceive(const Frame& frame, const PerceptionNoise& noise
     Points& P = pts[k];
     const int n = static_cast<int>(P.x.size());
     if (n < noise.min_pixels) continue;
+    if (frame.segment_labels[k - 1] == Frame::kRobotSegmentLabel) continue;  // the robot, not a scene object
     PerceivedObject o;
     o.label = frame.segment_labels[k - 1];
     o.pixels = n;

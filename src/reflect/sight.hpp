@@ -81,7 +81,7 @@ class Sight {
     std::vector<std::string> out;
     for (const auto& f : rollout_.frames)
       for (const auto& l : f.segment_labels)
-        if (std::find(out.begin(), out.end(), l) == out.end()) out.push_back(l);
+        if (l != Frame::kRobotSegmentLabel && std::find(out.begin(), out.end(), l) == out.end()) out.push_back(l);
     return out;
   }
 

@@ -4,10 +4,10 @@
 
 namespace vireskill::sim {
 
-lmp::VoxelExecutorConfig executor_config() {
+lmp::VoxelExecutorConfig executor_config(std::string_view robot) {
   lmp::VoxelExecutorConfig c;
   c.api.table_height = 0.0;  // the table top is the plane z = 0
-  c.collision.gripper = MujocoEnvironment::gripper_model();
+  c.collision.gripper = MujocoEnvironment::gripper_model(robot == "panda" ? "panda" : "floating");
   return c;
 }
 

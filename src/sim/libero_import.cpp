@@ -206,6 +206,7 @@ struct Converter {
     doc["group"] = group;
     doc["language"] = problem.language;
     doc["semantics"] = "libero";
+    doc["robot"] = "panda";  // LIBERO's robot, mounted where LIBERO mounts it
     doc["libero_source"] = group + "/" + stem + ".bddl";
     doc["table"] = {{"half_extents", {problem_class->table_half[0], problem_class->table_half[1]}},
                     {"zone_z", problem_class->zone_z},

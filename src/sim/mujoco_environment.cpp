@@ -21,9 +21,9 @@ MujocoEnvironment::~MujocoEnvironment() = default;
 Result<std::unique_ptr<MujocoEnvironment>> MujocoEnvironment::create(MujocoEnvironmentOptions options) {
   if (options.image_width < 16 || options.image_height < 16 || options.image_width > 2048 || options.image_height > 2048)
     return make_error(ErrorCode::invalid_argument, "sim: image size must lie in [16, 2048] pixels");
-  if (options.robot != "floating" && options.robot != "panda")
+  if (options.robot != "auto" && options.robot != "floating" && options.robot != "panda")
     return make_error(ErrorCode::invalid_argument,
-                      "sim: robot must be \"floating\" or \"panda\", not '" + printable(options.robot, 40) + "'");
+                      "sim: robot must be \"auto\", \"floating\" or \"panda\", not '" + printable(options.robot, 40) + "'");
   if (!(options.frame_rate_hz >= 0.0) || options.frame_rate_hz > 200.0)
     return make_error(ErrorCode::invalid_argument, "sim: frame_rate_hz must lie in [0, 200]");
   if (!(options.timestep > 0.0) || options.timestep > 0.01)

@@ -31,8 +31,10 @@ auto MujocoEnvironment::Impl::build_geom_items() -> void {
 }
 
 auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed) -> Result<SceneInfo> {
+  // "auto": what the task says it runs on (LIBERO's tasks: the Panda).
+  const std::string& robot = options.robot == "auto" ? task_spec.robot : options.robot;
   SceneOptions so{options.image_width, options.image_height, options.timestep,
-                  options.robot == "panda" ? RobotKind::panda : RobotKind::floating};
+                  robot == "panda" ? RobotKind::panda : RobotKind::floating};
   // The layout points into the spec: own it first, on the heap, so the pointers stay valid.
   auto owned = std::make_unique<const TaskSpec>(task_spec);
   auto built = build_scene(*owned, seed, so);

@@ -125,11 +125,21 @@ auto MujocoEnvironment::Impl::recorded_frame(std::string_view camera) -> Result<
     f.depth_mm[i] = std::isfinite(d) && d > 0 ? static_cast<std::uint16_t>(std::min(65535.0f, std::round(d * 1000.0f))) : 0;
   }
   // Segment labels are the names a detector is asked for: the scene's
-  // objects and their named parts (drawers, a switch's ends share its name).
+  // objects and their named parts (drawers, a switch's ends share its name),
+  // and the robot itself (Frame::kRobotSegmentLabel).
   std::vector<int> segment_of_name(names.size(), 0);
+  int robot_segment = 0;
   f.segments.assign(raw->geom.size(), 0);
   for (std::size_t i = 0; i < raw->geom.size(); ++i) {
     const int idx = geom_item(raw->geom[i]);
+    if (idx == kGripperItem) {
+      if (robot_segment == 0 && f.segment_labels.size() < 255) {
+        f.segment_labels.emplace_back(Frame::kRobotSegmentLabel);
+        robot_segment = static_cast<int>(f.segment_labels.size());
+      }
+      f.segments[i] = static_cast<std::uint8_t>(robot_segment);
+      continue;
+    }
     if (idx < 0 || idx >= static_cast<int>(names.size())) continue;
     int& seg = segment_of_name[static_cast<std::size_t>(idx)];
     if (seg == 0) {

@@ -130,7 +130,7 @@ std::optional<std::pair<double, double>> joint_range(const std::vector<ItemSpec>
 /// Task-level fields: id, language, suite, group, libero_source.
 void parse_header(const json& doc, TaskSpec& spec) {
   json_detail::only_keys(doc, "$",
-                         {"id", "language", "suite", "group", "libero_source", "semantics", "table", "camera",
+                         {"id", "language", "suite", "group", "libero_source", "semantics", "table", "camera", "robot",
                           "fixtures", "objects", "regions", "init", "init_joints", "goal"});
   spec.task.id = json_detail::str_field(doc, "id", "$");
   if (spec.task.id.empty()) fail("$.id", "must not be empty");
@@ -145,6 +145,8 @@ void parse_header(const json& doc, TaskSpec& spec) {
   const std::string semantics = json_detail::str_or(doc, "semantics", "$", "vireskill");
   if (semantics != "vireskill" && semantics != "libero") fail("$.semantics", "must be \"vireskill\" or \"libero\"");
   spec.libero_semantics = semantics == "libero";
+  spec.robot = json_detail::str_or(doc, "robot", "$");
+  if (!spec.robot.empty() && spec.robot != "panda" && spec.robot != "floating") fail("$.robot", "must be \"panda\" or \"floating\"");
   if (const json* c = optional_field(doc, "camera")) {
     json_detail::object(*c, "$.camera");
     json_detail::only_keys(*c, "$.camera", {"position", "quaternion", "fovy_degrees"});

@@ -89,6 +89,9 @@ struct TaskSpec {
     double fovy_degrees = 45.0;
   };
   std::optional<CameraPose> camera;
+  /// What the task is meant to run on ("robot": "panda" or "floating"; empty:
+  /// not said, the floating gripper). The world's robot option "auto" follows it.
+  std::string robot;
 };
 
 Result<TaskSpec> parse_task_spec(std::string_view json_text);

@@ -38,8 +38,12 @@ struct Frame {
   /// Instance masks as a detector + segmenter outputs them: per pixel 0 for
   /// nothing detected, k for segment_labels[k - 1]; empty when none.
   std::vector<std::uint8_t> segments;
-  std::vector<std::string> segment_labels;  ///< at most 255
+  std::vector<std::string> segment_labels;  ///< at most 255; kRobotSegmentLabel marks the robot's own pixels
   std::optional<FrameCamera> camera;        ///< needed to lift depth into the world
+
+  /// The segment label of the robot itself (arm, hand, fingers): seen in the
+  /// frames, never one of the scene's objects.
+  static constexpr const char* kRobotSegmentLabel = "robot";
 
   [[nodiscard]] std::size_t pixels() const { return static_cast<std::size_t>(width) * static_cast<std::size_t>(height); }
   [[nodiscard]] bool well_formed() const {

@@ -3,13 +3,16 @@
 // and its gripper's collision geometry. The one sim header that may use lmp
 // (docs/architecture.md): the world itself never depends on the executor.
 
+#include <string_view>
+
 #include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/sim/export.hpp"
 
 namespace vireskill::sim {
 
 /// A VoxelExecutorConfig for MujocoEnvironment: table top at z = 0 and
-/// MujocoEnvironment::gripper_model() for motion planning and the envelope.
-[[nodiscard]] VIRESKILL_SIM_EXPORT lmp::VoxelExecutorConfig executor_config();
+/// MujocoEnvironment::gripper_model(robot) for motion planning and the
+/// envelope ("panda": the Panda hand; anything else: the floating gripper).
+[[nodiscard]] VIRESKILL_SIM_EXPORT lmp::VoxelExecutorConfig executor_config(std::string_view robot = "floating");
 
 }  // namespace vireskill::sim

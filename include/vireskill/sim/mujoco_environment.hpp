@@ -49,11 +49,12 @@ struct MujocoEnvironmentOptions {
   std::string tasks_directory;      ///< where reset() finds task ids; "" = the built-in suite
   std::string libero_directory;     ///< LIBERO BDDL files reset() also finds (load_task_sources, vireskill/sim/libero.hpp)
   /// What carries the gripper (docs/sim.md "The arm"): "floating" (a free
-  /// palm welded to a mocap target, 10 cm jaws; reaches everywhere) or
+  /// palm welded to a mocap target, 10 cm jaws; reaches everywhere),
   /// "panda" (the Franka Panda on a pedestal at the table's near edge, 8 cm
-  /// jaws, joint servos tracking the IK of the planned path). The default
-  /// stays "floating" until LIBERO's scripted solutions pass on the arm.
-  std::string robot = "floating";
+  /// jaws, joint servos tracking the planned path), or "auto": what each task
+  /// says it runs on — LIBERO's tasks the Panda, the built-in suite the
+  /// floating gripper (its scenes put fixtures where the arm's base stands).
+  std::string robot = "auto";
 };
 
 /// A pinhole camera of the world, for projecting points into frames.
