@@ -4,11 +4,13 @@
 // importer cannot build.
 #include <catch2/catch.hpp>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <string>
 
+#include "sim_fixtures.hpp"
 #include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
@@ -122,6 +124,35 @@ TEST_CASE("libero: every task builds, deterministically per seed, and its goal d
   const auto a = origin_of(*env, "akita black bowl");
   REQUIRE(env->reset(d, 2).ok());
   CHECK((origin_of(*env, "akita black bowl") - a).norm() > 1e-3);
+}
+
+TEST_CASE("libero: LIBERO's tasks run on the Panda by default, the built-in suite on the floating gripper", "[libero][arm]") {
+  auto env = world();  // robot "auto"
+  REQUIRE(env->reset(task("libero_goal/put_the_bowl_on_the_plate"), 0).ok());
+  const auto arm = env->arm();
+  REQUIRE(arm.has_value());
+  CHECK(arm->model->dof() == 7);
+  CHECK(arm->joints.size() == 7);
+  CHECK(arm->base.translation().x() < -0.5);  // behind the table's near edge
+  REQUIRE(env->reset(testing::builtin("object/red_block_in_basket"), 0).ok());
+  CHECK_FALSE(env->arm().has_value());
+  // The option overrides what the task says.
+  MujocoEnvironmentOptions o;
+  o.rendering = false;
+  o.robot = "floating";
+  auto floating = MujocoEnvironment::create(o);
+  REQUIRE(floating.ok());
+  REQUIRE((*floating)->reset(task("libero_goal/put_the_bowl_on_the_plate"), 0).ok());
+  CHECK_FALSE((*floating)->arm().has_value());
+  // A task's "robot" is one of the two.
+  std::string text = task("libero_goal/put_the_bowl_on_the_plate").source_json;
+  const auto at = text.find("\"robot\": \"panda\"");
+  REQUIRE(at != std::string::npos);
+  text.replace(at, std::strlen("\"robot\": \"panda\""), "\"robot\": \"tank\"");
+  auto bad = parse_task(text);
+  REQUIRE_FALSE(bad.ok());
+  CHECK(bad.error().code == ErrorCode::parse_error);
+  CHECK_THAT(bad.error().message, Catch::Contains("$.robot"));
 }
 
 TEST_CASE("libero: In(x, site) holds with x's origin inside the site's box, no contact asked", "[libero]") {

@@ -402,9 +402,47 @@ TEST_CASE("the Panda: starts at LIBERO's home pose, picks and lifts, is seen, re
   const Aabb ws = env.workspace();
   Trajectory far;
   far.waypoints = {scripted::wp({ws.max.x() - 0.01, ws.max.y() - 0.01, ws.max.z() - 0.01}, 0)};
+  const Eigen::Vector3d before_far = env.end_effector().pose.position;
   auto r = env.follow(far, 1);
   REQUIRE(r.ok());
-  CHECK(r->outcomes.front() != WaypointOutcome::reached);
+  CHECK(r->outcomes.front() == WaypointOutcome::stalled);
+  // A goal out of reach is not moved towards (the arm does not flail).
+  CHECK((env.end_effector().pose.position - before_far).norm() < 0.02);
+  // A turn the straight line through IK cannot take (fingers down to fingers
+  // forward, the jaws horizontal): a joint-space move gets there.
+  Trajectory turn;
+  Waypoint forward;
+  forward.pose.position = Eigen::Vector3d(-0.15, 0.0, 0.25);
+  Eigen::Matrix3d r_forward;
+  r_forward.col(2) = -Eigen::Vector3d::UnitX();  // the hand's +z back towards the wrist
+  r_forward.col(1) = Eigen::Vector3d::UnitY();
+  r_forward.col(0) = r_forward.col(1).cross(r_forward.col(2));
+  forward.pose.orientation = Eigen::Quaterniond(r_forward);
+  forward.gripper = 0;
+  turn.waypoints = {forward};
+  auto turned = env.follow(turn, 2);
+  REQUIRE(turned.ok());
+  CHECK(turned->outcomes.front() == WaypointOutcome::reached);
+  const auto ee = env.end_effector();
+  CHECK((ee.pose.position - forward.pose.position).norm() < 0.02);
+  CHECK(ee.pose.orientation.angularDistance(forward.pose.orientation) < 0.1);
+
+  // The robot is seen: its pixels are labelled "robot" in the recorded masks.
+  MujocoEnvironmentOptions seen_o = o;
+  seen_o.frame_rate_hz = 2.0;
+  auto seen = MujocoEnvironment::create(seen_o);
+  REQUIRE(seen.ok());
+  REQUIRE((*seen)->reset(testing::builtin("object/red_block_in_basket"), 1).ok());
+  Trajectory lift;
+  lift.waypoints = {scripted::wp({-0.1, 0.0, 0.3}, 1)};
+  REQUIRE((*seen)->follow(lift, 0).ok());
+  const auto frames = (*seen)->frames();
+  REQUIRE_FALSE(frames.empty());
+  const auto& labels = frames.back().segment_labels;
+  const auto robot = std::find(labels.begin(), labels.end(), Frame::kRobotSegmentLabel);
+  REQUIRE(robot != labels.end());
+  const auto id = static_cast<std::uint8_t>(robot - labels.begin() + 1);
+  CHECK(std::count(frames.back().segments.begin(), frames.back().segments.end(), id) > 50);
 
   o.robot = "ufo";
   auto bad = MujocoEnvironment::create(o);

@@ -122,6 +122,17 @@ TEST_CASE("perceive: boxes from depth and masks", "[reflect][perception]") {
     CHECK((x->box.center() - block->box.center()).norm() < 0.01);
     CHECK(x->box.min == b->find("red block")->box.min);
   }
+  SECTION("the robot's own pixels are seen but are no scene object") {
+    auto boxes = scene_with_block_at(at);
+    boxes.push_back({Frame::kRobotSegmentLabel, reflect_test::box_at({0.05, 0.15, 0.1}, {0.06, 0.06, 0.2}), {220, 220, 225}});
+    const Frame with_arm = reflect_test::render(boxes, 320, 240);
+    REQUIRE(std::find(with_arm.segment_labels.begin(), with_arm.segment_labels.end(), "robot") != with_arm.segment_labels.end());
+    auto seen = perceive(with_arm, exact, 1);
+    REQUIRE(seen.ok());
+    CHECK(seen->find("red block"));
+    CHECK_FALSE(seen->find("robot"));
+    CHECK(seen->objects.size() == s->objects.size());
+  }
   SECTION("missed detections") {
     PerceptionNoise blind;
     blind.missed_detection = 1.0;
