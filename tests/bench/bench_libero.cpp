@@ -20,10 +20,12 @@ const std::filesystem::path kLibero = std::filesystem::path(VIRESKILL_BENCH_LIBE
 const std::filesystem::path kPickPlace = kLibero / "libero_object" / "pick_up_the_alphabet_soup_and_place_it_in_the_basket.bddl";
 const std::filesystem::path kKitchen = kLibero / "libero_goal" / "open_the_top_drawer_and_put_the_bowl_inside.bddl";
 
-std::unique_ptr<MujocoEnvironment> world(bool rendering) {
+/// robot: "auto" (LIBERO's tasks on the Panda), "floating" or "panda"; image: square frames.
+std::unique_ptr<MujocoEnvironment> world(bool rendering, const char* robot = "auto", int image = 128) {
   MujocoEnvironmentOptions o;
   o.rendering = rendering;
-  o.image_width = o.image_height = 128;  // the command line's default
+  o.robot = robot;
+  o.image_width = o.image_height = image;
   o.frame_rate_hz = rendering ? 2.0 : 0.0;
   auto env = MujocoEnvironment::create(o);
   return env ? std::move(env).value() : nullptr;
@@ -54,9 +56,10 @@ void BM_LiberoImportAndBuild(benchmark::State& state) {
 BENCHMARK(BM_LiberoImportAndBuild)->ArgNames({"kitchen", "render"})->Args({0, 0})->Args({1, 0})->Args({0, 1})->Args({1, 1})
     ->Unit(benchmark::kMillisecond)->UseRealTime();
 
-/// The scripted solution of a LIBERO-Object task, frames and perception recorded as in a run.
+/// The scripted solution of a LIBERO-Object task, frames and perception recorded as in a run:
+/// on the floating gripper or the Panda, at 128 px or LIBERO's 256.
 void BM_LiberoPickPlaceRollout(benchmark::State& state) {
-  auto env = world(state.range(0) != 0);
+  auto env = world(state.range(0) != 0, state.range(1) != 0 ? "panda" : "floating", static_cast<int>(state.range(2)));
   if (!env) return state.SkipWithError("environment");
   auto def = import_bddl_file(kPickPlace);
   if (!def) return state.SkipWithError(def.error().describe().c_str());
@@ -73,7 +76,16 @@ void BM_LiberoPickPlaceRollout(benchmark::State& state) {
   state.counters["success"] = static_cast<double>(solved) / static_cast<double>(std::max<std::uint64_t>(runs, 1));
   state.counters["sim_s"] = sim_seconds / static_cast<double>(std::max<std::uint64_t>(runs, 1));
 }
-BENCHMARK(BM_LiberoPickPlaceRollout)->ArgName("render")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
+BENCHMARK(BM_LiberoPickPlaceRollout)
+    ->ArgNames({"render", "panda", "px"})
+    ->Args({0, 0, 128})
+    ->Args({1, 0, 128})
+    ->Args({0, 1, 128})
+    ->Args({1, 1, 128})
+    ->Args({1, 1, 256})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(5);
 
 }  // namespace
 
