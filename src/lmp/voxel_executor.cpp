@@ -38,6 +38,25 @@ double since(Clock::time_point t0) { return Seconds(Clock::now() - t0).count(); 
 
 bool is_stop(const Error& e) { return e.code == ErrorCode::cancelled || e.code == ErrorCode::deadline_exceeded; }
 
+/// The world's arm reading as the model's base pose and configuration;
+/// invalid_argument when the world reports none, or one that does not fit the model.
+Result<std::pair<Eigen::Isometry3d, Eigen::VectorXd>> checked_arm_reading(const RobotModel& arm, const Environment& env) {
+  const auto reading = env.arm_reading();
+  const std::string model = "the executor's robot model '" + arm.name() + "' (" + std::to_string(arm.dof()) + " joints)";
+  if (!reading)
+    return make_error(ErrorCode::invalid_argument,
+                      model + " needs the environment's arm reading, and it reports none (Environment::arm_reading)");
+  if (static_cast<int>(reading->joints.size()) != arm.dof())
+    return make_error(ErrorCode::invalid_argument, model + " does not fit the environment's arm, which reports " +
+                                                       std::to_string(reading->joints.size()) + " joints");
+  Eigen::VectorXd q(arm.dof());
+  for (int i = 0; i < arm.dof(); ++i) q[i] = reading->joints[static_cast<std::size_t>(i)];
+  if (!q.allFinite() || !reading->base.is_finite() || reading->base.orientation.norm() < 0.5)
+    return make_error(ErrorCode::invalid_argument, "the environment's arm reading has a non-finite joint or base pose");
+  Eigen::Isometry3d base = Eigen::Translation3d(reading->base.position) * reading->base.orientation.normalized();
+  return std::pair{base, arm.clamp(q)};  // encoders may read a hair past a limit
+}
+
 /// The motion side of one rollout: what `execute(...)` and
 /// `reset_to_default_pose()` do, and the bookkeeping of the current step.
 class RolloutBackend final : public MotionBackend {
@@ -308,6 +327,12 @@ class RolloutBackend final : public MotionBackend {
     ecfg.limits = config_.timing.limits;
     ecfg.max_step_distance = config_.envelope_max_step_distance;
     ecfg.max_step_rotation = config_.envelope_max_step_rotation;
+    // The arm: checked from where its encoders say it is now.
+    if (config_.arm) {
+      auto reading = checked_arm_reading(*config_.arm, env_);
+      if (!reading) return std::move(reading).error();
+      ecfg.arm = EnvelopeArm{config_.arm.get(), reading->first, reading->second};
+    }
     auto envelope = SafetyEnvelope::create(ecfg, &world);
     if (!envelope) return std::move(envelope).error();
     const auto t0 = Clock::now();
@@ -407,6 +432,9 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
     auto info = env.reset(task, options.seed);
     if (!info) return std::move(info).error();
   }
+  // A robot model that does not fit the world is refused before anything moves.
+  if (config_.arm)
+    if (auto reading = checked_arm_reading(*config_.arm, env); !reading) return std::move(reading).error();
   auto optimiser = optimisers_->acquire(config_.optimiser);
   if (!optimiser) return std::move(optimiser).error();
 

@@ -283,6 +283,16 @@ std::optional<MujocoEnvironment::ArmState> MujocoEnvironment::arm() const {
   return a;
 }
 
+std::optional<ArmReading> MujocoEnvironment::arm_reading() const {
+  auto a = arm();
+  if (!a) return std::nullopt;
+  ArmReading r;
+  r.joints.assign(a->joints.data(), a->joints.data() + a->joints.size());
+  r.base.position = a->base.translation();
+  r.base.orientation = Eigen::Quaterniond(a->base.rotation());
+  return r;
+}
+
 std::vector<Frame> MujocoEnvironment::frames() const { return impl_->frames; }
 std::size_t MujocoEnvironment::frame_count() const { return impl_->frames.size(); }
 

@@ -11,7 +11,9 @@
 #include <string>
 
 #include "sim_fixtures.hpp"
+#include "vireskill/lmp/voxel_executor.hpp"
 #include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 
@@ -285,6 +287,69 @@ TEST_CASE("libero: the offline planner turns every instruction of the 40 files i
     if (!plan) continue;
     CHECK_FALSE(plan->plan.steps.empty());
   }
+}
+
+TEST_CASE("libero: an executor given the Panda's model checks the arm and refuses a world that does not fit it",
+          "[libero][arm]") {
+  const auto& d = task("libero_object/pick_up_the_alphabet_soup_and_place_it_in_the_basket");
+  auto planner = planning::OfflinePlanner::create();
+  REQUIRE(planner.ok());
+  auto env = world();  // the Panda (the task's robot)
+  auto scene = env->reset(d, 0);
+  REQUIRE(scene.ok());
+  PlanContext ctx;
+  ctx.object_names = scene->object_names;
+  auto planned = (*planner)->plan(d.task, ctx);
+  REQUIRE(planned.ok());
+  Skill skill;
+  skill.task_id = d.task.id;
+  skill.task_description = d.task.description;
+  skill.plan = planned->plan;
+  ExecOptions opts;
+  opts.code_generator = planner->get();
+  opts.reset = false;  // the scenes are built from the definition here
+  auto config = sim::executor_config("panda");
+  REQUIRE(config.arm);
+  CHECK(config.arm->dof() == 7);
+  auto executor = lmp::VoxelExecutor::create(config);
+  REQUIRE(executor.ok());
+  // The world's arm fits: the rollout runs, each motion checked against the arm.
+  auto rollout = (*executor)->run(skill, d.task, *env, opts);
+  INFO((rollout ? std::string() : rollout.error().describe()));
+  REQUIRE(rollout.ok());
+  CHECK_FALSE(rollout->steps.empty());
+  INFO((rollout->terminal_error() ? rollout->terminal_error()->describe() : std::string()));
+  CHECK(rollout->success);  // measured: the arm's checks pass a feasible pick-and-place
+  // A world without an arm: refused before anything moves, saying why.
+  MujocoEnvironmentOptions o;
+  o.rendering = false;
+  o.frame_rate_hz = 0.0;
+  o.robot = "floating";
+  auto floating = MujocoEnvironment::create(o);
+  REQUIRE(floating.ok());
+  REQUIRE((*floating)->reset(d, 0).ok());
+  auto refused = (*executor)->run(skill, d.task, **floating, opts);
+  REQUIRE_FALSE(refused.ok());
+  CHECK(refused.error().code == ErrorCode::invalid_argument);
+  CHECK_THAT(refused.error().message, Catch::Contains("arm_reading"));
+  // A model with another number of joints than the world's arm reports.
+  RobotJoint j;
+  j.name = "only";
+  j.lower = -1;
+  j.upper = 1;
+  j.max_velocity = 1;
+  j.child_link = "link1";
+  auto one = RobotModel::from_chain("one-joint", {j}, {});
+  REQUIRE(one.ok());
+  auto wrong_config = sim::executor_config("panda");
+  wrong_config.arm = std::make_shared<const RobotModel>(*one);
+  auto wrong = lmp::VoxelExecutor::create(wrong_config);
+  REQUIRE(wrong.ok());
+  REQUIRE(env->reset(d, 0).ok());
+  auto mismatch = (*wrong)->run(skill, d.task, *env, opts);
+  REQUIRE_FALSE(mismatch.ok());
+  CHECK(mismatch.error().code == ErrorCode::invalid_argument);
+  CHECK_THAT(mismatch.error().message, Catch::Contains("'one-joint' (1 joints)") && Catch::Contains("reports 7 joints"));
 }
 
 TEST_CASE("libero: an unknown category, problem class or site is a file:line:column error", "[libero]") {

@@ -30,6 +30,13 @@ struct Sensors {
   friend bool operator==(const Sensors&, const Sensors&) = default;
 };
 
+/// The arm carrying the gripper as the robot itself reports it: its joints'
+/// encoders and where its base stands in the world frame (its calibration).
+struct ArmReading {
+  std::vector<double> joints;  ///< rad (m for prismatic joints), in the robot model's joint order
+  Pose base;                   ///< the arm's base frame in the world frame
+};
+
 class Environment : public Interface {
  public:
   /// Build the task's scene. `seed` is the stochastic factor xi: the same
@@ -65,6 +72,12 @@ class Environment : public Interface {
   /// cannot diagnose. Declare it so that a reflector that cannot work with
   /// this world is refused before training starts.
   [[nodiscard]] virtual std::optional<Sensors> sensors() const { return std::nullopt; }
+  /// The arm, when the gripper is on one and the world says so (the robot's
+  /// own sensors, never privileged state). An executor given a robot model
+  /// (VoxelExecutorConfig::arm) checks every trajectory against the arm from
+  /// this reading and refuses a world whose reading does not match the model.
+  /// Default: nullopt (a floating gripper, or not reported).
+  [[nodiscard]] virtual std::optional<ArmReading> arm_reading() const { return std::nullopt; }
 };
 
 }  // namespace vireskill

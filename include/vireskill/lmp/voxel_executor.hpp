@@ -42,6 +42,7 @@
 #include "vireskill/lmp/voxposer_api.hpp"
 #include "vireskill/motion/collision_world.hpp"
 #include "vireskill/motion/motion_planner.hpp"
+#include "vireskill/motion/robot_model.hpp"
 #include "vireskill/motion/safety_envelope.hpp"
 #include "vireskill/motion/time_parametrisation.hpp"
 #include "vireskill/voxel/value_map_optimiser.hpp"
@@ -68,6 +69,13 @@ struct VoxelExecutorConfig {
   double target_contact_margin = 0.02;
   double push_offset = 0.03;                ///< m between the fingertips and the pushed face before contact
   double push_approach_height = 0.05;       ///< m above the object's top for the approach and the retreat
+  /// The host's arm (issue 35). With it, every trajectory is also checked
+  /// against the arm before it is followed — the reach of each waypoint within
+  /// the joint limits, joint speeds, self-collision and every link against the
+  /// scene — from the configuration Environment::arm_reading() reports at the
+  /// motion's start; a world that reports no arm, or one with another number
+  /// of joints, is refused at the rollout's start. nullptr: the gripper alone.
+  std::shared_ptr<const RobotModel> arm;
 };
 
 class VIRESKILL_EXPORT VoxelExecutor final : public Executor {

@@ -12,7 +12,8 @@ namespace vireskill::sim {
 
 /// A VoxelExecutorConfig for MujocoEnvironment: table top at z = 0 and
 /// MujocoEnvironment::gripper_model(robot) for motion planning and the
-/// envelope ("panda": the Panda hand; anything else: the floating gripper).
+/// envelope; "panda" also sets the arm (RobotModel::panda(): every motion
+/// checked against it). Anything else: the floating gripper.
 [[nodiscard]] VIRESKILL_SIM_EXPORT lmp::VoxelExecutorConfig executor_config(std::string_view robot = "floating");
 
 }  // namespace vireskill::sim

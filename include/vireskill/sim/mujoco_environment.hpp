@@ -114,6 +114,8 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   /// Frames when rendering and frame_rate_hz > 0 (with depth, masks and the
   /// camera when record_perception), and privileged state.
   [[nodiscard]] std::optional<Sensors> sensors() const override;
+  /// The Panda's joints and base (robot "panda"); nullopt for the floating gripper.
+  [[nodiscard]] std::optional<ArmReading> arm_reading() const override;
   /// While false, follow() records no frames (the physics is unchanged).
   void set_frame_recording(bool wanted) override;
 
