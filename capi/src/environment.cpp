@@ -170,6 +170,31 @@ class HostEnvironment final : public Environment {
     return Sensors{frames, frames && (v_.sensors & VSK_SENSORS_PERCEPTION) != 0, (v_.sensors & VSK_SENSORS_STATE) && v_.state};
   }
 
+  [[nodiscard]] std::optional<ArmReading> arm_reading() const override {
+    if (!v_.arm_reading) return std::nullopt;
+    const char* out = nullptr;
+    if (int rc = v_.arm_reading(v_.user_data, &out)) {
+      log(LogLevel::warning, "capi.environment", host_error("arm_reading", rc).describe());
+      return std::nullopt;
+    }
+    if (!out) return std::nullopt;
+    auto a = read_json<ArmReading>("arm_reading", out, [](const json& j) {
+      ArmReading r;
+      jd::object(j, "$");
+      const json& joints = jd::field(j, "joints", "$");
+      if (!joints.is_array()) jd::fail("$.joints", "expected an array of numbers");
+      for (std::size_t i = 0; i < joints.size(); ++i)
+        r.joints.push_back(jd::num_in(joints[i], "$.joints[" + std::to_string(i) + "]", -1e3, 1e3));
+      r.base = jd::pose_from(jd::field(j, "base", "$"), "$.base");
+      return r;
+    });
+    if (!a) {
+      log(LogLevel::warning, "capi.environment", a.error().describe());
+      return std::nullopt;
+    }
+    return *a;
+  }
+
   [[nodiscard]] std::optional<SceneState> state() const override {
     if (!v_.state) return std::nullopt;
     const char* out = nullptr;

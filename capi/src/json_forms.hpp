@@ -43,7 +43,7 @@ bool read_listed_number(const std::string& key, const json& value, const std::st
 
 /// The MuJoCo world's executor settings (its table height and gripper);
 /// false, leaving `out` alone, in a build without MuJoCo.
-bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out);
+bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out, std::string_view robot = "floating");
 
 /// A model config from JSON (validated), or from the environment for NULL.
 Result<ModelConfig> model_config_of(const char* config_json);

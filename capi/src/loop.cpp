@@ -19,24 +19,47 @@ using namespace vireskill::capi;
 
 namespace {
 
-/// {"preset": "default"|"mujoco", "table_height": z, "map_size": n}: the
-/// executor settings a host's world needs, starting from `c` (or the preset).
+/// "arm": "panda" or {"urdf": path, "base_link": name, "tip_link": name}; throws ReadError.
+std::shared_ptr<const RobotModel> arm_from(const json& v, const std::string& p) {
+  if (v.is_string()) {
+    if (v != "panda") jd::fail(p, "expected \"panda\" or {\"urdf\", \"base_link\", \"tip_link\"}");
+    return std::make_shared<const RobotModel>(RobotModel::panda());
+  }
+  jd::object(v, p);
+  std::string urdf, base, tip;
+  read_members(v, p, "urdf, base_link, tip_link", [&](const std::string& key, const json& x, const std::string& q) {
+    if (key == "urdf") urdf = jd::str(x, q);
+    else if (key == "base_link") base = jd::str(x, q);
+    else if (key == "tip_link") tip = jd::str(x, q);
+    else return false;
+    return true;
+  });
+  if (urdf.empty() || base.empty() || tip.empty()) jd::fail(p, "needs \"urdf\", \"base_link\" and \"tip_link\"");
+  auto model = RobotModel::from_urdf_file(urdf, base, tip);
+  if (!model) throw jd::ReadError(p + ": " + model.error().message);
+  return std::make_shared<const RobotModel>(std::move(*model));
+}
+
+/// {"preset": "default"|"mujoco"|"mujoco-panda", "table_height": z, "map_size": n, "arm": ...}:
+/// the executor settings a host's world needs, starting from `c` (or the preset).
 Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::string& path,
                                                  lmp::VoxelExecutorConfig c = {}) {
   if (!j) return c;
   if (j->is_object())
     if (auto preset = j->find("preset"); preset != j->end() && preset->is_string()) {
-      if (*preset == "mujoco" && !mujoco_executor_preset(c))
+      if ((*preset == "mujoco" || *preset == "mujoco-panda") && !mujoco_executor_preset(c, *preset == "mujoco" ? "floating" : "panda"))
         return make_error(ErrorCode::unsupported, path + ".preset: this library was built without MuJoCo");
       if (*preset == "default") c = {};
     }
   return jd::read([&]() -> Result<lmp::VoxelExecutorConfig> {
-    read_members(*j, path, "preset, table_height, map_size", [&](const std::string& key, const json& v, const std::string& p) {
+    read_members(*j, path, "preset, table_height, map_size, arm", [&](const std::string& key, const json& v, const std::string& p) {
       if (key == "preset") {
         const std::string name = jd::str(v, p);
-        if (name != "default" && name != "mujoco") jd::fail(p, "expected \"default\" or \"mujoco\"");
+        if (name != "default" && name != "mujoco" && name != "mujoco-panda")
+          jd::fail(p, "expected \"default\", \"mujoco\" or \"mujoco-panda\"");
       } else if (key == "table_height") c.api.table_height = jd::num_in(v, p, -10.0, 10.0, "metres");
       else if (key == "map_size") c.api.map_size = static_cast<int>(jd::num_in(v, p, 8, 400));
+      else if (key == "arm") c.arm = v.is_null() ? nullptr : arm_from(v, p);
       else return false;
       return true;
     });

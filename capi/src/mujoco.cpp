@@ -58,12 +58,13 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
 }  // namespace
 #endif
 
-bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out) {
+bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out, std::string_view robot) {
 #if VIRESKILL_HAVE_MUJOCO
-  out = sim::executor_config();
+  out = sim::executor_config(robot);
   return true;
 #else
   (void)out;
+  (void)robot;
   return false;
 #endif
 }

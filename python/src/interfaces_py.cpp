@@ -141,6 +141,15 @@ class PyEnvironment : public Environment {
       return returned<Sensors>(s);
     });
   }
+  [[nodiscard]] std::optional<ArmReading> arm_reading() const override {
+    return or_default<std::optional<ArmReading>>("Environment.arm_reading", std::nullopt, [&]() -> std::optional<ArmReading> {
+      auto f = override_of<Environment>(this, "arm_reading");
+      if (!f) return std::nullopt;
+      py::object a = f();
+      if (a.is_none()) return std::nullopt;
+      return returned<ArmReading>(a);
+    });
+  }
   void set_frame_recording(bool wanted) override {
     or_default<bool>("Environment.set_frame_recording", false, [&] {
       if (auto f = override_of<Environment>(this, "set_frame_recording")) f(wanted);
@@ -405,7 +414,20 @@ void define_interfaces(py::module_& m) {
            "A hint: whether the next rollouts' frames will be used (evaluation says False). Default: ignored.")
       .def("sensors", &Environment::sensors,
            "What this world's sensors give reflection: a Sensors(frames, perception, state), or None (not declared; "
-           "the default). Declare it so that a reflector that cannot work with this world is refused before training.");
+           "the default). Declare it so that a reflector that cannot work with this world is refused before training.")
+      .def("arm_reading", &Environment::arm_reading,
+           "The arm carrying the gripper as the robot reports it: an ArmReading(joints, base), or None (the default: "
+           "no arm). An executor given a robot model (ExecutorConfig.arm) checks every motion against the arm from "
+           "it, and refuses a world whose reading does not fit the model.");
+
+  py::class_<ArmReading>(m, "ArmReading",
+                         "The arm as the robot reports it: joints (its encoders, rad, in the robot model's order) and "
+                         "base (where its base stands in the world frame, a Pose).")
+      .def(py::init([](std::vector<double> joints, const Pose& base) { return ArmReading{std::move(joints), base}; }),
+           py::arg("joints"), py::arg("base") = Pose{})
+      .def_readwrite("joints", &ArmReading::joints, "The joints' positions (a list of floats).")
+      .def_readwrite("base", &ArmReading::base, "The base frame in the world frame (a Pose).")
+      .def("__repr__", [](const ArmReading& a) { return "ArmReading(" + std::to_string(a.joints.size()) + " joints)"; });
 
   py::class_<Sensors>(m, "Sensors",
                       "What an Environment's sensors give reflection: frames (camera frames), perception (frames with "
@@ -556,6 +578,7 @@ class OwnedEnvironment final : public Environment {
   bool success() override { return inner_->success(); }
   [[nodiscard]] std::optional<SceneState> state() const override { return inner_->state(); }
   [[nodiscard]] std::optional<Sensors> sensors() const override { return inner_->sensors(); }
+  [[nodiscard]] std::optional<ArmReading> arm_reading() const override { return inner_->arm_reading(); }
   void set_frame_recording(bool wanted) override { inner_->set_frame_recording(wanted); }
 
  private:

@@ -28,14 +28,14 @@ namespace {
 lmp::VoxelExecutorConfig executor_config(const std::string& preset, std::optional<double> table_height,
                                          std::optional<int> map_size) {
   lmp::VoxelExecutorConfig c;
-  if (preset == "mujoco") {
+  if (preset == "mujoco" || preset == "mujoco-panda") {
 #if VIRESKILL_HAVE_MUJOCO
-    c = sim::executor_config();
+    c = sim::executor_config(preset == "mujoco" ? "floating" : "panda");
 #else
     raise(Error{ErrorCode::unsupported, "this vireskill was built without MuJoCo"});
 #endif
   } else if (preset != "default") {
-    throw py::value_error("preset must be 'default' or 'mujoco'");
+    throw py::value_error("preset must be 'default', 'mujoco' or 'mujoco-panda'");
   }
   if (table_height) c.api.table_height = *table_height;
   if (map_size) c.api.map_size = *map_size;
@@ -77,7 +77,14 @@ void define_loop(py::module_& m) {
                     [](lmp::VoxelExecutorConfig& c, int n) { c.api.map_size = n; },
                     "Voxels per axis of the value maps, 2..512 (VoxPoser: 100; checked when a VoxelExecutor is made).")
       .def_readwrite("optimiser", &lmp::VoxelExecutorConfig::optimiser,
-                     "The value-map optimiser's settings (an OptimiserConfig; mode 'voxposer' by default).");
+                     "The value-map optimiser's settings (an OptimiserConfig; mode 'voxposer' by default).")
+      .def_property(
+          "arm", [](const lmp::VoxelExecutorConfig& c) { return std::const_pointer_cast<RobotModel>(c.arm); },
+          [](lmp::VoxelExecutorConfig& c, std::shared_ptr<RobotModel> model) { c.arm = std::move(model); },
+          "The host's arm (a RobotModel), or None: with it every motion is checked against the arm (reach, joint "
+          "speeds, self-collision, links against the scene) from the environment's arm_reading(), and a world "
+          "without one or with another joint count is refused at the rollout's start. Preset 'mujoco-panda' sets "
+          "the Panda.");
 
   py::class_<Executor, std::shared_ptr<Executor>>(m, "Executor", "Runs a skill on an environment.")
       .def("name", &Executor::name, "The executor's name, for logs.")

@@ -98,3 +98,59 @@ def test_libero_task_files_from_python():
     plain = vireskill.sim.MujocoEnvironment(rendering=False, frame_rate_hz=0.0)
     with pytest.raises(vireskill.NotFoundError, match="libero_directory"):
         plain.reset(task, 0)
+
+
+def test_the_arm_reading_and_an_executor_that_checks_the_arm():
+    task = {t.id: t for t in vireskill.sim.tasks()}["object/red_block_in_basket"]
+    arm_world = vireskill.sim.MujocoEnvironment(image_width=48, image_height=48, frame_rate_hz=0.0, robot="panda")
+    ctx = vireskill.PlanContext()
+    ctx.object_names = arm_world.reset(task, 1).object_names
+    reading = arm_world.arm_reading()
+    assert isinstance(reading, vireskill.ArmReading) and len(reading.joints) == 7
+    assert reading.base.position[0] < -0.5  # behind the table's near edge
+    config = vireskill.ExecutorConfig("mujoco-panda")
+    assert config.arm is not None and config.arm.dof == 7
+    plan = vireskill.OfflinePlanner().plan(task, ctx)
+    executor = vireskill.VoxelExecutor(config)
+    rollout = executor.run(vireskill.Skill(task.id, plan), task, arm_world, seed=1,
+                           code_generator=vireskill.OfflinePlanner())
+    assert rollout.steps
+    # The floating gripper has no arm: an executor with the arm's model refuses it, saying why.
+    floating = vireskill.sim.MujocoEnvironment(image_width=48, image_height=48, frame_rate_hz=0.0, robot="floating")
+    assert floating.arm_reading() is None
+    with pytest.raises(vireskill.InvalidArgumentError, match="arm_reading"):
+        executor.run(vireskill.Skill(task.id, plan), task, floating, seed=1, code_generator=vireskill.OfflinePlanner())
+
+    # A host's world that reports another number of joints than the model has.
+    class ThreeJoints(vireskill.Environment):
+        def __init__(self, inner):
+            super().__init__()
+            self.inner = inner
+
+        def reset(self, task, seed):
+            return self.inner.reset(task, seed)
+
+        def object_names(self):
+            return self.inner.object_names()
+
+        def workspace(self):
+            return self.inner.workspace()
+
+        def detect(self, name):
+            return self.inner.detect(name)
+
+        def end_effector(self):
+            return self.inner.end_effector()
+
+        def follow(self, trajectory, step_index):
+            return self.inner.follow(trajectory, step_index)
+
+        def success(self):
+            return self.inner.success()
+
+        def arm_reading(self):
+            return vireskill.ArmReading([0.0, 0.1, 0.2], vireskill.Pose())
+
+    with pytest.raises(vireskill.InvalidArgumentError, match="reports 3 joints"):
+        executor.run(vireskill.Skill(task.id, plan), task, ThreeJoints(arm_world), seed=1,
+                     code_generator=vireskill.OfflinePlanner())

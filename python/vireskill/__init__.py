@@ -90,6 +90,7 @@ from ._core import (  # noqa: F401 - the public API
     SceneInfo,
     SceneState,
     Sensors,
+    ArmReading,
     SceneSummaryReflector,
     StateReflector,
     PerceptionReflector,

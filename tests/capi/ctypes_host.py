@@ -27,7 +27,7 @@ class Vtable(C.Structure):
     _fields_ = [("struct_size", C.c_uint32), ("user_data", C.c_void_p), ("reset", RESET), ("detect", DETECT),
                 ("end_effector", END_EFFECTOR), ("follow", FOLLOW), ("success", SUCCESS),
                 ("scene_points", OPTIONAL), ("frame_count", OPTIONAL), ("frame", OPTIONAL), ("state", OPTIONAL),
-                ("last_error", LAST_ERROR), ("destroy", DESTROY), ("sensors", C.c_uint32)]
+                ("last_error", LAST_ERROR), ("destroy", DESTROY), ("sensors", C.c_uint32), ("arm_reading", OPTIONAL)]
 
 
 FACTORY = C.CFUNCTYPE(C.c_int, C.c_void_p, C.POINTER(C.c_void_p))

@@ -78,6 +78,42 @@ static void test_store(void) {
   vsk_skill_store_close(store);
 }
 
+static int three_joints(void* user_data, const char** out_arm_json) {
+  (void)user_data;
+  *out_arm_json = "{\"joints\": [0.0, 0.1, 0.2], \"base\": {\"position\": [-0.6, 0, 0], \"orientation\": [1, 0, 0, 0]}}";
+  return 0;
+}
+
+/* An executor given an arm's model refuses a host world that reports no arm,
+   or one with another number of joints, before anything moves. */
+static void test_executor_with_an_arm(void) {
+  c_world w;
+  c_world_make(&w, (c_world_options){0, 0.0});
+  vsk_environment_vtable v = c_world_vtable(&w);
+  vsk_environment* no_arm = NULL;
+  CHECK(vsk_environment_create(&no_arm, &v) == VSK_OK);
+  v.arm_reading = three_joints;
+  v.destroy = NULL; /* one c_world behind both handles */
+  vsk_environment* three = NULL;
+  CHECK(vsk_environment_create(&three, &v) == VSK_OK);
+  vsk_executor* exec = NULL;
+  CHECK(vsk_executor_create(&exec, "{\"arm\": \"tank\"}") == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "$.arm") != NULL);
+  CHECK(vsk_executor_create(&exec, "{\"arm\": {\"urdf\": \"/nonexistent/robot.urdf\", \"base_link\": \"a\", \"tip_link\": \"b\"}}") != VSK_OK);
+  CHECK(strstr(vsk_last_error_message(), "/nonexistent/robot.urdf") != NULL);
+  CHECK(vsk_executor_create(&exec, "{\"arm\": \"panda\"}") == VSK_OK);
+  const char* skill = "{\"task_id\": \"c/block_on_plate\", \"plan\": [\"open gripper\"], \"code\": []}";
+  char* rollout = NULL;
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, no_arm, 1, NULL, NULL) == VSK_EINVAL);
+  CHECK(strstr(vsk_last_error_message(), "arm_reading") != NULL);
+  CHECK(vsk_executor_run(&rollout, exec, skill, kTask, three, 1, NULL, NULL) == VSK_EINVAL);
+  CHECK(strstr(vsk_last_error_message(), "reports 3 joints") != NULL);
+  CHECK(rollout == NULL);
+  vsk_executor_destroy(exec);
+  vsk_environment_destroy(three);
+  vsk_environment_destroy(no_arm);
+}
+
 static void test_environment_errors(void) {
   vsk_environment* env = NULL;
   vsk_environment_vtable v = VSK_ENVIRONMENT_VTABLE_INIT;
@@ -452,6 +488,7 @@ int main(int argc, char** argv) {
   test_conventions();
   test_store();
   test_environment_errors();
+  test_executor_with_an_arm();
   test_plan_and_execute();
   test_llm_planner();
   test_two_threads();

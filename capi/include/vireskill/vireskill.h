@@ -212,8 +212,15 @@ typedef struct vsk_environment_vtable {
    * (vsk_train's "reflector"); undeclared, the first failure it cannot
    * diagnose tells. */
   uint32_t sensors;
+  /* optional: the arm carrying the gripper, as the robot reports it:
+   * {"joints": [rad...], "base": {"position": [x, y, z], "orientation": [w, x, y, z]}}
+   * (joints in the robot model's order, base in the world frame). NULL, or a
+   * NULL json: no arm. An executor given a robot model ("arm" in its config)
+   * checks every motion against the arm from it, and refuses a world whose
+   * reading does not fit the model at the rollout's start. */
+  int (*arm_reading)(void* user_data, const char** out_arm_json);
 } vsk_environment_vtable;
-#define VSK_ENVIRONMENT_VTABLE_INIT {sizeof(vsk_environment_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0u}
+#define VSK_ENVIRONMENT_VTABLE_INIT {sizeof(vsk_environment_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0u, NULL}
 #define VSK_SENSORS_DECLARED 1u   /**< the host says what it has (vsk_environment_vtable.sensors) */
 #define VSK_SENSORS_FRAMES 2u     /**< frame_count / frame give camera frames */
 #define VSK_SENSORS_PERCEPTION 4u /**< ...with depth_mm, segments, labels and the camera (vsk_frame) */
@@ -311,9 +318,13 @@ VSK_API int vsk_planner_replan(char** out_plan_json, vsk_planner* planner, const
 
 /** The VoxPoser executor. Thread-safe: concurrent runs, one environment each. */
 typedef struct vsk_executor vsk_executor;
-/** `config_json`: NULL for the defaults, or {"preset": "default"|"mujoco", "table_height": z,
- *  "map_size": n}: "mujoco" starts from the MuJoCo world's settings (its table and
- *  gripper geometry; VSK_EUNSUPPORTED without MuJoCo), the other keys override. */
+/** `config_json`: NULL for the defaults, or {"preset": "default"|"mujoco"|"mujoco-panda",
+ *  "table_height": z, "map_size": n, "arm": "panda" | {"urdf": path, "base_link": name,
+ *  "tip_link": name}}: "mujoco" starts from the MuJoCo world's settings (its table and
+ *  floating gripper; VSK_EUNSUPPORTED without MuJoCo), "mujoco-panda" from its Panda's
+ *  (the hand and the arm), the other keys override. "arm": the host's robot model —
+ *  every motion is then checked against the arm (reach, joint speeds, self-collision,
+ *  links against the scene) from the environment's arm_reading. */
 VSK_API int vsk_executor_create(vsk_executor** out, const char* config_json);
 VSK_API void vsk_executor_destroy(vsk_executor* executor);
 /** Runs a skill on the environment (reset with `seed` first) and returns the
