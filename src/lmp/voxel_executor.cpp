@@ -316,25 +316,36 @@ class RolloutBackend final : public MotionBackend {
     return time_check_follow(*path, *world);
   }
 
-  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world) {
-    auto timed = time_parametrise(path, config_.timing);
-    if (!timed) return std::move(timed).error();
-    SafetyEnvelopeConfig ecfg;
-    ecfg.workspace = env_.workspace();
-    ecfg.workspace_margin = config_.envelope_workspace_margin;
-    ecfg.table_height = config_.api.table_height;
-    ecfg.table_clearance = config_.envelope_table_clearance;
-    ecfg.limits = config_.timing.limits;
-    ecfg.max_step_distance = config_.envelope_max_step_distance;
-    ecfg.max_step_rotation = config_.envelope_max_step_rotation;
-    // The arm: checked from where its encoders say it is now.
+  /// The envelope every motion passes: the workspace, table, limits and, with
+  /// an arm, the arm's rules from where its encoders say it is now. (The
+  /// config lives on the heap: on the stack GCC 12 takes its disengaged
+  /// optional arm's Eigen vector for uninitialised when it is destroyed.)
+  Result<SafetyEnvelope> make_envelope(const CollisionWorld& world) const {
+    auto ecfg = std::make_unique<SafetyEnvelopeConfig>();
+    ecfg->workspace = env_.workspace();
+    ecfg->workspace_margin = config_.envelope_workspace_margin;
+    ecfg->table_height = config_.api.table_height;
+    ecfg->table_clearance = config_.envelope_table_clearance;
+    ecfg->limits = config_.timing.limits;
+    ecfg->max_step_distance = config_.envelope_max_step_distance;
+    ecfg->max_step_rotation = config_.envelope_max_step_rotation;
     if (config_.arm) {
       auto reading = checked_arm_reading(*config_.arm, env_);
       if (!reading) return std::move(reading).error();
-      ecfg.arm = EnvelopeArm{config_.arm.get(), reading->first, reading->second};
+      ecfg->arm = EnvelopeArm{config_.arm.get(), reading->first, std::move(reading->second)};
     }
-    auto envelope = SafetyEnvelope::create(ecfg, &world);
+    return SafetyEnvelope::create(std::move(*ecfg), &world);
+  }
+
+  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world) {
+    auto timed = time_parametrise(path, config_.timing);
+    if (!timed) return std::move(timed).error();
+    auto envelope = make_envelope(world);
     if (!envelope) return std::move(envelope).error();
+    // The arm's joints have their own speed limits: a path fast enough for the
+    // TCP may turn the wrist too fast. Slow the whole motion down to them.
+    if (const double s = envelope->joint_time_scale(*timed); s > 1.0 && std::isfinite(s))
+      for (auto& wp : timed->waypoints) wp.time_from_start *= 1.02 * s;
     const auto t0 = Clock::now();
     if (auto v = envelope->validate(*timed); !v) {
       log_waypoints("the safety envelope refused", *timed);

@@ -52,6 +52,30 @@ Result<SafetyEnvelope> SafetyEnvelope::create(SafetyEnvelopeConfig config, const
   return SafetyEnvelope(std::move(config), world);
 }
 
+Result<Eigen::VectorXd> SafetyEnvelope::arm_ik(const Pose& tool, const Eigen::VectorXd& seed) const {
+  IkOptions o;
+  o.restarts = 2;
+  return config_.arm->robot->inverse(model_tcp_for_tool(tool, config_.arm->mount), seed, o);
+}
+
+double SafetyEnvelope::joint_time_scale(const Trajectory& trajectory) const {
+  if (!config_.arm) return 1.0;
+  const RobotModel& robot = *config_.arm->robot;
+  const auto& w = trajectory.waypoints;
+  Eigen::VectorXd q = config_.arm->start.size() > 0 ? config_.arm->start : robot.home();
+  const Eigen::ArrayXd limits = robot.velocity_limits().array();
+  double scale = 1.0;
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    if (!w[k].pose.is_finite()) return scale;
+    auto next = arm_ik(w[k].pose, q);
+    if (!next) return scale;  // validate() names it
+    const double dt = k > 0 ? w[k].time_from_start - w[k - 1].time_from_start : 0.0;
+    if (k > 0 && dt > 0) scale = std::max(scale, ((*next - q).array().abs() / (limits * dt)).maxCoeff());
+    q = *next;
+  }
+  return scale;
+}
+
 std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajectory& trajectory) const {
   using motion_detail::Acceleration;
   using motion_detail::SegmentVelocity;
@@ -129,9 +153,7 @@ std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajector
     if (c.arm) {
       // The arm's rules: reach within the limits, no self or scene contact, joint speeds.
       const RobotModel& robot = *c.arm->robot;
-      IkOptions o;
-      o.restarts = 2;
-      auto q = robot.inverse(model_tcp_for_tool(p.pose, c.arm->mount), arm_q, o);
+      auto q = arm_ik(p.pose, arm_q);
       if (!q) return violation(k, "reach", q.error().message);
       if (auto self = robot.self_collision(*q)) return violation(k, "self_collision", self->first + " touches " + self->second);
       if (world_ != nullptr)

@@ -8,6 +8,8 @@
 #include <memory>
 
 #include "../sim/libero_solver.hpp"
+#include "vireskill/motion/arm_planner.hpp"
+#include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 
@@ -86,6 +88,42 @@ BENCHMARK(BM_LiberoPickPlaceRollout)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(5);
+
+/// A joint-space plan for the Panda in a real LIBERO kitchen (issue 35: <= 50 ms
+/// median): the collision world from the scene as the executor builds it
+/// (detected boxes and the voxelised scene points), the arm from its home pose
+/// to a pose 12 cm above the wooden cabinet's top, past the wine rack.
+void BM_LiberoKitchenArmPlan(benchmark::State& state) {
+  auto env = world(true, "panda");
+  if (!env) return state.SkipWithError("environment");
+  auto def = import_bddl_file(kKitchen);
+  if (!def) return state.SkipWithError(def.error().describe().c_str());
+  if (!env->reset(*def, 0)) return state.SkipWithError("reset");
+  CollisionWorldOptions copts = sim::executor_config("panda").collision;
+  copts.table_height = 0.0;
+  auto scene = CollisionWorld::from_environment(*env, copts);
+  if (!scene) return state.SkipWithError(scene.error().describe().c_str());
+  const auto arm = env->arm();
+  const auto cabinet = env->detect("wooden cabinet");
+  if (!arm || !cabinet) return state.SkipWithError("no arm or no cabinet");
+  ArmPlannerOptions o;
+  o.mount = arm->base;
+  Pose goal;
+  goal.position = cabinet->aabb.center();
+  goal.position.z() = cabinet->aabb.max.z() + 0.12;
+  std::uint64_t seed = 0, solved = 0, runs = 0;
+  for (auto _ : state) {
+    o.seed = ++seed;
+    auto planner = ArmPlanner::create(*arm->model, *scene, o);
+    if (!planner) return state.SkipWithError(planner.error().describe().c_str());
+    auto path = planner->plan_to_pose(arm->joints, goal);
+    solved += path ? 1 : 0;
+    ++runs;
+    benchmark::DoNotOptimize(path);
+  }
+  state.counters["solved"] = static_cast<double>(solved) / static_cast<double>(std::max<std::uint64_t>(runs, 1));
+}
+BENCHMARK(BM_LiberoKitchenArmPlan)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(20);
 
 }  // namespace
 

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 #include <memory>
 
+#include "vireskill/core/plan.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 
 namespace vireskill::sim::testing {
@@ -25,6 +26,15 @@ inline TaskDefinition builtin(const std::string& id) {
     if (d.task.id == id) return d;
   FAIL("no built-in task " << id);
   return {};
+}
+
+/// The skill of `plan` for `def`'s task (no code yet: the executor asks the planner).
+inline Skill skill_of(const TaskDefinition& def, const Plan& plan) {
+  Skill skill;
+  skill.task_id = def.task.id;
+  skill.task_description = def.task.description;
+  skill.plan = plan;
+  return skill;
 }
 
 inline TaskDefinition from_json(const std::string& text) {

@@ -301,10 +301,7 @@ TEST_CASE("libero: an executor given the Panda's model checks the arm and refuse
   ctx.object_names = scene->object_names;
   auto planned = (*planner)->plan(d.task, ctx);
   REQUIRE(planned.ok());
-  Skill skill;
-  skill.task_id = d.task.id;
-  skill.task_description = d.task.description;
-  skill.plan = planned->plan;
+  const Skill skill = testing::skill_of(d, planned->plan);
   ExecOptions opts;
   opts.code_generator = planner->get();
   opts.reset = false;  // the scenes are built from the definition here

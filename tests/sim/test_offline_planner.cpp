@@ -57,10 +57,7 @@ Episode run_episode(MujocoEnvironment& env, const TaskDefinition& def, std::uint
   auto planned = (*planner)->plan(def.task, ctx);
   INFO(def.task.id << ": " << (planned ? "" : planned.error().describe()));
   REQUIRE(planned.ok());
-  Skill skill;
-  skill.task_id = def.task.id;
-  skill.task_description = def.task.description;
-  skill.plan = planned->plan;
+  Skill skill = testing::skill_of(def, planned->plan);
   Episode ep;
   for (int attempt = 0; attempt < max_attempts; ++attempt) {
     ExecOptions opts;

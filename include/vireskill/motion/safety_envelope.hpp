@@ -85,9 +85,18 @@ class SafetyEnvelope {
   /// trajectory passes: there is nothing to follow).
   [[nodiscard]] VIRESKILL_EXPORT std::optional<EnvelopeViolation> first_violation(const Trajectory& trajectory) const;
 
+  /// With an arm: the factor by which the trajectory's times must grow so
+  /// that no joint moves faster than its limit, from the same IK the arm's
+  /// rules use (a uniform stretch: speeds fall by the factor, accelerations
+  /// by its square, so no other rule is broken). 1 when no joint is too fast,
+  /// or without an arm; waypoints out of reach are left to validate() to name.
+  [[nodiscard]] VIRESKILL_EXPORT double joint_time_scale(const Trajectory& trajectory) const;
+
   [[nodiscard]] const SafetyEnvelopeConfig& config() const { return config_; }
 
  private:
+  /// The arm's configuration for the tool at `tool`, from `seed` (the arm's rules' IK).
+  [[nodiscard]] Result<Eigen::VectorXd> arm_ik(const Pose& tool, const Eigen::VectorXd& seed) const;
   SafetyEnvelope(SafetyEnvelopeConfig config, const CollisionWorld* world) : config_(std::move(config)), world_(world) {}
   SafetyEnvelopeConfig config_;
   const CollisionWorld* world_ = nullptr;

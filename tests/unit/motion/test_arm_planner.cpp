@@ -150,6 +150,15 @@ TEST_CASE("safety envelope with an arm: reach, self-collision, the arm against t
   REQUIRE(fast.has_value());
   CHECK(fast->rule == "joint_speed");
   CHECK_THAT(fast->detail, Catch::Contains("rad/s >"));
+  // The stretch that makes it slow enough: 1 for the slow lift, > 1 here; with
+  // the times grown by it the lift passes.
+  const double s = envelope->joint_time_scale(lift);
+  CHECK(s > 1.0);
+  Trajectory stretched = lift;
+  for (auto& w : stretched.waypoints) w.time_from_start *= 1.01 * s;
+  CHECK(envelope->validate(stretched).ok());
+  stretched.waypoints[1].time_from_start = 2.0;
+  CHECK(envelope->joint_time_scale(stretched) == 1.0);
   // Out of the arm's reach (inside the workspace box).
   Pose far = home;
   far.position = {1.2, 0.0, 0.3};
