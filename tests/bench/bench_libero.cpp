@@ -91,8 +91,8 @@ BENCHMARK(BM_LiberoPickPlaceRollout)
 
 /// A joint-space plan for the Panda in a real LIBERO kitchen (issue 35: <= 50 ms
 /// median): the collision world from the scene as the executor builds it
-/// (detected boxes and the voxelised scene points), the arm from its home pose
-/// to a pose 12 cm above the wooden cabinet's top, past the wine rack.
+/// (detected boxes and the voxelised scene points), the arm from above its home
+/// pose to a pose 12 cm above the wooden cabinet's top, past the wine rack.
 void BM_LiberoKitchenArmPlan(benchmark::State& state) {
   auto env = world(true, "panda");
   if (!env) return state.SkipWithError("environment");
@@ -108,6 +108,14 @@ void BM_LiberoKitchenArmPlan(benchmark::State& state) {
   if (!arm || !cabinet) return state.SkipWithError("no arm or no cabinet");
   ArmPlannerOptions o;
   o.mount = arm->base;
+  // From 15 cm above the home pose: at home the hand is a few centimetres
+  // from the wine bottle, within the plan checks' safety margin.
+  auto lifted = ArmPlanner::create(*arm->model, *scene, o);
+  if (!lifted) return state.SkipWithError(lifted.error().describe().c_str());
+  Pose above = lifted->tool_pose(arm->joints);
+  above.position.z() += 0.15;
+  const auto start = lifted->configuration_for(above, arm->joints);
+  if (!start) return state.SkipWithError(start.error().describe().c_str());
   Pose goal;
   goal.position = cabinet->aabb.center();
   goal.position.z() = cabinet->aabb.max.z() + 0.12;
@@ -116,8 +124,9 @@ void BM_LiberoKitchenArmPlan(benchmark::State& state) {
     o.seed = ++seed;
     auto planner = ArmPlanner::create(*arm->model, *scene, o);
     if (!planner) return state.SkipWithError(planner.error().describe().c_str());
-    auto path = planner->plan_to_pose(arm->joints, goal);
-    solved += path ? 1 : 0;
+    auto path = planner->plan_to_pose(*start, goal);
+    if (!path) return state.SkipWithError(path.error().describe().c_str());  // a plan that fails measures nothing
+    solved += 1;
     ++runs;
     benchmark::DoNotOptimize(path);
   }
