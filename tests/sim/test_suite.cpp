@@ -10,6 +10,8 @@ using namespace vireskill::sim;
 
 namespace {
 
+constexpr int kMeasuredArmSuiteTasks = 6;  // of 18 on >= 2 of 3 seeds: 7 when measured, a margin of one
+
 void check_group(const std::string& group) {
   auto env = testing::make_env(/*rendering=*/false);
   auto suite = load_builtin_suite();
@@ -56,6 +58,43 @@ TEST_CASE("suite: at least 16 tasks in the five groups - each with a reference s
   }
   CHECK(groups == std::set<std::string>{"goal", "long", "object", "rlbench", "spatial"});
   CHECK(ids.size() == suite->size());
+}
+
+// The built-in suite's scripted solutions on the Panda (issue 35): the suite
+// is laid out for the floating gripper (fixtures at the back, where the arm's
+// base stands), so this guards what the arm already solves, with the table
+// of every task printed.
+TEST_CASE("suite: the scripted solutions on the Panda", "[sim][suite][arm]") {
+  MujocoEnvironmentOptions o;
+  o.rendering = false;
+  o.frame_rate_hz = 0.0;
+  o.robot = "panda";
+  auto made = MujocoEnvironment::create(o);
+  REQUIRE(made.ok());
+  auto& env = **made;
+  auto suite = load_builtin_suite();
+  REQUIRE(suite.ok());
+  int solved_tasks = 0;
+  std::string table;
+  for (const auto& def : *suite) {
+    const auto& solution = scripted::solutions().at(def.task.id);
+    int successes = 0;
+    std::string why;
+    for (std::uint64_t seed = 0; seed < 3; ++seed) {
+      if (auto r = env.reset(def, seed); !r) {
+        why = r.error().describe();
+        break;
+      }
+      scripted::Script script(env);
+      solution(script);
+      REQUIRE(env.idle(0.5).ok());
+      successes += env.success() ? 1 : 0;
+    }
+    solved_tasks += successes >= 2 ? 1 : 0;
+    table += def.task.id + ": " + std::to_string(successes) + "/3" + (why.empty() ? "" : " (" + why + ")") + "\n";
+  }
+  WARN(table);
+  CHECK(solved_tasks >= kMeasuredArmSuiteTasks);
 }
 
 TEST_CASE("suite: object tasks solved on >= 9/10 seeds", "[sim][suite]") { check_group("object"); }
