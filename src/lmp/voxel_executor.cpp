@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "vireskill/core/log.hpp"
+#include "vireskill/motion/arm_planner.hpp"
 
 namespace vireskill::lmp {
 namespace {
@@ -337,19 +338,75 @@ class RolloutBackend final : public MotionBackend {
     return SafetyEnvelope::create(std::move(*ecfg), &world);
   }
 
-  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world) {
+  /// The arm's rules refused the gripper's path (a link against the scene,
+  /// a pose out of reach): a joint-space plan for the arm, every link checked,
+  /// from where it is to the path's end, as tool poses close enough together
+  /// for the envelope's step rules.
+  Result<Trajectory> arm_path(const Trajectory& path, const CollisionWorld& world) const {
+    auto reading = checked_arm_reading(*config_.arm, env_);
+    if (!reading) return std::move(reading).error();
+    ArmPlannerOptions o;
+    o.mount = reading->first;
+    o.seed = seed_ * 1000003ULL + static_cast<std::uint64_t>(++motions_);
+    const Waypoint& first = path.waypoints.front();
+    o.gripper_opening = first.gripper;
+    auto planner = ArmPlanner::create(*config_.arm, world, o);
+    if (!planner) return std::move(planner).error();
+    auto planned = planner->plan_to_pose(reading->second, path.waypoints.back().pose);
+    if (!planned) return std::move(planned).error();
+    Trajectory t;
+    auto add = [&](const Eigen::VectorXd& q) {
+      Waypoint w = first;
+      w.pose = planner->tool_pose(q);
+      w.time_from_start = 0.0;
+      t.waypoints.push_back(w);
+    };
+    const auto& joints = planned->joints;
+    if (!joints.empty()) add(joints.front());
+    for (std::size_t i = 1; i < joints.size(); ++i) {
+      const Eigen::VectorXd delta = joints[i] - joints[i - 1];
+      const int n = std::max(1, static_cast<int>(std::ceil(delta.cwiseAbs().maxCoeff() / 0.03)));
+      for (int k = 1; k <= n; ++k) add(joints[i - 1] + delta * (static_cast<double>(k) / n));
+    }
+    if (!t.waypoints.empty()) t.waypoints.back().gripper = path.waypoints.back().gripper;
+    return t;
+  }
+
+  /// Time-parametrised and slowed to the arm's joint speed limits (when there is an arm).
+  Result<Trajectory> timed_for(const Trajectory& path, const SafetyEnvelope& envelope) const {
     auto timed = time_parametrise(path, config_.timing);
     if (!timed) return std::move(timed).error();
-    auto envelope = make_envelope(world);
-    if (!envelope) return std::move(envelope).error();
     // The arm's joints have their own speed limits: a path fast enough for the
     // TCP may turn the wrist too fast. Slow the whole motion down to them.
-    if (const double s = envelope->joint_time_scale(*timed); s > 1.0 && std::isfinite(s))
+    if (const double s = envelope.joint_time_scale(*timed); s > 1.0 && std::isfinite(s))
       for (auto& wp : timed->waypoints) wp.time_from_start *= 1.02 * s;
+    return timed;
+  }
+
+  static bool is_arm_rule(const std::string& rule) {
+    return rule == "reach" || rule == "arm_collision" || rule == "self_collision";
+  }
+
+  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world) {
+    auto envelope = make_envelope(world);
+    if (!envelope) return std::move(envelope).error();
+    auto timed = timed_for(path, *envelope);
+    if (!timed) return std::move(timed).error();
     const auto t0 = Clock::now();
-    if (auto v = envelope->validate(*timed); !v) {
+    auto violation = envelope->first_violation(*timed);
+    // Where only the arm is in the way of the gripper's path, the arm plans its own.
+    if (violation && config_.arm && is_arm_rule(violation->rule))
+      if (auto around = arm_path(path, world))
+        if (auto around_timed = timed_for(*around, *envelope); around_timed && !envelope->first_violation(*around_timed)) {
+          log(LogLevel::info, "lmp.executor",
+              "waypoint " + std::to_string(violation->waypoint) + " broke '" + violation->rule + "' (" + violation->detail +
+                  "): the arm follows a joint-space plan to the motion's end instead");
+          timed = std::move(around_timed);
+          violation.reset();
+        }
+    if (violation) {
       log_waypoints("the safety envelope refused", *timed);
-      return std::move(v).error();
+      return violation->to_error();
     }
     rollout_.timings["envelope"] += since(t0);
     const auto t1 = Clock::now();

@@ -194,9 +194,7 @@ std::optional<EnvelopeViolation> SafetyEnvelope::first_violation(const Trajector
 
 Result<void> SafetyEnvelope::validate(const Trajectory& trajectory) const {
   if (trajectory.empty()) return make_error(ErrorCode::invalid_argument, "safety envelope: empty trajectory");
-  if (auto v = first_violation(trajectory))
-    return make_error(ErrorCode::envelope_violation,
-                      "waypoint " + std::to_string(v->waypoint) + " breaks '" + v->rule + "': " + v->detail);
+  if (auto v = first_violation(trajectory)) return v->to_error();
   return ok();
 }
 

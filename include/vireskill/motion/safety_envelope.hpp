@@ -68,6 +68,11 @@ struct EnvelopeViolation {
   std::size_t waypoint = 0;  ///< index of the first offending waypoint
   std::string rule;          ///< one of the rule names above
   std::string detail;        ///< human-readable numbers
+
+  /// The envelope_violation error validate() returns for it.
+  [[nodiscard]] Error to_error() const {
+    return make_error(ErrorCode::envelope_violation, "waypoint " + std::to_string(waypoint) + " breaks '" + rule + "': " + detail);
+  }
 };
 
 class SafetyEnvelope {
