@@ -3,15 +3,18 @@
 
 #include <catch2/catch.hpp>
 #include <memory>
+#include <string>
 
 #include "vireskill/core/plan.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
 
 namespace vireskill::sim::testing {
 
-inline std::unique_ptr<MujocoEnvironment> make_env(bool rendering, double frame_rate = 0.0, int size = 256) {
+inline std::unique_ptr<MujocoEnvironment> make_env(bool rendering, double frame_rate = 0.0, int size = 256,
+                                                   const std::string& robot = "auto") {
   MujocoEnvironmentOptions o;
   o.rendering = rendering;
+  o.robot = robot;
   o.frame_rate_hz = frame_rate;
   o.image_width = o.image_height = size;
   auto env = MujocoEnvironment::create(o);

@@ -318,14 +318,9 @@ TEST_CASE("libero: an executor given the Panda's model checks the arm and refuse
   INFO((rollout->terminal_error() ? rollout->terminal_error()->describe() : std::string()));
   CHECK(rollout->success);  // measured: the arm's checks pass a feasible pick-and-place
   // A world without an arm: refused before anything moves, saying why.
-  MujocoEnvironmentOptions o;
-  o.rendering = false;
-  o.frame_rate_hz = 0.0;
-  o.robot = "floating";
-  auto floating = MujocoEnvironment::create(o);
-  REQUIRE(floating.ok());
-  REQUIRE((*floating)->reset(d, 0).ok());
-  auto refused = (*executor)->run(skill, d.task, **floating, opts);
+  auto floating = testing::make_env(/*rendering=*/false, 0.0, 256, "floating");
+  REQUIRE(floating->reset(d, 0).ok());
+  auto refused = (*executor)->run(skill, d.task, *floating, opts);
   REQUIRE_FALSE(refused.ok());
   CHECK(refused.error().code == ErrorCode::invalid_argument);
   CHECK_THAT(refused.error().message, Catch::Contains("arm_reading"));

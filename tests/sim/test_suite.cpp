@@ -65,13 +65,8 @@ TEST_CASE("suite: at least 16 tasks in the five groups - each with a reference s
 // base stands), so this guards what the arm already solves, with the table
 // of every task printed.
 TEST_CASE("suite: the scripted solutions on the Panda", "[sim][suite][arm]") {
-  MujocoEnvironmentOptions o;
-  o.rendering = false;
-  o.frame_rate_hz = 0.0;
-  o.robot = "panda";
-  auto made = MujocoEnvironment::create(o);
-  REQUIRE(made.ok());
-  auto& env = **made;
+  auto made = testing::make_env(/*rendering=*/false, 0.0, 256, "panda");
+  auto& env = *made;
   auto suite = load_builtin_suite();
   REQUIRE(suite.ok());
   int solved_tasks = 0;
