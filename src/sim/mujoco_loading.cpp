@@ -197,8 +197,8 @@ auto MujocoEnvironment::Impl::apply_target() -> void {
     IkOptions o;
     o.restarts = 0;
     o.max_iterations = 30;
-    if (auto solved = arm->inverse(model_tcp_for_tool(Pose{target.position, q}, arm_base), arm_q, o)) arm_q = *solved;
-    for (int i = 0; i < arm->dof(); ++i) data->ctrl[arm_act[static_cast<std::size_t>(i)]] = arm_q[i];
+    auto solved = arm->inverse(model_tcp_for_tool(Pose{target.position, q}, arm_base), arm_q, o);
+    apply_joints(solved ? *solved : arm_q);
     return;
   }
   for (int k = 0; k < 3; ++k) data->mocap_pos[3 * mocap_id + k] = target.position[k];
