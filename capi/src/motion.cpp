@@ -47,7 +47,7 @@ Result<CollisionWorldOptions> world_options_from(const json& j) {
 Result<MotionPlannerOptions> planner_options_from(const json& j) {
   return jd::read([&]() -> Result<MotionPlannerOptions> {
     MotionPlannerOptions o;
-    read_members(j, "$", "planner, time_budget, seed, simplify, range, rotation_weight, workspace_margin",
+    read_members(j, "$", "planner, time_budget, seed, simplify, range, rotation_weight, workspace_margin, skip_blocked_via_points",
                  [&](const std::string& key, const json& v, const std::string& p) {
                    if (key == "planner") o.planner = jd::str(v, p);
                    else if (key == "time_budget") o.time_budget = jd::num_in(v, p, 1e-3, 3600, "seconds");
@@ -56,6 +56,7 @@ Result<MotionPlannerOptions> planner_options_from(const json& j) {
                    else if (key == "range") o.range = jd::num_in(v, p, 0, 100, "metres");
                    else if (key == "rotation_weight") o.rotation_weight = jd::num_in(v, p, 0, 100);
                    else if (key == "workspace_margin") o.workspace_margin = jd::num_in(v, p, 0, 10, "metres");
+                   else if (key == "skip_blocked_via_points") o.skip_blocked_via_points = jd::boolean(v, p);
                    else return false;
                    return true;
                  });

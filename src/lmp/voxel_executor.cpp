@@ -306,6 +306,14 @@ class RolloutBackend final : public MotionBackend {
     }
     const EndEffectorState ee = env_.end_effector();
     allow_start_contacts(*world, ee.pose, ee.gripper_opening);
+    if (config_.arm) {  // what the arm's links rest against now, they may leave too
+      auto reading = checked_arm_reading(*config_.arm, env_);
+      if (!reading) return std::move(reading).error();
+      for (int i = 0; i < 8; ++i) {
+        auto hit = link_contact(*config_.arm, *world, reading->first, reading->second);
+        if (!hit || !world->allow_contact(*hit)) break;
+      }
+    }
     rollout_.timings["world"] += since(t_world);
     auto planner = make_planner(*world);
     if (!planner) return std::move(planner).error();

@@ -77,18 +77,35 @@ Pose tool_for_model_tcp(const Pose& tcp, const Eigen::Isometry3d& mount) {
   return motion_detail::from_isometry(mount * motion_detail::to_isometry(tcp) * kFlip);
 }
 
-std::optional<std::string> link_collision(const RobotModel& robot, const CollisionWorld& world,
-                                          const Eigen::Isometry3d& mount, const Eigen::VectorXd& q) {
+namespace {
+
+/// The moving links' shapes and world poses at q. The base never moves, so
+/// what it rests on (the table, a pedestal) is no obstacle a plan could avoid.
+void moving_links(const RobotModel& robot, const Eigen::Isometry3d& mount, const Eigen::VectorXd& q,
+                  std::vector<std::vector<CollisionShape>>& shapes, std::vector<Eigen::Isometry3d>& poses) {
   std::vector<Eigen::Isometry3d> frames = robot.link_frames(q);
   frames.pop_back();  // the TCP: the gripper's own query covers it
-  // The moving links only: the base never moves, so what it rests on (the
-  // table, a pedestal) is no obstacle a plan could avoid.
-  std::vector<std::vector<CollisionShape>> shapes;
-  std::vector<Eigen::Isometry3d> poses;
   for (std::size_t i = 0; i < robot.joints().size(); ++i) {
     shapes.push_back(robot.joints()[i].shapes);
     poses.push_back(mount * frames[i]);
   }
+}
+
+}  // namespace
+
+std::optional<std::string> link_contact(const RobotModel& robot, const CollisionWorld& world, const Eigen::Isometry3d& mount,
+                                        const Eigen::VectorXd& q) {
+  std::vector<std::vector<CollisionShape>> shapes;
+  std::vector<Eigen::Isometry3d> poses;
+  moving_links(robot, mount, q, shapes, poses);
+  return world.first_collision_of_links(shapes, poses);
+}
+
+std::optional<std::string> link_collision(const RobotModel& robot, const CollisionWorld& world,
+                                          const Eigen::Isometry3d& mount, const Eigen::VectorXd& q) {
+  std::vector<std::vector<CollisionShape>> shapes;
+  std::vector<Eigen::Isometry3d> poses;
+  moving_links(robot, mount, q, shapes, poses);
   const auto hit = world.first_collision_of_links(shapes, poses);
   if (!hit) return std::nullopt;
   for (std::size_t i = 0; i < shapes.size(); ++i)  // which link: the first whose shapes touch it

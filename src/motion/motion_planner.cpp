@@ -206,7 +206,7 @@ struct MotionPlanner::Impl {
   }
 
   // Plan around the obstacle between a and b; the detour's inner poses on success.
-  Result<std::vector<Pose>> plan_segment(const Waypoint& a, const Waypoint& b, std::size_t index,
+  Result<std::vector<Pose>> plan_segment(const Waypoint& a, const Waypoint& b, std::size_t index, std::size_t to_index,
                                          const std::string& blocker, const CallControl& control) const {
     SegmentProblem problem;
     problem.world = world;
@@ -289,7 +289,7 @@ struct MotionPlanner::Impl {
                         "motion planning deadline passed at segment " + std::to_string(index));
     if (status != ob::PlannerStatus::EXACT_SOLUTION) {
       std::ostringstream m;
-      m << "no collision-free path from " << index_text(index) << " to " << index_text(index + 1)
+      m << "no collision-free path from " << index_text(index) << " to " << index_text(to_index)
         << " around '" << blocker << "' within " << options.time_budget << " s (" << options.planner << ")";
       return make_error(ErrorCode::no_path, m.str());
     }
@@ -326,19 +326,26 @@ struct MotionPlanner::Impl {
       if (auto hit = world->first_collision(w.pose, w.gripper))
         return make_error(ErrorCode::no_path, index_text(0) + " collides with '" + *hit + "'");
     }
-    for (std::size_t i = 0; i + 1 < in.size(); ++i) {
-      const Waypoint& a = in.waypoints[i];
-      const Waypoint& b = in.waypoints[i + 1];
+    std::size_t from = 0;  // the last waypoint kept
+    for (std::size_t j = 1; j < in.size(); ++j) {
+      const Waypoint& a = in.waypoints[from];
+      const Waypoint& b = in.waypoints[j];
+      // A via point in collision is passed by: the detour from the last kept
+      // waypoint goes to the next free one (never the last, nor a change of
+      // the gripper command, which must happen where it was asked for).
+      if (options.skip_blocked_via_points && j + 1 < in.size() && b.gripper == a.gripper &&
+          world->first_collision(b.pose, b.gripper))
+        continue;
       const auto hit = world->first_collision_on_segment(a.pose, b.pose, a.gripper, b.gripper);
       if (hit) {
         const double lo = std::min(a.gripper, b.gripper);
         const double hi = std::max(a.gripper, b.gripper);
         // An end of the segment in collision cannot be planned around.
         if (auto s = world->first_collision(a.pose, lo, hi))
-          return make_error(ErrorCode::no_path, index_text(i) + " collides with '" + *s + "'");
+          return make_error(ErrorCode::no_path, index_text(from) + " collides with '" + *s + "'");
         if (auto g = world->first_collision(b.pose, lo, hi))
-          return make_error(ErrorCode::no_path, index_text(i + 1) + " collides with '" + *g + "'");
-        auto detour = plan_segment(a, b, i, hit->object, control);
+          return make_error(ErrorCode::no_path, index_text(j) + " collides with '" + *g + "'");
+        auto detour = plan_segment(a, b, from, j, hit->object, control);
         if (!detour) return std::move(detour).error();
         for (const Pose& p : *detour) {
           Waypoint w;
@@ -351,7 +358,8 @@ struct MotionPlanner::Impl {
       Waypoint w = b;
       w.time_from_start = 0.0;
       out.waypoints.push_back(w);
-      if (control.should_stop() && i + 2 < in.size())
+      from = j;
+      if (control.should_stop() && j + 1 < in.size())
         return control.stop_requested()
                    ? make_error(ErrorCode::cancelled, "motion planning cancelled")
                    : make_error(ErrorCode::deadline_exceeded, "motion planning deadline passed");

@@ -301,6 +301,9 @@ static void test_motion(void) {
   vsk_motion_planner* planner = NULL;
   CHECK(vsk_motion_planner_create(&planner, world, "{\"planner\": \"Dijkstra\"}") == VSK_EINVAL);
   CHECK(vsk_motion_planner_create(&planner, world, "{\"time_budget\": 2.0, \"seed\": 3}") == VSK_OK);
+  vsk_motion_planner* passing = NULL;
+  CHECK(vsk_motion_planner_create(&passing, world, "{\"skip_blocked_via_points\": 1}") == VSK_EPARSE);
+  CHECK(vsk_motion_planner_create(&passing, world, "{\"skip_blocked_via_points\": true, \"time_budget\": 30}") == VSK_OK);
   vsk_safety_envelope* envelope = NULL;
   CHECK(vsk_safety_envelope_create(&envelope, "{\"workspace\": {\"min\": [-0.5, -0.5, 0], \"max\": [0.5, 0.5, 0.8]}, "
                                               "\"limits\": {\"max_linear_speed\": 0.5, \"top_speed\": 1}}",
@@ -347,6 +350,17 @@ static void test_motion(void) {
   snprintf(request, sizeof request, "{\"waypoints\": [%s, ", pose_at(a, sizeof a, -0.3, 0.0, 0.2));
   snprintf(request + strlen(request), sizeof request - strlen(request), "%s]}", pose_at(b, sizeof b, 2.0, 0.0, 0.2));
   CHECK(vsk_motion_planner_plan(&trajectory, planner, request, NULL) == VSK_EWORKSPACE);
+  /* A via point inside the wall: refused, unless the planner may pass it by. */
+  char c[256];
+  snprintf(request, sizeof request, "{\"waypoints\": [%s, %s, ", pose_at(a, sizeof a, -0.3, 0.0, 0.2),
+           pose_at(c, sizeof c, 0.0, 0.0, 0.2));
+  snprintf(request + strlen(request), sizeof request - strlen(request), "%s]}", pose_at(b, sizeof b, 0.3, 0.0, 0.2));
+  CHECK(vsk_motion_planner_plan(&trajectory, planner, request, NULL) == VSK_ENOPATH);
+  CHECK(HAS(vsk_last_error_message(), "waypoint 1 collides with 'wall'"));
+  CHECK(vsk_motion_planner_plan(&trajectory, passing, request, NULL) == VSK_OK);
+  CHECK(HAS(trajectory, "\"waypoints\""));
+  vsk_free(trajectory);
+  vsk_motion_planner_destroy(passing);
   vsk_safety_envelope_destroy(envelope);
   vsk_motion_planner_destroy(planner);
   vsk_safety_envelope_destroy(NULL);

@@ -55,7 +55,9 @@ struct VoxelExecutorConfig {
   OptimiserConfig optimiser{};              ///< mode voxposer by default
   AvoidanceOptions avoidance{};             ///< VoxPoser's clearances
   WaypointOptions waypoints{};              ///< default_rotation / default_gripper are replaced by the current EE state
-  MotionPlannerOptions motion{};            ///< seed is replaced by ExecOptions::seed
+  /// seed is replaced by ExecOptions::seed. The optimiser's path is a coarse
+  /// guide: its via points that graze an object are passed by, not refused.
+  MotionPlannerOptions motion{.skip_blocked_via_points = true};
   CollisionWorldOptions collision{};        ///< workspace comes from the Environment, table_height from api.table_height
   TimeParametrisationOptions timing{};      ///< its limits are also the envelope's limits
   /// Envelope settings besides the workspace (from the Environment), the

@@ -55,6 +55,10 @@ struct ArmPath {
 [[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> link_collision(const RobotModel& robot, const CollisionWorld& world,
                                                                        const Eigen::Isometry3d& mount,
                                                                        const Eigen::VectorXd& q);
+/// The entity of `world` that the robot's moving links touch at q (its name
+/// only, for allow_contact); nullopt when none does.
+[[nodiscard]] VIRESKILL_EXPORT std::optional<std::string> link_contact(const RobotModel& robot, const CollisionWorld& world,
+                                                                     const Eigen::Isometry3d& mount, const Eigen::VectorXd& q);
 
 class VIRESKILL_EXPORT ArmPlanner {
  public:

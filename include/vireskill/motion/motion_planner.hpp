@@ -49,6 +49,13 @@ struct MotionPlannerOptions {
   /// m, reset_to_default_pose() first retreats this far along the gripper's
   /// +z (away from the approach direction), when that is free.
   double retreat_distance = 0.05;
+  /// When true, a waypoint strictly between the first and the last that is
+  /// itself in collision is dropped (a via point of a coarse path, such as
+  /// the value-map optimiser's, that grazes an object) and the detour is
+  /// planned from the last kept waypoint to the next free one. The first and
+  /// last waypoints, and a waypoint that changes the gripper command, are
+  /// never dropped. False: every waypoint is kept and one in collision is no_path.
+  bool skip_blocked_via_points = false;
 };
 
 /// Names the planners accepted by MotionPlannerOptions::planner.
@@ -68,7 +75,8 @@ class MotionPlanner {
   VIRESKILL_EXPORT ~MotionPlanner();
 
   /// A collision-free path through `waypoints` (the first is the current pose).
-  /// The input waypoints are all kept, in order; inserted detour waypoints
+  /// The input waypoints are all kept, in order (but see
+  /// skip_blocked_via_points); inserted detour waypoints
   /// carry the gripper command of the segment's start and the speed scale of
   /// its end. Errors:
   ///  * invalid_argument: empty input, non-finite or non-unit orientation,

@@ -310,3 +310,43 @@ TEST_CASE("MotionPlanner resets to the default pose", "[motion][planner]") {
   current.pose.position.x() = std::nan("");
   CHECK(planner.reset_to_default_pose(current).error().code == ErrorCode::invalid_argument);
 }
+
+TEST_CASE("MotionPlanner passes by a blocked via point only when asked to", "[motion][planner]") {
+  auto world = tabletop_world();
+  REQUIRE(world.add_box("blue box", Aabb{{0.45, -0.05, 0.0}, {0.55, 0.05, 0.2}}).ok());
+  // A coarse path whose middle point lies inside the box.
+  Trajectory in = straight(at(0.2, 0.0, 0.15), at(0.8, 0.0, 0.15));
+  Waypoint via = in.waypoints[0];
+  via.pose = at(0.5, 0.0, 0.12);
+  in.waypoints.insert(in.waypoints.begin() + 1, via);
+
+  auto strict = planner_for(world).plan(in);
+  REQUIRE_FALSE(strict.ok());
+  CHECK(strict.error().code == ErrorCode::no_path);
+  CHECK(strict.error().message.find("waypoint 1 collides with 'blue box'") != std::string::npos);
+
+  MotionPlannerOptions o = patient();
+  o.skip_blocked_via_points = true;
+  auto planner = planner_for(world, o);
+  auto passed = planner.plan(in);
+  REQUIRE(passed.ok());
+  CHECK(passed->waypoints.front().pose.position.isApprox(in.waypoints.front().pose.position));
+  CHECK(passed->waypoints.back().pose.position.isApprox(in.waypoints.back().pose.position));
+  for (const auto& w : passed->waypoints) CHECK_FALSE(w.pose.position.isApprox(via.pose.position));
+  CHECK(first_colliding_segment(world.options().gripper, *passed, obstacles_of({Aabb{{0.45, -0.05, 0.0}, {0.55, 0.05, 0.2}}})) == -1);
+
+  // The last waypoint is never passed by.
+  Trajectory into = in;
+  into.waypoints.back().pose = at(0.5, 0.0, 0.1);
+  auto last = planner.plan(into);
+  REQUIRE_FALSE(last.ok());
+  CHECK(last.error().message.find("waypoint 2 collides with 'blue box'") != std::string::npos);
+
+  // Nor is one where the gripper command changes: the change happens where it was asked.
+  Trajectory closing = in;
+  closing.waypoints[1].gripper = 0.0;
+  closing.waypoints[2].gripper = 0.0;
+  auto changed = planner.plan(closing);
+  REQUIRE_FALSE(changed.ok());
+  CHECK(changed.error().message.find("waypoint 1 collides with 'blue box'") != std::string::npos);
+}
