@@ -524,7 +524,9 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
   auto mapping = WorkspaceMapping::create(env.workspace(), GridShape::cube(config_.api.map_size));
   if (!mapping) return std::move(mapping).error();
   RolloutBackend backend(config_, env, *mapping, *(*optimiser)->optimiser, rollout, options.seed);
-  auto api = VoxPoserApi::create(env, provider, *cache_, &backend, config_.api);
+  VoxPoserApiConfig api_config = config_.api;
+  api_config.gripper = config_.collision.gripper;
+  auto api = VoxPoserApi::create(env, provider, *cache_, &backend, std::move(api_config));
   if (!api) return std::move(api).error();
 
   bool failed = false;

@@ -15,6 +15,8 @@
 namespace vireskill::lmp {
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 Error code_error(std::string message) { return make_error(ErrorCode::code_error, std::move(message)); }
 
 std::string_view low_level_function(LmpKind kind) {
@@ -276,6 +278,23 @@ class ObservationObject final : public HostObject {
     if (name == "position") return voxel_value(m_.voxel);
     if (name == "aabb") return Value::tuple({voxel_value(lo_), voxel_value(hi_)});
     if (name == "normal") return vec_value(normal_);
+    if (m_.end_effector) {  // the hand: its facts and its heading
+      const GripperModel& g = api_->config.gripper;
+      if (name == "max_opening_cm") return Value(100.0 * g.max_opening);
+      if (name == "tip_depth_cm") return Value(100.0 * g.tip_depth);
+      if (name == "palm_height_cm") return Value(100.0 * (g.finger_length - g.tip_depth));
+      if (name == "yaw") {
+        // The heading of the jaws' closing axis (the TCP's y) about world z.
+        const Eigen::Vector3d y = api_->env->end_effector().pose.orientation.normalized() * Eigen::Vector3d::UnitY();
+        return Value(std::atan2(y.y(), y.x()) - 0.5 * kPi);
+      }
+    } else if (name == "narrow_yaw" || name == "narrow_cm" || name == "long_cm" || name == "height_cm") {
+      const Footprint f = footprint();
+      if (name == "narrow_yaw") return Value(f.narrow_yaw);
+      if (name == "narrow_cm") return Value(100.0 * f.narrow);
+      if (name == "long_cm") return Value(100.0 * f.wide);
+      return Value(100.0 * m_.world_aabb.extent().z());
+    }
     if (name == "occupancy_map") {
       auto occ = occupancy();
       if (!occ) return std::move(occ).error();
@@ -313,6 +332,13 @@ class ObservationObject final : public HostObject {
     }
     occupancy_ = g;
     return occupancy_;
+  }
+
+  /// The footprint from the object's points (its box's when it has too few).
+  Footprint footprint() const {
+    if (points_.size() >= 8) return footprint_of(points_);
+    return footprint_of({m_.world_aabb.min, m_.world_aabb.max, {m_.world_aabb.min.x(), m_.world_aabb.max.y(), 0.0},
+                         {m_.world_aabb.max.x(), m_.world_aabb.min.y(), 0.0}});
   }
 
   VoxPoserApi::Impl* api_;

@@ -34,11 +34,25 @@ std::string execute_line(bool affordance, bool velocity, bool gripper) {
   if (gripper) s += ", gripper_map=gripper_map";
   return s + ")\n";
 }
-std::string move_to(const std::string& affordance_query, const std::string& speed) {
+std::string move_to(const std::string& affordance_query, const std::string& speed, const std::string& rotation_query = "") {
   const std::string v = speed_lines(speed);
-  return std::string(kGripperMovable) + "affordance_map = get_affordance_map(" + q(affordance_query) + ")\n" + v +
-         execute_line(true, !v.empty(), false);
+  std::string s = std::string(kGripperMovable) + "affordance_map = get_affordance_map(" + q(affordance_query) + ")\n";
+  if (!rotation_query.empty()) s += "rotation_map = get_rotation_map(" + q(rotation_query) + ")\n";
+  s += v + "execute(movable, affordance_map=affordance_map";
+  if (!rotation_query.empty()) s += ", rotation_map=rotation_map";
+  if (!v.empty()) s += ", velocity_map=velocity_map";
+  return s + ")\n";
 }
+
+/// True for a phrase naming a whole object (not a part of one, the table or the gripper).
+bool whole_object(const std::string& phrase) {
+  return phrase != "gripper" && phrase != "table" && phrase.find("handle of the ") == std::string::npos &&
+         phrase.find(" end of the ") == std::string::npos && phrase.find(" rim of the ") == std::string::npos;
+}
+
+// Whether the jaws fit across an object's narrow side, with 1.5 cm to spare
+// (perception's error and the approach's): else it is taken by its wall.
+const char* kTooWide = ".narrow_cm > hand.max_opening_cm - 1.5";
 
 /// Code that binds cx, cy (voxel centre of the footprint), top and bottom (voxel z)
 /// of an entity phrase: an object or reference, the gripper, the table, a
@@ -127,8 +141,22 @@ Result<std::string> affordance(const std::string& query) {
     return s + kPointEnd;
   }
   if (std::regex_match(query, m, above)) return entity(m[2]) + "z = top + cm2index(" + std::string(m[1]) + ", 'z')\n" + kPointEnd;
-  if (std::regex_match(query, m, height))
-    return entity(m[2]) + "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n" + kPointEnd;
+  if (std::regex_match(query, m, height)) {
+    const std::string o = m[2];
+    std::string s = entity(o) + "hand = parse_query_obj('gripper')\n";
+    if (whole_object(o))
+      s += "if " + var(o) + kTooWide + ":\n"
+           "    hx, hy, hz = hand.position\n"
+           "    if abs(hy - y0) <= abs(hy - y1):\n"
+           "        cy = y0 + 0.5 / index2cm(1, 'y')\n"
+           "    else:\n"
+           "        cy = y1 - 0.5 / index2cm(1, 'y')\n";
+    // The palm stays above the object's top, and the fingertips (below the
+    // TCP) clear of what it stands on, which wins for a flat object.
+    return s + "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n"
+               "z = max(z, top - cm2index(hand.palm_height_cm - 1, 'z'))\n"
+               "z = max(z, bottom + int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z'))))\n" + kPointEnd;
+  }
   if (std::regex_match(query, m, handle))
     return entity(std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2])) + "z = top\n" + kPointEnd;
   if (std::regex_match(query, m, pull))
@@ -209,6 +237,23 @@ Result<std::string> parse_query(const std::string& query) {
   return v + " = detect(" + q(query) + ")\nret_val = " + v + "\n";
 }
 
+/// "the grasp orientation of the <object>" or "... of the left|right rim of
+/// the <object>": the hand pointing down, its jaws across the object's
+/// narrow side when they fit it, else across its wall at the left or right
+/// rim (along y); of the two headings that do, the one nearer the hand's own.
+Result<std::string> rotation(const std::string& query) {
+  std::smatch m;
+  static const std::regex grasp("the grasp orientation of the (?:(left|right) rim of the )?(.+)");
+  if (!std::regex_match(query, m, grasp)) return unsupported(LmpKind::rotation, query);
+  const std::string o = m[2], v = var(o);
+  std::string s = v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nyaw = 0\n";
+  if (!m[1].matched) s += "if not (" + v + kTooWide + "):\n    yaw = " + v + ".narrow_yaw - np.pi / 2\n";
+  return s + "for k in range(3):\n"
+             "    if yaw - hand.yaw > np.pi / 2:\n        yaw = yaw - np.pi\n"
+             "    if hand.yaw - yaw > np.pi / 2:\n        yaw = yaw + np.pi\n"
+             "rotation_map = get_empty_rotation_map()\nrotation_map[:, :, :] = euler2quat(0, 0, yaw)\nret_val = rotation_map\n";
+}
+
 }  // namespace
 
 Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
@@ -219,6 +264,7 @@ Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
   switch (kind) {
     case LmpKind::parse_query_obj: return parse_query(query);
     case LmpKind::affordance: return affordance(query);
+    case LmpKind::rotation: return rotation(query);
     case LmpKind::velocity: {
       static const std::regex speed("(\\d+)% speed everywhere");
       if (std::regex_match(query, m, speed))
@@ -255,14 +301,20 @@ Result<std::string> composer_program(std::string_view raw) {
     return std::string(kGripperMovable) + "gripper_map = get_gripper_map('" + (line[0] == 'o' ? "open" : "close") +
            " everywhere')\n" + execute_line(false, false, true);
   if (line == "back to default pose") return std::string("reset_to_default_pose()\n");
-  if (std::regex_match(line, m, approach)) return move_to("a point " + std::string(m[1]) + "cm above the " + std::string(m[2]), "");
+  if (std::regex_match(line, m, approach)) {
+    // Above a whole object the wrist turns to the grasp's heading before the descent.
+    const std::string o = m[2];
+    return move_to("a point " + std::string(m[1]) + "cm above the " + o, "",
+                   whole_object(o) ? "the grasp orientation of the " + o : "");
+  }
   if (std::regex_match(line, m, grasp)) {
     // Descend slowly to the grasp point, then close there (VoxPoser's
     // "close gripper" at the end effector's own voxel).
     // A bowl is taken by one wall (jaws across it), which tolerates a
     // centimetre of perception error that a grasp around the whole bowl does not.
     const std::string part = m[3].matched ? std::string(m[3]) + " rim of the " : "";
-    return move_to("a point at " + std::string(m[2]) + "% of the height of the " + part + std::string(m[1]), "50") +
+    return move_to("a point at " + std::string(m[2]) + "% of the height of the " + part + std::string(m[1]), "50",
+                   "the grasp orientation of the " + part + std::string(m[1])) +
            "gripper_map = get_gripper_map('close everywhere')\n" + execute_line(false, false, true);
   }
   if (std::regex_match(line, m, up)) return move_to("a point " + std::string(m[1]) + "cm above the gripper", m[2]);

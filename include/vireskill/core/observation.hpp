@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "vireskill/core/geometry.hpp"
+#include "vireskill/export.hpp"
 
 namespace vireskill {
 
@@ -19,6 +20,20 @@ struct ObjectObservation {
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   ///< dominant surface normal (unit)
   PointCloud points;                                   ///< the object's points (may be empty)
 };
+
+/// An object's footprint on the table: its horizontal principal axes, from its
+/// points (what a grasp is chosen from: jaws across the narrow side).
+struct Footprint {
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();  ///< m, the middle of the extents along both axes
+  double narrow_yaw = 0.0;  ///< heading of the narrow axis, radians from world +x, in (-pi/2, pi/2]
+  double narrow = 0.0;      ///< m, the extent along the narrow axis
+  double wide = 0.0;        ///< m, the extent across it (>= narrow)
+};
+
+/// The footprint of a set of points (non-finite ones skipped): the principal
+/// axes of their horizontal spread, and their full extents along each. No
+/// finite point gives a zero footprint; collinear points a zero narrow extent.
+[[nodiscard]] VIRESKILL_EXPORT Footprint footprint_of(const std::vector<Eigen::Vector3d>& points);
 
 /// The end effector, as the robot's own sensors report it.
 struct EndEffectorState {

@@ -29,6 +29,7 @@
 #include "vireskill/core/rollout.hpp"
 #include "vireskill/export.hpp"
 #include "vireskill/lmp/interpreter.hpp"
+#include "vireskill/motion/gripper_model.hpp"
 #include "vireskill/voxel/value_maps.hpp"
 #include "vireskill/voxel/workspace_mapping.hpp"
 
@@ -105,6 +106,10 @@ struct VoxPoserApiConfig {
   std::size_t max_map_bytes = std::size_t{512} * 1024 * 1024;
   int max_lmp_depth = 4;                       ///< nesting of low-level LMP calls (guards recursion)
   Budgets budgets{};                           ///< interpreter budgets of every program run
+  /// The hand programs plan grasps for: detect('gripper') reports its jaw
+  /// opening and how far its fingertips reach below the TCP (the executor
+  /// sets it from its collision model's gripper).
+  GripperModel gripper{};
 };
 
 /// The API bound over one Environment for one rollout.

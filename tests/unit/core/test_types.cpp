@@ -1,9 +1,11 @@
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <thread>
 
 #include "vireskill/core/control.hpp"
 #include "vireskill/core/geometry.hpp"
 #include "vireskill/core/log.hpp"
+#include "vireskill/core/observation.hpp"
 #include "vireskill/core/plan.hpp"
 #include "vireskill/version.hpp"
 
@@ -91,4 +93,39 @@ TEST_CASE("The log sink is replaceable and filters by level", "[core][log]") {
 TEST_CASE("Run-time version matches the header", "[core]") {
   CHECK(version_number() == VIRESKILL_VERSION_NUMBER);
   CHECK(std::string(version_string()) == VIRESKILL_VERSION_STRING);
+}
+
+TEST_CASE("footprint_of: the narrow horizontal axis and the extents of a point set", "[core][footprint]") {
+  constexpr double kPi = 3.14159265358979323846;
+  // A 4 cm x 10 cm box turned by 30 degrees about z (its long side at 30 degrees from +x).
+  const double turn = kPi / 6;
+  const Eigen::Vector2d along(std::cos(turn), std::sin(turn)), across(-std::sin(turn), std::cos(turn));
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 8; ++j)
+      for (double z : {0.0, 0.03}) {
+        const Eigen::Vector2d p = Eigen::Vector2d(0.3, -0.1) + along * (-0.05 + 0.005 * i) + across * (-0.02 + 0.005 * j);
+        points.emplace_back(p.x(), p.y(), z);
+      }
+  points.emplace_back(std::nan(""), 0.0, 0.0);  // skipped
+  const Footprint f = footprint_of(points);
+  CHECK(f.narrow == Approx(0.04).margin(1e-9));
+  CHECK(f.wide == Approx(0.10).margin(1e-9));
+  CHECK(f.centre.x() == Approx(0.3).margin(1e-9));
+  CHECK(f.centre.y() == Approx(-0.1).margin(1e-9));
+  // The narrow axis is across the long side: 120 degrees, written as -60 in (-90, 90].
+  CHECK(f.narrow_yaw == Approx(turn + kPi / 2 - kPi).margin(1e-9));
+
+  // Axis-aligned: a bar along y has its narrow axis along x (heading 0), one along x at 90 degrees.
+  const Footprint y_bar = footprint_of({{0, 0, 0}, {0.02, 0, 0}, {0, 0.1, 0}, {0.02, 0.1, 0}, {0.01, 0.05, 0}});
+  CHECK(y_bar.narrow_yaw == Approx(0.0).margin(1e-9));
+  CHECK(y_bar.narrow == Approx(0.02).margin(1e-9));
+  const Footprint x_bar = footprint_of({{0, 0, 0}, {0.1, 0, 0}, {0, 0.02, 0}, {0.1, 0.02, 0}, {0.05, 0.01, 0}});
+  CHECK(x_bar.narrow_yaw == Approx(kPi / 2).margin(1e-9));
+  CHECK(x_bar.wide == Approx(0.1).margin(1e-9));
+
+  // Nothing finite: an empty footprint.
+  const Footprint none = footprint_of({Eigen::Vector3d(std::nan(""), 0, 0)});
+  CHECK(none.narrow == 0.0);
+  CHECK(none.wide == 0.0);
 }

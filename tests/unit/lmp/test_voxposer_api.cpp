@@ -407,3 +407,43 @@ TEST_CASE("voxposer api: LmpProvider generates once per (kind, query)", "[lmp][v
   CHECK(provider.generated().count({LmpKind::affordance, "q"}) == 1);
   CHECK(provider.usage().at(std::string(to_string(LmpKind::affordance))).calls == 1);
 }
+
+TEST_CASE("voxposer api: an object's footprint and the hand's facts", "[lmp][voxposer]") {
+  FakeSceneConfig scene;
+  // A bar along y (4 x 10 x 3 cm) and a bar along x.
+  scene.objects = {FakeObject{"y bar", Aabb{{0.08, -0.25, 0.0}, {0.12, -0.15, 0.03}}, true},
+                   FakeObject{"x bar", Aabb{{0.05, 0.18, 0.0}, {0.15, 0.22, 0.03}}, true}};
+  FakeEnvironment env(scene);
+  REQUIRE(env.reset(blocks_task(), 0));
+  Skill skill = red_on_blue_skill();
+  LmpProvider provider{skill, nullptr};
+  ProgramCache cache;
+  RecordingBackend backend;
+  VoxPoserApiConfig cfg;
+  cfg.table_height = 0.0;
+  cfg.gripper.max_opening = 0.08;
+  cfg.gripper.tip_depth = 0.02;
+  cfg.gripper.finger_length = 0.067;
+  auto api = VoxPoserApi::create(env, provider, cache, &backend, cfg);
+  REQUIRE(api);
+  auto run = [&](const char* src) {
+    auto r = (*api)->run_program(src);
+    INFO(src << (r ? "" : r.error().describe()));
+    REQUIRE(r);
+    return r->result;
+  };
+  const Value y = run("o = detect('y bar')\nret_val = [o.narrow_yaw, o.narrow_cm, o.long_cm, o.height_cm]");
+  CHECK(nums(y)[0] == Approx(0.0).margin(1e-9));
+  CHECK(nums(y)[1] == Approx(4.0));
+  CHECK(nums(y)[2] == Approx(10.0));
+  CHECK(nums(y)[3] == Approx(3.0));
+  CHECK(run("ret_val = detect('x bar').narrow_yaw").as_double() == Approx(1.5707963));
+  const Value hand = run("g = detect('gripper')\nret_val = [g.max_opening_cm, g.tip_depth_cm, g.palm_height_cm, g.yaw]");
+  CHECK(nums(hand)[0] == Approx(8.0));
+  CHECK(nums(hand)[1] == Approx(2.0));
+  CHECK(nums(hand)[2] == Approx(4.7));
+  CHECK(nums(hand)[3] == Approx(0.0).margin(1e-9));  // the fake's hand points down, unturned
+  // Hand facts are the hand's: an object has none, and the hand no footprint.
+  CHECK_FALSE((*api)->run_program("ret_val = detect('y bar').max_opening_cm"));
+  CHECK_FALSE((*api)->run_program("ret_val = detect('gripper').narrow_cm"));
+}

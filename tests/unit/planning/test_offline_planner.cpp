@@ -8,7 +8,9 @@
 
 #include "vireskill/core/plan_line.hpp"
 #include "vireskill/lmp/interpreter.hpp"
+#include "vireskill/lmp/voxposer_api.hpp"
 #include "vireskill/planning/offline_planner.hpp"
+#include "vireskill/testing/fake_environment.hpp"
 
 using namespace vireskill;
 using namespace vireskill::planning;
@@ -325,4 +327,90 @@ TEST_CASE("OfflinePlanner: a replan adopts a sibling's successful numbers, also 
   CHECK(helped->plan.steps[1].instruction == "grasp the black bowl to the left of the plate at 66% of its height");
   CHECK(helped->plan.steps[3].instruction.find("4cm above its top") != std::string::npos);
   CHECK(alone->plan != helped->plan);
+}
+
+namespace {
+
+class RecordingBackend final : public lmp::MotionBackend {
+ public:
+  std::vector<lmp::ExecuteRequest> executes;
+  Result<void> execute(const lmp::ExecuteRequest& r, const CallControl&) override {
+    executes.push_back(r);
+    return ok();
+  }
+  Result<void> reset_to_default_pose(const CallControl&) override { return ok(); }
+};
+
+/// The voxel an affordance map marks (the single 1).
+VoxelIndex marked(const ScalarMap& m) {
+  const GridShape s = m.shape();
+  for (int x = 0; x < s.nx; ++x)
+    for (int y = 0; y < s.ny; ++y)
+      for (int z = 0; z < s.nz; ++z)
+        if (m(x, y, z) == 1.0) return {x, y, z};
+  FAIL("no voxel is marked");
+  return {};
+}
+
+}  // namespace
+
+TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the hand", "[planning][offline]") {
+  using vireskill::testing::FakeEnvironment;
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels: v = round((p - min) / extent * 99).
+  scene.objects = {FakeObject{"tall bar", Aabb{{0.08, -0.25, 0.0}, {0.12, -0.15, 0.15}}, true},  // 4 x 10 x 15 cm along y
+                   FakeObject{"flat box", Aabb{{-0.2, 0.1, 0.0}, {-0.1, 0.14, 0.015}}, true},    // 1.5 cm high
+                   FakeObject{"wide pot", Aabb{{0.1, 0.1, 0.0}, {0.22, 0.22, 0.08}}, true}};     // wider than the jaws
+  FakeEnvironment env(scene);
+  REQUIRE(env.reset(Task{"t", "grasp things"}, 0));
+  auto planner = make();
+  Skill skill;
+  lmp::LmpProvider provider{skill, planner.get()};
+  lmp::ProgramCache cache;
+  RecordingBackend backend;
+  lmp::VoxPoserApiConfig cfg;
+  cfg.table_height = 0.0;
+  cfg.gripper.max_opening = 0.08;  // a Panda-like hand
+  cfg.gripper.tip_depth = 0.02;
+  cfg.gripper.finger_length = 0.067;
+  auto api = lmp::VoxPoserApi::create(env, provider, cache, &backend, cfg);
+  REQUIRE(api);
+  auto grasp = [&](const std::string& line) -> const lmp::ExecuteRequest& {
+    backend.executes.clear();
+    auto r = (*api)->run_composer(line);
+    INFO(line << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(backend.executes.size() == 2);  // the descent, then the close
+    return backend.executes.front();
+  };
+  auto jaw_axis = [](const lmp::ExecuteRequest& e) {
+    REQUIRE(e.rotation);
+    const Quaternion4 q = (*e.rotation)(0, 0, 0);
+    return Eigen::Vector3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]) * Eigen::Vector3d::UnitY());
+  };
+
+  // The tall bar: jaws across its narrow side (along x), the palm above its top.
+  const auto& tall = grasp("grasp the tall bar at 20% of its height");
+  CHECK(std::abs(jaw_axis(tall).x()) == Approx(1.0).margin(1e-6));
+  const VoxelIndex t = marked(*tall.affordance);
+  CHECK(t.x() == 59);  // the bar's middle
+  CHECK(t.y() == 30);
+  // 20% of 15 cm would put the palm (4.7 cm above the TCP) into its top: top - 3.7 cm instead.
+  CHECK(t.z() == 25 - 6);  // top voxel 25, 3.7 cm = 6 voxels of 0.6 cm
+
+  // The flat box: jaws across it (along y), the fingertips (2 cm below the TCP) clear of the table.
+  const auto& flat = grasp("grasp the flat box at 50% of its height");
+  CHECK(std::abs(jaw_axis(flat).y()) == Approx(1.0).margin(1e-6));
+  CHECK(marked(*flat.affordance).z() == 0 + 5);  // at least 2.8 cm above its bottom (4.6 voxels, up), not 0.75 cm
+
+  // The pot is wider than the jaws: by its wall, the one nearer the hand (at y = 0), jaws along y across it.
+  const auto& pot = grasp("grasp the wide pot at 50% of its height");
+  CHECK(std::abs(jaw_axis(pot).y()) == Approx(1.0).margin(1e-6));
+  const VoxelIndex w = marked(*pot.affordance);
+  CHECK(w.y() == 60);  // y0 = 0.1 -> voxel 59, half a centimetre (voxel) inside: 59.5, to even
+  CHECK(w.x() == 65);  // in line with its middle
+  // A rim the plan names is taken as named.
+  const auto& right = grasp("grasp the wide pot at 50% of its height by its right rim");
+  CHECK(marked(*right.affordance).y() == 70);  // y1 = 0.22 -> voxel 71, half a centimetre (voxel) inside: 70.5, to even
 }
