@@ -173,7 +173,12 @@ def test_the_scheduler_gone_then_continued(reference, tmp_path):
     assert records(report) == records(ref_report)
     assert memory(url) == ref_memory
     for task, versions in stored.items():  # nothing stored before the loss went missing
-        assert [v[:3] for v in versions] == [v[:3] for v in ref_memory[task]][:len(versions)]
+        ref_versions = ref_memory[task][:len(versions)]
+        assert [(v[0], v[2]) for v in versions] == [(v[0], v[2]) for v in ref_versions]
+        # A version stored before the loss may be stored again at later
+        # iterations (identical content): its iterations then were the first of them.
+        for v, r in zip(versions, ref_versions):
+            assert v[1] == r[1][:len(v[1])]
 
 
 def test_evaluate_on_the_cluster_equals_one_process(reference, cluster):

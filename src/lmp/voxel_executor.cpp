@@ -117,7 +117,7 @@ class RolloutBackend final : public MotionBackend {
     const Eigen::Quaterniond q = ee.pose.orientation.normalized();
     WaypointOptions wopts = config_.waypoints;
     wopts.default_rotation = {q.w(), q.x(), q.y(), q.z()};
-    wopts.default_gripper = gripper_command(ee) >= 0.5 ? 1.0 : 0.0;
+    wopts.default_gripper = gripper_command(ee);  // as last commanded: jaws opened to fit an object stay so
     const WaypointMaps maps{req.rotation.get(), req.velocity.get(), req.gripper.get()};
     const bool object_centric = !req.movable.end_effector;
 

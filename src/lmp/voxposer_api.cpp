@@ -159,7 +159,8 @@ struct VoxPoserApi::Impl {
     return ok();
   }
   Result<RunResult> run(std::string_view source, const Globals& globals);
-  Result<Value> detect(std::string_view name);
+  /// `hidden`, when given, is set when the name is the scene's but the cameras cannot see it.
+  Result<Value> detect(std::string_view name, bool* hidden = nullptr);
   Result<Value> empty_map(ValueMapKind kind);
   Result<Value> execute(const CallArgs& a);
   void bind();
@@ -449,7 +450,7 @@ Result<RunResult> VoxPoserApi::Impl::run(std::string_view source, const Globals&
   return run_source(*cache, source, globals, opts);
 }
 
-Result<Value> VoxPoserApi::Impl::detect(std::string_view name) {
+Result<Value> VoxPoserApi::Impl::detect(std::string_view name, bool* hidden) {
   const EndEffectorState ee = env->end_effector();
   MovableObservation m;
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
@@ -485,7 +486,16 @@ Result<Value> VoxPoserApi::Impl::detect(std::string_view name) {
     if (!obs) {
       if (obs.error().code != ErrorCode::not_found) return std::move(obs).error();
       std::string names;
-      for (const auto& n : env->object_names()) names += (names.empty() ? "'" : ", '") + n + "'";
+      bool known = false;
+      for (const auto& n : env->object_names()) {
+        names += (names.empty() ? "'" : ", '") + n + "'";
+        known = known || n == name;
+      }
+      if (known) {
+        if (hidden) *hidden = true;
+        return code_error("detect('" + std::string(name) + "'): the cameras cannot see it now (" + obs.error().message +
+                          "). Hint: detect(name, missing_ok=True) is None then");
+      }
       return code_error("detect('" + std::string(name) + "'): no such object; objects = [" + names +
                         "] (or 'gripper', 'table')");
     }
@@ -605,9 +615,19 @@ void VoxPoserApi::Impl::bind() {
   (void)low_level_globals.set("objects", Value::list(std::move(names)));
 
   both("detect", [this](const CallArgs& a) -> Result<Value> {
-    auto s = string_arg(a, "detect");
-    if (!s) return std::move(s).error();
-    return detect(*s);
+    // Extension: detect(name, missing_ok=True) is None for an object of the
+    // scene the cameras cannot see now (a loop over `objects` must not stop
+    // at a hidden knob); without it that is a code_error, as for an unknown name.
+    if (auto r = a.expect("detect", 1, 1, {"missing_ok"}); !r) return std::move(r).error();
+    if (a.positional[0].kind() != ValueKind::string)
+      return code_error("detect() takes a string, got " + std::string(a.positional[0].type_name()));
+    const Value* missing_ok = a.keyword("missing_ok");
+    if (missing_ok && missing_ok->kind() != ValueKind::boolean) return code_error("detect(): missing_ok must be True or False");
+    const std::string name = a.positional[0].as_string();
+    bool hidden = false;
+    auto found = detect(name, &hidden);
+    if (!found && hidden && missing_ok && missing_ok->as_bool()) return Value();
+    return found;
   });
   for (LmpKind kind : {LmpKind::parse_query_obj, LmpKind::affordance, LmpKind::avoidance, LmpKind::rotation,
                        LmpKind::velocity, LmpKind::gripper}) {

@@ -9,6 +9,19 @@ namespace {
 
 std::string q(const std::string& s) { return "'" + s + "'"; }  // names never contain quotes (checked by callers)
 
+/// Every line of `code` indented by four spaces (a block under an if).
+std::string indent(const std::string& code) {
+  std::string out;
+  std::size_t from = 0;
+  while (from < code.size()) {
+    const std::size_t end = code.find('\n', from);
+    out += "    " + code.substr(from, end == std::string::npos ? std::string::npos : end - from + 1);
+    if (end == std::string::npos) break;
+    from = end + 1;
+  }
+  return out;
+}
+
 std::string var(std::string name) {
   for (char& c : name)
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
@@ -53,6 +66,50 @@ bool whole_object(const std::string& phrase) {
 // Whether the jaws fit across an object's narrow side, with 1.5 cm to spare
 // (perception's error and the approach's): else it is taken by its wall.
 const char* kTooWide = ".narrow_cm > hand.max_opening_cm - 1.5";
+
+/// Code choosing the wall of `v` (an object too wide for the jaws) to take:
+/// of its four walls, the one with the most room outside it (up to 15 cm)
+/// to whatever else stands beside it, nearer the hand on a tie; the back and
+/// front walls (jaws along x) only with 5 cm more room than the left and
+/// right (jaws along y, as a rim grasp the plan names: on the floating
+/// gripper's first attempts the jaws along x met bowls' walls more often).
+/// Binds `side` (0 left, 1 right, 2 back, 3 front), and `px`, `py`: the voxel
+/// half a centimetre inside that wall, in line with the middle. Needs `hand`.
+std::string wall_choice(const std::string& v) {
+  return "(wx0, wy0, wz0), (wx1, wy1, wz1) = " + v + ".aabb\n"
+         "wcx, wcy = (wx0 + wx1) / 2, (wy0 + wy1) / 2\n"
+         "rx, ry = index2cm(1, 'x'), index2cm(1, 'y')\n"
+         "rooms = [15, 15, 15, 15]\n"
+         "for name in objects:\n"
+         "    if name != " + v + ".name:\n"
+         "        n = detect(name, missing_ok=True)\n"
+         "        if n is not None:\n"
+         "            (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
+         "        if n is not None and c1 > wz0 + 1 / index2cm(1, 'z'):\n"
+         "            if a1 >= wcx - 4 / rx and a0 <= wcx + 4 / rx:\n"
+         "                if (b0 + b1) / 2 < wcy:\n"
+         "                    rooms[0] = min(rooms[0], max(0, (wy0 - b1) * ry))\n"
+         "                else:\n"
+         "                    rooms[1] = min(rooms[1], max(0, (b0 - wy1) * ry))\n"
+         "            if b1 >= wcy - 4 / ry and b0 <= wcy + 4 / ry:\n"
+         "                if (a0 + a1) / 2 < wcx:\n"
+         "                    rooms[2] = min(rooms[2], max(0, (wx0 - a1) * rx))\n"
+         "                else:\n"
+         "                    rooms[3] = min(rooms[3], max(0, (a0 - wx1) * rx))\n"
+         "points = [[wcx, wy0 + 0.5 / ry], [wcx, wy1 - 0.5 / ry], [wx0 + 0.5 / rx, wcy], [wx1 - 0.5 / rx, wcy]]\n"
+         "hx, hy, hz = hand.position\n"
+         "side = 0\n"
+         "best = -1000\n"
+         "for k in range(4):\n"
+         "    far = (((points[k][0] - hx) * rx) ** 2 + ((points[k][1] - hy) * ry) ** 2) ** 0.5\n"
+         "    score = rooms[k] - 0.05 * far\n"
+         "    if k >= 2:\n"
+         "        score = score - 5\n"
+         "    if score > best:\n"
+         "        best = score\n"
+         "        side = k\n"
+         "px, py = points[side][0], points[side][1]\n";
+}
 
 /// Code that binds cx, cy (voxel centre of the footprint), top and bottom (voxel z)
 /// of an entity phrase: an object or reference, the gripper, the table, a
@@ -145,12 +202,7 @@ Result<std::string> affordance(const std::string& query) {
     const std::string o = m[2];
     std::string s = entity(o) + "hand = parse_query_obj('gripper')\n";
     if (whole_object(o))
-      s += "if " + var(o) + kTooWide + ":\n"
-           "    hx, hy, hz = hand.position\n"
-           "    if abs(hy - y0) <= abs(hy - y1):\n"
-           "        cy = y0 + 0.5 / index2cm(1, 'y')\n"
-           "    else:\n"
-           "        cy = y1 - 0.5 / index2cm(1, 'y')\n";
+      s += "if " + var(o) + kTooWide + ":\n" + indent(wall_choice(var(o))) + "    cx, cy = px, py\n";
     // The palm stays above the object's top, and the fingertips (below the
     // TCP) clear of what it stands on, which wins for a flat object.
     return s + "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n"
@@ -247,7 +299,12 @@ Result<std::string> rotation(const std::string& query) {
   if (!std::regex_match(query, m, grasp)) return unsupported(LmpKind::rotation, query);
   const std::string o = m[2], v = var(o);
   std::string s = v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nyaw = 0\n";
-  if (!m[1].matched) s += "if not (" + v + kTooWide + "):\n    yaw = " + v + ".narrow_yaw - np.pi / 2\n";
+  if (!m[1].matched)
+    s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) +
+         "    if side >= 2:\n        yaw = np.pi / 2\n"  // a front or back wall: jaws along x
+         "else:\n    yaw = " + v + ".narrow_yaw - np.pi / 2\n";
+  // Closed jaws are not about to grasp (a press, a push): they keep their heading.
+  s += "if get_empty_gripper_map()[0, 0, 0] < 0.5:\n    yaw = hand.yaw\n";
   return s + "for k in range(3):\n"
              "    if yaw - hand.yaw > np.pi / 2:\n        yaw = yaw - np.pi\n"
              "    if hand.yaw - yaw > np.pi / 2:\n        yaw = yaw + np.pi\n"
@@ -272,11 +329,24 @@ Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
                " / 100\nret_val = velocity_map\n";
       break;
     }
-    case LmpKind::gripper:
+    case LmpKind::gripper: {
       if (query == "open everywhere" || query == "close everywhere")
         return "gripper_map = get_empty_gripper_map()\ngripper_map[:, :, :] = " + std::string(query[0] == 'o' ? "1" : "0") +
                "\nret_val = gripper_map\n";
+      // Jaws opened 3 cm wider than the object's narrow side (5 cm across a
+      // wall), so they pass between it and its neighbours; never under half
+      // open, which still reads as open.
+      static const std::regex fit("open to fit the (.+)");
+      if (std::regex_match(query, m, fit)) {
+        const std::string o = m[1], v = var(o);
+        return v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nwidth = " + v +
+               ".narrow_cm + 3\nif " + v + kTooWide + ":\n    width = max(5, 0.7 * hand.max_opening_cm)\n"
+               "gripper_map = get_empty_gripper_map()\n"
+               "if gripper_map[0, 0, 0] >= 0.5:\n"  // open now (closed jaws stay closed: a press, a push)
+               "    gripper_map[:, :, :] = min(1, max(0.5, width / hand.max_opening_cm))\nret_val = gripper_map\n";
+      }
       break;
+    }
     default: break;
   }
   return unsupported(kind, query);
@@ -302,10 +372,14 @@ Result<std::string> composer_program(std::string_view raw) {
            " everywhere')\n" + execute_line(false, false, true);
   if (line == "back to default pose") return std::string("reset_to_default_pose()\n");
   if (std::regex_match(line, m, approach)) {
-    // Above a whole object the wrist turns to the grasp's heading before the descent.
+    // Above a whole object the wrist turns to the grasp's heading and the
+    // jaws open to fit it before the descent.
     const std::string o = m[2];
-    return move_to("a point " + std::string(m[1]) + "cm above the " + o, "",
-                   whole_object(o) ? "the grasp orientation of the " + o : "");
+    if (!whole_object(o)) return move_to("a point " + std::string(m[1]) + "cm above the " + o, "");
+    return std::string(kGripperMovable) + "affordance_map = get_affordance_map('a point " + std::string(m[1]) + "cm above the " +
+           o + "')\nrotation_map = get_rotation_map('the grasp orientation of the " + o +
+           "')\ngripper_map = get_gripper_map('open to fit the " + o +
+           "')\nexecute(movable, affordance_map=affordance_map, rotation_map=rotation_map, gripper_map=gripper_map)\n";
   }
   if (std::regex_match(line, m, grasp)) {
     // Descend slowly to the grasp point, then close there (VoxPoser's

@@ -63,6 +63,8 @@ const Aabb* FakeEnvironment::box(std::string_view name) const {
 Result<ObjectObservation> FakeEnvironment::detect(std::string_view name) {
   const Aabb* b = box(name);
   if (!b) return make_error(ErrorCode::not_found, "no object named '" + std::string(name) + "' in the scene");
+  if (hidden_.count(std::string(name)))
+    return make_error(ErrorCode::not_found, "'" + std::string(name) + "' is not visible from the cameras");
   ObjectObservation obs;
   obs.name = std::string(name);
   obs.aabb = *b;

@@ -29,8 +29,8 @@ constexpr std::uint64_t kSeeds = 3;
 // machine, and the margin allows for another CPU's floating-point paths
 // (one task either way). A change that makes the planner worse fails here.
 constexpr int kMeasuredFirstAttemptSuccesses = 11;  // of 18, seed 1
-constexpr int kMeasuredEpisodeFirstSuccesses = 6;   // of 15 episodes (5 tasks x 3 seeds)
-constexpr int kMeasuredRecovered = 8;               // of the 9 first-attempt failures
+constexpr int kMeasuredEpisodeFirstSuccesses = 9;   // of 15 episodes (5 tasks x 3 seeds); 6 before grasps from perception
+constexpr int kMeasuredRecovered = 5;               // of the 6 first-attempt failures (8 of 9 before)
 constexpr int kMargin = 1;
 
 struct Episode {
@@ -100,6 +100,7 @@ TEST_CASE("offline planner: every built-in task gets a plan that executes", "[si
       CHECK(e != ErrorCode::unsupported_instruction);
     }
     successes += ep.success;
+    if (!ep.success) std::printf("  first attempt failed: %s\n", def.task.id.c_str());
   }
   std::printf("offline planner, first attempts, seed 1: %d/%zu tasks succeed\n", successes, suite->size());
   CHECK(successes >= kMeasuredFirstAttemptSuccesses - kMargin);

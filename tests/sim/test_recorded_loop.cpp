@@ -35,9 +35,9 @@ const std::vector<std::string> kBlockNoRelease = {
 const std::vector<std::string> kBlockGood = {
     "move to 10cm on top of the red block", "grasp the red block at 70% of its height", "move up by 15cm at 50% speed",
     "move the red block into the basket, 3cm above its rim at 60% speed", "open gripper", "back to default pose"};
-const std::vector<std::string> kRubbishLow = {"move to 10cm on top of the rubbish", "grasp the rubbish at 40% of its height",
-                                              "move up by 15cm", "move the rubbish into the bin, 3cm above its rim",
-                                              "open gripper", "back to default pose"};
+const std::vector<std::string> kRubbishNoRelease = {"move to 10cm on top of the rubbish", "grasp the rubbish at 40% of its height",
+                                                    "move up by 15cm", "move the rubbish into the bin, 3cm above its rim",
+                                                    "back to default pose"};
 const std::vector<std::string> kRubbishGood = {"move to 10cm on top of the rubbish", "grasp the rubbish at 95% of its height",
                                                "move up by 15cm", "move the rubbish into the bin, 3cm above its rim",
                                                "open gripper", "back to default pose"};
@@ -57,7 +57,7 @@ class ScriptedBrain final : public LanguageModel {
     c.prompt_tokens = static_cast<long long>(text.size() / 4);
     c.completion_tokens = 20;
     if (r.phase == "plan") {
-      c.text = composer_lines(block ? kBlockNoRelease : kRubbishLow);
+      c.text = composer_lines(block ? kBlockNoRelease : kRubbishNoRelease);
     } else if (r.phase == "replan") {
       c.text = composer_lines(block ? kBlockGood : kRubbishGood);
     } else if (r.phase == "summarise") {
@@ -163,14 +163,17 @@ TEST_CASE("recorded run: failure, video reflection, replan, success, replay with
     CHECK(third.success);
     CHECK(third.model_calls() == 0);  // the stored skill is replayed
   }
-  // The block's plan never released: the VLM saw every chunk succeed, the LLM found the logic error.
-  INFO(live.training.records[0].diagnosis->explanation);
-  CHECK(live.training.records[0].diagnosis->kind == DiagnosisKind::logic_error);
-  CHECK(live.training.records[0].diagnosis->explanation.find("never opens the gripper") != std::string::npos);
-  CHECK(live.training.records[0].usage.count("reflect_video") == 1);
-  // The rubbish's grasp point was unreachable: diagnosed from the error, with no model call.
-  CHECK(live.training.records[3].diagnosis->error_code == ErrorCode::no_path);
-  CHECK(live.training.records[3].usage.count("reflect_video") == 0);
+  // Neither first plan released its object: the VLM saw every chunk
+  // succeed, the LLM found the logic error. (The rubbish's first plan used to
+  // grasp too low and be refused, diagnosed from the error with no call; the
+  // offline programs now raise a grasp clear of the table, and that path is
+  // tested in unit_reflect.)
+  for (std::size_t r : {std::size_t{0}, std::size_t{3}}) {
+    INFO(live.training.records[r].diagnosis->explanation);
+    CHECK(live.training.records[r].diagnosis->kind == DiagnosisKind::logic_error);
+    CHECK(live.training.records[r].diagnosis->explanation.find("never opens the gripper") != std::string::npos);
+    CHECK(live.training.records[r].usage.count("reflect_video") == 1);
+  }
   for (const auto& s : live.evaluation.scores) {
     CHECK(s.model_calls == 0);
     if (s.snapshot >= 2) CHECK(s.successes == s.trials);

@@ -61,6 +61,9 @@ class VIRESKILL_EXPORT FakeEnvironment final : public Environment {
   // Test controls and queries
   /// Grasps of these objects slip: the gripper closes but does not hold them.
   void set_slippery(std::set<std::string> names) { slippery_ = std::move(names); }
+  /// The cameras cannot see these (occluded): detect() is not_found for them,
+  /// while object_names() still lists them.
+  void set_hidden(std::set<std::string> names) { hidden_ = std::move(names); }
   /// The object's current box; nullptr for an unknown name.
   [[nodiscard]] const Aabb* box(std::string_view name) const;
   [[nodiscard]] int reset_count() const { return resets_; }
@@ -82,6 +85,7 @@ class VIRESKILL_EXPORT FakeEnvironment final : public Environment {
   FakeSceneConfig config_;
   std::map<std::string, Aabb> boxes_;
   std::set<std::string> slippery_;
+  std::set<std::string> hidden_;
   EndEffectorState ee_;
   std::vector<Frame> frames_;
   std::uint64_t seed_ = 0;

@@ -443,6 +443,18 @@ TEST_CASE("voxposer api: an object's footprint and the hand's facts", "[lmp][vox
   CHECK(nums(hand)[1] == Approx(2.0));
   CHECK(nums(hand)[2] == Approx(4.7));
   CHECK(nums(hand)[3] == Approx(0.0).margin(1e-9));  // the fake's hand points down, unturned
+  // An object the cameras cannot see: a code_error saying so, or None when asked.
+  env.set_hidden({"x bar"});
+  auto hidden = (*api)->run_program("ret_val = detect('x bar')");
+  REQUIRE_FALSE(hidden);
+  CHECK(hidden.error().message.find("cannot see it now") != std::string::npos);
+  CHECK(run("ret_val = detect('x bar', missing_ok=True) is None") == Value(true));
+  CHECK(run("ret_val = detect('y bar', missing_ok=True).name") == Value("y bar"));
+  auto unknown = (*api)->run_program("ret_val = detect('unicorn', missing_ok=True)");  // not the scene's: still an error
+  REQUIRE_FALSE(unknown);
+  CHECK(unknown.error().message.find("no such object") != std::string::npos);
+  CHECK_FALSE((*api)->run_program("ret_val = detect('y bar', missing_ok=1)"));
+  env.set_hidden({});
   // Hand facts are the hand's: an object has none, and the hand no footprint.
   CHECK_FALSE((*api)->run_program("ret_val = detect('y bar').max_opening_cm"));
   CHECK_FALSE((*api)->run_program("ret_val = detect('gripper').narrow_cm"));

@@ -361,7 +361,8 @@ TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the h
   // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels: v = round((p - min) / extent * 99).
   scene.objects = {FakeObject{"tall bar", Aabb{{0.08, -0.25, 0.0}, {0.12, -0.15, 0.15}}, true},  // 4 x 10 x 15 cm along y
                    FakeObject{"flat box", Aabb{{-0.2, 0.1, 0.0}, {-0.1, 0.14, 0.015}}, true},    // 1.5 cm high
-                   FakeObject{"wide pot", Aabb{{0.1, 0.1, 0.0}, {0.22, 0.22, 0.08}}, true}};     // wider than the jaws
+                   FakeObject{"wide pot", Aabb{{0.1, 0.1, 0.0}, {0.22, 0.22, 0.08}}, true},   // wider than the jaws
+                   FakeObject{"tall can", Aabb{{0.13, 0.03, 0.0}, {0.19, 0.08, 0.1}}, true}}; // 2 cm beside its left wall
   FakeEnvironment env(scene);
   REQUIRE(env.reset(Task{"t", "grasp things"}, 0));
   auto planner = make();
@@ -404,12 +405,17 @@ TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the h
   CHECK(std::abs(jaw_axis(flat).y()) == Approx(1.0).margin(1e-6));
   CHECK(marked(*flat.affordance).z() == 0 + 5);  // at least 2.8 cm above its bottom (4.6 voxels, up), not 0.75 cm
 
-  // The pot is wider than the jaws: by its wall, the one nearer the hand (at y = 0), jaws along y across it.
+  // The pot is wider than the jaws: by its left or right wall, jaws along y
+  // across it. The left one is nearer the hand (at y = 0), but the can 2 cm
+  // beside it leaves no room for the outer finger and the palm: the right one.
   const auto& pot = grasp("grasp the wide pot at 50% of its height");
   CHECK(std::abs(jaw_axis(pot).y()) == Approx(1.0).margin(1e-6));
   const VoxelIndex w = marked(*pot.affordance);
-  CHECK(w.y() == 60);  // y0 = 0.1 -> voxel 59, half a centimetre (voxel) inside: 59.5, to even
+  CHECK(w.y() == 70);  // y1 = 0.22 -> voxel 71, half a centimetre inside
   CHECK(w.x() == 65);  // in line with its middle
+  env.set_hidden({"tall can"});  // unseen, it is not in the way: the nearer, left wall
+  CHECK(marked(*grasp("grasp the wide pot at 50% of its height").affordance).y() == 60);
+  env.set_hidden({});
   // A rim the plan names is taken as named.
   const auto& right = grasp("grasp the wide pot at 50% of its height by its right rim");
   CHECK(marked(*right.affordance).y() == 70);  // y1 = 0.22 -> voxel 71, half a centimetre (voxel) inside: 70.5, to even
