@@ -5,10 +5,14 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <map>
 #include <memory>
+#include <regex>
+#include <set>
 
 #include "../sim/libero_solver.hpp"
 #include "vireskill/motion/arm_planner.hpp"
+#include "vireskill/planning/offline_planner.hpp"
 #include "vireskill/sim/executor_config.hpp"
 #include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/mujoco_environment.hpp"
@@ -133,6 +137,61 @@ void BM_LiberoKitchenArmPlan(benchmark::State& state) {
   state.counters["solved"] = static_cast<double>(solved) / static_cast<double>(std::max<std::uint64_t>(runs, 1));
 }
 BENCHMARK(BM_LiberoKitchenArmPlan)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(20);
+
+/// The offline planner on LIBERO's 40 tasks (issue 36: a plan and its
+/// programs <= 5 ms per task): per iteration, for every task, the plan, every
+/// line's composer program and every low-level program those name. Object
+/// names come from one scene build per task, outside the timing.
+void BM_LiberoOfflinePlanAndPrograms(benchmark::State& state) {
+  auto env = world(false);
+  if (!env) return state.SkipWithError("environment");
+  std::vector<std::pair<Task, std::vector<std::string>>> tasks;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(kLibero)) {
+    if (entry.path().extension() != ".bddl") continue;
+    auto def = import_bddl_file(entry.path());
+    if (!def) return state.SkipWithError(def.error().describe().c_str());
+    auto info = env->reset(*def, 0);
+    if (!info) return state.SkipWithError(info.error().describe().c_str());
+    tasks.emplace_back(def->task, info->object_names);
+  }
+  auto planner = planning::OfflinePlanner::create();
+  if (!planner) return state.SkipWithError("planner");
+  static const std::regex call("(parse_query_obj|get_affordance_map|get_velocity_map|get_gripper_map|get_rotation_map)\\('([^']*)'\\)");
+  const std::map<std::string, LmpKind> kinds = {{"parse_query_obj", LmpKind::parse_query_obj},
+                                                {"get_affordance_map", LmpKind::affordance},
+                                                {"get_velocity_map", LmpKind::velocity},
+                                                {"get_gripper_map", LmpKind::gripper},
+                                                {"get_rotation_map", LmpKind::rotation}};
+  std::size_t programs = 0, planned = 0;
+  for (auto _ : state) {
+    for (const auto& [task, names] : tasks) {
+      PlanContext ctx;
+      ctx.object_names = names;
+      auto plan = (*planner)->plan(task, ctx);
+      if (!plan) continue;  // an instruction the planner cannot read costs what it costs
+      ++planned;
+      std::vector<std::pair<LmpKind, std::string>> todo;
+      for (const auto& step : plan->plan.steps) todo.emplace_back(LmpKind::composer, step.instruction);
+      std::set<std::pair<LmpKind, std::string>> seen;
+      while (!todo.empty()) {
+        auto item = todo.back();
+        todo.pop_back();
+        if (!seen.insert(item).second) continue;
+        auto code = (*planner)->generate_lmp(item.first, item.second, LmpContext{});
+        if (!code) continue;
+        ++programs;
+        for (std::sregex_iterator it(code->code.begin(), code->code.end(), call), end; it != end; ++it)
+          todo.emplace_back(kinds.at((*it)[1]), (*it)[2]);
+      }
+    }
+  }
+  const double runs = static_cast<double>(state.iterations());
+  state.counters["tasks"] = static_cast<double>(tasks.size());
+  state.counters["planned"] = static_cast<double>(planned) / runs;
+  state.counters["programs"] = static_cast<double>(programs) / runs;
+  state.counters["tasks_per_s"] = benchmark::Counter(static_cast<double>(tasks.size()), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_LiberoOfflinePlanAndPrograms)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
