@@ -111,6 +111,40 @@ std::string wall_choice(const std::string& v) {
          "px, py = points[side][0], points[side][1]\n";
 }
 
+/// Code binding the way the scene's drawers slide out, from their fronts'
+/// perceived normals summed (one open drawer shows its inside, not its
+/// front; its closed neighbours outvote it): `ax` the axis (0 x, 1 y), `sg`
+/// its sign, `res` cm per voxel along it.
+const char* kDrawerAxis =
+    "sx, sy = 0, 0\n"
+    "for name in objects:\n"
+    "    if name.endswith('drawer'):\n"
+    "        k = detect(name, missing_ok=True)\n"
+    "        if k is not None:\n"
+    "            sx, sy = sx + k.normal[0], sy + k.normal[1]\n"
+    "ax = 0 if abs(sx) >= abs(sy) else 1\n"
+    "sg = (1 if sx >= 0 else -1) if ax == 0 else (1 if sy >= 0 else -1)\n"
+    "res = index2cm(1, 'x') if ax == 0 else index2cm(1, 'y')\n";
+/// For the box (x0, y0, z0), (x1, y1, z1): `fr` its extreme along the way
+/// out, `lat` the middle of its other side (needs kDrawerAxis).
+const char* kFrontOfBox =
+    "fr = ((x1 if sg > 0 else x0) if ax == 0 else (y1 if sg > 0 else y0))\n"
+    "lat = (y0 + y1) / 2 if ax == 0 else (x0 + x1) / 2\n";
+/// cx, cy from a coordinate `along` the way out and `lat`.
+const char* kAlongToXY = "cx, cy = (along, lat) if ax == 0 else (lat, along)\n";
+/// `front`: of the scene's drawers, the least far out along the way out (a
+/// closed drawer's), as a coordinate along it.
+const char* kLeastFront =
+    "front = None\n"
+    "for name in objects:\n"
+    "    if name.endswith('drawer'):\n"
+    "        k = detect(name, missing_ok=True)\n"
+    "        if k is not None:\n"
+    "            (kx0, ky0, kz0), (kx1, ky1, kz1) = k.aabb\n"
+    "            kf = ((kx1 if sg > 0 else kx0) if ax == 0 else (ky1 if sg > 0 else ky0))\n"
+    "            if front is None or sg * kf < sg * front:\n"
+    "                front = kf\n";
+
 /// Code that binds cx, cy (voxel centre of the footprint), top and bottom (voxel z)
 /// of an entity phrase: an object or reference, the gripper, the table, a
 /// drawer's handle, or an end of an object.
@@ -134,9 +168,11 @@ std::string entity(const std::string& phrase) {
     const std::string d = m[2], v = var(d);
     // The bar handle stands 4 cm off the front panel: its hook point is the
     // gap between bar and panel, at 60 % of the panel's height.
-    std::string s = v + " = parse_query_obj(" + q(d) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n";
-    s += m[1].matched ? "cx = x1 + 1.5 / index2cm(1, 'x')\n" : "cx = x1 - 3.3 / index2cm(1, 'x')\n";
-    return s + "cy = (y0 + y1) / 2\ntop = z0 + 0.6 * (z1 - z0)\nbottom = top\n";
+    // The way out is the drawers' (kDrawerAxis): +x in the built-in world, +-y in LIBERO's kitchens.
+    std::string s = v + " = parse_query_obj(" + q(d) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n" +
+                    kDrawerAxis + kFrontOfBox;
+    s += m[1].matched ? "along = fr + sg * 1.5 / res\n" : "along = fr - sg * 3.3 / res\n";
+    return s + kAlongToXY + "top = z0 + 0.6 * (z1 - z0)\nbottom = top\n";
   }
   if (std::regex_match(phrase, m, end)) {
     const std::string side = m[1], o = m[2], v = var(o);
@@ -184,9 +220,8 @@ Result<std::string> affordance(const std::string& query) {
       // Into an open drawer: the part out of the cabinet, between the carcass
       // front (the closed drawers' handles stand 4 cm off it) and the inside
       // of the front panel (6.6 cm behind the handle's front); low, over its floor.
-      s += "front = None\nfor name in objects:\n    if name.endswith('drawer'):\n        k = detect(name)\n"
-           "        if front is None or k.aabb[1][0] < front:\n            front = k.aabb[1][0]\n"
-           "cx = ((front - 4 / index2cm(1, 'x')) + (x1 - 6.6 / index2cm(1, 'x'))) / 2\n"
+      s += std::string(kDrawerAxis) + kFrontOfBox + kLeastFront +
+           "along = ((front - sg * 4 / res) + (fr - sg * 6.6 / res)) / 2\n" + kAlongToXY +
            "top = z0 + 1 / index2cm(1, 'z')\n";
     }
     s += shift(m[4], m[5]);
@@ -212,14 +247,13 @@ Result<std::string> affordance(const std::string& query) {
   if (std::regex_match(query, m, handle))
     return entity(std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2])) + "z = top\n" + kPointEnd;
   if (std::regex_match(query, m, pull))
-    return entity("handle of the " + std::string(m[2])) + "cx = cx + cm2index(" + std::string(m[1]) + ", 'x')\nz = top\n" + kPointEnd;
+    return entity("handle of the " + std::string(m[2])) + "along = along + sg * " + std::string(m[1]) + " / res\n" +
+           kAlongToXY + "z = top\n" + kPointEnd;
   if (std::regex_match(query, m, close)) {
     // A closed drawer's handle sticks out least: the drawers' smallest front.
     const std::string d = m[1], cm = m[2];
-    return entity("front of the handle of the " + d) +
-           "front = None\nfor name in objects:\n    if name.endswith('drawer'):\n        k = detect(name)\n"
-           "        if front is None or k.aabb[1][0] < front:\n            front = k.aabb[1][0]\n"
-           "cx = front + (1.5 + " + cm + ") / index2cm(1, 'x')\nz = top\n" + kPointEnd;
+    return entity("front of the handle of the " + d) + kLeastFront + "along = front + sg * (1.5 + " + cm + ") / res\n" +
+           kAlongToXY + "z = top\n" + kPointEnd;
   }
   if (std::regex_match(query, m, edge)) {
     const std::string cm = m[1], side = m[2], o = m[3];
@@ -239,13 +273,18 @@ Result<std::string> parse_query(const std::string& query) {
   std::smatch m;
   static const std::regex rel("(.+?) (to the left of|to the right of|in front of|behind|next to|on top of|in) the (.+)");
   if (query == "open drawer") {
-    // The drawer that sticks out furthest towards the front (+x).
-    return std::string("best = None\nfor name in objects:\n"
-                       "    if name.endswith('drawer'):\n"
-                       "        d = detect(name)\n"
-                       "        if best is None or d.aabb[1][0] > best.aabb[1][0]:\n"
-                       "            best = d\n"
-                       "ret_val = best\n");
+    // The drawer that sticks out furthest along the way the drawers slide out.
+    return std::string(kDrawerAxis) +
+           "best = None\nbest_front = 0\nfor name in objects:\n"
+           "    if name.endswith('drawer'):\n"
+           "        d = detect(name, missing_ok=True)\n"
+           "        if d is not None:\n"
+           "            (x0, y0, z0), (x1, y1, z1) = d.aabb\n" +
+           indent(indent(indent(kFrontOfBox))) +
+           "            if best is None or sg * fr > sg * best_front:\n"
+           "                best = d\n"
+           "                best_front = fr\n"
+           "ret_val = best\n";
   }
   // Of the objects named <head>..., the detection with the smallest score.
   // References with no single anchor: between two objects, at the table's centre, the leftmost/rightmost.
