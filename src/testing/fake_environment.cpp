@@ -24,7 +24,10 @@ std::array<std::uint8_t, 3> colour_of(const std::string& name) {
 }  // namespace
 
 FakeEnvironment::FakeEnvironment(FakeSceneConfig config) : config_(std::move(config)) {
-  for (const auto& o : config_.objects) boxes_[o.name] = o.box;
+  for (const auto& o : config_.objects) {
+    boxes_[o.name] = o.box;
+    normals_[o.name] = o.normal.allFinite() && o.normal.norm() > 1e-9 ? Eigen::Vector3d(o.normal.normalized()) : Eigen::Vector3d::UnitZ();
+  }
   ee_.pose = config_.default_pose;
 }
 
@@ -68,7 +71,8 @@ Result<ObjectObservation> FakeEnvironment::detect(std::string_view name) {
   ObjectObservation obs;
   obs.name = std::string(name);
   obs.aabb = *b;
-  obs.normal = Eigen::Vector3d::UnitZ();
+  const auto n = normals_.find(obs.name);
+  obs.normal = n == normals_.end() ? Eigen::Vector3d::UnitZ() : n->second;
   // A 3x3x3 lattice over the box stands in for a perceived point cloud.
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)

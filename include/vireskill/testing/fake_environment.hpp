@@ -24,6 +24,7 @@ struct FakeObject {
   std::string name;
   Aabb box;             ///< initial box, world frame
   bool movable = true;  ///< fixtures (plate, tray) are not
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< what detect() reports as its dominant surface normal
 };
 
 class FakeEnvironment;
@@ -86,6 +87,7 @@ class VIRESKILL_EXPORT FakeEnvironment final : public Environment {
   std::map<std::string, Aabb> boxes_;
   std::set<std::string> slippery_;
   std::set<std::string> hidden_;
+  std::map<std::string, Eigen::Vector3d> normals_;
   EndEffectorState ee_;
   std::vector<Frame> frames_;
   std::uint64_t seed_ = 0;

@@ -420,3 +420,46 @@ TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the h
   const auto& right = grasp("grasp the wide pot at 50% of its height by its right rim");
   CHECK(marked(*right.affordance).y() == 70);  // y1 = 0.22 -> voxel 71, half a centimetre (voxel) inside: 70.5, to even
 }
+
+TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[planning][offline]") {
+  using vireskill::testing::FakeEnvironment;
+  using vireskill::testing::FakeObject;
+  // Two drawers whose fronts face -y (as in some of LIBERO's kitchens), the
+  // lower one pulled out (its inside seen: its normal points up and +x).
+  vireskill::testing::FakeSceneConfig scene;
+  scene.objects = {FakeObject{"top drawer", Aabb{{-0.1, 0.2, 0.1}, {0.1, 0.23, 0.16}}, false, {0.1, -0.9, 0.3}},
+                   FakeObject{"bottom drawer", Aabb{{-0.1, 0.05, 0.02}, {0.1, 0.23, 0.08}}, false, {0.4, 0.0, 0.9}},
+                   FakeObject{"white cabinet", Aabb{{-0.12, 0.2, 0.0}, {0.12, 0.45, 0.2}}, false}};
+  FakeEnvironment env(scene);
+  REQUIRE(env.reset(Task{"t", "open the top drawer"}, 0));
+  auto planner = make();
+  Skill skill;
+  lmp::LmpProvider provider{skill, planner.get()};
+  lmp::ProgramCache cache;
+  RecordingBackend backend;
+  lmp::VoxPoserApiConfig cfg;
+  cfg.table_height = 0.0;
+  auto api = lmp::VoxPoserApi::create(env, provider, cache, &backend, cfg);
+  REQUIRE(api);
+  auto point = [&](const std::string& query) {
+    auto code = planner->generate_lmp(LmpKind::affordance, query, LmpContext{});
+    REQUIRE(code);
+    auto r = (*api)->run_low_level(code->code);
+    INFO(query << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    const ScalarMap* m = lmp::as_scalar_map(r->result);
+    REQUIRE(m != nullptr);
+    return marked(*m);
+  };
+  // Voxels: v = round((p + 0.5) * 99); y per voxel 1.01 cm. The top drawer's
+  // front is its y0 = 0.2 (voxel 69): the hook 3.3 cm behind it, in +y.
+  const VoxelIndex hook = point("the handle of the top drawer");
+  CHECK(hook.y() == 72);
+  CHECK(hook.x() == 50);  // the middle of its width (voxels 40..59)
+  // Pulled out: towards -y.
+  CHECK(point("a point 10cm in front of the handle of the top drawer").y() == 62);
+  // The drawer that sticks out furthest the way out is the open one.
+  auto open = (*api)->run_program("ret_val = parse_query_obj('open drawer').name");
+  REQUIRE(open);
+  CHECK(open->result == lmp::Value("bottom drawer"));
+}
