@@ -352,10 +352,30 @@ VoxelIndex marked(const ScalarMap& m) {
   return {};
 }
 
+/// A fake world in which the VoxPoser API runs the programs the offline
+/// planner writes (grasps, drawers), with a recording motion backend.
+struct ProgramWorld {
+  vireskill::testing::FakeEnvironment env;
+  std::unique_ptr<OfflinePlanner> planner = make();
+  Skill skill;
+  lmp::LmpProvider provider{skill, planner.get()};
+  lmp::ProgramCache cache;
+  RecordingBackend backend;
+  std::unique_ptr<lmp::VoxPoserApi> api;
+  explicit ProgramWorld(vireskill::testing::FakeSceneConfig scene, const GripperModel& hand = {}) : env(std::move(scene)) {
+    REQUIRE(env.reset(Task{"t", "programs"}, 0));
+    lmp::VoxPoserApiConfig cfg;
+    cfg.table_height = 0.0;
+    cfg.gripper = hand;
+    auto a = lmp::VoxPoserApi::create(env, provider, cache, &backend, cfg);
+    REQUIRE(a);
+    api = std::move(a).value();
+  }
+};
+
 }  // namespace
 
 TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the hand", "[planning][offline]") {
-  using vireskill::testing::FakeEnvironment;
   using vireskill::testing::FakeObject;
   vireskill::testing::FakeSceneConfig scene;
   // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels: v = round((p - min) / extent * 99).
@@ -363,23 +383,16 @@ TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the h
                    FakeObject{"flat box", Aabb{{-0.2, 0.1, 0.0}, {-0.1, 0.14, 0.015}}, true},    // 1.5 cm high
                    FakeObject{"wide pot", Aabb{{0.1, 0.1, 0.0}, {0.22, 0.22, 0.08}}, true},   // wider than the jaws
                    FakeObject{"tall can", Aabb{{0.13, 0.03, 0.0}, {0.19, 0.08, 0.1}}, true}}; // 2 cm beside its left wall
-  FakeEnvironment env(scene);
-  REQUIRE(env.reset(Task{"t", "grasp things"}, 0));
-  auto planner = make();
-  Skill skill;
-  lmp::LmpProvider provider{skill, planner.get()};
-  lmp::ProgramCache cache;
-  RecordingBackend backend;
-  lmp::VoxPoserApiConfig cfg;
-  cfg.table_height = 0.0;
-  cfg.gripper.max_opening = 0.08;  // a Panda-like hand
-  cfg.gripper.tip_depth = 0.02;
-  cfg.gripper.finger_length = 0.067;
-  auto api = lmp::VoxPoserApi::create(env, provider, cache, &backend, cfg);
-  REQUIRE(api);
+  GripperModel hand;  // a Panda-like hand
+  hand.max_opening = 0.08;
+  hand.tip_depth = 0.02;
+  hand.finger_length = 0.067;
+  ProgramWorld world(scene, hand);
+  auto& env = world.env;
+  auto& backend = world.backend;
   auto grasp = [&](const std::string& line) -> const lmp::ExecuteRequest& {
     backend.executes.clear();
-    auto r = (*api)->run_composer(line);
+    auto r = world.api->run_composer(line);
     INFO(line << (r ? "" : ": " + r.error().describe()));
     REQUIRE(r);
     REQUIRE(backend.executes.size() == 2);  // the descent, then the close
@@ -422,7 +435,6 @@ TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the h
 }
 
 TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[planning][offline]") {
-  using vireskill::testing::FakeEnvironment;
   using vireskill::testing::FakeObject;
   // Two drawers whose fronts face -y (as in some of LIBERO's kitchens), the
   // lower one pulled out (its inside seen: its normal points up and +x).
@@ -430,21 +442,11 @@ TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[plann
   scene.objects = {FakeObject{"top drawer", Aabb{{-0.1, 0.2, 0.1}, {0.1, 0.23, 0.16}}, false, {0.1, -0.9, 0.3}},
                    FakeObject{"bottom drawer", Aabb{{-0.1, 0.05, 0.02}, {0.1, 0.23, 0.08}}, false, {0.4, 0.0, 0.9}},
                    FakeObject{"white cabinet", Aabb{{-0.12, 0.2, 0.0}, {0.12, 0.45, 0.2}}, false}};
-  FakeEnvironment env(scene);
-  REQUIRE(env.reset(Task{"t", "open the top drawer"}, 0));
-  auto planner = make();
-  Skill skill;
-  lmp::LmpProvider provider{skill, planner.get()};
-  lmp::ProgramCache cache;
-  RecordingBackend backend;
-  lmp::VoxPoserApiConfig cfg;
-  cfg.table_height = 0.0;
-  auto api = lmp::VoxPoserApi::create(env, provider, cache, &backend, cfg);
-  REQUIRE(api);
+  ProgramWorld world(scene);
   auto point = [&](const std::string& query) {
-    auto code = planner->generate_lmp(LmpKind::affordance, query, LmpContext{});
+    auto code = world.planner->generate_lmp(LmpKind::affordance, query, LmpContext{});
     REQUIRE(code);
-    auto r = (*api)->run_low_level(code->code);
+    auto r = world.api->run_low_level(code->code);
     INFO(query << (r ? "" : ": " + r.error().describe()));
     REQUIRE(r);
     const ScalarMap* m = lmp::as_scalar_map(r->result);
@@ -459,7 +461,7 @@ TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[plann
   // Pulled out: towards -y.
   CHECK(point("a point 10cm in front of the handle of the top drawer").y() == 62);
   // The drawer that sticks out furthest the way out is the open one.
-  auto open = (*api)->run_program("ret_val = parse_query_obj('open drawer').name");
+  auto open = world.api->run_program("ret_val = parse_query_obj('open drawer').name");
   REQUIRE(open);
   CHECK(open->result == lmp::Value("bottom drawer"));
 }
