@@ -27,6 +27,9 @@ struct Choices {
   int away = 15;      ///< cm from what an object is taken off ("take X off Y")
   std::string dir = "left";
   std::string rim = "left";  ///< which rim a bowl is grasped by (its own choice: placement repairs must not move the grasp)
+  /// Whether the plan names the rim: only when an example or a failed plan
+  /// did; otherwise the grasp's program takes the wall with room beside it.
+  bool rim_named = false;
   int pull = 12;      ///< cm a drawer is pulled
   int gap = 5;        ///< cm in front of the cabinet a closed drawer's handle ends
   int press = 1;      ///< cm above the top the press aims (the pads reach 2 cm lower)
@@ -72,7 +75,7 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
     case Goal::Kind::pick_up: {
       out.push_back("move to " + n(c.approach) + "cm on top of the " + o);
       out.push_back("grasp the " + o + " at " + n(c.grasp) + "% of its height" +
-                    (kind_of(o) == "bowl" ? " by its " + c.rim + " rim" : ""));
+                    (c.rim_named ? " by its " + c.rim + " rim" : ""));
       out.push_back("move up by " + n(c.lift) + "cm" + speed_suffix(std::min(100, c.speed + 20)));
       if (g.kind == Goal::Kind::pick_up) break;
       // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"
@@ -204,7 +207,7 @@ void apply(const LineNumbers& r, Choices& c) {
   if (r.offset) c.offset = *r.offset;
   if (r.away) c.away = *r.away;
   if (r.dir) c.dir = *r.dir;
-  if (r.rim) c.rim = *r.rim;
+  if (r.rim) c.rim = *r.rim, c.rim_named = true;
   if (r.speed) c.speed = *r.speed;
   if (r.pull) c.pull = *r.pull;
   if (r.gap) c.gap = *r.gap;

@@ -247,7 +247,8 @@ TEST_CASE("OfflinePlanner: a refused placement moves the placement, never the bo
       if (before[i].rfind("grasp the black bowl", 0) == 0) grasp = i;
       if (before[i].rfind("move the black bowl", 0) == 0) carry = i;
     }
-    REQUIRE(before[grasp].find(" rim") != std::string::npos);
+    // A first plan leaves the wall to the grasp's program (perception picks it).
+    REQUIRE(before[grasp].find(" rim") == std::string::npos);
     REQUIRE(carry > grasp);
     Diagnosis d;
     d.kind = DiagnosisKind::execution_failure;
@@ -265,7 +266,7 @@ TEST_CASE("OfflinePlanner: a refused placement moves the placement, never the bo
     };
     side_changes += side(after[carry]) != side(before[carry]);
   }
-  CHECK(side_changes > 0);  // the placement's side did move in some seeds: the grasp kept its rim anyway
+  CHECK(side_changes > 0);  // the placement's side did move in some seeds: the grasp stayed as it was anyway
 }
 
 TEST_CASE("OfflinePlanner: with transfer, a sibling task's successful numbers seed the plan", "[planning][offline]") {
@@ -324,7 +325,8 @@ TEST_CASE("OfflinePlanner: a replan adopts a sibling's successful numbers, also 
   auto helped = p->replan(task, first->plan, d, ctx);
   REQUIRE(alone.ok());
   REQUIRE(helped.ok());
-  CHECK(helped->plan.steps[1].instruction == "grasp the black bowl to the left of the plate at 66% of its height");
+  // The sibling's successful grasp, its rim included (a named rim is kept).
+  CHECK(helped->plan.steps[1].instruction == "grasp the black bowl to the left of the plate at 66% of its height by its right rim");
   CHECK(helped->plan.steps[3].instruction.find("4cm above its top") != std::string::npos);
   CHECK(alone->plan != helped->plan);
 }
