@@ -100,7 +100,9 @@ class RolloutBackend final : public MotionBackend {
     auto world = make_world({});
     if (!world) return std::move(world).error();
     const EndEffectorState ee = env_.end_effector();
-    allow_start_contacts(*world, ee.pose, ee.gripper_opening);
+    auto arm = arm_now();
+    if (!arm) return std::move(arm).error();
+    allow_start_contacts(*world, ee, *arm);
     auto planner = make_planner(*world);
     if (!planner) return std::move(planner).error();
     const auto t0 = Clock::now();
@@ -109,7 +111,7 @@ class RolloutBackend final : public MotionBackend {
     auto path = planner->reset_to_default_pose(commanded, control);
     rollout_.timings["motion"] += since(t0);
     if (!path) return std::move(path).error();
-    return time_check_follow(*path, *world);
+    return time_check_follow(*path, *world, *arm);
   }
 
   Result<void> plan_execute(const ExecuteRequest& req, const CallControl& control) {
@@ -278,12 +280,27 @@ class RolloutBackend final : public MotionBackend {
     return world;
   }
 
-  // Entities the gripper already touches must not trap it: it may leave them.
-  static void allow_start_contacts(CollisionWorld& world, const Pose& pose, double opening) {
-    for (int i = 0; i < 8; ++i) {
-      auto hit = world.first_collision(pose, opening);
-      if (!hit || !world.allow_contact(*hit)) return;
-    }
+  /// The arm as its encoders report it at a motion's start (mount, joints);
+  /// nullopt without an arm model. One reading serves the whole motion.
+  using ArmNow = std::optional<std::pair<Eigen::Isometry3d, Eigen::VectorXd>>;
+  [[nodiscard]] Result<ArmNow> arm_now() const {
+    if (!config_.arm) return ArmNow{};
+    auto reading = checked_arm_reading(*config_.arm, env_);
+    if (!reading) return std::move(reading).error();
+    return ArmNow{std::move(*reading)};
+  }
+
+  // Entities the gripper, or the arm's links, already touch must not trap
+  // them: they may leave them.
+  void allow_start_contacts(CollisionWorld& world, const EndEffectorState& ee, const ArmNow& arm) const {
+    auto allow_while = [&world](auto touching) {
+      for (int i = 0; i < 8; ++i) {
+        auto hit = touching();
+        if (!hit || !world.allow_contact(*hit)) return;
+      }
+    };
+    allow_while([&] { return world.first_collision(ee.pose, ee.gripper_opening); });
+    if (arm) allow_while([&] { return link_contact(*config_.arm, world, arm->first, arm->second); });
   }
 
   Result<MotionPlanner> make_planner(const CollisionWorld& world) const {
@@ -304,16 +321,9 @@ class RolloutBackend final : public MotionBackend {
       auto obs = env_.detect(name);
       if (obs && obs->aabb.contains(goal, config_.target_contact_margin)) (void)world->allow_contact(name);
     }
-    const EndEffectorState ee = env_.end_effector();
-    allow_start_contacts(*world, ee.pose, ee.gripper_opening);
-    if (config_.arm) {  // what the arm's links rest against now, they may leave too
-      auto reading = checked_arm_reading(*config_.arm, env_);
-      if (!reading) return std::move(reading).error();
-      for (int i = 0; i < 8; ++i) {
-        auto hit = link_contact(*config_.arm, *world, reading->first, reading->second);
-        if (!hit || !world->allow_contact(*hit)) break;
-      }
-    }
+    auto arm = arm_now();
+    if (!arm) return std::move(arm).error();
+    allow_start_contacts(*world, env_.end_effector(), *arm);
     rollout_.timings["world"] += since(t_world);
     auto planner = make_planner(*world);
     if (!planner) return std::move(planner).error();
@@ -322,14 +332,14 @@ class RolloutBackend final : public MotionBackend {
     rollout_.timings["motion"] += since(t0);
     if (!path) log_waypoints("motion planning refused", waypoints);
     if (!path) return std::move(path).error();
-    return time_check_follow(*path, *world);
+    return time_check_follow(*path, *world, *arm);
   }
 
   /// The envelope every motion passes: the workspace, table, limits and, with
   /// an arm, the arm's rules from where its encoders say it is now. (The
   /// config lives on the heap: on the stack GCC 12 takes its disengaged
   /// optional arm's Eigen vector for uninitialised when it is destroyed.)
-  Result<SafetyEnvelope> make_envelope(const CollisionWorld& world) const {
+  Result<SafetyEnvelope> make_envelope(const CollisionWorld& world, const ArmNow& arm) const {
     auto ecfg = std::make_unique<SafetyEnvelopeConfig>();
     ecfg->workspace = env_.workspace();
     ecfg->workspace_margin = config_.envelope_workspace_margin;
@@ -338,11 +348,7 @@ class RolloutBackend final : public MotionBackend {
     ecfg->limits = config_.timing.limits;
     ecfg->max_step_distance = config_.envelope_max_step_distance;
     ecfg->max_step_rotation = config_.envelope_max_step_rotation;
-    if (config_.arm) {
-      auto reading = checked_arm_reading(*config_.arm, env_);
-      if (!reading) return std::move(reading).error();
-      ecfg->arm = EnvelopeArm{config_.arm.get(), reading->first, std::move(reading->second)};
-    }
+    if (arm) ecfg->arm = EnvelopeArm{config_.arm.get(), arm->first, arm->second};
     return SafetyEnvelope::create(std::move(*ecfg), &world);
   }
 
@@ -350,17 +356,16 @@ class RolloutBackend final : public MotionBackend {
   /// a pose out of reach): a joint-space plan for the arm, every link checked,
   /// from where it is to the path's end, as tool poses close enough together
   /// for the envelope's step rules.
-  Result<Trajectory> arm_path(const Trajectory& path, const CollisionWorld& world) const {
-    auto reading = checked_arm_reading(*config_.arm, env_);
-    if (!reading) return std::move(reading).error();
+  Result<Trajectory> arm_path(const Trajectory& path, const CollisionWorld& world,
+                              const std::pair<Eigen::Isometry3d, Eigen::VectorXd>& arm) const {
     ArmPlannerOptions o;
-    o.mount = reading->first;
+    o.mount = arm.first;
     o.seed = seed_ * 1000003ULL + static_cast<std::uint64_t>(++motions_);
     const Waypoint& first = path.waypoints.front();
     o.gripper_opening = first.gripper;
     auto planner = ArmPlanner::create(*config_.arm, world, o);
     if (!planner) return std::move(planner).error();
-    auto planned = planner->plan_to_pose(reading->second, path.waypoints.back().pose);
+    auto planned = planner->plan_to_pose(arm.second, path.waypoints.back().pose);
     if (!planned) return std::move(planned).error();
     Trajectory t;
     auto add = [&](const Eigen::VectorXd& q) {
@@ -395,16 +400,16 @@ class RolloutBackend final : public MotionBackend {
     return rule == "reach" || rule == "arm_collision" || rule == "self_collision";
   }
 
-  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world) {
-    auto envelope = make_envelope(world);
+  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world, const ArmNow& arm) {
+    auto envelope = make_envelope(world, arm);
     if (!envelope) return std::move(envelope).error();
     auto timed = timed_for(path, *envelope);
     if (!timed) return std::move(timed).error();
     const auto t0 = Clock::now();
     auto violation = envelope->first_violation(*timed);
     // Where only the arm is in the way of the gripper's path, the arm plans its own.
-    if (violation && config_.arm && is_arm_rule(violation->rule))
-      if (auto around = arm_path(path, world))
+    if (violation && arm && is_arm_rule(violation->rule))
+      if (auto around = arm_path(path, world, *arm))
         if (auto around_timed = timed_for(*around, *envelope); around_timed && !envelope->first_violation(*around_timed)) {
           log(LogLevel::info, "lmp.executor",
               "waypoint " + std::to_string(violation->waypoint) + " broke '" + violation->rule + "' (" + violation->detail +

@@ -114,13 +114,15 @@ std::string wall_choice(const std::string& v) {
 /// Code binding the way the scene's drawers slide out, from their fronts'
 /// perceived normals summed (one open drawer shows its inside, not its
 /// front; its closed neighbours outvote it): `ax` the axis (0 x, 1 y), `sg`
-/// its sign, `res` cm per voxel along it.
+/// its sign, `res` cm per voxel along it; `drawers` the drawers seen.
 const char* kDrawerAxis =
+    "drawers = []\n"
     "sx, sy = 0, 0\n"
     "for name in objects:\n"
     "    if name.endswith('drawer'):\n"
     "        k = detect(name, missing_ok=True)\n"
     "        if k is not None:\n"
+    "            drawers.append(k)\n"
     "            sx, sy = sx + k.normal[0], sy + k.normal[1]\n"
     "ax = 0 if abs(sx) >= abs(sy) else 1\n"
     "sg = (1 if sx >= 0 else -1) if ax == 0 else (1 if sy >= 0 else -1)\n"
@@ -136,14 +138,11 @@ const char* kAlongToXY = "cx, cy = (along, lat) if ax == 0 else (lat, along)\n";
 /// closed drawer's), as a coordinate along it.
 const char* kLeastFront =
     "front = None\n"
-    "for name in objects:\n"
-    "    if name.endswith('drawer'):\n"
-    "        k = detect(name, missing_ok=True)\n"
-    "        if k is not None:\n"
-    "            (kx0, ky0, kz0), (kx1, ky1, kz1) = k.aabb\n"
-    "            kf = ((kx1 if sg > 0 else kx0) if ax == 0 else (ky1 if sg > 0 else ky0))\n"
-    "            if front is None or sg * kf < sg * front:\n"
-    "                front = kf\n";
+    "for k in drawers:\n"
+    "    (kx0, ky0, kz0), (kx1, ky1, kz1) = k.aabb\n"
+    "    kf = ((kx1 if sg > 0 else kx0) if ax == 0 else (ky1 if sg > 0 else ky0))\n"
+    "    if front is None or sg * kf < sg * front:\n"
+    "        front = kf\n";
 
 /// Code that binds cx, cy (voxel centre of the footprint), top and bottom (voxel z)
 /// of an entity phrase: an object or reference, the gripper, the table, a
@@ -275,15 +274,12 @@ Result<std::string> parse_query(const std::string& query) {
   if (query == "open drawer") {
     // The drawer that sticks out furthest along the way the drawers slide out.
     return std::string(kDrawerAxis) +
-           "best = None\nbest_front = 0\nfor name in objects:\n"
-           "    if name.endswith('drawer'):\n"
-           "        d = detect(name, missing_ok=True)\n"
-           "        if d is not None:\n"
-           "            (x0, y0, z0), (x1, y1, z1) = d.aabb\n" +
-           indent(indent(indent(kFrontOfBox))) +
-           "            if best is None or sg * fr > sg * best_front:\n"
-           "                best = d\n"
-           "                best_front = fr\n"
+           "best = None\nbest_front = 0\nfor d in drawers:\n"
+           "    (x0, y0, z0), (x1, y1, z1) = d.aabb\n" +
+           indent(kFrontOfBox) +
+           "    if best is None or sg * fr > sg * best_front:\n"
+           "        best = d\n"
+           "        best_front = fr\n"
            "ret_val = best\n";
   }
   // Of the objects named <head>..., the detection with the smallest score.

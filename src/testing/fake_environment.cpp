@@ -24,10 +24,7 @@ std::array<std::uint8_t, 3> colour_of(const std::string& name) {
 }  // namespace
 
 FakeEnvironment::FakeEnvironment(FakeSceneConfig config) : config_(std::move(config)) {
-  for (const auto& o : config_.objects) {
-    boxes_[o.name] = o.box;
-    normals_[o.name] = o.normal.allFinite() && o.normal.norm() > 1e-9 ? Eigen::Vector3d(o.normal.normalized()) : Eigen::Vector3d::UnitZ();
-  }
+  for (const auto& o : config_.objects) boxes_[o.name] = o.box;
   ee_.pose = config_.default_pose;
 }
 
@@ -71,8 +68,9 @@ Result<ObjectObservation> FakeEnvironment::detect(std::string_view name) {
   ObjectObservation obs;
   obs.name = std::string(name);
   obs.aabb = *b;
-  const auto n = normals_.find(obs.name);
-  obs.normal = n == normals_.end() ? Eigen::Vector3d::UnitZ() : n->second;
+  obs.normal = Eigen::Vector3d::UnitZ();
+  for (const auto& o : config_.objects)
+    if (o.name == obs.name && o.normal.allFinite() && o.normal.norm() > 1e-9) obs.normal = o.normal.normalized();
   // A 3x3x3 lattice over the box stands in for a perceived point cloud.
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j)

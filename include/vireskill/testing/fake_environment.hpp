@@ -87,7 +87,6 @@ class VIRESKILL_EXPORT FakeEnvironment final : public Environment {
   std::map<std::string, Aabb> boxes_;
   std::set<std::string> slippery_;
   std::set<std::string> hidden_;
-  std::map<std::string, Eigen::Vector3d> normals_;
   EndEffectorState ee_;
   std::vector<Frame> frames_;
   std::uint64_t seed_ = 0;
