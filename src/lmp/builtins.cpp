@@ -407,6 +407,8 @@ double safe_sqrt(double d) { return d < 0 ? std::numeric_limits<double>::quiet_N
 double fabs_fn(double d) { return std::fabs(d); }
 double floor_fn(double d) { return std::floor(d); }
 double ceil_fn(double d) { return std::ceil(d); }
+double cos_fn(double d) { return std::cos(d); }
+double sin_fn(double d) { return std::sin(d); }
 
 /// A read-only namespace of values (np, np.linalg).
 class Namespace final : public HostObject {
@@ -483,6 +485,8 @@ std::unordered_map<std::string_view, Value> make_builtins() {
   np->add("floor", fn("np.floor", [](const CallArgs& a) { return np_unary<floor_fn>(a, "np.floor"); }));
   np->add("ceil", fn("np.ceil", [](const CallArgs& a) { return np_unary<ceil_fn>(a, "np.ceil"); }));
   np->add("round", fn("np.round", [](const CallArgs& a) { return np_unary<round_half_even>(a, "np.round"); }));
+  np->add("cos", fn("np.cos", [](const CallArgs& a) { return np_unary<cos_fn>(a, "np.cos"); }));
+  np->add("sin", fn("np.sin", [](const CallArgs& a) { return np_unary<sin_fn>(a, "np.sin"); }));
   np->add("pi", Value(3.141592653589793));
   b.emplace("np", Value(std::shared_ptr<HostObject>(np)));
   return b;

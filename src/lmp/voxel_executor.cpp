@@ -102,7 +102,7 @@ class RolloutBackend final : public MotionBackend {
     const EndEffectorState ee = env_.end_effector();
     auto arm = arm_now();
     if (!arm) return std::move(arm).error();
-    allow_start_contacts(*world, ee, *arm);
+    (void)allow_start_contacts(*world, ee, *arm);
     auto planner = make_planner(*world);
     if (!planner) return std::move(planner).error();
     const auto t0 = Clock::now();
@@ -292,15 +292,42 @@ class RolloutBackend final : public MotionBackend {
 
   // Entities the gripper, or the arm's links, already touch must not trap
   // them: they may leave them.
-  void allow_start_contacts(CollisionWorld& world, const EndEffectorState& ee, const ArmNow& arm) const {
-    auto allow_while = [&world](auto touching) {
+  // Returns the gripper's start contacts it allowed.
+  std::vector<std::string> allow_start_contacts(CollisionWorld& world, const EndEffectorState& ee, const ArmNow& arm) const {
+    std::vector<std::string> gripper_contacts;
+    auto allow_while = [&world](auto touching, std::vector<std::string>* names) {
       for (int i = 0; i < 8; ++i) {
         auto hit = touching();
         if (!hit || !world.allow_contact(*hit)) return;
+        if (names) names->push_back(*hit);
       }
     };
-    allow_while([&] { return world.first_collision(ee.pose, ee.gripper_opening); });
-    if (arm) allow_while([&] { return link_contact(*config_.arm, world, arm->first, arm->second); });
+    allow_while([&] { return world.first_collision(ee.pose, ee.gripper_opening); }, &gripper_contacts);
+    if (arm) allow_while([&] { return link_contact(*config_.arm, world, arm->first, arm->second); }, nullptr);
+    return gripper_contacts;
+  }
+
+  /// When the gripper starts touching something (LIBERO's home pose has the
+  /// fingers beside a can), the nearest pose straight back along the
+  /// gripper's own axis (up, for a hand pointing down) that touches nothing,
+  /// within 12 cm: leaving that way first does not drag what it touches
+  /// sideways, as a path allowed through the contact would. nullopt when the
+  /// start is free or no such pose exists. Call before the contacts are allowed.
+  std::optional<Waypoint> way_out_of_start_contacts(const CollisionWorld& world, const EndEffectorState& ee,
+                                                    const Waypoint& start) const {
+    if (!world.first_collision(ee.pose, ee.gripper_opening)) return std::nullopt;
+    const Eigen::Vector3d back = ee.pose.orientation.normalized() * Eigen::Vector3d::UnitZ();
+    const Aabb& space = env_.workspace();
+    for (int cm = 1; cm <= 12; ++cm) {
+      Waypoint w = start;
+      w.pose.position = ee.pose.position + 0.01 * cm * back;
+      if (!space.contains(w.pose.position)) return std::nullopt;
+      if (!world.first_collision(w.pose, std::min(start.gripper, ee.gripper_opening), std::max(start.gripper, ee.gripper_opening))) {
+        w.speed_scale = std::min(start.speed_scale, 0.5);
+        return w;
+      }
+    }
+    return std::nullopt;
   }
 
   Result<MotionPlanner> make_planner(const CollisionWorld& world) const {
@@ -323,12 +350,32 @@ class RolloutBackend final : public MotionBackend {
     }
     auto arm = arm_now();
     if (!arm) return std::move(arm).error();
-    allow_start_contacts(*world, env_.end_effector(), *arm);
+    const EndEffectorState ee = env_.end_effector();
+    const auto way_out = way_out_of_start_contacts(*world, ee, waypoints.waypoints.front());
+    const auto touched = allow_start_contacts(*world, ee, *arm);
     rollout_.timings["world"] += since(t_world);
     auto planner = make_planner(*world);
     if (!planner) return std::move(planner).error();
     const auto t0 = Clock::now();
-    auto path = planner->plan(waypoints, control);
+    Result<Trajectory> path = make_error(ErrorCode::internal, "no path planned");
+    if (way_out) {
+      // Out of what the gripper touches first, then the rest with those
+      // contacts forbidden again: the path may not sweep through them.
+      Trajectory first;
+      first.waypoints = {waypoints.waypoints.front(), *way_out};
+      path = planner->plan(first, control);
+      if (path) {
+        for (const auto& name : touched) world->disallow_contact(name);
+        Trajectory rest = waypoints;
+        rest.waypoints.front() = *way_out;
+        auto tail = planner->plan(rest, control);
+        for (const auto& name : touched) (void)world->allow_contact(name);
+        if (!tail) path = std::move(tail).error();
+        else path->waypoints.insert(path->waypoints.end(), tail->waypoints.begin() + 1, tail->waypoints.end());
+      }
+    } else {
+      path = planner->plan(waypoints, control);
+    }
     rollout_.timings["motion"] += since(t0);
     if (!path) log_waypoints("motion planning refused", waypoints);
     if (!path) return std::move(path).error();

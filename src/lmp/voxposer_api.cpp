@@ -284,6 +284,8 @@ class ObservationObject final : public HostObject {
       if (name == "max_opening_cm") return Value(100.0 * g.max_opening);
       if (name == "tip_depth_cm") return Value(100.0 * g.tip_depth);
       if (name == "palm_height_cm") return Value(100.0 * (g.finger_length - g.tip_depth));
+      if (name == "palm_length_cm") return Value(200.0 * g.palm_half_extents.y());  // along the jaws' closing axis
+      if (name == "palm_width_cm") return Value(200.0 * g.palm_half_extents.x());
       if (name == "yaw") {
         // The heading of the jaws' closing axis (the TCP's y) about world z.
         const Eigen::Vector3d y = api_->env->end_effector().pose.orientation.normalized() * Eigen::Vector3d::UnitY();
@@ -447,7 +449,11 @@ Result<RunResult> VoxPoserApi::Impl::run(std::string_view source, const Globals&
   RunOptions opts;
   opts.budgets = config.budgets;
   opts.control = control;
-  return run_source(*cache, source, globals, opts);
+  auto r = run_source(*cache, source, globals, opts);
+  // What programs print is for whoever debugs them: the log, at debug level.
+  if (r && log_enabled(LogLevel::debug))
+    for (const auto& line : r->printed) log(LogLevel::debug, "lmp.print", line);
+  return r;
 }
 
 Result<Value> VoxPoserApi::Impl::detect(std::string_view name, bool* hidden) {

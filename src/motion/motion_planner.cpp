@@ -331,9 +331,14 @@ struct MotionPlanner::Impl {
       const Waypoint& a = in.waypoints[from];
       const Waypoint& b = in.waypoints[j];
       // A via point in collision is passed by: the detour from the last kept
-      // waypoint goes to the next free one (never the last, nor a change of
-      // the gripper command, which must happen where it was asked for).
-      if (options.skip_blocked_via_points && j + 1 < in.size() && b.gripper == a.gripper &&
+      // waypoint goes to the next free one. Never the last, nor a grasp or a
+      // release (the gripper crossing half open), which must happen where it
+      // was asked for; a new opening width that the next waypoint keeps
+      // (a uniform gripper map's) takes effect there instead.
+      const bool same_command = b.gripper == a.gripper;
+      const bool width_on_the_way = j + 1 < in.size() && (a.gripper >= 0.5) == (b.gripper >= 0.5) &&
+                                    in.waypoints[j + 1].gripper == b.gripper;
+      if (options.skip_blocked_via_points && j + 1 < in.size() && (same_command || width_on_the_way) &&
           world->first_collision(b.pose, b.gripper))
         continue;
       const auto hit = world->first_collision_on_segment(a.pose, b.pose, a.gripper, b.gripper);

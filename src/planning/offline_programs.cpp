@@ -111,6 +111,47 @@ std::string wall_choice(const std::string& v) {
          "px, py = points[side][0], points[side][1]\n";
 }
 
+/// Code sliding the grasp point (cx, cy; the TCP at voxel height z) of `v`,
+/// an object the jaws fit across, along its long axis so that the palm (a
+/// long box across the jaws, above the fingers) clears every neighbour that
+/// stands higher than the palm's underside: of slides of 0, 1, -1, 2, ... cm,
+/// up to 1 cm short of the object's ends (the fingers stay on it), the
+/// first whose palm (grown by the collision margin, 0.5 cm) overlaps no
+/// neighbour's box; no slide when none does. Packed
+/// groceries put a taller can beside a flat box. Needs `hand`.
+std::string palm_slide(const std::string& v) {
+  return "rx, ry, rz = index2cm(1, 'x'), index2cm(1, 'y'), index2cm(1, 'z')\n"
+         "ax, ay = np.cos(" + v + ".narrow_yaw), np.sin(" + v + ".narrow_yaw)\n"
+         "bx, by = 0 - ay, ax\n"
+         "pl, pw = hand.palm_length_cm / 2 + 0.5, hand.palm_width_cm / 2 + 0.5\n"
+         "ex, ey = abs(ax) * pl + abs(bx) * pw, abs(ay) * pl + abs(by) * pw\n"
+         "under = z + hand.palm_height_cm / rz\n"
+         "room = max(0, " + v + ".long_cm / 2 - 1)\n"
+         "others = []\n"
+         "for name in objects:\n"
+         "    if name != " + v + ".name:\n"
+         "        n = detect(name, missing_ok=True)\n"
+         "        if n is not None and n.aabb[1][2] + 1 > under:\n"
+         "            others.append(n)\n"
+         "slide = None\n"
+         "for s in [0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6]:\n"
+         "    if slide is None and abs(s) <= room:\n"
+         "        px, py = cx * rx + s * bx, cy * ry + s * by\n"
+         "        clear = True\n"
+         "        for n in others:\n"
+         "            (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
+         "            hx, hy = (a1 - a0 + 1) * rx / 2, (b1 - b0 + 1) * ry / 2\n"
+         "            dx, dy = (a0 + a1) * rx / 2 - px, (b0 + b1) * ry / 2 - py\n"
+         "            if abs(dx) < ex + hx and abs(dy) < ey + hy:\n"
+         "                if abs(dx * ax + dy * ay) < pl + hx * abs(ax) + hy * abs(ay):\n"
+         "                    if abs(dx * bx + dy * by) < pw + hx * abs(bx) + hy * abs(by):\n"
+         "                        clear = False\n"
+         "        if clear:\n"
+         "            slide = s\n"
+         "if slide is not None:\n"
+         "    cx, cy = int(round(cx + slide * bx / rx)), int(round(cy + slide * by / ry))\n";
+}
+
 /// Code binding the way the scene's drawers slide out, from their fronts'
 /// perceived normals summed (one open drawer shows its inside, not its
 /// front; its closed neighbours outvote it): `ax` the axis (0 x, 1 y), `sg`
@@ -235,13 +276,15 @@ Result<std::string> affordance(const std::string& query) {
   if (std::regex_match(query, m, height)) {
     const std::string o = m[2];
     std::string s = entity(o) + "hand = parse_query_obj('gripper')\n";
-    if (whole_object(o))
-      s += "if " + var(o) + kTooWide + ":\n" + indent(wall_choice(var(o))) + "    cx, cy = px, py\n";
     // The palm stays above the object's top, and the fingertips (below the
     // TCP) clear of what it stands on, which wins for a flat object.
-    return s + "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n"
-               "z = max(z, top - cm2index(hand.palm_height_cm - 1, 'z'))\n"
-               "z = max(z, bottom + int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z'))))\n" + kPointEnd;
+    s += "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n"
+         "z = max(z, top - cm2index(hand.palm_height_cm - 1, 'z'))\n"
+         "z = max(z, bottom + int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z'))))\n";
+    if (whole_object(o))
+      s += "if " + var(o) + kTooWide + ":\n" + indent(wall_choice(var(o))) + "    cx, cy = px, py\nelse:\n" +
+           indent(palm_slide(var(o)));
+    return s + kPointEnd;
   }
   if (std::regex_match(query, m, handle))
     return entity(std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2])) + "z = top\n" + kPointEnd;

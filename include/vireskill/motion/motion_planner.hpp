@@ -53,8 +53,11 @@ struct MotionPlannerOptions {
   /// itself in collision is dropped (a via point of a coarse path, such as
   /// the value-map optimiser's, that grazes an object) and the detour is
   /// planned from the last kept waypoint to the next free one. The first and
-  /// last waypoints, and a waypoint that changes the gripper command, are
-  /// never dropped. False: every waypoint is kept and one in collision is no_path.
+  /// last waypoints, and a waypoint where the gripper closes or opens
+  /// (crosses half open), are never dropped; one that only changes the
+  /// opening width, which the next waypoint keeps, is (the width then
+  /// changes at the next kept waypoint). False: every waypoint is kept and
+  /// one in collision is no_path.
   bool skip_blocked_via_points = false;
 };
 

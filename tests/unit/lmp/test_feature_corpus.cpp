@@ -67,6 +67,8 @@ const ValueCase kValueCases[] = {
     {"np arithmetic with scalars and vectors",
      "p = np.array([1.0, 2.0, 3.0])\nq = (p + 1) * 2 - p / 2\nret_val = (q.tolist(), (-p).tolist(), np.clip([-1, 0.5, 9], 0, 1).tolist(), np.zeros(2).tolist(), np.ones(3).sum())",
      "([3.5, 5.0, 6.5], [-1.0, -2.0, -3.0], [0.0, 0.5, 1.0], [0.0, 0.0], 3.0)"},
+    {"np trigonometry", "ret_val = (np.cos(0), np.sin(np.pi / 2), round(np.cos(np.pi), 6), np.sin(np.array([0, 0])).tolist())",
+     "(1.0, 1.0, -1.0, [0.0, 0.0])"},
     {"np array indexing and assignment", "p = np.array([1, 2, 3])\np[2] += 5\np[0] = p[1] * 2\nx, y, z = p\nret_val = (x, y, z, len(p), p.shape)",
      "(4.0, 2.0, 8.0, 3, (3,))"},
     {"conditional expression and membership",

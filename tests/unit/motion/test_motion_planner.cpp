@@ -349,4 +349,19 @@ TEST_CASE("MotionPlanner passes by a blocked via point only when asked to", "[mo
   auto changed = planner.plan(closing);
   REQUIRE_FALSE(changed.ok());
   CHECK(changed.error().message.find("waypoint 1 collides with 'blue box'") != std::string::npos);
+
+  // A new opening width on the way (still open) moves to the next kept waypoint.
+  Trajectory narrowing = in;
+  narrowing.waypoints[0].gripper = 1.0;
+  narrowing.waypoints[1].gripper = 0.7;
+  narrowing.waypoints[2].gripper = 0.7;
+  auto narrowed = planner.plan(narrowing);
+  REQUIRE(narrowed.ok());
+  for (const auto& w : narrowed->waypoints) CHECK_FALSE(w.pose.position.isApprox(via.pose.position));
+  CHECK(narrowed->waypoints.back().gripper == 0.7);
+  // But not when the width would be lost: the next waypoint asks for another.
+  narrowing.waypoints[2].gripper = 0.9;
+  auto lost = planner.plan(narrowing);
+  REQUIRE_FALSE(lost.ok());
+  CHECK(lost.error().message.find("waypoint 1 collides with 'blue box'") != std::string::npos);
 }
