@@ -307,15 +307,52 @@ class RolloutBackend final : public MotionBackend {
     return gripper_contacts;
   }
 
+  /// `motion` with every waypoint after the first that the arm cannot reach
+  /// lowered to the first height it reaches (VoxelExecutorConfig::lower_out_of_reach);
+  /// the last waypoint only when it is higher than the start (a lift or a
+  /// carry's end, never a grasp point below). Without an arm: unchanged.
+  Trajectory within_reach(const Trajectory& motion, const ArmNow& arm) const {
+    if (!arm || !(config_.lower_out_of_reach > 0.0) || motion.waypoints.size() < 2) return motion;
+    Trajectory out = motion;
+    const double start_z = motion.waypoints.front().pose.position.z();
+    const double floor_z = std::min(start_z, motion.waypoints.back().pose.position.z()) + 0.02;
+    IkOptions o;
+    o.restarts = 2;
+    auto reaches = [&](const Pose& p) {
+      return config_.arm->inverse(model_tcp_for_tool(p, arm->first), arm->second, o).ok();
+    };
+    for (std::size_t k = 1; k < out.waypoints.size(); ++k) {
+      Pose& p = out.waypoints[k].pose;
+      if (k + 1 == out.waypoints.size() && p.position.z() <= start_z) continue;
+      if (reaches(p)) continue;
+      for (double dz = 0.02; dz <= config_.lower_out_of_reach + 1e-9 && p.position.z() - dz >= floor_z; dz += 0.02) {
+        Pose lower = p;
+        lower.position.z() -= dz;
+        if (reaches(lower)) {
+          log(LogLevel::debug, "lmp.executor", "waypoint " + std::to_string(k) + " lowered by " +
+                                                   std::to_string(static_cast<int>(std::lround(100 * dz))) +
+                                                   " cm to within the arm's reach");
+          p = lower;
+          break;
+        }
+      }
+    }
+    return out;
+  }
+
   /// When the gripper starts touching something (LIBERO's home pose has the
   /// fingers beside a can), the nearest pose straight back along the
   /// gripper's own axis (up, for a hand pointing down) that touches nothing,
   /// within 12 cm: leaving that way first does not drag what it touches
   /// sideways, as a path allowed through the contact would. nullopt when the
-  /// start is free or no such pose exists. Call before the contacts are allowed.
+  /// start is free, when the motion ends in contact too (closing the jaws
+  /// where they are), or no such pose exists. Call before the contacts are allowed.
   std::optional<Waypoint> way_out_of_start_contacts(const CollisionWorld& world, const EndEffectorState& ee,
-                                                    const Waypoint& start) const {
-    if (!world.first_collision(ee.pose, ee.gripper_opening)) return std::nullopt;
+                                                    const Trajectory& motion) const {
+    const Waypoint& start = motion.waypoints.front();
+    const Waypoint& end = motion.waypoints.back();
+    if (!world.first_collision(ee.pose, ee.gripper_opening) || world.first_collision(end.pose, end.gripper))
+      return std::nullopt;
     const Eigen::Vector3d back = ee.pose.orientation.normalized() * Eigen::Vector3d::UnitZ();
     const Aabb& space = env_.workspace();
     for (int cm = 1; cm <= 12; ++cm) {
@@ -351,7 +388,8 @@ class RolloutBackend final : public MotionBackend {
     auto arm = arm_now();
     if (!arm) return std::move(arm).error();
     const EndEffectorState ee = env_.end_effector();
-    const auto way_out = way_out_of_start_contacts(*world, ee, waypoints.waypoints.front());
+    const Trajectory reachable = within_reach(waypoints, *arm);
+    const auto way_out = way_out_of_start_contacts(*world, ee, reachable);
     const auto touched = allow_start_contacts(*world, ee, *arm);
     rollout_.timings["world"] += since(t_world);
     auto planner = make_planner(*world);
@@ -362,11 +400,11 @@ class RolloutBackend final : public MotionBackend {
       // Out of what the gripper touches first, then the rest with those
       // contacts forbidden again: the path may not sweep through them.
       Trajectory first;
-      first.waypoints = {waypoints.waypoints.front(), *way_out};
+      first.waypoints = {reachable.waypoints.front(), *way_out};
       path = planner->plan(first, control);
       if (path) {
         for (const auto& name : touched) world->disallow_contact(name);
-        Trajectory rest = waypoints;
+        Trajectory rest = reachable;
         rest.waypoints.front() = *way_out;
         auto tail = planner->plan(rest, control);
         for (const auto& name : touched) (void)world->allow_contact(name);
@@ -374,10 +412,10 @@ class RolloutBackend final : public MotionBackend {
         else path->waypoints.insert(path->waypoints.end(), tail->waypoints.begin() + 1, tail->waypoints.end());
       }
     } else {
-      path = planner->plan(waypoints, control);
+      path = planner->plan(reachable, control);
     }
     rollout_.timings["motion"] += since(t0);
-    if (!path) log_waypoints("motion planning refused", waypoints);
+    if (!path) log_waypoints("motion planning refused", reachable);
     if (!path) return std::move(path).error();
     return time_check_follow(*path, *world, *arm);
   }

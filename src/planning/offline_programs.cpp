@@ -281,9 +281,20 @@ Result<std::string> affordance(const std::string& query) {
     s += "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n"
          "z = max(z, top - cm2index(hand.palm_height_cm - 1, 'z'))\n"
          "z = max(z, bottom + int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z'))))\n";
-    if (whole_object(o))
-      s += "if " + var(o) + kTooWide + ":\n" + indent(wall_choice(var(o))) + "    cx, cy = px, py\nelse:\n" +
-           indent(palm_slide(var(o)));
+    if (whole_object(o)) {
+      const std::string v = var(o);
+      s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) + "    cx, cy = px, py\nelse:\n" + indent(palm_slide(v));
+      // The fingertips also clear what the object rests on under the grasp
+      // point (a bowl on a ramekin or a box): any other object lower than
+      // its top whose box holds the point.
+      s += "for name in objects:\n"
+           "    if name != " + v + ".name:\n"
+           "        n = detect(name, missing_ok=True)\n"
+           "        if n is not None:\n"
+           "            (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
+           "            if a0 - 1 <= cx and cx <= a1 + 1 and b0 - 1 <= cy and cy <= b1 + 1 and c1 < top:\n"
+           "                z = max(z, c1 + int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z'))))\n";
+    }
     return s + kPointEnd;
   }
   if (std::regex_match(query, m, handle))

@@ -78,6 +78,13 @@ struct VoxelExecutorConfig {
   /// motion's start; a world that reports no arm, or one with another number
   /// of joints, is refused at the rollout's start. nullptr: the gripper alone.
   std::shared_ptr<const RobotModel> arm;
+  /// With an arm: a waypoint after the first that the arm cannot reach is
+  /// lowered, in 2 cm steps by at most this much (m), to the first height it
+  /// reaches, never below the lower of the motion's start and end plus 2 cm
+  /// (lifts and carries at the table's far side ask for heights only a
+  /// floating gripper reaches; a grasp point is never moved). 0: refused as
+  /// unreachable instead.
+  double lower_out_of_reach = 0.25;
 };
 
 class VIRESKILL_EXPORT VoxelExecutor final : public Executor {
