@@ -340,30 +340,38 @@ class RolloutBackend final : public MotionBackend {
     return out;
   }
 
-  /// When the gripper starts touching something (LIBERO's home pose has the
-  /// fingers beside a can), the nearest pose straight back along the
-  /// gripper's own axis (up, for a hand pointing down) that touches nothing,
-  /// within 12 cm: leaving that way first does not drag what it touches
-  /// sideways, as a path allowed through the contact would. nullopt when the
-  /// start is free, when the motion ends in contact too (closing the jaws
-  /// where they are), or no such pose exists. Call before the contacts are allowed.
+  /// When the gripper starts touching something (LIBERO's home pose has a
+  /// finger against a bottle), the nearest pose within 12 cm that touches
+  /// nothing, straight back along the gripper's own axis (up, for a hand
+  /// pointing down) or straight away from what it touches (horizontally,
+  /// from the object's centre): leaving that way first does not drag or
+  /// push what it touches, as a path allowed through the contact would.
+  /// nullopt when the start is free, when the motion ends in contact too
+  /// (closing the jaws where they are), or no such pose exists. Call before
+  /// the contacts are allowed.
   std::optional<Waypoint> way_out_of_start_contacts(const CollisionWorld& world, const EndEffectorState& ee,
                                                     const Trajectory& motion) const {
     const Waypoint& start = motion.waypoints.front();
     const Waypoint& end = motion.waypoints.back();
-    if (!world.first_collision(ee.pose, ee.gripper_opening) || world.first_collision(end.pose, end.gripper))
-      return std::nullopt;
-    const Eigen::Vector3d back = ee.pose.orientation.normalized() * Eigen::Vector3d::UnitZ();
-    const Aabb& space = env_.workspace();
-    for (int cm = 1; cm <= 12; ++cm) {
-      Waypoint w = start;
-      w.pose.position = ee.pose.position + 0.01 * cm * back;
-      if (!space.contains(w.pose.position)) return std::nullopt;
-      if (!world.first_collision(w.pose, std::min(start.gripper, ee.gripper_opening), std::max(start.gripper, ee.gripper_opening))) {
-        w.speed_scale = std::min(start.speed_scale, 0.5);
-        return w;
-      }
+    const auto touched = world.first_collision(ee.pose, ee.gripper_opening);
+    if (!touched || world.first_collision(end.pose, end.gripper)) return std::nullopt;
+    std::vector<Eigen::Vector3d> ways{ee.pose.orientation.normalized() * Eigen::Vector3d::UnitZ()};
+    if (auto obs = env_.detect(*touched)) {
+      Eigen::Vector3d away = ee.pose.position - obs->aabb.center();
+      away.z() = 0.0;
+      if (away.norm() > 1e-6) ways.push_back(away.normalized());
     }
+    const Aabb& space = env_.workspace();
+    const double lo = std::min(start.gripper, ee.gripper_opening), hi = std::max(start.gripper, ee.gripper_opening);
+    for (int cm = 1; cm <= 12; ++cm)
+      for (const Eigen::Vector3d& way : ways) {
+        Waypoint w = start;
+        w.pose.position = ee.pose.position + 0.01 * cm * way;
+        if (space.contains(w.pose.position) && !world.first_collision(w.pose, lo, hi)) {
+          w.speed_scale = std::min(start.speed_scale, 0.5);
+          return w;
+        }
+      }
     return std::nullopt;
   }
 

@@ -85,6 +85,7 @@ PointCloud FakeEnvironment::scene_points() {
   for (const auto& o : config_.objects) {
     if (ee_.holding && *ee_.holding == o.name) continue;  // held objects move with the robot
     auto obs = detect(o.name);
+    if (!obs) continue;  // hidden: the cameras see none of its points
     pc.points.insert(pc.points.end(), obs->points.points.begin(), obs->points.points.end());
   }
   return pc;

@@ -424,6 +424,7 @@ TEST_CASE("voxposer api: an object's footprint and the hand's facts", "[lmp][vox
   cfg.gripper.max_opening = 0.08;
   cfg.gripper.tip_depth = 0.02;
   cfg.gripper.finger_length = 0.067;
+  cfg.gripper.palm_half_extents = Eigen::Vector3d(0.03, 0.1, 0.028);
   auto api = VoxPoserApi::create(env, provider, cache, &backend, cfg);
   REQUIRE(api);
   auto run = [&](const char* src) {
@@ -443,6 +444,9 @@ TEST_CASE("voxposer api: an object's footprint and the hand's facts", "[lmp][vox
   CHECK(nums(hand)[1] == Approx(2.0));
   CHECK(nums(hand)[2] == Approx(4.7));
   CHECK(nums(hand)[3] == Approx(0.0).margin(1e-9));  // the fake's hand points down, unturned
+  const Value palm = run("g = detect('gripper')\nret_val = [g.palm_length_cm, g.palm_width_cm]");
+  CHECK(nums(palm)[0] == Approx(20.0));  // across the jaws
+  CHECK(nums(palm)[1] == Approx(6.0));
   // An object the cameras cannot see: a code_error saying so, or None when asked.
   env.set_hidden({"x bar"});
   auto hidden = (*api)->run_program("ret_val = detect('x bar')");

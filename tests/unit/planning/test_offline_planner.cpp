@@ -436,6 +436,49 @@ TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the h
   CHECK(marked(*right.affordance).y() == 70);  // y1 = 0.22 -> voxel 71, half a centimetre (voxel) inside: 70.5, to even
 }
 
+TEST_CASE("OfflinePlanner: a grasp slides along a box to clear taller neighbours and keeps the fingertips over its support",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels: v = round((p - min) / extent * 99).
+  scene.objects = {
+      FakeObject{"flat box", Aabb{{-0.04, -0.02, 0.0}, {0.04, 0.02, 0.018}}, true},      // 8 x 4 cm: jaws along y
+      FakeObject{"tall can", Aabb{{0.035, -0.12, 0.0}, {0.095, -0.06, 0.10}}, true},     // under the palm's +x side
+      FakeObject{"small box", Aabb{{0.2, 0.2, 0.03}, {0.24, 0.24, 0.07}}, true},         // sunk a centimetre into
+      FakeObject{"stand", Aabb{{0.18, 0.18, 0.0}, {0.26, 0.26, 0.04}}, false}};           // the stand it rests on
+  GripperModel hand;  // a Panda-like hand: a palm 20 cm across the jaws, 6 cm along them
+  hand.max_opening = 0.08;
+  hand.tip_depth = 0.02;
+  hand.finger_length = 0.067;
+  hand.palm_half_extents = Eigen::Vector3d(0.03, 0.10, 0.028);
+  ProgramWorld world(scene, hand);
+  auto& env = world.env;
+  auto grasp_point = [&](const std::string& line) {
+    world.backend.executes.clear();
+    auto r = world.api->run_composer(line);
+    INFO(line << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(world.backend.executes.size() == 2);  // the descent, then the close
+    return marked(*world.backend.executes.front().affordance);
+  };
+  // The palm over the box's middle would come down on the can (10 cm tall,
+  // above the palm's underside): the grasp slides towards -x along the box.
+  const VoxelIndex beside = grasp_point("grasp the flat box at 50% of its height");
+  env.set_hidden({"tall can"});
+  const VoxelIndex alone = grasp_point("grasp the flat box at 50% of its height");
+  env.set_hidden({});
+  CHECK(std::abs(alone.x() - 49.5) == 0.5);  // the middle (voxels 46..53)
+  CHECK(beside.x() < alone.x());
+  CHECK(beside.x() >= alone.x() - 3);  // the fingers stay on the box: at most its half length less 1 cm
+  CHECK(beside.y() == alone.y());
+  // The small box sits a centimetre into its stand's box: the fingertips
+  // (2 cm below the TCP) stay 0.8 cm above the stand's top, not its bottom.
+  const VoxelIndex on_stand = grasp_point("grasp the small box at 50% of its height");
+  CHECK(on_stand.z() == 7 + 5);  // stand top voxel 7 (6.6), 2.8 cm = 5 voxels up
+  env.set_hidden({"stand"});
+  CHECK(grasp_point("grasp the small box at 50% of its height").z() == 5 + 5);  // from its own bottom (voxel 5)
+}
+
 TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[planning][offline]") {
   using vireskill::testing::FakeObject;
   // Two drawers whose fronts face -y (as in some of LIBERO's kitchens), the
