@@ -346,21 +346,33 @@ class RolloutBackend final : public MotionBackend {
   /// pointing down) or straight away from what it touches (horizontally,
   /// from the object's centre): leaving that way first does not drag or
   /// push what it touches, as a path allowed through the contact would.
-  /// nullopt when the start is free, when the motion ends in contact too
-  /// (closing the jaws where they are), or no such pose exists. Call before
+  /// nullopt when the start is free, for a motion that stays where it is
+  /// (opening or closing the jaws), heads out within 45 degrees of a way out
+  /// anyway, starts with the jaws closed or ends in contact too, or when no
+  /// such pose exists. Call before
   /// the contacts are allowed.
   std::optional<Waypoint> way_out_of_start_contacts(const CollisionWorld& world, const EndEffectorState& ee,
                                                     const Trajectory& motion) const {
     const Waypoint& start = motion.waypoints.front();
     const Waypoint& end = motion.waypoints.back();
+    // Opening or closing the jaws where they are (at most a voxel's centre
+    // away) is no motion to lead out of; closed jaws touch on purpose (a
+    // hook behind a handle, a press, a push: the motion drags what they touch).
+    if ((end.pose.position - start.pose.position).norm() < 0.02 || ee.gripper_opening < 0.5) return std::nullopt;
     const auto touched = world.first_collision(ee.pose, ee.gripper_opening);
-    if (!touched || world.first_collision(end.pose, end.gripper)) return std::nullopt;
+    // The table under a grasp is left by the motion itself (a lift).
+    if (!touched || *touched == CollisionWorld::table_name || world.first_collision(end.pose, end.gripper))
+      return std::nullopt;
     std::vector<Eigen::Vector3d> ways{ee.pose.orientation.normalized() * Eigen::Vector3d::UnitZ()};
     if (auto obs = env_.detect(*touched)) {
       Eigen::Vector3d away = ee.pose.position - obs->aabb.center();
       away.z() = 0.0;
       if (away.norm() > 1e-6) ways.push_back(away.normalized());
     }
+    // A motion that heads out one of those ways anyway (a lift) needs no lead.
+    const Eigen::Vector3d heading = (end.pose.position - start.pose.position).normalized();
+    for (const Eigen::Vector3d& way : ways)
+      if (heading.dot(way) > 0.7071) return std::nullopt;  // within 45 degrees
     const Aabb& space = env_.workspace();
     const double lo = std::min(start.gripper, ee.gripper_opening), hi = std::max(start.gripper, ee.gripper_opening);
     for (int cm = 1; cm <= 12; ++cm)
@@ -368,6 +380,8 @@ class RolloutBackend final : public MotionBackend {
         Waypoint w = start;
         w.pose.position = ee.pose.position + 0.01 * cm * way;
         if (space.contains(w.pose.position) && !world.first_collision(w.pose, lo, hi)) {
+          log(LogLevel::debug, "lmp.executor", "leaving '" + *touched + "' first: " + std::to_string(cm) + " cm straight " +
+                                                   (way.z() > 0.5 ? "back" : "away"));
           w.speed_scale = std::min(start.speed_scale, 0.5);
           return w;
         }

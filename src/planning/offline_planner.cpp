@@ -97,9 +97,8 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
       // Hook the closed fingers behind the handle bar (open) or against its front (close).
       const bool open = g.kind == Goal::Kind::open;
       const std::string handle = std::string(open ? "" : "front of the ") + "handle of the " + o;
-      // The jaws close above the handle, clear of what the hand starts beside.
-      out.push_back("move to " + n(c.approach) + "cm on top of the " + handle);
       out.push_back("close gripper");
+      out.push_back("move to " + n(c.approach) + "cm on top of the " + handle);
       out.push_back("move to the " + handle);
       out.push_back(open ? "pull the " + o + " out by " + n(c.pull) + "cm"
                          : "push the " + o + " until its handle is " + n(c.gap) + "cm in front of the other handles");
@@ -111,8 +110,8 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
       std::string what = o;
       if (g.target == "off") what = "right end of the " + o;  // rocker switch: +y end down = off... pressed end
       if (g.target == "on") what = "left end of the " + o;
-      out.push_back("move to " + n(c.approach) + "cm on top of the " + what);
       out.push_back("close gripper");
+      out.push_back("move to " + n(c.approach) + "cm on top of the " + what);
       out.push_back("press the " + what + " to " + n(c.press) + "cm above its top");
       out.push_back("move up by " + n(c.lift) + "cm");
       break;
