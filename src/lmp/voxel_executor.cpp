@@ -342,8 +342,8 @@ class RolloutBackend final : public MotionBackend {
 
   /// When the gripper starts touching something (LIBERO's home pose has a
   /// finger against a bottle), the nearest pose within 12 cm that touches
-  /// nothing, straight back along the gripper's own axis (up, for a hand
-  /// pointing down) or straight away from what it touches (horizontally,
+  /// nothing straight back along the gripper's own axis (up, for a hand
+  /// pointing down), else straight away from what it touches (horizontally,
   /// from the object's centre): leaving that way first does not drag or
   /// push what it touches, as a path allowed through the contact would.
   /// nullopt when the start is free, for a motion that stays where it is
@@ -375,8 +375,8 @@ class RolloutBackend final : public MotionBackend {
       if (heading.dot(way) > 0.7071) return std::nullopt;  // within 45 degrees
     const Aabb& space = env_.workspace();
     const double lo = std::min(start.gripper, ee.gripper_opening), hi = std::max(start.gripper, ee.gripper_opening);
-    for (int cm = 1; cm <= 12; ++cm)
-      for (const Eigen::Vector3d& way : ways) {
+    for (const Eigen::Vector3d& way : ways)  // back first: the palm rises off what it leans on
+      for (int cm = 1; cm <= 12; ++cm) {
         Waypoint w = start;
         w.pose.position = ee.pose.position + 0.01 * cm * way;
         if (space.contains(w.pose.position) && !world.first_collision(w.pose, lo, hi)) {

@@ -283,52 +283,61 @@ TEST_CASE("executor: cancellation is an Error, not a rollout", "[lmp][executor]"
 
 TEST_CASE("executor: a gripper that starts against something leaves it first, then may not sweep through it",
           "[lmp][executor]") {
-  // The hand starts with its +y finger inside a tall post (LIBERO's home pose
-  // beside a bottle) and is sent to the far side of the post, past it.
-  FakeSceneConfig scene = blocks_scene();
-  const Aabb post{Eigen::Vector3d(-0.03, 0.035, 0.0), Eigen::Vector3d(0.03, 0.10, 0.42)};
-  scene.objects.push_back(FakeObject{"post", post, false});
-  FakeEnvironment env(scene);
-  Skill skill = red_on_blue_skill();
-  skill.plan.steps = {{"go past the post"}};
-  skill.code[{LmpKind::composer, "go past the post"}] =
-      "movable = parse_query_obj('gripper')\n"
-      "affordance_map = get_empty_affordance_map()\n"
-      "affordance_map[50, 80, 50] = 1\n"
-      "execute(movable, affordance_map=affordance_map)\n";
-  auto exec = make_executor();
-  const Rollout r = run_ok(*exec, skill, env);
-  INFO(errors_of(r));
-  REQUIRE(r.errors.empty());
-  REQUIRE(r.trajectory.size() >= 3);
-  const Eigen::Vector3d start = scene.default_pose.position;
-  // The executor's view of the scene (detected boxes), the post not allowed.
-  CollisionWorldOptions o = fake_config().collision;
-  o.workspace = scene.workspace;
-  o.table_height = 0.0;
-  env.set_hidden({"red block", "blue block"});  // the test is about the post
-  auto world = CollisionWorld::from_environment(env, o);
-  REQUIRE(world);
-  const double g = r.trajectory.waypoints[0].gripper;
-  REQUIRE(world->first_collision(r.trajectory.waypoints[0].pose, g) == std::optional<std::string>("post"));
-  // First straight away from the post (-y; up would take longer) until free
-  // (the timed trajectory may hold samples on the way). Without the way out
-  // the first motion heads +y, into the post, towards the target.
-  std::size_t free_at = 0;
-  while (free_at + 1 < r.trajectory.size() && world->first_collision(r.trajectory.waypoints[free_at].pose, g)) {
-    const Eigen::Vector3d p = r.trajectory.waypoints[free_at + 1].pose.position;
-    CHECK(p.x() == Approx(start.x()).margin(1e-9));
-    CHECK(p.z() == Approx(start.z()).margin(1e-9));
-    CHECK(p.y() <= start.y());
-    ++free_at;
+  // The hand starts with its +y finger inside a post (LIBERO's home pose
+  // beside a bottle) and is sent to the far side of the post, past it. A
+  // post it can rise above within 12 cm is left upwards (back along the
+  // gripper's axis: it points down); a taller one sideways, away from it (-y).
+  for (const double top : {0.42, 0.58}) {
+    DYNAMIC_SECTION("post top " << top) {
+      FakeSceneConfig scene = blocks_scene();
+      const Aabb post{Eigen::Vector3d(-0.03, 0.035, 0.0), Eigen::Vector3d(0.03, 0.10, top)};
+      scene.objects.push_back(FakeObject{"post", post, false});
+      FakeEnvironment env(scene);
+      Skill skill = red_on_blue_skill();
+      skill.plan.steps = {{"go past the post"}};
+      skill.code[{LmpKind::composer, "go past the post"}] =
+          "movable = parse_query_obj('gripper')\n"
+          "affordance_map = get_empty_affordance_map()\n"
+          "affordance_map[50, 80, 50] = 1\n"
+          "execute(movable, affordance_map=affordance_map)\n";
+      auto exec = make_executor();
+      const Rollout r = run_ok(*exec, skill, env);
+      INFO(errors_of(r));
+      REQUIRE(r.errors.empty());
+      REQUIRE(r.trajectory.size() >= 3);
+      const Eigen::Vector3d start = scene.default_pose.position;
+      // The executor's view of the scene (detected boxes), the post not allowed.
+      CollisionWorldOptions o = fake_config().collision;
+      o.workspace = scene.workspace;
+      o.table_height = 0.0;
+      env.set_hidden({"red block", "blue block"});  // the test is about the post
+      auto world = CollisionWorld::from_environment(env, o);
+      REQUIRE(world);
+      const double g = r.trajectory.waypoints[0].gripper;
+      REQUIRE(world->first_collision(r.trajectory.waypoints[0].pose, g) == std::optional<std::string>("post"));
+      // Straight out until free (the timed trajectory may hold samples on the
+      // way). Without the way out the first motion heads +y and down, through
+      // the post, to the target.
+      const bool up = top < 0.5;
+      std::size_t free_at = 0;
+      while (free_at + 1 < r.trajectory.size() && world->first_collision(r.trajectory.waypoints[free_at].pose, g)) {
+        const Eigen::Vector3d p = r.trajectory.waypoints[free_at + 1].pose.position;
+        CHECK(p.x() == Approx(start.x()).margin(1e-9));
+        if (up) CHECK(p.y() == Approx(start.y()).margin(1e-9));
+        if (up) CHECK(p.z() >= start.z());
+        if (!up) CHECK(p.z() == Approx(start.z()).margin(1e-9));
+        if (!up) CHECK(p.y() <= start.y());
+        ++free_at;
+      }
+      CHECK(free_at >= 1);
+      CHECK((r.trajectory.waypoints[free_at].pose.position - start).norm() < 0.121);
+      // Nor does the hand come back through it: no later TCP inside the post.
+      for (std::size_t k = free_at; k < r.trajectory.size(); ++k) {
+        const auto& w = r.trajectory.waypoints[k];
+        INFO("waypoint " << k << " at " << w.pose.position.transpose());
+        CHECK_FALSE(post.contains(w.pose.position));
+      }
+      CHECK(env.end_effector().pose.position.y() > 0.2);  // it got past
+    }
   }
-  CHECK(free_at >= 1);
-  CHECK(r.trajectory.waypoints[free_at].pose.position.y() > start.y() - 0.121);
-  // Nor does the hand come back through it: no later TCP inside the post.
-  for (std::size_t k = free_at; k < r.trajectory.size(); ++k) {
-    const auto& w = r.trajectory.waypoints[k];
-    INFO("waypoint " << k << " at " << w.pose.position.transpose());
-    CHECK_FALSE(post.contains(w.pose.position));
-  }
-  CHECK(env.end_effector().pose.position.y() > 0.2);  // it got past
 }
