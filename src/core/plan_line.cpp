@@ -123,6 +123,10 @@ PlanLine parse_plan_line(std::string_view raw) {
   } else if (starts(s, "turn off ") || starts(s, "turn on ")) {
     p.kind = PlanLine::Kind::press;
     p.object = without_articles(s.substr(s.find(' ', 5) + 1));
+  } else if (starts(s, "turn ")) {
+    // "turn the stove knob counterclockwise by 90 degrees": a part worked by
+    // the wrist; no reflector check reads it (the goal check does).
+    p.object = without_articles(cut(s.substr(5), {" counterclockwise", " clockwise", " by "}));
   }
   return p;
 }

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -297,6 +298,11 @@ class ObservationObject final : public HostObject {
       if (name == "narrow_cm") return Value(100.0 * f.narrow);
       if (name == "long_cm") return Value(100.0 * f.wide);
       return Value(100.0 * m_.world_aabb.extent().z());
+    } else if (name == "top_narrow_yaw" || name == "top_narrow_cm" || name == "top_long_cm") {
+      const Footprint f = top_footprint();
+      if (name == "top_narrow_yaw") return Value(f.narrow_yaw);
+      if (name == "top_narrow_cm") return Value(100.0 * f.narrow);
+      return Value(100.0 * f.wide);
     }
     if (name == "occupancy_map") {
       auto occ = occupancy();
@@ -342,6 +348,18 @@ class ObservationObject final : public HostObject {
     if (points_.size() >= 8) return footprint_of(points_);
     return footprint_of({m_.world_aabb.min, m_.world_aabb.max, {m_.world_aabb.min.x(), m_.world_aabb.max.y(), 0.0},
                          {m_.world_aabb.max.x(), m_.world_aabb.min.y(), 0.0}});
+  }
+
+  /// The footprint of the object's top: its points within 1 cm of the
+  /// highest (a knob's grip above its base, a bottle's neck); the whole
+  /// footprint when too few points are up there.
+  Footprint top_footprint() const {
+    double high = -std::numeric_limits<double>::infinity();
+    for (const auto& p : points_) high = std::max(high, p.z());
+    std::vector<Eigen::Vector3d> top;
+    for (const auto& p : points_)
+      if (p.z() >= high - 0.01) top.push_back(p);
+    return top.size() >= 8 ? footprint_of(top) : footprint();
   }
 
   VoxPoserApi::Impl* api_;

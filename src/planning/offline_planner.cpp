@@ -5,6 +5,7 @@
 #include <map>
 #include <optional>
 #include <regex>
+#include <sstream>
 
 #include "offline_language.hpp"
 #include "offline_programs.hpp"
@@ -34,6 +35,7 @@ struct Choices {
   int gap = 5;        ///< cm in front of the cabinet a closed drawer's handle ends
   int press = 1;      ///< cm above the top the press aims (the pads reach 2 cm lower)
   int edge = 15;      ///< cm from the table edge a push ends
+  int turn = 90;      ///< degrees a knob is turned (LIBERO's stove is on from 29 degrees to 120)
 };
 
 std::uint64_t mix(std::uint64_t x) {
@@ -107,6 +109,15 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
       break;
     }
     case Goal::Kind::press: {
+      if (detail::kind_of(o) == "knob") {
+        // A knob turns (counterclockwise seen from above to turn it on, as
+        // most stove knobs do): taken by its top, turned by the wrist.
+        out.push_back("move to " + n(c.approach) + "cm on top of the " + o);
+        out.push_back("turn the " + o + (g.target == "off" ? " clockwise" : " counterclockwise") + " by " + n(c.turn) +
+                      " degrees");
+        out.push_back("move up by " + n(c.lift) + "cm");
+        break;
+      }
       std::string what = o;
       if (g.target == "off") what = "right end of the " + o;  // rocker switch: +y end down = off... pressed end
       if (g.target == "on") what = "left end of the " + o;
@@ -266,6 +277,34 @@ void transfer_from(const std::vector<RetrievedExample>& examples, const Goal& g,
   }
 }
 
+/// "Turn on the stove": where the scene has a knob of the thing (a part
+/// whose kind is "knob" and whose name shares a word with it: "stove knob"
+/// of the "flat stove"), the knob is what is turned; a switch without one is
+/// pressed.
+void turn_by_knobs(std::vector<Goal>& goals, const std::vector<std::string>& names) {
+  auto words = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::istringstream in(detail::normalise(s));
+    for (std::string w; in >> w;)
+      if (w != "knob" && !std::all_of(w.begin(), w.end(), ::isdigit)) out.push_back(w);
+    return out;
+  };
+  for (auto& g : goals) {
+    if (g.kind != Goal::Kind::press || (g.target != "on" && g.target != "off") || detail::kind_of(g.object) == "knob")
+      continue;
+    const auto mine = words(g.object);
+    for (const auto& name : names) {
+      if (detail::kind_of(name) != "knob") continue;
+      const auto theirs = words(name);
+      if (std::any_of(theirs.begin(), theirs.end(),
+                      [&](const std::string& w) { return std::find(mine.begin(), mine.end(), w) != mine.end(); })) {
+        g.object = name;
+        break;
+      }
+    }
+  }
+}
+
 struct Planned {
   std::vector<Goal> goals;
   std::vector<Choices> choices;
@@ -302,6 +341,7 @@ Result<std::unique_ptr<OfflinePlanner>> OfflinePlanner::create(OfflinePlannerCon
 Result<PlanResult> OfflinePlanner::do_plan(const Task& task, const PlanContext& context) {
   auto goals = detail::parse_instruction(task.description, context.object_names);
   if (!goals) return std::move(goals).error();
+  turn_by_knobs(*goals, context.object_names);
   Planned p;
   p.goals = std::move(*goals);
   for (std::size_t i = 0; i < p.goals.size(); ++i) {
@@ -328,6 +368,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
                                              const PlanContext& context) {
   auto goals = detail::parse_instruction(task.description, context.object_names);
   if (!goals) return std::move(goals).error();
+  turn_by_knobs(*goals, context.object_names);
   std::vector<std::string> lines;
   for (const auto& s : failed.steps) lines.push_back(s.instruction);
 

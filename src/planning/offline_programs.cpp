@@ -58,9 +58,12 @@ std::string move_to(const std::string& affordance_query, const std::string& spee
 }
 
 /// True for a phrase naming a whole object (not a part of one, the table or the gripper).
+/// A knob is a part that turns, not an object to pick: approaching it keeps
+/// the hand as it is (the turn's own program takes it by its top).
 bool whole_object(const std::string& phrase) {
   return phrase != "gripper" && phrase != "table" && phrase.find("handle of the ") == std::string::npos &&
-         phrase.find(" end of the ") == std::string::npos && phrase.find(" rim of the ") == std::string::npos;
+         phrase.find(" end of the ") == std::string::npos && phrase.find(" rim of the ") == std::string::npos &&
+         kind_of(phrase) != "knob";
 }
 
 // Whether the jaws fit across an object's narrow side, with 1.5 cm to spare
@@ -242,6 +245,7 @@ const char* kPointEnd = "affordance_map = get_empty_affordance_map()\naffordance
 Result<std::string> affordance(const std::string& query) {
   std::smatch m;
   static const std::regex above("a point (\\d+)cm above the (.+)");
+  static const std::regex below_top("a point (\\d+)cm below the top of the (.+)");
   static const std::regex height("a point at (\\d+)% of the height of the (.+)");
   static const std::regex place("a point that puts the bottom of the (.+) (\\d+)cm above the (.+?)"
                                 "(?:, (\\d+)cm to the (left|right|front|back) of (?:its center|the (.+)))?");
@@ -273,6 +277,8 @@ Result<std::string> affordance(const std::string& query) {
     return s + kPointEnd;
   }
   if (std::regex_match(query, m, above)) return entity(m[2]) + "z = top + cm2index(" + std::string(m[1]) + ", 'z')\n" + kPointEnd;
+  if (std::regex_match(query, m, below_top))
+    return entity(m[2]) + "z = max(bottom, top - cm2index(" + std::string(m[1]) + ", 'z'))\n" + kPointEnd;
   if (std::regex_match(query, m, height)) {
     const std::string o = m[2];
     std::string s = entity(o) + "hand = parse_query_obj('gripper')\n";
@@ -385,6 +391,23 @@ Result<std::string> parse_query(const std::string& query) {
 Result<std::string> rotation(const std::string& query) {
   std::smatch m;
   static const std::regex grasp("the grasp orientation of the (?:(left|right) rim of the )?(.+)");
+  static const std::regex top("the grasp orientation of the top of the (.+)");
+  static const std::regex turned("the orientation turned (\\d+) degrees (counterclockwise|clockwise)");
+  const std::string unwrap =
+      "for k in range(3):\n"
+      "    if yaw - hand.yaw > np.pi / 2:\n        yaw = yaw - np.pi\n"
+      "    if hand.yaw - yaw > np.pi / 2:\n        yaw = yaw + np.pi\n";
+  const std::string fill =
+      "rotation_map = get_empty_rotation_map()\nrotation_map[:, :, :] = euler2quat(0, 0, yaw)\nret_val = rotation_map\n";
+  if (std::regex_match(query, m, top)) {
+    // The jaws across the narrow side of the object's top (a knob's grip above its base).
+    const std::string o = m[1], v = var(o);
+    return v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nyaw = " + v +
+           ".top_narrow_yaw - np.pi / 2\n" + unwrap + fill;
+  }
+  if (std::regex_match(query, m, turned))  // the wrist turned about the vertical from where it is now
+    return "hand = parse_query_obj('gripper')\nyaw = hand.yaw " + std::string(m[2] == "clockwise" ? "-" : "+") + " " +
+           std::string(m[1]) + " * np.pi / 180\n" + fill;
   if (!std::regex_match(query, m, grasp)) return unsupported(LmpKind::rotation, query);
   const std::string o = m[2], v = var(o);
   std::string s = v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nyaw = 0\n";
@@ -455,6 +478,7 @@ Result<std::string> composer_program(std::string_view raw) {
   static const std::regex push_closed(kPushClosed);
   static const std::regex press(kPress);
   static const std::regex slide(kSlide);
+  static const std::regex turn(kTurn);
 
   if (line == "open gripper" || line == "close gripper")
     return std::string(kGripperMovable) + "gripper_map = get_gripper_map('" + (line[0] == 'o' ? "open" : "close") +
@@ -498,6 +522,16 @@ Result<std::string> composer_program(std::string_view raw) {
                    m[3].matched ? std::string(m[3]) : "30");
   if (std::regex_match(line, m, press))
     return move_to("a point " + std::string(m[2]) + "cm above the " + std::string(m[1]), m[3].matched ? std::string(m[3]) : "20");
+  if (std::regex_match(line, m, turn)) {
+    // Down to the knob's top with the jaws across it, close, turn the wrist
+    // in place, let go.
+    const std::string o = m[1];
+    return move_to("a point 0cm below the top of the " + o, "40", "the grasp orientation of the top of the " + o) +
+           "gripper_map = get_gripper_map('close everywhere')\n" + execute_line(false, false, true) +
+           "rotation_map = get_rotation_map('the orientation turned " + std::string(m[3]) + " degrees " + std::string(m[2]) +
+           "')\nexecute(movable, rotation_map=rotation_map)\n"
+           "gripper_map = get_gripper_map('open everywhere')\n" + execute_line(false, false, true);
+  }
   if (std::regex_match(line, m, slide)) {
     // Object-centric: the plate is the movable; the executor pushes it.
     const std::string o = m[1];

@@ -27,6 +27,8 @@ inline constexpr const char* kPushClosed =
     "push the (.+) until its handle is (\\d+)cm in front of the other handles(?: at (\\d+)% speed)?";
 inline constexpr const char* kPress = "press the (.+) to (\\d+)cm above its top(?: at (\\d+)% speed)?";
 inline constexpr const char* kSlide = "push the (.+) to (\\d+)cm from the (front|back|left|right) edge of the table";
+/// "turn the stove knob counterclockwise by 90 degrees": grasp its top, turn the wrist, let go.
+inline constexpr const char* kTurn = "turn the (.+) (counterclockwise|clockwise) by (\\d+) degrees";
 
 /// The composer program for one plan line, or unsupported_instruction.
 Result<std::string> composer_program(std::string_view line);

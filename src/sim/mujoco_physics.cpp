@@ -71,7 +71,8 @@ auto MujocoEnvironment::Impl::step_once() -> void {
     if (kind == Kind::button && joint_value(static_cast<int>(i)) < 0.7 * name_open_value[i]) pressed_latch[i] = true;
   }
   // Collisions: the gripper pressing on the table or a fixture, or its palm on
-  // anything. Fingers squeezing or pushing movable objects is manipulation.
+  // anything. Fingers squeezing or pushing movable objects, or working an
+  // articulated part (a knob turned, a handle pulled), is manipulation.
   // The force is low-passed over ~20 ms, as a wrist force sensor would be,
   // so single-step impact spikes of light parts do not count.
   double step_force = 0.0;
@@ -83,7 +84,7 @@ auto MujocoEnvironment::Impl::step_once() -> void {
     const int gripper_geom = g1 ? c.geom1 : c.geom2;
     const int other = geom_item(g1 ? c.geom2 : c.geom1);
     const bool palm = model->geom_bodyid[gripper_geom] == palm_body;
-    if (!palm && other >= 0 && is_movable(other)) continue;
+    if (!palm && other >= 0 && (is_movable(other) || is_part(other))) continue;
     mjtNum force[6];
     mj_contactForce(model, data, i, force);
     step_force += std::abs(force[0]);

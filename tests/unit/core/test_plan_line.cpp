@@ -35,6 +35,9 @@ TEST_CASE("Plan lines parse into kind, object, target and relation", "[core][pla
   CHECK(lamp.kind == K::press);
   CHECK(lamp.object == "lamp");
   CHECK(parse_plan_line("press the button").object == "button");
+  auto knob = parse_plan_line("turn the stove knob counterclockwise by 90 degrees");
+  CHECK(knob.kind == K::other);  // no press: the pads are not meant to go down into it
+  CHECK(knob.object == "stove knob");
   CHECK(parse_plan_line("dance").kind == K::other);
 }
 

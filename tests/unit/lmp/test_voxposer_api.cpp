@@ -439,6 +439,11 @@ TEST_CASE("voxposer api: an object's footprint and the hand's facts", "[lmp][vox
   CHECK(nums(y)[2] == Approx(10.0));
   CHECK(nums(y)[3] == Approx(3.0));
   CHECK(run("ret_val = detect('x bar').narrow_yaw").as_double() == Approx(1.5707963));
+  // The top's footprint (points within 1 cm of the highest): a box's is its own.
+  const Value top = run("o = detect('x bar')\nret_val = [o.top_narrow_cm, o.top_long_cm, o.top_narrow_yaw]");
+  CHECK(nums(top)[0] == Approx(4.0).margin(0.5));
+  CHECK(nums(top)[1] == Approx(10.0).margin(0.5));
+  CHECK(nums(top)[2] == Approx(1.5707963).margin(1e-3));
   const Value hand = run("g = detect('gripper')\nret_val = [g.max_opening_cm, g.tip_depth_cm, g.palm_height_cm, g.yaw]");
   CHECK(nums(hand)[0] == Approx(8.0));
   CHECK(nums(hand)[1] == Approx(2.0));

@@ -479,6 +479,48 @@ TEST_CASE("OfflinePlanner: a grasp slides along a box to clear taller neighbours
   CHECK(grasp_point("grasp the small box at 50% of its height").z() == 5 + 5);  // from its own bottom (voxel 5)
 }
 
+TEST_CASE("OfflinePlanner: a thing with a knob is turned on and off by turning the knob", "[planning][offline]") {
+  auto p = make();
+  auto has = [](const Plan& plan, const std::string& line) {
+    return std::any_of(plan.steps.begin(), plan.steps.end(), [&](const auto& s) { return s.instruction == line; });
+  };
+  const std::vector<std::string> stove{"moka pot", "flat stove", "stove knob"};
+  CHECK(has(plan_for(*p, "turn on the stove", stove), "turn the stove knob counterclockwise by 90 degrees"));
+  CHECK(has(plan_for(*p, "turn off the stove", stove), "turn the stove knob clockwise by 90 degrees"));
+  // A knob of something else is not this thing's; without one, a switch is pressed.
+  const Plan lamp = plan_for(*p, "turn off the lamp", {"lamp", "radio knob"});
+  for (const auto& s : lamp.steps) CHECK(s.instruction.find("knob") == std::string::npos);
+  CHECK(std::any_of(lamp.steps.begin(), lamp.steps.end(),
+                    [](const auto& s) { return s.instruction.starts_with("press the "); }));
+
+  // The turn's program: down to the knob's top with the jaws across it, close, turn the wrist in place, open.
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  scene.objects = {FakeObject{"flat stove", Aabb{{0.0, 0.0, 0.0}, {0.3, 0.3, 0.02}}, false},
+                   FakeObject{"stove knob", Aabb{{0.1, 0.1, 0.02}, {0.12, 0.16, 0.07}}, false}};  // 2 cm across x
+  ProgramWorld world(scene);
+  auto r = world.api->run_composer("turn the stove knob counterclockwise by 90 degrees");
+  INFO((r ? "" : r.error().describe()));
+  REQUIRE(r);
+  const auto& ex = world.backend.executes;
+  REQUIRE(ex.size() == 4);
+  REQUIRE(ex[0].affordance);
+  REQUIRE(ex[0].rotation);
+  const Quaternion4 q0 = (*ex[0].rotation)(0, 0, 0);
+  const Eigen::Vector3d jaws = Eigen::Quaterniond(q0[0], q0[1], q0[2], q0[3]) * Eigen::Vector3d::UnitY();
+  CHECK(std::abs(jaws.x()) == Approx(1.0).margin(1e-6));  // across the knob's narrow side
+  CHECK(marked(*ex[0].affordance).z() == 12);              // its top: 0.07 m -> voxel 11.55, to even
+  REQUIRE(ex[1].gripper);
+  CHECK((*ex[1].gripper)(0, 0, 0) == 0.0);
+  CHECK_FALSE(ex[2].affordance);  // in place
+  REQUIRE(ex[2].rotation);
+  const Quaternion4 q2 = (*ex[2].rotation)(0, 0, 0);
+  const Eigen::Vector3d turned = Eigen::Quaterniond(q2[0], q2[1], q2[2], q2[3]) * Eigen::Vector3d::UnitY();
+  CHECK(turned.x() == Approx(-1.0).margin(1e-6));  // the fake hand (yaw 0) turned 90 degrees counterclockwise
+  REQUIRE(ex[3].gripper);
+  CHECK((*ex[3].gripper)(0, 0, 0) == 1.0);
+}
+
 TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[planning][offline]") {
   using vireskill::testing::FakeObject;
   // Two drawers whose fronts face -y (as in some of LIBERO's kitchens), the
