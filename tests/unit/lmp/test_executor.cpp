@@ -25,6 +25,14 @@ Rollout run_ok(VoxelExecutor& exec, const Skill& skill, FakeEnvironment& env, Ex
   return std::move(r).value();
 }
 
+/// The blocks scene's skill cut down to one plan line with its composer program.
+Skill one_step_skill(const std::string& line, const std::string& code) {
+  Skill skill = red_on_blue_skill();
+  skill.plan.steps = {{line}};
+  skill.code[{LmpKind::composer, line}] = code;
+  return skill;
+}
+
 std::string errors_of(const Rollout& r) {
   std::string s;
   for (const auto& e : r.errors) s += e.describe() + "\n";
@@ -171,10 +179,7 @@ TEST_CASE("executor: hostile maps through execute are code_errors, nothing moves
     DYNAMIC_SECTION(src) {
       FakeEnvironment env(blocks_scene());
       auto exec = make_executor();
-      Skill skill = red_on_blue_skill();
-      skill.plan.steps = {{"hostile"}};
-      skill.code[{LmpKind::composer, "hostile"}] = src;
-      const Rollout r = run_ok(*exec, skill, env);
+      const Rollout r = run_ok(*exec, one_step_skill("hostile", src), env);
       CHECK_FALSE(r.success);
       REQUIRE(r.steps.size() == 1);
       REQUIRE(r.steps[0].error);
@@ -204,9 +209,8 @@ TEST_CASE("executor: no_path (improved mode, target walled in) ends the rollout 
   VoxelExecutorConfig cfg = fake_config();
   cfg.optimiser.mode = OptimiserMode::improved;
   auto exec = make_executor(cfg);
-  Skill skill = red_on_blue_skill();
-  skill.plan.steps = {{"reach the walled point"}};
-  skill.code[{LmpKind::composer, "reach the walled point"}] =
+  const Skill skill = one_step_skill(
+      "reach the walled point",
       "movable = parse_query_obj('gripper')\n"
       "affordance_map = get_empty_affordance_map()\n"
       "affordance_map[20, 20, 20] = 1\n"
@@ -214,7 +218,7 @@ TEST_CASE("executor: no_path (improved mode, target walled in) ends the rollout 
       "avoidance_map[10:31, 10:31, 10:31] = 1\n"
       "affordance_map[20, 20, 20] = 1\n"
       "avoidance_map[20, 20, 20] = 1\n"
-      "execute(movable, affordance_map=affordance_map, avoidance_map=avoidance_map)\n";
+      "execute(movable, affordance_map=affordance_map, avoidance_map=avoidance_map)\n");
   const Rollout r = run_ok(*exec, skill, env);
   CHECK_FALSE(r.success);
   REQUIRE(r.steps.size() == 1);
@@ -293,13 +297,11 @@ TEST_CASE("executor: a gripper that starts against something leaves it first, th
       const Aabb post{Eigen::Vector3d(-0.03, 0.035, 0.0), Eigen::Vector3d(0.03, 0.10, top)};
       scene.objects.push_back(FakeObject{"post", post, false});
       FakeEnvironment env(scene);
-      Skill skill = red_on_blue_skill();
-      skill.plan.steps = {{"go past the post"}};
-      skill.code[{LmpKind::composer, "go past the post"}] =
-          "movable = parse_query_obj('gripper')\n"
-          "affordance_map = get_empty_affordance_map()\n"
-          "affordance_map[50, 80, 50] = 1\n"
-          "execute(movable, affordance_map=affordance_map)\n";
+      const Skill skill = one_step_skill("go past the post",
+                                         "movable = parse_query_obj('gripper')\n"
+                                         "affordance_map = get_empty_affordance_map()\n"
+                                         "affordance_map[50, 80, 50] = 1\n"
+                                         "execute(movable, affordance_map=affordance_map)\n");
       auto exec = make_executor();
       const Rollout r = run_ok(*exec, skill, env);
       INFO(errors_of(r));
