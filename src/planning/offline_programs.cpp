@@ -75,7 +75,10 @@ const char* kTooWide = ".narrow_cm > hand.max_opening_cm - 1.5";
 /// to whatever else stands beside it, nearer the hand on a tie; the back and
 /// front walls (jaws along x) only with 5 cm more room than the left and
 /// right (jaws along y, as a rim grasp the plan names: on the floating
-/// gripper's first attempts the jaws along x met bowls' walls more often).
+/// gripper's first attempts the jaws along x met bowls' walls more often);
+/// walls whose jaw heading the hand already has get 6 cm more, so the grasp
+/// keeps the wall the approach turned the wrist to (the hand above the
+/// object hides part of it, and the rooms seen then differ).
 /// Binds `side` (0 left, 1 right, 2 back, 3 front), and `px`, `py`: the voxel
 /// half a centimetre inside that wall, in line with the middle. Needs `hand`.
 std::string wall_choice(const std::string& v) {
@@ -108,6 +111,9 @@ std::string wall_choice(const std::string& v) {
          "    score = rooms[k] - 0.05 * far\n"
          "    if k >= 2:\n"
          "        score = score - 5\n"
+         "    wyaw = 0 if k < 2 else np.pi / 2\n"
+         "    if abs(((hand.yaw - wyaw + np.pi / 2) % np.pi) - np.pi / 2) < 0.3:\n"
+         "        score = score + 6\n"
          "    if score > best:\n"
          "        best = score\n"
          "        side = k\n"

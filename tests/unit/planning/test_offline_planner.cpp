@@ -436,6 +436,31 @@ TEST_CASE("OfflinePlanner: grasps are chosen from the perceived object and the h
   CHECK(marked(*right.affordance).y() == 70);  // y1 = 0.22 -> voxel 71, half a centimetre (voxel) inside: 70.5, to even
 }
 
+TEST_CASE("OfflinePlanner: a wall grasp keeps the heading the approach turned the wrist to", "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // A pot wider than the jaws, alone: the left or right wall (jaws along y)
+  // for a hand heading 0; for a hand already turned to jaws along x (as an
+  // approach that chose the back or front wall leaves it), the back or front.
+  auto jaws_for = [](double hand_yaw) {
+    vireskill::testing::FakeSceneConfig scene;
+    scene.objects = {FakeObject{"wide pot", Aabb{{0.1, 0.1, 0.0}, {0.22, 0.22, 0.08}}, true}};
+    scene.default_pose.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(hand_yaw, Eigen::Vector3d::UnitZ()));
+    GripperModel hand;
+    hand.max_opening = 0.08;
+    ProgramWorld world(scene, hand);
+    auto r = world.api->run_composer("grasp the wide pot at 50% of its height");
+    INFO((r ? "" : r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(world.backend.executes.size() == 2);
+    const auto& e = world.backend.executes.front();
+    REQUIRE(e.rotation);
+    const Quaternion4 q = (*e.rotation)(0, 0, 0);
+    return Eigen::Vector3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]) * Eigen::Vector3d::UnitY());
+  };
+  CHECK(std::abs(jaws_for(0.0).y()) == Approx(1.0).margin(1e-6));
+  CHECK(std::abs(jaws_for(1.5707963).x()) == Approx(1.0).margin(1e-6));
+}
+
 TEST_CASE("OfflinePlanner: a grasp slides along a box to clear taller neighbours and keeps the fingertips over its support",
           "[planning][offline]") {
   using vireskill::testing::FakeObject;
