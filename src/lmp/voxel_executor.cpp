@@ -349,8 +349,7 @@ class RolloutBackend final : public MotionBackend {
   /// nullopt when the start is free, for a motion that stays where it is
   /// (opening or closing the jaws), heads out within 45 degrees of a way out
   /// anyway, starts with the jaws closed or ends in contact too, or when no
-  /// such pose exists. Call before
-  /// the contacts are allowed.
+  /// such pose exists. Call before the contacts are allowed.
   std::optional<Waypoint> way_out_of_start_contacts(const CollisionWorld& world, const EndEffectorState& ee,
                                                     const Trajectory& motion) const {
     const Waypoint& start = motion.waypoints.front();

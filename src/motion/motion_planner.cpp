@@ -335,12 +335,10 @@ struct MotionPlanner::Impl {
       // release (the gripper crossing half open), which must happen where it
       // was asked for; a new opening width that the next waypoint keeps
       // (a uniform gripper map's) takes effect there instead.
-      const bool same_command = b.gripper == a.gripper;
-      const bool width_on_the_way = j + 1 < in.size() && (a.gripper >= 0.5) == (b.gripper >= 0.5) &&
-                                    in.waypoints[j + 1].gripper == b.gripper;
-      if (options.skip_blocked_via_points && j + 1 < in.size() && (same_command || width_on_the_way) &&
-          world->first_collision(b.pose, b.gripper))
-        continue;
+      const bool via = j + 1 < in.size();
+      const bool droppable = b.gripper == a.gripper || (via && (a.gripper >= 0.5) == (b.gripper >= 0.5) &&
+                                                        in.waypoints[j + 1].gripper == b.gripper);
+      if (options.skip_blocked_via_points && via && droppable && world->first_collision(b.pose, b.gripper)) continue;
       const auto hit = world->first_collision_on_segment(a.pose, b.pose, a.gripper, b.gripper);
       if (hit) {
         const double lo = std::min(a.gripper, b.gripper);

@@ -305,6 +305,13 @@ void turn_by_knobs(std::vector<Goal>& goals, const std::vector<std::string>& nam
   }
 }
 
+/// The instruction's goals in this scene, a thing with a knob turned by it.
+Result<std::vector<Goal>> goals_of(const Task& task, const std::vector<std::string>& names) {
+  auto goals = detail::parse_instruction(task.description, names);
+  if (goals) turn_by_knobs(*goals, names);
+  return goals;
+}
+
 struct Planned {
   std::vector<Goal> goals;
   std::vector<Choices> choices;
@@ -339,9 +346,8 @@ Result<std::unique_ptr<OfflinePlanner>> OfflinePlanner::create(OfflinePlannerCon
 }
 
 Result<PlanResult> OfflinePlanner::do_plan(const Task& task, const PlanContext& context) {
-  auto goals = detail::parse_instruction(task.description, context.object_names);
+  auto goals = goals_of(task, context.object_names);
   if (!goals) return std::move(goals).error();
-  turn_by_knobs(*goals, context.object_names);
   Planned p;
   p.goals = std::move(*goals);
   for (std::size_t i = 0; i < p.goals.size(); ++i) {
@@ -366,9 +372,8 @@ Result<PlanResult> OfflinePlanner::do_plan(const Task& task, const PlanContext& 
 
 Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& failed, const Diagnosis& diagnosis,
                                              const PlanContext& context) {
-  auto goals = detail::parse_instruction(task.description, context.object_names);
+  auto goals = goals_of(task, context.object_names);
   if (!goals) return std::move(goals).error();
-  turn_by_knobs(*goals, context.object_names);
   std::vector<std::string> lines;
   for (const auto& s : failed.steps) lines.push_back(s.instruction);
 

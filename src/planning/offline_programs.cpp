@@ -292,7 +292,8 @@ Result<std::string> affordance(const std::string& query) {
     // TCP) clear of what it stands on, which wins for a flat object.
     s += "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n"
          "z = max(z, top - cm2index(hand.palm_height_cm - 1, 'z'))\n"
-         "z = max(z, bottom + int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z'))))\n";
+         "tips = int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z')))\n"
+         "z = max(z, bottom + tips)\n";
     if (whole_object(o)) {
       const std::string v = var(o);
       s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) + "    cx, cy = px, py\nelse:\n" + indent(palm_slide(v));
@@ -305,7 +306,7 @@ Result<std::string> affordance(const std::string& query) {
            "        if n is not None:\n"
            "            (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
            "            if a0 - 1 <= cx and cx <= a1 + 1 and b0 - 1 <= cy and cy <= b1 + 1 and c1 < top:\n"
-           "                z = max(z, c1 + int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z'))))\n";
+           "                z = max(z, c1 + tips)\n";
     }
     return s + kPointEnd;
   }
@@ -399,11 +400,12 @@ Result<std::string> rotation(const std::string& query) {
   static const std::regex grasp("the grasp orientation of the (?:(left|right) rim of the )?(.+)");
   static const std::regex top("the grasp orientation of the top of the (.+)");
   static const std::regex turned("the orientation turned (\\d+) degrees (counterclockwise|clockwise)");
-  const std::string unwrap =
+  // Of the two headings a pair of jaws has (yaw and yaw + pi), the one nearer the hand's own.
+  static const std::string unwrap =
       "for k in range(3):\n"
       "    if yaw - hand.yaw > np.pi / 2:\n        yaw = yaw - np.pi\n"
       "    if hand.yaw - yaw > np.pi / 2:\n        yaw = yaw + np.pi\n";
-  const std::string fill =
+  static const std::string fill =
       "rotation_map = get_empty_rotation_map()\nrotation_map[:, :, :] = euler2quat(0, 0, yaw)\nret_val = rotation_map\n";
   if (std::regex_match(query, m, top)) {
     // The jaws across the narrow side of the object's top (a knob's grip above its base).
@@ -423,10 +425,7 @@ Result<std::string> rotation(const std::string& query) {
          "else:\n    yaw = " + v + ".narrow_yaw - np.pi / 2\n";
   // Closed jaws are not about to grasp (a press, a push): they keep their heading.
   s += "if get_empty_gripper_map()[0, 0, 0] < 0.5:\n    yaw = hand.yaw\n";
-  return s + "for k in range(3):\n"
-             "    if yaw - hand.yaw > np.pi / 2:\n        yaw = yaw - np.pi\n"
-             "    if hand.yaw - yaw > np.pi / 2:\n        yaw = yaw + np.pi\n"
-             "rotation_map = get_empty_rotation_map()\nrotation_map[:, :, :] = euler2quat(0, 0, yaw)\nret_val = rotation_map\n";
+  return s + unwrap + fill;
 }
 
 }  // namespace
