@@ -274,10 +274,19 @@ Result<std::string> affordance(const std::string& query) {
            "along = ((front - sg * 4 / res) + (fr - sg * 6.6 / res)) / 2\n" + kAlongToXY +
            "top = z0 + 1 / index2cm(1, 'z')\n";
     }
-    s += shift(m[4], m[5]);
     const std::string hv = "held_" + var(held);
-    s += hv + " = parse_query_obj(" + q(held) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + hv + ".aabb\n"
-         "gx, gy, gz = parse_query_obj('gripper').position\n"
+    s += hv + " = parse_query_obj(" + q(held) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + hv + ".aabb\n";
+    const bool off_centre = m[4].matched && !m[6].matched && target != "table" && !target.ends_with("drawer");
+    if (off_centre) s += "ox, oy = cx, cy\n";
+    s += shift(m[4], m[5]);
+    // An offset from the target's centre keeps the held object's footprint
+    // over the target's, 1 cm in from its edge: a bowl as wide as the plate
+    // goes on its middle (off by 5 cm it rests on the rim, not on the plate).
+    if (off_centre)
+      s += "room_x = max(0, ((x1 - x0) - (hx1 - hx0)) / 2 - 1 / index2cm(1, 'x'))\n"
+           "room_y = max(0, ((y1 - y0) - (hy1 - hy0)) / 2 - 1 / index2cm(1, 'y'))\n"
+           "cx = min(max(cx, ox - room_x), ox + room_x)\ncy = min(max(cy, oy - room_y), oy + room_y)\n";
+    s += "gx, gy, gz = parse_query_obj('gripper').position\n"
          "cx = cx + (gx - (hx0 + hx1) / 2)\ncy = cy + (gy - (hy0 + hy1) / 2)\n"
          "z = top + cm2index(" + h + ", 'z') + (gz - hz0)\n";
     return s + kPointEnd;

@@ -28,9 +28,10 @@ constexpr std::uint64_t kSeeds = 3;
 // with this test, minus a stated margin: the runs are deterministic on one
 // machine, and the margin allows for another CPU's floating-point paths
 // (one task either way). A change that makes the planner worse fails here.
-constexpr int kMeasuredFirstAttemptSuccesses = 11;  // of 18, seed 1
-constexpr int kMeasuredEpisodeFirstSuccesses = 9;   // of 15 episodes (5 tasks x 3 seeds); 6 before grasps from perception
-constexpr int kMeasuredRecovered = 5;               // of the 6 first-attempt failures (8 of 9 before)
+constexpr int kMeasuredFirstAttemptSuccesses = 13;  // of 18, seed 1 (11 before placements kept over the target)
+constexpr int kMeasuredEpisodeFirstSuccesses = 11;  // of 15 episodes (5 tasks x 3 seeds); 9 before placements kept over
+                                                    // the target, 6 before grasps from perception
+constexpr int kMeasuredRecovered = 3;               // of the 4 first-attempt failures (5 of 6, 8 of 9 before)
 constexpr int kMargin = 1;
 
 struct Episode {

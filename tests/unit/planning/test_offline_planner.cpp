@@ -577,3 +577,36 @@ TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[plann
   REQUIRE(open);
   CHECK(open->result == lmp::Value("bottom drawer"));
 }
+
+TEST_CASE("OfflinePlanner: a placement off the target's centre keeps the held object over the target",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels (1.01 cm each).
+  scene.objects = {FakeObject{"plate", Aabb{{0.0, 0.0, 0.0}, {0.12, 0.12, 0.02}}, true},
+                   FakeObject{"bowl", Aabb{{-0.3, -0.3, 0.0}, {-0.18, -0.18, 0.05}}, true},  // as wide as the plate
+                   FakeObject{"can", Aabb{{-0.3, 0.2, 0.0}, {-0.26, 0.24, 0.1}}, true}};     // 4 cm across
+  ProgramWorld world(scene);
+  auto place_point = [&](const std::string& line) {
+    world.backend.executes.clear();
+    auto r = world.api->run_composer(line);
+    INFO(line << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(!world.backend.executes.empty());
+    return marked(*world.backend.executes.front().affordance);
+  };
+  // The bowl on the plate's middle whatever the offset asked: 5 cm off, its
+  // rim would rest on the plate's edge.
+  const VoxelIndex bowl_centre = place_point("move the bowl onto the plate, 3cm above its top");
+  CHECK(place_point("move the bowl onto the plate, 3cm above its top, 5cm to the left of its center") == bowl_centre);
+  // A small can may go off the middle, up to 1 cm short of the plate's edge:
+  // (12 - 4) / 2 - 1 = 3 cm.
+  const VoxelIndex can_centre = place_point("move the can onto the plate, 3cm above its top");
+  const VoxelIndex two_left = place_point("move the can onto the plate, 3cm above its top, 2cm to the left of its center");
+  const VoxelIndex five_front = place_point("move the can onto the plate, 3cm above its top, 5cm to the front of its center");
+  CHECK(two_left.y() == can_centre.y() - 2);
+  CHECK(two_left.x() == can_centre.x());
+  CHECK(five_front.x() >= can_centre.x() + 2);
+  CHECK(five_front.x() <= can_centre.x() + 3);
+  CHECK(five_front.y() == can_centre.y());
+}
