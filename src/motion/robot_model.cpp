@@ -436,7 +436,11 @@ RobotModel RobotModel::panda() {
   auto m = from_chain("panda", std::move(joints), tool, std::move(base));
   RobotModel model = std::move(m).value();
   Eigen::VectorXd home(7);
-  home << 0, kPi / 16, 0, -kPi / 2 - kPi / 3, 0, kPi - 0.2, kPi / 4;  // robosuite's (LIBERO's) start
+  // LIBERO's MountedPanda start (its episodes' first state): the hand points
+  // down 0.25 m above the base, clear of the bottles LIBERO stands near it.
+  // (robosuite's own Panda starts at (0, pi/16, 0, -5 pi/6, 0, pi - 0.2, pi/4),
+  // 0.09 m above the base: on LIBERO's tables, among the objects.)
+  home << 0, -0.161037389, 0, -2.44459747, 0, 2.22675220, kPi / 4;
   (void)model.set_home(home);
   return model;
 }

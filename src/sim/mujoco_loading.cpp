@@ -143,7 +143,7 @@ auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed
   data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_left_slide")]] = travel();
   data->qpos[model->jnt_qposadr[mj_name2id(model, mjOBJ_JOINT, "finger_right_slide")]] = travel();
   if (has_arm()) {
-    // LIBERO's start: robosuite's home pose, the palm where it puts the TCP.
+    // LIBERO's start: its home pose, the palm where it puts the TCP.
     arm_q = arm->home();
     for (int i = 0; i < arm->dof(); ++i) data->qpos[arm_qpos[static_cast<std::size_t>(i)]] = arm_q[i];
     target = tool_for_model_tcp(arm->forward(arm_q), arm_base);

@@ -382,10 +382,10 @@ TEST_CASE("the Panda: starts at LIBERO's home pose, picks and lifts, is seen, re
   // (The blocks task's cabinet stands at the back, where the arm's base is: a
   // pick-and-place task with its objects in front.)
   REQUIRE(env.reset(testing::builtin("object/red_block_in_basket"), 1).ok());
-  // Home: the hand points down a few centimetres above the table, in front of the base.
+  // Home: the hand points down 25 cm above the table, in front of the base.
   const auto start = env.end_effector();
-  CHECK(start.pose.position.z() > 0.03);
-  CHECK(start.pose.position.z() < 0.15);
+  CHECK(start.pose.position.z() > 0.2);
+  CHECK(start.pose.position.z() < 0.3);
   CHECK((start.pose.orientation * Eigen::Vector3d::UnitZ()).z() > 0.95);  // the palm's +z: up the hand
   CHECK(start.gripper_opening > 0.95);
   // A pick on the arm: the servos track the IK of each waypoint.

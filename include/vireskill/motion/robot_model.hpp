@@ -91,7 +91,7 @@ class VIRESKILL_EXPORT RobotModel {
                                              const std::string& source = "<string>");
   /// The Franka Emika Panda with its hand (docs/motion.md "The Panda"):
   /// published kinematics and limits, capsule links, the TCP 0.1034 m below
-  /// the hand flange, robosuite's home pose.
+  /// the hand flange, LIBERO's home pose.
   static RobotModel panda();
 
   [[nodiscard]] const std::string& name() const { return name_; }
@@ -101,7 +101,7 @@ class VIRESKILL_EXPORT RobotModel {
   [[nodiscard]] Eigen::VectorXd lower_limits() const;
   [[nodiscard]] Eigen::VectorXd upper_limits() const;
   [[nodiscard]] Eigen::VectorXd velocity_limits() const;
-  /// The configuration a world starts from (the Panda: robosuite's home pose);
+  /// The configuration a world starts from (the Panda: LIBERO's home pose);
   /// the middle of the limits unless set.
   [[nodiscard]] const Eigen::VectorXd& home() const { return home_; }
   Result<void> set_home(const Eigen::VectorXd& q);

@@ -73,9 +73,9 @@ TEST_CASE("arm planner: tool poses, Cartesian segments and refusals", "[motion][
   REQUIRE(back.ok());
   CHECK((planner->tool_pose(*back).position - at_home.position).norm() < 1e-3);
 
-  // A straight 10 cm lift: every sample solved, continuous.
+  // A straight 10 cm lift (a hair less, so that rounding cannot add a sample): every 5 mm sample solved, continuous.
   Pose up = at_home;
-  up.position.z() += 0.10;
+  up.position.z() += 0.0999;
   auto lift = planner->cartesian(home, up);
   REQUIRE(lift.ok());
   CHECK(lift->joints.size() == 21);

@@ -65,9 +65,10 @@ TEST_CASE("robot model: the Panda's forward kinematics match its published chain
     CHECK((got.position - want.translation()).norm() < 1e-9);
     CHECK(angle_between(got.orientation, Eigen::Quaterniond(want.linear())) < 1e-9);
   }
-  // robosuite's home pose is LIBERO's start: the hand in front of the base, above the table, pointing down.
+  // LIBERO's start: the hand in front of the base, 25 cm above it, pointing down.
   const Pose home = panda.forward(panda.home());
   CHECK(home.position.x() > 0.3);
+  CHECK(std::abs(home.position.z() - 0.254) < 0.005);
   CHECK(std::abs(home.position.y()) < 1e-6);
   CHECK((home.orientation * Eigen::Vector3d::UnitZ()).z() < -0.99);
 }
