@@ -610,3 +610,39 @@ TEST_CASE("OfflinePlanner: a placement off the target's centre keeps the held ob
   CHECK(five_front.x() <= can_centre.x() + 3);
   CHECK(five_front.y() == can_centre.y());
 }
+
+TEST_CASE("OfflinePlanner: a wall whose palm would come down on a taller neighbour is not taken", "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels. A 12 cm bowl, 6 cm tall.
+  scene.objects = {FakeObject{"bowl", Aabb{{-0.06, -0.06, 0.0}, {0.06, 0.06, 0.06}}, true},
+                   // 8 cm beyond its left (-y) wall, a cabinet far taller than the bowl: room for the
+                   // fingers, but the palm (10 cm out past the wall) would meet it.
+                   FakeObject{"cabinet", Aabb{{-0.2, -0.4, 0.0}, {0.2, -0.14, 0.3}}, false},
+                   // 5 cm beyond the right wall, a low box (under the palm): room for the fingers only.
+                   FakeObject{"low box", Aabb{{-0.03, 0.11, 0.0}, {0.03, 0.15, 0.05}}, true},
+                   // in front and behind, boxes 2 cm off: no room for the fingers there.
+                   FakeObject{"front box", Aabb{{0.08, -0.03, 0.0}, {0.12, 0.03, 0.05}}, true},
+                   FakeObject{"back box", Aabb{{-0.12, -0.03, 0.0}, {-0.08, 0.03, 0.05}}, true}};
+  GripperModel hand;  // a Panda-like hand: a palm 20 cm across the jaws
+  hand.max_opening = 0.08;
+  hand.tip_depth = 0.02;
+  hand.finger_length = 0.067;
+  hand.palm_half_extents = Eigen::Vector3d(0.03, 0.10, 0.028);
+  ProgramWorld world(scene, hand);
+  auto grasp_point = [&](const std::string& line) {
+    world.backend.executes.clear();
+    auto r = world.api->run_composer(line);
+    INFO(line << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(world.backend.executes.size() == 2);  // the descent, then the close
+    return marked(*world.backend.executes.front().affordance);
+  };
+  // The left wall has more room (8 cm against 5) but its palm meets the cabinet: the right wall.
+  const VoxelIndex p = grasp_point("grasp the bowl at 50% of its height");
+  CHECK(p.y() > 50);
+  CHECK(std::abs(p.x() - 49.5) == 0.5);  // in line with its middle
+  // Without the cabinet (unseen), the room decides: the left wall.
+  world.env.set_hidden({"cabinet"});
+  CHECK(grasp_point("grasp the bowl at 50% of its height").y() < 50);
+}
