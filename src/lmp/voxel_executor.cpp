@@ -293,17 +293,20 @@ class RolloutBackend final : public MotionBackend {
   // Entities the gripper, or the arm's links, already touch must not trap
   // them: they may leave them.
   // Returns the gripper's start contacts it allowed.
+  /// Allows what `touching` names until it names nothing (at most 8).
+  template <class Touching>
+  static void allow_while(CollisionWorld& world, Touching touching, std::vector<std::string>* names) {
+    for (int i = 0; i < 8; ++i) {
+      auto hit = touching();
+      if (!hit || !world.allow_contact(*hit)) return;
+      if (names) names->push_back(*hit);
+    }
+  }
+
   std::vector<std::string> allow_start_contacts(CollisionWorld& world, const EndEffectorState& ee, const ArmNow& arm) const {
     std::vector<std::string> gripper_contacts;
-    auto allow_while = [&world](auto touching, std::vector<std::string>* names) {
-      for (int i = 0; i < 8; ++i) {
-        auto hit = touching();
-        if (!hit || !world.allow_contact(*hit)) return;
-        if (names) names->push_back(*hit);
-      }
-    };
-    allow_while([&] { return world.first_collision(ee.pose, ee.gripper_opening); }, &gripper_contacts);
-    if (arm) allow_while([&] { return link_contact(*config_.arm, world, arm->first, arm->second); }, nullptr);
+    allow_while(world, [&] { return world.first_collision(ee.pose, ee.gripper_opening); }, &gripper_contacts);
+    if (arm) allow_while(world, [&] { return link_contact(*config_.arm, world, arm->first, arm->second); }, nullptr);
     return gripper_contacts;
   }
 
@@ -406,6 +409,16 @@ class RolloutBackend final : public MotionBackend {
       auto obs = env_.detect(name);
       if (obs && obs->aabb.contains(goal, config_.target_contact_margin)) (void)world->allow_contact(name);
     }
+    // Jaws closing in place grasp what they close on, whatever its box now:
+    // with the hand beside it the camera sees less of it (a bottle's top
+    // hidden by the hand ends its box below the grasp point).
+    const Waypoint& first = waypoints.waypoints.front();
+    const bool in_place = std::all_of(waypoints.waypoints.begin(), waypoints.waypoints.end(), [&](const Waypoint& w) {
+      return (w.pose.position - first.pose.position).norm() < 0.01;
+    });
+    if (in_place && waypoints.waypoints.back().gripper < first.gripper)
+      allow_while(*world, [&] { return world->first_collision(first.pose, waypoints.waypoints.back().gripper, first.gripper); },
+                  nullptr);
     auto arm = arm_now();
     if (!arm) return std::move(arm).error();
     const EndEffectorState ee = env_.end_effector();

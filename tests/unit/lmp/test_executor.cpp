@@ -343,3 +343,37 @@ TEST_CASE("executor: a gripper that starts against something leaves it first, th
     }
   }
 }
+
+TEST_CASE("executor: jaws closing in place grasp what they close on, even where its seen box ends short of the hand",
+          "[lmp][executor]") {
+  // The camera sees less of an object the hand stands beside (the hand hides
+  // a bottle's top): its box ends more than the target margin (2 cm) away
+  // from the TCP, yet the closing fingers sweep into it. A close in place is
+  // a grasp of what the jaws close on, not a collision with it.
+  FakeSceneConfig scene = blocks_scene();
+  const Eigen::Vector3d tcp = scene.default_pose.position;
+  const Aabb part{tcp + Eigen::Vector3d(-0.02, -0.02, 0.025), tcp + Eigen::Vector3d(0.02, 0.02, 0.045)};
+  scene.objects.push_back(FakeObject{"bottle", part, false});
+  FakeEnvironment env(scene);
+  CollisionWorldOptions o = fake_config().collision;
+  o.workspace = scene.workspace;
+  o.table_height = 0.0;
+  auto world = CollisionWorld::from_environment(env, o);
+  REQUIRE(world);
+  REQUIRE_FALSE(world->first_collision(scene.default_pose, 1.0).has_value());                        // open: free
+  REQUIRE(world->first_collision(scene.default_pose, 0.0, 1.0) == std::optional<std::string>("bottle"));  // closing: not
+  REQUIRE_FALSE(part.contains(tcp, fake_config().target_contact_margin));
+  const Skill skill = one_step_skill("close the gripper",
+                                     "movable = parse_query_obj('gripper')\n"
+                                     "gripper_map = get_gripper_map('close everywhere')\n"
+                                     "execute(movable, gripper_map=gripper_map)\n");
+  Skill closing = skill;
+  closing.code[{LmpKind::gripper, "close everywhere"}] =
+      "gripper_map = get_empty_gripper_map()\ngripper_map[:, :, :] = 0\nret_val = gripper_map\n";
+  auto exec = make_executor();
+  const Rollout r = run_ok(*exec, closing, env);
+  INFO(errors_of(r));
+  CHECK(r.errors.empty());
+  CHECK(env.end_effector().gripper_opening < 0.5);
+  CHECK((env.end_effector().pose.position - tcp).norm() < 1e-6);
+}
