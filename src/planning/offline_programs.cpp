@@ -138,22 +138,24 @@ std::string wall_choice(const std::string& v) {
          "px, py = points[side][0], points[side][1]\n";
 }
 
-/// Code sliding the grasp point (cx, cy; the TCP at voxel height z) of `v`,
-/// an object the jaws fit across, along its long axis so that the palm (a
-/// long box across the jaws, above the fingers) clears every neighbour that
-/// stands higher than the palm's underside: of slides of 0, 1, -1, 2, ... cm,
-/// up to 1 cm short of the object's ends (the fingers stay on it), the
-/// first whose palm (grown by the collision margin, 0.5 cm) overlaps no
-/// neighbour's box; no slide when none does. Packed
-/// groceries put a taller can beside a flat box. Needs `hand`.
-std::string palm_slide(const std::string& v) {
+/// Code sliding the grasp point (cx, cy) of `v`, an object the jaws fit
+/// across with its narrow axis at heading `yaw` (a variable name), along its
+/// other axis so that the palm (a long box across the jaws, above the
+/// fingers, its underside at voxel height `under`) clears every neighbour
+/// that stands higher than that: of slides of 0, 1, -1, 2, ... cm, up to 1 cm
+/// short of the object's end (`half` cm from its middle: the fingers stay on
+/// it), the first whose palm (grown by the collision margin, 0.5 cm) overlaps
+/// no neighbour's box binds `slide` (None when none does). Packed groceries
+/// put a taller can beside a flat box. Needs `hand`.
+std::string palm_slide_search(const std::string& v, const std::string& yaw, const std::string& under,
+                              const std::string& half) {
   return "rx, ry, rz = index2cm(1, 'x'), index2cm(1, 'y'), index2cm(1, 'z')\n"
-         "ax, ay = np.cos(" + v + ".narrow_yaw), np.sin(" + v + ".narrow_yaw)\n"
+         "ax, ay = np.cos(" + yaw + "), np.sin(" + yaw + ")\n"
          "bx, by = 0 - ay, ax\n"
          "pl, pw = hand.palm_length_cm / 2 + 0.5, hand.palm_width_cm / 2 + 0.5\n"
          "ex, ey = abs(ax) * pl + abs(bx) * pw, abs(ay) * pl + abs(by) * pw\n"
-         "under = z + hand.palm_height_cm / rz\n"
-         "room = max(0, " + v + ".long_cm / 2 - 1)\n"
+         "under = " + under + "\n"
+         "room = max(0, " + half + " - 1)\n"
          "others = []\n"
          "for name in objects:\n"
          "    if name != " + v + ".name:\n"
@@ -174,7 +176,31 @@ std::string palm_slide(const std::string& v) {
          "                    if abs(dx * bx + dy * by) < pw + hx * abs(bx) + hy * abs(by):\n"
          "                        clear = False\n"
          "        if clear:\n"
-         "            slide = s\n"
+         "            slide = s\n";
+}
+
+/// Code binding `gyaw`, the heading of the axis the jaws close along for
+/// `v` (an object they fit across; cx, cy its middle): its narrow axis; for a
+/// round object (its two sides within 15 % + 0.5 cm), the other axis when
+/// there the palm, at its lowest (1 cm above the object's top), clears the
+/// neighbours with a slide and across the narrow axis it does not (a can
+/// with a tall carton beside it). The grasp's rotation and its point both
+/// run this, so they agree. Needs `hand`, `top`.
+std::string grasp_heading(const std::string& v) {
+  const std::string lowest = "top + 1 / index2cm(1, 'z')";
+  return "gyaw = " + v + ".narrow_yaw\n" + palm_slide_search(v, "gyaw", lowest, v + ".long_cm / 2") +
+         "if slide is None and " + v + ".long_cm < " + v + ".narrow_cm * 1.15 + 0.5:\n" +
+         indent("gyaw = " + v + ".narrow_yaw + np.pi / 2\n" + palm_slide_search(v, "gyaw", lowest, v + ".narrow_cm / 2") +
+                "if slide is None:\n    gyaw = " + v + ".narrow_yaw\n");
+}
+
+/// Code moving the grasp point (cx, cy; the TCP at voxel height z) of `v`
+/// along the axis across `gyaw` until the palm clears the neighbours taller
+/// than its underside (palm_slide_search); unmoved when no slide clears.
+std::string palm_slide(const std::string& v) {
+  return grasp_heading(v) +
+         palm_slide_search(v, "gyaw", "z + hand.palm_height_cm / rz",
+                           "(" + v + ".long_cm if gyaw == " + v + ".narrow_yaw else " + v + ".narrow_cm) / 2") +
          "if slide is not None:\n"
          "    cx, cy = int(round(cx + slide * bx / rx)), int(round(cy + slide * by / ry))\n";
 }
@@ -449,7 +475,9 @@ Result<std::string> rotation(const std::string& query) {
   if (!m[1].matched)
     s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) +
          "    if side >= 2:\n        yaw = np.pi / 2\n"  // a front or back wall: jaws along x
-         "else:\n    yaw = " + v + ".narrow_yaw - np.pi / 2\n";
+         "else:\n" +
+         indent("(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\ncx, cy = (x0 + x1) / 2, (y0 + y1) / 2\ntop = z1\n" +
+                grasp_heading(v) + "yaw = gyaw - np.pi / 2\n");
   // Closed jaws are not about to grasp (a press, a push): they keep their heading.
   s += "if get_empty_gripper_map()[0, 0, 0] < 0.5:\n    yaw = hand.yaw\n";
   return s + unwrap + fill;

@@ -646,3 +646,40 @@ TEST_CASE("OfflinePlanner: a wall whose palm would come down on a taller neighbo
   world.env.set_hidden({"cabinet"});
   CHECK(grasp_point("grasp the bowl at 50% of its height").y() < 50);
 }
+
+TEST_CASE("OfflinePlanner: a round object is taken across its other axis when the palm clears only there",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // A can 6.0 cm (x) by 6.4 cm (y), 8 cm tall: its narrow axis is x. A tall
+  // carton 3.5 cm beyond it in +x, long in y: the palm across x (10.5 cm out
+  // from the middle) meets it however far the grasp slides along y; across y
+  // it clears.
+  scene.objects = {FakeObject{"can", Aabb{{-0.03, -0.032, 0.0}, {0.03, 0.032, 0.08}}, true},
+                   FakeObject{"carton", Aabb{{0.065, -0.15, 0.0}, {0.12, 0.15, 0.2}}, true}};
+  GripperModel hand;  // a Panda-like hand: a palm 20 cm across the jaws
+  hand.max_opening = 0.08;
+  hand.tip_depth = 0.02;
+  hand.finger_length = 0.067;
+  hand.palm_half_extents = Eigen::Vector3d(0.03, 0.10, 0.028);
+  ProgramWorld world(scene, hand);
+  auto grasp = [&]() {
+    world.backend.executes.clear();
+    auto r = world.api->run_composer("grasp the can at 50% of its height");
+    INFO((r ? "" : r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(world.backend.executes.size() == 2);
+    const auto& e = world.backend.executes.front();
+    REQUIRE(e.rotation);
+    const Quaternion4 q = (*e.rotation)(0, 0, 0);
+    return std::make_pair(Eigen::Vector3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]) * Eigen::Vector3d::UnitY()),
+                          marked(*e.affordance));
+  };
+  const auto [jaws, point] = grasp();
+  CHECK(std::abs(jaws.y()) == Approx(1.0).margin(0.05));  // across y, the palm along y
+  CHECK(std::abs(point.x() - 49.5) <= 1.0);                // the can's middle
+  world.env.set_hidden({"carton"});
+  const auto [alone, alone_point] = grasp();
+  CHECK(std::abs(alone.x()) == Approx(1.0).margin(0.05));  // unseen carton: across its narrow side
+  (void)alone_point;
+}
