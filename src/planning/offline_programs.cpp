@@ -432,9 +432,12 @@ Result<std::string> parse_query(const std::string& query) {
     else if (relation == "to the right of") score = "a.position[1] - o.position[1]";
     else if (relation == "in front of") score = "a.position[0] - o.position[0]";
     else if (relation == "behind") score = "o.position[0] - a.position[0]";
-    // On top of: close in xy and higher up; in: closest to the container's centre.
+    // On top of: close in xy, its bottom at the anchor's top (higher up is
+    // not better: a bowl on a cabinet 20 cm up is not on a cookie box 30 cm
+    // away); in: closest to the container's centre.
     else if (relation == "on top of")
-      score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2) ** 0.5 - (o.position[2] - a.position[2])";
+      score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2) ** 0.5 + "
+              "abs(o.aabb[0][2] - a.aabb[1][2])";
     else if (relation == "in")
       score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2 + (o.position[2] - a.position[2]) ** 2) ** 0.5";
     else score = "((o.position[0] - a.position[0]) ** 2 + (o.position[1] - a.position[1]) ** 2) ** 0.5";

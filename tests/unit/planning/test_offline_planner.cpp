@@ -683,3 +683,23 @@ TEST_CASE("OfflinePlanner: a round object is taken across its other axis when th
   CHECK(std::abs(alone.x()) == Approx(1.0).margin(0.05));  // unseen carton: across its narrow side
   (void)alone_point;
 }
+
+TEST_CASE("OfflinePlanner: the one on top of a thing rests on it, not the highest one around", "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // Two bowls: one on a flat cookie box, one on a cabinet 28 cm away and 25 cm up.
+  scene.objects = {FakeObject{"cookie box", Aabb{{0.0, 0.0, 0.0}, {0.08, 0.06, 0.02}}, true},
+                   FakeObject{"bowl 1", Aabb{{-0.01, -0.02, 0.02}, {0.09, 0.08, 0.07}}, true},
+                   FakeObject{"cabinet", Aabb{{-0.1, -0.4, 0.0}, {0.2, -0.18, 0.25}}, false},
+                   FakeObject{"bowl 2", Aabb{{-0.01, -0.3, 0.25}, {0.09, -0.2, 0.30}}, true}};
+  ProgramWorld world(scene);
+  world.backend.executes.clear();
+  auto r = world.api->run_composer("grasp the bowl on top of the cookie box at 50% of its height");
+  INFO((r ? "" : r.error().describe()));
+  REQUIRE(r);
+  REQUIRE(!world.backend.executes.empty());
+  const VoxelIndex p = marked(*world.backend.executes.front().affordance);
+  // Voxels of 1.01 cm from -0.5 m: bowl 1 spans y 48..57, bowl 2 y 20..30.
+  CHECK(p.y() >= 47);
+  CHECK(p.z() < 20);
+}
