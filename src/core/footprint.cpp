@@ -5,42 +5,79 @@
 #include "vireskill/core/observation.hpp"
 
 namespace vireskill {
+namespace {
+
+double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+/// The convex hull of `p` (Andrew's monotone chain), counterclockwise.
+std::vector<Eigen::Vector2d> convex_hull(std::vector<Eigen::Vector2d> p) {
+  std::sort(p.begin(), p.end(), [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  p.erase(std::unique(p.begin(), p.end()), p.end());
+  if (p.size() < 3) return p;
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (std::size_t i = p.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i - 1]) <= 0) --k;
+    h[k++] = p[i - 1];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+}  // namespace
 
 Footprint footprint_of(const std::vector<Eigen::Vector3d>& points) {
   constexpr double kPi = 3.14159265358979323846;
   Footprint f;
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  std::size_t n = 0;
+  std::vector<Eigen::Vector2d> xy;
+  xy.reserve(points.size());
   for (const auto& p : points)
-    if (p.allFinite()) mean += p.head<2>(), ++n;
-  if (n == 0) return f;
-  mean /= static_cast<double>(n);
-  double a = 0, b = 0, c = 0;  // the horizontal covariance [[a, b], [b, c]]
-  for (const auto& p : points) {
-    if (!p.allFinite()) continue;
-    const Eigen::Vector2d d = p.head<2>() - mean;
-    a += d.x() * d.x(), b += d.x() * d.y(), c += d.y() * d.y();
+    if (p.allFinite()) xy.push_back(p.head<2>());
+  if (xy.empty()) return f;
+  // The smallest rectangle around the points, one side along an edge of
+  // their hull (rotating calipers, tried edge by edge): a box's faces, which
+  // the principal axes miss for a nearly square one (a milk carton's top and
+  // two visible sides gave a diagonal, and the jaws landed on its top).
+  const std::vector<Eigen::Vector2d> hull = convex_hull(xy);
+  std::vector<Eigen::Vector2d> directions;
+  for (std::size_t i = 0; i < hull.size(); ++i) {
+    const Eigen::Vector2d e = hull[(i + 1) % hull.size()] - hull[i];
+    if (e.norm() > 0) directions.push_back(e.normalized());
   }
-  // The major axis of a 2x2 covariance, in closed form; the narrow one is across it.
-  const double major = 0.5 * std::atan2(2.0 * b, a - c);
-  Eigen::Vector2d along(std::cos(major), std::sin(major));
-  Eigen::Vector2d across(-along.y(), along.x());
+  if (directions.empty()) directions.emplace_back(1.0, 0.0);  // one point
   constexpr double inf = std::numeric_limits<double>::infinity();
-  double lo_a = inf, hi_a = -inf, lo_c = inf, hi_c = -inf;
-  for (const auto& p : points) {
-    if (!p.allFinite()) continue;
-    const double u = along.dot(p.head<2>()), v = across.dot(p.head<2>());
-    lo_a = std::min(lo_a, u), hi_a = std::max(hi_a, u), lo_c = std::min(lo_c, v), hi_c = std::max(hi_c, v);
+  double best_area = inf;
+  Eigen::Vector2d along(1, 0), across(0, 1);
+  double lo_a = 0, hi_a = 0, lo_c = 0, hi_c = 0;
+  for (const Eigen::Vector2d& d : directions) {
+    const Eigen::Vector2d n(-d.y(), d.x());
+    double la = inf, ha = -inf, lc = inf, hc = -inf;
+    for (const auto& p : hull.size() >= 3 ? hull : xy) {
+      const double u = d.dot(p), v = n.dot(p);
+      la = std::min(la, u), ha = std::max(ha, u), lc = std::min(lc, v), hc = std::max(hc, v);
+    }
+    const double area = (ha - la) * (hc - lc);
+    if (area < best_area - 1e-15) {
+      best_area = area;
+      along = d, across = n, lo_a = la, hi_a = ha, lo_c = lc, hi_c = hc;
+    }
   }
   f.wide = hi_a - lo_a;
   f.narrow = hi_c - lo_c;
   f.centre = along * (0.5 * (lo_a + hi_a)) + across * (0.5 * (lo_c + hi_c));
-  // The spread's axes and the extents' can disagree (an L shape): the narrow
-  // axis is the one with the smaller extent.
   if (f.narrow > f.wide) std::swap(f.narrow, f.wide), std::swap(along, across);
   double yaw = std::atan2(across.y(), across.x());
   while (yaw > 0.5 * kPi) yaw -= kPi;
   while (yaw <= -0.5 * kPi) yaw += kPi;
+  // Exactly across a side, for points on a grid: the hull's edge directions
+  // carry the coordinates' rounding.
+  if (std::abs(yaw) < 1e-12) yaw = 0.0;
   f.narrow_yaw = yaw;
   return f;
 }

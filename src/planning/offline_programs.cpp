@@ -142,10 +142,10 @@ std::string wall_choice(const std::string& v) {
 /// across with its narrow axis at heading `yaw` (a variable name), along its
 /// other axis so that the palm (a long box across the jaws, above the
 /// fingers, its underside at voxel height `under`) clears every neighbour
-/// that stands higher than that: of slides of 0, 1, -1, 2, ... cm, up to 1 cm
-/// short of the object's end (`half` cm from its middle: the fingers stay on
-/// it), the first whose palm (grown by the collision margin, 0.5 cm) overlaps
-/// no neighbour's box binds `slide` (None when none does). Packed groceries
+/// that stands higher than that: of slides of 0, 0.5, -0.5, 1, ... cm, up to
+/// 1 cm short of the object's end (`half` cm from its middle: the fingers
+/// stay on it), the first whose palm (grown by the collision margin, 0.5 cm)
+/// overlaps no neighbour's box binds `slide` (None when none does). Packed groceries
 /// put a taller can beside a flat box. Needs `hand`.
 std::string palm_slide_search(const std::string& v, const std::string& yaw, const std::string& under,
                               const std::string& half) {
@@ -163,7 +163,7 @@ std::string palm_slide_search(const std::string& v, const std::string& yaw, cons
          "        if n is not None and n.aabb[1][2] + 1 > under:\n"
          "            others.append(n)\n"
          "slide = None\n"
-         "for s in [0, 1, -1, 2, -2, 3, -3, 4, -4, 5, -5, 6, -6]:\n"
+         "for s in [0, 0.5, -0.5, 1, -1, 1.5, -1.5, 2, -2, 2.5, -2.5, 3, -3, 3.5, -3.5, 4, -4, 5, -5, 6, -6]:\n"
          "    if slide is None and abs(s) <= room:\n"
          "        px, py = cx * rx + s * bx, cy * ry + s * by\n"
          "        clear = True\n"

@@ -21,8 +21,8 @@ struct ObjectObservation {
   PointCloud points;                                   ///< the object's points (may be empty)
 };
 
-/// An object's footprint on the table: its horizontal principal axes, from its
-/// points (what a grasp is chosen from: jaws across the narrow side).
+/// An object's footprint on the table: the axes of the smallest rectangle
+/// around its points (what a grasp is chosen from: jaws across the narrow side).
 struct Footprint {
   Eigen::Vector2d centre = Eigen::Vector2d::Zero();  ///< m, the middle of the extents along both axes
   double narrow_yaw = 0.0;  ///< heading of the narrow axis, radians from world +x, in (-pi/2, pi/2]
@@ -30,9 +30,10 @@ struct Footprint {
   double wide = 0.0;        ///< m, the extent across it (>= narrow)
 };
 
-/// The footprint of a set of points (non-finite ones skipped): the principal
-/// axes of their horizontal spread, and their full extents along each. No
-/// finite point gives a zero footprint; collinear points a zero narrow extent.
+/// The footprint of a set of points (non-finite ones skipped): the smallest
+/// rectangle around their horizontal projection (a box's faces), its axes and
+/// the full extents along each. No finite point gives a zero footprint;
+/// collinear points a zero narrow extent.
 [[nodiscard]] VIRESKILL_EXPORT Footprint footprint_of(const std::vector<Eigen::Vector3d>& points);
 
 /// The end effector, as the robot's own sensors report it.

@@ -124,6 +124,31 @@ TEST_CASE("footprint_of: the narrow horizontal axis and the extents of a point s
   CHECK(x_bar.narrow_yaw == Approx(kPi / 2).margin(1e-9));
   CHECK(x_bar.wide == Approx(0.1).margin(1e-9));
 
+  // A nearly square carton (6.0 x 6.7 cm) turned by 20 degrees, seen as a
+  // camera sees it: its top and, dense, two of its sides (their points fall on
+  // two edges of the footprint). The sides pull the principal axes towards
+  // the diagonal; the smallest rectangle is the carton's own.
+  {
+    const double t = 20.0 * kPi / 180.0;
+    const Eigen::Vector2d l(std::cos(t), std::sin(t)), w(-std::sin(t), std::cos(t));  // 6.7 cm along l, 6.0 along w
+    std::vector<Eigen::Vector3d> carton;
+    auto add = [&](double a, double b, double z) {
+      const Eigen::Vector2d p = l * a + w * b;
+      carton.emplace_back(p.x(), p.y(), z);
+    };
+    for (int i = 0; i <= 13; ++i)
+      for (int j = 0; j <= 12; ++j) add(-0.0335 + 0.067 * i / 13, -0.03 + 0.06 * j / 12, 0.12);
+    for (int k = 0; k < 12; ++k)
+      for (int i = 0; i <= 40; ++i) {
+        add(0.0335, -0.03 + 0.06 * i / 40, 0.01 * k);    // the side facing +l
+        add(-0.0335 + 0.067 * i / 40, 0.03, 0.01 * k);  // the side facing +w
+      }
+    const Footprint c = footprint_of(carton);
+    CHECK(c.narrow == Approx(0.06).margin(1e-9));
+    CHECK(c.wide == Approx(0.067).margin(1e-9));
+    CHECK(c.narrow_yaw == Approx(t - kPi / 2).margin(1e-9));  // across the 6 cm side: w, at 110 degrees = -70
+  }
+
   // Nothing finite: an empty footprint.
   const Footprint none = footprint_of({Eigen::Vector3d(std::nan(""), 0, 0)});
   CHECK(none.narrow == 0.0);
