@@ -411,14 +411,15 @@ class RolloutBackend final : public MotionBackend {
     }
     // Jaws closing in place grasp what they close on, whatever its box now:
     // with the hand beside it the camera sees less of it (a bottle's top
-    // hidden by the hand ends its box below the grasp point).
+    // hidden by the hand ends its box below the grasp point). Jaws opening in
+    // place let go of what they touch (a mug just released, no longer held).
     const Waypoint& first = waypoints.waypoints.front();
     const bool in_place = std::all_of(waypoints.waypoints.begin(), waypoints.waypoints.end(), [&](const Waypoint& w) {
       return (w.pose.position - first.pose.position).norm() < 0.01;
     });
-    if (in_place && waypoints.waypoints.back().gripper < first.gripper)
-      allow_while(*world, [&] { return world->first_collision(first.pose, waypoints.waypoints.back().gripper, first.gripper); },
-                  nullptr);
+    const double g0 = first.gripper, g1 = waypoints.waypoints.back().gripper;
+    if (in_place && g1 != g0)
+      allow_while(*world, [&] { return world->first_collision(first.pose, std::min(g0, g1), std::max(g0, g1)); }, nullptr);
     auto arm = arm_now();
     if (!arm) return std::move(arm).error();
     const EndEffectorState ee = env_.end_effector();

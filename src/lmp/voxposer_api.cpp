@@ -298,6 +298,15 @@ class ObservationObject final : public HostObject {
       if (name == "narrow_cm") return Value(100.0 * f.narrow);
       if (name == "long_cm") return Value(100.0 * f.wide);
       return Value(100.0 * m_.world_aabb.extent().z());
+    } else if (name == "top_aabb") {  // the voxel box of the top's points (a mug's rim without its handle)
+      const std::vector<Eigen::Vector3d> top = top_points();
+      if (top.empty()) return Value::tuple({voxel_value(lo_), voxel_value(hi_)});
+      VoxelIndex lo = api_->mapping.world_to_voxel(top.front()), hi = lo;
+      for (const auto& p : top) {
+        const VoxelIndex v = api_->mapping.world_to_voxel(p);
+        lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+      }
+      return Value::tuple({voxel_value(lo), voxel_value(hi)});
     } else if (name == "top_narrow_yaw" || name == "top_narrow_cm" || name == "top_long_cm") {
       const Footprint f = top_footprint();
       if (name == "top_narrow_yaw") return Value(f.narrow_yaw);
@@ -354,12 +363,20 @@ class ObservationObject final : public HostObject {
   /// highest (a knob's grip above its base, a bottle's neck); the whole
   /// footprint when too few points are up there.
   Footprint top_footprint() const {
+    const std::vector<Eigen::Vector3d> top = top_points();
+    return top.empty() ? footprint() : footprint_of(top);
+  }
+
+  /// The object's points within 1 cm of its highest; none when fewer than 8
+  /// are up there (then its top is taken as the whole object).
+  std::vector<Eigen::Vector3d> top_points() const {
     double high = -std::numeric_limits<double>::infinity();
     for (const auto& p : points_) high = std::max(high, p.z());
     std::vector<Eigen::Vector3d> top;
     for (const auto& p : points_)
       if (p.z() >= high - 0.01) top.push_back(p);
-    return top.size() >= 8 ? footprint_of(top) : footprint();
+    if (top.size() < 8) top.clear();
+    return top;
   }
 
   VoxPoserApi::Impl* api_;

@@ -83,6 +83,12 @@ const char* kTooWide = ".narrow_cm > hand.max_opening_cm - 1.5";
 /// half a centimetre inside that wall, in line with the middle. Needs `hand`.
 std::string wall_choice(const std::string& v) {
   return "(wx0, wy0, wz0), (wx1, wy1, wz1) = " + v + ".aabb\n"
+         // An open container's walls are its rim's: the top's box when it
+         // spans most of the object (a mug's rim, not its handle's end; a
+         // moka pot's lid knob is no rim).
+         "(tx0, ty0, tz0), (tx1, ty1, tz1) = " + v + ".top_aabb\n"
+         "if tx1 - tx0 >= 0.6 * (wx1 - wx0) and ty1 - ty0 >= 0.6 * (wy1 - wy0):\n"
+         "    wx0, wy0, wx1, wy1 = tx0, ty0, tx1, ty1\n"
          "wcx, wcy = (wx0 + wx1) / 2, (wy0 + wy1) / 2\n"
          "rx, ry = index2cm(1, 'x'), index2cm(1, 'y')\n"
          "rooms = [15, 15, 15, 15]\n"

@@ -71,11 +71,23 @@ Result<ObjectObservation> FakeEnvironment::detect(std::string_view name) {
   obs.normal = Eigen::Vector3d::UnitZ();
   for (const auto& o : config_.objects)
     if (o.name == obs.name && o.normal.allFinite() && o.normal.norm() > 1e-9) obs.normal = o.normal.normalized();
-  // A 3x3x3 lattice over the box stands in for a perceived point cloud.
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k)
-        obs.points.points.push_back(b->min + Eigen::Vector3d(i / 2.0, j / 2.0, k / 2.0).cwiseProduct(b->extent()));
+  // A 3x3x3 lattice over the box (and each of its parts, carried along as the
+  // box has moved from where the config put it) stands in for a perceived point cloud.
+  std::vector<Aabb> boxes{*b};
+  for (const auto& o : config_.objects)
+    if (o.name == obs.name)
+      for (const Aabb& part : o.parts) {
+        const Eigen::Vector3d moved = b->min - o.box.min;
+        boxes.push_back(Aabb{part.min + moved, part.max + moved});
+      }
+  for (const Aabb& pb : boxes) {
+    obs.aabb.min = obs.aabb.min.cwiseMin(pb.min);
+    obs.aabb.max = obs.aabb.max.cwiseMax(pb.max);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k)
+          obs.points.points.push_back(pb.min + Eigen::Vector3d(i / 2.0, j / 2.0, k / 2.0).cwiseProduct(pb.extent()));
+  }
   obs.position = b->center();
   return obs;
 }

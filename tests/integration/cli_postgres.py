@@ -78,9 +78,11 @@ try:
 
     # 2. New tasks in two more processes: their plans get examples retrieved
     # from the skills the first two trainers stored (as of the previous
-    # iteration, Algorithm 1's P_{i-1}: from iteration 2 on).
-    c = train("c", ["object/yellow_bottle_in_basket"], store, iterations=4, background=True)
-    d = train("d", ["spatial/bowl_in_front_of_plate_on_plate"], store, iterations=4, background=True)
+    # iteration, Algorithm 1's P_{i-1}: from iteration 2 on). Retrieval comes
+    # with planning, so these are tasks whose first plans fail for a while
+    # (a drawer and a lid; a task solved at its first attempt never replans).
+    c = train("c", ["long/open_drawer_put_bowl_inside"], store, iterations=4, background=True)
+    d = train("d", ["rlbench/take_lid_off_saucepan"], store, iterations=4, background=True)
     for name, p in (("c", c), ("d", d)):
         if p.wait() != 0:
             fail("trainer %s failed:\n%s" % (name, open(os.path.join(work, name + ".log")).read()))

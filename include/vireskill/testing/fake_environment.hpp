@@ -25,6 +25,10 @@ struct FakeObject {
   Aabb box;             ///< initial box, world frame
   bool movable = true;  ///< fixtures (plate, tray) are not
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< what detect() reports as its dominant surface normal
+  /// Further boxes of the same object (a mug's handle), world frame at the
+  /// start, moving with it: detect() reports the box around all of them and
+  /// points on each. Perception only: grasps and contacts use `box`.
+  std::vector<Aabb> parts;
 };
 
 class FakeEnvironment;

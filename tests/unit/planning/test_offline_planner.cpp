@@ -703,3 +703,33 @@ TEST_CASE("OfflinePlanner: the one on top of a thing rests on it, not the highes
   CHECK(p.y() >= 47);
   CHECK(p.z() < 20);
 }
+
+TEST_CASE("OfflinePlanner: a mug is taken by its rim's wall, not by the end of its handle", "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // A 9 cm mug, 10 cm tall, its handle on the +y side below the rim; the hand
+  // stands on that side, so the +y wall is the nearer one.
+  FakeObject mug{"mug", Aabb{{-0.045, -0.045, 0.0}, {0.045, 0.045, 0.10}}, true};
+  mug.parts = {Aabb{{-0.01, 0.045, 0.02}, {0.01, 0.075, 0.08}}};
+  scene.objects = {mug};
+  scene.default_pose.position = Eigen::Vector3d(0.0, 0.25, 0.4);
+  GripperModel hand;
+  hand.max_opening = 0.08;
+  hand.tip_depth = 0.02;
+  hand.finger_length = 0.067;
+  ProgramWorld world(scene, hand);
+  auto seen = world.env.detect("mug");
+  REQUIRE(seen);
+  REQUIRE(seen->aabb.max.y() == Approx(0.075));  // the camera sees the handle as part of the mug
+  world.backend.executes.clear();
+  auto r = world.api->run_composer("grasp the mug at 50% of its height");
+  INFO((r ? "" : r.error().describe()));
+  REQUIRE(r);
+  REQUIRE(world.backend.executes.size() == 2);
+  const VoxelIndex p = marked(*world.backend.executes.front().affordance);
+  // Voxels of 1.01 cm from -0.5 m: the rim's +y wall (4.5 cm) is voxel 54,
+  // half a centimetre inside it 53-54; the handle's end (7.5 cm) 57.
+  CHECK(p.y() >= 53);
+  CHECK(p.y() <= 54);
+  CHECK(std::abs(p.x() - 49.5) == 0.5);
+}
