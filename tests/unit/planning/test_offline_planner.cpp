@@ -373,7 +373,32 @@ struct ProgramWorld {
     REQUIRE(a);
     api = std::move(a).value();
   }
+  /// Runs a grasp line (its descent, then its close): the axis the jaws
+  /// close along during the descent (the rotation's y), and its target voxel.
+  std::pair<Eigen::Vector3d, VoxelIndex> grasp(const std::string& line) {
+    backend.executes.clear();
+    auto r = api->run_composer(line);
+    INFO(line << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(backend.executes.size() == 2);
+    const auto& e = backend.executes.front();
+    REQUIRE(e.rotation);
+    const Quaternion4 q = (*e.rotation)(0, 0, 0);
+    return {Eigen::Quaterniond(q[0], q[1], q[2], q[3]) * Eigen::Vector3d::UnitY(), marked(*e.affordance)};
+  }
+  VoxelIndex grasp_point(const std::string& line) { return grasp(line).second; }
 };
+
+/// A Panda-like hand: 8 cm jaws, fingertips 2 cm below the TCP, a palm 20 cm
+/// across the jaws and 6 cm along them.
+GripperModel panda_like_hand() {
+  GripperModel hand;
+  hand.max_opening = 0.08;
+  hand.tip_depth = 0.02;
+  hand.finger_length = 0.067;
+  hand.palm_half_extents = Eigen::Vector3d(0.03, 0.10, 0.028);
+  return hand;
+}
 
 }  // namespace
 
@@ -448,14 +473,7 @@ TEST_CASE("OfflinePlanner: a wall grasp keeps the heading the approach turned th
     GripperModel hand;
     hand.max_opening = 0.08;
     ProgramWorld world(scene, hand);
-    auto r = world.api->run_composer("grasp the wide pot at 50% of its height");
-    INFO((r ? "" : r.error().describe()));
-    REQUIRE(r);
-    REQUIRE(world.backend.executes.size() == 2);
-    const auto& e = world.backend.executes.front();
-    REQUIRE(e.rotation);
-    const Quaternion4 q = (*e.rotation)(0, 0, 0);
-    return Eigen::Vector3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]) * Eigen::Vector3d::UnitY());
+    return world.grasp("grasp the wide pot at 50% of its height").first;
   };
   CHECK(std::abs(jaws_for(0.0).y()) == Approx(1.0).margin(1e-6));
   CHECK(std::abs(jaws_for(1.5707963).x()) == Approx(1.0).margin(1e-6));
@@ -471,21 +489,9 @@ TEST_CASE("OfflinePlanner: a grasp slides along a box to clear taller neighbours
       FakeObject{"tall can", Aabb{{0.035, -0.12, 0.0}, {0.095, -0.06, 0.10}}, true},     // under the palm's +x side
       FakeObject{"small box", Aabb{{0.2, 0.2, 0.03}, {0.24, 0.24, 0.07}}, true},         // sunk a centimetre into
       FakeObject{"stand", Aabb{{0.18, 0.18, 0.0}, {0.26, 0.26, 0.04}}, false}};           // the stand it rests on
-  GripperModel hand;  // a Panda-like hand: a palm 20 cm across the jaws, 6 cm along them
-  hand.max_opening = 0.08;
-  hand.tip_depth = 0.02;
-  hand.finger_length = 0.067;
-  hand.palm_half_extents = Eigen::Vector3d(0.03, 0.10, 0.028);
-  ProgramWorld world(scene, hand);
+  ProgramWorld world(scene, panda_like_hand());
   auto& env = world.env;
-  auto grasp_point = [&](const std::string& line) {
-    world.backend.executes.clear();
-    auto r = world.api->run_composer(line);
-    INFO(line << (r ? "" : ": " + r.error().describe()));
-    REQUIRE(r);
-    REQUIRE(world.backend.executes.size() == 2);  // the descent, then the close
-    return marked(*world.backend.executes.front().affordance);
-  };
+  auto grasp_point = [&](const std::string& line) { return world.grasp_point(line); };
   // The palm over the box's middle would come down on the can (10 cm tall,
   // above the palm's underside): the grasp slides towards -x along the box.
   const VoxelIndex beside = grasp_point("grasp the flat box at 50% of its height");
@@ -624,20 +630,8 @@ TEST_CASE("OfflinePlanner: a wall whose palm would come down on a taller neighbo
                    // in front and behind, boxes 2 cm off: no room for the fingers there.
                    FakeObject{"front box", Aabb{{0.08, -0.03, 0.0}, {0.12, 0.03, 0.05}}, true},
                    FakeObject{"back box", Aabb{{-0.12, -0.03, 0.0}, {-0.08, 0.03, 0.05}}, true}};
-  GripperModel hand;  // a Panda-like hand: a palm 20 cm across the jaws
-  hand.max_opening = 0.08;
-  hand.tip_depth = 0.02;
-  hand.finger_length = 0.067;
-  hand.palm_half_extents = Eigen::Vector3d(0.03, 0.10, 0.028);
-  ProgramWorld world(scene, hand);
-  auto grasp_point = [&](const std::string& line) {
-    world.backend.executes.clear();
-    auto r = world.api->run_composer(line);
-    INFO(line << (r ? "" : ": " + r.error().describe()));
-    REQUIRE(r);
-    REQUIRE(world.backend.executes.size() == 2);  // the descent, then the close
-    return marked(*world.backend.executes.front().affordance);
-  };
+  ProgramWorld world(scene, panda_like_hand());
+  auto grasp_point = [&](const std::string& line) { return world.grasp_point(line); };
   // The left wall has more room (8 cm against 5) but its palm meets the cabinet: the right wall.
   const VoxelIndex p = grasp_point("grasp the bowl at 50% of its height");
   CHECK(p.y() > 50);
@@ -657,24 +651,8 @@ TEST_CASE("OfflinePlanner: a round object is taken across its other axis when th
   // it clears.
   scene.objects = {FakeObject{"can", Aabb{{-0.03, -0.032, 0.0}, {0.03, 0.032, 0.08}}, true},
                    FakeObject{"carton", Aabb{{0.065, -0.15, 0.0}, {0.12, 0.15, 0.2}}, true}};
-  GripperModel hand;  // a Panda-like hand: a palm 20 cm across the jaws
-  hand.max_opening = 0.08;
-  hand.tip_depth = 0.02;
-  hand.finger_length = 0.067;
-  hand.palm_half_extents = Eigen::Vector3d(0.03, 0.10, 0.028);
-  ProgramWorld world(scene, hand);
-  auto grasp = [&]() {
-    world.backend.executes.clear();
-    auto r = world.api->run_composer("grasp the can at 50% of its height");
-    INFO((r ? "" : r.error().describe()));
-    REQUIRE(r);
-    REQUIRE(world.backend.executes.size() == 2);
-    const auto& e = world.backend.executes.front();
-    REQUIRE(e.rotation);
-    const Quaternion4 q = (*e.rotation)(0, 0, 0);
-    return std::make_pair(Eigen::Vector3d(Eigen::Quaterniond(q[0], q[1], q[2], q[3]) * Eigen::Vector3d::UnitY()),
-                          marked(*e.affordance));
-  };
+  ProgramWorld world(scene, panda_like_hand());
+  auto grasp = [&]() { return world.grasp("grasp the can at 50% of its height"); };
   const auto [jaws, point] = grasp();
   CHECK(std::abs(jaws.y()) == Approx(1.0).margin(0.05));  // across y, the palm along y
   CHECK(std::abs(point.x() - 49.5) <= 1.0);                // the can's middle
@@ -713,20 +691,11 @@ TEST_CASE("OfflinePlanner: a mug is taken by its rim's wall, not by the end of i
   mug.parts = {Aabb{{-0.01, 0.045, 0.02}, {0.01, 0.075, 0.08}}};
   scene.objects = {mug};
   scene.default_pose.position = Eigen::Vector3d(0.0, 0.25, 0.4);
-  GripperModel hand;
-  hand.max_opening = 0.08;
-  hand.tip_depth = 0.02;
-  hand.finger_length = 0.067;
-  ProgramWorld world(scene, hand);
+  ProgramWorld world(scene, panda_like_hand());
   auto seen = world.env.detect("mug");
   REQUIRE(seen);
   REQUIRE(seen->aabb.max.y() == Approx(0.075));  // the camera sees the handle as part of the mug
-  world.backend.executes.clear();
-  auto r = world.api->run_composer("grasp the mug at 50% of its height");
-  INFO((r ? "" : r.error().describe()));
-  REQUIRE(r);
-  REQUIRE(world.backend.executes.size() == 2);
-  const VoxelIndex p = marked(*world.backend.executes.front().affordance);
+  const VoxelIndex p = world.grasp_point("grasp the mug at 50% of its height");
   // Voxels of 1.01 cm from -0.5 m: the rim's +y wall (4.5 cm) is voxel 54,
   // half a centimetre inside it 53-54; the handle's end (7.5 cm) 57.
   CHECK(p.y() >= 53);
