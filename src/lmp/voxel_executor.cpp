@@ -260,11 +260,33 @@ class RolloutBackend final : public MotionBackend {
       w.speed_scale = speed;
       t.waypoints.push_back(w);
     };
+    // Where along the trailing face the closed fingers come down: its middle,
+    // else the nearest place (1 cm steps, 1 cm short of the face's ends)
+    // where they and the hand touch nothing but the pushed object — a bowl
+    // standing right behind a plate leaves room at the plate's other end.
+    const Eigen::Vector3d d0 = direction(0), across(-d0.y(), d0.x(), 0.0);
+    const double reach = std::abs(across.x()) * half.x() + std::abs(across.y()) * half.y() - 0.01;
+    double lateral = 0.0;
+    if (auto world = make_world({m.name}); world && reach > 0) {
+      auto free_at = [&](double l) {
+        const Eigen::Vector3d c = contact(centres[0], d0) + across * l;
+        const Pose above{Eigen::Vector3d(c.x(), c.y(), z_above), ee.pose.orientation.normalized()};
+        const Pose at{c, ee.pose.orientation.normalized()};
+        return !world->first_collision(above, 0.0) && !world->first_collision(at, 0.0);
+      };
+      for (int k = 0; k <= static_cast<int>(100.0 * reach); ++k) {
+        if (free_at(0.01 * k)) { lateral = 0.01 * k; break; }
+        if (k > 0 && free_at(-0.01 * k)) { lateral = -0.01 * k; break; }
+      }
+    }
     add(ee.pose.position, gripper_command(ee));
-    Eigen::Vector3d start = contact(centres[0], direction(0));
-    add(Eigen::Vector3d(start.x(), start.y(), z_above), 0.0);  // close the fingers away from everything
+    // The fingers close where the hand is (away from what the push passes
+    // beside: open, they would sweep a bowl standing next to the contact).
+    if (gripper_command(ee) > 0.0) add(ee.pose.position, 0.0);
+    Eigen::Vector3d start = contact(centres[0], d0) + across * lateral;
+    add(Eigen::Vector3d(start.x(), start.y(), z_above), 0.0);
     add(start, 0.0);
-    for (std::size_t i = 1; i < centres.size(); ++i) add(contact(centres[i], direction(i - 1)), 0.0);
+    for (std::size_t i = 1; i < centres.size(); ++i) add(contact(centres[i], direction(i - 1)) + across * lateral, 0.0);
     Eigen::Vector3d last = t.waypoints.back().pose.position;
     add(Eigen::Vector3d(last.x(), last.y(), z_above), 0.0);
     return t;
@@ -434,9 +456,9 @@ class RolloutBackend final : public MotionBackend {
     if (way_out) {
       // Out of what the gripper touches first, then the rest with those
       // contacts forbidden again: the path may not sweep through them.
-      Trajectory first;
-      first.waypoints = {reachable.waypoints.front(), *way_out};
-      path = planner->plan(first, control);
+      Trajectory out_first;
+      out_first.waypoints = {reachable.waypoints.front(), *way_out};
+      path = planner->plan(out_first, control);
       if (path) {
         for (const auto& name : touched) world->disallow_contact(name);
         Trajectory rest = reachable;

@@ -29,9 +29,10 @@ constexpr std::uint64_t kSeeds = 3;
 // machine, and the margin allows for another CPU's floating-point paths
 // (one task either way). A change that makes the planner worse fails here.
 constexpr int kMeasuredFirstAttemptSuccesses = 13;  // of 18, seed 1 (11 before placements kept over the target)
-constexpr int kMeasuredEpisodeFirstSuccesses = 11;  // of 15 episodes (5 tasks x 3 seeds); 9 before placements kept over
-                                                    // the target, 6 before grasps from perception
-constexpr int kMeasuredRecovered = 3;               // of the 4 first-attempt failures (5 of 6, 8 of 9 before)
+constexpr int kMeasuredEpisodeFirstSuccesses = 12;  // of 15 episodes (5 tasks x 3 seeds); 11 before pushes came down where
+                                                    // there is room, 9 before placements kept over the target, 6 before
+                                                    // grasps from perception
+constexpr int kMeasuredRecovered = 3;               // of the 3 first-attempt failures (3 of 4, 5 of 6, 8 of 9 before)
 constexpr int kMargin = 1;
 
 struct Episode {

@@ -377,3 +377,34 @@ TEST_CASE("executor: jaws closing in place grasp what they close on, even where 
   CHECK(env.end_effector().gripper_opening < 0.5);
   CHECK((env.end_effector().pose.position - tcp).norm() < 1e-6);
 }
+
+TEST_CASE("executor: a push comes down where the trailing face has room", "[lmp][executor]") {
+  // A 20 cm wide plate pushed along -y; a low post stands 3 cm behind the
+  // middle of its +y face, where the closed fingers would come down.
+  FakeSceneConfig scene = blocks_scene();
+  scene.objects = {FakeObject{"plate", Aabb{Eigen::Vector3d(0.0, -0.23, 0.0), Eigen::Vector3d(0.2, -0.17, 0.02)}, true},
+                   FakeObject{"post", Aabb{Eigen::Vector3d(0.07, -0.15, 0.0), Eigen::Vector3d(0.13, -0.12, 0.04)}, false}};
+  FakeEnvironment env(scene);
+  auto exec = make_executor();
+  Skill skill = red_on_blue_skill();
+  skill.plan.steps = {{"push the plate 10cm to the left"}};
+  skill.code[{LmpKind::composer, "push the plate 10cm to the left"}] =
+      "movable = parse_query_obj('plate')\n"
+      "affordance_map = get_empty_affordance_map()\n"
+      "x, y, z = movable.position\n"
+      "affordance_map[x, y - cm2index(10, 'y'), z] = 1\n"
+      "execute(movable, affordance_map=affordance_map)\n";
+  skill.code[{LmpKind::parse_query_obj, "plate"}] = "ret_val = detect('plate')\n";
+  const Rollout r = run_ok(*exec, skill, env);
+  INFO(errors_of(r));
+  REQUIRE(r.errors.empty());
+  const Aabb post = scene.objects[1].box;
+  bool pushed = false;
+  for (const auto& w : r.trajectory.waypoints) {
+    if (w.pose.position.z() > 0.03) continue;
+    pushed = true;
+    CHECK(std::abs(w.pose.position.x() - 0.1) >= 0.04);  // off the middle, clear of the post
+    CHECK_FALSE(post.contains(w.pose.position, 0.01));
+  }
+  CHECK(pushed);
+}
