@@ -33,6 +33,16 @@ Skill one_step_skill(const std::string& line, const std::string& code) {
   return skill;
 }
 
+/// "push the <object> 10cm to the left": the object pushed 10 cm along -y (object-centric).
+Skill push_left_skill(const std::string& object) {
+  const std::string line = "push the " + object + " 10cm to the left";
+  return one_step_skill(line, "movable = parse_query_obj('" + object + "')\n"
+                              "affordance_map = get_empty_affordance_map()\n"
+                              "x, y, z = movable.position\n"
+                              "affordance_map[x, y - cm2index(10, 'y'), z] = 1\n"
+                              "execute(movable, affordance_map=affordance_map)\n");
+}
+
 std::string errors_of(const Rollout& r) {
   std::string s;
   for (const auto& e : r.errors) s += e.describe() + "\n";
@@ -230,15 +240,7 @@ TEST_CASE("executor: no_path (improved mode, target walled in) ends the rollout 
 TEST_CASE("executor: pushing an object follows the push model", "[lmp][executor]") {
   FakeEnvironment env(blocks_scene());
   auto exec = make_executor();
-  Skill skill = red_on_blue_skill();
-  skill.plan.steps = {{"push the red block 10cm to the left"}};
-  skill.code[{LmpKind::composer, "push the red block 10cm to the left"}] =
-      "movable = parse_query_obj('red block')\n"
-      "affordance_map = get_empty_affordance_map()\n"
-      "x, y, z = movable.position\n"
-      "affordance_map[x, y - cm2index(10, 'y'), z] = 1\n"
-      "execute(movable, affordance_map=affordance_map)\n";
-  const Rollout r = run_ok(*exec, skill, env);
+  const Rollout r = run_ok(*exec, push_left_skill("red block"), env);
   INFO(errors_of(r));
   REQUIRE(r.errors.empty());
   REQUIRE_FALSE(r.trajectory.empty());
@@ -386,14 +388,7 @@ TEST_CASE("executor: a push comes down where the trailing face has room", "[lmp]
                    FakeObject{"post", Aabb{Eigen::Vector3d(0.07, -0.15, 0.0), Eigen::Vector3d(0.13, -0.12, 0.04)}, false}};
   FakeEnvironment env(scene);
   auto exec = make_executor();
-  Skill skill = red_on_blue_skill();
-  skill.plan.steps = {{"push the plate 10cm to the left"}};
-  skill.code[{LmpKind::composer, "push the plate 10cm to the left"}] =
-      "movable = parse_query_obj('plate')\n"
-      "affordance_map = get_empty_affordance_map()\n"
-      "x, y, z = movable.position\n"
-      "affordance_map[x, y - cm2index(10, 'y'), z] = 1\n"
-      "execute(movable, affordance_map=affordance_map)\n";
+  Skill skill = push_left_skill("plate");
   skill.code[{LmpKind::parse_query_obj, "plate"}] = "ret_val = detect('plate')\n";
   const Rollout r = run_ok(*exec, skill, env);
   INFO(errors_of(r));
