@@ -461,6 +461,17 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
   auto repair = [&](Choices& c, const Goal& g) {
     switch (diagnosis.cause) {
       case FailureCause::grasp_missed: {
+        // Measured: the fingers closed on nothing at one side wall (3 cm or
+        // more off the middle across y: a bowl or mug taken by its wall, the
+        // program's choice). The other wall, named in the plan.
+        if (const auto side = measured("grasp_offset_y"); side && std::abs(*side) >= 0.03) {
+          const std::string other = *side < 0 ? "right" : "left";  // the left rim is the -y one
+          if (!c.rim_named || c.rim != other) {
+            c.rim_named = true;
+            c.rim = other;
+            break;
+          }
+        }
         if (variant == 1) {  // aiming lower did not help: higher
           c.grasp = std::clamp(c.grasp + step_of(pr.grasp_height_percent), 5, 95);
           break;

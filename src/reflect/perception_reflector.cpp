@@ -145,6 +145,7 @@ struct Walk {
       if (seen && r.end_effector) {
         const Eigen::Vector3d ee = r.end_effector->pose.position;
         measured["grasp_offset"] = (ee - seen->box.center()).head<2>().norm();
+        measured["grasp_offset_y"] = ee.y() - seen->box.center().y();  // signed: which side it closed at
         measured["grasp_height"] = ee.z() - seen->box.min.z();
         measured["object_height"] = seen->box.extent().z();
         why += " The camera sees the " + describe(*seen) + "; the gripper closed at " + point(ee) + ", " +

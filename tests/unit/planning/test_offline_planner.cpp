@@ -702,3 +702,34 @@ TEST_CASE("OfflinePlanner: a mug is taken by its rim's wall, not by the end of i
   CHECK(p.y() <= 54);
   CHECK(std::abs(p.x() - 49.5) == 0.5);
 }
+
+TEST_CASE("OfflinePlanner: a wall grasp that closed on nothing is repaired at the other wall", "[planning][offline]") {
+  auto p = make();
+  const Task task{"t", "put the bowl on the plate", "test", "g", {}};
+  PlanContext ctx;
+  ctx.object_names = kGoalScene;
+  ctx.seed = 3;
+  auto first = p->plan(task, ctx);
+  REQUIRE(first.ok());
+  const auto before = lines(first->plan);
+  REQUIRE(before[1].rfind("grasp the black bowl", 0) == 0);
+  REQUIRE(before[1].find(" rim") == std::string::npos);  // the first plan leaves the wall to the program
+  Diagnosis d;
+  d.kind = DiagnosisKind::execution_failure;
+  d.cause = FailureCause::grasp_missed;
+  d.step_index = 1;
+  d.chunk_index = 0;
+  ctx.attempt = 1;
+  auto at_side = [&](double offset_y) {
+    d.measured = {{"grasp_offset", std::abs(offset_y)}, {"grasp_offset_y", offset_y}, {"grasp_height", 0.03},
+                  {"object_height", 0.05}};
+    auto r = p->replan(task, first->plan, d, ctx);
+    REQUIRE(r.ok());
+    return lines(r->plan)[1];
+  };
+  // Closed at the -y (left) wall: the right one; at +y: the left one.
+  CHECK_THAT(at_side(-0.05), Catch::EndsWith("by its right rim"));
+  CHECK_THAT(at_side(0.05), Catch::EndsWith("by its left rim"));
+  // Near the middle (a narrow object, or a front or back wall): no wall named.
+  CHECK(at_side(0.01).find(" rim") == std::string::npos);
+}
