@@ -72,6 +72,16 @@ std::vector<std::string> lines(const Plan& p) {
   return out;
 }
 
+/// An execution failure of `cause` at plan step `step` (in chunk `chunk`).
+Diagnosis execution_failure(FailureCause cause, int step, int chunk) {
+  Diagnosis d;
+  d.kind = DiagnosisKind::execution_failure;
+  d.cause = cause;
+  d.step_index = step;
+  d.chunk_index = chunk;
+  return d;
+}
+
 }  // namespace
 
 TEST_CASE("OfflinePlanner: every built-in instruction gets a plan whose programs compile", "[planning][offline]") {
@@ -177,11 +187,7 @@ TEST_CASE("OfflinePlanner: a repair changes only the choices the diagnosis point
   const auto before = lines(first->plan);
   // The blue cup (second chunk) slipped during its lift (step index 8).
   REQUIRE(before[8].rfind("move up by", 0) == 0);
-  Diagnosis d;
-  d.kind = DiagnosisKind::execution_failure;
-  d.cause = FailureCause::slipped;
-  d.step_index = 8;
-  d.chunk_index = 1;
+  Diagnosis d = execution_failure(FailureCause::slipped, 8, 1);
   ctx.attempt = 1;
   auto repaired = p->replan(task, first->plan, d, ctx);
   REQUIRE(repaired.ok());
@@ -706,24 +712,19 @@ TEST_CASE("OfflinePlanner: a mug is taken by its rim's wall, not by the end of i
 TEST_CASE("OfflinePlanner: a wall grasp that closed on nothing is repaired at the other wall", "[planning][offline]") {
   auto p = make();
   const Task task{"t", "put the bowl on the plate", "test", "g", {}};
+  const Plan first = plan_for(*p, task.description, kGoalScene, 3);
+  const auto before = lines(first);
+  REQUIRE(before[1].rfind("grasp the black bowl", 0) == 0);
+  REQUIRE(before[1].find(" rim") == std::string::npos);  // the first plan leaves the wall to the program
+  Diagnosis d = execution_failure(FailureCause::grasp_missed, 1, 0);
   PlanContext ctx;
   ctx.object_names = kGoalScene;
   ctx.seed = 3;
-  auto first = p->plan(task, ctx);
-  REQUIRE(first.ok());
-  const auto before = lines(first->plan);
-  REQUIRE(before[1].rfind("grasp the black bowl", 0) == 0);
-  REQUIRE(before[1].find(" rim") == std::string::npos);  // the first plan leaves the wall to the program
-  Diagnosis d;
-  d.kind = DiagnosisKind::execution_failure;
-  d.cause = FailureCause::grasp_missed;
-  d.step_index = 1;
-  d.chunk_index = 0;
   ctx.attempt = 1;
   auto at_side = [&](double offset_y) {
     d.measured = {{"grasp_offset", std::abs(offset_y)}, {"grasp_offset_y", offset_y}, {"grasp_height", 0.03},
                   {"object_height", 0.05}};
-    auto r = p->replan(task, first->plan, d, ctx);
+    auto r = p->replan(task, first, d, ctx);
     REQUIRE(r.ok());
     return lines(r->plan)[1];
   };
