@@ -312,9 +312,6 @@ class RolloutBackend final : public MotionBackend {
     return ArmNow{std::move(*reading)};
   }
 
-  // Entities the gripper, or the arm's links, already touch must not trap
-  // them: they may leave them.
-  // Returns the gripper's start contacts it allowed.
   /// Allows what `touching` names until it names nothing (at most 8).
   template <class Touching>
   static void allow_while(CollisionWorld& world, Touching touching, std::vector<std::string>* names) {
@@ -325,6 +322,9 @@ class RolloutBackend final : public MotionBackend {
     }
   }
 
+  // Entities the gripper, or the arm's links, already touch must not trap
+  // them: they may leave them.
+  // Returns the gripper's start contacts it allowed.
   std::vector<std::string> allow_start_contacts(CollisionWorld& world, const EndEffectorState& ee, const ArmNow& arm) const {
     std::vector<std::string> gripper_contacts;
     allow_while(world, [&] { return world.first_collision(ee.pose, ee.gripper_opening); }, &gripper_contacts);
