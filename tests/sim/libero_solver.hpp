@@ -153,7 +153,7 @@ class LiberoSolver {
   /// A top-down grasp of `name`: across its narrow side when that fits the
   /// jaws, else on a rim (bowls, plates), the side with the most room first;
   /// the next candidate when nothing is held.
-  bool grasp(const std::string& name) {
+  bool grasp(const std::string& name, const std::optional<Eigen::Vector3d>& destination = std::nullopt) {
     const auto o = script_.object(name);
     const Eigen::Vector3d c = o.aabb.center(), e = o.aabb.extent();
     const double lift = clearance();
@@ -167,9 +167,30 @@ class LiberoSolver {
     // Low enough to hold, high enough that the palm clears the top.
     const double mid_z = std::max({o.aabb.min.z() + 0.024, std::min(c.z(), o.aabb.min.z() + 0.07), o.aabb.max.z() - (palm_above_tcp_ - 0.01)});
     if (std::getenv("PROBE_VERBOSE")) std::fprintf(stderr, "grasp %s: extent %.3f %.3f, jaws take %.3f\n", name.c_str(), e.x(), e.y(), max_grasp_);
+    const Eigen::Vector3d base(o.pose.position.x(), o.pose.position.y(), o.aabb.min.z());
     if (std::min(e.x(), e.y()) <= max_grasp_) {
-      candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? kPi / 2 : 0.0, 1.0});  // the jaws close along the gripper's y
-      if (std::max(e.x(), e.y()) <= max_grasp_) candidates.push_back({{c.x(), c.y(), mid_z}, e.x() < e.y() ? 0.0 : kPi / 2, 0.5});
+      // Across the narrow side (the jaws close along the gripper's y), or the
+      // other when both fit; slid along the long side until the 20 cm palm
+      // clears the neighbours (a butter box beside a milk carton), here and
+      // where it goes.
+      std::vector<double> yaws{e.x() < e.y() ? kPi / 2 : 0.0};
+      // (The other with room to spare: a pudding box as long as the jaws open stalls them on its top.)
+      if (std::max(e.x(), e.y()) <= max_grasp_ - 0.01) yaws.push_back(e.x() < e.y() ? 0.0 : kPi / 2);
+      for (std::size_t k = 0; k < yaws.size(); ++k) {
+        const Eigen::Vector3d along(std::cos(yaws[k]), std::sin(yaws[k]), 0.0);
+        const double half_long = std::abs(along.x()) * e.x() / 2 + std::abs(along.y()) * e.y() / 2;
+        for (double slide = 0.0; slide <= half_long - 0.01 + 1e-9; slide += 0.01)
+          for (double sign : {1.0, -1.0}) {
+            if (slide == 0.0 && sign < 0) continue;
+            const Eigen::Vector3d at = Eigen::Vector3d(c.x(), c.y(), mid_z) + along * (sign * slide);
+            double room = (k == 0 ? 1.0 : 0.5) - slide;
+            if (palm_blocked(name, at, yaws[k])) room -= 2.0;
+            if (destination && palm_blocked(name, *destination + (at - base), yaws[k])) room -= 1.0;
+            candidates.push_back({at, yaws[k], room});
+          }
+      }
+      std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.room > b.room; });
+      candidates.resize(std::min<std::size_t>(candidates.size(), 3));
     } else {
       const double rim_z = std::max(o.aabb.min.z() + 0.022, o.aabb.max.z() - 0.02);
       const auto state = env_.state();
@@ -190,6 +211,14 @@ class LiberoSolver {
           room = std::min(room, (q - f2).norm());
         }
         candidates.push_back({at, std::abs(n.x()) > 0.5 ? kPi / 2 : 0.0, room});
+        // Where the object goes, the palm must not meet what stands there (a
+        // bowl set on a plate beside the cabinet: the palm, 10 cm out past the
+        // rim, hits the cabinet's side).
+        if (destination && palm_blocked(name, *destination + (at - base), candidates.back().yaw))
+          candidates.back().room -= 1.0;
+        // A rim the arm cannot lift 10 cm straight up from (the far rim of a
+        // bowl in a drawer: lowered lifts drag it against the drawer's walls).
+        if (!reachable(at + Eigen::Vector3d(0, 0, 0.1), down(candidates.back().yaw))) candidates.back().room -= 0.5;
       }
       std::stable_sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.room > b.room; });
     }
@@ -262,6 +291,21 @@ class LiberoSolver {
     return false;
   }
 
+  /// Whether the gripper's palm, pointing down at `yaw` with the TCP at `tcp`,
+  /// overlaps anything but `held` and what lies under the TCP.
+  bool palm_blocked(const std::string& held, const Eigen::Vector3d& tcp, double yaw) { return palm_blocked(held, Pose{tcp, down(yaw)}); }
+  bool palm_blocked(const std::string& held, const Pose& tcp) {
+    const auto model = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating");
+    const Aabb palm = model.boxes(tcp, 1.0, 1.0).front().bounds();
+    const auto state = env_.state();
+    for (const auto& other : state->objects)
+      // Not what lies under the hand (the plate, basket or drawer it goes onto or into).
+      if (other.name != held && palm.overlaps(other.aabb) &&
+          !other.aabb.contains(Eigen::Vector3d(tcp.position.x(), tcp.position.y(), other.aabb.center().z()), 0.0))
+        return true;
+    return false;
+  }
+
   /// Pick `name` and set it on or into `target` (an object or a region).
   bool move_onto(const std::string& name, const std::string& target, bool inside) {
     // Into a drawer: open it first when it is shut ("open the top drawer and put the bowl inside" asks only In),
@@ -271,7 +315,16 @@ class LiberoSolver {
         if (grasp(name)) place(name, staging_spot(name), 0.005, clearance() + 0.04);
         articulate(target, true);
       }
-    if (!grasp(name)) return false;
+    // Where it goes decides the grasp too (the palm must fit there); asked again
+    // after the grasp, as the slot of a shared region follows the jaws' heading.
+    const auto [xy0, release0] = destination(name, target, inside);
+    if (!grasp(name, Eigen::Vector3d(xy0.x(), xy0.y(), release0))) return false;
+    const auto [xy, release] = destination(name, target, inside);
+    return place(name, xy, release, clearance() + 0.04);
+  }
+
+  /// Where the origin of `name` goes in or on `target`, and the height its base is let go at.
+  std::pair<Eigen::Vector2d, double> destination(const std::string& name, const std::string& target, bool inside) {
     Eigen::Vector2d xy;
     double release;
     if (auto box = env_.region_box(target)) {
@@ -296,15 +349,16 @@ class LiberoSolver {
         for (const auto& other : state->objects)
           if (other.name != name && other.aabb.min.x() < xy.x() && other.aabb.max.x() > xy.x() && other.aabb.min.y() < xy.y() &&
               other.aabb.max.y() > xy.y() && other.aabb.max.z() < box->centre.z() + half.z() + 0.05)
-            // Let go just above the rim: it drops in without the fingers brushing the walls.
-            release = std::max(release, other.aabb.max.z() + 0.01);
+            // Let go with the fingertips just above the rim: it drops in
+            // without the fingers brushing the walls, from no higher than that.
+            release = std::max(release, other.aabb.max.z() + 0.01 + tip_depth_ - std::max(grasp_height_, 0.0));
       }
     } else {
       const auto t = script_.object(target);
       xy = t.pose.position.head<2>();  // LIBERO's On compares origins
       release = inside ? t.aabb.min.z() + 0.03 : t.aabb.max.z() + 0.01;
     }
-    return place(name, xy, std::max(release, 0.005), clearance() + 0.04);
+    return {xy, std::max(release, 0.005)};
   }
 
   /// Lower the held object so its origin lands over `xy` (LIBERO's checks read
@@ -317,8 +371,12 @@ class LiberoSolver {
     // tilted, and lowering by its tilted box would drop it from high up.
     const double tcp_above_base = std::max(grasp_height_, 0.0);
     const Eigen::Vector2d t = xy + grasp_offset_;
-    const double z = release_z + tcp_above_base;
+    double z = release_z + tcp_above_base;
+    // Let go from higher (up to 6 cm) where the palm would meet a neighbour (the
+    // pudding set beside the plate the mug now stands on).
+    for (double raise = 0.0; raise < 0.06 && palm_blocked(held, Pose{{t.x(), t.y(), z}, q}); raise += 0.01) z += 0.01;
 
+    if (std::getenv("PROBE_VERBOSE")) std::fprintf(stderr, "place %s: origin to %.3f %.3f, base at %.3f\n", held.c_str(), xy.x(), xy.y(), release_z);
     const double high = std::min(0.66, std::max(lift, z + 0.02));
     const Eigen::Vector3d there(t.x(), t.y(), z);
     // Let go and back off along the fingers (up, for a top-down hand), then up.
@@ -496,6 +554,7 @@ class LiberoSolver {
   Script script_;
   double palm_above_tcp_ = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").finger_length -
                           MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").tip_depth;
+  double tip_depth_ = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").tip_depth;
   double max_grasp_;  // the widest box the jaws close on (a moka pot: its box is wider than the body the Panda's pads meet)
   Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
   double grasp_height_ = 0.0;                                // TCP above the held object's base, at the grasp

@@ -50,7 +50,7 @@ class Script {
     if (std::getenv("PROBE_VERBOSE")) {
       if (!r) std::fprintf(stderr, "follow error: %s\n", r.error().describe().c_str());
       else for (auto o : r->outcomes) std::fprintf(stderr, "%d", static_cast<int>(o));
-      std::fprintf(stderr, "\n");
+      std::fprintf(stderr, " (holding %s)\n", env_.end_effector().holding.value_or("nothing").c_str());
     }
     return r.ok() && r->completed;
   }
