@@ -315,6 +315,11 @@ class LiberoSolver {
         if (grasp(name)) place(name, staging_spot(name), 0.005, clearance() + 0.04);
         articulate(target, true);
       }
+    // Flat and wider than the jaws (a plate): held by its rim it hangs
+    // upright and lands on its edge; pushed along the table instead.
+    if (const auto o = script_.object(name);
+        !inside && o.aabb.extent().z() < 0.03 && std::min(o.aabb.extent().x(), o.aabb.extent().y()) > max_grasp_)
+      return push(name, destination(name, target, inside).first);
     // Where it goes decides the grasp too (the palm must fit there); asked again
     // after the grasp, as the slot of a shared region follows the jaws' heading.
     const auto [xy0, release0] = destination(name, target, inside);
@@ -349,9 +354,11 @@ class LiberoSolver {
         for (const auto& other : state->objects)
           if (other.name != name && other.aabb.min.x() < xy.x() && other.aabb.max.x() > xy.x() && other.aabb.min.y() < xy.y() &&
               other.aabb.max.y() > xy.y() && other.aabb.max.z() < box->centre.z() + half.z() + 0.05)
-            // Let go with the fingertips just above the rim: it drops in
-            // without the fingers brushing the walls, from no higher than that.
-            release = std::max(release, other.aabb.max.z() + 0.01 + tip_depth_ - std::max(grasp_height_, 0.0));
+            // Let go with the fingertips just above the rim, so it drops in
+            // without the fingers brushing the walls and from no higher than
+            // that; its base no more than 2 cm below the rim (a tall carton
+            // lowered deeper meets the basket's slanted walls and tips it).
+            release = std::max({release, other.aabb.max.z() + 0.01 + tip_depth_ - std::max(grasp_height_, 0.0), other.aabb.max.z() - 0.02});
       }
     } else {
       const auto t = script_.object(target);
@@ -359,6 +366,52 @@ class LiberoSolver {
       release = inside ? t.aabb.min.z() + 0.03 : t.aabb.max.z() + 0.01;
     }
     return {xy, std::max(release, 0.005)};
+  }
+
+  /// Push `name` along the table until its origin is over `xy`: the closed
+  /// fingertips behind it, in strokes of at most 12 cm that each aim again
+  /// from where it went. Each stroke takes the first heading of the hand (the
+  /// 20 cm palm along the push, across it, or between) and, failing those, a
+  /// push up to 60 degrees off the line, whose palm meets nothing at either
+  /// end (a plate 5 cm in front of the cabinet: pushed away from it first).
+  bool push(const std::string& name, const Eigen::Vector2d& xy) {
+    const double lift = clearance();
+    const auto model = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating");
+    for (int stroke = 0; stroke < 6; ++stroke) {
+      const auto o = script_.object(name);
+      const Eigen::Vector2d c = o.pose.position.head<2>(), d = xy - c;
+      if (d.norm() < 0.01) break;
+      const double radius = 0.5 * std::max(o.aabb.extent().x(), o.aabb.extent().y());
+      const double z = o.aabb.min.z() + 0.008 + tip_depth_;
+      bool found = false;
+      Eigen::Vector2d u, start, end;
+      double yaw = 0.0;
+      for (double off : {0.0, 0.5, -0.5, 1.0, -1.0}) {
+        const double heading = std::atan2(d.y(), d.x()) + off;
+        u = Eigen::Vector2d(std::cos(heading), std::sin(heading));
+        for (double turn : {kPi / 2, 0.0, kPi / 4, -kPi / 4}) {
+          yaw = heading + turn;
+          // The fingers' depth along the push, whichever way the hand faces.
+          const double behind = radius + 0.5 * (std::abs(std::cos(turn)) * model.finger_depth + std::abs(std::sin(turn)) * 2 * model.finger_thickness) + 0.004;
+          start = c - u * behind;
+          end = start + u * std::min(d.norm() / std::max(std::cos(off), 0.3), 0.12);
+          if (!palm_blocked(name, {start.x(), start.y(), z}, yaw) && !palm_blocked(name, {end.x(), end.y(), z}, yaw)) {
+            found = true;
+            break;
+          }
+        }
+        if (found) break;
+      }
+      if (!found) return false;
+      const Eigen::Vector3d from = env_.end_effector().pose.position;
+      script_.run({high_wp({from.x(), from.y(), std::max(from.z(), z + 0.06)}, 0, yaw), high_wp({start.x(), start.y(), z + 0.06}, 0, yaw),
+                   wp({start.x(), start.y(), z}, 0, yaw, 0.5), wp({end.x(), end.y(), z}, 0, yaw, 0.3),
+                   wp({end.x() - 0.02 * u.x(), end.y() - 0.02 * u.y(), z}, 0, yaw, 0.3),
+                   wp({end.x() - 0.02 * u.x(), end.y() - 0.02 * u.y(), z + 0.06}, 0, yaw, 0.5)});
+    }
+    const Eigen::Vector3d now = env_.end_effector().pose.position;
+    script_.run({high_wp({now.x(), now.y(), lift}, 0, Script::yaw_of(env_.end_effector().pose))});
+    return true;
   }
 
   /// Lower the held object so its origin lands over `xy` (LIBERO's checks read
@@ -427,29 +480,41 @@ class LiberoSolver {
     return p;
   }
 
-  /// Where in a region's box to set an object: its centre, or when other things
-  /// already stand in it, the point of its inner part farthest from them.
+  /// Where in a region's box to set an object: its centre, or when the object
+  /// set there would meet another (a plate 14 cm wide on an 8 cm region beside
+  /// a cream cheese box) or other things stand in the box, the point of its
+  /// inner part with the most room.
   Eigen::Vector2d free_spot(const MujocoEnvironment::RegionBox& box, const std::string& moving) {
     const Eigen::Vector3d half = (box.rotation * box.half).cwiseAbs();
     const auto state = env_.state();
-    std::vector<Eigen::Vector2d> occupied;
-    for (const auto& other : state->objects) {
-      if (other.name == moving) continue;
-      const Eigen::Vector2d p = other.pose.position.head<2>();
-      // Things standing in the box (not the drawer or basket the box belongs to: their origins lie below it).
-      if (std::abs(p.x() - box.centre.x()) < half.x() && std::abs(p.y() - box.centre.y()) < half.y() &&
-          other.pose.position.z() > box.centre.z() - half.z() - 0.02 && other.aabb.extent().norm() < 0.3)
-        occupied.push_back(p);
-    }
-    if (occupied.empty()) return box.centre.head<2>();
+    const auto o = script_.object(moving);
+    const Eigen::Vector2d lo = o.aabb.min.head<2>() - o.pose.position.head<2>(), hi = o.aabb.max.head<2>() - o.pose.position.head<2>();
+    // Room at p: the smallest gap between the object's footprint there and another's box (negative: overlap).
+    auto room = [&](const Eigen::Vector2d& p) {
+      double r = 1.0;
+      const double floor = box.centre.z() - half.z();
+      for (const auto& other : state->objects) {
+        // Only what stands at the height the object will (not the drawer below the one it goes into).
+        if (other.name == moving || other.aabb.max.z() < floor + 0.005 || other.aabb.min.z() > floor + o.aabb.extent().z()) continue;
+        const Eigen::Vector2d q = other.pose.position.head<2>();
+        // What the box belongs to (a basket or drawer: its origin lies below it) holds the spot, not blocks it.
+        if (other.aabb.contains(Eigen::Vector3d(p.x(), p.y(), other.aabb.center().z())) &&
+            !(std::abs(q.x() - box.centre.x()) < half.x() && std::abs(q.y() - box.centre.y()) < half.y() &&
+              other.pose.position.z() > box.centre.z() - half.z() - 0.02 && other.aabb.extent().norm() < 0.3))
+          continue;
+        const Eigen::Vector2d gap = (other.aabb.min.head<2>() - (p + hi)).cwiseMax((p + lo) - other.aabb.max.head<2>());
+        r = std::min(r, gap.maxCoeff());
+      }
+      return r;
+    };
+    if (room(box.centre.head<2>()) >= 0.01) return box.centre.head<2>();
     Eigen::Vector2d best = box.centre.head<2>();
-    double best_d = -1.0;
+    double best_r = -1e9;
     for (int i = -3; i <= 3; ++i)
       for (int j = -3; j <= 3; ++j) {
         const Eigen::Vector2d p = box.centre.head<2>() + Eigen::Vector2d(0.6 * half.x() * i / 3, 0.6 * half.y() * j / 3);
-        double d = 1e9;
-        for (const auto& q : occupied) d = std::min(d, (p - q).norm());
-        if (d > best_d) best_d = d, best = p;
+        const double r = std::min(room(p), 0.03) - 0.01 * (p - box.centre.head<2>()).norm();
+        if (r > best_r) best_r = r, best = p;
       }
     return best;
   }
