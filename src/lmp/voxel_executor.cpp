@@ -505,6 +505,11 @@ class RolloutBackend final : public MotionBackend {
     o.seed = seed_ * 1000003ULL + static_cast<std::uint64_t>(++motions_);
     const Waypoint& first = path.waypoints.front();
     o.gripper_opening = first.gripper;
+    // The envelope's workspace: a joint-space path may swing the hand wide.
+    Aabb bounds = env_.workspace();
+    bounds.min.array() += config_.envelope_workspace_margin;
+    bounds.max.array() -= config_.envelope_workspace_margin;
+    o.tool_bounds = bounds;
     auto planner = ArmPlanner::create(*config_.arm, world, o);
     if (!planner) return std::move(planner).error();
     auto planned = planner->plan_to_pose(arm.second, path.waypoints.back().pose);
@@ -550,15 +555,24 @@ class RolloutBackend final : public MotionBackend {
     const auto t0 = Clock::now();
     auto violation = envelope->first_violation(*timed);
     // Where only the arm is in the way of the gripper's path, the arm plans its own.
-    if (violation && arm && is_arm_rule(violation->rule))
-      if (auto around = arm_path(path, world, *arm))
-        if (auto around_timed = timed_for(*around, *envelope); around_timed && !envelope->first_violation(*around_timed)) {
-          log(LogLevel::info, "lmp.executor",
-              "waypoint " + std::to_string(violation->waypoint) + " broke '" + violation->rule + "' (" + violation->detail +
-                  "): the arm follows a joint-space plan to the motion's end instead");
-          timed = std::move(around_timed);
-          violation.reset();
-        }
+    if (violation && arm && is_arm_rule(violation->rule)) {
+      auto around = arm_path(path, world, *arm);
+      auto around_timed = around ? timed_for(*around, *envelope) : Result<Trajectory>(std::move(around).error());
+      const auto around_violation = around_timed ? envelope->first_violation(*around_timed) : std::nullopt;
+      if (around_timed && !around_violation) {
+        log(LogLevel::info, "lmp.executor",
+            "waypoint " + std::to_string(violation->waypoint) + " broke '" + violation->rule + "' (" + violation->detail +
+                "): the arm follows a joint-space plan to the motion's end instead");
+        timed = std::move(around_timed);
+        violation.reset();
+      } else {
+        log(LogLevel::debug, "lmp.executor",
+            "no joint-space plan around '" + violation->rule + "': " +
+                (around_timed ? "waypoint " + std::to_string(around_violation->waypoint) + " of it breaks '" + around_violation->rule +
+                                    "' (" + around_violation->detail + ")"
+                              : around_timed.error().describe()));
+      }
+    }
     if (violation) {
       log_waypoints("the safety envelope refused", *timed);
       return violation->to_error();

@@ -116,9 +116,12 @@ std::optional<std::string> link_collision(const RobotModel& robot, const Collisi
 
 Result<ArmPlanner> ArmPlanner::create(const RobotModel& robot, const CollisionWorld& world, ArmPlannerOptions o) {
   if (!(o.timeout_seconds > 0) || !(o.joint_resolution > 0) || !(o.cartesian_step > 0) || !(o.max_joint_jump > 0) ||
-      !(o.gripper_opening >= 0 && o.gripper_opening <= 1) || !o.mount.matrix().allFinite())
+      !(o.gripper_opening >= 0 && o.gripper_opening <= 1) || !o.mount.matrix().allFinite() ||
+      (o.tool_bounds && !(o.tool_bounds->min.allFinite() && o.tool_bounds->max.allFinite() &&
+                          (o.tool_bounds->max - o.tool_bounds->min).minCoeff() > 0)))
     return make_error(ErrorCode::invalid_argument,
-                      "ArmPlannerOptions: timeout, resolutions and steps must be > 0, the opening in [0, 1], the mount finite");
+                      "ArmPlannerOptions: timeout, resolutions and steps must be > 0, the opening in [0, 1], the mount finite, "
+                      "tool bounds finite and not empty");
   return ArmPlanner(robot, world, o);
 }
 
@@ -136,7 +139,9 @@ std::optional<std::string> ArmPlanner::collision(const Eigen::VectorXd& q) const
   if (auto c = robot_->check(q); !c) return c.error().message;
   if (auto self = robot_->self_collision(q)) return self->first + " touches " + self->second;
   if (auto link = link_collision(*robot_, *world_, options_.mount, q)) return link;
-  if (auto hit = world_->first_collision(tool_pose(q), options_.gripper_opening)) return "the gripper touches '" + *hit + "'";
+  const Pose tool = tool_pose(q);
+  if (options_.tool_bounds && !options_.tool_bounds->contains(tool.position)) return std::string("the TCP leaves the workspace");
+  if (auto hit = world_->first_collision(tool, options_.gripper_opening)) return "the gripper touches '" + *hit + "'";
   return std::nullopt;
 }
 

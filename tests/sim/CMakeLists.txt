@@ -28,10 +28,10 @@ add_test(NAME sim:libero_solvability
          COMMAND libero_solvability --libero ${PROJECT_SOURCE_DIR}/tests/data/libero_bddl ${_solvability_args} --jobs 2)
 set_tests_properties(sim:libero_solvability PROPERTIES TIMEOUT 2400 RUN_SERIAL TRUE LABELS "sim;libero")
 # The same scripted solutions on the Panda arm (issue 35), on the issue's own
-# protocol (8 of 10 seeds): a guard on what the arm solves — 28 of 40 when
-# last measured (docs/sim.md lists the 12 others and why), a margin of one —
-# not yet the issue's 36 of 40.
-set(_arm_args --seeds 10 --min-successes 8 --max-unsupported 13)
+# protocol (8 of 10 seeds): 36 of 40 when last measured, the issue's target
+# (docs/sim.md lists the 4 others and why); a margin of one, as four tasks
+# pass on exactly 8 seeds.
+set(_arm_args --seeds 10 --min-successes 8 --max-unsupported 5)
 if(CMAKE_CXX_FLAGS MATCHES "sanitize")
   set(_arm_args --seeds 1 --min-successes 0 --max-unsupported 40 --tasks libero_object/pick_up_the_milk_and_place_it_in_the_basket)
 endif()

@@ -354,11 +354,15 @@ class LiberoSolver {
         for (const auto& other : state->objects)
           if (other.name != name && other.aabb.min.x() < xy.x() && other.aabb.max.x() > xy.x() && other.aabb.min.y() < xy.y() &&
               other.aabb.max.y() > xy.y() && other.aabb.max.z() < box->centre.z() + half.z() + 0.05)
-            // Let go with the fingertips just above the rim, so it drops in
-            // without the fingers brushing the walls and from no higher than
-            // that; its base no more than 2 cm below the rim (a tall carton
-            // lowered deeper meets the basket's slanted walls and tips it).
-            release = std::max({release, other.aabb.max.z() + 0.01 + tip_depth_ - std::max(grasp_height_, 0.0), other.aabb.max.z() - 0.02});
+            // Into a basket: let go with the fingertips just above the rim, so
+            // it drops in without the fingers brushing the walls and from no
+            // higher than that; its base no more than 2 cm below the rim (a
+            // tall carton lowered deeper meets the slanted walls and tips the
+            // basket). Into a drawer: the base just above the rim (lower, a
+            // bowl in a drawer 6 cm open catches on the drawer above).
+            release = env_.joint_state(other.name)
+                          ? std::max(release, other.aabb.max.z() + 0.01)
+                          : std::max({release, other.aabb.max.z() + 0.01 + tip_depth_ - std::max(grasp_height_, 0.0), other.aabb.max.z() - 0.02});
       }
     } else {
       const auto t = script_.object(target);

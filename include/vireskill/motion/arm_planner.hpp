@@ -35,6 +35,9 @@ struct ArmPlannerOptions {
   double cartesian_step = 0.005;  ///< m between IK samples on a Cartesian segment; > 0
   double max_joint_jump = 0.2;    ///< rad: a Cartesian segment whose IK jumps more between samples is refused
   std::uint64_t seed = 0;         ///< OMPL's sampling (plans are the same for the same seed)
+  /// Where the TCP may go (world frame; the safety envelope's workspace):
+  /// configurations that put it outside are not free. Default: anywhere.
+  std::optional<Aabb> tool_bounds;
   bool simplify = true;
 };
 

@@ -114,6 +114,35 @@ TEST_CASE("arm planner: tool poses, Cartesian segments and refusals", "[motion][
   CHECK(ArmPlanner::create(panda, world, broken).error().code == ErrorCode::invalid_argument);
 }
 
+TEST_CASE("arm planner: tool bounds keep the TCP inside the workspace", "[motion][arm]") {
+  const RobotModel panda = RobotModel::panda();
+  const CollisionWorld world = world_with_wall();
+  ArmPlannerOptions o;
+  const Eigen::VectorXd home = panda.home();
+  auto free = ArmPlanner::create(panda, world, o);
+  REQUIRE(free.ok());
+  const Eigen::Vector3d tcp = free->tool_pose(home).position;
+  // A box that holds the TCP at home but not 10 cm higher.
+  o.tool_bounds = Aabb{tcp - Eigen::Vector3d::Constant(0.05), tcp + Eigen::Vector3d::Constant(0.05)};
+  auto bounded = ArmPlanner::create(panda, world, o);
+  REQUIRE(bounded.ok());
+  CHECK_FALSE(bounded->collision(home).has_value());
+  Pose up = free->tool_pose(home);
+  up.position.z() += 0.1;
+  auto high = free->configuration_for(up, home);
+  REQUIRE(high.ok());
+  CHECK_FALSE(free->collision(*high).has_value());
+  CHECK(bounded->collision(*high) == std::optional<std::string>("the TCP leaves the workspace"));
+  auto refused = bounded->plan(home, *high);
+  REQUIRE_FALSE(refused.ok());
+  CHECK_THAT(refused.error().message, Catch::Contains("leaves the workspace"));
+  // Empty or non-finite bounds are refused.
+  o.tool_bounds = Aabb{tcp, tcp};
+  CHECK(ArmPlanner::create(panda, world, o).error().code == ErrorCode::invalid_argument);
+  o.tool_bounds = Aabb{tcp, Eigen::Vector3d::Constant(std::nan(""))};
+  CHECK(ArmPlanner::create(panda, world, o).error().code == ErrorCode::invalid_argument);
+}
+
 TEST_CASE("safety envelope with an arm: reach, self-collision, the arm against the scene, joint speeds",
           "[motion][arm][envelope]") {
   const RobotModel panda = RobotModel::panda();

@@ -1,0 +1,191 @@
+// VoxelExecutor with a host's arm (VoxelExecutorConfig::arm): where the
+// gripper's own path is free but the arm's links would meet something on
+// it, the motion becomes a joint-space plan of the arm, every link checked.
+
+#include <catch2/catch.hpp>
+
+#include <mutex>
+
+#include "vireskill/core/log.hpp"
+#include "vireskill/motion/arm_planner.hpp"
+#include "voxposer_test_support.hpp"
+
+using namespace voxposer_test;
+using namespace vireskill::lmp;
+
+namespace {
+
+/// A FakeEnvironment carried by an arm: the arm's encoders follow the hand
+/// through IK, seeded where the arm was (as a servoed arm's would).
+class ArmCarriedEnvironment final : public Environment {
+ public:
+  ArmCarriedEnvironment(FakeSceneConfig scene, const RobotModel& arm, const Eigen::Isometry3d& base)
+      : inner_(std::move(scene)), arm_(arm), base_(base), joints_(arm.home()) {}
+
+  Result<SceneInfo> reset(const Task& task, std::uint64_t seed) override {
+    auto r = inner_.reset(task, seed);
+    joints_ = arm_.home();
+    track();
+    return r;
+  }
+  [[nodiscard]] std::vector<std::string> object_names() const override { return inner_.object_names(); }
+  [[nodiscard]] Aabb workspace() const override { return inner_.workspace(); }
+  Result<ObjectObservation> detect(std::string_view name) override { return inner_.detect(name); }
+  PointCloud scene_points() override { return inner_.scene_points(); }
+  [[nodiscard]] EndEffectorState end_effector() const override { return inner_.end_effector(); }
+  Result<FollowReport> follow(const Trajectory& trajectory, int step_index) override {
+    auto r = inner_.follow(trajectory, step_index);
+    track();
+    return r;
+  }
+  [[nodiscard]] std::vector<Frame> frames() const override { return inner_.frames(); }
+  bool success() override { return inner_.success(); }
+  [[nodiscard]] std::optional<ArmReading> arm_reading() const override {
+    ArmReading a;
+    a.joints.assign(joints_.data(), joints_.data() + joints_.size());
+    a.base = Pose{base_.translation(), Eigen::Quaterniond(base_.linear())};
+    return a;
+  }
+
+ private:
+  void track() {
+    IkOptions o;
+    o.restarts = 4;
+    if (auto q = arm_.inverse(model_tcp_for_tool(inner_.end_effector().pose, base_), joints_, o)) joints_ = *q;
+  }
+
+  FakeEnvironment inner_;
+  const RobotModel& arm_;
+  Eigen::Isometry3d base_;
+  Eigen::VectorXd joints_;
+};
+
+}  // namespace
+
+TEST_CASE("executor: where only the arm meets something on the gripper's path, the arm plans around it in joint space",
+          "[lmp][executor][arm]") {
+  const RobotModel panda = RobotModel::panda();
+  // The base 45 cm behind and 25 cm below the hand at home (LIBERO's mount).
+  CollisionWorldOptions empty_options;
+  empty_options.workspace = Aabb{{-1.5, -1.5, -0.5}, {1.5, 1.5, 1.5}};
+  auto empty = CollisionWorld::create(empty_options);
+  REQUIRE(empty.ok());
+  ArmPlannerOptions at_origin;
+  auto probe = ArmPlanner::create(panda, *empty, at_origin);
+  REQUIRE(probe.ok());
+  const Pose home_tool = probe->tool_pose(panda.home());
+  const Eigen::Vector3d start(0.0, -0.15, 0.25), goal(0.0, 0.15, 0.25);
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  base.translation() = start - home_tool.position;
+
+  // The hand's straight path, solved through IK along the way: the link
+  // highest above the table halfway marks where the arm passes.
+  ArmPlannerOptions mounted;
+  mounted.mount = base;
+  auto free_planner = ArmPlanner::create(panda, *empty, mounted);
+  REQUIRE(free_planner.ok());
+  Eigen::VectorXd q = panda.home();
+  std::vector<Eigen::VectorXd> along;
+  for (int k = 0; k <= 20; ++k) {
+    Pose p = home_tool;
+    p.position = start + (goal - start) * (k / 20.0);
+    auto next = free_planner->configuration_for(p, q);
+    REQUIRE(next.ok());
+    q = *next;
+    along.push_back(q);
+  }
+  // Halfway, the link high above the gripper that is farthest from where it
+  // is at either end (the elbow, swinging with the hand).
+  const auto world_links = [&](const Eigen::VectorXd& c) {
+    std::vector<Eigen::Vector3d> w;
+    for (const auto& f : panda.link_frames(c)) w.push_back(base * f.translation());
+    return w;
+  };
+  const auto first = world_links(along.front()), middle = world_links(along[10]), last = world_links(along.back());
+  Eigen::Vector3d elbow = Eigen::Vector3d::Zero();
+  double moved = 0.0;
+  for (std::size_t i = 0; i < middle.size(); ++i)
+    if (const double m = std::min((middle[i] - first[i]).norm(), (middle[i] - last[i]).norm()); middle[i].z() > 0.45 && m > moved)
+      moved = m, elbow = middle[i];
+  INFO("the link halfway at " << elbow.transpose() << ", " << moved << " m from its ends");
+  REQUIRE(moved > 0.08);  // room for a 6 cm block between
+  // A 6 cm block there, hanging above the gripper's path (the fake world has no gravity).
+  FakeSceneConfig scene = blocks_scene();
+  scene.workspace = Aabb{{-0.5, -0.5, 0.0}, {0.5, 0.5, 1.0}};
+  scene.default_pose = Pose{start, home_tool.orientation};
+  const Aabb block{elbow - Eigen::Vector3d::Constant(0.03), elbow + Eigen::Vector3d::Constant(0.03)};
+  scene.objects.push_back(FakeObject{"lamp shade", block, false});
+
+  // What the test stands on: the arm's straight motion meets the block, its ends do not.
+  CollisionWorldOptions wo;
+  wo.workspace = scene.workspace;
+  auto blocked_world = CollisionWorld::create(wo);
+  REQUIRE(blocked_world.ok());
+  REQUIRE(blocked_world->add_box("lamp shade", block).ok());
+  auto blocked = ArmPlanner::create(panda, *blocked_world, mounted);
+  REQUIRE(blocked.ok());
+  INFO(blocked->collision(along.front()).value_or("start free") << "; " << blocked->collision(along.back()).value_or("end free"));
+  CHECK_FALSE(blocked->collision(along.front()).has_value());
+  CHECK_FALSE(blocked->collision(along.back()).has_value());
+  const auto hit = blocked->collision(along[10]);
+  REQUIRE(hit.has_value());
+  CHECK_THAT(*hit, Catch::Contains("'lamp shade'"));
+
+  std::mutex lines_mutex;
+  std::vector<std::string> lines;
+  vireskill::set_log_sink([&](LogLevel, std::string_view message, std::string_view) {
+    const std::lock_guard<std::mutex> lock(lines_mutex);
+    lines.emplace_back(message);
+  });
+  vireskill::set_log_level(LogLevel::debug);
+  struct ResetSink {
+    ~ResetSink() {
+      vireskill::set_log_sink(nullptr);
+      vireskill::set_log_level(LogLevel::info);
+    }
+  } reset_sink;
+
+  // One motion of the hand to the goal, 30 cm along +y at the same height.
+  ArmCarriedEnvironment env(scene, panda, base);
+  const auto index = [&](double v, double lo, double hi) { return static_cast<int>(std::lround((v - lo) / (hi - lo) * 99)); };
+  const std::string target = std::to_string(index(goal.x(), -0.5, 0.5)) + ", " + std::to_string(index(goal.y(), -0.5, 0.5)) +
+                             ", " + std::to_string(index(goal.z(), 0.0, 1.0));
+  Skill skill = red_on_blue_skill();
+  const std::string line = "move the hand to the right";
+  skill.plan.steps = {{line}};
+  skill.code[{LmpKind::composer, line}] = "movable = parse_query_obj('gripper')\n"
+                                          "affordance_map = get_empty_affordance_map()\n"
+                                          "affordance_map[" + target + "] = 1\n"
+                                          "execute(movable, affordance_map=affordance_map)\n";
+  VoxelExecutorConfig config = fake_config();
+  config.arm = std::make_shared<const RobotModel>(panda);
+  auto exec = VoxelExecutor::create(config);
+  REQUIRE(exec.ok());
+  auto r = (*exec)->run(skill, blocks_task(), env, {});
+  REQUIRE(r.ok());
+  std::string errors;
+  for (const auto& e : r->errors) errors += e.describe() + "\n";
+  INFO(errors);
+  for (const auto& l : lines)
+    if (l.find("joint-space") != std::string::npos) UNSCOPED_INFO(l);
+  REQUIRE(r->errors.empty());
+  CHECK((env.end_effector().pose.position - goal).norm() < 0.02);
+  {
+    const std::lock_guard<std::mutex> lock(lines_mutex);
+    CHECK(std::any_of(lines.begin(), lines.end(), [](const std::string& l) {
+      return l.find("the arm follows a joint-space plan") != std::string::npos && l.find("lamp shade") != std::string::npos;
+    }));
+  }
+  // Every commanded pose, solved from the one before as the arm's servos would,
+  // keeps every link off the block.
+  REQUIRE(r->trajectory.size() >= 2);
+  Eigen::VectorXd c = panda.home();
+  for (std::size_t k = 0; k < r->trajectory.size(); ++k) {
+    const auto& w = r->trajectory.waypoints[k];
+    auto next = blocked->configuration_for(w.pose, c);
+    INFO("waypoint " << k << " at " << w.pose.position.transpose());
+    REQUIRE(next.ok());
+    c = *next;
+    CHECK_FALSE(blocked->collision(c).has_value());
+  }
+}
