@@ -59,7 +59,7 @@ class LiberoSolver {
     }
     // Several objects bound for one region ("both moka pots on the stove") share it side by side.
     for (const auto& l : leaves)
-      if (l.predicate == "On" && l.args.size() == 2) sharing_[l.args[1]].push_back(l.args[0]);  // into a basket: a pile
+      if ((l.predicate == "On" || l.predicate == "InRegion") && l.args.size() == 2) sharing_[l.args[1]].push_back(l.args[0]);  // into a basket: a pile
     // Open and turn on first, close last: "put the bowl in the drawer and close it"
     // lists Close first, and nothing goes into a closed drawer.
     auto rank = [](const GoalLeaf& l) { return l.predicate == "Open" || l.predicate == "TurnOn" ? 0 : l.predicate == "Close" ? 2 : 1; };
@@ -71,7 +71,7 @@ class LiberoSolver {
 
   bool solve_leaf(const GoalLeaf& leaf) {
     const auto& p = leaf.predicate;
-    if ((p == "On" || p == "In") && leaf.args.size() == 2) return move_onto(leaf.args[0], leaf.args[1], p == "In");
+    if ((p == "On" || p == "In" || p == "InRegion") && leaf.args.size() == 2) return move_onto(leaf.args[0], leaf.args[1], p == "In");
     if ((p == "Open" || p == "Close") && leaf.args.size() == 1) return articulate(leaf.args[0], p == "Open");
     if (p == "TurnOn" || p == "TurnOff") return turn(leaf.args[0], p == "TurnOn");
     return false;

@@ -2,6 +2,7 @@
 // solution on at least 9 of 10 seeds, and doing nothing does not succeed.
 #include <set>
 
+#include "libero_solver.hpp"
 #include "sim_fixtures.hpp"
 #include "solutions.hpp"
 
@@ -10,7 +11,10 @@ using namespace vireskill::sim;
 
 namespace {
 
-constexpr int kMeasuredArmSuiteTasks = 6;  // of 18 on >= 2 of 3 seeds: 7 when measured, a margin of one
+// Of 18 on >= 2 of 3 seeds, either script: 16 when measured, a margin of one.
+constexpr int kMeasuredArmSuiteTasks = 15;
+// Of 18 on >= 2 of 3 seeds by the generic script alone: 11 when measured, a margin of one.
+constexpr int kMeasuredGenericArmSuiteTasks = 10;
 
 void check_group(const std::string& group) {
   auto env = testing::make_env(/*rendering=*/false);
@@ -60,20 +64,22 @@ TEST_CASE("suite: at least 16 tasks in the five groups - each with a reference s
   CHECK(ids.size() == suite->size());
 }
 
-// The built-in suite's scripted solutions on the Panda (issue 35): the suite
-// is laid out for the floating gripper (fixtures at the back, where the arm's
-// base stands), so this guards what the arm already solves, with the table
-// of every task printed.
+// The built-in suite's scripted solutions on the Panda (issue 35): each task's
+// hand-written solution (written for the floating gripper's 10 cm jaws) and
+// the generic script that solves LIBERO's tasks on the arm (libero_solver.hpp:
+// grasps, releases and pushes where the Panda's palm fits). A task is solved
+// on the arm when either script solves it on >= 2 of 3 seeds; the table of
+// both is printed.
 TEST_CASE("suite: the scripted solutions on the Panda", "[sim][suite][arm]") {
   auto made = testing::make_env(/*rendering=*/false, 0.0, 256, "panda");
   auto& env = *made;
   auto suite = load_builtin_suite();
   REQUIRE(suite.ok());
-  int solved_tasks = 0;
+  int solved_tasks = 0, by_generic = 0;
   std::string table;
   for (const auto& def : *suite) {
     const auto& solution = scripted::solutions().at(def.task.id);
-    int successes = 0;
+    int own = 0, generic = 0;
     std::string why;
     for (std::uint64_t seed = 0; seed < 3; ++seed) {
       if (auto r = env.reset(def, seed); !r) {
@@ -83,13 +89,25 @@ TEST_CASE("suite: the scripted solutions on the Panda", "[sim][suite][arm]") {
       scripted::Script script(env);
       solution(script);
       REQUIRE(env.idle(0.5).ok());
-      successes += env.success() ? 1 : 0;
+      own += env.success() ? 1 : 0;
+      REQUIRE(env.reset(def, seed).ok());
+      try {
+        scripted::LiberoSolver solver(env);
+        solver.solve();
+      } catch (const std::exception& e) {  // a goal it cannot read ("no object table")
+        why = e.what();
+      }
+      REQUIRE(env.idle(0.5).ok());
+      generic += env.success() ? 1 : 0;
     }
-    solved_tasks += successes >= 2 ? 1 : 0;
-    table += def.task.id + ": " + std::to_string(successes) + "/3" + (why.empty() ? "" : " (" + why + ")") + "\n";
+    solved_tasks += std::max(own, generic) >= 2 ? 1 : 0;
+    by_generic += generic >= 2 ? 1 : 0;
+    table += def.task.id + ": own " + std::to_string(own) + "/3, generic " + std::to_string(generic) + "/3" +
+             (why.empty() ? "" : " (" + why + ")") + "\n";
   }
   WARN(table);
   CHECK(solved_tasks >= kMeasuredArmSuiteTasks);
+  CHECK(by_generic >= kMeasuredGenericArmSuiteTasks);
 }
 
 TEST_CASE("suite: object tasks solved on >= 9/10 seeds", "[sim][suite]") { check_group("object"); }

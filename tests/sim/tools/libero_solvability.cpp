@@ -4,7 +4,7 @@
 // succeed. Prints a table; fails when doing nothing ever succeeds, or when
 // more than --max-unsupported tasks succeed on fewer than --min-successes seeds.
 //
-//   libero_solvability --libero DIR [--seeds 10] [--min-successes 8]
+//   libero_solvability --libero DIR | --builtin [--seeds 10] [--min-successes 8]
 //                      [--max-unsupported 4] [--jobs 2] [--tasks a,b] [--verbose] [--robot panda]
 
 #include <algorithm>
@@ -22,6 +22,7 @@
 #include "../libero_solver.hpp"
 #include "vireskill/core/log.hpp"
 #include "vireskill/sim/libero.hpp"
+#include "vireskill/sim/task_suite.hpp"
 
 using namespace vireskill;
 using namespace vireskill::sim;
@@ -54,6 +55,7 @@ int main(int argc, char** argv) {
       return argv[++i];
     };
     if (!std::strcmp(argv[i], "--libero")) dir = next();
+    else if (!std::strcmp(argv[i], "--builtin")) dir = "builtin";
     else if (!std::strcmp(argv[i], "--seeds")) seeds = std::atoi(next().c_str());
     else if (!std::strcmp(argv[i], "--min-successes")) min_successes = std::atoi(next().c_str());
     else if (!std::strcmp(argv[i], "--max-unsupported")) max_unsupported = std::atoi(next().c_str());
@@ -79,7 +81,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (std::getenv("PROBE_VERBOSE")) set_log_level(LogLevel::info);  // the world says what the gripper hit
-  auto all = load_libero_directory(dir);
+  // --builtin: the built-in suite's tasks, solved by the same generic script.
+  auto all = dir == "builtin" ? load_builtin_suite() : load_libero_directory(dir);
   if (!all) {
     std::fprintf(stderr, "%s\n", all.error().describe().c_str());
     return 2;
