@@ -427,6 +427,18 @@ Result<std::vector<InstructionGoal>> parse_instruction(std::string_view instruct
       if (!s) return clause_error("push it where? e.g. 'to the front of the table'");
       std::string dir = s->prep == "to" || s->prep == "towards" ? s->after : s->prep;
       dir = strip_articles(dir);
+      // "to the front of the stove": beside that object, on that side (not the table's edge).
+      if (const auto of = dir.find(" of "); of != std::string::npos) {
+        const std::string which = dir.substr(0, of), anchor_phrase = strip_articles(dir.substr(of + 4));
+        const std::string side = which.substr(0, which.find(' '));
+        const bool a_side = side == "front" || side == "back" || side == "left" || side == "right";
+        if (a_side && (which == side || which == side + " side") && anchor_phrase != "table") {
+          auto anchor = ref(anchor_phrase);
+          if (!anchor) return std::move(anchor).error();
+          goals.push_back(Goal{Goal::Kind::push, *o, *anchor, false, false, side});
+          continue;
+        }
+      }
       if (starts(dir, "front")) dir = "front";
       else if (starts(dir, "back")) dir = "back";
       else if (starts(dir, "left")) dir = "left";

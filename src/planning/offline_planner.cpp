@@ -128,7 +128,10 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
       break;
     }
     case Goal::Kind::push:
-      out.push_back("push the " + o + " to " + n(c.edge) + "cm from the " + g.target + " edge of the table");
+      if (!g.side.empty())  // beside an object, a hand's width (5 cm) clear of it
+        out.push_back("push the " + o + " to 5cm " + detail::relation_phrase(g.side) + " the " + g.target);
+      else
+        out.push_back("push the " + o + " to " + n(c.edge) + "cm from the " + g.target + " edge of the table");
       out.push_back("back to default pose");
       break;
   }

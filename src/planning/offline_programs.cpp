@@ -309,6 +309,7 @@ Result<std::string> affordance(const std::string& query) {
   static const std::regex pull("a point (\\d+)cm in front of the handle of the (.+)");
   static const std::regex close("a point at the height of the handle of the (.+), (\\d+)cm in front of the other handles");
   static const std::regex edge("a point (\\d+)cm from the (front|back|left|right) edge of the table, in line with the (.+)");
+  static const std::regex beside("a point that puts the (.+) (\\d+)cm (in front of|behind|to the left of|to the right of) the (.+)");
   if (std::regex_match(query, m, place)) {
     // Keep the held object's offset from the gripper so that its bottom, not
     // the gripper, ends up at the height asked for.
@@ -388,6 +389,44 @@ Result<std::string> affordance(const std::string& query) {
     if (side == "left") s += "cy = ty0 + cm2index(" + cm + ", 'y')\n";
     if (side == "right") s += "cy = ty1 - cm2index(" + cm + ", 'y')\n";
     return s + "z = (top + bottom) / 2\n" + kPointEnd;
+  }
+  if (std::regex_match(query, m, beside)) {
+    // Where the object's centre goes for it to stand `cm` clear of the
+    // other's box on that side, in line with the other's centre (x grows to
+    // the front, y to the right).
+    const std::string o = m[1], cm = m[2], rel = m[3], anchor = m[4], v = "moved_" + var(o);
+    std::string s = entity(anchor) + v + " = parse_query_obj(" + q(o) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + v + ".aabb\n";
+    const bool along_x = rel == "in front of" || rel == "behind";
+    if (rel == "in front of") s += "cx = x1 + (hx1 - hx0) / 2 + cm2index(" + cm + ", 'x')\n";
+    if (rel == "behind") s += "cx = x0 - (hx1 - hx0) / 2 - cm2index(" + cm + ", 'x')\n";
+    if (rel == "to the left of") s += "cy = y0 - (hy1 - hy0) / 2 - cm2index(" + cm + ", 'y')\n";
+    if (rel == "to the right of") s += "cy = y1 + (hy1 - hy0) / 2 + cm2index(" + cm + ", 'y')\n";
+    // Along the other's side, the spot where the object's footprint keeps
+    // most room from what stands there (up to 3 cm; nearer the other's
+    // middle on a tie): a cream cheese box beside the stove's front.
+    const std::string u = along_x ? "cy" : "cx", lo = along_x ? "y0" : "x0", hi = along_x ? "y1" : "x1";
+    s += "ha, hb = (hx1 - hx0) / 2, (hy1 - hy0) / 2\n"
+         "others = []\n"
+         "for name in objects:\n"
+         "    if name != " + v + ".name and name != " + var(anchor) + ".name:\n"
+         "        n = detect(name, missing_ok=True)\n"
+         "        if n is not None and n.aabb[1][2] > hz0 and n.aabb[0][2] < hz1:\n"
+         "            others.append(n)\n"
+         "best = None\nbest_score = 0\nmiddle = " + u + "\n"
+         "for k in range(21):\n"
+         "    t = " + lo + " + (" + hi + " - " + lo + ") * k / 20\n"
+         "    px, py = " + (along_x ? "cx, t" : "t, cy") + "\n"
+         "    gap = 3 / index2cm(1, 'x')\n"
+         "    for n in others:\n"
+         "        (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
+         "        gap = min(gap, max(a0 - (px + ha), (px - ha) - a1, b0 - (py + hb), (py - hb) - b1))\n"
+         "    score = gap - abs(t - middle) / 100\n"
+         "    if best is None or score > best_score:\n"
+         "        best = t\n"
+         "        best_score = score\n"
+         + u + " = best\n"
+         "cx, cy = int(round(cx)), int(round(cy))\n";
+    return s + "z = int(round((hz0 + hz1) / 2))\n" + kPointEnd;
   }
   return unsupported(LmpKind::affordance, query);
 }
@@ -600,6 +639,14 @@ Result<std::string> composer_program(std::string_view raw) {
            "rotation_map = get_rotation_map('the orientation turned " + std::string(m[3]) + " degrees " + std::string(m[2]) +
            "')\nexecute(movable, rotation_map=rotation_map)\n"
            "gripper_map = get_gripper_map('open everywhere')\n" + execute_line(false, false, true);
+  }
+  static const std::regex slide_beside(kSlideBeside);
+  if (std::regex_match(line, m, slide_beside)) {
+    const std::string o = m[1];
+    return "movable = parse_query_obj(" + q(o) + ")\naffordance_map = get_affordance_map('a point that puts the " + o + " " +
+           std::string(m[2]) + "cm " + std::string(m[3]) + " the " + std::string(m[4]) + "')\n"
+           "velocity_map = get_velocity_map('40% speed everywhere')\n" +
+           execute_line(true, true, false);
   }
   if (std::regex_match(line, m, slide)) {
     // Object-centric: the plate is the movable; the executor pushes it.

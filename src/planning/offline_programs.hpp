@@ -27,6 +27,12 @@ inline constexpr const char* kPushClosed =
     "push the (.+) until its handle is (\\d+)cm in front of the other handles(?: at (\\d+)% speed)?";
 inline constexpr const char* kPress = "press the (.+) to (\\d+)cm above its top(?: at (\\d+)% speed)?";
 inline constexpr const char* kSlide = "push the (.+) to (\\d+)cm from the (front|back|left|right) edge of the table";
+/// "push the plate to 2cm in front of the stove": pushed until it stands that far beside the other object.
+inline constexpr const char* kSlideBeside = "push the (.+) to (\\d+)cm (in front of|behind|to the left of|to the right of) the (.+)";
+/// "front" -> "in front of", "back" -> "behind", "left" -> "to the left of", "right" -> "to the right of".
+inline std::string relation_phrase(const std::string& side) {
+  return side == "front" ? "in front of" : side == "back" ? "behind" : "to the " + side + " of";
+}
 /// "turn the stove knob counterclockwise by 90 degrees": grasp its top, turn the wrist, let go.
 inline constexpr const char* kTurn = "turn the (.+) (counterclockwise|clockwise) by (\\d+) degrees";
 

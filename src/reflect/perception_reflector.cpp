@@ -364,9 +364,11 @@ GoalCheck check_goals(const Task& task, const PerceptionReflectorOptions& o, con
           unmet("the camera does not see the " + xn, FailureCause::unknown);
           break;
         }
+        // Towards the table's edge, or towards that side of the object it is pushed beside.
+        const std::string& way = g.side.empty() ? g.target : g.side;
         const Eigen::Vector3d d = x->box.center() - x0->box.center();
-        const double along = g.target == "front" ? d.x() : g.target == "back" ? -d.x() : g.target == "right" ? d.y() : -d.y();
-        if (along < 0.05) unmet("the " + xn + " moved only " + cm(along) + " towards the " + g.target, FailureCause::articulation);
+        const double along = way == "front" ? d.x() : way == "back" ? -d.x() : way == "right" ? d.y() : -d.y();
+        if (along < 0.05) unmet("the " + xn + " moved only " + cm(along) + " towards the " + way, FailureCause::articulation);
         break;
       }
     }

@@ -21,10 +21,10 @@ namespace vireskill {
 struct InstructionGoal {
   enum class Kind { place, pick_up, open, close, push, press } kind = Kind::place;
   std::string object;   ///< reference phrase: a scene name, or "<name> to the left of the <name>"
-  std::string target;   ///< place: where to; push: "front"/"back"/"left"/"right" (of the table); press: "on"/"off"/""
+  std::string target;   ///< place: where to; push: "front"/"back"/"left"/"right" (of the table), or with `side` the object pushed beside; press: "on"/"off"/""
   bool inside = false;  ///< place: "in" (else "on")
   bool onto_table = false;  ///< place: put down on the table next to `target` ("take X off Y")
-  std::string side;         ///< onto_table: which side of `target` ("left", "right", "front", "back"), "" = any
+  std::string side;         ///< onto_table, push: which side of `target` ("left", "right", "front", "back"), "" = any (push: the table's edge)
   friend bool operator==(const InstructionGoal&, const InstructionGoal&) = default;
 };
 

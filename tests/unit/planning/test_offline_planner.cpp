@@ -6,6 +6,7 @@
 #include <set>
 #include <regex>
 
+#include "vireskill/core/instruction.hpp"
 #include "vireskill/core/plan_line.hpp"
 #include "vireskill/lmp/interpreter.hpp"
 #include "vireskill/lmp/voxposer_api.hpp"
@@ -733,4 +734,52 @@ TEST_CASE("OfflinePlanner: a wall grasp that closed on nothing is repaired at th
   CHECK_THAT(at_side(0.05), Catch::EndsWith("by its left rim"));
   // Near the middle (a narrow object, or a front or back wall): no wall named.
   CHECK(at_side(0.01).find(" rim") == std::string::npos);
+}
+
+TEST_CASE("OfflinePlanner: 'push the X to the front of the Y' pushes it beside Y, where its footprint has room",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels: v = round((p - min) / extent * 99).
+  vireskill::testing::FakeSceneConfig scene;
+  scene.objects = {FakeObject{"plate", Aabb{{0.0, -0.1, 0.0}, {0.14, 0.04, 0.02}}, true},
+                   FakeObject{"flat stove", Aabb{{-0.45, 0.1, 0.0}, {-0.2, 0.3, 0.07}}, false},
+                   // In front of the stove's +y half: the plate's spot is in front of its -y half.
+                   FakeObject{"cream cheese box", Aabb{{-0.1, 0.2, 0.0}, {-0.06, 0.3, 0.02}}, true}};
+  auto p = make();
+  const Task task{"t", "push the plate to the front of the stove"};
+  PlanContext ctx;
+  ctx.object_names = {"plate", "flat stove", "cream cheese box"};
+  auto plan = p->plan(task, ctx);
+  REQUIRE(plan);
+  REQUIRE_FALSE(plan->plan.steps.empty());
+  // Beside the stove, not at the table's front edge.
+  CHECK(plan->plan.steps.front().instruction == "push the plate to 5cm in front of the flat stove");
+  ProgramWorld world(scene);
+  world.backend.executes.clear();
+  auto r = world.api->run_composer(plan->plan.steps.front().instruction);
+  INFO((r ? "" : r.error().describe()));
+  REQUIRE(r);
+  REQUIRE(world.backend.executes.size() == 1);
+  const auto& e = world.backend.executes.front();
+  REQUIRE(e.affordance);
+  const VoxelIndex t = marked(*e.affordance);
+  // x: the stove's front (-0.2 m, voxel 30) + half the plate (7) + 5 cm = 42.
+  CHECK(t[0] >= 41);
+  CHECK(t[0] <= 43);
+  // y: along the stove's front, clear of the cream cheese box (it starts at y = 0.2 m,
+  // voxel 69; the plate reaches 7 voxels out): at most 62, not the stove's middle (69).
+  CHECK(t[1] <= 62);
+  CHECK(t[1] >= 59);  // still in front of the stove (from voxel 59)
+  // The parse: a push beside an object, on its front side.
+  auto goals = parse_instruction(task.description, ctx.object_names);
+  REQUIRE(goals);
+  REQUIRE(goals->size() == 1);
+  CHECK(goals->front().kind == InstructionGoal::Kind::push);
+  CHECK(goals->front().target == "flat stove");
+  CHECK(goals->front().side == "front");
+  // The table's own edge stays an edge.
+  auto edge = parse_instruction("push the plate to the front of the table", ctx.object_names);
+  REQUIRE(edge);
+  CHECK(edge->front().target == "front");
+  CHECK(edge->front().side.empty());
 }
