@@ -3,6 +3,7 @@
 #include "vireskill/lmp/voxel_executor.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -187,7 +188,7 @@ class RolloutBackend final : public MotionBackend {
       waypoints = std::move(push).value();
       allowed.push_back(req.movable.name);
     }
-    return plan_follow(waypoints, control, allowed);
+    return plan_follow(waypoints, control, allowed, /*pushing=*/object_centric);
   }
 
   /// The gripper's current command: the last one sent in this rollout; before
@@ -419,7 +420,8 @@ class RolloutBackend final : public MotionBackend {
     return MotionPlanner::create(world, mopts);
   }
 
-  Result<void> plan_follow(const Trajectory& waypoints, const CallControl& control, const std::vector<std::string>& allowed) {
+  Result<void> plan_follow(const Trajectory& waypoints, const CallControl& control, const std::vector<std::string>& allowed,
+                           bool pushing = false) {
     if (waypoints.waypoints.size() < 2) return ok();
     const auto t_world = Clock::now();
     auto world = make_world(allowed);
@@ -474,7 +476,7 @@ class RolloutBackend final : public MotionBackend {
     rollout_.timings["motion"] += since(t0);
     if (!path) log_waypoints("motion planning refused", reachable);
     if (!path) return std::move(path).error();
-    return time_check_follow(*path, *world, *arm);
+    return time_check_follow(*path, *world, *arm, pushing);
   }
 
   /// The envelope every motion passes: the workspace, table, limits and, with
@@ -547,7 +549,9 @@ class RolloutBackend final : public MotionBackend {
     return rule == "reach" || rule == "arm_collision" || rule == "self_collision";
   }
 
-  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world, const ArmNow& arm) {
+  /// `pushing`: the path is a push (its contact is the point), so a
+  /// joint-space plan to its end would skip it: no fallback for it.
+  Result<void> time_check_follow(const Trajectory& path, const CollisionWorld& world, const ArmNow& arm, bool pushing = false) {
     auto envelope = make_envelope(world, arm);
     if (!envelope) return std::move(envelope).error();
     auto timed = timed_for(path, *envelope);
@@ -555,7 +559,7 @@ class RolloutBackend final : public MotionBackend {
     const auto t0 = Clock::now();
     auto violation = envelope->first_violation(*timed);
     // Where only the arm is in the way of the gripper's path, the arm plans its own.
-    if (violation && arm && is_arm_rule(violation->rule)) {
+    if (violation && arm && !pushing && is_arm_rule(violation->rule)) {
       auto around = arm_path(path, world, *arm);
       auto around_timed = around ? timed_for(*around, *envelope) : Result<Trajectory>(std::move(around).error());
       const auto around_violation = around_timed ? envelope->first_violation(*around_timed) : std::nullopt;
@@ -672,6 +676,12 @@ Result<Rollout> VoxelExecutor::do_run(const Skill& skill, const Task& task, Envi
   // A robot model that does not fit the world is refused before anything moves.
   if (config_.arm)
     if (auto reading = checked_arm_reading(*config_.arm, env); !reading) return std::move(reading).error();
+  // The other way round it still runs (the gripper alone is planned for), but not silently.
+  static std::atomic<bool> warned_no_arm{false};  // once per process: a host runs many rollouts
+  if (!config_.arm && env.arm_reading() && !warned_no_arm.exchange(true))
+    log(LogLevel::warning, "lmp.executor",
+        "the world reports an arm (Environment::arm_reading) but the executor has no robot model: motions are not "
+        "checked against the arm (give VoxelExecutorConfig::arm, e.g. the 'mujoco-panda' preset)");
   auto optimiser = optimisers_->acquire(config_.optimiser);
   if (!optimiser) return std::move(optimiser).error();
 

@@ -189,3 +189,114 @@ TEST_CASE("executor: where only the arm meets something on the gripper's path, t
     CHECK_FALSE(blocked->collision(c).has_value());
   }
 }
+
+TEST_CASE("executor: a push the arm cannot make is refused, not replaced by a joint-space motion that skips it",
+          "[lmp][executor][arm]") {
+  // A joint-space plan goes to the motion's end by any way: for a push, whose
+  // contact is the point, that would leave the object where it was and
+  // report nothing wrong.
+  const RobotModel panda = RobotModel::panda();
+  CollisionWorldOptions empty_options;
+  empty_options.workspace = Aabb{{-1.5, -1.5, -0.5}, {1.5, 1.5, 1.5}};
+  auto empty = CollisionWorld::create(empty_options);
+  REQUIRE(empty.ok());
+  auto probe = ArmPlanner::create(panda, *empty, {});
+  REQUIRE(probe.ok());
+  const Pose home_tool = probe->tool_pose(panda.home());
+  const Eigen::Vector3d start(0.0, -0.15, 0.25);
+  Eigen::Isometry3d base = Eigen::Isometry3d::Identity();
+  base.translation() = start - home_tool.position;
+  ArmPlannerOptions mounted;
+  mounted.mount = base;
+  auto free_planner = ArmPlanner::create(panda, *empty, mounted);
+  REQUIRE(free_planner.ok());
+  // The push: the red block (at (0.1, -0.2)) 45 cm along +y, the hand behind
+  // it near the table. Halfway, 22 cm above the hand, the wrist passes: the
+  // block goes there (the palm's top is 13 cm above the table).
+  const Eigen::Vector3d push_from(0.1, -0.25, 0.03), push_to(0.1, 0.2, 0.03);
+  Eigen::VectorXd q = panda.home();
+  std::vector<Eigen::VectorXd> along;
+  for (int k = 0; k <= 20; ++k) {
+    Pose p = home_tool;
+    p.position = push_from + (push_to - push_from) * (k / 20.0);
+    auto next = free_planner->configuration_for(p, q);
+    REQUIRE(next.ok());
+    q = *next;
+    along.push_back(q);
+  }
+  const Eigen::Vector3d elbow = 0.5 * (push_from + push_to) + Eigen::Vector3d(0, 0, 0.22);
+  const Aabb block{elbow - Eigen::Vector3d::Constant(0.03), elbow + Eigen::Vector3d::Constant(0.03)};
+  {  // the arm meets it halfway, not at either end
+    CollisionWorldOptions wo;
+    wo.workspace = Aabb{{-0.5, -0.5, 0.0}, {0.5, 0.5, 1.0}};
+    auto w = CollisionWorld::create(wo);
+    REQUIRE(w.ok());
+    REQUIRE(w->add_box("lamp shade", block).ok());
+    auto blocked = ArmPlanner::create(panda, *w, mounted);
+    REQUIRE(blocked.ok());
+    CHECK_FALSE(blocked->collision(along.front()).has_value());
+    CHECK_FALSE(blocked->collision(along.back()).has_value());
+    CHECK(blocked->collision(along[10]).has_value());
+  }
+  FakeSceneConfig scene = blocks_scene();
+  scene.objects.erase(scene.objects.begin() + 1);  // the blue block, in the push's way
+  scene.workspace = Aabb{{-0.5, -0.5, 0.0}, {0.5, 0.5, 1.0}};
+  scene.default_pose = Pose{start, home_tool.orientation};
+  scene.objects.push_back(FakeObject{"lamp shade", block, false});
+
+  std::mutex lines_mutex;
+  std::vector<std::string> lines;
+  vireskill::set_log_sink([&](LogLevel, std::string_view message, std::string_view) {
+    const std::lock_guard<std::mutex> lock(lines_mutex);
+    lines.emplace_back(message);
+  });
+  struct ResetSink {
+    ~ResetSink() { vireskill::set_log_sink(nullptr); }
+  } reset_sink;
+
+  ArmCarriedEnvironment env(scene, panda, base);
+  Skill skill = red_on_blue_skill();
+  const std::string line = "push the red block 45cm to the right";
+  skill.plan.steps = {{line}};
+  skill.code[{LmpKind::composer, line}] = "movable = parse_query_obj('red block')\n"
+                                          "affordance_map = get_empty_affordance_map()\n"
+                                          "x, y, z = movable.position\n"
+                                          "affordance_map[x, y + cm2index(45, 'y'), z] = 1\n"
+                                          "execute(movable, affordance_map=affordance_map)\n";
+  VoxelExecutorConfig config = fake_config();
+  config.arm = std::make_shared<const RobotModel>(panda);
+  auto exec = VoxelExecutor::create(config);
+  REQUIRE(exec.ok());
+  auto r = (*exec)->run(skill, blocks_task(), env, {});
+  REQUIRE(r.ok());
+  std::string errors;
+  for (const auto& e : r->errors) errors += e.describe() + "\n";
+  INFO(errors);
+  REQUIRE_FALSE(r->errors.empty());
+  CHECK(r->errors.front().code == ErrorCode::envelope_violation);
+  CHECK_THAT(errors, Catch::Contains("lamp shade"));
+  const std::lock_guard<std::mutex> lock(lines_mutex);
+  for (const auto& l : lines) {
+    INFO(l);
+    CHECK(l.find("the arm follows a joint-space plan") == std::string::npos);
+  }
+}
+
+TEST_CASE("executor: a world that reports an arm to an executor without a robot model says so", "[lmp][executor][arm]") {
+  const RobotModel panda = RobotModel::panda();
+  ArmCarriedEnvironment env(blocks_scene(), panda, Eigen::Isometry3d::Identity());
+  std::vector<std::pair<LogLevel, std::string>> lines;
+  vireskill::set_log_sink([&](LogLevel level, std::string_view message, std::string_view) { lines.emplace_back(level, message); });
+  struct ResetSink {
+    ~ResetSink() { vireskill::set_log_sink(nullptr); }
+  } reset_sink;
+  auto exec = VoxelExecutor::create(fake_config());  // no arm
+  REQUIRE(exec.ok());
+  ExecOptions opts;
+  auto r = (*exec)->run(red_on_blue_skill(), blocks_task(), env, opts);
+  REQUIRE(r.ok());  // it runs: the gripper alone is planned for
+  CHECK(std::any_of(lines.begin(), lines.end(), [](const auto& l) {
+    return l.first == LogLevel::warning && l.second.find("reports an arm") != std::string::npos &&
+           l.second.find("VoxelExecutorConfig::arm") != std::string::npos;
+  }));
+}
