@@ -783,3 +783,21 @@ TEST_CASE("OfflinePlanner: 'push the X to the front of the Y' pushes it beside Y
   CHECK(edge->front().target == "front");
   CHECK(edge->front().side.empty());
 }
+
+TEST_CASE("OfflinePlanner: a wall grasp of a bowl in a drawer weighs the neighbours, not the drawer that holds it",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels: v = round((p - min) / extent * 99).
+  vireskill::testing::FakeSceneConfig scene;
+  scene.objects = {// The drawer's box holds the bowl (and reaches above its top): it is no neighbour.
+                   FakeObject{"top drawer", Aabb{{-0.15, -0.15, 0.0}, {0.15, 0.15, 0.09}}, false},
+                   FakeObject{"wide bowl", Aabb{{-0.05, -0.05, 0.02}, {0.05, 0.05, 0.07}}, true},
+                   // A taller jar beyond the bowl's -y wall, where the palm would reach.
+                   FakeObject{"jar", Aabb{{-0.03, -0.25, 0.0}, {0.03, -0.16, 0.2}}, false}};
+  ProgramWorld world(scene, panda_like_hand());
+  const VoxelIndex at = world.grasp_point("grasp the wide bowl at 50% of its height");
+  INFO("grasp point voxel " << at.transpose());
+  // The -y wall is at voxel y round(0.455 * 99) = 45; counting the drawer,
+  // every wall was blocked and had no room, and that first wall won the tie.
+  CHECK(at[1] > 46);
+}
