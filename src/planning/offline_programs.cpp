@@ -397,8 +397,7 @@ Result<std::string> affordance(const std::string& query) {
   }
   if (std::regex_match(query, m, beside)) {
     // Where the object's centre goes for it to stand `cm` clear of the
-    // other's box on that side, in line with the other's centre (x grows to
-    // the front, y to the right).
+    // other's box on that side (x grows to the front, y to the right).
     const std::string o = m[1], cm = m[2], rel = m[3], anchor = m[4], v = "moved_" + var(o);
     std::string s = entity(anchor) + v + " = parse_query_obj(" + q(o) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + v + ".aabb\n";
     const bool along_x = rel == "in front of" || rel == "behind";
@@ -645,22 +644,19 @@ Result<std::string> composer_program(std::string_view raw) {
            "')\nexecute(movable, rotation_map=rotation_map)\n"
            "gripper_map = get_gripper_map('open everywhere')\n" + execute_line(false, false, true);
   }
+  // Object-centric: the pushed object is the movable; the executor pushes it to the point.
+  auto push = [](const std::string& o, const std::string& point) {
+    return "movable = parse_query_obj(" + q(o) + ")\naffordance_map = get_affordance_map(" + q(point) + ")\n"
+           "velocity_map = get_velocity_map('40% speed everywhere')\n" +
+           execute_line(true, true, false);
+  };
   static const std::regex slide_beside(kSlideBeside);
-  if (std::regex_match(line, m, slide_beside)) {
-    const std::string o = m[1];
-    return "movable = parse_query_obj(" + q(o) + ")\naffordance_map = get_affordance_map('a point that puts the " + o + " " +
-           std::string(m[2]) + "cm " + std::string(m[3]) + " the " + std::string(m[4]) + "')\n"
-           "velocity_map = get_velocity_map('40% speed everywhere')\n" +
-           execute_line(true, true, false);
-  }
-  if (std::regex_match(line, m, slide)) {
-    // Object-centric: the plate is the movable; the executor pushes it.
-    const std::string o = m[1];
-    return "movable = parse_query_obj(" + q(o) + ")\naffordance_map = get_affordance_map('a point " + std::string(m[2]) +
-           "cm from the " + std::string(m[3]) + " edge of the table, in line with the " + o + "')\n"
-           "velocity_map = get_velocity_map('40% speed everywhere')\n" +
-           execute_line(true, true, false);
-  }
+  if (std::regex_match(line, m, slide_beside))
+    return push(m[1], "a point that puts the " + std::string(m[1]) + " " + std::string(m[2]) + "cm " + std::string(m[3]) + " the " +
+                          std::string(m[4]));
+  if (std::regex_match(line, m, slide))
+    return push(m[1], "a point " + std::string(m[2]) + "cm from the " + std::string(m[3]) + " edge of the table, in line with the " +
+                          std::string(m[1]));
   return make_error(ErrorCode::unsupported_instruction, "the offline planner cannot write a composer program for '" + line + "'");
 }
 

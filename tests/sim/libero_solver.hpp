@@ -43,8 +43,7 @@ inline std::optional<GoalLeaf> parse_leaf(const std::string& text) {
 
 class LiberoSolver {
  public:
-  explicit LiberoSolver(MujocoEnvironment& env)
-      : env_(env), script_(env), max_grasp_(MujocoEnvironment::gripper_model(env.arm() ? "panda" : "floating").max_opening + (env.arm() ? 0.004 : -0.012)) {}
+  explicit LiberoSolver(MujocoEnvironment& env) : env_(env), script_(env) {}
 
   /// Solves every goal leaf in order; false as soon as one step cannot be taken.
   bool solve() {
@@ -295,8 +294,7 @@ class LiberoSolver {
   /// overlaps anything but `held` and what lies under the TCP.
   bool palm_blocked(const std::string& held, const Eigen::Vector3d& tcp, double yaw) { return palm_blocked(held, Pose{tcp, down(yaw)}); }
   bool palm_blocked(const std::string& held, const Pose& tcp) {
-    const auto model = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating");
-    const Aabb palm = model.boxes(tcp, 1.0, 1.0).front().bounds();
+    const Aabb palm = hand_.boxes(tcp, 1.0, 1.0).front().bounds();
     const auto state = env_.state();
     for (const auto& other : state->objects)
       // Not what lies under the hand (the plate, basket or drawer it goes onto or into).
@@ -362,7 +360,7 @@ class LiberoSolver {
             // bowl in a drawer 6 cm open catches on the drawer above).
             release = env_.joint_state(other.name)
                           ? std::max(release, other.aabb.max.z() + 0.01)
-                          : std::max({release, other.aabb.max.z() + 0.01 + tip_depth_ - std::max(grasp_height_, 0.0), other.aabb.max.z() - 0.02});
+                          : std::max({release, other.aabb.max.z() + 0.01 + hand_.tip_depth - std::max(grasp_height_, 0.0), other.aabb.max.z() - 0.02});
       }
     } else {
       const auto t = script_.object(target);
@@ -380,13 +378,12 @@ class LiberoSolver {
   /// end (a plate 5 cm in front of the cabinet: pushed away from it first).
   bool push(const std::string& name, const Eigen::Vector2d& xy) {
     const double lift = clearance();
-    const auto model = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating");
     for (int stroke = 0; stroke < 6; ++stroke) {
       const auto o = script_.object(name);
       const Eigen::Vector2d c = o.pose.position.head<2>(), d = xy - c;
       if (d.norm() < 0.01) break;
       const double radius = 0.5 * std::max(o.aabb.extent().x(), o.aabb.extent().y());
-      const double z = o.aabb.min.z() + 0.008 + tip_depth_;
+      const double z = o.aabb.min.z() + 0.008 + hand_.tip_depth;
       bool found = false;
       Eigen::Vector2d u, start, end;
       double yaw = 0.0;
@@ -396,7 +393,7 @@ class LiberoSolver {
         for (double turn : {kPi / 2, 0.0, kPi / 4, -kPi / 4}) {
           yaw = heading + turn;
           // The fingers' depth along the push, whichever way the hand faces.
-          const double behind = radius + 0.5 * (std::abs(std::cos(turn)) * model.finger_depth + std::abs(std::sin(turn)) * 2 * model.finger_thickness) + 0.004;
+          const double behind = radius + 0.5 * (std::abs(std::cos(turn)) * hand_.finger_depth + std::abs(std::sin(turn)) * 2 * hand_.finger_thickness) + 0.004;
           start = c - u * behind;
           end = start + u * std::min(d.norm() / std::max(std::cos(off), 0.3), 0.12);
           if (!palm_blocked(name, {start.x(), start.y(), z}, yaw) && !palm_blocked(name, {end.x(), end.y(), z}, yaw)) {
@@ -621,10 +618,9 @@ class LiberoSolver {
 
   MujocoEnvironment& env_;
   Script script_;
-  double palm_above_tcp_ = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").finger_length -
-                          MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").tip_depth;
-  double tip_depth_ = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating").tip_depth;
-  double max_grasp_;  // the widest box the jaws close on (a moka pot: its box is wider than the body the Panda's pads meet)
+  const GripperModel hand_ = MujocoEnvironment::gripper_model(env_.arm() ? "panda" : "floating");
+  const double palm_above_tcp_ = hand_.finger_length - hand_.tip_depth;
+  const double max_grasp_ = hand_.max_opening + (env_.arm() ? 0.004 : -0.012);  // the widest box the jaws close on (a moka pot: its box is wider than the body the Panda's pads meet)
   Eigen::Vector2d grasp_offset_ = Eigen::Vector2d::Zero();  // TCP minus the held object's origin, at the grasp
   double grasp_height_ = 0.0;                                // TCP above the held object's base, at the grasp
   std::map<std::string, std::vector<std::string>> sharing_;  // region -> the objects the goal sends there
