@@ -561,10 +561,22 @@ class LiberoSolver {
             other.aabb.min.z() < front.z() + 0.11 && other.name != name)
           if (grasp(other.name)) place(other.name, staging_spot(other.name), 0.005, clearance() + 0.04);
       }
+      const double travel = std::abs(js->open_value - js->value) + 0.02;
+      // A drawer opening away from the arm's base (the built-in cabinet, facing
+      // the camera): the hand cannot point back at the arm from in front of it.
+      // Hook the closed fingers, pointing down, into the gap behind the handle
+      // bar and pull.
+      if (const auto arm = env_.arm(); arm && dir.dot(front - arm->base.translation()) > 0) {
+        const Eigen::Vector3d gap = front - dir * 0.033;
+        const double bar_z = d_obj.aabb.min.z() + 0.6 * d_obj.aabb.extent().z();
+        const double yaw = std::atan2(dir.y(), dir.x()) + kPi / 2;  // the palm across the pull
+        const Eigen::Vector3d hook(gap.x(), gap.y(), bar_z), out = hook + dir * (travel - 0.007);
+        return script_.run({wp({gap.x(), gap.y(), safe}, 0, yaw), wp(hook, 0, yaw, 0.5), wp(out, 0, yaw, 0.3),
+                            wp({out.x(), out.y(), safe}, 0, yaw)});
+      }
       // Pinch the handle bar from the front: fingers horizontal, jaws closing vertically.
       const Eigen::Quaterniond q = facing(dir);
       const Eigen::Vector3d bar = front - dir * 0.006;
-      const double travel = std::abs(js->open_value - js->value) + 0.02;
       auto w = [&](const Eigen::Vector3d& p, double g, double speed = 0.5) {
         Waypoint x;
         x.pose.position = p;

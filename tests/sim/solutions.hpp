@@ -83,8 +83,10 @@ inline const std::map<std::string, Solution>& solutions() {
       {"rlbench/rubbish_in_bin", [](Script& s) { return s.pick_and_place_in("rubbish", "bin", 0.3); }},
       {"rlbench/turn_off_lamp",
        [](Script& s) {
+         // The rocker's raised end: 2 cm along its own +y (the lamp may be turned).
          const auto sw = s.object("lamp switch");
-         return s.press(sw.pose.position.x(), sw.pose.position.y() + 0.02, 0.021);
+         const Eigen::Vector3d end = sw.pose.position + sw.pose.orientation * Eigen::Vector3d(0, 0.02, 0);
+         return s.press(end.x(), end.y(), 0.021);
        }},
   };
   return all;

@@ -11,10 +11,10 @@ using namespace vireskill::sim;
 
 namespace {
 
-// Of 18 on >= 2 of 3 seeds, either script: 16 when measured, a margin of one.
-constexpr int kMeasuredArmSuiteTasks = 15;
-// Of 18 on >= 2 of 3 seeds by the generic script alone: 11 when measured, a margin of one.
-constexpr int kMeasuredGenericArmSuiteTasks = 10;
+// Of 18 on >= 2 of 3 seeds, either script: 18 when measured, a margin of one.
+constexpr int kMeasuredArmSuiteTasks = 17;
+// Of 18 on >= 2 of 3 seeds by the generic script alone: 13 when measured, a margin of one.
+constexpr int kMeasuredGenericArmSuiteTasks = 12;
 
 void check_group(const std::string& group) {
   auto env = testing::make_env(/*rendering=*/false);

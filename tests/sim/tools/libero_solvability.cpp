@@ -6,6 +6,10 @@
 //
 //   libero_solvability --libero DIR | --builtin [--seeds 10] [--min-successes 8]
 //                      [--max-unsupported 4] [--jobs 2] [--tasks a,b] [--verbose] [--robot panda]
+//                      [--script generic|own]
+//
+// --script own (with --builtin): each built-in task's hand-written solution
+// (solutions.hpp) instead of the generic script.
 
 #include <algorithm>
 #include <atomic>
@@ -20,6 +24,7 @@
 #include <vector>
 
 #include "../libero_solver.hpp"
+#include "../solutions.hpp"
 #include "vireskill/core/log.hpp"
 #include "vireskill/sim/libero.hpp"
 #include "vireskill/sim/task_suite.hpp"
@@ -45,6 +50,7 @@ int main(int argc, char** argv) {
   bool verbose = false;
   std::string png_dir;  // debugging: the front camera after each attempt
   std::string robot = "floating";  // --robot panda: the scripted solutions on the arm
+  std::string script = "generic";
   std::vector<std::string> only;
   for (int i = 1; i < argc; ++i) {
     auto next = [&]() -> std::string {
@@ -63,6 +69,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--verbose")) verbose = true;
     else if (!std::strcmp(argv[i], "--robot")) robot = next();
     else if (!std::strcmp(argv[i], "--png")) png_dir = next();
+    else if (!std::strcmp(argv[i], "--script")) script = next();
     else if (!std::strcmp(argv[i], "--tasks")) {
       std::string list = next();
       for (std::size_t start = 0; start <= list.size();) {
@@ -75,6 +82,10 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "unknown argument %s\n", argv[i]);
       return 2;
     }
+  }
+  if (script != "generic" && !(script == "own" && dir == "builtin")) {
+    std::fprintf(stderr, "--script is generic, or own with --builtin\n");
+    return 2;
   }
   if (dir.empty()) {
     std::fprintf(stderr, "usage: libero_solvability --libero DIR [--seeds N] ...\n");
@@ -120,8 +131,13 @@ int main(int argc, char** argv) {
         idle_ok = idle_ok || (*env)->success();
         if (error.empty() && (*env)->reset(tasks[t], seed)) {
           try {
-            scripted::LiberoSolver solver(**env);
-            solver.solve();
+            if (script == "own") {
+              scripted::Script own(**env);
+              scripted::solutions().at(tasks[t].task.id)(own);
+            } else {
+              scripted::LiberoSolver solver(**env);
+              solver.solve();
+            }
             (void)(*env)->idle(1.0);
             solved = (*env)->success();
             if (verbose && !solved) {
