@@ -41,9 +41,13 @@ void read_members(const json& j, const std::string& path, const char* known,
 bool read_listed_number(const std::string& key, const json& value, const std::string& path,
                         std::initializer_list<std::pair<const char*, double*>> fields, double lo, double hi);
 
-/// The MuJoCo world's executor settings (its table height and gripper);
-/// false, leaving `out` alone, in a build without MuJoCo.
-bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out, std::string_view robot = "floating");
+/// The MuJoCo world's executor settings (its table height, its gripper and,
+/// for "panda" or "auto", the arm: sim::executor_config); false, leaving
+/// `out` alone, in a build without MuJoCo.
+bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out, std::string_view robot = "auto");
+/// The "robot" of a MuJoCo options JSON ("auto" when absent or unreadable:
+/// the world reports a bad document itself when it is made).
+std::string mujoco_robot_option(const char* options_json);
 
 /// A model config from JSON (validated), or from the environment for NULL.
 Result<ModelConfig> model_config_of(const char* config_json);

@@ -40,14 +40,24 @@ std::shared_ptr<const RobotModel> arm_from(const json& v, const std::string& p) 
   return std::make_shared<const RobotModel>(std::move(*model));
 }
 
-/// {"preset": "default"|"mujoco"|"mujoco-panda", "table_height": z, "map_size": n, "arm": ...}:
+/// The robot a "mujoco..." preset plans for: "mujoco" the world's default
+/// (the Panda), "mujoco-panda", "mujoco-floating"; nullptr for other names.
+const char* mujoco_preset_robot(std::string_view name) {
+  if (name == "mujoco") return "auto";
+  if (name == "mujoco-panda") return "panda";
+  if (name == "mujoco-floating") return "floating";
+  return nullptr;
+}
+
+/// {"preset": "default"|"mujoco"|"mujoco-panda"|"mujoco-floating", "table_height": z, "map_size": n, "arm": ...}:
 /// the executor settings a host's world needs, starting from `c` (or the preset).
 Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::string& path,
                                                  lmp::VoxelExecutorConfig c = {}) {
   if (!j) return c;
   if (j->is_object())
     if (auto preset = j->find("preset"); preset != j->end() && preset->is_string()) {
-      if ((*preset == "mujoco" || *preset == "mujoco-panda") && !mujoco_executor_preset(c, *preset == "mujoco" ? "floating" : "panda"))
+      if (const std::string name = *preset; name.rfind("mujoco", 0) == 0 && mujoco_preset_robot(name) &&
+                                            !mujoco_executor_preset(c, mujoco_preset_robot(name)))
         return make_error(ErrorCode::unsupported, path + ".preset: this library was built without MuJoCo");
       if (*preset == "default") c = {};
     }
@@ -55,8 +65,8 @@ Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::s
     read_members(*j, path, "preset, table_height, map_size, arm", [&](const std::string& key, const json& v, const std::string& p) {
       if (key == "preset") {
         const std::string name = jd::str(v, p);
-        if (name != "default" && name != "mujoco" && name != "mujoco-panda")
-          jd::fail(p, "expected \"default\", \"mujoco\" or \"mujoco-panda\"");
+        if (name != "default" && !mujoco_preset_robot(name))
+          jd::fail(p, "expected \"default\", \"mujoco\", \"mujoco-panda\" or \"mujoco-floating\"");
       } else if (key == "table_height") c.api.table_height = jd::num_in(v, p, -10.0, 10.0, "metres");
       else if (key == "map_size") c.api.map_size = static_cast<int>(jd::num_in(v, p, 8, 400));
       else if (key == "arm") c.arm = v.is_null() ? nullptr : arm_from(v, p);
@@ -69,9 +79,11 @@ Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::s
 
 /// The executor settings a run starts from: the MuJoCo world's when the
 /// factory is ours (a host using it need not know its table and gripper).
-lmp::VoxelExecutorConfig base_executor_config(vsk_environment_factory make) {
+lmp::VoxelExecutorConfig base_executor_config(vsk_environment_factory make, void* user_data) {
   lmp::VoxelExecutorConfig base;
-  if (make == &vsk_mujoco_environment_factory) mujoco_executor_preset(base);
+  // The world's own robot option: the executor plans for what carries its gripper.
+  if (make == &vsk_mujoco_environment_factory)
+    mujoco_executor_preset(base, mujoco_robot_option(static_cast<const char*>(user_data)));
   return base;
 }
 
@@ -287,7 +299,7 @@ int vsk_train(char** out_report_json, const char* config_json, const vsk_run_opt
     auto doc = jd::parse(config_json);
     if (!doc) return set_error(doc.error());
     loop::StudyOptions so;
-    const lmp::VoxelExecutorConfig base = base_executor_config(options.make_environment);
+    const lmp::VoxelExecutorConfig base = base_executor_config(options.make_environment, options.environment_user_data);
     so.executor = base;
     std::vector<Task> tasks;
     const jd::json& j = *doc;
@@ -373,7 +385,7 @@ int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_
     if (!doc) return set_error(doc.error());
     std::string store_path;
     std::vector<Task> tasks;
-    const lmp::VoxelExecutorConfig base = base_executor_config(options.make_environment);
+    const lmp::VoxelExecutorConfig base = base_executor_config(options.make_environment, options.environment_user_data);
     lmp::VoxelExecutorConfig executor = base;
     loop::EvaluatorOptions eo;
     eo.snapshots = 0;

@@ -58,6 +58,16 @@ Result<sim::MujocoEnvironmentOptions> mujoco_options_from(const char* text) {
 }  // namespace
 #endif
 
+std::string mujoco_robot_option(const char* options_json) {
+#if VIRESKILL_HAVE_MUJOCO
+  auto o = mujoco_options_from(options_json);
+  return o ? o->robot : "auto";
+#else
+  (void)options_json;
+  return "auto";
+#endif
+}
+
 bool mujoco_executor_preset(lmp::VoxelExecutorConfig& out, std::string_view robot) {
 #if VIRESKILL_HAVE_MUJOCO
   out = sim::executor_config(robot);

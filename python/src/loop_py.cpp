@@ -28,14 +28,15 @@ namespace {
 lmp::VoxelExecutorConfig executor_config(const std::string& preset, std::optional<double> table_height,
                                          std::optional<int> map_size) {
   lmp::VoxelExecutorConfig c;
-  if (preset == "mujoco" || preset == "mujoco-panda") {
+  // "mujoco": the world's default robot, the Panda; "mujoco-floating": its floating gripper.
+  if (preset == "mujoco" || preset == "mujoco-panda" || preset == "mujoco-floating") {
 #if VIRESKILL_HAVE_MUJOCO
-    c = sim::executor_config(preset == "mujoco" ? "floating" : "panda");
+    c = sim::executor_config(preset == "mujoco-floating" ? "floating" : "panda");
 #else
     raise(Error{ErrorCode::unsupported, "this vireskill was built without MuJoCo"});
 #endif
   } else if (preset != "default") {
-    throw py::value_error("preset must be 'default', 'mujoco' or 'mujoco-panda'");
+    throw py::value_error("preset must be 'default', 'mujoco', 'mujoco-panda' or 'mujoco-floating'");
   }
   if (table_height) c.api.table_height = *table_height;
   if (map_size) c.api.map_size = *map_size;
@@ -83,8 +84,8 @@ void define_loop(py::module_& m) {
           [](lmp::VoxelExecutorConfig& c, std::shared_ptr<RobotModel> model) { c.arm = std::move(model); },
           "The host's arm (a RobotModel), or None: with it every motion is checked against the arm (reach, joint "
           "speeds, self-collision, links against the scene) from the environment's arm_reading(), and a world "
-          "without one or with another joint count is refused at the rollout's start. Preset 'mujoco-panda' sets "
-          "the Panda.");
+          "without one or with another joint count is refused at the rollout's start. Presets 'mujoco' and "
+          "'mujoco-panda' set the Panda; 'mujoco-floating' leaves it None.");
 
   py::class_<Executor, std::shared_ptr<Executor>>(m, "Executor", "Runs a skill on an environment.")
       .def("name", &Executor::name, "The executor's name, for logs.")

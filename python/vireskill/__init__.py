@@ -171,6 +171,11 @@ _core._route_log(_route_log)
 _atexit.register(_core._route_log, None)  # no Python calls from the library after shutdown begins
 
 
+# "mujoco": the MuJoCo world's table and its default robot, the Panda (hand and
+# arm); "mujoco-floating": its floating gripper (a world made with robot="floating").
+_EXECUTOR_PRESETS = ("default", "mujoco", "mujoco-panda", "mujoco-floating")
+
+
 def _executor_config(executor: Union[str, ExecutorConfig, None]) -> ExecutorConfig:
     if executor is None:
         return ExecutorConfig()
@@ -213,10 +218,11 @@ def _checked_common(function: str, trials: int, jobs: int, seed: int, executor: 
     _whole(function, "jobs", jobs, 1, 64)
     _whole(function, "seed", seed, 0, 2**64 - 1)
     if executor is not None and not isinstance(executor, (str, ExecutorConfig)):
-        raise TypeError(f"{function}(executor=...) must be 'default', 'mujoco' or an ExecutorConfig, "
+        raise TypeError(f"{function}(executor=...) must be a preset name or an ExecutorConfig, "
                         f"not {type(executor).__name__}")
-    if isinstance(executor, str) and executor not in ("default", "mujoco"):
-        raise ValueError(f"{function}(executor=...) must be 'default' or 'mujoco', not {executor!r}")
+    if isinstance(executor, str) and executor not in _EXECUTOR_PRESETS:
+        raise ValueError(f"{function}(executor=...) must be one of {', '.join(map(repr, _EXECUTOR_PRESETS))}, "
+                         f"not {executor!r}")
     if cancel is not None and not isinstance(cancel, Cancel):
         raise TypeError(f"{function}(cancel=...) must be a vireskill.Cancel, not {type(cancel).__name__}")
 
@@ -261,7 +267,8 @@ def train(
     could be diagnosed raises, and each run reports
     ``failures_not_diagnosed``.
     ``executor`` is ``"default"``, ``"mujoco"`` (the MuJoCo world's table and
-    gripper) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``
+    its default robot, the Panda; ``"mujoco-panda"`` the same), ``"mujoco-floating"``
+    (for a world made with ``robot="floating"``) or an :class:`ExecutorConfig`. Writes ``<out>/<strategy>.db``
     (or, with ``store``, the memories in that store: ``postgresql://...`` is
     shared with other trainers, one schema per strategy unless it names one
     with ``schema=``), resumable journals and ``report.json`` /

@@ -147,10 +147,10 @@ struct WorldOptions {
   std::string tasks_directory;
   std::string libero_directory;
   std::string robot = "auto";  ///< --robot: what carries the gripper (docs/sim.md "The arm")
-  /// The robot the executor plans for: --robot, or with "auto" the Panda when
-  /// LIBERO's tasks are in the run (they run on it), else the floating gripper.
-  [[nodiscard]] std::string planned_robot() const {
-    return robot != "auto" ? robot : libero_directory.empty() ? "floating" : "panda";
+  /// The robot the executor plans for: --robot, or with "auto" what the
+  /// run's tasks run on (the Panda unless they say otherwise; one for all).
+  [[nodiscard]] Result<std::string> planned_robot(const std::vector<sim::TaskDefinition>& defs) const {
+    return sim::robot_for_run(defs, robot);
   }
 };
 
@@ -188,7 +188,7 @@ Result<ModelConfig> model_config(const ModelChoice& models) {
 /// `store` is a locator (a SQLite path or postgresql://...): memory/skill_memory.hpp.
 Result<std::unique_ptr<loop::StrategyStack>> make_stack(const std::string& strategy, const std::string& store, int jobs,
                                                         const ModelChoice& models, bool read_only = false,
-                                                        const std::string& robot = "floating") {
+                                                        const std::string& robot = "auto") {
   loop::StrategyStackOptions o;
   o.strategy = strategy;
   o.store = store;
@@ -347,13 +347,11 @@ int run_strategies(const StrategiesRun& job, const std::vector<sim::TaskDefiniti
   if (!w.libero_directory.empty())
     sources += (sources.empty() ? "" : " and ") + std::string("LIBERO's BDDL files in ") + w.libero_directory +
                ", planner settings frozen (not tuned on them)";
+  auto robot = w.planned_robot(defs);
+  if (!robot) return fail("--robot", robot.error());
   so.notes = "World: MuJoCo (" + (sources.empty() ? std::string("built-in suite") : sources) + "), " +
-             (w.robot == "auto" ? (w.libero_directory.empty() ? std::string("the floating gripper")
-                                                               : std::string("the Franka Panda arm for LIBERO's tasks"))
-              : w.robot == "panda" ? std::string("the Franka Panda arm")
-                                   : std::string("the floating gripper")) +
-             ".";
-  so.executor = sim::executor_config(w.planned_robot());
+             (*robot == "panda" ? std::string("the Franka Panda arm") : std::string("the floating gripper")) + ".";
+  so.executor = sim::executor_config(*robot);
   so.offline_reflector = models.offline_reflector;
   if (models.use_models) {
     auto cfg = model_config(models);
@@ -705,7 +703,9 @@ int cmd_eval(const CommandLine& c, const std::vector<sim::TaskDefinition>& defs)
   auto memory = memory_of(*chosen, c.strategy, true);
   if (!memory) return fail("eval", memory.error());
   // Evaluation only reads (docs/cli.md): no trial counters, no embedding cache rows.
-  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true, c.world.planned_robot());
+  auto robot = c.world.planned_robot(defs);
+  if (!robot) return fail("--robot", robot.error());
+  auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true, *robot);
   if (!stack) return fail("eval", stack.error());
   auto r = evaluate(**stack, tasks_of(defs), c.world, c.run, shown(*chosen));
   if (!r) return fail("eval", r.error());
@@ -764,7 +764,9 @@ int cmd_report(const CommandLine& c, const std::vector<sim::TaskDefinition>& def
   for (const auto& [name, spec] : memories) {
     auto memory = memory_of(spec, name, true);
     if (!memory) return fail("report: " + name, memory.error());
-    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true, c.world.planned_robot());
+    auto robot = c.world.planned_robot(defs);
+    if (!robot) return fail("--robot", robot.error());
+    auto stack = make_stack("voxposer", to_string(*memory), c.run.jobs, {}, /*read_only=*/true, *robot);
     if (!stack) return fail("report", stack.error());
     loop::StrategyRun sr;
     sr.strategy = name;
@@ -832,8 +834,8 @@ int main(int argc, char** argv) {
                   "camera resolution (square; default 256 with --libero, LIBERO's agentview as the paper uses it, else 128)")
         ->check(number_in(32, 1024));
     s->add_option("--robot", c.world.robot,
-                  "what carries the gripper: auto (default: each task's own, LIBERO's tasks the Panda, the built-in suite the "
-                  "floating gripper), floating or panda (the Franka Panda arm)")
+                  "what carries the gripper: auto (default: what the tasks say, the Franka Panda arm unless they say "
+                  "otherwise), panda or floating (the floating gripper)")
         ->check(CLI::IsMember({"auto", "floating", "panda"}));
     s->add_option("--frame-rate", c.world.frame_rate, "recorded frames per simulated second")
         ->check(number_in(0.0, 60.0));

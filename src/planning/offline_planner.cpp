@@ -118,9 +118,10 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
         out.push_back("move up by " + n(c.lift) + "cm");
         break;
       }
+      // A switch turned on or off is a rocker: pressing its raised end flips it
+      // (which end is raised is read from perception, not assumed).
       std::string what = o;
-      if (g.target == "off") what = "right end of the " + o;  // rocker switch: +y end down = off... pressed end
-      if (g.target == "on") what = "left end of the " + o;
+      if (g.target == "off" || g.target == "on") what = "raised end of the " + o;
       out.push_back("close gripper");
       out.push_back("move to " + n(c.approach) + "cm on top of the " + what);
       out.push_back("press the " + what + " to " + n(c.press) + "cm above its top");

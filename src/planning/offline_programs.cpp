@@ -63,7 +63,7 @@ std::string move_to(const std::string& affordance_query, const std::string& spee
 bool whole_object(const std::string& phrase) {
   return phrase != "gripper" && phrase != "table" && phrase.find("handle of the ") == std::string::npos &&
          phrase.find(" end of the ") == std::string::npos && phrase.find(" rim of the ") == std::string::npos &&
-         kind_of(phrase) != "knob";
+         kind_of(phrase) != "knob";  // " end of the " covers "raised end of the "
 }
 
 // Whether the jaws fit across an object's narrow side, with 1.5 cm to spare
@@ -257,6 +257,21 @@ std::string entity(const std::string& phrase) {
   static const std::regex handle("(front of the )?handle of the (.+)");
   static const std::regex end("(left|right|front|back) end of the (.+)");
   static const std::regex rim("(left|right) rim of the (.+)");
+  static const std::regex raised("raised end of the (.+)");
+  if (std::regex_match(phrase, m, raised)) {
+    // A rocker: of the two ends along its length, the one its top leans to
+    // (the highest points' box lies off the middle towards the raised end),
+    // 1 cm in from it. Pressing it flips the rocker, whichever way it is set.
+    const std::string o = m[1], v = var(o);
+    return v + " = parse_query_obj(" + q(o) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n" +
+           "(tx0, ty0, tz0), (tx1, ty1, tz1) = " + v + ".top_aabb\n"
+           "cx, cy = (x0 + x1) / 2, (y0 + y1) / 2\n"
+           "if (x1 - x0) * index2cm(1, 'x') > (y1 - y0) * index2cm(1, 'y'):\n"
+           "    cx = x1 - cm2index(1, 'x') if tx0 + tx1 > x0 + x1 else x0 + cm2index(1, 'x')\n"
+           "else:\n"
+           "    cy = y1 - cm2index(1, 'y') if ty0 + ty1 > y0 + y1 else y0 + cm2index(1, 'y')\n"
+           "top = z1\nbottom = z0\n";
+  }
   if (std::regex_match(phrase, m, rim)) {
     const std::string o = m[2], v = var(o);
     return v + " = parse_query_obj(" + q(o) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n" +
@@ -456,14 +471,21 @@ Result<std::string> parse_query(const std::string& query) {
   static const std::regex between("(.+?) between the (.+?) and the (.+)");
   static const std::regex centre("(.+?) at the table centre");
   static const std::regex side("(.+?) on the (left|right) side");
+  // Candidates the camera cannot see now (the arm in front of one) are
+  // skipped; with none in view, detecting the first says so.
   auto best_of = [](const std::string& head, const std::string& setup, const std::string& score) {
-    return setup + "best = None\nbest_score = 0\nfor name in objects:\n"
+    return setup + "best = None\nbest_score = 0\nfirst = None\nfor name in objects:\n"
            "    if name.startswith(" + q(head + " ") + ") or name == " + q(head) + ":\n"
-           "        o = detect(name)\n"
-           "        score = " + score + "\n"
-           "        if best is None or score < best_score:\n"
-           "            best = o\n"
-           "            best_score = score\n"
+           "        if first is None:\n"
+           "            first = name\n"
+           "        o = detect(name, missing_ok=True)\n"
+           "        if o is not None:\n"
+           "            score = " + score + "\n"
+           "            if best is None or score < best_score:\n"
+           "                best = o\n"
+           "                best_score = score\n"
+           "if best is None and first is not None:\n"
+           "    best = detect(first)\n"
            "ret_val = best\n";
   };
   if (std::regex_match(query, m, between))

@@ -90,7 +90,7 @@ GripperModel MujocoEnvironment::gripper_model(std::string_view robot) {
   // below the TCP, the palm (4.4 x 13.2 x 2.8 cm) on top of them; the Panda's
   // palm (6 x 20 x 5.6 cm) starts 4.7 cm above the TCP.
   GripperModel g;
-  const bool panda = robot == "panda";
+  const bool panda = robot != "floating";
   g.palm_half_extents = panda ? Eigen::Vector3d(0.03, 0.1, 0.028) : Eigen::Vector3d(0.022, 0.066, 0.014);
   g.finger_length = panda ? 0.067 : 0.09;
   g.tip_depth = 0.02;
@@ -208,8 +208,12 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
       std::vector<Eigen::VectorXd> joint_path;
       bool reachable = true;
       if (s.has_arm()) {
-        joint_path = s.arm_path(start, Pose{w.pose.position, goal_q}, steps, w.speed_scale);
+        bool straight = true;
+        joint_path = s.arm_path(start, Pose{w.pose.position, goal_q}, steps, w.speed_scale, &straight);
         reachable = !joint_path.empty();
+        if (reachable && !straight && log_enabled(LogLevel::debug))
+          log(LogLevel::debug, "sim.follow", "waypoint " + std::to_string(&w - trajectory.waypoints.data()) +
+                                                 ": a joint-space move (the straight line through IK is not continuous)");
         steps = static_cast<int>(joint_path.size());
         if (!reachable) log(LogLevel::info, "sim.follow", "the arm cannot reach waypoint " + std::to_string(&w - trajectory.waypoints.data()) + " (" +
                                                      std::to_string(w.pose.position.x()) + ", " + std::to_string(w.pose.position.y()) +

@@ -31,10 +31,10 @@ auto MujocoEnvironment::Impl::build_geom_items() -> void {
 }
 
 auto MujocoEnvironment::Impl::load(const TaskSpec& task_spec, std::uint64_t seed) -> Result<SceneInfo> {
-  // "auto": what the task says it runs on (LIBERO's tasks: the Panda).
+  // "auto": what the task says it runs on; the Panda when it says nothing.
   const std::string& robot = options.robot == "auto" ? task_spec.robot : options.robot;
   SceneOptions so{options.image_width, options.image_height, options.timestep,
-                  robot == "panda" ? RobotKind::panda : RobotKind::floating};
+                  robot == "floating" ? RobotKind::floating : RobotKind::panda};
   // The layout points into the spec: own it first, on the heap, so the pointers stay valid.
   auto owned = std::make_unique<const TaskSpec>(task_spec);
   auto built = build_scene(*owned, seed, so);
@@ -236,24 +236,48 @@ auto MujocoEnvironment::Impl::arm_solve(const Pose& goal) const -> std::optional
   return best;
 }
 
-auto MujocoEnvironment::Impl::arm_path(const Pose& start, const Pose& goal, int steps, double speed_scale) const
-    -> std::vector<Eigen::VectorXd> {
+auto MujocoEnvironment::Impl::arm_path(const Pose& start, const Pose& goal, int steps, double speed_scale,
+                                       bool* straight_line) const -> std::vector<Eigen::VectorXd> {
   const double dt = model->opt.timestep;
   const Eigen::VectorXd max_step = arm->velocity_limits() * (speed_scale * dt);
   std::vector<Eigen::VectorXd> path;
-  path.reserve(static_cast<std::size_t>(steps));
   IkOptions o;
   o.restarts = 0;
   o.max_iterations = 30;
-  Eigen::VectorXd q = arm_q;
-  bool straight = true;
-  for (int k = 1; k <= steps && straight; ++k) {
-    const double u = static_cast<double>(k) / steps;
-    const Pose p{start.position + u * (goal.position - start.position), start.orientation.slerp(u, goal.orientation)};
-    auto next = arm->inverse(model_tcp_for_tool(p, arm_base), q, o);
-    straight = next && ((*next - q).array().abs() <= max_step.array()).all();
-    if (straight) path.push_back(q = *next);
+  // Tight: a step's joint change is compared with what the joint may move in
+  // 2 ms (under a milliradian at low speed), which the default tolerances'
+  // jitter alone would exceed.
+  o.position_tolerance = 1e-5;
+  o.orientation_tolerance = 1e-4;
+  // Along the straight line through IK, warm from step to step. Where the
+  // hand's speed asks a joint for more than its limit (a reach far out, the
+  // elbow nearly straight), the line is slowed down to what the joints allow
+  // rather than left: a joint-space move sweeps the hand off the planned path.
+  // Only a jump no slowing fixes (an IK branch change, a joint limit) or a
+  // pose IK does not reach is not continuous.
+  constexpr double kMaxSlowdown = 8.0;
+  bool straight = false;
+  for (int attempt = 0; attempt < 3 && !straight; ++attempt) {
+    path.clear();
+    path.reserve(static_cast<std::size_t>(steps));
+    Eigen::VectorXd q = arm_q;
+    double worst = 0.0;  // the largest joint step over its limit
+    bool solved = true;
+    for (int k = 1; k <= steps && solved; ++k) {
+      const double u = static_cast<double>(k) / steps;
+      const Pose p{start.position + u * (goal.position - start.position), start.orientation.slerp(u, goal.orientation)};
+      auto next = arm->inverse(model_tcp_for_tool(p, arm_base), q, o);
+      solved = next.ok();
+      if (!solved) break;
+      worst = std::max(worst, ((*next - q).array().abs() / max_step.array()).maxCoeff());
+      if (worst > kMaxSlowdown) break;
+      path.push_back(q = *next);
+    }
+    straight = solved && worst <= 1.0;
+    if (straight || !solved || worst > kMaxSlowdown) break;
+    steps = static_cast<int>(std::ceil(steps * worst * 1.1));
   }
+  if (straight_line) *straight_line = straight;
   if (straight) return path;
   // Not along the line (a wrist turn through a singularity, a reach past a
   // joint limit): a joint-space move, timed by the slowest joint.

@@ -153,7 +153,9 @@ struct MujocoEnvironment::Impl {
   /// when it is continuous within the joints' speed limits (`speed_scale` of
   /// them), else a joint-space move to the goal's IK solution nearest the arm's
   /// configuration. Empty when the arm cannot reach `goal`.
-  std::vector<Eigen::VectorXd> arm_path(const Pose& start, const Pose& goal, int steps, double speed_scale) const;
+  /// `straight` (when given) says whether the path is the straight line through IK.
+  std::vector<Eigen::VectorXd> arm_path(const Pose& start, const Pose& goal, int steps, double speed_scale,
+                                        bool* straight_line = nullptr) const;
   /// The configuration that puts the tool at `goal`: from the current one, then
   /// from home, then the nearest of a few random starts' solutions.
   std::optional<Eigen::VectorXd> arm_solve(const Pose& goal) const;

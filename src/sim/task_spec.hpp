@@ -90,7 +90,7 @@ struct TaskSpec {
   };
   std::optional<CameraPose> camera;
   /// What the task is meant to run on ("robot": "panda" or "floating"; empty:
-  /// not said, the floating gripper). The world's robot option "auto" follows it.
+  /// not said, the Panda). The world's robot option "auto" follows it.
   std::string robot;
 };
 

@@ -27,7 +27,28 @@ Result<TaskDefinition> parse_task(std::string_view json_text, std::string_view s
   def.task = spec->task;
   def.source_json = std::string(json_text);
   def.source_path = std::string(source_path);
+  def.robot = spec->robot;
   return def;
+}
+
+std::string robot_for(const TaskDefinition& def, std::string_view option) {
+  if (option != "auto") return option == "floating" ? "floating" : "panda";
+  return def.robot == "floating" ? "floating" : "panda";
+}
+
+Result<std::string> robot_for_run(const std::vector<TaskDefinition>& defs, std::string_view option) {
+  std::string robot = robot_for(TaskDefinition{}, option);
+  const TaskDefinition* first = nullptr;
+  for (const auto& d : defs) {
+    const std::string r = robot_for(d, option);
+    if (!first) {
+      first = &d, robot = r;
+    } else if (r != robot) {
+      return make_error(ErrorCode::invalid_argument, "sim: task '" + first->task.id + "' runs on " + robot + " and '" + d.task.id +
+                                                         "' on " + r + "; one run plans for one robot (give the robot: panda or floating)");
+    }
+  }
+  return robot;
 }
 
 Result<TaskDefinition> load_task_file(const std::string& path) {

@@ -128,16 +128,38 @@ TEST_CASE("libero: every task builds, deterministically per seed, and its goal d
   CHECK((origin_of(*env, "akita black bowl") - a).norm() > 1e-3);
 }
 
-TEST_CASE("libero: LIBERO's tasks run on the Panda by default, the built-in suite on the floating gripper", "[libero][arm]") {
+TEST_CASE("libero: tasks run on what they say, the Panda when they say nothing; one robot per run", "[libero][arm]") {
   auto env = world();  // robot "auto"
-  REQUIRE(env->reset(task("libero_goal/put_the_bowl_on_the_plate"), 0).ok());
+  const auto& libero = task("libero_goal/put_the_bowl_on_the_plate");
+  REQUIRE(env->reset(libero, 0).ok());
   const auto arm = env->arm();
   REQUIRE(arm.has_value());
   CHECK(arm->model->dof() == 7);
   CHECK(arm->joints.size() == 7);
   CHECK(arm->base.translation().x() < -0.5);  // behind the table's near edge
-  REQUIRE(env->reset(testing::builtin("object/red_block_in_basket"), 0).ok());
+  // The built-in suite says nothing: the Panda too.
+  const auto builtin = testing::builtin("object/red_block_in_basket");
+  CHECK(builtin.robot.empty());
+  REQUIRE(env->reset(builtin, 0).ok());
+  CHECK(env->arm().has_value());
+  CHECK(robot_for(builtin) == "panda");
+  // A task that says "floating" gets the floating gripper.
+  std::string floating_text = builtin.source_json;
+  const auto brace = floating_text.find('{');
+  REQUIRE(brace != std::string::npos);
+  floating_text.insert(brace + 1, "\"robot\": \"floating\", ");
+  auto floating_task = parse_task(floating_text);
+  REQUIRE(floating_task.ok());
+  CHECK(floating_task->robot == "floating");
+  REQUIRE(env->reset(*floating_task, 0).ok());
   CHECK_FALSE(env->arm().has_value());
+  // One run plans for one robot: a mix is refused under "auto", naming both tasks.
+  CHECK(*robot_for_run({libero, builtin}) == "panda");
+  auto mixed = robot_for_run({libero, *floating_task});
+  REQUIRE_FALSE(mixed.ok());
+  CHECK(mixed.error().code == ErrorCode::invalid_argument);
+  CHECK_THAT(mixed.error().message, Catch::Contains(libero.task.id) && Catch::Contains("floating"));
+  CHECK(*robot_for_run({libero, *floating_task}, "floating") == "floating");
   // The option overrides what the task says.
   MujocoEnvironmentOptions o;
   o.rendering = false;

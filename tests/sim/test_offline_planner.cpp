@@ -28,11 +28,13 @@ constexpr std::uint64_t kSeeds = 3;
 // with this test, minus a stated margin: the runs are deterministic on one
 // machine, and the margin allows for another CPU's floating-point paths
 // (one task either way). A change that makes the planner worse fails here.
-constexpr int kMeasuredFirstAttemptSuccesses = 13;  // of 18, seed 1 (11 before placements kept over the target)
-constexpr int kMeasuredEpisodeFirstSuccesses = 12;  // of 15 episodes (5 tasks x 3 seeds); 11 before pushes came down where
-                                                    // there is room, 9 before placements kept over the target, 6 before
-                                                    // grasps from perception
-constexpr int kMeasuredRecovered = 3;               // of the 3 first-attempt failures (3 of 4, 5 of 6, 8 of 9 before)
+// On the Panda, the built-in suite's default robot since session 17; the
+// floating gripper's figures then were 13 / 12 / 3 of 3.
+constexpr int kMeasuredFirstAttemptSuccesses = 14;  // of 18, seed 1 (floating: 11 before placements kept over the target)
+constexpr int kMeasuredEpisodeFirstSuccesses = 11;  // of 15 episodes (5 tasks x 3 seeds); floating: 11 before pushes came
+                                                    // down where there is room, 9 before placements kept over the
+                                                    // target, 6 before grasps from perception
+constexpr int kMeasuredRecovered = 4;               // of the 4 first-attempt failures (floating: 3 of 4, 5 of 6, 8 of 9 before)
 constexpr int kMargin = 1;
 
 struct Episode {

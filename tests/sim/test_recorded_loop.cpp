@@ -96,7 +96,9 @@ RunOutcome train_and_evaluate(LanguageModel& model) {
   std::shared_ptr<LanguageModel> m(&model, [](LanguageModel*) {});
   auto planner = planning::LlmPlanner::create(m);
   REQUIRE(planner.ok());
-  auto executor = lmp::VoxelExecutor::create(sim::executor_config());
+  // On the floating gripper: the scripted brain's programs were written for
+  // its 10 cm jaws (this checks the loop's recording and replay, not the arm).
+  auto executor = lmp::VoxelExecutor::create(sim::executor_config("floating"));
   REQUIRE(executor.ok());
   vireskill::testing::InMemorySkillStore store;
   auto reflector_made = reflect::VideoReflector::create(m, m, reflect::VideoReflectorOptions{.frames = 6});
@@ -104,6 +106,7 @@ RunOutcome train_and_evaluate(LanguageModel& model) {
   auto& reflector = **reflector_made;
   loop::LoopComponents parts{planner->get(), executor->get(), &store, []() -> Result<std::unique_ptr<Environment>> {
                                MujocoEnvironmentOptions o;
+                               o.robot = "floating";
                                o.image_width = o.image_height = 64;
                                o.frame_rate_hz = 2;
                                auto env = MujocoEnvironment::create(o);

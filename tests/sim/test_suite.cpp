@@ -16,8 +16,10 @@ constexpr int kMeasuredArmSuiteTasks = 17;
 // Of 18 on >= 2 of 3 seeds by the generic script alone: 13 when measured, a margin of one.
 constexpr int kMeasuredGenericArmSuiteTasks = 12;
 
+// The hand-written solutions on the floating gripper they were written for
+// (on the Panda: the test case below).
 void check_group(const std::string& group) {
-  auto env = testing::make_env(/*rendering=*/false);
+  auto env = testing::make_env(/*rendering=*/false, 0.0, 256, "floating");
   auto suite = load_builtin_suite();
   REQUIRE(suite.ok());
   int tasks = 0;

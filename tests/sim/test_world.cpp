@@ -216,9 +216,10 @@ TEST_CASE("follow: reached - collided with the table - and the report per waypoi
   const auto ee = env->end_effector();
   CHECK((ee.pose.position - Eigen::Vector3d(0.15, -0.1, 0.2)).norm() < 0.015);
   CHECK(ee.gripper_opening < 0.05);
-  // Driving the fingertips into the table is a collision and stops following.
+  // Driving the fingertips into the table is a collision and stops following
+  // (where the arm reaches: the Panda's base stands 61 cm behind the middle).
   Trajectory down;
-  down.waypoints = {scripted::wp({0.15, -0.3, 0.0}, 0), scripted::wp({0.15, -0.3, 0.2}, 0)};
+  down.waypoints = {scripted::wp({0.05, -0.2, 0.0}, 0), scripted::wp({0.05, -0.2, 0.2}, 0)};
   auto crash = env->follow(down, 4);
   REQUIRE(crash.ok());
   CHECK_FALSE(crash->completed);

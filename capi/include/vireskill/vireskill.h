@@ -318,11 +318,12 @@ VSK_API int vsk_planner_replan(char** out_plan_json, vsk_planner* planner, const
 
 /** The VoxPoser executor. Thread-safe: concurrent runs, one environment each. */
 typedef struct vsk_executor vsk_executor;
-/** `config_json`: NULL for the defaults, or {"preset": "default"|"mujoco"|"mujoco-panda",
- *  "table_height": z, "map_size": n, "arm": "panda" | {"urdf": path, "base_link": name,
- *  "tip_link": name}}: "mujoco" starts from the MuJoCo world's settings (its table and
- *  floating gripper; VSK_EUNSUPPORTED without MuJoCo), "mujoco-panda" from its Panda's
- *  (the hand and the arm), the other keys override. "arm": the host's robot model —
+/** `config_json`: NULL for the defaults, or {"preset": "default"|"mujoco"|"mujoco-panda"|
+ *  "mujoco-floating", "table_height": z, "map_size": n, "arm": "panda" | {"urdf": path,
+ *  "base_link": name, "tip_link": name}}: "mujoco" starts from the MuJoCo world's settings
+ *  for its default robot, the Panda (its table, hand and arm; VSK_EUNSUPPORTED without
+ *  MuJoCo), "mujoco-panda" the same, "mujoco-floating" for its floating gripper (a world
+ *  made with "robot": "floating"); the other keys override. "arm": the host's robot model —
  *  every motion is then checked against the arm (reach, joint speeds, self-collision,
  *  links against the scene) from the environment's arm_reading. */
 VSK_API int vsk_executor_create(vsk_executor** out, const char* config_json);

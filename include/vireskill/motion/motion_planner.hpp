@@ -48,7 +48,7 @@ struct MotionPlannerOptions {
   std::optional<Pose> default_pose;
   /// m, reset_to_default_pose() first retreats this far along the gripper's
   /// +z (away from the approach direction), when that is free.
-  double retreat_distance = 0.05;
+  double retreat_distance = 0.12;
   /// When true, a waypoint strictly between the first and the last that is
   /// itself in collision is dropped (a via point of a coarse path, such as
   /// the value-map optimiser's, that grazes an object) and the detour is

@@ -12,8 +12,9 @@ namespace vireskill::sim {
 
 /// A VoxelExecutorConfig for MujocoEnvironment: table top at z = 0 and
 /// MujocoEnvironment::gripper_model(robot) for motion planning and the
-/// envelope; "panda" also sets the arm (RobotModel::panda(): every motion
-/// checked against it). Anything else: the floating gripper.
-[[nodiscard]] VIRESKILL_SIM_EXPORT lmp::VoxelExecutorConfig executor_config(std::string_view robot = "floating");
+/// envelope. "panda", and "auto" (the world's default robot), also set the
+/// arm (RobotModel::panda(): every motion checked against it); "floating" is
+/// the floating gripper alone.
+[[nodiscard]] VIRESKILL_SIM_EXPORT lmp::VoxelExecutorConfig executor_config(std::string_view robot = "auto");
 
 }  // namespace vireskill::sim

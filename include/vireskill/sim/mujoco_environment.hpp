@@ -52,8 +52,8 @@ struct MujocoEnvironmentOptions {
   /// palm welded to a mocap target, 10 cm jaws; reaches everywhere),
   /// "panda" (the Franka Panda on a pedestal at the table's near edge, 8 cm
   /// jaws, joint servos tracking the planned path), or "auto": what each task
-  /// says it runs on — LIBERO's tasks the Panda, the built-in suite the
-  /// floating gripper (its scenes put fixtures where the arm's base stands).
+  /// says it runs on (its "robot"; robot_for(), vireskill/sim/task_suite.hpp),
+  /// the Panda when it says nothing — LIBERO's tasks and the built-in suite.
   std::string robot = "auto";
 };
 
@@ -89,8 +89,9 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   /// The collision geometry of this world's gripper for `robot` (the option's
   /// values): the floating gripper's palm, fingers, pads 2 cm below the TCP and
   /// 10 cm opening, or the Panda hand's wider palm and 8 cm opening. For motion
-  /// planning and the envelope.
-  static GripperModel gripper_model(std::string_view robot = "floating");
+  /// planning and the envelope. "floating" is the floating gripper; "panda"
+  /// and "auto" (the world's default robot) the Panda's hand.
+  static GripperModel gripper_model(std::string_view robot = "auto");
   // The executor settings for this world: sim::executor_config()
   // (vireskill/sim/executor_config.hpp).
 

@@ -21,7 +21,21 @@ struct TaskDefinition {
   Task task;                ///< id, description (the instruction), suite, group
   std::string source_json;  ///< the file's text, kept so an Environment can rebuild the scene
   std::string source_path;  ///< where it was loaded from ("" when parsed from a string)
+  /// What the task says it runs on (its file's "robot": "panda" or
+  /// "floating"); empty when it says nothing (the world's default, the Panda).
+  std::string robot;
 };
+
+/// What carries the gripper for `def` in a world whose robot option is
+/// `option` ("auto", "panda" or "floating"): the option unless it is "auto";
+/// with "auto" the task's own robot, the Panda when the task says nothing.
+/// Returns "panda" or "floating".
+VIRESKILL_SIM_EXPORT std::string robot_for(const TaskDefinition& def, std::string_view option = "auto");
+/// The one robot every task of a run gets (robot_for each): the executor
+/// plans for one robot model. invalid_argument naming two tasks when "auto"
+/// puts them on different robots (pass "panda" or "floating" then).
+VIRESKILL_SIM_EXPORT Result<std::string> robot_for_run(const std::vector<TaskDefinition>& defs,
+                                                       std::string_view option = "auto");
 
 /// Parse and validate one task document. parse_error on malformed JSON or a
 /// bad field (unknown kind, colour, predicate, region or name).
