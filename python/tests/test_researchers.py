@@ -56,7 +56,7 @@ def test_set_log_level_reaches_the_library(caplog):
     ("seed", -1, ValueError, r"train\(seed=...\) must lie in 0.."),
     ("strategies", "vireskill", TypeError, r"train\(strategies=...\) must be a list of names, e.g. \['vireskill'\]"),
     ("strategies", [], ValueError, r"train\(strategies=...\) is empty"),
-    ("executor", "big", ValueError, r"train\(executor=...\) must be 'default' or 'mujoco'"),
+    ("executor", "big", ValueError, r"train\(executor=...\) must be one of 'default', 'mujoco', 'mujoco-panda', 'mujoco-floating'"),
     ("out", "", ValueError, r"train\(out=...\) must name an output directory"),
     ("fresh", 1, TypeError, r"train\(fresh=...\) must be True or False"),
     ("on_iteration", 5, TypeError, r"train\(on_iteration=...\) must be callable"),

@@ -424,10 +424,13 @@ RobotModel RobotModel::panda() {
   joints[5].shapes = {capsule({0, 0, -0.02}, {0.088, 0, 0}, 0.05)};    // the wrist
   // link7 carries the flange and the hand (0.107 along z, turned -45 degrees):
   // the hand as a capsule across the fingers' travel, the fingers below it.
+  // The hand's capsule ends 4.6 cm above the TCP, where the hand's palm box
+  // starts (MujocoEnvironment::gripper_model("panda")): 1 cm lower, it met a
+  // basket's rim 7 cm beside a block the jaws were closing on.
   const Eigen::Quaterniond hand(Eigen::AngleAxisd(-kPi / 4, Eigen::Vector3d::UnitZ()));
   joints[6].shapes = {capsule({0, 0, 0.0}, {0, 0, 0.06}, 0.04),
-                      capsule(hand * Eigen::Vector3d(0, -0.07, 0) + Eigen::Vector3d(0, 0, 0.14),
-                              hand * Eigen::Vector3d(0, 0.07, 0) + Eigen::Vector3d(0, 0, 0.14), 0.035),
+                      capsule(hand * Eigen::Vector3d(0, -0.07, 0) + Eigen::Vector3d(0, 0, 0.13),
+                              hand * Eigen::Vector3d(0, 0.07, 0) + Eigen::Vector3d(0, 0, 0.13), 0.035),
                       capsule({0, 0, 0.16}, {0, 0, 0.2}, 0.02)};
   std::vector<CollisionShape> base{capsule({-0.04, 0, 0.03}, {0, 0, 0.12}, 0.09)};
   Pose tool;  // the TCP: 0.107 flange + 0.1034 to the pads' centre, turned with the hand

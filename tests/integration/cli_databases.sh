@@ -19,7 +19,9 @@ source "$(dirname "${BASH_SOURCE[0]}")/cli_checks.sh"
 # The database and its WAL, as bytes: a write by any connection shows in one of them.
 state() { for f in "$1" "$1-wal"; do if [ -e "$f" ] && [ -s "$f" ]; then sha256sum <"$f"; else echo "$f: none"; fi; done; }
 task=rlbench/push_button
-run=(--tasks-dir "$work/tasks" --rounds 1 --iterations 1 --trials 1 --jobs 1 --image 32)
+# The floating gripper: this is about the databases, and at 32 px the arm's
+# first plan fails (its perception wants 128 px or more), storing no skill.
+run=(--tasks-dir "$work/tasks" --rounds 1 --iterations 1 --trials 1 --jobs 1 --image 32 --robot floating)
 
 "$bin" train --strategy vireskill "${run[@]}" --out "$work/run" >/dev/null 2>&1 || fail "train"
 [ -s "$work/run/vireskill.db" ] || fail "no database"

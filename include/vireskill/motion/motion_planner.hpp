@@ -47,7 +47,10 @@ struct MotionPlannerOptions {
   /// centre at 75% of its height, pointing down.
   std::optional<Pose> default_pose;
   /// m, reset_to_default_pose() first retreats this far along the gripper's
-  /// +z (away from the approach direction), when that is free.
+  /// +z (away from the approach direction), when that is free: far enough
+  /// that open fingers clear a bottle's neck or a bowl's rim they just let go
+  /// of before any sideways motion (5 cm until session 17: the Panda's hand
+  /// then dragged a released bowl off its plate).
   double retreat_distance = 0.12;
   /// When true, a waypoint strictly between the first and the last that is
   /// itself in collision is dropped (a via point of a coarse path, such as

@@ -303,7 +303,9 @@ TEST_CASE("MotionPlanner resets to the default pose", "[motion][planner]") {
   REQUIRE(r.ok());
   CHECK(r->waypoints.front().pose.position.isApprox(current.pose.position));
   CHECK(r->waypoints.back().pose.position.isApprox(home.position));
-  CHECK(r->waypoints[1].pose.position.isApprox(Eigen::Vector3d(0.8, 0.2, 0.10)));  // straight retreat up first
+  // A straight retreat up first, retreat_distance (12 cm: clear of what was just let go).
+  CHECK(r->waypoints[1].pose.position.isApprox(Eigen::Vector3d(0.8, 0.2, 0.05 + MotionPlannerOptions{}.retreat_distance)));
+  CHECK(MotionPlannerOptions{}.retreat_distance == Approx(0.12));
   for (const auto& w : r->waypoints) CHECK(w.gripper == Approx(0.3));
   CHECK(first_colliding_segment(world.options().gripper, *r,
                                 obstacles_of({Aabb{{0.45, -0.5, 0.0}, {0.5, 0.5, 0.35}}})) == -1);
