@@ -13,8 +13,8 @@ namespace {
 
 // Of 18 on >= 2 of 3 seeds, either script: 18 when measured, a margin of one.
 constexpr int kMeasuredArmSuiteTasks = 17;
-// Of 18 on >= 2 of 3 seeds by the generic script alone: 13 when measured, a margin of one.
-constexpr int kMeasuredGenericArmSuiteTasks = 12;
+// Of 18 on >= 2 of 3 seeds by the generic script alone: 14 when measured, a margin of one.
+constexpr int kMeasuredGenericArmSuiteTasks = 13;
 
 // The hand-written solutions on the floating gripper they were written for
 // (on the Panda: the test case below).
