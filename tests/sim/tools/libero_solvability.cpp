@@ -6,7 +6,7 @@
 //
 //   libero_solvability --libero DIR | --builtin [--seeds 10] [--min-successes 8]
 //                      [--max-unsupported 4] [--jobs 2] [--tasks a,b] [--verbose] [--robot panda]
-//                      [--script generic|own]
+//                      [--script generic|own] [--timestep S]
 //
 // --script own (with --builtin): each built-in task's hand-written solution
 // (solutions.hpp) instead of the generic script.
@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
   std::string png_dir;  // debugging: the front camera after each attempt
   std::string robot = "floating";  // --robot panda: the scripted solutions on the arm
   std::string script = "generic";
+  double timestep = 0.0;  // --timestep: the physics step (s); 0 = the world's default
   std::vector<std::string> only;
   for (int i = 1; i < argc; ++i) {
     auto next = [&]() -> std::string {
@@ -70,6 +71,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--robot")) robot = next();
     else if (!std::strcmp(argv[i], "--png")) png_dir = next();
     else if (!std::strcmp(argv[i], "--script")) script = next();
+    else if (!std::strcmp(argv[i], "--timestep")) timestep = std::atof(next().c_str());
     else if (!std::strcmp(argv[i], "--tasks")) {
       std::string list = next();
       for (std::size_t start = 0; start <= list.size();) {
@@ -111,6 +113,7 @@ int main(int argc, char** argv) {
     o.rendering = !png_dir.empty();  // the script reads state, not frames
     o.robot = robot;
     o.frame_rate_hz = 0.0;
+    if (timestep > 0.0) o.timestep = timestep;
     auto env = MujocoEnvironment::create(o);
     if (!env) {
       std::fprintf(stderr, "%s\n", env.error().describe().c_str());
