@@ -56,8 +56,7 @@ Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::s
   if (!j) return c;
   if (j->is_object())
     if (auto preset = j->find("preset"); preset != j->end() && preset->is_string()) {
-      if (const std::string name = *preset; name.rfind("mujoco", 0) == 0 && mujoco_preset_robot(name) &&
-                                            !mujoco_executor_preset(c, mujoco_preset_robot(name)))
+      if (const char* robot = mujoco_preset_robot(preset->get<std::string>()); robot && !mujoco_executor_preset(c, robot))
         return make_error(ErrorCode::unsupported, path + ".preset: this library was built without MuJoCo");
       if (*preset == "default") c = {};
     }

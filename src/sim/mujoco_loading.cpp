@@ -257,7 +257,7 @@ auto MujocoEnvironment::Impl::arm_path(const Pose& start, const Pose& goal, int 
   // pose IK does not reach is not continuous.
   constexpr double kMaxSlowdown = 8.0;
   bool straight = false;
-  for (int attempt = 0; attempt < 3 && !straight; ++attempt) {
+  for (int attempt = 0; attempt < 3; ++attempt) {
     path.clear();
     path.reserve(static_cast<std::size_t>(steps));
     Eigen::VectorXd q = arm_q;
