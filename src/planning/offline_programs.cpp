@@ -318,11 +318,40 @@ std::string shift(const std::string& cm, const std::string& dir) {
 
 const char* kPointEnd = "affordance_map = get_empty_affordance_map()\naffordance_map[cx, cy, z] = 1\nret_val = affordance_map\n";
 
+/// Code binding the grasp point (cx, cy, z) of `o` at `percent` of its
+/// height, and `top` and `tips` (the fingertips' depth below the TCP in
+/// voxels): the wall or the slide along the narrow axis the jaws take.
+std::string grasp_point(const std::string& o, const std::string& percent) {
+  std::string s = entity(o) + "hand = parse_query_obj('gripper')\n";
+  // The palm stays above the object's top, and the fingertips (below the
+  // TCP) clear of what it stands on, which wins for a flat object.
+  s += "z = bottom + (top - bottom) * " + percent + " / 100\n"
+       "z = max(z, top - cm2index(hand.palm_height_cm - 1, 'z'))\n"
+       "tips = int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z')))\n"
+       "z = max(z, bottom + tips)\n";
+  if (whole_object(o)) {
+    const std::string v = var(o);
+    s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) + "    cx, cy = px, py\nelse:\n" + indent(palm_slide(v));
+    // The fingertips also clear what the object rests on under the grasp
+    // point (a bowl on a ramekin or a box): any other object lower than
+    // its top whose box holds the point.
+    s += "for name in objects:\n"
+         "    if name != " + v + ".name:\n"
+         "        n = detect(name, missing_ok=True)\n"
+         "        if n is not None:\n"
+         "            (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
+         "            if a0 - 1 <= cx and cx <= a1 + 1 and b0 - 1 <= cy and cy <= b1 + 1 and c1 < top:\n"
+         "                z = max(z, c1 + tips)\n";
+  }
+  return s;
+}
+
 Result<std::string> affordance(const std::string& query) {
   std::smatch m;
   static const std::regex above("a point (\\d+)cm above the (.+)");
   static const std::regex below_top("a point (\\d+)cm below the top of the (.+)");
   static const std::regex height("a point at (\\d+)% of the height of the (.+)");
+  static const std::regex over_grasp("a point (\\d+)cm above the grasp point at (\\d+)% of the height of the (.+)");
   static const std::regex place("a point that puts the bottom of the (.+) (\\d+)cm above the (.+?)"
                                 "(?:, (\\d+)cm to the (left|right|front|back) of (?:its center|the (.+)))?");
   static const std::regex handle("the (front of the )?handle of the (.+)");
@@ -362,34 +391,12 @@ Result<std::string> affordance(const std::string& query) {
          "z = top + cm2index(" + h + ", 'z') + (gz - hz0)\n";
     return s + kPointEnd;
   }
+  if (std::regex_match(query, m, over_grasp))
+    return grasp_point(m[3], m[2]) + "z = top + cm2index(" + std::string(m[1]) + ", 'z')\n" + kPointEnd;
   if (std::regex_match(query, m, above)) return entity(m[2]) + "z = top + cm2index(" + std::string(m[1]) + ", 'z')\n" + kPointEnd;
   if (std::regex_match(query, m, below_top))
     return entity(m[2]) + "z = max(bottom, top - cm2index(" + std::string(m[1]) + ", 'z'))\n" + kPointEnd;
-  if (std::regex_match(query, m, height)) {
-    const std::string o = m[2];
-    std::string s = entity(o) + "hand = parse_query_obj('gripper')\n";
-    // The palm stays above the object's top, and the fingertips (below the
-    // TCP) clear of what it stands on, which wins for a flat object.
-    s += "z = bottom + (top - bottom) * " + std::string(m[1]) + " / 100\n"
-         "z = max(z, top - cm2index(hand.palm_height_cm - 1, 'z'))\n"
-         "tips = int(np.ceil((hand.tip_depth_cm + 0.8) / index2cm(1, 'z')))\n"
-         "z = max(z, bottom + tips)\n";
-    if (whole_object(o)) {
-      const std::string v = var(o);
-      s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) + "    cx, cy = px, py\nelse:\n" + indent(palm_slide(v));
-      // The fingertips also clear what the object rests on under the grasp
-      // point (a bowl on a ramekin or a box): any other object lower than
-      // its top whose box holds the point.
-      s += "for name in objects:\n"
-           "    if name != " + v + ".name:\n"
-           "        n = detect(name, missing_ok=True)\n"
-           "        if n is not None:\n"
-           "            (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
-           "            if a0 - 1 <= cx and cx <= a1 + 1 and b0 - 1 <= cy and cy <= b1 + 1 and c1 < top:\n"
-           "                z = max(z, c1 + tips)\n";
-    }
-    return s + kPointEnd;
-  }
+  if (std::regex_match(query, m, height)) return grasp_point(m[2], m[1]) + kPointEnd;
   if (std::regex_match(query, m, handle))
     return entity(std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2])) + "z = top\n" + kPointEnd;
   if (std::regex_match(query, m, pull))
@@ -623,8 +630,13 @@ Result<std::string> composer_program(std::string_view raw) {
     // jaws open to fit it before the descent.
     const std::string o = m[2];
     if (!whole_object(o)) return move_to("a point " + std::string(m[1]) + "cm above the " + o, "");
-    return std::string(kGripperMovable) + "affordance_map = get_affordance_map('a point " + std::string(m[1]) + "cm above the " +
-           o + "')\nrotation_map = get_rotation_map('the grasp orientation of the " + o +
+    // Over the grasp point, not the object's middle, so that the descent is
+    // straight down: a slanted one from over the middle met a bowl's rim
+    // with the outer finger and tipped the bowl. (Maps are read again at
+    // each execute, from what the camera sees then: a pre-grasp just above
+    // the object, where the hand hides it, moved a can's grasp by a centimetre.)
+    return std::string(kGripperMovable) + "affordance_map = get_affordance_map('a point " + std::string(m[1]) +
+           "cm above the grasp point at 50% of the height of the " + o + "')\nrotation_map = get_rotation_map('the grasp orientation of the " + o +
            "')\ngripper_map = get_gripper_map('open to fit the " + o +
            "')\nexecute(movable, affordance_map=affordance_map, rotation_map=rotation_map, gripper_map=gripper_map)\n";
   }

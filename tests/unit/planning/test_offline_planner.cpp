@@ -801,3 +801,32 @@ TEST_CASE("OfflinePlanner: a wall grasp of a bowl in a drawer weighs the neighbo
   // every wall was blocked and had no room, and that first wall won the tie.
   CHECK(at[1] > 46);
 }
+
+TEST_CASE("OfflinePlanner: the approach stops over the grasp point, so the descent is straight down",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels. A bowl wider
+  // than the jaws is taken by a wall, 5 cm off its middle; a box the jaws fit
+  // across, beside a taller jar under the palm, by a point slid along it.
+  vireskill::testing::FakeSceneConfig scene;
+  scene.objects = {FakeObject{"wide bowl", Aabb{{-0.05, -0.05, 0.0}, {0.05, 0.05, 0.05}}, true},
+                   FakeObject{"long box", Aabb{{0.2, 0.1, 0.0}, {0.24, 0.26, 0.06}}, true},
+                   FakeObject{"tall jar", Aabb{{0.27, 0.1, 0.0}, {0.33, 0.18, 0.25}}, false}};
+  ProgramWorld world(scene, panda_like_hand());
+  // Middles: the bowl's voxel (49, 49), the box's (71, 67).
+  const std::vector<std::pair<std::string, Eigen::Vector2i>> objects = {{"wide bowl", {49, 49}}, {"long box", {71, 67}}};
+  for (const auto& [object, middle] : objects) {
+    world.backend.executes.clear();
+    auto approach = world.api->run_composer("move to 12cm on top of the " + object);
+    INFO(object << (approach ? "" : ": " + approach.error().describe()));
+    REQUIRE(approach);
+    REQUIRE(world.backend.executes.size() == 1);
+    const VoxelIndex above = marked(*world.backend.executes.front().affordance);
+    const VoxelIndex at = world.grasp_point("grasp the " + object + " at 50% of its height");
+    INFO("approach voxel " << above.transpose() << ", grasp voxel " << at.transpose());
+    CHECK((at.head<2>() - middle).cwiseAbs().maxCoeff() >= 3);  // off the middle: else this could not fail
+    CHECK(above[0] == at[0]);
+    CHECK(above[1] == at[1]);
+    CHECK(above[2] > at[2] + 15);  // 12 cm above the top
+  }
+}
