@@ -7,6 +7,8 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <map>
+#include <set>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -147,6 +149,12 @@ struct VoxPoserApi::Impl {
   std::uint64_t epoch = 0;       // bumped after every motion: lazy values re-run
   std::size_t map_bytes = 0;
   int depth = 0;
+  /// The points each object was last seen with (config.remember_hidden_parts).
+  std::map<std::string, std::vector<Eigen::Vector3d>, std::less<>> seen;
+
+  /// `points` (what the cameras see of `name` now) with the points seen
+  /// before that are hidden now, when the object has not moved.
+  std::vector<Eigen::Vector3d> with_hidden_parts(const std::string& name, std::vector<Eigen::Vector3d> points);
 
   explicit Impl(WorkspaceMapping m) : mapping(std::move(m)) {}
 
@@ -307,6 +315,8 @@ class ObservationObject final : public HostObject {
         lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
       }
       return Value::tuple({voxel_value(lo), voxel_value(hi)});
+    } else if (name == "open_top") {
+      return Value(has_opening());
     } else if (name == "top_narrow_yaw" || name == "top_narrow_cm" || name == "top_long_cm") {
       const Footprint f = top_footprint();
       if (name == "top_narrow_yaw") return Value(f.narrow_yaw);
@@ -369,6 +379,29 @@ class ObservationObject final : public HostObject {
 
   /// The object's points within 1 cm of its highest; none when fewer than 8
   /// are up there (then its top is taken as the whole object).
+  /// Whether the object shows an opening (a bowl, a mug, a basket): its top
+  /// points ring most of its footprint (60 % of both sides) and what the
+  /// camera sees inside that ring, around its middle, lies more than 1 cm
+  /// lower (an inner floor: 80 % of those points). A closed box's middle is its top; a moka pot's
+  /// highest points (its handle) span one side only.
+  [[nodiscard]] bool has_opening() const {
+    const std::vector<Eigen::Vector3d> top = top_points();
+    if (top.empty()) return false;
+    Aabb ring = Aabb::of(top);
+    const Eigen::Vector3d whole = m_.world_aabb.extent();
+    const Eigen::Vector3d span = ring.extent();
+    if (span.x() < 0.6 * whole.x() || span.y() < 0.6 * whole.y()) return false;
+    const Eigen::Vector3d mid = ring.center();
+    std::vector<double> inside;
+    for (const auto& p : points_)
+      if (std::abs(p.x() - mid.x()) <= 0.2 * span.x() && std::abs(p.y() - mid.y()) <= 0.2 * span.y()) inside.push_back(p.z());
+    if (inside.size() < 3) return false;
+    // Nearly all of it (the 80th percentile: a stray point does not close it).
+    const auto k = static_cast<std::ptrdiff_t>(inside.size() * 4 / 5);
+    std::nth_element(inside.begin(), inside.begin() + k, inside.end());
+    return inside[static_cast<std::size_t>(k)] < ring.max.z() - 0.01;
+  }
+
   std::vector<Eigen::Vector3d> top_points() const {
     double high = -std::numeric_limits<double>::infinity();
     for (const auto& p : points_) high = std::max(high, p.z());
@@ -551,6 +584,14 @@ Result<Value> VoxPoserApi::Impl::detect(std::string_view name, bool* hidden) {
     for (const auto& p : obs->points.points)
       if (p.allFinite()) points.push_back(p);
     if (points.empty()) points = {obs->aabb.min, obs->aabb.max, obs->position};
+    else if (config.remember_hidden_parts) {
+      points = with_hidden_parts(m.name, std::move(points));
+      m.world_aabb = Aabb::of(points);
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      for (const auto& p : points) sum += p;
+      m.world_position = sum / static_cast<double>(points.size());
+      m.voxel = mapping.world_to_voxel(m.world_position);
+    }
     lo = hi = mapping.world_to_voxel(points.front());
     for (const auto& p : points) {
       const VoxelIndex v = mapping.world_to_voxel(p);
@@ -560,6 +601,30 @@ Result<Value> VoxPoserApi::Impl::detect(std::string_view name, bool* hidden) {
   }
   return Value(std::shared_ptr<HostObject>(
       std::make_shared<ObservationObject>(this, std::move(m), normal, std::move(points), lo, hi)));
+}
+
+std::vector<Eigen::Vector3d> VoxPoserApi::Impl::with_hidden_parts(const std::string& name,
+                                                                   std::vector<Eigen::Vector3d> points) {
+  auto& before = seen[name];
+  if (!before.empty()) {
+    Aabb was = Aabb::of(before);
+    was.min.array() -= 0.01;
+    was.max.array() += 0.01;
+    const Aabb now = Aabb::of(points);
+    if (was.contains(now.min) && was.contains(now.max)) {
+      // Unmoved: the earlier points in 5 mm cells the current ones leave empty.
+      auto cell = [](const Eigen::Vector3d& p) {
+        const Eigen::Vector3d c = (p / 0.005).array().floor();
+        return std::array<long, 3>{static_cast<long>(c.x()), static_cast<long>(c.y()), static_cast<long>(c.z())};
+      };
+      std::set<std::array<long, 3>> taken;
+      for (const auto& p : points) taken.insert(cell(p));
+      for (const auto& p : before)
+        if (taken.insert(cell(p)).second) points.push_back(p);
+    }
+  }
+  before = points;
+  return points;
 }
 
 Result<Value> VoxPoserApi::Impl::empty_map(ValueMapKind kind) {

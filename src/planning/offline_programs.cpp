@@ -66,9 +66,16 @@ bool whole_object(const std::string& phrase) {
          kind_of(phrase) != "knob";  // " end of the " covers "raised end of the "
 }
 
-// Whether the jaws fit across an object's narrow side, with 1.5 cm to spare
-// (perception's error and the approach's): else it is taken by its wall.
-const char* kTooWide = ".narrow_cm > hand.max_opening_cm - 1.5";
+// Whether `v` is taken by its wall: the jaws do not fit across its narrow
+// side with 1.5 cm to spare (perception's error and the approach's), and it
+// has an opening for a finger to go into (a bowl, a mug) or is wider than
+// the jaws by more than 0.5 cm. A closed object up to that wide (a moka pot,
+// whose box holds its spout and flared base) is taken across its narrow side
+// with the jaws wide open: it has no inside for a wall grasp's finger.
+std::string too_wide(const std::string& v) {
+  return "(" + v + ".narrow_cm > hand.max_opening_cm - 1.5 and (" + v + ".open_top or " + v +
+         ".narrow_cm > hand.max_opening_cm + 0.5))";
+}
 
 /// Code choosing the wall of `v` (an object too wide for the jaws) to take:
 /// of its four walls, the one with the most room outside it (up to 15 cm)
@@ -76,9 +83,11 @@ const char* kTooWide = ".narrow_cm > hand.max_opening_cm - 1.5";
 /// front walls (jaws along x) only with 5 cm more room than the left and
 /// right (jaws along y, as a rim grasp the plan names: on the floating
 /// gripper's first attempts the jaws along x met bowls' walls more often);
-/// walls whose jaw heading the hand already has get 6 cm more, so the grasp
-/// keeps the wall the approach turned the wrist to (the hand above the
-/// object hides part of it, and the rooms seen then differ).
+/// walls whose jaw heading the hand already has get 6 cm more, and the wall
+/// the hand is over (within 3 cm) 10 cm more, so the grasp keeps the wall the
+/// approach chose and turned the wrist to (the hand above the object hides
+/// part of it, and the rooms seen then differ: a bowl's approach over one
+/// wall was followed by a grasp of the other, 7 cm away, on a slant).
 /// Binds `side` (0 left, 1 right, 2 back, 3 front), and `px`, `py`: the voxel
 /// half a centimetre inside that wall, in line with the middle. Needs `hand`.
 std::string wall_choice(const std::string& v) {
@@ -138,6 +147,8 @@ std::string wall_choice(const std::string& v) {
          "for k in range(4):\n"
          "    far = (((points[k][0] - hx) * rx) ** 2 + ((points[k][1] - hy) * ry) ** 2) ** 0.5\n"
          "    score = rooms[k] - 0.05 * far - 30 * blocked[k]\n"
+         "    if far < 3:\n"
+         "        score = score + 10\n"
          "    if k >= 2:\n"
          "        score = score - 5\n"
          "    wyaw = 0 if k < 2 else np.pi / 2\n"
@@ -191,18 +202,31 @@ std::string palm_slide_search(const std::string& v, const std::string& yaw, cons
 }
 
 /// Code binding `gyaw`, the heading of the axis the jaws close along for
-/// `v` (an object they fit across; cx, cy its middle): its narrow axis; for a
-/// round object (its two sides within 15 % + 0.5 cm), the other axis when
-/// there the palm, at its lowest (1 cm above the object's top), clears the
-/// neighbours with a slide and across the narrow axis it does not (a can
-/// with a tall carton beside it). The grasp's rotation and its point both
-/// run this, so they agree. Needs `hand`, `top`.
+/// `v` (an object they fit across; cx, cy its middle), and `ghalf`, the cm
+/// the grasp point may slide across it: of these headings, the first where
+/// the palm, at its lowest (1 cm above the object's top), clears the
+/// neighbours with a slide (palm_slide_search): the narrow axis; turned
+/// 10 or 20 degrees either way while the jaws still fit across the box that
+/// way (the palm's end, 10 cm out, swings 2-3 cm off a tall carton beside a
+/// flat box); for a round object (its two sides within 15 % + 0.5 cm), the
+/// other axis (a can with a tall carton beside it). Else the narrow axis.
+/// The grasp's rotation and its point both run this, so they agree. Needs
+/// `hand`, `top`.
 std::string grasp_heading(const std::string& v) {
   const std::string lowest = "top + 1 / index2cm(1, 'z')";
-  return "gyaw = " + v + ".narrow_yaw\n" + palm_slide_search(v, "gyaw", lowest, v + ".long_cm / 2") +
-         "if slide is None and " + v + ".long_cm < " + v + ".narrow_cm * 1.15 + 0.5:\n" +
-         indent("gyaw = " + v + ".narrow_yaw + np.pi / 2\n" + palm_slide_search(v, "gyaw", lowest, v + ".narrow_cm / 2") +
-                "if slide is None:\n    gyaw = " + v + ".narrow_yaw\n");
+  return "headings = [[" + v + ".narrow_yaw, " + v + ".long_cm / 2]]\n"
+         "for t in [0.1745, -0.1745, 0.349, -0.349]:\n"
+         "    if " + v + ".narrow_cm * np.cos(t) + " + v + ".long_cm * abs(np.sin(t)) <= hand.max_opening_cm - 1.5:\n"
+         "        headings.append([" + v + ".narrow_yaw + t, " + v + ".long_cm * np.cos(t) / 2])\n"
+         "if " + v + ".long_cm < " + v + ".narrow_cm * 1.15 + 0.5:\n"
+         "    headings.append([" + v + ".narrow_yaw + np.pi / 2, " + v + ".narrow_cm / 2])\n"
+         "found = None\n"
+         "for heading in headings:\n"
+         "    if found is None:\n" +
+         indent(indent("gyaw = heading[0]\n" + palm_slide_search(v, "gyaw", lowest, "heading[1]") +
+                       "if slide is not None:\n    found = heading\n")) +
+         "if found is None:\n    found = headings[0]\n"
+         "gyaw, ghalf = found[0], found[1]\n";
 }
 
 /// Code moving the grasp point (cx, cy; the TCP at voxel height z) of `v`
@@ -210,8 +234,7 @@ std::string grasp_heading(const std::string& v) {
 /// than its underside (palm_slide_search); unmoved when no slide clears.
 std::string palm_slide(const std::string& v) {
   return grasp_heading(v) +
-         palm_slide_search(v, "gyaw", "z + hand.palm_height_cm / rz",
-                           "(" + v + ".long_cm if gyaw == " + v + ".narrow_yaw else " + v + ".narrow_cm) / 2") +
+         palm_slide_search(v, "gyaw", "z + hand.palm_height_cm / rz", "ghalf") +
          "if slide is not None:\n"
          "    cx, cy = int(round(cx + slide * bx / rx)), int(round(cy + slide * by / ry))\n";
 }
@@ -331,7 +354,7 @@ std::string grasp_point(const std::string& o, const std::string& percent) {
        "z = max(z, bottom + tips)\n";
   if (whole_object(o)) {
     const std::string v = var(o);
-    s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) + "    cx, cy = px, py\nelse:\n" + indent(palm_slide(v));
+    s += "if " + too_wide(v) + ":\n" + indent(wall_choice(v)) + "    cx, cy = px, py\nelse:\n" + indent(palm_slide(v));
     // The fingertips also clear what the object rests on under the grasp
     // point (a bowl on a ramekin or a box): any other object lower than
     // its top whose box holds the point.
@@ -554,7 +577,7 @@ Result<std::string> rotation(const std::string& query) {
   const std::string o = m[2], v = var(o);
   std::string s = v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nyaw = 0\n";
   if (!m[1].matched)
-    s += "if " + v + kTooWide + ":\n" + indent(wall_choice(v)) +
+    s += "if " + too_wide(v) + ":\n" + indent(wall_choice(v)) +
          "    if side >= 2:\n        yaw = np.pi / 2\n"  // a front or back wall: jaws along x
          "else:\n" +
          indent("(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\ncx, cy = (x0 + x1) / 2, (y0 + y1) / 2\ntop = z1\n" +
@@ -593,7 +616,7 @@ Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
       if (std::regex_match(query, m, fit)) {
         const std::string o = m[1], v = var(o);
         return v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nwidth = " + v +
-               ".narrow_cm + 3\nif " + v + kTooWide + ":\n    width = max(5, 0.7 * hand.max_opening_cm)\n"
+               ".narrow_cm + 3\nif " + too_wide(v) + ":\n    width = max(5, 0.7 * hand.max_opening_cm)\n"
                "gripper_map = get_empty_gripper_map()\n"
                "if gripper_map[0, 0, 0] >= 0.5:\n"  // open now (closed jaws stay closed: a press, a push)
                "    gripper_map[:, :, :] = min(1, max(0.5, width / hand.max_opening_cm))\nret_val = gripper_map\n";

@@ -89,6 +89,12 @@ Result<ObjectObservation> FakeEnvironment::detect(std::string_view name) {
           obs.points.points.push_back(pb.min + Eigen::Vector3d(i / 2.0, j / 2.0, k / 2.0).cwiseProduct(pb.extent()));
   }
   obs.position = b->center();
+  if (auto v = visible_.find(obs.name); v != visible_.end() && v->second < 1.0) {
+    const double cut = obs.aabb.min.x() + std::max(v->second, 1e-3) * obs.aabb.extent().x() + 1e-9;
+    std::erase_if(obs.points.points, [cut](const Eigen::Vector3d& p) { return p.x() > cut; });
+    obs.aabb = Aabb::of(obs.points.points);
+    obs.position = obs.aabb.center();
+  }
   return obs;
 }
 

@@ -110,6 +110,13 @@ struct VoxPoserApiConfig {
   /// opening and how far its fingertips reach below the TCP (the executor
   /// sets it from its collision model's gripper).
   GripperModel gripper{};
+  /// Object permanence within a rollout: an object whose points now all lie
+  /// within 1 cm of where it was last seen has not moved, so detect() adds
+  /// the points seen before that the cameras no longer see (the hand over a
+  /// bowl hides half of it: its box shrank below the jaws' width between the
+  /// approach and the grasp, and the grasp changed its mind). An object seen
+  /// anywhere else is seen afresh. false: every detect() sees only the frame.
+  bool remember_hidden_parts = true;
 };
 
 /// The API bound over one Environment for one rollout.

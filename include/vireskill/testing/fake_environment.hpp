@@ -69,6 +69,10 @@ class VIRESKILL_EXPORT FakeEnvironment final : public Environment {
   /// The cameras cannot see these (occluded): detect() is not_found for them,
   /// while object_names() still lists them.
   void set_hidden(std::set<std::string> names) { hidden_ = std::move(names); }
+  /// The cameras see only this fraction (0, 1] of the object, its part of
+  /// lowest x (the hand over the rest of it): detect() reports those points
+  /// and their box. 1 (the default) sees it whole.
+  void set_visible_fraction(const std::string& name, double fraction) { visible_[name] = fraction; }
   /// The object's current box; nullptr for an unknown name.
   [[nodiscard]] const Aabb* box(std::string_view name) const;
   [[nodiscard]] int reset_count() const { return resets_; }
@@ -91,6 +95,7 @@ class VIRESKILL_EXPORT FakeEnvironment final : public Environment {
   std::map<std::string, Aabb> boxes_;
   std::set<std::string> slippery_;
   std::set<std::string> hidden_;
+  std::map<std::string, double> visible_;
   EndEffectorState ee_;
   std::vector<Frame> frames_;
   std::uint64_t seed_ = 0;

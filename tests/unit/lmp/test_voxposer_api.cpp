@@ -468,3 +468,64 @@ TEST_CASE("voxposer api: an object's footprint and the hand's facts", "[lmp][vox
   CHECK_FALSE((*api)->run_program("ret_val = detect('y bar').max_opening_cm"));
   CHECK_FALSE((*api)->run_program("ret_val = detect('gripper').narrow_cm"));
 }
+
+TEST_CASE("voxposer api: an opening is seen as a rim around a lower floor", "[lmp][voxposer]") {
+  FakeSceneConfig scene;
+  // A bowl (a floor and four walls, 12 x 12 x 5 cm), a closed box as wide,
+  // and a pot whose highest points (a handle along one side) span one side only.
+  const Aabb floor{{-0.06, -0.06, 0.0}, {0.06, 0.06, 0.01}};
+  FakeObject bowl{"bowl", floor, true};
+  bowl.parts = {Aabb{{-0.06, -0.06, 0.0}, {-0.055, 0.06, 0.05}}, Aabb{{0.055, -0.06, 0.0}, {0.06, 0.06, 0.05}},
+                Aabb{{-0.06, -0.06, 0.0}, {0.06, -0.055, 0.05}}, Aabb{{-0.06, 0.055, 0.0}, {0.06, 0.06, 0.05}}};
+  FakeObject box{"box", Aabb{{0.15, -0.06, 0.0}, {0.27, 0.06, 0.05}}, true};
+  FakeObject pot{"pot", Aabb{{-0.3, -0.06, 0.0}, {-0.22, 0.06, 0.12}}, true};
+  pot.parts = {Aabb{{-0.265, -0.06, 0.12}, {-0.255, 0.06, 0.15}}};
+  scene.objects = {bowl, box, pot};
+  FakeEnvironment env(scene);
+  REQUIRE(env.reset(blocks_task(), 0));
+  Skill skill = red_on_blue_skill();
+  LmpProvider provider{skill, nullptr};
+  ProgramCache cache;
+  RecordingBackend backend;
+  auto api = VoxPoserApi::create(env, provider, cache, &backend, {});
+  REQUIRE(api);
+  auto open = [&](const std::string& name) {
+    auto r = (*api)->run_program("ret_val = detect('" + name + "').open_top");
+    INFO(name << (r ? "" : r.error().describe()));
+    REQUIRE(r);
+    return r->result == Value(true);
+  };
+  CHECK(open("bowl"));
+  CHECK_FALSE(open("box"));
+  CHECK_FALSE(open("pot"));
+}
+
+TEST_CASE("voxposer api: what the cameras saw of an unmoved object stays seen when hidden", "[lmp][voxposer]") {
+  FakeSceneConfig scene;
+  scene.objects = {FakeObject{"crate", Aabb{{0.0, 0.0, 0.0}, {0.1, 0.1, 0.05}}, true}};
+  FakeEnvironment env(scene);
+  REQUIRE(env.reset(blocks_task(), 0));
+  Skill skill = red_on_blue_skill();
+  LmpProvider provider{skill, nullptr};
+  ProgramCache cache;
+  RecordingBackend backend;
+  auto width = [&](bool remember) {
+    VoxPoserApiConfig cfg;
+    cfg.remember_hidden_parts = remember;
+    auto api = VoxPoserApi::create(env, provider, cache, &backend, cfg);
+    REQUIRE(api);
+    env.set_visible_fraction("crate", 1.0);
+    auto whole = (*api)->run_program("ret_val = detect('crate').narrow_cm");
+    REQUIRE(whole);
+    env.set_visible_fraction("crate", 0.5);  // the hand over it hides half
+    auto half = (*api)->run_program("ret_val = detect('crate').narrow_cm");
+    REQUIRE(half);
+    env.set_visible_fraction("crate", 1.0);
+    return std::pair{whole->result.as_double(), half->result.as_double()};
+  };
+  const auto [whole, remembered] = width(true);
+  CHECK(whole == Approx(10.0).margin(0.5));
+  CHECK(remembered == Approx(whole));
+  const auto [whole_again, seen_now] = width(false);
+  CHECK(seen_now < whole_again - 3.0);  // without the memory the half seen now is all there is
+}

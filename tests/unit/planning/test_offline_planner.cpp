@@ -830,3 +830,45 @@ TEST_CASE("OfflinePlanner: the approach stops over the grasp point, so the desce
     CHECK(above[2] > at[2] + 15);  // 12 cm above the top
   }
 }
+
+TEST_CASE("OfflinePlanner: a closed object a little wider than the jaws is taken across, an open one by its wall",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels. Both 7.6 cm
+  // across x (the jaws open 8 cm): a pot with a closed top, and a bowl of
+  // the same box whose walls ring a floor 4 cm lower.
+  vireskill::testing::FakeSceneConfig scene;
+  FakeObject pot{"pot", Aabb{{-0.038, -0.3, 0.0}, {0.038, -0.18, 0.12}}, true};
+  FakeObject bowl{"bowl", Aabb{{-0.038, 0.18, 0.0}, {0.038, 0.3, 0.01}}, true};
+  bowl.parts = {Aabb{{-0.038, 0.18, 0.0}, {-0.033, 0.3, 0.05}}, Aabb{{0.033, 0.18, 0.0}, {0.038, 0.3, 0.05}},
+                Aabb{{-0.038, 0.18, 0.0}, {0.038, 0.185, 0.05}}, Aabb{{-0.038, 0.295, 0.0}, {0.038, 0.3, 0.05}}};
+  scene.objects = {pot, bowl};
+  ProgramWorld world(scene, panda_like_hand());
+  // The pot: across its narrow side (jaws along x) at its middle.
+  const auto [pot_jaws, pot_at] = world.grasp("grasp the pot at 50% of its height");
+  INFO("pot grasp voxel " << pot_at.transpose() << ", jaws " << pot_jaws.transpose());
+  CHECK(std::abs(pot_jaws.x()) == Approx(1.0).margin(1e-3));
+  CHECK(std::abs(pot_at[0] - 49) <= 1);
+  CHECK(std::abs(pot_at[1] - 25) <= 1);  // y -0.24: voxel round(0.26 * 99)
+  // The bowl: by one of its walls, off its middle.
+  const VoxelIndex bowl_at = world.grasp_point("grasp the bowl at 50% of its height");
+  INFO("bowl grasp voxel " << bowl_at.transpose());
+  CHECK(std::max(std::abs(bowl_at[0] - 49), std::abs(bowl_at[1] - 73)) >= 3);
+}
+
+TEST_CASE("OfflinePlanner: the jaws turn up to 20 degrees off a flat box's narrow side to clear a tall neighbour",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // A butter-like box (7.4 x 3.8 cm, long along x) with a tall carton
+  // beyond its -y side, where the palm (20 cm across the jaws) reaches
+  // straight across it; sliding along the box cannot clear the carton.
+  vireskill::testing::FakeSceneConfig scene;
+  scene.objects = {FakeObject{"flat box", Aabb{{-0.037, -0.019, 0.0}, {0.037, 0.019, 0.017}}, true},
+                   FakeObject{"carton", Aabb{{-0.045, -0.16, 0.0}, {0.01, -0.105, 0.13}}, false}};
+  ProgramWorld world(scene, panda_like_hand());
+  const auto [jaws, at] = world.grasp("grasp the flat box at 50% of its height");
+  const double off = std::acos(std::min(1.0, std::abs(jaws.y())));  // the jaws' angle off the y axis
+  INFO("jaws " << jaws.transpose() << ", " << off * 180 / 3.14159265 << " degrees off y; grasp voxel " << at.transpose());
+  CHECK(off > 0.15);
+  CHECK(off < 0.36);
+}
