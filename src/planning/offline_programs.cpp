@@ -92,6 +92,7 @@ std::string too_wide(const std::string& v) {
 /// half a centimetre inside that wall, in line with the middle. Needs `hand`.
 std::string wall_choice(const std::string& v) {
   return "(wx0, wy0, wz0), (wx1, wy1, wz1) = " + v + ".aabb\n"
+         "(ox0, oy0, oz0), (ox1, oy1, oz1) = " + v + ".aabb\n"
          // An open container's walls are its rim's: the top's box when it
          // spans most of the object (a mug's rim, not its handle's end; a
          // moka pot's lid knob is no rim).
@@ -141,6 +142,12 @@ std::string wall_choice(const std::string& v) {
          "            dx, dy = ((a0 + a1) / 2 - points[k][0]) * rx, ((b0 + b1) / 2 - points[k][1]) * ry\n"
          "            if abs(dx) < ex + (a1 - a0 + 1) * rx / 2 and abs(dy) < ey + (b1 - b0 + 1) * ry / 2:\n"
          "                blocked[k] = 1\n"
+         // A wall the object's own box reaches past by over 1.5 cm (a mug's
+         // handle beyond its rim) is blocked: the outer finger lands on it.
+         "own = [(wy0 - oy0) * ry, (oy1 - wy1) * ry, (wx0 - ox0) * rx, (ox1 - wx1) * rx]\n"
+         "for k in range(4):\n"
+         "    if own[k] > 1.5:\n"
+         "        blocked[k] = 1\n"
          "hx, hy, hz = hand.position\n"
          "side = 0\n"
          "best = -1000\n"

@@ -689,11 +689,13 @@ TEST_CASE("OfflinePlanner: the one on top of a thing rests on it, not the highes
   CHECK(p.z() < 20);
 }
 
-TEST_CASE("OfflinePlanner: a mug is taken by its rim's wall, not by the end of its handle", "[planning][offline]") {
+TEST_CASE("OfflinePlanner: a mug is taken by a wall of its rim away from its handle", "[planning][offline]") {
   using vireskill::testing::FakeObject;
   vireskill::testing::FakeSceneConfig scene;
   // A 9 cm mug, 10 cm tall, its handle on the +y side below the rim; the hand
-  // stands on that side, so the +y wall is the nearer one.
+  // stands on that side, so the +y wall is the nearer one, but the outer
+  // finger would come down on the handle there (LIBERO's white mug was
+  // knocked over so): another wall of the rim.
   FakeObject mug{"mug", Aabb{{-0.045, -0.045, 0.0}, {0.045, 0.045, 0.10}}, true};
   mug.parts = {Aabb{{-0.01, 0.045, 0.02}, {0.01, 0.075, 0.08}}};
   scene.objects = {mug};
@@ -703,11 +705,14 @@ TEST_CASE("OfflinePlanner: a mug is taken by its rim's wall, not by the end of i
   REQUIRE(seen);
   REQUIRE(seen->aabb.max.y() == Approx(0.075));  // the camera sees the handle as part of the mug
   const VoxelIndex p = world.grasp_point("grasp the mug at 50% of its height");
-  // Voxels of 1.01 cm from -0.5 m: the rim's +y wall (4.5 cm) is voxel 54,
-  // half a centimetre inside it 53-54; the handle's end (7.5 cm) 57.
-  CHECK(p.y() >= 53);
-  CHECK(p.y() <= 54);
-  CHECK(std::abs(p.x() - 49.5) == 0.5);
+  // Voxels of 1.01 cm from -0.5 m: the rim's walls (4.5 cm off the middle)
+  // are voxels 45 and 54, half a centimetre inside them 45-46 and 53-54; the
+  // handle's end (7.5 cm) 57. Not the +y wall, nor the handle: a wall of the rim.
+  INFO("grasp voxel " << p.transpose());
+  CHECK(p.y() <= 50);
+  const bool y_wall = p.y() >= 45 && p.y() <= 46 && std::abs(p.x() - 49.5) == 0.5;
+  const bool x_wall = (p.x() <= 46 || p.x() >= 53) && std::abs(p.y() - 49.5) <= 1;
+  CHECK((y_wall || x_wall));
 }
 
 TEST_CASE("OfflinePlanner: a wall grasp that closed on nothing is repaired at the other wall", "[planning][offline]") {
