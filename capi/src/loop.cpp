@@ -49,7 +49,8 @@ const char* mujoco_preset_robot(std::string_view name) {
   return nullptr;
 }
 
-/// {"preset": "default"|"mujoco"|"mujoco-panda"|"mujoco-floating", "table_height": z, "map_size": n, "arm": ...}:
+/// {"preset": "default"|"mujoco"|"mujoco-panda"|"mujoco-floating", "table_height": z, "map_size": n,
+///  "remember_hidden_parts": bool, "arm": ...}:
 /// the executor settings a host's world needs, starting from `c` (or the preset).
 Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::string& path,
                                                  lmp::VoxelExecutorConfig c = {}) {
@@ -61,13 +62,14 @@ Result<lmp::VoxelExecutorConfig> executor_config(const jd::json* j, const std::s
       if (*preset == "default") c = {};
     }
   return jd::read([&]() -> Result<lmp::VoxelExecutorConfig> {
-    read_members(*j, path, "preset, table_height, map_size, arm", [&](const std::string& key, const json& v, const std::string& p) {
+    read_members(*j, path, "preset, table_height, map_size, remember_hidden_parts, arm", [&](const std::string& key, const json& v, const std::string& p) {
       if (key == "preset") {
         const std::string name = jd::str(v, p);
         if (name != "default" && !mujoco_preset_robot(name))
           jd::fail(p, "expected \"default\", \"mujoco\", \"mujoco-panda\" or \"mujoco-floating\"");
       } else if (key == "table_height") c.api.table_height = jd::num_in(v, p, -10.0, 10.0, "metres");
       else if (key == "map_size") c.api.map_size = static_cast<int>(jd::num_in(v, p, 8, 400));
+      else if (key == "remember_hidden_parts") c.api.remember_hidden_parts = jd::boolean(v, p);
       else if (key == "arm") c.arm = v.is_null() ? nullptr : arm_from(v, p);
       else return false;
       return true;

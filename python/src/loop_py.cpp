@@ -77,6 +77,10 @@ void define_loop(py::module_& m) {
       .def_property("map_size", [](const lmp::VoxelExecutorConfig& c) { return c.api.map_size; },
                     [](lmp::VoxelExecutorConfig& c, int n) { c.api.map_size = n; },
                     "Voxels per axis of the value maps, 2..512 (VoxPoser: 100; checked when a VoxelExecutor is made).")
+      .def_property("remember_hidden_parts", [](const lmp::VoxelExecutorConfig& c) { return c.api.remember_hidden_parts; },
+                    [](lmp::VoxelExecutorConfig& c, bool b) { c.api.remember_hidden_parts = b; },
+                    "Whether detect() keeps, within a rollout, the points it saw of an object that has not moved and\n"
+                    "that the cameras no longer see (the hand above it); True by default (docs/executor.md).")
       .def_readwrite("optimiser", &lmp::VoxelExecutorConfig::optimiser,
                      "The value-map optimiser's settings (an OptimiserConfig; mode 'voxposer' by default).")
       .def_property(

@@ -19,7 +19,7 @@ import distributed  # noqa: F401 - python3-distributed (scripts/setup): missing 
 
 URL = os.environ.get("VIRESKILL_TEST_POSTGRES", "")
 TASK_IDS = ["object/red_block_in_basket", "object/green_can_in_basket", "spatial/bowl_in_front_of_plate_on_plate",
-            "goal/cup_in_bowl"]
+            "rlbench/take_lid_off_saucepan"]  # the lid fails its first attempts: the study replans
 SETTINGS = dict(rounds=1, iterations=3, trials=2, seed=7, executor="mujoco")
 
 

@@ -110,6 +110,10 @@ def test_the_arm_reading_and_an_executor_that_checks_the_arm():
     assert reading.base.position[0] < -0.5  # behind the table's near edge
     config = vireskill.ExecutorConfig("mujoco-panda")
     assert config.arm is not None and config.arm.dof == 7
+    assert config.remember_hidden_parts is True  # detect() keeps what the hand hides of an unmoved object
+    config.remember_hidden_parts = False
+    assert config.remember_hidden_parts is False
+    config.remember_hidden_parts = True
     plan = vireskill.OfflinePlanner().plan(task, ctx)
     executor = vireskill.VoxelExecutor(config)
     rollout = executor.run(vireskill.Skill(task.id, plan), task, arm_world, seed=1,

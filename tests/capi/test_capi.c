@@ -130,6 +130,11 @@ static void test_environment_errors(void) {
   vsk_executor* exec = NULL;
   CHECK(vsk_executor_create(&exec, "{\"map_size\": \"big\"}") == VSK_EPARSE);
   CHECK(strstr(vsk_last_error_message(), "$.map_size") != NULL);
+  CHECK(vsk_executor_create(&exec, "{\"remember_hidden_parts\": 1}") == VSK_EPARSE);
+  CHECK(strstr(vsk_last_error_message(), "$.remember_hidden_parts") != NULL);
+  CHECK(vsk_executor_create(&exec, "{\"remember_hidden_parts\": false}") == VSK_OK);
+  vsk_executor_destroy(exec);
+  exec = NULL;
   CHECK(vsk_executor_create(&exec, NULL) == VSK_OK);
   const char* skill = "{\"task_id\": \"c/block_on_plate\", \"plan\": [\"open gripper\"], \"code\": []}";
   char* rollout = NULL;

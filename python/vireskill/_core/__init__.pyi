@@ -161,6 +161,7 @@ class ExecutorConfig:
     arm: Optional[RobotModel]
     map_size: int
     optimiser: OptimiserConfig
+    remember_hidden_parts: bool
     table_height: Optional[float]
     def __init__(self, preset: str = ..., table_height: Optional[float] = ..., map_size: Optional[int] = ...) -> None: ...
 

@@ -33,20 +33,29 @@ class RecordingBackend final : public MotionBackend {
   }
 };
 
+VoxPoserApiConfig table_at_zero() {
+  VoxPoserApiConfig cfg;
+  cfg.table_height = 0.0;
+  return cfg;
+}
+
 struct Fixture {
-  FakeEnvironment env{blocks_scene()};
+  FakeEnvironment env;
   Skill skill = red_on_blue_skill();
   LmpProvider provider{skill, nullptr};
   ProgramCache cache;
   RecordingBackend backend;
   std::unique_ptr<VoxPoserApi> api;
-  Fixture() {
+  explicit Fixture(FakeSceneConfig scene = blocks_scene(), const VoxPoserApiConfig& cfg = table_at_zero())
+      : env(std::move(scene)) {
     REQUIRE(env.reset(blocks_task(), 0));
-    VoxPoserApiConfig cfg;
-    cfg.table_height = 0.0;
+    api = make(cfg);
+  }
+  /// Another API over the same world (a new rollout's).
+  std::unique_ptr<VoxPoserApi> make(const VoxPoserApiConfig& cfg) {
     auto a = VoxPoserApi::create(env, provider, cache, &backend, cfg);
     REQUIRE(a);
-    api = std::move(a).value();
+    return std::move(a).value();
   }
 };
 
@@ -481,16 +490,9 @@ TEST_CASE("voxposer api: an opening is seen as a rim around a lower floor", "[lm
   FakeObject pot{"pot", Aabb{{-0.3, -0.06, 0.0}, {-0.22, 0.06, 0.12}}, true};
   pot.parts = {Aabb{{-0.265, -0.06, 0.12}, {-0.255, 0.06, 0.15}}};
   scene.objects = {bowl, box, pot};
-  FakeEnvironment env(scene);
-  REQUIRE(env.reset(blocks_task(), 0));
-  Skill skill = red_on_blue_skill();
-  LmpProvider provider{skill, nullptr};
-  ProgramCache cache;
-  RecordingBackend backend;
-  auto api = VoxPoserApi::create(env, provider, cache, &backend, {});
-  REQUIRE(api);
+  Fixture f(scene);
   auto open = [&](const std::string& name) {
-    auto r = (*api)->run_program("ret_val = detect('" + name + "').open_top");
+    auto r = f.api->run_program("ret_val = detect('" + name + "').open_top");
     INFO(name << (r ? "" : r.error().describe()));
     REQUIRE(r);
     return r->result == Value(true);
@@ -503,24 +505,18 @@ TEST_CASE("voxposer api: an opening is seen as a rim around a lower floor", "[lm
 TEST_CASE("voxposer api: what the cameras saw of an unmoved object stays seen when hidden", "[lmp][voxposer]") {
   FakeSceneConfig scene;
   scene.objects = {FakeObject{"crate", Aabb{{0.0, 0.0, 0.0}, {0.1, 0.1, 0.05}}, true}};
-  FakeEnvironment env(scene);
-  REQUIRE(env.reset(blocks_task(), 0));
-  Skill skill = red_on_blue_skill();
-  LmpProvider provider{skill, nullptr};
-  ProgramCache cache;
-  RecordingBackend backend;
+  Fixture f(scene);
   auto width = [&](bool remember) {
     VoxPoserApiConfig cfg;
     cfg.remember_hidden_parts = remember;
-    auto api = VoxPoserApi::create(env, provider, cache, &backend, cfg);
-    REQUIRE(api);
-    env.set_visible_fraction("crate", 1.0);
-    auto whole = (*api)->run_program("ret_val = detect('crate').narrow_cm");
+    auto api = f.make(cfg);
+    f.env.set_visible_fraction("crate", 1.0);
+    auto whole = api->run_program("ret_val = detect('crate').narrow_cm");
     REQUIRE(whole);
-    env.set_visible_fraction("crate", 0.5);  // the hand over it hides half
-    auto half = (*api)->run_program("ret_val = detect('crate').narrow_cm");
+    f.env.set_visible_fraction("crate", 0.5);  // the hand over it hides half
+    auto half = api->run_program("ret_val = detect('crate').narrow_cm");
     REQUIRE(half);
-    env.set_visible_fraction("crate", 1.0);
+    f.env.set_visible_fraction("crate", 1.0);
     return std::pair{whole->result.as_double(), half->result.as_double()};
   };
   const auto [whole, remembered] = width(true);
