@@ -149,8 +149,15 @@ struct VoxPoserApi::Impl {
   std::uint64_t epoch = 0;       // bumped after every motion: lazy values re-run
   std::size_t map_bytes = 0;
   int depth = 0;
-  /// The points each object was last seen with (config.remember_hidden_parts).
-  std::map<std::string, std::vector<Eigen::Vector3d>, std::less<>> seen;
+  /// What each object was last seen as (config.remember_hidden_parts): the
+  /// points remembered, and the box of what a frame showed where it now
+  /// stands (what "has not moved" compares with: fixed while it has not, so
+  /// a push in small steps is seen as a move once it adds up to 1 cm).
+  struct Seen {
+    std::vector<Eigen::Vector3d> points;
+    Aabb frame_box;
+  };
+  std::map<std::string, Seen, std::less<>> seen;
 
   /// `points` (what the cameras see of `name` now) with the points seen
   /// before that are hidden now, when the object has not moved.
@@ -377,13 +384,11 @@ class ObservationObject final : public HostObject {
     return top.empty() ? footprint() : footprint_of(top);
   }
 
-  /// The object's points within 1 cm of its highest; none when fewer than 8
-  /// are up there (then its top is taken as the whole object).
   /// Whether the object shows an opening (a bowl, a mug, a basket): its top
   /// points ring most of its footprint (60 % of both sides) and what the
   /// camera sees inside that ring, around its middle, lies more than 1 cm
-  /// lower (an inner floor: 80 % of those points). A closed box's middle is its top; a moka pot's
-  /// highest points (its handle) span one side only.
+  /// lower (an inner floor: 80 % of those points). A closed box's middle is
+  /// its top; a moka pot's highest points (its handle) span one side only.
   [[nodiscard]] bool has_opening() const {
     const std::vector<Eigen::Vector3d> top = top_points();
     if (top.empty()) return false;
@@ -402,6 +407,8 @@ class ObservationObject final : public HostObject {
     return inside[static_cast<std::size_t>(k)] < ring.max.z() - 0.01;
   }
 
+  /// The object's points within 1 cm of its highest; none when fewer than 8
+  /// are up there (then its top is taken as the whole object).
   std::vector<Eigen::Vector3d> top_points() const {
     double high = -std::numeric_limits<double>::infinity();
     for (const auto& p : points_) high = std::max(high, p.z());
@@ -605,13 +612,15 @@ Result<Value> VoxPoserApi::Impl::detect(std::string_view name, bool* hidden) {
 
 std::vector<Eigen::Vector3d> VoxPoserApi::Impl::with_hidden_parts(const std::string& name,
                                                                    std::vector<Eigen::Vector3d> points) {
-  auto& before = seen[name];
-  if (!before.empty()) {
-    Aabb was = Aabb::of(before);
+  Seen& before = seen[name];
+  const Aabb frame_box = Aabb::of(points);
+  bool unmoved = false;
+  if (!before.points.empty()) {
+    Aabb was = before.frame_box;
     was.min.array() -= 0.01;
     was.max.array() += 0.01;
-    const Aabb now = Aabb::of(points);
-    if (was.contains(now.min) && was.contains(now.max)) {
+    unmoved = was.contains(frame_box.min) && was.contains(frame_box.max);
+    if (unmoved) {
       // Unmoved: the earlier points in 5 mm cells the current ones leave empty.
       auto cell = [](const Eigen::Vector3d& p) {
         const Eigen::Vector3d c = (p / 0.005).array().floor();
@@ -619,11 +628,13 @@ std::vector<Eigen::Vector3d> VoxPoserApi::Impl::with_hidden_parts(const std::str
       };
       std::set<std::array<long, 3>> taken;
       for (const auto& p : points) taken.insert(cell(p));
-      for (const auto& p : before)
+      for (const auto& p : before.points)
         if (taken.insert(cell(p)).second) points.push_back(p);
     }
   }
-  before = points;
+  // Unmoved, the box compared with stays the one first seen there.
+  if (!unmoved) before.frame_box = frame_box;
+  before.points = points;
   return points;
 }
 

@@ -73,6 +73,11 @@ class VIRESKILL_EXPORT FakeEnvironment final : public Environment {
   /// lowest x (the hand over the rest of it): detect() reports those points
   /// and their box. 1 (the default) sees it whole.
   void set_visible_fraction(const std::string& name, double fraction) { visible_[name] = fraction; }
+  /// Moves the object's box by `by` (a push the fake's physics does not
+  /// model); unknown names are ignored.
+  void move_object(const std::string& name, const Eigen::Vector3d& by) {
+    if (auto it = boxes_.find(name); it != boxes_.end()) it->second = Aabb{it->second.min + by, it->second.max + by};
+  }
   /// The object's current box; nullptr for an unknown name.
   [[nodiscard]] const Aabb* box(std::string_view name) const;
   [[nodiscard]] int reset_count() const { return resets_; }

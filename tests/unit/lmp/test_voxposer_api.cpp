@@ -525,3 +525,21 @@ TEST_CASE("voxposer api: what the cameras saw of an unmoved object stays seen wh
   const auto [whole_again, seen_now] = width(false);
   CHECK(seen_now < whole_again - 3.0);  // without the memory the half seen now is all there is
 }
+
+TEST_CASE("voxposer api: an object pushed in small steps is seen afresh once it has moved 1 cm", "[lmp][voxposer]") {
+  FakeSceneConfig scene;
+  scene.objects = {FakeObject{"crate", Aabb{{0.0, 0.0, 0.0}, {0.1, 0.2, 0.05}}, true}};  // narrow along x
+  Fixture f(scene);
+  auto narrow = [&] {
+    auto r = f.api->run_program("ret_val = detect('crate').narrow_cm");
+    REQUIRE(r);
+    return r->result.as_double();
+  };
+  CHECK(narrow() == Approx(10.0).margin(0.3));
+  f.env.move_object("crate", {0.006, 0.0, 0.0});
+  CHECK(narrow() == Approx(10.6).margin(0.3));  // within 1 cm: the same object, both views kept
+  f.env.move_object("crate", {0.006, 0.0, 0.0});
+  // 1.2 cm from where it was first seen: moved, seen afresh (compared with
+  // the views kept, 11.2 cm wide, it would smear on).
+  CHECK(narrow() == Approx(10.0).margin(0.3));
+}
