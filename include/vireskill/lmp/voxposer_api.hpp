@@ -111,7 +111,8 @@ struct VoxPoserApiConfig {
   /// sets it from its collision model's gripper).
   GripperModel gripper{};
   /// Object permanence within a rollout: an object whose points now all lie
-  /// within 1 cm of where it was last seen has not moved, so detect() adds
+  /// within 1 cm of the box it was first seen with where it stands has not
+  /// moved, so detect() adds
   /// the points seen before that the cameras no longer see (the hand over a
   /// bowl hides half of it: its box shrank below the jaws' width between the
   /// approach and the grasp, and the grasp changed its mind). An object seen
