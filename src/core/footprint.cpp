@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -80,6 +81,66 @@ Footprint footprint_of(const std::vector<Eigen::Vector3d>& points) {
   if (std::abs(yaw) < 1e-12) yaw = 0.0;
   f.narrow_yaw = yaw;
   return f;
+}
+
+Eigen::Vector3d front_normal_of(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& normal) {
+  const Eigen::Vector2d n = normal.head<2>();
+  if (!n.allFinite() || n.norm() < 1e-6) return Eigen::Vector3d::Zero();
+  const Footprint f = footprint_of(points);
+  const Eigen::Vector2d a(std::cos(f.narrow_yaw), std::sin(f.narrow_yaw)), b(-a.y(), a.x());
+  Eigen::Vector2d best = a;
+  for (const Eigen::Vector2d& d : {a, Eigen::Vector2d(-a), b, Eigen::Vector2d(-b)})
+    if (d.dot(n) > best.dot(n)) best = d;
+  return {best.x(), best.y(), 0.0};
+}
+
+std::optional<FrontHandle> front_handle_of(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& normal) {
+  FrontHandle h;
+  h.normal = front_normal_of(points, normal);
+  if (h.normal.squaredNorm() < 0.5 || points.size() < 16) return std::nullopt;
+  const Eigen::Vector2d n = h.normal.head<2>(), across(-n.y(), n.x());
+  double front = -std::numeric_limits<double>::infinity();
+  for (const auto& p : points)
+    if (p.allFinite()) front = std::max(front, p.head<2>().dot(n));
+  constexpr double kSlab = 0.005;
+  std::array<int, 16> slabs{};
+  for (const auto& p : points) {
+    const double behind = front - p.head<2>().dot(n);
+    if (p.allFinite() && behind < kSlab * static_cast<double>(slabs.size())) ++slabs[static_cast<std::size_t>(behind / kSlab)];
+  }
+  const auto densest = static_cast<std::size_t>(std::max_element(slabs.begin(), slabs.end()) - slabs.begin());
+  if (densest < 2) return std::nullopt;  // nothing stands a centimetre out of the face
+  // The face: the middle of that slab's points (its edges cut a plane of points anywhere).
+  std::vector<double> in_face;
+  for (const auto& p : points) {
+    const double behind = front - p.head<2>().dot(n);
+    if (p.allFinite() && behind >= 0.0 && static_cast<std::size_t>(behind / kSlab) == densest) in_face.push_back(p.head<2>().dot(n));
+  }
+  std::nth_element(in_face.begin(), in_face.begin() + static_cast<std::ptrdiff_t>(in_face.size() / 2), in_face.end());
+  h.face = in_face[in_face.size() / 2];
+  double face_lo = std::numeric_limits<double>::infinity(), face_hi = -face_lo, lo = face_lo, hi = -face_lo;
+  for (const auto& p : points) {
+    if (!p.allFinite()) continue;
+    const double s = p.head<2>().dot(n), l = p.head<2>().dot(across);
+    if (s > h.face + kSlab) {
+      h.points.push_back(p);
+      lo = std::min(lo, l), hi = std::max(hi, l);
+    } else if (s > h.face - kSlab) {
+      face_lo = std::min(face_lo, l), face_hi = std::max(face_hi, l);
+    }
+  }
+  if (h.points.size() < 8 || hi - lo >= 0.9 * (face_hi - face_lo)) return std::nullopt;
+  constexpr double kThin = 0.0025;
+  std::vector<int> thin(static_cast<std::size_t>((front - h.face) / kThin) + 1, 0);
+  for (const auto& p : h.points)
+    ++thin[std::min(thin.size() - 1, static_cast<std::size_t>((front - p.head<2>().dot(n)) / kThin))];
+  const int dense = std::max(1, static_cast<int>(0.3 * *std::max_element(thin.begin(), thin.end())));
+  std::size_t k = 0;
+  while (k < thin.size() && thin[k] < dense) ++k;  // a stray point or two ahead of the bar
+  while (k < thin.size() && thin[k] >= dense) ++k;
+  h.depth = front - h.face;
+  h.gap = std::max(0.0, h.depth - kThin * static_cast<double>(k));
+  return h;
 }
 
 }  // namespace vireskill

@@ -62,7 +62,7 @@ void parse_target(std::string rest, PlanLine& p) {
       {"next to ", PlanLine::Relation::near}, {"the left of ", PlanLine::Relation::near},
       {"the right of ", PlanLine::Relation::near}, {"the front of ", PlanLine::Relation::near},
       {"the back of ", PlanLine::Relation::near},  {"behind ", PlanLine::Relation::near},
-      {"near ", PlanLine::Relation::near},
+      {"near ", PlanLine::Relation::near},     {"from ", PlanLine::Relation::near},
   };
   for (const auto& ph : phrases) {
     if (!starts(rest, ph.text)) continue;
@@ -88,9 +88,10 @@ PlanLine parse_plan_line(std::string_view raw) {
   } else if (starts(s, "grasp ") || starts(s, "pick up ") || starts(s, "grab ")) {
     p.kind = PlanLine::Kind::grasp;
     p.object = without_articles(cut(s.substr(s.find(' ', starts(s, "pick up ") ? 5 : 0) + 1), {" at "}));
-  } else if (starts(s, "move up by ") || starts(s, "lift ")) {
+  } else if (starts(s, "move up by ") || starts(s, "move back by ") || starts(s, "lift ")) {
     p.kind = PlanLine::Kind::move;
     if (starts(s, "move up by ")) take_offset(s.substr(11), p.offset_cm);
+    if (starts(s, "move back by ")) take_offset(s.substr(13), p.offset_cm);
   } else if (starts(s, "move the ") && (s.find(" into ") != std::string::npos || s.find(" onto ") != std::string::npos ||
                                         s.find(" to ") != std::string::npos)) {
     // "move the cup onto the tray, 3cm above its top, 2cm to the left of its center at 60% speed"

@@ -8,6 +8,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <vector>
 
@@ -324,6 +325,19 @@ class ObservationObject final : public HostObject {
       return Value::tuple({voxel_value(lo), voxel_value(hi)});
     } else if (name == "open_top") {
       return Value(has_opening());
+    } else if (name == "front_normal") {
+      return vec_value(front_normal_of(points_, normal_));
+    } else if (name == "handle_aabb" || name == "handle_gap_cm" || name == "handle_depth_cm") {
+      const auto h = front_handle_of(points_, normal_);
+      if (!h) return Value();
+      if (name == "handle_gap_cm") return Value(100.0 * h->gap);
+      if (name == "handle_depth_cm") return Value(100.0 * h->depth);
+      VoxelIndex lo = api_->mapping.world_to_voxel(h->points.front()), hi = lo;
+      for (const auto& p : h->points) {
+        const VoxelIndex v = api_->mapping.world_to_voxel(p);
+        lo = lo.cwiseMin(v), hi = hi.cwiseMax(v);
+      }
+      return Value::tuple({voxel_value(lo), voxel_value(hi)});
     } else if (name == "top_narrow_yaw" || name == "top_narrow_cm" || name == "top_long_cm") {
       const Footprint f = top_footprint();
       if (name == "top_narrow_yaw") return Value(f.narrow_yaw);

@@ -262,7 +262,35 @@ Result<void> CollisionWorld::add_box(std::string name, const OrientedBox& box) {
 }
 
 Result<void> CollisionWorld::add_object(const ObjectObservation& object) {
-  return add_box(object.name, object.aabb);
+  // A handle standing out of a front facing along x or y (a drawer's bar):
+  // the body's box ends at the face and what stands out of it gets its own
+  // box, so the jaws pinching one drawer's bar may pass in front of the
+  // face of the drawer below (the whole box would reach out to the bar).
+  const auto h = front_handle_of(object.points.points, object.normal);
+  const int axis = !h ? -1 : std::abs(h->normal.x()) > 0.999 ? 0 : std::abs(h->normal.y()) > 0.999 ? 1 : -1;
+  if (axis < 0 || !object.aabb.valid()) return add_box(object.name, object.aabb);
+  // The face's own points scatter a little about it: the body takes them.
+  const double cut = h->face + 0.0025;
+  const double sign = h->normal[axis] > 0 ? 1.0 : -1.0;
+  Aabb body = object.aabb;
+  std::vector<Eigen::Vector3d> out;
+  for (const auto& p : object.points.points)
+    if (p.allFinite() && p.head<2>().dot(h->normal.head<2>()) > cut) out.push_back(p);
+  if (sign > 0) body.max[axis] = std::clamp(cut, body.min[axis], body.max[axis]);
+  else body.min[axis] = std::clamp(-cut, body.min[axis], body.max[axis]);
+  const Aabb part = Aabb::of(out);
+  if (!part.valid()) return add_box(object.name, object.aabb);
+  if (auto r = impl_->check_new_name(object.name); !r) return r;
+  auto e = std::make_unique<Entity>();
+  e->name = object.name;
+  for (const Aabb& b : {body, part}) {
+    OrientedBox o;
+    o.pose.position = b.center();
+    o.half_extents = (0.5 * b.extent()).cwiseMax(1e-4);
+    e->boxes.push_back(o);
+  }
+  impl_->add_entity(std::move(e));
+  return ok();
 }
 
 Result<PointCloudStats> CollisionWorld::add_point_cloud(std::string name, const PointCloud& cloud) {

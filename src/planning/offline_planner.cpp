@@ -96,14 +96,23 @@ std::vector<std::string> render(const Goal& g, const Choices& c) {
     }
     case Goal::Kind::open:
     case Goal::Kind::close: {
-      // Hook the closed fingers behind the handle bar (open) or against its front (close).
-      const bool open = g.kind == Goal::Kind::open;
-      const std::string handle = std::string(open ? "" : "front of the ") + "handle of the " + o;
-      out.push_back("close gripper");
-      out.push_back("move to " + n(c.approach) + "cm on top of the " + handle);
-      out.push_back("move to the " + handle);
-      out.push_back(open ? "pull the " + o + " out by " + n(c.pull) + "cm"
-                         : "push the " + o + " until its handle is " + n(c.gap) + "cm in front of the other handles");
+      if (g.kind == Goal::Kind::open) {
+        // Take the handle (pinched from the front, or hooked from above when
+        // its bar leaves room for a finger: the programs read which from
+        // perception), pull, let go, back off the way the fingers came.
+        out.push_back("move to " + n(c.approach) + "cm from the handle of the " + o);
+        out.push_back("move to the handle of the " + o);
+        out.push_back("close gripper");
+        out.push_back("pull the " + o + " out by " + n(c.pull) + "cm");
+        out.push_back("release the handle of the " + o);
+        out.push_back("move back by 10cm");
+      } else {
+        // Push the front back with the closed fingers, pointing down.
+        out.push_back("close gripper");
+        out.push_back("move to " + n(c.approach) + "cm on top of the front of the handle of the " + o);
+        out.push_back("move to the front of the handle of the " + o);
+        out.push_back("push the " + o + " until its handle is " + n(c.gap) + "cm in front of the other handles");
+      }
       out.push_back("move up by " + n(c.lift) + "cm");
       out.push_back("back to default pose");
       break;
@@ -170,6 +179,7 @@ LineNumbers read_numbers(const std::vector<std::string>& lines, const std::strin
   LineNumbers r;
   std::smatch m;
   static const std::regex approach(detail::kApproach);
+  static const std::regex handle_approach(detail::kHandleApproach);
   static const std::regex grasp(detail::kGrasp);
   static const std::regex up(detail::kUp);
   static const std::regex carry(kCarry);
@@ -181,7 +191,7 @@ LineNumbers read_numbers(const std::vector<std::string>& lines, const std::strin
   auto about = [&](const std::string& what) { return what == object || what.ends_with(" of the " + object); };
   for (const auto& raw : lines) {
     const std::string l = detail::normalise(raw);
-    if (std::regex_match(l, m, approach)) {
+    if (std::regex_match(l, m, approach) || std::regex_match(l, m, handle_approach)) {
       mine = about(m[2]);
       if (mine) r.approach = std::stoi(m[1]);
     } else if (std::regex_match(l, m, grasp)) {

@@ -247,7 +247,7 @@ std::string palm_slide(const std::string& v) {
 }
 
 /// Code binding the way the scene's drawers slide out, from their fronts'
-/// perceived normals summed (one open drawer shows its inside, not its
+/// outward normals summed (one open drawer shows its inside, not its
 /// front; its closed neighbours outvote it): `ax` the axis (0 x, 1 y), `sg`
 /// its sign, `res` cm per voxel along it; `drawers` the drawers seen.
 const char* kDrawerAxis =
@@ -258,7 +258,7 @@ const char* kDrawerAxis =
     "        k = detect(name, missing_ok=True)\n"
     "        if k is not None:\n"
     "            drawers.append(k)\n"
-    "            sx, sy = sx + k.normal[0], sy + k.normal[1]\n"
+    "            sx, sy = sx + k.front_normal[0], sy + k.front_normal[1]\n"
     "ax = 0 if abs(sx) >= abs(sy) else 1\n"
     "sg = (1 if sx >= 0 else -1) if ax == 0 else (1 if sy >= 0 else -1)\n"
     "res = index2cm(1, 'x') if ax == 0 else index2cm(1, 'y')\n";
@@ -278,6 +278,10 @@ const char* kLeastFront =
     "    kf = ((kx1 if sg > 0 else kx0) if ax == 0 else (ky1 if sg > 0 else ky0))\n"
     "    if front is None or sg * kf < sg * front:\n"
     "        front = kf\n";
+
+/// cm behind a handle's bar that a closed finger hooks into (one finger,
+/// 1-2 cm thick, with a few millimetres each side).
+const char* kHookGapCm = "2.5";
 
 /// Code that binds cx, cy (voxel centre of the footprint), top and bottom (voxel z)
 /// of an entity phrase: an object or reference, the gripper, the table, a
@@ -315,13 +319,29 @@ std::string entity(const std::string& phrase) {
   }
   if (std::regex_match(phrase, m, handle)) {
     const std::string d = m[2], v = var(d);
-    // The bar handle stands 4 cm off the front panel: its hook point is the
-    // gap between bar and panel, at 60 % of the panel's height.
-    // The way out is the drawers' (kDrawerAxis): +x in the built-in world, +-y in LIBERO's kitchens.
+    // The way out is the drawers' (kDrawerAxis). The handle is what stands
+    // out of the front (`handle_aabb`); with room behind its bar for a
+    // finger (`handle_gap_cm`) the closed fingers hook in there from above,
+    // a third of the way out from the face (the camera sees the bar's front,
+    // not its back: the gap is at most what it measures); else the jaws
+    // pinch the bar from the front (`pinch`), up to 6 mm behind its front
+    // with the fingertips (below the TCP) a centimetre short of the face;
+    // `bar` is its height in cm. Unseen, the handle is taken as the front at
+    // 60 % of its height.
     std::string s = v + " = parse_query_obj(" + q(d) + ")\n(x0, y0, z0), (x1, y1, z1) = " + v + ".aabb\n" +
-                    kDrawerAxis + kFrontOfBox;
-    s += m[1].matched ? "along = fr + sg * 1.5 / res\n" : "along = fr - sg * 3.3 / res\n";
-    return s + kAlongToXY + "top = z0 + 0.6 * (z1 - z0)\nbottom = top\n";
+                    kDrawerAxis + kFrontOfBox + "top = z0 + 0.6 * (z1 - z0)\npinch = True\nhook = 0\ndepth = 0.6\nbar = 2\n" +
+                    "if " + v + ".handle_aabb is not None:\n"
+                    "    (hx0, hy0, hz0), (hx1, hy1, hz1) = " + v + ".handle_aabb\n"
+                    "    fr = ((hx1 if sg > 0 else hx0) if ax == 0 else (hy1 if sg > 0 else hy0))\n"
+                    "    lat = (hy0 + hy1) / 2 if ax == 0 else (hx0 + hx1) / 2\n"
+                    "    top = (hz0 + hz1) / 2\n"
+                    "    pinch = " + v + ".handle_gap_cm < " + kHookGapCm + "\n"
+                    "    hook = " + v + ".handle_depth_cm - " + v + ".handle_gap_cm / 3\n"
+                    "    depth = max(0, min(0.6, " + v + ".handle_depth_cm - parse_query_obj('gripper').tip_depth_cm - 1))\n"
+                    "    bar = (hz1 - hz0 + 1) * index2cm(1, 'z')\n";
+    s += m[1].matched ? "along = fr + sg * 1.5 / res\n"
+                      : "along = fr - sg * depth / res\nif not pinch:\n    along = fr - sg * hook / res\n";
+    return s + kAlongToXY + "bottom = top\n";
   }
   if (std::regex_match(phrase, m, end)) {
     const std::string side = m[1], o = m[2], v = var(o);
@@ -429,6 +449,16 @@ Result<std::string> affordance(const std::string& query) {
   if (std::regex_match(query, m, height)) return grasp_point(m[2], m[1]) + kPointEnd;
   if (std::regex_match(query, m, handle))
     return entity(std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2])) + "z = top\n" + kPointEnd;
+  static const std::regex handle_approach("a point (\\d+)cm from the handle of the (.+)");
+  if (std::regex_match(query, m, handle_approach))  // in front of the bar to pinch it, above the gap to hook into it
+    return entity("handle of the " + std::string(m[2])) + "z = top\nif pinch:\n    along = along + sg * " + std::string(m[1]) +
+           " / res\nelse:\n    z = top + cm2index(" + std::string(m[1]) + ", 'z')\n" + kAlongToXY + kPointEnd;
+  static const std::regex back("a point (\\d+)cm back from the gripper");
+  if (std::regex_match(query, m, back))  // against the way the fingers point: out of a pinch, up from a hook
+    return "hand = parse_query_obj('gripper')\ncx, cy, z = hand.position\na = hand.normal\n"
+           "cx = cx - " + std::string(m[1]) + " * a[0] / index2cm(1, 'x')\ncy = cy - " + std::string(m[1]) +
+           " * a[1] / index2cm(1, 'y')\nz = z - " + std::string(m[1]) + " * a[2] / index2cm(1, 'z')\n"
+           "cx, cy, z = int(round(cx)), int(round(cy)), int(round(z))\n" + kPointEnd;
   if (std::regex_match(query, m, pull))
     return entity("handle of the " + std::string(m[2])) + "along = along + sg * " + std::string(m[1]) + " / res\n" +
            kAlongToXY + "z = top\n" + kPointEnd;
@@ -577,6 +607,17 @@ Result<std::string> rotation(const std::string& query) {
     return v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nyaw = " + v +
            ".top_narrow_yaw - np.pi / 2\n" + unwrap + fill;
   }
+  static const std::regex take_handle("the orientation to take the handle of the (.+)");
+  if (std::regex_match(query, m, take_handle)) {
+    // A pinch: the fingers level, pointing into the front, the jaws closing
+    // up and down on the bar. A hook: pointing down, the heading kept.
+    return entity("handle of the " + std::string(m[1])) + "hand = parse_query_obj('gripper')\nyaw = hand.yaw\n" + unwrap +
+           "rotation_map = get_empty_rotation_map()\nrotation_map[:, :, :] = euler2quat(0, 0, yaw)\n"
+           "if pinch:\n"
+           "    heading = (0 if sg > 0 else np.pi) if ax == 0 else (np.pi / 2 if sg > 0 else -np.pi / 2)\n"
+           "    rotation_map[:, :, :] = euler2quat(np.pi / 2, 0, heading + np.pi / 2)\n"
+           "ret_val = rotation_map\n";
+  }
   if (std::regex_match(query, m, turned))  // the wrist turned about the vertical from where it is now
     return "hand = parse_query_obj('gripper')\nyaw = hand.yaw " + std::string(m[2] == "clockwise" ? "-" : "+") + " " +
            std::string(m[1]) + " * np.pi / 180\n" + fill;
@@ -619,6 +660,18 @@ Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
       // Jaws opened 3 cm wider than the object's narrow side (5 cm across a
       // wall), so they pass between it and its neighbours; never under half
       // open, which still reads as open.
+      // Open to pinch a handle's bar (3 cm wider than it is high: the lower
+      // finger stays clear of the face below), closed to hook in behind it.
+      static const std::regex ready("ready to take the handle of the (.+)");
+      if (std::regex_match(query, m, ready))
+        return entity("handle of the " + std::string(m[1])) +
+               "hand = parse_query_obj('gripper')\ngripper_map = get_empty_gripper_map()\ngripper_map[:, :, :] = 0\nif pinch:\n"
+               "    gripper_map[:, :, :] = min(1, max(0.5, (bar + 3) / hand.max_opening_cm))\nret_val = gripper_map\n";
+      // Letting go of a handle: a hand pointing sideways pinches it and
+      // opens; one pointing down hooks it and stays closed.
+      if (query.starts_with("let go of the handle of the "))
+        return "hand = parse_query_obj('gripper')\ngripper_map = get_empty_gripper_map()\ngripper_map[:, :, :] = 0\n"
+               "if hand.normal[2] > -0.7:\n    gripper_map[:, :, :] = 1\nret_val = gripper_map\n";
       static const std::regex fit("open to fit the (.+)");
       if (std::regex_match(query, m, fit)) {
         const std::string o = m[1], v = var(o);
@@ -687,6 +740,20 @@ Result<std::string> composer_program(std::string_view raw) {
     if (m[5].matched) a += ", " + std::string(m[5]) + "cm to the " + std::string(m[6]) + " of " + std::string(m[7]);
     return move_to(a, m[8]);
   }
+  static const std::regex handle_approach(kHandleApproach);
+  if (std::regex_match(line, m, handle_approach)) {
+    const std::string h = "handle of the " + std::string(m[2]);
+    return std::string(kGripperMovable) + "affordance_map = get_affordance_map('a point " + std::string(m[1]) + "cm from the " +
+           h + "')\nrotation_map = get_rotation_map('the orientation to take the " + h +
+           "')\ngripper_map = get_gripper_map('ready to take the " + h +
+           "')\nexecute(movable, affordance_map=affordance_map, rotation_map=rotation_map, gripper_map=gripper_map)\n";
+  }
+  static const std::regex release_handle(kReleaseHandle);
+  if (std::regex_match(line, m, release_handle))
+    return std::string(kGripperMovable) + "gripper_map = get_gripper_map('let go of the handle of the " + std::string(m[1]) +
+           "')\n" + execute_line(false, false, true);
+  static const std::regex back(kBack);
+  if (std::regex_match(line, m, back)) return move_to("a point " + std::string(m[1]) + "cm back from the gripper", m[2]);
   if (std::regex_match(line, m, to_handle))
     return move_to("the " + std::string(m[1].matched ? "front of the " : "") + "handle of the " + std::string(m[2]), "50");
   if (std::regex_match(line, m, pull))

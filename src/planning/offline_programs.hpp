@@ -22,6 +22,12 @@ inline constexpr const char* kCarry =
 inline constexpr const char* kApproach = "move to (\\d+)cm on top of the (.+)";
 inline constexpr const char* kGrasp = "grasp the (.+) at (\\d+)% of its height(?: by its (left|right) rim)?";
 inline constexpr const char* kUp = "move up by (\\d+)cm(?: at (\\d+)% speed)?";
+/// "move to 10cm from the handle of the top drawer": in front of its bar to pinch it, or above to hook into it.
+inline constexpr const char* kHandleApproach = "move to (\\d+)cm from the handle of the (.+)";
+/// "release the handle of the top drawer": a pinch opens, a hook stays closed.
+inline constexpr const char* kReleaseHandle = "release the handle of the (.+)";
+/// "move back by 10cm": against the way the fingers point.
+inline constexpr const char* kBack = "move back by (\\d+)cm(?: at (\\d+)% speed)?";
 inline constexpr const char* kPull = "pull the (.+) out by (\\d+)cm(?: at (\\d+)% speed)?";
 inline constexpr const char* kPushClosed =
     "push the (.+) until its handle is (\\d+)cm in front of the other handles(?: at (\\d+)% speed)?";

@@ -36,6 +36,32 @@ struct Footprint {
 /// collinear points a zero narrow extent.
 [[nodiscard]] VIRESKILL_EXPORT Footprint footprint_of(const std::vector<Eigen::Vector3d>& points);
 
+/// The outward normal of an object's front face, horizontal: of the four
+/// side directions of its footprint, the one nearest the perceived `normal`
+/// (a drawer front seen at a slant still faces straight out). Zero when
+/// `normal` is vertical.
+[[nodiscard]] VIRESKILL_EXPORT Eigen::Vector3d front_normal_of(const std::vector<Eigen::Vector3d>& points,
+                                                               const Eigen::Vector3d& normal);
+
+/// A handle standing out of an object's front (a drawer's bar on its posts).
+struct FrontHandle {
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  ///< the front's outward normal (front_normal_of)
+  double face = 0.0;                    ///< m, where the front face lies along `normal` (p . normal)
+  std::vector<Eigen::Vector3d> points;  ///< the handle's points: more than 5 mm out of the face
+  double depth = 0.0;                   ///< m, how far the handle's front stands out of the face
+  double gap = 0.0;                     ///< m, between the face and the back of the bar (room to hook a finger in)
+};
+
+/// The handle on the front of an object seen as `points` with the perceived
+/// `normal`: the points more than 5 mm out of its front face (the middle of
+/// the densest 5 mm slab within 8 cm behind the front-most point, along
+/// front_normal_of), when there are at least 8 of them and they span less of
+/// the front than the face does (not an open drawer's side walls). The bar is
+/// the run of dense 2.5 mm slabs (30 % of the densest) from the front back;
+/// between it and the face is the gap its posts leave. None without one.
+[[nodiscard]] VIRESKILL_EXPORT std::optional<FrontHandle> front_handle_of(const std::vector<Eigen::Vector3d>& points,
+                                                                          const Eigen::Vector3d& normal);
+
 /// The end effector, as the robot's own sensors report it.
 struct EndEffectorState {
   Pose pose;  ///< the tool centre point in the world

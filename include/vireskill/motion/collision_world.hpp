@@ -99,7 +99,10 @@ class CollisionWorld {
   /// name already used (names are how errors and allowed contacts refer to things).
   VIRESKILL_EXPORT Result<void> add_box(std::string name, const Aabb& box);
   VIRESKILL_EXPORT Result<void> add_box(std::string name, const OrientedBox& box);
-  /// Add an observed object as its AABB, under its name.
+  /// Add an observed object as its AABB, under its name; an object with a
+  /// handle standing out of a front that faces along x or y
+  /// (front_handle_of) as two boxes: its body up to the face, and what stands
+  /// out of the face.
   VIRESKILL_EXPORT Result<void> add_object(const ObjectObservation& object);
   /// Voxelise a cloud into boxes of `voxel_size` under one name. Add named
   /// objects first: points inside them and on the table are dropped (see stats).

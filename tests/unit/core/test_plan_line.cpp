@@ -26,6 +26,15 @@ TEST_CASE("Plan lines parse into kind, object, target and relation", "[core][pla
   CHECK(near.relation == R::near);
   CHECK(near.target == "plate");
   CHECK(parse_plan_line("move to the center of the plate").relation == R::on);
+  auto handle = parse_plan_line("move to 10cm from the handle of the top drawer");
+  CHECK(handle.kind == K::move);
+  CHECK(handle.relation == R::near);
+  CHECK(handle.target == "handle of the top drawer");
+  CHECK(handle.offset_cm == 10.0);
+  auto back = parse_plan_line("move back by 8cm");
+  CHECK(back.kind == K::move);
+  CHECK(back.offset_cm == 8.0);
+  CHECK(parse_plan_line("release the handle of the top drawer").kind == K::release);
   CHECK(parse_plan_line("open gripper").kind == K::release);
   CHECK(parse_plan_line("release the cup").kind == K::release);
   CHECK(parse_plan_line("close gripper").kind == K::close);

@@ -95,6 +95,63 @@ TEST_CASE("Run-time version matches the header", "[core]") {
   CHECK(std::string(version_string()) == VIRESKILL_VERSION_STRING);
 }
 
+namespace {
+/// A 20 cm wide drawer front facing -y (its face at y = 0.2, 6 cm high) seen
+/// densely, with a 8 cm bar 1 cm high standing `out` m out of the face, its
+/// back `gap` m out (posts at its ends span the gap, seen sparsely).
+std::vector<Eigen::Vector3d> drawer_front(double out, double gap) {
+  std::vector<Eigen::Vector3d> p;
+  for (int i = 0; i <= 40; ++i)
+    for (int k = 0; k <= 12; ++k) p.emplace_back(-0.1 + 0.005 * i, 0.2, 0.1 + 0.005 * k);
+  for (int i = 0; i <= 16; ++i)
+    for (int k = 0; k <= 4; ++k)
+      for (double d = gap; d <= out + 1e-9; d += 0.0025) p.emplace_back(-0.04 + 0.005 * i, 0.2 - d, 0.125 + 0.0025 * k);
+  for (double x : {-0.04, 0.04})
+    for (double d = 0.0; d < gap; d += 0.005) p.emplace_back(x, 0.2 - d, 0.13);
+  return p;
+}
+}  // namespace
+
+TEST_CASE("front_handle_of: what stands out of a front, its depth and the gap behind its bar", "[core][footprint]") {
+  const Eigen::Vector3d seen(0.1, -0.9, 0.4);  // a slanted view of a front facing -y
+  const auto pts = drawer_front(0.04, 0.03);
+  const Eigen::Vector3d n = front_normal_of(pts, seen);
+  CHECK(n.x() == Approx(0.0).margin(1e-6));
+  CHECK(n.y() == Approx(-1.0).margin(1e-6));
+  CHECK(n.z() == 0.0);
+  CHECK(front_normal_of(pts, Eigen::Vector3d::UnitZ()).norm() == 0.0);  // seen from above: no front
+
+  // A bar on long posts: room behind it to hook a finger in.
+  const auto hook = front_handle_of(pts, seen);
+  REQUIRE(hook);
+  CHECK(hook->face == Approx(-0.2).margin(1e-9));
+  CHECK(hook->depth == Approx(0.04).margin(1e-3));
+  CHECK(hook->gap == Approx(0.03).margin(0.003));
+  const Aabb box = Aabb::of(hook->points);
+  CHECK(box.min.x() == Approx(-0.04).margin(1e-9));
+  CHECK(box.max.x() == Approx(0.04).margin(1e-9));
+  CHECK(box.min.y() == Approx(0.16).margin(1e-3));
+  CHECK(box.max.z() == Approx(0.135).margin(1e-9));
+
+  // A bar on short necks (LIBERO's cabinets): little gap.
+  const auto pinch = front_handle_of(drawer_front(0.03, 0.012), seen);
+  REQUIRE(pinch);
+  CHECK(pinch->depth == Approx(0.03).margin(1e-3));
+  CHECK(pinch->gap == Approx(0.012).margin(0.003));
+
+  // A plain box front, and a front whose protrusion spans it all (an open
+  // drawer's side walls), have no handle.
+  std::vector<Eigen::Vector3d> plain;
+  for (int i = 0; i <= 40; ++i)
+    for (int k = 0; k <= 12; ++k) plain.emplace_back(-0.1 + 0.005 * i, 0.2, 0.1 + 0.005 * k);
+  CHECK_FALSE(front_handle_of(plain, seen));
+  std::vector<Eigen::Vector3d> walls = plain;
+  for (int i = 0; i <= 40; ++i)
+    for (double d = 0.01; d <= 0.04; d += 0.005) walls.emplace_back(-0.1 + 0.005 * i, 0.2 - d, 0.1);
+  CHECK_FALSE(front_handle_of(walls, seen));
+  CHECK_FALSE(front_handle_of({}, seen));
+}
+
 TEST_CASE("footprint_of: the narrow horizontal axis and the extents of a point set", "[core][footprint]") {
   constexpr double kPi = 3.14159265358979323846;
   // A 4 cm x 10 cm box turned by 30 degrees about z (its long side at 30 degrees from +x).

@@ -113,6 +113,37 @@ TEST_CASE("CollisionWorld finds the gripper touching the table and named boxes",
   CHECK_FALSE(world.contains("red box"));
 }
 
+TEST_CASE("CollisionWorld adds an object with a handle as its body and what stands out of its face",
+          "[motion][collision]") {
+  // A drawer front facing +x at x = 0.5 (20 cm wide, 6 cm high, 10 cm above
+  // the table), its 8 cm bar standing 3 cm out of it at mid-height.
+  ObjectObservation drawer;
+  drawer.name = "drawer";
+  drawer.normal = Eigen::Vector3d(0.9, 0.1, 0.4).normalized();
+  for (int j = 0; j <= 40; ++j)
+    for (int k = 0; k <= 12; ++k) drawer.points.points.emplace_back(0.5, -0.1 + 0.005 * j, 0.1 + 0.005 * k);
+  for (int j = 0; j <= 16; ++j)
+    for (double d = 0.015; d <= 0.03 + 1e-9; d += 0.0025) drawer.points.points.emplace_back(0.5 + d, -0.04 + 0.005 * j, 0.13);
+  drawer.aabb = Aabb::of(drawer.points.points);
+  auto world = make_world();
+  REQUIRE(world.add_object(drawer).ok());
+  CHECK(world.entity_names() == std::vector<std::string>{"table", "drawer"});
+  // Fingertips 2 cm in front of the face, beside the bar: free (inside the
+  // object's whole box, which reaches out to the bar).
+  CHECK_FALSE(world.first_collision(at(0.52, 0.08, 0.14), 0.0));
+  CHECK(drawer.aabb.contains(Eigen::Vector3d(0.52, 0.08, 0.14)));
+  CHECK(world.first_collision(at(0.52, 0.0, 0.128), 0.0) == std::optional<std::string>("drawer"));  // on the bar
+  CHECK(world.first_collision(at(0.49, 0.08, 0.16), 0.0) == std::optional<std::string>("drawer"));  // the face
+
+  // Without a handle the object is its box.
+  ObjectObservation box = drawer;
+  box.name = "box";
+  box.points.points.clear();
+  auto plain = make_world();
+  REQUIRE(plain.add_object(box).ok());
+  CHECK(plain.first_collision(at(0.52, 0.08, 0.14), 0.0) == std::optional<std::string>("box"));
+}
+
 TEST_CASE("CollisionWorld allowed contacts are skipped until disallowed", "[motion][collision]") {
   auto world = make_world();
   REQUIRE(world.add_box("cup", Aabb{{0.45, -0.05, 0.0}, {0.55, 0.05, 0.1}}).ok());

@@ -579,16 +579,105 @@ TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[plann
     return marked(*m);
   };
   // Voxels: v = round((p + 0.5) * 99); y per voxel 1.01 cm. The top drawer's
-  // front is its y0 = 0.2 (voxel 69): the hook 3.3 cm behind it, in +y.
-  const VoxelIndex hook = point("the handle of the top drawer");
-  CHECK(hook.y() == 72);
-  CHECK(hook.x() == 50);  // the middle of its width (voxels 40..59)
+  // front is its y0 = 0.2 (voxel 69): no handle is seen on it, so the front
+  // is pinched there, 6 mm behind it (in +y: voxel 69.6).
+  const VoxelIndex front = point("the handle of the top drawer");
+  CHECK(front.y() == 70);
+  CHECK(front.x() == 50);  // the middle of its width (voxels 40..59)
   // Pulled out: towards -y.
-  CHECK(point("a point 10cm in front of the handle of the top drawer").y() == 62);
+  CHECK(point("a point 10cm in front of the handle of the top drawer").y() == 60);
   // The drawer that sticks out furthest the way out is the open one.
   auto open = world.api->run_program("ret_val = parse_query_obj('open drawer').name");
   REQUIRE(open);
   CHECK(open->result == lmp::Value("bottom drawer"));
+}
+
+namespace {
+/// A drawer front facing -y (face at y = 0.2), 20 cm wide, `z0`..`z0` + 6 cm,
+/// seen densely at its face, with an 8 cm bar 1 cm high at mid-height from
+/// `bar_front` to `bar_back` (in y; a lattice of thin slices, as a camera
+/// sees a bar's depth).
+vireskill::testing::FakeObject drawer_with_bar(const std::string& name, double z0, double bar_front, double bar_back) {
+  vireskill::testing::FakeObject d{name, Aabb{{-0.1, 0.2, z0}, {0.1, 0.23, z0 + 0.06}}, false, {0.1, -0.9, 0.3}, {}};
+  for (int k = 0; k < 3; ++k) d.parts.push_back(Aabb{{-0.1, 0.2, z0}, {0.1, 0.2005, z0 + 0.06}});
+  for (double y = bar_front; y < bar_back - 1e-9; y += 0.0025)
+    d.parts.push_back(Aabb{{-0.04, y, z0 + 0.025}, {0.04, y + 0.0025, z0 + 0.035}});
+  return d;
+}
+}  // namespace
+
+TEST_CASE("OfflinePlanner: a handle with room behind its bar is hooked from above, one without is pinched level",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // The top drawer's bar stands on 3 cm posts (a finger fits behind it, as
+  // on the built-in cabinet); the middle drawer's on 1.5 cm necks (LIBERO's).
+  scene.objects = {drawer_with_bar("top drawer", 0.1, 0.16, 0.17), drawer_with_bar("middle drawer", 0.03, 0.17, 0.185)};
+  ProgramWorld world(scene, panda_like_hand());
+  auto approach = [&](const std::string& drawer) {
+    world.backend.executes.clear();
+    const std::string line = "move to 10cm from the handle of the " + drawer;
+    auto r = world.api->run_composer(line);
+    INFO(line << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    REQUIRE(world.backend.executes.size() == 1);
+    const auto& e = world.backend.executes.front();
+    REQUIRE(e.affordance);
+    REQUIRE(e.rotation);
+    REQUIRE(e.gripper);
+    const Quaternion4 q = (*e.rotation)(0, 0, 0);
+    const Eigen::Quaterniond r3(q[0], q[1], q[2], q[3]);
+    return std::tuple{marked(*e.affordance), r3, (*e.gripper)(0, 0, 0)};
+  };
+  auto point = [&](const std::string& query) {
+    auto code = world.planner->generate_lmp(LmpKind::affordance, query, LmpContext{});
+    REQUIRE(code);
+    auto r = world.api->run_low_level(code->code);
+    INFO(query << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    const ScalarMap* m = lmp::as_scalar_map(r->result);
+    REQUIRE(m != nullptr);
+    return marked(*m);
+  };
+  // Voxels: xy round((p + 0.5) * 99), 1.01 cm; z round(p * 99 / 0.6), 0.61 cm.
+  // Hooked: the closed fingers, pointing down, a third of the way out from
+  // the face (y 0.2, voxel 69.3) to the bar's back (0.17, voxel 66.3).
+  const VoxelIndex hook = point("the handle of the top drawer");
+  CHECK(hook.x() == 50);
+  CHECK(hook.y() >= 67);
+  CHECK(hook.y() <= 69);
+  CHECK(hook.z() >= 21);  // the bar's height: 0.125..0.135
+  CHECK(hook.z() <= 22);
+  const auto [above, down, closed] = approach("top drawer");
+  CHECK(above.y() == hook.y());
+  CHECK(above.z() >= hook.z() + 16);  // 10 cm above
+  CHECK((down * Eigen::Vector3d::UnitZ()).z() == Approx(1.0).margin(1e-6));  // pointing down
+  CHECK(closed == 0.0);
+
+  // Pinched: the TCP at the bar's front (0.17, voxel 66.3: the fingertips, 2 cm
+  // below it, stay a centimetre short of the face), the hand level.
+  const VoxelIndex pinch = point("the handle of the middle drawer");
+  CHECK(pinch.y() == 66);
+  CHECK(pinch.z() >= 9);  // 0.055..0.065
+  CHECK(pinch.z() <= 11);
+  const auto [front, level, open] = approach("middle drawer");
+  CHECK(front.y() == 56);  // 10 cm out along -y
+  CHECK(front.z() == pinch.z());
+  CHECK((level * Eigen::Vector3d::UnitZ()).y() == Approx(-1.0).margin(1e-6));  // the palm out, fingers pointing in
+  CHECK(std::abs((level * Eigen::Vector3d::UnitY()).z()) == Approx(1.0).margin(1e-6));  // jaws closing up and down
+  CHECK(open >= 0.5);  // 3 cm wider than the bar is high
+  CHECK(open < 1.0);
+
+  // Letting go: a hand pointing down (hooked) stays closed, and backs off upwards.
+  world.backend.executes.clear();
+  REQUIRE(world.api->run_composer("release the handle of the top drawer"));
+  REQUIRE(world.backend.executes.size() == 1);
+  REQUIRE(world.backend.executes.front().gripper);
+  CHECK((*world.backend.executes.front().gripper)(0, 0, 0) == 0.0);
+  const VoxelIndex ee = point("a point 0cm back from the gripper");
+  const VoxelIndex back = point("a point 10cm back from the gripper");
+  CHECK(back.x() == ee.x());
+  CHECK(back.z() >= ee.z() + 16);
 }
 
 TEST_CASE("OfflinePlanner: a placement off the target's centre keeps the held object over the target",
