@@ -270,14 +270,19 @@ const char* kFrontOfBox =
 /// cx, cy from a coordinate `along` the way out and `lat`.
 const char* kAlongToXY = "cx, cy = (along, lat) if ax == 0 else (lat, along)\n";
 /// `front`: of the scene's drawers, the least far out along the way out (a
-/// closed drawer's), as a coordinate along it.
+/// closed drawer's), as a coordinate along it; `front_depth` how far (cm)
+/// its handle stands out of its face (0 without one seen): the carcass's
+/// front is its face.
 const char* kLeastFront =
-    "front = None\n"
+    "front = None\nfront_depth = 0\n"
     "for k in drawers:\n"
     "    (kx0, ky0, kz0), (kx1, ky1, kz1) = k.aabb\n"
     "    kf = ((kx1 if sg > 0 else kx0) if ax == 0 else (ky1 if sg > 0 else ky0))\n"
     "    if front is None or sg * kf < sg * front:\n"
-    "        front = kf\n";
+    "        front = kf\n"
+    "        front_depth = 0\n"
+    "        if k.handle_aabb is not None:\n"
+    "            front_depth = k.handle_depth_cm\n";
 
 /// cm behind a handle's bar that a closed finger hooks into (one finger,
 /// 1-2 cm thick, with a few millimetres each side).
@@ -417,11 +422,14 @@ Result<std::string> affordance(const std::string& query) {
     if (m[6].matched && target == "table")  // "above the table, 15cm to the front of the saucepan"
       s += "table = parse_query_obj('table')\n(tx0, ty0, tz0), (tx1, ty1, tz1) = table.aabb\ntop = tz1\n";
     if (!m[6].matched && target.ends_with("drawer")) {
-      // Into an open drawer: the part out of the cabinet, between the carcass
-      // front (the closed drawers' handles stand 4 cm off it) and the inside
-      // of the front panel (6.6 cm behind the handle's front); low, over its floor.
-      s += std::string(kDrawerAxis) + kFrontOfBox + kLeastFront +
-           "along = ((front - sg * 4 / res) + (fr - sg * 6.6 / res)) / 2\n" + kAlongToXY +
+      // Into an open drawer: the middle of the part out of the cabinet,
+      // between the carcass's front (a closed drawer's face: its front less
+      // its handle's depth) and the inside of the drawer's own front (its
+      // face less a panel's thickness, 2 cm); low, over its floor.
+      const std::string v = var(target);
+      s += std::string(kDrawerAxis) + kFrontOfBox + kLeastFront + "own_depth = 0\nif " + v +
+           ".handle_aabb is not None:\n    own_depth = " + v + ".handle_depth_cm\n"
+           "along = ((front - sg * front_depth / res) + (fr - sg * (own_depth + 2) / res)) / 2\n" + kAlongToXY +
            "top = z0 + 1 / index2cm(1, 'z')\n";
     }
     const std::string hv = "held_" + var(held);

@@ -680,6 +680,37 @@ TEST_CASE("OfflinePlanner: a handle with room behind its bar is hooked from abov
   CHECK(back.z() >= ee.z() + 16);
 }
 
+TEST_CASE("OfflinePlanner: into an open drawer, between the carcass's face and the inside of the drawer's front",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  vireskill::testing::FakeSceneConfig scene;
+  // Fronts facing -y, with flat handles (1.5 cm deep). The top drawer is
+  // shut: its face at y 0.2, its bar's front at 0.185. The bottom one is
+  // pulled out 15 cm: its face at 0.05, its bar's front at 0.035, its inside
+  // reaching back to 0.23.
+  FakeObject open{"bottom drawer", Aabb{{-0.1, 0.05, 0.02}, {0.1, 0.23, 0.08}}, false, {0.1, -0.9, 0.3}, {}};
+  for (int k = 0; k < 3; ++k) open.parts.push_back(Aabb{{-0.1, 0.05, 0.02}, {0.1, 0.0505, 0.08}});
+  for (double y = 0.035; y < 0.04 - 1e-9; y += 0.0025) open.parts.push_back(Aabb{{-0.04, y, 0.045}, {0.04, y + 0.0025, 0.055}});
+  // The bowl, held, under the hand (at 0, 0, 0.4).
+  scene.objects = {drawer_with_bar("top drawer", 0.1, 0.185, 0.19), open,
+                   FakeObject{"bowl", Aabb{{-0.05, -0.05, 0.3}, {0.05, 0.05, 0.35}}, true}};
+  ProgramWorld world(scene, panda_like_hand());
+  world.backend.executes.clear();
+  const std::string line = "move the bowl into the bottom drawer, 2cm above its rim";
+  auto r = world.api->run_composer(line);
+  INFO(line << (r ? "" : ": " + r.error().describe()));
+  REQUIRE(r);
+  REQUIRE(!world.backend.executes.empty());
+  const VoxelIndex at = marked(*world.backend.executes.front().affordance);
+  // The part out of the cabinet spans y 0.07 (0.05 + a 2 cm panel) to 0.2:
+  // its middle 0.135, voxel 62.9; half a voxel more for the hand's offset
+  // from the bowl's middle (voxel 50 over a box 45..54). Fixed handle depths
+  // of 4 cm and 6.6 cm, one world's, put it at 66.
+  CHECK(at.x() == 50);
+  CHECK(at.y() >= 63);
+  CHECK(at.y() <= 64);
+}
+
 TEST_CASE("OfflinePlanner: a placement off the target's centre keeps the held object over the target",
           "[planning][offline]") {
   using vireskill::testing::FakeObject;
