@@ -369,6 +369,10 @@ Result<Value> np_clip(const CallArgs& a) {
   for (auto& d : v) d = std::min(std::max(d, lo), hi);
   return make_array(std::move(v), a.context);
 }
+Result<Value> np_arctan2(const CallArgs& a) {  // numbers only (a heading from a direction)
+  expect(a, "np.arctan2", 2, 2);
+  return Value(std::atan2(number(a.positional[0], "np.arctan2"), number(a.positional[1], "np.arctan2")));
+}
 Result<Value> np_norm(const CallArgs& a) {
   expect(a, "np.linalg.norm", 1, 1);
   auto v = vec(a.positional[0], "np.linalg.norm", a.context);
@@ -487,6 +491,7 @@ std::unordered_map<std::string_view, Value> make_builtins() {
   np->add("round", fn("np.round", [](const CallArgs& a) { return np_unary<round_half_even>(a, "np.round"); }));
   np->add("cos", fn("np.cos", [](const CallArgs& a) { return np_unary<cos_fn>(a, "np.cos"); }));
   np->add("sin", fn("np.sin", [](const CallArgs& a) { return np_unary<sin_fn>(a, "np.sin"); }));
+  np->add("arctan2", fn("np.arctan2", np_arctan2));
   np->add("pi", Value(3.141592653589793));
   b.emplace("np", Value(std::shared_ptr<HostObject>(np)));
   return b;

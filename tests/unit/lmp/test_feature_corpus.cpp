@@ -69,6 +69,8 @@ const ValueCase kValueCases[] = {
      "([3.5, 5.0, 6.5], [-1.0, -2.0, -3.0], [0.0, 0.5, 1.0], [0.0, 0.0], 3.0)"},
     {"np trigonometry", "ret_val = (np.cos(0), np.sin(np.pi / 2), round(np.cos(np.pi), 6), np.sin(np.array([0, 0])).tolist())",
      "(1.0, 1.0, -1.0, [0.0, 0.0])"},
+    {"np arctan2", "ret_val = (round(np.arctan2(1, 1), 6), np.arctan2(0, -1) == np.pi, np.arctan2(-1, 0) < 0)",
+     "(0.785398, True, True)"},
     {"np array indexing and assignment", "p = np.array([1, 2, 3])\np[2] += 5\np[0] = p[1] * 2\nx, y, z = p\nret_val = (x, y, z, len(p), p.shape)",
      "(4.0, 2.0, 8.0, 3, (3,))"},
     {"conditional expression and membership",
