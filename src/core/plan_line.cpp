@@ -6,12 +6,13 @@
 #include <cstdlib>
 #include <initializer_list>
 
+#include "vireskill/core/encoding.hpp"
+
 namespace vireskill {
 namespace {
 
 std::string lower_trim(std::string_view s) {
-  std::string out;
-  for (unsigned char c : s) out.push_back(static_cast<char>(std::tolower(c)));
+  std::string out = ascii_lower(s);
   // composer("...") wrapper, quotes, trailing punctuation
   if (out.rfind("composer(", 0) == 0 && !out.empty() && out.back() == ')') out = out.substr(9, out.size() - 10);
   auto strip = [](char c) { return std::isspace(static_cast<unsigned char>(c)) || c == '"' || c == '\'' || c == '.' || c == ','; };
@@ -151,8 +152,7 @@ std::optional<std::string> resolve_object(std::string_view phrase, const SceneSt
     const SceneState::Object* best = nullptr;
     double best_score = 0;
     for (const auto& o : state.objects) {
-      std::string ln;
-      for (unsigned char c : o.name) ln.push_back(static_cast<char>(std::tolower(c)));
+      const std::string ln = ascii_lower(o.name);
       if (ln != head && !starts(ln, head + " ")) continue;
       const double sc = score(o);
       if (!best || sc < best_score) best = &o, best_score = sc;
@@ -207,8 +207,7 @@ std::optional<std::string> resolve_object(std::string_view phrase, const std::ve
   std::optional<std::string> best;
   std::size_t best_at = std::string::npos;
   for (const auto& n : names) {
-    std::string ln;
-    for (unsigned char c : n) ln.push_back(static_cast<char>(std::tolower(c)));
+    const std::string ln = ascii_lower(n);
     const auto at = s.find(" " + ln + " ");
     if (at == std::string::npos) continue;
     // Prefer the earliest mention (the head of the phrase), then the longest name.

@@ -17,6 +17,7 @@
 #include <unordered_map>
 
 #include "memory/store_rows.hpp"
+#include "vireskill/core/encoding.hpp"
 #include "vireskill/core/log.hpp"
 
 namespace vireskill {
@@ -155,11 +156,6 @@ std::string hex_bytea(const std::string& bytes) {
   return out;
 }
 
-std::string lower(std::string s) {
-  for (char& c : s)
-    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
-  return s;
-}
 
 // A connection string for messages: the password removed from either form.
 std::string redact(const std::string& connection) {
@@ -536,7 +532,7 @@ Result<std::unique_ptr<PostgresSkillStore>> PostgresSkillStore::open(const Postg
     return make_error(ErrorCode::invalid_argument, "reconnect_timeout_ms must be >= 0");
   auto impl = std::make_unique<Impl>();
   impl->options = options;
-  impl->schema = lower(options.schema);
+  impl->schema = ascii_lower(options.schema);
   impl->writer = writer_name();
   impl->where = redact(options.connection) + " schema " + impl->schema;
   Impl& d = *impl;

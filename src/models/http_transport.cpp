@@ -10,6 +10,8 @@
 #include <ctime>
 #include <optional>
 
+#include "vireskill/core/encoding.hpp"
+
 namespace vireskill::models_detail {
 namespace {
 
@@ -59,8 +61,7 @@ size_t on_header(char* data, size_t size, size_t count, void* user) {
   }
   const auto colon = line.find(':');
   if (colon == std::string::npos) return n;
-  std::string name = line.substr(0, colon);
-  std::transform(name.begin(), name.end(), name.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  const std::string name = ascii_lower(line.substr(0, colon));
   if (name == "retry-after") ex->response->retry_after = trim(line.substr(colon + 1));
   if (name == "retry-after-ms") ex->response->retry_after_ms = trim(line.substr(colon + 1));
   return n;

@@ -41,6 +41,13 @@ struct Choices {
 
 std::uint64_t mix(std::uint64_t x) { return splitmix64_next(x); }
 
+/// "left" <-> "right", "front" <-> "back" (a side named in a plan line).
+std::string opposite_side(const std::string& side) {
+  static const std::map<std::string, std::string> opposite = {
+      {"left", "right"}, {"right", "left"}, {"front", "back"}, {"back", "front"}};
+  return opposite.at(side);
+}
+
 class Sampler {
  public:
   explicit Sampler(std::uint64_t seed) : state_(mix(seed)) {}
@@ -371,9 +378,7 @@ Result<PlanResult> OfflinePlanner::do_plan(const Task& task, const PlanContext& 
       if (p.goals[i].kind == Goal::Kind::place && p.goals[j].kind == Goal::Kind::place &&
           p.goals[i].target == p.goals[j].target && p.choices[i].dir == p.choices[j].dir &&
           p.choices[i].offset == p.choices[j].offset && p.choices[i].offset > 0) {
-        static const std::map<std::string, std::string> opposite = {
-            {"left", "right"}, {"right", "left"}, {"front", "back"}, {"back", "front"}};
-        p.choices[i].dir = opposite.at(p.choices[j].dir);
+        p.choices[i].dir = opposite_side(p.choices[j].dir);
       }
   PlanResult out;
   out.plan = to_plan(p);
@@ -447,8 +452,6 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
   // The part of the target away from where another goal of this plan puts
   // its object on the same target; else the next side round.
   auto move_to_free_part = [&](Choices& c, const Goal& g) {
-    static const std::map<std::string, std::string> opposite = {
-        {"left", "right"}, {"right", "left"}, {"front", "back"}, {"back", "front"}};
     const Choices* other = nullptr;
     for (std::size_t i = 0; i < p.goals.size(); ++i)
       if (&p.goals[i] != &g && p.goals[i].kind == Goal::Kind::place && p.goals[i].target == g.target)
@@ -457,7 +460,7 @@ Result<PlanResult> OfflinePlanner::do_replan(const Task& task, const Plan& faile
       c.away = clampi(c.away + step_of(pr.set_down_distance_cm), pr.set_down_distance_cm);
       c.dir = c.dir == "left" ? "right" : c.dir == "right" ? "front" : c.dir == "front" ? "back" : "left";
     } else if (other) {
-      c.dir = other->offset > 0 ? opposite.at(other->dir) : (c.dir == other->dir ? opposite.at(c.dir) : c.dir);
+      c.dir = other->offset > 0 ? opposite_side(other->dir) : (c.dir == other->dir ? opposite_side(c.dir) : c.dir);
       c.offset = std::max(c.offset, static_cast<int>(std::ceil(pr.placement_offset_cm.hi)));
     } else {
       c.dir = c.dir == "left" ? "right" : c.dir == "right" ? "front" : c.dir == "front" ? "back" : "left";

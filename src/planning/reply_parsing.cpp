@@ -2,6 +2,8 @@
 
 #include <cctype>
 
+#include "vireskill/core/encoding.hpp"
+
 namespace vireskill::planning_detail {
 namespace {
 
@@ -29,11 +31,6 @@ std::vector<std::string_view> lines_of(std::string_view text) {
 
 bool starts_with(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }
 
-std::string lower(std::string_view s) {
-  std::string out(s);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
 
 // A line that begins the next few-shot example (the model ran past its answer).
 bool starts_example(std::string_view line) { return starts_with(line, "# Query:") || starts_with(line, "objects ="); }
@@ -68,7 +65,7 @@ std::optional<std::string> line_problem(std::string_view instruction, const Plan
   for (char c : instruction) letter = letter || std::isalpha(static_cast<unsigned char>(c));
   if (!letter) return "it has no words";
   if (instruction.back() == ':') return "it ends with ':' (prose or code, not a plan line)";
-  const std::string l = lower(instruction);
+  const std::string l = ascii_lower(instruction);
   for (std::string_view kw : {"import ", "from ", "def ", "class ", "return ", "print ", "lambda ", "while "})
     if (starts_with(l, kw)) return "it is Python code";
   return std::nullopt;
@@ -125,7 +122,7 @@ Result<Plan> parse_plan_reply(std::string_view reply, const PlanLimits& limits, 
     const std::string_view line = trim(raw);
     if (line.empty()) continue;
     if (line.front() == '#') {
-      const std::string l = lower(line);
+      const std::string l = ascii_lower(line);
       if (starts_with(l, "# done") || l == "#done") {
         done = true;
         break;

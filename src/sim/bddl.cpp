@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include "vireskill/core/encoding.hpp"
+
 namespace vireskill::sim {
 
 namespace {
@@ -94,8 +96,7 @@ class Scanner {
       n.raw.push_back(static_cast<char>(c));
       advance();
     }
-    n.atom = n.raw;
-    std::transform(n.atom.begin(), n.atom.end(), n.atom.begin(), [](unsigned char c) { return std::tolower(c); });
+    n.atom = ascii_lower(n.raw);
     return n;
   }
 

@@ -52,6 +52,9 @@ inline constexpr std::uint64_t kSplitmix64Gamma = 0x9e3779b97f4a7c15ULL;
   return static_cast<double>(splitmix64_next(state) >> 11) * 0x1.0p-53;
 }
 
+/// `text` with A-Z lower-cased, every other byte kept (whatever the locale).
+[[nodiscard]] VIRESKILL_EXPORT std::string ascii_lower(std::string_view text);
+
 /// A 64-bit value as 16 lower-case hex digits.
 [[nodiscard]] VIRESKILL_EXPORT std::string hex64(std::uint64_t value);
 /// fnv1a64 of `bytes` as 16 lower-case hex digits (image fingerprints).

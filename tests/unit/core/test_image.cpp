@@ -49,6 +49,12 @@ TEST_CASE("FNV-1a 64 has the reference values", "[core][encoding]") {
   static_assert(fnv1a64("") == kFnv1a64Offset, "usable at compile time");
 }
 
+TEST_CASE("ascii_lower lower-cases A-Z only", "[core][encoding]") {
+  CHECK(ascii_lower("Retry-After: 3") == "retry-after: 3");
+  CHECK(ascii_lower("") == "");
+  CHECK(ascii_lower("\xC3\x89t\xC3\xA9") == "\xC3\x89t\xC3\xA9");  // UTF-8 bytes kept as they are
+}
+
 TEST_CASE("SplitMix64 has the reference stream", "[core][encoding]") {
   // The reference implementation (Vigna's splitmix64.c) from x = 1234567.
   std::uint64_t state = 1234567;
