@@ -2,7 +2,6 @@
 
 #include <cinttypes>
 
-#include "vireskill/core/encoding.hpp"
 #include "vireskill/loop/seeds.hpp"
 
 namespace vireskill::loop {
@@ -23,9 +22,17 @@ Result<void> validate(const Strategy& s) {
 namespace {
 std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
   // splitmix64 finaliser over a running combination
-  return splitmix64_mix(h ^ (v + kSplitmix64Gamma + (h << 6) + (h >> 2)));
+  h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  std::uint64_t z = h;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
 }
-std::uint64_t hash_text(std::string_view s) { return fnv1a64(s); }
+std::uint64_t hash_text(std::string_view s) {
+  std::uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : s) h = (h ^ c) * 1099511628211ULL;
+  return h;
+}
 constexpr std::uint64_t kTopBit = 1ULL << 63;
 }  // namespace
 
