@@ -394,6 +394,17 @@ struct ProgramWorld {
     return {Eigen::Quaterniond(q[0], q[1], q[2], q[3]) * Eigen::Vector3d::UnitY(), marked(*e.affordance)};
   }
   VoxelIndex grasp_point(const std::string& line) { return grasp(line).second; }
+  /// The voxel the affordance program for `query` marks.
+  VoxelIndex affordance_point(const std::string& query) {
+    auto code = planner->generate_lmp(LmpKind::affordance, query, LmpContext{});
+    REQUIRE(code);
+    auto r = api->run_low_level(code->code);
+    INFO(query << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    const ScalarMap* m = lmp::as_scalar_map(r->result);
+    REQUIRE(m != nullptr);
+    return marked(*m);
+  }
 };
 
 /// A Panda-like hand: 8 cm jaws, fingertips 2 cm below the TCP, a palm 20 cm
@@ -568,16 +579,7 @@ TEST_CASE("OfflinePlanner: drawers slide out the way their fronts face", "[plann
                    FakeObject{"bottom drawer", Aabb{{-0.1, 0.05, 0.02}, {0.1, 0.23, 0.08}}, false, {0.4, 0.0, 0.9}},
                    FakeObject{"white cabinet", Aabb{{-0.12, 0.2, 0.0}, {0.12, 0.45, 0.2}}, false}};
   ProgramWorld world(scene);
-  auto point = [&](const std::string& query) {
-    auto code = world.planner->generate_lmp(LmpKind::affordance, query, LmpContext{});
-    REQUIRE(code);
-    auto r = world.api->run_low_level(code->code);
-    INFO(query << (r ? "" : ": " + r.error().describe()));
-    REQUIRE(r);
-    const ScalarMap* m = lmp::as_scalar_map(r->result);
-    REQUIRE(m != nullptr);
-    return marked(*m);
-  };
+  auto point = [&](const std::string& query) { return world.affordance_point(query); };
   // Voxels: v = round((p + 0.5) * 99); y per voxel 1.01 cm. The top drawer's
   // front is its y0 = 0.2 (voxel 69): no handle is seen on it, so the front
   // is pinched there, 6 mm behind it (in +y: voxel 69.6).
@@ -629,16 +631,7 @@ TEST_CASE("OfflinePlanner: a handle with room behind its bar is hooked from abov
     const Eigen::Quaterniond r3(q[0], q[1], q[2], q[3]);
     return std::tuple{marked(*e.affordance), r3, (*e.gripper)(0, 0, 0)};
   };
-  auto point = [&](const std::string& query) {
-    auto code = world.planner->generate_lmp(LmpKind::affordance, query, LmpContext{});
-    REQUIRE(code);
-    auto r = world.api->run_low_level(code->code);
-    INFO(query << (r ? "" : ": " + r.error().describe()));
-    REQUIRE(r);
-    const ScalarMap* m = lmp::as_scalar_map(r->result);
-    REQUIRE(m != nullptr);
-    return marked(*m);
-  };
+  auto point = [&](const std::string& query) { return world.affordance_point(query); };
   // Voxels: xy round((p + 0.5) * 99), 1.01 cm; z round(p * 99 / 0.6), 0.61 cm.
   // Hooked: the closed fingers, pointing down, a third of the way out from
   // the face (y 0.2, voxel 69.3) to the bar's back (0.17, voxel 66.3).
