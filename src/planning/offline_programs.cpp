@@ -665,9 +665,6 @@ Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
       if (query == "open everywhere" || query == "close everywhere")
         return "gripper_map = get_empty_gripper_map()\ngripper_map[:, :, :] = " + std::string(query[0] == 'o' ? "1" : "0") +
                "\nret_val = gripper_map\n";
-      // Jaws opened 3 cm wider than the object's narrow side (5 cm across a
-      // wall), so they pass between it and its neighbours; never under half
-      // open, which still reads as open.
       // Open to pinch a handle's bar (3 cm wider than it is high: the lower
       // finger stays clear of the face below), closed to hook in behind it.
       static const std::regex ready("ready to take the handle of the (.+)");
@@ -680,6 +677,9 @@ Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
       if (query.starts_with("let go of the handle of the "))
         return "hand = parse_query_obj('gripper')\ngripper_map = get_empty_gripper_map()\ngripper_map[:, :, :] = 0\n"
                "if hand.normal[2] > -0.7:\n    gripper_map[:, :, :] = 1\nret_val = gripper_map\n";
+      // Jaws opened 3 cm wider than the object's narrow side (5 cm across a
+      // wall), so they pass between it and its neighbours; never under half
+      // open, which still reads as open.
       static const std::regex fit("open to fit the (.+)");
       if (std::regex_match(query, m, fit)) {
         const std::string o = m[1], v = var(o);
