@@ -38,8 +38,6 @@ using Seconds = std::chrono::duration<double>;
 
 double since(Clock::time_point t0) { return Seconds(Clock::now() - t0).count(); }
 
-bool is_stop(const Error& e) { return e.code == ErrorCode::cancelled || e.code == ErrorCode::deadline_exceeded; }
-
 /// The world's arm reading as the model's base pose and configuration;
 /// invalid_argument when the world reports none, or one that does not fit the model.
 Result<std::pair<Eigen::Isometry3d, Eigen::VectorXd>> checked_arm_reading(const RobotModel& arm, const Environment& env) {

@@ -2,6 +2,7 @@
 
 #include <cinttypes>
 
+#include "vireskill/core/encoding.hpp"
 #include "vireskill/loop/seeds.hpp"
 
 namespace vireskill::loop {
@@ -22,17 +23,13 @@ Result<void> validate(const Strategy& s) {
 namespace {
 std::uint64_t mix(std::uint64_t h, std::uint64_t v) {
   // splitmix64 finaliser over a running combination
-  h ^= v + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-  std::uint64_t z = h;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
+  return splitmix64_mix(h ^ (v + kSplitmix64Gamma + (h << 6) + (h >> 2)));
 }
-std::uint64_t hash_text(std::string_view s) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : s) h = (h ^ c) * 1099511628211ULL;
-  return h;
-}
+// FNV-1a from a basis a digit short of FNV's own (1469598103934665603, not
+// 14695981039346656037): every seeded result and measured baseline derives
+// from these seeds, so the basis stays as it was first written.
+constexpr std::uint64_t kSeedHashBasis = 1469598103934665603ULL;
+std::uint64_t hash_text(std::string_view s) { return fnv1a64(s, kSeedHashBasis); }
 constexpr std::uint64_t kTopBit = 1ULL << 63;
 }  // namespace
 

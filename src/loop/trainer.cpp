@@ -43,8 +43,6 @@ using nlohmann::json;
 
 Error invalid(std::string m) { return make_error(ErrorCode::invalid_argument, std::move(m)); }
 
-bool is_stop(const Error& e) { return e.code == ErrorCode::cancelled || e.code == ErrorCode::deadline_exceeded; }
-
 void add_usage(std::map<std::string, ModelUsage>& into, const std::map<std::string, ModelUsage>& from) {
   for (const auto& [phase, u] : from) into[phase] += u;
 }

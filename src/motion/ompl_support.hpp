@@ -15,6 +15,7 @@
 #include <mutex>
 #include <string>
 
+#include "vireskill/core/encoding.hpp"
 #include "vireskill/core/log.hpp"
 
 namespace vireskill::motion_detail {
@@ -50,11 +51,7 @@ inline void route_ompl_output_once() {
 // --- per-planner seeding (never the process-wide ompl::RNG::setSeed) ---
 inline std::uint_fast32_t mix_seed(std::uint64_t seed, std::uint64_t stream) {
   // splitmix64: distinct, well-spread seeds for each segment and component.
-  std::uint64_t z = seed + 0x9E3779B97F4A7C15ULL * (stream + 1);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
-  z ^= z >> 31;
-  return static_cast<std::uint_fast32_t>(z & 0xFFFFFFFFULL);
+  return static_cast<std::uint_fast32_t>(splitmix64_mix(seed + kSplitmix64Gamma * (stream + 1)) & 0xFFFFFFFFULL);
 }
 
 template <class Base>

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "offline_language.hpp"
+#include "vireskill/core/encoding.hpp"
 #include "offline_programs.hpp"
 
 namespace vireskill::planning {
@@ -38,12 +39,7 @@ struct Choices {
   int turn = 90;      ///< degrees a knob is turned (LIBERO's stove is on from 29 degrees to 120)
 };
 
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9e3779b97f4a7c15ULL;
-  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
-  return x ^ (x >> 31);
-}
+std::uint64_t mix(std::uint64_t x) { return splitmix64_next(x); }
 
 /// "left" <-> "right", "front" <-> "back" (a side named in a plan line).
 std::string opposite_side(const std::string& side) {

@@ -4,17 +4,13 @@
 #include <cmath>
 #include <numbers>
 
+#include "vireskill/core/encoding.hpp"
+
 namespace vireskill::reflect {
 
 namespace {
 
-std::uint64_t splitmix(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-double uniform(std::uint64_t& state) { return static_cast<double>(splitmix(state) >> 11) * 0x1.0p-53; }
+double uniform(std::uint64_t& state) { return splitmix64_unit(state); }
 double gaussian(std::uint64_t& state) {
   const double u1 = std::max(uniform(state), 1e-300), u2 = uniform(state);
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);

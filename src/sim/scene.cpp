@@ -359,17 +359,9 @@ Eigen::Vector2d PlacedItem::footprint_centre() const {
                                               s * footprint_offset.x() + c * footprint_offset.y());
 }
 
-std::uint64_t SeededRandom::next() {
-  std::uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
+std::uint64_t SeededRandom::next() { return splitmix64_next(state_); }
 
-double SeededRandom::uniform(double lo, double hi) {
-  const double u = static_cast<double>(next() >> 11) * (1.0 / 9007199254740992.0);
-  return lo + (hi - lo) * u;
-}
+double SeededRandom::uniform(double lo, double hi) { return lo + (hi - lo) * splitmix64_unit(state_); }
 
 // robosuite places the Panda 0.16 m behind the table's near edge (base_xpos_offset["table"]), as LIBERO does.
 Eigen::Vector3d panda_mount(const TaskSpec& spec) { return {-spec.table_half[0] - 0.16, 0.0, 0.0}; }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sim/task_spec.hpp"
+#include "vireskill/core/encoding.hpp"
 #include "vireskill/core/geometry.hpp"
 
 namespace vireskill::sim::detail {
@@ -17,7 +18,7 @@ namespace vireskill::sim::detail {
 /// Deterministic across platforms (std distributions are not): SplitMix64.
 class SeededRandom {
  public:
-  explicit SeededRandom(std::uint64_t seed) : state_(seed ^ 0x9E3779B97F4A7C15ull) {}
+  explicit SeededRandom(std::uint64_t seed) : state_(seed ^ kSplitmix64Gamma) {}
   std::uint64_t next();
   double uniform(double lo, double hi);  ///< [lo, hi]
  private:

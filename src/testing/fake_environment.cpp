@@ -4,20 +4,15 @@
 #include <array>
 #include <cmath>
 
+#include "vireskill/core/encoding.hpp"
+
 namespace vireskill::testing {
 namespace {
 // splitmix64: a tiny, well-mixed, portable generator for seed-derived jitter.
-std::uint64_t splitmix(std::uint64_t& s) {
-  std::uint64_t z = (s += 0x9e3779b97f4a7c15ULL);
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-double uniform(std::uint64_t& s) { return static_cast<double>(splitmix(s) >> 11) * 0x1.0p-53; }
+double uniform(std::uint64_t& s) { return splitmix64_unit(s); }
 
 std::array<std::uint8_t, 3> colour_of(const std::string& name) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (unsigned char c : name) h = (h ^ c) * 1099511628211ULL;
+  const std::uint64_t h = fnv1a64(name, 1469598103934665603ULL);  // the basis the fake's colours were first drawn with
   return {static_cast<std::uint8_t>(64 + h % 192), static_cast<std::uint8_t>(64 + (h >> 8) % 192),
           static_cast<std::uint8_t>(64 + (h >> 16) % 192)};
 }

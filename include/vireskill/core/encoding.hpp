@@ -1,7 +1,8 @@
 #pragma once
 // Byte encodings used across the library, one implementation each: base64
-// (image data URLs, report images, embedding replies) and FNV-1a 64 (content
-// hashes, call-log keys, image fingerprints, the lexical embedder's buckets).
+// (image data URLs, report images, embedding replies), FNV-1a 64 (content
+// hashes, call-log keys, image fingerprints, the lexical embedder's buckets)
+// and SplitMix64 (seed-derived streams: scenes, samplers, perception noise).
 
 #include <cstdint>
 #include <optional>
@@ -31,6 +32,25 @@ inline constexpr std::uint64_t kFnv1a64Prime = 0x100000001b3ULL;
     state *= kFnv1a64Prime;
   }
   return state;
+}
+
+/// SplitMix64's output function (Steele, Lea and Flood 2014): a bijective,
+/// well-spread mix of 64 bits; the same on every platform (std's
+/// distributions are not).
+[[nodiscard]] constexpr std::uint64_t splitmix64_mix(std::uint64_t z) noexcept {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+/// SplitMix64's increment (the golden ratio's 64-bit fraction).
+inline constexpr std::uint64_t kSplitmix64Gamma = 0x9e3779b97f4a7c15ULL;
+/// The next value of the SplitMix64 stream in `state` (advanced by one step).
+[[nodiscard]] constexpr std::uint64_t splitmix64_next(std::uint64_t& state) noexcept {
+  return splitmix64_mix(state += kSplitmix64Gamma);
+}
+/// A uniform double in [0, 1) from the next value's top 53 bits.
+[[nodiscard]] constexpr double splitmix64_unit(std::uint64_t& state) noexcept {
+  return static_cast<double>(splitmix64_next(state) >> 11) * 0x1.0p-53;
 }
 
 /// `text` with A-Z lower-cased, every other byte kept (whatever the locale).

@@ -66,6 +66,12 @@ struct Error {
 /// Use it for every untrusted byte string an error message quotes.
 [[nodiscard]] VIRESKILL_EXPORT std::string printable(std::string_view bytes, std::size_t max_bytes = 200);
 
+/// Whether the error is a stop asked for (cancelled, or the deadline passed)
+/// rather than a failure of the work itself.
+[[nodiscard]] inline bool is_stop(const Error& e) noexcept {
+  return e.code == ErrorCode::cancelled || e.code == ErrorCode::deadline_exceeded;
+}
+
 /// Shorthand for building an Error.
 inline Error make_error(ErrorCode code, std::string message) { return Error{code, std::move(message)}; }
 

@@ -49,6 +49,20 @@ TEST_CASE("FNV-1a 64 has the reference values", "[core][encoding]") {
   static_assert(fnv1a64("") == kFnv1a64Offset, "usable at compile time");
 }
 
+TEST_CASE("SplitMix64 has the reference stream", "[core][encoding]") {
+  // The reference implementation (Vigna's splitmix64.c) from x = 1234567.
+  std::uint64_t state = 1234567;
+  for (const std::uint64_t expected : {6457827717110365317ULL, 3203168211198807973ULL, 9817491932198370423ULL,
+                                       4593380528125082431ULL, 16408922859458223821ULL})
+    CHECK(splitmix64_next(state) == expected);
+  CHECK(state == 1234567 + 5 * kSplitmix64Gamma);
+  std::uint64_t a = 7, b = 7;
+  const double u = splitmix64_unit(a);
+  CHECK(u == static_cast<double>(splitmix64_next(b) >> 11) * 0x1.0p-53);
+  CHECK(u >= 0.0);
+  CHECK(u < 1.0);
+}
+
 TEST_CASE("ascii_lower lower-cases A-Z only", "[core][encoding]") {
   CHECK(ascii_lower("Retry-After: 3") == "retry-after: 3");
   CHECK(ascii_lower("") == "");
