@@ -95,9 +95,10 @@ Eigen::Vector3d front_normal_of(const std::vector<Eigen::Vector3d>& points, cons
 }
 
 std::optional<FrontHandle> front_handle_of(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& normal) {
+  if (points.size() < 16) return std::nullopt;
   FrontHandle h;
   h.normal = front_normal_of(points, normal);
-  if (h.normal.squaredNorm() < 0.5 || points.size() < 16) return std::nullopt;
+  if (h.normal.squaredNorm() < 0.5) return std::nullopt;
   const Eigen::Vector2d n = h.normal.head<2>(), across(-n.y(), n.x());
   double front = -std::numeric_limits<double>::infinity();
   for (const auto& p : points)

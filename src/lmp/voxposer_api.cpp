@@ -328,7 +328,7 @@ class ObservationObject final : public HostObject {
     } else if (name == "front_normal") {
       return vec_value(front_normal_of(points_, normal_));
     } else if (name == "handle_aabb" || name == "handle_gap_cm" || name == "handle_depth_cm") {
-      const auto h = front_handle_of(points_, normal_);
+      const std::optional<FrontHandle>& h = handle();
       if (!h) return Value();
       if (name == "handle_gap_cm") return Value(100.0 * h->gap);
       if (name == "handle_depth_cm") return Value(100.0 * h->depth);
@@ -421,6 +421,13 @@ class ObservationObject final : public HostObject {
     return inside[static_cast<std::size_t>(k)] < ring.max.z() - 0.01;
   }
 
+  /// The handle on its front (front_handle_of), worked out once: a program
+  /// reads its box, depth and gap one after another.
+  const std::optional<FrontHandle>& handle() const {
+    if (!handle_) handle_ = front_handle_of(points_, normal_);
+    return *handle_;
+  }
+
   /// The object's points within 1 cm of its highest; none when fewer than 8
   /// are up there (then its top is taken as the whole object).
   std::vector<Eigen::Vector3d> top_points() const {
@@ -439,6 +446,7 @@ class ObservationObject final : public HostObject {
   std::vector<Eigen::Vector3d> points_;
   VoxelIndex lo_, hi_;
   std::shared_ptr<const OccupancyMap> occupancy_;
+  mutable std::optional<std::optional<FrontHandle>> handle_;
 };
 
 /// The value of a low-level LMP call, evaluated when used (VoxPoser's lazy

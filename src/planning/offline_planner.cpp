@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "offline_language.hpp"
-#include "vireskill/core/encoding.hpp"
 #include "offline_programs.hpp"
+#include "vireskill/core/encoding.hpp"
 
 namespace vireskill::planning {
 namespace {
