@@ -186,7 +186,42 @@ class RolloutBackend final : public MotionBackend {
       waypoints = std::move(push).value();
       allowed.push_back(req.movable.name);
     }
-    return plan_follow(waypoints, control, allowed, /*pushing=*/object_centric);
+    return plan_follow(waypoints, control, allowed, /*pushing=*/object_centric, /*descent=*/!object_centric);
+  }
+
+  /// A motion that starts over its end (within straight_descent_radius,
+  /// horizontally) and goes down follows the straight line down: each
+  /// waypoint keeps its rotation, speed and gripper and moves onto the line
+  /// at its share of the descent (never back up). The avoidance map bends a
+  /// path that runs beside the object it goes to grasp (down a mug's wall,
+  /// 0.4 cm outside it), and a finger swinging back in over the rim lands on
+  /// it. The motion planner still routes around anything else in the way.
+  /// Only where the straight line is free in `world`; else unchanged.
+  void straighten_descent(Trajectory& motion, const CollisionWorld& world) const {
+    auto& w = motion.waypoints;
+    if (!(config_.straight_descent_radius > 0.0) || w.size() < 3) return;
+    const Eigen::Vector3d a = w.front().pose.position, b = w.back().pose.position;
+    const double drop = a.z() - b.z();
+    if (drop < 0.02 || (b - a).head<2>().norm() > config_.straight_descent_radius) return;
+    double stray = 0.0;  // the path's farthest horizontal distance from the line
+    const Eigen::Vector2d along = (b - a).head<2>();
+    for (const auto& p : w) {
+      const Eigen::Vector2d d = (p.pose.position - a).head<2>();
+      const double u = along.squaredNorm() > 1e-12 ? std::clamp(d.dot(along) / along.squaredNorm(), 0.0, 1.0) : 0.0;
+      stray = std::max(stray, (d - u * along).norm());
+    }
+    if (stray <= config_.straight_descent_radius) return;  // near enough the line already
+    auto line = w;
+    double t = 0.0;
+    for (std::size_t i = 1; i + 1 < line.size(); ++i) {
+      t = std::clamp(std::max(t, (a.z() - line[i].pose.position.z()) / drop), 0.0, 1.0);
+      line[i].pose.position = a + t * (b - a);
+    }
+    for (std::size_t i = 1; i < line.size(); ++i)
+      if (!world.is_segment_free(line[i - 1].pose, line[i].pose, line[i - 1].gripper, line[i].gripper)) return;
+    w = std::move(line);
+    log(LogLevel::debug, "lmp.executor", "the descent follows the straight line down (the path strayed " +
+                                             std::to_string(std::lround(1000 * stray)) + " mm from it)");
   }
 
   /// The gripper's current command: the last one sent in this rollout; before
@@ -418,8 +453,11 @@ class RolloutBackend final : public MotionBackend {
     return MotionPlanner::create(world, mopts);
   }
 
-  Result<void> plan_follow(const Trajectory& waypoints, const CallControl& control, const std::vector<std::string>& allowed,
-                           bool pushing = false) {
+  /// `descent`: a gripper motion the value maps planned, straightened when
+  /// it goes down from over its end (straighten_descent).
+  Result<void> plan_follow(const Trajectory& planned, const CallControl& control, const std::vector<std::string>& allowed,
+                           bool pushing = false, bool descent = false) {
+    Trajectory waypoints = planned;
     if (waypoints.waypoints.size() < 2) return ok();
     const auto t_world = Clock::now();
     auto world = make_world(allowed);
@@ -442,6 +480,7 @@ class RolloutBackend final : public MotionBackend {
     const double g0 = first.gripper, g1 = waypoints.waypoints.back().gripper;
     if (in_place && g1 != g0)
       allow_while(*world, [&] { return world->first_collision(first.pose, std::min(g0, g1), std::max(g0, g1)); }, nullptr);
+    if (descent) straighten_descent(waypoints, *world);
     auto arm = arm_now();
     if (!arm) return std::move(arm).error();
     const EndEffectorState ee = env_.end_effector();

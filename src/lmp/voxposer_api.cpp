@@ -369,6 +369,18 @@ class ObservationObject final : public HostObject {
     return m_;
   }
 
+  /// The voxel z of the highest of the object's points whose voxel x, y lie
+  /// in [x0, x1] x [y0, y1]; nullopt when none do (top_within()).
+  [[nodiscard]] std::optional<int> top_within(double x0, double y0, double x1, double y1) const {
+    std::optional<int> top;
+    for (const auto& p : points_) {
+      if (!p.allFinite()) continue;
+      const VoxelIndex v = api_->mapping.world_to_voxel(p);
+      if (v.x() >= x0 && v.x() <= x1 && v.y() >= y0 && v.y() <= y1) top = std::max(top.value_or(v.z()), v.z());
+    }
+    return top;
+  }
+
  private:
   Result<std::shared_ptr<const OccupancyMap>> occupancy() {
     if (occupancy_) return occupancy_;
@@ -811,6 +823,29 @@ void VoxPoserApi::Impl::bind() {
     auto n = set_voxel_by_radius(*map->scalar(), mapping, round_clamp(*xyz, shape()), radius, value);
     if (!n) return code_error("set_voxel_by_radius(): " + n.error().message);
     return Value();
+  });
+  // Extension: how high an object's points reach over a patch of the table
+  // (a cabinet's top over the back of its open drawer), where its box says
+  // only that it is somewhere inside.
+  both("top_within", [](const CallArgs& a) -> Result<Value> {
+    if (auto r = a.expect("top_within", 5, 5); !r) return std::move(r).error();
+    Value forced = a.positional[0];
+    if (auto* lazy = dynamic_cast<LazyLmpObject*>(forced.host())) {  // parse_query_obj('...')
+      auto f = lazy->force();
+      if (!f) return std::move(f).error();
+      forced = std::move(f).value();
+    }
+    const auto* o = dynamic_cast<const ObservationObject*>(forced.host());
+    if (!o) return code_error("top_within(): the first argument must be an object observation (detect(name)), got " +
+                              std::string(forced.type_name()));
+    double b[4];
+    for (int i = 0; i < 4; ++i) {
+      auto d = number_of(a.positional[static_cast<std::size_t>(i + 1)]);
+      if (!d || std::isnan(*d)) return code_error("top_within(): x0, y0, x1, y1 must be numbers (voxel indices)");
+      b[i] = *d;
+    }
+    const auto top = o->top_within(b[0], b[1], b[2], b[3]);
+    return top ? Value(*top) : Value();
   });
   both("cm2index", [this](const CallArgs& a) -> Result<Value> {
     if (auto r = a.expect("cm2index", 2, 2); !r) return std::move(r).error();

@@ -36,6 +36,10 @@ Error unsupported(LmpKind kind, std::string_view query) {
 
 const char* kGripperMovable = "movable = parse_query_obj('gripper')\n";
 
+/// The jaws' opening (cm) for a wall grasp: wide enough for a wall and the
+/// error of perceiving it, no wider (the outer finger needs room beside it).
+const std::string kWallJawsCm = "max(5, 0.7 * hand.max_opening_cm)";
+
 std::string speed_lines(const std::string& speed) {
   if (speed.empty() || speed == "100") return "";
   return "velocity_map = get_velocity_map('" + speed + "% speed everywhere')\n";
@@ -105,6 +109,7 @@ std::string wall_choice(const std::string& v) {
          // What holds the object (the drawer or cabinet it stands in: its box
          // holds the object's middle) is no neighbour beside a wall.
          "others = []\n"
+         "holders = []\n"
          "for name in objects:\n"
          "    if name != " + v + ".name:\n"
          "        n = detect(name, missing_ok=True)\n"
@@ -112,6 +117,8 @@ std::string wall_choice(const std::string& v) {
          "            (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
          "            if not (a0 <= wcx and wcx <= a1 and b0 <= wcy and wcy <= b1):\n"
          "                others.append(n)\n"
+         "            else:\n"
+         "                holders.append(n)\n"
          "for n in others:\n"
          "    (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
          "    if c1 > wz0 + 1 / index2cm(1, 'z'):\n"
@@ -125,6 +132,28 @@ std::string wall_choice(const std::string& v) {
          "                rooms[2] = min(rooms[2], max(0, (wx0 - a1) * rx))\n"
          "            else:\n"
          "                rooms[3] = min(rooms[3], max(0, (a0 - wx1) * rx))\n"
+         // What holds the object (a drawer's front panel 2 cm from a bowl's
+         // wall, the cabinet's top over the back of its open drawer) counts
+         // by its points: beside each wall, the voxel columns outwards up to
+         // 6 cm, a finger wide (3 cm); the first with points higher than 1 cm
+         // over the object's bottom ends the room a voxel short of it (two
+         // points a voxel apart may lie almost two voxels apart).
+         "rz = index2cm(1, 'z')\n"
+         "for n in holders:\n"
+         "    for k in range(4):\n"
+         "        r = rx if k >= 2 else ry\n"
+         "        for j in range(1, int(6 / r) + 2):\n"
+         "            if (j - 1) * r < rooms[k]:\n"
+         "                if k == 0:\n"
+         "                    t = top_within(n, wcx - 1.5 / rx, wy0 - j - 0.5, wcx + 1.5 / rx, wy0 - j + 0.5)\n"
+         "                elif k == 1:\n"
+         "                    t = top_within(n, wcx - 1.5 / rx, wy1 + j - 0.5, wcx + 1.5 / rx, wy1 + j + 0.5)\n"
+         "                elif k == 2:\n"
+         "                    t = top_within(n, wx0 - j - 0.5, wcy - 1.5 / ry, wx0 - j + 0.5, wcy + 1.5 / ry)\n"
+         "                else:\n"
+         "                    t = top_within(n, wx1 + j - 0.5, wcy - 1.5 / ry, wx1 + j + 0.5, wcy + 1.5 / ry)\n"
+         "                if t is not None and t > wz0 + 1 / rz:\n"
+         "                    rooms[k] = (j - 1) * r\n"
          "points = [[wcx, wy0 + 0.5 / ry], [wcx, wy1 - 0.5 / ry], [wx0 + 0.5 / rx, wcy], [wx1 - 0.5 / rx, wcy]]\n"
          // The palm, long across the jaws, reaches out past the wall: a wall
          // whose palm box (at its lowest, 1 cm above the object's top) meets
@@ -147,6 +176,13 @@ std::string wall_choice(const std::string& v) {
          "own = [(wy0 - oy0) * ry, (oy1 - wy1) * ry, (wx0 - ox0) * rx, (ox1 - wx1) * rx]\n"
          "for k in range(4):\n"
          "    if own[k] > 1.5:\n"
+         "        blocked[k] = 1\n"
+         // The open jaws' outer finger reaches half their opening beyond the
+         // wall, less the half centimetre the TCP is inside it, and is itself
+         // a centimetre thick: with less room than half the opening (rooms
+         // are measured to within a voxel) it lands on what stands there.
+         "for k in range(4):\n"
+         "    if rooms[k] < " + kWallJawsCm + " / 2:\n"
          "        blocked[k] = 1\n"
          "hx, hy, hz = hand.position\n"
          "side = 0\n"
@@ -684,7 +720,7 @@ Result<std::string> low_level_program(LmpKind kind, std::string_view raw) {
       if (std::regex_match(query, m, fit)) {
         const std::string o = m[1], v = var(o);
         return v + " = parse_query_obj(" + q(o) + ")\nhand = parse_query_obj('gripper')\nwidth = " + v +
-               ".narrow_cm + 3\nif " + too_wide(v) + ":\n    width = max(5, 0.7 * hand.max_opening_cm)\n"
+               ".narrow_cm + 3\nif " + too_wide(v) + ":\n    width = " + kWallJawsCm + "\n"
                "gripper_map = get_empty_gripper_map()\n"
                "if gripper_map[0, 0, 0] >= 0.5:\n"  // open now (closed jaws stay closed: a press, a push)
                "    gripper_map[:, :, :] = min(1, max(0.5, width / hand.max_opening_cm))\nret_val = gripper_map\n";

@@ -254,7 +254,8 @@ Result<FollowReport> MujocoEnvironment::follow(const Trajectory& trajectory, int
                                               std::to_string(&w - trajectory.waypoints.data()) +
                                               (s.max_gripper_force > 0 ? ", pressing on " + s.collision_with + " (" +
                                                                              std::to_string(std::lround(s.max_gripper_force)) + " N)"
-                                                                       : std::string()));
+                                                                       : std::string()) +
+                                              s.robot_contacts());
       report.outcomes.push_back(outcome);
       if (outcome == WaypointOutcome::collided) {
         log(LogLevel::info, "sim.follow",

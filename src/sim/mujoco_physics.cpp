@@ -59,6 +59,30 @@ auto MujocoEnvironment::Impl::contacts() const -> ContactFacts {
   return f;
 }
 
+auto MujocoEnvironment::Impl::robot_contacts() const -> std::string {
+  std::string out;
+  auto geom_name = [&](int g) {
+    const char* n = mj_id2name(model, mjOBJ_GEOM, g);
+    return std::string(n ? n : "geom " + std::to_string(g));
+  };
+  auto item_name = [&](int g) {
+    const int item = geom_item(g);
+    return item >= 0 ? names[static_cast<std::size_t>(item)] : item == kTableItem ? std::string("table") : geom_name(g);
+  };
+  // The arm's geoms belong to no item; the hand's are the gripper's.
+  auto robot = [&](int g) {
+    const int item = geom_item(g);
+    return item == kGripperItem || (item < 0 && item != kTableItem && geom_name(g).rfind("panda_", 0) == 0);
+  };
+  for (int i = 0; i < data->ncon; ++i) {
+    const mjContact& c = data->contact[i];
+    if (c.dist > 0.002 || robot(c.geom1) == robot(c.geom2)) continue;
+    const int mine = robot(c.geom1) ? c.geom1 : c.geom2, other = mine == c.geom1 ? c.geom2 : c.geom1;
+    out += (out.empty() ? ", touching: " : ", ") + geom_name(mine) + " on " + item_name(other);
+  }
+  return out;
+}
+
 auto MujocoEnvironment::Impl::step_once() -> void {
   // The arm's gravity (and Coriolis) torques are cancelled, as a real Panda's
   // controller does, so the servos only track.

@@ -185,6 +185,9 @@ struct MujocoEnvironment::Impl {
     std::set<int> on_left, on_right;         // names touched by each finger
   };
   ContactFacts contacts() const;
+  /// ", touching: <robot geom> on <what>, ..." for the robot's contacts now
+  /// (empty without any): why a waypoint stalled, in its log line.
+  std::string robot_contacts() const;
   bool touching(const ContactFacts& f, int a, int b) const {
     for (const auto& [x, y] : f.touching)
       if (belongs(x, a) && belongs(y, b)) return true;

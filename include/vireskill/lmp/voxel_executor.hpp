@@ -85,6 +85,13 @@ struct VoxelExecutorConfig {
   /// floating gripper reaches; a grasp point is never moved). 0: refused as
   /// unreachable instead.
   double lower_out_of_reach = 0.25;
+  /// A gripper motion going down at least 2 cm whose end is within this
+  /// (m, horizontally) of its start, and whose optimised path strays more
+  /// than this from the straight line, follows the straight line down when
+  /// the collision world finds it free (the avoidance map bends the path
+  /// away from what the jaws go down beside, a mug's wall, and a finger
+  /// swinging back in lands on its rim). 0: the optimiser's path, as VoxPoser.
+  double straight_descent_radius = 0.02;
 };
 
 class VIRESKILL_EXPORT VoxelExecutor final : public Executor {

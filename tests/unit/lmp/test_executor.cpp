@@ -403,3 +403,40 @@ TEST_CASE("executor: a push comes down where the trailing face has room", "[lmp]
   }
   CHECK(pushed);
 }
+
+TEST_CASE("executor: a descent from over its end goes straight down beside what the avoidance map bends it from",
+          "[lmp][executor]") {
+  // The hand starts 30 cm over its target; a shelf's edge stands 5 cm beside
+  // the way down, clear of the hand: the value map's avoidance swings the
+  // optimiser's path 10 cm and more away from it and back (beside a mug's
+  // wall, the finger swinging back in over the rim lands on it). The
+  // executor takes the straight line, which is free.
+  FakeSceneConfig scene = blocks_scene();
+  scene.objects.push_back(FakeObject{"shelf", Aabb{{0.05, -0.06, 0.15}, {0.06, 0.06, 0.3}}, false});
+  const Skill skill = one_step_skill("go down beside the shelf",
+                                     "movable = parse_query_obj('gripper')\n"
+                                     "x, y, z = get_ee_pos()\n"
+                                     "affordance_map = get_empty_affordance_map()\n"
+                                     "affordance_map[x, y, z - cm2index(30, 'z')] = 1\n"
+                                     "execute(movable, affordance_map=affordance_map)\n");
+  auto stray = [&](double radius) {
+    FakeEnvironment env(scene);
+    VoxelExecutorConfig cfg = fake_config();
+    cfg.straight_descent_radius = radius;
+    auto exec = make_executor(cfg);
+    const Rollout r = run_ok(*exec, skill, env);
+    INFO(errors_of(r));
+    REQUIRE(r.errors.empty());
+    REQUIRE(r.trajectory.size() >= 3);
+    const Eigen::Vector3d a = r.trajectory.waypoints.front().pose.position;
+    const Eigen::Vector3d b = r.trajectory.waypoints.back().pose.position;
+    CHECK(a.z() - b.z() > 0.2);
+    double most = 0.0;
+    for (const auto& w : r.trajectory.waypoints) most = std::max(most, (w.pose.position - a).head<2>().norm());
+    return most;
+  };
+  const double bent = stray(0.0), straight = stray(0.02);
+  INFO("optimiser's path strays " << bent << " m, the executor's " << straight << " m");
+  CHECK(bent > 0.02);        // else this test could not fail
+  CHECK(straight < 0.012);   // within a voxel of the line
+}

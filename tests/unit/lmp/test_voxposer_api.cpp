@@ -502,6 +502,39 @@ TEST_CASE("voxposer api: an opening is seen as a rim around a lower floor", "[lm
   CHECK_FALSE(open("pot"));
 }
 
+TEST_CASE("voxposer api: top_within is how high an object's points reach over a patch", "[lmp][voxposer]") {
+  FakeSceneConfig scene;
+  // A cabinet: a low shelf and, over its back half (y > 0.05), a top at 0.2 m.
+  FakeObject cabinet{"cabinet", Aabb{{-0.1, -0.1, 0.0}, {0.1, 0.1, 0.02}}, false};
+  cabinet.parts = {Aabb{{-0.1, 0.05, 0.18}, {0.1, 0.1, 0.2}}};
+  scene.objects = {cabinet};
+  Fixture f(scene);
+  auto run = [&](const std::string& code) {
+    auto r = f.api->run_program(code);
+    INFO(code << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    return r->result;
+  };
+  run("c = detect('cabinet')\n(x0, y0, z0), (x1, y1, z1) = c.aabb\nret_val = 0");
+  // The whole box: its top. The front half: only the shelf. Beside it: nothing.
+  const Value whole = run("c = detect('cabinet')\n(x0, y0, z0), (x1, y1, z1) = c.aabb\nret_val = top_within(c, x0, y0, x1, y1) == z1");
+  CHECK(whole == Value(true));
+  const Value front = run("c = detect('cabinet')\n(x0, y0, z0), (x1, y1, z1) = c.aabb\n"
+                          "t = top_within(c, x0, y0, x1, (y0 + y1) / 2 - 1)\nret_val = t is not None and t < z0 + 5");
+  CHECK(front == Value(true));
+  CHECK(run("c = detect('cabinet')\n(x0, y0, z0), (x1, y1, z1) = c.aabb\nret_val = top_within(c, x1 + 2, y0, x1 + 9, y1)") == Value());
+  // A lazy observation is forced (here: no program cached for it); anything
+  // else is refused with its type.
+  auto lazy = f.api->run_program("c = parse_query_obj('cabinet')\nret_val = top_within(c, 0, 0, 99, 99)");
+  REQUIRE_FALSE(lazy);
+  CHECK(lazy.error().code == ErrorCode::cache_miss);
+  auto wrong = f.api->run_program("ret_val = top_within(3, 0, 0, 1, 1)");
+  REQUIRE_FALSE(wrong);
+  CHECK(wrong.error().message.find("object observation") != std::string::npos);
+  CHECK_FALSE(f.api->run_program("ret_val = top_within(detect('cabinet'), 0, 0, 1)"));
+  CHECK_FALSE(f.api->run_program("ret_val = top_within(detect('cabinet'), 0, 'a', 1, 1)"));
+}
+
 TEST_CASE("voxposer api: what the cameras saw of an unmoved object stays seen when hidden", "[lmp][voxposer]") {
   FakeSceneConfig scene;
   scene.objects = {FakeObject{"crate", Aabb{{0.0, 0.0, 0.0}, {0.1, 0.1, 0.05}}, true}};

@@ -920,6 +920,27 @@ TEST_CASE("OfflinePlanner: a wall grasp of a bowl in a drawer weighs the neighbo
   CHECK(at[1] > 46);
 }
 
+TEST_CASE("OfflinePlanner: a wall grasp keeps the outer finger off what holds the object", "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels. A bowl in an
+  // open drawer whose front panel stands 2 cm beyond its +y wall (no room
+  // for the outer finger, a finger's width or more across); a tall jar
+  // beyond its -y wall, under the palm. The drawer's box holds the bowl, so
+  // only its points can tell the panel is there.
+  vireskill::testing::FakeSceneConfig scene;
+  FakeObject drawer{"top drawer", Aabb{{-0.15, -0.15, 0.0}, {0.15, 0.08, 0.02}}, false};
+  drawer.parts = {Aabb{{-0.15, 0.07, 0.0}, {0.15, 0.08, 0.09}}};
+  scene.objects = {drawer, FakeObject{"wide bowl", Aabb{{-0.05, -0.05, 0.02}, {0.05, 0.05, 0.07}}, true},
+                   FakeObject{"jar", Aabb{{-0.03, -0.2, 0.0}, {0.03, -0.12, 0.2}}, false}};
+  ProgramWorld world(scene, panda_like_hand());
+  const VoxelIndex at = world.grasp_point("grasp the wide bowl at 50% of its height");
+  INFO("grasp point voxel " << at.transpose());
+  // The +y wall is at voxel y round(0.545 * 99) = 54: taken without the
+  // panel. Now an x wall (voxel x 45 or 54), at the bowl's middle in y.
+  CHECK(std::abs(at[1] - 49) <= 1);
+  CHECK(std::abs(at[0] - 49) >= 4);
+}
+
 TEST_CASE("OfflinePlanner: the approach stops over the grasp point, so the descent is straight down",
           "[planning][offline]") {
   using vireskill::testing::FakeObject;
