@@ -190,13 +190,12 @@ class RolloutBackend final : public MotionBackend {
   }
 
   /// A motion that starts over its end (within straight_descent_radius,
-  /// horizontally) and goes down follows the straight line down: each
+  /// horizontally), goes down, and strays from the straight line by more
+  /// than that follows the line instead, where `world` finds it free: each
   /// waypoint keeps its rotation, speed and gripper and moves onto the line
   /// at its share of the descent (never back up). The avoidance map bends a
-  /// path that runs beside the object it goes to grasp (down a mug's wall,
-  /// 0.4 cm outside it), and a finger swinging back in over the rim lands on
-  /// it. The motion planner still routes around anything else in the way.
-  /// Only where the straight line is free in `world`; else unchanged.
+  /// path that runs beside what the jaws go down to (a mug's wall, the TCP
+  /// inside its rim), and a finger swinging back in lands on the rim.
   void straighten_descent(Trajectory& motion, const CollisionWorld& world) const {
     auto& w = motion.waypoints;
     if (!(config_.straight_descent_radius > 0.0) || w.size() < 3) return;
@@ -469,6 +468,7 @@ class RolloutBackend final : public MotionBackend {
       auto obs = env_.detect(name);
       if (obs && obs->aabb.contains(goal, config_.target_contact_margin)) (void)world->allow_contact(name);
     }
+    if (descent) straighten_descent(waypoints, *world);  // with the target allowed, before `first` below is bound
     // Jaws closing in place grasp what they close on, whatever its box now:
     // with the hand beside it the camera sees less of it (a bottle's top
     // hidden by the hand ends its box below the grasp point). Jaws opening in
@@ -480,7 +480,6 @@ class RolloutBackend final : public MotionBackend {
     const double g0 = first.gripper, g1 = waypoints.waypoints.back().gripper;
     if (in_place && g1 != g0)
       allow_while(*world, [&] { return world->first_collision(first.pose, std::min(g0, g1), std::max(g0, g1)); }, nullptr);
-    if (descent) straighten_descent(waypoints, *world);
     auto arm = arm_now();
     if (!arm) return std::move(arm).error();
     const EndEffectorState ee = env_.end_effector();
