@@ -7,6 +7,8 @@
   row below it in the table). A row may name single headers as exceptions
   ("only `sim/executor_config.hpp` may use lmp").
 * No private dependency's header appears under include/vireskill/.
+* The umbrella header vireskill/vireskill.hpp reaches every public header of
+  the library (not the sim and testing components, nor two helpers).
 
     check_module_dag.py SOURCE_DIR      exit 0 when every rule holds
 """
@@ -48,6 +50,32 @@ def module_table(architecture):
     return rules
 
 
+# The umbrella header's own components and helpers it need not name.
+UMBRELLA_SKIPS = ("sim/", "testing/", "vireskill.hpp", "core/encoding.hpp", "core/noncopyable.hpp")
+
+
+def umbrella_gaps(root):
+    """Public headers of the library that vireskill/vireskill.hpp does not
+    reach (directly or through a module's own umbrella, one level down)."""
+    inc_root = os.path.join(root, "include", "vireskill")
+
+    def includes(rel):
+        text = open(os.path.join(inc_root, rel), encoding="utf-8").read()
+        return {i[len("vireskill/"):] for i in INCLUDE.findall(text) if i.startswith("vireskill/")}
+
+    reached = includes("vireskill.hpp")
+    for rel in list(reached):
+        if os.path.exists(os.path.join(inc_root, rel)):
+            reached |= includes(rel)
+    gaps = []
+    for dirpath, _, files in os.walk(inc_root):
+        for f in files:
+            rel = os.path.relpath(os.path.join(dirpath, f), inc_root).replace(os.sep, "/")
+            if f.endswith(".hpp") and not rel.startswith(UMBRELLA_SKIPS) and rel != "export.hpp" and rel not in reached:
+                gaps.append(f"include/vireskill/vireskill.hpp: does not include vireskill/{rel} (the whole public API)")
+    return sorted(gaps)
+
+
 def main():
     root = sys.argv[1]
     rules = module_table(os.path.join(root, "docs", "architecture.md"))
@@ -83,6 +111,7 @@ def main():
                             continue
                         if target not in allowed and target not in extra:
                             problems.append(f"{rel}: {module} includes {inc} ({target} is not in its 'may use')")
+    problems += umbrella_gaps(root)
     for p in problems:
         print(p)
     print(f"module rules: {checked} files checked, {len(problems)} problems")
