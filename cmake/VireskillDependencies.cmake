@@ -16,7 +16,8 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)  # libstb-dev: compiled stb_image(_write)
 
 # OMPL 1.5 exports no imported target: wrap it. Only libompl.so is linked;
-# OMPL_LIBRARIES also lists Boost .so paths we do not use (BUILD_NOTES.md).
+# OMPL_LIBRARIES also lists Boost .so paths we do not use (docs/architecture.md,
+# "Build and packaging").
 if(NOT TARGET vireskill_ompl)
   add_library(vireskill_ompl INTERFACE)
   list(GET OMPL_LIBRARIES 0 _vireskill_ompl_lib)

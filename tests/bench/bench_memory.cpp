@@ -142,7 +142,7 @@ void BM_SqliteSnapshot(benchmark::State& state) {
 }
 BENCHMARK(BM_SqliteSnapshot)->Unit(benchmark::kMillisecond);
 
-// ---- the workload of ../shared/bench/retrieval_numpy.py -------------------
+// ---- the workload of tests/bench/retrieval_numpy.py ----------------------
 // Dense random unit embeddings, d = 512; N skills with distinct descriptions
 // and 4-12 lines drawn from a vocabulary of max(200, N/10) lines; a query of
 // one description and 8 vocabulary lines, k = 6. Texts name their vectors
