@@ -106,6 +106,7 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
   auto s = std::make_unique<StrategyStack>();
   std::shared_ptr<LanguageModel> llm;
   if (auto r = add_planner(*s, o, llm); !r) return std::move(r).error();
+  s->planner_note = s->notes;
 
   auto config = o.executor;
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -174,11 +175,12 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
   st.reflector = s->reflector.get();
   if (!llm && oracle && !o.reflector) reflector_label = "oracle (privileged state)";
   s->label = planner_label + " + " + reflector_label + (st.examples ? (st.transfer ? ", skill transfer" : ", own skills only") : "");
-  s->notes += " Reflector for " + o.strategy + ": " + s->reflector->name() +
-              (o.reflector ? " (the host's)."
-               : llm       ? "."
-               : oracle    ? " (oracle: privileged simulator state stands in for the VLM)."
-                           : " (perception from the frames' depth and instance masks stands in for the VLM).");
+  s->reflector_note = s->reflector->name() +
+                      (o.reflector ? " (the host's)."
+                       : llm       ? "."
+                       : oracle    ? " (oracle: privileged simulator state stands in for the VLM)."
+                                   : " (perception from the frames' depth and instance masks stands in for the VLM).");
+  s->notes += " Reflector for " + o.strategy + ": " + s->reflector_note;
   if (auto v = validate(st); !v) return std::move(v).error();
   return s;
 }

@@ -1,10 +1,53 @@
 #include "vireskill/loop/study.hpp"
 
+#include <algorithm>
+
 #include "loop/counting_planner.hpp"
 #include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/run_directory.hpp"
 
 namespace vireskill::loop {
+
+namespace {
+
+struct PartsUsed {
+  std::string strategy, planner, reflector;  // the stack's planner_note and reflector_note
+};
+
+/// Each planner and each reflector once, with the strategies that use it
+/// ("Planner: OfflinePlanner (...) — every strategy. Reflector: ... —
+/// vireskill, reflexion."), not one sentence per strategy.
+std::string parts_note(const std::vector<PartsUsed>& parts) {
+  auto grouped = [&](std::string PartsUsed::*field, const std::string& prefix) {
+    std::vector<std::pair<std::string, std::vector<std::string>>> groups;  // first-seen order
+    for (const auto& p : parts) {
+      const std::string& text = p.*field;
+      if (text.empty()) continue;
+      auto g = std::find_if(groups.begin(), groups.end(), [&](const auto& x) { return x.first == text; });
+      if (g == groups.end()) groups.push_back({text, {p.strategy}});
+      else g->second.push_back(p.strategy);
+    }
+    std::string out;
+    for (auto& [text, names] : groups) {
+      std::string t = text;
+      if (!t.empty() && t.back() == '.') t.pop_back();
+      if (t.rfind(prefix, 0) != 0) t = prefix + t;
+      std::string who;
+      if (names.size() == parts.size() && parts.size() > 1) {
+        who = "every strategy";
+      } else {
+        for (const auto& n : names) who += (who.empty() ? "" : ", ") + n;
+      }
+      out += (out.empty() ? "" : " ") + t + " \u2014 " + who + ".";
+    }
+    return out;
+  };
+  const std::string planners = grouped(&PartsUsed::planner, "Planner: ");
+  const std::string reflectors = grouped(&PartsUsed::reflector, "Reflector: ");
+  return planners + (planners.empty() || reflectors.empty() ? "" : " ") + reflectors;
+}
+
+}  // namespace
 
 Result<std::string> study_store_for(const std::string& store, const std::filesystem::path& out,
                                    const std::string& strategy, std::size_t strategies) {
@@ -70,6 +113,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
   report.trials = o.trials;
   report.seed = o.seed;
   report.notes = o.notes;
+  std::vector<PartsUsed> parts_used;
   for (std::size_t i = 0; i < o.strategies.size(); ++i) {
     const std::string& name = o.strategies[i];
     const auto db = o.out / (name + ".db");
@@ -102,7 +146,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     auto stack = make_strategy_stack(so);
     if (!stack) return make_error(stack.error().code, "strategy " + name + ": " + stack.error().message);
     if (o.on_strategy) o.on_strategy(name, **stack);
-    report.notes += (report.notes.empty() ? "" : " ") + name + ": " + (*stack)->notes;
+    parts_used.push_back({name, (*stack)->planner_note, (*stack)->reflector_note});
     detail::CountingPlanner planner(*(*stack)->planner);
     LoopComponents parts{&planner, (*stack)->executor.get(), (*stack)->store.get(), make_environment};
 
@@ -166,6 +210,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (!run.evaluation.complete) return make_error(ErrorCode::cancelled, "evaluating " + name + " was stopped");
     report.runs.push_back(std::move(run));
   }
+  report.notes += (report.notes.empty() ? "" : " ") + parts_note(parts_used);
   if (auto r = write_report(report, o.out); !r) return r.error();
   return report;
 }

@@ -88,6 +88,8 @@ struct StrategyStack {
   std::shared_ptr<OpenAiEndpoint> endpoint;  ///< null unless `models` was used
   Strategy strategy;
   std::string notes;  ///< which planner and reflector run, for reports
+  std::string planner_note;    ///< the planner's sentence of `notes`
+  std::string reflector_note;  ///< what reflects (its name and what stands in for the VLM); empty without a reflector
   /// What the column of a results table is, e.g. "offline planner + perception
   /// reflector" or "LLM planner + VLM video reflector"; "oracle (privileged
   /// state)" is named when the StateReflector is used.

@@ -741,3 +741,33 @@ TEST_CASE("Evaluator: VoxPoser writes a line's programs when a trial first reach
           ErrorCode::invalid_argument);
   }
 }
+
+#include "vireskill/loop/study.hpp"
+
+TEST_CASE("study: the report names each planner and reflector once, with the strategies that use it", "[loop][study]") {
+  const auto out = std::filesystem::temp_directory_path() / ("vsk_study_notes_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(out);
+  StudyOptions o;
+  o.strategies = {"vireskill", "voxposer", "reflexion", "retry"};
+  o.out = out;
+  o.rounds = 1;
+  o.iterations = 1;
+  o.trials = 1;
+  o.evaluate = false;
+  o.offline_reflector = "oracle";
+  o.executor.api.table_height = 0.0;
+  auto report = run_study(tasks(1), fake_envs(), o);
+  std::filesystem::remove_all(out);
+  INFO((report ? report->notes : report.error().describe()));
+  REQUIRE(report);
+  const std::string& n = report->notes;
+  auto count = [&](const std::string& what) {
+    int k = 0;
+    for (auto at = n.find(what); at != std::string::npos; at = n.find(what, at + 1)) ++k;
+    return k;
+  };
+  CHECK(count("Planner: OfflinePlanner") == 1);  // once for all four, not four times
+  CHECK(n.find("every strategy") != std::string::npos);
+  CHECK(count("Reflector: ") == 1);  // the reflecting strategies share the oracle; voxposer and retry have none
+  CHECK(n.find("vireskill, reflexion.") != std::string::npos);
+}
