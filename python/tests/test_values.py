@@ -120,3 +120,17 @@ def test_geometry_and_observations():
     assert vireskill.Diagnosis.from_json(d.to_json()) == d
     with pytest.raises(ValueError):
         d.cause = "bad luck"
+
+
+def test_the_package_version_is_cmakes():
+    # pyproject.toml's version is what pip reports; __version__ is the
+    # library's (CMake's project VERSION): a release bumps both or neither.
+    import os
+    import re
+    import tomllib
+    here = os.path.dirname(os.path.abspath(__file__))
+    with open(os.path.join(here, "..", "pyproject.toml"), "rb") as f:
+        declared = tomllib.load(f)["project"]["version"]
+    with open(os.path.join(here, "..", "..", "CMakeLists.txt"), encoding="utf-8") as f:
+        cmake = re.search(r"project\(vireskill VERSION ([0-9.]+)", f.read()).group(1)
+    assert declared == cmake == vireskill.__version__
