@@ -16,11 +16,32 @@ set(_py_package ${PROJECT_BINARY_DIR}/python/vireskill)
 set_target_properties(vireskill_python PROPERTIES
   OUTPUT_NAME _core
   LIBRARY_OUTPUT_DIRECTORY ${_py_package})
-# Installed by CMake (lib/python3/dist-packages/vireskill/), the extension finds
-# libvireskill*.so three levels up; the pip build (setup.py) sets
-# CMAKE_INSTALL_RPATH=$ORIGIN itself and puts the libraries beside it.
+# Where `cmake --install` puts the package, relative to the prefix: the
+# shallowest entry of the interpreter's own sys.path under the prefix (Debian's
+# lib/python3.11/dist-packages for /usr/local, lib/python3/dist-packages for
+# /usr; lib64/python3.X/site-packages elsewhere), else its prefix scheme's
+# platlib (a staging prefix). Set VIRESKILL_PYTHON_INSTALL_DIR to choose.
+if(NOT VIRESKILL_PYTHON_INSTALL_DIR)
+  execute_process(
+    COMMAND ${Python_EXECUTABLE} -c "import os, sys, sysconfig
+p = os.path.abspath(sys.argv[1])
+d = [e for e in sys.path if e.startswith(p + os.sep) and e.endswith(('site-packages', 'dist-packages'))]
+d = sorted((os.path.relpath(e, p) for e in d), key=lambda r: (r.count(os.sep), len(r)))
+print(d[0] if d else sysconfig.get_path('platlib', 'posix_prefix', vars={'base': p, 'platbase': p})[len(p) + 1:])"
+            ${CMAKE_INSTALL_PREFIX}
+    OUTPUT_VARIABLE _py_site OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _py_site_rc)
+  if(NOT _py_site_rc EQUAL 0 OR _py_site STREQUAL "")
+    set(_py_site "${CMAKE_INSTALL_LIBDIR}/python3/dist-packages")
+  endif()
+  set(VIRESKILL_PYTHON_INSTALL_DIR "${_py_site}" CACHE STRING "where the Python package is installed, relative to the prefix")
+endif()
+message(STATUS "vireskill: the Python package installs into <prefix>/${VIRESKILL_PYTHON_INSTALL_DIR}")
+# Installed by CMake, the extension finds libvireskill*.so in the prefix's
+# library directory; the pip build (setup.py) sets CMAKE_INSTALL_RPATH=$ORIGIN
+# itself and puts the libraries beside it.
 if(NOT CMAKE_INSTALL_RPATH)
-  set_target_properties(vireskill_python PROPERTIES INSTALL_RPATH "$ORIGIN/../../..")
+  file(RELATIVE_PATH _py_to_lib "/p/${VIRESKILL_PYTHON_INSTALL_DIR}/vireskill" "/p/${CMAKE_INSTALL_LIBDIR}")
+  set_target_properties(vireskill_python PROPERTIES INSTALL_RPATH "$ORIGIN/${_py_to_lib}")
 endif()
 target_include_directories(vireskill_python PRIVATE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(vireskill_python PRIVATE vireskill::vireskill vireskill::testing nlohmann_json::nlohmann_json
@@ -39,6 +60,6 @@ add_custom_target(vireskill_python_files ALL
 add_dependencies(vireskill_python vireskill_python_files)
 set(VIRESKILL_PYTHON_PATH ${PROJECT_BINARY_DIR}/python CACHE INTERNAL "PYTHONPATH of the built package")
 
-install(TARGETS vireskill_python LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill)
-install(FILES ${_py_files} DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill)
-install(FILES ${_py_stubs} DESTINATION ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages/vireskill/_core)
+install(TARGETS vireskill_python LIBRARY DESTINATION ${VIRESKILL_PYTHON_INSTALL_DIR}/vireskill)
+install(FILES ${_py_files} DESTINATION ${VIRESKILL_PYTHON_INSTALL_DIR}/vireskill)
+install(FILES ${_py_stubs} DESTINATION ${VIRESKILL_PYTHON_INSTALL_DIR}/vireskill/_core)
