@@ -16,6 +16,16 @@ if(TARGET vireskill_mujoco)
   target_link_libraries(vireskill_plan_and_repair PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
 endif()
 
+# The README's C++ example: a task planned offline, executed, stored as a skill.
+if(TARGET vireskill_mujoco)
+  add_executable(vireskill_cpp_quickstart cpp_quickstart/main.cpp)
+  target_link_libraries(vireskill_cpp_quickstart PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
+  if(VIRESKILL_BUILD_TESTS)  # the example runs to a stored skill (the suite's first task, seed 1)
+    add_test(NAME sim:cpp_quickstart_example COMMAND vireskill_cpp_quickstart ${CMAKE_CURRENT_BINARY_DIR}/cpp_quickstart.db)
+    set_tests_properties(sim:cpp_quickstart_example PROPERTIES TIMEOUT 300 PASS_REGULAR_EXPRESSION "stored as version [0-9]+")
+  endif()
+endif()
+
 # A host written in C against the C ABI (docs/c-api.md): its own world, the planner, the loop.
 if(TARGET vireskill_c)
   add_executable(vireskill_c_host c_host/main.c)
