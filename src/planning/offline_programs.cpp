@@ -472,7 +472,20 @@ Result<std::string> affordance(const std::string& query) {
     s += hv + " = parse_query_obj(" + q(held) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + hv + ".aabb\n";
     const bool off_centre = m[4].matched && !m[6].matched && target != "table" && !target.ends_with("drawer");
     if (off_centre) s += "ox, oy = cx, cy\n";
-    s += shift(m[4], m[5]);
+    if (m[6].matched && target == "table" && m[4].matched) {
+      // Set down beside another object: "Ncm to the right of the plate" is
+      // the gap between their facing sides (x grows to the front, y to the
+      // right), whatever the two sizes — from the plate's middle, a pudding
+      // 8 cm off a 13 cm plate stood on its rim and one 19 cm off missed
+      // LIBERO's "right of the plate" region.
+      const std::string cm = m[4], dir = m[5];
+      if (dir == "left") s += "cy = y0 - (hy1 - hy0) / 2 - cm2index(" + cm + ", 'y')\n";
+      if (dir == "right") s += "cy = y1 + (hy1 - hy0) / 2 + cm2index(" + cm + ", 'y')\n";
+      if (dir == "front") s += "cx = x1 + (hx1 - hx0) / 2 + cm2index(" + cm + ", 'x')\n";
+      if (dir == "back") s += "cx = x0 - (hx1 - hx0) / 2 - cm2index(" + cm + ", 'x')\n";
+    } else {
+      s += shift(m[4], m[5]);
+    }
     // An offset from the target's centre keeps the held object's footprint
     // over the target's, 1 cm in from its edge: a bowl as wide as the plate
     // goes on its middle (off by 5 cm it rests on the rim, not on the plate).
@@ -483,6 +496,41 @@ Result<std::string> affordance(const std::string& query) {
     s += "gx, gy, gz = parse_query_obj('gripper').position\n"
          "cx = cx + (gx - (hx0 + hx1) / 2)\ncy = cy + (gy - (hy0 + hy1) / 2)\n"
          "z = top + cm2index(" + h + ", 'z') + (gz - hz0)\n";
+    if (m[6].matched && target == "table" && m[4].matched) {
+      // The palm, 20 cm long across the jaws, reaches back over what the
+      // object is set down beside (a mug standing on the plate): released up
+      // to 6 cm higher, then further out 1 cm at a time up to 10 cm, the
+      // first spot whose palm clears everything taller than its underside.
+      const std::string dir = m[5];
+      const std::string step = dir == "left" ? "0, -1" : dir == "right" ? "0, 1" : dir == "front" ? "1, 0" : "-1, 0";
+      s += "hand = parse_query_obj('gripper')\n"
+           "rx, ry, rz = index2cm(1, 'x'), index2cm(1, 'y'), index2cm(1, 'z')\n"
+           "ax, ay = np.sin(0 - hand.yaw), np.cos(hand.yaw)\n"
+           "pl, pw = hand.palm_length_cm / 2 + 0.5, hand.palm_width_cm / 2 + 0.5\n"
+           "ex, ey = abs(ax) * pl + abs(ay) * pw, abs(ay) * pl + abs(ax) * pw\n"
+           "others = []\n"
+           "for name in objects:\n"
+           "    if name != " + hv + ".name:\n"
+           "        n = detect(name, missing_ok=True)\n"
+           "        if n is not None:\n"
+           "            others.append(n)\n"
+           "sx, sy = " + step + "\n"
+           "found = None\n"
+           "for extra in range(11):\n"
+           "    for lift in range(7):\n"
+           "        if found is None:\n"
+           "            px, py = cx * rx + extra * sx, cy * ry + extra * sy\n"
+           "            under = z + (hand.palm_height_cm + lift) / rz\n"
+           "            clear = True\n"
+           "            for n in others:\n"
+           "                (a0, b0, c0), (a1, b1, c1) = n.aabb\n"
+           "                if c1 + 1 > under and abs((a0 + a1) * rx / 2 - px) < ex + (a1 - a0 + 1) * rx / 2 and abs((b0 + b1) * ry / 2 - py) < ey + (b1 - b0 + 1) * ry / 2:\n"
+           "                    clear = False\n"
+           "            if clear:\n"
+           "                found = [extra, lift]\n"
+           "if found is not None:\n"
+           "    cx, cy, z = cx + found[0] * sx / rx, cy + found[0] * sy / ry, z + found[1] / rz\n";
+    }
     return s + kPointEnd;
   }
   if (std::regex_match(query, m, over_grasp))

@@ -38,7 +38,9 @@ struct OfflinePriors {
   Range transport_speed_percent{40, 100};  ///< speed while carrying
   Range release_height_cm{1, 8};           ///< held object's bottom above the target's top when released
   Range placement_offset_cm{0, 5};         ///< horizontal offset of the placement from the target's centre
-  Range set_down_distance_cm{8, 24};       ///< "take X off Y": X is set down this far from Y's centre
+  /// "take X off Y", "put X to the right of Y": X is set down this far clear
+  /// of Y (between their facing sides).
+  Range set_down_distance_cm{2, 8};
   Range drawer_pull_cm{7, 16};             ///< how far a drawer is pulled
   Range drawer_close_gap_cm{0, 4};         ///< a closing drawer's handle stops this far in front of the closed ones
   Range press_height_cm{0, 3};             ///< the press aims this far above the top (the pads reach 2 cm lower)

@@ -941,6 +941,35 @@ TEST_CASE("OfflinePlanner: a wall grasp keeps the outer finger off what holds th
   CHECK(std::abs(at[0] - 49) >= 4);
 }
 
+TEST_CASE("OfflinePlanner: set down beside an object means clear of its side, and clear of what stands there",
+          "[planning][offline]") {
+  using vireskill::testing::FakeObject;
+  // Workspace (-0.5, -0.5, 0)..(0.5, 0.5, 0.6), 100 voxels: v = round((p + 0.5) * 99).
+  // The pudding stands under the hand (so the hand's offset from it is
+  // nothing); the plate's right side is at y 0.20.
+  auto point = [](bool jar) {
+    vireskill::testing::FakeSceneConfig scene;
+    scene.objects = {FakeObject{"pudding", Aabb{{-0.02, -0.03, 0.0}, {0.02, 0.03, 0.03}}, true},
+                     FakeObject{"plate", Aabb{{-0.05, 0.10, 0.0}, {0.05, 0.20, 0.02}}, false}};
+    // A tall jar on the plate's right edge, under the palm (20 cm long
+    // across the jaws, which close along y) at the spot beside the plate.
+    if (jar) scene.objects.push_back(FakeObject{"jar", Aabb{{-0.03, 0.15, 0.02}, {0.03, 0.19, 0.35}}, false});
+    scene.default_pose.position = {0.0, 0.0, 0.03};  // the hand at the pudding, as when it holds it
+    ProgramWorld world(scene, panda_like_hand());
+    return world.affordance_point("a point that puts the bottom of the pudding 5cm above the table, 4cm to the right of the plate");
+  };
+  const VoxelIndex beside = point(false), past_jar = point(true);
+  INFO("beside " << beside.transpose() << ", with the jar " << past_jar.transpose());
+  // 4 cm clear of the plate's side (y 0.20 + the pudding's 3 cm half + 4 cm
+  // = 0.27: voxel 76, within the voxels' rounding); from the plate's middle
+  // (0.15 + 0.04) it was voxel 68.
+  CHECK(beside[1] >= 74);
+  CHECK(beside[1] <= 77);
+  // The jar is too tall to release over: further out until the palm clears it.
+  CHECK(past_jar[1] > beside[1] + 1);
+  CHECK(past_jar[0] == beside[0]);
+}
+
 TEST_CASE("OfflinePlanner: the approach stops over the grasp point, so the descent is straight down",
           "[planning][offline]") {
   using vireskill::testing::FakeObject;
