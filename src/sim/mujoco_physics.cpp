@@ -78,7 +78,8 @@ auto MujocoEnvironment::Impl::robot_contacts() const -> std::string {
     const mjContact& c = data->contact[i];
     if (c.dist > 0.002 || robot(c.geom1) == robot(c.geom2)) continue;
     const int mine = robot(c.geom1) ? c.geom1 : c.geom2, other = mine == c.geom1 ? c.geom2 : c.geom1;
-    out += (out.empty() ? ", touching: " : ", ") + geom_name(mine) + " on " + item_name(other);
+    const std::string pair = geom_name(mine) + " on " + item_name(other);
+    if (out.find(pair) == std::string::npos) out += (out.empty() ? ", touching: " : ", ") + pair;  // once per pair
   }
   return out;
 }
