@@ -1,7 +1,7 @@
-// Links against an installed vireskill and exercises the public API with the
-// shipped fakes: store a skill, replay-check it, print what happened.
+// Links against an installed vireskill (the library alone, no components)
+// and exercises the public API: store a skill in an in-memory SQLite skill
+// store, round-trip it through JSON, print what happened.
 #include <cstdio>
-#include <vireskill/testing/testing.hpp>
 #include <vireskill/vireskill.hpp>
 
 int main() {
@@ -10,7 +10,12 @@ int main() {
     std::fprintf(stderr, "header version %d != library version %d\n", VIRESKILL_VERSION_NUMBER, version_number());
     return 1;
   }
-  testing::InMemorySkillStore store;
+  auto opened = SqliteSkillStore::open({.path = ":memory:"});
+  if (!opened) {
+    std::fprintf(stderr, "%s\n", opened.error().describe().c_str());
+    return 1;
+  }
+  SkillStore& store = **opened;
   Skill skill;
   skill.task_id = "consumer/red_on_blue";
   skill.task_description = "put the red block on the blue block";
