@@ -20,7 +20,7 @@ namespace jd = ::vireskill::json_detail;
 using jd::json;
 
 /// Compact text; invalid UTF-8 from a host is replaced, never thrown on.
-inline std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+using json_detail::dump;
 
 /// {"waypoints": [{"pose", "gripper", "speed_scale", "time_from_start"}...]}
 json trajectory_value(const Trajectory& t);

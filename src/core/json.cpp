@@ -510,10 +510,7 @@ std::optional<std::string> duplicate_key(std::string_view text) {
 namespace vireskill {
 namespace jd = json_detail;
 
-namespace {
-// Invalid UTF-8 (possible in model output) is replaced, never thrown on.
-std::string dump(const jd::json& j) { return j.dump(-1, ' ', false, jd::json::error_handler_t::replace); }
-}  // namespace
+using jd::dump;
 
 std::string to_json(const Task& v) { return dump(jd::to_value(v)); }
 std::string to_json(const Plan& v) { return dump(jd::to_value(v)); }

@@ -28,6 +28,12 @@ namespace vireskill::json_detail {
 
 using nlohmann::json;
 
+/// JSON text that never throws: invalid UTF-8 in strings (model output, a
+/// user's task text) is replaced by U+FFFD. Compact unless `indent` >= 0.
+inline std::string dump(const json& j, int indent = -1) {
+  return j.dump(indent, ' ', false, json::error_handler_t::replace);
+}
+
 VIRESKILL_EXPORT json to_value(const Task& task);
 VIRESKILL_EXPORT json to_value(const Plan& plan);
 VIRESKILL_EXPORT json to_value(const Skill& skill);

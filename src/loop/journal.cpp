@@ -105,7 +105,7 @@ Result<void> JournalAppender::open(const std::filesystem::path& path) {
 
 Result<void> JournalAppender::append(const json& line) {
   if (!out_.is_open()) return ok();
-  const std::string text = line.dump(-1, ' ', false, json::error_handler_t::replace) + '\n';
+  const std::string text = json_detail::dump(line) + '\n';
   std::lock_guard lock(mutex_);
   out_.write(text.data(), static_cast<std::streamsize>(text.size()));
   out_.flush();

@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/json_internal.hpp"
 #include "loop/records_json.hpp"
 #include "vireskill/core/encoding.hpp"
 #include "vireskill/core/image.hpp"
@@ -210,7 +211,7 @@ std::string report_json(const ReportInput& in, int indent) {
     rows.push_back(row);
   }
   j["last_iteration_table"] = {{"strategies", t.strategies}, {"labels", t.labels}, {"rows", rows}};
-  return j.dump(indent < 0 ? -1 : indent, ' ', false, json::error_handler_t::replace);
+  return json_detail::dump(j, indent < 0 ? -1 : indent);
 }
 
 std::string report_html(const ReportInput& in) {

@@ -114,7 +114,7 @@ Result<ExportReport> export_skills(SkillStore& store, std::ostream& out, const E
                 {"trials", trials},
                 {"successes", successes},
                 {"skill", jd::to_value(skill)}};
-    out << rec.dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
+    out << json_detail::dump(rec) << '\n';
     if (!out) return make_error(ErrorCode::io_error, "writing the export stream failed");
     ++report.records;
     return ok();

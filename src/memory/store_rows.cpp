@@ -8,10 +8,10 @@
 
 namespace vireskill::memory_detail {
 namespace jd = json_detail;
+using jd::dump;
 using jd::json;
 
 namespace {
-std::string dump(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
 
 std::uint32_t little_endian(std::uint32_t bits) {
   if constexpr (std::endian::native == std::endian::big)

@@ -55,7 +55,7 @@ json request_value(const ChatRequest& r) {
 
 // Key over the logged request form, so a key computed from a log line and
 // one computed from a live request agree.
-std::string key_of(const json& request) { return hex64(fnv1a64(models_detail::dump(request))); }
+std::string key_of(const json& request) { return hex64(fnv1a64(json_detail::dump(request))); }
 
 }  // namespace
 
@@ -108,7 +108,7 @@ Result<void> CallLog::record_chat(std::string_view model_name, const ChatRequest
     line["latency_seconds"] = latency_seconds;
     line["retries"] = retries;
   }
-  return write_line(models_detail::dump(line));
+  return write_line(json_detail::dump(line));
 }
 
 Result<void> CallLog::record_embedding(std::string_view model_name, std::span<const std::string> texts,
@@ -126,7 +126,7 @@ Result<void> CallLog::record_embedding(std::string_view model_name, std::span<co
   }
   line["latency_seconds"] = latency_seconds;
   line["retries"] = retries;
-  return write_line(models_detail::dump(line));
+  return write_line(json_detail::dump(line));
 }
 
 std::vector<std::string> CallLog::lines() const {

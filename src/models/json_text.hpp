@@ -1,16 +1,10 @@
 #pragma once
-// Private helpers of the models module: JSON text that never throws on bad
-// UTF-8, and printable snippets of untrusted text.
-#include <nlohmann/json.hpp>
+// Private helper of the models module: printable snippets of untrusted text
+// (JSON text that never throws is json_detail::dump, core/json_internal.hpp).
 #include <string>
 #include <string_view>
 
 namespace vireskill::models_detail {
-
-/// Compact JSON; invalid UTF-8 in strings is replaced (U+FFFD), never thrown.
-inline std::string dump(const nlohmann::json& j) {
-  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-}
 
 /// At most `max_bytes` of `text`, control characters shown as spaces,
 /// "..." appended when cut.

@@ -120,7 +120,7 @@ Result<std::string> chat_request_body(const ChatRequest& request, const ChatWire
                                {"json_schema", {{"name", request.response_format->name}, {"schema", std::move(schema)}}}};
   }
   body["stream"] = false;
-  return models_detail::dump(body);
+  return json_detail::dump(body);
 }
 
 Result<Completion> parse_chat_response(std::string_view body, bool expect_json_reply) {
@@ -166,7 +166,7 @@ std::string embedding_request_body(std::span<const std::string> texts, std::stri
                                    std::string_view encoding) {
   json body{{"model", std::string(model)}, {"input", json::array()}, {"encoding_format", std::string(encoding)}};
   for (const auto& t : texts) body["input"].push_back(t);
-  return models_detail::dump(body);
+  return json_detail::dump(body);
 }
 
 Result<std::vector<Embedding>> parse_embedding_response(std::string_view body, std::size_t expected_count) {
@@ -218,7 +218,7 @@ std::string server_error_message(std::string_view body) {
       }
       if (const json* d = member(j, "detail")) {
         if (d->is_string()) return models_detail::snippet(d->get<std::string>(), 500);
-        return models_detail::snippet(models_detail::dump(*d), 300);
+        return models_detail::snippet(json_detail::dump(*d), 300);
       }
       if (const json* m = member(j, "message"); m && m->is_string())
         return models_detail::snippet(m->get<std::string>(), 500);
