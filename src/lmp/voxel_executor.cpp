@@ -137,7 +137,7 @@ class RolloutBackend final : public MotionBackend {
       Trajectory waypoints;
       waypoints.waypoints.push_back(current_waypoint(ee, target.speed_scale, gripper_command(ee)));
       waypoints.waypoints.push_back(target);
-      return plan_follow(waypoints, control, {});
+      return plan_follow(std::move(waypoints), control, {});
     }
 
     // Avoidance: the program's map plus the scene, cleared around target and movable.
@@ -186,7 +186,7 @@ class RolloutBackend final : public MotionBackend {
       waypoints = std::move(push).value();
       allowed.push_back(req.movable.name);
     }
-    return plan_follow(waypoints, control, allowed, /*pushing=*/object_centric, /*descent=*/!object_centric);
+    return plan_follow(std::move(waypoints), control, allowed, /*pushing=*/object_centric, /*descent=*/!object_centric);
   }
 
   /// A motion that starts over its end (within straight_descent_radius,
@@ -454,9 +454,8 @@ class RolloutBackend final : public MotionBackend {
 
   /// `descent`: a gripper motion the value maps planned, straightened when
   /// it goes down from over its end (straighten_descent).
-  Result<void> plan_follow(const Trajectory& planned, const CallControl& control, const std::vector<std::string>& allowed,
+  Result<void> plan_follow(Trajectory waypoints, const CallControl& control, const std::vector<std::string>& allowed,
                            bool pushing = false, bool descent = false) {
-    Trajectory waypoints = planned;
     if (waypoints.waypoints.size() < 2) return ok();
     const auto t_world = Clock::now();
     auto world = make_world(allowed);

@@ -32,7 +32,7 @@ Result<void> add_planner(StrategyStack& s, const StrategyStackOptions& o, std::s
   std::string where = "a host model";
   if (o.planner) {
     s.planner = o.planner;
-    s.notes = "Planner: the host's " + s.planner->name() + ".";
+    s.planner_note = "Planner: the host's " + s.planner->name() + ".";
   }
   if (!llm && o.models) {
     ModelConfig cfg = *o.models;
@@ -49,13 +49,13 @@ Result<void> add_planner(StrategyStack& s, const StrategyStackOptions& o, std::s
     auto planner = planning::LlmPlanner::create(llm);
     if (!planner) return std::move(planner).error();
     s.planner = std::move(*planner);
-    s.notes = "Planner: " + s.planner->name() + " at " + where + ".";
+    s.planner_note = "Planner: " + s.planner->name() + " at " + where + ".";
     return ok();
   }
   auto planner = planning::OfflinePlanner::create();
   if (!planner) return std::move(planner).error();
   s.planner = std::move(*planner);
-  s.notes = "Planner: OfflinePlanner (rule-based, sampled physical choices).";
+  s.planner_note = "Planner: OfflinePlanner (rule-based, sampled physical choices).";
   return ok();
 }
 
@@ -106,7 +106,7 @@ Result<std::unique_ptr<StrategyStack>> make_strategy_stack(const StrategyStackOp
   auto s = std::make_unique<StrategyStack>();
   std::shared_ptr<LanguageModel> llm;
   if (auto r = add_planner(*s, o, llm); !r) return std::move(r).error();
-  s->planner_note = s->notes;
+  s->notes = s->planner_note;
 
   auto config = o.executor;
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

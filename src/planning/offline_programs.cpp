@@ -471,8 +471,9 @@ Result<std::string> affordance(const std::string& query) {
     const std::string hv = "held_" + var(held);
     s += hv + " = parse_query_obj(" + q(held) + ")\n(hx0, hy0, hz0), (hx1, hy1, hz1) = " + hv + ".aabb\n";
     const bool off_centre = m[4].matched && !m[6].matched && target != "table" && !target.ends_with("drawer");
+    const bool set_down_beside = m[6].matched && target == "table" && m[4].matched;  // on the table beside another
     if (off_centre) s += "ox, oy = cx, cy\n";
-    if (m[6].matched && target == "table" && m[4].matched) {
+    if (set_down_beside) {
       // Set down beside another object: "Ncm to the right of the plate" is
       // the gap between their facing sides (x grows to the front, y to the
       // right), whatever the two sizes — from the plate's middle, a pudding
@@ -496,7 +497,7 @@ Result<std::string> affordance(const std::string& query) {
     s += "gx, gy, gz = parse_query_obj('gripper').position\n"
          "cx = cx + (gx - (hx0 + hx1) / 2)\ncy = cy + (gy - (hy0 + hy1) / 2)\n"
          "z = top + cm2index(" + h + ", 'z') + (gz - hz0)\n";
-    if (m[6].matched && target == "table" && m[4].matched) {
+    if (set_down_beside) {
       // The palm, 20 cm long across the jaws, reaches back over what the
       // object is set down beside (a mug standing on the plate): released up
       // to 6 cm higher, then further out 1 cm at a time up to 10 cm, the

@@ -87,7 +87,7 @@ struct StrategyStack {
   std::shared_ptr<Reflector> reflector;  ///< null for voxposer and retry
   std::shared_ptr<OpenAiEndpoint> endpoint;  ///< null unless `models` was used
   Strategy strategy;
-  std::string notes;  ///< which planner and reflector run, for reports
+  std::string notes;  ///< which planner and reflector run, for reports: planner_note, then the reflector for this strategy
   std::string planner_note;    ///< the planner's sentence of `notes`
   std::string reflector_note;  ///< what reflects (its name and what stands in for the VLM); empty without a reflector
   /// What the column of a results table is, e.g. "offline planner + perception
