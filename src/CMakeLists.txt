@@ -2,7 +2,7 @@
 # unless BUILD_SHARED_LIBS is OFF). Each module folder is globbed, so adding a
 # .cpp needs no edit here. The test fakes (testing/) are their own library,
 # vireskill::testing, never part of the production one.
-set(VIRESKILL_MODULES core voxel motion lmp models memory planning reflect loop)
+set(VIRESKILL_MODULES core voxel motion lmp models memory planning reflect loop bridge)
 set(_sources "")
 foreach(m IN LISTS VIRESKILL_MODULES)
   file(GLOB _m CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${m}/*.cpp)

@@ -4,6 +4,8 @@
 // encoding.hpp and noncopyable.hpp are helpers the headers include).
 
 #include "vireskill/version.hpp"
+#include "vireskill/bridge/bridge_environment.hpp"
+#include "vireskill/bridge/robot_link.hpp"
 #include "vireskill/core/control.hpp"
 #include "vireskill/core/environment.hpp"
 #include "vireskill/core/error.hpp"

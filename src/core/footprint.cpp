@@ -144,4 +144,18 @@ std::optional<FrontHandle> front_handle_of(const std::vector<Eigen::Vector3d>& p
   return h;
 }
 
+ObjectObservation observation_of(std::string name, PointCloud points) {
+  ObjectObservation obs;
+  obs.name = std::move(name);
+  if (points.empty()) return obs;
+  obs.aabb = Aabb::of(points.points);
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), nsum = Eigen::Vector3d::Zero();
+  for (const auto& p : points.points) sum += p;
+  for (const auto& n : points.normals) nsum += n;
+  obs.position = sum / static_cast<double>(points.size());
+  obs.normal = nsum.norm() > 1e-9 ? Eigen::Vector3d(nsum.normalized()) : Eigen::Vector3d::UnitZ();
+  obs.points = std::move(points);
+  return obs;
+}
+
 }  // namespace vireskill

@@ -107,29 +107,22 @@ Result<ObjectObservation> MujocoEnvironment::detect(std::string_view name) {
   if (!impl_->model) return make_error(ErrorCode::invalid_argument, "sim: detect() before reset()");
   const int idx = impl_->name_index(name);
   if (idx < 0) return make_error(ErrorCode::not_found, "sim: no object named '" + std::string(name) + "'");
-  ObjectObservation obs;
-  obs.name = std::string(name);
   auto keep = [&](int geom) { return geom >= 0 && impl_->belongs(impl_->geom_item(geom), idx); };
+  PointCloud points;
   if (impl_->use_ground_truth()) {
-    obs.points = impl_->ground_truth(keep);
+    points = impl_->ground_truth(keep);
   } else {
     try {
       auto cloud = impl_->observe(keep);
       if (!cloud) return cloud.error();
-      obs.points = std::move(*cloud);
+      points = std::move(*cloud);
     } catch (const MujocoFailure& e) {
       return make_error(ErrorCode::environment_error, std::string("sim: rendering failed: ") + e.what());
     }
   }
-  if (obs.points.empty())
+  if (points.empty())
     return make_error(ErrorCode::not_found, "sim: '" + std::string(name) + "' is not visible from the cameras");
-  obs.aabb = Aabb::of(obs.points.points);
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), nsum = Eigen::Vector3d::Zero();
-  for (const auto& p : obs.points.points) sum += p;
-  for (const auto& n : obs.points.normals) nsum += n;
-  obs.position = sum / static_cast<double>(obs.points.size());
-  obs.normal = nsum.norm() > 1e-9 ? Eigen::Vector3d(nsum.normalized()) : Eigen::Vector3d::UnitZ();
-  return obs;
+  return observation_of(std::string(name), std::move(points));
 }
 
 PointCloud MujocoEnvironment::scene_points() {

@@ -51,7 +51,7 @@ def module_table(architecture):
 
 
 # The umbrella header's own components and helpers it need not name.
-UMBRELLA_SKIPS = ("sim/", "testing/", "vireskill.hpp", "core/encoding.hpp", "core/noncopyable.hpp")
+UMBRELLA_SKIPS = ("sim/", "ros/", "testing/", "vireskill.hpp", "core/encoding.hpp", "core/noncopyable.hpp")
 
 
 def umbrella_gaps(root):

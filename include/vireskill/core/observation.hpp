@@ -21,6 +21,12 @@ struct ObjectObservation {
   PointCloud points;                                   ///< the object's points (may be empty)
 };
 
+/// An observation of `name` from its perceived points: the box around them,
+/// their mean, and the normalised sum of their normals (+z when they carry
+/// none or those cancel). What a world's detect() returns once it has lifted
+/// an object's pixels into the world (the MuJoCo world, the robot bridge).
+[[nodiscard]] VIRESKILL_EXPORT ObjectObservation observation_of(std::string name, PointCloud points);
+
 /// An object's footprint on the table: the axes of the smallest rectangle
 /// around its points (what a grasp is chosen from: jaws across the narrow side).
 struct Footprint {
