@@ -22,6 +22,7 @@ option(VIRESKILL_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(VIRESKILL_BUILD_BENCHMARKS "Build the Google Benchmark suite" ${PROJECT_IS_TOP_LEVEL})
 option(VIRESKILL_BUILD_PYTHON "Build the Python bindings (pybind11)" ${PROJECT_IS_TOP_LEVEL})
 option(VIRESKILL_BUILD_MUJOCO "Build the MuJoCo world when MuJoCo is found" ON)
+option(VIRESKILL_BUILD_ROS "Build the ROS 1 bridge when ROS 1 is found" ON)
 option(VIRESKILL_USE_CCACHE "Use ccache when present" ON)
 
 if(VIRESKILL_USE_CCACHE AND PROJECT_IS_TOP_LEVEL)

@@ -98,5 +98,21 @@ function(vireskill_use_mujoco_world target)
   endif()
 endfunction()
 
+# The ROS 1 bridge (vireskill::ros and its nodes), built when ROS 1 and its
+# message generators are found (docs/ros.md).
+if(VIRESKILL_BUILD_ROS)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(VIRESKILL_ROS1 QUIET IMPORTED_TARGET roscpp actionlib tf2_ros)
+  if(VIRESKILL_ROS1_FOUND AND EXISTS /usr/lib/gencpp/gen_cpp.py AND EXISTS /usr/lib/actionlib_msgs/genaction.py
+     AND EXISTS /usr/share/trajectory_msgs/msg/JointTrajectory.msg AND EXISTS /usr/include/std_srvs/Trigger.h
+     AND EXISTS /usr/include/sensor_msgs/Image.h)
+    find_program(VIRESKILL_ROSBAG rosbag)  # the nodes record bags with `rosbag record`
+    add_subdirectory(ros)
+    message(STATUS "vireskill: the ROS 1 bridge is built (roscpp ${VIRESKILL_ROS1_roscpp_VERSION})")
+  else()
+    message(STATUS "vireskill: ROS 1 not found; the ROS bridge is not built (scripts/setup installs it)")
+  endif()
+endif()
+
 # The command line (after the MuJoCo world, which it drives).
 add_subdirectory(cli)

@@ -182,6 +182,11 @@ Result<SceneInfo> BridgeEnvironment::reset(const Task& task, std::uint64_t seed)
   auto robot = s.robot();
   if (!robot) return robot.error();
   s.gripper_command = -1.0;
+  if (s.options.arm) {
+    auto base = s.link->arm_base();
+    if (!base) return base.error();
+    if (*base) s.options.arm_base = **base;
+  }
   if (s.names.empty())
     return make_error(ErrorCode::invalid_argument, "bridge: the scene names no objects (the reset named none and options.object_names is empty)");
   return SceneInfo{s.names, s.workspace};

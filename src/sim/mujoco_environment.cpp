@@ -416,6 +416,24 @@ Result<RenderedView> MujocoEnvironment::render(std::string_view camera, bool seg
   }
 }
 
+Result<Frame> MujocoEnvironment::perception_frame(std::string_view camera) {
+  if (!impl_->model) return make_error(ErrorCode::invalid_argument, "sim: perception_frame() before reset()");
+  if (!impl_->render_ready) return make_error(ErrorCode::unsupported, "sim: rendering is off");
+  try {
+    return impl_->recorded_frame(camera, true);
+  } catch (const MujocoFailure& e) {
+    return make_error(ErrorCode::environment_error, std::string("sim: rendering failed: ") + e.what());
+  }
+}
+
+std::optional<std::string> MujocoEnvironment::owner_of(std::string_view part) const {
+  const auto& s = *impl_;
+  if (!s.model) return std::nullopt;
+  const int idx = s.name_index(part);
+  if (idx < 0 || !s.is_part(idx)) return std::nullopt;
+  return s.names[static_cast<std::size_t>(s.name_owner[static_cast<std::size_t>(idx)])];
+}
+
 Result<CameraModel> MujocoEnvironment::camera(std::string_view camera) const {
   if (!impl_->model) return make_error(ErrorCode::invalid_argument, "sim: camera() before reset()");
   return impl_->camera_model(camera);

@@ -111,11 +111,11 @@ auto MujocoEnvironment::Impl::render_view(std::string_view camera, bool with_seg
   return v;
 }
 
-auto MujocoEnvironment::Impl::recorded_frame(std::string_view camera) -> Result<Frame> {
-  auto raw = render_raw(camera, options.record_perception);
+auto MujocoEnvironment::Impl::recorded_frame(std::string_view camera, bool perception) -> Result<Frame> {
+  auto raw = render_raw(camera, perception);
   if (!raw) return raw.error();
   Frame f = std::move(raw->color);
-  if (!options.record_perception) return f;
+  if (!perception) return f;
   auto cam = camera_model(camera);
   if (!cam) return cam.error();
   f.camera = FrameCamera{cam->position, cam->rotation, cam->fovy_degrees};

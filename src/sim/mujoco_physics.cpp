@@ -142,7 +142,7 @@ auto MujocoEnvironment::Impl::update_lamp_colour() -> void {
 
 auto MujocoEnvironment::Impl::record_frame() -> void {
   auto record = [&](std::string_view camera) {
-    auto f = recorded_frame(camera);
+    auto f = recorded_frame(camera, options.record_perception);
     if (!f) return;
     f->step_index = current_step;
     frames.push_back(std::move(*f));

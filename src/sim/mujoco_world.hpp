@@ -225,8 +225,8 @@ struct MujocoEnvironment::Impl {
 
   Result<RenderedView> render_view(std::string_view camera, bool with_segmentation);
   /// A frame as the recording camera gives it: colour, and with
-  /// options.record_perception depth in mm, labelled instance masks and the camera.
-  Result<Frame> recorded_frame(std::string_view camera);
+  /// options.record_perception (or `perception`) depth in mm, labelled instance masks and the camera.
+  Result<Frame> recorded_frame(std::string_view camera, bool perception);
 
   /// Back-projects the pixels accepted by `keep(geom)` from the perception cameras.
   template <class Keep>

@@ -40,7 +40,8 @@ struct BridgeOptions {
   /// The arm carrying the gripper: set, motions go to the link as joint
   /// trajectories (IK against this model); null, as tool paths.
   std::shared_ptr<const RobotModel> arm;
-  /// Where the arm's base stands in the world frame.
+  /// Where the arm's base stands in the world frame, unless the link says
+  /// (RobotLink::arm_base(), read after every reset).
   Pose arm_base;
   /// The controller's names for the model's joints, in the model's order;
   /// empty: the model's own joint names.

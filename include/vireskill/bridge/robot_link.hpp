@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -113,6 +114,10 @@ class RobotLink : public Interface {
   /// Whether the task's goal holds now, as the host judges it (a simulator's
   /// checks, a success service, a person). unsupported when nobody can say.
   virtual Result<bool> goal_reached(const Task& task) = 0;
+  /// Where the arm's base stands in the world now, when the link can say (a
+  /// TF frame, a calibration service); the bridge asks after every reset and
+  /// otherwise uses BridgeOptions::arm_base. Default: nullopt.
+  virtual Result<std::optional<Pose>> arm_base() { return std::optional<Pose>{}; }
   /// The link's clock, s (stamps are on it).
   [[nodiscard]] virtual double now() const = 0;
 };

@@ -133,6 +133,15 @@ class VIRESKILL_SIM_EXPORT MujocoEnvironment final : public Environment {
   /// unknown camera; unsupported when rendering is off.
   Result<RenderedView> render(std::string_view camera, bool segmentation = true);
   Result<CameraModel> camera(std::string_view camera) const;
+  /// What an RGB-D camera with a detector and segmenter gives of `camera`
+  /// now, whatever options.record_perception says: colour, depth (mm),
+  /// instance masks with the finest names (a drawer, not its cabinet; the
+  /// robot as Frame::kRobotSegmentLabel) and the camera. What
+  /// vireskill_sim_ros publishes. not_found / unsupported as render().
+  Result<Frame> perception_frame(std::string_view camera);
+  /// The object a named part belongs to ("top drawer" -> its cabinet);
+  /// nullopt for a name that is no part.
+  [[nodiscard]] std::optional<std::string> owner_of(std::string_view part) const;
   /// An oriented box: a LIBERO region as its goal checks see it (a table zone or an object's site).
   struct RegionBox {
     Eigen::Vector3d centre = Eigen::Vector3d::Zero();
