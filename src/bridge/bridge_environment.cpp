@@ -12,6 +12,8 @@ namespace vireskill::bridge {
 namespace {
 
 constexpr const char* kSource = "bridge";
+/// rad: a larger change of any joint between two points is a jump (an IK branch change), not a motion.
+constexpr double kMaxJointStep = 0.3;
 
 bool positive(double v) { return std::isfinite(v) && v > 0.0; }
 
@@ -106,6 +108,7 @@ struct BridgeEnvironment::Impl {
   /// The gripper's last command (-1 after a reset: unknown, the first motion's is sent).
   double gripper_command = -1.0;
   bool warned_principal_point = false;
+  bool frames_current = false;  // a frame was recorded since the robot last moved
   Task task;
 
   Result<RobotState> robot() {
@@ -178,6 +181,7 @@ Result<SceneInfo> BridgeEnvironment::reset(const Task& task, std::uint64_t seed)
   s.names = info->object_names.empty() ? s.options.object_names : info->object_names;
   s.workspace = info->workspace.valid() && (info->workspace.extent().array() > 0).all() ? info->workspace : s.options.workspace;
   s.frames.clear();
+  s.frames_current = false;
   s.reset_time = s.link->now();
   auto robot = s.robot();
   if (!robot) return robot.error();
@@ -288,42 +292,56 @@ Result<JointTrajectoryGoal> BridgeEnvironment::Impl::joint_goal(const Trajectory
   goal.joint_names = joint_names;
   Pose at = tool_for_model_tcp(arm.forward(q), mount);
   double t = 0.0;
+  // Tight: the controller's forward kinematics should give back the waypoint
+  // itself (the MuJoCo world's own line following uses the same tolerances).
   IkOptions warm;
   warm.restarts = 0;
   warm.max_iterations = 60;
+  warm.position_tolerance = 1e-5;
+  warm.orientation_tolerance = 1e-4;
+  auto solve = [&](const Pose& p, const Eigen::VectorXd& from) -> Result<Eigen::VectorXd> {
+    const Pose tcp = model_tcp_for_tool(p, mount);
+    auto next = arm.inverse(tcp, from, warm);
+    if (next && (*next - from).cwiseAbs().maxCoeff() <= kMaxJointStep) return next;
+    // A branch change or a miss: random starts, then from the robot's home.
+    IkOptions wide = warm;
+    wide.max_iterations = 150;
+    wide.restarts = 12;
+    auto again = arm.inverse(tcp, from, wide);
+    if (!again) again = arm.inverse(tcp, arm.home(), wide);
+    return again;
+  };
+  auto add = [&](const Pose& p, const Eigen::VectorXd& q_next, double speed_scale) {
+    // The tool's speed at this waypoint's scale, slower where a joint would pass its limit.
+    const double joint_time = ((q_next - q).cwiseAbs().array() / (vmax.array() * speed_scale)).maxCoeff();
+    t += std::max(motion_time(at, p, speed_scale), joint_time);
+    q = q_next;
+    at = p;
+    goal.positions.emplace_back(q.data(), q.data() + q.size());
+    goal.time_from_start.push_back(t);
+  };
   for (std::size_t i = first; i <= last; ++i) {
     const Waypoint& w = trajectory.waypoints[i];
-    // Along the line in steps a warm IK follows (2 cm, 0.15 rad); a step that
-    // makes a joint jump more than 0.3 rad (a branch change) is solved again
-    // with random starts, then from the robot's home.
-    const double d = (w.pose.position - at.position).norm();
-    const double angle = at.orientation.normalized().angularDistance(w.pose.orientation.normalized());
+    const Pose target{w.pose.position, w.pose.orientation.normalized()};
+    // One point per waypoint where IK moves on continuously from the last;
+    // else the line to it in steps a warm IK follows (2 cm, 0.15 rad).
+    if (auto direct = arm.inverse(model_tcp_for_tool(target, mount), q, warm);
+        direct && (*direct - q).cwiseAbs().maxCoeff() <= kMaxJointStep) {
+      add(target, *direct, w.speed_scale);
+      continue;
+    }
+    const double d = (target.position - at.position).norm();
+    const double angle = at.orientation.normalized().angularDistance(target.orientation);
     const int steps = std::max(1, static_cast<int>(std::ceil(std::max(d / 0.02, angle / 0.15))));
     const Pose from = at;
     for (int k = 1; k <= steps; ++k) {
       const double u = static_cast<double>(k) / steps;
-      const Pose p{from.position + u * (w.pose.position - from.position),
-                   from.orientation.normalized().slerp(u, w.pose.orientation.normalized())};
-      const Pose tcp = model_tcp_for_tool(p, mount);
-      auto next = arm.inverse(tcp, q, warm);
-      if (!next || (*next - q).cwiseAbs().maxCoeff() > 0.3) {
-        IkOptions wide;
-        wide.max_iterations = 150;
-        wide.restarts = 12;
-        auto again = arm.inverse(tcp, q, wide);
-        if (!again) again = arm.inverse(tcp, arm.home(), wide);
-        if (!again)
-          return make_error(ErrorCode::out_of_workspace,
-                            "bridge: waypoint " + std::to_string(i) + " is out of the arm's reach (" + again.error().message + ")");
-        next = std::move(again);
-      }
-      // The tool's speed at this waypoint's scale, slower where a joint would pass its limit.
-      const double joint_time = ((*next - q).cwiseAbs().array() / (vmax.array() * w.speed_scale)).maxCoeff();
-      t += std::max(motion_time(at, p, w.speed_scale), joint_time);
-      q = *next;
-      at = p;
-      goal.positions.emplace_back(q.data(), q.data() + q.size());
-      goal.time_from_start.push_back(t);
+      const Pose p{from.position + u * (target.position - from.position), from.orientation.normalized().slerp(u, target.orientation)};
+      auto next = solve(p, q);
+      if (!next)
+        return make_error(ErrorCode::out_of_workspace,
+                          "bridge: waypoint " + std::to_string(i) + " is out of the arm's reach (" + next.error().message + ")");
+      add(p, *next, w.speed_scale);
     }
   }
   return goal;
@@ -351,7 +369,9 @@ Result<FollowReport> BridgeEnvironment::follow(const Trajectory& trajectory, int
     if (!joints) return joints.error();
     q = std::move(*joints);
   }
-  s.record(step_index);
+  // What the cameras showed when the last motion ended is this one's start.
+  if (!s.frames_current) s.record(step_index);
+  s.frames_current = false;
   Pose from = start->tool;
   for (const auto& [first, last] : gripper_runs(trajectory, s.gripper_command)) {
     Result<MotionOutcome> moved = MotionOutcome{};
@@ -397,6 +417,7 @@ Result<FollowReport> BridgeEnvironment::follow(const Trajectory& trajectory, int
     }
   }
   s.record(step_index);
+  s.frames_current = true;
   return report;
 }
 

@@ -112,4 +112,18 @@ if(TARGET vireskill_mujoco)
   set_target_properties(vireskill_sim_ros PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   install(TARGETS vireskill_sim_ros RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
-install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/launch/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vireskill/ros/launch)
+
+# A ROS package around the nodes, so roslaunch finds them:
+# ROS_PACKAGE_PATH=<build>/ros (or <prefix>/share/vireskill/ros) roslaunch vireskill sim_pair.launch
+set(_pkg ${PROJECT_BINARY_DIR}/ros/vireskill)
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/package.xml ${_pkg}/package.xml @ONLY)
+file(COPY ${CMAKE_CURRENT_SOURCE_DIR}/launch DESTINATION ${_pkg})
+foreach(node vireskill_ros vireskill_sim_ros)
+  file(CREATE_LINK ${PROJECT_BINARY_DIR}/bin/${node} ${_pkg}/${node} SYMBOLIC)
+endforeach()
+install(FILES ${_pkg}/package.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/vireskill/ros/vireskill)
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/launch DESTINATION ${CMAKE_INSTALL_DATADIR}/vireskill/ros/vireskill)
+install(CODE "foreach(node vireskill_ros vireskill_sim_ros)
+  file(CREATE_LINK \${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}/\${node}
+       \$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/vireskill/ros/vireskill/\${node} SYMBOLIC)
+endforeach()")

@@ -2,8 +2,11 @@
 # and vireskill_ros, driven through their services by ros_call.
 add_executable(vireskill_ros_call ros_call.cpp)
 target_link_libraries(vireskill_ros_call PRIVATE vireskill_ros_messages nlohmann_json::nlohmann_json)
-foreach(case train_and_replay controller_silent camera_stopped sim_killed)
+foreach(case train_and_replay controller_silent camera_stopped sim_killed launch_file)
   add_test(NAME ros:${case}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ros_bridge.py ${PROJECT_BINARY_DIR}/bin $<TARGET_FILE:vireskill_ros_call> ${case})
   set_tests_properties(ros:${case} PROPERTIES TIMEOUT 600 LABELS ros)
 endforeach()
+# The in-process side of the bridge's overhead benchmark (tests/bench/ros_bridge_overhead.py).
+add_executable(vireskill_replay_in_process replay_in_process.cpp)
+target_link_libraries(vireskill_replay_in_process PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)

@@ -17,6 +17,9 @@ directory, and stops them:
   camera_stopped     a camera that stops publishing is reported, not planned on
   sim_killed         the sim node killed mid-rollout: the call fails with an
                      error, the node keeps serving, the skill memory is intact
+  launch_file        roslaunch vireskill sim_pair.launch brings up both nodes
+                     (the bridge configured from the sim's parameter) and a
+                     task trains through them
 """
 import json
 import os
@@ -42,8 +45,8 @@ def free_port():
 class Rig:
     """roscore, the sim node and the bridge node in one temporary directory."""
 
-    def __init__(self, bin_dir, ros_call, work):
-        self.bin, self.call_bin, self.work = bin_dir, ros_call, work
+    def __init__(self, bin_dir, ros_call, work, sim_args=(), bare=False):
+        self.bin, self.call_bin, self.work, self.sim_args = bin_dir, ros_call, work, list(sim_args)
         port = free_port()
         self.env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOSTNAME="127.0.0.1",
                         ROS_HOME=os.path.join(work, "ros"), ROS_LOG_DIR=os.path.join(work, "log"))
@@ -54,6 +57,8 @@ class Rig:
             if time.time() > deadline:
                 raise SystemExit("roscore did not come up: " + self.log("roscore"))
             time.sleep(0.3)
+        if bare:  # roscore alone: the case starts its own nodes
+            return
         config = json.loads(subprocess.run([os.path.join(bin_dir, "vireskill_sim_ros"), "--print-config"],
                                            check=True, capture_output=True, text=True).stdout)
         config["store"] = os.path.join(work, "skills.db")
@@ -73,12 +78,16 @@ class Rig:
                                             start_new_session=True)
 
     def start_sim(self):
-        self.start("sim", [os.path.join(self.bin, "vireskill_sim_ros"), "--image-size", "128"])
+        self.start("sim", [os.path.join(self.bin, "vireskill_sim_ros"), "--image-size", "128"] + self.sim_args)
         self.wait_for_service("/vireskill/reset_scene")
 
-    def log(self, name):
+    def log(self, name, since=None):
         with open(os.path.join(self.work, name + ".log")) as f:
-            return f.read()[-3000:]
+            text = f.read()
+        return text[since:] if since is not None else text[-3000:]
+
+    def log_size(self, name):
+        return os.path.getsize(os.path.join(self.work, name + ".log"))
 
     def wait_for_service(self, name, timeout=60):
         deadline = time.time() + timeout
@@ -105,7 +114,7 @@ class Rig:
         return self.procs[name].poll() is None
 
     def stop(self):
-        for name in ("node", "sim", "roscore"):
+        for name in ("launch", "node", "sim", "roscore"):
             p = self.procs.get(name)
             if p and p.poll() is None:
                 os.killpg(p.pid, signal.SIGINT)
@@ -217,11 +226,24 @@ def sim_killed(rig, bin_dir, work):
     check(again["success"] and again["result"]["model_calls"] == 0, "with the sim back the stored skill replays", again)
 
 
+def launch_file(rig, bin_dir, work):
+    package_path = os.path.join(os.path.dirname(bin_dir), "ros")
+    env = dict(rig.env, ROS_PACKAGE_PATH=package_path)
+    store = os.path.join(work, "launched.db")
+    log = open(os.path.join(work, "launch.log"), "w")
+    rig.procs["launch"] = subprocess.Popen(["roslaunch", "vireskill", "sim_pair.launch", f"store:={store}"], env=env,
+                                           stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    rig.wait_for_service("/vireskill_ros/train")
+    r = rig.call("train", iterations=1)
+    check(r["success"] and os.path.exists(store), "the launched pair trains a task into the launch's store",
+          json.dumps(r)[:400] + rig.log("launch"))
+
+
 def main():
     bin_dir, ros_call, case = sys.argv[1], sys.argv[2], sys.argv[3]
-    cases = {f.__name__: f for f in (train_and_replay, controller_silent, camera_stopped, sim_killed)}
+    cases = {f.__name__: f for f in (train_and_replay, controller_silent, camera_stopped, sim_killed, launch_file)}
     with tempfile.TemporaryDirectory(prefix="vireskill-ros-") as work:
-        rig = Rig(bin_dir, ros_call, work)
+        rig = Rig(bin_dir, ros_call, work, bare=case == "launch_file")
         try:
             cases[case](rig, bin_dir, work)
         except AssertionError as e:

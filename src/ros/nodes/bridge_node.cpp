@@ -9,7 +9,11 @@
 // ~frames (sensor_msgs/Image: the newest camera frame after each motion).
 // With bag_path set, a run's messages on those topics are also written to a rosbag.
 //
-//   vireskill_ros --config FILE      (the document vireskill_sim_ros --print-config writes)
+//   vireskill_ros [--config FILE] [--store LOCATOR] [--strategy NAME]
+// The configuration (docs/ros.md; vireskill_sim_ros --print-config writes
+// one) comes from FILE, else from the parameter /vireskill/node_config
+// (which vireskill_sim_ros sets for its world); --store and --strategy
+// override its "store" and "strategy".
 #include <ros/ros.h>
 #include <sensor_msgs/Image.h>
 #include <std_msgs/String.h>
@@ -19,6 +23,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
@@ -229,14 +234,17 @@ class BridgeNode {
     for (int k = 0; k < trials; ++k) {
       ExecOptions run;
       run.seed = req.seed + static_cast<std::uint64_t>(k);
+      const auto t0 = std::chrono::steady_clock::now();
       auto rollout = stack_->executor->run(**skill, *task, env, run);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (!rollout) {
         out_.bag.reset();
         return failed(res, rollout.error());
       }
       successes += rollout->success;
       calls += rollout->model_calls();
-      json j = {{"seed", run.seed}, {"success", rollout->success}, {"model_calls", rollout->model_calls()}, {"steps", rollout->steps.size()}};
+      json j = {{"seed", run.seed}, {"success", rollout->success}, {"model_calls", rollout->model_calls()},
+                {"steps", rollout->steps.size()}, {"seconds", seconds}};
       if (!rollout->errors.empty()) j["error"] = error_json(rollout->errors.back());
       rollouts.push_back(j);
     }
@@ -280,12 +288,25 @@ int fail(const Error& e) {
 
 int main(int argc, char** argv) {
   ::ros::init(argc, argv, "vireskill_ros");
+  bool help = false;
+  vr::argument(argc, argv, "--help", &help);
+  if (help) return std::printf("usage: vireskill_ros [--config FILE] [--store LOCATOR] [--strategy NAME]   (docs/ros.md)\n"), 0;
   const std::string path = vr::argument(argc, argv, "--config");
-  if (path.empty()) return std::fprintf(stderr, "usage: vireskill_ros --config FILE (see docs/ros.md)\n"), 2;
-  auto text = vr::read_text_file(path);
+  Result<std::string> text = std::string();
+  if (!path.empty()) {
+    text = vr::read_text_file(path);
+  } else {
+    // Set by whoever describes the robot (vireskill_sim_ros for its world, or a launch file).
+    const ::ros::WallTime deadline = ::ros::WallTime::now() + ::ros::WallDuration(30.0);
+    while (!::ros::param::get("/vireskill/node_config", *text) && ::ros::WallTime::now() < deadline) ::ros::WallDuration(0.2).sleep();
+    if (text->empty())
+      text = make_error(ErrorCode::not_found, "no --config and no parameter /vireskill/node_config (docs/ros.md)");
+  }
   if (!text) return fail(text.error());
   auto config = vr::node_config_from_json(*text);
   if (!config) return fail(config.error());
+  if (const std::string store = vr::argument(argc, argv, "--store"); !store.empty()) config->store = store;
+  if (const std::string strategy = vr::argument(argc, argv, "--strategy"); !strategy.empty()) config->strategy = strategy;
   std::shared_ptr<vr::RosLink> link;
   auto env = vr::make_ros_environment(config->environment, &link);
   if (!env) return fail(env.error());

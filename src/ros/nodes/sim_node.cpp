@@ -14,7 +14,7 @@
 // (std_srvs/SetBool) stop the cameras' publishing or leave goals unanswered.
 //
 //   vireskill_sim_ros [--config FILE] [--print-config] [--robot panda]
-//                     [--tasks DIR] [--libero DIR] [--image-size N]
+//                     [--tasks DIR] [--libero DIR] [--image-size N] [--timing]
 #include <actionlib/server/simple_action_server.h>
 #include <control_msgs/FollowJointTrajectoryAction.h>
 #include <control_msgs/GripperCommandAction.h>
@@ -30,6 +30,7 @@
 #include <vireskill_msgs/ResetScene.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <mutex>
@@ -99,8 +100,8 @@ sensor_msgs::Image image_msg(const Frame& f, const std_msgs::Header& header, con
 
 class SimNode {
  public:
-  SimNode(std::unique_ptr<sim::MujocoEnvironment> env, vr::NodeConfig config, std::string tasks, std::string libero)
-      : env_(std::move(env)), config_(std::move(config)), tasks_(std::move(tasks)), libero_(std::move(libero)) {
+  SimNode(std::unique_ptr<sim::MujocoEnvironment> env, vr::NodeConfig config, std::string tasks, std::string libero, bool timing)
+      : env_(std::move(env)), config_(std::move(config)), tasks_(std::move(tasks)), libero_(std::move(libero)), timing_(timing) {
     const auto& link = config_.environment.link;
     for (const auto& cam : link.cameras) {
       Camera c;
@@ -256,6 +257,8 @@ class SimNode {
 
   /// Runs `change` on the world with the sensors quiet; the sensors then
   /// show the new state, stamped after `done` (a result or a reply) is sent.
+  /// A change that returns false moved nothing: the last snapshot stands
+  /// (published again with a new stamp, not rendered again).
   template <class Change, class Done>
   void change_world(Change change, Done done) {
     std::lock_guard world(world_mutex_);
@@ -263,9 +266,13 @@ class SimNode {
       std::lock_guard lock(publish_mutex_);
       busy_ = true;
     }
-    change();
+    const bool moved = change();
     done();
-    snapshot();
+    const auto t0 = std::chrono::steady_clock::now();
+    if (moved || !have_scene_) snapshot();
+    if (timing_)
+      std::printf("sim_ros timing: snapshot %.2f ms\n", 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()),
+          std::fflush(stdout);
     {
       std::lock_guard lock(publish_mutex_);
       busy_ = false;
@@ -298,6 +305,7 @@ class SimNode {
           info = env_->reset(task, req.seed);
           target_ = env_->end_effector().pose;
           gripper_command_ = 1.0;
+          return true;
         },
         // Readings stamped after this instant show the new scene (they are published after it).
         [&] { res.ready = ::ros::Time::now(); });
@@ -360,21 +368,21 @@ class SimNode {
     change_world(
         [&] {
           auto arm = env_->arm();
-          if (!arm) return reject(result.INVALID_GOAL, "this world has no arm");
+          if (!arm) return reject(result.INVALID_GOAL, "this world has no arm"), false;
           const auto names = arm->model->joint_names();
           std::vector<int> column(names.size(), -1);
           for (std::size_t i = 0; i < names.size(); ++i)
             for (std::size_t k = 0; k < goal->trajectory.joint_names.size(); ++k)
               if (goal->trajectory.joint_names[k] == names[i]) column[i] = static_cast<int>(k);
           for (std::size_t i = 0; i < names.size(); ++i)
-            if (column[i] < 0) return reject(result.INVALID_JOINTS, "the goal has no joint '" + names[i] + "'");
+            if (column[i] < 0) return reject(result.INVALID_JOINTS, "the goal has no joint '" + names[i] + "'"), false;
           Trajectory t;
           Pose prev = target_;
           double prev_time = 0.0;
           const auto& b = config_.environment.bridge;
           for (const auto& point : goal->trajectory.points) {
             if (point.positions.size() != goal->trajectory.joint_names.size())
-              return reject(result.INVALID_GOAL, "a point's size differs from joint_names'");
+              return reject(result.INVALID_GOAL, "a point's size differs from joint_names'"), false;
             Eigen::VectorXd q(static_cast<Eigen::Index>(names.size()));
             for (std::size_t i = 0; i < names.size(); ++i)
               q[static_cast<Eigen::Index>(i)] = point.positions[static_cast<std::size_t>(column[i])];
@@ -389,14 +397,15 @@ class SimNode {
             prev_time = point.time_from_start.toSec();
             t.waypoints.push_back(w);
           }
-          if (t.empty()) return;
+          if (t.empty()) return false;
           report = env_->follow(t, -1);
           target_ = t.waypoints.back().pose;
-          if (!report) return reject(result.INVALID_GOAL, report.error().message);
+          if (!report) return reject(result.INVALID_GOAL, report.error().message), true;
           for (auto o : report->outcomes)
-            if (o == WaypointOutcome::collided) return reject(result.PATH_TOLERANCE_VIOLATED, "collided");
+            if (o == WaypointOutcome::collided) return reject(result.PATH_TOLERANCE_VIOLATED, "collided"), true;
           if (!report->outcomes.empty() && report->outcomes.back() == WaypointOutcome::stalled)
             reject(result.GOAL_TOLERANCE_VIOLATED, "stalled short of the last point");
+          return true;
         },
         [&] {
           result.error_code = code;
@@ -414,6 +423,7 @@ class SimNode {
     Result<FollowReport> report = FollowReport{};
     change_world(
         [&] {
+          if (std::abs(opening - gripper_command_) < 1e-9) return false;  // already there: nothing moves
           Trajectory t;
           Waypoint w;
           w.pose = target_;
@@ -421,6 +431,7 @@ class SimNode {
           t.waypoints.push_back(w);
           report = env_->follow(t, -1);
           gripper_command_ = opening;
+          return true;
         },
         [&] {
           if (!report) {
@@ -447,6 +458,7 @@ class SimNode {
           t.waypoints.push_back(w);
           if (auto report = env_->follow(t, -1); !report) log(LogLevel::warning, "sim_ros", report.error().message);
           target_ = w.pose;
+          return true;
         },
         [] {});
   }
@@ -454,6 +466,7 @@ class SimNode {
   std::unique_ptr<sim::MujocoEnvironment> env_;
   vr::NodeConfig config_;
   std::string tasks_, libero_;
+  bool timing_ = false;  // --timing: each snapshot's rendering time on stdout
   ::ros::NodeHandle nh_;
   std::vector<Camera> cameras_;
   ::ros::Publisher joint_states_;
@@ -482,7 +495,7 @@ int main(int argc, char** argv) {
   vr::argument(argc, argv, "--help", &help);
   if (help) {
     std::printf("usage: vireskill_sim_ros [--config FILE] [--print-config] [--robot panda|floating]\n"
-                "                         [--tasks DIR] [--libero DIR] [--image-size N]   (docs/ros.md)\n");
+                "                         [--tasks DIR] [--libero DIR] [--image-size N] [--timing]   (docs/ros.md)\n");
     return 0;
   }
   bool print = false;
@@ -520,7 +533,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "vireskill_sim_ros: %s\n", env.error().describe().c_str());
     return 1;
   }
-  SimNode node(std::move(*env), std::move(config), options.tasks_directory, options.libero_directory);
+  bool timing = false;
+  vr::argument(argc, argv, "--timing", &timing);
+  // What vireskill_ros needs to drive this world, for a launch file without a config file.
+  ::ros::param::set("/vireskill/node_config", vr::to_json(config));
+  SimNode node(std::move(*env), std::move(config), options.tasks_directory, options.libero_directory, timing);
   ::ros::AsyncSpinner spinner(2);  // services and the timer; the action servers have their own threads
   spinner.start();
   ::ros::waitForShutdown();
