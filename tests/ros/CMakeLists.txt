@@ -10,3 +10,8 @@ endforeach()
 # The in-process side of the bridge's overhead benchmark (tests/bench/ros_bridge_overhead.py).
 add_executable(vireskill_replay_in_process replay_in_process.cpp)
 target_link_libraries(vireskill_replay_in_process PRIVATE vireskill::vireskill vireskill::mujoco vireskill_warnings)
+# The link's parts that need no master (config JSON, image conversion, result mapping).
+add_executable(unit_ros test_ros_link_parts.cpp ${PROJECT_SOURCE_DIR}/src/ros/ros_support.cpp $<TARGET_OBJECTS:vireskill_catch_main>)
+target_link_libraries(unit_ros PRIVATE vireskill::ros vireskill_ros_messages Catch2::Catch2 vireskill_warnings)
+target_include_directories(unit_ros PRIVATE ${PROJECT_SOURCE_DIR}/src)
+catch_discover_tests(unit_ros TEST_PREFIX "unit_ros:" PROPERTIES TIMEOUT 60)
