@@ -109,6 +109,23 @@ struct BridgeEnvironment::Impl {
   double gripper_command = -1.0;
   bool warned_principal_point = false;
   bool frames_current = false;  // a frame was recorded since the robot last moved
+  // What perception gave since the robot last moved, for at most
+  // max_data_age: programs ask for the same objects many times per step.
+  std::map<std::string, ObjectObservation, std::less<>> seen;
+  std::optional<PointCloud> seen_scene;
+  double seen_at = -1.0;
+  void forget_seen() {
+    seen.clear();
+    seen_scene.reset();
+    seen_at = -1.0;
+  }
+  bool seen_fresh() {
+    if (seen_at < 0 || link->now() - seen_at > options.max_data_age) {
+      forget_seen();
+      return false;
+    }
+    return true;
+  }
   Task task;
 
   Result<RobotState> robot() {
@@ -182,6 +199,7 @@ Result<SceneInfo> BridgeEnvironment::reset(const Task& task, std::uint64_t seed)
   s.workspace = info->workspace.valid() && (info->workspace.extent().array() > 0).all() ? info->workspace : s.options.workspace;
   s.frames.clear();
   s.frames_current = false;
+  s.forget_seen();
   s.reset_time = s.link->now();
   auto robot = s.robot();
   if (!robot) return robot.error();
@@ -203,6 +221,8 @@ Result<ObjectObservation> BridgeEnvironment::detect(std::string_view name) {
   auto& s = *impl_;
   if (std::find(s.names.begin(), s.names.end(), name) == s.names.end())
     return make_error(ErrorCode::not_found, "bridge: no object named '" + std::string(name) + "'");
+  if (s.seen_fresh())
+    if (auto it = s.seen.find(name); it != s.seen.end()) return it->second;
   auto images = s.link->cameras(s.options.max_data_age);
   if (!images) return images.error();
   PointCloud points;
@@ -214,11 +234,15 @@ Result<ObjectObservation> BridgeEnvironment::detect(std::string_view name) {
   }
   if (points.empty())
     return make_error(ErrorCode::not_found, "bridge: '" + std::string(name) + "' is not visible from the cameras");
-  return observation_of(std::string(name), std::move(points));
+  auto obs = observation_of(std::string(name), std::move(points));
+  if (s.seen_at < 0) s.seen_at = images->front().stamp;
+  s.seen.emplace(std::string(name), obs);
+  return obs;
 }
 
 PointCloud BridgeEnvironment::scene_points() {
   auto& s = *impl_;
+  if (s.seen_fresh() && s.seen_scene) return *s.seen_scene;
   auto images = s.link->cameras(s.options.max_data_age);
   if (!images) {
     log(LogLevel::warning, kSource, "no scene points: " + images.error().message);
@@ -243,6 +267,8 @@ PointCloud BridgeEnvironment::scene_points() {
       out.normals.push_back(cloud.normals[i]);
     }
   }
+  if (s.seen_at < 0 && !images->empty()) s.seen_at = images->front().stamp;
+  s.seen_scene = out;
   return out;
 }
 
@@ -361,6 +387,7 @@ Result<FollowReport> BridgeEnvironment::follow(const Trajectory& trajectory, int
   }
   FollowReport report;
   if (trajectory.empty()) return report;
+  s.forget_seen();  // the robot moves: what was seen may change
   auto start = s.robot();
   if (!start) return start.error();
   Eigen::VectorXd q;

@@ -21,6 +21,8 @@
 #include <cstring>
 #include <deque>
 #include <iostream>
+#include <limits>
+#include <optional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 
@@ -79,9 +81,16 @@ struct RosLink::Impl {
     sensor_msgs::CameraInfoConstPtr info;
     std::deque<LabelMap> labels;
     std::vector<::ros::Subscriber> subscribers;
+    // The last image handed out, converted and placed: planning asks for
+    // the same one many times between two motions.
+    sensor_msgs::ImageConstPtr last_rgb;
+    double last_labels = -1.0;  // the stamp of the label map it was read with
+    std::optional<bridge::CameraImage> last_image;
   };
   std::vector<Camera> cameras;
   sensor_msgs::JointStateConstPtr joints;
+  sensor_msgs::JointStateConstPtr last_joints;  // the reading last handed out, and what it became
+  std::optional<bridge::RobotState> last_robot;
   std::vector<::ros::Subscriber> subscribers;
   std::unique_ptr<TrajectoryClient> trajectory;
   std::unique_ptr<GripperClient> gripper;
@@ -111,18 +120,45 @@ struct RosLink::Impl {
     return arrived.wait_for(lock, std::chrono::duration<double>(std::max(0.0, seconds)), ready);
   }
 
+  /// `frame` in the world at `stamp` (0: the newest), waiting up to `timeout`.
+  /// Polled every millisecond: tf2's own wait sleeps 10 ms at a time, which a
+  /// transform sent with a reading but arriving just after it would cost.
   Result<Pose> lookup(const std::string& frame, double stamp, double timeout) {
-    try {
-      const auto t = tf->lookupTransform(config.world_frame, frame, ::ros::Time(stamp), ::ros::Duration(timeout));
-      return pose_of(t.transform);
-    } catch (const tf2::TransformException& e) {
-      return make_error(ErrorCode::environment_error, "ros: no transform " + config.world_frame + " <- " + frame + ": " + e.what());
+    const ::ros::WallTime deadline = ::ros::WallTime::now() + ::ros::WallDuration(timeout);
+    std::string why;
+    for (;;) {
+      try {
+        const auto t = tf->lookupTransform(config.world_frame, frame, ::ros::Time(stamp));
+        return pose_of(t.transform);
+      } catch (const tf2::TransformException& e) {
+        why = e.what();
+      }
+      if (::ros::WallTime::now() >= deadline) break;
+      ::ros::WallDuration(0.001).sleep();
     }
+    return make_error(ErrorCode::environment_error, "ros: no transform " + config.world_frame + " <- " + frame + ": " + why);
+  }
+
+  /// The newest transform of `frame`, once it is stamped at or after `after` (waiting up to `timeout`).
+  Result<Pose> lookup_after(const std::string& frame, double after, double timeout) {
+    const ::ros::WallTime deadline = ::ros::WallTime::now() + ::ros::WallDuration(timeout);
+    std::string why = "nothing received since the robot last moved";
+    for (;;) {
+      try {
+        const auto t = tf->lookupTransform(config.world_frame, frame, ::ros::Time(0));
+        if (t.header.stamp.toSec() >= after) return pose_of(t.transform);
+      } catch (const tf2::TransformException& e) {
+        why = e.what();
+      }
+      if (::ros::WallTime::now() >= deadline) break;
+      ::ros::WallDuration(0.001).sleep();
+    }
+    return make_error(ErrorCode::environment_error, "ros: no transform " + config.world_frame + " <- " + frame + ": " + why);
   }
 
   /// The newest synchronised image of `cam` stamped at or after data_after; a
   /// reason otherwise. Called with the mutex held.
-  Result<bridge::CameraImage> newest(const Camera& cam, double max_age, double now) {
+  Result<bridge::CameraImage> newest(Camera& cam, double max_age, double now) {
     const double tol = config.sync_tolerance;
     if (!cam.info) return make_error(ErrorCode::environment_error, "ros: camera '" + cam.topics.name + "': no CameraInfo yet");
     for (auto it = cam.rgb.rbegin(); it != cam.rgb.rend(); ++it) {
@@ -134,19 +170,33 @@ struct RosLink::Impl {
       };
       auto depth = match(cam.depth), masks = match(cam.masks);
       if (!depth || !masks) continue;
+      // The map stamped with the masks themselves when there is one (a
+      // segmenter whose numbering changes per image), else the newest one
+      // stamped before them.
       const LabelMap* labels = nullptr;
+      for (auto l = cam.labels.rbegin(); l != cam.labels.rend(); ++l)
+        if (std::abs(l->stamp - t) <= tol) {
+          labels = &*l;
+          break;
+        }
       for (auto l = cam.labels.rbegin(); l != cam.labels.rend() && !labels; ++l)
-        if (l->stamp <= t + tol) labels = &*l;
+        if (l->stamp <= t) labels = &*l;
       if (!labels) continue;
-      if (t < data_after - tol)
+      // Strictly after: an image from just before a short motion shows the scene before it.
+      if (t < data_after)
         return make_error(ErrorCode::environment_error, "ros: camera '" + cam.topics.name + "': no image since the robot last moved");
       if (now - t > max_age)
         return make_error(ErrorCode::environment_error, "ros: camera '" + cam.topics.name + "': newest image is " +
                                                             std::to_string(now - t) + " s old (the limit is " + std::to_string(max_age) + " s)");
+      if (cam.last_image && cam.last_rgb == *it && cam.last_labels == labels->stamp) return *cam.last_image;
       auto image = camera_image(cam.topics.name, **it, *depth, *masks, *cam.info);
       if (!image) return image.error();
       image->labels = labels->labels;
       image->part_of = labels->part_of;
+      image->optical_pose.position.setConstant(std::numeric_limits<double>::quiet_NaN());  // placed by cameras()
+      cam.last_rgb = *it;
+      cam.last_labels = labels->stamp;
+      cam.last_image = *image;
       return image;
     }
     if (cam.rgb.empty())
@@ -332,7 +382,7 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
   auto& s = *impl_;
   std::vector<bridge::CameraImage> out;
   std::unique_lock lock(s.mutex);
-  for (const auto& cam : s.cameras) {
+  for (auto& cam : s.cameras) {
     // Wait (up to max_age) for an image taken since the robot last moved.
     Result<bridge::CameraImage> image = make_error(ErrorCode::internal, "");
     const double deadline = now() + max_age;
@@ -347,7 +397,8 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
   }
   lock.unlock();
   for (auto& image : out) {
-    const auto& cam = *std::find_if(s.cameras.begin(), s.cameras.end(), [&](const auto& c) { return c.topics.name == image.camera; });
+    if (image.optical_pose.position.allFinite()) continue;  // the cached image, already placed
+    auto& cam = *std::find_if(s.cameras.begin(), s.cameras.end(), [&](const auto& c) { return c.topics.name == image.camera; });
     std::string frame = cam.topics.optical_frame;
     if (frame.empty()) {
       std::lock_guard relock(s.mutex);
@@ -356,6 +407,8 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
     auto pose = s.lookup(frame, image.stamp, 0.2);
     if (!pose) return pose.error();
     image.optical_pose = *pose;
+    std::lock_guard relock(s.mutex);
+    if (cam.last_image && cam.last_image->stamp == image.stamp) cam.last_image->optical_pose = *pose;
   }
   return out;
 }
@@ -363,26 +416,30 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
 Result<bridge::RobotState> RosLink::robot(double max_age) {
   auto& s = *impl_;
   std::unique_lock lock(s.mutex);
-  const double tol = s.config.sync_tolerance;
-  s.wait_for(lock, max_age, [&] { return s.joints && s.joints->header.stamp.toSec() >= s.data_after - tol; });
+  s.wait_for(lock, max_age, [&] { return s.joints && s.joints->header.stamp.toSec() >= s.data_after; });
   if (!s.joints) return make_error(ErrorCode::environment_error, "ros: no joint states received on " + s.config.joint_states);
-  const sensor_msgs::JointState js = *s.joints;
+  const sensor_msgs::JointStateConstPtr newest = s.joints;
+  const sensor_msgs::JointState& js = *newest;
   lock.unlock();
   const double t = js.header.stamp.toSec();
-  if (t < s.data_after - tol)
+  if (t < s.data_after)
     return make_error(ErrorCode::environment_error, "ros: no joint states on " + s.config.joint_states + " since the robot last moved");
   if (now() - t > max_age)
     return make_error(ErrorCode::environment_error, "ros: the newest joint states are " + std::to_string(now() - t) +
                                                         " s old (the limit is " + std::to_string(max_age) + " s)");
+  if (s.last_joints == newest && s.last_robot) return *s.last_robot;  // asked again before the next reading
   bridge::RobotState r;
   r.stamp = t;
   r.joint_names = js.name;
   r.joint_positions = js.position;
   r.gripper_opening = s.opening_of(js);
-  auto tool = s.lookup(s.config.tool_frame, t, 0.2);
-  if (!tool) tool = s.lookup(s.config.tool_frame, 0.0, 0.2);  // a tool frame published at its own rate
+  // The newest tool transform sent since the robot last moved (a tool frame
+  // comes at its own rate, not necessarily with each joint reading).
+  auto tool = s.lookup_after(s.config.tool_frame, s.data_after, 0.2);
   if (!tool) return tool.error();
   r.tool = Pose{tool->position, (tool->orientation * s.tool_rotation).normalized()};
+  s.last_joints = newest;
+  s.last_robot = r;
   return r;
 }
 

@@ -21,6 +21,9 @@ int main(int argc, char** argv) {
   if (!skill || !*skill) return std::fprintf(stderr, "no skill for %s\n", argv[2]), 1;
   sim::MujocoEnvironmentOptions o;
   o.image_width = o.image_height = 128;
+  // Frames where motions end only, as the bridge records them (its images
+  // come from the robot's camera stream, not from periodic renders).
+  o.frame_rate_hz = 0.0;
   auto env = sim::MujocoEnvironment::create(o);
   auto executor = lmp::VoxelExecutor::create(sim::executor_config("panda"));
   if (!env || !executor) return std::fprintf(stderr, "cannot create the world or the executor\n"), 1;

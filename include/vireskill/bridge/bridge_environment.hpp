@@ -15,7 +15,10 @@
 //    naming it, never planned on; a controller's silence is a timeout, not a
 //    hang; waypoints are validated as the MuJoCo world does;
 //  * frames: one per camera image where each motion starts and ends (with
-//    depth, masks and the camera), tagged with the step.
+//    depth, masks and the camera), tagged with the step;
+//  * what perception gave is kept until the robot next moves, for at most
+//    max_data_age (the images' stamp): a program asks for the same object
+//    many times per step.
 
 #include <cstddef>
 #include <map>

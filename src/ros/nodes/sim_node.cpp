@@ -29,6 +29,7 @@
 #include <tf2_ros/transform_broadcaster.h>
 #include <vireskill_msgs/ResetScene.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -150,8 +151,19 @@ class SimNode {
   };
 
   /// The world's state as the sensors give it, snapshotted under the world's lock.
-  void snapshot() {
+  /// The robot's own sensors now (cheap: no rendering).
+  void snapshot_robot() {
     have_scene_ = true;
+    ee_ = env_->end_effector();
+    if (auto arm = env_->arm()) {
+      arm_joints_ = arm->joints;
+      arm_names_ = arm->model->joint_names();
+      base_ = Pose{arm->base.translation(), Eigen::Quaterniond(arm->base.rotation())};
+    }
+  }
+
+  /// The cameras' images now (two render passes per camera).
+  void snapshot_cameras() {
     for (auto& cam : cameras_) {
       auto f = env_->perception_frame(cam.name);
       auto m = env_->camera(cam.name);
@@ -162,22 +174,36 @@ class SimNode {
       }
       cam.frame = std::move(*f);
       cam.model = *m;
+      relabel(*cam.frame);
       cam.part_of.clear();
       for (const auto& l : cam.frame->segment_labels)
         if (auto owner = env_->owner_of(l)) cam.part_of[l] = *owner;
     }
-    ee_ = env_->end_effector();
-    if (auto arm = env_->arm()) {
-      arm_joints_ = arm->joints;
-      arm_names_ = arm->model->joint_names();
-      base_ = Pose{arm->base.translation(), Eigen::Quaterniond(arm->base.rotation())};
+  }
+
+  /// The world numbers a frame's segments in the order they appear; the
+  /// published masks use one order per scene (its names, then the robot), so
+  /// the label map changes only on a reset and can never be paired with
+  /// masks of another numbering.
+  void relabel(Frame& f) {
+    std::vector<std::string> order = env_->object_names();
+    order.emplace_back(Frame::kRobotSegmentLabel);
+    std::vector<std::uint8_t> map(f.segment_labels.size() + 1, 0);
+    for (std::size_t k = 0; k < f.segment_labels.size(); ++k) {
+      auto it = std::find(order.begin(), order.end(), f.segment_labels[k]);
+      if (it == order.end()) it = order.insert(order.end(), f.segment_labels[k]);
+      map[k + 1] = static_cast<std::uint8_t>(std::min<std::ptrdiff_t>(255, it - order.begin() + 1));
     }
+    for (auto& seg : f.segments) seg = map[seg];
+    if (order.size() > 255) order.resize(255);
+    f.segment_labels = std::move(order);
   }
 
   /// Publishes the snapshot stamped `stamp` (all of one instant); images too when `images`.
   void publish(const ::ros::Time& stamp, bool images) {
     std::lock_guard lock(publish_mutex_);
     if (!have_scene_ || busy_) return;
+    images = images && images_ready_;
     std::vector<geometry_msgs::TransformStamped> tfs;
     auto tf = [&](const std::string& child, const Pose& p) {
       geometry_msgs::TransformStamped t;
@@ -268,14 +294,25 @@ class SimNode {
     }
     const bool moved = change();
     done();
+    const bool render = moved || !have_scene_;
+    // The robot's state at once, the cameras once rendered (as a robot's
+    // joint encoders report faster than its camera's frames).
+    snapshot_robot();
+    {
+      std::lock_guard lock(publish_mutex_);
+      busy_ = false;
+      images_ready_ = !render;
+    }
+    publish(::ros::Time::now(), !render);
+    if (!render) return;
     const auto t0 = std::chrono::steady_clock::now();
-    if (moved || !have_scene_) snapshot();
+    snapshot_cameras();
     if (timing_)
       std::printf("sim_ros timing: snapshot %.2f ms\n", 1e3 * std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()),
           std::fflush(stdout);
     {
       std::lock_guard lock(publish_mutex_);
-      busy_ = false;
+      images_ready_ = true;
     }
     publish(::ros::Time::now(), true);
   }
@@ -479,6 +516,7 @@ class SimNode {
   std::mutex world_mutex_;    // the MuJoCo world: one user at a time
   std::mutex publish_mutex_;  // the snapshot below
   bool busy_ = false, have_scene_ = false;
+  bool images_ready_ = false;  // the cameras' snapshot shows the world as it is
   std::atomic<bool> cameras_paused_{false}, controller_paused_{false};
   EndEffectorState ee_;
   Eigen::VectorXd arm_joints_;
