@@ -2,7 +2,7 @@
 # and vireskill_ros, driven through their services by ros_call.
 add_executable(vireskill_ros_call ros_call.cpp)
 target_link_libraries(vireskill_ros_call PRIVATE vireskill_ros_messages nlohmann_json::nlohmann_json)
-foreach(case train_and_replay controller_silent camera_stopped sim_killed launch_file)
+foreach(case train_and_replay controller_silent camera_stopped sim_killed tool_paths launch_file)
   add_test(NAME ros:${case}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/ros_bridge.py ${PROJECT_BINARY_DIR}/bin $<TARGET_FILE:vireskill_ros_call> ${case})
   set_tests_properties(ros:${case} PROPERTIES TIMEOUT 600 LABELS ros)

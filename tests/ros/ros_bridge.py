@@ -17,6 +17,8 @@ directory, and stops them:
   camera_stopped     a camera that stops publishing is reported, not planned on
   sim_killed         the sim node killed mid-rollout: the call fails with an
                      error, the node keeps serving, the skill memory is intact
+  tool_paths         the floating gripper (no arm model): the bridge streams
+                     geometry_msgs/PoseStamped tool targets, and a task trains
   launch_file        roslaunch vireskill sim_pair.launch brings up both nodes
                      (the bridge configured from the sim's parameter) and a
                      task trains through them
@@ -45,7 +47,7 @@ def free_port():
 class Rig:
     """roscore, the sim node and the bridge node in one temporary directory."""
 
-    def __init__(self, bin_dir, ros_call, work, sim_args=(), bare=False):
+    def __init__(self, bin_dir, ros_call, work, sim_args=(), bare=False, robot="panda"):
         self.bin, self.call_bin, self.work, self.sim_args = bin_dir, ros_call, work, list(sim_args)
         port = free_port()
         self.env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOSTNAME="127.0.0.1",
@@ -59,7 +61,8 @@ class Rig:
             time.sleep(0.3)
         if bare:  # roscore alone: the case starts its own nodes
             return
-        config = json.loads(subprocess.run([os.path.join(bin_dir, "vireskill_sim_ros"), "--print-config"],
+        self.sim_args += ["--robot", robot]
+        config = json.loads(subprocess.run([os.path.join(bin_dir, "vireskill_sim_ros"), "--print-config", "--robot", robot],
                                            check=True, capture_output=True, text=True).stdout)
         config["store"] = os.path.join(work, "skills.db")
         # Short timeouts: the silent controller's case waits for them.
@@ -239,11 +242,21 @@ def launch_file(rig, bin_dir, work):
           json.dumps(r)[:400] + rig.log("launch"))
 
 
+def tool_paths(rig, bin_dir, work):
+    config = json.load(open(rig.config_path))
+    check(config["environment"]["link"]["trajectory_action"] == "" and config["environment"]["link"]["tool_target_topic"],
+          "the floating gripper's configuration streams tool targets", config["environment"]["link"])
+    r = rig.call("train", iterations=2)
+    check(r["success"] and any(x["success"] for x in r["result"]["records"]), "a task trains through tool targets", r)
+    again = rig.call("replay", seed=5)
+    check(again["success"] and again["result"]["model_calls"] == 0, "and replays", again)
+
+
 def main():
     bin_dir, ros_call, case = sys.argv[1], sys.argv[2], sys.argv[3]
-    cases = {f.__name__: f for f in (train_and_replay, controller_silent, camera_stopped, sim_killed, launch_file)}
+    cases = {f.__name__: f for f in (train_and_replay, controller_silent, camera_stopped, sim_killed, tool_paths, launch_file)}
     with tempfile.TemporaryDirectory(prefix="vireskill-ros-") as work:
-        rig = Rig(bin_dir, ros_call, work, bare=case == "launch_file")
+        rig = Rig(bin_dir, ros_call, work, bare=case == "launch_file", robot="floating" if case == "tool_paths" else "panda")
         try:
             cases[case](rig, bin_dir, work)
         except AssertionError as e:

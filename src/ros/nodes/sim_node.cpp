@@ -130,7 +130,7 @@ class SimNode {
     gripper_ = std::make_unique<GripperServer>(nh_, link.gripper_action, [this](const control_msgs::GripperCommandGoalConstPtr& goal) { on_gripper(goal); }, false);
     gripper_->start();
     if (!link.tool_target_topic.empty())
-      tool_target_ = nh_.subscribe<geometry_msgs::PoseStamped>(link.tool_target_topic, 16, [this](const geometry_msgs::PoseStampedConstPtr& m) {
+      tool_target_ = nh_.subscribe<geometry_msgs::PoseStamped>(link.tool_target_topic, 1000, [this](const geometry_msgs::PoseStampedConstPtr& m) {
         on_tool_target(*m);
       });
     // Joint states and TF at 50 Hz, images at 10 Hz: the world stands still
@@ -278,6 +278,9 @@ class SimNode {
 
   void tick() {
     ++ticks_;
+    if (std::unique_lock world(world_mutex_, std::try_to_lock);
+        world.owns_lock() && images_due_ && std::chrono::steady_clock::now() >= *images_due_)
+      return render_cameras();
     publish(::ros::Time::now(), ticks_ % 5 == 0);
   }
 
@@ -286,7 +289,7 @@ class SimNode {
   /// A change that returns false moved nothing: the last snapshot stands
   /// (published again with a new stamp, not rendered again).
   template <class Change, class Done>
-  void change_world(Change change, Done done) {
+  void change_world(Change change, Done done, bool render_now = true) {
     std::lock_guard world(world_mutex_);
     {
       std::lock_guard lock(publish_mutex_);
@@ -305,6 +308,16 @@ class SimNode {
     }
     publish(::ros::Time::now(), !render);
     if (!render) return;
+    if (!render_now) {  // a stream of targets: the cameras once it pauses (tick())
+      images_due_ = std::chrono::steady_clock::now() + std::chrono::milliseconds(30);
+      return;
+    }
+    render_cameras();
+  }
+
+  /// The cameras' snapshot of the world as it is now, published. Called with the world's lock.
+  void render_cameras() {
+    images_due_.reset();
     const auto t0 = std::chrono::steady_clock::now();
     snapshot_cameras();
     if (timing_)
@@ -497,7 +510,7 @@ class SimNode {
           target_ = w.pose;
           return true;
         },
-        [] {});
+        [] {}, /*render_now=*/false);
   }
 
   std::unique_ptr<sim::MujocoEnvironment> env_;
@@ -517,6 +530,7 @@ class SimNode {
   std::mutex publish_mutex_;  // the snapshot below
   bool busy_ = false, have_scene_ = false;
   bool images_ready_ = false;  // the cameras' snapshot shows the world as it is
+  std::optional<std::chrono::steady_clock::time_point> images_due_;  // render then (after a stream of tool targets); world lock
   std::atomic<bool> cameras_paused_{false}, controller_paused_{false};
   EndEffectorState ee_;
   Eigen::VectorXd arm_joints_;
