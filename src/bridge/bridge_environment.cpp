@@ -375,16 +375,7 @@ Result<JointTrajectoryGoal> BridgeEnvironment::Impl::joint_goal(const Trajectory
 
 Result<FollowReport> BridgeEnvironment::follow(const Trajectory& trajectory, int step_index) {
   auto& s = *impl_;
-  for (std::size_t i = 0; i < trajectory.waypoints.size(); ++i) {
-    const auto& w = trajectory.waypoints[i];
-    const std::string at = "bridge: waypoint " + std::to_string(i) + ": ";
-    if (!w.pose.is_finite() || !std::isfinite(w.gripper) || !std::isfinite(w.speed_scale))
-      return make_error(ErrorCode::invalid_argument, at + "non-finite value");
-    if (w.pose.orientation.norm() < 0.5) return make_error(ErrorCode::invalid_argument, at + "orientation is not a unit quaternion");
-    if (w.gripper < 0.0 || w.gripper > 1.0) return make_error(ErrorCode::invalid_argument, at + "gripper must lie in [0, 1]");
-    if (!(w.speed_scale > 0.0) || w.speed_scale > 1.0) return make_error(ErrorCode::invalid_argument, at + "speed_scale must lie in (0, 1]");
-    if (!s.workspace.contains(w.pose.position)) return make_error(ErrorCode::out_of_workspace, at + "outside the workspace");
-  }
+  if (auto ok = check_waypoints(trajectory, s.workspace, "bridge"); !ok) return ok.error();
   FollowReport report;
   if (trajectory.empty()) return report;
   s.forget_seen();  // the robot moves: what was seen may change

@@ -144,6 +144,15 @@ std::optional<FrontHandle> front_handle_of(const std::vector<Eigen::Vector3d>& p
   return h;
 }
 
+Eigen::Vector3d pixel_normal(const Eigen::Vector3d& p, const std::optional<Eigen::Vector3d>& right,
+                             const std::optional<Eigen::Vector3d>& down, const Eigen::Vector3d& eye) {
+  if (!right || !down) return Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d n = (*right - p).cross(*down - p);
+  if (n.norm() <= 1e-12) return Eigen::Vector3d::UnitZ();
+  n.normalize();
+  return n.dot(eye - p) < 0 ? Eigen::Vector3d(-n) : n;
+}
+
 ObjectObservation observation_of(std::string name, PointCloud points) {
   ObjectObservation obs;
   obs.name = std::move(name);

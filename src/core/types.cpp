@@ -1,5 +1,7 @@
 // Small out-of-line pieces of the core value types.
 #include <array>
+#include <cmath>
+#include <string>
 #include <utility>
 #include <cinttypes>
 #include <cstdio>
@@ -9,6 +11,7 @@
 #include "vireskill/core/geometry.hpp"
 #include "vireskill/core/plan.hpp"
 #include "vireskill/core/rollout.hpp"
+#include "vireskill/core/trajectory.hpp"
 
 namespace vireskill {
 namespace {
@@ -114,6 +117,20 @@ std::optional<FailureCause> failure_cause_from_string(std::string_view name) noe
   for (const auto& [v, n] : kCauses)
     if (n == name) return v;
   return std::nullopt;
+}
+
+Result<void> check_waypoints(const Trajectory& trajectory, const Aabb& workspace, std::string_view who) {
+  for (std::size_t i = 0; i < trajectory.waypoints.size(); ++i) {
+    const auto& w = trajectory.waypoints[i];
+    const std::string at = std::string(who) + ": waypoint " + std::to_string(i) + ": ";
+    if (!w.pose.is_finite() || !std::isfinite(w.gripper) || !std::isfinite(w.speed_scale))
+      return make_error(ErrorCode::invalid_argument, at + "non-finite value");
+    if (w.pose.orientation.norm() < 0.5) return make_error(ErrorCode::invalid_argument, at + "orientation is not a unit quaternion");
+    if (w.gripper < 0.0 || w.gripper > 1.0) return make_error(ErrorCode::invalid_argument, at + "gripper must lie in [0, 1]");
+    if (!(w.speed_scale > 0.0) || w.speed_scale > 1.0) return make_error(ErrorCode::invalid_argument, at + "speed_scale must lie in (0, 1]");
+    if (!workspace.contains(w.pose.position)) return make_error(ErrorCode::out_of_workspace, at + "outside the workspace");
+  }
+  return {};
 }
 
 }  // namespace vireskill

@@ -216,6 +216,24 @@ struct RosLink::Impl {
     return std::clamp(gap / config.gripper_max_opening, 0.0, 1.0);
   }
 
+  /// Sends `goal` and waits up to `limit` s for its result (cancelling it
+  /// then); readings count from the result's stamp on.
+  template <class Client, class Goal>
+  Result<void> run_goal(Client& client, const Goal& goal, double limit, const char* what, const std::string& action,
+                        const double& result_topic_stamp) {
+    const double sent = ::ros::Time::now().toSec();
+    client.sendGoal(goal);
+    if (!client.waitForResult(::ros::Duration(limit))) {
+      client.cancelGoal();
+      return make_error(ErrorCode::environment_error, std::string("ros: the ") + what + " at " + action + " did not finish within " +
+                                                          std::to_string(limit) + " s (the goal was cancelled)");
+    }
+    const double done = result_stamp(result_topic_stamp, sent, ::ros::Time::now().toSec());
+    std::lock_guard lock(mutex);
+    data_after = done;
+    return {};
+  }
+
   /// The stamp of the newest result on `stamp` after `since`, waited for briefly (it
   /// travels on its own topic); `fallback` when it does not come.
   double result_stamp(const double& stamp, double since, double fallback) {
@@ -455,21 +473,12 @@ Result<bridge::MotionOutcome> RosLink::follow_joints(const bridge::JointTrajecto
     p.time_from_start = ::ros::Duration(goal.time_from_start[i]);
     g.trajectory.points.push_back(std::move(p));
   }
-  const double sent = now();
-  s.trajectory->sendGoal(g);
-  const double limit = goal.time_from_start.back() + timeout;
-  if (!s.trajectory->waitForResult(::ros::Duration(limit))) {
-    s.trajectory->cancelGoal();
-    return make_error(ErrorCode::environment_error, "ros: the controller at " + s.config.trajectory_action + " did not finish within " +
-                                                        std::to_string(limit) + " s (the goal was cancelled)");
-  }
+  if (auto ok = s.run_goal(*s.trajectory, g, goal.time_from_start.back() + timeout, "controller", s.config.trajectory_action,
+                           s.last_trajectory_result);
+      !ok)
+    return ok.error();
   const auto state = s.trajectory->getState();
   const auto result = s.trajectory->getResult();
-  {
-    const double done = s.result_stamp(s.last_trajectory_result, sent, now());
-    std::lock_guard lock(s.mutex);
-    s.data_after = done;
-  }
   return motion_outcome(state.state_, state.getText(), result ? result->error_code : 0, result ? result->error_string : "",
                         s.config.trajectory_action);
 }
@@ -512,18 +521,10 @@ Result<bridge::MotionOutcome> RosLink::set_gripper(double opening, double timeou
   control_msgs::GripperCommandGoal g;
   g.command.position = opening * s.config.gripper_max_opening;
   g.command.max_effort = s.config.gripper_max_effort;
-  const double sent = now();
-  s.gripper->sendGoal(g);
-  if (!s.gripper->waitForResult(::ros::Duration(timeout))) {
-    s.gripper->cancelGoal();
-    return make_error(ErrorCode::environment_error, "ros: the gripper at " + s.config.gripper_action + " did not finish within " +
-                                                        std::to_string(timeout) + " s (the goal was cancelled)");
-  }
+  if (auto ok = s.run_goal(*s.gripper, g, timeout, "gripper", s.config.gripper_action, s.last_gripper_result); !ok) return ok.error();
   const auto state = s.gripper->getState();
   const auto result = s.gripper->getResult();
-  const double done = s.result_stamp(s.last_gripper_result, sent, now());
   std::lock_guard lock(s.mutex);
-  s.data_after = done;
   if (result) s.gripper_position = result->position;
   // A gripper closing on an object stalls short of its target: that is a grasp, not a failure.
   if (state == actionlib::SimpleClientGoalState::SUCCEEDED || (state == actionlib::SimpleClientGoalState::ABORTED && result && result->stalled))

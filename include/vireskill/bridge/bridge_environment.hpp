@@ -133,17 +133,8 @@ PointCloud lift_pixels(const CameraImage& image, Keep keep) {
       auto right = point_at(r, c + 1), down = point_at(r + 1, c);
       if (!right) right = point_at(r, c - 1);
       if (!down) down = point_at(r - 1, c);
-      Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
-      if (right && down) {
-        Eigen::Vector3d cand = (*right - *p).cross(*down - *p);
-        if (cand.norm() > 1e-12) {
-          cand.normalize();
-          if (cand.dot(eye - *p) < 0) cand = -cand;
-          n = cand;
-        }
-      }
       cloud.points.push_back(*p);
-      cloud.normals.push_back(n);
+      cloud.normals.push_back(pixel_normal(*p, right, down, eye));
     }
   return cloud;
 }

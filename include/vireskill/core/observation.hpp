@@ -27,6 +27,13 @@ struct ObjectObservation {
 /// an object's pixels into the world (the MuJoCo world, the robot bridge).
 [[nodiscard]] VIRESKILL_EXPORT ObjectObservation observation_of(std::string name, PointCloud points);
 
+/// The unit normal at a depth pixel's world point `p` from its neighbours
+/// to the right and below (a caller passes the left or upper one where those
+/// are missing), turned to face the camera at `eye`; +z when either is
+/// missing or they are collinear with `p`.
+[[nodiscard]] VIRESKILL_EXPORT Eigen::Vector3d pixel_normal(const Eigen::Vector3d& p, const std::optional<Eigen::Vector3d>& right,
+                                                           const std::optional<Eigen::Vector3d>& down, const Eigen::Vector3d& eye);
+
 /// An object's footprint on the table: the axes of the smallest rectangle
 /// around its points (what a grasp is chosen from: jaws across the narrow side).
 struct Footprint {

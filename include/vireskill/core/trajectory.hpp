@@ -1,9 +1,12 @@
 #pragma once
 // End-effector waypoints and trajectories sent to an Environment.
 
+#include <string_view>
 #include <vector>
 
+#include "vireskill/core/error.hpp"
 #include "vireskill/core/geometry.hpp"
+#include "vireskill/export.hpp"
 
 namespace vireskill {
 
@@ -29,5 +32,11 @@ struct FollowReport {
   std::vector<WaypointOutcome> outcomes;  ///< one per waypoint followed
   bool completed = true;                  ///< false if following stopped early
 };
+
+/// What a world checks before following a trajectory: every waypoint
+/// finite, a unit-ish quaternion, gripper in [0, 1], speed_scale in (0, 1]
+/// (invalid_argument), and inside `workspace` (out_of_workspace); messages
+/// start with `who` ("sim", "bridge") and name the waypoint.
+[[nodiscard]] VIRESKILL_EXPORT Result<void> check_waypoints(const Trajectory& trajectory, const Aabb& workspace, std::string_view who);
 
 }  // namespace vireskill
