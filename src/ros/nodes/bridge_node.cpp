@@ -81,7 +81,7 @@ struct Outlet {
   std::unique_ptr<BagRecorder> bag;
   std::string ns;
 
-  void text(::ros::Publisher& pub, const std::string&, const json& j) {
+  void text(::ros::Publisher& pub, const json& j) {
     std_msgs::String m;
     m.data = j.dump();
     pub.publish(m);
@@ -113,7 +113,7 @@ class PublishingEnvironment final : public Environment {
   PointCloud scene_points() override { return env_.scene_points(); }
   EndEffectorState end_effector() const override { return env_.end_effector(); }
   Result<FollowReport> follow(const Trajectory& trajectory, int step_index) override {
-    out_.text(out_.steps, "/steps", {{"task", task_}, {"step", step_index}, {"waypoints", trajectory.size()}});
+    out_.text(out_.steps, {{"task", task_}, {"step", step_index}, {"waypoints", trajectory.size()}});
     auto report = env_.follow(trajectory, step_index);
     if (env_.frame_count() > 0) {
       const auto frames = env_.frames();
@@ -141,7 +141,6 @@ class BridgeNode {
   BridgeNode(vr::NodeConfig config, std::unique_ptr<Environment> env, std::shared_ptr<vr::RosLink> link,
              std::unique_ptr<loop::StrategyStack> stack)
       : config_(std::move(config)), env_(std::move(env)), link_(std::move(link)), stack_(std::move(stack)), priv_("~") {
-    out_.ns = priv_.getNamespace();
     out_.steps = priv_.advertise<std_msgs::String>("steps", 16);
     out_.diagnoses = priv_.advertise<std_msgs::String>("diagnoses", 16, true);
     out_.frames = priv_.advertise<sensor_msgs::Image>("frames", 4);
@@ -198,7 +197,7 @@ class BridgeNode {
       json j = {{"task", r.task}, {"iteration", r.iteration}, {"success", r.success}, {"action", std::string(loop::to_string(r.action))}};
       if (r.diagnosis) j["diagnosis"] = json::parse(to_json(*r.diagnosis));
       if (r.error) j["error"] = error_json(*r.error);
-      out_.text(out_.diagnoses, "/diagnoses", j);
+      out_.text(out_.diagnoses, j);
     };
     loop::Trainer trainer(components(), stack_->strategy, o);
     auto result = trainer.run({*task});

@@ -145,7 +145,6 @@ class SimNode {
     std::string name, frame_id;
     ::ros::Publisher rgb, depth, masks, info, labels;
     std::optional<Frame> frame;
-    std::optional<sim::CameraModel> model;
     std::map<std::string, std::string> part_of;  // its labels' owners
     std::string labels_sent;                     // the label map last published
   };
@@ -166,14 +165,12 @@ class SimNode {
   void snapshot_cameras() {
     for (auto& cam : cameras_) {
       auto f = env_->perception_frame(cam.name);
-      auto m = env_->camera(cam.name);
-      if (!f || !m) {
-        log(LogLevel::warning, "sim_ros", "camera '" + cam.name + "': " + (f ? m.error() : f.error()).message);
+      if (!f) {
+        log(LogLevel::warning, "sim_ros", "camera '" + cam.name + "': " + f.error().message);
         cam.frame.reset();
         continue;
       }
       cam.frame = std::move(*f);
-      cam.model = *m;
       relabel(*cam.frame);
       cam.part_of.clear();
       for (const auto& l : cam.frame->segment_labels)
