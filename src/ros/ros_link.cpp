@@ -103,6 +103,13 @@ struct RosLink::Impl {
   std::condition_variable arrived;
   /// Readings must be stamped at or after this: the last reset's or motion's end.
   double data_after = 0.0;
+  /// Set by a reset until the next motion: the robot (or the sim standing in
+  /// for it) may just have been (re)started, and its topics take a moment to
+  /// reconnect, so the first readings are waited for up to connect_timeout.
+  bool after_reset = false;
+  [[nodiscard]] double first_wait(double max_age) const { return after_reset ? std::max(max_age, config.connect_timeout) : max_age; }
+  /// How long a transform sent with a reading may lag behind it.
+  [[nodiscard]] double tf_wait() const { return after_reset ? config.connect_timeout : 0.2; }
 
   static constexpr std::size_t kKeep = 6;  // images kept per stream, to pair stamps
 
@@ -231,6 +238,7 @@ struct RosLink::Impl {
     const double done = result_stamp(result_topic_stamp, sent, ::ros::Time::now().toSec());
     std::lock_guard lock(mutex);
     data_after = done;
+    after_reset = false;
     return {};
   }
 
@@ -354,6 +362,7 @@ Result<SceneInfo> RosLink::reset_scene(const Task& task, std::uint64_t seed) {
     if (!answer) return answer.error();
     std::lock_guard lock(s.mutex);
     s.data_after = now();
+    s.after_reset = true;
     return SceneInfo{};
   }
   vireskill_msgs::ResetScene call;
@@ -377,6 +386,7 @@ Result<SceneInfo> RosLink::reset_scene(const Task& task, std::uint64_t seed) {
     info.workspace = Aabb{Eigen::Vector3d::Ones(), Eigen::Vector3d::Zero()};  // none: the bridge keeps its own
   std::lock_guard lock(s.mutex);
   s.data_after = r.ready.isZero() ? now() : r.ready.toSec();
+  s.after_reset = true;
   return info;
 }
 
@@ -403,7 +413,7 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
   for (auto& cam : s.cameras) {
     // Wait (up to max_age) for an image taken since the robot last moved.
     Result<bridge::CameraImage> image = make_error(ErrorCode::internal, "");
-    const double deadline = now() + max_age;
+    const double deadline = now() + s.first_wait(max_age);
     for (;;) {
       image = s.newest(cam, max_age, now());
       if (image || now() >= deadline) break;
@@ -413,6 +423,7 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
     if (!image) return image.error();
     out.push_back(std::move(*image));
   }
+  const double tf_wait = s.tf_wait();
   lock.unlock();
   for (auto& image : out) {
     if (image.optical_pose.position.allFinite()) continue;  // the cached image, already placed
@@ -422,7 +433,7 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
       std::lock_guard relock(s.mutex);
       frame = cam.info->header.frame_id;
     }
-    auto pose = s.lookup(frame, image.stamp, 0.2);
+    auto pose = s.lookup(frame, image.stamp, tf_wait);
     if (!pose) return pose.error();
     image.optical_pose = *pose;
     std::lock_guard relock(s.mutex);
@@ -434,13 +445,14 @@ Result<std::vector<bridge::CameraImage>> RosLink::cameras(double max_age) {
 Result<bridge::RobotState> RosLink::robot(double max_age) {
   auto& s = *impl_;
   std::unique_lock lock(s.mutex);
-  s.wait_for(lock, max_age, [&] { return s.joints && s.joints->header.stamp.toSec() >= s.data_after; });
+  s.wait_for(lock, s.first_wait(max_age), [&] { return s.joints && s.joints->header.stamp.toSec() >= s.data_after; });
   if (!s.joints) return make_error(ErrorCode::environment_error, "ros: no joint states received on " + s.config.joint_states);
   const sensor_msgs::JointStateConstPtr newest = s.joints;
   const sensor_msgs::JointState& js = *newest;
+  const double data_after = s.data_after, tf_wait = s.tf_wait();
   lock.unlock();
   const double t = js.header.stamp.toSec();
-  if (t < s.data_after)
+  if (t < data_after)
     return make_error(ErrorCode::environment_error, "ros: no joint states on " + s.config.joint_states + " since the robot last moved");
   if (now() - t > max_age)
     return make_error(ErrorCode::environment_error, "ros: the newest joint states are " + std::to_string(now() - t) +
@@ -453,7 +465,7 @@ Result<bridge::RobotState> RosLink::robot(double max_age) {
   r.gripper_opening = s.opening_of(js);
   // The newest tool transform sent since the robot last moved (a tool frame
   // comes at its own rate, not necessarily with each joint reading).
-  auto tool = s.lookup_after(s.config.tool_frame, s.data_after, 0.2);
+  auto tool = s.lookup_after(s.config.tool_frame, data_after, tf_wait);
   if (!tool) return tool.error();
   r.tool = Pose{tool->position, (tool->orientation * s.tool_rotation).normalized()};
   s.last_joints = newest;
@@ -510,6 +522,7 @@ Result<bridge::MotionOutcome> RosLink::follow_tool(const bridge::ToolPathGoal& g
   {
     std::lock_guard lock(s.mutex);
     s.data_after = now();
+    s.after_reset = false;
   }
   if (error >= 0.005) return bridge::MotionOutcome{WaypointOutcome::stalled, "the tool stopped " + std::to_string(error) + " m short"};
   return bridge::MotionOutcome{};

@@ -72,7 +72,7 @@ struct RosLinkConfig {
   /// bridge's configured arm_base.
   std::string base_frame;
   double sync_tolerance = 0.02;   ///< s: a camera's RGB, depth and masks count as one image within this
-  double connect_timeout = 5.0;   ///< s to wait for the action servers and the first messages
+  double connect_timeout = 5.0;   ///< s to wait for the action servers and the first messages (also after each reset)
 };
 
 /// invalid_argument naming the field (empty names, non-positive times, a
