@@ -3,6 +3,7 @@
 #include "vireskill/lmp/voxel_executor.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -82,6 +83,7 @@ class RolloutBackend final : public MotionBackend {
 
   Result<void> execute(const ExecuteRequest& req, const CallControl& control) override {
     const auto t0 = Clock::now();
+    probe_.reset();  // the scene changes with the motion
     auto r = plan_execute(req, control);
     rollout_.timings["execute"] += since(t0);
     return r;
@@ -89,12 +91,50 @@ class RolloutBackend final : public MotionBackend {
 
   Result<void> reset_to_default_pose(const CallControl& control) override {
     const auto t0 = Clock::now();
+    probe_.reset();
     auto r = plan_reset(control);
     rollout_.timings["reset"] += since(t0);
     return r;
   }
 
+  Result<std::optional<std::string>> pose_blocker(const Pose& tcp, double gripper) override {
+    const auto t0 = Clock::now();
+    if (!probe_) {
+      // One world and envelope per scene (until the next motion): a program
+      // asks about several poses (a grasp's four walls, over and at each).
+      auto probe = std::make_unique<Probe>();
+      auto world = make_world({});
+      if (!world) return std::move(world).error();
+      probe->world.emplace(std::move(*world));
+      auto arm = arm_now();
+      if (!arm) return std::move(arm).error();
+      (void)allow_start_contacts(*probe->world, env_.end_effector(), *arm);
+      auto envelope = make_envelope(*probe->world, *arm);
+      if (!envelope) return std::move(envelope).error();
+      probe->envelope.emplace(std::move(*envelope));
+      probe_ = std::move(probe);
+    }
+    Trajectory one;
+    Waypoint w;
+    w.pose = tcp;
+    w.gripper = std::clamp(gripper, 0.0, 1.0);
+    one.waypoints.push_back(w);
+    const auto violation = probe_->envelope->first_violation(one);
+    rollout_.timings["probe"] += since(t0);
+    if (!violation) return std::optional<std::string>{};
+    return std::optional<std::string>{violation->rule + ": " + violation->detail};
+  }
+
  private:
+  /// The collision world and envelope pose_blocker() checks against.
+  struct Probe {
+    std::optional<CollisionWorld> world;
+    std::optional<SafetyEnvelope> envelope;
+  };
+  std::unique_ptr<Probe> probe_;
+  /// The improved mode's search, made when a greedy walk first stalls (search_when_stalled).
+  std::unique_ptr<ValueMapOptimiser> search_;
+
   Result<void> plan_reset(const CallControl& control) {
     auto world = make_world({});
     if (!world) return std::move(world).error();
@@ -161,6 +201,22 @@ class RolloutBackend final : public MotionBackend {
     preq.avoidance = &*avoidance;
     preq.object_centric = object_centric;
     auto path = optimiser_.optimise(preq, control);
+    if (path && !path->reached_target && !object_centric && config_.search_when_stalled &&
+        config_.optimiser.mode != OptimiserMode::improved && !path->raw_path.empty() &&
+        voxels_to_target(path->raw_path.back(), *req.affordance) > kStalledFar) {
+      if (!search_) {
+        OptimiserConfig o = config_.optimiser;
+        o.mode = OptimiserMode::improved;
+        auto created = ValueMapOptimiser::create(o);
+        if (!created) return std::move(created).error();
+        search_ = std::make_unique<ValueMapOptimiser>(std::move(*created));
+      }
+      auto searched = search_->optimise(preq, control);
+      if (searched && searched->reached_target && !searched->path.empty()) {
+        log(LogLevel::debug, "lmp.executor", "the greedy walk stopped short of the target: the A* search's path instead");
+        path = std::move(searched);
+      }
+    }
     rollout_.timings["optimise"] += since(t0);
     if (!path) return std::move(path).error();
     if (path->path.empty()) return make_error(ErrorCode::no_path, "the value-map optimiser returned an empty path");
@@ -187,6 +243,24 @@ class RolloutBackend final : public MotionBackend {
       allowed.push_back(req.movable.name);
     }
     return plan_follow(std::move(waypoints), control, allowed, /*pushing=*/object_centric, /*descent=*/!object_centric);
+  }
+
+  /// A walk that ends within this many voxels of a target voxel came close
+  /// enough: its path stands, as VoxPoser's (an A* path to the voxel itself
+  /// takes other ways, and met a bottle with a finger on the way down to it).
+  static constexpr double kStalledFar = 3.0;
+
+  /// The distance (voxels) from `v` to the nearest target voxel (== 1) of `affordance`.
+  static double voxels_to_target(const VoxelIndex& v, const ScalarMap& affordance) {
+    const GridShape g = affordance.shape();
+    double best = std::numeric_limits<double>::infinity();
+    const auto d = affordance.data();
+    std::size_t n = 0;
+    for (int i = 0; i < g.nx; ++i)
+      for (int j = 0; j < g.ny; ++j)
+        for (int k = 0; k < g.nz; ++k, ++n)
+          if (d[n] == 1.0) best = std::min(best, (VoxelIndex(i, j, k) - v).cast<double>().norm());
+    return best;
   }
 
   /// A motion that starts over its end (within straight_descent_radius,

@@ -847,6 +847,42 @@ void VoxPoserApi::Impl::bind() {
     const auto top = o->top_within(b[0], b[1], b[2], b[3]);
     return top ? Value(*top) : Value();
   });
+  // Extension: whether the hand fits at a pose, as the motions' rules would
+  // judge it (the hand and, on an arm, its links against the scene; the
+  // arm's reach) -- what a grasp needs to know of the walls it could take,
+  // which perception's boxes alone cannot tell (the wrist over an open drawer).
+  auto blocker = [this](const CallArgs& a, const char* fn) -> Result<std::optional<std::string>> {
+    if (auto r = a.expect(fn, 4, 5, {"x", "y", "z", "yaw", "opening"}); !r) return std::move(r).error();
+    double v[4];
+    for (int i = 0; i < 4; ++i) {
+      auto d = number_of(a.positional[static_cast<std::size_t>(i)]);
+      if (!d || !std::isfinite(*d))
+        return code_error(std::string(fn) + "(): x, y, z (voxel indices) and yaw (radians) must be finite numbers");
+      v[i] = *d;
+    }
+    double opening = 1.0;
+    if (const auto c = backend ? backend->commanded_gripper() : std::nullopt) opening = *c;
+    if (const Value* o = a.positional.size() > 4 ? &a.positional[4] : a.keyword("opening"); o && !o->is_none()) {
+      auto d = number_of(*o);
+      if (!d || !(*d >= 0.0 && *d <= 1.0)) return code_error(std::string(fn) + "(): opening must be a number in [0, 1] (1 open)");
+      opening = *d;
+    }
+    if (!backend) return std::optional<std::string>{};  // nothing to judge by: fits
+    Pose tcp;
+    tcp.position = mapping.voxel_to_world(Eigen::Vector3d(v[0], v[1], v[2]));
+    tcp.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(v[3], Eigen::Vector3d::UnitZ()));
+    return backend->pose_blocker(tcp, opening);
+  };
+  both("hand_fits", [blocker](const CallArgs& a) -> Result<Value> {
+    auto b = blocker(a, "hand_fits");
+    if (!b) return std::move(b).error();
+    return Value(!b->has_value());
+  });
+  both("hand_blocker", [blocker](const CallArgs& a) -> Result<Value> {
+    auto b = blocker(a, "hand_blocker");
+    if (!b) return std::move(b).error();
+    return b->has_value() ? Value(**b) : Value();
+  });
   both("cm2index", [this](const CallArgs& a) -> Result<Value> {
     if (auto r = a.expect("cm2index", 2, 2); !r) return std::move(r).error();
     auto cm = number_of(a.positional[0]);

@@ -184,6 +184,23 @@ std::string wall_choice(const std::string& v) {
          "for k in range(4):\n"
          "    if rooms[k] < " + kWallJawsCm + " / 2:\n"
          "        blocked[k] = 1\n"
+         // The hand itself, with the arm behind it, where it comes to go
+         // down onto each wall (the fingertips 9 cm over the top): out of the
+         // arm's reach, or the wrist against what stands beside, which the
+         // boxes above do not see. (Lower down, the hand straddling a wall
+         // inside a drawer meets the carcass in the probe's world although
+         // the grasp's own motion, allowed its contacts, gets there.)
+         "hz0 = wz1 + (hand.tip_depth_cm + 9) / rz\n"
+         "jaws = min(1, " + kWallJawsCm + " / hand.max_opening_cm)\n"
+         "for k in range(4):\n"
+         "    if blocked[k] == 0:\n"
+         "        wyaw = 0 if k < 2 else np.pi / 2\n"
+         "        if wyaw - hand.yaw > np.pi / 2:\n"
+         "            wyaw = wyaw - np.pi\n"
+         "        if hand.yaw - wyaw > np.pi / 2:\n"
+         "            wyaw = wyaw + np.pi\n"
+         "        if not hand_fits(points[k][0], points[k][1], hz0, wyaw, jaws):\n"
+         "            blocked[k] = 1\n"
          "hx, hy, hz = hand.position\n"
          "side = 0\n"
          "best = -1000\n"

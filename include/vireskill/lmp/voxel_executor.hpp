@@ -92,6 +92,14 @@ struct VoxelExecutorConfig {
   /// away from what the jaws go down beside, a mug's wall, and a finger
   /// swinging back in lands on its rim). 0: the optimiser's path, as VoxPoser.
   double straight_descent_radius = 0.02;
+  /// A gripper motion whose optimiser (VoxPoser's greedy walk) stopped more
+  /// than 3 voxels short of every target voxel, in a well of the avoidance map's Gaussian between
+  /// obstacles (an open drawer and a bottle beside a bowl), is searched again
+  /// over the same maps by the improved mode's A*, which finds a path when
+  /// one exists, and follows that. false (the default): the walk's path with
+  /// the nearest target appended, as VoxPoser. Off by default: on LIBERO's
+  /// first plans it trades as many tasks as it gains (docs/executor.md).
+  bool search_when_stalled = false;
 };
 
 class VIRESKILL_EXPORT VoxelExecutor final : public Executor {

@@ -92,6 +92,15 @@ class MotionBackend {
   /// The last gripper command (1 open, 0 closed), if the backend knows it.
   /// The measured opening is no guide: fingers closed on a 6 cm can stop at 60 %.
   [[nodiscard]] virtual std::optional<double> commanded_gripper() const { return std::nullopt; }
+  /// What the hand, at tool pose `tcp` with the gripper commanded to
+  /// `gripper` (1 open, 0 closed), would break there, as the motions' rules
+  /// would say it ("gripper touches 'bowl'", "link7 touches 'top drawer'",
+  /// out of the arm's reach), with the arm (if any) from where it stands now
+  /// and what the hand holds or touches now allowed; nullopt when it fits.
+  /// The default knows nothing of the scene: nullopt (hand_fits() is True).
+  [[nodiscard]] virtual Result<std::optional<std::string>> pose_blocker(const Pose& /*tcp*/, double /*gripper*/) {
+    return std::optional<std::string>{};
+  }
 };
 
 struct VoxPoserApiConfig {

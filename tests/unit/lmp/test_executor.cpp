@@ -440,3 +440,48 @@ TEST_CASE("executor: a descent from over its end goes straight down beside what 
   CHECK(bent > 0.02);        // else this test could not fail
   CHECK(straight < 0.012);   // within a voxel of the line
 }
+
+TEST_CASE("executor: a greedy walk that stalls short of its target is searched again (search_when_stalled)",
+          "[lmp][executor]") {
+  // The walk is cut short (5 steps for a 30-voxel descent), as one that
+  // stops in a well of the avoidance map's Gaussian between obstacles (an
+  // open drawer and a bottle beside a bowl, in LIBERO) is. VoxPoser appends
+  // the target to such a path: the jump goes straight through the program's
+  // avoidance slab halfway down (the collision world has no slab, so it is
+  // followed); the A* search goes round the slab.
+  const Skill skill = one_step_skill("go down past the slab",
+                                     "movable = parse_query_obj('gripper')\n"
+                                     "x, y, z = get_ee_pos()\n"
+                                     "affordance_map = get_empty_affordance_map()\n"
+                                     "affordance_map[x, y, z - cm2index(30, 'z')] = 1\n"
+                                     "avoidance_map = get_empty_avoidance_map()\n"
+                                     "h = z - cm2index(15, 'z')\n"
+                                     "avoidance_map[x - 25:x + 26, y - 25:y + 26, h - 2:h + 3] = 1\n"
+                                     "execute(movable, affordance_map=affordance_map, avoidance_map=avoidance_map)\n");
+  auto stray = [&](bool search) {
+    FakeEnvironment env(blocks_scene());
+    VoxelExecutorConfig cfg = fake_config();
+    cfg.optimiser.max_steps = 5;
+    cfg.straight_descent_radius = 0.0;  // the straight line down is free in the collision world: keep the paths
+    cfg.search_when_stalled = search;
+    auto exec = make_executor(cfg);
+    const Rollout r = run_ok(*exec, skill, env);
+    INFO(errors_of(r));
+    REQUIRE(r.errors.empty());
+    REQUIRE(r.trajectory.size() >= 2);
+    const Eigen::Vector3d a = r.trajectory.waypoints.front().pose.position;
+    const Eigen::Vector3d b = r.trajectory.waypoints.back().pose.position;
+    CHECK(a.z() - b.z() == Approx(0.3).margin(0.015));  // both end at the target
+    double most = 0.0;
+    for (const auto& w : r.trajectory.waypoints) most = std::max(most, (w.pose.position - a).head<2>().norm());
+    return most;
+  };
+  const double jumped = stray(false), searched = stray(true);
+  FakeEnvironment env(blocks_scene());
+  const Aabb w = env.workspace();
+  const double half_slab = 25.5 * std::min(w.extent().x(), w.extent().y()) / 100;  // voxels of a 100-voxel map
+  INFO("the walk's path strays " << jumped << " m from the line down, the search's " << searched << " m; the slab reaches "
+                                 << half_slab << " m out");
+  CHECK(jumped < half_slab);    // through the slab
+  CHECK(searched > half_slab);  // round it
+}

@@ -31,6 +31,13 @@ class RecordingBackend final : public MotionBackend {
     ++resets;
     return ok();
   }
+  /// Poses asked about (hand_fits): anything at x > 0 is blocked.
+  std::vector<std::pair<Pose, double>> probes;
+  Result<std::optional<std::string>> pose_blocker(const Pose& tcp, double gripper) override {
+    probes.emplace_back(tcp, gripper);
+    if (tcp.position.x() > 0) return std::optional<std::string>{"collision: gripper touches 'wall'"};
+    return std::optional<std::string>{};
+  }
 };
 
 VoxPoserApiConfig table_at_zero() {
@@ -575,4 +582,39 @@ TEST_CASE("voxposer api: an object pushed in small steps is seen afresh once it 
   // 1.2 cm from where it was first seen: moved, seen afresh (compared with
   // the views kept, 11.2 cm wide, it would smear on).
   CHECK(narrow() == Approx(10.0).margin(0.3));
+}
+
+TEST_CASE("voxposer api: hand_fits asks the motion backend about the hand at a voxel and heading", "[lmp][voxposer]") {
+  Fixture f;
+  auto run = [&](const std::string& code) {
+    auto r = f.api->run_program(code);
+    INFO(code << (r ? "" : ": " + r.error().describe()));
+    REQUIRE(r);
+    return r->result;
+  };
+  // The workspace's middle in x splits free (x < 0) from blocked (x > 0).
+  const Value free_side = run("ret_val = hand_fits(10, 50, 50, 0)");
+  CHECK(free_side == Value(true));
+  REQUIRE(f.backend.probes.size() == 1);
+  const auto& [pose, opening] = f.backend.probes.back();
+  CHECK(pose.position.isApprox(f.api->mapping().voxel_to_world(Eigen::Vector3d(10, 50, 50))));
+  CHECK(pose.orientation.isApprox(Eigen::Quaterniond::Identity()));
+  CHECK(opening == 1.0);  // nothing commanded yet: open
+  CHECK(run("ret_val = hand_fits(90, 50, 50, np.pi / 2, 0.25)") == Value(false));
+  const auto& turned = f.backend.probes.back();
+  CHECK(turned.first.orientation.isApprox(Eigen::Quaterniond(Eigen::AngleAxisd(EIGEN_PI / 2, Eigen::Vector3d::UnitZ()))));
+  CHECK(turned.second == 0.25);
+  CHECK(run("ret_val = hand_blocker(90, 50, 50, 0, opening=0)") == Value("collision: gripper touches 'wall'"));
+  CHECK(run("ret_val = hand_blocker(10, 50, 50, 0)") == Value());
+  // Bad arguments are code_errors, and the backend is not asked.
+  const auto asked = f.backend.probes.size();
+  for (const char* bad : {"ret_val = hand_fits(1, 2, 3)", "ret_val = hand_fits(1, 2, 'a', 0)",
+                          "ret_val = hand_fits(1, 2, 3, 1e308 * 10)", "ret_val = hand_fits(1, 2, 3, 0, 2)",
+                          "ret_val = hand_blocker(1, 2, 3, 0, gap=1)"}) {
+    auto r = f.api->run_program(bad);
+    INFO(bad);
+    REQUIRE_FALSE(r);
+    CHECK(r.error().code == ErrorCode::code_error);
+  }
+  CHECK(f.backend.probes.size() == asked);
 }
