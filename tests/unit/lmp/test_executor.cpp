@@ -43,6 +43,14 @@ Skill push_left_skill(const std::string& object) {
                               "execute(movable, affordance_map=affordance_map)\n");
 }
 
+/// How far (m, horizontally) the rollout's path strays from where it starts.
+double horizontal_stray(const Rollout& r) {
+  const Eigen::Vector3d a = r.trajectory.waypoints.front().pose.position;
+  double most = 0.0;
+  for (const auto& w : r.trajectory.waypoints) most = std::max(most, (w.pose.position - a).head<2>().norm());
+  return most;
+}
+
 std::string errors_of(const Rollout& r) {
   std::string s;
   for (const auto& e : r.errors) s += e.describe() + "\n";
@@ -431,9 +439,7 @@ TEST_CASE("executor: a descent from over its end goes straight down beside what 
     const Eigen::Vector3d a = r.trajectory.waypoints.front().pose.position;
     const Eigen::Vector3d b = r.trajectory.waypoints.back().pose.position;
     CHECK(a.z() - b.z() > 0.2);
-    double most = 0.0;
-    for (const auto& w : r.trajectory.waypoints) most = std::max(most, (w.pose.position - a).head<2>().norm());
-    return most;
+    return horizontal_stray(r);
   };
   const double bent = stray(0.0), straight = stray(0.02);
   INFO("optimiser's path strays " << bent << " m, the executor's " << straight << " m");
@@ -472,9 +478,7 @@ TEST_CASE("executor: a greedy walk that stalls short of its target is searched a
     const Eigen::Vector3d a = r.trajectory.waypoints.front().pose.position;
     const Eigen::Vector3d b = r.trajectory.waypoints.back().pose.position;
     CHECK(a.z() - b.z() == Approx(0.3).margin(0.015));  // both end at the target
-    double most = 0.0;
-    for (const auto& w : r.trajectory.waypoints) most = std::max(most, (w.pose.position - a).head<2>().norm());
-    return most;
+    return horizontal_stray(r);
   };
   const double jumped = stray(false), searched = stray(true);
   FakeEnvironment env(blocks_scene());
