@@ -33,6 +33,22 @@ function(vireskill_export_namespace_only target)
 endfunction()
 vireskill_export_namespace_only(vireskill)
 
+# vireskill_component_library(<target> <export name> <sources...>): one of the
+# optional libraries beside the core (vireskill::<export name>): versioned,
+# hidden by default, the namespace's marked symbols exported, the core linked
+# publicly and the warnings privately. Callers add their private dependencies.
+function(vireskill_component_library target export_name)
+  add_library(${target} ${ARGN})
+  add_library(vireskill::${export_name} ALIAS ${target})
+  set_target_properties(${target} PROPERTIES
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
+    EXPORT_NAME ${export_name} POSITION_INDEPENDENT_CODE ON
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  vireskill_export_namespace_only(${target})
+  target_link_libraries(${target} PUBLIC vireskill::vireskill PRIVATE $<BUILD_INTERFACE:vireskill_warnings>)
+endfunction()
+
 include(GenerateExportHeader)
 set(_gen ${PROJECT_BINARY_DIR}/generated/vireskill)
 generate_export_header(vireskill BASE_NAME VIRESKILL EXPORT_FILE_NAME ${_gen}/export.hpp)
@@ -69,17 +85,8 @@ endif()
 
 # vireskill::testing: the fakes for users' tests and ours (vireskill/testing/).
 file(GLOB _testing_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/testing/*.cpp)
-add_library(vireskill_testing ${_testing_sources})
-add_library(vireskill::testing ALIAS vireskill_testing)
-set_target_properties(vireskill_testing PROPERTIES
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  EXPORT_NAME testing POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_include_directories(vireskill_testing PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-vireskill_export_namespace_only(vireskill_testing)
-target_link_libraries(vireskill_testing
-  PUBLIC vireskill::vireskill
-  PRIVATE $<BUILD_INTERFACE:vireskill_warnings> $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+vireskill_component_library(vireskill_testing testing ${_testing_sources})
+target_link_libraries(vireskill_testing PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 # The MuJoCo world is a separate library (vireskill::mujoco), built only when MuJoCo is found.
 if(VIRESKILL_BUILD_MUJOCO AND mujoco_FOUND)

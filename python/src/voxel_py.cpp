@@ -116,6 +116,8 @@ void define_voxel(py::module_& m) {
       }, "The walk's or search's voxels, start included: (M, 3) float64 whole voxel indices (a new array).")
       .def_readonly("reached_target", &VoxelPath::reached_target,
                     "True when the raw path ends on a target voxel (affordance == 1).")
+      .def_readonly("target_gap", &VoxelPath::target_gap,
+                    "Voxels from the raw path's end to the nearest target voxel (0.0 when reached_target).")
       .def_readonly("stopped", &VoxelPath::stopped, "voxposer mode: the stop rule fired before max_steps.")
       .def_readonly("expansions", &VoxelPath::expansions,
                     "improved mode: cells and voxels the searches expanded (0 in voxposer mode).")

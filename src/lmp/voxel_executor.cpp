@@ -3,7 +3,6 @@
 #include "vireskill/lmp/voxel_executor.hpp"
 
 #include <algorithm>
-#include <limits>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -202,8 +201,7 @@ class RolloutBackend final : public MotionBackend {
     preq.object_centric = object_centric;
     auto path = optimiser_.optimise(preq, control);
     if (path && !path->reached_target && !object_centric && config_.search_when_stalled &&
-        config_.optimiser.mode != OptimiserMode::improved && !path->raw_path.empty() &&
-        voxels_to_target(path->raw_path.back(), *req.affordance) > kStalledFar) {
+        config_.optimiser.mode != OptimiserMode::improved && path->target_gap > kStalledFar) {
       if (!search_) {
         OptimiserConfig o = config_.optimiser;
         o.mode = OptimiserMode::improved;
@@ -249,19 +247,6 @@ class RolloutBackend final : public MotionBackend {
   /// enough: its path stands, as VoxPoser's (an A* path to the voxel itself
   /// takes other ways, and met a bottle with a finger on the way down to it).
   static constexpr double kStalledFar = 3.0;
-
-  /// The distance (voxels) from `v` to the nearest target voxel (== 1) of `affordance`.
-  static double voxels_to_target(const VoxelIndex& v, const ScalarMap& affordance) {
-    const GridShape g = affordance.shape();
-    double best = std::numeric_limits<double>::infinity();
-    const auto d = affordance.data();
-    std::size_t n = 0;
-    for (int i = 0; i < g.nx; ++i)
-      for (int j = 0; j < g.ny; ++j)
-        for (int k = 0; k < g.nz; ++k, ++n)
-          if (d[n] == 1.0) best = std::min(best, (VoxelIndex(i, j, k) - v).cast<double>().norm());
-    return best;
-  }
 
   /// A motion that starts over its end (within straight_descent_radius,
   /// horizontally), goes down, and strays from the straight line by more

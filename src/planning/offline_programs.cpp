@@ -36,6 +36,15 @@ Error unsupported(LmpKind kind, std::string_view query) {
 
 const char* kGripperMovable = "movable = parse_query_obj('gripper')\n";
 
+/// Code turning heading `yaw` (a variable name) by a half turn when that
+/// brings it within a quarter turn of the hand's own (`hand`): the jaws are
+/// the same either way, and the wrist turns the least.
+std::string nearest_hand_heading(const std::string& yaw) {
+  return "for k in range(3):\n"
+         "    if " + yaw + " - hand.yaw > np.pi / 2:\n        " + yaw + " = " + yaw + " - np.pi\n"
+         "    if hand.yaw - " + yaw + " > np.pi / 2:\n        " + yaw + " = " + yaw + " + np.pi\n";
+}
+
 /// The jaws' opening (cm) for a wall grasp: wide enough for a wall and the
 /// error of perceiving it, no wider (the outer finger needs room beside it).
 const std::string kWallJawsCm = "max(5, 0.7 * hand.max_opening_cm)";
@@ -192,15 +201,12 @@ std::string wall_choice(const std::string& v) {
          // the grasp's own motion, allowed its contacts, gets there.)
          "hz0 = wz1 + (hand.tip_depth_cm + 9) / rz\n"
          "jaws = min(1, " + kWallJawsCm + " / hand.max_opening_cm)\n"
-         "for k in range(4):\n"
-         "    if blocked[k] == 0:\n"
-         "        wyaw = 0 if k < 2 else np.pi / 2\n"
-         "        if wyaw - hand.yaw > np.pi / 2:\n"
-         "            wyaw = wyaw - np.pi\n"
-         "        if hand.yaw - wyaw > np.pi / 2:\n"
-         "            wyaw = wyaw + np.pi\n"
-         "        if not hand_fits(points[k][0], points[k][1], hz0, wyaw, jaws):\n"
-         "            blocked[k] = 1\n"
+         "for j in range(4):\n"
+         "    if blocked[j] == 0:\n"
+         "        wyaw = 0 if j < 2 else np.pi / 2\n" +
+         indent(indent(nearest_hand_heading("wyaw"))) +
+         "        if not hand_fits(points[j][0], points[j][1], hz0, wyaw, jaws):\n"
+         "            blocked[j] = 1\n"
          "hx, hy, hz = hand.position\n"
          "side = 0\n"
          "best = -1000\n"
@@ -705,10 +711,7 @@ Result<std::string> rotation(const std::string& query) {
   static const std::regex top("the grasp orientation of the top of the (.+)");
   static const std::regex turned("the orientation turned (\\d+) degrees (counterclockwise|clockwise)");
   // Of the two headings a pair of jaws has (yaw and yaw + pi), the one nearer the hand's own.
-  static const std::string unwrap =
-      "for k in range(3):\n"
-      "    if yaw - hand.yaw > np.pi / 2:\n        yaw = yaw - np.pi\n"
-      "    if hand.yaw - yaw > np.pi / 2:\n        yaw = yaw + np.pi\n";
+  static const std::string unwrap = nearest_hand_heading("yaw");
   static const std::string fill =
       "rotation_map = get_empty_rotation_map()\nrotation_map[:, :, :] = euler2quat(0, 0, yaw)\nret_val = rotation_map\n";
   if (std::regex_match(query, m, top)) {

@@ -81,34 +81,35 @@ add_library(vireskill_ros_messages INTERFACE)
 target_include_directories(vireskill_ros_messages SYSTEM INTERFACE $<BUILD_INTERFACE:${_msgs_out}/include>)
 target_link_libraries(vireskill_ros_messages INTERFACE PkgConfig::VIRESKILL_ROS1)
 
-add_library(vireskill_ros ros_link.cpp ros_config.cpp ros_support.cpp)
-add_library(vireskill::ros ALIAS vireskill_ros)
-set_target_properties(vireskill_ros PROPERTIES
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  EXPORT_NAME ros POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_include_directories(vireskill_ros PRIVATE ${PROJECT_SOURCE_DIR}/src)
-vireskill_export_namespace_only(vireskill_ros)
+# The link's helpers (message conversions, result mapping), compiled once for
+# the library, the sim node and the unit tests: hidden inside vireskill::ros.
+add_library(vireskill_ros_support OBJECT ros_support.cpp)
+set_target_properties(vireskill_ros_support PROPERTIES POSITION_INDEPENDENT_CODE ON
+                      CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(vireskill_ros_support PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(vireskill_ros_support PUBLIC vireskill::vireskill vireskill_ros_messages nlohmann_json::nlohmann_json
+                                            PRIVATE vireskill_warnings)
+
+vireskill_component_library(vireskill_ros ros ros_link.cpp ros_config.cpp $<TARGET_OBJECTS:vireskill_ros_support>)
 target_link_libraries(vireskill_ros
-  PUBLIC vireskill::vireskill
   PRIVATE
-    $<BUILD_INTERFACE:vireskill_warnings>
     $<BUILD_INTERFACE:vireskill_ros_messages>
     $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 # The nodes: vireskill_ros (train / evaluate / replay through a RosLink) and,
 # with the MuJoCo world, vireskill_sim_ros (that world as a ROS robot).
-add_executable(vireskill_ros_node nodes/bridge_node.cpp nodes/node_common.cpp)
-target_link_libraries(vireskill_ros_node PRIVATE vireskill::ros vireskill::vireskill vireskill_ros_messages
-                                                 nlohmann_json::nlohmann_json vireskill_warnings)
-target_include_directories(vireskill_ros_node PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# What both nodes share, compiled once.
+add_library(vireskill_ros_node_common OBJECT nodes/node_common.cpp)
+target_link_libraries(vireskill_ros_node_common PUBLIC vireskill::ros vireskill::vireskill vireskill_ros_messages
+                                                       nlohmann_json::nlohmann_json vireskill_warnings)
+target_include_directories(vireskill_ros_node_common PUBLIC ${PROJECT_SOURCE_DIR}/src)
+add_executable(vireskill_ros_node nodes/bridge_node.cpp)
+target_link_libraries(vireskill_ros_node PRIVATE vireskill_ros_node_common)
 set_target_properties(vireskill_ros_node PROPERTIES OUTPUT_NAME vireskill_ros RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 install(TARGETS vireskill_ros_node RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 if(TARGET vireskill_mujoco)
-  add_executable(vireskill_sim_ros nodes/sim_node.cpp nodes/node_common.cpp ros_support.cpp)
-  target_link_libraries(vireskill_sim_ros PRIVATE vireskill::ros vireskill::mujoco vireskill::vireskill vireskill_ros_messages
-                                                  nlohmann_json::nlohmann_json vireskill_warnings)
-  target_include_directories(vireskill_sim_ros PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  add_executable(vireskill_sim_ros nodes/sim_node.cpp)
+  target_link_libraries(vireskill_sim_ros PRIVATE vireskill_ros_node_common vireskill_ros_support vireskill::mujoco)
   set_target_properties(vireskill_sim_ros PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   install(TARGETS vireskill_sim_ros RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

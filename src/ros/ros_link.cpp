@@ -107,6 +107,12 @@ struct RosLink::Impl {
   /// for it) may just have been (re)started, and its topics take a moment to
   /// reconnect, so the first readings are waited for up to connect_timeout.
   bool after_reset = false;
+  /// Only readings stamped at or after `stamp` count from now on: the end of
+  /// a reset (`reset`) or of a motion. Called with the mutex held.
+  void readings_from(double stamp, bool reset) {
+    data_after = stamp;
+    after_reset = reset;
+  }
   [[nodiscard]] double first_wait(double max_age) const { return after_reset ? std::max(max_age, config.connect_timeout) : max_age; }
   /// How long a transform sent with a reading may lag behind it.
   [[nodiscard]] double tf_wait() const { return after_reset ? config.connect_timeout : 0.2; }
@@ -237,8 +243,7 @@ struct RosLink::Impl {
     }
     const double done = result_stamp(result_topic_stamp, sent, ::ros::Time::now().toSec());
     std::lock_guard lock(mutex);
-    data_after = done;
-    after_reset = false;
+    readings_from(done, false);
     return {};
   }
 
@@ -361,8 +366,7 @@ Result<SceneInfo> RosLink::reset_scene(const Task& task, std::uint64_t seed) {
                       ") and press Enter: ");
     if (!answer) return answer.error();
     std::lock_guard lock(s.mutex);
-    s.data_after = now();
-    s.after_reset = true;
+    s.readings_from(now(), true);
     return SceneInfo{};
   }
   vireskill_msgs::ResetScene call;
@@ -385,8 +389,7 @@ Result<SceneInfo> RosLink::reset_scene(const Task& task, std::uint64_t seed) {
   else
     info.workspace = Aabb{Eigen::Vector3d::Ones(), Eigen::Vector3d::Zero()};  // none: the bridge keeps its own
   std::lock_guard lock(s.mutex);
-  s.data_after = r.ready.isZero() ? now() : r.ready.toSec();
-  s.after_reset = true;
+  s.readings_from(r.ready.isZero() ? now() : r.ready.toSec(), true);
   return info;
 }
 
@@ -521,8 +524,7 @@ Result<bridge::MotionOutcome> RosLink::follow_tool(const bridge::ToolPathGoal& g
   }
   {
     std::lock_guard lock(s.mutex);
-    s.data_after = now();
-    s.after_reset = false;
+    s.readings_from(now(), false);
   }
   if (error >= 0.005) return bridge::MotionOutcome{WaypointOutcome::stalled, "the tool stopped " + std::to_string(error) + " m short"};
   return bridge::MotionOutcome{};

@@ -7,18 +7,9 @@ pkg_check_modules(VIRESKILL_OSMESA QUIET IMPORTED_TARGET osmesa)
 pkg_check_modules(VIRESKILL_STB REQUIRED IMPORTED_TARGET stb)
 
 file(GLOB _sim_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(vireskill_mujoco ${_sim_sources})
-add_library(vireskill::mujoco ALIAS vireskill_mujoco)
-set_target_properties(vireskill_mujoco PROPERTIES
-  VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}
-  EXPORT_NAME mujoco POSITION_INDEPENDENT_CODE ON
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-target_include_directories(vireskill_mujoco PRIVATE ${PROJECT_SOURCE_DIR}/src)
-vireskill_export_namespace_only(vireskill_mujoco)
+vireskill_component_library(vireskill_mujoco mujoco ${_sim_sources})
 target_link_libraries(vireskill_mujoco
-  PUBLIC vireskill::vireskill
   PRIVATE
-    $<BUILD_INTERFACE:vireskill_warnings>
     $<BUILD_INTERFACE:mujoco::mujoco>
     $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
     $<BUILD_INTERFACE:PkgConfig::VIRESKILL_STB>

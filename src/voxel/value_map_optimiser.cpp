@@ -723,6 +723,10 @@ Result<VoxelPath> ValueMapOptimiser::optimise(const PlanRequest& req, const Call
   }
   const VoxelIndex end = out.raw_path.back();
   out.reached_target = ws.affordance[ws.lin(end.x(), end.y(), end.z())] == 1.0;
+  if (!out.reached_target) {
+    out.target_gap = std::numeric_limits<double>::infinity();
+    for (const VoxelIndex& t : ws.targets) out.target_gap = std::min(out.target_gap, (t - end).cast<double>().norm());
+  }
   if (log_enabled(LogLevel::debug))
     log(LogLevel::debug, "voxel.optimiser",
         "raw path " + std::to_string(out.raw_path.size()) + " voxels, post-processed " +

@@ -98,6 +98,7 @@ struct VoxelPath {
   std::vector<VoxelIndex> raw_path;     ///< walk / search output, start included
   std::vector<Eigen::Vector3d> path;    ///< post-processed, fractional voxel coordinates, clipped to the grid
   bool reached_target = false;          ///< the raw path ends on a target voxel
+  double target_gap = 0.0;              ///< voxels from the raw path's end to the nearest target voxel (0 when reached)
   bool stopped = false;                 ///< voxposer: the stop rule fired before max_steps
   long expansions = 0;                  ///< improved: cells and voxels expanded by the searches
 };

@@ -66,6 +66,25 @@ TEST_CASE("config validation and cancellation", "[voxel][optimiser]") {
         ErrorCode::deadline_exceeded);
 }
 
+TEST_CASE("a walk cut short reports how far from the nearest target it ended (target_gap)", "[voxel][optimiser]") {
+  Maps m = open_scene(30);
+  m.affordance(25, 25, 25) = 1.0;
+  m.affordance(25, 5, 25) = 1.0;
+  const PlanRequest req{.start = {2, 2, 2}, .affordance = &m.affordance, .avoidance = &m.avoidance};
+  auto cut = ValueMapOptimiser::create({.max_steps = 3})->optimise(req);
+  REQUIRE(cut.ok());
+  REQUIRE_FALSE(cut->reached_target);
+  const VoxelIndex end = cut->raw_path.back();
+  const double nearest = std::min((VoxelIndex(25, 25, 25) - end).cast<double>().norm(),
+                                  (VoxelIndex(25, 5, 25) - end).cast<double>().norm());
+  CHECK(cut->target_gap == Approx(nearest));
+  CHECK(cut->target_gap > 10);
+  auto whole = ValueMapOptimiser::create({})->optimise(req);
+  REQUIRE(whole.ok());
+  REQUIRE(whole->reached_target);
+  CHECK(whole->target_gap == 0.0);
+}
+
 TEST_CASE("voxposer mode walks to a target in open space and reuses its workspace", "[voxel][optimiser]") {
   auto opt = *ValueMapOptimiser::create({});
   Maps m = open_scene(100);
