@@ -76,6 +76,38 @@ Result<std::unique_ptr<SkillMemory>> open_skill_memory(const std::string& locato
   return std::unique_ptr<SkillMemory>(std::move(*s));
 }
 
+// ---- the public methods' argument checks (NVI) ----------------------------------
+
+Result<void> SkillMemory::put_task(const Task& task) {
+  if (task.id.empty()) return make_error(ErrorCode::invalid_argument, "task has an empty id");
+  return do_put_task(task);
+}
+
+Result<std::optional<Task>> SkillMemory::task(const TaskId& id) {
+  if (id.empty()) return make_error(ErrorCode::invalid_argument, "empty task id");
+  return do_task(id);
+}
+
+Result<void> SkillMemory::set_metadata(const std::string& key, const std::string& value) {
+  if (key.empty()) return make_error(ErrorCode::invalid_argument, "empty metadata key");
+  return do_set_metadata(key, value);
+}
+
+Result<std::optional<std::string>> SkillMemory::metadata(const std::string& key) { return do_metadata(key); }
+
+Result<std::vector<std::optional<Embedding>>> EmbeddingCache::load_embeddings(const std::string& embedder,
+                                                                              int dimension,
+                                                                              std::span<const std::string> texts) {
+  if (auto r = memory_detail::check_embedder(embedder, dimension); !r) return std::move(r).error();
+  return do_load_embeddings(embedder, dimension, texts);
+}
+
+Result<void> EmbeddingCache::save_embeddings(const std::string& embedder, int dimension,
+                                             std::span<const std::string> texts, std::span<const Embedding> vectors) {
+  if (auto r = memory_detail::check_vectors(embedder, dimension, texts, vectors); !r) return r;
+  return do_save_embeddings(embedder, dimension, texts, vectors);
+}
+
 std::string schema_name_for(const std::string& name) {
   std::string out;
   for (const char c : name) {

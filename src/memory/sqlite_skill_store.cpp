@@ -5,15 +5,18 @@
 #include <sqlite3.h>
 #include <unistd.h>
 
-#include <algorithm>
+#include <charconv>
 #include <chrono>
-#include <climits>
+#include <cstring>
 #include <filesystem>
+#include <functional>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <unordered_map>
 
 #include "memory/open_files.hpp"
+#include "memory/sql_driver.hpp"
 #include "memory/store_rows.hpp"
 #include "vireskill/core/log.hpp"
 
@@ -131,29 +134,23 @@ std::string uri_escape(const std::string& path) {
   return out;
 }
 
-long long now_unix_ms() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
-
-// Thrown only inside this file and turned into an Error at each public
-// method's boundary: keeps the many SQLite calls readable.
-struct DbError {
-  Error error;
+// Thrown only inside the store and turned into an Error at each public
+// method's boundary; `busy`: the write lock stayed taken (retried until the timeout).
+struct DbError : md::SqlError {
   bool busy = false;
 };
 
-}  // namespace
-
-struct SqliteSkillStore::Impl {
+// One SQLite connection: the driver of the relational core.
+class SqliteDriver final : public md::SqlDriver {
+ public:
+  using md::SqlDriver::query;
   SqliteStoreOptions options;
   sqlite3* db = nullptr;
-  int schema_version = 0;
-  std::mutex mutex;
+  int version = 0;
   std::unordered_map<std::string, sqlite3_stmt*> statements;
   std::uint64_t open_ticket = 0;  ///< the file in the write guard's registry (open_files.hpp)
 
-  ~Impl() {
+  ~SqliteDriver() override {
     for (auto& [sql, st] : statements) sqlite3_finalize(st);
     if (db) sqlite3_close_v2(db);
     md::forget_open_database(open_ticket);
@@ -164,60 +161,15 @@ struct SqliteSkillStore::Impl {
     if (is_busy(rc))
       msg = what + ": the database stayed locked by another connection for more than " +
             std::to_string(options.busy_timeout_ms) + " ms (" + options.path + ")";
-    throw DbError{make_error(code_for(rc), msg), is_busy(rc)};
+    DbError e;
+    e.error = make_error(code_for(rc), msg);
+    e.busy = is_busy(rc);
+    throw e;
   }
 
-  // A statement wrapper: bind by 1-based index, step, read columns, reset on scope exit.
-  class Stmt {
-   public:
-    Stmt(Impl& impl, sqlite3_stmt* st) : impl_(impl), st_(st) {}
-    Stmt(const Stmt&) = delete;
-    Stmt& operator=(const Stmt&) = delete;
-    ~Stmt() {
-      sqlite3_reset(st_);
-      sqlite3_clear_bindings(st_);
-    }
-    Stmt& bind(int i, long long v) { return check(sqlite3_bind_int64(st_, i, v)); }
-    Stmt& bind(int i, int v) { return check(sqlite3_bind_int64(st_, i, v)); }
-    Stmt& bind(int i, const std::string& v) {
-      return check(sqlite3_bind_text(st_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
-    }
-    Stmt& bind_blob(int i, const std::string& v) {
-      return check(sqlite3_bind_blob(st_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT));
-    }
-    /// true while there is a row.
-    bool step() {
-      const int rc = sqlite3_step(st_);
-      if (rc == SQLITE_ROW) return true;
-      if (rc == SQLITE_DONE) return false;
-      impl_.fail(rc, std::string("SQL failed [") + sqlite3_sql(st_) + "]");
-    }
-    void run() {
-      while (step()) {
-      }
-    }
-    long long integer(int col) { return sqlite3_column_int64(st_, col); }
-    std::string text(int col) {
-      const auto* p = reinterpret_cast<const char*>(sqlite3_column_text(st_, col));
-      return p ? std::string(p, static_cast<std::size_t>(sqlite3_column_bytes(st_, col))) : std::string();
-    }
-    bool is_null(int col) { return sqlite3_column_type(st_, col) == SQLITE_NULL; }
-    const void* blob(int col, std::size_t& size) {
-      const void* p = sqlite3_column_blob(st_, col);
-      size = static_cast<std::size_t>(sqlite3_column_bytes(st_, col));
-      return p;
-    }
-
-   private:
-    Stmt& check(int rc) {
-      if (rc != SQLITE_OK) impl_.fail(rc, "binding a parameter failed");
-      return *this;
-    }
-    Impl& impl_;
-    sqlite3_stmt* st_;
-  };
-
-  Stmt sql(const std::string& text) {
+  // Statements are prepared once per connection; parameters are bound by
+  // their names ($1, $2, ...), and those the statement does not name are not bound.
+  md::SqlRows query(const std::string& text, std::span<const md::SqlValue> params) override {
     auto it = statements.find(text);
     if (it == statements.end()) {
       sqlite3_stmt* st = nullptr;
@@ -226,7 +178,48 @@ struct SqliteSkillStore::Impl {
       if (rc != SQLITE_OK) fail(rc, "preparing [" + text + "]");
       it = statements.emplace(text, st).first;
     }
-    return Stmt(*this, it->second);
+    sqlite3_stmt* st = it->second;
+    struct Reset {
+      sqlite3_stmt* st;
+      ~Reset() {
+        sqlite3_reset(st);
+        sqlite3_clear_bindings(st);
+      }
+    } reset{st};
+    for (int i = 1; i <= sqlite3_bind_parameter_count(st); ++i) {
+      const char* name = sqlite3_bind_parameter_name(st, i);
+      std::size_t n = 0;
+      if (name && name[0] == '$') std::from_chars(name + 1, name + std::strlen(name), n);
+      if (n < 1 || n > params.size())
+        fail(SQLITE_RANGE, std::string("statement parameter ") + (name ? name : "?") + " has no value [" + text + "]");
+      const md::SqlValue& v = params[n - 1];
+      int rc = SQLITE_OK;
+      if (const auto* x = std::get_if<long long>(&v)) rc = sqlite3_bind_int64(st, i, *x);
+      else if (const auto* s = std::get_if<std::string>(&v))
+        rc = sqlite3_bind_text(st, i, s->data(), static_cast<int>(s->size()), SQLITE_TRANSIENT);
+      else {
+        const auto& b = std::get<md::SqlBlob>(v).bytes;
+        rc = sqlite3_bind_blob(st, i, b.data(), static_cast<int>(b.size()), SQLITE_TRANSIENT);
+      }
+      if (rc != SQLITE_OK) fail(rc, "binding a parameter failed");
+    }
+    md::SqlRows rows;
+    const int columns = sqlite3_column_count(st);
+    for (;;) {
+      const int rc = sqlite3_step(st);
+      if (rc == SQLITE_DONE) break;
+      if (rc != SQLITE_ROW) fail(rc, "SQL failed [" + text + "]");
+      std::vector<std::optional<std::string>> cells(static_cast<std::size_t>(columns));
+      for (int c = 0; c < columns; ++c) {
+        const int type = sqlite3_column_type(st, c);
+        if (type == SQLITE_NULL) continue;
+        const void* p = type == SQLITE_BLOB ? sqlite3_column_blob(st, c) : sqlite3_column_text(st, c);
+        const auto size = static_cast<std::size_t>(sqlite3_column_bytes(st, c));
+        cells[static_cast<std::size_t>(c)] = p ? std::string(static_cast<const char*>(p), size) : std::string();
+      }
+      rows.add_row(std::move(cells));
+    }
+    return rows;
   }
 
   void exec(const char* text) {
@@ -236,30 +229,24 @@ struct SqliteSkillStore::Impl {
     if (rc != SQLITE_OK) fail(rc, std::string("SQL failed [") + text + "]");
   }
 
-  long long pragma_int(const char* name) {
-    auto st = sql(std::string("PRAGMA ") + name);
-    return st.step() ? st.integer(0) : 0;
-  }
+  long long pragma_int(const char* name) { return query(std::string("PRAGMA ") + name, {}).integer(0, 0); }
 
-  // Runs `body` in a transaction (IMMEDIATE for writes, so the write lock is
-  // taken up front and waited for by the busy handler rather than failing
-  // on upgrade). SQLITE_BUSY that outlives the busy handler is retried until
-  // busy_timeout_ms has passed, then surfaces as io_error.
-  template <class F>
-  auto transaction(bool write, F&& body) -> decltype(body()) {
-    using R = decltype(body());
+  // A write takes the write lock up front (BEGIN IMMEDIATE), waited for by
+  // the busy handler rather than failing on upgrade. SQLITE_BUSY that
+  // outlives the busy handler is retried until busy_timeout_ms has passed,
+  // then surfaces as io_error. A COMMIT's outcome is never unknown here.
+  void transaction(md::SqlTransaction kind, bool /*idempotent*/, const std::function<bool()>& body) override {
+    if (kind == md::SqlTransaction::single) {
+      body();
+      return;
+    }
     const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(options.busy_timeout_ms);
     for (int attempt = 0;; ++attempt) {
       try {
-        exec(write ? "BEGIN IMMEDIATE" : "BEGIN");
+        exec(kind == md::SqlTransaction::write ? "BEGIN IMMEDIATE" : "BEGIN");
         try {
-          R r = body();
-          // A body that returns an error value may have written part of its
-          // work: never commit half a write.
-          bool good = true;
-          if constexpr (requires { r.ok(); }) good = r.ok();
-          exec(good ? "COMMIT" : "ROLLBACK");
-          return r;
+          exec(body() ? "COMMIT" : "ROLLBACK");
+          return;
         } catch (...) {
           if (!sqlite3_get_autocommit(db)) sqlite3_exec(db, "ROLLBACK", nullptr, nullptr, nullptr);
           throw;
@@ -271,63 +258,62 @@ struct SqliteSkillStore::Impl {
     }
   }
 
-  // Every public entry point: lock, run, turn thrown DbErrors into values.
-  template <class F>
-  auto guarded(F&& f) -> decltype(f()) {
-    return md::guarded_call<DbError>(mutex, "SQLite skill store", options.path, std::forward<F>(f));
-  }
+  // One writer at a time (BEGIN IMMEDIATE): the next number is the largest plus one.
+  long long take_change_sequence() override { return change_sequence() + 1; }
+  long long change_sequence() override { return query("SELECT coalesce(max(seq), 0) FROM puts", {}).integer(0, 0); }
 
-  void require_writable() const {
-    if (options.read_only)
-      throw DbError{make_error(ErrorCode::unsupported, "the skill store was opened read-only (" + options.path + ")")};
+  // `texts` is UNIQUE on the text itself.
+  std::map<std::string, long long> text_ids(const std::vector<std::string>& texts, bool insert) override {
+    std::map<std::string, long long> out;
+    for (const auto& t : texts) {
+      if (insert) query("INSERT INTO texts(text) VALUES ($1) ON CONFLICT (text) DO NOTHING", {t});
+      auto rows = query("SELECT id FROM texts WHERE text = $1", {t});
+      if (!rows.empty()) out[t] = rows.integer(0, 0);
+      else if (insert) throw md::SqlError{make_error(ErrorCode::internal, "text row vanished inside a transaction")};
+    }
+    return out;
   }
+  std::string id_in(const std::string& column, int param) const override {
+    return column + " IN (SELECT value FROM json_each($" + std::to_string(param) + "))";
+  }
+  md::SqlValue id_list(const std::vector<long long>& ids) const override {
+    std::string out = "[";
+    for (std::size_t i = 0; i < ids.size(); ++i) out += (i ? "," : "") + std::to_string(ids[i]);
+    return out + "]";
+  }
+  const char* byte_order() const override { return ""; }  // BINARY, SQLite's default
+  std::pair<std::string, std::string> version_created() const override { return {", created_unix_ms", ", $11"}; }
+  std::pair<std::string, std::string> put_writer() const override { return {}; }
 
-  long long text_id(const std::string& text) {
-    sql("INSERT OR IGNORE INTO texts(text) VALUES (?1)").bind(1, text).run();
-    auto st = sql("SELECT id FROM texts WHERE text = ?1");
-    st.bind(1, text);
-    if (!st.step()) throw DbError{make_error(ErrorCode::internal, "text row vanished inside a transaction")};
-    return st.integer(0);
-  }
-
-  Skill skill_from_row(const std::string& task_id, const std::string& description, const std::string& plan_json,
-                       const std::string& code_json, const std::string& provenance_json) {
-    auto s = md::skill_from_columns(task_id, description, plan_json, code_json, provenance_json);
-    if (!s) throw DbError{std::move(s).error()};
-    return std::move(s).value();
-  }
-
-  std::optional<Skill> load_version(long long version_id) {
-    auto st = sql(
-        "SELECT task_id, task_description, plan_json, code_json, provenance_json FROM skill_versions WHERE id = ?1");
-    st.bind(1, version_id);
-    if (!st.step()) return std::nullopt;
-    return skill_from_row(st.text(0), st.text(1), st.text(2), st.text(3), st.text(4));
-  }
-
-  SkillVersion version_row(const TaskId& task, long long version_id, int version, std::string hash,
-                           const std::string& provenance_json, int trials, int successes) {
-    SkillVersion v;
-    v.task_id = task;
-    v.version = version;
-    v.content_hash = std::move(hash);
-    v.trials = trials;
-    v.successes = successes;
-    auto prov = skill_from_row(task, "", "[]", "[]", provenance_json);
-    v.provenance = prov.provenance;
-    auto st = sql("SELECT DISTINCT iteration FROM puts WHERE version_id = ?1 ORDER BY iteration");
-    st.bind(1, version_id);
-    while (st.step()) v.iterations.push_back(static_cast<int>(st.integer(0)));
-    return v;
-  }
+  std::string location() const override { return options.path; }
+  bool read_only() const override { return options.read_only; }
+  int schema_version() const override { return version; }
+  const char* store_name() const override { return "SQLite skill store"; }
 };
 
-SqliteSkillStore::SqliteSkillStore(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+// What PRAGMA quick_check / integrity_check found ("" when every row says "ok").
+std::string check_report(const md::SqlRows& rows) {
+  std::string report;
+  for (int i = 0; i < rows.size(); ++i)
+    if (rows.text(i, 0) != "ok") report += (report.empty() ? "" : "; ") + rows.text(i, 0);
+  return report;
+}
+
+// Open's own calls, before the store exists: thrown errors as values.
+template <class F>
+auto catching(F&& f) -> decltype(f()) {
+  std::mutex unshared;
+  return md::guarded_call<md::SqlError>(unshared, "SQLite skill store", std::string(), std::forward<F>(f));
+}
+
+}  // namespace
+
+SqliteSkillStore::SqliteSkillStore(std::unique_ptr<md::SqlDriver> driver) : RelationalSkillMemory(std::move(driver)) {}
 SqliteSkillStore::~SqliteSkillStore() = default;
 
-int SqliteSkillStore::schema_version() const noexcept { return impl_->schema_version; }
-const std::string& SqliteSkillStore::path() const noexcept { return impl_->options.path; }
-std::string SqliteSkillStore::location() const { return impl_->options.path; }
+const std::string& SqliteSkillStore::path() const noexcept {
+  return static_cast<const SqliteDriver&>(driver()).options.path;
+}
 
 // Opening never changes a file it refuses: the file is first opened
 // read-only and checked (header, application, schema version, quick_check);
@@ -352,11 +338,11 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
   }
 
   // A connection, read-only or read-write (creating the file).
-  auto connect = [&](bool read_only) -> Result<std::unique_ptr<Impl>> {
-    auto impl = std::make_unique<Impl>();
-    impl->options = options;
+  auto connect = [&](bool read_only) -> Result<std::unique_ptr<SqliteDriver>> {
+    auto driver = std::make_unique<SqliteDriver>();
+    driver->options = options;
     int flags = (read_only ? SQLITE_OPEN_READONLY : (SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE)) |
-                SQLITE_OPEN_NOMUTEX;  // our own mutex serialises the connection
+                SQLITE_OPEN_NOMUTEX;  // the store's own mutex serialises the connection
     std::string target = options.path;
     if (read_only && !in_memory) {
       // A WAL database is read through its -shm index, which SQLite must be
@@ -372,20 +358,20 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
         flags |= SQLITE_OPEN_URI;
       }
     }
-    const int rc = sqlite3_open_v2(target.c_str(), &impl->db, flags, nullptr);
+    const int rc = sqlite3_open_v2(target.c_str(), &driver->db, flags, nullptr);
     if (rc != SQLITE_OK) {
-      std::string msg = impl->db ? sqlite3_errmsg(impl->db) : sqlite3_errstr(rc);
+      std::string msg = driver->db ? sqlite3_errmsg(driver->db) : sqlite3_errstr(rc);
       return make_error(code_for(rc) == ErrorCode::corrupt_data ? ErrorCode::corrupt_data : ErrorCode::io_error,
                         "cannot open skill store " + options.path + ": " + msg);
     }
-    sqlite3_extended_result_codes(impl->db, 1);
-    sqlite3_busy_timeout(impl->db, options.busy_timeout_ms);
-    return impl;
+    sqlite3_extended_result_codes(driver->db, 1);
+    sqlite3_busy_timeout(driver->db, options.busy_timeout_ms);
+    return driver;
   };
 
   // The checks that decide whether the file is ours, readable by this
   // build and undamaged; they only read. Returns the schema version.
-  auto validate = [&](Impl& d, bool quick_check) -> Result<long long> {
+  auto validate = [&](SqliteDriver& d, bool quick_check) -> Result<long long> {
     long long app_id = 0, version = 0;
     try {
       app_id = d.pragma_int("application_id");
@@ -405,19 +391,11 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
                         "skill store " + options.path + " was written by a newer vireskill (schema " +
                             std::to_string(version) + "; this build reads up to " + std::to_string(kSchemaVersion) +
                             "); upgrade vireskill or use a copy exported as JSON lines");
-    if (app_id == 0 && version == 0) {
-      auto st = d.sql("SELECT count(*) FROM sqlite_master");
-      if (st.step() && st.integer(0) > 0)
-        return make_error(ErrorCode::corrupt_data,
-                          "file " + options.path + " is a SQLite database with other tables, not a vireskill skill store");
-    }
+    if (app_id == 0 && version == 0 && d.query("SELECT count(*) FROM sqlite_master", {}).integer(0, 0) > 0)
+      return make_error(ErrorCode::corrupt_data,
+                        "file " + options.path + " is a SQLite database with other tables, not a vireskill skill store");
     if (quick_check && options.verify_on_open && version > 0) {
-      auto st = d.sql("PRAGMA quick_check");
-      std::string report;
-      while (st.step()) {
-        const std::string line = st.text(0);
-        if (line != "ok") report += (report.empty() ? "" : "; ") + line;
-      }
+      const std::string report = check_report(d.query("PRAGMA quick_check", {}));
       if (!report.empty())
         return make_error(ErrorCode::corrupt_data, "skill store " + options.path + " is damaged: " + report);
     }
@@ -429,13 +407,13 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
     return e;
   };
 
-  std::unique_ptr<Impl> impl;
+  std::unique_ptr<SqliteDriver> driver;
   bool checked = false;  // the full checks passed on a read-only connection
   if (!in_memory && exists && !empty) {
     auto reader = connect(true);
     if (!reader) return std::move(reader).error();
-    Impl& d = **reader;
-    auto version = d.guarded([&] { return validate(d, true); });
+    SqliteDriver& d = **reader;
+    auto version = catching([&] { return validate(d, true); });
     if (version) {
       checked = true;
       if (options.read_only) {
@@ -444,7 +422,7 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
                                                         std::to_string(*version) +
                                                         "; open it read-write once to migrate it to schema " +
                                                         std::to_string(kSchemaVersion));
-        impl = std::move(*reader);
+        driver = std::move(*reader);
       }
     } else if (options.read_only || version.error().code != ErrorCode::unsupported) {
       return named(std::move(version).error());
@@ -452,409 +430,59 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
     // else: reading needs write access (a hot rollback journal to roll
     // back): the read-write connection below runs every check first.
   }
-  if (!impl) {
+  if (!driver) {
     auto writer = connect(false);
     if (!writer) return std::move(writer).error();
-    impl = std::move(*writer);
-    Impl& d = *impl;
-    auto opened = d.guarded([&]() -> Result<void> {
+    driver = std::move(*writer);
+    SqliteDriver& d = *driver;
+    auto opened = catching([&]() -> Result<void> {
       // Again under this connection (another process may have changed the
       // file since); everything before the journal switch only reads.
       auto version = validate(d, !checked);
       if (!version) return std::move(version).error();
       if (!in_memory) {
-        auto st = d.sql("PRAGMA journal_mode=WAL");
-        const std::string mode = st.step() ? st.text(0) : std::string();
+        const std::string mode = d.query("PRAGMA journal_mode=WAL", {}).text(0, 0);
         if (mode != "wal")
           log(LogLevel::warning, kLogSource, "could not switch " + options.path + " to WAL (journal_mode=" + mode + ")");
       }
       d.exec(options.durability == SqliteStoreOptions::Durability::full ? "PRAGMA synchronous=FULL"
                                                                        : "PRAGMA synchronous=NORMAL");
-      if (*version < kSchemaVersion) {
-        // Forward migrations, one transaction per step; another process may be
-        // migrating at the same moment, so re-read the version under the lock.
-        for (;;) {
-          const bool done = d.transaction(true, [&] {
-            const long long v = d.pragma_int("user_version");
-            if (v >= kSchemaVersion) return true;
-            d.exec(kMigrations[v]);
-            d.exec(("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
-            d.exec(("PRAGMA user_version=" + std::to_string(v + 1)).c_str());
-            log(LogLevel::info, kLogSource, "migrated " + options.path + " to schema " + std::to_string(v + 1));
-            return false;
-          });
-          if (done) break;
-        }
+      // Forward migrations, one transaction per step; another process may be
+      // migrating at the same moment, so the version is re-read under the lock.
+      for (bool done = *version >= kSchemaVersion; !done;) {
+        d.transaction(md::SqlTransaction::write, true, [&] {
+          const long long v = d.pragma_int("user_version");
+          done = v >= kSchemaVersion;
+          if (done) return true;
+          d.exec(kMigrations[v]);
+          d.exec(("PRAGMA application_id=" + std::to_string(kApplicationId)).c_str());
+          d.exec(("PRAGMA user_version=" + std::to_string(v + 1)).c_str());
+          log(LogLevel::info, kLogSource, "migrated " + options.path + " to schema " + std::to_string(v + 1));
+          return true;
+        });
       }
       return ok();
     });
     if (!opened) return named(std::move(opened).error());
   }
-  Impl& d = *impl;
-  auto finished = d.guarded([&]() -> Result<void> {
+  SqliteDriver& d = *driver;
+  auto finished = catching([&]() -> Result<void> {
     d.exec("PRAGMA foreign_keys=ON");
-    d.schema_version = static_cast<int>(d.pragma_int("user_version"));
+    d.version = static_cast<int>(d.pragma_int("user_version"));
     return ok();
   });
   if (!finished) return named(std::move(finished).error());
-  if (!in_memory) impl->open_ticket = md::remember_open_database(options.path);
-  return std::unique_ptr<SqliteSkillStore>(new SqliteSkillStore(std::move(impl)));
-}
-
-Result<SkillVersion> SqliteSkillStore::do_put(const Skill& skill, int iteration) {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<SkillVersion> {
-    d.require_writable();
-    const auto [plan_json, code_json, provenance_json, hash] = md::skill_columns(skill);
-    return d.transaction(true, [&]() -> Result<SkillVersion> {
-      {
-        auto st = d.sql("SELECT max(iteration) FROM puts WHERE task_id = ?1");
-        st.bind(1, skill.task_id);
-        if (st.step() && !st.is_null(0) && st.integer(0) > iteration)
-          return make_error(ErrorCode::out_of_range, "task '" + skill.task_id + "' already has iteration " +
-                                                         std::to_string(st.integer(0)) + "; cannot store iteration " +
-                                                         std::to_string(iteration));
-      }
-      // The task row: keep an existing description if this skill has none.
-      if (!skill.task_description.empty()) {
-        const long long desc_id = d.text_id(skill.task_description);
-        d.sql("INSERT INTO tasks(id, description, description_text_id) VALUES (?1, ?2, ?3) "
-              "ON CONFLICT(id) DO UPDATE SET description = excluded.description, "
-              "description_text_id = excluded.description_text_id")
-            .bind(1, skill.task_id)
-            .bind(2, skill.task_description)
-            .bind(3, desc_id)
-            .run();
-      } else {
-        d.sql("INSERT OR IGNORE INTO tasks(id) VALUES (?1)").bind(1, skill.task_id).run();
-      }
-      long long version_id = 0;
-      int version = 0;
-      bool reuse = false;
-      {
-        auto st = d.sql(
-            "SELECT id, version, content_hash, plan_json, code_json FROM skill_versions WHERE task_id = ?1 "
-            "ORDER BY version DESC LIMIT 1");
-        st.bind(1, skill.task_id);
-        if (st.step()) {
-          version_id = st.integer(0);
-          version = static_cast<int>(st.integer(1));
-          // Compare the content itself, not only the hash: a hash collision
-          // must never drop a different skill.
-          reuse = st.text(2) == hash && st.text(3) == plan_json && st.text(4) == code_json;
-        }
-      }
-      if (!reuse) {
-        ++version;
-        d.sql("INSERT INTO skill_versions(task_id, version, content_hash, task_description, plan_json, code_json, "
-              "provenance_json, strategy, round, training_iteration, created_unix_ms) "
-              "VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11)")
-            .bind(1, skill.task_id)
-            .bind(2, version)
-            .bind(3, hash)
-            .bind(4, skill.task_description)
-            .bind(5, plan_json)
-            .bind(6, code_json)
-            .bind(7, provenance_json)
-            .bind(8, skill.provenance.strategy)
-            .bind(9, skill.provenance.round)
-            .bind(10, iteration)
-            .bind(11, now_unix_ms())
-            .run();
-        version_id = sqlite3_last_insert_rowid(d.db);
-        for (std::size_t i = 0; i < skill.plan.steps.size(); ++i) {
-          const long long tid = d.text_id(skill.plan.steps[i].instruction);
-          d.sql("INSERT INTO skill_lines(version_id, position, text_id) VALUES (?1, ?2, ?3)")
-              .bind(1, version_id)
-              .bind(2, static_cast<long long>(i))
-              .bind(3, tid)
-              .run();
-        }
-      }
-      d.sql("INSERT INTO puts(task_id, iteration, version_id) VALUES (?1, ?2, ?3)")
-          .bind(1, skill.task_id)
-          .bind(2, iteration)
-          .bind(3, version_id)
-          .run();
-      auto st = d.sql("SELECT content_hash, provenance_json, trials, successes FROM skill_versions WHERE id = ?1");
-      st.bind(1, version_id);
-      if (!st.step()) return make_error(ErrorCode::internal, "stored version vanished inside its transaction");
-      return d.version_row(skill.task_id, version_id, version, st.text(0), st.text(1),
-                           static_cast<int>(st.integer(2)), static_cast<int>(st.integer(3)));
-    });
-  });
-}
-
-Result<std::optional<Skill>> SqliteSkillStore::do_get(const TaskId& task, std::optional<int> as_of_iteration) {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::optional<Skill>> {
-    return d.transaction(false, [&]() -> Result<std::optional<Skill>> {
-      auto st = d.sql(
-          "SELECT version_id FROM puts WHERE task_id = ?1 AND iteration <= ?2 ORDER BY seq DESC LIMIT 1");
-      st.bind(1, task).bind(2, as_of_iteration ? *as_of_iteration : INT_MAX);
-      if (!st.step()) return std::optional<Skill>{};
-      return d.load_version(st.integer(0));
-    });
-  });
-}
-
-Result<std::vector<Skill>> SqliteSkillStore::do_snapshot(std::optional<int> as_of_iteration) {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::vector<Skill>> {
-    return d.transaction(false, [&]() -> Result<std::vector<Skill>> {
-      // SQLite returns the bare column (version_id) from the row holding max(seq).
-      auto st = d.sql(
-          "SELECT v.task_id, v.task_description, v.plan_json, v.code_json, v.provenance_json "
-          "FROM (SELECT version_id, max(seq) FROM puts WHERE iteration <= ?1 GROUP BY task_id) AS latest "
-          "JOIN skill_versions AS v ON v.id = latest.version_id ORDER BY v.task_id");
-      st.bind(1, as_of_iteration ? *as_of_iteration : INT_MAX);
-      std::vector<Skill> out;
-      while (st.step()) out.push_back(d.skill_from_row(st.text(0), st.text(1), st.text(2), st.text(3), st.text(4)));
-      return out;
-    });
-  });
-}
-
-Result<std::vector<SkillVersion>> SqliteSkillStore::do_history(const TaskId& task) {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::vector<SkillVersion>> {
-    return d.transaction(false, [&]() -> Result<std::vector<SkillVersion>> {
-      struct Row {
-        long long id;
-        int version;
-        std::string hash, provenance;
-        int trials, successes;
-      };
-      std::vector<Row> rows;
-      {
-        auto st = d.sql(
-            "SELECT id, version, content_hash, provenance_json, trials, successes FROM skill_versions "
-            "WHERE task_id = ?1 ORDER BY version");
-        st.bind(1, task);
-        while (st.step())
-          rows.push_back({st.integer(0), static_cast<int>(st.integer(1)), st.text(2), st.text(3),
-                          static_cast<int>(st.integer(4)), static_cast<int>(st.integer(5))});
-      }
-      std::vector<SkillVersion> out;
-      for (auto& r : rows)
-        out.push_back(d.version_row(task, r.id, r.version, std::move(r.hash), r.provenance, r.trials, r.successes));
-      return out;
-    });
-  });
-}
-
-Result<void> SqliteSkillStore::do_record_trial(const TaskId& task, int version, bool success,
-                                               const std::string& trial_key) {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<void> {
-    d.require_writable();
-    return d.transaction(true, [&]() -> Result<void> {
-      if (!trial_key.empty()) {
-        auto st = d.sql("SELECT id FROM skill_versions WHERE task_id = ?1 AND version = ?2");
-        st.bind(1, task).bind(2, version);
-        if (!st.step())
-          return make_error(ErrorCode::not_found, "task '" + task + "' has no skill version " + std::to_string(version));
-        const long long version_id = st.integer(0);
-        d.sql("INSERT OR IGNORE INTO trials(version_id, trial_key, success) VALUES (?1, ?2, ?3)")
-            .bind(1, version_id)
-            .bind(2, trial_key)
-            .bind(3, success ? 1 : 0)
-            .run();
-        if (sqlite3_changes(d.db) == 0) return ok();  // this trial was counted before
-      }
-      d.sql("UPDATE skill_versions SET trials = trials + 1, successes = successes + ?3 "
-            "WHERE task_id = ?1 AND version = ?2")
-          .bind(1, task)
-          .bind(2, version)
-          .bind(3, success ? 1 : 0)
-          .run();
-      if (sqlite3_changes(d.db) == 0)
-        return make_error(ErrorCode::not_found,
-                          "task '" + task + "' has no skill version " + std::to_string(version));
-      return ok();
-    });
-  });
-}
-
-Result<std::vector<TaskId>> SqliteSkillStore::do_tasks() {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::vector<TaskId>> {
-    auto st = d.sql("SELECT DISTINCT task_id FROM skill_versions ORDER BY task_id");
-    std::vector<TaskId> out;
-    while (st.step()) out.push_back(st.text(0));
-    return out;
-  });
-}
-
-Result<StoreChanges> SqliteSkillStore::changes_since(std::uint64_t after) {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<StoreChanges> {
-    return d.transaction(false, [&]() -> Result<StoreChanges> {
-      StoreChanges out;
-      {
-        auto st = d.sql("SELECT coalesce(max(seq), 0) FROM puts");
-        if (st.step()) out.sequence = static_cast<std::uint64_t>(st.integer(0));
-      }
-      if (out.sequence <= after) return out;
-      // A range of the rowid, deduplicated here: with DISTINCT or ORDER BY,
-      // SQLite may walk the whole (task_id, ...) index instead.
-      auto st = d.sql("SELECT task_id FROM puts WHERE seq > ?1");
-      st.bind(1, static_cast<long long>(std::min<std::uint64_t>(after, LLONG_MAX)));
-      while (st.step()) out.tasks.push_back(st.text(0));
-      std::sort(out.tasks.begin(), out.tasks.end());
-      out.tasks.erase(std::unique(out.tasks.begin(), out.tasks.end()), out.tasks.end());
-      return out;
-    });
-  });
-}
-
-Result<void> SqliteSkillStore::put_task(const Task& task) {
-  if (task.id.empty()) return make_error(ErrorCode::invalid_argument, "task has an empty id");
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<void> {
-    d.require_writable();
-    const std::string metadata_json = md::metadata_to_json(task.metadata);
-    return d.transaction(true, [&]() -> Result<void> {
-      const long long desc_id = d.text_id(task.description);
-      d.sql("INSERT INTO tasks(id, description, description_text_id, suite, grp, metadata_json) "
-            "VALUES (?1, ?2, ?3, ?4, ?5, ?6) ON CONFLICT(id) DO UPDATE SET description = excluded.description, "
-            "description_text_id = excluded.description_text_id, suite = excluded.suite, grp = excluded.grp, "
-            "metadata_json = excluded.metadata_json")
-          .bind(1, task.id)
-          .bind(2, task.description)
-          .bind(3, desc_id)
-          .bind(4, task.suite)
-          .bind(5, task.group)
-          .bind(6, metadata_json)
-          .run();
-      return ok();
-    });
-  });
-}
-
-Result<std::optional<Task>> SqliteSkillStore::task(const TaskId& id) {
-  if (id.empty()) return make_error(ErrorCode::invalid_argument, "empty task id");
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::optional<Task>> {
-    auto st = d.sql("SELECT description, suite, grp, metadata_json FROM tasks WHERE id = ?1");
-    st.bind(1, id);
-    if (!st.step()) return std::optional<Task>{};
-    Task t;
-    t.id = id;
-    t.description = st.text(0);
-    t.suite = st.text(1);
-    t.group = st.text(2);
-    auto metadata = md::metadata_from_json(id, st.text(3));
-    if (!metadata) return std::move(metadata).error();
-    t.metadata = std::move(metadata).value();
-    return std::optional<Task>(std::move(t));
-  });
-}
-
-Result<void> SqliteSkillStore::set_metadata(const std::string& key, const std::string& value) {
-  if (key.empty()) return make_error(ErrorCode::invalid_argument, "empty metadata key");
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<void> {
-    d.require_writable();
-    return d.transaction(true, [&]() -> Result<void> {
-      d.sql("INSERT INTO metadata(key, value) VALUES (?1, ?2) ON CONFLICT(key) DO UPDATE SET value = excluded.value")
-          .bind(1, key)
-          .bind(2, value)
-          .run();
-      return ok();
-    });
-  });
-}
-
-Result<std::optional<std::string>> SqliteSkillStore::metadata(const std::string& key) {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::optional<std::string>> {
-    auto st = d.sql("SELECT value FROM metadata WHERE key = ?1");
-    st.bind(1, key);
-    if (!st.step()) return std::optional<std::string>{};
-    return std::optional<std::string>(st.text(0));
-  });
+  if (!in_memory) driver->open_ticket = md::remember_open_database(options.path);
+  return std::unique_ptr<SqliteSkillStore>(new SqliteSkillStore(std::move(driver)));
 }
 
 Result<void> SqliteSkillStore::check_integrity() {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<void> {
-    auto st = d.sql("PRAGMA integrity_check");
-    std::string report;
-    while (st.step()) {
-      const std::string line = st.text(0);
-      if (line != "ok") report += (report.empty() ? "" : "; ") + line;
-    }
+  return with_driver([&](md::SqlDriver& base) -> Result<void> {
+    auto& d = static_cast<SqliteDriver&>(base);
+    const std::string report = check_report(d.query("PRAGMA integrity_check", {}));
     if (!report.empty())
       return make_error(ErrorCode::corrupt_data, "integrity check of " + d.options.path + " failed: " + report);
     return ok();
-  });
-}
-
-Result<std::vector<std::optional<Embedding>>> SqliteSkillStore::load_embeddings(const std::string& embedder,
-                                                                                int dimension,
-                                                                                std::span<const std::string> texts) {
-  if (auto r = md::check_embedder(embedder, dimension); !r) return std::move(r).error();
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::vector<std::optional<Embedding>>> {
-    return d.transaction(false, [&]() -> Result<std::vector<std::optional<Embedding>>> {
-      std::vector<std::optional<Embedding>> out(texts.size());
-      for (std::size_t i = 0; i < texts.size(); ++i) {
-        auto st = d.sql(
-            "SELECT e.dimension, e.vector FROM texts AS t JOIN embeddings AS e ON e.text_id = t.id "
-            "WHERE t.text = ?1 AND e.embedder = ?2");
-        st.bind(1, texts[i]).bind(2, embedder);
-        if (!st.step()) continue;
-        const long long dim = st.integer(0);
-        if (dim != dimension) return md::stored_dimension_differs(embedder, dim, dimension, false);
-        std::size_t size = 0;
-        const void* blob = st.blob(1, size);
-        if (size != static_cast<std::size_t>(dim) * 4)
-          return make_error(ErrorCode::corrupt_data, "stored embedding of '" + texts[i] + "' has " +
-                                                         std::to_string(size) + " bytes, expected " +
-                                                         std::to_string(dim * 4));
-        out[i] = md::unpack_vector(blob, static_cast<std::size_t>(dim));
-      }
-      return out;
-    });
-  });
-}
-
-Result<void> SqliteSkillStore::save_embeddings(const std::string& embedder, int dimension,
-                                               std::span<const std::string> texts,
-                                               std::span<const Embedding> vectors) {
-  if (auto r = md::check_vectors(embedder, dimension, texts, vectors); !r) return r;
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<void> {
-    d.require_writable();
-    return d.transaction(true, [&]() -> Result<void> {
-      {
-        auto st = d.sql("SELECT dimension FROM embeddings WHERE embedder = ?1 LIMIT 1");
-        st.bind(1, embedder);
-        if (st.step() && st.integer(0) != dimension)
-          return md::stored_dimension_differs(embedder, st.integer(0), dimension, true);
-      }
-      for (std::size_t i = 0; i < texts.size(); ++i) {
-        const long long tid = d.text_id(texts[i]);
-        d.sql("INSERT OR REPLACE INTO embeddings(embedder, text_id, dimension, vector) VALUES (?1, ?2, ?3, ?4)")
-            .bind(1, embedder)
-            .bind(2, tid)
-            .bind(3, dimension)
-            .bind_blob(4, md::pack_vector(vectors[i]))
-            .run();
-      }
-      return ok();
-    });
-  });
-}
-
-Result<std::vector<std::string>> SqliteSkillStore::embedders() {
-  Impl& d = *impl_;
-  return d.guarded([&]() -> Result<std::vector<std::string>> {
-    auto st = d.sql("SELECT DISTINCT embedder FROM embeddings ORDER BY embedder");
-    std::vector<std::string> out;
-    while (st.step()) out.push_back(st.text(0));
-    return out;
   });
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 // PostgresSkillStore: the skill memory in a PostgreSQL database, shared by
-// every robot and trainer that connects to it (libpq; docs/memory.md).
+// every robot and trainer that connects to it (libpq; docs/memory.md); the
+// semantics are RelationalSkillMemory's, this is its libpq driver and opening.
 //
 // * Exactly the semantics of core/skill_store.hpp, the same JSON-lines
 //   export/import as SqliteSkillStore, and the same extras (SkillMemory:
@@ -32,13 +33,11 @@
 // do not share one across fork().
 
 #include <memory>
-#include <optional>
 #include <string>
-#include <vector>
 
 #include "vireskill/core/error.hpp"
 #include "vireskill/export.hpp"
-#include "vireskill/memory/skill_memory.hpp"
+#include "vireskill/memory/relational_skill_memory.hpp"
 
 namespace vireskill {
 
@@ -59,7 +58,7 @@ struct PostgresStoreOptions {
   int reconnect_timeout_ms = 30000;
 };
 
-class VIRESKILL_EXPORT PostgresSkillStore final : public SkillMemory {
+class VIRESKILL_EXPORT PostgresSkillStore final : public RelationalSkillMemory {
  public:
   /// The schema version this build writes (table schema_info).
   static constexpr int kSchemaVersion = 1;
@@ -74,36 +73,11 @@ class VIRESKILL_EXPORT PostgresSkillStore final : public SkillMemory {
   static Result<std::unique_ptr<PostgresSkillStore>> open(const PostgresStoreOptions& options);
   ~PostgresSkillStore() override;
 
-  // SkillMemory
-  Result<void> put_task(const Task& task) override;
-  Result<std::optional<Task>> task(const TaskId& id) override;
-  Result<void> set_metadata(const std::string& key, const std::string& value) override;
-  Result<std::optional<std::string>> metadata(const std::string& key) override;
-  Result<StoreChanges> changes_since(std::uint64_t after) override;
-  [[nodiscard]] int schema_version() const noexcept override;
-  /// "postgresql://user@host:port/db?schema=NAME" (never the password).
-  [[nodiscard]] std::string location() const override;
+  /// location(): "postgresql://user@host:port/db?schema=NAME" (never the password).
   [[nodiscard]] const std::string& schema() const noexcept;
 
-  // EmbeddingCache
-  Result<std::vector<std::optional<Embedding>>> load_embeddings(const std::string& embedder, int dimension,
-                                                                std::span<const std::string> texts) override;
-  Result<void> save_embeddings(const std::string& embedder, int dimension, std::span<const std::string> texts,
-                               std::span<const Embedding> vectors) override;
-  Result<std::vector<std::string>> embedders() override;
-
- protected:
-  Result<SkillVersion> do_put(const Skill& skill, int iteration) override;
-  Result<std::optional<Skill>> do_get(const TaskId& task, std::optional<int> as_of_iteration) override;
-  Result<std::vector<Skill>> do_snapshot(std::optional<int> as_of_iteration) override;
-  Result<std::vector<SkillVersion>> do_history(const TaskId& task) override;
-  Result<void> do_record_trial(const TaskId& task, int version, bool success, const std::string& trial_key) override;
-  Result<std::vector<TaskId>> do_tasks() override;
-
  private:
-  struct Impl;
-  explicit PostgresSkillStore(std::unique_ptr<Impl> impl);
-  std::unique_ptr<Impl> impl_;
+  explicit PostgresSkillStore(std::unique_ptr<memory_detail::SqlDriver> driver);
 };
 
 }  // namespace vireskill

@@ -56,16 +56,25 @@ class VIRESKILL_EXPORT SkillMemory : public SkillStore, public EmbeddingCache, p
  public:
   /// Records or updates a task (description, suite, group, metadata).
   /// put() also records the task from the skill's id and description.
-  virtual Result<void> put_task(const Task& task) = 0;
-  /// The task record, or nullopt when the store has none.
-  virtual Result<std::optional<Task>> task(const TaskId& id) = 0;
+  /// invalid_argument for an empty id.
+  Result<void> put_task(const Task& task);
+  /// The task record, or nullopt when the store has none. invalid_argument for an empty id.
+  Result<std::optional<Task>> task(const TaskId& id);
   /// Key/value run metadata (e.g. "model", "suite", "trainer.seed").
-  virtual Result<void> set_metadata(const std::string& key, const std::string& value) = 0;
-  virtual Result<std::optional<std::string>> metadata(const std::string& key) = 0;
+  /// invalid_argument for an empty key.
+  Result<void> set_metadata(const std::string& key, const std::string& value);
+  Result<std::optional<std::string>> metadata(const std::string& key);
   /// The schema version of the open store (its implementation's kSchemaVersion after open).
   [[nodiscard]] virtual int schema_version() const noexcept = 0;
   /// Where the store lives, for messages: a path, or a URL without its password.
   [[nodiscard]] virtual std::string location() const = 0;
+
+ protected:
+  // What an implementation provides; the public methods check the arguments first.
+  virtual Result<void> do_put_task(const Task& task) = 0;
+  virtual Result<std::optional<Task>> do_task(const TaskId& id) = 0;
+  virtual Result<void> do_set_metadata(const std::string& key, const std::string& value) = 0;
+  virtual Result<std::optional<std::string>> do_metadata(const std::string& key) = 0;
 };
 
 struct SkillMemoryOptions {

@@ -1,5 +1,6 @@
 #pragma once
-// SqliteSkillStore: the default, durable SkillStore (one SQLite 3 file).
+// SqliteSkillStore: the default, durable SkillStore (one SQLite 3 file); the
+// semantics are RelationalSkillMemory's, this is its SQLite driver and opening.
 //
 // * WAL journal, one transaction per write, synchronous=FULL by default: a
 //   put() that returned is on disk and survives a process crash (and, with
@@ -26,18 +27,12 @@
 // connection, serialised by a mutex). Use one store object per process and
 // per file.
 
-#include <cstdint>
 #include <memory>
-#include <optional>
 #include <string>
-#include <vector>
 
 #include "vireskill/core/error.hpp"
-#include "vireskill/core/skill_store.hpp"
-#include "vireskill/core/task.hpp"
 #include "vireskill/export.hpp"
-#include "vireskill/memory/embedding_cache.hpp"
-#include "vireskill/memory/skill_memory.hpp"
+#include "vireskill/memory/relational_skill_memory.hpp"
 
 namespace vireskill {
 
@@ -56,7 +51,7 @@ struct SqliteStoreOptions {
   bool verify_on_open = true;
 };
 
-class VIRESKILL_EXPORT SqliteSkillStore final : public SkillMemory {
+class VIRESKILL_EXPORT SqliteSkillStore final : public RelationalSkillMemory {
  public:
   /// The schema version this build writes (PRAGMA user_version).
   static constexpr int kSchemaVersion = 2;
@@ -69,41 +64,14 @@ class VIRESKILL_EXPORT SqliteSkillStore final : public SkillMemory {
   static Result<std::unique_ptr<SqliteSkillStore>> open(const SqliteStoreOptions& options);
   ~SqliteSkillStore() override;
 
-  // SkillMemory
-  Result<void> put_task(const Task& task) override;
-  Result<std::optional<Task>> task(const TaskId& id) override;
-  Result<void> set_metadata(const std::string& key, const std::string& value) override;
-  Result<std::optional<std::string>> metadata(const std::string& key) override;
-  /// The change sequence is the `puts` table's row number: SQLite has one
-  /// writer at a time, so numbers are given in commit order.
-  Result<StoreChanges> changes_since(std::uint64_t after) override;
-  [[nodiscard]] std::string location() const override;
-
   /// Full `PRAGMA integrity_check`; corrupt_data with SQLite's report if it fails.
   Result<void> check_integrity();
-  /// The schema version of the open file (== kSchemaVersion after open()).
-  [[nodiscard]] int schema_version() const noexcept override;
   [[nodiscard]] const std::string& path() const noexcept;
-
-  // EmbeddingCache
-  Result<std::vector<std::optional<Embedding>>> load_embeddings(const std::string& embedder, int dimension,
-                                                                std::span<const std::string> texts) override;
-  Result<void> save_embeddings(const std::string& embedder, int dimension, std::span<const std::string> texts,
-                               std::span<const Embedding> vectors) override;
-  Result<std::vector<std::string>> embedders() override;
-
- protected:
-  Result<SkillVersion> do_put(const Skill& skill, int iteration) override;
-  Result<std::optional<Skill>> do_get(const TaskId& task, std::optional<int> as_of_iteration) override;
-  Result<std::vector<Skill>> do_snapshot(std::optional<int> as_of_iteration) override;
-  Result<std::vector<SkillVersion>> do_history(const TaskId& task) override;
-  Result<void> do_record_trial(const TaskId& task, int version, bool success, const std::string& trial_key) override;
-  Result<std::vector<TaskId>> do_tasks() override;
+  // The change sequence is the `puts` table's largest number: SQLite has one
+  // writer at a time, so numbers are given in commit order.
 
  private:
-  struct Impl;
-  explicit SqliteSkillStore(std::unique_ptr<Impl> impl);
-  std::unique_ptr<Impl> impl_;
+  explicit SqliteSkillStore(std::unique_ptr<memory_detail::SqlDriver> driver);
 };
 
 }  // namespace vireskill
