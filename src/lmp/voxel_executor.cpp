@@ -96,7 +96,8 @@ class RolloutBackend final : public MotionBackend {
     return r;
   }
 
-  Result<std::optional<std::string>> pose_blocker(const Pose& tcp, double gripper) override {
+  Result<std::optional<std::string>> pose_blocker(const Pose& tcp, double gripper,
+                                                  const std::vector<std::string>& touching) override {
     const auto t0 = Clock::now();
     if (!probe_) {
       // One world and envelope per scene (until the next motion): a program
@@ -111,6 +112,9 @@ class RolloutBackend final : public MotionBackend {
       auto envelope = make_envelope(*probe->world, *arm);
       if (!envelope) return std::move(envelope).error();
       probe->envelope.emplace(std::move(*envelope));
+      for (const auto& name : env_.object_names())
+        if (probe->world->contains(name))
+          if (auto obs = env_.detect(name)) probe->boxes.emplace_back(name, obs->aabb);
       probe_ = std::move(probe);
     }
     Trajectory one;
@@ -118,7 +122,22 @@ class RolloutBackend final : public MotionBackend {
     w.pose = tcp;
     w.gripper = std::clamp(gripper, 0.0, 1.0);
     one.waypoints.push_back(w);
+    // As a motion ending at the pose would (plan_follow): the objects whose
+    // grown box holds it are its target. And the ones `touching` names (an
+    // unknown name is nothing the hand could touch). For this pose only.
+    CollisionWorld& world = *probe_->world;
+    const auto already = world.allowed_contacts();
+    std::vector<std::string> allowed_here;
+    auto allow = [&](const std::string& name) {
+      if (std::find(already.begin(), already.end(), name) == already.end() &&
+          std::find(allowed_here.begin(), allowed_here.end(), name) == allowed_here.end() && world.allow_contact(name))
+        allowed_here.push_back(name);
+    };
+    for (const auto& [name, box] : probe_->boxes)
+      if (box.contains(tcp.position, config_.target_contact_margin)) allow(name);
+    for (const auto& name : touching) allow(name);
     const auto violation = probe_->envelope->first_violation(one);
+    for (const auto& name : allowed_here) world.disallow_contact(name);
     rollout_.timings["probe"] += since(t0);
     if (!violation) return std::optional<std::string>{};
     return std::optional<std::string>{violation->rule + ": " + violation->detail};
@@ -129,6 +148,7 @@ class RolloutBackend final : public MotionBackend {
   struct Probe {
     std::optional<CollisionWorld> world;
     std::optional<SafetyEnvelope> envelope;
+    std::vector<std::pair<std::string, Aabb>> boxes;  ///< the objects as perceived, for the target rule
   };
   std::unique_ptr<Probe> probe_;
   /// The improved mode's search, made when a greedy walk first stalls (search_when_stalled).

@@ -79,6 +79,17 @@ Result<Eigen::Vector3d> vec3_of(const Value& v, std::string_view what) {
   return Eigen::Vector3d((*n)[0], (*n)[1], (*n)[2]);
 }
 
+/// A list or tuple of strings; nullopt for anything else.
+std::optional<std::vector<std::string>> string_list_of(const Value& v) {
+  if (v.kind() != ValueKind::list && v.kind() != ValueKind::tuple) return std::nullopt;
+  std::vector<std::string> out;
+  for (const auto& item : v.items()) {
+    if (item.kind() != ValueKind::string) return std::nullopt;
+    out.push_back(item.as_string());
+  }
+  return out;
+}
+
 Result<Eigen::Quaterniond> quat_of(const Value& v, std::string_view what) {
   auto n = numbers_of(v, 4, what);
   if (!n) return std::move(n).error();
@@ -852,13 +863,24 @@ void VoxPoserApi::Impl::bind() {
   // arm's reach) -- what a grasp needs to know of the walls it could take,
   // which perception's boxes alone cannot tell (the wrist over an open drawer).
   auto blocker = [this](const CallArgs& a, const char* fn) -> Result<std::optional<std::string>> {
-    if (auto r = a.expect(fn, 4, 5, {"x", "y", "z", "yaw", "opening"}); !r) return std::move(r).error();
-    double v[4];
-    for (int i = 0; i < 4; ++i) {
+    if (auto r = a.expect(fn, 4, 6, {"x", "y", "z", "yaw", "opening", "touching"}); !r) return std::move(r).error();
+    double v[3];
+    for (int i = 0; i < 3; ++i) {
       auto d = number_of(a.positional[static_cast<std::size_t>(i)]);
       if (!d || !std::isfinite(*d))
-        return code_error(std::string(fn) + "(): x, y, z (voxel indices) and yaw (radians) must be finite numbers");
+        return code_error(std::string(fn) + "(): x, y, z (voxel indices) must be finite numbers");
       v[i] = *d;
+    }
+    // The hand's rotation: a yaw about the vertical (pointing down), or any
+    // rotation as the rotation map takes it (a level hand at a drawer's handle).
+    Eigen::Quaterniond rotation;
+    if (auto yaw = number_of(a.positional[3])) {
+      if (!std::isfinite(*yaw)) return code_error(std::string(fn) + "(): yaw must be a finite number (radians)");
+      rotation = Eigen::Quaterniond(Eigen::AngleAxisd(*yaw, Eigen::Vector3d::UnitZ()));
+    } else {
+      auto q = quat_of(a.positional[3], std::string(fn) + "() rotation (a yaw in radians or a quaternion w, x, y, z)");
+      if (!q) return std::move(q).error();
+      rotation = *q;
     }
     double opening = 1.0;
     if (const auto c = backend ? backend->commanded_gripper() : std::nullopt) opening = *c;
@@ -867,11 +889,22 @@ void VoxPoserApi::Impl::bind() {
       if (!d || !(*d >= 0.0 && *d <= 1.0)) return code_error(std::string(fn) + "(): opening must be a number in [0, 1] (1 open)");
       opening = *d;
     }
+    std::vector<std::string> touching;
+    if (const Value* t = a.positional.size() > 5 ? &a.positional[5] : a.keyword("touching"); t && !t->is_none()) {
+      if (t->kind() == ValueKind::string) {
+        touching.push_back(t->as_string());
+      } else {
+        auto names = string_list_of(*t);
+        if (!names)
+          return code_error(std::string(fn) + "(): touching must be an object's name or a list of names");
+        touching = std::move(*names);
+      }
+    }
     if (!backend) return std::optional<std::string>{};  // nothing to judge by: fits
     Pose tcp;
     tcp.position = mapping.voxel_to_world(Eigen::Vector3d(v[0], v[1], v[2]));
-    tcp.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(v[3], Eigen::Vector3d::UnitZ()));
-    return backend->pose_blocker(tcp, opening);
+    tcp.orientation = rotation;
+    return backend->pose_blocker(tcp, opening, touching);
   };
   both("hand_fits", [blocker](const CallArgs& a) -> Result<Value> {
     auto b = blocker(a, "hand_fits");

@@ -96,9 +96,12 @@ class MotionBackend {
   /// `gripper` (1 open, 0 closed), would break there, as the motions' rules
   /// would say it ("gripper touches 'bowl'", "link7 touches 'top drawer'",
   /// out of the arm's reach), with the arm (if any) from where it stands now
-  /// and what the hand holds or touches now allowed; nullopt when it fits.
+  /// and what the hand holds or touches now allowed, and the objects named
+  /// in `touching` (what the hand is about to take there: a drawer's
+  /// handle between the jaws); nullopt when it fits.
   /// The default knows nothing of the scene: nullopt (hand_fits() is True).
-  [[nodiscard]] virtual Result<std::optional<std::string>> pose_blocker(const Pose& /*tcp*/, double /*gripper*/) {
+  [[nodiscard]] virtual Result<std::optional<std::string>> pose_blocker(
+      const Pose& /*tcp*/, double /*gripper*/, const std::vector<std::string>& /*touching*/) {
     return std::optional<std::string>{};
   }
 };

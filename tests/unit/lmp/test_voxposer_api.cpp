@@ -33,8 +33,11 @@ class RecordingBackend final : public MotionBackend {
   }
   /// Poses asked about (hand_fits): anything at x > 0 is blocked.
   std::vector<std::pair<Pose, double>> probes;
-  Result<std::optional<std::string>> pose_blocker(const Pose& tcp, double gripper) override {
+  std::vector<std::string> touching;  ///< of the last probe
+  Result<std::optional<std::string>> pose_blocker(const Pose& tcp, double gripper,
+                                                  const std::vector<std::string>& touching_now) override {
     probes.emplace_back(tcp, gripper);
+    touching = touching_now;
     if (tcp.position.x() > 0) return std::optional<std::string>{"collision: gripper touches 'wall'"};
     return std::optional<std::string>{};
   }
@@ -584,7 +587,7 @@ TEST_CASE("voxposer api: an object pushed in small steps is seen afresh once it 
   CHECK(narrow() == Approx(10.0).margin(0.3));
 }
 
-TEST_CASE("voxposer api: hand_fits asks the motion backend about the hand at a voxel and heading", "[lmp][voxposer]") {
+TEST_CASE("voxposer api: hand_fits asks the motion backend about the hand at a voxel and heading or rotation", "[lmp][voxposer]") {
   Fixture f;
   auto run = [&](const std::string& code) {
     auto r = f.api->run_program(code);
@@ -606,10 +609,22 @@ TEST_CASE("voxposer api: hand_fits asks the motion backend about the hand at a v
   CHECK(turned.second == 0.25);
   CHECK(run("ret_val = hand_blocker(90, 50, 50, 0, opening=0)") == Value("collision: gripper touches 'wall'"));
   CHECK(run("ret_val = hand_blocker(10, 50, 50, 0)") == Value());
+  // Any rotation, as the rotation map takes it: a level hand pointing along +y.
+  CHECK(run("ret_val = hand_fits(10, 50, 50, euler2quat(np.pi / 2, 0, 0))") == Value(true));
+  const Eigen::Quaterniond level(Eigen::AngleAxisd(EIGEN_PI / 2, Eigen::Vector3d::UnitX()));
+  CHECK(f.backend.probes.back().first.orientation.isApprox(level));
+  CHECK(f.backend.touching.empty());
+  // What the hand is about to take may be touched there: one name or a list.
+  CHECK(run("ret_val = hand_fits(10, 50, 50, 0, touching='blue block')") == Value(true));
+  CHECK(f.backend.touching == std::vector<std::string>{"blue block"});
+  CHECK(run("ret_val = hand_fits(10, 50, 50, 0, None, ['a', 'b'])") == Value(true));
+  CHECK(f.backend.touching == std::vector<std::string>{"a", "b"});
   // Bad arguments are code_errors, and the backend is not asked.
   const auto asked = f.backend.probes.size();
   for (const char* bad : {"ret_val = hand_fits(1, 2, 3)", "ret_val = hand_fits(1, 2, 'a', 0)",
                           "ret_val = hand_fits(1, 2, 3, 1e308 * 10)", "ret_val = hand_fits(1, 2, 3, 0, 2)",
+                          "ret_val = hand_fits(1, 2, 3, [0, 0, 0, 0])", "ret_val = hand_fits(1, 2, 3, [1, 0, 0])",
+                          "ret_val = hand_fits(1, 2, 3, 0, touching=3)", "ret_val = hand_fits(1, 2, 3, 0, 1, ['a', 2])",
                           "ret_val = hand_blocker(1, 2, 3, 0, gap=1)"}) {
     auto r = f.api->run_program(bad);
     INFO(bad);
