@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.21)
-project(vireskill VERSION 0.1.0 LANGUAGES C CXX
+project(vireskill VERSION 0.2.0 LANGUAGES C CXX
         DESCRIPTION "LLM-based lifelong robot manipulation planning with skill memory")
 
 # Global settings only when vireskill is the project being built: as a

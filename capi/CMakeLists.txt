@@ -33,7 +33,7 @@ target_link_options(vireskill_c PRIVATE -Wl,--version-script=${CMAKE_CURRENT_SOU
 set_property(TARGET vireskill_c APPEND PROPERTY LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vireskill_c.map)
 target_link_libraries(vireskill_c
   PRIVATE vireskill::vireskill $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:vireskill_warnings>)
-# With the MuJoCo world, vsk_environment_create_mujoco and vsk_task_suite work;
+# With the MuJoCo world, vsk_environment_create_mujoco and vsk_mujoco_task_suite work;
 # without it they return VSK_EUNSUPPORTED (the ABI is the same either way).
 vireskill_use_mujoco_world(vireskill_c)
 

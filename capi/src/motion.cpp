@@ -226,7 +226,7 @@ int vsk_motion_planner_plan(char** out_trajectory_json, vsk_motion_planner* plan
   });
 }
 
-int vsk_time_parametrise(char** out_trajectory_json, const char* path_json, const char* options_json) {
+int vsk_trajectory_time_parametrise(char** out_trajectory_json, const char* path_json, const char* options_json) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out_trajectory_json);
     *out_trajectory_json = nullptr;

@@ -118,7 +118,7 @@ int vsk_mujoco_environment_factory(void* user_data, vsk_environment** out) {
   return vsk_environment_create_mujoco(out, static_cast<const char*>(user_data));
 }
 
-int vsk_task_suite(char** out_tasks_json, const char* directory) {
+int vsk_mujoco_task_suite(char** out_tasks_json, const char* directory) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out_tasks_json);
     *out_tasks_json = nullptr;

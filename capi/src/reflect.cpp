@@ -40,7 +40,7 @@ int vsk_rollout_from_json(vsk_rollout** out, const char* rollout_json) {
 
 void vsk_rollout_destroy(vsk_rollout* rollout) { delete rollout; }
 
-int vsk_rollout_json(char** out_json, const vsk_rollout* rollout) {
+int vsk_rollout_to_json(char** out_json, const vsk_rollout* rollout) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out_json);
     *out_json = nullptr;

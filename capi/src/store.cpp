@@ -12,7 +12,7 @@ using namespace vireskill::capi;
 
 extern "C" {
 
-int vsk_skill_store_open(vsk_skill_store** out, const vsk_skill_store_options* options) {
+int vsk_skill_store_create_sql(vsk_skill_store** out, const vsk_skill_store_options* options) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out);
     *out = nullptr;
@@ -39,7 +39,7 @@ int vsk_skill_store_open(vsk_skill_store** out, const vsk_skill_store_options* o
   });
 }
 
-void vsk_skill_store_close(vsk_skill_store* store) { delete store; }
+void vsk_skill_store_destroy(vsk_skill_store* store) { delete store; }
 
 int vsk_skill_store_put(int32_t* out_version, vsk_skill_store* store, const char* skill_json, int32_t iteration) {
   return guarded([&]() -> int {

@@ -1,4 +1,4 @@
-// vsk_optimiser / vsk_optimise: the value-map optimiser on the caller's
+// vsk_optimiser / vsk_optimiser_run: the value-map optimiser on the caller's
 // buffers. The maps are read in place (ConstVoxelMap), so the C call costs
 // the C++ call plus argument checks.
 #include "capi/src/json_forms.hpp"
@@ -110,8 +110,8 @@ int vsk_optimiser_create(vsk_optimiser** out, const char* config_json) {
 
 void vsk_optimiser_destroy(vsk_optimiser* optimiser) { delete optimiser; }
 
-int vsk_optimise(vsk_optimise_result* out_result, double* out_path, size_t path_capacity, vsk_optimiser* optimiser,
-                 const vsk_optimise_request* request, vsk_cancel* cancel) {
+int vsk_optimiser_run(vsk_optimise_result* out_result, double* out_path, size_t path_capacity, vsk_optimiser* optimiser,
+                      const vsk_optimise_request* request, vsk_cancel* cancel) {
   return guarded([&]() -> int {
     if (out_result) {
       if (int rc = check_size(out_result, "out_result")) return rc;

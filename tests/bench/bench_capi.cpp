@@ -1,6 +1,6 @@
 // The C ABI's own cost: a handle call that does no work (the guard, the
 // thread-local error reset, the handle dereference) next to the same C++
-// virtual call, and vsk_optimise on caller buffers next to
+// virtual call, and vsk_optimiser_run on caller buffers next to
 // ValueMapOptimiser::optimise on the same maps (the C call must add <= 2 %).
 // Run through scripts/bench capi, which prints the comparison table.
 #include <benchmark/benchmark.h>
@@ -69,7 +69,7 @@ void BM_COptimise(benchmark::State& state) {
   std::vector<double> path(3 * 4096);
   vsk_optimise_result res = VSK_OPTIMISE_RESULT_INIT;
   for (auto _ : state) {
-    if (vsk_optimise(&res, path.data(), 4096, opt, &req, nullptr) != VSK_OK) {
+    if (vsk_optimiser_run(&res, path.data(), 4096, opt, &req, nullptr) != VSK_OK) {
       state.SkipWithError(vsk_last_error_message());
       break;
     }

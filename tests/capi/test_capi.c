@@ -4,6 +4,7 @@
  * -Werror -pedantic. Exit 0 when every check passes; prints "N passed,
  * M failed". */
 #include <pthread.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,7 +25,7 @@ static void test_conventions(void) {
   CHECK(strcmp(vsk_error_code_name(7), "unknown") == 0);
   vsk_free(NULL);
   vsk_environment_destroy(NULL);
-  vsk_skill_store_close(NULL);
+  vsk_skill_store_destroy(NULL);
   vsk_planner_destroy(NULL);
   vsk_executor_destroy(NULL);
   vsk_cancel_destroy(NULL);
@@ -40,16 +41,61 @@ static void test_conventions(void) {
   vsk_cancel_destroy(c);
 }
 
+/* 0.2: the vsk_*_init functions, the named error enum, the 0.1 names as aliases. */
+static void test_versions(void) {
+  CHECK(VSK_VERSION_NUMBER >= 2000);
+  vsk_error_code code = VSK_ENOPATH;
+  CHECK(code == -13);
+  vsk_skill_store_options o;
+  memset(&o, 0xff, sizeof o);
+  CHECK(vsk_skill_store_options_init(&o, sizeof o) == VSK_OK);
+  CHECK(o.struct_size == sizeof o && o.path == NULL && o.create_if_missing == 1 && o.read_only == 0 &&
+        o.busy_timeout_ms == 10000);
+  vsk_frame f;
+  memset(&f, 0xff, sizeof f);
+  CHECK(vsk_frame_init(&f, sizeof f) == VSK_OK);
+  CHECK(f.struct_size == sizeof f && f.step_index == -1 && f.rgb == NULL && f.camera_rotation[0] == 1.0 &&
+        f.camera_fovy_degrees == 45.0);
+  /* A host's older, shorter vsk_run_options (the library reads it): only its bytes are written. */
+  unsigned char raw[sizeof(vsk_run_options) + 8];
+  memset(raw, 0xab, sizeof raw);
+  const size_t old_size = offsetof(vsk_run_options, model);
+  CHECK(vsk_run_options_init((vsk_run_options*)raw, old_size) == VSK_OK);
+  CHECK(((vsk_run_options*)raw)->struct_size == old_size && ((vsk_run_options*)raw)->make_environment == NULL);
+  CHECK(raw[old_size] == 0xab);
+  CHECK(vsk_run_options_init((vsk_run_options*)raw, sizeof(vsk_run_options) + 8) == VSK_EVERSION);
+  CHECK(strstr(vsk_last_error_message(), "vsk_run_options") != NULL);
+  CHECK(vsk_run_options_init((vsk_run_options*)raw, 3) == VSK_EVERSION);
+  CHECK(vsk_skill_store_options_init(&o, sizeof o - 4) == VSK_EVERSION);
+  CHECK(vsk_planner_vtable_init(NULL, sizeof(vsk_planner_vtable)) == VSK_EINVAL);
+  vsk_optimise_request req;
+  CHECK(vsk_optimise_request_init(&req, sizeof req) == VSK_OK && req.struct_size == sizeof req && req.affordance.data == NULL);
+  /* The 0.1 names still work (deprecated: they warn where used). */
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wdeprecated-declarations"
+  vsk_skill_store* store = NULL;
+  o.path = ":memory:";
+  CHECK(vsk_skill_store_open(&store, &o) == VSK_OK && store != NULL);
+  char* tasks = NULL;
+  CHECK(vsk_skill_store_tasks(&tasks, store) == VSK_OK && strcmp(tasks, "[]") == 0);
+  vsk_free(tasks);
+  vsk_skill_store_close(store);
+  char* timed = NULL;
+  CHECK(vsk_time_parametrise(&timed, "{", NULL) == VSK_EPARSE);
+  CHECK(timed == NULL);
+#pragma GCC diagnostic pop
+}
+
 static void test_store(void) {
   vsk_skill_store* store = NULL;
   vsk_skill_store_options o = VSK_SKILL_STORE_OPTIONS_INIT;
-  CHECK(vsk_skill_store_open(&store, &o) == VSK_EINVAL); /* no path */
+  CHECK(vsk_skill_store_create_sql(&store, &o) == VSK_EINVAL); /* no path */
   o.path = ":memory:";
   o.struct_size = 4;
-  CHECK(vsk_skill_store_open(&store, &o) == VSK_EVERSION);
+  CHECK(vsk_skill_store_create_sql(&store, &o) == VSK_EVERSION);
   CHECK(strstr(vsk_last_error_message(), "struct_size") != NULL);
   o.struct_size = sizeof o;
-  CHECK(vsk_skill_store_open(&store, &o) == VSK_OK);
+  CHECK(vsk_skill_store_create_sql(&store, &o) == VSK_OK);
   int32_t version = 0;
   const char* skill =
       "{\"task_id\": \"c/a\", \"task_description\": \"open the drawer\", \"plan\": [\"grasp the handle\", "
@@ -75,7 +121,7 @@ static void test_store(void) {
   CHECK(json != NULL && strcmp(json, "[\"c/a\"]") == 0);
   vsk_free(json);
   CHECK(vsk_skill_store_get(NULL, store, "c/a", -1) == VSK_EINVAL);
-  vsk_skill_store_close(store);
+  vsk_skill_store_destroy(store);
 }
 
 static int three_joints(void* user_data, const char** out_arm_json) {
@@ -491,6 +537,7 @@ static void test_reflection(const char* dir) {
 int main(int argc, char** argv) {
   const char* dir = argc > 1 ? argv[1] : ".";
   test_conventions();
+  test_versions();
   test_store();
   test_environment_errors();
   test_executor_with_an_arm();

@@ -446,7 +446,7 @@ static void check_store_functions(host_store* s, const char* dir) {
   CHECK(vsk_skill_store_put(&version, handle, s->versions[0].skill, 0) == VSK_EINVAL);
   CHECK(vsk_skill_store_record_trial(handle, "c/block_on_plate", 99, 1, NULL) == VSK_EUSER);
   CHECK(strstr(vsk_last_error_message(), "no version 99") != NULL);
-  vsk_skill_store_close(handle);
+  vsk_skill_store_destroy(handle);
 }
 
 int main(int argc, char** argv) {

@@ -117,7 +117,7 @@ static vsk_skill_store* memory_store(void) {
   vsk_skill_store_options o = VSK_SKILL_STORE_OPTIONS_INIT;
   o.path = ":memory:";
   vsk_skill_store* s = NULL;
-  return vsk_skill_store_open(&s, &o) == VSK_OK ? s : NULL;
+  return vsk_skill_store_create_sql(&s, &o) == VSK_OK ? s : NULL;
 }
 
 static void test_store_io(const char* dir) {
@@ -176,8 +176,8 @@ static void test_store_io(const char* dir) {
   CHECK(vsk_skill_store_import(&json, fresh, bad, 1) == VSK_OK);
   CHECK(HAS(json, "\"records\":1") && HAS(json, "\"line\":2"));
   vsk_free(json);
-  vsk_skill_store_close(fresh);
-  vsk_skill_store_close(copy);
+  vsk_skill_store_destroy(fresh);
+  vsk_skill_store_destroy(copy);
 
   /* Retrieval over the store; the retriever keeps the store and embedder alive. */
   vsk_embedder* lexical = NULL;
@@ -185,7 +185,7 @@ static void test_store_io(const char* dir) {
   vsk_retriever* r = NULL;
   CHECK(vsk_retriever_create(&r, NULL, lexical) == VSK_EINVAL);
   CHECK(vsk_retriever_create(&r, store, lexical) == VSK_OK);
-  vsk_skill_store_close(store);
+  vsk_skill_store_destroy(store);
   vsk_embedder_destroy(lexical);
   CHECK(vsk_retriever_retrieve(&json, r, "{\"task_description\": \"open the bottom drawer\", \"k\": 1}") == VSK_OK);
   CHECK(HAS(json, "\"task_similarity\"") && HAS(json, "open the top drawer") && !HAS(json, "tray"));
@@ -226,51 +226,51 @@ static void test_optimiser(void) {
   vsk_voxel_map obstacles = {N, N, N, avoidance, (size_t)N * N * N};
   vsk_optimise_result res = VSK_OPTIMISE_RESULT_INIT;
   double path[3 * 400];
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_EINVAL); /* no affordance map */
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_EINVAL); /* no affordance map */
   req.affordance = map;
   req.avoidance = obstacles;
   req.avoidance.length = 7;
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_EINVAL); /* length disagrees with the shape */
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_EINVAL); /* length disagrees with the shape */
   CHECK(HAS(vsk_last_error_message(), "avoidance.length"));
   req.avoidance = obstacles;
   req.struct_size = 12;
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_EVERSION);
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_EVERSION);
   req.struct_size = sizeof req;
   res.struct_size = 3;
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_EVERSION);
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_EVERSION);
   res.struct_size = sizeof res;
   req.start[0] = N;
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_ERANGE); /* start outside the grid */
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_ERANGE); /* start outside the grid */
   req.start[0] = 2;
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_OK);
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_OK);
   CHECK(res.path_length >= 2 && res.path_length <= 400 && res.raw_path_length >= 2);
   const size_t last = res.path_length - 1;
   CHECK(fabs(path[3 * last] - 25) < 1.01 && fabs(path[3 * last + 1] - 25) < 1.01 && fabs(path[3 * last + 2] - 20) < 1.01);
   /* A buffer too small: the length needed, nothing written past it. */
   double small[3 * 2];
   vsk_optimise_result res2 = VSK_OPTIMISE_RESULT_INIT;
-  CHECK(vsk_optimise(&res2, small, 2, opt, &req, NULL) == VSK_ERANGE);
+  CHECK(vsk_optimiser_run(&res2, small, 2, opt, &req, NULL) == VSK_ERANGE);
   CHECK(res2.path_length == res.path_length);
-  CHECK(vsk_optimise(&res2, NULL, 5, opt, &req, NULL) == VSK_EINVAL);
+  CHECK(vsk_optimiser_run(&res2, NULL, 5, opt, &req, NULL) == VSK_EINVAL);
   affordance[0] = NAN;
-  CHECK(vsk_optimise(&res2, path, 400, opt, &req, NULL) == VSK_EINVAL);
+  CHECK(vsk_optimiser_run(&res2, path, 400, opt, &req, NULL) == VSK_EINVAL);
   affordance[0] = 0.0;
   vsk_cancel* cancel = NULL;
   CHECK(vsk_cancel_create(&cancel) == VSK_OK);
   CHECK(vsk_cancel_request(cancel) == VSK_OK);
-  CHECK(vsk_optimise(&res2, path, 400, opt, &req, cancel) == VSK_ECANCELLED);
+  CHECK(vsk_optimiser_run(&res2, path, 400, opt, &req, cancel) == VSK_ECANCELLED);
   vsk_cancel_destroy(cancel);
   vsk_optimiser_destroy(opt);
 
   /* Improved mode: an enclosed target has no path. */
   CHECK(vsk_optimiser_create(&opt, "{\"mode\": \"improved\"}") == VSK_OK);
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_OK);
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_OK);
   CHECK(res.reached_target == 1 && res.expansions > 0);
   for (int x = 23; x <= 27; ++x)
     for (int y = 23; y <= 27; ++y)
       for (int z = 18; z <= 22; ++z)
         if (x == 23 || x == 27 || y == 23 || y == 27 || z == 18 || z == 22) avoidance[(x * N + y) * N + z] = 1.0;
-  CHECK(vsk_optimise(&res, path, 400, opt, &req, NULL) == VSK_ENOPATH);
+  CHECK(vsk_optimiser_run(&res, path, 400, opt, &req, NULL) == VSK_ENOPATH);
   vsk_optimiser_destroy(opt);
   vsk_optimiser_destroy(NULL);
 }
@@ -330,20 +330,20 @@ static void test_motion(void) {
   CHECK(HAS(violation, "\"time\""));
   vsk_free(violation);
   char* timed = NULL;
-  CHECK(vsk_time_parametrise(&timed, trajectory, "{\"limits\": {\"max_speed\": 1}}") == VSK_EPARSE);
-  CHECK(vsk_time_parametrise(&timed, trajectory, "{\"limit_fraction\": 0.9}") == VSK_OK);
+  CHECK(vsk_trajectory_time_parametrise(&timed, trajectory, "{\"limits\": {\"max_speed\": 1}}") == VSK_EPARSE);
+  CHECK(vsk_trajectory_time_parametrise(&timed, trajectory, "{\"limit_fraction\": 0.9}") == VSK_OK);
   CHECK(HAS(timed, "time_from_start"));
   CHECK(vsk_safety_envelope_check(&violation, envelope, timed) == VSK_OK);
   CHECK(violation == NULL);
   vsk_free(violation);
   vsk_free(timed);
   /* The straight line through the wall, timed, breaks the collision rule. */
-  CHECK(vsk_time_parametrise(&timed, request, NULL) == VSK_OK);
+  CHECK(vsk_trajectory_time_parametrise(&timed, request, NULL) == VSK_OK);
   CHECK(vsk_safety_envelope_check(&violation, envelope, timed) == VSK_OK);
   CHECK(HAS(violation, "\"rule\":\"collision\"") && HAS(violation, "wall"));
   vsk_free(violation);
   vsk_free(timed);
-  CHECK(vsk_time_parametrise(&timed, "{\"waypoints\": []}", NULL) == VSK_EINVAL);
+  CHECK(vsk_trajectory_time_parametrise(&timed, "{\"waypoints\": []}", NULL) == VSK_EINVAL);
   vsk_free(trajectory);
   CHECK(vsk_motion_planner_plan(&trajectory, planner, "{\"waypoints\": [{\"pose\": 1}]}", NULL) == VSK_EPARSE);
   CHECK(HAS(vsk_last_error_message(), "$.waypoints[0].pose"));
@@ -399,7 +399,7 @@ static void test_reflection(void) {
   vsk_rollout* rollout = NULL;
   CHECK(vsk_executor_run_rollout(&rollout, exec, skill, kTask, env, 1, planner, NULL) == VSK_OK);
   char* json = NULL;
-  CHECK(vsk_rollout_json(&json, rollout) == VSK_OK);
+  CHECK(vsk_rollout_to_json(&json, rollout) == VSK_OK);
   CHECK(HAS(json, "\"success\":false"));
   vsk_free(json);
   size_t frames = 99;
@@ -555,14 +555,14 @@ static void test_mujoco(void) {
   char* tasks = NULL;
   vsk_environment* env = NULL;
   if (!vsk_have_mujoco()) {
-    CHECK(vsk_task_suite(&tasks, NULL) == VSK_EUNSUPPORTED);
+    CHECK(vsk_mujoco_task_suite(&tasks, NULL) == VSK_EUNSUPPORTED);
     CHECK(vsk_environment_create_mujoco(&env, NULL) == VSK_EUNSUPPORTED);
     return;
   }
-  CHECK(vsk_task_suite(&tasks, NULL) == VSK_OK);
+  CHECK(vsk_mujoco_task_suite(&tasks, NULL) == VSK_OK);
   CHECK_JSON(HAS(tasks, "\"object/red_block_in_basket\"") && HAS(tasks, "\"goal/open_top_drawer\""), tasks);
   vsk_free(tasks);
-  CHECK(vsk_task_suite(&tasks, "/nonexistent/tasks") != VSK_OK);
+  CHECK(vsk_mujoco_task_suite(&tasks, "/nonexistent/tasks") != VSK_OK);
   CHECK(vsk_environment_create_mujoco(&env, "{\"image_width\": 2}") == VSK_EPARSE);
   CHECK(vsk_environment_create_mujoco(&env, "{\"renderin\": false}") == VSK_EPARSE);
   CHECK(vsk_environment_create_mujoco(&env, "{\"rendering\": false}") == VSK_OK);

@@ -19,7 +19,7 @@ static int open_store(vsk_skill_store** out, const char* url, int create) {
   vsk_skill_store_options o = VSK_SKILL_STORE_OPTIONS_INIT;
   o.path = url;
   o.create_if_missing = create;
-  return vsk_skill_store_open(out, &o);
+  return vsk_skill_store_create_sql(out, &o);
 }
 
 int main(int argc, char** argv) {
@@ -52,8 +52,8 @@ int main(int argc, char** argv) {
   snprintf(path, sizeof path, "%s/capi_postgres.jsonl", dir);
   CHECK(vsk_skill_store_export(&json, b, path, 0) == VSK_OK && strstr(json, "\"records\":1") != NULL);
   vsk_free(json);
-  vsk_skill_store_close(a);
-  vsk_skill_store_close(b);
+  vsk_skill_store_destroy(a);
+  vsk_skill_store_destroy(b);
 
   vsk_skill_store* bad = NULL;
   snprintf(url, sizeof url, "%s&schema=no-dashes", server);

@@ -25,7 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     vsk_skill_store* s = nullptr;
     vsk_skill_store_options o = VSK_SKILL_STORE_OPTIONS_INIT;
     o.path = ":memory:";
-    if (vsk_skill_store_open(&s, &o) != VSK_OK) __builtin_trap();
+    if (vsk_skill_store_create_sql(&s, &o) != VSK_OK) __builtin_trap();
     return s;
   }();
   static vsk_planner* planner = [] {
@@ -93,7 +93,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       vsk_rollout* r = nullptr;
       expect_message(vsk_rollout_from_json(&r, text.c_str()));
       char* back = nullptr;
-      if (r) expect_message(vsk_rollout_json(&back, r));
+      if (r) expect_message(vsk_rollout_to_json(&back, r));
       vsk_free(back);
       vsk_rollout_destroy(r);
       break;

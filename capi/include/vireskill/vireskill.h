@@ -10,8 +10,9 @@
  *  - Handles are opaque; every create has a destroy, and destroy(NULL) is a
  *    no-op.
  *  - Options structs start with `uint32_t struct_size` and are initialised
- *    with their VSK_*_INIT macro; a struct_size the library does not know is
- *    refused with VSK_EVERSION. Structs only ever grow at the end.
+ *    with their VSK_*_INIT macro or vsk_*_init(&s, sizeof s); a struct_size
+ *    the library does not know is refused with VSK_EVERSION. Structs only
+ *    ever grow at the end.
  *  - Structured data (tasks, plans, skills, rollouts, run configs, reports)
  *    crosses as UTF-8 JSON in the schema of docs/schema.md, checked on the
  *    way in with path-precise VSK_EPARSE errors ("$.plan.steps[2]: ...").
@@ -21,6 +22,21 @@
  *
  * Threading: see each handle. Nothing in this header uses process-global
  * callback slots.
+ *
+ * Version history (docs/c-api.md "Version history"; test VSK_VERSION_NUMBER):
+ *  0.1.0  the first ABI: errors, cancellation, host environments and models,
+ *         the skill store, planners, the executor, vsk_train / vsk_evaluate,
+ *         and every part as a handle (embedders, retrieval, the optimiser,
+ *         motion, rollouts and reflectors, the MuJoCo world and task suite).
+ *  0.2.0  vsk_frame versioned, with perception (depth, masks, labels,
+ *         camera), sensors, vsk_planner_replan, the perception reflector; a
+ *         host's own planner, reflector and skill store; robot models and
+ *         vsk_arm_plan, the environment's arm_reading; the vsk_*_init
+ *         functions; the vsk_error_code enum; one naming rule (a noun, then
+ *         _create / _destroy or a verb): vsk_skill_store_create_sql /
+ *         _destroy, vsk_rollout_to_json, vsk_optimiser_run,
+ *         vsk_trajectory_time_parametrise, vsk_mujoco_task_suite, the old
+ *         names kept as deprecated aliases.
  */
 #ifndef VIRESKILL_VIRESKILL_H
 #define VIRESKILL_VIRESKILL_H
@@ -31,16 +47,24 @@
 /* The version of this header. capi/CMakeLists.txt refuses to configure when
  * these differ from the project's version, so they cannot drift. */
 #define VSK_VERSION_MAJOR 0
-#define VSK_VERSION_MINOR 1
+#define VSK_VERSION_MINOR 2
 #define VSK_VERSION_PATCH 0
 /** M * 1000000 + m * 1000 + p: compare with vsk_version_number() at run time. */
 #define VSK_VERSION_NUMBER (VSK_VERSION_MAJOR * 1000000 + VSK_VERSION_MINOR * 1000 + VSK_VERSION_PATCH)
-#define VSK_VERSION_STRING "0.1.0"
+#define VSK_VERSION_STRING "0.2.0"
 
 #if defined(_WIN32)
 #  define VSK_API
 #else
 #  define VSK_API __attribute__((visibility("default")))
+#endif
+
+/* A name kept for hosts written against an older header; a host that
+ * defines VSK_NO_DEPRECATED before including this header does not see them. */
+#if defined(__GNUC__) || defined(__clang__)
+#  define VSK_DEPRECATED(replacement) __attribute__((deprecated("use " replacement)))
+#else
+#  define VSK_DEPRECATED(replacement)
 #endif
 
 #ifdef __cplusplus
@@ -49,8 +73,9 @@ extern "C" {
 
 /* ---- errors and versions ------------------------------------------------ */
 
-/** Return codes: 0 or minus the C++ ErrorCode (core/error.hpp). */
-enum {
+/** Return codes: 0 or minus the C++ ErrorCode (core/error.hpp). Functions
+ *  return them as an int; the enum names the values (0.2). */
+typedef enum vsk_error_code {
   VSK_OK = 0,
   VSK_EINVAL = -1,          /**< invalid argument (NULL where not allowed, NaN, empty id) */
   VSK_ERANGE = -2,          /**< a value outside its documented range */
@@ -77,11 +102,11 @@ enum {
   VSK_EUSER = -23,          /**< a host callback failed */
   VSK_EINTERNAL = -24,      /**< a bug in vireskill: please report it */
   VSK_EBUSY = -25           /**< held by another run (an output directory's lock) */
-};
+} vsk_error_code;
 
 /** VSK_VERSION_NUMBER of the library actually loaded (M*1000000 + m*1000 + p). */
 VSK_API int vsk_version_number(void);
-/** "0.1.0": static storage. */
+/** "0.2.0": static storage. */
 VSK_API const char* vsk_version_string(void);
 /** The message of the last failed call on this thread ("" if none). Borrowed:
  *  valid until the next vsk_* call on this thread that can fail (every call
@@ -166,6 +191,10 @@ typedef struct vsk_frame {
   double camera_fovy_degrees;
 } vsk_frame;
 #define VSK_FRAME_INIT {sizeof(vsk_frame), 0, 0, -1, 0.0, NULL, NULL, NULL, NULL, 0, 0, {0, 0, 0}, {1, 0, 0, 0, 1, 0, 0, 0, 1}, 45.0}
+/** The defaults of VSK_FRAME_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_frame) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_frame_init(vsk_frame* out, size_t struct_size);
 
 /**
  * A host's world (simulator or robot). Every callback receives `user_data`
@@ -221,6 +250,10 @@ typedef struct vsk_environment_vtable {
   int (*arm_reading)(void* user_data, const char** out_arm_json);
 } vsk_environment_vtable;
 #define VSK_ENVIRONMENT_VTABLE_INIT {sizeof(vsk_environment_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, 0u, NULL}
+/** The defaults of VSK_ENVIRONMENT_VTABLE_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_environment_vtable) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_environment_vtable_init(vsk_environment_vtable* out, size_t struct_size);
 #define VSK_SENSORS_DECLARED 1u   /**< the host says what it has (vsk_environment_vtable.sensors) */
 #define VSK_SENSORS_FRAMES 2u     /**< frame_count / frame give camera frames */
 #define VSK_SENSORS_PERCEPTION 4u /**< ...with depth_mm, segments, labels and the camera (vsk_frame) */
@@ -256,6 +289,10 @@ typedef struct vsk_language_model_vtable {
   void (*destroy)(void* user_data);  /* optional: called once when the last user of the model is gone */
 } vsk_language_model_vtable;
 #define VSK_LANGUAGE_MODEL_VTABLE_INIT {sizeof(vsk_language_model_vtable), NULL, NULL, NULL, NULL, NULL}
+/** The defaults of VSK_LANGUAGE_MODEL_VTABLE_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_language_model_vtable) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_language_model_vtable_init(vsk_language_model_vtable* out, size_t struct_size);
 
 typedef struct vsk_language_model vsk_language_model;
 VSK_API int vsk_language_model_create(vsk_language_model** out, const vsk_language_model_vtable* vtable);
@@ -276,9 +313,14 @@ typedef struct vsk_skill_store_options {
   int32_t busy_timeout_ms;   /**< default 10000 (SQLite: how long a write waits for another process's lock) */
 } vsk_skill_store_options;
 #define VSK_SKILL_STORE_OPTIONS_INIT {sizeof(vsk_skill_store_options), NULL, 1, 0, 10000}
+/** The defaults of VSK_SKILL_STORE_OPTIONS_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_skill_store_options) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_skill_store_options_init(vsk_skill_store_options* out, size_t struct_size);
 
-VSK_API int vsk_skill_store_open(vsk_skill_store** out, const vsk_skill_store_options* options);
-VSK_API void vsk_skill_store_close(vsk_skill_store* store);
+/** Opens (or creates) a built-in store: SQLite or PostgreSQL, as `options->path` names it (0.2). */
+VSK_API int vsk_skill_store_create_sql(vsk_skill_store** out, const vsk_skill_store_options* options);
+VSK_API void vsk_skill_store_destroy(vsk_skill_store* store);
 /** Stores a skill (docs/schema.md "skill") as of training iteration `iteration` (>= 1). */
 VSK_API int vsk_skill_store_put(int32_t* out_version, vsk_skill_store* store, const char* skill_json, int32_t iteration);
 /** The task's skill as of iteration `as_of` (< 0: the latest). *out is NULL when there is none. */
@@ -290,6 +332,23 @@ VSK_API int vsk_skill_store_tasks(char** out_json, vsk_skill_store* store);
 /** Adds a trial outcome; a non-empty `trial_key` counts once per version. NULL key = unkeyed. */
 VSK_API int vsk_skill_store_record_trial(vsk_skill_store* store, const char* task_id, int32_t version, int success,
                                          const char* trial_key);
+
+/** Every task's skill as of iteration `iteration` (< 0: the latest): {"task/a": skill, ...}. */
+VSK_API int vsk_skill_store_snapshot(char** out_json, vsk_skill_store* store, int32_t iteration);
+/** Flags of vsk_skill_store_export (or them together; 0 = every version, all or nothing). */
+#define VSK_EXPORT_LATEST_ONLY 1 /**< one record per task: its latest skill */
+#define VSK_EXPORT_PARTIAL 2     /**< write every readable record; list the unreadable ones in "errors" */
+/** Writes the store as JSON lines (docs/memory.md "Export") to `path` (through a
+ *  temporary file, renamed at the end). `flags`: VSK_EXPORT_* (1 was and is
+ *  "latest only"). Without VSK_EXPORT_PARTIAL a record that cannot be read (a
+ *  damaged row) fails the export and leaves `path` as it was. Returns
+ *  {"tasks", "records", "errors": [{"task", "iteration", "message"}...]}
+ *  (iteration 0 = the task's history; out_report_json may be NULL). */
+VSK_API int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int flags);
+/** Reads JSON lines from `path` into the store. `partial` = 0: all or nothing
+ *  (a bad line stores nothing and names its line number). Returns
+ *  {"records", "skipped", "errors": [{"line", "message"}...]} (out_report_json may be NULL). */
+VSK_API int vsk_skill_store_import(char** out_report_json, vsk_skill_store* store, const char* path, int partial);
 
 /* ---- planning and execution ------------------------------------------------------ */
 
@@ -364,6 +423,10 @@ typedef struct vsk_run_options {
   void* store_user_data;
 } vsk_run_options;
 #define VSK_RUN_OPTIONS_INIT {sizeof(vsk_run_options), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL}
+/** The defaults of VSK_RUN_OPTIONS_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_run_options) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_run_options_init(vsk_run_options* out, size_t struct_size);
 
 /**
  * Trains and evaluates (Algorithms 1 and 2) offline, as `vireskill train`:
@@ -380,7 +443,7 @@ typedef struct vsk_run_options {
  */
 VSK_API int vsk_train(char** out_report_json, const char* config_json, const vsk_run_options* options);
 
-/* ==== added in 0.1 (second part): every part of the library as a handle ==== */
+/* ==== every part of the library as a handle ==== */
 
 /* ---- evaluation alone ------------------------------------------------------ */
 
@@ -397,25 +460,6 @@ VSK_API int vsk_train(char** out_report_json, const char* config_json, const vsk
  * VSK_ECANCELLED and no result (rerun with the same journal to resume).
  */
 VSK_API int vsk_evaluate(char** out_result_json, const char* config_json, const vsk_run_options* options);
-
-/* ---- skill store: snapshots, export and import --------------------------- */
-
-/** Every task's skill as of iteration `iteration` (< 0: the latest): {"task/a": skill, ...}. */
-VSK_API int vsk_skill_store_snapshot(char** out_json, vsk_skill_store* store, int32_t iteration);
-/** Flags of vsk_skill_store_export (or them together; 0 = every version, all or nothing). */
-#define VSK_EXPORT_LATEST_ONLY 1 /**< one record per task: its latest skill */
-#define VSK_EXPORT_PARTIAL 2     /**< write every readable record; list the unreadable ones in "errors" */
-/** Writes the store as JSON lines (docs/memory.md "Export") to `path` (through a
- *  temporary file, renamed at the end). `flags`: VSK_EXPORT_* (1 was and is
- *  "latest only"). Without VSK_EXPORT_PARTIAL a record that cannot be read (a
- *  damaged row) fails the export and leaves `path` as it was. Returns
- *  {"tasks", "records", "errors": [{"task", "iteration", "message"}...]}
- *  (iteration 0 = the task's history; out_report_json may be NULL). */
-VSK_API int vsk_skill_store_export(char** out_report_json, vsk_skill_store* store, const char* path, int flags);
-/** Reads JSON lines from `path` into the store. `partial` = 0: all or nothing
- *  (a bad line stores nothing and names its line number). Returns
- *  {"records", "skipped", "errors": [{"line", "message"}...]} (out_report_json may be NULL). */
-VSK_API int vsk_skill_store_import(char** out_report_json, vsk_skill_store* store, const char* path, int partial);
 
 /* ---- built-in models ------------------------------------------------------- */
 
@@ -445,6 +489,10 @@ typedef struct vsk_embedder_vtable {
   void (*destroy)(void* user_data); /* optional: called once when the last user of the embedder is gone */
 } vsk_embedder_vtable;
 #define VSK_EMBEDDER_VTABLE_INIT {sizeof(vsk_embedder_vtable), NULL, NULL, 0, NULL, NULL, NULL}
+/** The defaults of VSK_EMBEDDER_VTABLE_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_embedder_vtable) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_embedder_vtable_init(vsk_embedder_vtable* out, size_t struct_size);
 
 /** An embedder. Thread-safe. Retrievers made from it keep it alive. */
 typedef struct vsk_embedder vsk_embedder;
@@ -501,6 +549,10 @@ typedef struct vsk_optimise_request {
   vsk_voxel_map avoidance;   /**< data NULL: no obstacles; else the affordance map's shape */
 } vsk_optimise_request;
 #define VSK_OPTIMISE_REQUEST_INIT {sizeof(vsk_optimise_request), {0, 0, 0}, 0, {0, 0, 0, NULL, 0}, {0, 0, 0, NULL, 0}}
+/** The defaults of VSK_OPTIMISE_REQUEST_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_optimise_request) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_optimise_request_init(vsk_optimise_request* out, size_t struct_size);
 
 typedef struct vsk_optimise_result {
   uint32_t struct_size;
@@ -511,6 +563,10 @@ typedef struct vsk_optimise_result {
   int64_t expansions;      /**< improved mode: A* nodes expanded */
 } vsk_optimise_result;
 #define VSK_OPTIMISE_RESULT_INIT {sizeof(vsk_optimise_result), 0, 0, 0, 0, 0}
+/** The defaults of VSK_OPTIMISE_RESULT_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_optimise_result) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_optimise_result_init(vsk_optimise_result* out, size_t struct_size);
 
 /** VoxPoser's path optimiser. One thread at a time; make one per thread. */
 typedef struct vsk_optimiser vsk_optimiser;
@@ -528,8 +584,8 @@ VSK_API void vsk_optimiser_destroy(vsk_optimiser* optimiser);
  * (struct_size set) may be NULL only if the path's length is not needed.
  * `cancel` may be NULL. VSK_ENOPATH (improved mode) when every target is blocked.
  */
-VSK_API int vsk_optimise(vsk_optimise_result* out_result, double* out_path, size_t path_capacity,
-                         vsk_optimiser* optimiser, const vsk_optimise_request* request, vsk_cancel* cancel);
+VSK_API int vsk_optimiser_run(vsk_optimise_result* out_result, double* out_path, size_t path_capacity,
+                              vsk_optimiser* optimiser, const vsk_optimise_request* request, vsk_cancel* cancel);
 
 /* ---- motion: collision world, planner, safety envelope ---------------------- */
 
@@ -555,7 +611,7 @@ VSK_API int vsk_motion_planner_create(vsk_motion_planner** out, vsk_collision_wo
 VSK_API void vsk_motion_planner_destroy(vsk_motion_planner* planner);
 /** waypoints {"waypoints": [{"pose", "gripper", "speed_scale"}...]} (the first is the current pose)
  *  -> the same form with detours inserted, untimed (time it with
- *  vsk_time_parametrise). VSK_ENOPATH (a waypoint in collision, no detour in
+ *  vsk_trajectory_time_parametrise). VSK_ENOPATH (a waypoint in collision, no detour in
  *  the budget), VSK_EWORKSPACE (a waypoint outside the workspace). */
 VSK_API int vsk_motion_planner_plan(char** out_trajectory_json, vsk_motion_planner* planner, const char* waypoints_json,
                                     vsk_cancel* cancel);
@@ -564,7 +620,7 @@ VSK_API int vsk_motion_planner_plan(char** out_trajectory_json, vsk_motion_plann
  *  "max_linear_acceleration", "max_angular_acceleration"}, "max_sample_distance",
  *  "max_sample_rotation", "gripper_dwell", "limit_fraction"} -> the sampled,
  *  timed trajectory (time_from_start set). */
-VSK_API int vsk_time_parametrise(char** out_trajectory_json, const char* path_json, const char* options_json);
+VSK_API int vsk_trajectory_time_parametrise(char** out_trajectory_json, const char* path_json, const char* options_json);
 
 /** The last check before a trajectory reaches the robot. Thread-safe. */
 typedef struct vsk_safety_envelope vsk_safety_envelope;
@@ -588,7 +644,8 @@ VSK_API int vsk_executor_run_rollout(vsk_rollout** out, vsk_executor* executor, 
 /** A rollout from its JSON (docs/schema.md "rollout"), with no frames yet. */
 VSK_API int vsk_rollout_from_json(vsk_rollout** out, const char* rollout_json);
 VSK_API void vsk_rollout_destroy(vsk_rollout* rollout);
-VSK_API int vsk_rollout_json(char** out_json, const vsk_rollout* rollout);
+/** The rollout's JSON (docs/schema.md "rollout"; frames summarised). */
+VSK_API int vsk_rollout_to_json(char** out_json, const vsk_rollout* rollout);
 VSK_API int vsk_rollout_frame_count(size_t* out_count, const vsk_rollout* rollout);
 /** Frame `index`; out_frame->rgb is borrowed: valid until the rollout is changed or destroyed. */
 VSK_API int vsk_rollout_frame(vsk_frame* out_frame, const vsk_rollout* rollout, size_t index);
@@ -679,11 +736,15 @@ typedef struct vsk_planner_vtable {
   void (*destroy)(void* user_data);           /* optional */
 } vsk_planner_vtable;
 #define VSK_PLANNER_VTABLE_INIT {sizeof(vsk_planner_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL}
+/** The defaults of VSK_PLANNER_VTABLE_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_planner_vtable) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_planner_vtable_init(vsk_planner_vtable* out, size_t struct_size);
 VSK_API int vsk_planner_create(vsk_planner** out, const vsk_planner_vtable* vtable);
 
 /**
  * A host's reflector. `diagnose` gets the failed rollout as a handle (its
- * JSON through vsk_rollout_json, its frames through vsk_rollout_frame, valid
+ * JSON through vsk_rollout_to_json, its frames through vsk_rollout_frame, valid
  * during the call) and returns a diagnosis (docs/schema.md "diagnosis").
  * `needs`: the VSK_SENSORS_FRAMES / _PERCEPTION / _STATE bits it reads,
  * checked against the world's declared sensors before training.
@@ -699,6 +760,10 @@ typedef struct vsk_reflector_vtable {
   void (*destroy)(void* user_data);                /* optional */
 } vsk_reflector_vtable;
 #define VSK_REFLECTOR_VTABLE_INIT {sizeof(vsk_reflector_vtable), NULL, NULL, 0u, NULL, NULL, NULL}
+/** The defaults of VSK_REFLECTOR_VTABLE_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_reflector_vtable) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_reflector_vtable_init(vsk_reflector_vtable* out, size_t struct_size);
 VSK_API int vsk_reflector_create(vsk_reflector** out, const vsk_reflector_vtable* vtable);
 
 /**
@@ -727,6 +792,10 @@ typedef struct vsk_skill_store_vtable {
   void (*destroy)(void* user_data);                                                              /* optional */
 } vsk_skill_store_vtable;
 #define VSK_SKILL_STORE_VTABLE_INIT {sizeof(vsk_skill_store_vtable), NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL}
+/** The defaults of VSK_SKILL_STORE_VTABLE_INIT (as its macro) into a struct of `struct_size` bytes
+ *  (sizeof(vsk_skill_store_vtable) of the host's header; 0.2). VSK_EVERSION for a size
+ *  this library does not read, VSK_EINVAL for NULL. */
+VSK_API int vsk_skill_store_vtable_init(vsk_skill_store_vtable* out, size_t struct_size);
 VSK_API int vsk_skill_store_create(vsk_skill_store** out, const vsk_skill_store_vtable* vtable);
 /** The content hash of a skill (its plan and code; what "equal to the latest
  *  version" compares), as a hex string: for a host store's put. */
@@ -797,7 +866,23 @@ VSK_API int vsk_environment_create_mujoco(vsk_environment** out, const char* opt
  *  outlives the run. */
 VSK_API int vsk_mujoco_environment_factory(void* user_data, vsk_environment** out);
 /** The task suite: [task...] (docs/schema.md "task") from `directory` (NULL: the built-in 18 tasks). */
-VSK_API int vsk_task_suite(char** out_tasks_json, const char* directory);
+VSK_API int vsk_mujoco_task_suite(char** out_tasks_json, const char* directory);
+
+/* ---- deprecated names (0.1), kept as aliases of the 0.2 names ---------------- */
+
+#ifndef VSK_NO_DEPRECATED
+VSK_API VSK_DEPRECATED("vsk_skill_store_create_sql") int vsk_skill_store_open(vsk_skill_store** out,
+                                                                            const vsk_skill_store_options* options);
+VSK_API VSK_DEPRECATED("vsk_skill_store_destroy") void vsk_skill_store_close(vsk_skill_store* store);
+VSK_API VSK_DEPRECATED("vsk_rollout_to_json") int vsk_rollout_json(char** out_json, const vsk_rollout* rollout);
+VSK_API VSK_DEPRECATED("vsk_optimiser_run") int vsk_optimise(vsk_optimise_result* out_result, double* out_path,
+                                                             size_t path_capacity, vsk_optimiser* optimiser,
+                                                             const vsk_optimise_request* request, vsk_cancel* cancel);
+VSK_API VSK_DEPRECATED("vsk_trajectory_time_parametrise") int vsk_time_parametrise(char** out_trajectory_json,
+                                                                                 const char* path_json,
+                                                                                 const char* options_json);
+VSK_API VSK_DEPRECATED("vsk_mujoco_task_suite") int vsk_task_suite(char** out_tasks_json, const char* directory);
+#endif
 
 #ifdef __cplusplus
 }
