@@ -32,12 +32,36 @@ from mypy.stubgen import main as stubgen  # noqa: E402
 _SIGNATURE = re.compile(r"^(\d+\. )?(\w+)?\(")
 
 
+# stubgen's signature parser gives up on a bare `*` (keyword-only parameters
+# follow): it is taken out of the line stubgen reads, and put back into the
+# stub before the first keyword-only parameter (_KW_ONLY: (function, parameter)).
+_KW_ONLY = set()
+_STAR = re.compile(r", \*, (\w+):")
+
+
 def _signature_lines(docstr, name=None):
     if docstr is None:
         return None
     kept = [line for line in docstr.splitlines()
             if (m := _SIGNATURE.match(line)) and (m.group(2) in (None, name) or name is None) and "->" in line]
+    for i, line in enumerate(kept):
+        star = _STAR.search(line)
+        if star:
+            _KW_ONLY.add((_SIGNATURE.match(line).group(2) or name, star.group(1)))
+            kept[i] = _STAR.sub(r", \1:", line)
     return "\n".join(kept) or None
+
+
+def restore_keyword_only(text: str) -> str:
+    lines = []
+    for line in text.splitlines():
+        m = re.match(r"\s*def (\w+)\(", line)
+        if m:
+            for fname, param in _KW_ONLY:
+                if fname == m.group(1) and f", {param}:" in line and ", *, " not in line:
+                    line = line.replace(f", {param}:", f", *, {param}:", 1)
+        lines.append(line)
+    return "\n".join(lines) + "\n"
 
 
 def _on_signatures(original, with_name):
@@ -96,6 +120,38 @@ def fix_static_methods(text: str, statics: dict) -> str:
             line = "    " + statics[(cls, m.group(1))]
         lines.append(line)
     return "\n".join(lines) + "\n"
+
+
+def without_constructor(module_name: str) -> set:
+    """Classes the library makes and Python cannot (no __init__ bound): stubgen
+    gives them an `__init__(self, *args, **kwargs)` that would accept anything."""
+    import importlib
+    import inspect
+
+    module = sys.modules.get(module_name) or importlib.import_module(module_name)
+    # pybind11 leaves such a class the type's own slot (it raises "No constructor defined!").
+    return {name for name, cls in vars(module).items()
+            if inspect.isclass(cls) and type(vars(cls).get("__init__")).__name__ == "wrapper_descriptor"}
+
+
+def drop_false_constructors(text: str, classes: set) -> str:
+    cls = None
+    lines = []
+    for line in text.splitlines():
+        m = re.match(r"class (\w+)", line)
+        if m:
+            cls = m.group(1)
+        if cls in classes and line == "    def __init__(self, *args, **kwargs) -> None: ...":
+            continue
+        lines.append(line)
+    # A class left with no member keeps a body.
+    out = []
+    for i, line in enumerate(lines):
+        out.append(line)
+        nxt = lines[i + 1] if i + 1 < len(lines) else ""
+        if re.match(r"class \w+.*:$", line) and not nxt.startswith("    "):
+            out.append("    ...")
+    return "\n".join(out) + "\n"
 
 
 # What pybind11 can only call "object", "Any" or "list", typed as the docs say:
@@ -168,6 +224,8 @@ def generate(out: str) -> list:
             text = open(os.path.join(core, n)).read()
             module = "vireskill._core" + ("" if n == "__init__.pyi" else "." + n[:-4].replace("testing", "fakes_for_stubs"))
             text = fix_static_methods(text, static_methods(module))
+            text = drop_false_constructors(text, without_constructor(module))
+            text = restore_keyword_only(text)
             text = ARRAY.sub(lambda m: f"numpy.typing.NDArray[numpy.{m.group(1)}]", text)
             text = precise(text, n[:-4])
             if "numpy.typing" in text and "import numpy.typing" not in text:

@@ -26,7 +26,9 @@ namespace vireskill::python {
 namespace py = pybind11;
 
 void define_errors(py::module_& m);
-void define_core(py::module_& m);
+void define_values(py::module_& m);        // geometry, tasks, plans, skills, diagnoses
+void define_observations(py::module_& m);  // observations, trajectories
+void define_rollouts(py::module_& m);      // frames, rollouts, model calls
 void define_interfaces(py::module_& m);
 void define_voxel(py::module_& m);
 void define_motion(py::module_& m);

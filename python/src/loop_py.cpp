@@ -279,10 +279,12 @@ void define_loop(py::module_& m) {
           return loop::run_study(tasks, factory, so);
         }));
       },
-      py::arg("tasks"), py::arg("make_environment"), py::arg("strategies"), py::arg("out"), py::arg("rounds"),
-      py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"), py::arg("wait"),
-      py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"), py::arg("on_snapshot"),
-      py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception", py::arg("store") = "",
+      // Keywords only: train() in vireskill/__init__.py names each one.
+      py::arg("tasks"), py::arg("make_environment"), py::kw_only(), py::arg("strategies"), py::arg("out"),
+      py::arg("rounds"), py::arg("iterations"), py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("fresh"),
+      py::arg("wait"), py::arg("model"), py::arg("models"), py::arg("executor"), py::arg("on_iteration"),
+      py::arg("on_snapshot"), py::arg("title"), py::arg("cancel"), py::arg("offline_reflector") = "perception",
+      py::arg("store") = "",
       py::arg("train_until") = 0, py::arg("evaluate") = true, py::arg("planner") = py::none(),
       py::arg("reflector") = py::none(), py::arg("make_store") = py::none());
 
@@ -316,8 +318,8 @@ void define_loop(py::module_& m) {
         if (!result.complete) raise(Error{ErrorCode::cancelled, "the evaluation was stopped (rerun with its journal to resume)"});
         return result;
       },
-      py::arg("tasks"), py::arg("make_environment"), py::arg("store"), py::arg("snapshots"), py::arg("trials"),
-      py::arg("jobs"), py::arg("seed"), py::arg("journal"), py::arg("executor"), py::arg("cancel"));
+      py::arg("tasks"), py::arg("make_environment"), py::kw_only(), py::arg("store"), py::arg("snapshots"),
+      py::arg("trials"), py::arg("jobs"), py::arg("seed"), py::arg("journal"), py::arg("executor"), py::arg("cancel"));
 }
 
 }  // namespace vireskill::python

@@ -9,7 +9,9 @@ PYBIND11_MODULE(_core, m) {
   m.attr("__version__") = vireskill::version_string();
   vp::define_logging(m);
   vp::define_errors(m);
-  vp::define_core(m);
+  vp::define_values(m);
+  vp::define_observations(m);
+  vp::define_rollouts(m);
   vp::define_interfaces(m);
   vp::define_voxel(m);
   vp::define_motion(m);

@@ -39,21 +39,33 @@ py::array_t<double> path_array(const std::vector<Eigen::Vector3d>& path) {
 }  // namespace
 
 void define_voxel(py::module_& m) {
+  static const OptimiserConfig kDefaults{};
   py::class_<OptimiserConfig>(m, "OptimiserConfig", "The optimiser's settings (VoxPoser's defaults; docs/voxel.md).")
-      .def(py::init([](const std::string& mode, py::kwargs kwargs) {
+      // Every setting a keyword with its default (help() and the stubs show them all).
+      .def(py::init([](const std::string& mode, double target_map_weight, double obstacle_map_weight, double obstacle_map_gaussian_sigma, int max_steps, double stop_threshold, int savgol_window_size, int savgol_polyorder, double max_curvature, double target_spacing, int pushing_skip_per_k, int threads, double hard_obstacle_threshold, double improved_cost_weight, double improved_free_obstacle_cost, double improved_waypoint_spacing, long max_expansions) {
              OptimiserConfig c;
              if (mode == "voxposer") c.mode = OptimiserMode::voxposer;
              else if (mode == "improved") c.mode = OptimiserMode::improved;
              else throw py::value_error("mode must be 'voxposer' or 'improved'");
-             py::object self = py::cast(c);
-             for (auto [k, v] : kwargs) {
-               const auto key = k.cast<std::string>();
-               if (!py::hasattr(self, key.c_str())) throw py::type_error("OptimiserConfig has no setting '" + key + "'");
-               self.attr(key.c_str()) = v;
-             }
-             return self.cast<OptimiserConfig>();
+             c.target_map_weight = target_map_weight;
+             c.obstacle_map_weight = obstacle_map_weight;
+             c.obstacle_map_gaussian_sigma = obstacle_map_gaussian_sigma;
+             c.max_steps = max_steps;
+             c.stop_threshold = stop_threshold;
+             c.savgol_window_size = savgol_window_size;
+             c.savgol_polyorder = savgol_polyorder;
+             c.max_curvature = max_curvature;
+             c.target_spacing = target_spacing;
+             c.pushing_skip_per_k = pushing_skip_per_k;
+             c.threads = threads;
+             c.hard_obstacle_threshold = hard_obstacle_threshold;
+             c.improved_cost_weight = improved_cost_weight;
+             c.improved_free_obstacle_cost = improved_free_obstacle_cost;
+             c.improved_waypoint_spacing = improved_waypoint_spacing;
+             c.max_expansions = max_expansions;
+             return c;
            }),
-           py::arg("mode") = "voxposer")
+           py::arg("mode") = "voxposer", py::kw_only(), py::arg("target_map_weight") = kDefaults.target_map_weight, py::arg("obstacle_map_weight") = kDefaults.obstacle_map_weight, py::arg("obstacle_map_gaussian_sigma") = kDefaults.obstacle_map_gaussian_sigma, py::arg("max_steps") = kDefaults.max_steps, py::arg("stop_threshold") = kDefaults.stop_threshold, py::arg("savgol_window_size") = kDefaults.savgol_window_size, py::arg("savgol_polyorder") = kDefaults.savgol_polyorder, py::arg("max_curvature") = kDefaults.max_curvature, py::arg("target_spacing") = kDefaults.target_spacing, py::arg("pushing_skip_per_k") = kDefaults.pushing_skip_per_k, py::arg("threads") = kDefaults.threads, py::arg("hard_obstacle_threshold") = kDefaults.hard_obstacle_threshold, py::arg("improved_cost_weight") = kDefaults.improved_cost_weight, py::arg("improved_free_obstacle_cost") = kDefaults.improved_free_obstacle_cost, py::arg("improved_waypoint_spacing") = kDefaults.improved_waypoint_spacing, py::arg("max_expansions") = kDefaults.max_expansions)
       .def_property(
           "mode", [](const OptimiserConfig& c) { return c.mode == OptimiserMode::voxposer ? "voxposer" : "improved"; },
           [](OptimiserConfig& c, const std::string& name) {

@@ -80,5 +80,9 @@ def test_bad_requests_raise_typed_errors():
         opt.optimise(np.zeros((10, 10)), [1, 1, 1])
     with pytest.raises(TypeError):
         vireskill.OptimiserConfig("voxposer", sigma=3)
+    with pytest.raises(TypeError):  # settings are keywords: a second positional is refused
+        vireskill.OptimiserConfig("voxposer", 2.0)
+    tuned = vireskill.OptimiserConfig("improved", max_expansions=5, threads=0)
+    assert (tuned.mode, tuned.max_expansions, tuned.threads, tuned.max_steps) == ("improved", 5, 0, 300)
     with pytest.raises(vireskill.InvalidArgumentError):
         vireskill.ValueMapOptimiser(vireskill.OptimiserConfig("voxposer", obstacle_map_gaussian_sigma=0.0))

@@ -330,9 +330,11 @@ def train(
         on_snapshot = bar.wrap_snapshot(on_snapshot)
     try:
         return _core_train(
-            tasks, make_environment, strategies, _os.fspath(out), rounds, iterations, trials, jobs, seed, fresh,
-            wait, model, models, _executor_config(executor), on_iteration, on_snapshot, title, cancel, reflector,
-            _os.fspath(store), planner=planner, reflector=own_reflector, make_store=make_store)
+            tasks, make_environment, strategies=strategies, out=_os.fspath(out), rounds=rounds,
+            iterations=iterations, trials=trials, jobs=jobs, seed=seed, fresh=fresh, wait=wait, model=model,
+            models=models, executor=_executor_config(executor), on_iteration=on_iteration,
+            on_snapshot=on_snapshot, title=title, cancel=cancel, offline_reflector=reflector,
+            store=_os.fspath(store), planner=planner, reflector=own_reflector, make_store=make_store)
     finally:
         if bar is not None:
             bar.close()
@@ -360,8 +362,8 @@ def evaluate(
         raise ValueError("evaluate(store=...) must name a skill store (a path or a postgresql:// locator)")
     _whole("evaluate", "snapshots", snapshots, 1, 10000)
     _checked_common("evaluate", trials, jobs, seed, executor, cancel)
-    return _core_evaluate(tasks, make_environment, _os.fspath(store), snapshots, trials, jobs, seed, journal,
-                          _executor_config(executor), cancel)
+    return _core_evaluate(tasks, make_environment, store=_os.fspath(store), snapshots=snapshots, trials=trials,
+                          jobs=jobs, seed=seed, journal=journal, executor=_executor_config(executor), cancel=cancel)
 
 
 class _Progress:

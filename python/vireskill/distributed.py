@@ -78,9 +78,11 @@ def _run_unit(task, make_environment, strategy, store, training_lines, evaluatio
     there; returns the journal lines the unit added."""
     with tempfile.TemporaryDirectory(prefix="vireskill-unit-") as scratch:
         _write_lines(_journal_path(scratch, strategy), training_lines)
-        _core._train([task], make_environment, [strategy], scratch, rounds, iterations, trials, 1, seed, False,
-                     False, model, models, vireskill._executor_config(executor), None, None, "vireskill unit", None,
-                     reflector, store, 0 if evaluation else until, evaluation)
+        _core._train([task], make_environment, strategies=[strategy], out=scratch, rounds=rounds,
+                     iterations=iterations, trials=trials, jobs=1, seed=seed, fresh=False, wait=False, model=model,
+                     models=models, executor=vireskill._executor_config(executor), on_iteration=None,
+                     on_snapshot=None, title="vireskill unit", cancel=None, offline_reflector=reflector, store=store,
+                     train_until=0 if evaluation else until, evaluate=evaluation)
         if evaluation:
             return _read_lines(_journal_path(scratch, strategy, evaluation=True))
         return _read_lines(_journal_path(scratch, strategy))[len(training_lines):]
