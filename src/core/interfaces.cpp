@@ -1,5 +1,6 @@
 // The non-virtual halves of the core interfaces: argument checks in one place.
 #include <cmath>
+#include <mutex>
 
 #include "vireskill/core/executor.hpp"
 #include "vireskill/core/language_model.hpp"
@@ -64,20 +65,28 @@ Result<Completion> LanguageModel::complete(const ChatRequest& request) {
   return r;
 }
 
+struct UsageMeter::State {
+  mutable std::mutex mutex;
+  std::map<std::string, ModelUsage> totals;
+};
+
+UsageMeter::UsageMeter() : state_(std::make_unique<State>()) {}
+UsageMeter::~UsageMeter() = default;
+
 void UsageMeter::add(const std::string& phase, const ModelUsage& usage) {
-  std::lock_guard lock(mutex_);
-  totals_[phase] += usage;
+  std::lock_guard lock(state_->mutex);
+  state_->totals[phase] += usage;
 }
 
 std::map<std::string, ModelUsage> UsageMeter::totals() const {
-  std::lock_guard lock(mutex_);
-  return totals_;
+  std::lock_guard lock(state_->mutex);
+  return state_->totals;
 }
 
 int UsageMeter::calls() const {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(state_->mutex);
   int n = 0;
-  for (const auto& [phase, u] : totals_) n += u.calls;
+  for (const auto& [phase, u] : state_->totals) n += u.calls;
   return n;
 }
 

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <atomic>
+#include <deque>
+#include <mutex>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -951,49 +953,66 @@ Result<std::shared_ptr<const Program>> compile(std::string_view source, const Bu
   }
 }
 
-ProgramCache::ProgramCache(std::size_t capacity, Budgets budgets) : capacity_(capacity ? capacity : 1), budgets_(budgets) {}
+struct ProgramCache::State {
+  struct Hash {
+    using is_transparent = void;
+    std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
+  };
+  mutable std::mutex mutex;
+  std::size_t capacity = 1;
+  Budgets budgets;
+  std::unordered_map<std::string, std::shared_ptr<const Program>, Hash, std::equal_to<>> programs;
+  std::deque<std::string> order;
+  std::size_t hits = 0, misses = 0;
+};
+
+ProgramCache::ProgramCache(std::size_t capacity, Budgets budgets) : state_(std::make_unique<State>()) {
+  state_->capacity = capacity ? capacity : 1;
+  state_->budgets = budgets;
+}
+ProgramCache::~ProgramCache() = default;
 
 Result<std::shared_ptr<const Program>> ProgramCache::get(std::string_view source) {
   {
-    std::lock_guard lock(mutex_);
-    auto it = programs_.find(source);
-    if (it != programs_.end()) {
-      ++hits_;
+    std::lock_guard lock(state_->mutex);
+    auto it = state_->programs.find(source);
+    if (it != state_->programs.end()) {
+      ++state_->hits;
       return it->second;
     }
-    ++misses_;
+    ++state_->misses;
   }
   // Compile outside the lock: two threads may compile the same text once each; both results are equal.
-  auto compiled = compile(source, budgets_);
+  auto compiled = compile(source, state_->budgets);
   if (!compiled) return compiled;
-  std::lock_guard lock(mutex_);
-  auto [it, inserted] = programs_.emplace(std::string(source), *compiled);
+  std::lock_guard lock(state_->mutex);
+  auto [it, inserted] = state_->programs.emplace(std::string(source), *compiled);
   if (inserted) {
-    order_.push_back(it->first);
-    while (programs_.size() > capacity_ && !order_.empty()) {
-      programs_.erase(order_.front());
-      order_.pop_front();
+    state_->order.push_back(it->first);
+    while (state_->programs.size() > state_->capacity && !state_->order.empty()) {
+      state_->programs.erase(state_->order.front());
+      state_->order.pop_front();
     }
   }
   return it->second;
 }
 
 std::size_t ProgramCache::size() const {
-  std::lock_guard lock(mutex_);
-  return programs_.size();
+  std::lock_guard lock(state_->mutex);
+  return state_->programs.size();
 }
 std::size_t ProgramCache::hits() const {
-  std::lock_guard lock(mutex_);
-  return hits_;
+  std::lock_guard lock(state_->mutex);
+  return state_->hits;
 }
 std::size_t ProgramCache::misses() const {
-  std::lock_guard lock(mutex_);
-  return misses_;
+  std::lock_guard lock(state_->mutex);
+  return state_->misses;
 }
 void ProgramCache::clear() {
-  std::lock_guard lock(mutex_);
-  programs_.clear();
-  order_.clear();
+  std::lock_guard lock(state_->mutex);
+  state_->programs.clear();
+  state_->order.clear();
 }
 
 Result<RunResult> run_source(ProgramCache& cache, std::string_view source, const Globals& globals,

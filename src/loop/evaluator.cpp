@@ -1,5 +1,6 @@
 #include "vireskill/loop/evaluator.hpp"
 
+#include <map>
 #include <mutex>
 
 #include "loop/journal_file.hpp"
@@ -30,22 +31,31 @@ const SnapshotScore* EvaluationResult::find(const TaskId& task, int snapshot) co
   return nullptr;
 }
 
+struct EvaluationOutcomes::State {
+  mutable std::mutex mutex;
+  std::map<std::string, Outcome> outcomes;
+  std::size_t hits = 0;
+};
+
+EvaluationOutcomes::EvaluationOutcomes() : state_(std::make_unique<State>()) {}
+EvaluationOutcomes::~EvaluationOutcomes() = default;
+
 std::optional<EvaluationOutcomes::Outcome> EvaluationOutcomes::find(const std::string& key) const {
-  std::lock_guard lock(mutex_);
-  auto it = outcomes_.find(key);
-  if (it == outcomes_.end()) return std::nullopt;
-  ++hits_;
+  std::lock_guard lock(state_->mutex);
+  auto it = state_->outcomes.find(key);
+  if (it == state_->outcomes.end()) return std::nullopt;
+  ++state_->hits;
   return it->second;
 }
 
 void EvaluationOutcomes::put(const std::string& key, Outcome outcome) {
-  std::lock_guard lock(mutex_);
-  outcomes_.emplace(key, std::move(outcome));
+  std::lock_guard lock(state_->mutex);
+  state_->outcomes.emplace(key, std::move(outcome));
 }
 
 std::size_t EvaluationOutcomes::hits() const {
-  std::lock_guard lock(mutex_);
-  return hits_;
+  std::lock_guard lock(state_->mutex);
+  return state_->hits;
 }
 
 Evaluator::Evaluator(LoopComponents components, EvaluatorOptions options)

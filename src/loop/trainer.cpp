@@ -1,6 +1,7 @@
 #include "vireskill/loop/trainer.hpp"
 
 #include <chrono>
+#include <map>
 #include <mutex>
 #include <set>
 
@@ -121,31 +122,46 @@ struct Trainer::TaskState {
   [[nodiscard]] int done() const { return records.empty() ? 0 : records.back().iteration; }
 };
 
+struct SharedRollouts::State {
+  mutable std::mutex mutex;
+  std::size_t capacity = 0;
+  std::size_t frame_budget = 0;
+  std::size_t frame_bytes = 0;
+  std::map<std::string, Rollout> rollouts;
+  std::size_t hits = 0;
+};
+
+SharedRollouts::SharedRollouts(std::size_t capacity, std::size_t frame_bytes) : state_(std::make_unique<State>()) {
+  state_->capacity = capacity;
+  state_->frame_budget = frame_bytes;
+}
+SharedRollouts::~SharedRollouts() = default;
+
 std::optional<Rollout> SharedRollouts::find(const std::string& key) const {
-  std::lock_guard lock(mutex_);
-  auto it = rollouts_.find(key);
-  if (it == rollouts_.end()) return std::nullopt;
-  ++hits_;
+  std::lock_guard lock(state_->mutex);
+  auto it = state_->rollouts.find(key);
+  if (it == state_->rollouts.end()) return std::nullopt;
+  ++state_->hits;
   return it->second;
 }
 
 void SharedRollouts::put(const std::string& key, const Rollout& rollout) {
-  std::lock_guard lock(mutex_);
-  if (rollouts_.size() >= capacity_ || rollouts_.count(key)) return;
+  std::lock_guard lock(state_->mutex);
+  if (state_->rollouts.size() >= state_->capacity || state_->rollouts.count(key)) return;
   std::size_t bytes = 0;
   if (!rollout.success)  // only a failure is reflected on: successes keep no frames
     for (const Frame& f : rollout.frames)
       bytes += f.rgb.size() + f.depth_mm.size() * sizeof(std::uint16_t) + f.segments.size();
-  if (frame_bytes_ + bytes > frame_budget_) return;
+  if (state_->frame_bytes + bytes > state_->frame_budget) return;
   Rollout kept = rollout;
   if (kept.success) kept.frames.clear();
-  frame_bytes_ += bytes;
-  rollouts_.emplace(key, std::move(kept));
+  state_->frame_bytes += bytes;
+  state_->rollouts.emplace(key, std::move(kept));
 }
 
 std::size_t SharedRollouts::hits() const {
-  std::lock_guard lock(mutex_);
-  return hits_;
+  std::lock_guard lock(state_->mutex);
+  return state_->hits;
 }
 
 Result<void> check_sensors(const Strategy& strategy, const Environment& env) {

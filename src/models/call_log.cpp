@@ -6,6 +6,7 @@
 #include <deque>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -63,10 +64,22 @@ std::string request_key(const ChatRequest& request) { return key_of(request_valu
 
 // ---------------------------------------------------------------------------
 
-CallLog::CallLog(std::string path, std::FILE* file) : path_(std::move(path)), file_(file) {}
-CallLog::~CallLog() {
-  if (file_) std::fclose(file_);
+struct CallLog::State {
+  mutable std::mutex mutex;
+  std::string path;
+  std::FILE* file = nullptr;
+  std::vector<std::string> lines;
+};
+
+CallLog::CallLog(std::string path, std::FILE* file) : state_(std::make_unique<State>()) {
+  state_->path = std::move(path);
+  state_->file = file;
 }
+CallLog::~CallLog() {
+  if (state_->file) std::fclose(state_->file);
+}
+
+const std::string& CallLog::path() const { return state_->path; }
 
 Result<std::shared_ptr<CallLog>> CallLog::open(const std::string& path, bool append) {
   if (path.empty()) return make_error(ErrorCode::invalid_argument, "call log: empty path");
@@ -78,15 +91,15 @@ Result<std::shared_ptr<CallLog>> CallLog::open(const std::string& path, bool app
 std::shared_ptr<CallLog> CallLog::in_memory() { return std::shared_ptr<CallLog>(new CallLog("", nullptr)); }
 
 Result<void> CallLog::write_line(std::string line) {
-  std::lock_guard lock(mutex_);
-  if (file_) {
+  std::lock_guard lock(state_->mutex);
+  if (state_->file) {
     line += '\n';
     // One fwrite per line plus a flush: a crash loses at most the line in flight.
-    const bool written = std::fwrite(line.data(), 1, line.size(), file_) == line.size() && std::fflush(file_) == 0;
+    const bool written = std::fwrite(line.data(), 1, line.size(), state_->file) == line.size() && std::fflush(state_->file) == 0;
     line.pop_back();
-    if (!written) return make_error(ErrorCode::io_error, "call log: cannot write to '" + path_ + "'");
+    if (!written) return make_error(ErrorCode::io_error, "call log: cannot write to '" + state_->path + "'");
   }
-  lines_.push_back(std::move(line));
+  state_->lines.push_back(std::move(line));
   return ok();
 }
 
@@ -130,12 +143,12 @@ Result<void> CallLog::record_embedding(std::string_view model_name, std::span<co
 }
 
 std::vector<std::string> CallLog::lines() const {
-  std::lock_guard lock(mutex_);
-  return lines_;
+  std::lock_guard lock(state_->mutex);
+  return state_->lines;
 }
 std::size_t CallLog::size() const {
-  std::lock_guard lock(mutex_);
-  return lines_.size();
+  std::lock_guard lock(state_->mutex);
+  return state_->lines.size();
 }
 
 // ---------------------------------------------------------------------------
@@ -168,6 +181,7 @@ struct ReplayModel::Entries {
   std::string recorded_name;
   std::size_t recorded = 0;
   std::size_t served = 0;
+  mutable std::mutex mutex;  ///< guards `next` and `served`
 };
 
 ReplayModel::ReplayModel(std::unique_ptr<Entries> entries, ReplayOptions options)
@@ -249,17 +263,17 @@ std::string ReplayModel::name() const {
 }
 
 std::size_t ReplayModel::recorded_calls() const {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(entries_->mutex);
   return entries_->recorded;
 }
 std::size_t ReplayModel::served_calls() const {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(entries_->mutex);
   return entries_->served;
 }
 
 Result<Completion> ReplayModel::do_complete(const ChatRequest& request) {
   const std::string key = request_key(request);
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(entries_->mutex);
   auto it = entries_->by_key.find(key);
   auto describe_request = [&] {
     std::string last_user;

@@ -270,19 +270,30 @@ Result<Completion> OpenAiClient::do_complete(const ChatRequest& request) {
 
 // ---------------------------------------------------------------------------
 
+/// What changes after construction: the dimension (fixed by the first reply
+/// when the config left it open) and the control for the next calls.
+struct OpenAiEmbedder::State {
+  mutable std::mutex mutex;
+  int dimension = 0;
+  CallControl control;
+};
+
 OpenAiEmbedder::OpenAiEmbedder(std::shared_ptr<OpenAiEndpoint> endpoint)
-    : endpoint_(std::move(endpoint)), dimension_(endpoint_->config().embedding_dimension) {}
+    : endpoint_(std::move(endpoint)), state_(std::make_unique<State>()) {
+  state_->dimension = endpoint_->config().embedding_dimension;
+}
+OpenAiEmbedder::~OpenAiEmbedder() = default;
 
 std::string OpenAiEmbedder::name() const { return "openai:" + endpoint_->config().embedding_model; }
 
 int OpenAiEmbedder::dimension() const {
-  std::lock_guard lock(mutex_);
-  return dimension_;
+  std::lock_guard lock(state_->mutex);
+  return state_->dimension;
 }
 
 void OpenAiEmbedder::set_control(const CallControl& control) {
-  std::lock_guard lock(mutex_);
-  control_ = control;
+  std::lock_guard lock(state_->mutex);
+  state_->control = control;
 }
 
 Result<std::vector<Embedding>> OpenAiEmbedder::do_embed(std::span<const std::string> texts) {
@@ -290,8 +301,8 @@ Result<std::vector<Embedding>> OpenAiEmbedder::do_embed(std::span<const std::str
   const auto& cfg = impl.config;
   CallControl control;
   {
-    std::lock_guard lock(mutex_);
-    control = control_;
+    std::lock_guard lock(state_->mutex);
+    control = state_->control;
   }
   const auto t0 = Clock::now();
   int retries = 0;
@@ -318,10 +329,10 @@ Result<std::vector<Embedding>> OpenAiEmbedder::do_embed(std::span<const std::str
   }
   impl.account("embed", false, retries, 0, 0, seconds_since(t0));
   {
-    std::lock_guard lock(mutex_);
+    std::lock_guard lock(state_->mutex);
     const int got = static_cast<int>(vectors->front().size());
     // The first reply fixes the dimension when the config left it open.
-    if (dimension_ == 0) dimension_ = got;
+    if (state_->dimension == 0) state_->dimension = got;
   }
   return finish(std::move(vectors));
 }

@@ -3,6 +3,9 @@
 #include "vireskill/reflect/video_reflector.hpp"
 
 #include <algorithm>
+#include <deque>
+#include <mutex>
+#include <unordered_map>
 #include <set>
 
 #include "reflect/reflect_support.hpp"
@@ -130,9 +133,17 @@ ObjectProperties object_properties(const Skill& skill, const Rollout& rollout, c
 
 }  // namespace
 
+/// Chunk summaries by content key, with their insertion order for eviction.
+struct VideoReflector::SummaryCache {
+  mutable std::mutex mutex;
+  std::unordered_map<std::string, std::string> summaries;
+  std::deque<std::string> order;
+};
+
 VideoReflector::VideoReflector(std::shared_ptr<LanguageModel> llm, std::shared_ptr<LanguageModel> vlm,
                                VideoReflectorOptions options)
-    : llm_(std::move(llm)), vlm_(std::move(vlm)), options_(std::move(options)) {}
+    : llm_(std::move(llm)), vlm_(std::move(vlm)), options_(std::move(options)), cache_(std::make_unique<SummaryCache>()) {}
+VideoReflector::~VideoReflector() = default;
 
 Result<std::unique_ptr<VideoReflector>> VideoReflector::create(std::shared_ptr<LanguageModel> llm,
                                                                std::shared_ptr<LanguageModel> vlm,
@@ -146,8 +157,8 @@ Result<std::unique_ptr<VideoReflector>> VideoReflector::create(std::shared_ptr<L
 }
 
 std::size_t VideoReflector::cached_summaries() const {
-  std::lock_guard lock(cache_mutex_);
-  return summaries_.size();
+  std::lock_guard lock(cache_->mutex);
+  return cache_->summaries.size();
 }
 
 namespace {
@@ -198,8 +209,8 @@ Result<std::vector<std::string>> VideoReflector::summarise(
     const std::string code = chunk_code(skill, rollout, c);
     const std::string key = hash + '\x1f' + std::to_string(c.first_step) + '-' + std::to_string(c.last_step) + '\x1f' + code;
     {
-      std::lock_guard lock(cache_mutex_);
-      if (auto it = summaries_.find(key); it != summaries_.end()) {
+      std::lock_guard lock(cache_->mutex);
+      if (auto it = cache_->summaries.find(key); it != cache_->summaries.end()) {
         summaries.push_back(it->second);
         continue;
       }
@@ -207,12 +218,12 @@ Result<std::vector<std::string>> VideoReflector::summarise(
     auto answer = ask(code);
     if (!answer) return std::move(answer).error();
     summaries.push_back(one_line(*answer));
-    std::lock_guard lock(cache_mutex_);
-    if (summaries_.emplace(key, summaries.back()).second) {
-      summary_order_.push_back(key);
-      while (summary_order_.size() > std::max<std::size_t>(options_.summary_cache_capacity, 1)) {
-        summaries_.erase(summary_order_.front());
-        summary_order_.pop_front();
+    std::lock_guard lock(cache_->mutex);
+    if (cache_->summaries.emplace(key, summaries.back()).second) {
+      cache_->order.push_back(key);
+      while (cache_->order.size() > std::max<std::size_t>(options_.summary_cache_capacity, 1)) {
+        cache_->summaries.erase(cache_->order.front());
+        cache_->order.pop_front();
       }
     }
   }

@@ -1,13 +1,25 @@
 #include "vireskill/testing/scripted_model.hpp"
 
 #include <algorithm>
+#include <mutex>
 
 namespace vireskill::testing {
 
+struct ScriptedModel::State {
+  mutable std::mutex mutex;
+  std::vector<Rule> rules;
+  std::optional<std::string> fallback;
+  std::vector<ChatRequest> requests;
+};
+
+ScriptedModel::ScriptedModel() : state_(std::make_unique<State>()) {}
+ScriptedModel::~ScriptedModel() = default;
+
+
 ScriptedModel& ScriptedModel::when(Matcher matcher, std::vector<std::string> replies) {
-  std::lock_guard lock(mutex_);
+  std::lock_guard lock(state_->mutex);
   if (replies.empty()) replies.emplace_back();
-  rules_.push_back(Rule{std::move(matcher), std::move(replies), std::nullopt});
+  state_->rules.push_back(Rule{std::move(matcher), std::move(replies), std::nullopt});
   return *this;
 }
 
@@ -20,36 +32,36 @@ ScriptedModel& ScriptedModel::when_contains(std::string needle, std::vector<std:
 }
 
 ScriptedModel& ScriptedModel::fail_when(Matcher matcher, Error error) {
-  std::lock_guard lock(mutex_);
-  rules_.push_back(Rule{std::move(matcher), {}, std::move(error)});
+  std::lock_guard lock(state_->mutex);
+  state_->rules.push_back(Rule{std::move(matcher), {}, std::move(error)});
   return *this;
 }
 
 ScriptedModel& ScriptedModel::otherwise(std::string reply) {
-  std::lock_guard lock(mutex_);
-  fallback_ = std::move(reply);
+  std::lock_guard lock(state_->mutex);
+  state_->fallback = std::move(reply);
   return *this;
 }
 
 std::vector<ChatRequest> ScriptedModel::requests() const {
-  std::lock_guard lock(mutex_);
-  return requests_;
+  std::lock_guard lock(state_->mutex);
+  return state_->requests;
 }
 
 int ScriptedModel::call_count() const {
-  std::lock_guard lock(mutex_);
-  return static_cast<int>(requests_.size());
+  std::lock_guard lock(state_->mutex);
+  return static_cast<int>(state_->requests.size());
 }
 
 int ScriptedModel::call_count(std::string_view phase) const {
-  std::lock_guard lock(mutex_);
-  return static_cast<int>(std::count_if(requests_.begin(), requests_.end(),
+  std::lock_guard lock(state_->mutex);
+  return static_cast<int>(std::count_if(state_->requests.begin(), state_->requests.end(),
                                         [&](const ChatRequest& r) { return r.phase == phase; }));
 }
 
 void ScriptedModel::clear_requests() {
-  std::lock_guard lock(mutex_);
-  requests_.clear();
+  std::lock_guard lock(state_->mutex);
+  state_->requests.clear();
 }
 
 bool ScriptedModel::contains(const ChatRequest& request, std::string_view needle) {
@@ -58,17 +70,17 @@ bool ScriptedModel::contains(const ChatRequest& request, std::string_view needle
 }
 
 Result<Completion> ScriptedModel::do_complete(const ChatRequest& request) {
-  std::lock_guard lock(mutex_);
-  requests_.push_back(request);
+  std::lock_guard lock(state_->mutex);
+  state_->requests.push_back(request);
   const std::string* reply = nullptr;
-  for (auto& rule : rules_) {
+  for (auto& rule : state_->rules) {
     if (!rule.matcher(request)) continue;
     if (rule.error) return *rule.error;
     reply = &rule.replies[std::min(rule.used, rule.replies.size() - 1)];
     ++rule.used;
     break;
   }
-  if (!reply && fallback_) reply = &*fallback_;
+  if (!reply && state_->fallback) reply = &*state_->fallback;
   if (!reply)
     return make_error(ErrorCode::bad_response,
                       "ScriptedModel has no rule for this request (phase '" + request.phase + "')");

@@ -3,7 +3,7 @@
 // call made under one CallControl.
 
 #include <map>
-#include <mutex>
+#include <memory>
 #include <string>
 
 #include "vireskill/export.hpp"
@@ -37,13 +37,15 @@ struct ModelUsage {
 /// wraps another (RecordingModel) is counted once. Thread-safe.
 class VIRESKILL_EXPORT UsageMeter {
  public:
+  UsageMeter();
+  ~UsageMeter();
   void add(const std::string& phase, const ModelUsage& usage);
   [[nodiscard]] std::map<std::string, ModelUsage> totals() const;
   [[nodiscard]] int calls() const;
 
  private:
-  mutable std::mutex mutex_;
-  std::map<std::string, ModelUsage> totals_;
+  struct State;  // the totals, under a lock
+  std::unique_ptr<State> state_;
 };
 
 }  // namespace vireskill

@@ -12,11 +12,9 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <string_view>
 #include <unordered_map>
-#include <deque>
 #include <vector>
 
 #include "vireskill/core/control.hpp"
@@ -117,6 +115,7 @@ VIRESKILL_EXPORT Result<RunResult> run(const Program& program, const Globals& gl
 class VIRESKILL_EXPORT ProgramCache {
  public:
   explicit ProgramCache(std::size_t capacity = 1024, Budgets budgets = {});
+  ~ProgramCache();
   ProgramCache(const ProgramCache&) = delete;
   ProgramCache& operator=(const ProgramCache&) = delete;
 
@@ -127,16 +126,8 @@ class VIRESKILL_EXPORT ProgramCache {
   void clear();
 
  private:
-  struct Hash {
-    using is_transparent = void;
-    std::size_t operator()(std::string_view s) const noexcept { return std::hash<std::string_view>{}(s); }
-  };
-  mutable std::mutex mutex_;
-  std::size_t capacity_;
-  Budgets budgets_;
-  std::unordered_map<std::string, std::shared_ptr<const Program>, Hash, std::equal_to<>> programs_;
-  std::deque<std::string> order_;
-  std::size_t hits_ = 0, misses_ = 0;
+  struct State;  // the programs, their order and counters, under a lock
+  std::unique_ptr<State> state_;
 };
 
 /// Convenience: compile through `cache`, check names, run.

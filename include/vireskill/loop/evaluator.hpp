@@ -26,7 +26,6 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -51,15 +50,16 @@ class VIRESKILL_EXPORT EvaluationOutcomes {
     int planner_calls = 0;
     int errors = 0;
   };
+  EvaluationOutcomes();
+  ~EvaluationOutcomes();
   [[nodiscard]] std::optional<Outcome> find(const std::string& key) const;
   void put(const std::string& key, Outcome outcome);
   /// How many evaluations were taken from here instead of run.
   [[nodiscard]] std::size_t hits() const;
 
  private:
-  mutable std::mutex mutex_;
-  std::map<std::string, Outcome> outcomes_;
-  mutable std::size_t hits_ = 0;
+  struct State;  // the outcomes and the hits, under a lock
+  std::unique_ptr<State> state_;
 };
 
 struct EvaluatorOptions {

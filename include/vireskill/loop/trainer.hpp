@@ -24,7 +24,6 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -117,20 +116,16 @@ struct IterationRecord {
 /// latter is not kept). Thread-safe.
 class VIRESKILL_EXPORT SharedRollouts {
  public:
-  explicit SharedRollouts(std::size_t capacity = 512, std::size_t frame_bytes = std::size_t{256} << 20)
-      : capacity_(capacity), frame_budget_(frame_bytes) {}
+  explicit SharedRollouts(std::size_t capacity = 512, std::size_t frame_bytes = std::size_t{256} << 20);
+  ~SharedRollouts();
   [[nodiscard]] std::optional<Rollout> find(const std::string& key) const;
   void put(const std::string& key, const Rollout& rollout);
   /// How many rollouts were taken from here instead of run.
   [[nodiscard]] std::size_t hits() const;
 
  private:
-  mutable std::mutex mutex_;
-  std::size_t capacity_;
-  std::size_t frame_budget_;
-  std::size_t frame_bytes_ = 0;
-  std::map<std::string, Rollout> rollouts_;
-  mutable std::size_t hits_ = 0;
+  struct State;  // the rollouts, their frames' bytes and the hits, under a lock
+  std::unique_ptr<State> state_;
 };
 
 struct TrainerOptions {

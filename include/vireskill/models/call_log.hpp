@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -50,15 +49,13 @@ class VIRESKILL_EXPORT CallLog {
   [[nodiscard]] std::vector<std::string> lines() const;
   [[nodiscard]] std::size_t size() const;
   /// "" for an in-memory log.
-  [[nodiscard]] const std::string& path() const { return path_; }
+  [[nodiscard]] const std::string& path() const;
 
  private:
   CallLog(std::string path, std::FILE* file);
   Result<void> write_line(std::string line);
-  mutable std::mutex mutex_;
-  std::string path_;
-  std::FILE* file_ = nullptr;
-  std::vector<std::string> lines_;
+  struct State;  // the file and the lines written, under a lock
+  std::unique_ptr<State> state_;
 };
 
 /// Records every call of any LanguageModel into a CallLog and passes the
@@ -111,8 +108,7 @@ class VIRESKILL_EXPORT ReplayModel final : public LanguageModel {
 
  private:
   ReplayModel(std::unique_ptr<Entries> entries, ReplayOptions options);
-  mutable std::mutex mutex_;
-  std::unique_ptr<Entries> entries_;
+  std::unique_ptr<Entries> entries_;  ///< with its lock
   ReplayOptions options_;
 };
 

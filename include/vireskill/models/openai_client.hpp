@@ -16,7 +16,6 @@
 
 #include <map>
 #include <memory>
-#include <mutex>
 #include <string>
 
 #include "vireskill/core/language_model.hpp"
@@ -97,6 +96,7 @@ class VIRESKILL_EXPORT OpenAiClient final : public LanguageModel {
 class VIRESKILL_EXPORT OpenAiEmbedder final : public Embedder {
  public:
   explicit OpenAiEmbedder(std::shared_ptr<OpenAiEndpoint> endpoint);
+  ~OpenAiEmbedder() override;
   /// "openai:<embedding model>"
   [[nodiscard]] std::string name() const override;
   [[nodiscard]] int dimension() const override;
@@ -108,9 +108,8 @@ class VIRESKILL_EXPORT OpenAiEmbedder final : public Embedder {
 
  private:
   std::shared_ptr<OpenAiEndpoint> endpoint_;
-  mutable std::mutex mutex_;
-  int dimension_ = 0;
-  CallControl control_;
+  struct State;  // the dimension and the control, under a lock
+  std::unique_ptr<State> state_;
 };
 
 }  // namespace vireskill

@@ -5,9 +5,7 @@
 // those that ended on an error too, so a repair can see that the same
 // reflection came back and not repeat a change that failed. Thread-safe.
 
-#include <deque>
-#include <map>
-#include <mutex>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,7 +17,8 @@ namespace vireskill::reflect {
 class VIRESKILL_EXPORT ReflectionMemory {
  public:
   /// Keeps the last `capacity` reflections per task (>= 1; smaller is taken as 1).
-  explicit ReflectionMemory(int capacity) : capacity_(capacity < 1 ? 1 : static_cast<std::size_t>(capacity)) {}
+  explicit ReflectionMemory(int capacity);
+  ~ReflectionMemory();
   /// Remembers `reflection` on `task`; returns the ones remembered before it,
   /// newest first (at most capacity - 1): Diagnosis::earlier_reflections.
   std::vector<std::string> add(const TaskId& task, std::string reflection);
@@ -28,9 +27,8 @@ class VIRESKILL_EXPORT ReflectionMemory {
   void clear();
 
  private:
-  std::size_t capacity_;
-  mutable std::mutex mutex_;
-  std::map<TaskId, std::deque<std::string>> memory_;
+  struct State;  // the reflections per task, under a lock
+  std::unique_ptr<State> state_;
 };
 
 }  // namespace vireskill::reflect

@@ -41,12 +41,9 @@
 // Two threads diagnosing the same new skill at once may both summarise it.
 
 #include <cstddef>
-#include <deque>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <string>
-#include <unordered_map>
 
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/reflector.hpp"
@@ -75,6 +72,7 @@ class VIRESKILL_EXPORT VideoReflector final : public Reflector {
   [[nodiscard]] static Result<std::unique_ptr<VideoReflector>> create(std::shared_ptr<LanguageModel> llm,
                                                                      std::shared_ptr<LanguageModel> vlm,
                                                                      VideoReflectorOptions options = {});
+  ~VideoReflector() override;
   [[nodiscard]] std::string name() const override { return "video"; }
   /// The video (object properties also read depth and masks when the frames have them).
   [[nodiscard]] ReflectorNeeds needs() const override { return {true, false, false}; }
@@ -95,9 +93,8 @@ class VIRESKILL_EXPORT VideoReflector final : public Reflector {
   std::shared_ptr<LanguageModel> llm_;
   std::shared_ptr<LanguageModel> vlm_;
   VideoReflectorOptions options_;
-  mutable std::mutex cache_mutex_;
-  std::unordered_map<std::string, std::string> summaries_;
-  std::deque<std::string> summary_order_;  ///< insertion order, for eviction
+  struct SummaryCache;  // chunk summaries by content, under a lock
+  std::unique_ptr<SummaryCache> cache_;
 };
 
 }  // namespace vireskill::reflect

@@ -5,7 +5,7 @@
 // Thread-safe.
 
 #include <map>
-#include <mutex>
+#include <memory>
 #include <set>
 #include <string>
 #include <vector>
@@ -16,7 +16,8 @@ namespace vireskill::testing {
 
 class VIRESKILL_EXPORT InMemorySkillStore final : public SkillStore {
  public:
-  InMemorySkillStore() = default;
+  InMemorySkillStore();
+  ~InMemorySkillStore() override;
   [[nodiscard]] std::size_t version_count() const;
 
  protected:
@@ -35,7 +36,8 @@ class VIRESKILL_EXPORT InMemorySkillStore final : public SkillStore {
   };
   const Entry* as_of(const std::vector<Entry>& versions, std::optional<int> iteration) const;
 
-  mutable std::mutex mutex_;
+  struct State;  // the versions per task, under a lock
+  std::unique_ptr<State> state_;
   std::map<TaskId, std::vector<Entry>> versions_;
 };
 

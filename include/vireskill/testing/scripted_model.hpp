@@ -8,7 +8,7 @@
 //        .otherwise("# done");
 
 #include <functional>
-#include <mutex>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -19,6 +19,9 @@ namespace vireskill::testing {
 class VIRESKILL_EXPORT ScriptedModel final : public LanguageModel {
  public:
   using Matcher = std::function<bool(const ChatRequest&)>;
+
+  ScriptedModel();
+  ~ScriptedModel() override;
 
   /// Answers with `replies` in turn (the last one repeats) whenever `matcher` accepts.
   ScriptedModel& when(Matcher matcher, std::vector<std::string> replies);
@@ -51,9 +54,8 @@ class VIRESKILL_EXPORT ScriptedModel final : public LanguageModel {
     std::optional<Error> error;
     std::size_t used = 0;
   };
-  mutable std::mutex mutex_;
-  std::vector<Rule> rules_;
-  std::optional<std::string> fallback_;
+  struct State;  // the rules, the fallback and the requests seen, under a lock
+  std::unique_ptr<State> state_;
   std::vector<ChatRequest> requests_;
 };
 

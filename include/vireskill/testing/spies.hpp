@@ -6,7 +6,7 @@
 #include <deque>
 #include <functional>
 #include <map>
-#include <mutex>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,7 +31,8 @@ class VIRESKILL_EXPORT RecordingPlanner final : public Planner {
   };
 
   /// Forwards every call to `inner` (not owned; must outlive the spy).
-  explicit RecordingPlanner(Planner* inner = nullptr) : inner_(inner) {}
+  explicit RecordingPlanner(Planner* inner = nullptr);
+  ~RecordingPlanner() override;
 
   /// Scripted mode: plan() returns these in turn (the last repeats).
   RecordingPlanner& script_plans(std::vector<Plan> plans);
@@ -58,11 +59,8 @@ class VIRESKILL_EXPORT RecordingPlanner final : public Planner {
   Result<PlanResult> next(std::vector<Plan>& script, std::size_t& used, const char* what, const char* phase);
 
   Planner* inner_;
-  mutable std::mutex mutex_;
-  std::vector<Plan> plans_, replans_;
-  std::size_t plans_used_ = 0, replans_used_ = 0;
-  std::map<LmpKey, std::string> lmp_;
-  ModelUsage usage_{1, 0, 0, 0.0};
+  struct State;  // the scripts, the programs and the calls, under a lock
+  std::unique_ptr<State> state_;
   std::vector<Call> calls_;
 };
 
@@ -73,7 +71,8 @@ class VIRESKILL_EXPORT RecordingReflector final : public Reflector {
     std::string skill_hash;
     std::size_t frames = 0;
   };
-  explicit RecordingReflector(Reflector* inner = nullptr) : inner_(inner) {}
+  explicit RecordingReflector(Reflector* inner = nullptr);
+  ~RecordingReflector() override;
   /// Scripted mode: diagnoses in turn (the last repeats). Default: an
   /// execution_failure of chunk 0.
   RecordingReflector& script(std::vector<Diagnosis> diagnoses);
@@ -85,9 +84,8 @@ class VIRESKILL_EXPORT RecordingReflector final : public Reflector {
 
  private:
   Reflector* inner_;
-  mutable std::mutex mutex_;
-  std::vector<Diagnosis> script_;
-  std::size_t used_ = 0;
+  struct State;  // the script and the calls, under a lock
+  std::unique_ptr<State> state_;
   std::vector<Call> calls_;
 };
 
@@ -105,7 +103,8 @@ class VIRESKILL_EXPORT RecordingExecutor final : public Executor {
   };
   using Outcome = std::function<bool(const Skill&, const Task&, std::uint64_t seed)>;
 
-  explicit RecordingExecutor(Executor* inner = nullptr) : inner_(inner) {}
+  explicit RecordingExecutor(Executor* inner = nullptr);
+  ~RecordingExecutor() override;
   /// Scripted mode: whether a run succeeds (default: never).
   RecordingExecutor& set_outcome(Outcome outcome);
   [[nodiscard]] std::vector<Call> calls() const;
@@ -116,8 +115,8 @@ class VIRESKILL_EXPORT RecordingExecutor final : public Executor {
 
  private:
   Executor* inner_;
-  mutable std::mutex mutex_;
-  Outcome outcome_;
+  struct State;  // the outcome and the calls, under a lock
+  std::unique_ptr<State> state_;
   std::vector<Call> calls_;
 };
 
