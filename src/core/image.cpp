@@ -1,6 +1,10 @@
 #include "vireskill/core/image.hpp"
 
+#include <stb_image.h>
 #include <stb_image_write.h>
+
+#include <climits>
+#include <memory>
 
 namespace vireskill {
 
@@ -18,6 +22,23 @@ Result<std::vector<std::uint8_t>> encode_png(const Frame& frame) {
   if (!stbi_write_png_to_func(sink, &out, frame.width, frame.height, 3, frame.rgb.data(), frame.width * 3))
     return make_error(ErrorCode::internal, "PNG encoding failed");
   return out;
+}
+
+Result<Frame> decode_png(std::span<const std::uint8_t> png) {
+  if (png.empty() || png.size() > static_cast<std::size_t>(INT_MAX))
+    return make_error(ErrorCode::parse_error, "not a PNG image (" + std::to_string(png.size()) + " bytes)");
+  int width = 0, height = 0, channels = 0;
+  std::unique_ptr<stbi_uc, void (*)(void*)> pixels(
+      stbi_load_from_memory(png.data(), static_cast<int>(png.size()), &width, &height, &channels, 3), stbi_image_free);
+  if (!pixels) {
+    const char* why = stbi_failure_reason();
+    return make_error(ErrorCode::parse_error, std::string("not a PNG image: ") + (why ? why : "unreadable"));
+  }
+  Frame f;
+  f.width = width;
+  f.height = height;
+  f.rgb.assign(pixels.get(), pixels.get() + static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3);
+  return f;
 }
 
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "loop/counting_planner.hpp"
+#include "loop/evidence_files.hpp"
 #include "vireskill/loop/evaluator.hpp"
 #include "vireskill/loop/run_directory.hpp"
 
@@ -122,6 +123,7 @@ Result<ReportInput> run_study(const std::vector<Task>& tasks, const EnvironmentF
     if (o.fresh) {
       std::error_code ec;
       for (const auto& p : {journal, eval_journal}) std::filesystem::remove(p, ec);
+      std::filesystem::remove_all(detail::EvidenceFiles::directory_of(journal), ec);
       if (o.store.empty() && !o.make_store)
         for (const auto& p : {db, std::filesystem::path(db.string() + "-wal"), std::filesystem::path(db.string() + "-shm")})
           std::filesystem::remove(p, ec);

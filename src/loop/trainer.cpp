@@ -6,6 +6,7 @@
 #include <set>
 
 #include "core/json_internal.hpp"
+#include "loop/evidence_files.hpp"
 #include "loop/journal_file.hpp"
 #include "loop/parallel.hpp"
 #include "loop/records_json.hpp"
@@ -118,6 +119,7 @@ struct Trainer::TaskState {
   std::optional<Skill> current;  ///< the skill to continue with after the last finished iteration
   bool from_memory = false;
   detail::JournalAppender* journal = nullptr;
+  detail::EvidenceFiles* evidence = nullptr;  ///< beside the journal (null: none)
   std::mutex* progress_mutex = nullptr;
   [[nodiscard]] int done() const { return records.empty() ? 0 : records.back().iteration; }
 };
@@ -213,14 +215,19 @@ Result<TrainingResult> Trainer::run(const std::vector<Task>& tasks) {
   if (!resumed) return resumed.error();
   detail::JournalAppender journal;
   if (auto o = journal.open(options_.journal); !o) return o.error();
+  std::optional<detail::EvidenceFiles> evidence;
+  if (!options_.journal.empty()) evidence.emplace(options_.journal, options_.evidence_bytes);
 
   std::mutex progress_mutex;
   std::vector<TaskState> states(tasks.size());
   for (std::size_t i = 0; i < tasks.size(); ++i) {
     states[i].journal = &journal;
+    states[i].evidence = evidence ? &*evidence : nullptr;
     states[i].progress_mutex = &progress_mutex;
     if (auto it = resumed->find(tasks[i].id); it != resumed->end()) {
       states[i].records = std::move(it->second.records);
+      if (evidence)
+        for (auto& rec : states[i].records) evidence->load(rec);
       states[i].current = std::move(it->second.next);
       states[i].from_memory = it->second.next_from_memory;
     }
@@ -288,6 +295,9 @@ Result<void> Trainer::run_iteration(const Task& task, int round, int k, Environm
   auto finish = [&]() -> Result<void> {
     rec.usage = iteration_usage(*control.usage, rec.usage);
     rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    // The frames first: a journaled record always has its evidence beside it.
+    if (state.evidence)
+      if (auto e = state.evidence->save(rec); !e) return e.error();
     if (auto j = state.journal->append(journal_line(rec, c, state.from_memory, strategy_.name)); !j) return j.error();
     if (options_.on_iteration) {
       std::lock_guard lock(*state.progress_mutex);

@@ -94,7 +94,10 @@ struct IterationRecord {
   /// Retrieved examples given to the planner in this iteration.
   int examples = 0;
   /// Copies of the diagnosis's evidence frames (at most TrainerOptions::
-  /// evidence_frames), for the report's failure gallery. Not journaled.
+  /// evidence_frames), for the report's failure gallery. Not in the journal
+  /// line: with a journal they are kept beside it as PNG files
+  /// (<journal>.evidence/, within TrainerOptions::evidence_bytes) and read
+  /// back on a resume, so a resumed report shows the same gallery.
   std::vector<Frame> evidence;
 
   [[nodiscard]] int model_calls() const {
@@ -135,6 +138,10 @@ struct TrainerOptions {
   int jobs = 1;
   std::filesystem::path journal;  ///< empty: not resumable
   int evidence_frames = 4;        ///< frames kept per diagnosis for reports (0 = none)
+  /// With a journal: the PNG bytes of evidence frames kept beside it, over
+  /// the whole run (a frame that would pass it is kept nowhere, so a resumed
+  /// run keeps the same frames as an uninterrupted one).
+  std::size_t evidence_bytes = std::size_t{64} << 20;
   /// Called after each iteration (serialised; from worker threads).
   std::function<void(const IterationRecord&)> on_iteration;
   CallControl control;

@@ -68,3 +68,23 @@ TEST_CASE("ascii_lower lower-cases A-Z only", "[core][encoding]") {
   CHECK(ascii_lower("") == "");
   CHECK(ascii_lower("\xC3\x89t\xC3\xA9") == "\xC3\x89t\xC3\xA9");  // UTF-8 bytes kept as they are
 }
+
+TEST_CASE("decode_png reads back what encode_png wrote, and refuses what is no image", "[core][image]") {
+  Frame f;
+  f.width = 5;
+  f.height = 2;
+  for (int i = 0; i < 5 * 2 * 3; ++i) f.rgb.push_back(static_cast<std::uint8_t>(i * 9));
+  auto png = encode_png(f);
+  REQUIRE(png);
+  auto back = decode_png(*png);
+  REQUIRE(back);
+  CHECK(back->width == 5);
+  CHECK(back->height == 2);
+  CHECK(back->rgb == f.rgb);
+  for (const std::vector<std::uint8_t>& bad : {std::vector<std::uint8_t>{}, std::vector<std::uint8_t>{1, 2, 3, 4},
+                                               std::vector<std::uint8_t>(png->begin(), png->begin() + 20)}) {
+    auto r = decode_png(bad);
+    REQUIRE_FALSE(r);
+    CHECK(r.error().code == ErrorCode::parse_error);
+  }
+}

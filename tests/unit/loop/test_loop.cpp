@@ -617,6 +617,89 @@ TEST_CASE("Trainer: a stop after any iteration resumes to exactly the uninterrup
   std::filesystem::remove_all(dir);
 }
 
+namespace {
+/// Fails every rollout, with two small frames whose colour tells the seed.
+class FramedFailures final : public Executor {
+ public:
+  [[nodiscard]] std::string name() const override { return "framed"; }
+
+ protected:
+  Result<Rollout> do_run(const Skill&, const Task&, Environment&, const ExecOptions& options) override {
+    Rollout r;
+    r.seed = options.seed;
+    r.success = false;
+    for (int k = 0; k < 2; ++k) {
+      Frame f;
+      f.width = 4;
+      f.height = 3;
+      f.step_index = k;
+      f.rgb.assign(4 * 3 * 3, static_cast<std::uint8_t>((options.seed * 7 + static_cast<std::uint64_t>(k) * 50) % 251));
+      r.frames.push_back(std::move(f));
+    }
+    return r;
+  }
+};
+
+std::vector<std::vector<std::uint8_t>> evidence_pixels(const TrainingResult& r) {
+  std::vector<std::vector<std::uint8_t>> out;
+  for (const auto& x : r.records)
+    for (const auto& f : x.evidence) out.push_back(f.rgb);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("Trainer: a resumed run has the same evidence frames as an uninterrupted one", "[loop][trainer]") {
+  const auto dir = std::filesystem::temp_directory_path() / ("vireskill_evidence_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  Diagnosis d;
+  d.kind = DiagnosisKind::execution_failure;
+  d.chunk_index = 0;
+  d.evidence_frames = {0, 1};
+  auto run = [&](const std::filesystem::path& journal, int stop_after, std::size_t budget) {
+    RecordingPlanner planner;
+    planner.script_plans({short_plan()}).script_replans({fixed_plan()});
+    FramedFailures executor;
+    RecordingReflector reflector;
+    reflector.script({d});
+    InMemorySkillStore store;
+    LoopComponents parts{&planner, &executor, &store, fake_envs()};
+    const Strategy vireskill{"vireskill", FailureResponse::reflect_and_replan, &reflector, {}, true};
+    std::stop_source stop;
+    int seen = 0;
+    TrainerOptions o;
+    o.journal = journal;
+    o.evidence_bytes = budget;
+    if (stop_after > 0) {
+      o.control.stop = stop.get_token();
+      o.on_iteration = [&](const IterationRecord&) {
+        if (++seen == stop_after) stop.request_stop();
+      };
+    }
+    auto r = Trainer(parts, vireskill, o).run(tasks(2));
+    REQUIRE(r.ok());
+    return std::move(*r);
+  };
+  const auto whole = run(dir / "whole.jsonl", 0, std::size_t{1} << 20);
+  const auto expected = evidence_pixels(whole);
+  REQUIRE(expected.size() >= 20);  // two frames for each diagnosed failure
+  for (int cut : {1, 7, 13}) {
+    const auto journal = dir / ("cut" + std::to_string(cut) + ".jsonl");
+    CHECK_FALSE(run(journal, cut, std::size_t{1} << 20).complete);
+    const auto resumed = run(journal, 0, std::size_t{1} << 20);
+    INFO("stopped after " << cut);
+    CHECK(resumed.complete);
+    CHECK(evidence_pixels(resumed) == expected);
+  }
+  // A budget smaller than the frames' PNG bytes keeps the same frames either way: the first ones that fit.
+  const auto small_whole = run(dir / "small_whole.jsonl", 0, 2000);
+  CHECK(evidence_pixels(small_whole).size() < expected.size());
+  CHECK_FALSE(evidence_pixels(small_whole).empty());
+  CHECK_FALSE(run(dir / "small_cut.jsonl", 5, 2000).complete);
+  CHECK(evidence_pixels(run(dir / "small_cut.jsonl", 0, 2000)) == evidence_pixels(small_whole));
+  std::filesystem::remove_all(dir);
+}
+
 TEST_CASE("Evaluator: evaluating again counts no trial twice; a journal resumes it", "[loop][evaluator]") {
   const auto dir = std::filesystem::temp_directory_path() / ("vireskill_eval_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
