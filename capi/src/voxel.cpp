@@ -11,59 +11,6 @@ struct vsk_optimiser {
 namespace vireskill::capi {
 namespace {
 
-constexpr const char* kOptimiserKeys =
-    "mode, target_map_weight, obstacle_map_weight, obstacle_map_gaussian_sigma, max_steps, stop_threshold, "
-    "savgol_window_size, savgol_polyorder, max_curvature, target_spacing, pushing_skip_per_k, threads, "
-    "hard_obstacle_threshold, improved_cost_weight, improved_free_obstacle_cost, improved_waypoint_spacing, "
-    "max_expansions";
-
-Result<OptimiserConfig> optimiser_config_from(const json& j) {
-  return jd::read([&]() -> Result<OptimiserConfig> {
-    OptimiserConfig c;
-    const std::pair<const char*, double*> reals[] = {
-        {"target_map_weight", &c.target_map_weight},
-        {"obstacle_map_weight", &c.obstacle_map_weight},
-        {"obstacle_map_gaussian_sigma", &c.obstacle_map_gaussian_sigma},
-        {"stop_threshold", &c.stop_threshold},
-        {"max_curvature", &c.max_curvature},
-        {"target_spacing", &c.target_spacing},
-        {"hard_obstacle_threshold", &c.hard_obstacle_threshold},
-        {"improved_cost_weight", &c.improved_cost_weight},
-        {"improved_free_obstacle_cost", &c.improved_free_obstacle_cost},
-        {"improved_waypoint_spacing", &c.improved_waypoint_spacing}};
-    const std::pair<const char*, int*> counts[] = {{"max_steps", &c.max_steps},
-                                                   {"savgol_window_size", &c.savgol_window_size},
-                                                   {"savgol_polyorder", &c.savgol_polyorder},
-                                                   {"pushing_skip_per_k", &c.pushing_skip_per_k},
-                                                   {"threads", &c.threads}};
-    read_members(j, "$", kOptimiserKeys, [&](const std::string& key, const json& v, const std::string& p) {
-      if (key == "mode") {
-        const std::string m = jd::str(v, p);
-        if (m == "voxposer") c.mode = OptimiserMode::voxposer;
-        else if (m == "improved") c.mode = OptimiserMode::improved;
-        else jd::fail(p, "expected \"voxposer\" or \"improved\"");
-        return true;
-      }
-      if (key == "max_expansions") {
-        c.max_expansions = static_cast<long>(jd::num_in(v, p, 0, 1e15));
-        return true;
-      }
-      for (const auto& [name, field] : reals)
-        if (key == name) {
-          *field = jd::num(v, p);
-          return true;
-        }
-      for (const auto& [name, field] : counts)
-        if (key == name) {
-          *field = static_cast<int>(jd::num_in(v, p, -1e9, 1e9));
-          return true;
-        }
-      return false;
-    });
-    return c;
-  }, "optimiser config");
-}
-
 /// A map argument as the optimiser reads it; `name` for the messages.
 Result<ConstVoxelMap> map_of(const vsk_voxel_map& m, const char* name, bool required) {
   if (!m.data) {
@@ -93,11 +40,9 @@ int vsk_optimiser_create(vsk_optimiser** out, const char* config_json) {
   return guarded([&]() -> int {
     VSK_REQUIRE(out);
     *out = nullptr;
-    auto doc = parse_optional(config_json);
-    if (!doc) return set_error(doc.error());
     OptimiserConfig config;
-    if (*doc) {
-      auto c = optimiser_config_from(**doc);
+    if (config_json) {
+      auto c = optimiser_config_from_json(config_json);
       if (!c) return set_error(c.error());
       config = *c;
     }

@@ -32,6 +32,8 @@
 
 #include <cstddef>
 #include <memory>
+#include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -102,6 +104,15 @@ struct VoxelPath {
   bool stopped = false;                 ///< voxposer: the stop rule fired before max_steps
   long expansions = 0;                  ///< improved: cells and voxels expanded by the searches
 };
+
+/// The config's JSON form: an object with any of "mode" ("voxposer" |
+/// "improved") and the numeric settings by their field names (docs/voxel.md);
+/// what is left out keeps its default. parse_error naming the path for bad
+/// JSON, an unknown key (the known ones listed) or a value of the wrong kind.
+/// Ranges are checked by ValueMapOptimiser::create.
+VIRESKILL_EXPORT Result<OptimiserConfig> optimiser_config_from_json(std::string_view text);
+/// Every setting, compact; optimiser_config_from_json reads it back equal.
+VIRESKILL_EXPORT std::string to_json(const OptimiserConfig& config);
 
 class VIRESKILL_EXPORT ValueMapOptimiser {
  public:

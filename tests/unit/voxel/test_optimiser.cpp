@@ -351,3 +351,40 @@ TEST_CASE("improved mode: T, O and C are there after the call", "[voxel][optimis
   CHECK(*hi == Approx(1.0));
   CHECK(c(10, 10, 10) == *opt.cost_at({10, 10, 10}));
 }
+
+TEST_CASE("optimiser config: its JSON form reads back equal and names bad paths", "[voxel][optimiser]") {
+  OptimiserConfig c;
+  c.mode = OptimiserMode::improved;
+  c.max_steps = 42;
+  c.obstacle_map_gaussian_sigma = 3.5;
+  c.max_expansions = 1000;
+  c.threads = 0;
+  auto back = optimiser_config_from_json(to_json(c));
+  REQUIRE(back);
+  CHECK(back->mode == OptimiserMode::improved);
+  CHECK(back->max_steps == 42);
+  CHECK(back->obstacle_map_gaussian_sigma == 3.5);
+  CHECK(back->max_expansions == 1000);
+  CHECK(back->threads == 0);
+  CHECK(to_json(*back) == to_json(c));
+  // What is left out keeps its default.
+  auto partial = optimiser_config_from_json(R"({"max_steps": 7})");
+  REQUIRE(partial);
+  CHECK(partial->max_steps == 7);
+  CHECK(partial->mode == OptimiserMode::voxposer);
+  CHECK(partial->target_map_weight == OptimiserConfig{}.target_map_weight);
+  for (const auto& [text, path] : std::vector<std::pair<const char*, const char*>>{
+           {R"({"mode": "fast"})", "$.mode"},
+           {R"({"sigma": 3})", "$.sigma"},
+           {R"({"max_steps": "many"})", "$.max_steps"},
+           {R"([1])", "$"},
+           {R"({"max_steps": )", ""}}) {
+    auto r = optimiser_config_from_json(text);
+    INFO(text);
+    REQUIRE_FALSE(r);
+    CHECK(r.error().code == ErrorCode::parse_error);
+    CHECK(r.error().message.find(path) != std::string::npos);
+  }
+  CHECK(optimiser_config_from_json(R"({"sigma": 3})").error().message.find("obstacle_map_gaussian_sigma") !=
+        std::string::npos);  // the known keys are listed
+}
