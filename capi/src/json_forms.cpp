@@ -42,15 +42,6 @@ Result<std::optional<json>> parse_optional(const char* text) {
   return std::optional<json>(std::move(*j));
 }
 
-void read_members(const json& j, const std::string& path, const char* known,
-                  const std::function<bool(const std::string&, const json&, const std::string&)>& on_key) {
-  jd::object(j, path);
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    const std::string p = jd::member_path(path, it.key());
-    if (!on_key(it.key(), *it, p)) jd::fail(p, std::string("unknown key (") + known + ")");
-  }
-}
-
 bool read_listed_number(const std::string& key, const json& value, const std::string& path,
                         std::initializer_list<std::pair<const char*, double*>> fields, double lo, double hi) {
   for (const auto& [name, field] : fields)

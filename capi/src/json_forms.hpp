@@ -30,11 +30,8 @@ Trajectory trajectory_from(const json& j, const std::string& path);
 /// NULL -> nullopt; otherwise the parsed document or a parse_error.
 Result<std::optional<json>> parse_optional(const char* text);
 
-/// Reads an options object member by member: `on_key(key, value, path)`
-/// returns false for a key it does not know, which fails naming the path and
-/// the known keys.
-void read_members(const json& j, const std::string& path, const char* known,
-                  const std::function<bool(const std::string& key, const json& value, const std::string& path)>& on_key);
+/// The path-precise member reader (core/json_internal.hpp).
+using jd::read_members;
 
 /// One named number of an options object: when `key` is one of `fields`'
 /// names, reads `value` (within [lo, hi]) into that field and returns true.

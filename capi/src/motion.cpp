@@ -19,103 +19,6 @@ struct vsk_safety_envelope {
 namespace vireskill::capi {
 namespace {
 
-std::optional<double> optional_height(const json& v, const std::string& p) {
-  if (v.is_null()) return std::nullopt;
-  return jd::num_in(v, p, -100, 100, "metres");
-}
-
-Result<CollisionWorldOptions> world_options_from(const json& j) {
-  return jd::read([&]() -> Result<CollisionWorldOptions> {
-    CollisionWorldOptions o;
-    bool workspace = false;
-    read_members(j, "$", "workspace, table_height, voxel_size, safety_margin, table_point_tolerance, object_point_tolerance",
-                 [&](const std::string& key, const json& v, const std::string& p) {
-                   if (key == "workspace") o.workspace = jd::aabb_from(v, p), workspace = true;
-                   else if (key == "table_height") o.table_height = optional_height(v, p);
-                   else if (key == "voxel_size") o.voxel_size = jd::num_in(v, p, 1e-4, 1, "metres");
-                   else if (key == "safety_margin") o.safety_margin = jd::num_in(v, p, 1e-6, 1, "metres");
-                   else if (key == "table_point_tolerance") o.table_point_tolerance = jd::num_in(v, p, 0, 1, "metres");
-                   else if (key == "object_point_tolerance") o.object_point_tolerance = jd::num_in(v, p, 0, 1, "metres");
-                   else return false;
-                   return true;
-                 });
-    if (!workspace) jd::fail("$.workspace", "missing (required)");
-    return o;
-  }, "collision world options");
-}
-
-Result<MotionPlannerOptions> planner_options_from(const json& j) {
-  return jd::read([&]() -> Result<MotionPlannerOptions> {
-    MotionPlannerOptions o;
-    read_members(j, "$", "planner, time_budget, seed, simplify, range, rotation_weight, workspace_margin, skip_blocked_via_points",
-                 [&](const std::string& key, const json& v, const std::string& p) {
-                   if (key == "planner") o.planner = jd::str(v, p);
-                   else if (key == "time_budget") o.time_budget = jd::num_in(v, p, 1e-3, 3600, "seconds");
-                   else if (key == "seed") o.seed = static_cast<std::uint64_t>(jd::num_in(v, p, 0, 9.0e15));
-                   else if (key == "simplify") o.simplify = jd::boolean(v, p);
-                   else if (key == "range") o.range = jd::num_in(v, p, 0, 100, "metres");
-                   else if (key == "rotation_weight") o.rotation_weight = jd::num_in(v, p, 0, 100);
-                   else if (key == "workspace_margin") o.workspace_margin = jd::num_in(v, p, 0, 10, "metres");
-                   else if (key == "skip_blocked_via_points") o.skip_blocked_via_points = jd::boolean(v, p);
-                   else return false;
-                   return true;
-                 });
-    return o;
-  }, "motion planner options");
-}
-
-void read_limits(const json& v, const std::string& p, MotionLimits& limits) {
-  read_members(v, p, "max_linear_speed, max_angular_speed, max_linear_acceleration, max_angular_acceleration",
-               [&](const std::string& k, const json& x, const std::string& q) {
-                 if (k == "max_linear_speed") limits.max_linear_speed = jd::num(x, q);
-                 else if (k == "max_angular_speed") limits.max_angular_speed = jd::num(x, q);
-                 else if (k == "max_linear_acceleration") limits.max_linear_acceleration = jd::num(x, q);
-                 else if (k == "max_angular_acceleration") limits.max_angular_acceleration = jd::num(x, q);
-                 else return false;
-                 return true;
-               });
-}
-
-Result<TimeParametrisationOptions> timing_options_from(const json& j) {
-  return jd::read([&]() -> Result<TimeParametrisationOptions> {
-    TimeParametrisationOptions o;
-    read_members(j, "$", "limits, max_sample_distance, max_sample_rotation, gripper_dwell, limit_fraction",
-                 [&](const std::string& key, const json& v, const std::string& p) {
-                   if (key == "limits") read_limits(v, p, o.limits);
-                   else if (key == "max_sample_distance") o.max_sample_distance = jd::num_in(v, p, 1e-5, 10, "metres");
-                   else if (key == "max_sample_rotation") o.max_sample_rotation = jd::num_in(v, p, 1e-5, 10, "radians");
-                   else if (key == "gripper_dwell") o.gripper_dwell = jd::num_in(v, p, 0, 100, "seconds");
-                   else if (key == "limit_fraction") o.limit_fraction = jd::num_in(v, p, 1e-3, 1);
-                   else return false;
-                   return true;
-                 });
-    return o;
-  }, "time parametrisation options");
-}
-
-Result<SafetyEnvelopeConfig> envelope_config_from(const json& j) {
-  return jd::read([&]() -> Result<SafetyEnvelopeConfig> {
-    SafetyEnvelopeConfig c;
-    bool workspace = false;
-    read_members(j, "$", "workspace, workspace_margin, table_height, table_clearance, limits, max_step_distance, max_step_rotation, limit_tolerance",
-                 [&](const std::string& key, const json& v, const std::string& p) {
-                   if (key == "workspace") c.workspace = jd::aabb_from(v, p), workspace = true;
-                   else if (key == "workspace_margin") c.workspace_margin = jd::num_in(v, p, 0, 10, "metres");
-                   else if (key == "table_height") c.table_height = optional_height(v, p);
-                   else if (key == "table_clearance") c.table_clearance = jd::num_in(v, p, 0, 10, "metres");
-                   else if (key == "max_step_distance") c.max_step_distance = jd::num_in(v, p, 1e-6, 100, "metres");
-                   else if (key == "max_step_rotation") c.max_step_rotation = jd::num_in(v, p, 1e-6, 10, "radians");
-                   else if (key == "limit_tolerance") c.limit_tolerance = jd::num_in(v, p, 0, 1);
-                   else if (key == "limits") {
-                     read_limits(v, p, c.limits);
-                   } else return false;
-                   return true;
-                 });
-    if (!workspace) jd::fail("$.workspace", "missing (required)");
-    return c;
-  }, "safety envelope config");
-}
-
 Result<Trajectory> trajectory_of(const char* text, const char* what) {
   auto doc = jd::parse(text);
   if (!doc) return std::move(doc).error();
@@ -135,9 +38,7 @@ int vsk_collision_world_create(vsk_collision_world** out, const char* options_js
     VSK_REQUIRE(out);
     *out = nullptr;
     VSK_REQUIRE(options_json);
-    auto doc = jd::parse(options_json);
-    if (!doc) return set_error(doc.error());
-    auto options = world_options_from(*doc);
+    auto options = collision_world_options_from_json(options_json);
     if (!options) return set_error(options.error());
     auto w = CollisionWorld::create(*options);
     if (!w) return set_error(w.error());
@@ -190,11 +91,9 @@ int vsk_motion_planner_create(vsk_motion_planner** out, vsk_collision_world* wor
     VSK_REQUIRE(out);
     *out = nullptr;
     VSK_REQUIRE(world);
-    auto doc = parse_optional(options_json);
-    if (!doc) return set_error(doc.error());
     MotionPlannerOptions options;
-    if (*doc) {
-      auto o = planner_options_from(**doc);
+    if (options_json) {
+      auto o = motion_planner_options_from_json(options_json);
       if (!o) return set_error(o.error());
       options = *o;
     }
@@ -233,11 +132,9 @@ int vsk_trajectory_time_parametrise(char** out_trajectory_json, const char* path
     VSK_REQUIRE(path_json);
     auto path = trajectory_of(path_json, "path");
     if (!path) return set_error(path.error());
-    auto doc = parse_optional(options_json);
-    if (!doc) return set_error(doc.error());
     TimeParametrisationOptions options;
-    if (*doc) {
-      auto o = timing_options_from(**doc);
+    if (options_json) {
+      auto o = time_parametrisation_options_from_json(options_json);
       if (!o) return set_error(o.error());
       options = *o;
     }
@@ -253,9 +150,7 @@ int vsk_safety_envelope_create(vsk_safety_envelope** out, const char* config_jso
     VSK_REQUIRE(out);
     *out = nullptr;
     VSK_REQUIRE(config_json);
-    auto doc = jd::parse(config_json);
-    if (!doc) return set_error(doc.error());
-    auto config = envelope_config_from(*doc);
+    auto config = safety_envelope_config_from_json(config_json);
     if (!config) return set_error(config.error());
     auto handle = std::make_unique<vsk_safety_envelope>();
     if (world) handle->world = world->world;

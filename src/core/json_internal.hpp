@@ -11,6 +11,7 @@
 // not C++ API.
 
 #include <cstdio>
+#include <functional>
 #include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -98,6 +99,17 @@ inline void only_keys(const json& o, const std::string& path, std::initializer_l
     std::string list;
     for (const auto k : known) list += (list.empty() ? "" : ", ") + std::string(k);
     fail(member_path(path, it.key()), "unknown key (known here: " + list + ")");
+  }
+}
+/// Reads an options object member by member: `on_key(key, value, path)`
+/// returns false for a key it does not know, which fails naming the path and
+/// the `known` keys.
+inline void read_members(const json& j, const std::string& path, const char* known,
+                         const std::function<bool(const std::string& key, const json& value, const std::string& path)>& on_key) {
+  object(j, path);
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string p = member_path(path, it.key());
+    if (!on_key(it.key(), *it, p)) fail(p, std::string("unknown key (") + known + ")");
   }
 }
 inline const json& field(const json& j, const char* key, const std::string& path) {

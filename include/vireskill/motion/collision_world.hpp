@@ -53,6 +53,13 @@ struct CollisionWorldOptions {
   GripperModel gripper;
 };
 
+/// The JSON form of CollisionWorldOptions: an object with "workspace" (required), "table_height" (null: no table), "voxel_size", "safety_margin", "table_point_tolerance", "object_point_tolerance"; the gripper model is not part of it. What is left out keeps its
+/// default; parse_error naming the path for bad JSON, an unknown key (the
+/// known ones listed), a missing required one or a value out of its range.
+VIRESKILL_EXPORT Result<CollisionWorldOptions> collision_world_options_from_json(std::string_view text);
+/// Its JSON form, compact; read back equal.
+VIRESKILL_EXPORT std::string to_json(const CollisionWorldOptions& options);
+
 /// What add_point_cloud did with the points.
 struct PointCloudStats {
   std::size_t voxels = 0;              ///< occupied voxels

@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "vireskill/core/control.hpp"
@@ -63,6 +64,13 @@ struct MotionPlannerOptions {
   /// one in collision is no_path.
   bool skip_blocked_via_points = false;
 };
+
+/// The JSON form of MotionPlannerOptions: an object with "planner", "time_budget", "seed", "simplify", "range", "rotation_weight", "workspace_margin", "skip_blocked_via_points"; the default pose is not part of it. What is left out keeps its
+/// default; parse_error naming the path for bad JSON, an unknown key (the
+/// known ones listed), a missing required one or a value out of its range.
+VIRESKILL_EXPORT Result<MotionPlannerOptions> motion_planner_options_from_json(std::string_view text);
+/// Its JSON form, compact; read back equal.
+VIRESKILL_EXPORT std::string to_json(const MotionPlannerOptions& options);
 
 /// Names the planners accepted by MotionPlannerOptions::planner.
 [[nodiscard]] VIRESKILL_EXPORT std::vector<std::string> available_motion_planners();

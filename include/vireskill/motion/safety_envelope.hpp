@@ -33,6 +33,7 @@
 #include <cstddef>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <utility>
 
 #include "vireskill/core/error.hpp"
@@ -62,6 +63,13 @@ struct SafetyEnvelopeConfig {
   double limit_tolerance = 1e-6;       ///< relative slack on speed/acceleration limits (rounding)
   std::optional<EnvelopeArm> arm;      ///< nullopt: the gripper alone (no joint rules)
 };
+
+/// The JSON form of SafetyEnvelopeConfig: an object with "workspace" (required), "workspace_margin", "table_height", "table_clearance", "limits", "max_step_distance", "max_step_rotation", "limit_tolerance"; the arm is not part of it. What is left out keeps its
+/// default; parse_error naming the path for bad JSON, an unknown key (the
+/// known ones listed), a missing required one or a value out of its range.
+VIRESKILL_EXPORT Result<SafetyEnvelopeConfig> safety_envelope_config_from_json(std::string_view text);
+/// Its JSON form, compact; read back equal.
+VIRESKILL_EXPORT std::string to_json(const SafetyEnvelopeConfig& options);
 
 /// Why a trajectory was rejected, for programs (validate() gives the same as text).
 struct EnvelopeViolation {

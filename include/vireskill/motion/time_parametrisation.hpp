@@ -9,6 +9,9 @@
 // limits. Where a waypoint changes the gripper command the motion stops and
 // dwells `gripper_dwell` seconds (a duplicate waypoint) so the fingers can act.
 
+#include <string>
+#include <string_view>
+
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/trajectory.hpp"
 #include "vireskill/export.hpp"
@@ -24,6 +27,13 @@ struct TimeParametrisationOptions {
   /// Fraction of each limit actually used (< 1 leaves headroom for tracking error).
   double limit_fraction = 0.95;
 };
+
+/// The JSON form of TimeParametrisationOptions: an object with "limits" {"max_linear_speed", "max_angular_speed", "max_linear_acceleration", "max_angular_acceleration"}, "max_sample_distance", "max_sample_rotation", "gripper_dwell", "limit_fraction". What is left out keeps its
+/// default; parse_error naming the path for bad JSON, an unknown key (the
+/// known ones listed), a missing required one or a value out of its range.
+VIRESKILL_EXPORT Result<TimeParametrisationOptions> time_parametrisation_options_from_json(std::string_view text);
+/// Its JSON form, compact; read back equal.
+VIRESKILL_EXPORT std::string to_json(const TimeParametrisationOptions& options);
 
 /// Errors: invalid_argument for an empty path, non-finite numbers, gripper
 /// outside [0, 1], speed_scale outside (0, 1] or invalid options (message names

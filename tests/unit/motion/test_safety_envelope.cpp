@@ -3,6 +3,8 @@
 #include <limits>
 
 #include "motion_test_support.hpp"
+#include "vireskill/motion/collision_world.hpp"
+#include "vireskill/motion/motion_planner.hpp"
 #include "vireskill/motion/safety_envelope.hpp"
 #include "vireskill/motion/time_parametrisation.hpp"
 
@@ -256,4 +258,53 @@ TEST_CASE("SafetyEnvelope rejects collisions unless allowed", "[motion][envelope
   Trajectory one;
   one.waypoints.push_back(t.waypoints[12]);
   require_violation(env, one, 0, "collision");
+}
+
+TEST_CASE("motion configs: their JSON forms read back equal and name bad paths", "[motion][json]") {
+  SafetyEnvelopeConfig e;
+  e.workspace = Aabb{{-1, -2, 0}, {1, 2, 1.5}};
+  e.table_height = 0.1;
+  e.limits.max_linear_speed = 0.25;
+  e.max_step_rotation = 0.2;
+  auto e2 = safety_envelope_config_from_json(to_json(e));
+  REQUIRE(e2);
+  CHECK(to_json(*e2) == to_json(e));
+  CHECK(e2->limits.max_linear_speed == 0.25);
+  CHECK(e2->table_height == 0.1);
+  CHECK(safety_envelope_config_from_json(R"({"workspace_margin": 0.1})").error().message.find("$.workspace") !=
+        std::string::npos);  // required
+
+  TimeParametrisationOptions t;
+  t.gripper_dwell = 0.5;
+  t.limits.max_angular_acceleration = 2.0;
+  auto t2 = time_parametrisation_options_from_json(to_json(t));
+  REQUIRE(t2);
+  CHECK(to_json(*t2) == to_json(t));
+
+  MotionPlannerOptions m;
+  m.planner = "BiTRRT";
+  m.seed = 7;
+  m.simplify = false;
+  auto m2 = motion_planner_options_from_json(to_json(m));
+  REQUIRE(m2);
+  CHECK(to_json(*m2) == to_json(m));
+  CHECK(m2->planner == "BiTRRT");
+
+  CollisionWorldOptions w;
+  w.workspace = Aabb{{0, 0, 0}, {1, 1, 1}};
+  w.table_height = std::nullopt;
+  w.voxel_size = 0.02;
+  auto w2 = collision_world_options_from_json(to_json(w));
+  REQUIRE(w2);
+  CHECK(to_json(*w2) == to_json(w));
+  CHECK_FALSE(w2->table_height);
+
+  for (const auto& [r, path] : std::vector<std::pair<Error, std::string>>{
+           {motion_planner_options_from_json(R"({"time_budget": -1})").error(), "$.time_budget"},
+           {motion_planner_options_from_json(R"({"planer": "RRT"})").error(), "$.planer"},
+           {time_parametrisation_options_from_json(R"({"limits": {"speed": 1}})").error(), "$.limits.speed"},
+           {collision_world_options_from_json("{").error(), ""}}) {
+    CHECK(r.code == ErrorCode::parse_error);
+    CHECK(r.message.find(path) != std::string::npos);
+  }
 }
