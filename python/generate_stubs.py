@@ -108,13 +108,19 @@ def static_methods(module_name: str) -> dict:
     return found
 
 
-def fix_static_methods(text: str, statics: dict) -> str:
+def with_classes(text: str):
+    """(the class a line of a stub belongs to, or the last class seen, the line)."""
     cls = None
-    lines = []
     for line in text.splitlines():
         m = re.match(r"class (\w+)", line)
         if m:
             cls = m.group(1)
+        yield cls, line
+
+
+def fix_static_methods(text: str, statics: dict) -> str:
+    lines = []
+    for cls, line in with_classes(text):
         m = re.match(r"    def (\w+)\(self, \*args, \*\*kwargs\) -> Any: \.\.\.$", line)
         if m and (cls, m.group(1)) in statics:
             line = "    " + statics[(cls, m.group(1))]
@@ -135,12 +141,8 @@ def without_constructor(module_name: str) -> set:
 
 
 def drop_false_constructors(text: str, classes: set) -> str:
-    cls = None
     lines = []
-    for line in text.splitlines():
-        m = re.match(r"class (\w+)", line)
-        if m:
-            cls = m.group(1)
+    for cls, line in with_classes(text):
         if cls in classes and line == "    def __init__(self, *args, **kwargs) -> None: ...":
             continue
         lines.append(line)
