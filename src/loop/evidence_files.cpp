@@ -1,5 +1,6 @@
 #include "loop/evidence_files.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <iterator>
 #include <vector>
@@ -41,10 +42,16 @@ Result<void> EvidenceFiles::save(IterationRecord& record) {
   for (std::size_t i = 0; i < record.evidence.size(); ++i) {
     auto png = encode_png(record.evidence[i]);
     if (!png) continue;  // a malformed frame is no evidence
-    if (used_ + png->size() > budget_) break;
-    std::error_code ec;
-    std::filesystem::create_directories(directory_, ec);
     const auto path = file_of(record, kept.size());
+    // A rerun iteration (its journal line was lost) writes its files again:
+    // what they held is not counted twice.
+    std::error_code ec;
+    std::size_t replaced = std::filesystem::is_regular_file(path, ec)
+                               ? static_cast<std::size_t>(std::filesystem::file_size(path, ec))
+                               : 0;
+    if (ec) replaced = 0;
+    if (used_ - std::min(used_, replaced) + png->size() > budget_) break;
+    std::filesystem::create_directories(directory_, ec);
     const auto tmp = std::filesystem::path(path.string() + ".tmp");
     {
       std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
@@ -53,7 +60,7 @@ Result<void> EvidenceFiles::save(IterationRecord& record) {
     }
     std::filesystem::rename(tmp, path, ec);
     if (ec) return make_error(ErrorCode::io_error, "cannot write '" + path.string() + "': " + ec.message());
-    used_ += png->size();
+    used_ = used_ - std::min(used_, replaced) + png->size();
     kept.push_back(std::move(record.evidence[i]));
   }
   record.evidence = std::move(kept);
