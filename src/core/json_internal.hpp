@@ -190,4 +190,12 @@ auto read(F&& f, const std::string& what = {}) -> decltype(f()) {
   }
 }
 
+/// parse(text), then read(f(document), what): a config's JSON form.
+template <class T, class F>
+Result<T> read_text(std::string_view text, const std::string& what, F&& f) {
+  auto doc = parse(text);
+  if (!doc) return std::move(doc).error();
+  return read([&]() -> Result<T> { return f(*doc); }, what);
+}
+
 }  // namespace vireskill::json_detail

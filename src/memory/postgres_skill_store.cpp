@@ -544,8 +544,7 @@ Result<std::unique_ptr<PostgresSkillStore>> PostgresSkillStore::open(const Postg
   driver->writer_name = this_writer();
   driver->where = redact(options.connection) + " schema " + driver->schema;
   PgDriver& d = *driver;
-  std::mutex unshared;
-  auto opened = md::guarded_call<md::SqlError>(unshared, "PostgreSQL skill store", d.where, [&]() -> Result<void> {
+  auto opened = md::store_call("PostgreSQL skill store", d.where, [&]() -> Result<void> {
     d.open();
     return ok();
   });

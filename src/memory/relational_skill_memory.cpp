@@ -96,8 +96,8 @@ struct RelationalSkillMemory::Core {
   // Every public entry point: lock, run, turn thrown SqlErrors into values.
   template <class F>
   auto guarded(F&& f) -> decltype(f()) {
-    const std::string where = driver->location();
-    return md::guarded_call<md::SqlError>(mutex, driver->store_name(), where, std::forward<F>(f));
+    std::lock_guard lock(mutex);
+    return md::store_call(driver->store_name(), driver->location(), std::forward<F>(f));
   }
 
   void require_writable() const {

@@ -299,12 +299,6 @@ std::string check_report(const md::SqlRows& rows) {
   return report;
 }
 
-// Open's own calls, before the store exists: thrown errors as values.
-template <class F>
-auto catching(F&& f) -> decltype(f()) {
-  std::mutex unshared;
-  return md::guarded_call<md::SqlError>(unshared, "SQLite skill store", std::string(), std::forward<F>(f));
-}
 
 }  // namespace
 
@@ -401,6 +395,8 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
     }
     return version;
   };
+  // Open's errors are named by `named` below, not by store_call.
+  const std::string unnamed;
   auto named = [&](Error e) {
     if (e.code == ErrorCode::corrupt_data && e.message.find(options.path) == std::string::npos)
       e.message = "skill store " + options.path + ": " + e.message;
@@ -413,7 +409,7 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
     auto reader = connect(true);
     if (!reader) return std::move(reader).error();
     SqliteDriver& d = **reader;
-    auto version = catching([&] { return validate(d, true); });
+    auto version = md::store_call("SQLite skill store", unnamed, [&] { return validate(d, true); });
     if (version) {
       checked = true;
       if (options.read_only) {
@@ -435,7 +431,7 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
     if (!writer) return std::move(writer).error();
     driver = std::move(*writer);
     SqliteDriver& d = *driver;
-    auto opened = catching([&]() -> Result<void> {
+    auto opened = md::store_call("SQLite skill store", unnamed, [&]() -> Result<void> {
       // Again under this connection (another process may have changed the
       // file since); everything before the journal switch only reads.
       auto version = validate(d, !checked);
@@ -466,7 +462,7 @@ Result<std::unique_ptr<SqliteSkillStore>> SqliteSkillStore::open(const SqliteSto
     if (!opened) return named(std::move(opened).error());
   }
   SqliteDriver& d = *driver;
-  auto finished = catching([&]() -> Result<void> {
+  auto finished = md::store_call("SQLite skill store", unnamed, [&]() -> Result<void> {
     d.exec("PRAGMA foreign_keys=ON");
     d.version = static_cast<int>(d.pragma_int("user_version"));
     return ok();

@@ -3,11 +3,11 @@
 // keep, decoded back with typed errors, and embeddings as float32 bytes.
 #include <cstddef>
 #include <map>
-#include <mutex>
 #include <new>
 #include <span>
 #include <string>
 
+#include "memory/sql_driver.hpp"
 #include "vireskill/core/error.hpp"
 #include "vireskill/core/language_model.hpp"
 #include "vireskill/core/plan.hpp"
@@ -42,16 +42,15 @@ Error stored_dimension_differs(const std::string& embedder, long long stored, in
 /// starting with a digit (PostgreSQL schema names; safe to quote into SQL).
 bool is_plain_identifier(const std::string& s);
 
-/// A store's public entry point: `f` under the store's mutex, with the
-/// store's own exception type `Thrown` (it has `.error`) and any other
-/// exception turned into an Error value; a corrupt_data error names
-/// `location` (the database path or the PostgreSQL memory).
-template <class Thrown, class F>
-auto guarded_call(std::mutex& mutex, const char* store, const std::string& location, F&& f) -> decltype(f()) {
-  std::lock_guard lock(mutex);
+/// A store's work `f` with the SqlError it throws (a driver's or the core's)
+/// and any other exception turned into an Error value; a corrupt_data error
+/// names `location` (the database path or the PostgreSQL memory). The
+/// caller holds the store's lock, if it has one yet.
+template <class F>
+auto store_call(const char* store, const std::string& location, F&& f) -> decltype(f()) {
   try {
     return f();
-  } catch (const Thrown& e) {
+  } catch (const SqlError& e) {
     // A damaged row names the task; say which memory it is in (a report reads several).
     if (e.error.code == ErrorCode::corrupt_data && e.error.message.find(location) == std::string::npos)
       return make_error(e.error.code, e.error.message + " (in " + location + ")");

@@ -40,18 +40,10 @@ json limits_value(const MotionLimits& l) {
           {"max_angular_acceleration", l.max_angular_acceleration}};
 }
 
-/// `read(document)` on the parsed text, thrown ReadErrors as parse_errors.
-template <class T, class F>
-Result<T> from_text(std::string_view text, const char* what, F&& read) {
-  auto doc = jd::parse(text);
-  if (!doc) return std::move(doc).error();
-  return jd::read([&]() -> Result<T> { return read(*doc); }, what);
-}
-
 }  // namespace
 
 Result<CollisionWorldOptions> collision_world_options_from_json(std::string_view text) {
-  return from_text<CollisionWorldOptions>(text, "collision world options", [](const json& j) {
+  return jd::read_text<CollisionWorldOptions>(text, "collision world options", [](const json& j) {
     CollisionWorldOptions o;
     bool workspace = false;
     jd::read_members(j, "$", "workspace, table_height, voxel_size, safety_margin, table_point_tolerance, object_point_tolerance",
@@ -80,7 +72,7 @@ std::string to_json(const CollisionWorldOptions& o) {
 }
 
 Result<MotionPlannerOptions> motion_planner_options_from_json(std::string_view text) {
-  return from_text<MotionPlannerOptions>(text, "motion planner options", [](const json& j) {
+  return jd::read_text<MotionPlannerOptions>(text, "motion planner options", [](const json& j) {
     MotionPlannerOptions o;
     jd::read_members(j, "$", "planner, time_budget, seed, simplify, range, rotation_weight, workspace_margin, skip_blocked_via_points",
                      [&](const std::string& key, const json& v, const std::string& p) {
@@ -111,7 +103,7 @@ std::string to_json(const MotionPlannerOptions& o) {
 }
 
 Result<TimeParametrisationOptions> time_parametrisation_options_from_json(std::string_view text) {
-  return from_text<TimeParametrisationOptions>(text, "time parametrisation options", [](const json& j) {
+  return jd::read_text<TimeParametrisationOptions>(text, "time parametrisation options", [](const json& j) {
     TimeParametrisationOptions o;
     jd::read_members(j, "$", "limits, max_sample_distance, max_sample_rotation, gripper_dwell, limit_fraction",
                      [&](const std::string& key, const json& v, const std::string& p) {
@@ -136,7 +128,7 @@ std::string to_json(const TimeParametrisationOptions& o) {
 }
 
 Result<SafetyEnvelopeConfig> safety_envelope_config_from_json(std::string_view text) {
-  return from_text<SafetyEnvelopeConfig>(text, "safety envelope config", [](const json& j) {
+  return jd::read_text<SafetyEnvelopeConfig>(text, "safety envelope config", [](const json& j) {
     SafetyEnvelopeConfig c;
     bool workspace = false;
     jd::read_members(j, "$", "workspace, workspace_margin, table_height, table_clearance, limits, max_step_distance, max_step_rotation, limit_tolerance",

@@ -35,10 +35,8 @@ void for_each_setting(C& c, F&& f) {
 }  // namespace
 
 Result<OptimiserConfig> optimiser_config_from_json(std::string_view text) {
-  auto doc = jd::parse(text);
-  if (!doc) return std::move(doc).error();
-  return jd::read([&]() -> Result<OptimiserConfig> {
-    const json& j = jd::object(*doc, "$");
+  return jd::read_text<OptimiserConfig>(text, "optimiser config", [](const json& doc) {
+    const json& j = jd::object(doc, "$");
     OptimiserConfig c;
     std::string known = "mode";
     for_each_setting(c, [&](const char* name, auto&) { known += std::string(", ") + name; });
@@ -65,7 +63,7 @@ Result<OptimiserConfig> optimiser_config_from_json(std::string_view text) {
       if (!found) jd::fail(p, "unknown key (known here: " + known + ")");
     }
     return c;
-  }, "optimiser config");
+  });
 }
 
 std::string to_json(const OptimiserConfig& config) {
